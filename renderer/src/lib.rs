@@ -1,0 +1,13 @@
+//! footprint: a texturing renderer that measures itself.
+
+pub mod error;
+pub mod gpu;
+pub mod load;
+pub mod mesh;
+pub mod output;
+pub mod render;
+pub mod scene;
+pub mod texture;
+
+#[cfg(test)]
+mod wgsl_tests;

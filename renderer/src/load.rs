@@ -1,0 +1,449 @@
+//! From bytes to a checked scene: JSON parsing with paths, then every rule the types cannot
+//! express, collected so that the user sees all problems at once.
+
+use crate::error::{pointer_token, Failure, Problem};
+use crate::scene::*;
+use glam::{Mat4, Quat, Vec3};
+
+/// Largest texture or output side we accept before asking the device (wgpu's downlevel
+/// guarantee is 2048, lavapipe offers 16384; the device's own limit is checked when rendering).
+pub const MAX_DIMENSION: u32 = 16384;
+/// Lights the shader's uniform block holds.
+pub const MAX_LIGHTS: usize = 8;
+/// Tessellation limit per mesh parameter, which keeps vertex buffers under ~100 MB.
+pub const MAX_TESSELLATION: u32 = 2048;
+
+/// Parse scene JSON. `file` names the source in messages.
+pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
+    // Parse once to a tree, to find non-finite numbers and report their paths (serde would
+    // silently turn 1e39 into an f32 infinity).
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| Failure::bad(file, "", format!("invalid JSON: {e}")))?;
+    let mut problems = Vec::new();
+    find_non_finite(&value, String::new(), &mut problems);
+    if !problems.is_empty() {
+        return Err(Failure::BadInput { file: file.to_owned(), problems });
+    }
+    let scene: Scene = serde_path_to_error::deserialize(&value).map_err(|e| {
+        let pointer = path_to_pointer(e.path());
+        Failure::bad(file, pointer, e.into_inner().to_string())
+    })?;
+    let problems = check(&scene);
+    if problems.is_empty() {
+        Ok(scene)
+    } else {
+        Err(Failure::BadInput { file: file.to_owned(), problems })
+    }
+}
+
+fn path_to_pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("/{index}")),
+            Segment::Map { key } => out.push_str(&format!("/{}", pointer_token(key))),
+            Segment::Enum { variant } => out.push_str(&format!("/{}", pointer_token(variant))),
+            Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+fn find_non_finite(v: &serde_json::Value, at: String, out: &mut Vec<Problem>) {
+    match v {
+        serde_json::Value::Number(n) => {
+            if let Some(f) = n.as_f64() {
+                if !f.is_finite() || f.abs() > f32::MAX as f64 {
+                    out.push(Problem::new(at, format!("number {n} is out of the 32-bit float range")));
+                }
+            }
+        }
+        serde_json::Value::Array(items) => {
+            for (i, c) in items.iter().enumerate() {
+                find_non_finite(c, format!("{at}/{i}"), out);
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (k, c) in map {
+                find_non_finite(c, format!("{at}/{}", pointer_token(k)), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Rules beyond the types. Each problem names its JSON pointer.
+pub fn check(s: &Scene) -> Vec<Problem> {
+    let mut p = Vec::new();
+    let mut bad = |at: String, msg: String| p.push(Problem::new(at, msg));
+
+    if s.version != FORMAT_VERSION {
+        bad("/version".into(), format!("unsupported version {} (this renderer reads {FORMAT_VERSION})", s.version));
+    }
+    for (name, v) in [("width", s.output.width), ("height", s.output.height)] {
+        if v == 0 || v > MAX_DIMENSION {
+            bad(format!("/output/{name}"), format!("{v} is outside 1..={MAX_DIMENSION}"));
+        }
+    }
+
+    let c = &s.camera;
+    match c.projection {
+        Projection::Perspective => {
+            if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+                bad("/camera/fov_y_deg".into(), format!("{} is outside (0, 180)", c.fov_y_deg));
+            }
+            if c.near <= 0.0 {
+                bad("/camera/near".into(), format!("{} must be > 0 for a perspective camera", c.near));
+            }
+        }
+        Projection::Orthographic => {
+            if c.ortho_height <= 0.0 {
+                bad("/camera/ortho_height".into(), format!("{} must be > 0", c.ortho_height));
+            }
+        }
+    }
+    if c.far <= c.near {
+        bad("/camera/far".into(), format!("far ({}) must be greater than near ({})", c.far, c.near));
+    }
+    let view = Vec3::from(c.target) - Vec3::from(c.eye);
+    if view.length() < 1e-6 {
+        bad("/camera/target".into(), "eye and target are the same point".into());
+    } else if Vec3::from(c.up).cross(view.normalize()).length() < 1e-6 {
+        bad("/camera/up".into(), "up is zero or parallel to the viewing direction".into());
+    }
+
+    for (name, t) in &s.textures {
+        let at = format!("/textures/{}", pointer_token(name));
+        match (&t.file, &t.procedural) {
+            (Some(_), Some(_)) | (None, None) => {
+                bad(at.clone(), "give exactly one of \"file\" and \"procedural\"".into())
+            }
+            _ => {}
+        }
+        if let Some(proc_) = &t.procedural {
+            let (kind, size) = match proc_ {
+                Procedural::Checker { size, cell, .. } | Procedural::Grid { size, cell, .. } => {
+                    if *cell == 0 {
+                        bad(format!("{at}/procedural/{}/cell", proc_.kind()), "must be >= 1".into());
+                    }
+                    (proc_.kind(), size)
+                }
+                Procedural::UvGradient { size } => (proc_.kind(), size),
+                Procedural::ValueNoise { size, cell, octaves, .. } => {
+                    if *cell == 0 {
+                        bad(format!("{at}/procedural/value_noise/cell"), "must be >= 1".into());
+                    }
+                    if !(1..=16).contains(octaves) {
+                        bad(format!("{at}/procedural/value_noise/octaves"), format!("{octaves} is outside 1..=16"));
+                    }
+                    (proc_.kind(), size)
+                }
+            };
+            for (i, v) in size.iter().enumerate() {
+                if *v == 0 || *v > MAX_DIMENSION {
+                    bad(format!("{at}/procedural/{kind}/size/{i}"), format!("{v} is outside 1..={MAX_DIMENSION}"));
+                }
+            }
+        }
+    }
+
+    for (name, sm) in &s.samplers {
+        let at = format!("/samplers/{}", pointer_token(name));
+        if !(1..=16).contains(&sm.max_anisotropy) {
+            bad(format!("{at}/max_anisotropy"), format!("{} is outside 1..=16", sm.max_anisotropy));
+        } else if sm.max_anisotropy > 1
+            && [sm.mag_filter, sm.min_filter, sm.mipmap_filter].iter().any(|f| *f != FilterMode::Linear)
+        {
+            bad(format!("{at}/max_anisotropy"), "above 1 needs mag_filter, min_filter and mipmap_filter all \"linear\"".into());
+        }
+        if sm.lod_min_clamp < 0.0 {
+            bad(format!("{at}/lod_min_clamp"), format!("{} must be >= 0", sm.lod_min_clamp));
+        }
+        if sm.lod_max_clamp < sm.lod_min_clamp {
+            bad(format!("{at}/lod_max_clamp"), format!("{} is below lod_min_clamp ({})", sm.lod_max_clamp, sm.lod_min_clamp));
+        }
+        if !(-16.0..=15.99).contains(&sm.lod_bias) {
+            bad(format!("{at}/lod_bias"), format!("{} is outside -16..=15.99", sm.lod_bias));
+        }
+    }
+
+    for (name, m) in &s.materials {
+        let at = format!("/materials/{}", pointer_token(name));
+        if m.shininess < 0.0 {
+            bad(format!("{at}/shininess"), format!("{} must be >= 0", m.shininess));
+        }
+        if let Some(tu) = &m.base_color_texture {
+            let at = format!("{at}/base_color_texture");
+            if !s.textures.contains_key(&tu.texture) {
+                bad(format!("{at}/texture"), unknown("texture", &tu.texture, s.textures.keys()));
+            }
+            if !s.samplers.contains_key(&tu.sampler) {
+                bad(format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()));
+            }
+            if tu.uv_set != 0 {
+                bad(format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set));
+            }
+        }
+    }
+
+    if s.lights.len() > MAX_LIGHTS {
+        bad("/lights".into(), format!("{} lights; at most {MAX_LIGHTS}", s.lights.len()));
+    }
+    for (i, l) in s.lights.iter().enumerate() {
+        let at = format!("/lights/{i}");
+        let (direction, attenuation) = match l {
+            Light::Directional { direction, .. } => (Some(direction), None),
+            Light::Point { attenuation, .. } => (None, Some(attenuation)),
+            Light::Spot { direction, attenuation, cutoff_deg, exponent, .. } => {
+                if !(*cutoff_deg > 0.0 && *cutoff_deg <= 90.0) {
+                    bad(format!("{at}/cutoff_deg"), format!("{cutoff_deg} is outside (0, 90]"));
+                }
+                if *exponent < 0.0 {
+                    bad(format!("{at}/exponent"), format!("{exponent} must be >= 0"));
+                }
+                (Some(direction), Some(attenuation))
+            }
+        };
+        if let Some(d) = direction {
+            if Vec3::from(*d).length() < 1e-9 {
+                bad(format!("{at}/direction"), "must not be zero".into());
+            }
+        }
+        if let Some(a) = attenuation {
+            if a.iter().any(|x| *x < 0.0) || a.iter().all(|x| *x == 0.0) {
+                bad(format!("{at}/attenuation"), "coefficients must be >= 0 and not all zero".into());
+            }
+        }
+    }
+
+    for (i, o) in s.objects.iter().enumerate() {
+        let at = format!("/objects/{i}");
+        if !s.materials.contains_key(&o.material) {
+            bad(format!("{at}/material"), unknown("material", &o.material, s.materials.keys()));
+        }
+        for (pointer, msg) in check_mesh(&o.mesh) {
+            bad(format!("{at}/mesh/{}{pointer}", o.mesh.kind()), msg);
+        }
+        if let Err((pointer, msg)) = object_matrix(&o.transform) {
+            bad(format!("{at}/transform{pointer}"), msg);
+        }
+    }
+    p
+}
+
+fn unknown<'a>(what: &str, name: &str, known: impl Iterator<Item = &'a String>) -> String {
+    let known: Vec<_> = known.map(|k| k.as_str()).collect();
+    if known.is_empty() {
+        format!("unknown {what} \"{name}\" (none are defined)")
+    } else {
+        format!("unknown {what} \"{name}\" (known: {})", known.join(", "))
+    }
+}
+
+fn check_mesh(m: &Mesh) -> Vec<(String, String)> {
+    let mut p = Vec::new();
+    let mut positive = |name: &str, v: f32| {
+        if v <= 0.0 {
+            p.push((format!("/{name}"), format!("{v} must be > 0")));
+        }
+    };
+    let mut counts: Vec<(&str, u32, u32)> = Vec::new();
+    match m {
+        Mesh::Plane { size, subdivisions } => {
+            positive("size/0", size[0]);
+            positive("size/1", size[1]);
+            counts.push(("subdivisions", *subdivisions, 1));
+        }
+        Mesh::Quad { corners, .. } => {
+            let c: Vec<Vec3> = corners.iter().map(|c| Vec3::from(*c)).collect();
+            if (c[1] - c[0]).cross(c[2] - c[0]).length() < 1e-12 || (c[2] - c[0]).cross(c[3] - c[0]).length() < 1e-12 {
+                p.push(("/corners".into(), "the corners span no area".into()));
+            }
+        }
+        Mesh::Cube { size } => {
+            for (i, v) in size.iter().enumerate() {
+                positive(&format!("size/{i}"), *v);
+            }
+        }
+        Mesh::Sphere { radius, segments, rings } => {
+            positive("radius", *radius);
+            counts.push(("segments", *segments, 3));
+            counts.push(("rings", *rings, 2));
+        }
+        Mesh::Cylinder { radius, height, segments } => {
+            positive("radius", *radius);
+            positive("height", *height);
+            counts.push(("segments", *segments, 3));
+        }
+        Mesh::Torus { major_radius, minor_radius, segments, rings } => {
+            positive("major_radius", *major_radius);
+            positive("minor_radius", *minor_radius);
+            counts.push(("segments", *segments, 3));
+            counts.push(("rings", *rings, 3));
+        }
+        Mesh::Obj { .. } => {}
+    }
+    for (name, v, min) in counts {
+        if v < min || v > MAX_TESSELLATION {
+            p.push((format!("/{name}"), format!("{v} is outside {min}..={MAX_TESSELLATION}")));
+        }
+    }
+    p
+}
+
+/// The object-to-world matrix, or the problem with the transform.
+pub fn object_matrix(t: &Transform) -> Result<Mat4, (String, String)> {
+    let m = if let Some(rows) = t.matrix {
+        if t.translation.is_some() || t.rotation_quat.is_some() || t.rotation_euler_deg.is_some() || t.scale.is_some() {
+            return Err(("/matrix".into(), "give either matrix or translation/rotation/scale, not both".into()));
+        }
+        Mat4::from_cols_array_2d(&rows).transpose()
+    } else {
+        if t.rotation_quat.is_some() && t.rotation_euler_deg.is_some() {
+            return Err(("/rotation_quat".into(), "give either rotation_quat or rotation_euler_deg, not both".into()));
+        }
+        let rotation = if let Some(q) = t.rotation_quat {
+            let q = Quat::from_array(q);
+            if q.length() < 1e-9 {
+                return Err(("/rotation_quat".into(), "the quaternion is zero".into()));
+            }
+            q.normalize()
+        } else if let Some([x, y, z]) = t.rotation_euler_deg {
+            Quat::from_rotation_z(z.to_radians()) * Quat::from_rotation_y(y.to_radians()) * Quat::from_rotation_x(x.to_radians())
+        } else {
+            Quat::IDENTITY
+        };
+        let scale = match t.scale {
+            None => Vec3::ONE,
+            Some(Scale::Uniform(s)) => Vec3::splat(s),
+            Some(Scale::PerAxis(s)) => Vec3::from(s),
+        };
+        Mat4::from_scale_rotation_translation(scale, rotation, Vec3::from(t.translation.unwrap_or([0.0; 3])))
+    };
+    let det = m.determinant();
+    if !det.is_finite() || det.abs() < 1e-12 {
+        return Err((if t.matrix.is_some() { "/matrix" } else { "/scale" }.into(), "the transform is singular (it flattens the object)".into()));
+    }
+    Ok(m)
+}
+
+impl Procedural {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Procedural::Checker { .. } => "checker",
+            Procedural::Grid { .. } => "grid",
+            Procedural::UvGradient { .. } => "uv_gradient",
+            Procedural::ValueNoise { .. } => "value_noise",
+        }
+    }
+}
+
+impl Mesh {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Mesh::Plane { .. } => "plane",
+            Mesh::Quad { .. } => "quad",
+            Mesh::Cube { .. } => "cube",
+            Mesh::Sphere { .. } => "sphere",
+            Mesh::Cylinder { .. } => "cylinder",
+            Mesh::Torus { .. } => "torus",
+            Mesh::Obj { .. } => "obj",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}}"#;
+
+    fn problems(text: &str) -> Vec<Problem> {
+        match parse("s.json", text) {
+            Ok(_) => vec![],
+            Err(Failure::BadInput { problems, .. }) => problems,
+            Err(e) => panic!("unexpected {e:?}"),
+        }
+    }
+
+    #[test]
+    fn minimal_scene_parses_with_defaults() {
+        let s = parse("s.json", MINIMAL).unwrap();
+        assert_eq!((s.output.width, s.output.height), (256, 256));
+        assert_eq!(s.camera.projection, Projection::Perspective);
+    }
+
+    #[test]
+    fn type_errors_name_their_path() {
+        let p = problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "output": {"width": "big"}}"#);
+        assert_eq!(p[0].pointer, "/output/width");
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected_with_path() {
+        let p = problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0], "zoom": 2}}"#);
+        assert_eq!(p[0].pointer, "/camera/zoom");
+        assert!(p[0].message.contains("zoom"), "{}", p[0].message);
+    }
+
+    #[test]
+    fn unknown_references_list_the_known_names() {
+        let p = problems(
+            r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]},
+                "textures": {"gravel": {"file": "g.png"}, "checker": {"procedural": {"checker": {}}}},
+                "samplers": {"s": {}},
+                "materials": {"m": {"base_color_texture": {"texture": "gravle", "sampler": "s"}}}}"#,
+        );
+        assert_eq!(p.len(), 1);
+        assert_eq!(p[0].pointer, "/materials/m/base_color_texture/texture");
+        assert_eq!(p[0].message, "unknown texture \"gravle\" (known: checker, gravel)");
+    }
+
+    #[test]
+    fn out_of_range_numbers_are_caught_before_they_become_infinity() {
+        let p = problems(r#"{"camera": {"eye": [0, 0, 1e39], "target": [0, 0, 0]}}"#);
+        assert_eq!(p[0].pointer, "/camera/eye/2");
+    }
+
+    #[test]
+    fn several_problems_are_reported_together() {
+        let p = problems(r#"{"output": {"width": 0, "height": 99999}, "camera": {"eye": [0, 0, 0], "target": [0, 0, 0]}}"#);
+        let pointers: Vec<_> = p.iter().map(|p| p.pointer.as_str()).collect();
+        assert_eq!(pointers, ["/output/width", "/output/height", "/camera/target"]);
+    }
+
+    #[test]
+    fn degenerate_camera_up_is_rejected() {
+        let p = problems(r#"{"camera": {"eye": [0, 2, 0], "target": [0, 0, 0], "up": [0, 1, 0]}}"#);
+        assert_eq!(p[0].pointer, "/camera/up");
+    }
+
+    #[test]
+    fn anisotropy_requires_linear_filters() {
+        let p = problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "samplers": {"a": {"max_anisotropy": 4}}}"#);
+        assert_eq!(p[0].pointer, "/samplers/a/max_anisotropy");
+    }
+
+    #[test]
+    fn euler_rotation_applies_x_then_y_then_z() {
+        let t = Transform { rotation_euler_deg: Some([90.0, 90.0, 0.0]), ..Default::default() };
+        let m = object_matrix(&t).unwrap();
+        // +y rotated 90° about x gives +z, then 90° about y gives +x.
+        let v = m.transform_vector3(Vec3::Y);
+        assert!((v - Vec3::X).length() < 1e-6, "{v}");
+    }
+
+    #[test]
+    fn matrix_rows_put_translation_in_the_last_column() {
+        let t = Transform { matrix: Some([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]), ..Default::default() };
+        let m = object_matrix(&t).unwrap();
+        assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(5.0, 6.0, 7.0));
+    }
+
+    #[test]
+    fn zero_scale_is_singular() {
+        let t = Transform { scale: Some(Scale::PerAxis([1.0, 0.0, 1.0])), ..Default::default() };
+        assert_eq!(object_matrix(&t).unwrap_err().0, "/scale");
+    }
+}

@@ -1,0 +1,105 @@
+//! Writing results: the 8-bit sRGB PNG, the linear float image as .npy, the stats JSON, each
+//! written under a temporary name and renamed when complete, so a failure never leaves a
+//! partial file or destroys an existing one.
+
+use crate::texture::{linear_to_srgb, to_unorm8};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The 8-bit sRGB encoding of a linear RGBA image (alpha stays linear).
+pub fn encode_srgb8(linear: &[f32]) -> Vec<u8> {
+    linear.chunks_exact(4).flat_map(|p| [to_unorm8(linear_to_srgb(p[0])), to_unorm8(linear_to_srgb(p[1])), to_unorm8(linear_to_srgb(p[2])), to_unorm8(p[3])]).collect()
+}
+
+pub fn png_bytes(width: u32, height: u32, rgba8: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut out);
+    image::ImageEncoder::write_image(encoder, rgba8, width, height, image::ExtendedColorType::Rgba8).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// A little-endian float32 NumPy array of shape (height, width, 4), format version 1.0.
+pub fn npy_bytes(width: u32, height: u32, data: &[f32]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({height}, {width}, 4), }}");
+    // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Files to be written together: all are written to temporary names first, then renamed, so
+/// either every output appears complete or none is touched.
+#[derive(Default)]
+pub struct AtomicOutputs(Vec<(PathBuf, Vec<u8>)>);
+
+impl AtomicOutputs {
+    pub fn add(&mut self, path: &Path, bytes: Vec<u8>) {
+        self.0.push((path.to_owned(), bytes));
+    }
+
+    pub fn commit(self) -> Result<(), String> {
+        let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
+        let cleanup = |staged: &[(PathBuf, PathBuf)]| staged.iter().for_each(|(t, _)| drop(std::fs::remove_file(t)));
+        for (path, bytes) in &self.0 {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+            let written = std::fs::File::create(&tmp).and_then(|mut f| {
+                f.write_all(bytes)?;
+                f.sync_all()
+            });
+            if let Err(e) = written {
+                drop(std::fs::remove_file(&tmp));
+                cleanup(&staged);
+                return Err(format!("cannot write {}: {e}", path.display()));
+            }
+            staged.push((tmp, path.clone()));
+        }
+        for (i, (tmp, path)) in staged.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, path) {
+                cleanup(&staged[i..]);
+                return Err(format!("cannot write {}: {e}", path.display()));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_aligned_and_describes_the_shape() {
+        let b = npy_bytes(3, 2, &[0.5; 24]);
+        let header_len = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + header_len) % 64, 0);
+        let header = std::str::from_utf8(&b[10..10 + header_len]).unwrap();
+        assert!(header.contains("'shape': (2, 3, 4)"), "{header}");
+        assert_eq!(b.len(), 10 + header_len + 24 * 4);
+        assert_eq!(&b[10 + header_len..][..4], &0.5f32.to_le_bytes());
+    }
+
+    #[test]
+    fn failed_commit_leaves_existing_files_alone() {
+        let dir = std::env::temp_dir().join(format!("footprint-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let keep = dir.join("keep.png");
+        std::fs::write(&keep, b"old").unwrap();
+        let mut outs = AtomicOutputs::default();
+        outs.add(&keep, b"new".to_vec());
+        outs.add(&dir.join("missing-dir").join("x.npy"), b"x".to_vec());
+        assert!(outs.commit().is_err());
+        assert_eq!(std::fs::read(&keep).unwrap(), b"old");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("keep.png")], "no temporary file is left");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

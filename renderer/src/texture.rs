@@ -1,0 +1,287 @@
+//! Texture texels on the CPU: image files, procedural patterns, and the CPU mip chain.
+
+use crate::scene::Procedural;
+
+/// An RGBA8 image, row-major from the top-left texel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rgba8 {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<u8>,
+}
+
+/// The sRGB transfer function (IEC 61966-2-1), encoded value -> linear light.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear light -> sRGB-encoded value.
+pub fn linear_to_srgb(l: f32) -> f32 {
+    if l <= 0.0031308 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Quantise a [0, 1] value to 8 bits, rounding to nearest.
+pub fn to_unorm8(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Decode a PNG or JPEG file's bytes to RGBA8.
+pub fn decode_image(bytes: &[u8]) -> Result<Rgba8, String> {
+    let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+    let rgba = img.to_rgba8();
+    Ok(Rgba8 { width: rgba.width(), height: rgba.height(), texels: rgba.into_raw() })
+}
+
+/// Generate a procedural texture. Colours are linear; with `srgb` the texels are sRGB-encoded.
+pub fn procedural(p: &Procedural, srgb: bool) -> Rgba8 {
+    let size = match p {
+        Procedural::Checker { size, .. }
+        | Procedural::Grid { size, .. }
+        | Procedural::UvGradient { size }
+        | Procedural::ValueNoise { size, .. } => *size,
+    };
+    let (w, h) = (size[0], size[1]);
+    let noise = match p {
+        Procedural::ValueNoise { cell, octaves, seed, .. } => Some(ValueNoise { w, h, cell: *cell, octaves: *octaves, seed: *seed }),
+        _ => None,
+    };
+    let mut texels = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let c: [f32; 4] = match p {
+                Procedural::Checker { cell, color_a, color_b, .. } => {
+                    if ((x / cell) + (y / cell)) % 2 == 0 { *color_a } else { *color_b }
+                }
+                Procedural::Grid { cell, line_width, line_color, background, .. } => {
+                    if x % cell < *line_width || y % cell < *line_width { *line_color } else { *background }
+                }
+                Procedural::UvGradient { .. } => [(x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32, 0.0, 1.0],
+                Procedural::ValueNoise { .. } => {
+                    let v = noise.as_ref().map_or(0.0, |n| n.at(x, y));
+                    [v, v, v, 1.0]
+                }
+            };
+            for (i, ch) in c.iter().enumerate() {
+                let v = if srgb && i < 3 { linear_to_srgb(*ch) } else { *ch };
+                texels.push(to_unorm8(v));
+            }
+        }
+    }
+    Rgba8 { width: w, height: h, texels }
+}
+
+struct ValueNoise {
+    w: u32,
+    h: u32,
+    cell: u32,
+    octaves: u32,
+    seed: u32,
+}
+
+impl ValueNoise {
+    /// A lattice value in [0, 1), from an integer hash (lowbias32 by Chris Wellons).
+    fn lattice(&self, ix: u32, iy: u32, octave: u32) -> f32 {
+        let mut v = ix.wrapping_mul(0x9E37_79B9) ^ iy.wrapping_mul(0x85EB_CA6B) ^ octave.wrapping_mul(0xC2B2_AE35) ^ self.seed;
+        v ^= v >> 16;
+        v = v.wrapping_mul(0x7feb_352d);
+        v ^= v >> 15;
+        v = v.wrapping_mul(0x846c_a68b);
+        v ^= v >> 16;
+        (v >> 8) as f32 / (1u32 << 24) as f32
+    }
+
+    fn at(&self, x: u32, y: u32) -> f32 {
+        let (mut sum, mut weight, mut amplitude) = (0.0, 0.0, 1.0);
+        for o in 0..self.octaves {
+            let cell = (self.cell >> o).max(1);
+            // The lattice wraps with the texture, so a size divisible by the cell tiles.
+            let (nx, ny) = (self.w.div_ceil(cell), self.h.div_ceil(cell));
+            let (fx, fy) = (x as f32 / cell as f32, y as f32 / cell as f32);
+            let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
+            let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+            let l = |ix: u32, iy: u32| self.lattice(ix % nx, iy % ny, o);
+            let top = l(x0, y0) * (1.0 - tx) + l(x0 + 1, y0) * tx;
+            let bottom = l(x0, y0 + 1) * (1.0 - tx) + l(x0 + 1, y0 + 1) * tx;
+            sum += amplitude * (top * (1.0 - ty) + bottom * ty);
+            weight += amplitude;
+            amplitude *= 0.5;
+        }
+        sum / weight
+    }
+}
+
+/// Linear-light float RGBA of an RGBA8 image (alpha is always linear).
+pub fn to_linear(img: &Rgba8, srgb: bool) -> Vec<[f32; 4]> {
+    img.texels
+        .chunks_exact(4)
+        .map(|t| {
+            let f = |i: usize| t[i] as f32 / 255.0;
+            if srgb {
+                [srgb_to_linear(f(0)), srgb_to_linear(f(1)), srgb_to_linear(f(2)), f(3)]
+            } else {
+                [f(0), f(1), f(2), f(3)]
+            }
+        })
+        .collect()
+}
+
+fn from_linear(w: u32, h: u32, px: &[[f32; 4]], srgb: bool) -> Rgba8 {
+    let mut texels = Vec::with_capacity(px.len() * 4);
+    for p in px {
+        for (i, v) in p.iter().enumerate() {
+            texels.push(to_unorm8(if srgb && i < 3 { linear_to_srgb(*v) } else { *v }));
+        }
+    }
+    Rgba8 { width: w, height: h, texels }
+}
+
+/// Number of levels in a full chain down to 1×1.
+pub fn mip_level_count(w: u32, h: u32) -> u32 {
+    32 - w.max(h).leading_zeros()
+}
+
+/// Weights of the box filter that takes a source row of `n` texels to `n / 2` (at least 1).
+///
+/// For even `n` each output texel averages two inputs. For odd `n` a 2-tap box would drop or
+/// double-count texels, so each output covers 3 inputs with the polyphase weights
+/// ((m - i), m, (i + 1)) / (2m + 1), m = n / 2, which give every input the same total weight.
+pub fn box_weights(n: u32) -> Vec<Vec<(u32, f32)>> {
+    let m = (n / 2).max(1);
+    (0..m)
+        .map(|i| {
+            if n == 1 {
+                vec![(0, 1.0)]
+            } else if n % 2 == 0 {
+                vec![(2 * i, 0.5), (2 * i + 1, 0.5)]
+            } else {
+                let d = (2 * m + 1) as f32;
+                vec![(2 * i, (m - i) as f32 / d), (2 * i + 1, m as f32 / d), (2 * i + 2, (i + 1) as f32 / d)]
+            }
+        })
+        .collect()
+}
+
+/// One level down with the separable box filter, in whatever space `px` is in.
+pub fn downsample_box(w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u32, Vec<[f32; 4]>) {
+    let (wx, wy) = (box_weights(w), box_weights(h));
+    let (nw, nh) = (wx.len() as u32, wy.len() as u32);
+    // Rows first, then columns.
+    let mut rows = vec![[0.0f32; 4]; (nw * h) as usize];
+    for y in 0..h {
+        for (x, taps) in wx.iter().enumerate() {
+            let mut acc = [0.0f32; 4];
+            for &(sx, wgt) in taps {
+                let s = px[(y * w + sx) as usize];
+                for c in 0..4 {
+                    acc[c] += s[c] * wgt;
+                }
+            }
+            rows[(y * nw) as usize + x] = acc;
+        }
+    }
+    let mut out = vec![[0.0f32; 4]; (nw * nh) as usize];
+    for (y, taps) in wy.iter().enumerate() {
+        for x in 0..nw {
+            let mut acc = [0.0f32; 4];
+            for &(sy, wgt) in taps {
+                let s = rows[(sy * nw + x) as usize];
+                for c in 0..4 {
+                    acc[c] += s[c] * wgt;
+                }
+            }
+            out[(y as u32 * nw + x) as usize] = acc;
+        }
+    }
+    (nw, nh, out)
+}
+
+/// The full mip chain of `base`, averaged in linear light when `srgb`.
+pub fn mip_chain_cpu(base: &Rgba8, srgb: bool) -> Vec<Rgba8> {
+    let mut levels = vec![base.clone()];
+    let (mut w, mut h, mut px) = (base.width, base.height, to_linear(base, srgb));
+    while w > 1 || h > 1 {
+        let (nw, nh, next) = downsample_box(w, h, &px);
+        levels.push(from_linear(nw, nh, &next, srgb));
+        (w, h, px) = (nw, nh, next);
+    }
+    levels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_round_trips_every_8_bit_value() {
+        for v in 0..=255u8 {
+            let l = srgb_to_linear(v as f32 / 255.0);
+            assert_eq!(to_unorm8(linear_to_srgb(l)), v);
+        }
+    }
+
+    #[test]
+    fn box_weights_give_every_input_equal_total_weight() {
+        for n in [1u32, 2, 3, 7, 8, 77, 255] {
+            let mut total = vec![0.0f32; n as usize];
+            for taps in box_weights(n) {
+                let s: f32 = taps.iter().map(|t| t.1).sum();
+                assert!((s - 1.0).abs() < 1e-6, "weights sum to {s}");
+                for (i, w) in taps {
+                    total[i as usize] += w;
+                }
+            }
+            let m = (n / 2).max(1) as f32;
+            for t in total {
+                assert!((t - m / n as f32).abs() < 1e-6, "n={n}: an input got weight {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn chain_goes_down_to_one_texel_and_keeps_the_mean() {
+        let img = procedural(&Procedural::ValueNoise { size: [255, 77], cell: 16, octaves: 3, seed: 7 }, false);
+        let chain = mip_chain_cpu(&img, false);
+        assert_eq!(chain.len() as u32, mip_level_count(255, 77));
+        let last = chain.last().unwrap();
+        assert_eq!((last.width, last.height), (1, 1));
+        let mean: f32 = img.texels.chunks_exact(4).map(|t| t[0] as f32).sum::<f32>() / (255.0 * 77.0);
+        assert!((last.texels[0] as f32 - mean).abs() <= 1.0, "{} vs {mean}", last.texels[0]);
+    }
+
+    #[test]
+    fn srgb_mips_average_in_linear_light() {
+        // Black and white texels: the linear mean 0.5 encodes to 188, not the naive 128.
+        let img = Rgba8 { width: 2, height: 1, texels: vec![0, 0, 0, 255, 255, 255, 255, 255] };
+        let chain = mip_chain_cpu(&img, true);
+        assert_eq!(chain[1].texels, vec![188, 188, 188, 255]);
+    }
+
+    #[test]
+    fn checker_starts_with_color_a_top_left() {
+        let img = procedural(&Procedural::Checker { size: [4, 4], cell: 2, color_a: [1.0; 4], color_b: [0.0, 0.0, 0.0, 1.0] }, false);
+        assert_eq!(&img.texels[0..4], &[255, 255, 255, 255]);
+        assert_eq!(&img.texels[8..12], &[0, 0, 0, 255]);
+    }
+
+    #[test]
+    fn value_noise_tiles_when_the_cell_divides_the_size() {
+        let n = ValueNoise { w: 64, h: 64, cell: 16, octaves: 3, seed: 1 };
+        for y in 0..64 {
+            for x in 0..64 {
+                // One tile further on must read the same lattice values.
+                assert_eq!(n.at(x + 64, y), n.at(x, y));
+                assert_eq!(n.at(x, y + 64), n.at(x, y));
+            }
+        }
+        let other_seed = ValueNoise { seed: 2, ..n };
+        assert_ne!(other_seed.at(5, 5), ValueNoise { w: 64, h: 64, cell: 16, octaves: 3, seed: 1 }.at(5, 5));
+    }
+}

@@ -1,0 +1,154 @@
+// The main pass: the fixed-function Phong light model with flat, Gouraud or Phong shading,
+// and an optional base-colour texture.
+//
+// One pipeline per (shading, textured) pair that a scene uses: `SHADING` is a pipeline
+// override constant and the texture is read only by `fs_textured`, so an untextured material
+// needs no texture binding and LLVM on lavapipe compiles only the branches a pipeline runs.
+
+override SHADING: u32 = 0u; // 0 unlit, 1 flat, 2 gouraud, 3 phong (renderer::gpu::ShaderKey)
+
+const MAX_LIGHTS: u32 = 8u;
+const LIGHT_DIRECTIONAL: u32 = 0u;
+const LIGHT_POINT: u32 = 1u;
+const LIGHT_SPOT: u32 = 2u;
+
+struct Light {
+    // xyz: position (point, spot) or the direction light travels (directional).
+    position: vec4<f32>,
+    // rgb: colour × intensity.
+    color: vec4<f32>,
+    // xyz: constant, linear, quadratic attenuation; w: kind (LIGHT_*).
+    attenuation: vec4<f32>,
+    // xyz: spot direction; w: cos(cutoff).
+    spot: vec4<f32>,
+    // x: spot exponent.
+    spot_exponent: vec4<f32>,
+}
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    ambient_light: vec4<f32>,
+    light_count: vec4<u32>,
+    lights: array<Light, MAX_LIGHTS>,
+}
+
+struct Object {
+    model: mat4x4<f32>,
+    // Inverse transpose of the model matrix, for normals.
+    normal_matrix: mat4x4<f32>,
+    base_color: vec4<f32>,
+    ambient: vec4<f32>,
+    diffuse: vec4<f32>,
+    // rgb: specular; w: shininess.
+    specular: vec4<f32>,
+    // The texture-coordinate transform as two rows of a 2×3 affine matrix.
+    uv_row0: vec4<f32>,
+    uv_row1: vec4<f32>,
+    // x: LOD bias.
+    lod: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> object: Object;
+@group(1) @binding(0) var base_texture: texture_2d<f32>;
+@group(1) @binding(1) var base_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) shade_point: vec3<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    // Gouraud and flat: the light model's ambient+diffuse and specular, kept apart so the
+    // texture modulates only the first (the lecture: "interpolate specular separately").
+    @location(3) diffuse_light: vec3<f32>,
+    @location(4) specular_light: vec3<f32>,
+}
+
+// The result of the Phong light model at one point.
+struct Lit {
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
+    let n = normalize(n_in);
+    let v = normalize(frame.eye.xyz - p);
+    var diffuse = object.ambient.rgb * frame.ambient_light.rgb;
+    var specular = vec3<f32>(0.0);
+    for (var i = 0u; i < frame.light_count.x; i++) {
+        let light = frame.lights[i];
+        let kind = u32(light.attenuation.w);
+        var l: vec3<f32>;
+        var strength = 1.0;
+        if kind == LIGHT_DIRECTIONAL {
+            l = -normalize(light.position.xyz);
+        } else {
+            let to_light = light.position.xyz - p;
+            let d = length(to_light);
+            l = to_light / d;
+            strength = 1.0 / dot(light.attenuation.xyz, vec3<f32>(1.0, d, d * d));
+            if kind == LIGHT_SPOT {
+                let cos_angle = dot(-l, normalize(light.spot.xyz));
+                strength *= select(0.0, pow(max(cos_angle, 0.0), light.spot_exponent.x), cos_angle >= light.spot.w);
+            }
+        }
+        let n_dot_l = dot(n, l);
+        if n_dot_l > 0.0 {
+            let radiance = light.color.rgb * strength;
+            diffuse += object.diffuse.rgb * radiance * n_dot_l;
+            let r = reflect(-l, n);
+            // max(..., 1e-9) keeps pow() defined for shininess 0 (pow(0, 0) is undefined).
+            specular += object.specular.rgb * radiance * pow(max(dot(r, v), 1e-9), object.specular.w);
+        }
+    }
+    return Lit(diffuse, specular);
+}
+
+@vertex
+fn vs_main(in: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    let world = object.model * vec4<f32>(in.position, 1.0);
+    out.clip = frame.view_proj * world;
+    out.world = world.xyz;
+    out.normal = (object.normal_matrix * vec4<f32>(in.normal, 0.0)).xyz;
+    out.uv = vec2<f32>(dot(object.uv_row0.xyz, vec3<f32>(in.uv, 1.0)), dot(object.uv_row1.xyz, vec3<f32>(in.uv, 1.0)));
+    if SHADING == 1u || SHADING == 2u {
+        let shade_point = select(world.xyz, (object.model * vec4<f32>(in.shade_point, 1.0)).xyz, SHADING == 1u);
+        let lit = phong_light_model(shade_point, out.normal);
+        out.diffuse_light = lit.diffuse;
+        out.specular_light = lit.specular;
+    }
+    return out;
+}
+
+// The fragment's colour given the (already sampled) texture value.
+fn shade(in: VertexOut, texel: vec4<f32>) -> vec4<f32> {
+    let alpha = object.base_color.a * texel.a;
+    if SHADING == 0u {
+        return vec4<f32>(object.base_color.rgb * texel.rgb, alpha);
+    }
+    var lit = Lit(in.diffuse_light, in.specular_light);
+    if SHADING == 3u {
+        lit = phong_light_model(in.world, in.normal);
+    }
+    return vec4<f32>(texel.rgb * lit.diffuse + lit.specular, alpha);
+}
+
+@fragment
+fn fs_plain(in: VertexOut) -> @location(0) vec4<f32> {
+    return shade(in, vec4<f32>(1.0));
+}
+
+@fragment
+fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
+    // WebGPU samplers carry no LOD bias, so the sampler's bias is applied here.
+    return shade(in, textureSampleBias(base_texture, base_sampler, in.uv, object.lod.x));
+}

@@ -53,6 +53,12 @@ fn main() {
         eprintln!("internal error (a bug in footprint): {info}");
         std::process::exit(3);
     }));
+    // Mesa's Vulkan window-system code probes for a Wayland display and prints an error line
+    // when XDG_RUNTIME_DIR is unset, as on CI machines; an offscreen renderer needs no display,
+    // so point it at the temporary folder (where no Wayland socket exists) before any thread starts.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     let cli = Cli::parse();
     if let Err(f) = run(cli.command) {
         eprintln!("{f}");

@@ -59,8 +59,12 @@ impl fmt::Display for Failure {
                     if i > 0 {
                         writeln!(f)?;
                     }
-                    let pointer = if p.pointer.is_empty() { "/" } else { &p.pointer };
-                    write!(f, "{file}: {pointer}: {}", p.message)?;
+                    // The empty pointer is the whole document: no pointer is printed.
+                    if p.pointer.is_empty() {
+                        write!(f, "{file}: {}", p.message)?;
+                    } else {
+                        write!(f, "{file}: {}: {}", p.pointer, p.message)?;
+                    }
                 }
                 Ok(())
             }

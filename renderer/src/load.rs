@@ -17,8 +17,9 @@ pub const MAX_TESSELLATION: u32 = 2048;
 pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
     // Parse once to a tree, to find non-finite numbers and report their paths (serde would
     // silently turn 1e39 into an f32 infinity).
-    let value: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| Failure::bad(file, "", format!("invalid JSON: {e}")))?;
+    // Through serde_path_to_error so a syntax error (a NaN token, say) keeps its pointer.
+    let value: serde_json::Value = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+        .map_err(|e| Failure::bad(file, path_to_pointer(e.path()), format!("invalid JSON: {}", e.inner())))?;
     let mut problems = Vec::new();
     find_non_finite(&value, String::new(), &mut problems);
     if !problems.is_empty() {
@@ -404,6 +405,13 @@ mod tests {
     fn out_of_range_numbers_are_caught_before_they_become_infinity() {
         let p = problems(r#"{"camera": {"eye": [0, 0, 1e39], "target": [0, 0, 0]}}"#);
         assert_eq!(p[0].pointer, "/camera/eye/2");
+    }
+
+    #[test]
+    fn syntax_errors_keep_their_pointer() {
+        let p = problems(r#"{"camera": {"eye": [0, 0, NaN], "target": [0, 0, 0]}}"#);
+        assert_eq!(p[0].pointer, "/camera/eye/2");
+        assert!(p[0].message.starts_with("invalid JSON"), "{}", p[0].message);
     }
 
     #[test]

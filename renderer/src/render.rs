@@ -140,10 +140,15 @@ impl Plan {
 pub struct Phases(pub Vec<(&'static str, f64)>);
 
 impl Phases {
+    /// Run `f`, adding its wall time to phase `name` (a phase may be timed in several parts).
     pub fn time<T>(&mut self, name: &'static str, f: impl FnOnce() -> T) -> T {
         let t = Instant::now();
         let r = f();
-        self.0.push((name, t.elapsed().as_secs_f64() * 1000.0));
+        let ms = t.elapsed().as_secs_f64() * 1000.0;
+        match self.0.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, total)) => *total += ms,
+            None => self.0.push((name, ms)),
+        }
         r
     }
 

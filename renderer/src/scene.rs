@@ -312,7 +312,10 @@ pub enum Shading {
 /// A material. For lit shading the colour is
 /// `texture × (ambient × ambient_light + Σ diffuse × light × max(N·L, 0)) + Σ specular × light × max(R·V, 0)^shininess`
 /// (OpenGL's fixed-function model with separate specular colour), where `light` is the
-/// light's colour × intensity × attenuation × spot factor. Unlit: `texture × base_color`.
+/// light's colour × intensity × attenuation × spot factor, N the unit normal, L the unit
+/// vector towards the light, V towards the eye and R = reflect(−L, N). A light with N·L ≤ 0
+/// adds neither diffuse nor specular (one-sided lighting, no back-face flip). Unlit:
+/// `texture × base_color`.
 /// Alpha is base_color alpha × texture alpha.
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -454,7 +457,8 @@ pub struct Object {
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Mesh {
     /// A plane in xz at y = 0, normal +y, centred at the origin; u along +x, v along +z,
-    /// each 0..1 across the plane.
+    /// each 0..1 across the plane. Each grid cell is split along the diagonal from its
+    /// (−x, −z) corner to its (+x, +z) corner.
     Plane {
         #[serde(default = "default_plane_size")]
         size: [f32; 2],
@@ -466,7 +470,8 @@ pub enum Mesh {
     /// follows the winding (counter-clockwise front faces).
     Quad { corners: [[f32; 3]; 4], uvs: [[f32; 2]; 4] },
     /// An axis-aligned box centred at the origin; each face carries the whole texture,
-    /// upright when seen from outside with +y up (top and bottom: u along +x).
+    /// upright when seen from outside with +y up. Top face: u along +x, v along +z (the −z
+    /// edge is the image's top); bottom face: u along +x, v along −z.
     Cube {
         #[serde(default = "default_cube_size")]
         size: [f32; 3],

@@ -1,0 +1,29 @@
+"""Shared fixtures: one Renderer for the session, fixed seeds, small helpers."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from py_harness import Renderer  # noqa: E402
+
+SEED = 20261213
+
+
+@pytest.fixture(scope="session")
+def renderer():
+    """The footprint program (built once if missing). FOOTPRINT_VERBOSE=1 streams its output."""
+    r = Renderer(verbose=bool(os.environ.get("FOOTPRINT_VERBOSE")))
+    yield r
+    r.close()
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(SEED)

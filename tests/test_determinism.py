@@ -1,0 +1,83 @@
+"""The same scene rendered twice gives the same bytes: PNG, linear .npy (and the stats'
+shape). Nothing in the output may depend on time, thread scheduling or memory addresses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+from skimage import data as skdata
+
+from py_harness.scenes import list_scenes, load_scene, scene_id
+
+
+def busy_scene(photo_path) -> dict:
+    """Textures (file with mips, procedurals), several lights, all shading models, a sphere and
+    a cube, perspective: a scene that exercises most of one frame."""
+    return {
+        "output": {"width": 96, "height": 72, "background": [0.1, 0.2, 0.3, 1.0]},
+        "camera": {"eye": [1.5, 1.4, 2.4], "target": [0.0, 0.2, 0.0], "fov_y_deg": 50.0},
+        "textures": {
+            "photo": {"file": str(photo_path)},
+            "noise": {"procedural": {"value_noise": {"size": [64, 64], "cell": 16, "octaves": 3, "seed": 11}}},
+            "grid": {"procedural": {"grid": {"size": [64, 64], "cell": 8, "line_width": 1}}},
+        },
+        "samplers": {
+            "trilinear": {"mag_filter": "linear", "min_filter": "linear", "mipmap_filter": "linear",
+                          "address_mode_u": "repeat", "address_mode_v": "repeat"},
+            "nearest": {"lod_max_clamp": 0.0},
+        },
+        "materials": {
+            "floor": {"shading": "phong", "specular": [0.3, 0.3, 0.3],
+                      "base_color_texture": {"texture": "photo", "sampler": "trilinear",
+                                             "transform": {"scale": [3.0, 3.0], "rotation": 0.3}}},
+            "ball": {"shading": "gouraud", "specular": [0.5, 0.5, 0.5],
+                     "base_color_texture": {"texture": "noise", "sampler": "trilinear"}},
+            "box": {"shading": "flat", "base_color_texture": {"texture": "grid", "sampler": "nearest"}},
+        },
+        "lights": [
+            {"type": "point", "position": [1.0, 1.5, 1.0], "attenuation": [1.0, 0.1, 0.05]},
+            {"type": "directional", "direction": [-0.3, -1.0, -0.2], "color": [0.3, 0.3, 0.4]},
+            {"type": "spot", "position": [-1.0, 2.0, 0.5], "direction": [0.5, -1.0, -0.2], "cutoff_deg": 35.0,
+             "exponent": 4.0},
+        ],
+        "objects": [
+            {"mesh": {"plane": {"size": [4.0, 4.0], "subdivisions": 8}}, "material": "floor"},
+            {"mesh": {"sphere": {"radius": 0.4}}, "material": "ball",
+             "transform": {"translation": [0.3, 0.4, 0.0]}},
+            {"mesh": {"cube": {"size": [0.5, 0.5, 0.5]}}, "material": "box",
+             "transform": {"translation": [-0.6, 0.25, -0.3], "rotation_euler_deg": [0.0, 30.0, 0.0]}},
+        ],
+    }
+
+
+def render_twice(renderer, scene, tmp_path):
+    a = renderer.render(scene, workdir=tmp_path / "a")
+    b = renderer.render(scene, workdir=tmp_path / "b")
+    return a, b
+
+
+def assert_same(a, b):
+    assert a.png_path.read_bytes() == b.png_path.read_bytes(), "PNG bytes differ between two renders"
+    assert a.linear_path.read_bytes() == b.linear_path.read_bytes(), ".npy bytes differ between two renders"
+    assert [p["name"] for p in a.stats["passes"]] == [p["name"] for p in b.stats["passes"]]
+    assert a.stats["resources"] == b.stats["resources"]
+
+
+def test_busy_scene_is_deterministic(renderer, tmp_path):
+    photo = tmp_path / "photo.png"
+    Image.fromarray(np.ascontiguousarray(skdata.astronaut()[::4, ::4])).save(photo)
+    a, b = render_twice(renderer, busy_scene(photo), tmp_path)
+    assert_same(a, b)
+    # the scene is not trivially uniform (a blank image would be deterministic too)
+    assert a.srgb[..., :3].std() > 10
+
+
+SCENES = list_scenes()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", SCENES, ids=[scene_id(p) for p in SCENES])
+def test_repo_scene_is_deterministic(renderer, path, tmp_path):
+    a, b = render_twice(renderer, path, tmp_path)
+    assert_same(a, b)

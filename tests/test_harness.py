@@ -1,0 +1,158 @@
+"""The harness's own pure-Python parts (no renderer needed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from py_harness import analytic, metrics
+from py_harness.compare import assert_images_close
+from py_harness.renderer import parse_problems
+from py_harness.scenes import (
+    DELETE,
+    absolutize_paths,
+    get_pointer,
+    list_scenes,
+    set_pointer,
+    variant,
+)
+
+
+def test_srgb_formulas_known_values():
+    # IEC 61966-2-1 reference points
+    assert metrics.linear_to_srgb(0.5) == pytest.approx(0.7353569830524495, abs=1e-12)
+    assert metrics.srgb_to_linear(0.5) == pytest.approx(0.21404114048223255, abs=1e-12)
+    assert metrics.linear_to_srgb(0.002) == pytest.approx(12.92 * 0.002)
+    assert metrics.srgb_to_linear(0.04) == pytest.approx(0.04 / 12.92)
+    x = np.linspace(0, 1, 1001)
+    np.testing.assert_allclose(metrics.srgb_to_linear(metrics.linear_to_srgb(x)), x, atol=1e-12)
+
+
+def test_srgb8_round_trip_every_level():
+    levels = np.arange(256, dtype=np.uint8).reshape(16, 16, 1).repeat(4, axis=2)
+    back = metrics.linear_to_srgb8(metrics.srgb8_to_linear(levels))
+    np.testing.assert_array_equal(back, levels)
+
+
+def test_metrics_identical_and_different(rng):
+    a = rng.integers(0, 256, size=(32, 40, 3), dtype=np.uint8)
+    assert metrics.psnr(a, a) == float("inf")
+    assert metrics.ssim(a, a) == pytest.approx(1.0)
+    _, f = metrics.flip(a, a)
+    assert f == pytest.approx(0.0, abs=1e-7)
+    b = np.clip(a.astype(int) + rng.integers(-20, 21, size=a.shape), 0, 255).astype(np.uint8)
+    assert 15 < metrics.psnr(a, b) < 40
+    assert metrics.ssim(a, b) < 0.99
+    emap, f2 = metrics.flip(a, b)
+    assert emap.shape == a.shape[:2] and f2 > 0.01
+
+
+def test_pointers_and_variants():
+    s = {"output": {"width": 8}, "objects": [{"material": "a"}], "a/b": {"~x": 1}}
+    assert get_pointer(s, "/objects/0/material") == "a"
+    assert get_pointer(s, "/a~1b/~0x") == 1
+    assert get_pointer(s, "/nope", None) is None
+    v = variant(s, {"/objects/0/material": "b", "/camera/eye": [1, 2, 3]}, output__width=16)
+    assert v["objects"][0]["material"] == "b" and v["output"]["width"] == 16
+    assert v["camera"]["eye"] == [1, 2, 3]
+    assert s["output"]["width"] == 8 and s["objects"][0]["material"] == "a"  # deep copy
+    v2 = variant(s, {"/output/width": DELETE})
+    assert "width" not in v2["output"]
+    set_pointer(s, "/objects/-", {"material": "c"})
+    assert s["objects"][1]["material"] == "c"
+
+
+def test_list_scenes_and_absolutize(tmp_path):
+    (tmp_path / "textures").mkdir()
+    (tmp_path / "topic").mkdir()
+    (tmp_path / "schema.json").write_text("{}")
+    (tmp_path / "textures" / "x.json").write_text("{}")
+    (tmp_path / "topic" / "b.json").write_text("{}")
+    (tmp_path / "topic" / "a.json").write_text("{}")
+    assert [p.name for p in list_scenes(tmp_path)] == ["a.json", "b.json"]
+    (tmp_path / "loose.json").write_text("{}")
+    assert [p.name for p in list_scenes(tmp_path)] == ["loose.json", "a.json", "b.json"]
+    s = {
+        "textures": {"t": {"file": "textures/x.png"}, "p": {"procedural": {"checker": {}}}},
+        "objects": [{"mesh": {"obj": {"file": "m/x.obj"}}, "material": "m"}],
+    }
+    a = absolutize_paths(s, tmp_path)
+    assert a["textures"]["t"]["file"] == str(tmp_path / "textures/x.png")
+    assert a["objects"][0]["mesh"]["obj"]["file"] == str(tmp_path / "m/x.obj")
+    assert s["textures"]["t"]["file"] == "textures/x.png"
+
+
+def test_assert_images_close_writes_artifacts(tmp_path, monkeypatch, rng):
+    monkeypatch.setenv("FOOTPRINT_ARTIFACTS", str(tmp_path))
+    a = rng.integers(0, 256, size=(16, 16, 4), dtype=np.uint8)
+    assert_images_close(a, a.copy(), name="same", max_abs=0, max_flip=0.0, min_psnr=99)
+    b = a.copy()
+    b[3, 4, 0] ^= 0x80
+    with pytest.raises(AssertionError) as ei:
+        assert_images_close(b, a, name="differs/once", max_abs=0)
+    d = tmp_path / "differs_once"
+    assert str(d) in str(ei.value)
+    for f in ["actual.png", "expected.png", "diff.png", "flip.png"]:
+        assert (d / f).is_file(), f
+
+
+def test_problem_lines_parse():
+    lines = [
+        'scenes/x.json: /objects/2/material/texture: unknown texture "brik" (known: brick, checker)',
+        "scenes/x.json: : expected value at line 1 column 2",
+        "some log line",
+    ]
+    ps = parse_problems(lines)
+    assert [p.pointer for p in ps] == ["/objects/2/material/texture", ""]
+    assert ps[0].file == "scenes/x.json"
+
+
+def test_camera_rays_hit_what_project_maps_back():
+    cam = analytic.Camera(eye=np.array([0.3, 1.5, 2.0]), target=np.array([0, 0, -0.5]), up=np.array([0, 1, 0]),
+                          fov_y_deg=50)
+    o, d = cam.rays(40, 30)
+    p, t = analytic.intersect_plane(o, d, [0, 0, 0], [0, 1, 0])
+    px, _ = cam.project(p[np.isfinite(t)], 40, 30)
+    ys, xs = np.mgrid[0:30, 0:40] + 0.5
+    np.testing.assert_allclose(px, np.stack([xs, ys], -1)[np.isfinite(t)], atol=1e-9)
+    cam.projection = "orthographic"
+    o, d = cam.rays(40, 30)
+    px, _ = cam.project(o + 3 * d, 40, 30)
+    np.testing.assert_allclose(px.reshape(30, 40, 2), np.stack([xs, ys], -1), atol=1e-9)
+
+
+# --------------------------------------------------------------------------- with the renderer
+
+
+def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path):
+    """A dict scene's relative texture path is relative to base_dir (default scenes/)."""
+    from PIL import Image
+
+    from scenes_lib import texel_exact_scene
+
+    img = np.zeros((4, 6, 3), np.uint8)
+    img[..., 0] = 200
+    (tmp_path / "tex").mkdir()
+    Image.fromarray(img).save(tmp_path / "tex" / "red.png")
+    sc = texel_exact_scene(6, 4, {"file": "tex/red.png"})
+    res = renderer.render(sc, base_dir=tmp_path)
+    np.testing.assert_array_equal(res.srgb[..., :3], img)
+    # the default base_dir is scenes/
+    from py_harness.paths import TEXTURES_DIR
+
+    some = sorted(TEXTURES_DIR.glob("*.png"))[0]
+    w, h = Image.open(some).size
+    res = renderer.render(texel_exact_scene(w, h, {"file": f"textures/{some.name}"}))
+    assert res.srgb.shape == (h, w, 4)
+
+
+def test_render_error_carries_the_problems(renderer):
+    from py_harness import RenderError
+
+    sc = {"camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}, "output": {"width": 0}}
+    with pytest.raises(RenderError) as ei:
+        renderer.render(sc)
+    assert ei.value.returncode == 2
+    assert [p.pointer for p in ei.value.problems] == ["/output/width"]

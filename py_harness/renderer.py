@@ -14,6 +14,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -148,6 +149,102 @@ class OneShotBackend:
         pass
 
 
+class ServeBackend:
+    """One long-lived ``footprint serve`` process: one device, warm pipelines and caches, for
+    every call. A request is one JSON line; the answer is one JSON line. If the process dies
+    it is started again for the next call."""
+
+    def __init__(self, binary: Path, *, verbose: bool = False, env: Mapping[str, str] | None = None):
+        self.binary = Path(binary)
+        self.verbose = verbose
+        self.env = dict(os.environ if env is None else env)
+        self._proc: subprocess.Popen | None = None
+        self._adapter: str | None = None
+        self._stderr: list[str] = []
+        self._lock = threading.Lock()
+        self._next_id = 0
+
+    def _start(self, adapter: str | None) -> subprocess.Popen:
+        if self._proc is not None and self._proc.poll() is None and adapter == self._adapter:
+            return self._proc
+        self._stop()
+        cmd = [str(self.binary), "serve"] + (["--adapter", adapter] if adapter else [])
+        self._proc = subprocess.Popen(
+            cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            text=True, bufsize=1, cwd=str(REPO_ROOT), env=self.env,
+        )
+        self._adapter = adapter
+        threading.Thread(target=self._drain, args=(self._proc,), daemon=True).start()
+        return self._proc
+
+    def _drain(self, proc: subprocess.Popen) -> None:
+        for line in proc.stderr:  # the service's log: kept, and shown when verbose
+            self._stderr.append(line.rstrip("\n"))
+            if self.verbose:
+                print(line, end="", file=sys.stderr)
+
+    def request(self, req: dict, *, adapter: str | None = None) -> dict:
+        """Send one request and return the service's answer (a dict with ``ok``)."""
+        with self._lock:
+            for attempt in (1, 2):
+                proc = self._start(adapter)
+                self._next_id += 1
+                req = {"id": self._next_id, **req}
+                try:
+                    proc.stdin.write(json.dumps(req) + "\n")
+                    proc.stdin.flush()
+                    line = proc.stdout.readline()
+                except (BrokenPipeError, OSError):
+                    line = ""
+                if line:
+                    return json.loads(line)
+                # The service ended (a crash, a lost device): once more on a fresh process.
+                self._stop()
+            tail = "\n".join(self._stderr[-10:])
+            raise RuntimeError(f"footprint serve ended without answering:\n{tail}")
+
+    def render(self, scene_path, png, linear, stats, adapter):
+        req = {"scene": str(scene_path), "output": str(png)}
+        if linear is not None:
+            req["linear"] = str(linear)
+        if stats is not None:
+            req["stats"] = str(stats)
+        answer = self.request(req, adapter=adapter)
+        cmd = [str(self.binary), "serve", json.dumps(req)]
+        if answer.get("ok"):
+            return Outcome(EXIT_OK, "", "", cmd)
+        return Outcome(int(answer.get("exit_code", EXIT_INTERNAL)), "", answer.get("message", ""), cmd)
+
+    def _stop(self) -> None:
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        try:
+            proc.stdin.close()
+            proc.wait(timeout=10)
+        except Exception:
+            proc.kill()
+            proc.wait()
+
+    def close(self) -> None:
+        with self._lock:
+            self._stop()
+
+
+def default_backend(binary: Path, *, verbose: bool = False) -> Backend:
+    """The service when the program has one (it answers a trivial request), else one process
+    per render. ``FOOTPRINT_BACKEND=oneshot`` forces the latter."""
+    if os.environ.get("FOOTPRINT_BACKEND", "serve") != "oneshot":
+        serve = ServeBackend(binary, verbose=verbose)
+        try:
+            if serve.request({"command": "validate", "scene": {"camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}}}).get("ok"):
+                return serve
+        except (OSError, RuntimeError, ValueError):
+            pass
+        serve.close()
+    return OneShotBackend(binary, verbose=verbose)
+
+
 _build_lock = threading.Lock()
 _build_tried = False
 
@@ -193,7 +290,7 @@ class Renderer:
         self.binary = Path(binary) if binary else find_binary(build=build, verbose=True)
         self.verbose = verbose
         self.base_dir = Path(base_dir)
-        self.backend: Backend = backend or OneShotBackend(self.binary, verbose=verbose)
+        self.backend: Backend = backend or default_backend(self.binary, verbose=verbose)
         self._tmp = tempfile.TemporaryDirectory(prefix="footprint-")
         self._count = 0
         self._lock = threading.Lock()

@@ -12,6 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from py_harness import Renderer  # noqa: E402
+from py_harness.renderer import OneShotBackend  # noqa: E402
 
 SEED = 20261213
 
@@ -20,6 +21,14 @@ SEED = 20261213
 def renderer():
     """The footprint program (built once if missing). FOOTPRINT_VERBOSE=1 streams its output."""
     r = Renderer(verbose=bool(os.environ.get("FOOTPRINT_VERBOSE")))
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="session")
+def oneshot_renderer(renderer):
+    """The same program, one process per render (the harness's fallback path)."""
+    r = Renderer(renderer.binary, backend=OneShotBackend(renderer.binary))
     yield r
     r.close()
 

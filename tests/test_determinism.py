@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
+from py_harness.renderer import ServeBackend
 from py_harness.scenes import list_scenes, load_scene, scene_id
 
 
@@ -61,14 +62,22 @@ def assert_same(a, b):
     assert a.png_path.read_bytes() == b.png_path.read_bytes(), "PNG bytes differ between two renders"
     assert a.linear_path.read_bytes() == b.linear_path.read_bytes(), ".npy bytes differ between two renders"
     assert [p["name"] for p in a.stats["passes"]] == [p["name"] for p in b.stats["passes"]]
-    assert a.stats["resources"] == b.stats["resources"]
+    # The same resources, whether made for the frame or (in the service) reused.
+    strip = lambda stats: [{k: v for k, v in r.items() if k != "reused"} for r in stats["resources"]]
+    assert strip(a.stats) == strip(b.stats)
 
 
-def test_busy_scene_is_deterministic(renderer, tmp_path):
+@pytest.mark.parametrize("backend", ["serve", "oneshot"])
+def test_busy_scene_is_deterministic(renderer, oneshot_renderer, backend, tmp_path):
+    """Twice in a row in one service (the second from its caches), and in two processes."""
+    r = renderer if backend == "serve" else oneshot_renderer
+    assert isinstance(r.backend, ServeBackend) == (backend == "serve")
     photo = tmp_path / "photo.png"
     Image.fromarray(np.ascontiguousarray(skdata.astronaut()[::4, ::4])).save(photo)
-    a, b = render_twice(renderer, busy_scene(photo), tmp_path)
+    a, b = render_twice(r, busy_scene(photo), tmp_path)
     assert_same(a, b)
+    if backend == "serve":
+        assert any(res["reused"] for res in b.stats["resources"]), "the service's second render reused nothing"
     # the scene is not trivially uniform (a blank image would be deterministic too)
     assert a.srgb[..., :3].std() > 10
 

@@ -25,7 +25,7 @@ def test_no_mips_without_a_sampler_that_reads_them(renderer):
     assert len(mats) == 1, mats
     assert mats[0]["mip_levels"] == 1 and mats[0]["bytes"] == w * h * 4, mats[0]
     assert all(t.get("sample_count", 1) == 1 for t in textures(st)), "MSAA target without MSAA"
-    assert st["pipelines_compiled"] == 1
+    assert st["shader_variants"] == ["unlit+texture"], st["shader_variants"]
 
 
 def test_full_mip_chain_when_a_sampler_reads_mips(renderer):

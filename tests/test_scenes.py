@@ -67,7 +67,9 @@ def test_scene_renders(renderer, path):
     assert worst <= 1, f"PNG differs from the encoded linear image by {worst} levels"
     check_stats(res.stats)
     if scene.get("objects"):
-        assert res.stats["pipelines_compiled"] >= 1
+        # One pipeline per shader variant in use; in the service a warm one is not compiled again.
+        variants = res.stats["shader_variants"]
+        assert variants and 0 <= res.stats["pipelines_compiled"] <= len(variants)
 
 
 def test_schema_is_committed(renderer):

@@ -1,10 +1,12 @@
 //! The `footprint` command line: render, validate, info, schema.
 
 use clap::{Parser, Subcommand};
+use footprint::engine::Engine;
 use footprint::error::Failure;
-use footprint::render::{self, Phases};
-use footprint::{gpu, load, output, scene};
-use std::path::{Path, PathBuf};
+use footprint::job::{self, Outputs, SceneSource};
+use footprint::render::{ImageCache, Phases};
+use footprint::{gpu, scene, serve};
+use std::path::PathBuf;
 
 #[derive(Parser)]
 #[command(name = "footprint", version, about = "A texturing renderer that measures itself")]
@@ -34,6 +36,12 @@ enum Command {
     },
     /// Check a scene and everything it names, without rendering.
     Validate { scene: PathBuf },
+    /// Serve render requests: one JSON request per line on stdin, one JSON answer per line
+    /// on stdout, one device for all of them.
+    Serve {
+        #[arg(long)]
+        adapter: Option<String>,
+    },
     /// Describe the adapter, its features and limits.
     Info {
         /// Print JSON.
@@ -70,36 +78,22 @@ fn run(command: Command) -> Result<(), Failure> {
     match command {
         Command::Render { scene, output: png, linear, stats, adapter } => {
             let mut phases = Phases::default();
-            let (name, prepared) = read_scene(&scene, &mut phases)?;
-            for out in std::iter::once(&png).chain(&linear).chain(&stats) {
-                check_writable(out)?;
-            }
+            let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
+            let (name, prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut phases)?;
+            let outs = Outputs { png: Some(png), linear, stats };
+            outs.check()?;
             let gpu = phases.time("device", || gpu::Gpu::new(adapter.as_deref()))?;
             eprintln!("footprint: rendering {name} on {} ({:?})", gpu.info.name, gpu.info.backend);
-            let frame = render::render(&name, &gpu, &prepared, &mut phases)?;
-            let mut outs = output::AtomicOutputs::default();
-            phases.time("encode", || -> Result<(), Failure> {
-                let srgb = output::encode_srgb8(&frame.linear);
-                outs.add(&png, output::png_bytes(frame.width, frame.height, &srgb).map_err(Failure::Device)?);
-                if let Some(path) = &linear {
-                    outs.add(path, output::npy_bytes(frame.width, frame.height, &frame.linear));
-                }
-                Ok(())
-            })?;
-            if let Some(path) = &stats {
-                let mut s = frame.stats;
-                s["scene"] = serde_json::json!(name);
-                s["size"] = serde_json::json!([frame.width, frame.height]);
-                s["phases_ms"] = phases.to_json();
-                outs.add(path, serde_json::to_vec_pretty(&s).expect("stats serialise"));
-            }
-            outs.commit().map_err(|e| Failure::bad(&png.display().to_string(), "", e))
+            let mut engine = Engine::new(gpu);
+            job::render_to_files(&mut engine, &name, &prepared, &outs, 1, &mut phases).map(drop)
         }
         Command::Validate { scene } => {
-            let (name, _) = read_scene(&scene, &mut Phases::default())?;
+            let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
+            let (name, _) = job::read_scene(&source, &mut ImageCache::default(), &mut Phases::default())?;
             eprintln!("{name}: ok");
             Ok(())
         }
+        Command::Serve { adapter } => std::process::exit(serve::serve(adapter)),
         Command::Info { json, adapter } => {
             let info = gpu::info_json(adapter.as_deref())?;
             if json {
@@ -117,34 +111,4 @@ fn run(command: Command) -> Result<(), Failure> {
             Ok(())
         }
     }
-}
-
-/// Read, parse, check and load a scene (`-` is standard input; its files resolve from the
-/// working directory).
-fn read_scene(path: &Path, phases: &mut Phases) -> Result<(String, render::Prepared), Failure> {
-    let name = path.display().to_string();
-    let (text, base_dir) = phases.time("parse", || -> Result<_, Failure> {
-        let text = if name == "-" {
-            std::io::read_to_string(std::io::stdin()).map_err(|e| Failure::bad(&name, "", format!("cannot read standard input: {e}")))?
-        } else {
-            std::fs::read_to_string(path).map_err(|e| Failure::bad(&name, "", format!("cannot read the scene: {e}")))?
-        };
-        let base = if name == "-" { PathBuf::from(".") } else { path.parent().map(Path::to_owned).unwrap_or_default() };
-        Ok((text, base))
-    })?;
-    let scene = phases.time("parse", || load::parse(&name, &text))?;
-    let prepared = phases.time("load", || render::prepare(&name, scene, &base_dir))?;
-    Ok((name, prepared))
-}
-
-/// An output's folder must exist before we spend time rendering.
-fn check_writable(path: &Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::bad(&path.display().to_string(), "", format!("the folder {} does not exist", dir.display())));
-    }
-    if path.is_dir() {
-        return Err(Failure::bad(&path.display().to_string(), "", "is a folder".to_string()));
-    }
-    Ok(())
 }

@@ -1,0 +1,643 @@
+//! The GPU side of a frame, and what a long-lived process keeps between frames.
+//!
+//! An `Engine` owns the device and caches what is expensive to make and the same from scene
+//! to scene: the shader module and layouts, pipelines per shader variant (backed by wgpu's
+//! pipeline cache, persisted on disk where the adapter supports it), samplers per
+//! description, textures per source file and mip choice, and render targets per size. Each
+//! frame's stats say which resources it made and which it reused.
+
+use crate::error::{pointer_token, Failure, Problem};
+use crate::gpu::{adapter_json, Gpu};
+use crate::mesh::{MeshData, Vertex};
+use crate::render::{frame_uniform, object_uniform, FrameUniform, ObjectUniform, Phases, Plan, Prepared, Rendered, ShaderKey};
+use crate::scene::*;
+use crate::texture;
+use serde_json::json;
+use std::collections::{BTreeMap, HashMap};
+use std::path::PathBuf;
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+/// The colour target: blendable, filterable, multisample-capable, and precise enough that an
+/// 8-bit sRGB texel survives the round trip through it.
+pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The WGSL of the main pass, compiled into the binary.
+pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
+/// Frames one request may time (each needs two timestamp queries).
+pub const MAX_FRAMES: u32 = 1000;
+
+/// One GPU resource as the stats list it.
+fn texture_record(label: &str, role: &str, desc: &wgpu::TextureDescriptor) -> serde_json::Value {
+    let bytes: u64 = (0..desc.mip_level_count)
+        .map(|l| desc.size.mip_level_size(l, desc.dimension).physical_size(desc.format))
+        .map(|s| {
+            let (bw, bh) = desc.format.block_dimensions();
+            let block = desc.format.block_copy_size(None).unwrap_or(4) as u64;
+            (s.width / bw) as u64 * (s.height / bh) as u64 * s.depth_or_array_layers as u64 * block * desc.sample_count as u64
+        })
+        .sum();
+    json!({
+        "kind": "texture", "role": role, "label": label, "format": format!("{:?}", desc.format).to_lowercase(),
+        "width": desc.size.width, "height": desc.size.height, "mip_levels": desc.mip_level_count,
+        "sample_count": desc.sample_count, "bytes": bytes,
+    })
+}
+
+fn buffer_record(label: &str, bytes: u64) -> serde_json::Value {
+    json!({"kind": "buffer", "label": label, "bytes": bytes})
+}
+
+/// The resources one frame used, each marked as made for it or reused from the caches.
+#[derive(Default)]
+struct Ledger(Vec<serde_json::Value>);
+
+impl Ledger {
+    fn add(&mut self, mut record: serde_json::Value, reused: bool) {
+        record["reused"] = json!(reused);
+        self.0.push(record);
+    }
+
+    fn total(&self) -> u64 {
+        self.0.iter().filter_map(|r| r["bytes"].as_u64()).sum()
+    }
+}
+
+struct CachedTexture {
+    _texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    record: serde_json::Value,
+}
+
+/// The colour and depth targets and the readback buffer for one output size.
+struct Targets {
+    colour: wgpu::Texture,
+    depth: wgpu::Texture,
+    readback: wgpu::Buffer,
+    bytes_per_row: u32,
+    records: Vec<serde_json::Value>,
+}
+
+/// Counters over the engine's life, reported with every frame.
+#[derive(Default, Clone, Copy)]
+struct Counters {
+    frames: u64,
+    pipelines_compiled: u64,
+    textures_uploaded: u64,
+}
+
+pub struct Engine {
+    pub gpu: Gpu,
+    module: wgpu::ShaderModule,
+    frame_layout: wgpu::BindGroupLayout,
+    texture_layout: wgpu::BindGroupLayout,
+    plain_layout: wgpu::PipelineLayout,
+    textured_layout: wgpu::PipelineLayout,
+    pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
+    pipelines: HashMap<ShaderKey, wgpu::RenderPipeline>,
+    samplers: HashMap<String, wgpu::Sampler>,
+    textures: HashMap<String, CachedTexture>,
+    targets: HashMap<(u32, u32), Targets>,
+    counters: Counters,
+}
+
+/// Where the pipeline cache lives: `$FOOTPRINT_CACHE_DIR`, else `$XDG_CACHE_HOME/footprint`,
+/// else `~/.cache/footprint`. An empty `FOOTPRINT_CACHE_DIR` turns the disk cache off.
+pub fn cache_dir() -> Option<PathBuf> {
+    match std::env::var_os("FOOTPRINT_CACHE_DIR") {
+        Some(d) if d.is_empty() => None,
+        Some(d) => Some(PathBuf::from(d)),
+        None => std::env::var_os("XDG_CACHE_HOME")
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+            .map(|d| d.join("footprint")),
+    }
+}
+
+impl Engine {
+    pub fn new(gpu: Gpu) -> Engine {
+        let device = &gpu.device;
+        let uniform = |binding, dynamic: bool, size: usize| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: wgpu::BufferSize::new(size as u64),
+            },
+            count: None,
+        };
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame+object"),
+            entries: &[uniform(0, false, std::mem::size_of::<FrameUniform>()), uniform(1, true, std::mem::size_of::<ObjectUniform>())],
+        });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None },
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl"), source: wgpu::ShaderSource::Wgsl(SCENE_WGSL.into()) });
+        let plain_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("plain"), bind_group_layouts: &[Some(&frame_layout)], immediate_size: 0 });
+        let textured_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("textured"), bind_group_layouts: &[Some(&frame_layout), Some(&texture_layout)], immediate_size: 0 });
+        let pipeline_cache = Self::open_pipeline_cache(&gpu);
+        Engine {
+            gpu,
+            module,
+            frame_layout,
+            texture_layout,
+            plain_layout,
+            textured_layout,
+            pipeline_cache,
+            pipelines: HashMap::new(),
+            samplers: HashMap::new(),
+            textures: HashMap::new(),
+            targets: HashMap::new(),
+            counters: Counters::default(),
+        }
+    }
+
+    fn open_pipeline_cache(gpu: &Gpu) -> Option<(wgpu::PipelineCache, PathBuf)> {
+        if !gpu.has(wgpu::Features::PIPELINE_CACHE) {
+            return None;
+        }
+        let path = cache_dir()?.join(wgpu::util::pipeline_cache_key(&gpu.info)?);
+        let data = std::fs::read(&path).ok();
+        // SAFETY: the data is what `PipelineCache::get_data` wrote for an adapter with this
+        // cache key; `fallback: true` makes the driver start empty if it rejects the data.
+        let cache = unsafe {
+            gpu.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor { label: Some("footprint pipelines"), data: data.as_deref(), fallback: true })
+        };
+        Some((cache, path))
+    }
+
+    /// Write the pipeline cache after new pipelines were compiled (atomically, best effort:
+    /// a cache that cannot be written costs time, never correctness).
+    fn save_pipeline_cache(&self) {
+        let Some((cache, path)) = &self.pipeline_cache else { return };
+        let Some(data) = cache.get_data() else { return };
+        if let Some(dir) = path.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        let mut out = crate::output::AtomicOutputs::default();
+        out.add(path, data);
+        let _ = out.commit();
+    }
+
+    fn ensure_pipeline(&mut self, key: ShaderKey) -> bool {
+        if self.pipelines.contains_key(&key) {
+            return false;
+        }
+        let constants = [("SHADING", key.shading as f64)];
+        let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
+        let label = key.name();
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
+        let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(&label),
+            layout: Some(if key.textured { &self.textured_layout } else { &self.plain_layout }),
+            vertex: wgpu::VertexState {
+                module: &self.module,
+                entry_point: Some("vs_main"),
+                compilation_options: options.clone(),
+                buffers: &[Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
+            },
+            primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &self.module,
+                entry_point: Some(if key.textured { "fs_textured" } else { "fs_plain" }),
+                compilation_options: options,
+                targets: &[Some(wgpu::ColorTargetState { format: TARGET_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            }),
+            multiview_mask: None,
+            cache: self.pipeline_cache.as_ref().map(|(c, _)| c),
+        });
+        self.pipelines.insert(key, pipeline);
+        self.counters.pipelines_compiled += 1;
+        true
+    }
+
+    fn ensure_sampler(&mut self, s: &Sampler) -> (String, bool) {
+        let key = serde_json::to_string(s).expect("serialisable");
+        if self.samplers.contains_key(&key) {
+            return (key, true);
+        }
+        let uses_border = s.address_mode_u == AddressMode::ClampToBorder || s.address_mode_v == AddressMode::ClampToBorder;
+        let sampler = self.gpu.device.create_sampler(&wgpu::SamplerDescriptor {
+            label: None,
+            address_mode_u: address(s.address_mode_u),
+            address_mode_v: address(s.address_mode_v),
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: filter(s.mag_filter),
+            min_filter: filter(s.min_filter),
+            mipmap_filter: mip_filter(s.mipmap_filter),
+            lod_min_clamp: s.lod_min_clamp,
+            lod_max_clamp: s.lod_max_clamp,
+            compare: None,
+            anisotropy_clamp: s.max_anisotropy,
+            border_color: uses_border.then(|| border(s.border_color)),
+        });
+        self.samplers.insert(key.clone(), sampler);
+        (key, false)
+    }
+
+    /// Upload a texture (with its CPU mip chain when `mips`) unless the same source is cached.
+    fn ensure_texture(&mut self, name: &str, t: &crate::render::PreparedTexture, mips: bool) -> (String, bool) {
+        // The same file read as sRGB or as linear values is two different GPU textures.
+        let key = format!("{}:srgb={}:mips={mips}", t.key, t.srgb);
+        if self.textures.contains_key(&key) {
+            return (key, true);
+        }
+        let img = &*t.image;
+        let levels = if mips { texture::mip_chain_cpu(img, t.srgb) } else { vec![img.clone()] };
+        let desc = wgpu::TextureDescriptor {
+            label: Some(name),
+            size: wgpu::Extent3d { width: img.width, height: img.height, depth_or_array_layers: 1 },
+            mip_level_count: levels.len() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: if t.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        };
+        let tex = self.gpu.device.create_texture(&desc);
+        for (level, l) in levels.iter().enumerate() {
+            self.gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level as u32, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                &l.texels,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * l.width), rows_per_image: Some(l.height) },
+                wgpu::Extent3d { width: l.width, height: l.height, depth_or_array_layers: 1 },
+            );
+        }
+        // A service sees many textures: keep at most ~1 GiB of them on the GPU.
+        let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();
+        let record = texture_record(name, "material texture", &desc);
+        if cached + record["bytes"].as_u64().unwrap_or(0) > 1 << 30 {
+            self.textures.clear();
+        }
+        let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
+        self.textures.insert(key.clone(), CachedTexture { _texture: tex, view, record });
+        self.counters.textures_uploaded += 1;
+        (key, false)
+    }
+
+    fn ensure_targets(&mut self, width: u32, height: u32) -> bool {
+        if self.targets.contains_key(&(width, height)) {
+            return true;
+        }
+        let device = &self.gpu.device;
+        let colour_desc = wgpu::TextureDescriptor {
+            label: Some("colour target"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        };
+        let depth_desc = wgpu::TextureDescriptor { label: Some("depth target"), format: DEPTH_FORMAT, usage: wgpu::TextureUsages::RENDER_ATTACHMENT, ..colour_desc };
+        let bytes_per_row = (width * 8).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback_bytes = bytes_per_row as u64 * height as u64;
+        let targets = Targets {
+            colour: device.create_texture(&colour_desc),
+            depth: device.create_texture(&depth_desc),
+            readback: device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: readback_bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+            bytes_per_row,
+            records: vec![
+                texture_record("colour target", "render target", &colour_desc),
+                texture_record("depth target", "render target", &depth_desc),
+                buffer_record("readback", readback_bytes),
+            ],
+        };
+        // Keep targets for a few sizes only; a sweep over resolutions would otherwise pile up.
+        if self.targets.len() >= 4 {
+            self.targets.clear();
+        }
+        self.targets.insert((width, height), targets);
+        false
+    }
+
+    /// Check what only the device can say: sizes against its limits, features the scene uses.
+    fn check_device(&self, file: &str, p: &Prepared, plan: &Plan) -> Result<(), Failure> {
+        let max = self.gpu.device.limits().max_texture_dimension_2d;
+        let mut problems = Vec::new();
+        for (name, v) in [("width", p.scene.output.width), ("height", p.scene.output.height)] {
+            if v > max {
+                problems.push(Problem::new(format!("/output/{name}"), format!("{v} exceeds the device's limit of {max}")));
+            }
+        }
+        for name in plan.textures.keys() {
+            let img = &p.textures[name].image;
+            if img.width.max(img.height) > max {
+                problems.push(Problem::new(format!("/textures/{}", pointer_token(name)), format!("{}×{} exceeds the device's limit of {max}", img.width, img.height)));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(Failure::BadInput { file: file.to_owned(), problems });
+        }
+        let border_used = plan.samplers.iter().any(|s| {
+            let s = &p.scene.samplers[s];
+            s.address_mode_u == AddressMode::ClampToBorder || s.address_mode_v == AddressMode::ClampToBorder
+        });
+        if border_used && !self.gpu.has(wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER) {
+            return Err(Failure::Device(format!("{} does not support clamp_to_border", self.gpu.info.name)));
+        }
+        Ok(())
+    }
+
+    /// Render `p`: upload what is not cached, draw the main pass `frames` times (timing each),
+    /// read the last frame back.
+    pub fn render(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
+        let scene = &p.scene;
+        let plan = Plan::of(scene);
+        self.check_device(file, p, &plan)?;
+        let frames = frames.clamp(1, MAX_FRAMES);
+        let (width, height) = (scene.output.width, scene.output.height);
+        let mut ledger = Ledger::default();
+        let compiled_before = self.counters.pipelines_compiled;
+
+        // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
+        let (texture_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, object_buffer, stride) = phases.time("upload", || {
+            let mut texture_keys = BTreeMap::new();
+            for (name, &mips) in &plan.textures {
+                let (key, reused) = self.ensure_texture(name, &p.textures[name], mips);
+                let mut record = self.textures[&key].record.clone();
+                record["label"] = json!(name);
+                ledger.add(record, reused);
+                texture_keys.insert(name.clone(), key);
+            }
+            let mut sampler_keys = BTreeMap::new();
+            for name in &plan.samplers {
+                let (key, reused) = self.ensure_sampler(&scene.samplers[name]);
+                ledger.add(json!({"kind": "sampler", "label": name, "bytes": 0}), reused);
+                sampler_keys.insert(name.clone(), key);
+            }
+            let device = &self.gpu.device;
+            // All meshes share one vertex and one index buffer.
+            let mut vertices: Vec<Vertex> = Vec::new();
+            let mut indices: Vec<u32> = Vec::new();
+            let mut draws = Vec::new();
+            for m in &p.meshes {
+                draws.push((indices.len() as u32..(indices.len() + m.indices.len()) as u32, vertices.len() as i32));
+                vertices.extend(&m.vertices);
+                indices.extend(&m.indices);
+            }
+            let mut buffer = |label: &str, contents: &[u8], usage| {
+                ledger.add(buffer_record(label, contents.len() as u64), false);
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+            };
+            let vb = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
+            let ib = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
+            let frame_buffer = buffer("frame uniforms", bytemuck::bytes_of(&frame_uniform(scene)), wgpu::BufferUsages::UNIFORM);
+            // One slot per object at the device's dynamic-offset alignment.
+            let stride = (std::mem::size_of::<ObjectUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64);
+            let mut object_bytes = vec![0u8; (stride * scene.objects.len().max(1) as u64) as usize];
+            for (i, o) in scene.objects.iter().enumerate() {
+                let m = &scene.materials[&o.material];
+                let sampler = m.base_color_texture.as_ref().map(|t| &scene.samplers[&t.sampler]);
+                let u = object_uniform(o, m, sampler);
+                object_bytes[i * stride as usize..][..std::mem::size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+            }
+            let object_buffer = buffer("object uniforms", &object_bytes, wgpu::BufferUsages::UNIFORM);
+            (texture_keys, sampler_keys, vb, ib, draws, frame_buffer, object_buffer, stride)
+        });
+
+        phases.time("pipelines", || {
+            for key in &plan.variants {
+                self.ensure_pipeline(*key);
+            }
+        });
+        let compiled = self.counters.pipelines_compiled - compiled_before;
+        if compiled > 0 {
+            self.save_pipeline_cache();
+        }
+
+        let targets_reused = self.ensure_targets(width, height);
+        let device = &self.gpu.device;
+        let targets = &self.targets[&(width, height)];
+        for r in &targets.records {
+            ledger.add(r.clone(), targets_reused);
+        }
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame+object"),
+            layout: &self.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &object_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64) }),
+                },
+            ],
+        });
+        // One texture bind group per (texture, sampler) pair in use.
+        let mut texture_groups = BTreeMap::new();
+        for name in &plan.materials {
+            if let Some(tu) = scene.materials.get(name).and_then(|m| m.base_color_texture.as_ref()) {
+                texture_groups.entry((tu.texture.clone(), tu.sampler.clone())).or_insert_with(|| {
+                    device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some(&tu.texture),
+                        layout: &self.texture_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&texture_keys[&tu.texture]].view) },
+                            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&sampler_keys[&tu.sampler]]) },
+                        ],
+                    })
+                });
+            }
+        }
+        let queries = self.gpu.timestamps.then(|| {
+            let bytes = 16 * frames as u64;
+            ledger.add(json!({"kind": "query_set", "label": "timestamps", "bytes": 0}), false);
+            ledger.add(buffer_record("timestamp resolve", bytes), false);
+            ledger.add(buffer_record("timestamp readback", bytes), false);
+            (
+                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * frames }),
+                device.create_buffer(&wgpu::BufferDescriptor { label: Some("timestamp resolve"), size: bytes, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false }),
+                device.create_buffer(&wgpu::BufferDescriptor { label: Some("timestamp readback"), size: bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+            )
+        });
+
+        // The main pass, `frames` times; each frame is encoded, submitted and waited for.
+        let target_view = targets.colour.create_view(&Default::default());
+        let depth_view = targets.depth.create_view(&Default::default());
+        let mut frame_wall_ms = Vec::with_capacity(frames as usize);
+        let triangles: usize = p.meshes.iter().map(MeshData::triangle_count).sum();
+        phases.time("render", || -> Result<(), Failure> {
+            for f in 0..frames {
+                let t = Instant::now();
+                let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+                {
+                    let bg = scene.output.background;
+                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some("main"),
+                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                            view: &target_view,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }), store: wgpu::StoreOp::Store },
+                        })],
+                        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                            view: &depth_view,
+                            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                            stencil_ops: None,
+                        }),
+                        timestamp_writes: queries.as_ref().map(|(q, _, _)| wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(2 * f), end_of_pass_write_index: Some(2 * f + 1) }),
+                        occlusion_query_set: None,
+                        multiview_mask: None,
+                    });
+                    if let (Some(vb), Some(ib)) = (&vertex_buffer, &index_buffer) {
+                        pass.set_vertex_buffer(0, vb.slice(..));
+                        pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+                        for (i, (o, (range, base))) in scene.objects.iter().zip(&draws).enumerate() {
+                            let m = &scene.materials[&o.material];
+                            pass.set_pipeline(&self.pipelines[&ShaderKey::of(m)]);
+                            pass.set_bind_group(0, &frame_group, &[(i as u64 * stride) as u32]);
+                            if let Some(tu) = &m.base_color_texture {
+                                pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
+                            }
+                            pass.draw_indexed(range.clone(), *base, 0..1);
+                        }
+                    }
+                }
+                self.gpu.queue.submit([encoder.finish()]);
+                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
+                frame_wall_ms.push(t.elapsed().as_secs_f64() * 1000.0);
+            }
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo { texture: &targets.colour, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyBufferInfo { buffer: &targets.readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(targets.bytes_per_row), rows_per_image: Some(height) } },
+                wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            );
+            if let Some((q, resolve, read)) = &queries {
+                encoder.resolve_query_set(q, 0..2 * frames, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16 * frames as u64);
+            }
+            self.gpu.queue.submit([encoder.finish()]);
+            device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
+            self.gpu.take_errors()
+        })?;
+
+        let bytes_per_row = targets.bytes_per_row;
+        let linear = phases.time("readback", || -> Result<Vec<f32>, Failure> {
+            let bytes = map_read(&self.gpu, &targets.readback)?;
+            let mut linear = Vec::with_capacity((width * height * 4) as usize);
+            for row in bytes.chunks_exact(bytes_per_row as usize) {
+                linear.extend(bytemuck::cast_slice::<u8, u16>(&row[..(width * 8) as usize]).iter().map(|&h| half::f16::from_bits(h).to_f32()));
+            }
+            Ok(linear)
+        })?;
+        let gpu_ms: Option<Vec<f64>> = match &queries {
+            Some((_, _, read)) => {
+                let bytes = map_read(&self.gpu, read)?;
+                let t: &[u64] = bytemuck::cast_slice(&bytes);
+                let period = self.gpu.queue.get_timestamp_period() as f64;
+                Some(t.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect())
+            }
+            None => None,
+        };
+        self.gpu.take_errors()?;
+        self.counters.frames += frames as u64;
+
+        let stats = json!({
+            "adapter": adapter_json(&self.gpu.info),
+            "passes": [{
+                "name": "main", "kind": "render",
+                // The last frame's time: the first of a cold process includes lazy driver work.
+                "gpu_time_ms": gpu_ms.as_ref().and_then(|g| g.last().copied()),
+                "draws": scene.objects.len(), "triangles": triangles,
+                "targets": ["colour target", "depth target"],
+            }],
+            "frames": {
+                "count": frames,
+                "wall_ms": frame_wall_ms,
+                "gpu_ms": gpu_ms,
+                "median_wall_ms": median(&frame_wall_ms),
+                "median_gpu_ms": gpu_ms.as_deref().map(median),
+            },
+            "resources": ledger.0,
+            "total_bytes": ledger.total(),
+            "pipelines_compiled": compiled,
+            "shader_variants": plan.variants.iter().map(ShaderKey::name).collect::<Vec<_>>(),
+            "textures_with_mips": plan.textures.iter().filter(|(_, m)| **m).map(|(n, _)| n.clone()).collect::<Vec<_>>(),
+            "engine": {
+                "frames": self.counters.frames,
+                "pipelines_compiled": self.counters.pipelines_compiled,
+                "textures_uploaded": self.counters.textures_uploaded,
+                "pipeline_cache": self.pipeline_cache.as_ref().map(|(_, p)| p.display().to_string()),
+            },
+        });
+        Ok(Rendered { width, height, linear, stats })
+    }
+}
+
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => (s[n / 2 - 1] + s[n / 2]) / 2.0,
+    }
+}
+
+fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
+    match rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(Failure::Device(format!("mapping a buffer: {e}"))),
+        Err(_) => return Err(Failure::Device("mapping a buffer: no answer".into())),
+    }
+    let data = buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?.to_vec();
+    buffer.unmap();
+    Ok(data)
+}
+
+fn address(a: AddressMode) -> wgpu::AddressMode {
+    match a {
+        AddressMode::Repeat => wgpu::AddressMode::Repeat,
+        AddressMode::MirrorRepeat => wgpu::AddressMode::MirrorRepeat,
+        AddressMode::ClampToEdge => wgpu::AddressMode::ClampToEdge,
+        AddressMode::ClampToBorder => wgpu::AddressMode::ClampToBorder,
+    }
+}
+
+fn filter(f: FilterMode) -> wgpu::FilterMode {
+    match f {
+        FilterMode::Nearest => wgpu::FilterMode::Nearest,
+        FilterMode::Linear => wgpu::FilterMode::Linear,
+    }
+}
+
+fn mip_filter(f: FilterMode) -> wgpu::MipmapFilterMode {
+    match f {
+        FilterMode::Nearest => wgpu::MipmapFilterMode::Nearest,
+        FilterMode::Linear => wgpu::MipmapFilterMode::Linear,
+    }
+}
+
+fn border(b: BorderColor) -> wgpu::SamplerBorderColor {
+    match b {
+        BorderColor::TransparentBlack => wgpu::SamplerBorderColor::TransparentBlack,
+        BorderColor::OpaqueBlack => wgpu::SamplerBorderColor::OpaqueBlack,
+        BorderColor::OpaqueWhite => wgpu::SamplerBorderColor::OpaqueWhite,
+    }
+}

@@ -169,9 +169,20 @@ def main(argv: list[str] | None = None) -> int:
     sc.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "showcase")
     sc.add_argument("--scenes", type=Path, default=SCENES_DIR, help="folder of scenes (default scenes/)")
     sc.add_argument("-v", "--verbose", action="store_true", help="stream the renderer's output")
+    bp = sub.add_parser("bench", help="cold start, warm frames and scaling against the bare driver")
+    bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
+    bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
+    bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     args = ap.parse_args(argv)
     if args.cmd == "showcase":
         return showcase(args.out.resolve(), args.scenes.resolve(), args.verbose)
+    if args.cmd == "bench":
+        from . import bench
+
+        result = bench.run(args.out.resolve(), frames=args.frames, quick=args.quick)
+        print(bench.summary(result))
+        print(f"\nwrote {args.out / 'bench.json'}, {args.out / 'scaling.csv'}, {args.out / 'bench.png'}")
+        return 0
     return 2
 
 

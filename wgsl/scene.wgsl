@@ -5,7 +5,10 @@
 // override constant and the texture is read only by `fs_textured`, so an untextured material
 // needs no texture binding and LLVM on lavapipe compiles only the branches a pipeline runs.
 
-override SHADING: u32 = 0u; // 0 unlit, 1 flat, 2 gouraud, 3 phong (renderer::gpu::ShaderKey)
+override SHADING: u32 = 0u; // 0 unlit, 1 flat, 2 gouraud, 3 phong (renderer::render::ShaderKey)
+// Whether the sampler has a LOD bias: textureSampleBias costs lavapipe ~60% more per
+// fragment than textureSample, so it is compiled in only where a bias is asked for.
+override LOD_BIAS: bool = false;
 
 const MAX_LIGHTS: u32 = 8u;
 const LIGHT_DIRECTIONAL: u32 = 0u;
@@ -33,10 +36,7 @@ struct Frame {
     lights: array<Light, MAX_LIGHTS>,
 }
 
-struct Object {
-    model: mat4x4<f32>,
-    // Inverse transpose of the model matrix, for normals.
-    normal_matrix: mat4x4<f32>,
+struct Material {
     base_color: vec4<f32>,
     ambient: vec4<f32>,
     diffuse: vec4<f32>,
@@ -49,8 +49,16 @@ struct Object {
     lod: vec4<f32>,
 }
 
+// One per object: objects sharing a mesh and a material are instances of one draw.
+struct Instance {
+    model: mat4x4<f32>,
+    // Inverse transpose of the model matrix, for normals.
+    normal_matrix: mat4x4<f32>,
+}
+
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<uniform> object: Object;
+@group(0) @binding(1) var<uniform> material: Material;
+@group(0) @binding(2) var<storage, read> instances: array<Instance>;
 @group(1) @binding(0) var base_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_sampler: sampler;
 
@@ -81,7 +89,7 @@ struct Lit {
 fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
     let n = normalize(n_in);
     let v = normalize(frame.eye.xyz - p);
-    var diffuse = object.ambient.rgb * frame.ambient_light.rgb;
+    var diffuse = material.ambient.rgb * frame.ambient_light.rgb;
     var specular = vec3<f32>(0.0);
     for (var i = 0u; i < frame.light_count.x; i++) {
         let light = frame.lights[i];
@@ -103,23 +111,24 @@ fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
         let n_dot_l = dot(n, l);
         if n_dot_l > 0.0 {
             let radiance = light.color.rgb * strength;
-            diffuse += object.diffuse.rgb * radiance * n_dot_l;
+            diffuse += material.diffuse.rgb * radiance * n_dot_l;
             let r = reflect(-l, n);
             // max(..., 1e-9) keeps pow() defined for shininess 0 (pow(0, 0) is undefined).
-            specular += object.specular.rgb * radiance * pow(max(dot(r, v), 1e-9), object.specular.w);
+            specular += material.specular.rgb * radiance * pow(max(dot(r, v), 1e-9), material.specular.w);
         }
     }
     return Lit(diffuse, specular);
 }
 
 @vertex
-fn vs_main(in: VertexIn) -> VertexOut {
+fn vs_main(in: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
     var out: VertexOut;
+    let object = instances[instance_index];
     let world = object.model * vec4<f32>(in.position, 1.0);
     out.clip = frame.view_proj * world;
     out.world = world.xyz;
     out.normal = (object.normal_matrix * vec4<f32>(in.normal, 0.0)).xyz;
-    out.uv = vec2<f32>(dot(object.uv_row0.xyz, vec3<f32>(in.uv, 1.0)), dot(object.uv_row1.xyz, vec3<f32>(in.uv, 1.0)));
+    out.uv = vec2<f32>(dot(material.uv_row0.xyz, vec3<f32>(in.uv, 1.0)), dot(material.uv_row1.xyz, vec3<f32>(in.uv, 1.0)));
     if SHADING == 1u || SHADING == 2u {
         let shade_point = select(world.xyz, (object.model * vec4<f32>(in.shade_point, 1.0)).xyz, SHADING == 1u);
         let lit = phong_light_model(shade_point, out.normal);
@@ -131,9 +140,9 @@ fn vs_main(in: VertexIn) -> VertexOut {
 
 // The fragment's colour given the (already sampled) texture value.
 fn shade(in: VertexOut, texel: vec4<f32>) -> vec4<f32> {
-    let alpha = object.base_color.a * texel.a;
+    let alpha = material.base_color.a * texel.a;
     if SHADING == 0u {
-        return vec4<f32>(object.base_color.rgb * texel.rgb, alpha);
+        return vec4<f32>(material.base_color.rgb * texel.rgb, alpha);
     }
     var lit = Lit(in.diffuse_light, in.specular_light);
     if SHADING == 3u {
@@ -150,5 +159,8 @@ fn fs_plain(in: VertexOut) -> @location(0) vec4<f32> {
 @fragment
 fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
     // WebGPU samplers carry no LOD bias, so the sampler's bias is applied here.
-    return shade(in, textureSampleBias(base_texture, base_sampler, in.uv, object.lod.x));
+    if LOD_BIAS {
+        return shade(in, textureSampleBias(base_texture, base_sampler, in.uv, material.lod.x));
+    }
+    return shade(in, textureSample(base_texture, base_sampler, in.uv));
 }

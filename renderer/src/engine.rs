@@ -8,14 +8,15 @@
 
 use crate::error::{pointer_token, Failure, Problem};
 use crate::gpu::{adapter_json, Gpu};
-use crate::mesh::{MeshData, Vertex};
-use crate::render::{frame_uniform, object_uniform, FrameUniform, ObjectUniform, Phases, Plan, Prepared, Rendered, ShaderKey};
+use crate::mesh::Vertex;
+use crate::render::{frame_uniform, instance_data, material_uniform, FrameUniform, InstanceData, MaterialUniform, Phases, Plan, Prepared, Rendered, ShaderKey};
 use crate::scene::*;
 use crate::texture;
 use serde_json::json;
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::time::Instant;
+use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
 /// The colour target: blendable, filterable, multisample-capable, and precise enough that an
@@ -128,8 +129,21 @@ impl Engine {
             count: None,
         };
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame+object"),
-            entries: &[uniform(0, false, std::mem::size_of::<FrameUniform>()), uniform(1, true, std::mem::size_of::<ObjectUniform>())],
+            label: Some("frame+material+instances"),
+            entries: &[
+                uniform(0, false, std::mem::size_of::<FrameUniform>()),
+                uniform(1, true, std::mem::size_of::<MaterialUniform>()),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<InstanceData>() as u64),
+                    },
+                    count: None,
+                },
+            ],
         });
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("texture"),
@@ -194,7 +208,7 @@ impl Engine {
         if self.pipelines.contains_key(&key) {
             return false;
         }
-        let constants = [("SHADING", key.shading as f64)];
+        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64)];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let label = key.name();
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
@@ -371,7 +385,7 @@ impl Engine {
         let compiled_before = self.counters.pipelines_compiled;
 
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
-        let (texture_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, object_buffer, stride) = phases.time("upload", || {
+        let (texture_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
             for (name, &mips) in &plan.textures {
                 let (key, reused) = self.ensure_texture(name, &p.textures[name], mips);
@@ -387,14 +401,17 @@ impl Engine {
                 sampler_keys.insert(name.clone(), key);
             }
             let device = &self.gpu.device;
-            // All meshes share one vertex and one index buffer.
+            // All batches share one vertex and one index buffer; instances are in batch order.
             let mut vertices: Vec<Vertex> = Vec::new();
             let mut indices: Vec<u32> = Vec::new();
+            let mut instances: Vec<InstanceData> = Vec::new();
             let mut draws = Vec::new();
-            for m in &p.meshes {
-                draws.push((indices.len() as u32..(indices.len() + m.indices.len()) as u32, vertices.len() as i32));
-                vertices.extend(&m.vertices);
-                indices.extend(&m.indices);
+            for b in &p.batches {
+                let first = instances.len() as u32;
+                instances.extend(b.objects.iter().map(|&i| instance_data(&scene.objects[i])));
+                draws.push((indices.len() as u32..(indices.len() + b.mesh.indices.len()) as u32, vertices.len() as i32, first..instances.len() as u32));
+                vertices.extend(&b.mesh.vertices);
+                indices.extend(&b.mesh.indices);
             }
             let mut buffer = |label: &str, contents: &[u8], usage| {
                 ledger.add(buffer_record(label, contents.len() as u64), false);
@@ -402,18 +419,21 @@ impl Engine {
             };
             let vb = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
             let ib = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
+            // A scene without objects still binds one (unused) instance.
+            let instances = if instances.is_empty() { vec![InstanceData::zeroed()] } else { instances };
+            let instance_buffer = buffer("instances", bytemuck::cast_slice(&instances), wgpu::BufferUsages::STORAGE);
             let frame_buffer = buffer("frame uniforms", bytemuck::bytes_of(&frame_uniform(scene)), wgpu::BufferUsages::UNIFORM);
-            // One slot per object at the device's dynamic-offset alignment.
-            let stride = (std::mem::size_of::<ObjectUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64);
-            let mut object_bytes = vec![0u8; (stride * scene.objects.len().max(1) as u64) as usize];
-            for (i, o) in scene.objects.iter().enumerate() {
-                let m = &scene.materials[&o.material];
+            // One material slot per batch at the device's dynamic-offset alignment.
+            let stride = (std::mem::size_of::<MaterialUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64);
+            let mut material_bytes = vec![0u8; (stride * p.batches.len().max(1) as u64) as usize];
+            for (i, b) in p.batches.iter().enumerate() {
+                let m = &scene.materials[&b.material];
                 let sampler = m.base_color_texture.as_ref().map(|t| &scene.samplers[&t.sampler]);
-                let u = object_uniform(o, m, sampler);
-                object_bytes[i * stride as usize..][..std::mem::size_of::<ObjectUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+                let u = material_uniform(m, sampler);
+                material_bytes[i * stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             }
-            let object_buffer = buffer("object uniforms", &object_bytes, wgpu::BufferUsages::UNIFORM);
-            (texture_keys, sampler_keys, vb, ib, draws, frame_buffer, object_buffer, stride)
+            let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
+            (texture_keys, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride)
         });
 
         phases.time("pipelines", || {
@@ -433,14 +453,15 @@ impl Engine {
             ledger.add(r.clone(), targets_reused);
         }
         let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame+object"),
+            label: Some("frame+material+instances"),
             layout: &self.frame_layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &object_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<ObjectUniform>() as u64) }),
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &material_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64) }),
                 },
+                wgpu::BindGroupEntry { binding: 2, resource: instance_buffer.as_entire_binding() },
             ],
         });
         // One texture bind group per (texture, sampler) pair in use.
@@ -475,7 +496,7 @@ impl Engine {
         let target_view = targets.colour.create_view(&Default::default());
         let depth_view = targets.depth.create_view(&Default::default());
         let mut frame_wall_ms = Vec::with_capacity(frames as usize);
-        let triangles: usize = p.meshes.iter().map(MeshData::triangle_count).sum();
+        let triangles: usize = p.batches.iter().map(|b| b.mesh.triangle_count() * b.objects.len()).sum();
         phases.time("render", || -> Result<(), Failure> {
             for f in 0..frames {
                 let t = Instant::now();
@@ -502,14 +523,14 @@ impl Engine {
                     if let (Some(vb), Some(ib)) = (&vertex_buffer, &index_buffer) {
                         pass.set_vertex_buffer(0, vb.slice(..));
                         pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
-                        for (i, (o, (range, base))) in scene.objects.iter().zip(&draws).enumerate() {
-                            let m = &scene.materials[&o.material];
-                            pass.set_pipeline(&self.pipelines[&ShaderKey::of(m)]);
+                        for (i, (b, (range, base, instances))) in p.batches.iter().zip(&draws).enumerate() {
+                            let m = &scene.materials[&b.material];
+                            pass.set_pipeline(&self.pipelines[&ShaderKey::of(scene, m)]);
                             pass.set_bind_group(0, &frame_group, &[(i as u64 * stride) as u32]);
                             if let Some(tu) = &m.base_color_texture {
                                 pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
                             }
-                            pass.draw_indexed(range.clone(), *base, 0..1);
+                            pass.draw_indexed(range.clone(), *base, instances.clone());
                         }
                     }
                 }
@@ -559,7 +580,7 @@ impl Engine {
                 "name": "main", "kind": "render",
                 // The last frame's time: the first of a cold process includes lazy driver work.
                 "gpu_time_ms": gpu_ms.as_ref().and_then(|g| g.last().copied()),
-                "draws": scene.objects.len(), "triangles": triangles,
+                "draws": p.batches.len(), "instances": scene.objects.len(), "triangles": triangles,
                 "targets": ["colour target", "depth target"],
             }],
             "frames": {

@@ -28,8 +28,17 @@ pub struct Prepared {
     pub scene: Scene,
     /// The textures the frame uses (others are checked but not kept).
     pub textures: BTreeMap<String, PreparedTexture>,
-    /// One mesh per object, already expanded for flat shading where the material asks.
-    pub meshes: Vec<MeshData>,
+    /// The objects grouped into instanced draws, in the order of their first object.
+    pub batches: Vec<Batch>,
+}
+
+/// Objects that share a mesh and a material: one mesh (expanded for flat shading where the
+/// material asks) drawn once per object as instances.
+pub struct Batch {
+    pub mesh: MeshData,
+    pub material: String,
+    /// Indices into `scene.objects`.
+    pub objects: Vec<usize>,
 }
 
 /// Decoded images and generated procedurals by source key, so that a long-lived process
@@ -99,44 +108,62 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         }
     }
-    let mut meshes = Vec::new();
+    // Objects with the same mesh and material become one instanced draw, with the mesh
+    // built once.
+    let mut batches: Vec<Batch> = Vec::new();
+    let mut batch_of: HashMap<(String, &str), usize> = HashMap::new();
     for (i, o) in scene.objects.iter().enumerate() {
+        let key = (serde_json::to_string(&o.mesh).expect("serialisable"), o.material.as_str());
+        if let Some(&b) = batch_of.get(&key) {
+            batches[b].objects.push(i);
+            continue;
+        }
         match mesh::build(&o.mesh, base_dir) {
             Ok(m) => {
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
-                meshes.push(if flat { m.flat() } else { m });
+                batch_of.insert(key, batches.len());
+                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i] });
             }
             Err(e) => problems.push(Problem::new(format!("/objects/{i}/mesh/{}/file", o.mesh.kind()), e)),
         }
     }
     if problems.is_empty() {
-        Ok(Prepared { scene, textures, meshes })
+        Ok(Prepared { scene, textures, batches })
     } else {
         Err(Failure::BadInput { file: file.to_owned(), problems })
     }
 }
 
-/// The pipeline variant: shading model × whether a texture is read.
+/// The pipeline variant: shading model, whether a texture is read, and whether its sampler
+/// has a LOD bias.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ShaderKey {
     pub shading: u8,
     pub textured: bool,
+    pub lod_bias: bool,
 }
 
 impl ShaderKey {
-    pub fn of(m: &Material) -> ShaderKey {
+    pub fn of(scene: &Scene, m: &Material) -> ShaderKey {
         let shading = match m.shading {
             Shading::Unlit => 0,
             Shading::Flat => 1,
             Shading::Gouraud => 2,
             Shading::Phong => 3,
         };
-        ShaderKey { shading, textured: m.base_color_texture.is_some() }
+        let lod_bias = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler)).is_some_and(|s| s.lod_bias != 0.0);
+        ShaderKey { shading, textured: m.base_color_texture.is_some(), lod_bias }
     }
 
     pub fn name(&self) -> String {
-        let s = ["unlit", "flat", "gouraud", "phong"][self.shading as usize];
-        if self.textured { format!("{s}+texture") } else { s.to_owned() }
+        let mut s = ["unlit", "flat", "gouraud", "phong"][self.shading as usize].to_owned();
+        if self.textured {
+            s.push_str("+texture");
+        }
+        if self.lod_bias {
+            s.push_str("+lod_bias");
+        }
+        s
     }
 }
 
@@ -162,7 +189,7 @@ impl Plan {
         let mut variants = BTreeSet::new();
         for name in &materials {
             let Some(m) = scene.materials.get(name) else { continue };
-            variants.insert(ShaderKey::of(m));
+            variants.insert(ShaderKey::of(scene, m));
             if let Some(tu) = &m.base_color_texture {
                 let mips = scene.samplers.get(&tu.sampler).is_some_and(Sampler::reads_mips);
                 *textures.entry(tu.texture.clone()).or_insert(false) |= mips;
@@ -225,9 +252,7 @@ pub(crate) struct FrameUniform {
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct ObjectUniform {
-    model: [[f32; 4]; 4],
-    normal_matrix: [[f32; 4]; 4],
+pub(crate) struct MaterialUniform {
     base_color: [f32; 4],
     ambient: [f32; 4],
     diffuse: [f32; 4],
@@ -235,6 +260,14 @@ pub(crate) struct ObjectUniform {
     uv_row0: [f32; 4],
     uv_row1: [f32; 4],
     lod: [f32; 4],
+}
+
+/// Per object: read by the vertex shader from a storage buffer at its instance index.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct InstanceData {
+    model: [[f32; 4]; 4],
+    normal_matrix: [[f32; 4]; 4],
 }
 
 /// The camera's view and projection matrices: right-handed view space looking down -z,
@@ -343,17 +376,19 @@ pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
 
 use bytemuck::Zeroable;
 
-pub(crate) fn object_uniform(o: &Object, m: &Material, sampler: Option<&Sampler>) -> ObjectUniform {
+pub(crate) fn instance_data(o: &Object) -> InstanceData {
     let model = object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY);
+    InstanceData { model: model.to_cols_array_2d(), normal_matrix: model.inverse().transpose().to_cols_array_2d() }
+}
+
+pub(crate) fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> MaterialUniform {
     let t = m.base_color_texture.as_ref().map(|t| t.transform.clone()).unwrap_or_default();
     // uv' = offset + R(rotation) · (scale ⊙ uv)
     let (s, c) = t.rotation.sin_cos();
     let uv_row0 = [c * t.scale[0], -s * t.scale[1], t.offset[0], 0.0];
     let uv_row1 = [s * t.scale[0], c * t.scale[1], t.offset[1], 0.0];
     let rgb = |v: [f32; 3], w: f32| [v[0], v[1], v[2], w];
-    ObjectUniform {
-        model: model.to_cols_array_2d(),
-        normal_matrix: model.inverse().transpose().to_cols_array_2d(),
+    MaterialUniform {
         base_color: m.base_color,
         ambient: rgb(m.ambient, 0.0),
         diffuse: rgb(m.diffuse, 0.0),

@@ -1,14 +1,18 @@
 // The main pass: the fixed-function Phong light model with flat, Gouraud or Phong shading,
-// and an optional base-colour texture.
+// and an optional base-colour texture filtered by the hardware sampler or by one of the
+// shader filters of filtering.wgsl (which the engine prepends to this file).
 //
-// One pipeline per (shading, textured) pair that a scene uses: `SHADING` is a pipeline
-// override constant and the texture is read only by `fs_textured`, so an untextured material
-// needs no texture binding and LLVM on lavapipe compiles only the branches a pipeline runs.
+// One pipeline per variant a scene uses: `SHADING`, `LOD_BIAS` and `RECONSTRUCTION` are
+// pipeline override constants and each filtering method has its own fragment entry point, so
+// an untextured material needs no texture binding and LLVM on lavapipe compiles only the
+// code a pipeline runs.
 
 override SHADING: u32 = 0u; // 0 unlit, 1 flat, 2 gouraud, 3 phong (renderer::render::ShaderKey)
 // Whether the sampler has a LOD bias: textureSampleBias costs lavapipe ~60% more per
 // fragment than textureSample, so it is compiled in only where a bias is asked for.
 override LOD_BIAS: bool = false;
+// The magnification kernel of the shader methods (RECON_* in filtering.wgsl).
+override RECONSTRUCTION: u32 = 0u;
 
 const MAX_LIGHTS: u32 = 8u;
 const LIGHT_DIRECTIONAL: u32 = 0u;
@@ -45,8 +49,12 @@ struct Material {
     // The texture-coordinate transform as two rows of a 2×3 affine matrix.
     uv_row0: vec4<f32>,
     uv_row1: vec4<f32>,
-    // x: LOD bias.
+    // x: LOD bias, y: lod_min_clamp, z: lod_max_clamp, w: max_anisotropy.
     lod: vec4<f32>,
+    // x, y: address modes u, v (ADDRESS_*); z: reference samples per pixel side.
+    sampling: vec4<u32>,
+    // The border colour of clamp_to_border.
+    border: vec4<f32>,
 }
 
 // One per object: objects sharing a mesh and a material are instances of one draw.
@@ -61,6 +69,8 @@ struct Instance {
 @group(0) @binding(2) var<storage, read> instances: array<Instance>;
 @group(1) @binding(0) var base_texture: texture_2d<f32>;
 @group(1) @binding(1) var base_sampler: sampler;
+// The RIP map's atlas, bound only for the ripmap method.
+@group(1) @binding(2) var rip_atlas: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -163,4 +173,48 @@ fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
         return shade(in, textureSampleBias(base_texture, base_sampler, in.uv, material.lod.x));
     }
     return shade(in, textureSample(base_texture, base_sampler, in.uv));
+}
+
+fn material_wrap() -> Wrap {
+    return Wrap(material.sampling.xy, material.border);
+}
+
+// The pixel's footprint in level-0 texels, from the screen-space derivatives of uv (so it
+// must be called in uniform control flow, at the top of an entry point).
+fn pixel_footprint(uv: vec2<f32>) -> Footprint {
+    let size = vec2<f32>(textureDimensions(base_texture, 0));
+    return Footprint(dpdx(uv) * size, dpdy(uv) * size);
+}
+
+@fragment
+fn fs_footprint_assembly(in: VertexOut) -> @location(0) vec4<f32> {
+    let fp = pixel_footprint(in.uv);
+    let l = material.lod;
+    return shade(in, footprint_assembly(base_texture, base_sampler, in.uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+}
+
+@fragment
+fn fs_ewa(in: VertexOut) -> @location(0) vec4<f32> {
+    let fp = pixel_footprint(in.uv);
+    let l = material.lod;
+    return shade(in, ewa(base_texture, in.uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+}
+
+@fragment
+fn fs_ripmap(in: VertexOut) -> @location(0) vec4<f32> {
+    let fp = pixel_footprint(in.uv);
+    let l = material.lod;
+    return shade(in, ripmap(base_texture, rip_atlas, in.uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+}
+
+@fragment
+fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
+    // (u/w, v/w, 1/w) is affine in screen space, so its derivatives give the exact texture
+    // coordinate anywhere in the pixel. It is built from the perspective-correct uv and the
+    // fragment's 1/w rather than interpolated as a screen-linear varying, whose values at
+    // vertices made by clipping (near the camera) would be wrong.
+    let projective = vec3<f32>(in.uv, 1.0) * in.clip.w;
+    let dx = dpdxFine(projective);
+    let dy = dpdyFine(projective);
+    return shade(in, reference_filter(base_texture, base_sampler, projective, dx, dy, vec2<u32>(in.clip.xy), material.sampling.z));
 }

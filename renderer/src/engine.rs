@@ -23,8 +23,50 @@ use wgpu::util::DeviceExt;
 /// 8-bit sRGB texel survives the round trip through it.
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// The WGSL of the main pass, compiled into the binary.
+/// The shader filters, a library of functions prepended to the main pass's shader.
+pub const FILTERING_WGSL: &str = include_str!("../../wgsl/filtering.wgsl");
+/// The main pass's own WGSL.
 pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
+
+/// The main pass's shader module source: the filtering library, then the pass.
+pub fn scene_shader_source() -> String {
+    format!("{FILTERING_WGSL}\n{SCENE_WGSL}")
+}
+
+/// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
+/// sampler for bilinear taps and trilinear probes only, so theirs has linear filters and no
+/// anisotropy, but the scene's wrap modes, border colour and level clamps.
+fn gpu_sampler(s: &Sampler) -> Sampler {
+    if s.method == SamplerMethod::Hardware {
+        return s.clone();
+    }
+    Sampler {
+        mag_filter: FilterMode::Linear,
+        min_filter: FilterMode::Linear,
+        mipmap_filter: FilterMode::Linear,
+        max_anisotropy: 1,
+        lod_bias: 0.0,
+        method: SamplerMethod::Hardware,
+        reference_samples: 1,
+        reconstruction: Reconstruction::Bilinear,
+        ..s.clone()
+    }
+}
+
+/// The fragment entry point of a filtering method.
+fn entry_point(key: &ShaderKey) -> &'static str {
+    if !key.textured {
+        return "fs_plain";
+    }
+    match key.method {
+        SamplerMethod::Hardware => "fs_textured",
+        SamplerMethod::FootprintAssembly => "fs_footprint_assembly",
+        SamplerMethod::Ewa => "fs_ewa",
+        SamplerMethod::Ripmap => "fs_ripmap",
+        SamplerMethod::Reference => "fs_reference",
+        SamplerMethod::SummedArea => "fs_summed_area",
+    }
+}
 /// Frames one request may time (each needs two timestamp queries).
 pub const MAX_FRAMES: u32 = 1000;
 
@@ -92,8 +134,11 @@ pub struct Engine {
     module: wgpu::ShaderModule,
     frame_layout: wgpu::BindGroupLayout,
     texture_layout: wgpu::BindGroupLayout,
+    rip_layout: wgpu::BindGroupLayout,
     plain_layout: wgpu::PipelineLayout,
     textured_layout: wgpu::PipelineLayout,
+    rip_pipeline_layout: wgpu::PipelineLayout,
+    ripmaps: HashMap<String, CachedTexture>,
     pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
     pipelines: HashMap<ShaderKey, wgpu::RenderPipeline>,
     samplers: HashMap<String, wgpu::Sampler>,
@@ -145,29 +190,31 @@ impl Engine {
                 },
             ],
         });
-        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("texture"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None },
-            ],
-        });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl"), source: wgpu::ShaderSource::Wgsl(SCENE_WGSL.into()) });
-        let plain_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("plain"), bind_group_layouts: &[Some(&frame_layout)], immediate_size: 0 });
-        let textured_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("textured"), bind_group_layouts: &[Some(&frame_layout), Some(&texture_layout)], immediate_size: 0 });
+        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+            count: None,
+        };
+        let sampler_entry = wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None };
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture"), entries: &[texture_entry(0), sampler_entry] });
+        let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+ripmap"), entries: &[texture_entry(0), sampler_entry, texture_entry(2)] });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("filtering.wgsl+scene.wgsl"), source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()) });
+        let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: groups, immediate_size: 0 });
+        let plain_layout = pipeline_layout("plain", &[Some(&frame_layout)]);
+        let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
+        let rip_pipeline_layout = pipeline_layout("textured+ripmap", &[Some(&frame_layout), Some(&rip_layout)]);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
         Engine {
             gpu,
             module,
             frame_layout,
             texture_layout,
+            rip_layout,
             plain_layout,
             textured_layout,
+            rip_pipeline_layout,
+            ripmaps: HashMap::new(),
             pipeline_cache,
             pipelines: HashMap::new(),
             samplers: HashMap::new(),
@@ -208,13 +255,17 @@ impl Engine {
         if self.pipelines.contains_key(&key) {
             return false;
         }
-        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64)];
+        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64), ("RECONSTRUCTION", key.reconstruction as u8 as f64)];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let label = key.name();
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
-            layout: Some(if key.textured { &self.textured_layout } else { &self.plain_layout }),
+            layout: Some(match (key.textured, key.method) {
+                (false, _) => &self.plain_layout,
+                (true, SamplerMethod::Ripmap) => &self.rip_pipeline_layout,
+                (true, _) => &self.textured_layout,
+            }),
             vertex: wgpu::VertexState {
                 module: &self.module,
                 entry_point: Some("vs_main"),
@@ -232,7 +283,7 @@ impl Engine {
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
-                entry_point: Some(if key.textured { "fs_textured" } else { "fs_plain" }),
+                entry_point: Some(entry_point(&key)),
                 compilation_options: options,
                 targets: &[Some(wgpu::ColorTargetState { format: TARGET_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
             }),
@@ -244,7 +295,8 @@ impl Engine {
         true
     }
 
-    fn ensure_sampler(&mut self, s: &Sampler) -> (String, bool) {
+    fn ensure_sampler(&mut self, scene_sampler: &Sampler) -> (String, bool) {
+        let s = &gpu_sampler(scene_sampler);
         let key = serde_json::to_string(s).expect("serialisable");
         if self.samplers.contains_key(&key) {
             return (key, true);
@@ -305,6 +357,40 @@ impl Engine {
         let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
         self.textures.insert(key.clone(), CachedTexture { _texture: tex, view, record });
         self.counters.textures_uploaded += 1;
+        (key, false)
+    }
+
+    /// Build and upload a texture's RIP-map atlas unless the same source is cached.
+    fn ensure_ripmap(&mut self, name: &str, t: &crate::render::PreparedTexture) -> (String, bool) {
+        let key = format!("{}:srgb={}:ripmap", t.key, t.srgb);
+        if self.ripmaps.contains_key(&key) {
+            return (key, true);
+        }
+        let atlas = texture::ripmap_atlas(&t.image, t.srgb);
+        let label = format!("{name} ripmap");
+        let desc = wgpu::TextureDescriptor {
+            label: Some(&label),
+            size: wgpu::Extent3d { width: atlas.width, height: atlas.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: if t.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        };
+        let tex = self.gpu.device.create_texture(&desc);
+        self.gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            &atlas.texels,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * atlas.width), rows_per_image: Some(atlas.height) },
+            desc.size,
+        );
+        let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
+        let record = texture_record(&label, "ripmap atlas", &desc);
+        if self.ripmaps.len() >= 16 {
+            self.ripmaps.clear();
+        }
+        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record });
         (key, false)
     }
 
@@ -385,14 +471,20 @@ impl Engine {
         let compiled_before = self.counters.pipelines_compiled;
 
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
-        let (texture_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
+        let (texture_keys, ripmap_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
-            for (name, &mips) in &plan.textures {
-                let (key, reused) = self.ensure_texture(name, &p.textures[name], mips);
+            let mut ripmap_keys = BTreeMap::new();
+            for (name, needs) in &plan.textures {
+                let (key, reused) = self.ensure_texture(name, &p.textures[name], needs.mips);
                 let mut record = self.textures[&key].record.clone();
                 record["label"] = json!(name);
                 ledger.add(record, reused);
                 texture_keys.insert(name.clone(), key);
+                if needs.ripmap {
+                    let (key, reused) = self.ensure_ripmap(name, &p.textures[name]);
+                    ledger.add(self.ripmaps[&key].record.clone(), reused);
+                    ripmap_keys.insert(name.clone(), key);
+                }
             }
             let mut sampler_keys = BTreeMap::new();
             for name in &plan.samplers {
@@ -433,7 +525,7 @@ impl Engine {
                 material_bytes[i * stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             }
             let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
-            (texture_keys, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride)
+            (texture_keys, ripmap_keys, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride)
         });
 
         phases.time("pipelines", || {
@@ -469,13 +561,18 @@ impl Engine {
         for name in &plan.materials {
             if let Some(tu) = scene.materials.get(name).and_then(|m| m.base_color_texture.as_ref()) {
                 texture_groups.entry((tu.texture.clone(), tu.sampler.clone())).or_insert_with(|| {
+                    let mut entries = vec![
+                        wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&texture_keys[&tu.texture]].view) },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&sampler_keys[&tu.sampler]]) },
+                    ];
+                    let ripmap = scene.samplers[&tu.sampler].method == SamplerMethod::Ripmap;
+                    if ripmap {
+                        entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.ripmaps[&ripmap_keys[&tu.texture]].view) });
+                    }
                     device.create_bind_group(&wgpu::BindGroupDescriptor {
                         label: Some(&tu.texture),
-                        layout: &self.texture_layout,
-                        entries: &[
-                            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&texture_keys[&tu.texture]].view) },
-                            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&sampler_keys[&tu.sampler]]) },
-                        ],
+                        layout: if ripmap { &self.rip_layout } else { &self.texture_layout },
+                        entries: &entries,
                     })
                 });
             }
@@ -594,7 +691,7 @@ impl Engine {
             "total_bytes": ledger.total(),
             "pipelines_compiled": compiled,
             "shader_variants": plan.variants.iter().map(ShaderKey::name).collect::<Vec<_>>(),
-            "textures_with_mips": plan.textures.iter().filter(|(_, m)| **m).map(|(n, _)| n.clone()).collect::<Vec<_>>(),
+            "textures_with_mips": plan.textures.iter().filter(|(_, n)| n.mips).map(|(n, _)| n.clone()).collect::<Vec<_>>(),
             "engine": {
                 "frames": self.counters.frames,
                 "pipelines_compiled": self.counters.pipelines_compiled,

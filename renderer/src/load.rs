@@ -164,6 +164,12 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         if sm.lod_max_clamp < sm.lod_min_clamp {
             bad(format!("{at}/lod_max_clamp"), format!("{} is below lod_min_clamp ({})", sm.lod_max_clamp, sm.lod_min_clamp));
         }
+        if !(1..=64).contains(&sm.reference_samples) {
+            bad(format!("{at}/reference_samples"), format!("{} is outside 1..=64", sm.reference_samples));
+        }
+        if sm.method == SamplerMethod::Hardware && sm.reconstruction != Reconstruction::Bilinear {
+            bad(format!("{at}/reconstruction"), "the hardware method reconstructs bilinearly; choose a shader method for other kernels".into());
+        }
         if !(-16.0..=15.99).contains(&sm.lod_bias) {
             bad(format!("{at}/lod_bias"), format!("{} is outside -16..=15.99", sm.lod_bias));
         }

@@ -134,13 +134,16 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     }
 }
 
-/// The pipeline variant: shading model, whether a texture is read, and whether its sampler
-/// has a LOD bias.
+/// The pipeline variant: shading model, whether a texture is read, and how: the filtering
+/// method, whether the hardware path needs a LOD bias, and the shader methods' magnification
+/// kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ShaderKey {
     pub shading: u8,
     pub textured: bool,
     pub lod_bias: bool,
+    pub method: SamplerMethod,
+    pub reconstruction: Reconstruction,
 }
 
 impl ShaderKey {
@@ -151,14 +154,31 @@ impl ShaderKey {
             Shading::Gouraud => 2,
             Shading::Phong => 3,
         };
-        let lod_bias = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler)).is_some_and(|s| s.lod_bias != 0.0);
-        ShaderKey { shading, textured: m.base_color_texture.is_some(), lod_bias }
+        let sampler = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler));
+        let method = sampler.map_or(SamplerMethod::Hardware, |s| s.method);
+        ShaderKey {
+            shading,
+            textured: m.base_color_texture.is_some(),
+            // Shader methods apply the bias themselves.
+            lod_bias: method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0),
+            method,
+            reconstruction: if method == SamplerMethod::Hardware { Reconstruction::Bilinear } else { sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction) },
+        }
     }
 
+    /// A readable name built from the scene format's own names (e.g. `phong+texture+ewa`).
     pub fn name(&self) -> String {
         let mut s = ["unlit", "flat", "gouraud", "phong"][self.shading as usize].to_owned();
         if self.textured {
             s.push_str("+texture");
+            if self.method != SamplerMethod::Hardware {
+                s.push('+');
+                s.push_str(&serde_name(&self.method));
+            }
+            if self.reconstruction != Reconstruction::Bilinear {
+                s.push('+');
+                s.push_str(&serde_name(&self.reconstruction));
+            }
         }
         if self.lod_bias {
             s.push_str("+lod_bias");
@@ -167,12 +187,24 @@ impl ShaderKey {
     }
 }
 
+/// The snake_case name serde gives a unit enum variant (the scene format's own word).
+pub fn serde_name(v: &impl serde::Serialize) -> String {
+    serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+}
+
+/// What a texture needs besides level 0, from the samplers that read it.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct TextureNeeds {
+    pub mips: bool,
+    pub ripmap: bool,
+}
+
 /// What a frame needs, derived from the scene: only the materials objects use, only their
-/// textures and samplers, mips only where a sampler reads them, one pipeline per variant.
+/// textures and samplers, mips (or a RIP map) only where a sampler reads them, one pipeline
+/// per variant.
 pub struct Plan {
     pub materials: BTreeSet<String>,
-    /// Texture name -> whether it needs a mip chain.
-    pub textures: BTreeMap<String, bool>,
+    pub textures: BTreeMap<String, TextureNeeds>,
     pub samplers: BTreeSet<String>,
     pub variants: BTreeSet<ShaderKey>,
 }
@@ -191,8 +223,11 @@ impl Plan {
             let Some(m) = scene.materials.get(name) else { continue };
             variants.insert(ShaderKey::of(scene, m));
             if let Some(tu) = &m.base_color_texture {
-                let mips = scene.samplers.get(&tu.sampler).is_some_and(Sampler::reads_mips);
-                *textures.entry(tu.texture.clone()).or_insert(false) |= mips;
+                let needs: &mut TextureNeeds = textures.entry(tu.texture.clone()).or_default();
+                if let Some(s) = scene.samplers.get(&tu.sampler) {
+                    needs.mips |= s.reads_mips();
+                    needs.ripmap |= s.method == SamplerMethod::Ripmap;
+                }
                 samplers.insert(tu.sampler.clone());
             }
         }
@@ -260,6 +295,8 @@ pub(crate) struct MaterialUniform {
     uv_row0: [f32; 4],
     uv_row1: [f32; 4],
     lod: [f32; 4],
+    sampling: [u32; 4],
+    border: [f32; 4],
 }
 
 /// Per object: read by the vertex shader from a storage buffer at its instance index.
@@ -395,7 +432,23 @@ pub(crate) fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> Mater
         specular: rgb(m.specular, m.shininess),
         uv_row0,
         uv_row1,
-        lod: [sampler.map_or(0.0, |s| s.lod_bias), 0.0, 0.0, 0.0],
+        lod: sampler.map_or([0.0; 4], |s| [s.lod_bias, s.lod_min_clamp, s.lod_max_clamp, s.max_anisotropy as f32]),
+        sampling: sampler.map_or([0; 4], |s| [address_code(s.address_mode_u), address_code(s.address_mode_v), s.reference_samples, 0]),
+        border: match sampler.map(|s| s.border_color) {
+            Some(BorderColor::OpaqueBlack) => [0.0, 0.0, 0.0, 1.0],
+            Some(BorderColor::OpaqueWhite) => [1.0; 4],
+            _ => [0.0; 4],
+        },
+    }
+}
+
+/// The ADDRESS_* codes of filtering.wgsl.
+fn address_code(a: AddressMode) -> u32 {
+    match a {
+        AddressMode::Repeat => 0,
+        AddressMode::MirrorRepeat => 1,
+        AddressMode::ClampToEdge => 2,
+        AddressMode::ClampToBorder => 3,
     }
 }
 

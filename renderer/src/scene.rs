@@ -237,6 +237,45 @@ pub enum BorderColor {
     OpaqueWhite,
 }
 
+/// How a texture is filtered: by the GPU's sampler, or by a filter written in WGSL
+/// (`wgsl/filtering.wgsl`) that honours the sampler's wrap modes, border colour, LOD bias and
+/// clamps. Shader methods measure the pixel's footprint in texture space from the screen-space
+/// derivatives of the texture coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerMethod {
+    /// The GPU sampler with `mag_filter`, `min_filter`, `mipmap_filter` and `max_anisotropy`.
+    Hardware,
+    /// N trilinear probes along the footprint's major axis, N = min(ceil(Pmax / Pmin),
+    /// max_anisotropy), at LOD log2(Pmax / N).
+    FootprintAssembly,
+    /// Heckbert's elliptically weighted average with a Gaussian, over the footprint's ellipse
+    /// (its eccentricity clamped to max_anisotropy), blended between the two nearest levels.
+    Ewa,
+    /// The mean over the footprint's bounding rectangle from a summed-area table of level 0
+    /// (64-bit integer sums, built on the GPU).
+    SummedArea,
+    /// Anisotropically down-sampled levels (w / 2^i × h / 2^j), the level chosen per axis.
+    Ripmap,
+    /// Ground truth: `reference_samples`² stratified samples over the pixel, each a bilinear
+    /// reconstruction of level 0, averaged in linear light.
+    Reference,
+}
+
+/// How shader methods reconstruct the texture where it is magnified (LOD ≤ 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Reconstruction {
+    /// The tent filter over 2×2 texels.
+    Bilinear,
+    /// The Catmull-Rom cubic (interpolating, slightly sharpening) over 4×4 texels.
+    CatmullRom,
+    /// The cubic B-spline (smooth, not interpolating) over 4×4 texels.
+    BSpline,
+    /// A Gaussian with σ = 0.5 texel over 4×4 texels: the lecture's "substitute sinc by Gaussian".
+    Gaussian,
+}
+
 /// A sampler, with WebGPU's names and defaults.
 ///
 /// A texture gets a mip chain only if a sampler that reads it has `lod_max_clamp` > 0; so
@@ -269,6 +308,24 @@ pub struct Sampler {
     /// `textureSampleBias`, since WebGPU samplers have no bias); -16 to 15.99.
     #[serde(default)]
     pub lod_bias: f32,
+    #[serde(default = "default_method")]
+    pub method: SamplerMethod,
+    /// Samples per pixel side of the `reference` method (1 to 64; 16 gives 256 per pixel).
+    #[serde(default = "default_reference_samples")]
+    pub reference_samples: u32,
+    /// Magnification reconstruction of the shader methods; `hardware` is always bilinear.
+    #[serde(default = "default_reconstruction")]
+    pub reconstruction: Reconstruction,
+}
+
+fn default_method() -> SamplerMethod {
+    SamplerMethod::Hardware
+}
+fn default_reference_samples() -> u32 {
+    16
+}
+fn default_reconstruction() -> Reconstruction {
+    Reconstruction::Bilinear
 }
 
 fn default_address() -> AddressMode {
@@ -288,9 +345,9 @@ fn default_lod_max() -> f32 {
 }
 
 impl Sampler {
-    /// Whether sampling through this sampler can read levels beyond 0.
+    /// Whether sampling through this sampler can read levels beyond 0 of a mip chain.
     pub fn reads_mips(&self) -> bool {
-        self.lod_max_clamp > 0.0
+        self.lod_max_clamp > 0.0 && matches!(self.method, SamplerMethod::Hardware | SamplerMethod::FootprintAssembly | SamplerMethod::Ewa)
     }
 }
 
@@ -581,6 +638,8 @@ pub fn vocabulary() -> serde_json::Value {
         "filter_mode": names::<FilterMode>(),
         "border_color": names::<BorderColor>(),
         "projection": names::<Projection>(),
+        "sampler_method": names::<SamplerMethod>(),
+        "reconstruction": names::<Reconstruction>(),
     })
 }
 

@@ -203,6 +203,59 @@ pub fn downsample_box(w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u32, Vec<[f32; 4
     (nw, nh, out)
 }
 
+/// One level down along one axis only (x when `along_x`), with the same box weights.
+pub fn downsample_axis(w: u32, h: u32, px: &[[f32; 4]], along_x: bool) -> (u32, u32, Vec<[f32; 4]>) {
+    let weights = box_weights(if along_x { w } else { h });
+    let (nw, nh) = if along_x { (weights.len() as u32, h) } else { (w, weights.len() as u32) };
+    let mut out = vec![[0.0f32; 4]; (nw * nh) as usize];
+    for y in 0..nh {
+        for x in 0..nw {
+            let mut acc = [0.0f32; 4];
+            for &(k, wgt) in &weights[if along_x { x } else { y } as usize] {
+                let s = if along_x { px[(y * w + k) as usize] } else { px[(k * w + x) as usize] };
+                for c in 0..4 {
+                    acc[c] += s[c] * wgt;
+                }
+            }
+            out[(y * nw + x) as usize] = acc;
+        }
+    }
+    (nw, nh, out)
+}
+
+/// The RIP map of `base` (levels reduced separately along u and v, in linear light when
+/// `srgb`) packed in one atlas: level (i, j), of size max(1, W >> i) × max(1, H >> j), starts at
+/// (Σ_{k<i} max(1, W >> k), Σ_{k<j} max(1, H >> k)) — the layout `rip_offset` in
+/// wgsl/filtering.wgsl reads. The atlas is about 4× the texture (a mip chain is 4/3×).
+pub fn ripmap_atlas(base: &Rgba8, srgb: bool) -> Rgba8 {
+    let (nx, ny) = (mip_level_count(base.width, 1), mip_level_count(1, base.height));
+    let side = |n: u32, levels: u32| (0..levels).map(|k| (n >> k).max(1)).sum::<u32>();
+    let (aw, ah) = (side(base.width, nx), side(base.height, ny));
+    let mut atlas = vec![[0.0f32; 4]; (aw * ah) as usize];
+    let (mut w, mut h, mut column) = (base.width, base.height, to_linear(base, srgb));
+    let mut ox = 0;
+    for i in 0..nx {
+        if i > 0 {
+            (w, h, column) = downsample_axis(w, h, &column, true);
+        }
+        let (mut lw, mut lh, mut level) = (w, h, column.clone());
+        let mut oy = 0;
+        for j in 0..ny {
+            if j > 0 {
+                (lw, lh, level) = downsample_axis(lw, lh, &level, false);
+            }
+            for y in 0..lh {
+                for x in 0..lw {
+                    atlas[((oy + y) * aw + ox + x) as usize] = level[(y * lw + x) as usize];
+                }
+            }
+            oy += lh;
+        }
+        ox += w;
+    }
+    from_linear(aw, ah, &atlas, srgb)
+}
+
 /// The full mip chain of `base`, averaged in linear light when `srgb`.
 pub fn mip_chain_cpu(base: &Rgba8, srgb: bool) -> Vec<Rgba8> {
     let mut levels = vec![base.clone()];
@@ -262,6 +315,23 @@ mod tests {
         let img = Rgba8 { width: 2, height: 1, texels: vec![0, 0, 0, 255, 255, 255, 255, 255] };
         let chain = mip_chain_cpu(&img, true);
         assert_eq!(chain[1].texels, vec![188, 188, 188, 255]);
+    }
+
+    #[test]
+    fn ripmap_levels_sit_where_the_shader_looks_and_keep_the_mean() {
+        let img = procedural(&Procedural::ValueNoise { size: [8, 4], cell: 2, octaves: 2, seed: 3 }, false);
+        let atlas = ripmap_atlas(&img, false);
+        // x levels 8, 4, 2, 1 and y levels 4, 2, 1.
+        assert_eq!((atlas.width, atlas.height), (8 + 4 + 2 + 1, 4 + 2 + 1));
+        let texel = |x: u32, y: u32| atlas.texels[((y * atlas.width + x) * 4) as usize];
+        // Level (0, 0) is the texture itself.
+        assert_eq!(texel(3, 2), img.texels[((2 * 8 + 3) * 4) as usize]);
+        // Level (3, 2) is 1×1 at (8+4+2, 4+2): the mean of everything.
+        let mean = img.texels.chunks_exact(4).map(|t| t[0] as f32).sum::<f32>() / 32.0;
+        assert!((texel(14, 6) as f32 - mean).abs() <= 1.0, "{} vs {mean}", texel(14, 6));
+        // Level (1, 0) is 4×4 at (8, 0): pairs along x averaged, rows untouched.
+        let pair = (img.texels[0] as f32 + img.texels[4] as f32) / 2.0;
+        assert!((texel(8, 0) as f32 - pair).abs() <= 0.5 + 1e-3);
     }
 
     #[test]

@@ -1,4 +1,15 @@
-//! Every WGSL file parses and validates with naga, without a GPU.
+//! Every WGSL file parses and validates with naga, without a GPU; so does each shader the
+//! engine assembles from them.
+
+fn validate(name: &str, source: &str) {
+    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+}
+
+/// Files that are only a part of an assembled shader (they use another file's functions).
+const PARTS: &[&str] = &["scene.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -6,14 +17,16 @@ fn every_wgsl_file_parses_and_validates() {
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).expect("wgsl/ exists") {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "wgsl") {
-            let source = std::fs::read_to_string(&path).unwrap();
-            let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
-            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-                .validate(&module)
-                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if path.extension().is_some_and(|e| e == "wgsl") && !PARTS.contains(&name.as_str()) {
+            validate(&name, &std::fs::read_to_string(&path).unwrap());
             checked += 1;
         }
     }
     assert!(checked > 0, "no WGSL files found in {}", dir.display());
+}
+
+#[test]
+fn the_assembled_scene_shader_validates() {
+    validate("filtering.wgsl + scene.wgsl", &crate::engine::scene_shader_source());
 }

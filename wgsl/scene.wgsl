@@ -71,6 +71,12 @@ struct Instance {
 @group(1) @binding(1) var base_sampler: sampler;
 // The RIP map's atlas, bound only for the ripmap method.
 @group(1) @binding(2) var rip_atlas: texture_2d<f32>;
+// The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area.
+struct Sum64 {
+    lo: vec4<u32>,
+    hi: vec4<u32>,
+}
+@group(1) @binding(3) var<storage, read> sat: array<Sum64>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -217,4 +223,155 @@ fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
     let dx = dpdxFine(projective);
     let dy = dpdyFine(projective);
     return shade(in, reference_filter(base_texture, base_sampler, projective, dx, dy, vec2<u32>(in.clip.xy), material.sampling.z));
+}
+
+// ---- The summed-area-table filter (it reads the `sat` binding, so it lives here).
+
+fn sub64(a: Sum64, b: Sum64) -> Sum64 {
+    let lo = a.lo - b.lo;
+    let borrow = select(vec4<u32>(0u), vec4<u32>(1u), a.lo < b.lo);
+    return Sum64(lo, a.hi - b.hi - borrow);
+}
+
+// A signed 64-bit sum as floats (exact up to 2^24, then f32-rounded: the cancellation has
+// already happened in integers).
+fn to_f32(v: Sum64) -> vec4<f32> {
+    let negative = (v.hi & vec4<u32>(0x80000000u)) != vec4<u32>(0u);
+    let lo = select(v.lo, ~v.lo + 1u, negative);
+    let hi = select(v.hi, ~v.hi + select(vec4<u32>(0u), vec4<u32>(1u), v.lo == vec4<u32>(0u)), negative);
+    let magnitude = vec4<f32>(hi) * 4294967296.0 + vec4<f32>(lo);
+    return select(magnitude, -magnitude, negative);
+}
+
+// ∫∫ of the texture (nearest reconstruction) over [x0, x1] × [y0, y1], 0 ≤ x0 ≤ x1 ≤ W and
+// 0 ≤ y0 ≤ y1 ≤ H in texel units. S is bilinear between lattice points, so with x0 = i0 + f0
+// etc. the integral is Σ (1−f or f weights) × R(rectangle between lattice points), and each R
+// is subtracted in 64-bit integers before it becomes a float: no catastrophic cancellation.
+fn sat_rect(x0: f32, x1: f32, y0: f32, y1: f32) -> vec4<f32> {
+    let size = textureDimensions(base_texture, 0);
+    let stride = size.x + 1u;
+    let ix = vec2<u32>(u32(floor(x0)), u32(floor(x1)));
+    let iy = vec2<u32>(u32(floor(y0)), u32(floor(y1)));
+    let fx = vec2<f32>(x0, x1) - floor(vec2<f32>(x0, x1));
+    let fy = vec2<f32>(y0, y1) - floor(vec2<f32>(y0, y1));
+    var sum = vec4<f32>(0.0);
+    for (var a = 0u; a < 2u; a++) {
+        for (var c = 0u; c < 2u; c++) {
+            let wx = select(1.0 - fx.x, fx.x, a == 1u) * select(1.0 - fx.y, fx.y, c == 1u);
+            let xa = min(ix.x + a, size.x);
+            let xc = min(ix.y + c, size.x);
+            if wx == 0.0 {
+                continue;
+            }
+            for (var b = 0u; b < 2u; b++) {
+                for (var d = 0u; d < 2u; d++) {
+                    let w = wx * select(1.0 - fy.x, fy.x, b == 1u) * select(1.0 - fy.y, fy.y, d == 1u);
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let yb = min(iy.x + b, size.y);
+                    let yd = min(iy.y + d, size.y);
+                    let strip_far = sub64(sat[yd * stride + xc], sat[yd * stride + xa]);
+                    let strip_near = sub64(sat[yb * stride + xc], sat[yb * stride + xa]);
+                    sum += w * to_f32(sub64(strip_far, strip_near));
+                }
+            }
+        }
+    }
+    return sum / 65535.0;
+}
+
+// An interval [lo, hi] of texture space (texels, any size) as up to three weighted pieces
+// inside [0, n] with the address mode applied, plus the length that falls on the border.
+struct Pieces {
+    a: vec3<f32>,
+    b: vec3<f32>,
+    weight: vec3<f32>,
+    border: f32,
+}
+
+fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
+    var p = Pieces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0.0);
+    switch mode {
+        case ADDRESS_REPEAT: {
+            let shift = n * floor(lo_in / n);
+            let lo = lo_in - shift;
+            let hi = hi_in - shift;
+            let tiles = floor(hi / n);
+            if tiles < 1.0 {
+                p.a.x = lo; p.b.x = hi; p.weight.x = 1.0;
+            } else {
+                p.a.x = lo; p.b.x = n; p.weight.x = 1.0;
+                p.a.y = 0.0; p.b.y = n; p.weight.y = tiles - 1.0;
+                p.a.z = 0.0; p.b.z = hi - tiles * n; p.weight.z = 1.0;
+            }
+        }
+        case ADDRESS_MIRROR_REPEAT: {
+            // Unfold into periods of 2n; the second half of a period reads the texture backward.
+            let shift = 2.0 * n * floor(lo_in / (2.0 * n));
+            let lo = lo_in - shift;
+            let hi = hi_in - shift;
+            let first_end = min(hi, (floor(lo / n) + 1.0) * n);
+            let last_start = max(first_end, floor(hi / n) * n);
+            // First piece [lo, first_end], within one half-period.
+            if lo < n { p.a.x = lo; p.b.x = first_end; } else { p.a.x = 2.0 * n - first_end; p.b.x = 2.0 * n - lo; }
+            p.weight.x = 1.0;
+            // Whole half-periods in between each cover the texture once.
+            p.a.y = 0.0; p.b.y = n; p.weight.y = max(0.0, (last_start - first_end) / n);
+            // Last piece [last_start, hi].
+            let k = floor(last_start / n);
+            let r0 = last_start - k * n;
+            let r1 = hi - k * n;
+            if (k % 2.0) == 0.0 { p.a.z = r0; p.b.z = r1; } else { p.a.z = n - r1; p.b.z = n - r0; }
+            p.weight.z = select(0.0, 1.0, hi > last_start);
+        }
+        case ADDRESS_CLAMP_TO_EDGE: {
+            // Inside, then the edge texels stretched over what lies outside.
+            p.a.x = clamp(lo_in, 0.0, n); p.b.x = clamp(hi_in, 0.0, n); p.weight.x = 1.0;
+            p.a.y = 0.0; p.b.y = 1.0; p.weight.y = max(0.0, min(hi_in, 0.0) - lo_in);
+            p.a.z = n - 1.0; p.b.z = n; p.weight.z = max(0.0, hi_in - max(lo_in, n));
+        }
+        default: {
+            p.a.x = clamp(lo_in, 0.0, n); p.b.x = clamp(hi_in, 0.0, n); p.weight.x = 1.0;
+            p.border = (hi_in - lo_in) - (p.b.x - p.a.x);
+        }
+    }
+    return p;
+}
+
+// The mean over the footprint's bounding rectangle (biased, and its size clamped to the LOD
+// clamps) from the summed-area table; at magnification, the reconstruction kernel instead.
+fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+    let size = vec2<f32>(textureDimensions(base_texture, 0));
+    var extent = (abs(fp.a) + abs(fp.b)) * exp2(bias);
+    extent = clamp(extent, vec2<f32>(exp2(lod_min)), vec2<f32>(exp2(min(lod_max, 24.0))));
+    if !all(extent == extent) || max(extent.x, extent.y) <= 1.0 {
+        return reconstruct(base_texture, 0, uv, wrap, kernel);
+    }
+    extent = max(extent, vec2<f32>(1.0));
+    let centre = uv * size;
+    let px = split_interval(centre.x - 0.5 * extent.x, centre.x + 0.5 * extent.x, size.x, wrap.mode.x);
+    let py = split_interval(centre.y - 0.5 * extent.y, centre.y + 0.5 * extent.y, size.y, wrap.mode.y);
+    var sum = vec4<f32>(0.0);
+    for (var i = 0; i < 3; i++) {
+        if px.weight[i] == 0.0 || px.b[i] <= px.a[i] {
+            continue;
+        }
+        for (var j = 0; j < 3; j++) {
+            if py.weight[j] == 0.0 || py.b[j] <= py.a[j] {
+                continue;
+            }
+            sum += px.weight[i] * py.weight[j] * sat_rect(px.a[i], px.b[i], py.a[j], py.b[j]);
+        }
+    }
+    let area = extent.x * extent.y;
+    let covered = (extent.x - px.border) * (extent.y - py.border);
+    return (sum + (area - covered) * wrap.border) / area;
+}
+
+@fragment
+fn fs_summed_area(in: VertexOut) -> @location(0) vec4<f32> {
+    let fp = pixel_footprint(in.uv);
+    let l = material.lod;
+    return shade(in, summed_area(in.uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }

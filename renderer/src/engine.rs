@@ -25,6 +25,8 @@ pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The shader filters, a library of functions prepended to the main pass's shader.
 pub const FILTERING_WGSL: &str = include_str!("../../wgsl/filtering.wgsl");
+/// The compute shader that builds summed-area tables.
+pub const SUMMED_AREA_WGSL: &str = include_str!("../../wgsl/summed_area.wgsl");
 /// The main pass's own WGSL.
 pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
 
@@ -135,6 +137,10 @@ pub struct Engine {
     frame_layout: wgpu::BindGroupLayout,
     texture_layout: wgpu::BindGroupLayout,
     rip_layout: wgpu::BindGroupLayout,
+    sat_layout: wgpu::BindGroupLayout,
+    sat_pipeline_layout: wgpu::PipelineLayout,
+    sat_build: Option<(wgpu::BindGroupLayout, wgpu::ComputePipeline, wgpu::ComputePipeline)>,
+    sats: HashMap<String, (wgpu::Buffer, serde_json::Value)>,
     plain_layout: wgpu::PipelineLayout,
     textured_layout: wgpu::PipelineLayout,
     rip_pipeline_layout: wgpu::PipelineLayout,
@@ -199,11 +205,19 @@ impl Engine {
         let sampler_entry = wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None };
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture"), entries: &[texture_entry(0), sampler_entry] });
         let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+ripmap"), entries: &[texture_entry(0), sampler_entry, texture_entry(2)] });
+        let sat_entry = wgpu::BindGroupLayoutEntry {
+            binding: 3,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
+            count: None,
+        };
+        let sat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+summed_area"), entries: &[texture_entry(0), sampler_entry, sat_entry] });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("filtering.wgsl+scene.wgsl"), source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()) });
         let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: groups, immediate_size: 0 });
         let plain_layout = pipeline_layout("plain", &[Some(&frame_layout)]);
         let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
         let rip_pipeline_layout = pipeline_layout("textured+ripmap", &[Some(&frame_layout), Some(&rip_layout)]);
+        let sat_pipeline_layout = pipeline_layout("textured+summed_area", &[Some(&frame_layout), Some(&sat_layout)]);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
         Engine {
             gpu,
@@ -211,6 +225,10 @@ impl Engine {
             frame_layout,
             texture_layout,
             rip_layout,
+            sat_layout,
+            sat_pipeline_layout,
+            sat_build: None,
+            sats: HashMap::new(),
             plain_layout,
             textured_layout,
             rip_pipeline_layout,
@@ -264,6 +282,7 @@ impl Engine {
             layout: Some(match (key.textured, key.method) {
                 (false, _) => &self.plain_layout,
                 (true, SamplerMethod::Ripmap) => &self.rip_pipeline_layout,
+                (true, SamplerMethod::SummedArea) => &self.sat_pipeline_layout,
                 (true, _) => &self.textured_layout,
             }),
             vertex: wgpu::VertexState {
@@ -394,6 +413,72 @@ impl Engine {
         (key, false)
     }
 
+    /// Build a texture's summed-area table on the GPU (summed_area.wgsl) unless cached. The
+    /// texture must already be uploaded under `texture_key`. Returns (key, reused, build ms).
+    fn ensure_sat(&mut self, name: &str, texture_key: &str, t: &crate::render::PreparedTexture) -> Result<(String, bool, f64), Failure> {
+        let key = format!("{}:srgb={}:sat", t.key, t.srgb);
+        if self.sats.contains_key(&key) {
+            return Ok((key, true, 0.0));
+        }
+        let started = Instant::now();
+        let device = &self.gpu.device;
+        let (w, h) = (t.image.width as u64, t.image.height as u64);
+        let bytes = (w + 1) * (h + 1) * 32;
+        let limit = device.limits().max_storage_buffer_binding_size as u64;
+        if bytes > limit {
+            return Err(Failure::Device(format!("the summed-area table of \"{name}\" needs {bytes} bytes; the device binds at most {limit}")));
+        }
+        let (layout, rows, columns) = self.sat_build.get_or_insert_with(|| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("summed_area.wgsl"), source: wgpu::ShaderSource::Wgsl(SUMMED_AREA_WGSL.into()) });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("summed-area build"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
+                        count: None,
+                    },
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: false }, has_dynamic_offset: false, min_binding_size: None },
+                        count: None,
+                    },
+                ],
+            });
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("summed-area build"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+            let pipeline = |entry| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: Some(&pl), module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
+            };
+            (layout.clone(), pipeline("rows"), pipeline("columns"))
+        });
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor { label: Some("summed-area table"), size: bytes, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("summed-area build"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[texture_key].view) },
+                wgpu::BindGroupEntry { binding: 1, resource: buffer.as_entire_binding() },
+            ],
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("summed-area build") });
+        for (pipeline, count) in [(&*rows, h + 1), (&*columns, w + 1)] {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("summed_area"), timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(count.div_ceil(64) as u32, 1, 1);
+        }
+        self.gpu.queue.submit([encoder.finish()]);
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
+        let record = json!({"kind": "buffer", "role": "summed-area table", "label": format!("{name} summed-area table"), "bytes": bytes});
+        if self.sats.len() >= 8 {
+            self.sats.clear();
+        }
+        self.sats.insert(key.clone(), (buffer, record));
+        Ok((key, false, started.elapsed().as_secs_f64() * 1000.0))
+    }
+
     fn ensure_targets(&mut self, width: u32, height: u32) -> bool {
         if self.targets.contains_key(&(width, height)) {
             return true;
@@ -471,9 +556,11 @@ impl Engine {
         let compiled_before = self.counters.pipelines_compiled;
 
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
-        let (texture_keys, ripmap_keys, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
+        let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
             let mut ripmap_keys = BTreeMap::new();
+            let mut sat_keys = BTreeMap::new();
+            let mut extra_passes = Vec::new();
             for (name, needs) in &plan.textures {
                 let (key, reused) = self.ensure_texture(name, &p.textures[name], needs.mips);
                 let mut record = self.textures[&key].record.clone();
@@ -484,6 +571,15 @@ impl Engine {
                     let (key, reused) = self.ensure_ripmap(name, &p.textures[name]);
                     ledger.add(self.ripmaps[&key].record.clone(), reused);
                     ripmap_keys.insert(name.clone(), key);
+                }
+                if needs.summed_area {
+                    let texture_key = texture_keys[name].clone();
+                    let (key, reused, ms) = self.ensure_sat(name, &texture_key, &p.textures[name])?;
+                    ledger.add(self.sats[&key].1.clone(), reused);
+                    if !reused {
+                        extra_passes.push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
+                    }
+                    sat_keys.insert(name.clone(), key);
                 }
             }
             let mut sampler_keys = BTreeMap::new();
@@ -525,8 +621,8 @@ impl Engine {
                 material_bytes[i * stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             }
             let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
-            (texture_keys, ripmap_keys, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride)
-        });
+            Ok::<_, Failure>((texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride))
+        })?;
 
         phases.time("pipelines", || {
             for key in &plan.variants {
@@ -565,15 +661,18 @@ impl Engine {
                         wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&texture_keys[&tu.texture]].view) },
                         wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&sampler_keys[&tu.sampler]]) },
                     ];
-                    let ripmap = scene.samplers[&tu.sampler].method == SamplerMethod::Ripmap;
-                    if ripmap {
-                        entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.ripmaps[&ripmap_keys[&tu.texture]].view) });
-                    }
-                    device.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some(&tu.texture),
-                        layout: if ripmap { &self.rip_layout } else { &self.texture_layout },
-                        entries: &entries,
-                    })
+                    let layout = match scene.samplers[&tu.sampler].method {
+                        SamplerMethod::Ripmap => {
+                            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.ripmaps[&ripmap_keys[&tu.texture]].view) });
+                            &self.rip_layout
+                        }
+                        SamplerMethod::SummedArea => {
+                            entries.push(wgpu::BindGroupEntry { binding: 3, resource: self.sats[&sat_keys[&tu.texture]].0.as_entire_binding() });
+                            &self.sat_layout
+                        }
+                        _ => &self.texture_layout,
+                    };
+                    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&tu.texture), layout, entries: &entries })
                 });
             }
         }
@@ -671,15 +770,17 @@ impl Engine {
         self.gpu.take_errors()?;
         self.counters.frames += frames as u64;
 
-        let stats = json!({
-            "adapter": adapter_json(&self.gpu.info),
-            "passes": [{
+        let mut passes = extra_passes;
+        passes.push(json!({
                 "name": "main", "kind": "render",
                 // The last frame's time: the first of a cold process includes lazy driver work.
                 "gpu_time_ms": gpu_ms.as_ref().and_then(|g| g.last().copied()),
                 "draws": p.batches.len(), "instances": scene.objects.len(), "triangles": triangles,
                 "targets": ["colour target", "depth target"],
-            }],
+        }));
+        let stats = json!({
+            "adapter": adapter_json(&self.gpu.info),
+            "passes": passes,
             "frames": {
                 "count": frames,
                 "wall_ms": frame_wall_ms,

@@ -197,6 +197,7 @@ pub fn serde_name(v: &impl serde::Serialize) -> String {
 pub struct TextureNeeds {
     pub mips: bool,
     pub ripmap: bool,
+    pub summed_area: bool,
 }
 
 /// What a frame needs, derived from the scene: only the materials objects use, only their
@@ -227,6 +228,7 @@ impl Plan {
                 if let Some(s) = scene.samplers.get(&tu.sampler) {
                     needs.mips |= s.reads_mips();
                     needs.ripmap |= s.method == SamplerMethod::Ripmap;
+                    needs.summed_area |= s.method == SamplerMethod::SummedArea;
                 }
                 samplers.insert(tu.sampler.clone());
             }

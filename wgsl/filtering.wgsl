@@ -135,7 +135,8 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
     let lb = length(fp.b);
     let p_max = max(la, lb);
     let p_min = max(min(la, lb), 1e-20);
-    let n = clamp(ceil(p_max / p_min), 1.0, max(max_aniso, 1.0));
+    // The small shrink keeps an isotropic footprint whose axes differ by rounding at one probe.
+    let n = clamp(ceil(p_max / p_min * (1.0 - 1e-4)), 1.0, max(max_aniso, 1.0));
     let lod = clamp_to_levels(clamp(log2(max(p_max / n, 1e-20)) + bias, lod_min, lod_max), t);
     if lod <= 0.0 && kernel != RECON_BILINEAR {
         return reconstruct(t, 0, uv, wrap, kernel);

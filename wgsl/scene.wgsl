@@ -294,9 +294,10 @@ fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
     var p = Pieces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0.0);
     switch mode {
         case ADDRESS_REPEAT: {
-            let shift = n * floor(lo_in / n);
-            let lo = lo_in - shift;
-            let hi = hi_in - shift;
+            // Into the first period; a tiny negative lo can round to exactly n, which is 0 again.
+            var lo = lo_in - n * floor(lo_in / n);
+            lo = select(lo, 0.0, lo >= n || lo < 0.0);
+            let hi = lo + (hi_in - lo_in);
             let tiles = floor(hi / n);
             if tiles < 1.0 {
                 p.a.x = lo; p.b.x = hi; p.weight.x = 1.0;
@@ -308,9 +309,9 @@ fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
         }
         case ADDRESS_MIRROR_REPEAT: {
             // Unfold into periods of 2n; the second half of a period reads the texture backward.
-            let shift = 2.0 * n * floor(lo_in / (2.0 * n));
-            let lo = lo_in - shift;
-            let hi = hi_in - shift;
+            var lo = lo_in - 2.0 * n * floor(lo_in / (2.0 * n));
+            lo = select(lo, 0.0, lo >= 2.0 * n || lo < 0.0);
+            let hi = lo + (hi_in - lo_in);
             let first_end = min(hi, (floor(lo / n) + 1.0) * n);
             let last_start = max(first_end, floor(hi / n) * n);
             // First piece [lo, first_end], within one half-period.

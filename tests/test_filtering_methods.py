@@ -214,15 +214,33 @@ def test_only_the_resources_a_method_needs_are_made(renderer):
 
 
 @pytest.mark.parametrize("method", ["hardware", *SHADER_METHODS, "reference"])
-def test_edge_on_and_huge_coordinates_give_no_nan(renderer, method):
-    """A quad seen exactly edge-on (zero-area footprints) and coordinates near 1e6 with repeat:
-    whatever a method shows there, it is a finite colour."""
+@pytest.mark.parametrize("uvs", ["offset_1e6", "offset_3e38", "scale_1e20"])
+def test_edge_on_and_huge_coordinates_give_no_nan(renderer, method, uvs):
+    """A quad seen exactly edge-on (zero-area footprints), and coordinates near 1e6, near the
+    float limit (where uv × size overflows) and spanning 1e20 tiles: whatever a method shows
+    there, it is a finite colour (the sweeps found NaN at 3e38 and black at 1e20 before the
+    shader tamed such coordinates)."""
     sc = gravel(method, max_anisotropy=16, reference_samples=2)
     sc["output"].update({"width": 96, "height": 96})
     quad = sc["objects"][0]["mesh"]["quad"]
-    quad["uvs"] = [[u + 1e6, v + 1e6] for u, v in quad["uvs"]]
+    move = {"offset_1e6": lambda u: u + 1e6, "offset_3e38": lambda u: u + 3e38, "scale_1e20": lambda u: u * 1e20}[uvs]
+    quad["uvs"] = [[move(u), move(v)] for u, v in quad["uvs"]]
     edge_on = copy.deepcopy(sc["objects"][0])
     edge_on["mesh"]["quad"]["corners"] = [[-1, 0.6, 1], [1, 0.6, 1], [1, 0.6, -5], [-1, 0.6, -5]]  # in the eye's plane
     sc["objects"].append(edge_on)
     lin = renderer.render(sc).linear
     assert np.all(np.isfinite(lin)), f"{method}: non-finite pixels"
+
+
+def test_summed_area_over_a_vast_footprint_is_the_texture_mean(renderer):
+    """uv × 1e20 repeats the texture ~1e20 times across the quad: every pixel's footprint
+    covers whole tiles, so the mean over it is the texture's mean (linear light)."""
+    sc = gravel("summed_area")
+    sc["output"].update({"width": 64, "height": 64})
+    quad = sc["objects"][0]["mesh"]["quad"]
+    quad["uvs"] = [[u * 1e20, v * 1e20] for u, v in quad["uvs"]]
+    lin = renderer.render(sc).linear[..., 0]
+    tex = metrics.srgb8_to_linear(np.asarray(Image.open(SCENES_DIR / "textures" / "gravel.png").convert("RGB")))[..., 0]
+    ground = lin[40:, :]  # the plane fills the lower part of the view
+    # The table quantises to 16 bits and tiles are counted in floats: measured within 0.002.
+    assert np.abs(ground - tex.mean()).max() < 0.01, (ground.min(), ground.max(), tex.mean())

@@ -174,11 +174,27 @@ fn fs_plain(in: VertexOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
+    let uv = tame_uv(in.uv, material.sampling.xy);
     // WebGPU samplers carry no LOD bias, so the sampler's bias is applied here.
     if LOD_BIAS {
-        return shade(in, textureSampleBias(base_texture, base_sampler, in.uv, material.lod.x));
+        return shade(in, textureSampleBias(base_texture, base_sampler, uv, material.lod.x));
     }
-    return shade(in, textureSample(base_texture, base_sampler, in.uv));
+    return shade(in, textureSample(base_texture, base_sampler, uv));
+}
+
+// Texture coordinates a filter can work with: uv × size (texel positions) must stay finite.
+// Far past 2^23 a float has no fraction left, so a coordinate above 1e30 is a whole number of
+// periods: reduced modulo 2 (exact there, right for repeat's period 1 and mirror's 2) it keeps
+// its texel; clamp modes clamp it (that far out everything reads the edge or border). Below
+// 1e30 coordinates are left alone, so derivatives keep measuring the real footprint (at
+// uv × 1e20 it spans whole tiles and filters give the mean). Non-finite ones read the origin:
+// no NaN reaches the image.
+fn tame_uv(uv: vec2<f32>, mode: vec2<u32>) -> vec2<f32> {
+    let clamps = mode >= vec2<u32>(ADDRESS_CLAMP_TO_EDGE);
+    let huge = abs(uv) > vec2<f32>(1e30);
+    let reduced = select(uv - 2.0 * floor(uv * 0.5), clamp(uv, vec2<f32>(-2.0), vec2<f32>(2.0)), clamps);
+    let finite = (uv == uv) & (abs(uv) <= vec2<f32>(3.4e38));
+    return select(vec2<f32>(0.0), select(uv, reduced, huge), finite);
 }
 
 fn material_wrap() -> Wrap {
@@ -194,32 +210,36 @@ fn pixel_footprint(uv: vec2<f32>) -> Footprint {
 
 @fragment
 fn fs_footprint_assembly(in: VertexOut) -> @location(0) vec4<f32> {
-    let fp = pixel_footprint(in.uv);
+    let uv = tame_uv(in.uv, material.sampling.xy);
+    let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, footprint_assembly(base_texture, base_sampler, in.uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade(in, footprint_assembly(base_texture, base_sampler, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
 fn fs_ewa(in: VertexOut) -> @location(0) vec4<f32> {
-    let fp = pixel_footprint(in.uv);
+    let uv = tame_uv(in.uv, material.sampling.xy);
+    let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, ewa(base_texture, in.uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade(in, ewa(base_texture, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
 fn fs_ripmap(in: VertexOut) -> @location(0) vec4<f32> {
-    let fp = pixel_footprint(in.uv);
+    let uv = tame_uv(in.uv, material.sampling.xy);
+    let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, ripmap(base_texture, rip_atlas, in.uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade(in, ripmap(base_texture, rip_atlas, uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
 fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
+    let uv = tame_uv(in.uv, material.sampling.xy);
     // (u/w, v/w, 1/w) is affine in screen space, so its derivatives give the exact texture
     // coordinate anywhere in the pixel. It is built from the perspective-correct uv and the
     // fragment's 1/w rather than interpolated as a screen-linear varying, whose values at
     // vertices made by clipping (near the camera) would be wrong.
-    let projective = vec3<f32>(in.uv, 1.0) * in.clip.w;
+    let projective = vec3<f32>(uv, 1.0) * in.clip.w;
     let dx = dpdxFine(projective);
     let dy = dpdyFine(projective);
     return shade(in, reference_filter(base_texture, base_sampler, projective, dx, dy, vec2<u32>(in.clip.xy), material.sampling.z));
@@ -290,14 +310,16 @@ struct Pieces {
     border: f32,
 }
 
-fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
+// `width` is passed apart from the bounds: at huge coordinates hi − lo would round to 0.
+fn split_interval(lo_in: f32, width: f32, n: f32, mode: u32) -> Pieces {
+    let hi_in = lo_in + width;
     var p = Pieces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0.0);
     switch mode {
         case ADDRESS_REPEAT: {
             // Into the first period; a tiny negative lo can round to exactly n, which is 0 again.
             var lo = lo_in - n * floor(lo_in / n);
             lo = select(lo, 0.0, lo >= n || lo < 0.0);
-            let hi = lo + (hi_in - lo_in);
+            let hi = lo + width;
             let tiles = floor(hi / n);
             if tiles < 1.0 {
                 p.a.x = lo; p.b.x = hi; p.weight.x = 1.0;
@@ -311,7 +333,7 @@ fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
             // Unfold into periods of 2n; the second half of a period reads the texture backward.
             var lo = lo_in - 2.0 * n * floor(lo_in / (2.0 * n));
             lo = select(lo, 0.0, lo >= 2.0 * n || lo < 0.0);
-            let hi = lo + (hi_in - lo_in);
+            let hi = lo + width;
             let first_end = min(hi, (floor(lo / n) + 1.0) * n);
             let last_start = max(first_end, floor(hi / n) * n);
             // First piece [lo, first_end], within one half-period.
@@ -334,7 +356,7 @@ fn split_interval(lo_in: f32, hi_in: f32, n: f32, mode: u32) -> Pieces {
         }
         default: {
             p.a.x = clamp(lo_in, 0.0, n); p.b.x = clamp(hi_in, 0.0, n); p.weight.x = 1.0;
-            p.border = (hi_in - lo_in) - (p.b.x - p.a.x);
+            p.border = width - (p.b.x - p.a.x);
         }
     }
     return p;
@@ -351,8 +373,8 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
     }
     extent = max(extent, vec2<f32>(1.0));
     let centre = uv * size;
-    let px = split_interval(centre.x - 0.5 * extent.x, centre.x + 0.5 * extent.x, size.x, wrap.mode.x);
-    let py = split_interval(centre.y - 0.5 * extent.y, centre.y + 0.5 * extent.y, size.y, wrap.mode.y);
+    let px = split_interval(centre.x - 0.5 * extent.x, extent.x, size.x, wrap.mode.x);
+    let py = split_interval(centre.y - 0.5 * extent.y, extent.y, size.y, wrap.mode.y);
     var sum = vec4<f32>(0.0);
     for (var i = 0; i < 3; i++) {
         if px.weight[i] == 0.0 || px.b[i] <= px.a[i] {
@@ -372,7 +394,8 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
 
 @fragment
 fn fs_summed_area(in: VertexOut) -> @location(0) vec4<f32> {
-    let fp = pixel_footprint(in.uv);
+    let uv = tame_uv(in.uv, material.sampling.xy);
+    let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, summed_area(in.uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade(in, summed_area(uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }

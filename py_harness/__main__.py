@@ -7,6 +7,7 @@ import html
 import json
 import statistics
 import sys
+import time
 import traceback
 from pathlib import Path
 
@@ -98,7 +99,9 @@ def showcase(out: Path, scenes_root: Path, verbose: bool) -> int:
         return 1
     entries: list[dict] = []
     failures: list[tuple[str, str]] = []
+    started = time.perf_counter()
     with Renderer(verbose=verbose) as r:
+        how = type(r.backend).__name__
         for f in tqdm(files, desc="showcase", unit="scene"):
             sid = scene_id(f, scenes_root)
             wd = out / Path(sid).parent
@@ -146,7 +149,11 @@ def showcase(out: Path, scenes_root: Path, verbose: bool) -> int:
     )
 
     ok = len(entries) - len(failures)
-    print(f"\nrendered {ok}/{len(entries)} scenes into {out}")
+    wall = time.perf_counter() - started
+    print(f"\nrendered {ok}/{len(entries)} scenes into {out} in {wall:.1f} s ({how}, device start included)")
+    for e in entries:
+        if "ms" in e:
+            print(f"  {e['id']:<40} {e['ms']:8.1f} ms")
     print(f"  {out / 'index.html'}\n  {out / 'contact_sheet.png'}")
     if rows:
         print(f"\nmedian phase cost over {ok} scenes:")

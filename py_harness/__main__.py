@@ -176,13 +176,23 @@ def main(argv: list[str] | None = None) -> int:
     sc.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "showcase")
     sc.add_argument("--scenes", type=Path, default=SCENES_DIR, help="folder of scenes (default scenes/)")
     sc.add_argument("-v", "--verbose", action="store_true", help="stream the renderer's output")
-    bp = sub.add_parser("bench", help="cold start, warm frames and scaling against the bare driver")
+    bp = sub.add_parser("bench", help="cold start, warm frames and scaling against the bare driver; "
+                                          "`bench mipgen`: GPU against CPU mip generation")
+    bp.add_argument("what", nargs="?", choices=["frames", "mipgen"], default="frames",
+                    help="frames (default): the renderer against the bare driver; mipgen: mip generation")
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     args = ap.parse_args(argv)
     if args.cmd == "showcase":
         return showcase(args.out.resolve(), args.scenes.resolve(), args.verbose)
+    if args.cmd == "bench" and args.what == "mipgen":
+        from . import bench_mipgen
+
+        result = bench_mipgen.run(args.out.resolve(), quick=args.quick)
+        print(bench_mipgen.summary(result))
+        print(f"\nwrote {args.out / 'mipgen.json'}")
+        return 0
     if args.cmd == "bench":
         from . import bench
 

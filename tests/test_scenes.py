@@ -89,7 +89,7 @@ def test_info_vocabulary_matches_schema(renderer):
     info = renderer.info()
     schema = renderer.schema()
     text = json.dumps(schema)
-    for key in ["shading", "address_mode", "filter_mode", "border_color", "projection"]:
+    for key in ["shading", "address_mode", "filter_mode", "border_color", "projection", "mip_kernel", "mip_generation"]:
         names = info[key] if key in info else info["vocabulary"][key]
         assert names, key
         for n in names:

@@ -73,7 +73,7 @@ fn entry_point(key: &ShaderKey) -> &'static str {
 pub const MAX_FRAMES: u32 = 1000;
 
 /// One GPU resource as the stats list it.
-fn texture_record(label: &str, role: &str, desc: &wgpu::TextureDescriptor) -> serde_json::Value {
+pub(crate) fn texture_record(label: &str, role: &str, desc: &wgpu::TextureDescriptor) -> serde_json::Value {
     let bytes: u64 = (0..desc.mip_level_count)
         .map(|l| desc.size.mip_level_size(l, desc.dimension).physical_size(desc.format))
         .map(|s| {
@@ -112,6 +112,8 @@ struct CachedTexture {
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
     record: serde_json::Value,
+    /// The `mipgen` pass that made its chain on the GPU, if one did.
+    mip_pass: Option<serde_json::Value>,
 }
 
 /// The colour and depth targets and the readback buffer for one output size.
@@ -151,6 +153,8 @@ pub struct Engine {
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
     counters: Counters,
+    /// GPU mip generation, made when a texture first needs it.
+    mipgen: Option<crate::mipgen::MipGen>,
 }
 
 /// Where the pipeline cache lives: `$FOOTPRINT_CACHE_DIR`, else `$XDG_CACHE_HOME/footprint`,
@@ -239,6 +243,7 @@ impl Engine {
             textures: HashMap::new(),
             targets: HashMap::new(),
             counters: Counters::default(),
+            mipgen: None,
         }
     }
 
@@ -339,44 +344,25 @@ impl Engine {
         (key, false)
     }
 
-    /// Upload a texture (with its CPU mip chain when `mips`) unless the same source is cached.
-    fn ensure_texture(&mut self, name: &str, t: &crate::render::PreparedTexture, mips: bool) -> (String, bool) {
+    /// Upload a texture (with its mip chain, made as `mips` says) unless the same source is
+    /// cached; a new chain comes with its report (pass, transient resources, time).
+    fn ensure_texture(&mut self, name: &str, t: &crate::render::PreparedTexture, mips: Option<(MipKernel, MipGeneration)>) -> Result<(String, bool, Option<crate::mipgen::MipReport>), Failure> {
         // The same file read as sRGB or as linear values is two different GPU textures.
-        let key = format!("{}:srgb={}:mips={mips}", t.key, t.srgb);
+        let key = format!("{}:srgb={}:mips={}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
         if self.textures.contains_key(&key) {
-            return (key, true);
+            return Ok((key, true, None));
         }
-        let img = &*t.image;
-        let levels = if mips { texture::mip_chain_cpu(img, t.srgb) } else { vec![img.clone()] };
-        let desc = wgpu::TextureDescriptor {
-            label: Some(name),
-            size: wgpu::Extent3d { width: img.width, height: img.height, depth_or_array_layers: 1 },
-            mip_level_count: levels.len() as u32,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: if t.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        };
-        let tex = self.gpu.device.create_texture(&desc);
-        for (level, l) in levels.iter().enumerate() {
-            self.gpu.queue.write_texture(
-                wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level as u32, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                &l.texels,
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * l.width), rows_per_image: Some(l.height) },
-                wgpu::Extent3d { width: l.width, height: l.height, depth_or_array_layers: 1 },
-            );
-        }
+        let up = crate::mipgen::upload(&self.gpu, &mut self.mipgen, name, &t.image, t.srgb, mips)?;
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();
-        let record = texture_record(name, "material texture", &desc);
-        if cached + record["bytes"].as_u64().unwrap_or(0) > 1 << 30 {
+        if cached + up.record["bytes"].as_u64().unwrap_or(0) > 1 << 30 {
             self.textures.clear();
         }
-        let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
-        self.textures.insert(key.clone(), CachedTexture { _texture: tex, view, record });
+        let view = up.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let mip_pass = up.report.as_ref().and_then(|r| r.pass.clone());
+        self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record, mip_pass });
         self.counters.textures_uploaded += 1;
-        (key, false)
+        Ok((key, false, up.report))
     }
 
     /// Build and upload a texture's RIP-map atlas unless the same source is cached.
@@ -409,7 +395,7 @@ impl Engine {
         if self.ripmaps.len() >= 16 {
             self.ripmaps.clear();
         }
-        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record });
+        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record, mip_pass: None });
         (key, false)
     }
 
@@ -556,16 +542,32 @@ impl Engine {
         let compiled_before = self.counters.pipelines_compiled;
 
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
+        // Mip chains: each one made for this frame, and the `mipgen` pass of every chain in use.
+        let (mut mip_made, mut mip_passes) = (Vec::new(), Vec::new());
         let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
             let mut ripmap_keys = BTreeMap::new();
             let mut sat_keys = BTreeMap::new();
             let mut extra_passes = Vec::new();
             for (name, needs) in &plan.textures {
-                let (key, reused) = self.ensure_texture(name, &p.textures[name], needs.mips);
+                let how = scene.textures.get(name).map_or(Default::default(), |t| (t.mip_kernel, t.mip_generation));
+                let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how))?;
                 let mut record = self.textures[&key].record.clone();
                 record["label"] = json!(name);
                 ledger.add(record, reused);
+                if let Some(mut pass) = self.textures[&key].mip_pass.clone() {
+                    // A cached chain's pass did not run for this frame.
+                    pass["texture"] = json!(name);
+                    pass["reused"] = json!(reused);
+                    if reused {
+                        pass["gpu_time_ms"] = serde_json::Value::Null;
+                    }
+                    mip_passes.push(pass);
+                }
+                if let Some(mut r) = report {
+                    r.generation["texture"] = json!(name);
+                    mip_made.push(r.generation);
+                }
                 texture_keys.insert(name.clone(), key);
                 if needs.ripmap {
                     let (key, reused) = self.ensure_ripmap(name, &p.textures[name]);
@@ -770,7 +772,10 @@ impl Engine {
         self.gpu.take_errors()?;
         self.counters.frames += frames as u64;
 
-        let mut passes = extra_passes;
+        // GPU-made mip chains first (listed on every frame that uses them; `reused` when
+        // cached), then the summed-area builds.
+        let mut passes = mip_passes;
+        passes.extend(extra_passes);
         passes.push(json!({
                 "name": "main", "kind": "render",
                 // The last frame's time: the first of a cold process includes lazy driver work.
@@ -800,6 +805,9 @@ impl Engine {
                 "pipeline_cache": self.pipeline_cache.as_ref().map(|(_, p)| p.display().to_string()),
             },
         });
+        let mut stats = stats;
+        // The chains made for this frame (GPU or CPU), with their wall times.
+        stats["mip_generation"] = json!(mip_made);
         Ok(Rendered { width, height, linear, stats })
     }
 }
@@ -814,7 +822,7 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
-fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
+pub(crate) fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);

@@ -5,6 +5,7 @@ pub mod error;
 pub mod gpu;
 pub mod load;
 pub mod mesh;
+pub mod mipgen;
 pub mod output;
 pub mod job;
 pub mod render;

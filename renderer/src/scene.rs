@@ -139,6 +139,46 @@ pub struct Texture {
     /// Whether the texel values are sRGB-encoded (decoded to linear light when sampled, and
     /// mip levels averaged in linear light). Default true for files, false for procedurals.
     pub srgb: Option<bool>,
+    /// The filter that makes each mip level from the one above it (used only when a sampler
+    /// reads mips).
+    #[serde(default)]
+    pub mip_kernel: MipKernel,
+    /// Where the mip chain is made: by a compute shader (`gpu`) or by the CPU reference
+    /// (`cpu`); both give the same texels to within 1/255.
+    #[serde(default)]
+    pub mip_generation: MipGeneration,
+}
+
+/// The filter that makes mip level n+1 from level n, separably (rows, then columns), in
+/// linear light for sRGB textures, from the exact (float) level n rather than its 8-bit
+/// texels. A side of n texels becomes max(⌊n/2⌋, 1) = m; output texel i is centred at
+/// (i + ½)·n/m in level n's texel coordinates (the polyphase positions: for odd n every input
+/// texel gets the same total weight, where a 2×2 box would drop or double-count a row or
+/// column). Taps beyond the edge read the edge texel (clamp to edge, whatever the samplers'
+/// wrap modes), weights are normalised to sum to 1, and each level is clamped to [0, 1].
+/// The CPU reference is `texture::mip_weights`; the GPU applies the same weight tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MipKernel {
+    /// The area average over the output texel's footprint, n/m input texels wide: two taps of
+    /// ½ for even n; for odd n = 2m + 1 three taps ((m − i), m, (i + 1)) / (2m + 1).
+    #[default]
+    Box,
+    /// Lanczos-3: sinc(x)·sinc(x/3) for |x| < 3 (x in output texels), sampled at the input
+    /// texel centres: 12 taps per output for even sides, sharper than box, with slight
+    /// ringing at hard edges.
+    Lanczos3,
+}
+
+/// Where a mip chain is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MipGeneration {
+    /// A compute shader (`wgsl/mipgen.wgsl`) at upload; listed as a `mipgen` pass in the stats.
+    #[default]
+    Gpu,
+    /// The CPU reference (`texture::mip_chain`), uploaded level by level.
+    Cpu,
 }
 
 /// Procedural textures. Colours are linear RGBA; sizes are texels [width, height].
@@ -640,6 +680,8 @@ pub fn vocabulary() -> serde_json::Value {
         "projection": names::<Projection>(),
         "sampler_method": names::<SamplerMethod>(),
         "reconstruction": names::<Reconstruction>(),
+        "mip_kernel": names::<MipKernel>(),
+        "mip_generation": names::<MipGeneration>(),
     })
 }
 

@@ -6,9 +6,15 @@
 // odd sizes, or Lanczos-3 on the same polyphase positions -- the very tables the CPU reference
 // applies, so the weights have one home and GPU and CPU differ only in float rounding.
 //
-// Each workgroup makes an 8×8 tile of the output: first every input row the tile's vertical
-// taps reach is filtered horizontally into workgroup memory (rows first, as the CPU does),
-// then each invocation filters its column of that strip vertically. No global intermediate.
+// Two entry points apply the same tables in the CPU's order of operations (for each vertical
+// tap, the horizontal sum first), with no global intermediate between rows and columns:
+// - `downsample_direct` (box): each invocation makes one output texel from all its taps.
+// - `downsample_tiled` (Lanczos-3): each workgroup makes an 8×8 tile of the output; it fetches
+//   and decodes every input texel the tile reaches into workgroup memory once (12×12 direct
+//   taps at a stride of 2 would fetch each texel 36 times), filters those rows horizontally
+//   into a strip, then each invocation filters its column of the strip vertically.
+// Measured on lavapipe (mipgen.rs, where the pipeline is chosen): direct is faster for box's
+// 2×2 taps (the workgroup barriers cost more than they save), tiled 3-4× faster for Lanczos-3.
 //
 // Precision, and why the 8-bit texels are written through a buffer:
 // - Level n+1 is made from the float (f32, linear light) values of level n, kept in a
@@ -60,17 +66,21 @@ struct Level {
 @group(0) @binding(6) var<storage, read_write> packed: array<u32>;
 
 const TILE: u32 = 8u;
-// Input rows one tile may reach: a side of n < 17 has at most n rows, a longer one spans
-// 7 output rows × at most 17/8 input rows + Lanczos-3's 13 taps ≈ 28; mipgen.rs checks
-// every level's tables against this bound before dispatching.
-const MAX_ROWS: u32 = 64u;
+// Input rows (and columns) one tile may reach: a side of n < 17 has at most n, a longer one
+// spans at most 13·s + 1 ≤ 28 (7 output spacings of s ≤ 17/8 input texels, plus Lanczos-3's
+// reach of 3s either side); mipgen.rs checks every level's tables against this bound before
+// dispatching. 28 keeps both workgroup arrays within WebGPU's default 16 KiB.
+const SPAN: u32 = 28u;
 const LINEAR_LUT: u32 = 256u;
 const ENCODE_LUT: u32 = 512u;
 
-var<workgroup> strip: array<vec4<f32>, 512>; // MAX_ROWS × TILE
+// The tile's input texels, decoded: rows [row0, row0 + nrows) × columns [col0, col0 + ncols).
+var<workgroup> inputs: array<vec4<f32>, 784>; // SPAN × SPAN
+// The horizontally filtered rows: SPAN rows × the tile's TILE output columns.
+var<workgroup> strip: array<vec4<f32>, 224>; // SPAN × TILE
 
 fn decode(c: vec4<f32>) -> vec4<f32> {
-    // The view's unorm values are exactly k/255 up to rounding: recover k, then look it up.
+    // The view's unorm values are k/255 up to rounding: recover k, then look it up.
     let k = vec4<u32>(round(clamp(c, vec4(0.0), vec4(1.0)) * 255.0));
     let colour = select(LINEAR_LUT, 0u, lv.srgb != 0u);
     return vec4(lut[colour + k.x], lut[colour + k.y], lut[colour + k.z], lut[LINEAR_LUT + k.w]);
@@ -90,20 +100,19 @@ fn unorm8(v: f32) -> u32 {
     return u32(f) + u32(x - f >= 0.5);
 }
 
-// The 8-bit sRGB code of linear v: the number of thresholds srgb_to_linear((k + ½)/255),
-// k = 0..254, that v reaches.
+// The 8-bit sRGB code of linear v: the k with threshold(k - 1) ≤ v < threshold(k), where
+// threshold(k) = srgb_to_linear((k + ½)/255). The transfer function gives a first guess
+// (the GPU's pow is approximate); the thresholds then decide, so the result is exact.
 fn srgb8(v: f32) -> u32 {
-    var lo = 0u;
-    var hi = 255u;
-    while lo < hi {
-        let mid = (lo + hi) / 2u;
-        if lut[ENCODE_LUT + mid] <= v {
-            lo = mid + 1u;
-        } else {
-            hi = mid;
-        }
+    let e = select(1.055 * pow(v, 1.0 / 2.4) - 0.055, 12.92 * v, v <= 0.0031308);
+    var k = u32(clamp(e * 255.0 + 0.5, 0.0, 255.0));
+    while k > 0u && v < lut[ENCODE_LUT + k - 1u] {
+        k -= 1u;
     }
-    return lo;
+    while k < 255u && v >= lut[ENCODE_LUT + k] {
+        k += 1u;
+    }
+    return k;
 }
 
 fn encode(v: vec4<f32>) -> u32 {
@@ -116,27 +125,39 @@ fn encode(v: vec4<f32>) -> u32 {
     return rgb.x | (rgb.y << 8u) | (rgb.z << 16u) | (unorm8(v.w) << 24u);
 }
 
+// An axis's taps for output t: (first input, count, offset of the weights).
+fn taps_of(table: u32, t: u32) -> vec3<u32> {
+    return vec3(taps[table + 3u * t], taps[table + 3u * t + 1u], taps[table + 3u * t + 2u]);
+}
+
 @compute @workgroup_size(8, 8)
-fn downsample(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li: vec3<u32>) {
+fn downsample_tiled(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) li: vec3<u32>, @builtin(local_invocation_index) index: u32) {
     let x = wg.x * TILE + li.x;
     let y = wg.y * TILE + li.y;
-    // The input rows this tile's vertical taps reach: [row0, row_end).
+    // The input texels this tile's taps reach: columns [col0, col0 + ncols), rows
+    // [row0, row0 + nrows) (taps are contiguous and move forward with the output).
+    let x0 = wg.x * TILE;
     let y0 = wg.y * TILE;
-    let y1 = min(y0 + TILE - 1u, lv.dst_size.y - 1u);
+    let x_last = taps_of(lv.taps_x, min(x0 + TILE - 1u, lv.dst_size.x - 1u));
+    let y_last = taps_of(lv.taps_y, min(y0 + TILE - 1u, lv.dst_size.y - 1u));
+    let col0 = taps[lv.taps_x + 3u * x0];
     let row0 = taps[lv.taps_y + 3u * y0];
-    let row_end = taps[lv.taps_y + 3u * y1] + taps[lv.taps_y + 3u * y1 + 1u];
-    let span = min(row_end - row0, MAX_ROWS);
+    let ncols = min(x_last.x + x_last.y - col0, SPAN);
+    let nrows = min(y_last.x + y_last.y - row0, SPAN);
 
-    // Horizontal: this invocation's output column, on every TILE-th row of the strip.
-    // Columns beyond the edge repeat the last one (their results are never written).
-    let hx = lv.taps_x + 3u * min(x, lv.dst_size.x - 1u);
-    let first_x = taps[hx];
-    let count_x = taps[hx + 1u];
-    let weights_x = taps[hx + 2u];
-    for (var r = li.y; r < span; r += TILE) {
+    // Each input texel once: fetched and decoded into workgroup memory.
+    for (var i = index; i < nrows * ncols; i += TILE * TILE) {
+        inputs[(i / ncols) * SPAN + i % ncols] = fetch(col0 + i % ncols, row0 + i / ncols);
+    }
+    workgroupBarrier();
+
+    // Horizontal: this invocation's output column on every TILE-th input row (rows first, as
+    // the CPU does). Columns beyond the edge repeat the last one; they are never written.
+    let hx = taps_of(lv.taps_x, min(x, lv.dst_size.x - 1u));
+    for (var r = li.y; r < nrows; r += TILE) {
         var acc = vec4(0.0);
-        for (var t = 0u; t < count_x; t++) {
-            acc += fetch(first_x + t, row0 + r) * bitcast<f32>(taps[weights_x + t]);
+        for (var t = 0u; t < hx.y; t++) {
+            acc += inputs[r * SPAN + hx.x + t - col0] * bitcast<f32>(taps[hx.z + t]);
         }
         strip[r * TILE + li.x] = acc;
     }
@@ -144,16 +165,37 @@ fn downsample(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id
 
     // Vertical, then clamp (a no-op for box), keep the float level and write the 8-bit one.
     if x < lv.dst_size.x && y < lv.dst_size.y {
-        let hy = lv.taps_y + 3u * y;
-        let first_y = taps[hy];
-        let count_y = taps[hy + 1u];
-        let weights_y = taps[hy + 2u];
+        let hy = taps_of(lv.taps_y, y);
         var acc = vec4(0.0);
-        for (var t = 0u; t < count_y; t++) {
-            acc += strip[(first_y + t - row0) * TILE + li.x] * bitcast<f32>(taps[weights_y + t]);
+        for (var t = 0u; t < hy.y; t++) {
+            acc += strip[(hy.x + t - row0) * TILE + li.x] * bitcast<f32>(taps[hy.z + t]);
         }
         let v = clamp(acc, vec4(0.0), vec4(1.0));
         dst[y * lv.dst_size.x + x] = v;
         packed[lv.out_offset + y * lv.out_row + x] = encode(v);
     }
+}
+
+// The same filter without workgroup memory: each invocation makes one output texel from all
+// its taps (for each vertical tap, the horizontal sum first: the CPU's order of operations).
+@compute @workgroup_size(8, 8)
+fn downsample_direct(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x = id.x;
+    let y = id.y;
+    if x >= lv.dst_size.x || y >= lv.dst_size.y {
+        return;
+    }
+    let hx = taps_of(lv.taps_x, x);
+    let hy = taps_of(lv.taps_y, y);
+    var acc = vec4(0.0);
+    for (var ty = 0u; ty < hy.y; ty++) {
+        var row = vec4(0.0);
+        for (var tx = 0u; tx < hx.y; tx++) {
+            row += fetch(hx.x + tx, hy.x + ty) * bitcast<f32>(taps[hx.z + tx]);
+        }
+        acc += row * bitcast<f32>(taps[hy.z + ty]);
+    }
+    let v = clamp(acc, vec4(0.0), vec4(1.0));
+    dst[y * lv.dst_size.x + x] = v;
+    packed[lv.out_offset + y * lv.out_row + x] = encode(v);
 }

@@ -18,9 +18,9 @@ use wgpu::util::DeviceExt;
 
 /// The WGSL of mip generation, compiled into the binary.
 pub const MIPGEN_WGSL: &str = include_str!("../../wgsl/mipgen.wgsl");
-/// The shader's tile side and the input rows one tile may reach (`TILE`, `MAX_ROWS` there).
+/// The shader's tile side and the input rows or columns one tile may reach (`TILE`, `SPAN`).
 const TILE: u32 = 8;
-const MAX_ROWS: u32 = 64;
+const SPAN: u32 = 28;
 
 /// `Level` in the shader: one level's sizes and where its tables and texels are.
 #[repr(C)]
@@ -62,8 +62,8 @@ fn push_table(taps: &[texture::Taps], out: &mut Vec<u32>) -> u32 {
     base
 }
 
-/// The most input rows an 8-row output tile reaches with these vertical taps.
-fn max_tile_rows(taps: &[texture::Taps]) -> u32 {
+/// The most input texels a tile of 8 outputs reaches along one axis with these taps.
+fn max_tile_span(taps: &[texture::Taps]) -> u32 {
     taps.chunks(TILE as usize).map(|c| c.last().map_or(0, |l| l.last().unwrap().0 + 1) - c[0][0].0).max().unwrap_or(0)
 }
 
@@ -80,7 +80,10 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
 /// The compute pipeline and what every generation shares; made on first use.
 pub struct MipGen {
     layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::ComputePipeline,
+    /// One invocation per output texel with all its taps: box (at most 3×3 taps).
+    direct: wgpu::ComputePipeline,
+    /// Input texels staged once per 8×8 tile in workgroup memory: Lanczos-3 (12×12 taps).
+    tiled: wgpu::ComputePipeline,
     lut: wgpu::Buffer,
 }
 
@@ -127,16 +130,19 @@ impl MipGen {
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("mipgen.wgsl"), source: wgpu::ShaderSource::Wgsl(MIPGEN_WGSL.into()) });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("mipgen"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("mipgen"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("downsample"),
-            compilation_options: wgpu::PipelineCompilationOptions { constants: &[], zero_initialize_workgroup_memory: false },
-            cache: None,
-        });
+        let pipeline = |entry_point| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry_point),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &[], zero_initialize_workgroup_memory: false },
+                cache: None,
+            })
+        };
+        let (direct, tiled) = (pipeline("downsample_direct"), pipeline("downsample_tiled"));
         let lut = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("mipgen lut"), contents: bytemuck::cast_slice(&lut()), usage: wgpu::BufferUsages::STORAGE });
-        MipGen { layout, pipeline, lut }
+        MipGen { layout, direct, tiled, lut }
     }
 
     /// Why the GPU cannot make this chain, if it cannot: its float level would not fit one
@@ -171,10 +177,8 @@ impl MipGen {
                     return at;
                 }
                 let taps = texture::mip_weights(kernel, n);
-                if vertical {
-                    // The shader's workgroup strip holds MAX_ROWS rows.
-                    assert!(max_tile_rows(&taps) <= MAX_ROWS, "{kernel:?} taps for {n} rows reach more than {MAX_ROWS} rows per tile");
-                }
+                // The shader's workgroup memory holds SPAN rows and columns per tile.
+                assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
                 let at = push_table(&taps, table);
                 tables_made.push(((n, vertical), at));
                 at
@@ -264,7 +268,13 @@ impl MipGen {
                 label: Some("mipgen"),
                 timestamp_writes: queries.as_ref().map(|(q, _, _)| wgpu::ComputePassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }),
             });
-            pass.set_pipeline(&self.pipeline);
+            // Measured on lavapipe, 1024² sRGB, wall ms of the chain (direct / tiled): box
+            // 90-104 / 131-181, Lanczos-3 1176-1515 / 331-380. Workgroup barriers cost more
+            // than they save for box's 2×2 taps; Lanczos-3 would fetch each texel 36 times.
+            pass.set_pipeline(match kernel {
+                MipKernel::Box => &self.direct,
+                MipKernel::Lanczos3 => &self.tiled,
+            });
             for (level, group) in (1..levels).zip(&groups) {
                 let (dw, dh) = level_size(w, h, level);
                 pass.set_bind_group(0, group, &[]);
@@ -300,7 +310,8 @@ impl MipGen {
         Ok(MipReport {
             pass: Some(json!({
                 "name": "mipgen", "kind": "compute", "gpu_time_ms": gpu_time_ms,
-                "kernel": kernel, "levels": levels, "dispatches": levels - 1,
+                "kernel": kernel, "entry_point": match kernel { MipKernel::Box => "downsample_direct", MipKernel::Lanczos3 => "downsample_tiled" },
+                "levels": levels, "dispatches": levels - 1,
                 // The level copies from `mipgen texels` follow the pass and are not in its time.
                 "copies": levels - 1,
                 "transient_bytes": resources.iter().filter_map(|r| r["bytes"].as_u64()).sum::<u64>(),
@@ -555,11 +566,11 @@ mod tests {
     }
 
     #[test]
-    fn tables_are_contiguous_and_fit_the_shader_strip() {
-        for n in [1u32, 2, 3, 4, 5, 7, 16, 17, 37, 77, 128, 255, 256, 4096, 4097] {
+    fn tables_are_contiguous_and_fit_the_shader_tile() {
+        for n in (1u32..=600).chain([1023, 1024, 1025, 4095, 4096, 4097, 16383, 16384]) {
             for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
                 let taps = texture::mip_weights(kernel, n);
-                assert!(max_tile_rows(&taps) <= MAX_ROWS, "{kernel:?} n={n}");
+                assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} n={n}: {}", max_tile_span(&taps));
                 let mut table = Vec::new();
                 push_table(&taps, &mut table);
                 assert_eq!(table.len(), 3 * taps.len() + taps.iter().map(Vec::len).sum::<usize>());

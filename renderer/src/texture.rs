@@ -118,19 +118,13 @@ impl ValueNoise {
     }
 }
 
-/// Linear-light float RGBA of an RGBA8 image (alpha is always linear).
+/// Linear-light float RGBA of an RGBA8 image (alpha is always linear). The decode is a table
+/// of `srgb_to_linear(k / 255)` for the 256 values: the same numbers, without a `powf` each.
 pub fn to_linear(img: &Rgba8, srgb: bool) -> Vec<[f32; 4]> {
-    img.texels
-        .chunks_exact(4)
-        .map(|t| {
-            let f = |i: usize| t[i] as f32 / 255.0;
-            if srgb {
-                [srgb_to_linear(f(0)), srgb_to_linear(f(1)), srgb_to_linear(f(2)), f(3)]
-            } else {
-                [f(0), f(1), f(2), f(3)]
-            }
-        })
-        .collect()
+    static TABLES: std::sync::OnceLock<([f32; 256], [f32; 256])> = std::sync::OnceLock::new();
+    let (decode, unorm) = TABLES.get_or_init(|| (std::array::from_fn(|k| srgb_to_linear(k as f32 / 255.0)), std::array::from_fn(|k| k as f32 / 255.0)));
+    let colour = if srgb { decode } else { unorm };
+    img.texels.chunks_exact(4).map(|t| [colour[t[0] as usize], colour[t[1] as usize], colour[t[2] as usize], unorm[t[3] as usize]]).collect()
 }
 
 /// RGBA8 texels of linear-light float RGBA (sRGB-encoded when `srgb`; alpha stays linear).

@@ -40,19 +40,20 @@ def test_gpu_generation_is_a_compute_pass_with_its_resources(renderer):
     assert not any(r["label"].startswith("mipgen") for r in st["resources"])
     (gen,) = st["mip_generation"]
     assert gen["method"] == "gpu" and gen["texture"] == "tex" and gen["wall_ms"] > 0, gen
-    assert mip["reused"] is False
 
 
-def test_a_cached_chain_is_listed_but_not_made_again(renderer):
+def test_a_cached_chain_is_not_made_again(renderer):
+    """In the service the texture and its chain are cached: the next frame runs no mipgen pass
+    (passes are the GPU work of the frame), and the texture still says how its chain was made."""
     sc = mip_scene(33, 17)
     renderer.render(sc)
     st = renderer.render(sc).stats
     (tex,) = [r for r in st["resources"] if r.get("role") == "material texture"]
     if not tex["reused"]:
         pytest.skip("one process per render: nothing is cached")
-    assert [p["name"] for p in st["passes"]] == ["mipgen", "main"]
-    assert st["passes"][0]["reused"] is True and st["passes"][0]["gpu_time_ms"] is None
+    assert [p["name"] for p in st["passes"]] == ["main"]
     assert st["mip_generation"] == []
+    assert tex["mip_generation"] == "gpu" and tex["mip_kernel"] == "box" and tex["mip_levels"] == 6
 
 
 def test_cpu_generation_has_no_pass(renderer):

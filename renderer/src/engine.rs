@@ -112,8 +112,6 @@ struct CachedTexture {
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
     record: serde_json::Value,
-    /// The `mipgen` pass that made its chain on the GPU, if one did.
-    mip_pass: Option<serde_json::Value>,
 }
 
 /// The colour and depth targets and the readback buffer for one output size.
@@ -359,8 +357,7 @@ impl Engine {
             self.textures.clear();
         }
         let view = up.texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mip_pass = up.report.as_ref().and_then(|r| r.pass.clone());
-        self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record, mip_pass });
+        self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record });
         self.counters.textures_uploaded += 1;
         Ok((key, false, up.report))
     }
@@ -395,7 +392,7 @@ impl Engine {
         if self.ripmaps.len() >= 16 {
             self.ripmaps.clear();
         }
-        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record, mip_pass: None });
+        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record });
         (key, false)
     }
 
@@ -542,7 +539,7 @@ impl Engine {
         let compiled_before = self.counters.pipelines_compiled;
 
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
-        // Mip chains: each one made for this frame, and the `mipgen` pass of every chain in use.
+        // Mip chains made for this frame, and the `mipgen` passes of those made on the GPU.
         let (mut mip_made, mut mip_passes) = (Vec::new(), Vec::new());
         let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
@@ -555,17 +552,12 @@ impl Engine {
                 let mut record = self.textures[&key].record.clone();
                 record["label"] = json!(name);
                 ledger.add(record, reused);
-                if let Some(mut pass) = self.textures[&key].mip_pass.clone() {
-                    // A cached chain's pass did not run for this frame.
-                    pass["texture"] = json!(name);
-                    pass["reused"] = json!(reused);
-                    if reused {
-                        pass["gpu_time_ms"] = serde_json::Value::Null;
-                    }
-                    mip_passes.push(pass);
-                }
                 if let Some(mut r) = report {
                     r.generation["texture"] = json!(name);
+                    if let Some(mut pass) = r.pass {
+                        pass["texture"] = json!(name);
+                        mip_passes.push(pass);
+                    }
                     mip_made.push(r.generation);
                 }
                 texture_keys.insert(name.clone(), key);
@@ -772,8 +764,8 @@ impl Engine {
         self.gpu.take_errors()?;
         self.counters.frames += frames as u64;
 
-        // GPU-made mip chains first (listed on every frame that uses them; `reused` when
-        // cached), then the summed-area builds.
+        // Passes that built cached resources for this frame (GPU mip chains, then summed-area
+        // tables), then the frame's own.
         let mut passes = mip_passes;
         passes.extend(extra_passes);
         passes.push(json!({

@@ -30,14 +30,16 @@
 //   a table made by `texture::srgb_to_linear` (`lut`), not through the rgba8unorm-srgb view:
 //   llvmpipe's sampler-side sRGB decode is an approximation (up to 1.6e-3 off, see
 //   tests/test_texel_exact.py), and the table decodes exactly as the CPU does.
-// - Each output level is encoded to 8 bits here (sRGB by a binary search over the 255
+// - Each output level is encoded to 8 bits here (sRGB by a pow guess checked against the 255
 //   thresholds srgb_to_linear((k + ½)/255), linear by rounding half up, both exactly the CPU's
 //   `to_unorm8(linear_to_srgb(v))` up to float rounding) and written as packed u32s to
 //   `packed`, which mipgen.rs copies into the texture's levels. wgpu allows no storage binding
 //   on rgba8unorm-srgb (wgpu-types' `guaranteed_format_features`: attachment only), and a
 //   float written to an rgba8unorm storage view is converted with implementation-defined
 //   rounding (Vulkan: "should" round to nearest), so a buffer and a copy keep the texture's
-//   format and the rounding exactly defined, at the cost of one buffer the size of the chain.
+//   format and the rounding exactly defined, at the cost of one buffer the size of the chain
+//   and the copies: about 1 ms of a 1024² chain's 90-400 ms (measured by submitting them
+//   apart from the dispatches).
 
 struct Level {
     src_size: vec2<u32>,

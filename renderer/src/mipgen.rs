@@ -77,7 +77,18 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
     (16 * texels(level_size(w, h, 1)), 16 * texels(level_size(w, h, 2)))
 }
 
-/// The compute pipeline and what every generation shares; made on first use.
+/// The largest storage binding a chain needs: the float level 1 or the packed 8-bit levels
+/// (rows padded to 256 bytes for the copies).
+fn largest_binding(w: u32, h: u32) -> (&'static str, u64) {
+    let (a, _) = float_level_bytes(w, h);
+    let packed: u64 = (1..texture::mip_level_count(w, h))
+        .map(|l| level_size(w, h, l))
+        .map(|(lw, lh)| (4 * lw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) as u64 * lh as u64)
+        .sum();
+    if a >= packed { ("float level 1", a) } else { ("packed texels", packed) }
+}
+
+/// The compute pipelines and what every generation shares; made on first use.
 pub struct MipGen {
     layout: wgpu::BindGroupLayout,
     /// One invocation per output texel with all its taps: box (at most 3×3 taps).
@@ -145,13 +156,13 @@ impl MipGen {
         MipGen { layout, direct, tiled, lut }
     }
 
-    /// Why the GPU cannot make this chain, if it cannot: its float level would not fit one
-    /// storage binding.
+    /// Why the GPU cannot make this chain, if it cannot: its float level 1 or its packed
+    /// texels would not fit one storage binding (lavapipe binds 128 MiB: about 5800² texels).
     pub fn unsupported(device: &wgpu::Device, w: u32, h: u32) -> Option<String> {
         let limits = device.limits();
         let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-        let (a, _) = float_level_bytes(w, h);
-        (a > max).then(|| format!("its float level 1 ({a} bytes) exceeds the device's storage binding limit ({max} bytes)"))
+        let (what, bytes) = largest_binding(w, h);
+        (bytes > max).then(|| format!("its {what} ({bytes} bytes) would exceed the device's storage binding limit ({max} bytes)"))
     }
 
     /// Make levels 1.. of `texture` (whose level 0 holds `w`×`h` texels) with `kernel`,
@@ -576,6 +587,15 @@ mod tests {
                 assert_eq!(table.len(), 3 * taps.len() + taps.iter().map(Vec::len).sum::<usize>());
             }
         }
+    }
+
+    #[test]
+    fn the_largest_binding_decides_which_chains_the_gpu_can_make() {
+        // lavapipe binds 128 MiB = 134 217 728 bytes: 5792² fits, 5800² falls back to the CPU.
+        assert_eq!(largest_binding(5792, 5792), ("float level 1", 2896 * 2896 * 16));
+        assert_eq!(largest_binding(5800, 5800), ("float level 1", 134_560_000));
+        // A tall, thin texture pays for the copies' 256-byte rows instead.
+        assert_eq!(largest_binding(1, 16384), ("packed texels", 16383 * 256));
     }
 
     #[test]

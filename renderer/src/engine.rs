@@ -17,7 +17,6 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::time::Instant;
 use bytemuck::Zeroable;
-use wgpu::util::DeviceExt;
 
 /// The colour target: blendable, filterable, multisample-capable, and precise enough that an
 /// 8-bit sRGB texel survives the round trip through it.
@@ -69,8 +68,8 @@ fn entry_point(key: &ShaderKey) -> &'static str {
         SamplerMethod::SummedArea => "fs_summed_area",
     }
 }
-/// Frames one request may time (each needs two timestamp queries).
-pub const MAX_FRAMES: u32 = 1000;
+/// Frames one request may time (each needs two timestamp queries); the limit lives in limits.rs.
+pub use crate::limits::MAX_FRAMES;
 
 /// One GPU resource as the stats list it.
 pub(crate) fn texture_record(label: &str, role: &str, desc: &wgpu::TextureDescriptor) -> serde_json::Value {
@@ -529,7 +528,22 @@ impl Engine {
 
     /// Render `p`: upload what is not cached, draw the main pass `frames` times (timing each),
     /// read the last frame back.
+    ///
+    /// A device lost at any point ends the request with that error (and not with whatever
+    /// failed next on the dead device); every later request on this engine fails the same
+    /// way, so a service drops the engine and makes a new one.
     pub fn render(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
+        if let Some(lost) = self.gpu.lost() {
+            return Err(lost);
+        }
+        let r = self.render_frames(file, p, phases, frames);
+        match self.gpu.lost() {
+            Some(lost) => Err(lost),
+            None => r,
+        }
+    }
+
+    fn render_frames(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
         let scene = &p.scene;
         let plan = Plan::of(scene);
         self.check_device(file, p, &plan)?;
@@ -595,9 +609,10 @@ impl Engine {
                 vertices.extend(&b.mesh.vertices);
                 indices.extend(&b.mesh.indices);
             }
+            let gpu = &self.gpu;
             let mut buffer = |label: &str, contents: &[u8], usage| {
                 ledger.add(buffer_record(label, contents.len() as u64), false);
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+                buffer_with(gpu, label, contents, usage)
             };
             let vb = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
             let ib = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
@@ -812,6 +827,22 @@ pub fn median(v: &[f64]) -> f64 {
         n if n % 2 == 1 => s[n / 2],
         n => (s[n / 2 - 1] + s[n / 2]) / 2.0,
     }
+}
+
+/// A buffer holding `contents`, written through the queue. (wgpu's `create_buffer_init` maps
+/// the buffer and panics when the buffer is invalid — as every buffer is on a lost device —
+/// where this records a device error instead.)
+pub(crate) fn buffer_with(gpu: &Gpu, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    let size = (contents.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).max(wgpu::COPY_BUFFER_ALIGNMENT);
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: usage | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+    if contents.len() as u64 == size {
+        gpu.queue.write_buffer(&buffer, 0, contents);
+    } else {
+        let mut padded = contents.to_vec();
+        padded.resize(size as usize, 0);
+        gpu.queue.write_buffer(&buffer, 0, &padded);
+    }
+    buffer
 }
 
 pub(crate) fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {

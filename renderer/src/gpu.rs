@@ -17,6 +17,8 @@ pub struct Gpu {
     pub timestamps: bool,
     /// Validation and out-of-memory errors the device raised since the last `take_errors`.
     errors: Arc<Mutex<Vec<String>>>,
+    /// Why the device was lost, once it is (wgpu's device-lost callback).
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 /// The features footprint uses when the adapter has them.
@@ -78,7 +80,17 @@ impl Gpu {
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             sink.lock().unwrap_or_else(|p| p.into_inner()).push(e.to_string());
         }));
+        let lost = Arc::new(Mutex::new(None));
+        let lost_sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let why = match reason {
+                wgpu::DeviceLostReason::Destroyed => "it was destroyed".to_owned(),
+                _ => if message.is_empty() { "the driver gave no reason".to_owned() } else { message },
+            };
+            *lost_sink.lock().unwrap_or_else(|p| p.into_inner()) = Some(why);
+        });
         Ok(Gpu {
+            lost,
             info: adapter.get_info(),
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             adapter,
@@ -88,8 +100,18 @@ impl Gpu {
         })
     }
 
+    /// The failure to report when the device has been lost (a driver crash or reset, or
+    /// `destroy`): every request on it from then on fails.
+    pub fn lost(&self) -> Option<Failure> {
+        let why = self.lost.lock().unwrap_or_else(|p| p.into_inner()).clone()?;
+        Some(Failure::Device(format!("the device {} was lost ({why}); the request was not completed", self.info.name)))
+    }
+
     /// Fail with the device's errors, if it raised any.
     pub fn take_errors(&self) -> Result<(), Failure> {
+        if let Some(f) = self.lost() {
+            return Err(f);
+        }
         let errors: Vec<String> = std::mem::take(&mut *self.errors.lock().unwrap_or_else(|p| p.into_inner()));
         if errors.is_empty() {
             Ok(())

@@ -22,11 +22,14 @@ pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Ph
         Ok(match source {
             SceneSource::File(path) => {
                 let name = path.display().to_string();
-                let text = std::fs::read_to_string(path).map_err(|e| Failure::bad(&name, "", format!("cannot read the scene: {e}")))?;
+                // A regular file (a FIFO would block) of at most MAX_SCENE_FILE_BYTES.
+                let text = crate::limits::read_regular_file(path, crate::limits::MAX_SCENE_FILE_BYTES)
+                    .and_then(|b| String::from_utf8(b).map_err(|e| format!("the scene is not UTF-8 text: {e}")))
+                    .map_err(|e| Failure::bad(&name, "", e))?;
                 (name, text, path.parent().map(Path::to_owned).unwrap_or_default())
             }
             SceneSource::Stdin => {
-                let text = std::io::read_to_string(std::io::stdin()).map_err(|e| Failure::bad("-", "", format!("cannot read standard input: {e}")))?;
+                let text = read_stdin_scene().map_err(|e| Failure::bad("-", "", e))?;
                 ("-".to_owned(), text, PathBuf::from("."))
             }
             SceneSource::Inline { scene, base_dir, name } => (name.clone(), scene.to_string(), base_dir.clone()),
@@ -35,6 +38,18 @@ pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Ph
     let scene = phases.time("parse", || crate::load::parse(&name, &text))?;
     let prepared = phases.time("load", || render::prepare(&name, scene, &base_dir, images))?;
     Ok((name, prepared))
+}
+
+/// Standard input, at most `MAX_SCENE_FILE_BYTES` of UTF-8.
+fn read_stdin_scene() -> Result<String, String> {
+    use std::io::Read;
+    let max = crate::limits::MAX_SCENE_FILE_BYTES;
+    let mut bytes = Vec::new();
+    std::io::stdin().take(max + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read standard input: {e}"))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("the scene on standard input is larger than {max} bytes, the most that is read"));
+    }
+    String::from_utf8(bytes).map_err(|e| format!("the scene is not UTF-8 text: {e}"))
 }
 
 /// The files a job writes; each is optional (a service request may want only stats).
@@ -52,7 +67,11 @@ impl Outputs {
 
     /// Each output's folder must exist before time is spent rendering.
     pub fn check(&self) -> Result<(), Failure> {
-        for path in self.paths() {
+        let all: Vec<&PathBuf> = self.paths().collect();
+        for (i, path) in all.iter().enumerate() {
+            if all[..i].contains(path) {
+                return Err(Failure::bad(&path.display().to_string(), "", "is named as two outputs"));
+            }
             let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             if !dir.is_dir() {
                 return Err(Failure::bad(&path.display().to_string(), "", format!("the folder {} does not exist", dir.display())));
@@ -83,6 +102,7 @@ pub fn render_to_files(engine: &mut Engine, name: &str, prepared: &Prepared, out
     stats["scene"] = serde_json::json!(name);
     stats["size"] = serde_json::json!([frame.width, frame.height]);
     stats["phases_ms"] = phases.to_json();
+    stats["budget"] = serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": crate::limits::MAX_GPU_BYTES});
     if let Some(path) = &outs.stats {
         files.add(path, serde_json::to_vec_pretty(&stats).expect("stats serialise"));
     }

@@ -5,13 +5,8 @@ use crate::error::{pointer_token, Failure, Problem};
 use crate::scene::*;
 use glam::{Mat4, Quat, Vec3};
 
-/// Largest texture or output side we accept before asking the device (wgpu's downlevel
-/// guarantee is 2048, lavapipe offers 16384; the device's own limit is checked when rendering).
-pub const MAX_DIMENSION: u32 = 16384;
-/// Lights the shader's uniform block holds.
-pub const MAX_LIGHTS: usize = 8;
-/// Tessellation limit per mesh parameter, which keeps vertex buffers under ~100 MB.
-pub const MAX_TESSELLATION: u32 = 2048;
+// The limits live in one place, `limits.rs`; these names stay for the code that used them here.
+pub use crate::limits::{MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_TESSELLATION};
 
 /// Parse scene JSON. `file` names the source in messages.
 pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
@@ -29,6 +24,17 @@ pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
         let pointer = path_to_pointer(e.path());
         Failure::bad(file, pointer, e.into_inner().to_string())
     })?;
+    // serde's derived structs also accept a JSON array of their fields in order ("output":
+    // [64, 64]); the format is objects only. Where the input has an array and the scene,
+    // written back, has an object, the input used that form.
+    let mut problems = Vec::new();
+    match serde_json::to_value(&scene) {
+        Ok(canonical) => arrays_for_objects(&value, &canonical, String::new(), &mut problems),
+        Err(e) => problems.push(Problem::new("", format!("the scene does not serialise: {e}"))),
+    }
+    if !problems.is_empty() {
+        return Err(Failure::BadInput { file: file.to_owned(), problems });
+    }
     let problems = check(&scene);
     if problems.is_empty() {
         Ok(scene)
@@ -49,6 +55,26 @@ fn path_to_pointer(path: &serde_path_to_error::Path) -> String {
         }
     }
     out
+}
+
+fn arrays_for_objects(input: &serde_json::Value, canonical: &serde_json::Value, at: String, out: &mut Vec<Problem>) {
+    use serde_json::Value;
+    match (input, canonical) {
+        (Value::Array(_), Value::Object(_)) => out.push(Problem::new(at, "invalid type: array, expected an object")),
+        (Value::Array(a), Value::Array(b)) => {
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                arrays_for_objects(x, y, format!("{at}/{i}"), out);
+            }
+        }
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, x) in a {
+                if let Some(y) = b.get(k) {
+                    arrays_for_objects(x, y, format!("{at}/{}", pointer_token(k)), out);
+                }
+            }
+        }
+        _ => {}
+    }
 }
 
 fn find_non_finite(v: &serde_json::Value, at: String, out: &mut Vec<Problem>) {
@@ -108,8 +134,12 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         bad("/camera/far".into(), format!("far ({}) must be greater than near ({})", c.far, c.near));
     }
     let view = Vec3::from(c.target) - Vec3::from(c.eye);
-    if view.length() < 1e-6 {
+    if !view.is_finite() || !view.length().is_finite() {
+        bad("/camera/target".into(), "eye and target are too far apart for 32-bit floats".into());
+    } else if view.length() < 1e-6 {
         bad("/camera/target".into(), "eye and target are the same point".into());
+    } else if !Vec3::from(c.up).length().is_finite() {
+        bad("/camera/up".into(), "up is too long for 32-bit floats".into());
     } else if Vec3::from(c.up).cross(view.normalize()).length() < 1e-6 {
         bad("/camera/up".into(), "up is zero or parallel to the viewing direction".into());
     }
@@ -135,8 +165,8 @@ pub fn check(s: &Scene) -> Vec<Problem> {
                     if *cell == 0 {
                         bad(format!("{at}/procedural/value_noise/cell"), "must be >= 1".into());
                     }
-                    if !(1..=16).contains(octaves) {
-                        bad(format!("{at}/procedural/value_noise/octaves"), format!("{octaves} is outside 1..=16"));
+                    if !(1..=MAX_NOISE_OCTAVES).contains(octaves) {
+                        bad(format!("{at}/procedural/value_noise/octaves"), format!("{octaves} is outside 1..={MAX_NOISE_OCTAVES}"));
                     }
                     (proc_.kind(), size)
                 }
@@ -336,6 +366,13 @@ pub fn object_matrix(t: &Transform) -> Result<Mat4, (String, String)> {
 }
 
 impl Procedural {
+    /// Its size in texels, [width, height].
+    pub fn size(&self) -> [u32; 2] {
+        match self {
+            Procedural::Checker { size, .. } | Procedural::Grid { size, .. } | Procedural::UvGradient { size } | Procedural::ValueNoise { size, .. } => *size,
+        }
+    }
+
     pub fn kind(&self) -> &'static str {
         match self {
             Procedural::Checker { .. } => "checker",
@@ -425,6 +462,23 @@ mod tests {
         let p = problems(r#"{"output": {"width": 0, "height": 99999}, "camera": {"eye": [0, 0, 0], "target": [0, 0, 0]}}"#);
         let pointers: Vec<_> = p.iter().map(|p| p.pointer.as_str()).collect();
         assert_eq!(pointers, ["/output/width", "/output/height", "/camera/target"]);
+    }
+
+    #[test]
+    fn structs_written_as_arrays_are_rejected() {
+        // Regression (found by the fuzz test): serde's derived structs accept an array of
+        // their fields, so "output": [1, 2] was read as width 1, height 2.
+        let p = problems(r#"{"output": [1, 2], "camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}}"#);
+        assert_eq!(p.len(), 1);
+        assert_eq!((p[0].pointer.as_str(), p[0].message.as_str()), ("/output", "invalid type: array, expected an object"));
+        let p = problems(r#"{"camera": ["perspective", [0, 0, 2], [0, 0, 0]], "materials": {"m": {}},
+            "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": [[0, 0, 1], null, null, null, null]}]}"#);
+        let pointers: Vec<_> = p.iter().map(|p| p.pointer.as_str()).collect();
+        assert_eq!(pointers, ["/camera", "/objects/0/transform"]);
+        // Arrays where the format has arrays stay fine, as do uniform and per-axis scales.
+        assert!(problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "materials": {"m": {}},
+            "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": {"scale": [1, 2, 3]}},
+                        {"mesh": {"cube": {}}, "material": "m", "transform": {"scale": 2}}]}"#).is_empty());
     }
 
     #[test]

@@ -67,6 +67,11 @@ fn main() {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
+    // SIGINT/SIGTERM/SIGHUP remove staged temporary outputs and exit 128 + signal.
+    if let Err(e) = footprint::output::install_signal_cleanup() {
+        eprintln!("error: cannot install the signal handler: {e}");
+        std::process::exit(3);
+    }
     let cli = Cli::parse();
     if let Err(f) = run(cli.command) {
         eprintln!("{f}");

@@ -154,7 +154,11 @@ pub fn build(mesh: &Mesh, base_dir: &Path) -> Result<MeshData, String> {
 /// computed as area-weighted vertex normals; missing UVs are zero.
 fn load_obj(path: &Path) -> Result<MeshData, String> {
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    // Read the file ourselves (a regular file, size-limited), and never open the material
+    // libraries it names: footprint does not use them, and a path there could be a FIFO.
+    let bytes = crate::limits::read_regular_file(path, crate::limits::MAX_ASSET_FILE_BYTES)?;
+    let (models, _materials) = tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut m = MeshData::default();
     for model in models {
         let mesh = model.mesh;
@@ -185,6 +189,9 @@ fn load_obj(path: &Path) -> Result<MeshData, String> {
             let p = pos(k);
             if !p.is_finite() {
                 return Err(format!("{}: vertex {k} is not a finite position", path.display()));
+            }
+            if (has_normals && !n.is_finite()) || !uv.is_finite() {
+                return Err(format!("{}: vertex {k} has a normal or texture coordinate that is not finite", path.display()));
             }
             m.push(p, n.normalize_or_zero(), uv);
         }

@@ -14,7 +14,6 @@ use crate::scene::{MipGeneration, MipKernel};
 use crate::texture::{self, Rgba8};
 use serde_json::json;
 use std::time::Instant;
-use wgpu::util::DeviceExt;
 
 /// The WGSL of mip generation, compiled into the binary.
 pub const MIPGEN_WGSL: &str = include_str!("../../wgsl/mipgen.wgsl");
@@ -106,7 +105,8 @@ pub struct MipReport {
 }
 
 impl MipGen {
-    pub fn new(device: &wgpu::Device) -> MipGen {
+    pub fn new(gpu: &Gpu) -> MipGen {
+        let device = &gpu.device;
         let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -152,7 +152,8 @@ impl MipGen {
             })
         };
         let (direct, tiled) = (pipeline("downsample_direct"), pipeline("downsample_tiled"));
-        let lut = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("mipgen lut"), contents: bytemuck::cast_slice(&lut()), usage: wgpu::BufferUsages::STORAGE });
+        // Written through the queue: create_buffer_init panics on a lost device.
+        let lut = crate::engine::buffer_with(gpu, "mipgen lut", bytemuck::cast_slice(&lut()), wgpu::BufferUsages::STORAGE);
         MipGen { layout, direct, tiled, lut }
     }
 
@@ -215,8 +216,8 @@ impl MipGen {
 
         let (a_bytes, b_bytes) = float_level_bytes(w, h);
         let storage = wgpu::BufferUsages::STORAGE;
-        let tables = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("mipgen taps"), contents: bytemuck::cast_slice(&table), usage: storage });
-        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("mipgen levels"), contents: &uniforms, usage: wgpu::BufferUsages::UNIFORM });
+        let tables = crate::engine::buffer_with(gpu, "mipgen taps", bytemuck::cast_slice(&table), storage);
+        let uniform = crate::engine::buffer_with(gpu, "mipgen levels", &uniforms, wgpu::BufferUsages::UNIFORM);
         let float_a = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen float A"), size: a_bytes, usage: storage, mapped_at_creation: false });
         let float_b = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen float B"), size: b_bytes, usage: storage, mapped_at_creation: false });
         let packed = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen texels"), size: packed_words as u64 * 4, usage: storage | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
@@ -381,7 +382,7 @@ pub fn upload(gpu: &Gpu, mipgen: &mut Option<MipGen>, label: &str, img: &Rgba8, 
     let mut report = None;
     if let (true, Some((kernel, _))) = (levels > 1, mips) {
         if gpu_made {
-            report = Some(mipgen.get_or_insert_with(|| MipGen::new(device)).generate(gpu, &tex, img.width, img.height, srgb, kernel)?);
+            report = Some(mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate(gpu, &tex, img.width, img.height, srgb, kernel)?);
         } else {
             let t0 = Instant::now();
             let chain = texture::mip_chain(img, srgb, kernel);

@@ -5,6 +5,8 @@
 use crate::texture::{linear_to_srgb, to_unorm8};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
 /// The 8-bit sRGB encoding of a linear RGBA image (alpha stays linear).
 ///
@@ -51,6 +53,48 @@ pub fn npy_bytes(width: u32, height: u32, data: &[f32]) -> Vec<u8> {
     out
 }
 
+/// Temporary files that exist right now, for the signal handler to remove.
+static STAGED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Set once a commit has renamed every file into place (the handler's message says so).
+static COMMITTED: AtomicBool = AtomicBool::new(false);
+
+fn staged() -> MutexGuard<'static, Vec<PathBuf>> {
+    STAGED.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: remove every temporary output file, say so in one line and
+/// exit with 128 + the signal number (130, 143, 129). Outputs are only touched by the
+/// renames at the end of `AtomicOutputs::commit`, which hold the same lock as the handler,
+/// so an interrupted run leaves either every output as it was, or (interrupted during the
+/// renames, which take microseconds) every output complete.
+pub fn install_signal_cleanup() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new().name("footprint-signals".into()).spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            // Held until the process is gone: no temporary file can be created after this.
+            let files = staged();
+            for tmp in files.iter() {
+                let _ = std::fs::remove_file(tmp);
+            }
+            let name = match sig {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            if COMMITTED.load(Ordering::SeqCst) {
+                eprintln!("footprint: interrupted by {name} after the outputs were written");
+            } else {
+                eprintln!("footprint: interrupted by {name}; no output was written or changed");
+            }
+            // _exit: no atexit handlers, which could run the driver's destructors under its
+            // own running threads.
+            signal_hook::low_level::exit(128 + sig);
+        }
+    })?;
+    Ok(())
+}
+
 /// Files to be written together: all are written to temporary names first, then renamed, so
 /// either every output appears complete or none is touched.
 #[derive(Default)]
@@ -62,28 +106,46 @@ impl AtomicOutputs {
     }
 
     pub fn commit(self) -> Result<(), String> {
-        let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
-        let cleanup = |staged: &[(PathBuf, PathBuf)]| staged.iter().for_each(|(t, _)| drop(std::fs::remove_file(t)));
-        for (path, bytes) in &self.0 {
+        let mut staged_here: Vec<(PathBuf, PathBuf)> = Vec::new();
+        let cleanup = |files: &[(PathBuf, PathBuf)], registry: &mut Vec<PathBuf>| {
+            for (t, _) in files {
+                drop(std::fs::remove_file(t));
+                registry.retain(|r| r != t);
+            }
+        };
+        for (i, (path, bytes)) in self.0.iter().enumerate() {
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-            let written = std::fs::File::create(&tmp).and_then(|mut f| {
+            let tmp = path.with_file_name(format!(".{name}.tmp-{}-{i}", std::process::id()));
+            // Created and registered under the handler's lock, so the handler never misses one.
+            let file = {
+                let mut registry = staged();
+                let f = std::fs::File::create(&tmp);
+                if f.is_ok() {
+                    registry.push(tmp.clone());
+                }
+                f
+            };
+            let written = file.and_then(|mut f| {
                 f.write_all(bytes)?;
                 f.sync_all()
             });
             if let Err(e) = written {
-                drop(std::fs::remove_file(&tmp));
-                cleanup(&staged);
+                let mut registry = staged();
+                cleanup(&[(tmp, path.clone())], &mut registry);
+                cleanup(&staged_here, &mut registry);
                 return Err(format!("cannot write {}: {e}", path.display()));
             }
-            staged.push((tmp, path.clone()));
+            staged_here.push((tmp, path.clone()));
         }
-        for (i, (tmp, path)) in staged.iter().enumerate() {
+        let mut registry = staged();
+        for (i, (tmp, path)) in staged_here.iter().enumerate() {
             if let Err(e) = std::fs::rename(tmp, path) {
-                cleanup(&staged[i..]);
+                cleanup(&staged_here[i..], &mut registry);
                 return Err(format!("cannot write {}: {e}", path.display()));
             }
         }
+        registry.retain(|r| !staged_here.iter().any(|(t, _)| t == r));
+        COMMITTED.store(true, Ordering::SeqCst);
         Ok(())
     }
 }
@@ -126,6 +188,7 @@ mod tests {
         assert_eq!(std::fs::read(&keep).unwrap(), b"old");
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(left, vec![std::ffi::OsString::from("keep.png")], "no temporary file is left");
+        assert!(staged().is_empty(), "the signal handler has nothing left to remove");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

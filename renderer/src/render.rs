@@ -30,6 +30,8 @@ pub struct Prepared {
     pub textures: BTreeMap<String, PreparedTexture>,
     /// The objects grouped into instanced draws, in the order of their first object.
     pub batches: Vec<Batch>,
+    /// The GPU memory the frame is estimated to need (at most `limits::MAX_GPU_BYTES`).
+    pub estimated_gpu_bytes: u64,
 }
 
 /// Objects that share a mesh and a material: one mesh (expanded for flat shading where the
@@ -66,33 +68,46 @@ impl ImageCache {
 
 fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if meta.is_dir() {
-        return Err(format!("cannot read {}: it is a folder", path.display()));
-    }
     let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos());
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_owned());
     let key = format!("file:{}@{modified}:{}", canonical.display(), meta.len());
-    let image = cache.get_or(&key, || {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let img = texture::decode_image(&bytes).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
-        if img.width > crate::load::MAX_DIMENSION || img.height > crate::load::MAX_DIMENSION {
-            return Err(format!("{} is {}×{}; at most {} per side", path.display(), img.width, img.height, crate::load::MAX_DIMENSION));
-        }
-        Ok(img)
-    })?;
+    // A regular file of at most MAX_ASSET_FILE_BYTES, decoded within the scene limits.
+    let image = cache.get_or(&key, || texture::load_file(path))?;
     Ok((image, key))
 }
 
 pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache) -> Result<Prepared, Failure> {
     let mut problems = Vec::new();
-    let used = Plan::used_textures(&scene);
+    let plan = Plan::of(&scene);
+    // Sizes first — procedurals from the scene, files from their headers — so that the GPU
+    // memory budget is checked before anything big is decoded, generated or built.
+    let mut dims = BTreeMap::new();
+    for (name, t) in &scene.textures {
+        if let Some(f) = &t.file {
+            match texture::file_dimensions(&base_dir.join(f)) {
+                Ok(d) => drop(dims.insert(name.clone(), d)),
+                Err(e) => problems.push(Problem::new(format!("/textures/{}/file", pointer_token(name)), e)),
+            }
+        } else if let Some(p) = &t.procedural {
+            dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        }
+    }
+    let mut budget = crate::limits::Budget::of_scene(&scene, &dims, &plan.textures);
+    if let Err(p) = budget.check() {
+        problems.push(p);
+        return Err(Failure::BadInput { file: file.to_owned(), problems });
+    }
     let mut textures = BTreeMap::new();
     for (name, t) in &scene.textures {
+        if !dims.contains_key(name) {
+            continue; // reported above, or by load::check
+        }
+        let used = plan.textures.contains_key(name);
         let at = format!("/textures/{}", pointer_token(name));
         if let Some(f) = &t.file {
             // Every file is checked, even one no object uses: a typo should not hide.
             match load_file_texture(&base_dir.join(f), cache) {
-                Ok((image, key)) if used.contains(name) => {
+                Ok((image, key)) if used => {
                     textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key });
                 }
                 Ok(_) => {}
@@ -100,7 +115,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(p) = &t.procedural {
             // Unused procedurals are not generated: model no more than the scene needs.
-            if used.contains(name) {
+            if used {
                 let srgb = t.srgb.unwrap_or(false);
                 let key = format!("procedural:{}:srgb={srgb}", serde_json::to_string(p).expect("serialisable"));
                 let image = cache.get_or(&key, || Ok(texture::procedural(p, srgb))).map_err(Failure::Device)?;
@@ -120,6 +135,14 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         }
         match mesh::build(&o.mesh, base_dir) {
             Ok(m) => {
+                if crate::limits::mesh_counts(&o.mesh).is_none() {
+                    // An OBJ file: its size is known now.
+                    budget.add_mesh(&scene, i, m.vertices.len() as u64, m.indices.len() as u64);
+                    if let Err(p) = budget.check_last() {
+                        problems.push(p);
+                        return Err(Failure::BadInput { file: file.to_owned(), problems });
+                    }
+                }
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
                 batch_of.insert(key, batches.len());
                 batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i] });
@@ -128,7 +151,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         }
     }
     if problems.is_empty() {
-        Ok(Prepared { scene, textures, batches })
+        Ok(Prepared { scene, textures, batches, estimated_gpu_bytes: budget.total() })
     } else {
         Err(Failure::BadInput { file: file.to_owned(), problems })
     }
@@ -211,10 +234,6 @@ pub struct Plan {
 }
 
 impl Plan {
-    fn used_textures(scene: &Scene) -> BTreeSet<String> {
-        Plan::of(scene).textures.into_keys().collect()
-    }
-
     pub fn of(scene: &Scene) -> Plan {
         let materials: BTreeSet<String> = scene.objects.iter().map(|o| o.material.clone()).collect();
         let mut textures = BTreeMap::new();
@@ -284,7 +303,7 @@ pub(crate) struct FrameUniform {
     eye: [f32; 4],
     ambient_light: [f32; 4],
     light_count: [u32; 4],
-    lights: [LightUniform; crate::load::MAX_LIGHTS],
+    lights: [LightUniform; crate::limits::MAX_LIGHTS],
 }
 
 #[repr(C)]
@@ -379,7 +398,7 @@ mod tests {
 
 pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
     let (view, proj) = camera_matrices(&scene.camera, scene.output.width as f32 / scene.output.height as f32);
-    let mut lights = [LightUniform::zeroed(); crate::load::MAX_LIGHTS];
+    let mut lights = [LightUniform::zeroed(); crate::limits::MAX_LIGHTS];
     for (slot, l) in lights.iter_mut().zip(&scene.lights) {
         let rgb = |c: &[f32; 3], i: f32| [c[0] * i, c[1] * i, c[2] * i, 0.0];
         *slot = match l {

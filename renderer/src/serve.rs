@@ -105,6 +105,9 @@ impl Service {
         if r.command == Command::Validate {
             return Ok(json!({"scene": name, "valid": true}));
         }
+        if !(1..=crate::limits::MAX_FRAMES).contains(&r.frames) {
+            return Err(Failure::bad("<request>", "/frames", format!("{} is outside 1..={}", r.frames, crate::limits::MAX_FRAMES)));
+        }
         let outs = Outputs { png: r.output.clone(), linear: r.linear.clone(), stats: r.stats.clone() };
         outs.check()?;
         let engine = self.engine(&mut phases)?;

@@ -33,11 +33,48 @@ pub fn to_unorm8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
-/// Decode a PNG or JPEG file's bytes to RGBA8.
+/// Decode a PNG or JPEG file's bytes to RGBA8. The decoder's limits are the scene limits
+/// (`MAX_DIMENSION` per side, `MAX_GPU_BYTES` of memory), so a file whose header claims a huge
+/// image fails cleanly instead of allocating it.
 pub fn decode_image(bytes: &[u8]) -> Result<Rgba8, String> {
-    let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format().map_err(|e| e.to_string())?;
+    reader.limits(decoder_limits());
+    let img = reader.decode().map_err(|e| e.to_string())?;
     let rgba = img.to_rgba8();
     Ok(Rgba8 { width: rgba.width(), height: rgba.height(), texels: rgba.into_raw() })
+}
+
+fn decoder_limits() -> image::Limits {
+    let mut l = image::Limits::default();
+    l.max_image_width = Some(crate::limits::MAX_DIMENSION);
+    l.max_image_height = Some(crate::limits::MAX_DIMENSION);
+    l.max_alloc = Some(crate::limits::MAX_GPU_BYTES);
+    l
+}
+
+/// Read a texture file's header: its size, checked against `MAX_DIMENSION`. The file must be
+/// a regular file of at most `MAX_ASSET_FILE_BYTES`.
+pub fn file_dimensions(path: &std::path::Path) -> Result<(u32, u32), String> {
+    use crate::limits::{check_regular_file, MAX_ASSET_FILE_BYTES, MAX_DIMENSION};
+    check_regular_file(path, MAX_ASSET_FILE_BYTES)?;
+    // Only the header is read (the file is read whole once, when it is decoded).
+    let (w, h) = image::ImageReader::open(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))
+        .and_then(|r| r.with_guessed_format().map_err(|e| format!("cannot read {}: {e}", path.display())))
+        .and_then(|mut r| {
+            r.no_limits();
+            r.into_dimensions().map_err(|e| format!("cannot decode {}: {e}", path.display()))
+        })?;
+    if w == 0 || h == 0 || w > MAX_DIMENSION || h > MAX_DIMENSION {
+        return Err(format!("{} is {w}×{h}; each side must be 1..={MAX_DIMENSION}", path.display()));
+    }
+    Ok((w, h))
+}
+
+/// Read and decode a texture file (after `file_dimensions` accepted it).
+pub fn load_file(path: &std::path::Path) -> Result<Rgba8, String> {
+    let bytes = crate::limits::read_regular_file(path, crate::limits::MAX_ASSET_FILE_BYTES)?;
+    decode_image(&bytes).map_err(|e| format!("cannot decode {}: {e}", path.display()))
 }
 
 /// Generate a procedural texture. Colours are linear; with `srgb` the texels are sRGB-encoded.

@@ -1,0 +1,263 @@
+//! Every limit that protects the machine, in one place (the README's "Limits" section lists
+//! them). Each is enforced before the work it bounds starts, with a bad-input error (exit 2)
+//! that names the JSON pointer of the value responsible.
+//!
+//! The GPU memory budget is estimated from the scene alone — texture sizes read from file
+//! headers, mesh sizes from their parameters (OBJ files from their loaded contents), the
+//! targets and buffers a frame needs — so a scene that asks for too much is refused by
+//! `footprint validate` as well as by `render`, before a device is touched and before the
+//! big allocations (procedural textures, mip chains, meshes) are made.
+
+use crate::error::{pointer_token, Problem};
+use crate::mesh::Vertex;
+use crate::scene::{Mesh, Scene, Shading};
+use std::collections::BTreeMap;
+
+/// Largest texture or output side we accept before asking the device (wgpu's downlevel
+/// guarantee is 2048, lavapipe offers 16384; the device's own limit is checked when rendering).
+pub const MAX_DIMENSION: u32 = 16384;
+/// Lights the shader's uniform block holds.
+pub const MAX_LIGHTS: usize = 8;
+/// Tessellation limit per mesh parameter (plane subdivisions, sphere/torus segments and
+/// rings, cylinder segments).
+pub const MAX_TESSELLATION: u32 = 2048;
+/// The estimated GPU memory one scene may ask for: textures with their mip chains, the colour
+/// and depth targets, the readback buffer, vertex, index and uniform buffers.
+pub const MAX_GPU_BYTES: u64 = 2 << 30;
+/// Largest scene JSON file (or standard input) read.
+pub const MAX_SCENE_FILE_BYTES: u64 = 16 << 20;
+/// Largest texture image or OBJ file read.
+pub const MAX_ASSET_FILE_BYTES: u64 = 256 << 20;
+/// Frames one service request may draw and time (`"frames"`; each needs two timestamp
+/// queries).
+pub const MAX_FRAMES: u32 = 1000;
+/// Octaves of the value-noise procedural texture.
+pub const MAX_NOISE_OCTAVES: u32 = 16;
+
+/// Bytes of one material uniform slot per draw (the device's dynamic-offset alignment on
+/// every Vulkan driver is at most 256).
+const MATERIAL_SLOT: u64 = 256;
+/// The frame uniform block and the timestamp buffers (16 bytes a frame, twice, for up to 1000
+/// frames), rounded up.
+const FIXED_BUFFERS: u64 = 64 << 10;
+
+/// Read a file that the scene names, refusing what is not a regular file (a folder, a FIFO
+/// that would block forever, `/dev/zero` that would never end) and what is larger than `max`.
+pub fn read_regular_file(path: &std::path::Path, max: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let len = check_regular_file(path, max)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if bytes.len() as u64 > max {
+        return Err(format!("{} is larger than {} bytes ({}), the most that is read", path.display(), max, human(max)));
+    }
+    Ok(bytes)
+}
+
+/// The size of a file that may be opened: a regular file (not a folder, a FIFO or a device)
+/// of at most `max` bytes.
+pub fn check_regular_file(path: &std::path::Path, max: u64) -> Result<u64, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if meta.is_dir() {
+        return Err(format!("cannot read {}: it is a folder, not a file", path.display()));
+    }
+    if !meta.is_file() {
+        return Err(format!("cannot read {}: not a regular file (a FIFO, socket or device)", path.display()));
+    }
+    if meta.len() > max {
+        return Err(format!("{} is {} bytes; at most {} ({}) are read", path.display(), meta.len(), max, human(max)));
+    }
+    Ok(meta.len())
+}
+
+/// Bytes as a short human-readable size.
+pub fn human(bytes: u64) -> String {
+    const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
+    for (unit, size) in UNITS {
+        if bytes >= size {
+            return format!("{:.1} {unit}", bytes as f64 / size as f64);
+        }
+    }
+    format!("{bytes} B")
+}
+
+/// Bytes of an RGBA8 texture of `w`×`h`, with its full mip chain when `mips`.
+pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
+    let (mut w, mut h) = (w.max(1) as u64, h.max(1) as u64);
+    let mut total = w * h * 4;
+    while mips && (w > 1 || h > 1) {
+        w = (w / 2).max(1);
+        h = (h / 2).max(1);
+        total += w * h * 4;
+    }
+    total
+}
+
+/// Bytes of the frame's targets: rgba16float colour, depth32float, and the readback buffer
+/// (rows padded to 256 bytes).
+pub fn target_bytes(width: u32, height: u32) -> u64 {
+    let (w, h) = (width as u64, height as u64);
+    w * h * 8 + w * h * 4 + (w * 8).next_multiple_of(256) * h
+}
+
+/// (vertices, indices) a built-in mesh will have, an upper bound computed from its parameters
+/// alone; `None` for an OBJ file, whose size is known only once it is loaded.
+pub fn mesh_counts(m: &Mesh) -> Option<(u64, u64)> {
+    let grid = |rows: u32, cols: u32| ((rows as u64 + 1) * (cols as u64 + 1), 6 * rows as u64 * cols as u64);
+    Some(match m {
+        Mesh::Plane { subdivisions, .. } => grid(*subdivisions, *subdivisions),
+        Mesh::Quad { .. } => (4, 6),
+        Mesh::Cube { .. } => (24, 36),
+        Mesh::Sphere { segments, rings, .. } => grid(*rings, *segments),
+        Mesh::Cylinder { segments, .. } => grid(1, *segments),
+        Mesh::Torus { segments, rings, .. } => grid(*rings, *segments),
+        Mesh::Obj { .. } => return None,
+    })
+}
+
+/// GPU bytes of a mesh with `vertices` and `indices`; flat shading gives every triangle corner
+/// its own vertex.
+pub fn mesh_bytes(vertices: u64, indices: u64, flat: bool) -> u64 {
+    let v = if flat { indices } else { vertices };
+    v * std::mem::size_of::<Vertex>() as u64 + indices * 4
+}
+
+/// The running estimate of a scene's GPU memory, item by item with the JSON pointer each
+/// comes from, so that the error can name the largest.
+#[derive(Debug, Default)]
+pub struct Budget {
+    items: Vec<(String, String, u64)>,
+    total: u64,
+}
+
+impl Budget {
+    /// The part known from the scene's text: targets, uniforms, the used textures (`dims` maps
+    /// a texture name to its size; mips where the plan says) and the built-in meshes.
+    pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures_with_mips: &BTreeMap<String, bool>) -> Budget {
+        let mut b = Budget::default();
+        b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
+        let instance = std::mem::size_of::<crate::render::InstanceData>() as u64;
+        b.add("/objects", "per-object instance data and the frame uniforms", instance * scene.objects.len().max(1) as u64 + FIXED_BUFFERS);
+        for (name, &mips) in textures_with_mips {
+            if let Some(&(w, h)) = dims.get(name) {
+                let what = if mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
+                b.add(&format!("/textures/{}", pointer_token(name)), &what, texture_bytes(w, h, mips));
+            }
+        }
+        // Objects with the same mesh and material share one mesh (an instanced draw, as
+        // render::prepare batches them); OBJ meshes are added as they are loaded.
+        let mut batches = std::collections::HashSet::new();
+        for (i, o) in scene.objects.iter().enumerate() {
+            if !batches.insert((serde_json::to_string(&o.mesh).unwrap_or_default(), o.material.as_str())) {
+                continue;
+            }
+            if let Some((v, n)) = mesh_counts(&o.mesh) {
+                b.add_mesh(scene, i, v, n);
+            }
+        }
+        b
+    }
+
+    pub fn add(&mut self, pointer: &str, what: &str, bytes: u64) {
+        self.items.push((pointer.to_owned(), what.to_owned(), bytes));
+        self.total = self.total.saturating_add(bytes);
+    }
+
+    /// Add object `i`'s mesh of `vertices` and `indices`, the first of its draw, with the
+    /// draw's material slot.
+    pub fn add_mesh(&mut self, scene: &Scene, i: usize, vertices: u64, indices: u64) {
+        let o = &scene.objects[i];
+        let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
+        self.add(&format!("/objects/{i}/mesh/{}", o.mesh.kind()), &format!("the mesh of object {i}"), mesh_bytes(vertices, indices, flat) + MATERIAL_SLOT);
+    }
+
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The problem when the estimate is over `MAX_GPU_BYTES`, at the pointer of the largest
+    /// item (several meshes of the same size: the first).
+    pub fn check(&self) -> Result<(), Problem> {
+        self.check_blaming(false)
+    }
+
+    /// As `check`, but blaming the item added last: the one that took the scene over the
+    /// budget (for OBJ meshes, added one by one as they are loaded).
+    pub fn check_last(&self) -> Result<(), Problem> {
+        self.check_blaming(true)
+    }
+
+    fn check_blaming(&self, last: bool) -> Result<(), Problem> {
+        if self.total <= MAX_GPU_BYTES {
+            return Ok(());
+        }
+        let mut sorted: Vec<&(String, String, u64)> = self.items.iter().collect();
+        sorted.sort_by(|a, b| b.2.cmp(&a.2));
+        let largest: Vec<String> = sorted.iter().take(3).map(|(_, what, bytes)| format!("{what}: {}", human(*bytes))).collect();
+        let blamed = if last { self.items.last().unwrap_or(sorted[0]) } else { sorted[0] };
+        Err(Problem::new(
+            blamed.0.clone(),
+            format!(
+                "the scene needs an estimated {} of GPU memory, over the budget of {} (largest: {})",
+                human(self.total),
+                human(MAX_GPU_BYTES),
+                largest.join(", ")
+            ),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mip_chain_bytes_sum_every_level() {
+        assert_eq!(texture_bytes(4, 4, false), 64);
+        // 4×4 + 2×2 + 1×1 texels.
+        assert_eq!(texture_bytes(4, 4, true), (16 + 4 + 1) * 4);
+        // Non-square: 8×2, 4×1, 2×1, 1×1.
+        assert_eq!(texture_bytes(8, 2, true), (16 + 4 + 2 + 1) * 4);
+    }
+
+    #[test]
+    fn targets_pad_readback_rows() {
+        // 1×1: 8 colour + 4 depth + one 256-byte readback row.
+        assert_eq!(target_bytes(1, 1), 8 + 4 + 256);
+        assert_eq!(target_bytes(32, 2), 32 * 2 * 12 + 256 * 2);
+    }
+
+    #[test]
+    fn the_largest_item_gets_the_blame() {
+        let mut b = Budget::default();
+        b.add("/output", "targets", 1 << 20);
+        b.add("/textures/big", "texture \"big\"", MAX_GPU_BYTES);
+        let p = b.check().unwrap_err();
+        assert_eq!(p.pointer, "/textures/big");
+        assert!(p.message.contains("2.0 GiB") && p.message.contains("texture \"big\""), "{}", p.message);
+        let mut ok = Budget::default();
+        ok.add("/output", "targets", MAX_GPU_BYTES);
+        assert!(ok.check().is_ok(), "the budget itself is allowed");
+        ok.add("/objects/7/mesh/obj", "the mesh of object 7", 1);
+        assert_eq!(ok.check_last().unwrap_err().pointer, "/objects/7/mesh/obj", "the item that crossed the budget");
+        assert_eq!(ok.check().unwrap_err().pointer, "/output", "the largest item");
+    }
+
+    #[test]
+    fn files_that_are_not_regular_are_refused_without_reading() {
+        // /dev/zero never ends: reading it would fill the memory.
+        let e = read_regular_file(std::path::Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(e.contains("not a regular file"), "{e}");
+        let e = read_regular_file(&std::env::temp_dir(), 1 << 20).unwrap_err();
+        assert!(e.contains("folder"), "{e}");
+        let dir = std::env::temp_dir().join(format!("footprint-limits-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("big.bin");
+        std::fs::write(&f, vec![0u8; 100]).unwrap();
+        assert!(read_regular_file(&f, 99).unwrap_err().contains("at most 99"));
+        assert_eq!(read_regular_file(&f, 100).unwrap().len(), 100);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Fuzz the scene parser — load::parse + load::check + render::prepare, no GPU — with cargo-fuzz
+# (libFuzzer, coverage-guided) for a bounded time. Needs a nightly toolchain; installs
+# cargo-fuzz from crates.io when it is missing.
+#   bash scripts/fuzz.sh [SECONDS]     fuzz for SECONDS (default 60), growing fuzz/corpus/scene
+#   bash scripts/fuzz.sh cmin          minimise fuzz/corpus/scene (before committing it)
+#   bash scripts/fuzz.sh seed          rewrite the seed corpus, fuzz/files/ and fuzz/scene.dict
+# A crash is saved under fuzz/artifacts/scene/; `cargo test` replays that folder and the
+# corpus on stable (renderer/tests/fuzz_corpus.rs), so commit a crash with its fix.
+# FUZZ_SANITIZER=address builds with AddressSanitizer (slower; default none: the code is safe
+# Rust, and panics, overflows and debug assertions are what the target looks for).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+
+if ! rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
+    echo "scripts/fuzz.sh: cargo-fuzz needs a nightly toolchain: rustup toolchain install nightly" >&2
+    exit 2
+fi
+if ! cargo fuzz --version >/dev/null 2>&1; then
+    echo "== installing cargo-fuzz"
+    cargo install cargo-fuzz --locked
+fi
+
+sanitizer=${FUZZ_SANITIZER:-none}
+cd "$ROOT/fuzz"
+case "${1:-60}" in
+    cmin)
+        cargo +nightly fuzz cmin --sanitizer "$sanitizer" scene corpus/scene -- -dict=scene.dict
+        ;;
+    seed)
+        "$ROOT/.venv/bin/python" seed_corpus.py
+        ;;
+    *[!0-9]*)
+        echo "usage: bash scripts/fuzz.sh [SECONDS|cmin|seed]" >&2
+        exit 2
+        ;;
+    *)
+        secs=${1:-60}
+        echo "== fuzzing the scene parser for ${secs} s (corpus: fuzz/corpus/scene)"
+        # -timeout: an input slower than 10 s is a finding; -rss_limit_mb: so is one using over
+        # 4 GiB (the budget is 2 GiB of GPU memory, checked before the big allocations).
+        cargo +nightly fuzz run --sanitizer "$sanitizer" scene corpus/scene -- \
+            -max_total_time="$secs" -dict=scene.dict -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
+            -print_final_stats=1
+        ;;
+esac

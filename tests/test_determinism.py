@@ -89,7 +89,10 @@ SCENES = list_scenes()
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("backend", ["serve", "oneshot"])
 @pytest.mark.parametrize("path", SCENES, ids=[scene_id(p) for p in SCENES])
-def test_repo_scene_is_deterministic(renderer, path, tmp_path):
-    a, b = render_twice(renderer, path, tmp_path)
+def test_repo_scene_is_deterministic(renderer, oneshot_renderer, backend, path, tmp_path):
+    """Every showcase scene: twice in a row in one service, and in two separate processes."""
+    r = renderer if backend == "serve" else oneshot_renderer
+    a, b = render_twice(r, path, tmp_path)
     assert_same(a, b)

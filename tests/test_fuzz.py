@@ -364,11 +364,26 @@ def other_type(v, draw):
     return draw(st.sampled_from(["object", 5, [1, 2], True]))
 
 
+def slot(doc: dict, key: str, default):
+    """``doc[key]``, first set to ``default`` when it is absent or of another type (an earlier
+    break may have replaced it)."""
+    if not isinstance(doc.get(key), type(default)):
+        doc[key] = default
+    return doc[key]
+
+
+def first_material(scene) -> str:
+    mats = slot(scene, "materials", {})
+    if not mats:
+        mats["m"] = {}
+    return sorted(mats)[0]
+
+
 def file_texture_name(scene, files, draw):
     """The name of a file texture of the scene, added if it has none."""
-    ts = scene.setdefault("textures", {})
+    ts = slot(scene, "textures", {})
     for n, t in ts.items():
-        if "file" in t:
+        if isinstance(t, dict) and "file" in t:
             return n
     n = draw(st.sampled_from(["photo", "img"]))
     ts[n] = {"file": f"tex/{n}.png"}
@@ -423,12 +438,12 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             case.what.append(f"removed {p}")
             case.related += [p, parent(p)]
     elif kind == "unknown_reference":
-        refs = [f"/objects/{i}/material" for i in range(len(scene.get("objects", [])))]
-        for n, m in scene.get("materials", {}).items():
-            if "base_color_texture" in m:
+        refs = [f"/objects/{i}/material" for i, o in enumerate(slot(scene, "objects", [])) if isinstance(o, dict)]
+        for n, m in slot(scene, "materials", {}).items():
+            if isinstance(m, dict) and isinstance(m.get("base_color_texture"), dict):
                 refs += [f"/materials/{escape_token(n)}/base_color_texture/{k}" for k in ("texture", "sampler")]
         if not refs:
-            scene.setdefault("objects", []).append({"mesh": {"cube": {}}, "material": "nosuch"})
+            slot(scene, "objects", []).append({"mesh": {"cube": {}}, "material": "nosuch"})
             fail("object with an unknown material", f"/objects/{len(scene['objects']) - 1}/material")
         else:
             p = rnd.choice(refs)
@@ -436,11 +451,13 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             fail(f"unknown reference at {p}", p)
     elif kind == "unknown_enum":
         opts = [("/camera/projection", "fisheye"), ("/lights/0/type", "area")]
-        opts += [(f"/materials/{escape_token(n)}/shading", "glossy") for n in scene.get("materials", {})]
-        opts += [(f"/samplers/{escape_token(n)}/address_mode_u", "wrap") for n in scene.get("samplers", {})]
-        opts += [(f"/samplers/{escape_token(n)}/mag_filter", "cubic") for n in scene.get("samplers", {})]
+        opts += [(f"/materials/{escape_token(n)}/shading", "glossy") for n, m in slot(scene, "materials", {}).items() if isinstance(m, dict)]
+        opts += [(f"/samplers/{escape_token(n)}/address_mode_u", "wrap") for n, m in slot(scene, "samplers", {}).items() if isinstance(m, dict)]
+        opts += [(f"/samplers/{escape_token(n)}/mag_filter", "cubic") for n, m in slot(scene, "samplers", {}).items() if isinstance(m, dict)]
         p, v = rnd.choice(opts)
-        if p.startswith("/lights") and not scene.get("lights"):
+        if p.startswith("/camera"):
+            slot(scene, "camera", {"eye": [0, 1, 2], "target": [0, 0, 0]})
+        if p.startswith("/lights") and not (slot(scene, "lights", []) and isinstance(scene["lights"][0], dict)):
             scene["lights"] = [{"type": "directional", "direction": [0, -1, 0]}]
         set_pointer(scene, p, v)
         fail(f"unknown name {v!r} at {p}", p, parent(p))
@@ -463,7 +480,7 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             case.related.append(p)
     elif kind == "size":
         choice = rnd.choice(["output0", "output_huge", "output_max", "output_one", "tex0", "tex_huge", "tess0", "tess_huge", "tess_max"])
-        out = scene.setdefault("output", {})
+        out = slot(scene, "output", {})
         if choice == "output0":
             k = draw(st.sampled_from(["width", "height"]))
             out[k] = 0
@@ -480,33 +497,36 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             case.what.append("1×1 output")
             case.related.append("/output")
         elif choice in ("tex0", "tex_huge"):
-            ts = scene.setdefault("textures", {})
+            ts = slot(scene, "textures", {})
             n = draw(st.sampled_from(sorted(ts) or ["new"]))
-            if n not in ts or "procedural" not in ts[n]:
+            pr = ts.get(n, {}).get("procedural") if isinstance(ts.get(n), dict) else None
+            if not (isinstance(pr, dict) and len(pr) == 1 and isinstance(next(iter(pr.values())), dict)):
                 ts[n] = {"procedural": {"checker": {}}}
             (kind_, p_), = ts[n]["procedural"].items()
             i = draw(st.integers(0, 1))
-            sz = p_.setdefault("size", [8, 8])
+            sz = slot(p_, "size", [8, 8])
+            if len(sz) != 2:
+                sz[:] = [8, 8]
             sz[i] = 0 if choice == "tex0" else draw(st.sampled_from([16385, 2**31]))
             fail(f"texture {n} size {sz}", f"/textures/{escape_token(n)}/procedural/{kind_}/size/{i}")
         else:
-            objs = scene.setdefault("objects", [])
-            mats = scene.setdefault("materials", {})
-            if not mats:
-                mats["m"] = {}
-            mat = sorted(mats)[0]
+            objs = slot(scene, "objects", [])
+            mat = first_material(scene)
             field_ = draw(st.sampled_from(["segments", "rings"]))
             if choice == "tess_max":
                 # Eight 2048×2048 spheres: 2.2 GiB of vertex and index buffers, over the budget;
                 # refused before a single one is built.
-                for _ in range(8):
-                    objs.append({"mesh": {"sphere": {"segments": 2048, "rings": 2048}}, "material": mat})
+                for k in range(8):  # eight different spheres: eight draws, not one instanced
+                    objs.append({"mesh": {"sphere": {"segments": 2048 - k, "rings": 2048}}, "material": mat})
                 fail("eight 2048² spheres", "/objects")
             else:
                 objs.append({"mesh": {"sphere": {field_: 0 if choice == "tess0" else 2049}}, "material": mat})
                 fail(f"sphere {field_} out of range", f"/objects/{len(objs) - 1}/mesh/sphere/{field_}")
     elif kind == "camera":
-        c = scene["camera"]
+        c = slot(scene, "camera", {"eye": [0, 1, 2], "target": [0, 0, 0]})
+        t = c.get("target")
+        if not (isinstance(t, list) and len(t) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in t)):
+            c["target"] = [0, 0, 0]
         choice = rnd.choice(["eye_is_target", "up_parallel", "up_zero", "fov0", "fov180", "near_far", "near_neg", "ortho0", "far_apart"])
         if choice == "eye_is_target":
             c["eye"] = list(c["target"])
@@ -536,9 +556,8 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             c["eye"], c["target"] = [3e38, 0, 0], [-3e38, 0, 0]
             fail("eye and target 6e38 apart", "/camera/target", "/camera/eye")
     elif kind == "mesh":
-        objs = scene.setdefault("objects", [])
-        mats = scene.setdefault("materials", {"m": {}})
-        mat = sorted(mats)[0]
+        objs = slot(scene, "objects", [])
+        mat = first_material(scene)
         choice = rnd.choice(["quad_point", "quad_line", "scale0", "matrix0", "quat0", "both_rotations", "size_neg", "radius0"])
         i = len(objs)
         at = f"/objects/{i}"
@@ -574,12 +593,12 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
         files[name] = k
         fail(f"texture file {k}", f"/textures/{escape_token(n)}/file")
     elif kind == "obj_file":
-        objs = scene.setdefault("objects", [])
-        mats = scene.setdefault("materials", {"m": {}})
+        objs = slot(scene, "objects", [])
+        mat = first_material(scene)
         k = rnd.choice(OBJ_KINDS)
         name = f"mesh/broken_{len(files)}.obj"
         files[name] = k
-        objs.append({"mesh": {"obj": {"file": name}}, "material": sorted(mats)[0]})
+        objs.append({"mesh": {"obj": {"file": name}}, "material": mat})
         if k in BAD_FILE_KINDS:
             fail(f"OBJ file {k}", f"/objects/{len(objs) - 1}/mesh/obj/file")
         else:

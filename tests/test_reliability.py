@@ -65,7 +65,9 @@ BUDGET_CASES = [
                       "mb": {"base_color_texture": {"texture": "b", "sampler": "tri"}}},
         "objects": [{"mesh": {"cube": {}}, "material": "ma"}, {"mesh": {"cube": {}}, "material": "mb"}]},
      "/textures/a"),
-    ("eight_max_spheres", {"objects": [{"mesh": {"sphere": {"segments": 2048, "rings": 2048}}, "material": "m"}] * 8},
+    # Eight different 2048² spheres (the same sphere eight times would be one instanced mesh).
+    ("eight_max_spheres", {"objects": [{"mesh": {"sphere": {"segments": 2048 - i, "rings": 2048}}, "material": "m"}
+                                       for i in range(8)]},
      "/objects/0/mesh/sphere"),
 ]
 
@@ -86,22 +88,24 @@ def test_over_budget_is_refused_before_anything_is_built(renderer, tmp_path, ove
 
 
 def test_budget_counts_a_big_obj_once_loaded(renderer, tmp_path):
-    """An OBJ file's size is known only once it is loaded: many objects naming a big OBJ are
-    refused at the object that crosses the budget, not after loading all of them. (The file is
-    read once; each object holds a copy, so this test builds about 2 GiB of meshes.)"""
-    n = 160  # a 160×160 grid: 25 921 vertices, 51 200 triangles; about 1.7 MiB per object
+    """An OBJ file's size is known only once it is loaded: objects drawing a big OBJ with
+    different materials (so different draws) are refused at the one that crosses the budget,
+    not after loading all of them."""
+    n = 400  # a 400×400 grid of quads, flat-shaded: 960 000 vertices, about 46 MiB a draw
     lines = [f"v {i} {j} 0" for i in range(n + 1) for j in range(n + 1)]
     idx = lambda i, j: i * (n + 1) + j + 1  # noqa: E731
     lines += [f"f {idx(i, j)} {idx(i + 1, j)} {idx(i + 1, j + 1)} {idx(i, j + 1)}" for i in range(n) for j in range(n)]
     (tmp_path / "grid.obj").write_text("\n".join(lines) + "\n")
-    count = 1300  # 1300 × 1.7 MiB > 2 GiB
-    scene = write(tmp_path, base_scene(objects=[{"mesh": {"obj": {"file": "grid.obj"}}, "material": "m"}] * count))
-    cp = run(renderer, ["validate", scene], timeout=120)
+    count = 60  # 60 × 46 MiB > 2 GiB
+    scene = base_scene(materials={f"m{k}": {"shading": "flat"} for k in range(count)},
+                       objects=[{"mesh": {"obj": {"file": "grid.obj"}}, "material": f"m{k}"} for k in range(count)])
+    path = write(tmp_path, scene)
+    cp = run(renderer, ["validate", path], timeout=300)
     lines_ = [l for l in cp.stderr.splitlines() if "GPU memory" in l]
     assert cp.returncode == 2 and len(lines_) == 1, cp.stderr
     ptr = lines_[0].split(": ")[1]
     k = int(ptr.split("/")[2])
-    assert ptr == f"/objects/{k}/mesh/obj" and 1000 < k < count, ptr
+    assert ptr == f"/objects/{k}/mesh/obj" and 30 < k < count - 1, ptr
 
 
 def test_estimate_is_close_to_what_the_frame_allocates(renderer):
@@ -253,35 +257,39 @@ def test_a_signal_during_the_render_leaves_outputs_untouched(renderer, tmp_path,
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, f"exit {proc.returncode}: {line}{err}"
-    assert "interrupted" in err and "no output was written" in err, err
+    assert "interrupted" in err and "no output was being written" in err, err
     assert_untouched(out)
 
 
 def test_a_signal_while_outputs_are_written_removes_the_temporary_files(renderer, tmp_path):
     """The outputs are staged under temporary names; SIGTERM while one exists removes it, and
     the existing outputs stay as they were."""
-    for attempt in range(5):
+    for attempt in range(8):
         work = tmp_path / f"try{attempt}"
         work.mkdir()
         proc, out = start_big_render(renderer, work)
         seen = None
         deadline = time.monotonic() + 120
         while proc.poll() is None and time.monotonic() < deadline:
-            temps = [p.name for p in out.iterdir() if ".tmp-" in p.name]
+            temps = [e.name for e in os.scandir(out) if ".tmp-" in e.name]
             if temps:
                 seen = temps
                 proc.send_signal(signal.SIGTERM)
                 break
-            time.sleep(0.0005)
+            time.sleep(0.0002)
         _, err = proc.communicate(timeout=60)
         if seen is None:
             continue  # the write was too quick to catch this time
         assert proc.returncode == 143, f"exit {proc.returncode}: {err}"
-        if "after the outputs were written" in err:
-            continue  # the signal landed during the renames: every output is complete; try again
+        assert not [p.name for p in out.iterdir() if ".tmp-" in p.name], "a temporary file was left"
+        if "while writing outputs" not in err:
+            # The signal landed just after the renames: every output is complete.
+            assert (out / "o.json").read_bytes() != OLD["o.json"] and (out / "o.png").read_bytes()[:4] == b"\x89PNG"
+            continue
+        assert "the temporary files were removed and no output was changed" in err, err
         assert_untouched(out)
         return
-    pytest.fail("never caught a temporary output file in 5 renders")
+    pytest.fail("never caught the program while it wrote its outputs, in 8 renders")
 
 
 def test_a_finished_render_is_not_confused_by_the_handler(renderer, tmp_path):

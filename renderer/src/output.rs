@@ -5,7 +5,6 @@
 use crate::texture::{linear_to_srgb, to_unorm8};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// The 8-bit sRGB encoding of a linear RGBA image (alpha stays linear).
@@ -55,8 +54,6 @@ pub fn npy_bytes(width: u32, height: u32, data: &[f32]) -> Vec<u8> {
 
 /// Temporary files that exist right now, for the signal handler to remove.
 static STAGED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-/// Set once a commit has renamed every file into place (the handler's message says so).
-static COMMITTED: AtomicBool = AtomicBool::new(false);
 
 fn staged() -> MutexGuard<'static, Vec<PathBuf>> {
     STAGED.lock().unwrap_or_else(|p| p.into_inner())
@@ -82,10 +79,10 @@ pub fn install_signal_cleanup() -> std::io::Result<()> {
                 SIGTERM => "SIGTERM",
                 _ => "SIGHUP",
             };
-            if COMMITTED.load(Ordering::SeqCst) {
-                eprintln!("footprint: interrupted by {name} after the outputs were written");
+            if files.is_empty() {
+                eprintln!("footprint: interrupted by {name}; no output was being written");
             } else {
-                eprintln!("footprint: interrupted by {name}; no output was written or changed");
+                eprintln!("footprint: interrupted by {name} while writing outputs: the temporary files were removed and no output was changed");
             }
             // _exit: no atexit handlers, which could run the driver's destructors under its
             // own running threads.
@@ -145,7 +142,6 @@ impl AtomicOutputs {
             }
         }
         registry.retain(|r| !staged_here.iter().any(|(t, _)| t == r));
-        COMMITTED.store(true, Ordering::SeqCst);
         Ok(())
     }
 }

@@ -34,6 +34,7 @@ import os
 import random
 import re
 import shutil
+import stat
 import struct
 import subprocess
 import tempfile
@@ -344,6 +345,12 @@ def parent(p: str) -> str:
     return p.rsplit("/", 1)[0]
 
 
+def section(p: str) -> str:
+    """The object a value belongs to: /camera, /output, /objects/3, /textures/NAME, …"""
+    t = p.split("/")
+    return "/".join(t[:3] if len(t) > 2 and t[1] in ("objects", "lights", "textures", "samplers", "materials") else t[:2])
+
+
 REQUIRED = [re.compile(r) for r in (
     r"^/camera$", r"^/camera/(eye|target)$", r"^/lights/\d+/type$", r"^/objects/\d+/(mesh|material)$",
     r"^/materials/[^/]*/base_color_texture/(texture|sampler)$", r"^/objects/\d+/mesh/quad/(corners|uvs)$",
@@ -423,7 +430,7 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
         p, v = rnd.choice(all_ptrs)
         set_pointer(scene, p, None)  # fine for optional fields, an error elsewhere
         case.what.append(f"null at {p}")
-        case.related.append(p)
+        case.related += [p, section(p)]
     elif kind == "unknown_field":
         d = rnd.choice(dicts)
         key = draw(st.sampled_from(["zzz_unknown", "Width", "colour", "ѕize"]))
@@ -437,6 +444,8 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
         else:
             case.what.append(f"removed {p}")
             case.related += [p, parent(p)]
+            if re.match(r"^/(textures|samplers|materials)/[^/]*$", p):
+                case.related += ["/materials", "/objects"]  # where the removed name was used
     elif kind == "unknown_reference":
         refs = [f"/objects/{i}/material" for i, o in enumerate(slot(scene, "objects", [])) if isinstance(o, dict)]
         for n, m in slot(scene, "materials", {}).items():
@@ -477,7 +486,8 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             v = draw(st.sampled_from([3e38, -3e38, 1e-38, -1e-45, 0, -0.0, 2**31, 2**32, 2**64, -1, 1e20]))
             set_pointer(scene, p, v)
             case.what.append(f"{v} at {p}")
-            case.related.append(p)
+            # A rule between fields reports at a sibling (eye and target: /camera/target).
+            case.related += [p, section(p)]
     elif kind == "size":
         choice = rnd.choice(["output0", "output_huge", "output_max", "output_one", "tex0", "tex_huge", "tess0", "tess_huge", "tess_max"])
         out = slot(scene, "output", {})
@@ -787,6 +797,13 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
     return problems
 
 
+def copy_file_or_fifo(src, dst):
+    if stat.S_ISFIFO(os.lstat(src).st_mode):
+        os.mkfifo(dst)
+    else:
+        shutil.copy2(src, dst)
+
+
 @pytest.fixture(scope="module")
 def binary(renderer):
     return renderer.binary
@@ -824,7 +841,7 @@ def test_fuzz_scene(binary, case):
         if problems:
             keep = artifacts_dir() / "fuzz" / f"case-{zlib.crc32(case.text):08x}"
             shutil.rmtree(keep, ignore_errors=True)
-            shutil.copytree(work, keep, symlinks=True, ignore=lambda *_: ["out"])
+            shutil.copytree(work, keep, symlinks=True, ignore=lambda *_: ["out"], copy_function=copy_file_or_fifo)
             args = "render scene.json -o out/o.png --linear out/o.npy --stats out/o.json" if case.mode == "render" else "validate scene.json"
             (keep / "REPRODUCE").write_text(f"cd {keep} && mkdir -p out && {binary} {args}\n")
             seed_msg = f"FOOTPRINT_FUZZ_SEED={FUZZ_SEED}" if FUZZ_SEED is not None else "derandomized (rerun the test)"

@@ -223,6 +223,12 @@ def samplers(draw):
         s["lod_min_clamp"], s["lod_max_clamp"] = lo, lo + draw(st.floats(0.0, 32.0))
     if draw(st.booleans()):
         s["lod_bias"] = draw(st.floats(-16.0, 15.99))
+    if draw(st.booleans()):
+        s["method"] = draw(st.sampled_from(["hardware", "footprint_assembly", "ewa", "summed_area", "ripmap", "reference"]))
+        if s["method"] != "hardware" and draw(st.booleans()):
+            s["reconstruction"] = draw(st.sampled_from(["bilinear", "catmull_rom", "b_spline", "gaussian"]))
+        if s["method"] == "reference":
+            s["reference_samples"] = draw(st.integers(1, 4))
     return s
 
 
@@ -413,14 +419,17 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
 
     KINDS[kind] = KINDS.get(kind, 0) + 1
 
-    def fail(what, *related, absent=None):
+    def fail(what, *related, absent=None, anchor=None):
+        """Record a certainly invalid break. Its anchor is the object it sits in (/camera,
+        /objects/3, …): a later break there may make the scene valid again."""
         case.must_fail = True
-        case.related += list(related)
+        case.related += list(related) + ([section(related[0])] if related[0] else [])
         case.what.append(what)
         if absent is not None:
             case.anchors.append((absent, None))
         else:
-            case.anchors.append((related[0], json.dumps(get_pointer(scene, related[0], None))))
+            at = section(related[0]) if anchor is None else anchor
+            case.anchors.append((at, json.dumps(get_pointer(scene, at, None))))
 
     if kind == "wrong_type":
         p, v = rnd.choice(all_ptrs)
@@ -463,6 +472,7 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
         opts += [(f"/materials/{escape_token(n)}/shading", "glossy") for n, m in slot(scene, "materials", {}).items() if isinstance(m, dict)]
         opts += [(f"/samplers/{escape_token(n)}/address_mode_u", "wrap") for n, m in slot(scene, "samplers", {}).items() if isinstance(m, dict)]
         opts += [(f"/samplers/{escape_token(n)}/mag_filter", "cubic") for n, m in slot(scene, "samplers", {}).items() if isinstance(m, dict)]
+        opts += [(f"/samplers/{escape_token(n)}/method", "bicubic") for n, m in slot(scene, "samplers", {}).items() if isinstance(m, dict)]
         p, v = rnd.choice(opts)
         if p.startswith("/camera"):
             slot(scene, "camera", {"eye": [0, 1, 2], "target": [0, 0, 0]})
@@ -626,7 +636,7 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
         scene["materials"] = {"m1": {"base_color_texture": {"texture": "big1", "sampler": "tri"}},
                               "m2": {"base_color_texture": {"texture": "big2", "sampler": "tri"}}}
         scene["objects"] = [{"mesh": {"cube": {}}, "material": "m1"}, {"mesh": {"cube": {}}, "material": "m2"}]
-        fail("two 16384² textures", "/textures/big1", "/textures/big2")
+        fail("two 16384² textures", "/textures/big1", "/textures/big2", anchor="")
 
 
 TEXT_BREAKS = ["truncate", "insert", "not_object", "empty", "not_utf8", "deep", "nan_token"]

@@ -325,3 +325,52 @@ def test_validate_needs_no_driver(renderer, tmp_path):
     path = write(tmp_path, base_scene())
     cp = run(renderer, ["validate", path], env=NO_DRIVER)
     assert cp.returncode == 0 and cp.stderr.strip().endswith(": ok"), cp.stderr
+
+
+# --------------------------------------------------------------------------- sampler methods
+
+
+def method_scene(method: str, size, **sampler) -> dict:
+    return base_scene(
+        output={"width": 8, "height": 8},
+        textures={"t": {"procedural": {"checker": {"size": size}}}},
+        samplers={"s": {"method": method, **sampler}},
+        materials={"m": {"base_color_texture": {"texture": "t", "sampler": "s"}}},
+    )
+
+
+@pytest.mark.parametrize("method,size,words", [
+    ("ripmap", [16384, 4], ["RIP-map atlas", "32767×7"]),
+    ("summed_area", [4096, 4096], ["summed-area table", "binds at most"]),
+], ids=["ripmap_atlas_too_wide", "summed_area_table_too_big"])
+def test_what_a_method_derives_must_fit_the_device(renderer, tmp_path, method, size, words):
+    """Regression: a RIP map of a texture wider than 8192 made an atlas wider than the
+    device allows, and a summed-area table over the device's storage-binding size; both were
+    device errors (exit 3) for what is bad input. Now exit 2 at the texture, before drawing."""
+    path = write(tmp_path, method_scene(method, size))
+    cp = run(renderer, ["render", path, "-o", tmp_path / "o.png"], timeout=120)
+    assert_refused(cp, path, "/textures/t", *words)
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_reference_sample_work_is_limited(renderer, tmp_path):
+    """The reference method takes reference_samples² samples a pixel: 4096² pixels at 64² is
+    68 billion a frame, refused before anything runs; the same sampler at 16² on 8×8 is fine."""
+    scene = method_scene("reference", [8, 8], reference_samples=64)
+    scene["output"] = {"width": 4096, "height": 4096}
+    path = write(tmp_path, scene)
+    assert_refused(run(renderer, ["validate", path]), path, "/samplers/s/reference_samples", "samples a frame", str(1 << 31))
+    ok = write(tmp_path, method_scene("reference", [8, 8], reference_samples=16), "ok.json")
+    assert run(renderer, ["validate", ok]).returncode == 0
+
+
+@pytest.mark.parametrize("frames", [0, 1001])
+def test_service_frames_are_limited(renderer, tmp_path, frames):
+    scene = write(tmp_path, base_scene())
+    request = json.dumps({"id": 1, "scene": str(scene), "output": str(tmp_path / "o.png"), "frames": frames})
+    cp = subprocess.run([str(renderer.binary), "serve"], input=request + "\n", capture_output=True, text=True, timeout=60)
+    assert cp.returncode == 0, cp.stderr
+    answer = json.loads(cp.stdout.splitlines()[0])
+    assert answer["ok"] is False and answer["exit_code"] == 2, answer
+    assert "/frames" in answer["message"] and "1..=1000" in answer["message"], answer
+    assert not (tmp_path / "o.png").exists()

@@ -507,10 +507,26 @@ impl Engine {
                 problems.push(Problem::new(format!("/output/{name}"), format!("{v} exceeds the device's limit of {max}")));
             }
         }
-        for name in plan.textures.keys() {
+        let binding = self.gpu.device.limits().max_storage_buffer_binding_size as u64;
+        for (name, needs) in &plan.textures {
             let img = &p.textures[name].image;
+            let at = format!("/textures/{}", pointer_token(name));
             if img.width.max(img.height) > max {
-                problems.push(Problem::new(format!("/textures/{}", pointer_token(name)), format!("{}×{} exceeds the device's limit of {max}", img.width, img.height)));
+                problems.push(Problem::new(at.clone(), format!("{}×{} exceeds the device's limit of {max}", img.width, img.height)));
+            }
+            // What a sampler method derives from the texture must fit the device too: bad
+            // input (exit 2) rather than a device error.
+            if needs.ripmap {
+                let (aw, ah) = texture::ripmap_atlas_size(img.width, img.height);
+                if aw.max(ah) > max {
+                    problems.push(Problem::new(at.clone(), format!("its RIP-map atlas would be {aw}×{ah}, over the device's limit of {max}")));
+                }
+            }
+            if needs.summed_area {
+                let bytes = (img.width as u64 + 1) * (img.height as u64 + 1) * 32;
+                if bytes > binding {
+                    problems.push(Problem::new(at.clone(), format!("its summed-area table would need {bytes} bytes; the device binds at most {binding}")));
+                }
             }
         }
         if !problems.is_empty() {

@@ -28,6 +28,11 @@ pub const MAX_GPU_BYTES: u64 = 2 << 30;
 pub const MAX_SCENE_FILE_BYTES: u64 = 16 << 20;
 /// Largest texture image or OBJ file read.
 pub const MAX_ASSET_FILE_BYTES: u64 = 256 << 20;
+/// Samples per pixel side of the `reference` sampler method (so up to 64² = 4096 a pixel).
+pub const MAX_REFERENCE_SAMPLES: u32 = 64;
+/// Bilinear samples the `reference` method may take in one frame: output pixels ×
+/// `reference_samples`² (2048² pixels at 16² samples is 2^30).
+pub const MAX_REFERENCE_SAMPLE_WORK: u64 = 1 << 31;
 /// Frames one service request may draw and time (`"frames"`; each needs two timestamp
 /// queries).
 pub const MAX_FRAMES: u32 = 1000;
@@ -95,6 +100,11 @@ pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
     total
 }
 
+/// Bytes of a summed-area table: (w + 1) × (h + 1) entries of four 64-bit sums.
+pub fn summed_area_bytes(w: u32, h: u32) -> u64 {
+    (w as u64 + 1) * (h as u64 + 1) * 32
+}
+
 /// Bytes of the frame's targets: rgba16float colour, depth32float, and the readback buffer
 /// (rows padded to 256 bytes).
 pub fn target_bytes(width: u32, height: u32) -> u64 {
@@ -135,15 +145,23 @@ pub struct Budget {
 impl Budget {
     /// The part known from the scene's text: targets, uniforms, the used textures (`dims` maps
     /// a texture name to its size; mips where the plan says) and the built-in meshes.
-    pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures_with_mips: &BTreeMap<String, bool>) -> Budget {
+    pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures: &BTreeMap<String, crate::render::TextureNeeds>) -> Budget {
         let mut b = Budget::default();
         b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
         let instance = std::mem::size_of::<crate::render::InstanceData>() as u64;
         b.add("/objects", "per-object instance data and the frame uniforms", instance * scene.objects.len().max(1) as u64 + FIXED_BUFFERS);
-        for (name, &mips) in textures_with_mips {
+        for (name, needs) in textures {
             if let Some(&(w, h)) = dims.get(name) {
-                let what = if mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
-                b.add(&format!("/textures/{}", pointer_token(name)), &what, texture_bytes(w, h, mips));
+                let at = format!("/textures/{}", pointer_token(name));
+                let what = if needs.mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
+                b.add(&at, &what, texture_bytes(w, h, needs.mips));
+                if needs.ripmap {
+                    let (aw, ah) = crate::texture::ripmap_atlas_size(w, h);
+                    b.add(&at, &format!("the RIP-map atlas of \"{name}\""), aw as u64 * ah as u64 * 4);
+                }
+                if needs.summed_area {
+                    b.add(&at, &format!("the summed-area table of \"{name}\""), summed_area_bytes(w, h));
+                }
             }
         }
         // Objects with the same mesh and material share one mesh (an instanced draw, as

@@ -6,7 +6,7 @@ use crate::scene::*;
 use glam::{Mat4, Quat, Vec3};
 
 // The limits live in one place, `limits.rs`; these names stay for the code that used them here.
-pub use crate::limits::{MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_TESSELLATION};
+pub use crate::limits::{MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES, MAX_REFERENCE_SAMPLE_WORK, MAX_TESSELLATION};
 
 /// Parse scene JSON. `file` names the source in messages.
 pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
@@ -194,8 +194,20 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         if sm.lod_max_clamp < sm.lod_min_clamp {
             bad(format!("{at}/lod_max_clamp"), format!("{} is below lod_min_clamp ({})", sm.lod_max_clamp, sm.lod_min_clamp));
         }
-        if !(1..=64).contains(&sm.reference_samples) {
-            bad(format!("{at}/reference_samples"), format!("{} is outside 1..=64", sm.reference_samples));
+        if !(1..=MAX_REFERENCE_SAMPLES).contains(&sm.reference_samples) {
+            bad(format!("{at}/reference_samples"), format!("{} is outside 1..={MAX_REFERENCE_SAMPLES}", sm.reference_samples));
+        } else if sm.method == SamplerMethod::Reference && s.materials.values().any(|m| m.base_color_texture.as_ref().is_some_and(|t| &t.sampler == name)) {
+            // Each pixel of the output may take reference_samples² bilinear samples.
+            let work = s.output.width as u64 * s.output.height as u64 * (sm.reference_samples as u64).pow(2);
+            if work > MAX_REFERENCE_SAMPLE_WORK {
+                bad(
+                    format!("{at}/reference_samples"),
+                    format!(
+                        "{}×{} pixels × {}² samples is {work} samples a frame; at most {MAX_REFERENCE_SAMPLE_WORK} (fewer samples or a smaller output)",
+                        s.output.width, s.output.height, sm.reference_samples
+                    ),
+                );
+            }
         }
         if sm.method == SamplerMethod::Hardware && sm.reconstruction != Reconstruction::Bilinear {
             bad(format!("{at}/reconstruction"), "the hardware method reconstructs bilinearly; choose a shader method for other kernels".into());

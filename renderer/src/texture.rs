@@ -328,10 +328,16 @@ pub fn downsample_axis(w: u32, h: u32, px: &[[f32; 4]], along_x: bool) -> (u32, 
 /// `srgb`) packed in one atlas: level (i, j), of size max(1, W >> i) × max(1, H >> j), starts at
 /// (Σ_{k<i} max(1, W >> k), Σ_{k<j} max(1, H >> k)) — the layout `rip_offset` in
 /// wgsl/filtering.wgsl reads. The atlas is about 4× the texture (a mip chain is 4/3×).
+/// The size of the RIP-map atlas of a `width`×`height` texture: every level w / 2^i × h / 2^j
+/// side by side, so about twice the texture's size on each axis.
+pub fn ripmap_atlas_size(width: u32, height: u32) -> (u32, u32) {
+    let side = |n: u32| (0..mip_level_count(n, 1)).map(|k| (n >> k).max(1)).sum::<u32>();
+    (side(width), side(height))
+}
+
 pub fn ripmap_atlas(base: &Rgba8, srgb: bool) -> Rgba8 {
     let (nx, ny) = (mip_level_count(base.width, 1), mip_level_count(1, base.height));
-    let side = |n: u32, levels: u32| (0..levels).map(|k| (n >> k).max(1)).sum::<u32>();
-    let (aw, ah) = (side(base.width, nx), side(base.height, ny));
+    let (aw, ah) = ripmap_atlas_size(base.width, base.height);
     let mut atlas = vec![[0.0f32; 4]; (aw * ah) as usize];
     let (mut w, mut h, mut column) = (base.width, base.height, to_linear(base, srgb));
     let mut ox = 0;

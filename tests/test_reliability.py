@@ -374,3 +374,19 @@ def test_service_frames_are_limited(renderer, tmp_path, frames):
     assert answer["ok"] is False and answer["exit_code"] == 2, answer
     assert "/frames" in answer["message"] and "1..=1000" in answer["message"], answer
     assert not (tmp_path / "o.png").exists()
+
+
+def test_the_service_ends_cleanly_on_sigterm(renderer, tmp_path):
+    """A supervisor stopping the service: exit 143 with one line, nothing left behind."""
+    proc = subprocess.Popen([str(renderer.binary), "serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=str(tmp_path))
+    scene = write(tmp_path, base_scene())
+    proc.stdin.write(json.dumps({"id": 1, "scene": str(scene), "output": str(tmp_path / "o.png")}) + "\n")
+    proc.stdin.flush()
+    answer = json.loads(proc.stdout.readline())
+    assert answer["ok"], answer
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143, err
+    assert "interrupted by SIGTERM" in err and not any(w in err for w in PANIC), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.png", "scene.json"]

@@ -31,7 +31,8 @@ pub const MAX_ASSET_FILE_BYTES: u64 = 256 << 20;
 /// Samples per pixel side of the `reference` sampler method (so up to 64² = 4096 a pixel).
 pub const MAX_REFERENCE_SAMPLES: u32 = 64;
 /// Bilinear samples the `reference` method may take in one frame: output pixels ×
-/// `reference_samples`² (2048² pixels at 16² samples is 2^30).
+/// `reference_samples`² (2048² pixels at 16² samples is 2^30). Lavapipe on this project's
+/// 2-core machines takes about 180 million a second, so about 12 s a frame at the limit.
 pub const MAX_REFERENCE_SAMPLE_WORK: u64 = 1 << 31;
 /// Frames one service request may draw and time (`"frames"`; each needs two timestamp
 /// queries).

@@ -108,15 +108,16 @@ def test_budget_counts_a_big_obj_once_loaded(renderer, tmp_path):
     assert ptr == f"/objects/{k}/mesh/obj" and 30 < k < count - 1, ptr
 
 
-def test_estimate_is_close_to_what_the_frame_allocates(renderer):
+def test_estimate_is_close_to_what_the_frame_allocates(oneshot_renderer):
     """The budget's estimate (in the stats) is an upper bound of the resources the frame really
-    creates, and a close one, for every scene in scenes/."""
+    creates — its resources and the passes' transient buffers (GPU mip generation) — and a
+    close one, for every scene in scenes/. (One process per scene: nothing comes from a cache.)"""
     from py_harness.scenes import list_scenes
 
     for path in list_scenes():
-        res = renderer.render(path, linear=False)
+        res = oneshot_renderer.render(path, linear=False)
         est = res.stats["budget"]["estimated_gpu_bytes"]
-        real = res.stats["total_bytes"]
+        real = res.stats["total_bytes"] + sum(p.get("transient_bytes", 0) for p in res.stats["passes"])
         assert res.stats["budget"]["limit_gpu_bytes"] == BUDGET
         assert real <= est <= real * 1.05 + 64 * 1024, f"{path.name}: estimated {est}, allocated {real}"
 

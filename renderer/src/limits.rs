@@ -156,6 +156,10 @@ impl Budget {
                 let at = format!("/textures/{}", pointer_token(name));
                 let what = if needs.mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
                 b.add(&at, &what, texture_bytes(w, h, needs.mips));
+                let gpu_mips = scene.textures.get(name).is_some_and(|t| t.mip_generation == crate::scene::MipGeneration::Gpu);
+                if needs.mips && gpu_mips && (w > 1 || h > 1) {
+                    b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), crate::mipgen::scratch_bytes(w, h));
+                }
                 if needs.ripmap {
                     let (aw, ah) = crate::texture::ripmap_atlas_size(w, h);
                     b.add(&at, &format!("the RIP-map atlas of \"{name}\""), aw as u64 * ah as u64 * 4);

@@ -76,6 +76,18 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
     (16 * texels(level_size(w, h, 1)), 16 * texels(level_size(w, h, 2)))
 }
 
+/// GPU memory a chain made on the GPU needs while it is made, beside the texture: both float
+/// levels, the packed 8-bit levels, and up to 32 KiB of tap tables and level uniforms (for
+/// the memory budget).
+pub fn scratch_bytes(w: u32, h: u32) -> u64 {
+    let (a, b) = float_level_bytes(w, h);
+    let packed: u64 = (1..texture::mip_level_count(w, h))
+        .map(|l| level_size(w, h, l))
+        .map(|(lw, lh)| (4 * lw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) as u64 * lh as u64)
+        .sum();
+    a + b + packed + (32 << 10)
+}
+
 /// The largest storage binding a chain needs: the float level 1 or the packed 8-bit levels
 /// (rows padded to 256 bytes for the copies).
 fn largest_binding(w: u32, h: u32) -> (&'static str, u64) {

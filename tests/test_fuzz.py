@@ -511,7 +511,8 @@ def mutate(draw, rnd: random.Random, scene: dict, files: dict, case: Case) -> No
             fail(f"/output/{k} huge", f"/output/{k}")
         elif choice == "output_max":
             out["width"] = out["height"] = 16384  # 5 GiB of targets: over the GPU memory budget
-            fail("16384×16384 output", "/output")
+            # (or, with a reference sampler, its sample work per frame)
+            fail("16384×16384 output", "/output", "/samplers")
         elif choice == "output_one":
             out["width"] = out["height"] = 1
             case.what.append("1×1 output")

@@ -240,8 +240,16 @@ def light_terms(P: np.ndarray, N: np.ndarray, eye, lights: Sequence[Mapping], ma
 
 # --------------------------------------------------------------------------- texture sampling
 
+BORDER_COLORS = {
+    "transparent_black": (0.0, 0.0, 0.0, 0.0),
+    "opaque_black": (0.0, 0.0, 0.0, 1.0),
+    "opaque_white": (1.0, 1.0, 1.0, 1.0),
+}
+
 
 def _address(i: np.ndarray, n: int, mode: str) -> np.ndarray:
+    """Texel index after the address mode (Vulkan's wrap functions); clamp_to_border
+    clamps here and :func:`_outside` says which indices read the border instead."""
     if mode == "repeat":
         return np.mod(i, n)
     if mode == "mirror_repeat":
@@ -250,24 +258,80 @@ def _address(i: np.ndarray, n: int, mode: str) -> np.ndarray:
     return np.clip(i, 0, n - 1)
 
 
-def sample_nearest(tex: np.ndarray, uv: np.ndarray, mode_u="clamp_to_edge", mode_v="clamp_to_edge") -> np.ndarray:
+def _outside(i: np.ndarray, n: int, mode: str) -> np.ndarray | None:
+    """Where clamp_to_border reads the border colour (None for every other mode)."""
+    if mode != "clamp_to_border":
+        return None
+    return (i < 0) | (i >= n)
+
+
+def _fetch(tex: np.ndarray, y: np.ndarray, x: np.ndarray, mode_u: str, mode_v: str, border) -> np.ndarray:
+    h, w = tex.shape[:2]
+    flat = tex.reshape(h * w, -1)
+    v = flat[_address(y, h, mode_v) * w + _address(x, w, mode_u)]
+    ou, ov = _outside(x, w, mode_u), _outside(y, h, mode_v)
+    if ou is None and ov is None:
+        return v
+    out = ou if ov is None else ov if ou is None else (ou | ov)
+    if np.any(out):
+        b = np.asarray(BORDER_COLORS[border] if isinstance(border, str) else border, float)[: v.shape[-1]]
+        v = np.where(out[..., None], b.astype(v.dtype), v)
+    return v
+
+
+def sample_nearest(tex: np.ndarray, uv: np.ndarray, mode_u="clamp_to_edge", mode_v="clamp_to_edge",
+                   border="transparent_black") -> np.ndarray:
     """Nearest-texel lookup of an H×W×C texture at uv (…×2), level 0."""
     h, w = tex.shape[:2]
-    x = _address(np.floor(uv[..., 0] * w).astype(np.int64), w, mode_u)
-    y = _address(np.floor(uv[..., 1] * h).astype(np.int64), h, mode_v)
-    return tex[y, x]
+    x = np.floor(uv[..., 0] * w).astype(np.int64)
+    y = np.floor(uv[..., 1] * h).astype(np.int64)
+    return _fetch(np.asarray(tex), y, x, mode_u, mode_v, border)
 
 
-def sample_bilinear(tex: np.ndarray, uv: np.ndarray, mode_u="clamp_to_edge", mode_v="clamp_to_edge") -> np.ndarray:
-    """Bilinear lookup of an H×W×C texture at uv (…×2), level 0 (texel centres at +0.5)."""
+def sample_bilinear(tex: np.ndarray, uv: np.ndarray, mode_u="clamp_to_edge", mode_v="clamp_to_edge",
+                    border="transparent_black") -> np.ndarray:
+    """Bilinear lookup of an H×W×C texture at uv (…×2), level 0 (texel centres at +0.5).
+
+    ``border`` (a name of :data:`BORDER_COLORS` or an RGBA tuple) is what ``clamp_to_border``
+    reads outside the texture. The arithmetic is float64 whatever the texture's dtype, so
+    coordinates far from the origin (uv ~ 1e6) keep their sub-texel position.
+    """
     h, w = tex.shape[:2]
-    tex = np.asarray(tex, float)
+    tex = np.asarray(tex)
+    uv = np.asarray(uv, dtype=np.float64)
     x = uv[..., 0] * w - 0.5
     y = uv[..., 1] * h - 0.5
-    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
-    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
-    xa, xb = _address(x0, w, mode_u), _address(x0 + 1, w, mode_u)
-    ya, yb = _address(y0, h, mode_v), _address(y0 + 1, h, mode_v)
-    top = tex[ya, xa] * (1 - fx) + tex[ya, xb] * fx
-    bot = tex[yb, xa] * (1 - fx) + tex[yb, xb] * fx
+    xf, yf = np.floor(x), np.floor(y)
+    fx, fy = (x - xf)[..., None], (y - yf)[..., None]
+    x0, y0 = xf.astype(np.int64), yf.astype(np.int64)
+    f = lambda yy, xx: _fetch(tex, yy, xx, mode_u, mode_v, border)
+    top = f(y0, x0) * (1 - fx) + f(y0, x0 + 1) * fx
+    bot = f(y0 + 1, x0) * (1 - fx) + f(y0 + 1, x0 + 1) * fx
     return top * (1 - fy) + bot * fy
+
+
+# --------------------------------------------------------------------------- ray–triangle
+
+
+def intersect_triangle(o: np.ndarray, d: np.ndarray, a, b, c, *, bounded: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Möller–Trumbore, two-sided: (t, b1, b2) for rays o + t·d against triangle abc, with
+    the hit at (1 − b1 − b2)·a + b1·b + b2·c. t is NaN where the ray misses (parallel, behind
+    the origin, or — when ``bounded`` — outside the triangle); with ``bounded=False`` the
+    barycentrics extend the triangle's plane (what a rasterizer's attribute interpolation does
+    for a sample outside the triangle)."""
+    a, b, c = (np.asarray(x, float) for x in (a, b, c))
+    e1, e2 = b - a, c - a
+    pv = np.cross(d, e2)
+    det = pv @ e1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        tv = o - a
+        b1 = np.sum(tv * pv, axis=-1) * inv
+        qv = np.cross(tv, e1)
+        b2 = np.sum(qv * d, axis=-1) * inv
+        t = (qv @ e2) * inv
+    ok = np.isfinite(t) & (np.abs(det) > 1e-300) & (t > 0)
+    if bounded:
+        ok &= (b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)
+    return np.where(ok, t, np.nan), b1, b2

@@ -169,6 +169,34 @@ def showcase(out: Path, scenes_root: Path, verbose: bool) -> int:
     return 0
 
 
+def chart(args) -> int:
+    rc = 0
+    if args.what == "filtering":
+        from . import filtering
+
+        out = (args.out or REPO_ROOT / "out" / "charts" / "filtering").resolve()
+        opts = filtering.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods,
+                                      gt_ks=tuple(args.gt_ks) if args.gt_ks else None, coverage=args.coverage)
+        summary = filtering.run(opts)
+        print(filtering.summary_text(summary))
+        print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, filtering.csv, filtering.json")
+        bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
+        failed = [m for s in summary["scenes"] for m in s["failed"]]
+        if bad or failed:
+            print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
+            rc = 1
+    if args.what == "filtering-sweeps" or args.sweeps:
+        from . import sweeps
+
+        out = (args.out if args.what == "filtering-sweeps" and args.out else REPO_ROOT / "out" / "charts" / "filtering-sweeps").resolve()
+        summary = sweeps.run(out, quick=args.quick, names=args.sweep_names, methods=args.methods)
+        print(sweeps.summary_text(summary))
+        print(f"\nwrote {out}/<sweep>.png, sweeps.csv, sweeps.json")
+        if summary["violations"]:
+            rc = 1
+    return rc
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m py_harness", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -183,7 +211,24 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
+    cp = sub.add_parser("chart", help="filtering charts (speed against accuracy) and stability sweeps")
+    cp.add_argument("what", choices=["filtering", "filtering-sweeps"],
+                    help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps")
+    cp.add_argument("--out", type=Path, default=None,
+                    help="output folder (default out/charts/filtering or out/charts/filtering-sweeps)")
+    cp.add_argument("--quick", action="store_true", help="small images, few samples and frames")
+    cp.add_argument("--sweeps", action="store_true", help="with `filtering`: run the stability sweeps too")
+    cp.add_argument("--frames", type=int, default=None, help="frames per method (median time)")
+    cp.add_argument("--scene", action="append", dest="scenes", help="only this scene of scenes/filtering (repeatable)")
+    cp.add_argument("--method", action="append", dest="methods", help="only this method label (repeatable)")
+    cp.add_argument("--gt-k", type=int, action="append", dest="gt_ks",
+                    help="NumPy ground-truth samples per pixel side (repeatable; the largest is the ground truth)")
+    cp.add_argument("--coverage", choices=["pixel", "center"], default=None,
+                    help="NumPy ground truth: box-filter geometry edges too (pixel, default) or not (center)")
+    cp.add_argument("--sweep", action="append", dest="sweep_names", help="only this sweep (repeatable)")
     args = ap.parse_args(argv)
+    if args.cmd == "chart":
+        return chart(args)
     if args.cmd == "showcase":
         return showcase(args.out.resolve(), args.scenes.resolve(), args.verbose)
     if args.cmd == "bench" and args.what == "mipgen":

@@ -210,6 +210,7 @@ class TextureSampler:
         self.h, self.w = linear.shape[:2]
         self.mode_u, self.mode_v = mode_u, mode_v
         bc = np.asarray(analytic.BORDER_COLORS[border] if isinstance(border, str) else border, np.float32)
+        self.border_rgba = bc
         self.uses_border = "clamp_to_border" in (mode_u, mode_v)
         tex = np.asarray(linear, np.float32).reshape(self.h * self.w, 4)
         stored, self.plan = [], []  # plan[c] = ("const", value) or ("chan", index into stored)
@@ -619,34 +620,113 @@ def convergence(scene: Mapping, *, base_dir: Path | str, ks: Sequence[int] = (4,
     }
 
 
-def smallest_gap(flips: Mapping[str, float], *, images: Mapping[str, np.ndarray] | None = None) -> tuple[float, tuple[str, str]] | None:
-    """The smallest difference between two reported FLIP values, over pairs of methods whose
-    images differ (identical images — e.g. hardware anisotropy levels a driver treats alike —
-    have no gap to resolve). Returns (gap, (method_a, method_b)) or None."""
-    names = sorted(flips, key=lambda n: flips[n])
-    best = None
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            if images is not None and a in images and b in images and np.array_equal(images[a], images[b]):
-                continue
-            g = abs(flips[b] - flips[a])
-            if best is None or g < best[0]:
-                best = (g, (a, b))
-    return best
-
-
-def resolves(conv: Mapping, flips: Mapping[str, float], *, images=None) -> dict:
-    """Whether the ground truth's last doubling changed FLIP by less than the smallest gap."""
-    sg = smallest_gap(flips, images=images)
-    d = conv.get("final_flip")
-    out = {"convergence_flip": d, "smallest_gap": None, "smallest_gap_between": None, "converged": None,
+def resolves(convergence_flip: float | None, flips: Mapping[str, float],
+             identical: Sequence[Sequence[str]] = ()) -> dict:
+    """Whether the ground truth's last doubling changed FLIP (``convergence_flip``) by less
+    than the smallest gap between the FLIP values reported for two methods. Methods whose
+    images are identical (``identical``: groups of labels — e.g. anisotropy levels a driver
+    treats alike) count once: they have no gap to resolve. Also lists the gaps that are not
+    resolved."""
+    rep: dict[tuple, float] = {}
+    for lab, f in flips.items():
+        g = next((tuple(s) for s in identical if lab in s), (lab,))
+        rep.setdefault(g, f)
+    names = sorted(rep, key=lambda g: rep[g])
+    gaps = [(rep[b] - rep[a], "/".join(a), "/".join(b)) for a, b in zip(names, names[1:])]
+    out = {"convergence_flip": convergence_flip, "smallest_gap": None, "between": None, "converged": None,
            "gaps_not_resolved": []}
-    if sg is not None and d is not None:
-        out.update(smallest_gap=sg[0], smallest_gap_between=list(sg[1]), converged=bool(d < sg[0]))
-        names = sorted(flips, key=lambda n: flips[n])
-        for a, b in zip(names, names[1:]):
-            if images is not None and a in images and b in images and np.array_equal(images[a], images[b]):
-                continue
-            if abs(flips[b] - flips[a]) <= d:
-                out["gaps_not_resolved"].append([a, b, abs(flips[b] - flips[a])])
+    if gaps:
+        g = min(gaps)
+        out.update(smallest_gap=g[0], between=[g[1], g[2]])
+        if convergence_flip is not None:
+            out["converged"] = bool(convergence_flip < g[0])
+            out["gaps_not_resolved"] = [[a, b, d] for d, a, b in gaps if d <= convergence_flip]
     return out
+
+
+# --------------------------------------------------------------------------- exact, axis-aligned
+
+
+def _hat_integral(u: np.ndarray) -> np.ndarray:
+    """∫_{-∞}^{u} max(0, 1 − |x|) dx."""
+    u = np.clip(u, -1.0, 1.0)
+    return np.where(u < 0, 0.5 * (u + 1) ** 2, 1.0 - 0.5 * (1 - u) ** 2)
+
+
+def box_weights(a: np.ndarray, b: np.ndarray, n: int, mode: str) -> np.ndarray:
+    """Weights (P × (n + 1)) such that ``W @ texels`` is the mean over [a_p, b_p] (texel
+    units, texel i centred at i + 0.5) of the linear interpolation of ``n`` texels under
+    address mode ``mode``; column n is the border colour (clamp_to_border)."""
+    W = np.zeros((a.shape[0], n + 1))
+    for p, (lo, hi) in enumerate(zip(a, b)):
+        lo, hi = min(lo, hi), max(lo, hi)
+        j = np.arange(math.floor(lo - 1.5), math.ceil(hi + 0.5) + 1, dtype=np.int64)
+        c = j + 0.5
+        w = _hat_integral(hi - c) - _hat_integral(lo - c)
+        if mode == "clamp_to_border":
+            col = np.where((j < 0) | (j >= n), n, j)
+        else:
+            col = analytic._address(j, n, mode)
+        if hi > lo:
+            np.add.at(W[p], col, w / (hi - lo))
+        else:  # a zero-width footprint: the point value
+            x = lo - 0.5
+            j0 = math.floor(x)
+            f = x - j0
+            for jj, ww in ((j0, 1 - f), (j0 + 1, f)):
+                cc = (n if (jj < 0 or jj >= n) else jj) if mode == "clamp_to_border" else int(analytic._address(np.int64(jj), n, mode))
+                W[p, cc] += ww
+    return W
+
+
+def exact_box(scene: Mapping, *, base_dir: Path | str = ".") -> np.ndarray:
+    """The exact ground truth (no sampling) of a scene whose pixels all show one textured
+    quad/plane through an affine, axis-aligned pixel → uv map (an orthographic camera looking
+    at a quad whose u runs along the image's x and v along its y, the quad possibly tilted
+    about either axis): the box filter of the bilinear reconstruction over each pixel is then
+    separable, and each 1D mean is a closed-form integral of the hat functions. Raises
+    :class:`Unsupported` for other scenes.
+
+    The stratified :func:`render` converges to it; it serves sweeps with extreme footprints
+    (thousands of texels per pixel, 1e6 texture repeats) where sampling would need too many
+    samples.
+    """
+    model = model_of(scene, base_dir)
+    if model.camera.projection != "orthographic":
+        raise Unsupported("exact_box needs an orthographic camera")
+    if len(model.materials) != 1 or model.materials[0].sampler is None:
+        raise Unsupported("exact_box needs exactly one textured material")
+    w, h = model.width, model.height
+    ys, xs = np.mgrid[0:h + 1, 0:w + 1].astype(float)
+    tri, U, V = _hits(model, xs.reshape(-1), ys.reshape(-1))
+    if np.any(tri < 0):
+        raise Unsupported("exact_box needs the quad to cover every pixel")
+    A = np.stack([xs.reshape(-1), ys.reshape(-1), np.ones(xs.size)], -1)
+    coef_u, *_ = np.linalg.lstsq(A, U, rcond=None)
+    coef_v, *_ = np.linalg.lstsq(A, V, rcond=None)
+    scale = max(1.0, float(np.abs(U).max()), float(np.abs(V).max()))
+    if max(np.abs(A @ coef_u - U).max(), np.abs(A @ coef_v - V).max()) > 1e-9 * scale:
+        raise Unsupported("exact_box needs an affine pixel → uv map (orthographic, one planar mapping)")
+    slope = max(abs(coef_u[0]), abs(coef_u[1]), abs(coef_v[0]), abs(coef_v[1]))
+    if abs(coef_u[1]) > 1e-12 * slope or abs(coef_v[0]) > 1e-12 * slope:
+        raise Unsupported("exact_box needs u along the image's x and v along its y")
+    mat = model.materials[0]
+    smp = mat.sampler
+    tw, th = smp.w, smp.h
+    px = np.arange(w, dtype=float)
+    py = np.arange(h, dtype=float)
+    # texel coordinates of each pixel's edges (computed from the pixel indices, in float64)
+    ax = (coef_u[0] * px + coef_u[2]) * tw
+    bx = (coef_u[0] * (px + 1) + coef_u[2]) * tw
+    ay = (coef_v[1] * py + coef_v[2]) * th
+    by = (coef_v[1] * (py + 1) + coef_v[2]) * th
+    Wx = box_weights(ax, bx, tw, smp.mode_u)
+    Wy = box_weights(ay, by, th, smp.mode_v)
+    tex = smp._expand(smp.texels).reshape(th, tw, 4).astype(np.float64)
+    border = np.asarray(smp.border_rgba, np.float64)
+    ext = np.empty((th + 1, tw + 1, 4))
+    ext[:th, :tw] = tex
+    ext[th, :] = border
+    ext[:, tw] = border
+    img = np.einsum("yi,ijc,xj->yxc", Wy, ext, Wx, optimize=True)
+    return img * mat.base_color

@@ -1,0 +1,168 @@
+"""Drawing for the filtering charts and sweeps: error-vs-time scatter with the Pareto front,
+error curves with failure regions, and side-by-side method sheets with magnified crops."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+FAMILY_COLOURS = {"hardware": "#1f77b4", "shader": "#d62728", "reference": "#2ca02c", "ground truth": "#000000"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats on both coordinates (both minimised), in
+    order of increasing x. Ties in x keep the lower y."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best_y = [], float("inf")
+    for i in order:
+        x, y = points[i]
+        if not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        if y < best_y:
+            front.append(i)
+            best_y = y
+    return front
+
+
+def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: str = "time_ms",
+                  time_label: str = "time per frame (ms, log scale)", err_key: str = "flip",
+                  note: str | None = None) -> list[str]:
+    """Scatter of ``err_key`` (y) against ``time_key`` (x, log) for rows with ``label`` and
+    ``family``; the Pareto front drawn as a step line and its points ringed. Returns the
+    labels on the front."""
+    plt = _plt()
+    pts = [(float(r[time_key]), float(r[err_key])) for r in rows]
+    front = pareto_front(pts)
+    fig, ax = plt.subplots(figsize=(9, 6), dpi=110)
+    for fam in FAMILY_COLOURS:
+        sel = [i for i, r in enumerate(rows) if r.get("family") == fam]
+        if sel:
+            ax.scatter([pts[i][0] for i in sel], [pts[i][1] for i in sel], s=36, c=FAMILY_COLOURS[fam],
+                       label=fam, zorder=3)
+    if front:
+        fx = [pts[i][0] for i in front]
+        fy = [pts[i][1] for i in front]
+        ax.step(fx, fy, where="post", color="#ff7f0e", lw=1.5, zorder=2, label="Pareto front")
+        ax.scatter(fx, fy, s=140, facecolors="none", edgecolors="#ff7f0e", lw=1.5, zorder=4)
+    # labels: alternate offsets so that points at the same place stay readable
+    seen: dict[tuple[int, int], int] = {}
+    for i, r in enumerate(rows):
+        x, y = pts[i]
+        if not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        key = (round(np.log10(max(x, 1e-9)) * 20), round(y * 400))
+        n = seen.get(key, 0)
+        seen[key] = n + 1
+        ax.annotate(r["label"], (x, y), xytext=(6, 4 - 10 * n), textcoords="offset points", fontsize=7.5)
+    ax.set_xscale("log")
+    ax.set_xlabel(time_label)
+    ax.set_ylabel(f"{err_key.upper() if err_key == 'flip' else err_key} against the ground truth (lower is better)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    if note:
+        fig.text(0.01, 0.01, note, fontsize=7, va="bottom")
+    fig.tight_layout(rect=(0, 0.04 if note else 0, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+    return [rows[i]["label"] for i in front]
+
+
+def error_curves(x: Sequence[float], curves: Mapping[str, Sequence[float]], path: Path, *, title: str,
+                 xlabel: str, ylabel: str, threshold: float | None = None, fail: Mapping[str, Sequence[bool]] | None = None,
+                 xlog: bool = False, ylog: bool = False, note: str | None = None, families: Mapping[str, str] | None = None) -> None:
+    """One curve per method; points where ``fail[method]`` is true are marked with a red ×
+    and shaded, and ``threshold`` (the stated failure level) is drawn as a dashed line."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 5.5), dpi=110)
+    xs = np.asarray(x, float)
+    cmap = plt.get_cmap("tab20")
+    for k, (name, ys) in enumerate(curves.items()):
+        ys = np.asarray(ys, float)
+        style = "-" if (families or {}).get(name, "hardware") == "hardware" else "--"
+        ax.plot(xs, ys, style, marker="o", ms=3, lw=1.2, color=cmap(k % 20), label=name)
+        if fail and name in fail:
+            f = np.asarray(fail[name], bool)
+            if np.any(f):
+                ax.scatter(xs[f], np.where(np.isfinite(ys[f]), ys[f], np.nanmax(ys[np.isfinite(ys)]) if np.any(np.isfinite(ys)) else 1),
+                           marker="x", s=50, c="red", zorder=5)
+    if fail:
+        anyfail = np.zeros(len(xs), bool)
+        for f in fail.values():
+            anyfail |= np.asarray(f, bool)
+        for i in np.nonzero(anyfail)[0]:
+            lo = xs[i - 1] if i > 0 else xs[i]
+            hi = xs[i + 1] if i + 1 < len(xs) else xs[i]
+            if xlog:
+                lo, hi = (np.sqrt(lo * xs[i]) if lo > 0 else xs[i]), np.sqrt(hi * xs[i])
+            else:
+                lo, hi = (lo + xs[i]) / 2, (hi + xs[i]) / 2
+            ax.axvspan(lo, hi, color="red", alpha=0.07, lw=0)
+    if threshold is not None:
+        ax.axhline(threshold, color="red", ls=":", lw=1, label=f"failure threshold {threshold:g}")
+    if xlog:
+        ax.set_xscale("symlog" if np.any(xs <= 0) else "log")
+    if ylog:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="best")
+    if note:
+        fig.text(0.01, 0.01, note, fontsize=7, va="bottom")
+    fig.tight_layout(rect=(0, 0.04 if note else 0, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def hardest_window(err_maps: Sequence[np.ndarray], size: int) -> tuple[int, int]:
+    """(row, col) of the size×size window with the highest mean error over all maps."""
+    m = np.mean(np.stack(err_maps), 0)
+    h, w = m.shape
+    size = min(size, h, w)
+    c = np.pad(np.cumsum(np.cumsum(m, 0), 1), ((1, 0), (1, 0)))
+    s = c[size:, size:] - c[:-size, size:] - c[size:, :-size] + c[:-size, :-size]
+    r, q = np.unravel_index(int(np.argmax(s)), s.shape)
+    return int(r), int(q)
+
+
+def side_by_side(images: Sequence[tuple[str, np.ndarray]], path: Path, *, crop: tuple[int, int, int],
+                 magnify: int = 4, thumb: int = 192, cols: int = 6) -> None:
+    """A sheet of (label, uint8 RGB image) cells: each the whole image (thumbnail, with the
+    crop outlined) above the crop magnified ``magnify``× by nearest neighbour."""
+    font = ImageFont.load_default()
+    r0, c0, size = crop
+    label_h, pad = 14, 6
+    cell_w = max(thumb, size * magnify)
+    cell_h = thumb + size * magnify + label_h + 2 * pad
+    n = len(images)
+    cols = max(1, min(cols, n))
+    rows = (n + cols - 1) // cols
+    sheet = Image.new("RGB", (cols * (cell_w + pad) + pad, rows * cell_h + pad), (28, 28, 28))
+    draw = ImageDraw.Draw(sheet)
+    for k, (label, img) in enumerate(images):
+        x0 = pad + (k % cols) * (cell_w + pad)
+        y0 = pad + (k // cols) * cell_h
+        im = Image.fromarray(np.ascontiguousarray(img[..., :3]))
+        scale = thumb / max(im.size)
+        tw, th = max(1, round(im.size[0] * scale)), max(1, round(im.size[1] * scale))
+        sheet.paste(im.resize((tw, th), Image.Resampling.LANCZOS), (x0, y0))
+        draw.rectangle([x0 + c0 * scale, y0 + r0 * scale, x0 + (c0 + size) * scale, y0 + (r0 + size) * scale],
+                       outline=(255, 200, 0))
+        cr = im.crop((c0, r0, c0 + size, r0 + size)).resize((size * magnify, size * magnify), Image.Resampling.NEAREST)
+        sheet.paste(cr, (x0, y0 + thumb + pad))
+        draw.text((x0, y0 + thumb + pad + size * magnify + 2), label, fill=(235, 235, 235), font=font)
+    sheet.save(path)

@@ -1,0 +1,385 @@
+"""``python -m py_harness chart filtering``: every filtering method on every filtering scene,
+scored against ground truth and timed in one warm process.
+
+For each scene in ``scenes/filtering/``:
+
+- the ground truth: the NumPy one (:mod:`py_harness.ground_truth`) for scenes of textured
+  quads and planes, at the largest of ``gt_ks`` samples per pixel side, with its convergence
+  (FLIP between successive doublings); for other scenes the renderer's ``reference`` method at
+  the largest of ``ref_samples``, or — for a renderer without it — the scene rendered at
+  ``ss``× the resolution with hardware bilinear filtering of level 0 and box-filtered down in
+  linear light (the same estimator on a regular grid);
+- every method the renderer knows (:mod:`py_harness.methods`), rendered through the service
+  with ``frames`` frames (median wall and GPU time per frame), scored with FLIP, PSNR and SSIM
+  against the ground truth, with an error map, its linear image checked for NaN and Inf;
+- a chart of FLIP against time with the Pareto front, CSV and JSON, and a sheet of the
+  methods side by side with magnified crops of the region where they differ most.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from PIL import Image
+from tqdm import tqdm
+
+from . import charts, ground_truth, methods, metrics
+from .paths import REPO_ROOT, SCENES_DIR
+from .renderer import RenderError, Renderer, ServeBackend
+from .scenes import load_scene, variant
+
+FILTERING_DIR = SCENES_DIR / "filtering"
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+@dataclass
+class Timed:
+    linear: np.ndarray  # H×W×4 float32
+    stats: dict
+    median_wall_ms: float | None
+    median_gpu_ms: float | None
+    png: Path | None = None
+
+    @property
+    def time_ms(self) -> float:
+        return float(self.median_gpu_ms if self.median_gpu_ms is not None else self.median_wall_ms)
+
+
+class RendererError(RuntimeError):
+    def __init__(self, message: str, exit_code: int):
+        super().__init__(message)
+        self.message = message
+        self.exit_code = exit_code
+
+
+def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir: Path, name: str,
+                 frames: int = 1, keep_png: bool = True) -> Timed:
+    """Render ``scene`` through the service with ``frames`` frames; the linear image, the
+    stats and the median frame times. Raises :class:`RendererError` on a failed render."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = renderer.scene_file(scene, base_dir=base_dir, workdir=workdir / f".{name}")
+    png, npy, stj = workdir / f"{name}.png", workdir / f".{name}.npy", workdir / f".{name}.stats.json"
+    backend = renderer.backend
+    if isinstance(backend, ServeBackend):
+        req = {"scene": str(path), "linear": str(npy), "stats": str(stj), "frames": int(max(1, frames))}
+        if keep_png:
+            req["output"] = str(png)
+        ans = backend.request(req)
+        if not ans.get("ok"):
+            raise RendererError(ans.get("message", "") or ans.get("error", ""), int(ans.get("exit_code", 3)))
+        st = ans["stats"]
+    else:  # one process per render: no frame loop, the main pass's GPU time
+        try:
+            res = renderer.render(path, workdir=workdir, name=name)
+        except RenderError as e:
+            raise RendererError("\n".join(e.stderr_lines), e.returncode) from e
+        st = res.stats
+        npy = res.linear_path
+    lin = np.load(npy)
+    npy.unlink(missing_ok=True)
+    fr = st.get("frames") or {}
+    gpu = fr.get("median_gpu_ms")
+    wall = fr.get("median_wall_ms")
+    if gpu is None and wall is None:
+        passes = [p.get("gpu_time_ms") for p in st.get("passes", []) if p.get("gpu_time_ms") is not None]
+        gpu = sum(passes) if passes else None
+        wall = st.get("phases_ms", {}).get("render")
+    return Timed(lin, st, wall, gpu, png if keep_png else None)
+
+
+def scaled(scene: Mapping, factor: float) -> dict:
+    """The scene with its output size scaled (camera unchanged)."""
+    out = scene.get("output", {})
+    w, h = int(out.get("width", 256)), int(out.get("height", 256))
+    return variant(scene, {"/output/width": max(8, round(w * factor)), "/output/height": max(8, round(h * factor))})
+
+
+def finite_report(img: np.ndarray) -> dict:
+    return {"nan": int(np.isnan(img).sum()), "inf": int(np.isinf(img).sum())}
+
+
+# --------------------------------------------------------------------------- ground truth
+
+
+@dataclass
+class GroundTruth:
+    image: np.ndarray  # linear RGBA float64
+    kind: str  # numpy | renderer_reference | supersampled_bilinear
+    detail: dict = field(default_factory=dict)  # samples, convergence steps
+
+
+def _steps(images: Mapping[int, np.ndarray]) -> list[dict]:
+    ks = sorted(images)
+    out = []
+    for a, b in zip(ks, ks[1:]):
+        m = metrics.all_metrics(images[b], images[a], linear=True)
+        out.append({"k": a, "k_next": b, "flip": m["flip"], "psnr": m["psnr"], "max_abs": m["max_abs"]})
+    return out
+
+
+def supersampled_bilinear(renderer: Renderer, scene: Mapping, factor: int, *, base_dir: Path, workdir: Path) -> np.ndarray:
+    """The scene rendered at ``factor``× resolution with level-0 bilinear filtering and
+    box-filtered down in linear light: factor² regular samples per pixel."""
+    out = scene.get("output", {})
+    w, h = int(out.get("width", 256)), int(out.get("height", 256))
+    big = methods.apply(variant(scene, {"/output/width": w * factor, "/output/height": h * factor}),
+                        methods.by_label("bilinear"))
+    t = render_timed(renderer, big, base_dir=base_dir, workdir=workdir, name=f"ss{factor}", keep_png=False)
+    return t.linear.astype(np.float64).reshape(h, factor, w, factor, 4).mean((1, 3))
+
+
+def ground_truth_for(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir: Path, vocab: Mapping,
+                     gt_ks: Sequence[int], ref_samples: Sequence[int], ss: Sequence[int], coverage: str,
+                     cache_dir: Path | None, bar=None) -> GroundTruth:
+    try:
+        ground_truth.model_of(scene, base_dir)
+    except ground_truth.Unsupported as e:
+        why = str(e)
+    else:
+        h = int(scene.get("output", {}).get("height", 256))
+        total = h * len(gt_ks)
+        sub = tqdm(total=total, desc="  ground truth", unit="row", leave=False, disable=bar is None)
+        conv = ground_truth.convergence(scene, base_dir=base_dir, ks=gt_ks, coverage=coverage,
+                                        cache_dir=cache_dir, progress=sub.update)
+        sub.close()
+        k = conv["final_k"]
+        imgs = conv.pop("images")
+        return GroundTruth(imgs[k], "numpy", {"samples_per_side": k, "coverage": coverage, "seed": conv["seed"],
+                                              "convergence": conv["steps"], "convergence_flip": conv["final_flip"]})
+    if "reference" in methods.known_methods(vocab):
+        imgs = {}
+        for n in ref_samples:
+            t = render_timed(renderer, methods.apply(scene, methods.reference(n)), base_dir=base_dir,
+                             workdir=workdir, name=f"gt-reference-{n}", keep_png=False)
+            imgs[n] = t.linear.astype(np.float64)
+        steps = _steps(imgs)
+        n = max(imgs)
+        return GroundTruth(imgs[n], "renderer_reference",
+                           {"samples_per_side": n, "why_not_numpy": why, "convergence": steps,
+                            "convergence_flip": steps[-1]["flip"] if steps else None})
+    imgs = {f: supersampled_bilinear(renderer, scene, f, base_dir=base_dir, workdir=workdir) for f in ss}
+    steps = _steps(imgs)
+    f = max(imgs)
+    return GroundTruth(imgs[f], "supersampled_bilinear",
+                       {"samples_per_side": f, "why_not_numpy": why,
+                        "why_not_reference": "the renderer has no sampler method 'reference'",
+                        "convergence": steps, "convergence_flip": steps[-1]["flip"] if steps else None})
+
+
+# --------------------------------------------------------------------------- the command
+
+
+@dataclass
+class Options:
+    out: Path
+    quick: bool = False
+    frames: int = 10
+    scale: float = 1.0
+    gt_ks: tuple = (8, 16, 32)
+    ref_samples: tuple = (16, 32)
+    ss: tuple = (4, 8)
+    coverage: str = "pixel"
+    scenes: list | None = None
+    methods: list | None = None
+
+    @classmethod
+    def make(cls, out: Path, quick: bool, **kw) -> "Options":
+        o = cls(out=out, quick=quick)
+        if quick:
+            o.frames, o.scale, o.gt_ks, o.ref_samples, o.ss = 3, 1 / 3, (4, 8), (8, 16), (2, 4)
+        for k, v in kw.items():
+            if v is not None:
+                setattr(o, k, v)
+        return o
+
+
+def scene_files(names: Sequence[str] | None = None) -> list[Path]:
+    files = sorted(FILTERING_DIR.glob("*.json"))
+    if names:
+        files = [f for f in files if f.stem in names]
+    return files
+
+
+def _srgb8(lin: np.ndarray) -> np.ndarray:
+    return metrics.linear_to_srgb8(lin)
+
+
+def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, todo: Sequence[methods.Method],
+              bar) -> dict:
+    sid = path.stem
+    out = opts.out / sid
+    out.mkdir(parents=True, exist_ok=True)
+    base_dir = path.parent
+    scene = load_scene(path)
+    if opts.scale != 1.0:
+        scene = scaled(scene, opts.scale)
+    t0 = time.perf_counter()
+    bar.set_postfix_str(f"{sid}: ground truth")
+    gt = ground_truth_for(renderer, scene, base_dir=base_dir, workdir=out, vocab=vocab, gt_ks=opts.gt_ks,
+                          ref_samples=opts.ref_samples, ss=opts.ss, coverage=opts.coverage,
+                          cache_dir=opts.out / "cache", bar=bar)
+    gt_s = time.perf_counter() - t0
+    Image.fromarray(_srgb8(gt.image)).save(out / "ground_truth.png")
+    rows, err_maps, shots = [], [], [("ground truth", _srgb8(gt.image))]
+    failures = []
+    for m in todo:
+        bar.set_postfix_str(f"{sid}: {m.label}")
+        row = {"scene": sid, "label": m.label, "method": m.method, "family": m.family,
+               "sampler": m.sampler(scene["samplers"][methods.textured_samplers(scene)[0]])}
+        try:
+            t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out, name=m.label,
+                             frames=opts.frames)
+        except RendererError as e:
+            row.update(error=e.message, exit_code=e.exit_code)
+            failures.append(row)
+            bar.update(1)
+            continue
+        fin = finite_report(t.linear)
+        lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
+        emap, f = metrics.flip(gt.image, lin, linear=True)
+        Image.fromarray(metrics.flip_magma(gt.image, lin, linear=True)).save(out / f"{m.label}.flip.png")
+        row.update(flip=f, psnr=metrics.psnr(gt.image, lin, linear=True), ssim=metrics.ssim(gt.image, lin, linear=True),
+                   median_gpu_ms=t.median_gpu_ms, median_wall_ms=t.median_wall_ms, time_ms=t.time_ms,
+                   frames=opts.frames, nan=fin["nan"], inf=fin["inf"],
+                   passes=[{k: p.get(k) for k in ("name", "kind", "gpu_time_ms")} for p in t.stats.get("passes", [])],
+                   upload_ms=t.stats.get("phases_ms", {}).get("upload"),
+                   png=f"{sid}/{m.label}.png", error_map=f"{sid}/{m.label}.flip.png")
+        rows.append(row)
+        err_maps.append(emap)
+        with Image.open(t.png) as im:
+            shots.append((f"{m.label}  FLIP {f:.4f}", np.asarray(im.convert("RGB"))))
+        bar.update(1)
+    # identical images (e.g. anisotropy levels a driver treats alike) have no gap to resolve
+    digests = {r["label"]: _digest(out / f"{r['label']}.png") for r in rows}
+    same = _same_groups(digests)
+    flips = {r["label"]: r["flip"] for r in rows}
+    conv = ground_truth.resolves(gt.detail.get("convergence_flip"), flips, same)
+    time_label = "median GPU time per frame (ms, timestamp queries; log scale)" \
+        if all(r["median_gpu_ms"] is not None for r in rows) else "median wall time per frame (ms, log scale)"
+    note = (f"ground truth: {gt.kind}, {gt.detail.get('samples_per_side')}² samples/pixel"
+            + (f", last doubling changes FLIP by {gt.detail['convergence_flip']:.5f}" if gt.detail.get("convergence_flip") is not None else "")
+            + f"; {opts.frames} frames per method; {renderer_name(renderer)}")
+    front = charts.error_vs_time(rows, opts.out / f"{sid}.png", title=f"{sid}: texture filtering, error against time",
+                                 time_label=time_label, note=note) if rows else []
+    for r in rows:
+        r["pareto"] = r["label"] in front
+    if shots and err_maps:
+        size = max(16, min(48, min(gt.image.shape[:2]) // 4))
+        r0, c0 = charts.hardest_window(err_maps, size)
+        charts.side_by_side(shots, opts.out / f"{sid}_methods.png",
+                            crop=(r0, c0, size), magnify=max(3, 192 // size))
+    return {"scene": sid, "file": str(path.relative_to(REPO_ROOT)), "size": list(gt.image.shape[1::-1]),
+            "ground_truth": {"kind": gt.kind, **gt.detail, "seconds": gt_s}, "methods": rows, "failed": failures,
+            "pareto_front": front, "identical_images": same, "convergence_check": conv}
+
+
+def _digest(p: Path) -> str:
+    import hashlib
+
+    with Image.open(p) as im:
+        return hashlib.sha256(np.asarray(im).tobytes()).hexdigest()
+
+
+def _same_groups(digests: Mapping[str, str]) -> list[list[str]]:
+    groups: dict[str, list[str]] = {}
+    for lab, d in digests.items():
+        groups.setdefault(d, []).append(lab)
+    return [g for g in groups.values() if len(g) > 1]
+
+
+def renderer_name(renderer: Renderer) -> str:
+    try:
+        return renderer.info()["adapter"]["name"]
+    except Exception:
+        return "unknown adapter"
+
+
+CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "median_gpu_ms", "median_wall_ms",
+              "frames", "pareto", "nan", "inf", "upload_ms", "png", "error_map"]
+
+
+def run(opts: Options) -> dict:
+    opts.out.mkdir(parents=True, exist_ok=True)
+    files = scene_files(opts.scenes)
+    with Renderer() as r:
+        vocab = methods.vocabulary(r)
+        todo, skipped = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
+        if opts.methods:
+            todo = [m for m in todo if m.label in opts.methods]
+        info = r.info()
+        results = []
+        with tqdm(total=len(files) * len(todo), desc="chart filtering", unit="render") as bar:
+            for f in files:
+                results.append(run_scene(r, f, opts, vocab, todo, bar))
+    # reference agreement: the renderer's reference method against the NumPy ground truth
+    for res in results:
+        ref = next((m for m in res["methods"] if m["family"] == "reference"), None)
+        if ref is not None and res["ground_truth"]["kind"] == "numpy":
+            res["reference_vs_numpy"] = {"psnr": ref["psnr"], "flip": ref["flip"], "ssim": ref["ssim"]}
+    summary = {
+        "command": "python -m py_harness chart filtering" + (" --quick" if opts.quick else ""),
+        "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
+        "adapter": info.get("adapter"),
+        "platform": platform.platform(),
+        "vocabulary": vocab,
+        "skipped_methods": [{"label": m.label, "method": m.method, "reason": why} for m, why in skipped],
+        "scenes": results,
+    }
+    (opts.out / "filtering.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    with open(opts.out / "filtering.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for res in results:
+            for row in res["methods"]:
+                w.writerow(row)
+    return summary
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    return str(o)
+
+
+def summary_text(summary: Mapping) -> str:
+    lines = []
+    for res in summary["scenes"]:
+        g = res["ground_truth"]
+        cf = g.get("convergence_flip")
+        lines.append(f"\n{res['scene']} ({res['size'][0]}×{res['size'][1]}), ground truth {g['kind']} "
+                     f"{g.get('samples_per_side')}²" + (f", last doubling ΔFLIP {cf:.5f}" if cf is not None else ""))
+        lines.append(f"  {'method':<22} {'FLIP':>8} {'PSNR':>7} {'SSIM':>7} {'GPU ms':>8} {'wall ms':>8}  pareto")
+        for m in sorted(res["methods"], key=lambda m: m["flip"]):
+            gpu = m["median_gpu_ms"]
+            lines.append(f"  {m['label']:<22} {m['flip']:>8.4f} {m['psnr']:>7.2f} {m['ssim']:>7.4f} "
+                         f"{gpu if gpu is not None else float('nan'):>8.3f} {m['median_wall_ms'] or float('nan'):>8.3f}  "
+                         f"{'*' if m['pareto'] else ''}{'  NaN/Inf!' if m['nan'] or m['inf'] else ''}")
+        for m in res["failed"]:
+            lines.append(f"  {m['label']:<22} FAILED: {m['error'].splitlines()[0] if m['error'] else ''}")
+        c = res["convergence_check"]
+        if c.get("smallest_gap") is not None:
+            lines.append(f"  smallest FLIP gap {c['smallest_gap']:.5f} ({' vs '.join(c['between'])}); "
+                         f"ground truth converged for it: {c['converged']}")
+        if res["identical_images"]:
+            lines.append("  identical images: " + "; ".join(" = ".join(g) for g in res["identical_images"]))
+        if "reference_vs_numpy" in res:
+            rv = res["reference_vs_numpy"]
+            lines.append(f"  renderer reference vs NumPy ground truth: PSNR {rv['psnr']:.2f} dB, FLIP {rv['flip']:.5f}")
+    if summary["skipped_methods"]:
+        lines.append("\nskipped: " + ", ".join(s["label"] for s in summary["skipped_methods"])
+                     + f" ({summary['skipped_methods'][0]['reason']})")
+    return "\n".join(lines)

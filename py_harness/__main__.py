@@ -189,7 +189,7 @@ def chart(args) -> int:
         from . import sweeps
 
         out = (args.out if args.what == "filtering-sweeps" and args.out else REPO_ROOT / "out" / "charts" / "filtering-sweeps").resolve()
-        summary = sweeps.run(out, quick=args.quick, names=args.sweep_names, methods=args.methods)
+        summary = sweeps.run(out, quick=args.quick, names=args.sweep_names, method_labels=args.methods)
         print(sweeps.summary_text(summary))
         print(f"\nwrote {out}/<sweep>.png, sweeps.csv, sweeps.json")
         if summary["violations"]:

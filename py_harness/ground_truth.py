@@ -698,17 +698,30 @@ def exact_box(scene: Mapping, *, base_dir: Path | str = ".") -> np.ndarray:
         raise Unsupported("exact_box needs exactly one textured material")
     w, h = model.width, model.height
     ys, xs = np.mgrid[0:h + 1, 0:w + 1].astype(float)
-    tri, U, V = _hits(model, xs.reshape(-1), ys.reshape(-1))
+    tri, _, _ = _hits(model, xs.reshape(-1), ys.reshape(-1))
     if np.any(tri < 0):
         raise Unsupported("exact_box needs the quad to cover every pixel")
-    A = np.stack([xs.reshape(-1), ys.reshape(-1), np.ones(xs.size)], -1)
-    coef_u, *_ = np.linalg.lstsq(A, U, rcond=None)
-    coef_v, *_ = np.linalg.lstsq(A, V, rcond=None)
-    scale = max(1.0, float(np.abs(U).max()), float(np.abs(V).max()))
-    if max(np.abs(A @ coef_u - U).max(), np.abs(A @ coef_v - V).max()) > 1e-9 * scale:
-        raise Unsupported("exact_box needs an affine pixel → uv map (orthographic, one planar mapping)")
-    slope = max(abs(coef_u[0]), abs(coef_u[1]), abs(coef_v[0]), abs(coef_v[1]))
-    if abs(coef_u[1]) > 1e-12 * slope or abs(coef_v[0]) > 1e-12 * slope:
+    smp = model.materials[0].sampler
+    # Each triangle's uv is (uv·den row)/(den row) of the pixel position; orthographic makes
+    # den constant, so uv is affine with these coefficients (computed without fitting, so
+    # they stay exact for coordinates near 1e6).
+    coefs = []
+    for ti in np.unique(tri):
+        t = model.triangles[int(ti)]
+        r = t.rows
+        d1, d2 = t.uvs[1] - t.uvs[0], t.uvs[2] - t.uvs[0]
+        num = t.uvs[0][:, None] * r[3] + d1[:, None] * r[0] + d2[:, None] * r[1]  # 2 × 3
+        if abs(r[3, 0]) + abs(r[3, 1]) > 1e-12 * abs(r[3, 2]):
+            raise Unsupported("exact_box needs a constant Möller–Trumbore denominator (orthographic)")
+        coefs.append(num / r[3, 2])
+    coef_u, coef_v = coefs[0]
+    texels = np.array([smp.w, smp.h], float)[:, None]
+    span = np.array([w, h, 1.0])
+    for c in coefs[1:]:  # one planar mapping: every triangle's agrees (to 1e-6 texels over the image)
+        if np.max(np.abs((c - coefs[0]) * texels * span)) > 1e-6:
+            raise Unsupported("exact_box needs one affine uv mapping over the quad")
+    # axis-aligned: u must not change along y nor v along x (by 1e-6 texels over the image)
+    if abs(coef_u[1]) * h * smp.w > 1e-6 or abs(coef_v[0]) * w * smp.h > 1e-6:
         raise Unsupported("exact_box needs u along the image's x and v along its y")
     mat = model.materials[0]
     smp = mat.sampler

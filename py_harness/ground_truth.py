@@ -475,8 +475,11 @@ def _hits(model: Model, xs: np.ndarray, ys: np.ndarray, only: np.ndarray | None 
 
 def render(scene: Mapping, *, base_dir: Path | str = ".", k: int = DEFAULT_K, seed: int = DEFAULT_SEED,
            coverage: str = "pixel", reconstruction: str = "bilinear", chunk_samples: int = CHUNK_SAMPLES,
-           progress=None) -> np.ndarray:
+           progress=None, rows: Sequence[int] | None = None) -> np.ndarray:
     """The ground-truth linear RGBA image (H×W×4 float64) of a quad/plane scene.
+
+    ``rows``: compute only these image rows (the result is then len(rows)×W×4); each pixel's
+    samples are the same as in the whole image.
 
     ``k``: samples per pixel side (k² per pixel, one per stratum, jittered with ``seed``).
     ``coverage``: ``"pixel"`` or ``"center"`` (see the module docstring). ``progress``: an
@@ -490,13 +493,14 @@ def render(scene: Mapping, *, base_dir: Path | str = ".", k: int = DEFAULT_K, se
         raise ValueError(f"coverage {coverage!r}")
     model = model_of(scene, base_dir)
     w, h, kk = model.width, model.height, k * k
-    img = np.empty((h, w, 4))
+    row_list = np.arange(h) if rows is None else np.asarray(rows, np.int64)
+    img = np.empty((row_list.size, w, 4))
     strata = _strata(k)
     tri_material = np.array([t.material for t in model.triangles] + [-1], np.int64)  # [-1]: a miss
     rows_per_chunk = max(1, chunk_samples // (w * kk))
-    for y0 in range(0, h, rows_per_chunk):
-        y1 = min(h, y0 + rows_per_chunk)
-        rows = np.arange(y0, y1)
+    for y0 in range(0, row_list.size, rows_per_chunk):
+        y1 = min(row_list.size, y0 + rows_per_chunk)
+        rows = row_list[y0:y1]
         npx = (y1 - y0) * w
         jit = np.stack([_jitter(seed, k, int(r), w, strata) for r in rows])  # R×W×k×k×2
         xs = (np.arange(w)[None, :, None, None] + jit[..., 0]).reshape(-1)

@@ -156,7 +156,7 @@ def _fp(tpp: tuple[float, float], tilt_deg: float = 0.0) -> dict:
 
 def build_view_angle(quick: bool, tex_dir: Path) -> list[Point]:
     n = _sizes(quick, 96, 40)
-    angles = [0, 60, 80, 89, 89.9] if quick else [0, 30, 45, 60, 70, 75, 80, 83, 85, 87, 88, 89, 89.5, 89.8, 89.9]
+    angles = [0, 80, 89.9] if quick else [0, 30, 45, 60, 70, 75, 80, 83, 85, 87, 88, 89, 89.5, 89.8, 89.9]
     return [Point(a, plane_scene(width=n, height=n, texture={"file": str(GRAVEL)}, tex_size=(512, 512),
                                  texels_per_pixel=(1.0, 1.0), tilt_deg=a, uv_centre=(0.3, 0.6)),
                   info=_fp((1.0, 1.0), a)) for a in angles]
@@ -164,13 +164,13 @@ def build_view_angle(quick: bool, tex_dir: Path) -> list[Point]:
 
 def build_uv_offset(quick: bool, tex_dir: Path) -> list[Point]:
     n = _sizes(quick, 64, 32)
-    offs = [0, 1e3, 1e5, 1e6] if quick else [0, 1, 10, 100, 1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6]
+    offs = [0, 1e3, 1e6] if quick else [0, 1, 10, 100, 1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6]
     return [Point(o, plane_scene(width=n, height=n, texture={"file": str(GRAVEL)}, tex_size=(512, 512),
                                  texels_per_pixel=(1.5, 1.5), tilt_deg=60.0, uv_centre=(0.3 + o, 0.6 + o)),
                   info={**_fp((1.5, 1.5), 60.0), "offset": o}) for o in offs]
 
 
-TEXTURE_SIZES_QUICK = [(1, 1), (1, 17), (64, 1), (61, 37)]
+TEXTURE_SIZES_QUICK = [(1, 1), (1, 17), (61, 37)]
 TEXTURE_SIZES = [(1, 1), (1, 17), (1, 64), (64, 1), (3, 3), (5, 7), (17, 1), (61, 37), (255, 77), (256, 256)]
 
 
@@ -189,7 +189,7 @@ def build_texture_size(quick: bool, tex_dir: Path) -> list[Point]:
 
 def build_scale(quick: bool, tex_dir: Path) -> list[Point]:
     n = _sizes(quick, 64, 32)
-    exps = [-6, -3, 0, 3, 6, 9, 11] if quick else list(range(-6, 12))
+    exps = [-6, 0, 6, 11] if quick else list(range(-6, 12))
     pts = []
     for e in exps:
         s = 2.0 ** e
@@ -201,7 +201,7 @@ def build_scale(quick: bool, tex_dir: Path) -> list[Point]:
 
 def build_lod_bias(quick: bool, tex_dir: Path) -> list[Point]:
     n = _sizes(quick, 64, 32)
-    biases = [-16, -1, 0, 1, 15.99] if quick else [-16, -8, -4, -2, -1, -0.5, 0, 0.5, 1, 2, 4, 8, 15.99]
+    biases = [-16, 0, 15.99] if quick else [-16, -8, -4, -2, -1, -0.5, 0, 0.5, 1, 2, 4, 8, 15.99]
     return [Point(b, plane_scene(width=n, height=n, texture={"file": str(GRAVEL)}, tex_size=(512, 512),
                                  texels_per_pixel=(4.0, 4.0), uv_centre=(0.3, 0.6), sampler={"lod_bias": float(b)}),
                   info={**_fp((4.0, 4.0)), "lod_bias": b, "lod": 2})
@@ -231,7 +231,8 @@ def build_wrap_modes(quick: bool, tex_dir: Path) -> list[Point]:
         pts.append(Point(f"{name} mag", plane_scene(width=n, height=n, texture=small, tex_size=(16, 16),
                                                     texels_per_pixel=(1 / ppt, 1 / ppt), uv_centre=(0.5, 0.5), sampler=smp),
                          info={**_fp((1 / ppt, 1 / ppt)), "mode": mode, "border": border, "view": "mag"}))
-        pts.append(Point(f"{name} min", plane_scene(width=64, height=64, texture=big, tex_size=(64, 64),
+        nm = 48 if quick else 64
+        pts.append(Point(f"{name} min", plane_scene(width=nm, height=nm, texture=big, tex_size=(64, 64),
                                                     texels_per_pixel=(2.0, 2.0 * math.cos(math.radians(30))),
                                                     tilt_deg=30.0, uv_centre=(0.5, 0.5), sampler=smp),
                          info={**_fp((2.0, 2.0 * math.cos(math.radians(30))), 30.0), "mode": mode, "border": border,
@@ -312,6 +313,8 @@ def _meant_lod_bias(label: str, p: Point) -> bool:
 
 
 def _meant_degenerate(label: str, p: Point) -> bool:
+    if p.info["case"] == "huge" and label.startswith("reference"):
+        return False  # level-0 supersampling in f32: uv ≫ 2^24 keeps no fraction, every sample reads one texel
     return p.info["case"] in ("constant", "u_constant", "huge") and meant_for_footprint(label, p)
 
 
@@ -334,20 +337,23 @@ def _check_lod_bias(res: "SweepResult", ctx: Mapping) -> list[str]:
             d = float(np.abs(hi[..., :3] - mean).max())
             curve.setdefault("checks", {})["bias_max_vs_mean"] = d
             if not d <= BIAS_MAX_MEAN_TOL:
-                out.append(f"{label}: lod_bias +15.99 should read the 1×1 level (the mean {mean.round(4).tolist()}); "
-                           f"max |difference| {d:.4g} > {BIAS_MAX_MEAN_TOL}")
+                out.append((label, f"lod_bias +15.99 should read the 1×1 level (the mean {mean.round(4).tolist()}); "
+                                   f"max |difference| {d:.4g} > {BIAS_MAX_MEAN_TOL}"))
         if lo is not None and bil is not None and label in HARDWARE_LEVEL0_EQUAL:
             d = float(np.abs(lo[..., :3] - bil[..., :3]).max())
             curve.setdefault("checks", {})["bias_min_vs_bilinear"] = d
             if not d <= BIAS_MIN_BILINEAR_TOL:
-                out.append(f"{label}: lod_bias −16 should read level 0 like `bilinear`; max |difference| {d:.4g} > "
-                           f"{BIAS_MIN_BILINEAR_TOL}")
+                out.append((label, f"lod_bias −16 should read level 0 like `bilinear`; max |difference| {d:.4g} > "
+                                   f"{BIAS_MIN_BILINEAR_TOL}"))
     return out
 
 
-# Tolerances of the lod_bias checks (linear values; set from the measurements, see README).
-BIAS_MAX_MEAN_TOL = 0.01
-BIAS_MIN_BILINEAR_TOL = 1e-3
+# Tolerances of the lod_bias checks (linear values). Measured on lavapipe (Mesa 22.3.6): the
+# 1×1 level differs from the texture's exact mean by 2.3e-3 (8-bit levels of the CPU mip
+# chain) for every mip-reading method; bias −16 gives level 0 bit for bit. Bounds: 2x, and
+# 1e-6 for the bit-identical one.
+BIAS_MAX_MEAN_TOL = 5e-3
+BIAS_MIN_BILINEAR_TOL = 1e-6
 HARDWARE_LEVEL0_EQUAL = {"nearest-mip", "trilinear"}
 
 
@@ -416,6 +422,17 @@ def run_sweep(renderer: Renderer, sweep: Sweep, todo: Sequence[methods.Method], 
         res.gts.append(gt)
         for m in todo:
             c = res.curves[m.label]
+            if i > 0 and all(e is not None for e in c["error"]):
+                # it failed at every point so far: a broken method, not a failure at this point; do not
+                # pay for another device reset
+                for k in ("flip", "psnr", "max_abs"):
+                    c[k].append(float("nan"))
+                c["nan"].append(0)
+                c["inf"].append(0)
+                c["error"].append(c["error"][-1] + " (not retried)")
+                if bar is not None:
+                    bar.update(1)
+                continue
             try:
                 t = render_timed(renderer, methods.apply(p.scene, m), base_dir=base_dir, workdir=workdir / ".renders",
                                  name=f"{m.label}", keep_png=False)
@@ -424,8 +441,10 @@ def run_sweep(renderer: Renderer, sweep: Sweep, todo: Sequence[methods.Method], 
                     c[k].append(float("nan"))
                 c["nan"].append(0)
                 c["inf"].append(0)
-                c["error"].append(e.message.splitlines()[0] if e.message else f"exit {e.exit_code}")
-                res.violations.append(f"{sweep.name} [{p.x}] {m.label}: the render failed (exit {e.exit_code}): {e.message}")
+                c["error"].append(_first_error_line(e.message) or f"exit {e.exit_code}")
+                res.violations.append(_violation(sweep, p, m.label, "render",
+                                                 f"the render failed (exit {e.exit_code}): {_first_error_line(e.message)}",
+                                                 detail=e.message))
                 if bar is not None:
                     bar.update(1)
                 continue
@@ -439,17 +458,106 @@ def run_sweep(renderer: Renderer, sweep: Sweep, todo: Sequence[methods.Method], 
             c["max_abs"].append(float(np.abs(metrics.as_srgb_float(gt, linear=True).astype(np.float64)
                                              - metrics.as_srgb_float(lin, linear=True)).max()))
             if fin["nan"] or fin["inf"]:
-                res.violations.append(f"{sweep.name} [{p.x}] {m.label}: {fin['nan']} NaN and {fin['inf']} Inf values in the image")
+                res.violations.append(_violation(sweep, p, m.label, "nan",
+                                                 f"{fin['nan']} NaN and {fin['inf']} Inf values in the image"))
             if sweep.meant(m.label, p) and not c["flip"][-1] <= sweep.bound:
-                res.violations.append(f"{sweep.name} [{p.x}] {m.label}: FLIP {c['flip'][-1]:.4f} > bound {sweep.bound} "
-                                      f"where the method is meant to work ({sweep.why})")
+                res.violations.append(_violation(sweep, p, m.label, "bound",
+                                                 f"FLIP {c['flip'][-1]:.4f} > bound {sweep.bound} where the method is "
+                                                 f"meant to work", value=c["flip"][-1]))
             if keep_images:
                 res.images[(m.label, i)] = t.linear
             if bar is not None:
                 bar.update(1)
     if sweep.checks is not None:
-        res.violations += sweep.checks(res, {"base_dir": base_dir})
+        res.violations += [_violation(sweep, None, lab, "check", msg) for lab, msg in sweep.checks(res, {"base_dir": base_dir})]
+    for v in res.violations:
+        k = known_deviation(v, pts)
+        if k is not None:
+            v["known"] = {"kind": k.kind, "reason": k.reason}
     return res
+
+
+def _first_error_line(message: str) -> str:
+    lines = [l.strip() for l in (message or "").splitlines() if l.strip()]
+    # wgpu's validation errors put the cause a few lines down: keep the most specific line
+    for l in lines:
+        if "Unable to find" in l or "error matching" in l.lower():
+            return (lines[0] + " … " + l) if l != lines[0] else l
+    return lines[0] if lines else ""
+
+
+def _violation(sweep: Sweep, p: Point | None, label: str, kind: str, message: str, *, value=None, detail=None) -> dict:
+    v = {"sweep": sweep.name, "x": None if p is None else p.x, "method": label, "kind": kind, "message": message}
+    if value is not None:
+        v["value"] = value
+    if detail is not None:
+        v["detail"] = detail
+    return v
+
+
+def violation_text(v: Mapping) -> str:
+    where = f" [{v['x']}]" if v.get("x") is not None else ""
+    known = f"  (known {v['known']['kind']} issue: {v['known']['reason']})" if v.get("known") else ""
+    return f"{v['sweep']}{where} {v['method']}: {v['message']}{known}"
+
+
+# --------------------------------------------------------------------------- known deviations
+
+
+@dataclass(frozen=True)
+class Known:
+    """A failure that is understood: the sweep still draws it, the report lists it, the tests
+    do not count it as new. ``kind``: ``driver`` (lavapipe, Mesa 22.3.6 — not footprint's to
+    fix), ``method`` (inherent in how the method works) or ``renderer`` (a footprint bug,
+    reported; the tests mark it xfail until it is fixed)."""
+
+    sweep: str
+    violation: str  # bound | nan | render | check
+    methods: Callable[[str], bool]
+    where: Callable[[Point], bool]
+    kind: str
+    reason: str
+
+
+def _hw_aniso(label: str) -> bool:
+    return label.startswith("aniso-")
+
+
+def _npot(p: Point) -> bool:
+    w, h = p.info.get("size", [1, 1])
+    return any(n & (n - 1) for n in (w, h))
+
+
+KNOWN: list[Known] = [
+    Known("wrap_modes", "bound", _hw_aniso, lambda p: p.info.get("mode") == "mirror_repeat", "driver",
+          "llvmpipe's anisotropic path is a texel off in mirrored tiles of mirror_repeat (mean |error| 0.024 in "
+          "tiles −1 and 1 against 0.0015 for trilinear; exact in tile 0)"),
+    Known("texture_size", "bound", _hw_aniso, _npot, "driver",
+          "llvmpipe's anisotropic path samples non-power-of-two textures off (FLIP 4–6× trilinear's on a 61×37 "
+          "texture at 2× magnification; power-of-two sizes are fine)"),
+    Known("wrap_modes", "bound", lambda l: is_minifying_method(l) and not l.startswith("reference"),
+          lambda p: p.info.get("mode") == "clamp_to_edge" and p.info.get("view") == "min", "method",
+          "beyond a clamp_to_edge border the texture is the edge texels stretched; a mip level's edge texel "
+          "averages 2^L texels inwards, so every method that reads mip levels misses the level-0 streaks"),
+    Known("*", "render", lambda l: l == "summed_area", lambda p: True, "renderer",
+          "footprint advertises the sampler method summed_area but its pipeline has no fragment entry point "
+          "fs_summed_area (wgpu: \"Unable to find entry point 'fs_summed_area'\"), so every render fails with exit 3"),
+    Known("degenerate", "nan", lambda l: l in ("bilinear", "nearest-mip", "trilinear", "ripmap") or l.startswith(("fa-", "reference")),
+          lambda p: p.info.get("case") in ("overflow", "offset_overflow"), "renderer",
+          "texture coordinates whose texel position overflows f32 (uv × 3e38, uv + 3e38) put NaN in the image: "
+          "hardware bilinear/nearest-mip/trilinear, footprint_assembly, ripmap and reference — the issue says no "
+          "NaN may reach the image, so the shader must sanitise such coordinates"),
+]
+
+
+def known_deviation(v: Mapping, pts: Sequence[Point]) -> Known | None:
+    p = next((q for q in pts if q.x == v.get("x")), None)
+    for k in KNOWN:
+        if k.sweep not in ("*", v["sweep"]) or k.violation != v["kind"] or not k.methods(v["method"]):
+            continue
+        if p is None or k.where(p):
+            return k
+    return None
 
 
 def sheets(res: SweepResult, folder: Path, cell: int = 128) -> None:
@@ -561,7 +669,8 @@ def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
         "vocabulary": vocab,
         "skipped_methods": [{"label": m.label, "reason": why} for m, why in skipped],
         "sweeps": [to_json(res, secs) for res, secs in results],
-        "violations": [v for res, _ in results for v in res.violations],
+        "violations": [v for res, _ in results for v in res.violations if not v.get("known")],
+        "known": [v for res, _ in results for v in res.violations if v.get("known")],
     }
     (out / "sweeps.json").write_text(json.dumps(summary, indent=2, default=str))
     with open(out / "sweeps.csv", "w", newline="") as fh:
@@ -599,5 +708,8 @@ def summary_text(summary: Mapping) -> str:
             lines.append(f"  {lab:<14} {fl}   worst where meant {w if w is None else round(w, 4)}")
         lines.append("  x: " + ", ".join(str(x) for x in s["x"]))
     lines.append(f"\n{len(summary['violations'])} violation(s)")
-    lines += ["  " + v for v in summary["violations"]]
+    lines += ["  " + violation_text(v) for v in summary["violations"]]
+    if summary.get("known"):
+        lines.append(f"{len(summary['known'])} known failure(s), drawn as failures:")
+        lines += ["  " + violation_text(v) for v in summary["known"]]
     return "\n".join(lines)

@@ -539,13 +539,14 @@ KNOWN: list[Known] = [
           lambda p: p.info.get("mode") == "clamp_to_edge" and p.info.get("view") == "min", "method",
           "beyond a clamp_to_edge border the texture is the edge texels stretched; a mip level's edge texel "
           "averages 2^L texels inwards, so every method that reads mip levels misses the level-0 streaks"),
-    Known("*", "render", lambda l: l == "summed_area", lambda p: True, "renderer",
-          "footprint advertises the sampler method summed_area but its pipeline has no fragment entry point "
-          "fs_summed_area (wgpu: \"Unable to find entry point 'fs_summed_area'\"), so every render fails with exit 3"),
-    Known("degenerate", "nan", lambda l: l in ("bilinear", "nearest-mip", "trilinear", "ripmap") or l.startswith(("fa-", "reference")),
+    Known("degenerate", "bound", lambda l: l == "summed_area", lambda p: p.info.get("case") == "huge", "renderer",
+          "summed_area draws black (0) where the footprint spans ~1e20 tiles (uv × 1e20, finite derivatives); it gives "
+          "the texture's mean up to uv × 1e10, as trilinear, footprint_assembly, ewa and ripmap do at 1e20"),
+    Known("degenerate", "nan", lambda l: l in ("bilinear", "nearest-mip", "trilinear", "ripmap", "summed_area")
+          or l.startswith(("fa-", "reference")),
           lambda p: p.info.get("case") in ("overflow", "offset_overflow"), "renderer",
           "texture coordinates whose texel position overflows f32 (uv × 3e38, uv + 3e38) put NaN in the image: "
-          "hardware bilinear/nearest-mip/trilinear, footprint_assembly, ripmap and reference — the issue says no "
+          "hardware bilinear/nearest-mip/trilinear, footprint_assembly, ripmap, summed_area and reference — the issue says no "
           "NaN may reach the image, so the shader must sanitise such coordinates"),
 ]
 

@@ -236,8 +236,9 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         bar.set_postfix_str(f"{sid}: {m.label}")
         row = {"scene": sid, "label": m.label, "method": m.method, "family": m.family,
                "sampler": m.sampler(scene["samplers"][methods.textured_samplers(scene)[0]])}
+        fname = file_name(m.label)
         try:
-            t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out, name=m.label,
+            t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out, name=fname,
                              frames=opts.frames)
         except RendererError as e:
             row.update(error=e.message, exit_code=e.exit_code)
@@ -247,20 +248,20 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         fin = finite_report(t.linear)
         lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
         emap, f = metrics.flip(gt.image, lin, linear=True)
-        Image.fromarray(metrics.flip_magma(gt.image, lin, linear=True)).save(out / f"{m.label}.flip.png")
+        Image.fromarray(metrics.flip_magma(gt.image, lin, linear=True)).save(out / f"{fname}.flip.png")
         row.update(flip=f, psnr=metrics.psnr(gt.image, lin, linear=True), ssim=metrics.ssim(gt.image, lin, linear=True),
                    median_gpu_ms=t.median_gpu_ms, median_wall_ms=t.median_wall_ms, time_ms=t.time_ms,
                    frames=opts.frames, nan=fin["nan"], inf=fin["inf"],
                    passes=[{k: p.get(k) for k in ("name", "kind", "gpu_time_ms")} for p in t.stats.get("passes", [])],
                    upload_ms=t.stats.get("phases_ms", {}).get("upload"),
-                   png=f"{sid}/{m.label}.png", error_map=f"{sid}/{m.label}.flip.png")
+                   png=f"{sid}/{fname}.png", error_map=f"{sid}/{fname}.flip.png")
         rows.append(row)
         err_maps.append(emap)
         with Image.open(t.png) as im:
             shots.append((f"{m.label}  FLIP {f:.4f}", np.asarray(im.convert("RGB"))))
         bar.update(1)
     # identical images (e.g. anisotropy levels a driver treats alike) have no gap to resolve
-    digests = {r["label"]: _digest(out / f"{r['label']}.png") for r in rows}
+    digests = {r["label"]: _digest(REPO_ROOT / opts.out / r["png"]) for r in rows}
     same = _same_groups(digests)
     flips = {r["label"]: r["flip"] for r in rows}
     conv = ground_truth.resolves(gt.detail.get("convergence_flip"), flips, same)
@@ -281,6 +282,11 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
     return {"scene": sid, "file": str(path.relative_to(REPO_ROOT)), "size": list(gt.image.shape[1::-1]),
             "ground_truth": {"kind": gt.kind, **gt.detail, "seconds": gt_s}, "methods": rows, "failed": failures,
             "pareto_front": front, "identical_images": same, "convergence_check": conv}
+
+
+def file_name(label: str) -> str:
+    """A method label as a file name (``fa-16/catmull_rom`` → ``fa-16+catmull_rom``)."""
+    return label.replace("/", "+")
 
 
 def _digest(p: Path) -> str:

@@ -36,6 +36,30 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
     return front
 
 
+def _label_points(ax, fig, items, *, xlog: bool) -> None:
+    """Label each (x, y, text) point, moving a label down in steps while it would overlap one
+    already placed (in display coordinates), so points at one place stay readable."""
+    if xlog:
+        ax.set_xscale("log")
+    fig.canvas.draw()
+    placed: list[tuple[float, float, float, float]] = []
+    fs = 7.5
+    for x, y, text in sorted(items, key=lambda t: (-t[1], t[0])):
+        if not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        px, py = ax.transData.transform((x, y))
+        w, h = 0.62 * fs * len(text), 1.25 * fs
+        dy = 4.0
+        for _ in range(40):
+            box = (px + 6, py + dy, px + 6 + w, py + dy + h)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
+                break
+            dy -= h
+        placed.append(box)
+        ax.annotate(text, (x, y), xytext=(6, dy), textcoords="offset points", fontsize=fs,
+                    arrowprops=dict(arrowstyle="-", lw=0.4, color="#888") if dy < -8 else None)
+
+
 def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: str = "time_ms",
                   time_label: str = "time per frame (ms, log scale)", err_key: str = "flip",
                   note: str | None = None) -> list[str]:
@@ -56,16 +80,7 @@ def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: 
         fy = [pts[i][1] for i in front]
         ax.step(fx, fy, where="post", color="#ff7f0e", lw=1.5, zorder=2, label="Pareto front")
         ax.scatter(fx, fy, s=140, facecolors="none", edgecolors="#ff7f0e", lw=1.5, zorder=4)
-    # labels: alternate offsets so that points at the same place stay readable
-    seen: dict[tuple[int, int], int] = {}
-    for i, r in enumerate(rows):
-        x, y = pts[i]
-        if not (np.isfinite(x) and np.isfinite(y)):
-            continue
-        key = (round(np.log10(max(x, 1e-9)) * 20), round(y * 400))
-        n = seen.get(key, 0)
-        seen[key] = n + 1
-        ax.annotate(r["label"], (x, y), xytext=(6, 4 - 10 * n), textcoords="offset points", fontsize=7.5)
+    _label_points(ax, fig, [(pts[i][0], pts[i][1], r["label"]) for i, r in enumerate(rows)], xlog=True)
     ax.set_xscale("log")
     ax.set_xlabel(time_label)
     ax.set_ylabel(f"{err_key.upper() if err_key == 'flip' else err_key} against the ground truth (lower is better)")

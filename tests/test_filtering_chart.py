@@ -1,0 +1,50 @@
+"""`python -m py_harness chart filtering`: its method list comes from the renderer, its Pareto
+front is right, and a quick run writes the chart, the sheet, the CSV and the JSON."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from py_harness import charts, filtering, methods
+
+
+def test_every_method_the_renderer_knows_is_charted(renderer):
+    vocab = methods.vocabulary(renderer)
+    charted = {m.method for m in methods.METHODS}
+    assert set(methods.known_methods(vocab)) <= charted, "a sampler method the charts do not show"
+    recon = {m.reconstruction for m in methods.reconstruction_methods(vocab)}
+    assert recon == set(vocab.get("reconstruction", [])) - {"bilinear"}
+
+
+def test_a_method_keeps_the_scene_samplers_wrap_bias_and_border():
+    sc = {"samplers": {"s": {"address_mode_u": "mirror_repeat", "border_color": "opaque_white", "lod_bias": 1.5,
+                             "mag_filter": "nearest"}},
+          "materials": {"m": {"base_color_texture": {"texture": "t", "sampler": "s"}}},
+          "objects": [{"material": "m", "mesh": {"plane": {}}}]}
+    hw = methods.apply(sc, methods.by_label("aniso-8"))["samplers"]["s"]
+    assert hw["address_mode_u"] == "mirror_repeat" and hw["border_color"] == "opaque_white" and hw["lod_bias"] == 1.5
+    assert hw["max_anisotropy"] == 8 and hw["mag_filter"] == "linear" and "method" not in hw
+    fa = methods.apply(sc, methods.by_label("fa-4"))["samplers"]["s"]
+    assert fa["method"] == "footprint_assembly" and fa["max_anisotropy"] == 4
+    assert methods.apply(sc, methods.reference(32))["samplers"]["s"]["reference_samples"] == 32
+
+
+def test_pareto_front():
+    pts = [(1.0, 0.5), (2.0, 0.4), (2.0, 0.3), (3.0, 0.6), (4.0, 0.1), (0.5, 0.9)]
+    assert charts.pareto_front(pts) == [5, 0, 2, 4]
+
+
+def test_quick_chart_writes_its_outputs(tmp_path):
+    opts = filtering.Options.make(tmp_path, True, scenes=["magnified_photo"], methods=["bilinear", "trilinear", "fa-4"])
+    summary = filtering.run(opts)
+    res = summary["scenes"][0]
+    assert {m["label"] for m in res["methods"]} <= {"bilinear", "trilinear", "fa-4"}
+    assert res["ground_truth"]["kind"] == "numpy" and len(res["ground_truth"]["convergence"]) == 1
+    for m in res["methods"]:
+        assert m["nan"] == 0 and m["inf"] == 0 and 0 <= m["flip"] < 0.1
+        assert (tmp_path / m["png"]).is_file() and (tmp_path / m["error_map"]).is_file()
+    assert (tmp_path / "magnified_photo.png").is_file() and (tmp_path / "magnified_photo_methods.png").is_file()
+    rows = list(csv.DictReader(open(tmp_path / "filtering.csv")))
+    assert len(rows) == len(res["methods"])
+    assert json.loads((tmp_path / "filtering.json").read_text())["scenes"][0]["convergence_check"]["smallest_gap"] is not None

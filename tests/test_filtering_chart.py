@@ -48,3 +48,24 @@ def test_quick_chart_writes_its_outputs(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "filtering.csv")))
     assert len(rows) == len(res["methods"])
     assert json.loads((tmp_path / "filtering.json").read_text())["scenes"][0]["convergence_check"]["smallest_gap"] is not None
+
+
+def test_an_unknown_method_is_recognised_as_such(renderer):
+    """The skip of the reference-agreement test relies on this: the renderer's answer to a
+    sampler method it does not know is recognised (and other bad input is not)."""
+    import pytest
+
+    from py_harness.paths import SCENES_DIR
+    from py_harness.renderer import RenderError
+    from py_harness.scenes import load_scene
+
+    sc = load_scene(SCENES_DIR / "gravel_plane.json")
+    sc["samplers"]["trilinear"]["method"] = "no_such_method"
+    with pytest.raises(RenderError) as e:
+        renderer.render(sc, base_dir=SCENES_DIR)
+    assert methods.unknown_method_error("\n".join(e.value.stderr_lines)), e.value.stderr_lines
+    sc["samplers"]["trilinear"]["method"] = "hardware"
+    sc["samplers"]["trilinear"]["mag_filter"] = "cubic"
+    with pytest.raises(RenderError) as e:
+        renderer.render(sc, base_dir=SCENES_DIR)
+    assert not methods.unknown_method_error("\n".join(e.value.stderr_lines))

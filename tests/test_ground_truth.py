@@ -166,12 +166,10 @@ REFERENCE_ROWS = slice(0, 384, 8)
 
 
 def test_reference_method_agrees_with_numpy_ground_truth(renderer):
+    """Skips only when the renderer rejects the method as unknown (a renderer from before the
+    shader methods)."""
     sc = load_scene(SCENES_DIR / "gravel_plane.json")
-    vocab = methods.vocabulary(renderer)
     ref = methods.reference(16)
-    if not methods.is_known(ref, vocab):
-        pytest.skip(f"the renderer has no sampler method 'reference' (footprint info --json lists "
-                    f"{methods.known_methods(vocab)})")
     try:
         res = renderer.render(methods.apply(sc, ref), base_dir=SCENES_DIR)
     except RenderError as e:

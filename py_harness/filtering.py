@@ -63,16 +63,19 @@ class RendererError(RuntimeError):
 
 
 def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir: Path, name: str,
-                 frames: int = 1, keep_png: bool = True) -> Timed:
-    """Render ``scene`` through the service with ``frames`` frames; the linear image, the
-    stats and the median frame times. Raises :class:`RendererError` on a failed render."""
+                 frames: int = 1, keep_png: bool = True, image: bool = True) -> Timed:
+    """Render ``scene`` through the service with ``frames`` frames; the linear image (unless
+    ``image`` is false: a timing-only request), the stats and the median frame times. Raises
+    :class:`RendererError` on a failed render."""
     workdir.mkdir(parents=True, exist_ok=True)
     path = renderer.scene_file(scene, base_dir=base_dir, workdir=workdir / f".{name}")
     png, npy, stj = workdir / f"{name}.png", workdir / f".{name}.npy", workdir / f".{name}.stats.json"
     backend = renderer.backend
     if isinstance(backend, ServeBackend):
-        req = {"scene": str(path), "linear": str(npy), "stats": str(stj), "frames": int(max(1, frames))}
-        if keep_png:
+        req = {"scene": str(path), "frames": int(max(1, frames))}
+        if image:
+            req.update(linear=str(npy), stats=str(stj))
+        if image and keep_png:
             req["output"] = str(png)
         ans = backend.request(req)
         if not ans.get("ok"):
@@ -85,8 +88,10 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
             raise RendererError("\n".join(e.stderr_lines), e.returncode) from e
         st = res.stats
         npy = res.linear_path
-    lin = np.load(npy)
-    npy.unlink(missing_ok=True)
+    lin = None
+    if image:
+        lin = np.load(npy)
+        npy.unlink(missing_ok=True)
     fr = st.get("frames") or {}
     gpu = fr.get("median_gpu_ms")
     wall = fr.get("median_wall_ms")
@@ -94,7 +99,7 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
         passes = [p.get("gpu_time_ms") for p in st.get("passes", []) if p.get("gpu_time_ms") is not None]
         gpu = sum(passes) if passes else None
         wall = st.get("phases_ms", {}).get("render")
-    return Timed(lin, st, wall, gpu, png if keep_png else None)
+    return Timed(lin, st, wall, gpu, png if (keep_png and image) else None)
 
 
 def scaled(scene: Mapping, factor: float) -> dict:
@@ -116,6 +121,7 @@ class GroundTruth:
     image: np.ndarray  # linear RGBA float64
     kind: str  # numpy | renderer_reference | supersampled_bilinear
     detail: dict = field(default_factory=dict)  # samples, convergence steps
+    previous: np.ndarray | None = None  # the estimate at half the samples per side
 
 
 def _steps(images: Mapping[int, np.ndarray]) -> list[dict]:
@@ -154,8 +160,10 @@ def ground_truth_for(renderer: Renderer, scene: Mapping, *, base_dir: Path, work
         sub.close()
         k = conv["final_k"]
         imgs = conv.pop("images")
+        ks = sorted(imgs)
         return GroundTruth(imgs[k], "numpy", {"samples_per_side": k, "coverage": coverage, "seed": conv["seed"],
-                                              "convergence": conv["steps"], "convergence_flip": conv["final_flip"]})
+                                              "convergence": conv["steps"], "convergence_flip": conv["final_flip"]},
+                           imgs[ks[-2]] if len(ks) > 1 else None)
     if "reference" in methods.known_methods(vocab):
         imgs = {}
         for n in ref_samples:
@@ -163,17 +171,19 @@ def ground_truth_for(renderer: Renderer, scene: Mapping, *, base_dir: Path, work
                              workdir=workdir, name=f"gt-reference-{n}", keep_png=False)
             imgs[n] = t.linear.astype(np.float64)
         steps = _steps(imgs)
-        n = max(imgs)
-        return GroundTruth(imgs[n], "renderer_reference",
-                           {"samples_per_side": n, "why_not_numpy": why, "convergence": steps,
-                            "convergence_flip": steps[-1]["flip"] if steps else None})
+        ns = sorted(imgs)
+        return GroundTruth(imgs[ns[-1]], "renderer_reference",
+                           {"samples_per_side": ns[-1], "why_not_numpy": why, "convergence": steps,
+                            "convergence_flip": steps[-1]["flip"] if steps else None},
+                           imgs[ns[-2]] if len(ns) > 1 else None)
     imgs = {f: supersampled_bilinear(renderer, scene, f, base_dir=base_dir, workdir=workdir) for f in ss}
     steps = _steps(imgs)
-    f = max(imgs)
-    return GroundTruth(imgs[f], "supersampled_bilinear",
-                       {"samples_per_side": f, "why_not_numpy": why,
+    fs = sorted(imgs)
+    return GroundTruth(imgs[fs[-1]], "supersampled_bilinear",
+                       {"samples_per_side": fs[-1], "why_not_numpy": why,
                         "why_not_reference": "the renderer has no sampler method 'reference'",
-                        "convergence": steps, "convergence_flip": steps[-1]["flip"] if steps else None})
+                        "convergence": steps, "convergence_flip": steps[-1]["flip"] if steps else None},
+                       imgs[fs[-2]] if len(fs) > 1 else None)
 
 
 # --------------------------------------------------------------------------- the command
@@ -191,12 +201,13 @@ class Options:
     coverage: str = "pixel"
     scenes: list | None = None
     methods: list | None = None
+    repeats: int = 3  # timing passes over all methods; a method's time is its fastest median
 
     @classmethod
     def make(cls, out: Path, quick: bool, **kw) -> "Options":
         o = cls(out=out, quick=quick)
         if quick:
-            o.frames, o.scale, o.gt_ks, o.ref_samples, o.ss = 3, 1 / 3, (4, 8), (8, 16), (2, 4)
+            o.frames, o.scale, o.gt_ks, o.ref_samples, o.ss, o.repeats = 3, 1 / 3, (4, 8), (8, 16), (2, 4), 1
         for k, v in kw.items():
             if v is not None:
                 setattr(o, k, v)
@@ -249,6 +260,8 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
         emap, f = metrics.flip(gt.image, lin, linear=True)
         Image.fromarray(metrics.flip_magma(gt.image, lin, linear=True)).save(out / f"{fname}.flip.png")
+        if gt.previous is not None:
+            row["flip_vs_previous_gt"] = metrics.flip(gt.previous, lin, linear=True)[1]
         row.update(flip=f, psnr=metrics.psnr(gt.image, lin, linear=True), ssim=metrics.ssim(gt.image, lin, linear=True),
                    median_gpu_ms=t.median_gpu_ms, median_wall_ms=t.median_wall_ms, time_ms=t.time_ms,
                    frames=opts.frames, nan=fin["nan"], inf=fin["inf"],
@@ -260,11 +273,47 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         with Image.open(t.png) as im:
             shots.append((f"{m.label}  FLIP {f:.4f}", np.asarray(im.convert("RGB"))))
         bar.update(1)
+    # more timing passes, interleaved over the methods so that a burst of load elsewhere on the
+    # machine does not land on one method: each method's time is its fastest median
+    for r in rows:
+        r["median_gpu_ms_runs"] = [r["median_gpu_ms"]]
+        r["median_wall_ms_runs"] = [r["median_wall_ms"]]
+    for rep in range(1, max(1, opts.repeats)):
+        by_label = {m.label: m for m in todo}
+        for r in rows:
+            m = by_label[r["label"]]
+            bar.set_postfix_str(f"{sid}: timing {rep + 1}/{opts.repeats} {m.label}")
+            try:
+                t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out,
+                                 name=file_name(m.label), frames=opts.frames, image=False)
+            except RendererError as e:
+                r.setdefault("timing_errors", []).append(e.message)
+                continue
+            r["median_gpu_ms_runs"].append(t.median_gpu_ms)
+            r["median_wall_ms_runs"].append(t.median_wall_ms)
+    for r in rows:
+        g = [v for v in r["median_gpu_ms_runs"] if v is not None]
+        w = [v for v in r["median_wall_ms_runs"] if v is not None]
+        r["median_gpu_ms"] = min(g) if g else None
+        r["median_wall_ms"] = min(w) if w else None
+        r["time_ms"] = float(r["median_gpu_ms"] if r["median_gpu_ms"] is not None else r["median_wall_ms"])
     # identical images (e.g. anisotropy levels a driver treats alike) have no gap to resolve
     digests = {r["label"]: _digest(REPO_ROOT / opts.out / r["png"]) for r in rows}
     same = _same_groups(digests)
     flips = {r["label"]: r["flip"] for r in rows}
     conv = ground_truth.resolves(gt.detail.get("convergence_flip"), flips, same)
+    # the other reading of convergence: how much each method's score moves when the ground truth
+    # is refined (previous estimate → final), against the same smallest gap
+    shifts = {r["label"]: abs(r["flip"] - r["flip_vs_previous_gt"]) for r in rows if "flip_vs_previous_gt" in r}
+    if shifts:
+        worst = max(shifts, key=shifts.get)
+        conv["score_shift"] = shifts[worst]
+        conv["score_shift_method"] = worst
+        conv["score_shift_below_smallest_gap"] = (bool(shifts[worst] < conv["smallest_gap"])
+                                                  if conv.get("smallest_gap") is not None else None)
+        for r in rows:
+            if r["label"] in shifts:
+                r["score_shift"] = shifts[r["label"]]
     time_label = "median GPU time per frame (ms, timestamp queries; log scale)" \
         if all(r["median_gpu_ms"] is not None for r in rows) else "median wall time per frame (ms, log scale)"
     note = (f"ground truth: {gt.kind}, {gt.detail.get('samples_per_side')}² samples/pixel"
@@ -311,7 +360,7 @@ def renderer_name(renderer: Renderer) -> str:
 
 
 CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "median_gpu_ms", "median_wall_ms",
-              "frames", "pareto", "nan", "inf", "upload_ms", "png", "error_map"]
+              "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
 
 
 def run(opts: Options) -> dict:
@@ -379,7 +428,11 @@ def summary_text(summary: Mapping) -> str:
         c = res["convergence_check"]
         if c.get("smallest_gap") is not None:
             lines.append(f"  smallest FLIP gap {c['smallest_gap']:.5f} ({' vs '.join(c['between'])}); "
-                         f"ground truth converged for it: {c['converged']}")
+                         f"last doubling's ΔFLIP below it: {c['converged']}; "
+                         f"{len(c['gaps_not_resolved'])} gap(s) not resolved")
+        if c.get("score_shift") is not None:
+            lines.append(f"  largest change of a method's FLIP when the ground truth is refined: {c['score_shift']:.5f} "
+                         f"({c['score_shift_method']}); below the smallest gap: {c['score_shift_below_smallest_gap']}")
         if res["identical_images"]:
             lines.append("  identical images: " + "; ".join(" = ".join(g) for g in res["identical_images"]))
         if "reference_vs_numpy" in res:

@@ -161,8 +161,10 @@ def side_by_side(images: Sequence[tuple[str, np.ndarray]], path: Path, *, crop: 
     font = ImageFont.load_default()
     r0, c0, size = crop
     label_h, pad = 14, 6
+    h0, w0 = images[0][1].shape[:2] if images else (thumb, thumb)
+    thumb_h = max(1, round(thumb * h0 / max(h0, w0)))
     cell_w = max(thumb, size * magnify)
-    cell_h = thumb + size * magnify + label_h + 2 * pad
+    cell_h = thumb_h + size * magnify + label_h + 2 * pad
     n = len(images)
     cols = max(1, min(cols, n))
     rows = (n + cols - 1) // cols
@@ -178,6 +180,6 @@ def side_by_side(images: Sequence[tuple[str, np.ndarray]], path: Path, *, crop: 
         draw.rectangle([x0 + c0 * scale, y0 + r0 * scale, x0 + (c0 + size) * scale, y0 + (r0 + size) * scale],
                        outline=(255, 200, 0))
         cr = im.crop((c0, r0, c0 + size, r0 + size)).resize((size * magnify, size * magnify), Image.Resampling.NEAREST)
-        sheet.paste(cr, (x0, y0 + thumb + pad))
-        draw.text((x0, y0 + thumb + pad + size * magnify + 2), label, fill=(235, 235, 235), font=font)
+        sheet.paste(cr, (x0, y0 + thumb_h + pad))
+        draw.text((x0, y0 + thumb_h + pad + size * magnify + 2), label, fill=(235, 235, 235), font=font)
     sheet.save(path)

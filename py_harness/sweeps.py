@@ -87,7 +87,7 @@ def crop_texture(folder: Path, w: int, h: int, *, source: Path = CHELSEA, at=(15
     if not p.is_file():
         with Image.open(source) as im:
             img = np.asarray(im.convert("RGB"))
-        x0, y0 = at
+        x0, y0 = min(at[0], img.shape[1] - w), min(at[1], img.shape[0] - h)  # moved in to fit
         crop = np.ascontiguousarray(img[y0:y0 + h, x0:x0 + w])
         assert crop.shape[:2] == (h, w), (crop.shape, w, h)
         Image.fromarray(crop).save(p)

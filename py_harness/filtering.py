@@ -68,7 +68,9 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
     ``image`` is false: a timing-only request), the stats and the median frame times. Raises
     :class:`RendererError` on a failed render."""
     workdir.mkdir(parents=True, exist_ok=True)
-    path = renderer.scene_file(scene, base_dir=base_dir, workdir=workdir / f".{name}")
+    # a fresh folder per render (in the Renderer's temporary folder): a scene file is never
+    # rewritten in place while the service might read it
+    path = renderer.scene_file(scene, base_dir=base_dir)
     png, npy, stj = workdir / f"{name}.png", workdir / f".{name}.npy", workdir / f".{name}.stats.json"
     backend = renderer.backend
     if isinstance(backend, ServeBackend):

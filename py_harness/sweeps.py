@@ -349,9 +349,9 @@ def _check_lod_bias(res: "SweepResult", ctx: Mapping) -> list[str]:
 
 
 # Tolerances of the lod_bias checks (linear values). Measured on lavapipe (Mesa 22.3.6): the
-# 1×1 level differs from the texture's exact mean by 2.3e-3 (8-bit levels of the CPU mip
-# chain) for every mip-reading method; bias −16 gives level 0 bit for bit. Bounds: 2x, and
-# 1e-6 for the bit-identical one.
+# 1×1 level differs from the texture's exact mean by 2.27e-3 (the level is stored as 8-bit
+# sRGB) for every mip-reading method, summed_area's full-texture mean by 3.2e-4; bias −16 gives
+# level 0 bit for bit. Bounds: 2x, and 1e-6 for the bit-identical one.
 BIAS_MAX_MEAN_TOL = 5e-3
 BIAS_MIN_BILINEAR_TOL = 1e-6
 HARDWARE_LEVEL0_EQUAL = {"nearest-mip", "trilinear"}
@@ -362,6 +362,19 @@ HARDWARE_LEVEL0_EQUAL = {"nearest-mip", "trilinear"}
 UV_OFFSET_MEANT_MAX = 1e3
 # FLIP above this is drawn as a failure, in every sweep.
 FAIL_FLIP = 0.1
+
+# FLIP bound where a method is meant to work, per sweep: about 1.5× the worst measured there
+# (lavapipe, Mesa 22.3.6, 2026-12; the known failures left out), capped at the failure threshold.
+# Worst measured — quick (CI methods) / full (every method):
+#   view_angle   0.0417 ripmap at 80° / 0.0526 nearest-mip at 45°
+#   uv_offset    0.0583 trilinear at 1e3 / 0.0879 nearest-mip at 1e3
+#   texture_size 0.0708 ewa, 1×17 minified / 0.0778 nearest-mip, 1×17 minified
+#   scale        0.0234 ewa at 64 texels/pixel / 0.0500 aniso-2 at 4
+#   lod_bias     0.0528 aniso-16 at bias 0 / 0.0519 aniso-2
+#   wrap_modes   0.0671 aniso-16, repeat minified / 0.0611 aniso-2
+#   degenerate   0.0654 aniso-16, constant uv / 0.0654
+BOUNDS = {"view_angle": 0.08, "uv_offset": 0.1, "texture_size": 0.1, "scale": 0.075, "lod_bias": 0.08,
+          "wrap_modes": 0.1, "degenerate": 0.1}
 
 SWEEPS: dict[str, Sweep] = {}
 
@@ -376,26 +389,26 @@ FOOTPRINT_WHY = ("where its footprint is one it is designed for: level-0 methods
 
 _register(Sweep("view_angle", "view angle 0° → 89.9° (orthographic, gravel photo, anisotropy 1/cos θ)",
                 "angle between the view direction and the plane's normal (degrees)", build_view_angle,
-                threshold=FAIL_FLIP, meant=meant_for_footprint, bound=0.1, why=FOOTPRINT_WHY))
+                threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['view_angle'], why=FOOTPRINT_WHY))
 _register(Sweep("uv_offset", "texture coordinates offset by up to 1e6 with repeat (tilted 60°, 1.5 texels/pixel)",
-                "uv offset (tiles)", build_uv_offset, threshold=FAIL_FLIP, meant=_meant_uv_offset, bound=0.1, xlog=True,
+                "uv offset (tiles)", build_uv_offset, threshold=FAIL_FLIP, meant=_meant_uv_offset, bound=BOUNDS['uv_offset'], xlog=True,
                 why=FOOTPRINT_WHY + "; offsets up to 1e3 (f32 keeps 6e-5 of a tile there)"))
 _register(Sweep("texture_size", "1×1, 1×N and odd-sized textures, minified (2.5 texels/pixel) and magnified (8×), tilted 45°",
-                "texture size and view", build_texture_size, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=0.1,
+                "texture size and view", build_texture_size, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['texture_size'],
                 categorical=True, why=FOOTPRINT_WHY))
 _register(Sweep("scale", "magnification 64× to minification past the 1×1 level (straight on)",
-                "texels per pixel", build_scale, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=0.1, xlog=True,
+                "texels per pixel", build_scale, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['scale'], xlog=True,
                 why=FOOTPRINT_WHY))
 _register(Sweep("lod_bias", "LOD bias −16 → +15.99 at 4 texels per pixel (LOD 2)", "lod_bias", build_lod_bias,
-                threshold=FAIL_FLIP, meant=_meant_lod_bias, bound=0.1,
+                threshold=FAIL_FLIP, meant=_meant_lod_bias, bound=BOUNDS['lod_bias'],
                 why="the bound only at bias 0 (a bias changes the image by design); bias −16 must give level 0 and "
                     "+15.99 the 1×1 level",
                 checks=_check_lod_bias))
 _register(Sweep("wrap_modes", "every address mode across tile seams and at the border", "address mode and view",
-                build_wrap_modes, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=0.1, categorical=True,
+                build_wrap_modes, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['wrap_modes'], categorical=True,
                 why=FOOTPRINT_WHY))
 _register(Sweep("degenerate", "zero and non-finite derivatives", "case", build_degenerate, threshold=FAIL_FLIP,
-                meant=_meant_degenerate, bound=0.1, categorical=True,
+                meant=_meant_degenerate, bound=BOUNDS['degenerate'], categorical=True,
                 why=FOOTPRINT_WHY + "; for zero derivatives and huge finite ones (overflowing coordinates: only "
                     "no NaN/Inf)"))
 
@@ -539,15 +552,9 @@ KNOWN: list[Known] = [
           lambda p: p.info.get("mode") == "clamp_to_edge" and p.info.get("view") == "min", "method",
           "beyond a clamp_to_edge border the texture is the edge texels stretched; a mip level's edge texel "
           "averages 2^L texels inwards, so every method that reads mip levels misses the level-0 streaks"),
-    Known("degenerate", "bound", lambda l: l == "summed_area", lambda p: p.info.get("case") == "huge", "renderer",
-          "summed_area draws black (0) where the footprint spans ~1e20 tiles (uv × 1e20, finite derivatives); it gives "
-          "the texture's mean up to uv × 1e10, as trilinear, footprint_assembly, ewa and ripmap do at 1e20"),
-    Known("degenerate", "nan", lambda l: l in ("bilinear", "nearest-mip", "trilinear", "ripmap", "summed_area")
-          or l.startswith(("fa-", "reference")),
-          lambda p: p.info.get("case") in ("overflow", "offset_overflow"), "renderer",
-          "texture coordinates whose texel position overflows f32 (uv × 3e38, uv + 3e38) put NaN in the image: "
-          "hardware bilinear/nearest-mip/trilinear, footprint_assembly, ripmap, summed_area and reference — the issue says no "
-          "NaN may reach the image, so the shader must sanitise such coordinates"),
+    # footprint bugs found by these sweeps and fixed on main (9c8b8ef): NaN from texel positions
+    # overflowing f32 (uv × 3e38, uv + 3e38), and summed_area drawing black at uv × 1e20. A new
+    # one goes here as Known(..., "renderer", reason) until it is fixed; the tests then xfail.
 ]
 
 

@@ -4,8 +4,8 @@ pixels), asserting what must hold for every method the renderer knows:
 - every render succeeds and no image has a NaN or an Inf;
 - where a method is meant to work (the sweep's domain: see py_harness/sweeps.py,
   ``meant_for_footprint``), its FLIP against the exact ground truth stays under the sweep's
-  bound (0.1 — the worst measured where meant, excluding the known failures below, is listed
-  in README.md with its margin);
+  bound (``sweeps.BOUNDS``: 0.075 to 0.1, about 1.5× the worst measured where meant — the
+  measurements are listed beside them);
 - the sweep's own checks (lod_bias −16 gives level 0, +15.99 the 1×1 level).
 
 Failures that are understood (``sweeps.KNOWN``) are drawn and reported but not counted:

@@ -12,6 +12,18 @@ from PIL import Image, ImageDraw, ImageFont
 FAMILY_COLOURS = {"hardware": "#1f77b4", "shader": "#d62728", "reference": "#2ca02c", "ground truth": "#000000"}
 
 
+def _note(fig, note: str | None, width: int = 165) -> float:
+    """Write ``note`` wrapped at the bottom of the figure; the fraction of the height it takes."""
+    if not note:
+        return 0.0
+    import textwrap
+
+    text = textwrap.fill(note, width)
+    lines = text.count("\n") + 1
+    fig.text(0.01, 0.01, text, fontsize=7, va="bottom")
+    return min(0.3, 0.012 + 0.022 * lines)
+
+
 def _plt():
     import matplotlib
 
@@ -87,9 +99,7 @@ def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: 
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    if note:
-        fig.text(0.01, 0.01, note, fontsize=7, va="bottom")
-    fig.tight_layout(rect=(0, 0.04 if note else 0, 1, 1))
+    fig.tight_layout(rect=(0, _note(fig, note), 1, 1))
     fig.savefig(path)
     plt.close(fig)
     return [rows[i]["label"] for i in front]
@@ -136,9 +146,7 @@ def error_curves(x: Sequence[float], curves: Mapping[str, Sequence[float]], path
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2, loc="best")
-    if note:
-        fig.text(0.01, 0.01, note, fontsize=7, va="bottom")
-    fig.tight_layout(rect=(0, 0.04 if note else 0, 1, 1))
+    fig.tight_layout(rect=(0, _note(fig, note), 1, 1))
     fig.savefig(path)
     plt.close(fig)
 

@@ -644,9 +644,8 @@ def _categorical_ticks(path: Path, res: SweepResult, fail) -> None:
     ax.set_title(f"{sw.name}: {sw.title}", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    fig.text(0.01, 0.01, f"failure (red ×, shaded): FLIP > {sw.threshold}, NaN/Inf or a failed render. Bound "
-                         f"{sw.bound} asserted where meant: {sw.why}.", fontsize=7)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.tight_layout(rect=(0, charts._note(fig, f"failure (red ×, shaded): FLIP > {sw.threshold}, NaN/Inf or a failed "
+                                               f"render. Bound {sw.bound} asserted where meant: {sw.why}."), 1, 1))
     fig.savefig(path)
     plt.close(fig)
 

@@ -60,3 +60,14 @@ def test_known_failures_are_narrow():
     for k in sweeps.KNOWN:
         assert k.kind in ("driver", "method", "renderer")
         assert not all(k.methods(m.label) for m in methods.METHODS), k.reason
+
+
+@pytest.mark.parametrize("label", CI_METHODS)
+def test_method_is_swept(renderer, label):
+    """Which methods the sweeps above cover: one that the renderer does not know is skipped
+    here with the reason (and left out of every sweep)."""
+    m = methods.by_label(label)
+    vocab = methods.vocabulary(renderer)
+    if not methods.is_known(m, vocab):
+        pytest.skip(f"{label}: the renderer has no sampler method {m.method!r} (footprint info --json lists "
+                    f"{methods.known_methods(vocab)}), so the sweeps leave it out")

@@ -23,7 +23,7 @@ pub struct Gpu {
 
 /// The features footprint uses when the adapter has them.
 fn wanted_features() -> wgpu::Features {
-    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER | wgpu::Features::PIPELINE_CACHE
+    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER | wgpu::Features::PIPELINE_CACHE | wgpu::Features::TEXTURE_COMPRESSION_BC
 }
 
 fn no_driver_message() -> String {

@@ -1,5 +1,9 @@
 //! footprint: a texturing renderer that measures itself.
 
+pub mod bc1;
+pub mod bc1_cli;
+pub mod bc1_gpu;
+pub mod dds;
 pub mod engine;
 pub mod error;
 pub mod gpu;

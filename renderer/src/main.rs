@@ -1,11 +1,11 @@
-//! The `footprint` command line: render, validate, info, schema.
+//! The `footprint` command line: render, validate, serve, info, schema, bc1.
 
 use clap::{Parser, Subcommand};
 use footprint::engine::Engine;
 use footprint::error::Failure;
 use footprint::job::{self, Outputs, SceneSource};
 use footprint::render::{ImageCache, Phases};
-use footprint::{gpu, scene, serve};
+use footprint::{bc1_cli, gpu, scene, serve};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -52,6 +52,11 @@ enum Command {
     },
     /// Print the JSON Schema of the scene format.
     Schema,
+    /// BC1 (DXT1) texture compression: encode to DDS, decode to PNG, measure the encoder.
+    Bc1 {
+        #[command(subcommand)]
+        command: bc1_cli::Bc1Command,
+    },
 }
 
 fn main() {
@@ -115,5 +120,6 @@ fn run(command: Command) -> Result<(), Failure> {
             println!("{}", serde_json::to_string_pretty(&scene::json_schema()).expect("schema serialises"));
             Ok(())
         }
+        Command::Bc1 { command } => bc1_cli::run(command),
     }
 }

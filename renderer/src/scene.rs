@@ -147,6 +147,11 @@ pub struct Texture {
     /// (`cpu`); both give the same texels to within 1/255.
     #[serde(default)]
     pub mip_generation: MipGeneration,
+    /// How the texels are stored on the GPU.
+    #[serde(default)]
+    pub compression: Compression,
+    /// The BC1 encoder, with `compression: bc1` (default `fast`).
+    pub bc1_mode: Option<Bc1Mode>,
 }
 
 /// The filter that makes mip level n+1 from level n, separably (rows, then columns), in
@@ -179,6 +184,34 @@ pub enum MipGeneration {
     Gpu,
     /// The CPU reference (`texture::mip_chain`), uploaded level by level.
     Cpu,
+}
+
+/// How a texture's texels are stored on the GPU.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Compression {
+    /// 8-bit RGBA, 4 bytes per texel.
+    #[default]
+    None,
+    /// BC1 (DXT1, S3TC): every 4×4 block in 8 bytes, two RGB 5:6:5 endpoints and a 2-bit
+    /// palette index per texel, half a byte per texel (1/8 of RGBA8). Alpha becomes one bit:
+    /// texels with alpha < 128 turn transparent black. The mip chain is built in linear light
+    /// first and each level encoded on its own. The sides of the texture must be multiples of
+    /// 4 (the GPU's rule for block-compressed textures; smaller mip levels are padded).
+    Bc1,
+}
+
+/// The BC1 encoder.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Bc1Mode {
+    /// Range fit on the principal axis of each block's colours, then one least-squares
+    /// refinement of the endpoints.
+    #[default]
+    Fast,
+    /// Least squares to convergence, then a descent over the 5:6:5 endpoints, in both the
+    /// 4-colour and the 3-colour mode; several times slower than `fast`, about 1 dB better.
+    Hq,
 }
 
 /// Procedural textures. Colours are linear RGBA; sizes are texels [width, height].
@@ -682,6 +715,8 @@ pub fn vocabulary() -> serde_json::Value {
         "reconstruction": names::<Reconstruction>(),
         "mip_kernel": names::<MipKernel>(),
         "mip_generation": names::<MipGeneration>(),
+        "compression": names::<Compression>(),
+        "bc1_mode": names::<Bc1Mode>(),
     })
 }
 

@@ -1,0 +1,84 @@
+//! The encoder's two innermost loops written out with AVX2 intrinsics: the nearest palette
+//! entry of 16 texels, and the scores of one row of cluster-fit splits. Each computes exactly
+//! what its portable twin in `bc1.rs` computes, operation for operation (the errors are sums
+//! of exact integers, so the order of the sum does not matter either); a unit test compares
+//! them on random blocks. Callers check `std::is_x86_feature_detected!("avx2")` first.
+
+use std::arch::x86_64::*;
+
+/// For each texel the nearest of the four palette colours `pc` (ties to the lower index):
+/// Σ w·distance² and the indices packed two bits per texel. See `bc1::evaluate`.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn nearest(c: &[[f32; 16]; 3], w: &[f32; 16], pc: &[[f32; 3]; 4]) -> (f32, u32) {
+    let (mut err, mut packed) = (_mm256_setzero_ps(), _mm256_setzero_si256());
+    let one = _mm256_set1_epi32(1);
+    for half in 0..2 {
+        let at = half * 8;
+        // SAFETY: at + 8 ≤ 16, within every array.
+        let (r, g, b, wt) = unsafe {
+            (
+                _mm256_loadu_ps(c[0].as_ptr().add(at)),
+                _mm256_loadu_ps(c[1].as_ptr().add(at)),
+                _mm256_loadu_ps(c[2].as_ptr().add(at)),
+                _mm256_loadu_ps(w.as_ptr().add(at)),
+            )
+        };
+        let d = |e: usize| {
+            let dr = _mm256_sub_ps(r, _mm256_set1_ps(pc[e][0]));
+            let dg = _mm256_sub_ps(g, _mm256_set1_ps(pc[e][1]));
+            let db = _mm256_sub_ps(b, _mm256_set1_ps(pc[e][2]));
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dr, dr), _mm256_mul_ps(dg, dg)), _mm256_mul_ps(db, db))
+        };
+        let (d0, d1, d2, d3) = (d(0), d(1), d(2), d(3));
+        let lt01 = _mm256_cmp_ps::<_CMP_LT_OQ>(d1, d0);
+        let lt23 = _mm256_cmp_ps::<_CMP_LT_OQ>(d3, d2);
+        let (m01, m23) = (_mm256_blendv_ps(d0, d1, lt01), _mm256_blendv_ps(d2, d3, lt23));
+        let i01 = _mm256_and_si256(_mm256_castps_si256(lt01), one);
+        let i23 = _mm256_add_epi32(_mm256_set1_epi32(2), _mm256_and_si256(_mm256_castps_si256(lt23), one));
+        let closer = _mm256_cmp_ps::<_CMP_LT_OQ>(m23, m01);
+        err = _mm256_add_ps(err, _mm256_mul_ps(_mm256_blendv_ps(m01, m23, closer), wt));
+        let index = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(i01), _mm256_castsi256_ps(i23), closer));
+        let base = 2 * at as i32;
+        let shifts = _mm256_setr_epi32(base, base + 2, base + 4, base + 6, base + 8, base + 10, base + 12, base + 14);
+        packed = _mm256_or_si256(packed, _mm256_sllv_epi32(index, shifts));
+    }
+    let mut lanes = [0.0f32; 8];
+    let mut bits = [0u32; 8];
+    // SAFETY: both arrays hold 8 lanes.
+    unsafe {
+        _mm256_storeu_ps(lanes.as_mut_ptr(), err);
+        _mm256_storeu_si256(bits.as_mut_ptr().cast(), packed);
+    }
+    (lanes.iter().sum(), bits.iter().fold(0, |a, &x| a | x))
+}
+
+/// The scores (|base + P(k₂ + j)|² · 1/det, as bit patterns) of the 16 splits of one cluster-fit
+/// row and their maximum. See `bc1::row_scores`.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn row_scores(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32; 16], inv: &[f32; 16]) -> ([u32; 16], u32) {
+    let mut out = [0u32; 16];
+    let mut best = _mm256_setzero_si256();
+    for half in 0..2 {
+        let at = half * 8;
+        // SAFETY: at + 8 ≤ 16, within every array.
+        unsafe {
+            let x = _mm256_add_ps(_mm256_set1_ps(base[0]), _mm256_loadu_ps(r.as_ptr().add(at)));
+            let y = _mm256_add_ps(_mm256_set1_ps(base[1]), _mm256_loadu_ps(g.as_ptr().add(at)));
+            let z = _mm256_add_ps(_mm256_set1_ps(base[2]), _mm256_loadu_ps(b.as_ptr().add(at)));
+            let len = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
+            let score = _mm256_castps_si256(_mm256_mul_ps(len, _mm256_loadu_ps(inv.as_ptr().add(at))));
+            best = _mm256_max_epu32(best, score);
+            _mm256_storeu_si256(out.as_mut_ptr().add(at).cast(), score);
+        }
+    }
+    let mut lanes = [0u32; 8];
+    // SAFETY: 8 lanes.
+    unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast(), best) };
+    (out, lanes.iter().fold(0, |m, &x| m.max(x)))
+}

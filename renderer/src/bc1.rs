@@ -276,6 +276,8 @@ fn rgb(f: impl Fn(usize) -> f32) -> [f32; 3] {
 struct Texels {
     c: [[f32; 16]; 3],
     w: [f32; 16],
+    /// w·c, the planes of the counted texels.
+    wc: [[f32; 16]; 3],
     /// Σw and the weighted mean, once `moments` has run.
     n: f32,
     mean: [f32; 3],
@@ -367,16 +369,31 @@ fn evaluate_levels(t: &Texels, a: [u8; 3], b: [u8; 3], four: bool) -> Fit {
     evaluate(t, c0, c1)
 }
 
-/// Weighted mean and covariance [xx, xy, xz, yy, yz, zz] (sums, not divided by the weight) of
-/// the counted texels, and their count.
+const ONES: [f32; 16] = [1.0; 16];
+
+/// Σ a·b over the 16 texels. Every caller multiplies integer-valued planes whose products and
+/// sums stay below 2²⁴, so the result is exact in f32 whatever the order of the additions:
+/// the portable and the AVX2 encoders agree bit for bit.
+#[inline(always)]
+fn dot16(a: &[f32; 16], b: &[f32; 16]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2.
+        return unsafe { avx2::dot16(a, b) };
+    }
+    sum16(|i| a[i] * b[i])
+}
+
+/// Count, mean and covariance [xx, xy, xz, yy, yz, zz] (sums over the texels, not divided by
+/// the count) of the counted texels, from exact sums: n = Σw, Σw·c and Σw·c·c' (see `dot16`),
+/// then cov = Σwcc' − Σwc·Σwc'/n, evaluated in f64.
 #[inline(always)]
 fn moments(t: &Texels) -> ([f32; 3], [f32; 6], f32) {
-    let n = sum16(|i| t.w[i]);
-    let mean = rgb(|ch| sum16(|i| t.w[i] * t.c[ch][i]) / n);
-    let d = |ch: usize, i: usize| t.c[ch][i] - mean[ch];
-    let c = |x: usize, y: usize| sum16(|i| t.w[i] * d(x, i) * d(y, i));
+    let n = dot16(&t.w, &ONES);
+    let sum = rgb(|ch| dot16(&t.wc[ch], &ONES));
+    let c = |x: usize, y: usize| (dot16(&t.wc[x], &t.c[y]) as f64 - sum[x] as f64 * sum[y] as f64 / n as f64) as f32;
     let cov = [c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)];
-    (mean, cov, n)
+    (rgb(|ch| sum[ch] / n), cov, n)
 }
 
 /// The principal axis (unit eigenvector of the largest eigenvalue) of a covariance, by power
@@ -426,17 +443,20 @@ fn range_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3]) -> ([f32; 3], [f32; 3])
 #[inline(always)]
 fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
     let four = f.c0 > f.c1;
-    let (third, other) = if four { (2.0 / 3.0, 1.0 / 3.0) } else { (0.5, 0.0) };
+    // The weights scaled to integers, αₖ = k·α (k = 3: 3, 0, 2, 1; k = 2: 2, 0, 1), so that
+    // the sums below are exact (see `dot16`).
+    let (k, scaled) = if four { (3.0, [3.0, 0.0, 2.0, 1.0]) } else { (2.0, [2.0, 0.0, 1.0, 0.0]) };
+    let mut wa = [0.0f32; 16];
     let mut alpha = [0.0f32; 16];
-    for (i, a) in alpha.iter_mut().enumerate() {
-        let index = f.indices >> (2 * i) & 3;
-        *a = if index == 0 { 1.0 } else if index == 1 { 0.0 } else if index == 2 { third } else { other };
+    for i in 0..16 {
+        alpha[i] = scaled[(f.indices >> (2 * i) & 3) as usize];
+        wa[i] = t.w[i] * alpha[i];
     }
     // With β = 1 − α only Σwα, Σwα² and Σwαp need the texels: Σwαβ = Σwα − Σwα²,
-    // Σwβ² = n − 2Σwα + Σwα² and Σwβp = n·mean − Σwαp.
-    let sa = sum16(|i| t.w[i] * alpha[i]);
-    let aa = sum16(|i| t.w[i] * alpha[i] * alpha[i]);
-    let ap = rgb(|ch| sum16(|i| t.w[i] * alpha[i] * t.c[ch][i]));
+    // Σwβ² = n − 2Σwα + Σwα² and Σwβp = Σwp − Σwαp.
+    let sa = dot16(&wa, &ONES) / k;
+    let aa = dot16(&wa, &alpha) / (k * k);
+    let ap = rgb(|ch| dot16(&wa, &t.c[ch]) / k);
     let (ab, bb) = (sa - aa, t.n - 2.0 * sa + aa);
     let bp = rgb(|ch| t.n * t.mean[ch] - ap[ch]);
     let det = aa * bb - ab * ab;
@@ -454,26 +474,12 @@ fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
 #[inline(always)]
 fn fit_fast(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Fit {
     let (a, b) = range_fit(t, mean, axis);
-    let first = evaluate_levels(t, quantise(a), quantise(b), four);
-    if exp(6) { return first; }
+    let (qa, qb) = (quantise(a), quantise(b));
+    let first = evaluate_levels(t, qa, qb, four);
     match least_squares(t, &first) {
-        Some((a, b)) => better(first, evaluate_levels(t, quantise(a), quantise(b), four)),
-        None => first,
+        Some((a, b)) if (quantise(a), quantise(b)) != (qa, qb) => better(first, evaluate_levels(t, quantise(a), quantise(b), four)),
+        _ => first,
     }
-}
-
-/// Alternate least squares and index choice while the error falls (at most `passes` times).
-#[inline(always)]
-fn iterate_least_squares(t: &Texels, mut f: Fit, four: bool, passes: usize) -> Fit {
-    for _ in 0..passes {
-        let Some((a, b)) = least_squares(t, &f) else { break };
-        let next = evaluate_levels(t, quantise(a), quantise(b), four);
-        if next.err >= f.err {
-            break;
-        }
-        f = next;
-    }
-    f
 }
 
 /// Descent in 5:6:5 space, where least squares cannot look: move one channel of one endpoint,
@@ -493,8 +499,7 @@ fn refine(t: &Texels, start: Fit, four: bool) -> Fit {
                     l[ch] = if up { (l[ch] < MAX[ch]).then(|| l[ch] + 1)? } else { l[ch].checked_sub(1)? };
                     Some(l)
                 };
-                let moves = if exp(2) { &[(moved(a), Some(b)), (Some(a), moved(b))][..] } else { &[(moved(a), Some(b)), (Some(a), moved(b)), (moved(a), moved(b))][..] };
-                for &(na, nb) in moves {
+                for (na, nb) in [(moved(a), Some(b)), (Some(a), moved(b)), (moved(a), moved(b))] {
                     if let (Some(na), Some(nb)) = (na, nb) {
                         step = better(step, evaluate_levels(t, na, nb, four));
                     }
@@ -580,9 +585,9 @@ fn row_scores_portable(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32; 1
 /// error it leaves is Σ|p|² − n·|X|²/det. The best split is the one with the largest
 /// |X|²/det, and X comes from prefix sums P(k) of the sorted texels: X = (P(s₀) + P(s₀+s₁) +
 /// P(s₀+s₁+s₂))/3 in the 4-colour mode, (P(s₀) + P(s₀+s₁))/2 in the 3-colour mode.
-/// Returns the endpoints (a, b) and the least-squares error, before quantisation.
+/// Returns the endpoints (a, b), before quantisation.
 #[inline(always)]
-fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option<([f32; 3], [f32; 3], f32)> {
+fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option<([f32; 3], [f32; 3])> {
     // The counted texels, centred, in order along the axis.
     let mut order = [(0.0f32, [0.0f32; 3]); 16];
     let mut n = 0;
@@ -631,7 +636,6 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
         }
     }
     let (s0, s1, s2) = best_split?;
-    let best = f32::from_bits(best);
     let (k1, k2, k3) = (s0, s0 + s1, s0 + s1 + s2);
     let splits_inv = |k1: usize, k2: usize, j: usize| {
         let row = (0..k1).map(|r| n + 1 - r).sum::<usize>() + (k2 - k1);
@@ -639,7 +643,7 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
     };
     let det_inv = splits_inv(k1, k2, s2);
     let (s0, s1, s2) = (s0 as f32, s1 as f32, s2 as f32);
-    let (k, sum_a, sum_b) = if four {
+    let (k, sum_a, sum_b): (f32, f32, f32) = if four {
         let s3 = n as f32 - s0 - s1 - s2;
         (3.0, s0 + 2.0 / 3.0 * s1 + 1.0 / 3.0 * s2, 1.0 / 3.0 * s1 + 2.0 / 3.0 * s2 + s3)
     } else {
@@ -648,34 +652,20 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
     let x = rgb(|ch| (prefix[ch][k1] + prefix[ch][k2] + if four { prefix[ch][k3] } else { 0.0 }) / k);
     let a = rgb(|ch| mean[ch] + x[ch] * sum_b * det_inv);
     let b = rgb(|ch| mean[ch] - x[ch] * sum_a * det_inv);
-    let spread: f32 = order.iter().map(|(_, p)| p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sum();
-    Some((a, b, spread - n as f32 * best / (k * k)))
+    Some((a, b))
 }
 
-static EXP: LazyLock<u32> = LazyLock::new(|| std::env::var("FOOTPRINT_BC1_EXP").ok().and_then(|v| v.parse().ok()).unwrap_or(0));
-fn exp(bit: u32) -> bool { *EXP >> bit & 1 == 1 }
-
-/// The high-quality fit in one mode: the better of the fast fit and the cluster fit, least
-/// squares to convergence, then the descent in 5:6:5 space.
+/// The high-quality fit in one mode: the better of the fast fit and the cluster fit, then
+/// the descent in 5:6:5 space. (Measured on the six test photos: least squares after the
+/// cluster fit gains nothing; the descent gains 0.07 dB.)
 #[inline(always)]
 fn fit_hq(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Fit {
     let mut f = fit_fast(t, mean, axis, four);
-    if let Some((a, b, _)) = cluster_fit(t, mean, axis, four) {
+    if let Some((a, b)) = cluster_fit(t, mean, axis, four) {
         f = better(f, evaluate_levels(t, quantise(a), quantise(b), four));
-        if exp(3) {
-            let d = rgb(|ch| a[ch] - b[ch]);
-            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if len > 0.0 {
-                if let Some((a, b, _)) = cluster_fit(t, mean, rgb(|ch| d[ch] / len), four) {
-                    f = better(f, evaluate_levels(t, quantise(a), quantise(b), four));
-                }
-            }
-        }
     }
-    let f = if exp(4) { f } else { iterate_least_squares(t, f, four, 4) };
-    if exp(0) || exp(5) { f } else { refine(t, f, four) }
+    refine(t, f, four)
 }
-static THRESH: LazyLock<f32> = LazyLock::new(|| std::env::var("FOOTPRINT_BC1_T").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0));
 
 /// The endpoint levels of the best one-colour block for the real colour `m`, per channel
 /// the table entry nearest to m, at `point` 0 ((2a+b)/3, the 4-colour mode) or 1 ((a+b)/2,
@@ -699,7 +689,8 @@ fn single_colour_net(t: &Texels, fit: Fit, mean: [f32; 3], spread: f32, n: f32, 
         let (hi, lo, c) = single_colour(mean, point);
         let d = rgb(|ch| mean[ch] - c[ch]);
         let err = spread + n * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if err < best.err {
+        // The estimate is rounded; a margin keeps an exact tie or a win from being missed.
+        if err < best.err * 1.001 + 1.0 {
             best = better(best, evaluate_levels(t, hi, lo, point == 0));
         }
     }
@@ -717,16 +708,20 @@ fn single_colour_fit(t: &Texels, c: [f32; 3], four_allowed: bool) -> Fit {
     if four_allowed { better(fit(0), three) } else { three }
 }
 
-/// Encode one block: `texels` row-major RGBA8, `inside` a bit per texel that lies inside the
-/// image (bit i for texel i; texels outside a partial block are free).
+/// The encoder's view of a block (see `Texels`; n and mean are filled in later), the mask of
+/// the counted texels (bit i) and the index bits of the transparent ones (3 at bits 2i).
 #[inline(always)]
-pub fn encode_block(texels: &[[u8; 4]; 16], inside: u16, mode: Bc1Mode) -> [u8; BLOCK_BYTES] {
-    let mut t = Texels { c: [[0.0; 16]; 3], w: [0.0; 16], n: 0.0, mean: [0.0; 3] };
-    for ch in 0..3 {
-        for i in 0..16 {
-            t.c[ch][i] = texels[i][ch] as f32;
-        }
+fn prepare(texels: &[[u8; 4]; 16], inside: u16) -> (Texels, u32, u32) {
+    let mut t = Texels { c: [[0.0; 16]; 3], w: [0.0; 16], wc: [[0.0; 16]; 3], n: 0.0, mean: [0.0; 3] };
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2.
+        unsafe { avx2::planes(texels, &mut t.c) };
+    } else {
+        planes_portable(texels, &mut t.c);
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    planes_portable(texels, &mut t.c);
     let (mut transparent, mut counted) = (0u32, 0u32);
     for (i, px) in texels.iter().enumerate() {
         let inside = (inside >> i & 1) as u32;
@@ -735,6 +730,30 @@ pub fn encode_block(texels: &[[u8; 4]; 16], inside: u16, mode: Bc1Mode) -> [u8; 
         counted |= (inside & opaque) << i;
         transparent |= (inside & !opaque & 1) * 3 << (2 * i);
     }
+    for ch in 0..3 {
+        for i in 0..16 {
+            t.wc[ch][i] = t.w[i] * t.c[ch][i];
+        }
+    }
+    (t, counted, transparent)
+}
+
+/// The R, G and B planes of 16 RGBA8 texels, as floats. `avx2::planes` is the same.
+#[inline(always)]
+fn planes_portable(texels: &[[u8; 4]; 16], c: &mut [[f32; 16]; 3]) {
+    for ch in 0..3 {
+        for i in 0..16 {
+            c[ch][i] = texels[i][ch] as f32;
+        }
+    }
+}
+
+/// Encode one block: `texels` row-major RGBA8, `inside` a bit per texel that lies inside the
+/// image (bit i for texel i; texels outside a partial block are free).
+#[inline(always)]
+pub fn encode_block(texels: &[[u8; 4]; 16], inside: u16, mode: Bc1Mode) -> [u8; BLOCK_BYTES] {
+    let (t, counted, transparent) = prepare(texels, inside);
+    let mut t = t;
     if counted == 0 {
         // Nothing opaque: c0 = c1 = 0 is the 3-colour mode, and index 3 is transparent black.
         return join_block(0, 0, transparent);
@@ -755,12 +774,8 @@ pub fn encode_block(texels: &[[u8; 4]; 16], inside: u16, mode: Bc1Mode) -> [u8; 
         let axis = principal_axis(cov);
         let fit = match mode {
             Bc1Mode::Fast => fit_fast(&t, mean, axis, four),
-            // The 3-colour mode can serve opaque blocks too (its fourth entry left unused).
-            Bc1Mode::Hq if four && exp(5) => {
-                let f = better(fit_hq(&t, mean, axis, true), fit_hq(&t, mean, axis, false));
-                if f.err > *THRESH { refine(&t, f, f.c0 > f.c1) } else { f }
-            }
-            Bc1Mode::Hq if four && exp(1) => fit_hq(&t, mean, axis, true),
+            // The 3-colour mode can serve opaque blocks too (its fourth entry left unused);
+            // measured: 0.015 dB on the six test photos.
             Bc1Mode::Hq if four => better(fit_hq(&t, mean, axis, true), fit_hq(&t, mean, axis, false)),
             Bc1Mode::Hq => fit_hq(&t, mean, axis, false),
         };

@@ -82,3 +82,42 @@ pub unsafe fn row_scores(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32;
     unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast(), best) };
     (out, lanes.iter().fold(0, |m, &x| m.max(x)))
 }
+
+/// The R, G and B planes of 16 RGBA8 texels, as floats. See `bc1::planes_portable`.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn planes(texels: &[[u8; 4]; 16], c: &mut [[f32; 16]; 3]) {
+    let byte = _mm256_set1_epi32(0xFF);
+    for half in 0..2 {
+        let at = half * 8;
+        // SAFETY: 8 texels of 4 bytes from texel `at` (≤ 8) are within the 16, and 8 floats
+        // from `at` within each plane.
+        unsafe {
+            let rgba = _mm256_loadu_si256(texels.as_ptr().add(at).cast());
+            _mm256_storeu_ps(c[0].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(rgba, byte)));
+            _mm256_storeu_ps(c[1].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(rgba), byte)));
+            _mm256_storeu_ps(c[2].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(rgba), byte)));
+        }
+    }
+}
+
+/// Σ a·b over 16 lanes, for integer-valued planes whose sums are exact (see `bc1::dot16`).
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn dot16(a: &[f32; 16], b: &[f32; 16]) -> f32 {
+    // SAFETY: two 8-lane loads from each 16-lane array.
+    let (lo, hi) = unsafe {
+        (
+            _mm256_mul_ps(_mm256_loadu_ps(a.as_ptr()), _mm256_loadu_ps(b.as_ptr())),
+            _mm256_mul_ps(_mm256_loadu_ps(a.as_ptr().add(8)), _mm256_loadu_ps(b.as_ptr().add(8))),
+        )
+    };
+    let v = _mm256_add_ps(lo, hi);
+    let v = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+    let v = _mm_add_ps(v, _mm_movehl_ps(v, v));
+    _mm_cvtss_f32(_mm_add_ss(v, _mm_movehdup_ps(v)))
+}

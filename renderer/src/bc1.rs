@@ -9,8 +9,9 @@
 //! transparent black.
 //!
 //! The specification gives the interpolated colours in exact arithmetic and lets hardware
-//! land within a tolerance of them; this decoder rounds the exact value to the nearest 8-bit
-//! value (halves up). Every error the encoder minimises, and every PSNR the harness reports,
+//! land within a tolerance of them; this decoder expands the endpoints by bit replication and
+//! rounds the exact interpolation of the 8-bit endpoints to the nearest 8-bit value (halves
+//! up). Every error the encoder minimises, and every PSNR the harness reports,
 //! is measured against this decoder.
 //!
 //! The encoder minimises the sum of squared RGB differences in the texels' own encoding (sRGB
@@ -41,13 +42,14 @@ pub fn level_bytes(w: u32, h: u32) -> usize {
 // ------------------------------------------------------------------------------------------
 // 5:6:5 colours
 
-/// Expand a 5-bit level to 8 bits by bit replication, which equals round(q · 255 / 31).
+/// Expand a 5-bit level to 8 bits by bit replication, as decoders and GPUs do: within 0.68 of
+/// q · 255 / 31 (for 4 of the 32 levels it is not that value rounded: 3 → 24, not 25).
 #[inline(always)]
 pub const fn expand5(q: u8) -> u8 {
     (q << 3) | (q >> 2)
 }
 
-/// Expand a 6-bit level to 8 bits by bit replication, which equals round(q · 255 / 63).
+/// Expand a 6-bit level to 8 bits by bit replication (within 0.72 of q · 255 / 63).
 #[inline(always)]
 pub const fn expand6(q: u8) -> u8 {
     (q << 2) | (q >> 4)

@@ -343,13 +343,16 @@ impl Engine {
 
     /// Upload a texture (with its mip chain, made as `mips` says) unless the same source is
     /// cached; a new chain comes with its report (pass, transient resources, time).
-    fn ensure_texture(&mut self, name: &str, t: &crate::render::PreparedTexture, mips: Option<(MipKernel, MipGeneration)>) -> Result<(String, bool, Option<crate::mipgen::MipReport>), Failure> {
+    fn ensure_texture(&mut self, name: &str, t: &crate::render::PreparedTexture, mips: Option<(MipKernel, MipGeneration)>, bc1: Option<Bc1Mode>) -> Result<(String, bool, Option<crate::mipgen::MipReport>), Failure> {
         // The same file read as sRGB or as linear values is two different GPU textures.
-        let key = format!("{}:srgb={}:mips={}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
+        let key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
         if self.textures.contains_key(&key) {
             return Ok((key, true, None));
         }
-        let up = crate::mipgen::upload(&self.gpu, &mut self.mipgen, name, &t.image, t.srgb, mips)?;
+        let up = match bc1 {
+            Some(mode) => crate::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode)?,
+            None => crate::mipgen::upload(&self.gpu, &mut self.mipgen, name, &t.image, t.srgb, mips)?,
+        };
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();
         if cached + up.record["bytes"].as_u64().unwrap_or(0) > 1 << 30 {
@@ -398,7 +401,9 @@ impl Engine {
     /// Build a texture's summed-area table on the GPU (summed_area.wgsl) unless cached. The
     /// texture must already be uploaded under `texture_key`. Returns (key, reused, build ms).
     fn ensure_sat(&mut self, name: &str, texture_key: &str, t: &crate::render::PreparedTexture) -> Result<(String, bool, f64), Failure> {
-        let key = format!("{}:srgb={}:sat", t.key, t.srgb);
+        // Built from the GPU texture, so a BC1 texture's table is of its decoded texels.
+        let bc1 = texture_key.split(":bc1=").nth(1).unwrap_or("None");
+        let key = format!("{}:srgb={}:sat:bc1={bc1}", t.key, t.srgb);
         if self.sats.contains_key(&key) {
             return Ok((key, true, 0.0));
         }
@@ -539,6 +544,10 @@ impl Engine {
         if border_used && !self.gpu.has(wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER) {
             return Err(Failure::Device(format!("{} does not support clamp_to_border", self.gpu.info.name)));
         }
+        let compressed = plan.textures.keys().any(|t| p.scene.textures.get(t).is_some_and(|t| t.compression == Compression::Bc1));
+        if compressed && !self.gpu.has(wgpu::Features::TEXTURE_COMPRESSION_BC) {
+            return Err(Failure::Device(format!("{} does not support BC texture compression", self.gpu.info.name)));
+        }
         Ok(())
     }
 
@@ -578,7 +587,8 @@ impl Engine {
             let mut extra_passes = Vec::new();
             for (name, needs) in &plan.textures {
                 let how = scene.textures.get(name).map_or(Default::default(), |t| (t.mip_kernel, t.mip_generation));
-                let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how))?;
+                let bc1 = scene.textures.get(name).and_then(|t| (t.compression == Compression::Bc1).then(|| t.bc1_mode.unwrap_or_default()));
+                let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1)?;
                 let mut record = self.textures[&key].record.clone();
                 record["label"] = json!(name);
                 ledger.add(record, reused);

@@ -17,6 +17,7 @@ pub mod render;
 pub mod scene;
 pub mod serve;
 pub mod texture;
+pub mod upload;
 
 #[cfg(test)]
 mod wgsl_tests;

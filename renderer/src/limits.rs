@@ -101,6 +101,12 @@ pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
     total
 }
 
+/// Bytes of a BC1 texture (with its full chain when `mips`): 8 per block of every level.
+pub fn bc1_texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
+    let levels = if mips { crate::texture::mip_level_count(w.max(1), h.max(1)) } else { 1 };
+    (0..levels).map(|l| crate::bc1::level_bytes((w >> l).max(1), (h >> l).max(1)) as u64).sum()
+}
+
 /// Bytes of a summed-area table: (w + 1) × (h + 1) entries of four 64-bit sums.
 pub fn summed_area_bytes(w: u32, h: u32) -> u64 {
     (w as u64 + 1) * (h as u64 + 1) * 32
@@ -155,8 +161,11 @@ impl Budget {
             if let Some(&(w, h)) = dims.get(name) {
                 let at = format!("/textures/{}", pointer_token(name));
                 let what = if needs.mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
-                b.add(&at, &what, texture_bytes(w, h, needs.mips));
-                let gpu_mips = scene.textures.get(name).is_some_and(|t| t.mip_generation == crate::scene::MipGeneration::Gpu);
+                // A BC1 texture takes 8 bytes per 4×4 block of each level, and its chain is
+                // made on the CPU.
+                let bc1 = scene.textures.get(name).is_some_and(|t| t.compression == crate::scene::Compression::Bc1);
+                b.add(&at, &what, if bc1 { bc1_texture_bytes(w, h, needs.mips) } else { texture_bytes(w, h, needs.mips) });
+                let gpu_mips = !bc1 && scene.textures.get(name).is_some_and(|t| t.mip_generation == crate::scene::MipGeneration::Gpu);
                 if needs.mips && gpu_mips && (w > 1 || h > 1) {
                     b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), crate::mipgen::scratch_bytes(w, h));
                 }

@@ -152,6 +152,9 @@ pub fn check(s: &Scene) -> Vec<Problem> {
             }
             _ => {}
         }
+        if t.bc1_mode.is_some() && t.compression != Compression::Bc1 {
+            bad(format!("{at}/bc1_mode"), "applies only with \"compression\": \"bc1\"".into());
+        }
         if let Some(proc_) = &t.procedural {
             let (kind, size) = match proc_ {
                 Procedural::Checker { size, cell, .. } | Procedural::Grid { size, cell, .. } => {

@@ -76,6 +76,12 @@ fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>,
     Ok((image, key))
 }
 
+/// BC1 on the GPU needs whole blocks at level 0 (`bc1::gpu_size_problem`).
+fn compression_problem(t: &Texture, at: &str, w: u32, h: u32) -> Option<Problem> {
+    let msg = (t.compression == Compression::Bc1).then(|| crate::bc1::gpu_size_problem(w, h)).flatten()?;
+    Some(Problem::new(format!("{at}/compression"), msg))
+}
+
 pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache) -> Result<Prepared, Failure> {
     let mut problems = Vec::new();
     let plan = Plan::of(&scene);
@@ -90,6 +96,11 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(p) = &t.procedural {
             dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        }
+    }
+    for (name, t) in &scene.textures {
+        if let Some(&(w, h)) = dims.get(name) {
+            problems.extend(compression_problem(t, &format!("/textures/{}", pointer_token(name)), w, h));
         }
     }
     let mut budget = crate::limits::Budget::of_scene(&scene, &dims, &plan.textures);

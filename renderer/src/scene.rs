@@ -195,9 +195,10 @@ pub enum Compression {
     None,
     /// BC1 (DXT1, S3TC): every 4×4 block in 8 bytes, two RGB 5:6:5 endpoints and a 2-bit
     /// palette index per texel, half a byte per texel (1/8 of RGBA8). Alpha becomes one bit:
-    /// texels with alpha < 128 turn transparent black. The mip chain is built in linear light
-    /// first and each level encoded on its own. The sides of the texture must be multiples of
-    /// 4 (the GPU's rule for block-compressed textures; smaller mip levels are padded).
+    /// texels with alpha < 128 turn transparent black. The mip chain is made on the CPU (in
+    /// linear light, with the texture's `mip_kernel`, whatever `mip_generation` says) and each
+    /// level encoded on its own. The sides of the texture must be multiples of 4 (the GPU's
+    /// rule for block-compressed textures; smaller mip levels are padded by the format).
     Bc1,
 }
 

@@ -145,3 +145,54 @@ def psnr_rgb(original: np.ndarray, decoded: np.ndarray) -> float:
     d = original[..., :3].astype(np.float64) - decoded[..., :3].astype(np.float64)
     mse = float(np.mean(d * d))
     return float("inf") if mse == 0 else 10.0 * np.log10(255.0**2 / mse)
+
+
+# --------------------------------------------------------------------------- block errors
+
+
+def _decodable(bits: int) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-bit values one channel of a single-colour block can decode to (by brute force
+    over every endpoint pair): at (2a+b)/3 (4-colour mode) and at (a+b)/2 (3-colour mode)."""
+    q = np.arange(1 << bits)
+    e = (q << (8 - bits)) | (q >> (2 * bits - 8))
+    a, b = np.meshgrid(e, e)
+    return np.unique((2 * a + b + 1) // 3), np.unique((a + b + 1) // 2)
+
+
+def _blocks(rgba: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An H×W×4 image as (blocks, 16, 4) int arrays and a (blocks, 16) mask of the texels
+    inside the image."""
+    h, w = rgba.shape[:2]
+    padded = pad_to_blocks(rgba).astype(np.int64)
+    inside = pad_to_blocks(np.ones((h, w, 1), dtype=np.uint8))[..., 0] > 0
+    inside[h:, :] = False
+    inside[:, w:] = False
+    bh, bw = padded.shape[0] // 4, padded.shape[1] // 4
+    to_blocks = lambda x: x.reshape(bh, 4, bw, 4, *x.shape[2:]).swapaxes(1, 2).reshape(bh * bw, 16, *x.shape[2:])
+    return to_blocks(padded), to_blocks(inside)
+
+
+def block_errors(original: np.ndarray, decoded: np.ndarray) -> np.ndarray:
+    """Per 4×4 block, the squared RGB error of the counted texels (inside, alpha ≥ 128)."""
+    o, inside = _blocks(original)
+    d, _ = _blocks(decoded)
+    counted = inside & (o[..., 3] >= 128)
+    return (((o[..., :3] - d[..., :3]) ** 2).sum(-1) * counted).sum(-1)
+
+
+def best_single_colour_errors(original: np.ndarray) -> np.ndarray:
+    """Per 4×4 block, the least squared RGB error of its counted texels when the block decodes
+    to one colour: per channel the best decodable value, per mode, then the better mode (only
+    the 3-colour mode for blocks with transparent texels)."""
+    o, inside = _blocks(original)
+    counted = inside & (o[..., 3] >= 128)
+    transparent = (inside & (o[..., 3] < 128)).any(-1)
+    (t5, h5), (t6, h6) = _decodable(5), _decodable(6)
+
+    def channel(values: np.ndarray, c: int) -> np.ndarray:
+        diff = o[:, :, c][..., None] - values[None, None, :]  # (blocks, 16, values)
+        return ((diff**2) * counted[..., None]).sum(1).min(-1)
+
+    four = channel(t5, 0) + channel(t6, 1) + channel(t5, 2)
+    three = channel(h5, 0) + channel(h6, 1) + channel(h5, 2)
+    return np.where(transparent, three, np.minimum(four, three))

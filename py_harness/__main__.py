@@ -1,4 +1,5 @@
-"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]``."""
+"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]`` and
+``python -m py_harness chart compression [--out out/charts]``."""
 
 from __future__ import annotations
 
@@ -183,6 +184,13 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
+    ch = sub.add_parser("chart", help="measure a family of methods and chart quality against cost")
+    ch.add_argument("family", choices=["compression"], help="compression: BC1 encoders against etcpak and quicktex")
+    ch.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "charts")
+    ch.add_argument("--photos", default=None, help="comma-separated scikit-image photos (default: the six)")
+    ch.add_argument("--min-time", type=float, default=0.3, help="seconds to time each encoder on each photo")
+    ch.add_argument("--levels", default=None, help="comma-separated quicktex levels (default 0,5,10,18)")
+    ch.add_argument("--no-gpu", action="store_true", help="skip the GPU's decode")
     args = ap.parse_args(argv)
     if args.cmd == "showcase":
         return showcase(args.out.resolve(), args.scenes.resolve(), args.verbose)
@@ -199,6 +207,15 @@ def main(argv: list[str] | None = None) -> int:
         result = bench.run(args.out.resolve(), frames=args.frames, quick=args.quick)
         print(bench.summary(result))
         print(f"\nwrote {args.out / 'bench.json'}, {args.out / 'scaling.csv'}, {args.out / 'bench.png'}")
+        return 0
+    if args.cmd == "chart":
+        from . import charts_compression as cc
+
+        names = args.photos.split(",") if args.photos else cc.PHOTOS
+        levels = [int(l) for l in args.levels.split(",")] if args.levels else cc.QUICKTEX_LEVELS
+        out = args.out.resolve()
+        summaries = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu)
+        cc.print_summary(summaries, out)
         return 0
     return 2
 

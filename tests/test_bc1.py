@@ -277,3 +277,34 @@ def test_bench_reports_speed_and_the_psnr_of_its_output(renderer, tmp_path):
         assert im[k]["runs"] >= 3 and im[k]["mpix_per_s"] > 0 and im[k]["best_s"] <= im[k]["median_s"]
     t = bc1.read_dds(im["dds"])
     assert im["psnr_db"] == pytest.approx(bc1.psnr_rgb(photo(64, 64), bc1.decode(t.levels[0], 64, 64)), abs=1e-9)
+
+
+def test_pareto_front():
+    from py_harness.charts_compression import pareto_front
+
+    pts = [(1.0, 36.0), (10.0, 35.0), (5.0, 34.0), (100.0, 33.0), (10.0, 35.0 - 1e-9)]
+    assert pareto_front(pts) == [0, 1, 3]
+
+
+def test_compression_chart_runs(tmp_path):
+    """The chart command end to end on one photo, one quicktex level, no timing repeats."""
+    import subprocess
+    import sys
+
+    from py_harness.paths import REPO_ROOT
+
+    cp = subprocess.run(
+        [sys.executable, "-m", "py_harness", "chart", "compression", "--photos", "coffee", "--levels", "0",
+         "--min-time", "0", "--no-gpu", "--out", str(tmp_path)],
+        capture_output=True, text=True, cwd=REPO_ROOT, timeout=120,
+    )
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    for name in ["compression.png", "compression.csv", "compression.json", "compression_error_maps.png"]:
+        assert (tmp_path / name).stat().st_size > 0, name
+    report = json.loads((tmp_path / "compression.json").read_text())
+    encoders = [s["encoder"] for s in report["summary"]]
+    assert encoders == ["footprint fast", "footprint hq", "etcpak", "rgbcx 0 (quicktex)"]
+    assert len(report["runs"]) == 4 and any(s["pareto"] for s in report["summary"])
+    psnr = {s["encoder"]: s["mean_psnr_spec_db"] for s in report["summary"]}
+    # measured on coffee: fast 35.17, hq 35.74, etcpak 33.1, rgbcx 0 34.8 dB
+    assert psnr["footprint hq"] > psnr["footprint fast"] > psnr["rgbcx 0 (quicktex)"] > psnr["etcpak"]

@@ -109,12 +109,22 @@ def _etcpak(rgba: np.ndarray) -> bytes:
     return etcpak.compress_bc1(rgba.tobytes(), rgba.shape[1], rgba.shape[0])
 
 
-def _quicktex(rgba: np.ndarray, level: int) -> bytes:
-    from quicktex import RawTexture
+_ENCODERS: dict[int, object] = {}
+
+
+def _quicktex_encoder(level: int):
+    """An encoder is made once per level and process: making one builds rgbcx's tables
+    (10 ms), which is no part of encoding an image."""
     from quicktex.s3tc.bc1 import BC1Encoder
 
+    return _ENCODERS.get(level) or _ENCODERS.setdefault(level, BC1Encoder(level))
+
+
+def _quicktex(rgba: np.ndarray, level: int) -> bytes:
+    from quicktex import RawTexture
+
     raw = RawTexture.frombytes(rgba.tobytes(), rgba.shape[1], rgba.shape[0])
-    return BC1Encoder(level).encode(raw).tobytes()
+    return _quicktex_encoder(level).encode(raw).tobytes()
 
 
 def _strip_worker(args) -> bytes:
@@ -123,16 +133,28 @@ def _strip_worker(args) -> bytes:
     return _etcpak(strip) if name == "etcpak" else _quicktex(strip, level)
 
 
-def peer_blocks(name: str, level: int, padded: np.ndarray) -> bytes:
-    return _etcpak(padded) if name == "etcpak" else _quicktex(padded, level)
+def peer_encoder(name: str, level: int, padded: np.ndarray) -> Callable[[], bytes]:
+    """The peer's encode call on the photo, with its input already in the peer's form (so
+    that only the encoding is timed)."""
+    h, w = padded.shape[:2]
+    if name == "etcpak":
+        import etcpak
+
+        data = padded.tobytes()
+        return lambda: etcpak.compress_bc1(data, w, h)
+    from quicktex import RawTexture
+
+    raw, encoder = RawTexture.frombytes(padded.tobytes(), w, h), _quicktex_encoder(level)
+    return lambda: encoder.encode(raw).tobytes()
 
 
 def measure_peer(name: str, level: int, rgba: np.ndarray, min_time: float, pool: ProcessPoolExecutor, workers: int):
     """The blocks a peer makes of a photo (padded to whole blocks by repeating the edge) and
     its speeds: one thread (this process) and all cores (strips in the process pool)."""
     padded = bc1.pad_to_blocks(rgba)
-    blocks = peer_blocks(name, level, padded)
-    walls, cpus = timed(lambda: peer_blocks(name, level, padded), min_time)
+    encode = peer_encoder(name, level, padded)
+    blocks = encode()
+    walls, cpus = timed(encode, min_time)
     rows = padded.shape[0] // 4
     cuts = np.linspace(0, rows, workers + 1).round().astype(int) * 4
     strips = [(name, level, np.ascontiguousarray(padded[a:b])) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]

@@ -199,6 +199,8 @@ pub enum Compression {
     /// linear light, with the texture's `mip_kernel`, whatever `mip_generation` says) and each
     /// level encoded on its own. The sides of the texture must be multiples of 4 (the GPU's
     /// rule for block-compressed textures; smaller mip levels are padded by the format).
+    /// Every sampler method reads the compressed texture except `ripmap`, whose atlas is
+    /// built from the uncompressed texels.
     Bc1,
 }
 
@@ -210,8 +212,10 @@ pub enum Bc1Mode {
     /// refinement of the endpoints.
     #[default]
     Fast,
-    /// Least squares to convergence, then a descent over the 5:6:5 endpoints, in both the
-    /// 4-colour and the 3-colour mode; several times slower than `fast`, about 1 dB better.
+    /// The better of the fast fit and a cluster fit (the best least-squares endpoints over
+    /// every ordered split of the block's colours), then a descent over the 5:6:5 endpoints,
+    /// in both the 4-colour and the 3-colour mode: about 13 times slower than `fast` and
+    /// 0.6 dB better on photos.
     Hq,
 }
 

@@ -373,28 +373,38 @@ fn evaluate_levels(t: &Texels, a: [u8; 3], b: [u8; 3], four: bool) -> Fit {
 
 const ONES: [f32; 16] = [1.0; 16];
 
-/// Σ a·b over the 16 texels. Every caller multiplies integer-valued planes whose products and
-/// sums stay below 2²⁴, so the result is exact in f32 whatever the order of the additions:
-/// the portable and the AVX2 encoders agree bit for bit.
+// The sums below (`moment_sums`, `least_squares_sums`) multiply integer-valued planes whose
+// products and sums stay below 2²⁴, so they are exact in f32 whatever the order of the
+// additions: the portable and the AVX2 encoders agree bit for bit.
+
+/// [Σw, Σwc₀, Σwc₁, Σwc₂, Σwc₀c₀, Σwc₀c₁, Σwc₀c₂, Σwc₁c₁, Σwc₁c₂, Σwc₂c₂] of the counted
+/// texels, each exact. `avx2::moment_sums` is the same.
 #[inline(always)]
-fn dot16(a: &[f32; 16], b: &[f32; 16]) -> f32 {
+fn moment_sums(t: &Texels) -> [f32; 10] {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2.
-        return unsafe { avx2::dot16(a, b) };
+        return unsafe { avx2::moment_sums(&t.c, &t.w, &t.wc) };
     }
-    sum16(|i| a[i] * b[i])
+    moment_sums_portable(t)
+}
+
+#[inline(always)]
+fn moment_sums_portable(t: &Texels) -> [f32; 10] {
+    let s = |a: &[f32; 16], b: &[f32; 16]| sum16(|i| a[i] * b[i]);
+    let (c, wc) = (&t.c, &t.wc);
+    [s(&t.w, &ONES), s(&wc[0], &ONES), s(&wc[1], &ONES), s(&wc[2], &ONES), s(&wc[0], &c[0]), s(&wc[0], &c[1]), s(&wc[0], &c[2]), s(&wc[1], &c[1]), s(&wc[1], &c[2]), s(&wc[2], &c[2])]
 }
 
 /// Count, mean and covariance [xx, xy, xz, yy, yz, zz] (sums over the texels, not divided by
-/// the count) of the counted texels, from exact sums: n = Σw, Σw·c and Σw·c·c' (see `dot16`),
-/// then cov = Σwcc' − Σwc·Σwc'/n, evaluated in f64.
+/// the count) of the counted texels, from the exact sums of `moment_sums`:
+/// cov = Σwcc' − Σwc·Σwc'/n, evaluated in f64.
 #[inline(always)]
 fn moments(t: &Texels) -> ([f32; 3], [f32; 6], f32) {
-    let n = dot16(&t.w, &ONES);
-    let sum = rgb(|ch| dot16(&t.wc[ch], &ONES));
-    let c = |x: usize, y: usize| (dot16(&t.wc[x], &t.c[y]) as f64 - sum[x] as f64 * sum[y] as f64 / n as f64) as f32;
-    let cov = [c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)];
+    let m = moment_sums(t);
+    let (n, sum) = (m[0], [m[1], m[2], m[3]]);
+    let c = |k: usize, x: usize, y: usize| (m[4 + k] as f64 - sum[x] as f64 * sum[y] as f64 / n as f64) as f32;
+    let cov = [c(0, 0, 0), c(1, 0, 1), c(2, 0, 2), c(3, 1, 1), c(4, 1, 2), c(5, 2, 2)];
     (rgb(|ch| sum[ch] / n), cov, n)
 }
 
@@ -446,19 +456,12 @@ fn range_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3]) -> ([f32; 3], [f32; 3])
 fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
     let four = f.c0 > f.c1;
     // The weights scaled to integers, αₖ = k·α (k = 3: 3, 0, 2, 1; k = 2: 2, 0, 1), so that
-    // the sums below are exact (see `dot16`).
+    // the sums below are exact.
     let (k, scaled) = if four { (3.0, [3.0, 0.0, 2.0, 1.0]) } else { (2.0, [2.0, 0.0, 1.0, 0.0]) };
-    let mut wa = [0.0f32; 16];
-    let mut alpha = [0.0f32; 16];
-    for i in 0..16 {
-        alpha[i] = scaled[(f.indices >> (2 * i) & 3) as usize];
-        wa[i] = t.w[i] * alpha[i];
-    }
     // With β = 1 − α only Σwα, Σwα² and Σwαp need the texels: Σwαβ = Σwα − Σwα²,
     // Σwβ² = n − 2Σwα + Σwα² and Σwβp = Σwp − Σwαp.
-    let sa = dot16(&wa, &ONES) / k;
-    let aa = dot16(&wa, &alpha) / (k * k);
-    let ap = rgb(|ch| dot16(&wa, &t.c[ch]) / k);
+    let s = least_squares_sums(t, f.indices, scaled);
+    let (sa, aa, ap) = (s[0] / k, s[1] / (k * k), rgb(|ch| s[2 + ch] / k));
     let (ab, bb) = (sa - aa, t.n - 2.0 * sa + aa);
     let bp = rgb(|ch| t.n * t.mean[ch] - ap[ch]);
     let det = aa * bb - ab * ab;
@@ -469,6 +472,29 @@ fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
     let a = rgb(|ch| (ap[ch] * bb - bp[ch] * ab) * inv);
     let b = rgb(|ch| (bp[ch] * aa - ap[ch] * ab) * inv);
     Some((a, b))
+}
+
+/// With αₖ = `scaled`[index] per texel: [Σwαₖ, Σwαₖ², Σwαₖc₀, Σwαₖc₁, Σwαₖc₂], exact (the
+/// scaled weights are integers). `avx2::least_squares_sums` is the same.
+#[inline(always)]
+fn least_squares_sums(t: &Texels, indices: u32, scaled: [f32; 4]) -> [f32; 5] {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2.
+        return unsafe { avx2::least_squares_sums(&t.c, &t.w, indices, scaled) };
+    }
+    least_squares_sums_portable(t, indices, scaled)
+}
+
+#[inline(always)]
+fn least_squares_sums_portable(t: &Texels, indices: u32, scaled: [f32; 4]) -> [f32; 5] {
+    let mut wa = [0.0f32; 16];
+    let mut alpha = [0.0f32; 16];
+    for i in 0..16 {
+        alpha[i] = scaled[(indices >> (2 * i) & 3) as usize];
+        wa[i] = t.w[i] * alpha[i];
+    }
+    [sum16(|i| wa[i]), sum16(|i| wa[i] * alpha[i]), sum16(|i| wa[i] * t.c[0][i]), sum16(|i| wa[i] * t.c[1][i]), sum16(|i| wa[i] * t.c[2][i])]
 }
 
 /// The fast fit: range fit on the principal axis, quantised, then one least-squares pass

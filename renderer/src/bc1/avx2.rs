@@ -1,5 +1,6 @@
-//! The encoder's two innermost loops written out with AVX2 intrinsics: the nearest palette
-//! entry of 16 texels, and the scores of one row of cluster-fit splits. Each computes exactly
+//! The encoder's innermost loops written out with AVX2 intrinsics: the texels' planes, the
+//! nearest palette entry of 16 texels, the sums of the moments and of least squares, and the
+//! scores of one row of cluster-fit splits. Each computes exactly
 //! what its portable twin in `bc1.rs` computes, operation for operation (the errors are sums
 //! of exact integers, so the order of the sum does not matter either); a unit test compares
 //! them on random blocks. Callers check `std::is_x86_feature_detected!("avx2")` first.
@@ -103,21 +104,68 @@ pub unsafe fn planes(texels: &[[u8; 4]; 16], c: &mut [[f32; 16]; 3]) {
     }
 }
 
-/// Σ a·b over 16 lanes, for integer-valued planes whose sums are exact (see `bc1::dot16`).
+/// The eight lane sums of eight vectors, one per output lane (for exact integer sums the
+/// order of the additions does not matter).
+#[target_feature(enable = "avx2")]
+fn sums8(v: [__m256; 8]) -> [f32; 8] {
+    let t = [_mm256_hadd_ps(v[0], v[1]), _mm256_hadd_ps(v[2], v[3]), _mm256_hadd_ps(v[4], v[5]), _mm256_hadd_ps(v[6], v[7])];
+    let (u0, u1) = (_mm256_hadd_ps(t[0], t[1]), _mm256_hadd_ps(t[2], t[3]));
+    let r = _mm256_add_ps(_mm256_permute2f128_ps::<0x20>(u0, u1), _mm256_permute2f128_ps::<0x31>(u0, u1));
+    let mut out = [0.0f32; 8];
+    // SAFETY: 8 lanes.
+    unsafe { _mm256_storeu_ps(out.as_mut_ptr(), r) };
+    out
+}
+
+/// The exact sums of `bc1::moment_sums`: [Σw, Σwc₀, Σwc₁, Σwc₂, Σwc₀c₀, Σwc₀c₁, Σwc₀c₂,
+/// Σwc₁c₁, Σwc₁c₂, Σwc₂c₂].
 ///
 /// # Safety
 /// The processor must support AVX2.
 #[target_feature(enable = "avx2")]
-pub unsafe fn dot16(a: &[f32; 16], b: &[f32; 16]) -> f32 {
-    // SAFETY: two 8-lane loads from each 16-lane array.
-    let (lo, hi) = unsafe {
-        (
-            _mm256_mul_ps(_mm256_loadu_ps(a.as_ptr()), _mm256_loadu_ps(b.as_ptr())),
-            _mm256_mul_ps(_mm256_loadu_ps(a.as_ptr().add(8)), _mm256_loadu_ps(b.as_ptr().add(8))),
-        )
-    };
-    let v = _mm256_add_ps(lo, hi);
-    let v = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-    let v = _mm_add_ps(v, _mm_movehl_ps(v, v));
-    _mm_cvtss_f32(_mm_add_ss(v, _mm_movehdup_ps(v)))
+pub unsafe fn moment_sums(c: &[[f32; 16]; 3], w: &[f32; 16], wc: &[[f32; 16]; 3]) -> [f32; 10] {
+    let mut acc = [_mm256_setzero_ps(); 10];
+    for half in 0..2 {
+        let at = half * 8;
+        // SAFETY: at + 8 ≤ 16, within every array.
+        let load = |p: &[f32; 16]| unsafe { _mm256_loadu_ps(p.as_ptr().add(at)) };
+        let (c0, c1, c2) = (load(&c[0]), load(&c[1]), load(&c[2]));
+        let (w0, w1, w2) = (load(&wc[0]), load(&wc[1]), load(&wc[2]));
+        let terms = [load(w), w0, w1, w2, _mm256_mul_ps(w0, c0), _mm256_mul_ps(w0, c1), _mm256_mul_ps(w0, c2), _mm256_mul_ps(w1, c1), _mm256_mul_ps(w1, c2), _mm256_mul_ps(w2, c2)];
+        for (a, t) in acc.iter_mut().zip(terms) {
+            *a = _mm256_add_ps(*a, t);
+        }
+    }
+    let first = sums8([acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7]]);
+    let last = sums8([acc[8], acc[9], _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()]);
+    [first[0], first[1], first[2], first[3], first[4], first[5], first[6], first[7], last[0], last[1]]
+}
+
+/// The exact sums of `bc1::least_squares_sums`: with αₖ = `scaled`[index] per texel,
+/// [Σwαₖ, Σwαₖ², Σwαₖc₀, Σwαₖc₁, Σwαₖc₂].
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn least_squares_sums(c: &[[f32; 16]; 3], w: &[f32; 16], indices: u32, scaled: [f32; 4]) -> [f32; 5] {
+    let table = _mm256_setr_ps(scaled[0], scaled[1], scaled[2], scaled[3], 0.0, 0.0, 0.0, 0.0);
+    let all = _mm256_set1_epi32(indices as i32);
+    let mut acc = [_mm256_setzero_ps(); 5];
+    for half in 0..2 {
+        let at = half * 8;
+        let base = 2 * at as i32;
+        let shifts = _mm256_setr_epi32(base, base + 2, base + 4, base + 6, base + 8, base + 10, base + 12, base + 14);
+        let index = _mm256_and_si256(_mm256_srlv_epi32(all, shifts), _mm256_set1_epi32(3));
+        let alpha = _mm256_permutevar8x32_ps(table, index);
+        // SAFETY: at + 8 ≤ 16, within every array.
+        let load = |p: &[f32; 16]| unsafe { _mm256_loadu_ps(p.as_ptr().add(at)) };
+        let wa = _mm256_mul_ps(load(w), alpha);
+        let terms = [wa, _mm256_mul_ps(wa, alpha), _mm256_mul_ps(wa, load(&c[0])), _mm256_mul_ps(wa, load(&c[1])), _mm256_mul_ps(wa, load(&c[2]))];
+        for (a, t) in acc.iter_mut().zip(terms) {
+            *a = _mm256_add_ps(*a, t);
+        }
+    }
+    let z = _mm256_setzero_ps();
+    let s = sums8([acc[0], acc[1], acc[2], acc[3], acc[4], z, z, z]);
+    [s[0], s[1], s[2], s[3], s[4]]
 }

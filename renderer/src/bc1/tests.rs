@@ -388,8 +388,19 @@ fn avx2_kernels_match_the_portable_ones() {
         let pc: [[f32; 3]; 4] = std::array::from_fn(|_| [rng.byte() as f32, rng.byte() as f32, rng.byte() as f32]);
         // SAFETY: as above.
         assert_eq!(nearest_portable(&a, &w, &pc), unsafe { avx2::nearest(&a, &w, &pc) });
+        let mut t = Texels { c: a, w, wc: [[0.0; 16]; 3], n: 0.0, mean: [0.0; 3] };
+        for ch in 0..3 {
+            for i in 0..16 {
+                t.wc[ch][i] = t.w[i] * t.c[ch][i];
+            }
+        }
         // SAFETY: as above.
-        assert_eq!(sum16(|i| a[0][i] * a[1][i]), unsafe { avx2::dot16(&a[0], &a[1]) });
+        assert_eq!(moment_sums_portable(&t), unsafe { avx2::moment_sums(&t.c, &t.w, &t.wc) });
+        let indices = rng.next() as u32;
+        for scaled in [[3.0, 0.0, 2.0, 1.0], [2.0, 0.0, 1.0, 0.0]] {
+            // SAFETY: as above.
+            assert_eq!(least_squares_sums_portable(&t, indices, scaled), unsafe { avx2::least_squares_sums(&t.c, &t.w, indices, scaled) });
+        }
         let base = [rng.byte() as f32 - 128.0, rng.byte() as f32 - 128.0, rng.byte() as f32 - 128.0];
         let inv: [f32; 16] = std::array::from_fn(|_| rng.below(1000) as f32 / 997.0);
         let centred = |p: &[f32; 16]| -> [f32; 16] { std::array::from_fn(|i| p[i] - 127.5) };

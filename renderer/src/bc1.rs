@@ -744,36 +744,42 @@ fn prepare(texels: &[[u8; 4]; 16], inside: u16) -> (Texels, u32, u32) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2.
-        unsafe { avx2::planes(texels, &mut t.c) };
-    } else {
-        planes_portable(texels, &mut t.c);
+        let (counted, transparent) = unsafe { avx2::planes(texels, inside, &mut t.c, &mut t.w, &mut t.wc) };
+        return (t, counted, spread_bits(transparent) * 3);
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    planes_portable(texels, &mut t.c);
-    let (mut transparent, mut counted) = (0u32, 0u32);
+    let (counted, transparent) = planes_portable(texels, inside, &mut t.c, &mut t.w, &mut t.wc);
+    (t, counted, spread_bits(transparent) * 3)
+}
+
+/// Bit i of a 16-bit mask moved to bit 2i (so that × 3 sets both bits of texel i's index).
+#[inline(always)]
+fn spread_bits(m: u32) -> u32 {
+    let m = (m | m << 8) & 0x00FF_00FF;
+    let m = (m | m << 4) & 0x0F0F_0F0F;
+    let m = (m | m << 2) & 0x3333_3333;
+    (m | m << 1) & 0x5555_5555
+}
+
+/// The R, G and B planes of 16 RGBA8 texels as floats, the weights w (1 for texels inside
+/// the image with alpha ≥ 128, else 0) and w·c, and the masks of the counted and of the
+/// transparent texels (bit i for texel i). `avx2::planes` is the same.
+#[inline(always)]
+fn planes_portable(texels: &[[u8; 4]; 16], inside: u16, c: &mut [[f32; 16]; 3], w: &mut [f32; 16], wc: &mut [[f32; 16]; 3]) -> (u32, u32) {
+    let (mut counted, mut transparent) = (0u32, 0u32);
     for (i, px) in texels.iter().enumerate() {
         let inside = (inside >> i & 1) as u32;
         let opaque = (px[3] >= ALPHA_THRESHOLD) as u32;
-        t.w[i] = (inside & opaque) as f32;
+        w[i] = (inside & opaque) as f32;
         counted |= (inside & opaque) << i;
-        transparent |= (inside & !opaque & 1) * 3 << (2 * i);
+        transparent |= (inside & !opaque & 1) << i;
     }
-    for ch in 0..3 {
-        for i in 0..16 {
-            t.wc[ch][i] = t.w[i] * t.c[ch][i];
-        }
-    }
-    (t, counted, transparent)
-}
-
-/// The R, G and B planes of 16 RGBA8 texels, as floats. `avx2::planes` is the same.
-#[inline(always)]
-fn planes_portable(texels: &[[u8; 4]; 16], c: &mut [[f32; 16]; 3]) {
     for ch in 0..3 {
         for i in 0..16 {
             c[ch][i] = texels[i][ch] as f32;
+            wc[ch][i] = w[i] * c[ch][i];
         }
     }
+    (counted, transparent)
 }
 
 /// Encode one block: `texels` row-major RGBA8, `inside` a bit per texel that lies inside the

@@ -84,24 +84,41 @@ pub unsafe fn row_scores(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32;
     (out, lanes.iter().fold(0, |m, &x| m.max(x)))
 }
 
-/// The R, G and B planes of 16 RGBA8 texels, as floats. See `bc1::planes_portable`.
+/// The planes, weights and masks of `bc1::planes_portable`.
 ///
 /// # Safety
 /// The processor must support AVX2.
 #[target_feature(enable = "avx2")]
-pub unsafe fn planes(texels: &[[u8; 4]; 16], c: &mut [[f32; 16]; 3]) {
+pub unsafe fn planes(texels: &[[u8; 4]; 16], inside: u16, c: &mut [[f32; 16]; 3], w: &mut [f32; 16], wc: &mut [[f32; 16]; 3]) -> (u32, u32) {
     let byte = _mm256_set1_epi32(0xFF);
+    let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let (mut counted, mut transparent) = (0u32, 0u32);
     for half in 0..2 {
         let at = half * 8;
         // SAFETY: 8 texels of 4 bytes from texel `at` (≤ 8) are within the 16, and 8 floats
         // from `at` within each plane.
         unsafe {
             let rgba = _mm256_loadu_si256(texels.as_ptr().add(at).cast());
-            _mm256_storeu_ps(c[0].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(rgba, byte)));
-            _mm256_storeu_ps(c[1].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(rgba), byte)));
-            _mm256_storeu_ps(c[2].as_mut_ptr().add(at), _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(rgba), byte)));
+            let opaque = _mm256_cmpgt_epi32(_mm256_srli_epi32::<24>(rgba), _mm256_set1_epi32(super::ALPHA_THRESHOLD as i32 - 1));
+            let here = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((inside >> at) as i32), bits), bits);
+            let count = _mm256_castsi256_ps(_mm256_and_si256(opaque, here));
+            let weight = _mm256_and_ps(count, _mm256_set1_ps(1.0));
+            _mm256_storeu_ps(w.as_mut_ptr().add(at), weight);
+            counted |= (_mm256_movemask_ps(count) as u32) << at;
+            transparent |= (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_andnot_si256(opaque, here))) as u32) << at;
+            for (ch, (plane, weighted)) in c.iter_mut().zip(wc.iter_mut()).enumerate() {
+                let v = match ch {
+                    0 => rgba,
+                    1 => _mm256_srli_epi32::<8>(rgba),
+                    _ => _mm256_srli_epi32::<16>(rgba),
+                };
+                let f = _mm256_cvtepi32_ps(_mm256_and_si256(v, byte));
+                _mm256_storeu_ps(plane.as_mut_ptr().add(at), f);
+                _mm256_storeu_ps(weighted.as_mut_ptr().add(at), _mm256_mul_ps(f, weight));
+            }
         }
     }
+    (counted, transparent)
 }
 
 /// The eight lane sums of eight vectors, one per output lane (for exact integer sums the

@@ -91,6 +91,14 @@ fn quantisation_picks_the_nearest_expanded_level() {
 }
 
 #[test]
+fn spread_bits_moves_bit_i_to_bit_2i() {
+    for m in [0u32, 1, 0x8000, 0xFFFF, 0xA5C3] {
+        let expect = (0..16).fold(0, |acc, i| acc | (m >> i & 1) << (2 * i));
+        assert_eq!(spread_bits(m), expect, "{m:#x}");
+    }
+}
+
+#[test]
 fn packing_round_trips_every_colour() {
     for c in 0..=u16::MAX {
         assert_eq!(pack(levels(c)), c);
@@ -379,11 +387,14 @@ fn avx2_kernels_match_the_portable_ones() {
     let mut rng = Rng(9);
     for _ in 0..2000 {
         let texels: [[u8; 4]; 16] = std::array::from_fn(|_| [rng.byte(), rng.byte(), rng.byte(), rng.byte()]);
+        let inside = rng.next() as u16;
         let (mut a, mut b) = ([[0.0; 16]; 3], [[0.0; 16]; 3]);
-        planes_portable(&texels, &mut a);
+        let (mut wa, mut wb) = ([0.0; 16], [0.0; 16]);
+        let (mut ca, mut cb) = ([[0.0; 16]; 3], [[0.0; 16]; 3]);
+        let masks = planes_portable(&texels, inside, &mut a, &mut wa, &mut ca);
         // SAFETY: AVX2 was detected above.
-        unsafe { avx2::planes(&texels, &mut b) };
-        assert_eq!(a, b);
+        assert_eq!(masks, unsafe { avx2::planes(&texels, inside, &mut b, &mut wb, &mut cb) });
+        assert_eq!((a, wa, ca), (b, wb, cb));
         let w: [f32; 16] = std::array::from_fn(|_| rng.below(2) as f32);
         let pc: [[f32; 3]; 4] = std::array::from_fn(|_| [rng.byte() as f32, rng.byte() as f32, rng.byte() as f32]);
         // SAFETY: as above.

@@ -319,7 +319,7 @@ fn evaluate(t: &Texels, c0: u16, c1: u16) -> Fit {
 #[inline(always)]
 fn nearest(c: &[[f32; 16]; 3], w: &[f32; 16], pc: &[[f32; 3]; 4]) -> (f32, u32) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2.
         return unsafe { avx2::nearest(c, w, pc) };
     }
@@ -382,7 +382,7 @@ const ONES: [f32; 16] = [1.0; 16];
 #[inline(always)]
 fn moment_sums(t: &Texels) -> [f32; 10] {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2.
         return unsafe { avx2::moment_sums(&t.c, &t.w, &t.wc) };
     }
@@ -479,7 +479,7 @@ fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
 #[inline(always)]
 fn least_squares_sums(t: &Texels, indices: u32, scaled: [f32; 4]) -> [f32; 5] {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2.
         return unsafe { avx2::least_squares_sums(&t.c, &t.w, indices, scaled) };
     }
@@ -585,7 +585,7 @@ static SPLITS: LazyLock<[Vec<Vec<f32>>; 2]> =
 #[inline(always)]
 fn row_scores(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32; 16], inv: &[f32; 16]) -> ([u32; 16], u32) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2.
         return unsafe { avx2::row_scores(base, r, g, b, inv) };
     }
@@ -742,7 +742,7 @@ fn single_colour_fit(t: &Texels, c: [f32; 3], four_allowed: bool) -> Fit {
 fn prepare(texels: &[[u8; 4]; 16], inside: u16) -> (Texels, u32, u32) {
     let mut t = Texels { c: [[0.0; 16]; 3], w: [0.0; 16], wc: [[0.0; 16]; 3], n: 0.0, mean: [0.0; 3] };
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2.
         let (counted, transparent) = unsafe { avx2::planes(texels, inside, &mut t.c, &mut t.w, &mut t.wc) };
         return (t, counted, spread_bits(transparent) * 3);
@@ -855,7 +855,7 @@ fn gather(img: &Rgba8, bx: u32, by: u32) -> ([[u8; 4]; 16], u16) {
 /// results are bit for bit the same.
 fn encode_row(img: &Rgba8, by: u32, mode: Bc1Mode, out: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if has_avx2() {
         // SAFETY: the processor has AVX2, the one feature the function is compiled for.
         return unsafe { encode_row_avx2(img, by, mode, out) };
     }
@@ -936,6 +936,18 @@ pub fn psnr_rgb(original: &Rgba8, decoded: &Rgba8) -> f64 {
         .sum();
     let mse = se as f64 / (original.texels.len() / 4 * 3) as f64;
     if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() }
+}
+
+/// Whether to use the AVX2 kernels: the processor has AVX2 (a test can turn them off on its
+/// own thread, to compare the portable encoder with them).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn has_avx2() -> bool {
+    #[cfg(test)]
+    if tests::PORTABLE.with(|p| p.get()) {
+        return false;
+    }
+    std::is_x86_feature_detected!("avx2")
 }
 
 #[cfg(target_arch = "x86_64")]

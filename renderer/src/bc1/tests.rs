@@ -4,6 +4,11 @@
 
 use super::*;
 
+thread_local! {
+    /// Set on a test's thread: the encoder uses its portable kernels only.
+    pub static PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// A small deterministic generator (SplitMix64), so the tests need no crate.
 struct Rng(u64);
 
@@ -472,5 +477,24 @@ fn cluster_fit_finds_the_least_squares_optimum_of_its_splits() {
                 assert!(fit_err <= err_of(&alpha, sa, sb) * (1.0 + 1e-4) + 1e-2, "four={four}: {fit_err} > {}", err_of(&alpha, sa, sb));
             }
         }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_portable_encoder_makes_the_same_bytes_as_the_avx2_one() {
+    // Bit for bit, so an encoding does not depend on the processor.
+    let mut img = noise_image(64, 36, 12);
+    for (i, t) in img.texels.chunks_exact_mut(4).enumerate() {
+        if i % 37 == 0 {
+            t[3] = 0;
+        }
+    }
+    for mode in [Bc1Mode::Fast, Bc1Mode::Hq] {
+        let native = encode_image(&img, mode, 1);
+        PORTABLE.with(|p| p.set(true));
+        let portable = encode_image(&img, mode, 1);
+        PORTABLE.with(|p| p.set(false));
+        assert_eq!(native, portable, "{mode:?}");
     }
 }

@@ -7,11 +7,11 @@ quicktex (a port of rgbcx) at levels 0, 5, 10 and 18. Quality is PSNR (RGB, peak
 against the photo of the specification's decode (``py_harness.bc1.decode``) of each
 encoder's blocks, and beside it of the GPU's own decode (``footprint bc1 decode --gpu``).
 
-Speed is MPix/s: on one thread from CPU time (which a machine shared with other work
-disturbs least; the best and median wall times are in the CSV), and on all cores from wall
-time. footprint spreads block rows over threads; etcpak and quicktex have no threads (and
-hold Python's lock), so their all-cores figure encodes strips in a pool of processes, the
-transfer of the strips included.
+Speed is MPix/s of the best of several runs (at least 3, for at least ``--min-time``
+seconds): on one thread from CPU time (which a machine shared with other work disturbs
+least; the best and median wall times are in the CSV), and on all cores from wall time. footprint spreads block rows over threads; quicktex threads with OpenMP (set to one
+thread for its one-thread figure); etcpak has no threads (and holds Python's lock), so its
+all-cores figure encodes strips in a pool of processes, the transfer of the strips included.
 
 Writes ``compression.png`` (PSNR against one-thread MPix/s, log scale, Pareto front marked,
 every point labelled, all-cores speeds as hollow markers), ``compression.csv`` (one row per
@@ -59,7 +59,7 @@ class Row:
     one_thread_wall_median_mpix_s: float
     all_cores_wall_best_mpix_s: float
     all_cores_wall_median_mpix_s: float
-    all_cores: str  # how: "threads" or "processes"
+    all_cores: str  # how: "threads", "OpenMP threads" or "processes"
     workers: int
 
 
@@ -148,20 +148,44 @@ def peer_encoder(name: str, level: int, padded: np.ndarray) -> Callable[[], byte
     return lambda: encoder.encode(raw).tobytes()
 
 
+def openmp_threads(n: int) -> bool:
+    """Set the OpenMP threads of quicktex's own libgomp (it encodes with OpenMP, on every core
+    by default); False if its libgomp cannot be found."""
+    import ctypes
+    import glob
+
+    import quicktex
+
+    libs = glob.glob(str(Path(quicktex.__file__).resolve().parent.parent / "quicktex.libs" / "libgomp*.so*"))
+    if not libs:
+        return False
+    ctypes.CDLL(libs[0]).omp_set_num_threads(ctypes.c_int(n))
+    return True
+
+
 def measure_peer(name: str, level: int, rgba: np.ndarray, min_time: float, pool: ProcessPoolExecutor, workers: int):
     """The blocks a peer makes of a photo (padded to whole blocks by repeating the edge) and
-    its speeds: one thread (this process) and all cores (strips in the process pool)."""
+    its speeds on one thread and on all cores. quicktex threads with OpenMP: one OpenMP thread,
+    then one per core. etcpak has no threads: strips in a pool of processes, the transfer of
+    the strips included."""
     padded = bc1.pad_to_blocks(rgba)
     encode = peer_encoder(name, level, padded)
+    if name == "quicktex":
+        assert openmp_threads(1), "quicktex's libgomp not found"
     blocks = encode()
     walls, cpus = timed(encode, min_time)
+    if name == "quicktex":
+        openmp_threads(workers)
+        assert encode() == blocks, "quicktex encodes differently on several threads"
+        all_walls, _ = timed(encode, min_time)
+        return blocks, padded.shape[1], padded.shape[0], walls, cpus, all_walls, "OpenMP threads"
     rows = padded.shape[0] // 4
     cuts = np.linspace(0, rows, workers + 1).round().astype(int) * 4
     strips = [(name, level, np.ascontiguousarray(padded[a:b])) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
     joined = b"".join(pool.map(_strip_worker, strips))
     assert joined == blocks, f"{name}: strips encode differently from the whole image"
     all_walls, _ = timed(lambda: list(pool.map(_strip_worker, strips)), min_time)
-    return blocks, padded.shape[1], padded.shape[0], walls, cpus, all_walls
+    return blocks, padded.shape[1], padded.shape[0], walls, cpus, all_walls, "processes"
 
 
 # --------------------------------------------------------------------------- the GPU's decode
@@ -217,7 +241,7 @@ def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
         ax.scatter([xa], [y], s=45, facecolor="none", edgecolor=c, zorder=2)
         ax.plot([x, xa], [y, y], color=c, linewidth=0.8, alpha=0.6, zorder=1)
     ax.scatter([], [], s=45, color="grey", label="one thread (CPU time)")
-    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, peers: processes)")
+    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes)")
     ax.set_xscale("log")
     ax.set_xlabel("encode speed, MPix/s (median over the photos; log scale)")
     ax.set_ylabel("PSNR, dB (mean over the photos; the specification's decode)")
@@ -291,7 +315,7 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
                     one, allc = r["one_thread"], r["all_threads"]
                     rows.append(Row(enc, n, t.width, t.height, psnr,
                                     gpu_psnr(binary, t.levels[0], t.width, t.height, img, tmp) if gpu else None,
-                                    one.get("cpu_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
+                                    one.get("cpu_best_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
                                     allc["best_mpix_per_s"], allc["mpix_per_s"], "threads", allc["threads"]))
                     if n == maps_photo:
                         decodes_for_maps[enc] = dec
@@ -299,14 +323,14 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
             else:
                 name, level = ("etcpak", 0) if enc == "etcpak" else ("quicktex", int(enc.split()[1]))
                 for n, img in photos.items():
-                    blocks, pw, ph, walls, cpus, all_walls = measure_peer(name, level, img, min_time, pool, workers)
+                    blocks, pw, ph, walls, cpus, all_walls, how = measure_peer(name, level, img, min_time, pool, workers)
                     h, w = img.shape[:2]
                     dec = bc1.decode(blocks, pw, ph)[:h, :w]
                     mpix = w * h / 1e6
                     rows.append(Row(enc, n, w, h, bc1.psnr_rgb(img, dec),
                                     gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
-                                    mpix / statistics.median(cpus), mpix / walls[0], mpix / statistics.median(walls),
-                                    mpix / all_walls[0], mpix / statistics.median(all_walls), "processes", workers))
+                                    mpix / cpus[0], mpix / walls[0], mpix / statistics.median(walls),
+                                    mpix / all_walls[0], mpix / statistics.median(all_walls), how, workers))
                     if n == maps_photo:
                         decodes_for_maps[enc] = dec
                     bar.update()
@@ -349,6 +373,7 @@ def print_summary(summaries: list[Summary], out: Path) -> None:
         gpu = f"{s.mean_psnr_gpu_db:9.3f}" if s.mean_psnr_gpu_db is not None else f"{'-':>9}"
         print(f"{s.encoder:<22} {s.mean_psnr_spec_db:9.3f} {gpu} {s.median_one_thread_cpu_mpix_s:10.2f} "
               f"{s.median_one_thread_wall_best_mpix_s:9.2f} {s.median_all_cores_wall_best_mpix_s:10.2f}  {'*' if s.pareto else ''}")
-    print(f"(dB mean over the photos; MPix/s median: one thread from CPU time, its best wall time, all cores' best wall time)")
+    print(f"(dB: mean over the photos; MPix/s: median over the photos of the best run: one thread from CPU time,"
+          f" from wall time, all cores from wall time)")
     for name in ["compression.png", "compression.csv", "compression.json", "compression_error_maps.png"]:
         print(f"  {out / name}")

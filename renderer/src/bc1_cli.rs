@@ -129,7 +129,9 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
                     });
                     if n == 1 && cpu[0] > 0.0 {
                         t["cpu_median_s"] = serde_json::json!(cpu[cpu.len() / 2]);
+                        t["cpu_best_s"] = serde_json::json!(cpu[0]);
                         t["cpu_mpix_per_s"] = serde_json::json!(mpix / cpu[cpu.len() / 2]);
+                        t["cpu_best_mpix_per_s"] = serde_json::json!(mpix / cpu[0]);
                     }
                     t
                 };

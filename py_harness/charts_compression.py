@@ -236,13 +236,16 @@ def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
         c = colours[family]
         x, y = s.median_one_thread_cpu_mpix_s, s.mean_psnr_spec_db
         ax.scatter([x], [y], s=70 if s.pareto else 45, color=c, edgecolor="black" if s.pareto else c, zorder=3)
-        ax.annotate(f"{s.encoder}\n{y:.2f} dB, {x:.3g} MPix/s", (x, y), textcoords="offset points", xytext=(6, 6), fontsize=8)
+        # Labels of the front above their points, the others below, so neighbours do not collide.
+        ax.annotate(f"{s.encoder}\n{y:.2f} dB, {x:.3g} MPix/s", (x, y), textcoords="offset points",
+                    xytext=(6, 6) if s.pareto else (6, -24), fontsize=8)
         xa = s.median_all_cores_wall_best_mpix_s
         ax.scatter([xa], [y], s=45, facecolor="none", edgecolor=c, zorder=2)
         ax.plot([x, xa], [y, y], color=c, linewidth=0.8, alpha=0.6, zorder=1)
     ax.scatter([], [], s=45, color="grey", label="one thread (CPU time)")
     ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes)")
     ax.set_xscale("log")
+    ax.margins(x=0.12, y=0.12)
     ax.set_xlabel("encode speed, MPix/s (median over the photos; log scale)")
     ax.set_ylabel("PSNR, dB (mean over the photos; the specification's decode)")
     ax.set_title(title, fontsize=10)

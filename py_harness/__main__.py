@@ -1,4 +1,5 @@
-"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]``."""
+"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]`` and
+``python -m py_harness chart compression [--out out/charts]``."""
 
 from __future__ import annotations
 
@@ -170,6 +171,15 @@ def showcase(out: Path, scenes_root: Path, verbose: bool) -> int:
 
 
 def chart(args) -> int:
+    if args.what == "compression":
+        from . import charts_compression as cc
+
+        names = args.photos.split(",") if args.photos else cc.PHOTOS
+        levels = [int(l) for l in args.levels.split(",")] if args.levels else cc.QUICKTEX_LEVELS
+        out = (args.out or REPO_ROOT / "out" / "charts").resolve()
+        summaries = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu)
+        cc.print_summary(summaries, out)
+        return 0
     rc = 0
     if args.what == "filtering":
         from . import filtering
@@ -211,21 +221,25 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
-    cp = sub.add_parser("chart", help="filtering charts (speed against accuracy) and stability sweeps")
-    cp.add_argument("what", choices=["filtering", "filtering-sweeps"],
-                    help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps")
-    cp.add_argument("--out", type=Path, default=None,
-                    help="output folder (default out/charts/filtering or out/charts/filtering-sweeps)")
-    cp.add_argument("--quick", action="store_true", help="small images, few samples and frames")
+    cp = sub.add_parser("chart", help="measure a family of methods: quality against cost, and stability sweeps")
+    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression"],
+                    help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps; "
+                         "compression: BC1 encoders against etcpak and quicktex")
+    cp.add_argument("--out", type=Path, default=None, help="output folder (default out/charts/<what>)")
+    cp.add_argument("--quick", action="store_true", help="filtering: small images, few samples and frames")
     cp.add_argument("--sweeps", action="store_true", help="with `filtering`: run the stability sweeps too")
-    cp.add_argument("--frames", type=int, default=None, help="frames per method (median time)")
-    cp.add_argument("--scene", action="append", dest="scenes", help="only this scene of scenes/filtering (repeatable)")
-    cp.add_argument("--method", action="append", dest="methods", help="only this method label (repeatable)")
+    cp.add_argument("--frames", type=int, default=None, help="filtering: frames per method (median time)")
+    cp.add_argument("--scene", action="append", dest="scenes", help="filtering: only this scene of scenes/filtering (repeatable)")
+    cp.add_argument("--method", action="append", dest="methods", help="filtering: only this method label (repeatable)")
     cp.add_argument("--gt-k", type=int, action="append", dest="gt_ks",
-                    help="NumPy ground-truth samples per pixel side (repeatable; the largest is the ground truth)")
+                    help="filtering: NumPy ground-truth samples per pixel side (repeatable; the largest is the ground truth)")
     cp.add_argument("--coverage", choices=["pixel", "center"], default=None,
-                    help="NumPy ground truth: box-filter geometry edges too (pixel, default) or not (center)")
-    cp.add_argument("--sweep", action="append", dest="sweep_names", help="only this sweep (repeatable)")
+                    help="filtering: box-filter geometry edges in the NumPy ground truth too (pixel, default) or not (center)")
+    cp.add_argument("--sweep", action="append", dest="sweep_names", help="filtering-sweeps: only this sweep (repeatable)")
+    cp.add_argument("--photos", default=None, help="compression: comma-separated scikit-image photos (default: the six)")
+    cp.add_argument("--min-time", type=float, default=0.3, help="compression: seconds to time each encoder on each photo")
+    cp.add_argument("--levels", default=None, help="compression: comma-separated quicktex levels (default 0,5,10,18)")
+    cp.add_argument("--no-gpu", action="store_true", help="compression: skip the GPU's decode")
     args = ap.parse_args(argv)
     if args.cmd == "chart":
         return chart(args)

@@ -1,5 +1,9 @@
 //! footprint: a texturing renderer that measures itself.
 
+pub mod bc1;
+pub mod bc1_cli;
+pub mod bc1_gpu;
+pub mod dds;
 pub mod engine;
 pub mod error;
 pub mod gpu;
@@ -13,6 +17,7 @@ pub mod render;
 pub mod scene;
 pub mod serve;
 pub mod texture;
+pub mod upload;
 
 #[cfg(test)]
 mod wgsl_tests;

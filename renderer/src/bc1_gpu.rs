@@ -68,21 +68,8 @@ pub fn decode(gpu: &Gpu, w: u32, h: u32, blocks: &[u8]) -> Result<Rgba8, Failure
     }
     encoder.copy_buffer_to_buffer(&storage, 0, &readback, 0, bytes);
     gpu.queue.submit([encoder.finish()]);
-    let texels = read_buffer(gpu, &readback)?;
+    let texels = crate::engine::map_read(gpu, &readback)?;
     gpu.take_errors()?;
     Ok(Rgba8 { width: w, height: h, texels })
 }
 
-fn read_buffer(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| drop(tx.send(r)));
-    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
-    match rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(Failure::Device(format!("mapping a buffer: {e}"))),
-        Err(_) => return Err(Failure::Device("mapping a buffer: no answer".into())),
-    }
-    let data = buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?.to_vec();
-    buffer.unmap();
-    Ok(data)
-}

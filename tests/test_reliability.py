@@ -211,13 +211,15 @@ def test_the_same_file_named_as_two_outputs_is_refused(renderer, tmp_path):
 
 
 def big_scene() -> dict:
-    """A render of a few seconds on lavapipe, with a 64 MiB .npy to write."""
+    """A render of a few seconds on lavapipe (64 reference samples per pixel keep the frame
+    itself over a second even on an idle machine), with a 64 MiB .npy to write."""
     return {
         "output": {"width": 2048, "height": 2048},
         "camera": {"eye": [0, 1.5, 3], "target": [0, 0, 0]},
         "textures": {"n": {"procedural": {"value_noise": {"size": [2048, 2048], "cell": 64, "octaves": 4}}}},
         "samplers": {"tri": {"mag_filter": "linear", "min_filter": "linear", "mipmap_filter": "linear",
-                             "address_mode_u": "repeat", "address_mode_v": "repeat"}},
+                             "address_mode_u": "repeat", "address_mode_v": "repeat",
+                             "method": "reference", "reference_samples": 8}},
         "materials": {"m": {"base_color_texture": {"texture": "n", "sampler": "tri", "transform": {"scale": [4, 4]}}}},
         "lights": [{"type": "directional", "direction": [0, -1, -0.5]}],
         "objects": [{"mesh": {"plane": {"size": [6, 6], "subdivisions": 64}}, "material": "m"},

@@ -5,17 +5,8 @@
 // Coordinates: uv in [0,1] spans a level; texel (i, j) covers [i, i+1) × [j, j+1) in texel
 // units, so its centre is at (i + 0.5, j + 0.5).
 
-// Address modes, in the order of renderer::scene::AddressMode.
-const ADDRESS_REPEAT: u32 = 0u;
-const ADDRESS_MIRROR_REPEAT: u32 = 1u;
-const ADDRESS_CLAMP_TO_EDGE: u32 = 2u;
-const ADDRESS_CLAMP_TO_BORDER: u32 = 3u;
-
-// Reconstruction kernels, in the order of renderer::scene::Reconstruction.
-const RECON_BILINEAR: u32 = 0u;
-const RECON_CATMULL_ROM: u32 = 1u;
-const RECON_B_SPLINE: u32 = 2u;
-const RECON_GAUSSIAN: u32 = 3u;
+// ADDRESS_* (address modes) and RECON_* (reconstruction kernels) are generated from the scene
+// format's enums (renderer::scene::wgsl_constants) and prepended by the engine.
 
 struct Wrap {
     mode: vec2<u32>,

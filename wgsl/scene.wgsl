@@ -14,10 +14,7 @@ override LOD_BIAS: bool = false;
 // The magnification kernel of the shader methods (RECON_* in filtering.wgsl).
 override RECONSTRUCTION: u32 = 0u;
 
-const MAX_LIGHTS: u32 = 8u;
-const LIGHT_DIRECTIONAL: u32 = 0u;
-const LIGHT_POINT: u32 = 1u;
-const LIGHT_SPOT: u32 = 2u;
+// MAX_LIGHTS and LIGHT_* (light kinds) come from renderer::scene::wgsl_constants.
 
 struct Light {
     // xyz: position (point, spot) or the direction light travels (directional).

@@ -29,9 +29,10 @@ pub const SUMMED_AREA_WGSL: &str = include_str!("../../wgsl/summed_area.wgsl");
 /// The main pass's own WGSL.
 pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
 
-/// The main pass's shader module source: the filtering library, then the pass.
+/// The main pass's shader module source: the constants generated from the scene format's
+/// enums, the filtering library, then the pass.
 pub fn scene_shader_source() -> String {
-    format!("{FILTERING_WGSL}\n{SCENE_WGSL}")
+    format!("{}\n{FILTERING_WGSL}\n{SCENE_WGSL}", crate::scene::wgsl_constants())
 }
 
 /// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
@@ -275,7 +276,7 @@ impl Engine {
         if self.pipelines.contains_key(&key) {
             return false;
         }
-        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64), ("RECONSTRUCTION", key.reconstruction as u8 as f64)];
+        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64), ("RECONSTRUCTION", crate::scene::code_of::<Reconstruction>(&crate::render::serde_name(&key.reconstruction)) as f64)];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let label = key.name();
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];

@@ -8,8 +8,9 @@ fn validate(name: &str, source: &str) {
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
 }
 
-/// Files that are only a part of an assembled shader (they use another file's functions).
-const PARTS: &[&str] = &["scene.wgsl"];
+/// Files that are only a part of an assembled shader (they use generated constants or another
+/// file's functions); the assembled shaders are validated below.
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -29,4 +30,12 @@ fn every_wgsl_file_parses_and_validates() {
 #[test]
 fn the_assembled_scene_shader_validates() {
     validate("filtering.wgsl + scene.wgsl", &crate::engine::scene_shader_source());
+}
+
+#[test]
+fn generated_constants_follow_the_enums() {
+    let c = crate::scene::wgsl_constants();
+    assert!(c.contains("const ADDRESS_REPEAT: u32 = 0u;") && c.contains("const ADDRESS_CLAMP_TO_BORDER: u32 = 3u;"), "{c}");
+    assert!(c.contains("const RECON_GAUSSIAN: u32 = 3u;") && c.contains("const LIGHT_SPOT: u32 = 2u;"), "{c}");
+    assert!(c.contains(&format!("const MAX_LIGHTS: u32 = {}u;", crate::load::MAX_LIGHTS)));
 }

@@ -703,11 +703,20 @@ pub fn json_schema() -> serde_json::Value {
 }
 
 /// The names of an enum's variants in declaration order, as the scene format spells them.
+/// Derived from the JSON Schema once per type: `code_of` runs for every material and light of
+/// every frame.
 pub fn names<T: JsonSchema>() -> Vec<String> {
-    let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or_default();
-    let mut out = Vec::new();
-    collect_enum_names(&schema, &mut out);
-    out
+    static CACHE: std::sync::Mutex<BTreeMap<&'static str, Vec<String>>> = std::sync::Mutex::new(BTreeMap::new());
+    let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    cache
+        .entry(std::any::type_name::<T>())
+        .or_insert_with(|| {
+            let schema = serde_json::to_value(schemars::schema_for!(T)).unwrap_or_default();
+            let mut out = Vec::new();
+            collect_enum_names(&schema, &mut out);
+            out
+        })
+        .clone()
 }
 
 /// WGSL constants for the codes the shaders compare against, generated from the enums so the

@@ -197,8 +197,8 @@ class Options:
     quick: bool = False
     frames: int = 10
     scale: float = 1.0
-    gt_ks: tuple = (8, 16, 32)
-    ref_samples: tuple = (16, 32)
+    gt_ks: tuple = (8, 16, 32, 64)
+    ref_samples: tuple = (32, 64)
     ss: tuple = (4, 8)
     coverage: str = "pixel"
     scenes: list | None = None
@@ -320,6 +320,7 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         if all(r["median_gpu_ms"] is not None for r in rows) else "median wall time per frame (ms, log scale)"
     note = (f"ground truth: {gt.kind}, {gt.detail.get('samples_per_side')}² samples/pixel"
             + (f", last doubling changes FLIP by {gt.detail['convergence_flip']:.5f}" if gt.detail.get("convergence_flip") is not None else "")
+            + (f" (methods closer than that are tied: {', '.join(' ~ '.join(t) for t in conv['ties'])})" if conv.get("ties") else "")
             + f"; {opts.frames} frames per method; {renderer_name(renderer)}")
     front = charts.error_vs_time(rows, opts.out / f"{sid}.png", title=f"{sid}: texture filtering, error against time",
                                  time_label=time_label, note=note) if rows else []
@@ -432,6 +433,12 @@ def summary_text(summary: Mapping) -> str:
             lines.append(f"  smallest FLIP gap {c['smallest_gap']:.5f} ({' vs '.join(c['between'])}); "
                          f"last doubling's ΔFLIP below it: {c['converged']}; "
                          f"{len(c['gaps_not_resolved'])} gap(s) not resolved")
+        if c.get("ties"):
+            lines.append("  tied in FLIP (closer than the ground truth's ΔFLIP): "
+                         + "; ".join(" ~ ".join(t) for t in c["ties"]))
+        if c.get("smallest_reported_gap") is not None:
+            lines.append(f"  smallest gap between reported ranks {c['smallest_reported_gap']:.5f}; "
+                         f"last doubling's ΔFLIP below it: {c['reported_gaps_converged']}")
         if c.get("score_shift") is not None:
             lines.append(f"  largest change of a method's FLIP when the ground truth is refined: {c['score_shift']:.5f} "
                          f"({c['score_shift_method']}); below the smallest gap: {c['score_shift_below_smallest_gap']}")

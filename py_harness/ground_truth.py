@@ -627,10 +627,15 @@ def convergence(scene: Mapping, *, base_dir: Path | str, ks: Sequence[int] = (4,
 def resolves(convergence_flip: float | None, flips: Mapping[str, float],
              identical: Sequence[Sequence[str]] = ()) -> dict:
     """Whether the ground truth's last doubling changed FLIP (``convergence_flip``) by less
-    than the smallest gap between the FLIP values reported for two methods. Methods whose
-    images are identical (``identical``: groups of labels — e.g. anisotropy levels a driver
-    treats alike) count once: they have no gap to resolve. Also lists the gaps that are not
-    resolved."""
+    than the gaps between the FLIP values reported for the methods.
+
+    Methods whose images are identical (``identical``: groups of labels — e.g. anisotropy
+    levels a driver treats alike) count once: they have no gap to resolve. A gap no larger
+    than ``convergence_flip`` is below the ground truth's resolution: such methods are
+    reported as tied (``ties``: chains of methods, best first, each closer than the resolution
+    to the next), and the gaps the report then makes — between one tie group and the next —
+    are compared with the resolution (``reported_gaps_converged``). ``converged`` and
+    ``gaps_not_resolved`` keep the raw reading over every pair of neighbours."""
     rep: dict[tuple, float] = {}
     for lab, f in flips.items():
         g = next((tuple(s) for s in identical if lab in s), (lab,))
@@ -638,13 +643,26 @@ def resolves(convergence_flip: float | None, flips: Mapping[str, float],
     names = sorted(rep, key=lambda g: rep[g])
     gaps = [(rep[b] - rep[a], "/".join(a), "/".join(b)) for a, b in zip(names, names[1:])]
     out = {"convergence_flip": convergence_flip, "smallest_gap": None, "between": None, "converged": None,
-           "gaps_not_resolved": []}
-    if gaps:
-        g = min(gaps)
-        out.update(smallest_gap=g[0], between=[g[1], g[2]])
-        if convergence_flip is not None:
-            out["converged"] = bool(convergence_flip < g[0])
-            out["gaps_not_resolved"] = [[a, b, d] for d, a, b in gaps if d <= convergence_flip]
+           "gaps_not_resolved": [], "ties": [], "smallest_reported_gap": None, "reported_gaps_converged": None}
+    if not gaps:
+        return out
+    g = min(gaps)
+    out.update(smallest_gap=g[0], between=[g[1], g[2]])
+    if convergence_flip is None:
+        return out
+    out["converged"] = bool(convergence_flip < g[0])
+    out["gaps_not_resolved"] = [[a, b, d] for d, a, b in gaps if d <= convergence_flip]
+    groups = [[names[0]]]
+    for (d, _, _), nxt in zip(gaps, names[1:]):
+        if d <= convergence_flip:
+            groups[-1].append(nxt)
+        else:
+            groups.append([nxt])
+    out["ties"] = [[lab for m in grp for lab in m] for grp in groups if len(grp) > 1]
+    between = [rep[b[0]] - rep[a[-1]] for a, b in zip(groups, groups[1:])]
+    if between:
+        out["smallest_reported_gap"] = min(between)
+        out["reported_gaps_converged"] = bool(convergence_flip < min(between))
     return out
 
 

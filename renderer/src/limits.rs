@@ -39,6 +39,14 @@ pub const MAX_REFERENCE_SAMPLE_WORK: u64 = 1 << 31;
 pub const MAX_FRAMES: u32 = 1000;
 /// Octaves of the value-noise procedural texture.
 pub const MAX_NOISE_OCTAVES: u32 = 16;
+/// Largest baked atlas side (a 4096² f32 RGBA light map is 256 MiB on the CPU).
+pub const MAX_BAKE_SIZE: u32 = 4096;
+/// Most paths or rays per texel or vertex of a bake.
+pub const MAX_BAKE_SAMPLES: u32 = 16384;
+/// Most indirect bounces of a light-map bake.
+pub const MAX_BAKE_BOUNCES: u32 = 16;
+/// Most texels of padding around a chart.
+pub const MAX_BAKE_PADDING: u32 = 64;
 
 /// Bytes of one material uniform slot per draw (the device's dynamic-offset alignment on
 /// every Vulkan driver is at most 256).

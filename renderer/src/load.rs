@@ -6,7 +6,10 @@ use crate::scene::*;
 use glam::{Mat4, Quat, Vec3};
 
 // The limits live in one place, `limits.rs`; these names stay for the code that used them here.
-pub use crate::limits::{MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES, MAX_REFERENCE_SAMPLE_WORK, MAX_TESSELLATION};
+pub use crate::limits::{
+    MAX_BAKE_BOUNCES, MAX_BAKE_PADDING, MAX_BAKE_SAMPLES, MAX_BAKE_SIZE, MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES,
+    MAX_REFERENCE_SAMPLE_WORK, MAX_TESSELLATION,
+};
 
 /// Parse scene JSON. `file` names the source in messages.
 pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
@@ -279,6 +282,36 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         }
         if let Err((pointer, msg)) = object_matrix(&o.transform) {
             bad(format!("{at}/transform{pointer}"), msg);
+        }
+    }
+
+    if let Some(b) = &s.bake {
+        let mut atlas = |at: &str, size: u32, padding: u32, samples: u32| {
+            if !(1..=MAX_BAKE_SIZE).contains(&size) {
+                bad(format!("{at}/size"), format!("{size} is outside 1..={MAX_BAKE_SIZE}"));
+            }
+            if padding > MAX_BAKE_PADDING {
+                bad(format!("{at}/padding"), format!("{padding} is outside 0..={MAX_BAKE_PADDING}"));
+            }
+            if !(1..=MAX_BAKE_SAMPLES).contains(&samples) {
+                bad(format!("{at}/samples"), format!("{samples} is outside 1..={MAX_BAKE_SAMPLES}"));
+            }
+        };
+        if let Some(l) = &b.light_map {
+            atlas("/bake/light_map", l.size, l.padding, l.samples);
+        }
+        if let Some(a) = &b.ambient_occlusion {
+            atlas("/bake/ambient_occlusion", a.size, a.padding, a.samples);
+        }
+        if let Some(l) = &b.light_map {
+            if l.bounces > MAX_BAKE_BOUNCES {
+                bad("/bake/light_map/bounces".into(), format!("{} is outside 0..={MAX_BAKE_BOUNCES}", l.bounces));
+            }
+        }
+        if let Some(d) = b.ambient_occlusion.as_ref().and_then(|a| a.max_distance) {
+            if !(d > 0.0 && d.is_finite()) {
+                bad("/bake/ambient_occlusion/max_distance".into(), format!("{d} must be a finite number > 0"));
+            }
         }
     }
     p

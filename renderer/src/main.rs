@@ -1,11 +1,11 @@
-//! The `footprint` command line: render, validate, serve, info, schema, bc1.
+//! The `footprint` command line: render, validate, serve, info, schema, bake, bc1.
 
 use clap::{Parser, Subcommand};
 use footprint::engine::Engine;
 use footprint::error::Failure;
 use footprint::job::{self, Outputs, SceneSource};
 use footprint::render::{ImageCache, Phases};
-use footprint::{bc1_cli, gpu, scene, serve};
+use footprint::{bake, bc1_cli, gpu, scene, serve};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -52,6 +52,13 @@ enum Command {
     },
     /// Print the JSON Schema of the scene format.
     Schema,
+    /// Bake the scene's light map and ambient occlusion (its "bake" settings) on the CPU, into
+    /// DIR: light_map.npy/.png, ambient_occlusion.npy/.png and bake.json.
+    Bake {
+        scene: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// BC1 (DXT1) texture compression: encode to DDS, decode to PNG, measure the encoder.
     Bc1 {
         #[command(subcommand)]
@@ -118,6 +125,22 @@ fn run(command: Command) -> Result<(), Failure> {
         }
         Command::Schema => {
             println!("{}", serde_json::to_string_pretty(&scene::json_schema()).expect("schema serialises"));
+            Ok(())
+        }
+        Command::Bake { scene, output } => {
+            let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
+            let (name, prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut Phases::default())?;
+            if output.exists() && !output.is_dir() {
+                return Err(Failure::bad(&output.display().to_string(), "", "exists and is not a folder"));
+            }
+            let baked = bake::bake(&prepared, &bake::print_progress()).map_err(|(at, e)| Failure::bad(&name, &at, e))?;
+            std::fs::create_dir_all(&output).map_err(|e| Failure::bad(&output.display().to_string(), "", e.to_string()))?;
+            let mut files = footprint::output::AtomicOutputs::default();
+            for (file, bytes) in bake::outputs(&baked).map_err(Failure::Device)? {
+                files.add(&output.join(file), bytes);
+            }
+            files.commit().map_err(|e| Failure::bad(&output.display().to_string(), "", e))?;
+            eprintln!("{name}: baked in {:.1} s into {}", baked.stats["seconds"].as_f64().unwrap_or(0.0), output.display());
             Ok(())
         }
         Command::Bc1 { command } => bc1_cli::run(command),

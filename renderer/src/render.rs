@@ -452,10 +452,8 @@ pub(crate) fn instance_data(o: &Object) -> InstanceData {
 
 pub(crate) fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> MaterialUniform {
     let t = m.base_color_texture.as_ref().map(|t| t.transform.clone()).unwrap_or_default();
-    // uv' = offset + R(rotation) · (scale ⊙ uv)
-    let (s, c) = t.rotation.sin_cos();
-    let uv_row0 = [c * t.scale[0], -s * t.scale[1], t.offset[0], 0.0];
-    let uv_row1 = [s * t.scale[0], c * t.scale[1], t.offset[1], 0.0];
+    let [r0, r1] = t.rows();
+    let (uv_row0, uv_row1) = ([r0[0], r0[1], r0[2], 0.0], [r1[0], r1[1], r1[2], 0.0]);
     let rgb = |v: [f32; 3], w: f32| [v[0], v[1], v[2], w];
     MaterialUniform {
         base_color: m.base_color,

@@ -41,6 +41,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     #[serde(default)]
     pub objects: Vec<Object>,
+    /// Light maps and ambient occlusion baked by the renderer (`footprint bake`).
+    #[serde(default)]
+    pub bake: Option<Bake>,
 }
 
 fn default_version() -> u32 {
@@ -517,6 +520,14 @@ fn default_scale2() -> [f32; 2] {
     [1.0, 1.0]
 }
 
+impl UvTransform {
+    /// The map as two rows [a, b, c] of an affine matrix: u' = a·u + b·v + c (and v' likewise).
+    pub fn rows(&self) -> [[f32; 3]; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        [[c * self.scale[0], -s * self.scale[1], self.offset[0]], [s * self.scale[0], c * self.scale[1], self.offset[1]]]
+    }
+}
+
 impl Default for UvTransform {
     fn default() -> Self {
         UvTransform { offset: [0.0, 0.0], rotation: 0.0, scale: default_scale2() }
@@ -585,6 +596,88 @@ pub struct Object {
     pub material: String,
     #[serde(default)]
     pub transform: Transform,
+}
+
+/// What the renderer bakes on the CPU before drawing: a light map, ambient occlusion, or both.
+/// Every object whose material is lit takes part; the charts of all of them share one atlas.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Bake {
+    pub light_map: Option<LightMapBake>,
+    pub ambient_occlusion: Option<AmbientOcclusionBake>,
+}
+
+/// A light map: per texel, the diffuse light arriving from the scene's lights (with shadows)
+/// plus `bounces` indirect bounces, in the units of the Phong model's diffuse term (a surface
+/// of diffuse colour k_d lit by a light-map value M reflects k_d · M).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LightMapBake {
+    /// Width and height of the square atlas in texels.
+    #[serde(default = "default_bake_size")]
+    pub size: u32,
+    /// Texels kept free around each chart and filled by dilation, so that bilinear filtering
+    /// at a chart's border does not read its neighbour.
+    #[serde(default = "default_bake_padding")]
+    pub padding: u32,
+    /// Paths per texel for the indirect light (the direct light is exact: one shadow ray per
+    /// light).
+    #[serde(default = "default_bake_samples")]
+    pub samples: u32,
+    /// Indirect bounces; 0 bakes direct light only.
+    #[serde(default = "default_bake_bounces")]
+    pub bounces: u32,
+    #[serde(default = "default_bake_seed")]
+    pub seed: u64,
+}
+
+/// Ambient occlusion: the cosine-weighted fraction of the hemisphere from which the
+/// environment is visible, per vertex and per texel of a light-map atlas of its own.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AmbientOcclusionBake {
+    #[serde(default = "default_bake_size")]
+    pub size: u32,
+    #[serde(default = "default_bake_padding")]
+    pub padding: u32,
+    /// Rays per texel and per vertex.
+    #[serde(default = "default_bake_samples")]
+    pub samples: u32,
+    /// Occluders farther than this do not count; none: every occluder counts.
+    pub max_distance: Option<f32>,
+    #[serde(default = "default_occluders")]
+    pub occluders: Occluders,
+    #[serde(default = "default_bake_seed")]
+    pub seed: u64,
+}
+
+/// Which geometry occludes in an ambient-occlusion bake.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Occluders {
+    /// Only the object itself: the lecture's per-object map, valid wherever the object moves.
+    Object,
+    /// Every object of the scene where it stands.
+    Scene,
+}
+
+fn default_bake_size() -> u32 {
+    256
+}
+fn default_bake_padding() -> u32 {
+    2
+}
+fn default_bake_samples() -> u32 {
+    64
+}
+fn default_bake_bounces() -> u32 {
+    1
+}
+fn default_bake_seed() -> u64 {
+    1
+}
+fn default_occluders() -> Occluders {
+    Occluders::Object
 }
 
 /// Built-in meshes with their UV parametrisations, or an OBJ file.

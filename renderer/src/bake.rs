@@ -33,6 +33,7 @@ use crate::load::object_matrix;
 use crate::mesh::MeshData;
 use crate::render::Prepared;
 use crate::scene::{AddressMode, Light, Occluders, Scene, Shading};
+use crate::rng::SplitMix64 as Rng;
 use glam::{Mat4, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -202,29 +203,6 @@ fn intersect(tri: &Tri, o: Vec3, d: Vec3) -> Option<(f32, Vec3)> {
 
 // --------------------------------------------------------------------------- sampling
 
-/// SplitMix64: a small, fast generator whose streams are independent enough for one texel's
-/// paths; seeded per texel so that the result does not depend on the thread that drew it.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64, stream: u64) -> Rng {
-        let mut r = Rng(seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
-        r.next();
-        r
-    }
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn f32(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
-
 /// A cosine-weighted direction about `n` (pdf cos θ / π). `u1` is stratified by the caller.
 fn cosine_direction(n: Vec3, u1: f32, u2: f32) -> Vec3 {
     let (t, b) = n.any_orthonormal_pair();
@@ -235,8 +213,8 @@ fn cosine_direction(n: Vec3, u1: f32, u2: f32) -> Vec3 {
 
 /// The i-th of `count` directions: stratified in cos² θ, random in azimuth.
 fn sample_direction(rng: &mut Rng, n: Vec3, i: u32, count: u32) -> Vec3 {
-    let u1 = (i as f32 + rng.f32()) / count as f32;
-    cosine_direction(n, u1, rng.f32())
+    let u1 = (i as f32 + rng.next_f32()) / count as f32;
+    cosine_direction(n, u1, rng.next_f32())
 }
 
 // --------------------------------------------------------------------------- the scene's light
@@ -351,7 +329,7 @@ impl World<'_> {
             let (mut p, mut pn, mut png) = (x, n, ng);
             let mut throughput = Vec3::ONE;
             for bounce in 0..bounces {
-                let d = if bounce == 0 { sample_direction(rng, pn, s, samples) } else { cosine_direction(pn, rng.f32(), rng.f32()) };
+                let d = if bounce == 0 { sample_direction(rng, pn, s, samples) } else { cosine_direction(pn, rng.next_f32(), rng.next_f32()) };
                 if d.dot(png) <= 0.0 {
                     break; // a shading normal leaning past the face: the direction is inside
                 }
@@ -751,7 +729,7 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
             let (points, corner_uvs) = rasterize(&charted, &charts, scale, l.size, l.padding);
             let values = parallel(points.len(), "light map", progress, |i| {
                 let t = &points[i];
-                let mut rng = Rng::new(l.seed, t.index as u64);
+                let mut rng = Rng::stream(l.seed, t.index as u64);
                 world.light(t.p, t.n, t.ng, l.bounces, l.samples, &mut rng)
             });
             let mut texels = vec![[0.0f32; 4]; (l.size * l.size) as usize];
@@ -785,7 +763,7 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
             let (points, corner_uvs) = rasterize(&charted, &charts, scale, a.size, a.padding);
             let values = parallel(points.len(), "ambient occlusion (texels)", progress, |i| {
                 let t = &points[i];
-                let mut rng = Rng::new(a.seed, t.index as u64);
+                let mut rng = Rng::stream(a.seed, t.index as u64);
                 occluder(t.object).occlusion(t.p, t.n, t.ng, a.samples, max_distance, &mut rng)
             });
             let mut texels = vec![[0.0f32; 4]; (a.size * a.size) as usize];
@@ -804,7 +782,7 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
             }
             let per_vertex = parallel(vertices.len(), "ambient occlusion (vertices)", progress, |i| {
                 let (o, x, n) = vertices[i];
-                let mut rng = Rng::new(a.seed ^ 0x5645_5254, i as u64);
+                let mut rng = Rng::stream(a.seed ^ 0x5645_5254, i as u64);
                 occluder(o).occlusion(x, n, n, a.samples, max_distance, &mut rng)
             });
             let mut split = Vec::new();

@@ -15,6 +15,7 @@ pub mod mipgen;
 pub mod output;
 pub mod job;
 pub mod render;
+pub mod rng;
 pub mod scene;
 pub mod serve;
 pub mod texture;

@@ -9,24 +9,7 @@ thread_local! {
     pub static PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// A small deterministic generator (SplitMix64), so the tests need no crate.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u32) -> u32 {
-        (self.next() % n as u64) as u32
-    }
-    fn byte(&mut self) -> u8 {
-        self.next() as u8
-    }
-}
+use crate::rng::SplitMix64 as Rng;
 
 /// Squared RGB error of the counted texels (inside and opaque) of a decoded block.
 fn block_error(texels: &[[u8; 4]; 16], inside: u16, decoded: &[[u8; 4]; 16]) -> u32 {
@@ -123,7 +106,7 @@ fn the_palette_is_the_specification_in_exact_arithmetic() {
     // Every pair against (2a + b)/3, (a + 2b)/3 and (a + b)/2 in f64, rounded to nearest.
     let mut rng = Rng(1);
     for _ in 0..20000 {
-        let (c0, c1) = (rng.next() as u16, rng.next() as u16);
+        let (c0, c1) = (rng.next_u64() as u16, rng.next_u64() as u16);
         let (a, b) = (unpack565(c0), unpack565(c1));
         let p = palette(c0, c1);
         for ch in 0..3 {
@@ -294,7 +277,7 @@ fn endpoints_round_trip_through_encode() {
     // in the high-quality mode.
     let mut rng = Rng(5);
     for k in 0..300 {
-        let (mut c0, mut c1) = (rng.next() as u16, rng.next() as u16);
+        let (mut c0, mut c1) = (rng.next_u64() as u16, rng.next_u64() as u16);
         if c0 == c1 {
             continue;
         }
@@ -392,7 +375,7 @@ fn avx2_kernels_match_the_portable_ones() {
     let mut rng = Rng(9);
     for _ in 0..2000 {
         let texels: [[u8; 4]; 16] = std::array::from_fn(|_| [rng.byte(), rng.byte(), rng.byte(), rng.byte()]);
-        let inside = rng.next() as u16;
+        let inside = rng.next_u64() as u16;
         let (mut a, mut b) = ([[0.0; 16]; 3], [[0.0; 16]; 3]);
         let (mut wa, mut wb) = ([0.0; 16], [0.0; 16]);
         let (mut ca, mut cb) = ([[0.0; 16]; 3], [[0.0; 16]; 3]);
@@ -412,7 +395,7 @@ fn avx2_kernels_match_the_portable_ones() {
         }
         // SAFETY: as above.
         assert_eq!(moment_sums_portable(&t), unsafe { avx2::moment_sums(&t.c, &t.w, &t.wc) });
-        let indices = rng.next() as u32;
+        let indices = rng.next_u64() as u32;
         for scaled in [[3.0, 0.0, 2.0, 1.0], [2.0, 0.0, 1.0, 0.0]] {
             // SAFETY: as above.
             assert_eq!(least_squares_sums_portable(&t, indices, scaled), unsafe { avx2::least_squares_sums(&t.c, &t.w, indices, scaled) });

@@ -14,7 +14,7 @@ import numpy as np
 LIGHT = np.array([0.3, 1.2, -0.2])
 
 
-def plane_scene(**light_map) -> dict:
+def plane_scene(atlas: dict | None = None, **light_map) -> dict:
     return {
         "camera": {"eye": [0, 3, 3], "target": [0, 0, 0]},
         "materials": {"m": {"diffuse": [0.5, 0.5, 0.5]}},
@@ -22,8 +22,8 @@ def plane_scene(**light_map) -> dict:
         "objects": [{"mesh": {"plane": {"size": [4, 4], "subdivisions": 2}}, "material": "m"},
                     {"mesh": {"cube": {"size": [0.5, 0.5, 0.5]}}, "material": "m",
                      "transform": {"translation": [0.8, 0.25, 0.8]}}],
-        "bake": {"light_map": {"size": 96, "padding": 2, "bounces": 0, **light_map},
-                 "ambient_occlusion": {"size": 64, "samples": 16, "occluders": "object"}},
+        "bake": {"size": 96, "padding": 2, **(atlas or {}), "light_map": {"bounces": 0, **light_map},
+                 "ambient_occlusion": {"samples": 16, "occluders": "object"}},
     }
 
 
@@ -51,11 +51,11 @@ def test_a_light_map_holds_the_analytic_direct_light_and_shadows(renderer, tmp_p
     info = json.loads((out / "bake.json").read_text())
     lm = np.load(out / "light_map.npy")
     assert lm.shape == (96, 96, 4) and lm.dtype == np.float32
-    floor = next(c for c in info["light_map"]["charts"] if c["object"] == 0)
+    floor = next(c for c in info["charts"] if c["object"] == 0)
     x0, y0, w, h = floor["rect"]
-    pad = info["light_map"]["padding"]
+    pad = info["padding"]
     ys, xs = np.mgrid[y0 + pad:y0 + h - pad, x0 + pad:x0 + w - pad]
-    p = texel_world(info["light_map"], floor, xs, ys)
+    p = texel_world(info, floor, xs, ys)
     inside = (np.abs(p[..., 0]) < 1.99) & (np.abs(p[..., 2]) < 1.99)
     v = LIGHT - p
     d = np.linalg.norm(v, axis=-1)
@@ -72,7 +72,7 @@ def test_a_light_map_holds_the_analytic_direct_light_and_shadows(renderer, tmp_p
     assert shadow.sum() > 20 and np.abs(got[inside & shadow]).max() < 0.05 * want.max()
     # the PNG is the same atlas sRGB-encoded; every chart's padding is filled by dilation
     assert (out / "light_map.png").stat().st_size > 0
-    for c in info["light_map"]["charts"]:
+    for c in info["charts"]:
         x, y, cw, ch = c["rect"]
         assert (lm[y:y + ch, x:x + cw, 3] == 1).all()
     # per-vertex AO for both objects, one value per mesh vertex (plane 3×3, cube 24)
@@ -89,13 +89,13 @@ def test_baking_twice_writes_the_same_bytes(renderer, tmp_path):
 
 
 def test_bad_bake_settings_exit_2_with_the_pointer_and_write_nothing(renderer, tmp_path):
-    scene = plane_scene(size=0, bounces=99)
+    scene = plane_scene({"size": 0}, bounces=99)
     cp, out = bake(renderer, tmp_path, scene)
     assert cp.returncode == 2
-    assert "/bake/light_map/size: 0 is outside 1..=4096" in cp.stderr
+    assert "/bake/size: 0 is outside 1..=4096" in cp.stderr
     assert "/bake/light_map/bounces: 99 is outside 0..=16" in cp.stderr
     assert not out.exists()
     # charts that cannot fit the atlas: the size to change is named
-    cp, out = bake(renderer, tmp_path, plane_scene(size=4, padding=2))
-    assert cp.returncode == 2 and "/bake/light_map/size" in cp.stderr and "do not fit" in cp.stderr, cp.stderr
+    cp, out = bake(renderer, tmp_path, plane_scene({"size": 4, "padding": 2}))
+    assert cp.returncode == 2 and "/bake/size" in cp.stderr and "do not fit" in cp.stderr, cp.stderr
     assert "panicked" not in cp.stderr and not (out / "bake.json").exists()

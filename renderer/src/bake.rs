@@ -386,16 +386,14 @@ pub struct Chart {
     pub rect: [u32; 4],
 }
 
-/// Baked texels in one square atlas, linear light (RGBA f32, alpha 1 where a chart or its
-/// dilation reaches, 0 elsewhere).
+/// The atlas every baked map shares: its charts and each object's coordinates in it.
 #[derive(Debug, Clone)]
-pub struct Atlas {
+pub struct Layout {
     pub size: u32,
     pub padding: u32,
     /// Texels per world unit, the same for every chart.
     pub scale: f32,
     pub charts: Vec<Chart>,
-    pub texels: Vec<[f32; 4]>,
     /// Per object, the atlas coordinates of each triangle corner (in index order: a vertex
     /// shared by two charts has two).
     pub corner_uvs: Vec<Vec<[f32; 2]>>,
@@ -695,11 +693,13 @@ fn parallel<T: Send + Default + Clone>(count: usize, what: &str, progress: &dyn 
 
 // --------------------------------------------------------------------------- the bake
 
-/// Everything a scene's `bake` asks for.
+/// Everything a scene's `bake` asks for: maps of `layout.size`² texels in linear light (RGBA
+/// f32; alpha 1 where a chart or its dilation reaches, 0 elsewhere).
 #[derive(Debug, Clone)]
 pub struct Baked {
-    pub light_map: Option<Atlas>,
-    pub ambient_occlusion: Option<Atlas>,
+    pub layout: Layout,
+    pub light_map: Option<Vec<[f32; 4]>>,
+    pub ambient_occlusion: Option<Vec<[f32; 4]>>,
     /// Per object, ambient occlusion at each vertex of its mesh.
     pub vertex_occlusion: Option<Vec<Vec<f32>>>,
     pub stats: serde_json::Value,
@@ -710,6 +710,7 @@ pub struct Baked {
 pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, (String, String)> {
     let scene = &prepared.scene;
     let settings = scene.bake.as_ref().ok_or(("/bake".to_owned(), "the scene has no \"bake\" to bake".to_owned()))?;
+    let (size, padding) = (settings.size, settings.padding);
     let objects = placed(prepared);
     let lit = |p: &Placed| scene.materials.get(p.material).is_some_and(|m| m.shading != Shading::Unlit);
     let tris_by_object: Vec<Vec<Tri>> = objects.iter().enumerate().map(|(i, o)| world_triangles(o, i as u32)).collect();
@@ -720,57 +721,49 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
     let extent = all.iter().flat_map(|t| t.p).fold(0.0f32, |m, p| m.max(p.abs().max_element()));
     let world = World { scene, bvh: Bvh::new(all), albedo, epsilon: 1e-4 * extent.max(1.0) };
     let started = std::time::Instant::now();
-    let mut stats = serde_json::Map::new();
 
-    let light_map = match &settings.light_map {
-        None => None,
-        Some(l) => {
-            let (scale, charts) = layout(&charted, l.size, l.padding).map_err(|e| ("/bake/light_map/size".to_owned(), e))?;
-            let (points, corner_uvs) = rasterize(&charted, &charts, scale, l.size, l.padding);
-            let values = parallel(points.len(), "light map", progress, |i| {
-                let t = &points[i];
-                let mut rng = Rng::stream(l.seed, t.index as u64);
-                world.light(t.p, t.n, t.ng, l.bounces, l.samples, &mut rng)
-            });
-            let mut texels = vec![[0.0f32; 4]; (l.size * l.size) as usize];
-            for (t, v) in points.iter().zip(&values) {
-                texels[t.index as usize] = [v.x, v.y, v.z, 1.0];
-            }
-            dilate(&mut texels, l.size, l.padding);
-            stats.insert(
-                "light_map".into(),
-                serde_json::json!({"size": l.size, "charts": charts.len(), "covered_texels": points.len(), "texels_per_unit": scale,
-                    "paths": points.len() as u64 * l.samples as u64 * (l.bounces > 0) as u64, "bounces": l.bounces}),
-            );
-            Some(Atlas { size: l.size, padding: l.padding, scale, charts, texels, corner_uvs, covered: points.len() })
+    let (scale, charts) = layout(&charted, size, padding).map_err(|e| ("/bake/size".to_owned(), e))?;
+    let (points, corner_uvs) = rasterize(&charted, &charts, scale, size, padding);
+    let mut stats = serde_json::json!({"size": size, "charts": charts.len(), "covered_texels": points.len(),
+        "texels_per_unit": scale, "triangles": world.bvh.tris.len()});
+    // One value per covered texel into an atlas, dilated into the padding.
+    let atlas = |values: Vec<Vec3>| {
+        let mut texels = vec![[0.0f32; 4]; (size * size) as usize];
+        for (t, v) in points.iter().zip(&values) {
+            texels[t.index as usize] = [v.x, v.y, v.z, 1.0];
         }
+        dilate(&mut texels, size, padding);
+        texels
     };
+
+    let light_map = settings.light_map.as_ref().map(|l| {
+        stats["light_map"] = serde_json::json!({"paths": points.len() as u64 * l.samples as u64 * (l.bounces > 0) as u64,
+            "bounces": l.bounces, "samples": l.samples});
+        atlas(parallel(points.len(), "light map", progress, |i| {
+            let t = &points[i];
+            let mut rng = Rng::stream(l.seed, t.index as u64);
+            world.light(t.p, t.n, t.ng, l.bounces, l.samples, &mut rng)
+        }))
+    });
 
     let (ambient_occlusion, vertex_occlusion) = match &settings.ambient_occlusion {
         None => (None, None),
         Some(a) => {
             let max_distance = a.max_distance.unwrap_or(f32::INFINITY);
             // Per-object occlusion: one hierarchy per object, its own triangles only.
-            let own: Vec<Option<World>> = match a.occluders {
+            let own: Vec<World> = match a.occluders {
                 Occluders::Scene => Vec::new(),
                 Occluders::Object => tris_by_object
                     .iter()
-                    .map(|t| Some(World { scene, bvh: Bvh::new(t.clone()), albedo: Vec::new(), epsilon: world.epsilon }))
+                    .map(|t| World { scene, bvh: Bvh::new(t.clone()), albedo: Vec::new(), epsilon: world.epsilon })
                     .collect(),
             };
-            let occluder = |object: u32| own.get(object as usize).and_then(|w| w.as_ref()).unwrap_or(&world);
-            let (scale, charts) = layout(&charted, a.size, a.padding).map_err(|e| ("/bake/ambient_occlusion/size".to_owned(), e))?;
-            let (points, corner_uvs) = rasterize(&charted, &charts, scale, a.size, a.padding);
-            let values = parallel(points.len(), "ambient occlusion (texels)", progress, |i| {
+            let occluder = |object: u32| own.get(object as usize).unwrap_or(&world);
+            let texels = atlas(parallel(points.len(), "ambient occlusion (texels)", progress, |i| {
                 let t = &points[i];
                 let mut rng = Rng::stream(a.seed, t.index as u64);
-                occluder(t.object).occlusion(t.p, t.n, t.ng, a.samples, max_distance, &mut rng)
-            });
-            let mut texels = vec![[0.0f32; 4]; (a.size * a.size) as usize];
-            for (t, v) in points.iter().zip(&values) {
-                texels[t.index as usize] = [*v, *v, *v, 1.0];
-            }
-            dilate(&mut texels, a.size, a.padding);
+                Vec3::splat(occluder(t.object).occlusion(t.p, t.n, t.ng, a.samples, max_distance, &mut rng))
+            }));
             // Per vertex: at each mesh vertex of every object, with the vertex normal.
             let mut vertices = Vec::new();
             for (o, p) in objects.iter().enumerate() {
@@ -792,34 +785,29 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
                 split.push(mine.to_vec());
                 rest = after;
             }
-            stats.insert(
-                "ambient_occlusion".into(),
-                serde_json::json!({"size": a.size, "charts": charts.len(), "covered_texels": points.len(), "texels_per_unit": scale,
-                    "vertices": vertices.len(), "rays": (points.len() + vertices.len()) as u64 * a.samples as u64,
-                    "occluders": crate::render::serde_name(&a.occluders)}),
-            );
-            (Some(Atlas { size: a.size, padding: a.padding, scale, charts, texels, corner_uvs, covered: points.len() }), Some(split))
+            stats["ambient_occlusion"] = serde_json::json!({"vertices": vertices.len(), "samples": a.samples,
+                "rays": (points.len() + vertices.len()) as u64 * a.samples as u64, "occluders": crate::render::serde_name(&a.occluders)});
+            (Some(texels), Some(split))
         }
     };
-    stats.insert("seconds".into(), started.elapsed().as_secs_f64().into());
-    stats.insert("triangles".into(), world.bvh.tris.len().into());
-    Ok(Baked { light_map, ambient_occlusion, vertex_occlusion, stats: stats.into() })
+    stats["seconds"] = started.elapsed().as_secs_f64().into();
+    let layout = Layout { size, padding, scale, charts, corner_uvs, covered: points.len() };
+    Ok(Baked { layout, light_map, ambient_occlusion, vertex_occlusion, stats })
 }
 
-/// The files of a bake in `dir`: `light_map.npy` / `ambient_occlusion.npy` (linear RGBA f32,
-/// exact), the same as PNG (sRGB-encoded, clamped to 1, for looking at), and `bake.json` with
-/// the charts, each object's corner coordinates in the atlas, the per-vertex occlusion and the
-/// stats. All or none are written.
+/// The files of a bake: `light_map.npy` / `ambient_occlusion.npy` (linear RGBA f32, exact), the
+/// same as PNG (sRGB-encoded, clamped to 1, for looking at), and `bake.json` with the atlas's
+/// charts, each object's corner coordinates in it, the per-vertex occlusion and the stats.
 pub fn outputs(baked: &Baked) -> Result<Vec<(String, Vec<u8>)>, String> {
     let mut files = Vec::new();
-    let mut json = serde_json::json!({"stats": baked.stats});
+    let l = &baked.layout;
+    let mut json = serde_json::json!({"stats": baked.stats, "size": l.size, "padding": l.padding, "texels_per_unit": l.scale,
+        "covered_texels": l.covered, "charts": l.charts, "corner_uvs": l.corner_uvs});
     for (name, atlas) in [("light_map", &baked.light_map), ("ambient_occlusion", &baked.ambient_occlusion)] {
-        let Some(a) = atlas else { continue };
-        let flat: Vec<f32> = a.texels.iter().flatten().copied().collect();
-        files.push((format!("{name}.npy"), crate::output::npy_bytes(a.size, a.size, &flat)));
-        files.push((format!("{name}.png"), crate::output::png_bytes(a.size, a.size, &crate::output::encode_srgb8(&flat))?));
-        json[name] = serde_json::json!({"size": a.size, "padding": a.padding, "texels_per_unit": a.scale,
-            "covered_texels": a.covered, "charts": a.charts, "corner_uvs": a.corner_uvs});
+        let Some(texels) = atlas else { continue };
+        let flat: Vec<f32> = texels.iter().flatten().copied().collect();
+        files.push((format!("{name}.npy"), crate::output::npy_bytes(l.size, l.size, &flat)));
+        files.push((format!("{name}.png"), crate::output::png_bytes(l.size, l.size, &crate::output::encode_srgb8(&flat))?));
     }
     if let Some(v) = &baked.vertex_occlusion {
         json["vertex_occlusion"] = serde_json::json!(v);
@@ -871,7 +859,7 @@ mod tests {
     fn quiet(_: &str, _: f32) {}
 
     /// World position of an atlas texel's centre on its chart.
-    fn texel_world(a: &Atlas, c: &Chart, x: u32, y: u32) -> Vec3 {
+    fn texel_world(a: &Layout, c: &Chart, x: u32, y: u32) -> Vec3 {
         let q = (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) - Vec2::new(c.rect[0] as f32, c.rect[1] as f32) - Vec2::splat(a.padding as f32)) / a.scale
             + Vec2::from(c.min);
         Vec3::from(c.origin) + Vec3::from(c.axis_u) * q.x + Vec3::from(c.axis_v) * q.y
@@ -882,27 +870,27 @@ mod tests {
         "materials": {"m": {"diffuse": [0.5, 0.5, 0.5]}},
         "lights": [{"type": "point", "position": [0.3, 1.2, -0.2], "intensity": 2.0, "attenuation": [0.5, 0.2, 1.0]}],
         "objects": [{"mesh": {"plane": {"size": [4, 4], "subdivisions": 3}}, "material": "m"}],
-        "bake": {"light_map": {"size": 64, "padding": 2, "bounces": 0}}
+        "bake": {"size": 64, "padding": 2, "light_map": {"bounces": 0}}
     }"#;
 
     #[test]
     fn a_plane_under_a_point_light_gets_the_analytic_irradiance() {
         let b = bake(&prepared(POINT_LIGHT_PLANE), &quiet).unwrap();
-        let a = b.light_map.unwrap();
+        let (a, texels) = (&b.layout, b.light_map.as_ref().unwrap());
         assert_eq!(a.charts.len(), 1, "the plane's 18 triangles are coplanar: one chart");
         let c = &a.charts[0];
         let light = Vec3::new(0.3, 1.2, -0.2);
         let mut worst = 0.0f32;
         for y in c.rect[1] + a.padding..c.rect[1] + c.rect[3] - a.padding {
             for x in c.rect[0] + a.padding..c.rect[0] + c.rect[2] - a.padding {
-                let p = texel_world(&a, c, x, y);
+                let p = texel_world(a, c, x, y);
                 if p.x.abs() > 2.0 || p.z.abs() > 2.0 {
                     continue;
                 }
                 let v = light - p;
                 let d = v.length();
                 let want = 2.0 / (0.5 + 0.2 * d + d * d) * (v.y / d);
-                let got = a.texels[(y * a.size + x) as usize][0];
+                let got = texels[(y * a.size + x) as usize][0];
                 worst = worst.max((got - want).abs() / want);
             }
         }
@@ -912,14 +900,15 @@ mod tests {
 
     #[test]
     fn the_chart_fills_the_atlas_and_dilation_fills_the_padding() {
-        let a = bake(&prepared(POINT_LIGHT_PLANE), &quiet).unwrap().light_map.unwrap();
+        let b = bake(&prepared(POINT_LIGHT_PLANE), &quiet).unwrap();
+        let (a, texels) = (&b.layout, b.light_map.as_ref().unwrap());
         let c = &a.charts[0];
         // One square chart: it spans the whole atlas but for float slack.
         assert!(c.rect[2] >= 63 && c.rect[3] >= 63, "{:?}", c.rect);
         // Every texel of the chart's rectangle, padding included, has a value.
         for y in c.rect[1]..c.rect[1] + c.rect[3] {
             for x in c.rect[0]..c.rect[0] + c.rect[2] {
-                assert_eq!(a.texels[(y * a.size + x) as usize][3], 1.0, "texel {x},{y}");
+                assert_eq!(texels[(y * a.size + x) as usize][3], 1.0, "texel {x},{y}");
             }
         }
         // Corners of the plane land inside the atlas, one padding in.
@@ -938,8 +927,8 @@ mod tests {
             {"mesh": {"plane": {"size": [4, 4]}}, "material": "floor"},
             {"mesh": {"cube": {"size": [1, 1, 4]}}, "material": "wall", "transform": {"translation": [1.5, 0.5, 0]}}
         ],
-        "bake": {"light_map": {"size": 128, "padding": 1, "samples": 256, "bounces": 1, "seed": 7},
-                 "ambient_occlusion": {"size": 128, "padding": 1, "samples": 256, "occluders": "scene", "seed": 7}}
+        "bake": {"size": 128, "padding": 1, "light_map": {"samples": 256, "bounces": 1, "seed": 7},
+                 "ambient_occlusion": {"samples": 256, "occluders": "scene", "seed": 7}}
     }"#;
 
     /// The cosine-weighted share of the hemisphere of the floor point (1 − d, 0, z) that the
@@ -963,14 +952,15 @@ mod tests {
 
     /// Mean of the floor chart's texels in the strip 1 − d ± 0.05 (x), |z| < 1, and the mean
     /// of `f(z)` over the same texels.
-    fn floor_strip_mean(a: &Atlas, d: f32, channel: usize, f: impl Fn(f32) -> f32) -> (f32, f32) {
+    fn floor_strip_mean(b: &Baked, map: &[[f32; 4]], d: f32, channel: usize, f: impl Fn(f32) -> f32) -> (f32, f32) {
+        let a = &b.layout;
         let c = a.charts.iter().find(|c| c.object == 0).unwrap();
         let (mut sum, mut want, mut n) = (0.0, 0.0, 0);
         for y in c.rect[1] + a.padding..c.rect[1] + c.rect[3] - a.padding {
             for x in c.rect[0] + a.padding..c.rect[0] + c.rect[2] - a.padding {
                 let p = texel_world(a, c, x, y);
                 if (p.x - (1.0 - d)).abs() < 0.05 && p.z.abs() < 1.0 {
-                    sum += a.texels[(y * a.size + x) as usize][channel];
+                    sum += map[(y * a.size + x) as usize][channel];
                     want += f(p.z);
                     n += 1;
                 }
@@ -983,9 +973,8 @@ mod tests {
     #[test]
     fn ambient_occlusion_next_to_a_wall_matches_the_analytic_share() {
         let b = bake(&prepared(FLOOR_AND_WALL), &quiet).unwrap();
-        let a = b.ambient_occlusion.unwrap();
         for d in [0.25f32, 0.5, 1.0, 2.0] {
-            let (got, want) = floor_strip_mean(&a, d, 0, |z| 1.0 - wall_share(d, z));
+            let (got, want) = floor_strip_mean(&b, b.ambient_occlusion.as_ref().unwrap(), d, 0, |z| 1.0 - wall_share(d, z));
             // Measured |error| ≤ 0.0023 (256 rays a texel, ~80 texels a strip); weighting the
             // hemisphere uniformly instead of by cos θ gives AO 0.037 to 0.08 lower here.
             assert!((got - want).abs() < 0.008, "d = {d}: AO {got}, analytic {want}");
@@ -995,10 +984,9 @@ mod tests {
     #[test]
     fn one_bounce_off_a_lit_wall_matches_the_form_factor() {
         let b = bake(&prepared(FLOOR_AND_WALL), &quiet).unwrap();
-        let a = b.light_map.unwrap();
         for d in [0.25f32, 0.5, 1.0, 2.0] {
             // The wall's face gets M = 1.5 (head-on); it reflects 0.8 × 1.5 towards the floor.
-            let (got, want) = floor_strip_mean(&a, d, 1, |z| 0.8 * 1.5 * wall_share(d, z));
+            let (got, want) = floor_strip_mean(&b, b.light_map.as_ref().unwrap(), d, 1, |z| 0.8 * 1.5 * wall_share(d, z));
             // Measured |error| ≤ 0.0028 (256 paths a texel); without the cosine-weighted pdf's
             // cancellation (or with a π too many or too few) it is off by a factor.
             assert!((got - want).abs() < 0.01, "d = {d}: indirect {got}, analytic {want}");
@@ -1009,9 +997,8 @@ mod tests {
     fn per_object_occlusion_ignores_the_other_objects() {
         let json = FLOOR_AND_WALL.replace("\"occluders\": \"scene\"", "\"occluders\": \"object\"");
         let b = bake(&prepared(&json), &quiet).unwrap();
-        let a = b.ambient_occlusion.unwrap();
         // The floor alone sees the whole sky.
-        assert_eq!(floor_strip_mean(&a, 0.25, 0, |_| 1.0), (1.0, 1.0));
+        assert_eq!(floor_strip_mean(&b, b.ambient_occlusion.as_ref().unwrap(), 0.25, 0, |_| 1.0), (1.0, 1.0));
         // Vertex AO: a plane's vertices are open too; the box's are open to their hemisphere.
         assert!(b.vertex_occlusion.unwrap().iter().flatten().all(|v| *v == 1.0));
     }
@@ -1021,7 +1008,7 @@ mod tests {
         let p = prepared(FLOOR_AND_WALL);
         let x = bake(&p, &quiet).unwrap();
         let y = bake(&p, &quiet).unwrap();
-        let bytes = |a: &Atlas| a.texels.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let bytes = |a: &Vec<[f32; 4]>| a.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bytes(x.light_map.as_ref().unwrap()), bytes(y.light_map.as_ref().unwrap()));
         assert_eq!(bytes(x.ambient_occlusion.as_ref().unwrap()), bytes(y.ambient_occlusion.as_ref().unwrap()));
         // and another seed gives other noise
@@ -1033,8 +1020,9 @@ mod tests {
     fn coplanar_faces_share_a_chart_and_a_box_has_six() {
         let json = r#"{"camera": {"eye": [0, 3, 3], "target": [0, 0, 0]}, "materials": {"m": {}},
             "objects": [{"mesh": {"cube": {}}, "material": "m"}, {"mesh": {"sphere": {"segments": 8, "rings": 4}}, "material": "m"}],
-            "bake": {"light_map": {"size": 256}}}"#;
-        let a = bake(&prepared(json), &quiet).unwrap().light_map.unwrap();
+            "bake": {"light_map": {}}}"#;
+        let b = bake(&prepared(json), &quiet).unwrap();
+        let a = &b.layout;
         assert_eq!(a.charts.iter().filter(|c| c.object == 0).count(), 6);
         // A UV sphere's quads are planar (two triangles each) except at the poles' fans.
         let sphere = a.charts.iter().filter(|c| c.object == 1).count();
@@ -1052,9 +1040,9 @@ mod tests {
     #[test]
     fn too_many_charts_for_the_atlas_is_an_error() {
         let json = r#"{"camera": {"eye": [0, 3, 3], "target": [0, 0, 0]}, "materials": {"m": {}},
-            "objects": [{"mesh": {"sphere": {}}, "material": "m"}], "bake": {"light_map": {"size": 16, "padding": 4}}}"#;
+            "objects": [{"mesh": {"sphere": {}}, "material": "m"}], "bake": {"size": 16, "padding": 4, "light_map": {}}}"#;
         let (at, e) = bake(&prepared(json), &quiet).unwrap_err();
-        assert_eq!(at, "/bake/light_map/size");
+        assert_eq!(at, "/bake/size");
         assert!(e.contains("do not fit"), "{e}");
     }
 }

@@ -286,22 +286,20 @@ pub fn check(s: &Scene) -> Vec<Problem> {
     }
 
     if let Some(b) = &s.bake {
-        let mut atlas = |at: &str, size: u32, padding: u32, samples: u32| {
-            if !(1..=MAX_BAKE_SIZE).contains(&size) {
-                bad(format!("{at}/size"), format!("{size} is outside 1..={MAX_BAKE_SIZE}"));
-            }
-            if padding > MAX_BAKE_PADDING {
-                bad(format!("{at}/padding"), format!("{padding} is outside 0..={MAX_BAKE_PADDING}"));
-            }
-            if !(1..=MAX_BAKE_SAMPLES).contains(&samples) {
-                bad(format!("{at}/samples"), format!("{samples} is outside 1..={MAX_BAKE_SAMPLES}"));
-            }
-        };
-        if let Some(l) = &b.light_map {
-            atlas("/bake/light_map", l.size, l.padding, l.samples);
+        if !(1..=MAX_BAKE_SIZE).contains(&b.size) {
+            bad("/bake/size".into(), format!("{} is outside 1..={MAX_BAKE_SIZE}", b.size));
         }
-        if let Some(a) = &b.ambient_occlusion {
-            atlas("/bake/ambient_occlusion", a.size, a.padding, a.samples);
+        if b.padding > MAX_BAKE_PADDING {
+            bad("/bake/padding".into(), format!("{} is outside 0..={MAX_BAKE_PADDING}", b.padding));
+        }
+        if b.light_map.is_none() && b.ambient_occlusion.is_none() {
+            bad("/bake".into(), "give \"light_map\", \"ambient_occlusion\" or both".into());
+        }
+        let samples = [("light_map", b.light_map.as_ref().map(|l| l.samples)), ("ambient_occlusion", b.ambient_occlusion.as_ref().map(|a| a.samples))];
+        for (what, n) in samples {
+            if let Some(n) = n.filter(|n| !(1..=MAX_BAKE_SAMPLES).contains(n)) {
+                bad(format!("/bake/{what}/samples"), format!("{n} is outside 1..={MAX_BAKE_SAMPLES}"));
+            }
         }
         if let Some(l) = &b.light_map {
             if l.bounces > MAX_BAKE_BOUNCES {

@@ -598,11 +598,18 @@ pub struct Object {
     pub transform: Transform,
 }
 
-/// What the renderer bakes on the CPU before drawing: a light map, ambient occlusion, or both.
-/// Every object whose material is lit takes part; the charts of all of them share one atlas.
+/// What the renderer bakes on the CPU before drawing: a light map, ambient occlusion, or both,
+/// in one square atlas that every lit object's charts share (the objects' second UV set).
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bake {
+    /// Width and height of the atlas in texels.
+    #[serde(default = "default_bake_size")]
+    pub size: u32,
+    /// Texels kept free around each chart and filled by dilation, so that bilinear filtering
+    /// at a chart's border does not read its neighbour.
+    #[serde(default = "default_bake_padding")]
+    pub padding: u32,
     pub light_map: Option<LightMapBake>,
     pub ambient_occlusion: Option<AmbientOcclusionBake>,
 }
@@ -613,13 +620,6 @@ pub struct Bake {
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LightMapBake {
-    /// Width and height of the square atlas in texels.
-    #[serde(default = "default_bake_size")]
-    pub size: u32,
-    /// Texels kept free around each chart and filled by dilation, so that bilinear filtering
-    /// at a chart's border does not read its neighbour.
-    #[serde(default = "default_bake_padding")]
-    pub padding: u32,
     /// Paths per texel for the indirect light (the direct light is exact: one shadow ray per
     /// light).
     #[serde(default = "default_bake_samples")]
@@ -632,14 +632,10 @@ pub struct LightMapBake {
 }
 
 /// Ambient occlusion: the cosine-weighted fraction of the hemisphere from which the
-/// environment is visible, per vertex and per texel of a light-map atlas of its own.
+/// environment is visible, per texel of the atlas and per mesh vertex.
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AmbientOcclusionBake {
-    #[serde(default = "default_bake_size")]
-    pub size: u32,
-    #[serde(default = "default_bake_padding")]
-    pub padding: u32,
     /// Rays per texel and per vertex.
     #[serde(default = "default_bake_samples")]
     pub samples: u32,

@@ -1,5 +1,6 @@
 """Command line of the harness: ``python -m py_harness showcase [--out out/showcase]`` and
-``python -m py_harness chart compression [--out out/charts]``."""
+``python -m py_harness chart compression [--out out/charts]``, ``python -m py_harness chart
+antialiasing [--quick]``."""
 
 from __future__ import annotations
 
@@ -180,6 +181,20 @@ def chart(args) -> int:
         summaries = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu)
         cc.print_summary(summaries, out)
         return 0
+    if args.what == "antialiasing":
+        from . import antialiasing
+
+        out = (args.out or REPO_ROOT / "out" / "charts" / "antialiasing").resolve()
+        opts = antialiasing.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods)
+        summary = antialiasing.run(opts)
+        print(antialiasing.summary_text(summary))
+        print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, antialiasing.csv, antialiasing.json")
+        bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
+        failed = [m for s in summary["scenes"] for m in s["failed"]]
+        if bad or failed:
+            print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
+            return 1
+        return 0
     rc = 0
     if args.what == "filtering":
         from . import filtering
@@ -222,15 +237,17 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     cp = sub.add_parser("chart", help="measure a family of methods: quality against cost, and stability sweeps")
-    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression"],
+    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression", "antialiasing"],
                     help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps; "
-                         "compression: BC1 encoders against etcpak and quicktex")
+                         "compression: BC1 encoders against etcpak and quicktex; "
+                         "antialiasing: every antialiasing method against an 8x8 supersampled reference")
     cp.add_argument("--out", type=Path, default=None, help="output folder (default out/charts/<what>)")
-    cp.add_argument("--quick", action="store_true", help="filtering: small images, few samples and frames")
+    cp.add_argument("--quick", action="store_true", help="filtering, antialiasing: small images, few samples and frames")
     cp.add_argument("--sweeps", action="store_true", help="with `filtering`: run the stability sweeps too")
-    cp.add_argument("--frames", type=int, default=None, help="filtering: frames per method (median time)")
-    cp.add_argument("--scene", action="append", dest="scenes", help="filtering: only this scene of scenes/filtering (repeatable)")
-    cp.add_argument("--method", action="append", dest="methods", help="filtering: only this method label (repeatable)")
+    cp.add_argument("--frames", type=int, default=None, help="filtering, antialiasing: frames per method (median time)")
+    cp.add_argument("--scene", action="append", dest="scenes",
+                    help="filtering, antialiasing: only this scene of scenes/<what> (repeatable)")
+    cp.add_argument("--method", action="append", dest="methods", help="filtering, antialiasing: only this method label (repeatable)")
     cp.add_argument("--gt-k", type=int, action="append", dest="gt_ks",
                     help="filtering: NumPy ground-truth samples per pixel side (repeatable; the largest is the ground truth)")
     cp.add_argument("--coverage", choices=["pixel", "center"], default=None,

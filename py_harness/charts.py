@@ -74,18 +74,19 @@ def _label_points(ax, fig, items, *, xlog: bool) -> None:
 
 def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: str = "time_ms",
                   time_label: str = "time per frame (ms, log scale)", err_key: str = "flip",
-                  note: str | None = None) -> list[str]:
+                  note: str | None = None, families: Mapping[str, str] | None = None) -> list[str]:
     """Scatter of ``err_key`` (y) against ``time_key`` (x, log) for rows with ``label`` and
-    ``family``; the Pareto front drawn as a step line and its points ringed. Returns the
-    labels on the front."""
+    ``family`` (coloured by ``families``, default the filtering families); the Pareto front
+    drawn as a step line and its points ringed. Returns the labels on the front."""
     plt = _plt()
     pts = [(float(r[time_key]), float(r[err_key])) for r in rows]
     front = pareto_front(pts)
     fig, ax = plt.subplots(figsize=(9, 6), dpi=110)
-    for fam in FAMILY_COLOURS:
+    colours = families or FAMILY_COLOURS
+    for fam in colours:
         sel = [i for i, r in enumerate(rows) if r.get("family") == fam]
         if sel:
-            ax.scatter([pts[i][0] for i in sel], [pts[i][1] for i in sel], s=36, c=FAMILY_COLOURS[fam],
+            ax.scatter([pts[i][0] for i in sel], [pts[i][1] for i in sel], s=36, c=colours[fam],
                        label=fam, zorder=3)
     if front:
         fx = [pts[i][0] for i in front]

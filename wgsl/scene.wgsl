@@ -13,6 +13,12 @@ override SHADING: u32 = 0u; // 0 unlit, 1 flat, 2 gouraud, 3 phong (renderer::re
 override LOD_BIAS: bool = false;
 // The magnification kernel of the shader methods (RECON_* in filtering.wgsl).
 override RECONSTRUCTION: u32 = 0u;
+// The material has an alpha cutoff (material.ambient.w): fragments below it are discarded...
+override ALPHA_TEST: bool = false;
+// ...unless the pass is multisampled and the material asks for alpha-to-coverage: then the
+// output alpha is the share of the pixel that passes the test, and the GPU turns it into
+// that share of the pixel's samples.
+override ALPHA_TO_COVERAGE: bool = false;
 
 // MAX_LIGHTS and LIGHT_* (light kinds) come from renderer::scene::wgsl_constants.
 
@@ -39,6 +45,7 @@ struct Frame {
 
 struct Material {
     base_color: vec4<f32>,
+    // rgb: ambient; w: alpha cutoff.
     ambient: vec4<f32>,
     diffuse: vec4<f32>,
     // rgb: specular; w: shininess.
@@ -151,9 +158,28 @@ fn vs_main(in: VertexIn, @builtin(instance_index) instance_index: u32) -> Vertex
     return out;
 }
 
+// The alpha test. The alpha-to-coverage estimate of the passing share of the pixel is
+// (alpha − cutoff) / fwidth(alpha) + ½: the alpha's screen-space gradient says over what
+// width alpha crosses the cutoff (a linear ramp across the pixel), so the coverage mask
+// antialiases the cut-out's edge as it does a triangle's, where the plain alpha of a
+// bilinearly filtered cut-out would spread its edge over several texels of partial coverage.
+fn alpha_tested(alpha: f32) -> f32 {
+    if !ALPHA_TEST {
+        return alpha;
+    }
+    let cutoff = material.ambient.w;
+    if ALPHA_TO_COVERAGE {
+        return saturate((alpha - cutoff) / max(fwidth(alpha), 1e-4) + 0.5);
+    }
+    if alpha < cutoff {
+        discard;
+    }
+    return alpha;
+}
+
 // The fragment's colour given the (already sampled) texture value.
 fn shade(in: VertexOut, texel: vec4<f32>) -> vec4<f32> {
-    let alpha = material.base_color.a * texel.a;
+    let alpha = alpha_tested(material.base_color.a * texel.a);
     if SHADING == 0u {
         return vec4<f32>(material.base_color.rgb * texel.rgb, alpha);
     }

@@ -114,13 +114,23 @@ struct CachedTexture {
     record: serde_json::Value,
 }
 
-/// The colour and depth targets and the readback buffer for one output size.
+/// The colour and depth targets and the readback buffer for one output size. The depth
+/// target is made when a frame first draws into it (an MSAA frame has its own).
 struct Targets {
     colour: wgpu::Texture,
-    depth: wgpu::Texture,
+    depth: Option<(wgpu::Texture, serde_json::Value)>,
     readback: wgpu::Buffer,
     bytes_per_row: u32,
-    records: Vec<serde_json::Value>,
+    /// The colour target's and the readback buffer's.
+    records: [serde_json::Value; 2],
+}
+
+/// A main-pass pipeline: the shader variant, the multisample count, and whether alpha
+/// becomes coverage (alpha-to-coverage needs a multisampled target).
+type PipelineKey = (ShaderKey, u32, bool);
+
+fn pipeline_key(scene: &Scene, m: &Material, samples: u32) -> PipelineKey {
+    (ShaderKey::of(scene, m), samples, samples > 1 && m.alpha_to_coverage)
 }
 
 /// Counters over the engine's life, reported with every frame.
@@ -146,7 +156,10 @@ pub struct Engine {
     rip_pipeline_layout: wgpu::PipelineLayout,
     ripmaps: HashMap<String, CachedTexture>,
     pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
-    pipelines: HashMap<ShaderKey, wgpu::RenderPipeline>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    /// Antialiasing's post-process pipelines and extra targets, made when a scene asks.
+    post: Option<crate::aa::PostPipelines>,
+    aa_targets: HashMap<(u32, u32, Antialiasing), crate::aa::Targets>,
     samplers: HashMap<String, wgpu::Sampler>,
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
@@ -237,6 +250,8 @@ impl Engine {
             ripmaps: HashMap::new(),
             pipeline_cache,
             pipelines: HashMap::new(),
+            post: None,
+            aa_targets: HashMap::new(),
             samplers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashMap::new(),
@@ -272,13 +287,26 @@ impl Engine {
         let _ = out.commit();
     }
 
-    fn ensure_pipeline(&mut self, key: ShaderKey) -> bool {
-        if self.pipelines.contains_key(&key) {
+    fn ensure_pipeline(&mut self, pkey: PipelineKey) -> bool {
+        if self.pipelines.contains_key(&pkey) {
             return false;
         }
-        let constants = [("SHADING", key.shading as f64), ("LOD_BIAS", key.lod_bias as u8 as f64), ("RECONSTRUCTION", crate::scene::code_of::<Reconstruction>(&crate::render::serde_name(&key.reconstruction)) as f64)];
+        let (key, samples, alpha_to_coverage) = pkey;
+        let constants = [
+            ("SHADING", key.shading as f64),
+            ("LOD_BIAS", key.lod_bias as u8 as f64),
+            ("RECONSTRUCTION", crate::scene::code_of::<Reconstruction>(&crate::render::serde_name(&key.reconstruction)) as f64),
+            ("ALPHA_TEST", key.alpha_test as u8 as f64),
+            ("ALPHA_TO_COVERAGE", alpha_to_coverage as u8 as f64),
+        ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
-        let label = key.name();
+        let mut label = key.name();
+        if samples > 1 {
+            label.push_str(&format!("+msaa{samples}"));
+        }
+        if alpha_to_coverage {
+            label.push_str("+alpha_to_coverage");
+        }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
@@ -302,7 +330,7 @@ impl Engine {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: wgpu::MultisampleState::default(),
+            multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: alpha_to_coverage },
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
                 entry_point: Some(entry_point(&key)),
@@ -312,7 +340,7 @@ impl Engine {
             multiview_mask: None,
             cache: self.pipeline_cache.as_ref().map(|(c, _)| c),
         });
-        self.pipelines.insert(key, pipeline);
+        self.pipelines.insert(pkey, pipeline);
         self.counters.pipelines_compiled += 1;
         true
     }
@@ -467,10 +495,37 @@ impl Engine {
         Ok((key, false, started.elapsed().as_secs_f64() * 1000.0))
     }
 
-    fn ensure_targets(&mut self, width: u32, height: u32) -> bool {
-        if self.targets.contains_key(&(width, height)) {
-            return true;
+    /// The colour target and readback buffer for the size (and the depth target when `depth`),
+    /// with their records in the order the stats list them, each marked reused or not.
+    fn ensure_targets(&mut self, width: u32, height: u32, depth: bool) -> Vec<(serde_json::Value, bool)> {
+        let reused = self.targets.contains_key(&(width, height));
+        if !reused {
+            self.make_targets(width, height);
         }
+        let t = self.targets.get_mut(&(width, height)).expect("made above");
+        let depth_reused = t.depth.is_some();
+        if depth && !depth_reused {
+            let desc = wgpu::TextureDescriptor {
+                label: Some("depth target"),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            };
+            t.depth = Some((self.gpu.device.create_texture(&desc), texture_record("depth target", "render target", &desc)));
+        }
+        let mut out = vec![(t.records[0].clone(), reused)];
+        if depth {
+            out.push((t.depth.as_ref().expect("made above").1.clone(), depth_reused));
+        }
+        out.push((t.records[1].clone(), reused));
+        out
+    }
+
+    fn make_targets(&mut self, width: u32, height: u32) {
         let device = &self.gpu.device;
         let colour_desc = wgpu::TextureDescriptor {
             label: Some("colour target"),
@@ -482,26 +537,20 @@ impl Engine {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         };
-        let depth_desc = wgpu::TextureDescriptor { label: Some("depth target"), format: DEPTH_FORMAT, usage: wgpu::TextureUsages::RENDER_ATTACHMENT, ..colour_desc };
         let bytes_per_row = (width * 8).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback_bytes = bytes_per_row as u64 * height as u64;
         let targets = Targets {
             colour: device.create_texture(&colour_desc),
-            depth: device.create_texture(&depth_desc),
+            depth: None,
             readback: device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: readback_bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
             bytes_per_row,
-            records: vec![
-                texture_record("colour target", "render target", &colour_desc),
-                texture_record("depth target", "render target", &depth_desc),
-                buffer_record("readback", readback_bytes),
-            ],
+            records: [texture_record("colour target", "render target", &colour_desc), buffer_record("readback", readback_bytes)],
         };
         // Keep targets for a few sizes only; a sweep over resolutions would otherwise pile up.
         if self.targets.len() >= 4 {
             self.targets.clear();
         }
         self.targets.insert((width, height), targets);
-        false
     }
 
     /// Check what only the device can say: sizes against its limits, features the scene uses.
@@ -545,6 +594,25 @@ impl Engine {
         if border_used && !self.gpu.has(wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER) {
             return Err(Failure::Device(format!("{} does not support clamp_to_border", self.gpu.info.name)));
         }
+        let aa_at = "/output/antialiasing";
+        match p.scene.output.antialiasing {
+            Antialiasing::Msaa { samples } => {
+                let offered = crate::gpu::msaa_sample_counts(&self.gpu.adapter);
+                if !offered.contains(&samples) {
+                    let list: Vec<String> = offered.iter().map(u32::to_string).collect();
+                    let msg = format!("{} offers no {samples}× multisampling of the render target (it offers: {})", self.gpu.info.name, if list.is_empty() { "none".into() } else { list.join(", ") });
+                    return Err(Failure::BadInput { file: file.to_owned(), problems: vec![Problem::new(format!("{aa_at}/samples"), msg)] });
+                }
+            }
+            Antialiasing::Ssaa { factor, .. } => {
+                let layers = self.gpu.device.limits().max_texture_array_layers;
+                if factor * factor > layers {
+                    let msg = format!("{factor}² sample layers exceed the device's limit of {layers} texture array layers");
+                    return Err(Failure::BadInput { file: file.to_owned(), problems: vec![Problem::new(format!("{aa_at}/factor"), msg)] });
+                }
+            }
+            _ => {}
+        }
         let compressed = plan.textures.keys().any(|t| p.scene.textures.get(t).is_some_and(|t| t.compression == Compression::Bc1));
         if compressed && !self.gpu.has(wgpu::Features::TEXTURE_COMPRESSION_BC) {
             return Err(Failure::Device(format!("{} does not support BC texture compression", self.gpu.info.name)));
@@ -570,9 +638,18 @@ impl Engine {
     }
 
     fn render_frames(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
-        let scene = &p.scene;
+        // Supersampling draws each sample with the samplers' LOD bias lowered (aa::sample_scene).
+        let sample_scene = crate::aa::sample_scene(&p.scene);
+        let scene = sample_scene.as_ref().unwrap_or(&p.scene);
         let plan = Plan::of(scene);
         self.check_device(file, p, &plan)?;
+        let antialiasing = scene.output.antialiasing;
+        let samples = crate::aa::msaa_samples(&antialiasing);
+        let posts = crate::aa::post_passes(&antialiasing);
+        let positions = match antialiasing {
+            Antialiasing::Ssaa { factor, grid } => crate::aa::sample_positions(factor, grid),
+            _ => Vec::new(),
+        };
         let frames = frames.clamp(1, MAX_FRAMES);
         let (width, height) = (scene.output.width, scene.output.height);
         let mut ledger = Ledger::default();
@@ -646,7 +723,22 @@ impl Engine {
             // A scene without objects still binds one (unused) instance.
             let instances = if instances.is_empty() { vec![InstanceData::zeroed()] } else { instances };
             let instance_buffer = buffer("instances", bytemuck::cast_slice(&instances), wgpu::BufferUsages::STORAGE);
-            let frame_buffer = buffer("frame uniforms", bytemuck::bytes_of(&frame_uniform(scene)), wgpu::BufferUsages::UNIFORM);
+            // Supersampling: one frame-uniform slot per sample, its camera shifted to the sample.
+            let frame = frame_uniform(scene);
+            let frame_bytes = if positions.is_empty() {
+                bytemuck::bytes_of(&frame).to_vec()
+            } else {
+                let slot = (std::mem::size_of::<FrameUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
+                let mut bytes = vec![0u8; slot * positions.len()];
+                let view_proj = glam::Mat4::from_cols_array_2d(&frame.view_proj);
+                for (k, s) in positions.iter().enumerate() {
+                    let mut f = frame;
+                    f.view_proj = crate::aa::jittered(view_proj, *s, width, height).to_cols_array_2d();
+                    bytes[k * slot..][..std::mem::size_of::<FrameUniform>()].copy_from_slice(bytemuck::bytes_of(&f));
+                }
+                bytes
+            };
+            let frame_buffer = buffer("frame uniforms", &frame_bytes, wgpu::BufferUsages::UNIFORM);
             // One material slot per batch at the device's dynamic-offset alignment.
             let stride = (std::mem::size_of::<MaterialUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64);
             let mut material_bytes = vec![0u8; (stride * p.batches.len().max(1) as u64) as usize];
@@ -661,8 +753,19 @@ impl Engine {
         })?;
 
         phases.time("pipelines", || {
-            for key in &plan.variants {
-                self.ensure_pipeline(*key);
+            for name in &plan.materials {
+                if let Some(m) = scene.materials.get(name) {
+                    self.ensure_pipeline(pipeline_key(scene, m, samples));
+                }
+            }
+            if !posts.is_empty() {
+                let cache = self.pipeline_cache.as_ref().map(|(c, _)| c);
+                let post = self.post.get_or_insert_with(|| crate::aa::PostPipelines::new(&self.gpu.device));
+                for &pass in posts {
+                    if post.ensure(&self.gpu.device, pass, cache) {
+                        self.counters.pipelines_compiled += 1;
+                    }
+                }
             }
         });
         let compiled = self.counters.pipelines_compiled - compiled_before;
@@ -670,24 +773,46 @@ impl Engine {
             self.save_pipeline_cache();
         }
 
-        let targets_reused = self.ensure_targets(width, height);
+        for (record, reused) in self.ensure_targets(width, height, samples == 1) {
+            ledger.add(record, reused);
+        }
+        if antialiasing != Antialiasing::None {
+            let key = (width, height, antialiasing);
+            let reused = self.aa_targets.contains_key(&key);
+            if !reused {
+                // Keep the extra targets of a few sizes and methods only.
+                if self.aa_targets.len() >= 4 {
+                    self.aa_targets.clear();
+                }
+                self.aa_targets.insert(key, crate::aa::Targets::new(&self.gpu.device, width, height, &antialiasing, DEPTH_FORMAT));
+            }
+            for r in &self.aa_targets[&key].records {
+                ledger.add(r.clone(), reused);
+            }
+        }
         let device = &self.gpu.device;
         let targets = &self.targets[&(width, height)];
-        for r in &targets.records {
-            ledger.add(r.clone(), targets_reused);
-        }
-        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame+material+instances"),
-            layout: &self.frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &material_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64) }),
-                },
-                wgpu::BindGroupEntry { binding: 2, resource: instance_buffer.as_entire_binding() },
-            ],
-        });
+        let aa_targets = self.aa_targets.get(&(width, height, antialiasing));
+        let frame_slot = (std::mem::size_of::<FrameUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64);
+        let frame_groups: Vec<wgpu::BindGroup> = (0..positions.len().max(1) as u64)
+            .map(|k| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("frame+material+instances"),
+                    layout: &self.frame_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &frame_buffer, offset: k * frame_slot, size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64) }),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &material_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64) }),
+                        },
+                        wgpu::BindGroupEntry { binding: 2, resource: instance_buffer.as_entire_binding() },
+                    ],
+                })
+            })
+            .collect();
         // One texture bind group per (texture, sampler) pair in use.
         let mut texture_groups = BTreeMap::new();
         for name in &plan.materials {
@@ -712,43 +837,71 @@ impl Engine {
                 });
             }
         }
+        // Two timestamps per timed pass (the main pass, its sample renders counted as one,
+        // then each post-process pass) of each of the last `timed` frames (a query set holds
+        // at most QUERY_SET_MAX_QUERIES).
+        let timed_passes = 1 + posts.len() as u32;
+        let timed = frames.min(wgpu::QUERY_SET_MAX_QUERIES / (2 * timed_passes));
+        let first_timed = frames - timed;
         let queries = self.gpu.timestamps.then(|| {
-            let bytes = 16 * frames as u64;
+            let bytes = 16 * (timed * timed_passes) as u64;
             ledger.add(json!({"kind": "query_set", "label": "timestamps", "bytes": 0}), false);
             ledger.add(buffer_record("timestamp resolve", bytes), false);
             ledger.add(buffer_record("timestamp readback", bytes), false);
             (
-                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * frames }),
+                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * timed * timed_passes }),
                 device.create_buffer(&wgpu::BufferDescriptor { label: Some("timestamp resolve"), size: bytes, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false }),
                 device.create_buffer(&wgpu::BufferDescriptor { label: Some("timestamp readback"), size: bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
             )
         });
 
-        // The main pass, `frames` times; each frame is encoded, submitted and waited for.
+        // The main pass (once per sample for supersampling) and the post-process passes,
+        // `frames` times; each frame is encoded, submitted and waited for.
         let target_view = targets.colour.create_view(&Default::default());
-        let depth_view = targets.depth.create_view(&Default::default());
+        let depth_view = targets.depth.as_ref().map(|(d, _)| d.create_view(&Default::default()));
+        // Each main pass: (colour attachment, resolve target, depth attachment).
+        let mains: Vec<(&wgpu::TextureView, Option<&wgpu::TextureView>, &wgpu::TextureView)> = match (&antialiasing, aa_targets) {
+            (Antialiasing::Msaa { .. }, Some(t)) => {
+                let (colour, depth) = t.msaa.as_ref().expect("msaa targets");
+                vec![(colour, Some(&target_view), depth)]
+            }
+            (Antialiasing::Ssaa { .. }, Some(t)) => t.layers.iter().map(|l| (l, None, depth_view.as_ref().expect("a depth target"))).collect(),
+            (Antialiasing::Fxaa | Antialiasing::Smaa, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth_view.as_ref().expect("a depth target"))],
+            _ => vec![(&target_view, None, depth_view.as_ref().expect("a depth target"))],
+        };
         let mut frame_wall_ms = Vec::with_capacity(frames as usize);
         let triangles: usize = p.batches.iter().map(|b| b.mesh.triangle_count() * b.objects.len()).sum();
         phases.time("render", || -> Result<(), Failure> {
             for f in 0..frames {
                 let t = Instant::now();
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-                {
+                // This frame's first query, when it is timed.
+                let slot = (f >= first_timed).then(|| 2 * timed_passes * (f - first_timed));
+                let last = mains.len() - 1;
+                for (k, (colour, resolve, depth)) in mains.iter().enumerate() {
                     let bg = scene.output.background;
                     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some("main"),
                         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                            view: &target_view,
+                            view: colour,
                             depth_slice: None,
-                            resolve_target: None,
-                            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }), store: wgpu::StoreOp::Store },
+                            resolve_target: *resolve,
+                            // A multisampled target lives only until its resolve.
+                            ops: wgpu::Operations {
+                                load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }),
+                                store: if resolve.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                            },
                         })],
                         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                            view: &depth_view,
+                            view: depth,
                             depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                             stencil_ops: None,
                         }),
-                        timestamp_writes: queries.as_ref().map(|(q, _, _)| wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(2 * f), end_of_pass_write_index: Some(2 * f + 1) }),
+                        timestamp_writes: queries.as_ref().zip(slot).filter(|_| k == 0 || k == last).map(|((q, _, _), s)| wgpu::RenderPassTimestampWrites {
+                            query_set: q,
+                            beginning_of_pass_write_index: (k == 0).then_some(s),
+                            end_of_pass_write_index: (k == last).then_some(s + 1),
+                        }),
                         occlusion_query_set: None,
                         multiview_mask: None,
                     });
@@ -757,13 +910,22 @@ impl Engine {
                         pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
                         for (i, (b, (range, base, instances))) in p.batches.iter().zip(&draws).enumerate() {
                             let m = &scene.materials[&b.material];
-                            pass.set_pipeline(&self.pipelines[&ShaderKey::of(scene, m)]);
-                            pass.set_bind_group(0, &frame_group, &[(i as u64 * stride) as u32]);
+                            pass.set_pipeline(&self.pipelines[&pipeline_key(scene, m, samples)]);
+                            pass.set_bind_group(0, &frame_groups[k.min(frame_groups.len() - 1)], &[(i as u64 * stride) as u32]);
                             if let Some(tu) = &m.base_color_texture {
                                 pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
                             }
                             pass.draw_indexed(range.clone(), *base, instances.clone());
                         }
+                    }
+                }
+                if let (Some(post), Some(aa_t)) = (&self.post, aa_targets) {
+                    for (i, &pass) in posts.iter().enumerate() {
+                        let ts = queries.as_ref().zip(slot).map(|((q, _, _), s)| {
+                            let at = s + 2 * (i as u32 + 1);
+                            wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(at), end_of_pass_write_index: Some(at + 1) }
+                        });
+                        post.encode(device, &mut encoder, pass, aa_t, &target_view, ts);
                     }
                 }
                 self.gpu.queue.submit([encoder.finish()]);
@@ -777,8 +939,8 @@ impl Engine {
                 wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
             );
             if let Some((q, resolve, read)) = &queries {
-                encoder.resolve_query_set(q, 0..2 * frames, resolve, 0);
-                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16 * frames as u64);
+                encoder.resolve_query_set(q, 0..2 * timed * timed_passes, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16 * (timed * timed_passes) as u64);
             }
             self.gpu.queue.submit([encoder.finish()]);
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
@@ -794,15 +956,20 @@ impl Engine {
             }
             Ok(linear)
         })?;
-        let gpu_ms: Option<Vec<f64>> = match &queries {
+        // Per timed frame, each timed pass's milliseconds.
+        let pass_ms: Option<Vec<Vec<f64>>> = match &queries {
             Some((_, _, read)) => {
                 let bytes = map_read(&self.gpu, read)?;
                 let t: &[u64] = bytemuck::cast_slice(&bytes);
                 let period = self.gpu.queue.get_timestamp_period() as f64;
-                Some(t.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect())
+                let ms: Vec<f64> = t.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect();
+                Some(ms.chunks_exact(timed_passes as usize).map(<[f64]>::to_vec).collect())
             }
             None => None,
         };
+        // A frame's GPU time: all its passes.
+        let gpu_ms: Option<Vec<f64>> = pass_ms.as_ref().map(|f| f.iter().map(|p| p.iter().sum()).collect());
+        let last_pass_ms = |i: usize| pass_ms.as_ref().and_then(|f| f.last()).map(|p| p[i]);
         self.gpu.take_errors()?;
         self.counters.frames += frames as u64;
 
@@ -810,13 +977,33 @@ impl Engine {
         // tables), then the frame's own.
         let mut passes = mip_passes;
         passes.extend(extra_passes);
-        passes.push(json!({
+        let mut main = json!({
                 "name": "main", "kind": "render",
                 // The last frame's time: the first of a cold process includes lazy driver work.
-                "gpu_time_ms": gpu_ms.as_ref().and_then(|g| g.last().copied()),
+                "gpu_time_ms": last_pass_ms(0),
                 "draws": p.batches.len(), "instances": scene.objects.len(), "triangles": triangles,
                 "targets": ["colour target", "depth target"],
-        }));
+        });
+        match antialiasing {
+            Antialiasing::None => {}
+            Antialiasing::Msaa { samples } => {
+                main["targets"] = json!(["msaa colour target", "msaa depth target"]);
+                main["samples"] = json!(samples);
+                main["resolve_target"] = json!("colour target");
+            }
+            Antialiasing::Ssaa { .. } => {
+                main["targets"] = json!(["sample layers", "depth target"]);
+                // One render per sample position; gpu_time_ms covers them all.
+                main["renders"] = json!(positions.len());
+                main["sample_positions"] = json!(positions);
+            }
+            Antialiasing::Fxaa | Antialiasing::Smaa => main["targets"] = json!(["aa input", "depth target"]),
+        }
+        passes.push(main);
+        for (i, pass) in posts.iter().enumerate() {
+            let (reads, target) = pass.io();
+            passes.push(json!({"name": pass.name(), "kind": "render", "gpu_time_ms": last_pass_ms(i + 1), "reads": reads, "target": target}));
+        }
         let stats = json!({
             "adapter": adapter_json(&self.gpu.info),
             "passes": passes,
@@ -842,6 +1029,9 @@ impl Engine {
         let mut stats = stats;
         // The chains made for this frame (GPU or CPU), with their wall times.
         stats["mip_generation"] = json!(mip_made);
+        if antialiasing != Antialiasing::None {
+            stats["antialiasing"] = json!(antialiasing);
+        }
         Ok(Rendered { width, height, linear, stats })
     }
 }

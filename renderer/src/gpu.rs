@@ -23,7 +23,24 @@ pub struct Gpu {
 
 /// The features footprint uses when the adapter has them.
 fn wanted_features() -> wgpu::Features {
-    wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER | wgpu::Features::PIPELINE_CACHE | wgpu::Features::TEXTURE_COMPRESSION_BC
+    wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
+        | wgpu::Features::PIPELINE_CACHE
+        | wgpu::Features::TEXTURE_COMPRESSION_BC
+        // Multisample counts beyond WebGPU's 4 where the adapter has them.
+        | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+}
+
+/// The MSAA sample counts (above 1) a device on this adapter can render and resolve with the
+/// colour and depth formats: WebGPU's 4, and others only with adapter-specific format features.
+pub fn msaa_sample_counts(adapter: &wgpu::Adapter) -> Vec<u32> {
+    let specific = adapter.features().contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+    let colour = adapter.get_texture_format_features(crate::engine::TARGET_FORMAT).flags;
+    let depth = adapter.get_texture_format_features(wgpu::TextureFormat::Depth32Float).flags;
+    if !colour.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE) {
+        return Vec::new();
+    }
+    [2u32, 4, 8, 16].into_iter().filter(|&n| (specific || n == 4) && colour.sample_count_supported(n) && depth.sample_count_supported(n)).collect()
 }
 
 fn no_driver_message() -> String {
@@ -162,7 +179,7 @@ pub fn info_json(requested: Option<&str>) -> Result<serde_json::Value, Failure> 
             "max_bind_groups": limits.max_bind_groups,
             "max_sampler_anisotropy": 16,
         },
-        "render_target": {"format": "rgba16float", "sample_counts": sample_counts},
+        "render_target": {"format": "rgba16float", "sample_counts": sample_counts, "msaa_sample_counts": msaa_sample_counts(&adapter)},
         "vocabulary": crate::scene::vocabulary(),
     }))
 }

@@ -1,5 +1,6 @@
 //! footprint: a texturing renderer that measures itself.
 
+pub mod aa;
 pub mod bake;
 pub mod bc1;
 pub mod bc1_cli;

@@ -47,6 +47,8 @@ pub const MAX_BAKE_SAMPLES: u32 = 16384;
 pub const MAX_BAKE_BOUNCES: u32 = 16;
 /// Most texels of padding around a chart.
 pub const MAX_BAKE_PADDING: u32 = 64;
+/// Supersampling's most samples per pixel side (8 × 8, the antialiasing reference).
+pub const MAX_SSAA_FACTOR: u32 = 8;
 
 /// Bytes of one material uniform slot per draw (the device's dynamic-offset alignment on
 /// every Vulkan driver is at most 256).
@@ -127,6 +129,21 @@ pub fn target_bytes(width: u32, height: u32) -> u64 {
     w * h * 8 + w * h * 4 + (w * 8).next_multiple_of(256) * h
 }
 
+/// Bytes of the targets antialiasing adds (`aa::Targets`): MSAA's multisampled colour and
+/// depth (no single-sampled depth then), supersampling's sample layers, FXAA's input, SMAA's
+/// input, edges (2 bytes a pixel) and weights.
+pub fn antialiasing_bytes(output: &crate::scene::Output) -> u64 {
+    use crate::scene::Antialiasing;
+    let pixels = output.width as u64 * output.height as u64;
+    match output.antialiasing {
+        Antialiasing::None => 0,
+        Antialiasing::Msaa { samples } => (pixels * samples as u64 * 12).saturating_sub(pixels * 4),
+        Antialiasing::Ssaa { factor, .. } => pixels * (factor as u64).pow(2) * 8,
+        Antialiasing::Fxaa => pixels * 8,
+        Antialiasing::Smaa => pixels * (8 + 2 + 8),
+    }
+}
+
 /// (vertices, indices) a built-in mesh will have, an upper bound computed from its parameters
 /// alone; `None` for an OBJ file, whose size is known only once it is loaded.
 pub fn mesh_counts(m: &Mesh) -> Option<(u64, u64)> {
@@ -163,6 +180,9 @@ impl Budget {
     pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures: &BTreeMap<String, crate::render::TextureNeeds>) -> Budget {
         let mut b = Budget::default();
         b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
+        if scene.output.antialiasing != crate::scene::Antialiasing::None {
+            b.add("/output/antialiasing", "the antialiasing targets", antialiasing_bytes(&scene.output));
+        }
         let instance = std::mem::size_of::<crate::render::InstanceData>() as u64;
         b.add("/objects", "per-object instance data and the frame uniforms", instance * scene.objects.len().max(1) as u64 + FIXED_BUFFERS);
         for (name, needs) in textures {

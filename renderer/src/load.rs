@@ -8,7 +8,7 @@ use glam::{Mat4, Quat, Vec3};
 // The limits live in one place, `limits.rs`; these names stay for the code that used them here.
 pub use crate::limits::{
     MAX_BAKE_BOUNCES, MAX_BAKE_PADDING, MAX_BAKE_SAMPLES, MAX_BAKE_SIZE, MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES,
-    MAX_REFERENCE_SAMPLE_WORK, MAX_TESSELLATION,
+    MAX_REFERENCE_SAMPLE_WORK, MAX_SSAA_FACTOR, MAX_TESSELLATION,
 };
 
 /// Parse scene JSON. `file` names the source in messages.
@@ -115,6 +115,16 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         if v == 0 || v > MAX_DIMENSION {
             bad(format!("/output/{name}"), format!("{v} is outside 1..={MAX_DIMENSION}"));
         }
+    }
+
+    match s.output.antialiasing {
+        Antialiasing::Msaa { samples } if ![2, 4, 8, 16].contains(&samples) => {
+            bad("/output/antialiasing/samples".into(), format!("{samples} is not a multisample count (2, 4, 8 or 16; the adapter's are in `footprint info`)"))
+        }
+        Antialiasing::Ssaa { factor, .. } if !(2..=MAX_SSAA_FACTOR).contains(&factor) => {
+            bad("/output/antialiasing/factor".into(), format!("{factor} is outside 2..={MAX_SSAA_FACTOR}"))
+        }
+        _ => {}
     }
 
     let c = &s.camera;
@@ -227,6 +237,13 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         let at = format!("/materials/{}", pointer_token(name));
         if m.shininess < 0.0 {
             bad(format!("{at}/shininess"), format!("{} must be >= 0", m.shininess));
+        }
+        if let Some(c) = m.alpha_cutoff {
+            if !(0.0..=1.0).contains(&c) {
+                bad(format!("{at}/alpha_cutoff"), format!("{c} is outside 0..=1"));
+            }
+        } else if m.alpha_to_coverage {
+            bad(format!("{at}/alpha_to_coverage"), "needs \"alpha_cutoff\" (the alpha test it turns into coverage)".into());
         }
         if let Some(tu) = &m.base_color_texture {
             let at = format!("{at}/base_color_texture");

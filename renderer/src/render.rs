@@ -178,6 +178,8 @@ pub struct ShaderKey {
     pub lod_bias: bool,
     pub method: SamplerMethod,
     pub reconstruction: Reconstruction,
+    /// The material has an `alpha_cutoff`.
+    pub alpha_test: bool,
 }
 
 impl ShaderKey {
@@ -197,6 +199,7 @@ impl ShaderKey {
             lod_bias: method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0),
             method,
             reconstruction: if method == SamplerMethod::Hardware { Reconstruction::Bilinear } else { sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction) },
+            alpha_test: m.alpha_cutoff.is_some(),
         }
     }
 
@@ -216,6 +219,9 @@ impl ShaderKey {
         }
         if self.lod_bias {
             s.push_str("+lod_bias");
+        }
+        if self.alpha_test {
+            s.push_str("+alpha_test");
         }
         s
     }
@@ -457,7 +463,8 @@ pub(crate) fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> Mater
     let rgb = |v: [f32; 3], w: f32| [v[0], v[1], v[2], w];
     MaterialUniform {
         base_color: m.base_color,
-        ambient: rgb(m.ambient, 0.0),
+        // w: the alpha test's cutoff (read only by alpha-tested pipelines).
+        ambient: rgb(m.ambient, m.alpha_cutoff.unwrap_or(0.0)),
         diffuse: rgb(m.diffuse, 0.0),
         specular: rgb(m.specular, m.shininess),
         uv_row0,

@@ -66,6 +66,9 @@ pub struct Output {
     /// Clear colour, linear RGBA.
     #[serde(default = "default_background")]
     pub background: [f32; 4],
+    /// Full-scene antialiasing (default none).
+    #[serde(default)]
+    pub antialiasing: Antialiasing,
 }
 
 fn default_size() -> u32 {
@@ -77,8 +80,68 @@ fn default_background() -> [f32; 4] {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { width: default_size(), height: default_size(), background: default_background() }
+        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None }
     }
+}
+
+/// Full-scene antialiasing: how geometric edges (and alpha-tested cut-outs) are smoothed.
+/// Every method renders into the same Rgba16Float target in linear light; the extra targets
+/// and passes a method needs are made only when a scene asks for it (`renderer::aa`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Antialiasing {
+    /// One sample per pixel, at its centre.
+    #[default]
+    None,
+    /// Multisampling: `samples` coverage and depth samples per pixel with one fragment-shader
+    /// evaluation per pixel and triangle (at the pixel centre, so textures are filtered once,
+    /// at the pixel's footprint), resolved (averaged in linear light) into the output. Only
+    /// edges are supersampled; no sample-rate shading. `samples` must be a count the adapter
+    /// offers for the render target (`footprint info`: lavapipe offers 4).
+    Msaa {
+        #[serde(default = "default_msaa_samples")]
+        samples: u32,
+    },
+    /// Supersampling: `factor`² full renders per pixel, each with the camera shifted by a
+    /// sub-pixel offset of the grid (and the samplers' LOD bias lowered by log2 `factor`, so
+    /// each sample reads the texture at its own footprint, as a `factor`× larger image
+    /// would), then box-filtered in linear light on the GPU (wgsl/downsample.wgsl).
+    /// `factor` is 2 to 8.
+    Ssaa {
+        #[serde(default = "default_ssaa_factor")]
+        factor: u32,
+        #[serde(default)]
+        grid: SsaaGrid,
+    },
+    /// FXAA 3.11, quality preset 12 (wgsl/fxaa.wgsl): a post-process pass over the
+    /// rendered image that finds edges by perceptual luma contrast and re-samples across them.
+    Fxaa,
+    /// SMAA 1×-style morphological antialiasing, compact (wgsl/smaa.wgsl): luma edge
+    /// detection with local contrast adaptation, blending weights from the length of each
+    /// edge and the crossing edges at its ends (MLAA's revectorised line, integrated
+    /// analytically instead of SMAA's precomputed area texture; no diagonal patterns), and
+    /// neighbourhood blending in linear light: three post-process passes.
+    Smaa,
+}
+
+/// The sub-pixel sample positions of supersampling, n = `factor`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SsaaGrid {
+    /// ((i + ½)/n, (j + ½)/n): a regular n×n grid; only n distinct positions per axis.
+    #[default]
+    Ordered,
+    /// ((n·i + j + ½)/n², (n·j + n − 1 − i + ½)/n²): the n×n grid rotated by atan(1/n), so
+    /// all n² samples have distinct x and distinct y (n-rooks), which resolves near-horizontal
+    /// and near-vertical edges into n² levels instead of n.
+    Rotated,
+}
+
+fn default_msaa_samples() -> u32 {
+    4
+}
+fn default_ssaa_factor() -> u32 {
+    2
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
@@ -472,6 +535,16 @@ pub struct Material {
     #[serde(default = "default_shininess")]
     pub shininess: f32,
     pub base_color_texture: Option<TextureUse>,
+    /// Alpha testing: fragments whose alpha is below this (0 to 1) are discarded, as for
+    /// a fence or foliage texture with cut-outs.
+    pub alpha_cutoff: Option<f32>,
+    /// With MSAA, the alpha test becomes alpha-to-coverage: the fragment covers the share of
+    /// its samples that the alpha test would pass over the pixel, estimated from the alpha's
+    /// screen-space gradient ((alpha − cutoff) / fwidth(alpha) + ½), so cut-out edges are
+    /// antialiased like geometric ones. Needs `alpha_cutoff`; without MSAA it is the plain
+    /// alpha test.
+    #[serde(default)]
+    pub alpha_to_coverage: bool,
 }
 
 fn default_shading() -> Shading {
@@ -845,7 +918,15 @@ pub fn vocabulary() -> serde_json::Value {
         "mip_generation": names::<MipGeneration>(),
         "compression": names::<Compression>(),
         "bc1_mode": names::<Bc1Mode>(),
+        "antialiasing": antialiasing_methods(),
+        "ssaa_grid": names::<SsaaGrid>(),
     })
+}
+
+/// The `method` names of `Antialiasing` (its schema also holds `SsaaGrid`'s names).
+pub fn antialiasing_methods() -> Vec<String> {
+    let grids = names::<SsaaGrid>();
+    names::<Antialiasing>().into_iter().filter(|n| !grids.contains(n)).collect()
 }
 
 fn collect_enum_names(v: &serde_json::Value, out: &mut Vec<String>) {

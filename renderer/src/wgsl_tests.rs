@@ -10,7 +10,7 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl"];
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -30,6 +30,14 @@ fn every_wgsl_file_parses_and_validates() {
 #[test]
 fn the_assembled_scene_shader_validates() {
     validate("filtering.wgsl + scene.wgsl", &crate::engine::scene_shader_source());
+}
+
+#[test]
+fn the_assembled_post_process_shaders_validate() {
+    use crate::aa::*;
+    for (name, pass) in [("downsample.wgsl", DOWNSAMPLE_WGSL), ("fxaa.wgsl", FXAA_WGSL), ("smaa.wgsl", SMAA_WGSL)] {
+        validate(&format!("post.wgsl + {name}"), &post_shader_source(pass));
+    }
 }
 
 #[test]

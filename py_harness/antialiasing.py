@@ -1,0 +1,245 @@
+"""``python -m py_harness chart antialiasing``: every full-scene antialiasing method on every
+scene of ``scenes/antialiasing/``, scored against a supersampled reference and timed in one
+warm process.
+
+For each scene:
+
+- the reference: the scene with 8×8 ordered-grid supersampling (64 jittered renders box-filtered
+  in linear light, the renderer's own ``ssaa`` with factor 8);
+- every method the renderer offers: ``none``; ``msaa-N`` for each sample count the adapter
+  offers (``footprint info``: ``render_target.msaa_sample_counts``); ``ssaa-KxK`` and
+  ``ssaa-KxK-rot`` (ordered and rotated grid) for K = 2, 3, 4; ``fxaa``; ``smaa`` — rendered
+  through the service with ``frames`` frames, the median GPU time per frame (every pass of the
+  frame, from timestamp queries) and each pass's GPU time from the stats, scored with FLIP,
+  PSNR and SSIM against the reference;
+- a chart of FLIP against time (log x) with the Pareto front, error maps, a side-by-side sheet
+  with magnified crops where the methods differ most, and a CSV and JSON of every row with its
+  time relative to ``none``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from PIL import Image
+from tqdm import tqdm
+
+from . import charts, metrics
+from .filtering import RendererError, _json_default, file_name, finite_report, render_timed, renderer_name
+from .paths import REPO_ROOT, SCENES_DIR
+from .renderer import Renderer
+from .scenes import load_scene, variant
+
+AA_DIR = SCENES_DIR / "antialiasing"
+REFERENCE_FACTOR = 8
+SSAA_FACTORS = (2, 3, 4)
+FAMILY_COLOURS = {"none": "#000000", "msaa": "#1f77b4", "ssaa": "#2ca02c", "post-process": "#d62728"}
+
+
+@dataclass(frozen=True)
+class Method:
+    label: str
+    setting: Mapping  # output.antialiasing
+    family: str
+
+
+def methods(info: Mapping) -> list[Method]:
+    """Every method the renderer and its adapter offer, from ``footprint info --json``."""
+    names = info.get("vocabulary", {}).get("antialiasing", [])
+    out = []
+    if "none" in names:
+        out.append(Method("none", {"method": "none"}, "none"))
+    if "msaa" in names:
+        for n in info.get("render_target", {}).get("msaa_sample_counts", []):
+            out.append(Method(f"msaa-{n}", {"method": "msaa", "samples": n}, "msaa"))
+    if "ssaa" in names:
+        for k in SSAA_FACTORS:
+            for grid in info["vocabulary"].get("ssaa_grid", ["ordered"]):
+                suffix = "" if grid == "ordered" else f"-{grid[:3]}"
+                out.append(Method(f"ssaa-{k}x{k}{suffix}", {"method": "ssaa", "factor": k, "grid": grid}, "ssaa"))
+    for post in ("fxaa", "smaa"):
+        if post in names:
+            out.append(Method(post, {"method": post}, "post-process"))
+    return out
+
+
+def reference_setting() -> dict:
+    return {"method": "ssaa", "factor": REFERENCE_FACTOR, "grid": "ordered"}
+
+
+def with_aa(scene: Mapping, setting: Mapping) -> dict:
+    return variant(scene, {"/output/antialiasing": dict(setting)})
+
+
+@dataclass
+class Options:
+    out: Path
+    quick: bool = False
+    frames: int = 9
+    scale: float = 1.0
+    repeats: int = 3  # interleaved timing passes; a method's time is its fastest median
+    scenes: list | None = None
+    methods: list | None = None
+
+    @classmethod
+    def make(cls, out: Path, quick: bool, **kw) -> "Options":
+        o = cls(out=out, quick=quick)
+        if quick:
+            o.frames, o.scale, o.repeats = 3, 0.5, 1
+        for k, v in kw.items():
+            if v is not None:
+                setattr(o, k, v)
+        return o
+
+
+def scene_files(names: Sequence[str] | None = None) -> list[Path]:
+    files = sorted(AA_DIR.glob("*.json"))
+    return [f for f in files if not names or f.stem in names]
+
+
+def scaled(scene: Mapping, factor: float) -> dict:
+    out = scene.get("output", {})
+    w, h = int(out.get("width", 256)), int(out.get("height", 256))
+    return variant(scene, {"/output/width": max(8, round(w * factor)), "/output/height": max(8, round(h * factor))})
+
+
+def pass_times(stats: Mapping) -> dict:
+    """GPU milliseconds of each pass of the last frame, by pass name."""
+    return {p["name"]: p.get("gpu_time_ms") for p in stats.get("passes", []) if p.get("kind") == "render"}
+
+
+def aa_bytes(stats: Mapping) -> int:
+    """Bytes of the targets antialiasing adds (their records' roles)."""
+    roles = {"msaa target", "supersample target", "post-process input", "post-process target"}
+    return int(sum(r.get("bytes", 0) for r in stats.get("resources", []) if r.get("role") in roles))
+
+
+def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Method], bar) -> dict:
+    sid = path.stem
+    out = opts.out / sid
+    out.mkdir(parents=True, exist_ok=True)
+    scene = load_scene(path)
+    if opts.scale != 1.0:
+        scene = scaled(scene, opts.scale)
+    bar.set_postfix_str(f"{sid}: reference")
+    ref = render_timed(renderer, with_aa(scene, reference_setting()), base_dir=path.parent, workdir=out, name="reference")
+    ref_img = ref.linear.astype(np.float64)
+    rows, failures, err_maps = [], [], []
+    shots = [(f"reference ssaa {REFERENCE_FACTOR}x{REFERENCE_FACTOR}", metrics.linear_to_srgb8(ref_img)[..., :3])]
+    for m in todo:
+        bar.set_postfix_str(f"{sid}: {m.label}")
+        row = {"scene": sid, "label": m.label, "family": m.family, "setting": dict(m.setting)}
+        fname = file_name(m.label)
+        try:
+            t = render_timed(renderer, with_aa(scene, m.setting), base_dir=path.parent, workdir=out, name=fname, frames=opts.frames)
+        except RendererError as e:
+            row.update(error=e.message, exit_code=e.exit_code)
+            failures.append(row)
+            bar.update(1)
+            continue
+        fin = finite_report(t.linear)
+        lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
+        emap, f = metrics.flip(ref_img, lin, linear=True)
+        Image.fromarray(metrics.flip_magma(ref_img, lin, linear=True)).save(out / f"{fname}.flip.png")
+        row.update(flip=f, psnr=metrics.psnr(ref_img, lin, linear=True), ssim=metrics.ssim(ref_img, lin, linear=True),
+                   median_gpu_ms_runs=[t.median_gpu_ms], median_wall_ms_runs=[t.median_wall_ms], frames=opts.frames,
+                   pass_gpu_ms=pass_times(t.stats), aa_bytes=aa_bytes(t.stats), total_bytes=t.stats.get("total_bytes"),
+                   nan=fin["nan"], inf=fin["inf"], png=f"{sid}/{fname}.png", error_map=f"{sid}/{fname}.flip.png")
+        rows.append(row)
+        err_maps.append(emap)
+        shots.append((f"{m.label}  FLIP {f:.4f}", metrics.linear_to_srgb8(lin)[..., :3]))
+        bar.update(1)
+    by_label = {m.label: m for m in todo}
+    for rep in range(1, max(1, opts.repeats)):
+        for r in rows:
+            bar.set_postfix_str(f"{sid}: timing {rep + 1}/{opts.repeats} {r['label']}")
+            try:
+                t = render_timed(renderer, with_aa(scene, by_label[r["label"]].setting), base_dir=path.parent, workdir=out,
+                                 name=file_name(r["label"]), frames=opts.frames, image=False)
+            except RendererError as e:
+                r.setdefault("timing_errors", []).append(e.message)
+                continue
+            r["median_gpu_ms_runs"].append(t.median_gpu_ms)
+            r["median_wall_ms_runs"].append(t.median_wall_ms)
+    for r in rows:
+        g = [v for v in r["median_gpu_ms_runs"] if v is not None]
+        w = [v for v in r["median_wall_ms_runs"] if v is not None]
+        r["median_gpu_ms"] = min(g) if g else None
+        r["median_wall_ms"] = min(w) if w else None
+        r["time_ms"] = float(r["median_gpu_ms"] if r["median_gpu_ms"] is not None else r["median_wall_ms"])
+    none = next((r for r in rows if r["label"] == "none"), None)
+    for r in rows:
+        r["time_vs_none"] = r["time_ms"] / none["time_ms"] if none and none["time_ms"] > 0 else None
+    gpu = all(r["median_gpu_ms"] is not None for r in rows)
+    time_label = ("median GPU time per frame, all passes (ms, timestamp queries; log scale)" if gpu
+                  else "median wall time per frame (ms, log scale)")
+    size = ref_img.shape[1::-1]
+    note = (f"reference: {REFERENCE_FACTOR}×{REFERENCE_FACTOR} ordered-grid supersampling; {size[0]}×{size[1]} pixels; "
+            f"{opts.frames} frames per method, fastest of {max(1, opts.repeats)} medians; {renderer_name(renderer)}")
+    front = charts.error_vs_time(rows, opts.out / f"{sid}.png", title=f"{sid}: antialiasing, error against time",
+                                 time_label=time_label, note=note, families=FAMILY_COLOURS) if rows else []
+    for r in rows:
+        r["pareto"] = r["label"] in front
+    if err_maps:
+        crop = max(16, min(48, min(ref_img.shape[:2]) // 4))
+        r0, c0 = charts.hardest_window(err_maps, crop)
+        charts.side_by_side(shots, opts.out / f"{sid}_methods.png", crop=(r0, c0, crop), magnify=max(3, 192 // crop))
+    return {"scene": sid, "file": str(path.relative_to(REPO_ROOT)), "size": list(size),
+            "reference": {"method": reference_setting(), "median_gpu_ms": ref.median_gpu_ms}, "methods": rows,
+            "failed": failures, "pareto_front": front}
+
+
+CSV_FIELDS = ["scene", "label", "family", "flip", "psnr", "ssim", "median_gpu_ms", "median_wall_ms", "time_vs_none",
+              "aa_bytes", "total_bytes", "frames", "pareto", "nan", "inf", "png", "error_map"]
+
+
+def run(opts: Options) -> dict:
+    opts.out.mkdir(parents=True, exist_ok=True)
+    files = scene_files(opts.scenes)
+    with Renderer() as r:
+        info = r.info()
+        todo = methods(info)
+        if opts.methods:
+            todo = [m for m in todo if m.label in opts.methods]
+        results = []
+        with tqdm(total=len(files) * len(todo), desc="chart antialiasing", unit="render") as bar:
+            for f in files:
+                results.append(run_scene(r, f, opts, todo, bar))
+    summary = {
+        "command": "python -m py_harness chart antialiasing" + (" --quick" if opts.quick else ""),
+        "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
+        "adapter": info.get("adapter"),
+        "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),
+        "platform": platform.platform(),
+        "scenes": results,
+    }
+    (opts.out / "antialiasing.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    with open(opts.out / "antialiasing.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for res in results:
+            for row in res["methods"]:
+                w.writerow(row)
+    return summary
+
+
+def summary_text(summary: Mapping) -> str:
+    lines = []
+    for res in summary["scenes"]:
+        lines.append(f"\n{res['scene']} ({res['size'][0]}×{res['size'][1]}), reference ssaa {REFERENCE_FACTOR}×{REFERENCE_FACTOR}")
+        lines.append(f"  {'method':<16} {'FLIP':>8} {'PSNR':>7} {'GPU ms':>9} {'× none':>7} {'AA bytes':>10}  passes (GPU ms)  pareto")
+        for m in sorted(res["methods"], key=lambda m: m["time_ms"]):
+            passes = " ".join(f"{k} {v:.2f}" for k, v in m["pass_gpu_ms"].items() if v is not None)
+            ratio = m["time_vs_none"]
+            lines.append(f"  {m['label']:<16} {m['flip']:>8.4f} {m['psnr']:>7.2f} {m['time_ms']:>9.3f} "
+                         f"{ratio if ratio is not None else float('nan'):>7.2f} {m['aa_bytes']:>10}  {passes}  "
+                         f"{'*' if m['pareto'] else ''}{'  NaN/Inf!' if m['nan'] or m['inf'] else ''}")
+        for m in res["failed"]:
+            lines.append(f"  {m['label']:<16} FAILED: {m['error'].splitlines()[0] if m['error'] else ''}")
+    return "\n".join(lines)

@@ -150,6 +150,7 @@ def test_bad_antialiasing_values_exit_2_with_the_json_pointer(renderer, tmp_path
         ({"/output/antialiasing": {"method": "ssaa", "factor": 2, "grid": "hexagonal"}}, "/output/antialiasing"),
         ({"/output/antialiasing": {"method": "taa"}}, "/output/antialiasing"),
         ({"/output/antialiasing": "fxaa"}, "/output/antialiasing"),
+        ({"/output/antialiasing": {"method": "fxaa", "samples": 4}}, "/output/antialiasing"),
         ({"/materials/flat/alpha_to_coverage": True}, "/materials/flat/alpha_to_coverage"),
         ({"/materials/flat/alpha_cutoff": 1.5}, "/materials/flat/alpha_cutoff"),
     ]

@@ -129,10 +129,10 @@ impl Post {
 
 pub fn post_passes(aa: &Antialiasing) -> &'static [Post] {
     match aa {
-        Antialiasing::None | Antialiasing::Msaa { .. } => &[],
+        Antialiasing::None {} | Antialiasing::Msaa { .. } => &[],
         Antialiasing::Ssaa { .. } => &[Post::Downsample],
-        Antialiasing::Fxaa => &[Post::Fxaa],
-        Antialiasing::Smaa => &[Post::SmaaEdges, Post::SmaaWeights, Post::SmaaBlend],
+        Antialiasing::Fxaa {} => &[Post::Fxaa],
+        Antialiasing::Smaa {} => &[Post::SmaaEdges, Post::SmaaWeights, Post::SmaaBlend],
     }
 }
 
@@ -173,7 +173,7 @@ impl Targets {
         let read = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         let mut textures = Vec::new();
         match *aa {
-            Antialiasing::None => {}
+            Antialiasing::None {} => {}
             Antialiasing::Msaa { samples } => {
                 let colour = make("msaa colour target", "msaa target", TARGET_FORMAT, samples, 1, attach);
                 let depth = make("msaa depth target", "msaa target", depth_format, samples, 1, attach);
@@ -189,11 +189,11 @@ impl Targets {
                 t.layer_array = Some(layers.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }));
                 textures.push(layers);
             }
-            Antialiasing::Fxaa | Antialiasing::Smaa => {
+            Antialiasing::Fxaa {} | Antialiasing::Smaa {} => {
                 let input = make("aa input", "post-process input", TARGET_FORMAT, 1, 1, read);
                 t.input = Some(input.create_view(&Default::default()));
                 textures.push(input);
-                if *aa == Antialiasing::Smaa {
+                if matches!(aa, Antialiasing::Smaa {}) {
                     let edges = make("smaa edges", "post-process target", EDGES_FORMAT, 1, 1, read);
                     let weights = make("smaa weights", "post-process target", TARGET_FORMAT, 1, 1, read);
                     t.edges = Some(edges.create_view(&Default::default()));

@@ -776,7 +776,7 @@ impl Engine {
         for (record, reused) in self.ensure_targets(width, height, samples == 1) {
             ledger.add(record, reused);
         }
-        if antialiasing != Antialiasing::None {
+        if !matches!(antialiasing, Antialiasing::None {}) {
             let key = (width, height, antialiasing);
             let reused = self.aa_targets.contains_key(&key);
             if !reused {
@@ -866,7 +866,7 @@ impl Engine {
                 vec![(colour, Some(&target_view), depth)]
             }
             (Antialiasing::Ssaa { .. }, Some(t)) => t.layers.iter().map(|l| (l, None, depth_view.as_ref().expect("a depth target"))).collect(),
-            (Antialiasing::Fxaa | Antialiasing::Smaa, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth_view.as_ref().expect("a depth target"))],
+            (Antialiasing::Fxaa {} | Antialiasing::Smaa {}, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth_view.as_ref().expect("a depth target"))],
             _ => vec![(&target_view, None, depth_view.as_ref().expect("a depth target"))],
         };
         let mut frame_wall_ms = Vec::with_capacity(frames as usize);
@@ -985,7 +985,7 @@ impl Engine {
                 "targets": ["colour target", "depth target"],
         });
         match antialiasing {
-            Antialiasing::None => {}
+            Antialiasing::None {} => {}
             Antialiasing::Msaa { samples } => {
                 main["targets"] = json!(["msaa colour target", "msaa depth target"]);
                 main["samples"] = json!(samples);
@@ -997,7 +997,7 @@ impl Engine {
                 main["renders"] = json!(positions.len());
                 main["sample_positions"] = json!(positions);
             }
-            Antialiasing::Fxaa | Antialiasing::Smaa => main["targets"] = json!(["aa input", "depth target"]),
+            Antialiasing::Fxaa {} | Antialiasing::Smaa {} => main["targets"] = json!(["aa input", "depth target"]),
         }
         passes.push(main);
         for (i, pass) in posts.iter().enumerate() {
@@ -1029,7 +1029,7 @@ impl Engine {
         let mut stats = stats;
         // The chains made for this frame (GPU or CPU), with their wall times.
         stats["mip_generation"] = json!(mip_made);
-        if antialiasing != Antialiasing::None {
+        if !matches!(antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(antialiasing);
         }
         Ok(Rendered { width, height, linear, stats })

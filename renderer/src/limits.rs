@@ -136,11 +136,11 @@ pub fn antialiasing_bytes(output: &crate::scene::Output) -> u64 {
     use crate::scene::Antialiasing;
     let pixels = output.width as u64 * output.height as u64;
     match output.antialiasing {
-        Antialiasing::None => 0,
+        Antialiasing::None {} => 0,
         Antialiasing::Msaa { samples } => (pixels * samples as u64 * 12).saturating_sub(pixels * 4),
         Antialiasing::Ssaa { factor, .. } => pixels * (factor as u64).pow(2) * 8,
-        Antialiasing::Fxaa => pixels * 8,
-        Antialiasing::Smaa => pixels * (8 + 2 + 8),
+        Antialiasing::Fxaa {} => pixels * 8,
+        Antialiasing::Smaa {} => pixels * (8 + 2 + 8),
     }
 }
 
@@ -180,7 +180,7 @@ impl Budget {
     pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures: &BTreeMap<String, crate::render::TextureNeeds>) -> Budget {
         let mut b = Budget::default();
         b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
-        if scene.output.antialiasing != crate::scene::Antialiasing::None {
+        if !matches!(scene.output.antialiasing, crate::scene::Antialiasing::None {}) {
             b.add("/output/antialiasing", "the antialiasing targets", antialiasing_bytes(&scene.output));
         }
         let instance = std::mem::size_of::<crate::render::InstanceData>() as u64;
@@ -280,6 +280,17 @@ mod tests {
         assert_eq!(texture_bytes(4, 4, true), (16 + 4 + 1) * 4);
         // Non-square: 8×2, 4×1, 2×1, 1×1.
         assert_eq!(texture_bytes(8, 2, true), (16 + 4 + 2 + 1) * 4);
+    }
+
+    #[test]
+    fn antialiasing_targets_are_in_the_budget() {
+        use crate::scene::{Antialiasing, Output, SsaaGrid};
+        let out = |antialiasing| Output { width: 10, height: 10, antialiasing, ..Output::default() };
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::None {})), 0);
+        // 4 samples of rgba16float and depth32float, less the single-sampled depth it replaces.
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Msaa { samples: 4 })), 100 * (4 * 12 - 4));
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Ssaa { factor: 8, grid: SsaaGrid::Ordered })), 100 * 64 * 8);
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Smaa {})), 100 * 18);
     }
 
     #[test]

@@ -547,6 +547,26 @@ mod tests {
     }
 
     #[test]
+    fn antialiasing_values_are_checked_with_their_pointers() {
+        let with = |aa: &str| problems(&format!(r#"{{"output": {{"antialiasing": {aa}}}, "camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}}}"#));
+        assert!(with(r#"{"method": "msaa"}"#).is_empty() && with(r#"{"method": "ssaa", "factor": 8, "grid": "rotated"}"#).is_empty());
+        assert_eq!(with(r#"{"method": "msaa", "samples": 3}"#)[0].pointer, "/output/antialiasing/samples");
+        assert_eq!(with(r#"{"method": "ssaa", "factor": 9}"#)[0].pointer, "/output/antialiasing/factor");
+        assert_eq!(with(r#"{"method": "ssaa", "factor": 1}"#)[0].pointer, "/output/antialiasing/factor");
+        // Every method is an object: extra fields are errors for the methods without fields too.
+        assert_eq!(with(r#"{"method": "fxaa", "factor": 2}"#)[0].pointer, "/output/antialiasing");
+        assert_eq!(with(r#""fxaa""#)[0].pointer, "/output/antialiasing");
+    }
+
+    #[test]
+    fn alpha_to_coverage_needs_a_cutoff_in_range() {
+        let with = |m: &str| problems(&format!(r#"{{"camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}, "materials": {{"m": {m}}}}}"#));
+        assert!(with(r#"{"alpha_cutoff": 0.5, "alpha_to_coverage": true}"#).is_empty());
+        assert_eq!(with(r#"{"alpha_to_coverage": true}"#)[0].pointer, "/materials/m/alpha_to_coverage");
+        assert_eq!(with(r#"{"alpha_cutoff": -0.1}"#)[0].pointer, "/materials/m/alpha_cutoff");
+    }
+
+    #[test]
     fn degenerate_camera_up_is_rejected() {
         let p = problems(r#"{"camera": {"eye": [0, 2, 0], "target": [0, 0, 0], "up": [0, 1, 0]}}"#);
         assert_eq!(p[0].pointer, "/camera/up");

@@ -80,19 +80,21 @@ fn default_background() -> [f32; 4] {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None }
+        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None {} }
     }
 }
 
 /// Full-scene antialiasing: how geometric edges (and alpha-tested cut-outs) are smoothed.
 /// Every method renders into the same Rgba16Float target in linear light; the extra targets
 /// and passes a method needs are made only when a scene asks for it (`renderer::aa`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+///
+/// Each variant is an object (`{"method": "fxaa"}`), so that an unknown field is an error for
+/// every method (serde ignores extra fields of an internally tagged unit variant).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Antialiasing {
     /// One sample per pixel, at its centre.
-    #[default]
-    None,
+    None {},
     /// Multisampling: `samples` coverage and depth samples per pixel with one fragment-shader
     /// evaluation per pixel and triangle (at the pixel centre, so textures are filtered once,
     /// at the pixel's footprint), resolved (averaged in linear light) into the output. Only
@@ -115,13 +117,19 @@ pub enum Antialiasing {
     },
     /// FXAA 3.11, quality preset 12 (wgsl/fxaa.wgsl): a post-process pass over the
     /// rendered image that finds edges by perceptual luma contrast and re-samples across them.
-    Fxaa,
+    Fxaa {},
     /// SMAA 1×-style morphological antialiasing, compact (wgsl/smaa.wgsl): luma edge
     /// detection with local contrast adaptation, blending weights from the length of each
     /// edge and the crossing edges at its ends (MLAA's revectorised line, integrated
     /// analytically instead of SMAA's precomputed area texture; no diagonal patterns), and
     /// neighbourhood blending in linear light: three post-process passes.
-    Smaa,
+    Smaa {},
+}
+
+impl Default for Antialiasing {
+    fn default() -> Self {
+        Antialiasing::None {}
+    }
 }
 
 /// The sub-pixel sample positions of supersampling, n = `factor`.

@@ -110,8 +110,16 @@ def scaled(scene: Mapping, factor: float) -> dict:
 
 
 def pass_times(stats: Mapping) -> dict:
-    """GPU milliseconds of each pass of the last frame, by pass name."""
-    return {p["name"]: p.get("gpu_time_ms") for p in stats.get("passes", []) if p.get("kind") == "render"}
+    """GPU milliseconds of each pass by name: the median over the frames where the renderer
+    reports it (frames with post-process passes), else the last frame's (one-pass frames,
+    whose median is the frame's)."""
+    fr = stats.get("frames") or {}
+    if fr.get("median_pass_gpu_ms"):
+        return dict(fr["median_pass_gpu_ms"])
+    passes = {p["name"]: p.get("gpu_time_ms") for p in stats.get("passes", []) if p.get("kind") == "render"}
+    if list(passes) == ["main"] and fr.get("median_gpu_ms") is not None:
+        passes["main"] = fr["median_gpu_ms"]
+    return passes
 
 
 def aa_bytes(stats: Mapping) -> int:
@@ -149,7 +157,7 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Meth
         Image.fromarray(metrics.flip_magma(ref_img, lin, linear=True)).save(out / f"{fname}.flip.png")
         row.update(flip=f, psnr=metrics.psnr(ref_img, lin, linear=True), ssim=metrics.ssim(ref_img, lin, linear=True),
                    median_gpu_ms_runs=[t.median_gpu_ms], median_wall_ms_runs=[t.median_wall_ms], frames=opts.frames,
-                   pass_gpu_ms=pass_times(t.stats), aa_bytes=aa_bytes(t.stats), total_bytes=t.stats.get("total_bytes"),
+                   pass_gpu_ms=pass_times(t.stats), pass_gpu_ms_runs=[pass_times(t.stats)], aa_bytes=aa_bytes(t.stats), total_bytes=t.stats.get("total_bytes"),
                    nan=fin["nan"], inf=fin["inf"], png=f"{sid}/{fname}.png", error_map=f"{sid}/{fname}.flip.png")
         rows.append(row)
         err_maps.append(emap)
@@ -167,7 +175,12 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Meth
                 continue
             r["median_gpu_ms_runs"].append(t.median_gpu_ms)
             r["median_wall_ms_runs"].append(t.median_wall_ms)
+            r["pass_gpu_ms_runs"].append(pass_times(t.stats))
     for r in rows:
+        # The pass times of the run with the fastest frame median.
+        runs = [(g, p) for g, p in zip(r["median_gpu_ms_runs"], r["pass_gpu_ms_runs"]) if g is not None]
+        if runs:
+            r["pass_gpu_ms"] = min(runs, key=lambda gp: gp[0])[1]
         g = [v for v in r["median_gpu_ms_runs"] if v is not None]
         w = [v for v in r["median_wall_ms_runs"] if v is not None]
         r["median_gpu_ms"] = min(g) if g else None

@@ -72,9 +72,23 @@ def test_alpha_to_coverage_antialiases_an_alpha_tested_fence(renderer, msaa_coun
     with_a2c = metrics.flip(ref, render(renderer, sc, msaa).linear, linear=True)[1]
     plain = metrics.flip(ref, render(renderer, variant(sc, {"/materials/fence/alpha_to_coverage": False}), msaa).linear,
                          linear=True)[1]
-    # Measured with 4 samples: alpha-to-coverage 0.0768, the plain alpha test 0.1013 (MSAA
-    # cannot smooth a cut-out edge inside a triangle). Asserted below 90%.
-    assert with_a2c < 0.9 * plain, (with_a2c, plain)
+    # Measured with 4 samples: alpha-to-coverage 0.0386, the plain alpha test 0.0549 (MSAA
+    # cannot smooth a cut-out edge inside a triangle), 70%. Asserted below 85%.
+    assert with_a2c < 0.85 * plain, (with_a2c, plain)
+
+
+def test_alpha_to_coverage_covers_the_nearest_number_of_samples(renderer, msaa_counts):
+    # A flat quad whose alpha-to-coverage share is c everywhere: with the measured offset the
+    # device covers round(c × samples) samples (lavapipe alone would cover ⌈c × samples⌉: 0.5,
+    # 0.75, 1.0 for these with 4 samples, 0.2 too many), so the resolved mean is within half a
+    # sample of c (measured with 4 samples: 0.25, 0.5, 0.75, each 0.05 from c).
+    n = msaa_counts[0]
+    for c in (0.3, 0.55, 0.8):
+        sc = flat_scene([1, 1, 1, 0.5 + (c - 0.5) * 1e-4], [0, 0, 0, 1])
+        sc["materials"]["flat"].update(alpha_cutoff=0.5, alpha_to_coverage=True)
+        res = render(renderer, sc, {"method": "msaa", "samples": n})
+        assert abs(float(res.linear[..., 0].mean()) - c) <= 0.5 / n, (c, res.linear[..., 0].mean())
+        assert res.stats["alpha_to_coverage"]["coverage_offset"] == pytest.approx(-0.5 / n, abs=0.5 / n)
 
 
 def flat_scene(colour, background) -> dict:
@@ -182,6 +196,7 @@ def test_each_method_gives_the_same_bytes_twice(renderer, msaa_counts):
 
 def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_counts):
     sc = small("rotated_checker", 48, 36)
+    del sc["output"]["antialiasing"]
     plain = renderer.render(sc, base_dir=AA_DIR).stats
     none = render(renderer, sc, {"method": "none"}).stats
     shape = lambda st: ([p["name"] for p in st["passes"]], [(r["label"], r["bytes"]) for r in st["resources"]], st["total_bytes"])
@@ -212,6 +227,9 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
             assert all(p["gpu_time_ms"] is not None and p["gpu_time_ms"] >= 0 for p in st["passes"]), st["passes"]
             # A frame's GPU time is all its passes'.
             assert st["frames"]["gpu_ms"][-1] == pytest.approx(sum(p["gpu_time_ms"] for p in st["passes"]))
+            if len(names) > 1:
+                assert list(st["frames"]["median_pass_gpu_ms"]) == names
+    assert "median_pass_gpu_ms" not in plain["frames"]
 
 
 def test_the_chart_lists_every_method_the_adapter_offers(renderer, msaa_counts):

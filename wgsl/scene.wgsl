@@ -19,6 +19,9 @@ override ALPHA_TEST: bool = false;
 // output alpha is the share of the pixel that passes the test, and the GPU turns it into
 // that share of the pixel's samples.
 override ALPHA_TO_COVERAGE: bool = false;
+// Added to that share so that the device covers the nearest whole number of samples (its
+// alpha-to-coverage mapping is implementation-defined; measured by coverage_probe.wgsl).
+override COVERAGE_OFFSET: f32 = 0.0;
 
 // MAX_LIGHTS and LIGHT_* (light kinds) come from renderer::scene::wgsl_constants.
 
@@ -169,7 +172,7 @@ fn alpha_tested(alpha: f32) -> f32 {
     }
     let cutoff = material.ambient.w;
     if ALPHA_TO_COVERAGE {
-        return saturate((alpha - cutoff) / max(fwidth(alpha), 1e-4) + 0.5);
+        return saturate((alpha - cutoff) / max(fwidth(alpha), 1e-4) + 0.5 + COVERAGE_OFFSET);
     }
     if alpha < cutoff {
         discard;

@@ -21,6 +21,7 @@ pub const POST_WGSL: &str = include_str!("../../wgsl/post.wgsl");
 pub const DOWNSAMPLE_WGSL: &str = include_str!("../../wgsl/downsample.wgsl");
 pub const FXAA_WGSL: &str = include_str!("../../wgsl/fxaa.wgsl");
 pub const SMAA_WGSL: &str = include_str!("../../wgsl/smaa.wgsl");
+pub const COVERAGE_PROBE_WGSL: &str = include_str!("../../wgsl/coverage_probe.wgsl");
 /// SMAA's edge flags (0 or 1 per side): two 8-bit channels suffice.
 const EDGES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg8Unorm;
 
@@ -321,6 +322,90 @@ impl PostPipelines {
         pass.set_bind_group(0, &group, &[]);
         pass.draw(0..3, 0..1);
     }
+}
+
+/// The offset that makes the device's alpha-to-coverage cover the nearest whole number of
+/// samples on average: minus the mean excess of the covered share over the alpha, measured
+/// with wgsl/coverage_probe.wgsl over alphas spread evenly in (0, 1) (64 columns × 16 rows,
+/// so a dithering device is averaged over its pattern). lavapipe covers ⌈alpha × samples⌉
+/// samples, a bias of half a sample, so its offset is −1/(2 × samples).
+pub fn measure_coverage_offset(gpu: &crate::gpu::Gpu, samples: u32) -> Result<f32, crate::error::Failure> {
+    use crate::error::Failure;
+    const WIDTH: u32 = 64;
+    const HEIGHT: u32 = 16;
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("coverage_probe.wgsl"), source: wgpu::ShaderSource::Wgsl(post_shader_source(COVERAGE_PROBE_WGSL).into()) });
+    let constants = [("PROBE_WIDTH", WIDTH as f64)];
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("coverage probe"),
+        layout: None,
+        vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: true },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_probe"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false },
+            targets: &[Some(wgpu::ColorTargetState { format: TARGET_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let texture = |samples, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("coverage probe"),
+            size: wgpu::Extent3d { width: WIDTH, height: HEIGHT, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let msaa = texture(samples, wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let resolved = texture(1, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+    let row = WIDTH * 8; // a multiple of 256, as copies need
+    let readback = device.create_buffer(&wgpu::BufferDescriptor { label: Some("coverage probe"), size: (row * HEIGHT) as u64, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let (view, resolve) = (msaa.create_view(&Default::default()), resolved.create_view(&Default::default()));
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("coverage probe"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: Some(&resolve),
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Discard },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.draw(0..3, 0..1);
+    }
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo { texture: &resolved, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        wgpu::TexelCopyBufferInfo { buffer: &readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(HEIGHT) } },
+        wgpu::Extent3d { width: WIDTH, height: HEIGHT, depth_or_array_layers: 1 },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let bytes = crate::engine::map_read(gpu, &readback)?;
+    gpu.take_errors()?;
+    let texels: &[u16] = bytemuck::cast_slice(&bytes);
+    let mut excess = 0.0f64;
+    for (i, red) in texels.chunks_exact(4).map(|t| half::f16::from_bits(t[0]).to_f32() as f64).enumerate() {
+        let alpha = ((i as u32 % WIDTH) as f64 + 0.5) / WIDTH as f64;
+        excess += red - alpha;
+    }
+    let offset = -(excess / (WIDTH * HEIGHT) as f64) as f32;
+    if !offset.is_finite() || offset.abs() > 0.5 {
+        return Err(Failure::Device(format!("alpha-to-coverage with {samples} samples covers an implausible share (mean excess {:.3})", -offset)));
+    }
+    Ok(offset)
 }
 
 #[cfg(test)]

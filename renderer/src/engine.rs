@@ -160,6 +160,8 @@ pub struct Engine {
     /// Antialiasing's post-process pipelines and extra targets, made when a scene asks.
     post: Option<crate::aa::PostPipelines>,
     aa_targets: HashMap<(u32, u32, Antialiasing), crate::aa::Targets>,
+    /// Alpha-to-coverage's offset per sample count, measured when a frame first needs it.
+    coverage_offsets: HashMap<u32, f32>,
     samplers: HashMap<String, wgpu::Sampler>,
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
@@ -252,6 +254,7 @@ impl Engine {
             pipelines: HashMap::new(),
             post: None,
             aa_targets: HashMap::new(),
+            coverage_offsets: HashMap::new(),
             samplers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashMap::new(),
@@ -298,6 +301,7 @@ impl Engine {
             ("RECONSTRUCTION", crate::scene::code_of::<Reconstruction>(&crate::render::serde_name(&key.reconstruction)) as f64),
             ("ALPHA_TEST", key.alpha_test as u8 as f64),
             ("ALPHA_TO_COVERAGE", alpha_to_coverage as u8 as f64),
+            ("COVERAGE_OFFSET", if alpha_to_coverage { self.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let mut label = key.name();
@@ -752,7 +756,13 @@ impl Engine {
             Ok::<_, Failure>((texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride))
         })?;
 
-        phases.time("pipelines", || {
+        let alpha_to_coverage = samples > 1 && plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
+        let coverage_measured = alpha_to_coverage && !self.coverage_offsets.contains_key(&samples);
+        phases.time("pipelines", || -> Result<(), Failure> {
+            if coverage_measured {
+                let offset = crate::aa::measure_coverage_offset(&self.gpu, samples)?;
+                self.coverage_offsets.insert(samples, offset);
+            }
             for name in &plan.materials {
                 if let Some(m) = scene.materials.get(name) {
                     self.ensure_pipeline(pipeline_key(scene, m, samples));
@@ -767,7 +777,8 @@ impl Engine {
                     }
                 }
             }
-        });
+            Ok(())
+        })?;
         let compiled = self.counters.pipelines_compiled - compiled_before;
         if compiled > 0 {
             self.save_pipeline_cache();
@@ -1031,6 +1042,14 @@ impl Engine {
         stats["mip_generation"] = json!(mip_made);
         if !matches!(antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(antialiasing);
+            if alpha_to_coverage {
+                stats["alpha_to_coverage"] = json!({"coverage_offset": self.coverage_offsets[&samples], "measured_now": coverage_measured});
+            }
+            // With post-process passes, each pass's median over the timed frames too.
+            if let (Some(f), false) = (&pass_ms, posts.is_empty()) {
+                let names = std::iter::once("main").chain(posts.iter().map(|p| p.name()));
+                stats["frames"]["median_pass_gpu_ms"] = names.enumerate().map(|(i, n)| (n.to_owned(), json!(median(&f.iter().map(|p| p[i]).collect::<Vec<_>>())))).collect::<serde_json::Map<_, _>>().into();
+            }
         }
         Ok(Rendered { width, height, linear, stats })
     }

@@ -10,7 +10,7 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl"];
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -35,7 +35,7 @@ fn the_assembled_scene_shader_validates() {
 #[test]
 fn the_assembled_post_process_shaders_validate() {
     use crate::aa::*;
-    for (name, pass) in [("downsample.wgsl", DOWNSAMPLE_WGSL), ("fxaa.wgsl", FXAA_WGSL), ("smaa.wgsl", SMAA_WGSL)] {
+    for (name, pass) in [("downsample.wgsl", DOWNSAMPLE_WGSL), ("fxaa.wgsl", FXAA_WGSL), ("smaa.wgsl", SMAA_WGSL), ("coverage_probe.wgsl", COVERAGE_PROBE_WGSL)] {
         validate(&format!("post.wgsl + {name}"), &post_shader_source(pass));
     }
 }

@@ -185,10 +185,11 @@ def chart(args) -> int:
         from . import antialiasing
 
         out = (args.out or REPO_ROOT / "out" / "charts" / "antialiasing").resolve()
-        opts = antialiasing.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods)
+        opts = antialiasing.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods,
+                                         sweeps=True if args.sweeps else None)
         summary = antialiasing.run(opts)
         print(antialiasing.summary_text(summary))
-        print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, antialiasing.csv, antialiasing.json")
+        print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, sweep_<name>.png, antialiasing.csv, antialiasing.json")
         bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
         failed = [m for s in summary["scenes"] for m in s["failed"]]
         if bad or failed:
@@ -243,7 +244,8 @@ def main(argv: list[str] | None = None) -> int:
                          "antialiasing: every antialiasing method against an 8x8 supersampled reference")
     cp.add_argument("--out", type=Path, default=None, help="output folder (default out/charts/<what>)")
     cp.add_argument("--quick", action="store_true", help="filtering, antialiasing: small images, few samples and frames")
-    cp.add_argument("--sweeps", action="store_true", help="with `filtering`: run the stability sweeps too")
+    cp.add_argument("--sweeps", action="store_true",
+                    help="with `filtering`: run the stability sweeps too; with `antialiasing --quick`: run its sweeps")
     cp.add_argument("--frames", type=int, default=None, help="filtering, antialiasing: frames per method (median time)")
     cp.add_argument("--scene", action="append", dest="scenes",
                     help="filtering, antialiasing: only this scene of scenes/<what> (repeatable)")

@@ -15,6 +15,11 @@ For each scene:
 - a chart of FLIP against time (log x) with the Pareto front, error maps, a side-by-side sheet
   with magnified crops where the methods differ most, and a CSV and JSON of every row with its
   time relative to ``none``.
+
+Then two sweeps drive the methods into their failure regions (``sweep_<name>.png``, in the
+JSON): the angle of a straight edge, 0° to 45° (where a rotated grid's lattice lines up with
+the edge, and what the post-processes do to edges already right), and the width of thin lines,
+0.1 to 4 pixels (below a sample spacing, and below the pixel that FXAA and SMAA need).
 """
 
 from __future__ import annotations
@@ -86,12 +91,13 @@ class Options:
     repeats: int = 3  # interleaved timing passes; a method's time is its fastest median
     scenes: list | None = None
     methods: list | None = None
+    sweeps: bool = True  # the edge-angle and line-width sweeps (not with --quick)
 
     @classmethod
     def make(cls, out: Path, quick: bool, **kw) -> "Options":
         o = cls(out=out, quick=quick)
         if quick:
-            o.frames, o.scale, o.repeats = 3, 0.5, 1
+            o.frames, o.scale, o.repeats, o.sweeps = 3, 0.5, 1, False
         for k, v in kw.items():
             if v is not None:
                 setattr(o, k, v)
@@ -224,6 +230,11 @@ def run(opts: Options) -> dict:
         with tqdm(total=len(files) * len(todo), desc="chart antialiasing", unit="render") as bar:
             for f in files:
                 results.append(run_scene(r, f, opts, todo, bar))
+        sweeps = []
+        if opts.sweeps:
+            swept = sweep_methods(info)
+            with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps", unit="render") as bar:
+                sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
     summary = {
         "command": "python -m py_harness chart antialiasing" + (" --quick" if opts.quick else ""),
         "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
@@ -231,6 +242,7 @@ def run(opts: Options) -> dict:
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),
         "platform": platform.platform(),
         "scenes": results,
+        "sweeps": sweeps,
     }
     (opts.out / "antialiasing.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     with open(opts.out / "antialiasing.csv", "w", newline="") as fh:
@@ -255,4 +267,92 @@ def summary_text(summary: Mapping) -> str:
                          f"{'*' if m['pareto'] else ''}{'  NaN/Inf!' if m['nan'] or m['inf'] else ''}")
         for m in res["failed"]:
             lines.append(f"  {m['label']:<16} FAILED: {m['error'].splitlines()[0] if m['error'] else ''}")
+    for sw in summary.get("sweeps", []):
+        lines.append(f"\nsweep {sw['sweep']} over {sw['x'][0]:g}..{sw['x'][-1]:g}: where a method removes less than "
+                     f"{1 - FAIL_RATIO:.0%} of no antialiasing's error")
+        for k, xs in sw["fails"].items():
+            worst = max(range(len(sw["x"])), key=lambda i: sw["flip"][k][i] / max(sw["flip"]["none"][i], 1e-9))
+            lines.append(f"  {k:<16} {len(xs):>2} of {len(sw['x'])} points; worst against none at {sw['x'][worst]:g} "
+                         f"(FLIP {sw['flip'][k][worst]:.4f} vs {sw['flip']['none'][worst]:.4f})")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+def edge_scene(angle_deg: float, size=(64, 48)) -> dict:
+    """A white square on black, rotated by ``angle_deg``, filling most of an orthographic view;
+    moved off the pixel grid by an odd fraction of a pixel so that no edge runs exactly
+    through pixel corners or sample points."""
+    return {"output": {"width": size[0], "height": size[1], "background": [0.0, 0.0, 0.0, 1.0]},
+            "camera": {"projection": "orthographic", "eye": [0, 0, 5], "target": [0, 0, 0], "ortho_height": 2.0},
+            "materials": {"white": {"shading": "unlit", "base_color": [1.0, 1.0, 1.0, 1.0]}},
+            "objects": [{"mesh": {"quad": {"corners": [[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]],
+                                           "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]]}}, "material": "white",
+                         "transform": {"rotation_euler_deg": [0, 0, angle_deg], "scale": [1.5, 1.5, 1],
+                                       "translation": [0.0137, 0.0071, 0]}}]}
+
+
+def line_scene(width_px: float, size=(64, 48)) -> dict:
+    """Five parallel lines ``width_px`` pixels wide at 5° (near horizontal, and away from the
+    rotated grids' lattice angles atan(1/n): 14°, 18°, 27°), white on black."""
+    h = size[1]
+    w = width_px * 2.0 / h
+    objs = []
+    for k in range(5):
+        off = (k - 2) * 0.3
+        objs.append({"mesh": {"quad": {"corners": [[-2, off - w / 2, 0], [2, off - w / 2, 0], [2, off + w / 2, 0], [-2, off + w / 2, 0]],
+                                       "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]]}}, "material": "white",
+                     "transform": {"rotation_euler_deg": [0, 0, 5]}})
+    sc = edge_scene(0.0, size)
+    sc["objects"] = objs
+    return sc
+
+
+SWEEPS = {
+    # the angle of a straight edge: where the rotated grids' lattice (atan(1/n)) lines up with it
+    "edge_angle": (edge_scene, [1.5 * i for i in range(31)], "edge angle (degrees from horizontal)", False),
+    # the width of thin lines: below a sample spacing nothing resolves them; post-processes need a pixel
+    "line_width": (line_scene, [0.1, 0.15, 0.25, 0.4, 0.6, 1.0, 1.5, 2.5, 4.0], "line width (pixels, log scale)", True),
+}
+# A method fails where it removes less than a quarter of the error of no antialiasing.
+FAIL_RATIO = 0.75
+
+
+def sweep_methods(info: Mapping) -> list[Method]:
+    keep = {"none", "fxaa", "smaa", "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
+    ms = methods(info)
+    return [m for m in ms if m.label in keep or m.family == "msaa"]
+
+
+def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, bar=None) -> dict:
+    make, xs, xlabel, xlog = SWEEPS[name]
+    curves = {m.label: [] for m in todo}
+    for x in xs:
+        sc = make(x)
+        ref = render_timed(renderer, with_aa(sc, reference_setting()), base_dir=AA_DIR, workdir=out / "sweeps",
+                           name=f"{name}-ref", keep_png=False).linear
+        for m in todo:
+            t = render_timed(renderer, with_aa(sc, m.setting), base_dir=AA_DIR, workdir=out / "sweeps",
+                             name=f"{name}-{file_name(m.label)}", keep_png=False)
+            curves[m.label].append(metrics.flip(ref, t.linear, linear=True)[1])
+            if bar is not None:
+                bar.update(1)
+    none = curves.get("none")
+    fail = {k: [bool(none is not None and v >= FAIL_RATIO * n) for v, n in zip(vs, none)]
+            for k, vs in curves.items() if k != "none"}
+    charts.error_curves(xs, curves, out / f"sweep_{name}.png", title=f"antialiasing sweep: {name.replace('_', ' ')}",
+                        xlabel=xlabel, ylabel="FLIP against 8×8 supersampling", xlog=xlog, fail=fail,
+                        families={m.label: ("hardware" if m.family in ("none", "msaa") else "shader") for m in todo},
+                        note=f"× marks a method that removes less than {1 - FAIL_RATIO:.0%} of no antialiasing's error; "
+                             f"{make(xs[0])['output']['width']}×{make(xs[0])['output']['height']} pixels")
+    return {"sweep": name, "x": list(xs), "flip": curves, "fails": {k: [x for x, f in zip(xs, v) if f] for k, v in fail.items()}}
+
+
+def run_sweeps(opts: Options) -> list[dict]:
+    opts.out.mkdir(parents=True, exist_ok=True)
+    with Renderer() as r:
+        todo = sweep_methods(r.info())
+        total = sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(todo)
+        with tqdm(total=total, desc="antialiasing sweeps", unit="render") as bar:
+            return [run_sweep(r, n, todo, opts.out, bar) for n in SWEEPS]

@@ -65,6 +65,18 @@ def test_the_rotated_grid_resolves_thin_near_axis_lines_better(renderer):
     assert f["rotated"] < 0.95 * f["ordered"], f
 
 
+def test_a_rotated_grid_fails_where_edges_run_along_its_lattice(renderer):
+    # The edge-angle sweep's finding: the rotated 4×4 grid (lattice at atan(1/4) = 14°) beats the
+    # ordered one on a near-horizontal edge and loses to it on an edge at 13.5°. Measured:
+    # 1.5°: rotated 0.0050, ordered 0.0125 (0.40×); 13.5°: rotated 0.0165, ordered 0.0040 (4.1×).
+    f = {}
+    for angle in (1.5, 13.5):
+        sc = antialiasing.edge_scene(angle)
+        f[angle] = flip_against_reference(renderer, sc, {g: {"method": "ssaa", "factor": 4, "grid": g} for g in ("ordered", "rotated")})
+    assert f[1.5]["rotated"] < 0.6 * f[1.5]["ordered"], f
+    assert f[13.5]["rotated"] > 2.0 * f[13.5]["ordered"], f
+
+
 def test_alpha_to_coverage_antialiases_an_alpha_tested_fence(renderer, msaa_counts):
     sc = small("fence")
     msaa = {"method": "msaa", "samples": msaa_counts[0]}

@@ -103,6 +103,13 @@ def test_alpha_to_coverage_covers_the_nearest_number_of_samples(renderer, msaa_c
         assert res.stats["alpha_to_coverage"]["coverage_offset"] == pytest.approx(-0.5 / n, abs=0.5 / n)
 
 
+def test_fxaa_and_smaa_smooth_a_long_straight_edge(renderer):
+    # Their home ground: a square rotated by 5°, its edges long shallow staircases. Measured:
+    # none 0.0437, fxaa 0.0255 (0.58×), smaa 0.0166 (0.38×). Asserted below 0.75× and 0.5×.
+    f = flip_against_reference(renderer, antialiasing.edge_scene(5.0), {m: {"method": m} for m in ("none", "fxaa", "smaa")})
+    assert f["fxaa"] < 0.75 * f["none"] and f["smaa"] < 0.5 * f["none"], f
+
+
 def flat_scene(colour, background) -> dict:
     """A quad of one colour over the whole view, on a background that does not show."""
     return {"output": {"width": 40, "height": 30, "background": background},

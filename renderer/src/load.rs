@@ -8,7 +8,7 @@ use glam::{Mat4, Quat, Vec3};
 // The limits live in one place, `limits.rs`; these names stay for the code that used them here.
 pub use crate::limits::{
     MAX_BAKE_BOUNCES, MAX_BAKE_PADDING, MAX_BAKE_SAMPLES, MAX_BAKE_SIZE, MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES,
-    MAX_REFERENCE_SAMPLE_WORK, MAX_TESSELLATION,
+    MAX_REFERENCE_SAMPLE_WORK, MAX_SSAA_FACTOR, MAX_TESSELLATION,
 };
 
 /// Parse scene JSON. `file` names the source in messages.
@@ -115,6 +115,16 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         if v == 0 || v > MAX_DIMENSION {
             bad(format!("/output/{name}"), format!("{v} is outside 1..={MAX_DIMENSION}"));
         }
+    }
+
+    match s.output.antialiasing {
+        Antialiasing::Msaa { samples } if ![2, 4, 8, 16].contains(&samples) => {
+            bad("/output/antialiasing/samples".into(), format!("{samples} is not a multisample count (2, 4, 8 or 16; the adapter's are in `footprint info`)"))
+        }
+        Antialiasing::Ssaa { factor, .. } if !(2..=MAX_SSAA_FACTOR).contains(&factor) => {
+            bad("/output/antialiasing/factor".into(), format!("{factor} is outside 2..={MAX_SSAA_FACTOR}"))
+        }
+        _ => {}
     }
 
     let c = &s.camera;
@@ -227,6 +237,13 @@ pub fn check(s: &Scene) -> Vec<Problem> {
         let at = format!("/materials/{}", pointer_token(name));
         if m.shininess < 0.0 {
             bad(format!("{at}/shininess"), format!("{} must be >= 0", m.shininess));
+        }
+        if let Some(c) = m.alpha_cutoff {
+            if !(0.0..=1.0).contains(&c) {
+                bad(format!("{at}/alpha_cutoff"), format!("{c} is outside 0..=1"));
+            }
+        } else if m.alpha_to_coverage {
+            bad(format!("{at}/alpha_to_coverage"), "needs \"alpha_cutoff\" (the alpha test it turns into coverage)".into());
         }
         if let Some(tu) = &m.base_color_texture {
             let at = format!("{at}/base_color_texture");
@@ -525,6 +542,26 @@ mod tests {
         assert!(problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "materials": {"m": {}},
             "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": {"scale": [1, 2, 3]}},
                         {"mesh": {"cube": {}}, "material": "m", "transform": {"scale": 2}}]}"#).is_empty());
+    }
+
+    #[test]
+    fn antialiasing_values_are_checked_with_their_pointers() {
+        let with = |aa: &str| problems(&format!(r#"{{"output": {{"antialiasing": {aa}}}, "camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}}}"#));
+        assert!(with(r#"{"method": "msaa"}"#).is_empty() && with(r#"{"method": "ssaa", "factor": 8, "grid": "rotated"}"#).is_empty());
+        assert_eq!(with(r#"{"method": "msaa", "samples": 3}"#)[0].pointer, "/output/antialiasing/samples");
+        assert_eq!(with(r#"{"method": "ssaa", "factor": 9}"#)[0].pointer, "/output/antialiasing/factor");
+        assert_eq!(with(r#"{"method": "ssaa", "factor": 1}"#)[0].pointer, "/output/antialiasing/factor");
+        // Every method is an object: extra fields are errors for the methods without fields too.
+        assert_eq!(with(r#"{"method": "fxaa", "factor": 2}"#)[0].pointer, "/output/antialiasing");
+        assert_eq!(with(r#""fxaa""#)[0].pointer, "/output/antialiasing");
+    }
+
+    #[test]
+    fn alpha_to_coverage_needs_a_cutoff_in_range() {
+        let with = |m: &str| problems(&format!(r#"{{"camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}, "materials": {{"m": {m}}}}}"#));
+        assert!(with(r#"{"alpha_cutoff": 0.5, "alpha_to_coverage": true}"#).is_empty());
+        assert_eq!(with(r#"{"alpha_to_coverage": true}"#)[0].pointer, "/materials/m/alpha_to_coverage");
+        assert_eq!(with(r#"{"alpha_cutoff": -0.1}"#)[0].pointer, "/materials/m/alpha_cutoff");
     }
 
     #[test]

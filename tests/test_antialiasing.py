@@ -265,7 +265,10 @@ def test_quick_chart_writes_its_outputs(tmp_path):
     res = summary["scenes"][0]
     rows = {m["label"]: m for m in res["methods"]}
     assert set(rows) <= {"none", "msaa-4", "ssaa-2x2", "fxaa"} and "none" in rows and not res["failed"]
-    assert rows["none"]["time_vs_none"] == 1.0 and "none" in res["pareto_front"]
+    # the front depends on timings (a loaded machine can time msaa-4 under none at this size);
+    # the most accurate method is on it whatever the times
+    best = min(rows.values(), key=lambda m: m["flip"])["label"]
+    assert rows["none"]["time_vs_none"] == 1.0 and best in res["pareto_front"]
     for m in rows.values():
         assert m["nan"] == 0 and m["inf"] == 0 and (tmp_path / m["png"]).is_file() and (tmp_path / m["error_map"]).is_file()
     assert (tmp_path / "thin_lines.png").is_file() and (tmp_path / "thin_lines_methods.png").is_file()

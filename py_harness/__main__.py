@@ -1,5 +1,5 @@
 """Command line of the harness: ``python -m py_harness showcase [--out out/showcase]`` and
-``python -m py_harness chart compression [--out out/charts]``, ``python -m py_harness chart
+``python -m py_harness chart compression|filtering|multipass [--out out/charts]``, ``python -m py_harness chart
 antialiasing [--quick]``."""
 
 from __future__ import annotations
@@ -195,6 +195,13 @@ def chart(args) -> int:
         if bad or failed:
             print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
             return 1
+    if args.what == "multipass":
+        from . import charts_multipass as cm
+
+        out = (args.out or REPO_ROOT / "out" / "charts" / "multipass").resolve()
+        summary = cm.run(out, quick=args.quick, frames=args.frames)
+        print(cm.summary_text(summary))
+        print(f"\nwrote {out}/multipass.png, multipass_images.png, multipass.csv, multipass.json")
         return 0
     rc = 0
     if args.what == "filtering":
@@ -238,15 +245,16 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     cp = sub.add_parser("chart", help="measure a family of methods: quality against cost, and stability sweeps")
-    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression", "antialiasing"],
+    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression", "antialiasing", "multipass"],
                     help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps; "
                          "compression: BC1 encoders against etcpak and quicktex; "
-                         "antialiasing: every antialiasing method against an 8x8 supersampled reference")
+                         "antialiasing: every antialiasing method against an 8x8 supersampled reference; "
+                         "multipass: mirrors, multitexture vs multipass, environment maps, impostors, blending")
     cp.add_argument("--out", type=Path, default=None, help="output folder (default out/charts/<what>)")
-    cp.add_argument("--quick", action="store_true", help="filtering, antialiasing: small images, few samples and frames")
+    cp.add_argument("--quick", action="store_true", help="filtering, antialiasing, multipass: small images, few samples and frames")
     cp.add_argument("--sweeps", action="store_true",
                     help="with `filtering`: run the stability sweeps too; with `antialiasing --quick`: run its sweeps")
-    cp.add_argument("--frames", type=int, default=None, help="filtering, antialiasing: frames per method (median time)")
+    cp.add_argument("--frames", type=int, default=None, help="filtering, antialiasing, multipass: frames per method (median time)")
     cp.add_argument("--scene", action="append", dest="scenes",
                     help="filtering, antialiasing: only this scene of scenes/<what> (repeatable)")
     cp.add_argument("--method", action="append", dest="methods", help="filtering, antialiasing: only this method label (repeatable)")

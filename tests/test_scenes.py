@@ -67,9 +67,12 @@ def test_scene_renders(renderer, path):
     assert worst <= 1, f"PNG differs from the encoded linear image by {worst} levels"
     check_stats(res.stats)
     if scene.get("objects"):
-        # One pipeline per shader variant in use; in the service a warm one is not compiled again.
-        variants = res.stats["shader_variants"]
-        assert variants and 0 <= res.stats["pipelines_compiled"] <= len(variants)
+        # One pipeline per shader variant and fixed-function state in use (blending, depth
+        # test, stencil), and one per post-process pass; in the service a warm one is not
+        # compiled again.
+        variants, pipelines = res.stats["shader_variants"], res.stats["pipelines"]
+        posts = [p for p in res.stats["passes"] if "target" in p]
+        assert variants and len(pipelines) >= len(variants) and 0 <= res.stats["pipelines_compiled"] <= len(pipelines) + len(posts)
 
 
 def test_schema_is_committed(renderer):

@@ -9,7 +9,8 @@
 use crate::error::{pointer_token, Failure, Problem};
 use crate::gpu::{adapter_json, Gpu};
 use crate::mesh::Vertex;
-use crate::render::{frame_uniform, instance_data, material_uniform, FrameUniform, InstanceData, MaterialUniform, Phases, Plan, Prepared, Rendered, ShaderKey};
+use crate::passes::{DepthFormat, Graph, PipelineKey, StencilUse, TargetFormat, View};
+use crate::render::{frame_uniform, instance_data, material_uniform, stage_uniform, FrameUniform, InstanceData, MaterialUniform, Phases, Plan, Prepared, Rendered, ShaderKey, StageUniform};
 use crate::scene::*;
 use crate::texture;
 use serde_json::json;
@@ -28,11 +29,13 @@ pub const FILTERING_WGSL: &str = include_str!("../../wgsl/filtering.wgsl");
 pub const SUMMED_AREA_WGSL: &str = include_str!("../../wgsl/summed_area.wgsl");
 /// The main pass's own WGSL.
 pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
+/// Multitexturing stages, the render-to-texture mirror and environment mapping, appended to scene.wgsl.
+pub const MULTIPASS_WGSL: &str = include_str!("../../wgsl/multipass.wgsl");
 
 /// The main pass's shader module source: the constants generated from the scene format's
 /// enums, the filtering library, then the pass.
 pub fn scene_shader_source() -> String {
-    format!("{}\n{FILTERING_WGSL}\n{SCENE_WGSL}", crate::scene::wgsl_constants())
+    format!("{}\n{FILTERING_WGSL}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}", crate::scene::wgsl_constants())
 }
 
 /// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
@@ -57,6 +60,15 @@ fn gpu_sampler(s: &Sampler) -> Sampler {
 
 /// The fragment entry point of a filtering method.
 fn entry_point(key: &ShaderKey) -> &'static str {
+    if key.stages {
+        return "fs_stages";
+    }
+    if key.mirror {
+        return "fs_mirror";
+    }
+    if key.environment {
+        return "fs_environment";
+    }
     if !key.textured {
         return "fs_plain";
     }
@@ -125,12 +137,12 @@ struct Targets {
     records: [serde_json::Value; 2],
 }
 
-/// A main-pass pipeline: the shader variant, the multisample count, and whether alpha
-/// becomes coverage (alpha-to-coverage needs a multisampled target).
-type PipelineKey = (ShaderKey, u32, bool);
-
-fn pipeline_key(scene: &Scene, m: &Material, samples: u32) -> PipelineKey {
-    (ShaderKey::of(scene, m), samples, samples > 1 && m.alpha_to_coverage)
+/// The texture of one of the frame graph's targets beyond the colour and depth targets,
+/// kept for later frames (`passes::Target::key` says which targets it can serve).
+struct PooledTarget {
+    key: (TargetFormat, u32, u32, bool, bool, u32),
+    texture: wgpu::Texture,
+    record: serde_json::Value,
 }
 
 /// Counters over the engine's life, reported with every frame.
@@ -162,6 +174,12 @@ pub struct Engine {
     aa_targets: HashMap<(u32, u32, Antialiasing), crate::aa::Targets>,
     /// Alpha-to-coverage's offset per sample count, measured when a frame first needs it.
     coverage_offsets: HashMap<u32, f32>,
+    stages_layout: wgpu::BindGroupLayout,
+    stages_pipeline_layout: wgpu::PipelineLayout,
+    environment_layout: wgpu::BindGroupLayout,
+    environment_pipeline_layout: wgpu::PipelineLayout,
+    /// Render targets of the frame graph beyond the colour and depth targets.
+    target_pool: Vec<PooledTarget>,
     samplers: HashMap<String, wgpu::Sampler>,
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
@@ -235,6 +253,25 @@ impl Engine {
         let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
         let rip_pipeline_layout = pipeline_layout("textured+ripmap", &[Some(&frame_layout), Some(&rip_layout)]);
         let sat_pipeline_layout = pipeline_layout("textured+summed_area", &[Some(&frame_layout), Some(&sat_layout)]);
+        // Multitexturing: the fixed texture slots, their samplers and the stage uniforms.
+        let mut stage_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..crate::limits::MAX_TEXTURE_SLOTS as u32).map(|i| texture_entry(4 + i)).collect();
+        stage_entries.extend((0..crate::limits::MAX_TEXTURE_SLOTS as u32).map(|i| wgpu::BindGroupLayoutEntry { binding: 8 + i, ..sampler_entry }));
+        stage_entries.push(wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::FRAGMENT, ..uniform(12, false, std::mem::size_of::<StageUniform>()) });
+        let stages_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture slots+stages"), entries: &stage_entries });
+        let stages_pipeline_layout = pipeline_layout("stages", &[Some(&frame_layout), Some(&stages_layout)]);
+        let environment_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("environment cube"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 13,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::Cube, multisampled: false },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry { binding: 14, ..sampler_entry },
+            ],
+        });
+        let environment_pipeline_layout = pipeline_layout("environment", &[Some(&frame_layout), Some(&environment_layout)]);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
         Engine {
             gpu,
@@ -255,6 +292,11 @@ impl Engine {
             post: None,
             aa_targets: HashMap::new(),
             coverage_offsets: HashMap::new(),
+            stages_layout,
+            stages_pipeline_layout,
+            environment_layout,
+            environment_pipeline_layout,
+            target_pool: Vec::new(),
             samplers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashMap::new(),
@@ -294,7 +336,7 @@ impl Engine {
         if self.pipelines.contains_key(&pkey) {
             return false;
         }
-        let (key, samples, alpha_to_coverage) = pkey;
+        let (key, samples, alpha_to_coverage) = (pkey.shader, pkey.samples, pkey.alpha_to_coverage);
         let constants = [
             ("SHADING", key.shading as f64),
             ("LOD_BIAS", key.lod_bias as u8 as f64),
@@ -315,6 +357,9 @@ impl Engine {
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
             layout: Some(match (key.textured, key.method) {
+                _ if key.stages => &self.stages_pipeline_layout,
+                _ if key.mirror => &self.textured_layout,
+                _ if key.environment => &self.environment_pipeline_layout,
                 (false, _) => &self.plain_layout,
                 (true, SamplerMethod::Ripmap) => &self.rip_pipeline_layout,
                 (true, SamplerMethod::SummedArea) => &self.sat_pipeline_layout,
@@ -328,10 +373,10 @@ impl Engine {
             },
             primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, cull_mode: None, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
+                format: depth_format(pkey.depth_format),
+                depth_write_enabled: Some(pkey.depth_write),
+                depth_compare: Some(compare(pkey.depth_compare)),
+                stencil: stencil_state(pkey.stencil),
                 bias: Default::default(),
             }),
             multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: alpha_to_coverage },
@@ -339,7 +384,12 @@ impl Engine {
                 module: &self.module,
                 entry_point: Some(entry_point(&key)),
                 compilation_options: options,
-                targets: &[Some(wgpu::ColorTargetState { format: TARGET_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: TARGET_FORMAT,
+                    blend: pkey.blend.map(|(color, alpha)| wgpu::BlendState { color: blend_component(color), alpha: blend_component(alpha) }),
+                    // Marking the stencil draws nothing else.
+                    write_mask: if pkey.stencil == StencilUse::Mark { wgpu::ColorWrites::empty() } else { wgpu::ColorWrites::ALL },
+                })],
             }),
             multiview_mask: None,
             cache: self.pipeline_cache.as_ref().map(|(c, _)| c),
@@ -529,6 +579,52 @@ impl Engine {
         out
     }
 
+    /// A texture for each of the frame graph's textures beyond the colour and depth targets,
+    /// from the pool where one of the same format, size and usage is kept; `None` for the
+    /// colour and depth targets' own. Returns each with whether it was reused.
+    fn ensure_extra_targets(&mut self, graph: &Graph) -> Vec<Option<(usize, bool)>> {
+        // Keep a few only; a sweep over sizes would otherwise pile them up.
+        if self.target_pool.len() > 8 {
+            self.target_pool.clear();
+        }
+        let device = &self.gpu.device;
+        let mut taken = vec![false; self.target_pool.len()];
+        let mut out = Vec::new();
+        for serves in &graph.textures {
+            if serves[0] < 2 {
+                out.push(None);
+                continue;
+            }
+            let t = &graph.targets[serves[0]];
+            if let Some(i) = (0..self.target_pool.len()).find(|&i| !taken[i] && self.target_pool[i].key == t.key()) {
+                taken[i] = true;
+                out.push(Some((i, true)));
+                continue;
+            }
+            let (format, mut usage) = match t.format {
+                TargetFormat::Colour => (TARGET_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT),
+                TargetFormat::Depth(d) => (depth_format(d), wgpu::TextureUsages::RENDER_ATTACHMENT),
+            };
+            if t.sampled {
+                usage |= wgpu::TextureUsages::TEXTURE_BINDING;
+            }
+            let desc = wgpu::TextureDescriptor {
+                label: Some(t.name),
+                size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: t.layers },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            };
+            self.target_pool.push(PooledTarget { key: t.key(), texture: device.create_texture(&desc), record: texture_record(t.name, "render target", &desc) });
+            taken.push(true);
+            out.push(Some((self.target_pool.len() - 1, false)));
+        }
+        out
+    }
+
     fn make_targets(&mut self, width: u32, height: u32) {
         let device = &self.gpu.device;
         let colour_desc = wgpu::TextureDescriptor {
@@ -585,6 +681,18 @@ impl Engine {
                 let bytes = (img.width as u64 + 1) * (img.height as u64 + 1) * 32;
                 if bytes > binding {
                     problems.push(Problem::new(at.clone(), format!("its summed-area table would need {bytes} bytes; the device binds at most {binding}")));
+                }
+            }
+        }
+        for (name, m) in &p.scene.materials {
+            if let Some(EnvironmentSource::Static { faces }) = m.environment.as_ref().map(|e| &e.source).filter(|_| plan.materials.contains(name)) {
+                let img = |f: &String| (p.textures[f].image.width, p.textures[f].image.height, p.textures[f].srgb);
+                let first = img(&faces[0]);
+                for (i, f) in faces.iter().enumerate() {
+                    let (w, h, srgb) = img(f);
+                    if w != h || (w, h, srgb) != first {
+                        problems.push(Problem::new(format!("/materials/{}/environment/source/static/faces/{i}", pointer_token(name)), format!("cube faces are square, of one size and one colour space; \"{f}\" is {w}×{h} (srgb {srgb}), face 0 {}×{} (srgb {})", first.0, first.1, first.2)));
+                    }
                 }
             }
         }
@@ -662,6 +770,7 @@ impl Engine {
         // Uploads: textures and samplers unless cached; this frame's meshes and uniforms.
         // Mip chains made for this frame, and the `mipgen` passes of those made on the GPU.
         let (mut mip_made, mut mip_passes) = (Vec::new(), Vec::new());
+        let graph = Graph::of(p, scene, samples);
         let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
             let mut ripmap_keys = BTreeMap::new();
@@ -712,7 +821,10 @@ impl Engine {
             let mut draws = Vec::new();
             for b in &p.batches {
                 let first = instances.len() as u32;
-                instances.extend(b.objects.iter().map(|&i| instance_data(&scene.objects[i])));
+                match graph.billboard {
+                    Some((bb, model)) if std::ptr::eq(b, &p.batches[bb]) => instances.push(InstanceData::of_matrix(model)),
+                    _ => instances.extend(b.objects.iter().map(|&i| instance_data(&scene.objects[i]))),
+                }
                 draws.push((indices.len() as u32..(indices.len() + b.mesh.indices.len()) as u32, vertices.len() as i32, first..instances.len() as u32));
                 vertices.extend(&b.mesh.vertices);
                 indices.extend(&b.mesh.indices);
@@ -749,7 +861,8 @@ impl Engine {
             for (i, b) in p.batches.iter().enumerate() {
                 let m = &scene.materials[&b.material];
                 let sampler = m.base_color_texture.as_ref().map(|t| &scene.samplers[&t.sampler]);
-                let u = material_uniform(m, sampler);
+                // A billboard shows its impostor texture as it is: unlit, white.
+                let u = if b.billboard { material_uniform(&billboard_material(), None) } else { material_uniform(m, sampler) };
                 material_bytes[i * stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             }
             let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
@@ -763,10 +876,8 @@ impl Engine {
                 let offset = crate::aa::measure_coverage_offset(&self.gpu, samples)?;
                 self.coverage_offsets.insert(samples, offset);
             }
-            for name in &plan.materials {
-                if let Some(m) = scene.materials.get(name) {
-                    self.ensure_pipeline(pipeline_key(scene, m, samples));
-                }
+            for key in graph.pipelines() {
+                self.ensure_pipeline(key);
             }
             if !posts.is_empty() {
                 let cache = self.pipeline_cache.as_ref().map(|(c, _)| c);
@@ -786,6 +897,18 @@ impl Engine {
 
         for (record, reused) in self.ensure_targets(width, height, samples == 1) {
             ledger.add(record, reused);
+        }
+        // The frame graph's other targets.
+        let extra_textures = self.ensure_extra_targets(&graph);
+        for (serves, extra) in graph.textures.iter().zip(&extra_textures) {
+            if let Some((i, reused)) = extra {
+                let mut record = self.target_pool[*i].record.clone();
+                record["label"] = json!(graph.targets[serves[0]].name);
+                if serves.len() > 1 {
+                    record["targets"] = json!(serves.iter().map(|&t| graph.targets[t].name).collect::<Vec<_>>());
+                }
+                ledger.add(record, *reused);
+            }
         }
         if !matches!(antialiasing, Antialiasing::None {}) {
             let key = (width, height, antialiasing);
@@ -824,6 +947,48 @@ impl Engine {
                 })
             })
             .collect();
+        let frame_group_for = |buffer: &wgpu::Buffer, label| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout: &self.frame_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &material_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64) }),
+                    },
+                    wgpu::BindGroupEntry { binding: 2, resource: instance_buffer.as_entire_binding() },
+                ],
+            })
+        };
+        // A graph target's texture: the colour and depth targets' own, or the pool's.
+        let target_texture = |t: usize| match t {
+            0 => &targets.colour,
+            1 => &targets.depth.as_ref().expect("a depth target").0,
+            _ => &self.target_pool[extra_textures[graph.physical[t]].expect("a pooled target").0].texture,
+        };
+        // The reflected camera's uniforms, only for a mirror.
+        let reflected_group = graph.reflected.map(|(view_proj, eye)| {
+            let mut u = frame_uniform(scene);
+            u.view_proj = view_proj.to_cols_array_2d();
+            u.eye = [eye.x, eye.y, eye.z, 1.0];
+            ledger.add(buffer_record("reflected frame uniforms", std::mem::size_of::<FrameUniform>() as u64), false);
+            frame_group_for(&buffer_with(&self.gpu, "reflected frame uniforms", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM), "reflected frame")
+        });
+        // Each face's camera of a dynamic environment map.
+        let face_groups: Vec<wgpu::BindGroup> = graph
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(i, (view_proj, eye))| {
+                let mut u = frame_uniform(scene);
+                u.view_proj = view_proj.to_cols_array_2d();
+                u.eye = [eye.x, eye.y, eye.z, 1.0];
+                let label = format!("environment face {i} frame uniforms");
+                ledger.add(buffer_record(&label, std::mem::size_of::<FrameUniform>() as u64), false);
+                frame_group_for(&buffer_with(&self.gpu, &label, bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM), "environment face")
+            })
+            .collect();
         // One texture bind group per (texture, sampler) pair in use.
         let mut texture_groups = BTreeMap::new();
         for name in &plan.materials {
@@ -848,10 +1013,115 @@ impl Engine {
                 });
             }
         }
-        // Two timestamps per timed pass (the main pass, its sample renders counted as one,
-        // then each post-process pass) of each of the last `timed` frames (a query set holds
-        // at most QUERY_SET_MAX_QUERIES).
-        let timed_passes = 1 + posts.len() as u32;
+        // Materials with combiner stages: their texture slots (a 1×1 texture and a plain
+        // sampler in the empty ones) and their stage uniforms.
+        let stage_materials: Vec<&String> = plan.materials.iter().filter(|m| scene.materials.get(*m).is_some_and(|m| !m.stages.is_empty())).collect();
+        let empty_slot = stage_materials.iter().any(|m| scene.materials[*m].textures.len() < crate::limits::MAX_TEXTURE_SLOTS).then(|| {
+            let desc = wgpu::TextureDescriptor {
+                label: Some("empty texture slot"),
+                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            };
+            let tex = device.create_texture(&desc);
+            self.gpu.queue.write_texture(tex.as_image_copy(), &[255; 4], wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4), rows_per_image: None }, desc.size);
+            ledger.add(texture_record("empty texture slot", "texture slot", &desc), false);
+            ledger.add(json!({"kind": "sampler", "label": "empty slot sampler", "bytes": 0}), false);
+            (tex.create_view(&Default::default()), device.create_sampler(&Default::default()))
+        });
+        let mut stage_groups = BTreeMap::new();
+        for name in stage_materials {
+            let m = &scene.materials[name];
+            let label = format!("stage uniforms: {name}");
+            ledger.add(buffer_record(&label, std::mem::size_of::<StageUniform>() as u64), false);
+            let uniforms = buffer_with(&self.gpu, &label, bytemuck::bytes_of(&stage_uniform(m)), wgpu::BufferUsages::UNIFORM);
+            let mut entries = Vec::new();
+            for i in 0..crate::limits::MAX_TEXTURE_SLOTS {
+                let (view, sampler) = match m.textures.get(i) {
+                    Some(tu) => (&self.textures[&texture_keys[&tu.texture]].view, &self.samplers[&sampler_keys[&tu.sampler]]),
+                    None => {
+                        let (v, s) = empty_slot.as_ref().expect("made for materials with empty slots");
+                        (v, s)
+                    }
+                };
+                entries.push(wgpu::BindGroupEntry { binding: 4 + i as u32, resource: wgpu::BindingResource::TextureView(view) });
+                entries.push(wgpu::BindGroupEntry { binding: 8 + i as u32, resource: wgpu::BindingResource::Sampler(sampler) });
+            }
+            entries.push(wgpu::BindGroupEntry { binding: 12, resource: uniforms.as_entire_binding() });
+            stage_groups.insert(name.clone(), device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&label), layout: &self.stages_layout, entries: &entries }));
+        }
+        // A target read as a texture through a bilinear sampler: the render-to-texture mirror
+        // reads its reflection at its own pixel's position, a billboard its impostor image.
+        let sampled_group = |name: &str, ledger: &mut Ledger| {
+            graph.targets.iter().position(|t| t.name == name).map(|t| {
+                ledger.add(json!({"kind": "sampler", "label": format!("{name} sampler"), "bytes": 0}), false);
+                let sampler = device.create_sampler(&wgpu::SamplerDescriptor { mag_filter: wgpu::FilterMode::Linear, min_filter: wgpu::FilterMode::Linear, ..Default::default() });
+                let view = target_texture(t).create_view(&Default::default());
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(name),
+                    layout: &self.texture_layout,
+                    entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }, wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) }],
+                })
+            })
+        };
+        let mirror_group = sampled_group("mirror texture", &mut ledger);
+        let impostor_group = sampled_group("impostor texture", &mut ledger);
+        let capture_group = graph.capture.map(|(view_proj, eye)| {
+            let mut u = frame_uniform(scene);
+            u.view_proj = view_proj.to_cols_array_2d();
+            u.eye = [eye.x, eye.y, eye.z, 1.0];
+            ledger.add(buffer_record("impostor frame uniforms", std::mem::size_of::<FrameUniform>() as u64), false);
+            frame_group_for(&buffer_with(&self.gpu, "impostor frame uniforms", bytemuck::bytes_of(&u), wgpu::BufferUsages::UNIFORM), "impostor capture")
+        });
+        // The environment cube of a shiny material: the dynamic one's target, or a static one
+        // made here from its six textures.
+        let environment_group = plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next().map(|env| {
+            let view = match &env.source {
+                EnvironmentSource::Dynamic { .. } => {
+                    let t = graph.targets.iter().position(|t| t.name == "environment cube").expect("the graph has the cube");
+                    target_texture(t).create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() })
+                }
+                EnvironmentSource::Static { faces } => {
+                    let first = &p.textures[&faces[0]];
+                    let (w, h) = (first.image.width, first.image.height);
+                    let desc = wgpu::TextureDescriptor {
+                        label: Some("static environment cube"),
+                        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 6 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: if first.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
+                        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                        view_formats: &[],
+                    };
+                    let tex = device.create_texture(&desc);
+                    for (i, f) in faces.iter().enumerate() {
+                        let origin = wgpu::Origin3d { x: 0, y: 0, z: i as u32 };
+                        let copy = wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: 0, origin, aspect: wgpu::TextureAspect::All };
+                        let layout = wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) };
+                        self.gpu.queue.write_texture(copy, &p.textures[f].image.texels, layout, wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 });
+                    }
+                    ledger.add(texture_record("static environment cube", "environment cube", &desc), false);
+                    tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() })
+                }
+            };
+            ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor { mag_filter: wgpu::FilterMode::Linear, min_filter: wgpu::FilterMode::Linear, ..Default::default() });
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("environment cube"),
+                layout: &self.environment_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) }, wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) }],
+            })
+        });
+        // Two timestamps per timed pass (the graph's passes, the main pass's sample renders
+        // counted as one, then each post-process pass) of each of the last `timed` frames (a
+        // query set holds at most QUERY_SET_MAX_QUERIES).
+        let npasses = graph.passes.len() as u32;
+        let timed_passes = npasses + posts.len() as u32;
         let timed = frames.min(wgpu::QUERY_SET_MAX_QUERIES / (2 * timed_passes));
         let first_timed = frames - timed;
         let queries = self.gpu.timestamps.then(|| {
@@ -880,60 +1150,110 @@ impl Engine {
             (Antialiasing::Fxaa {} | Antialiasing::Smaa {}, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth_view.as_ref().expect("a depth target"))],
             _ => vec![(&target_view, None, depth_view.as_ref().expect("a depth target"))],
         };
+        // A view per target and array layer beyond the colour and depth targets (a cube map's
+        // faces are drawn one by one).
+        let extra_views: Vec<Vec<wgpu::TextureView>> = (0..graph.targets.len())
+            .map(|t| {
+                if t < 2 {
+                    return Vec::new();
+                }
+                (0..graph.targets[t].layers)
+                    .map(|l| target_texture(t).create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2), base_array_layer: l, array_layer_count: Some(1), ..Default::default() }))
+                    .collect()
+            })
+            .collect();
+        let view_of = |t: usize, layer: u32| -> &wgpu::TextureView {
+            match t {
+                0 => &target_view,
+                1 => depth_view.as_ref().expect("a depth target"),
+                _ => &extra_views[t][layer as usize],
+            }
+        };
+        let first_instance: Vec<u32> = draws.iter().map(|(_, _, instances)| instances.start).collect();
         let mut frame_wall_ms = Vec::with_capacity(frames as usize);
-        let triangles: usize = p.batches.iter().map(|b| b.mesh.triangle_count() * b.objects.len()).sum();
         phases.time("render", || -> Result<(), Failure> {
             for f in 0..frames {
                 let t = Instant::now();
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
                 // This frame's first query, when it is timed.
                 let slot = (f >= first_timed).then(|| 2 * timed_passes * (f - first_timed));
-                let last = mains.len() - 1;
-                for (k, (colour, resolve, depth)) in mains.iter().enumerate() {
-                    let bg = scene.output.background;
-                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: Some("main"),
-                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                            view: colour,
-                            depth_slice: None,
-                            resolve_target: *resolve,
-                            // A multisampled target lives only until its resolve.
-                            ops: wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }),
-                                store: if resolve.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
-                            },
-                        })],
-                        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                            view: depth,
-                            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                            stencil_ops: None,
-                        }),
-                        timestamp_writes: queries.as_ref().zip(slot).filter(|_| k == 0 || k == last).map(|((q, _, _), s)| wgpu::RenderPassTimestampWrites {
-                            query_set: q,
-                            beginning_of_pass_write_index: (k == 0).then_some(s),
-                            end_of_pass_write_index: (k == last).then_some(s + 1),
-                        }),
-                        occlusion_query_set: None,
-                        multiview_mask: None,
-                    });
-                    if let (Some(vb), Some(ib)) = (&vertex_buffer, &index_buffer) {
+                for (pi, gp) in graph.passes.iter().enumerate() {
+                    // The main pass draws into the antialiasing targets (once per sample for
+                    // supersampling); the graph's other passes into their own targets.
+                    let attachments: Vec<(&wgpu::TextureView, Option<&wgpu::TextureView>, &wgpu::TextureView)> =
+                        if gp.name == "main" { mains.clone() } else { vec![(view_of(gp.colour, gp.layer), None, view_of(gp.depth, 0))] };
+                    let last = attachments.len() - 1;
+                    let stencil = graph.targets[gp.depth].format == TargetFormat::Depth(DepthFormat::Depth24Stencil8);
+                    let bg = if gp.transparent { [0.0; 4] } else { scene.output.background };
+                    for (k, (colour, resolve, depth)) in attachments.iter().enumerate() {
+                        let load = if gp.load_colour { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }) };
+                        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                            label: Some(gp.name),
+                            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                                view: colour,
+                                depth_slice: None,
+                                resolve_target: *resolve,
+                                // A multisampled target lives only until its resolve.
+                                ops: wgpu::Operations { load, store: if resolve.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store } },
+                            })],
+                            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                                view: depth,
+                                depth_ops: Some(wgpu::Operations {
+                                    load: if gp.load_depth { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(1.0) },
+                                    store: if gp.store_depth { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard },
+                                }),
+                                stencil_ops: stencil.then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard }),
+                            }),
+                            timestamp_writes: queries.as_ref().zip(slot).filter(|_| k == 0 || k == last).map(|((q, _, _), s)| wgpu::RenderPassTimestampWrites {
+                                query_set: q,
+                                beginning_of_pass_write_index: (k == 0).then_some(s + 2 * pi as u32),
+                                end_of_pass_write_index: (k == last).then_some(s + 2 * pi as u32 + 1),
+                            }),
+                            occlusion_query_set: None,
+                            multiview_mask: None,
+                        });
+                        let (Some(vb), Some(ib)) = (&vertex_buffer, &index_buffer) else { continue };
                         pass.set_vertex_buffer(0, vb.slice(..));
                         pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
-                        for (i, (b, (range, base, instances))) in p.batches.iter().zip(&draws).enumerate() {
+                        if stencil {
+                            pass.set_stencil_reference(1);
+                        }
+                        for d in &gp.draws {
+                            let b = &p.batches[d.batch];
                             let m = &scene.materials[&b.material];
-                            pass.set_pipeline(&self.pipelines[&pipeline_key(scene, m, samples)]);
-                            pass.set_bind_group(0, &frame_groups[k.min(frame_groups.len() - 1)], &[(i as u64 * stride) as u32]);
-                            if let Some(tu) = &m.base_color_texture {
+                            pass.set_pipeline(&self.pipelines[&d.pipeline]);
+                            let group0 = match d.view {
+                                View::Camera => &frame_groups[k.min(frame_groups.len() - 1)],
+                                View::Reflected => reflected_group.as_ref().expect("made when a mirror needs it"),
+                                View::Face(i) => &face_groups[i as usize],
+                                View::Capture => capture_group.as_ref().expect("made for the impostor"),
+                            };
+                            pass.set_bind_group(0, group0, &[(d.batch as u64 * stride) as u32]);
+                            let key = d.pipeline.shader;
+                            if key.stages {
+                                pass.set_bind_group(1, &stage_groups[&b.material], &[]);
+                            } else if b.billboard {
+                                pass.set_bind_group(1, impostor_group.as_ref().expect("made for the impostor"), &[]);
+                            } else if key.mirror {
+                                pass.set_bind_group(1, mirror_group.as_ref().expect("made for the mirror"), &[]);
+                            } else if key.environment {
+                                pass.set_bind_group(1, environment_group.as_ref().expect("made for the shiny material"), &[]);
+                            } else if let Some(tu) = m.base_color_texture.as_ref().filter(|_| key.textured) {
                                 pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
                             }
-                            pass.draw_indexed(range.clone(), *base, instances.clone());
+                            if let Some(c) = d.blend_constant {
+                                pass.set_blend_constant(wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 });
+                            }
+                            let (range, base, _) = &draws[d.batch];
+                            let first = first_instance[d.batch];
+                            pass.draw_indexed(range.clone(), *base, first + d.instances.start..first + d.instances.end);
                         }
                     }
                 }
                 if let (Some(post), Some(aa_t)) = (&self.post, aa_targets) {
                     for (i, &pass) in posts.iter().enumerate() {
                         let ts = queries.as_ref().zip(slot).map(|((q, _, _), s)| {
-                            let at = s + 2 * (i as u32 + 1);
+                            let at = s + 2 * (npasses + i as u32);
                             wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(at), end_of_pass_write_index: Some(at + 1) }
                         });
                         post.encode(device, &mut encoder, pass, aa_t, &target_view, ts);
@@ -988,32 +1308,45 @@ impl Engine {
         // tables), then the frame's own.
         let mut passes = mip_passes;
         passes.extend(extra_passes);
-        let mut main = json!({
-                "name": "main", "kind": "render",
+        for (pi, gp) in graph.passes.iter().enumerate() {
+            let instances: u32 = gp.draws.iter().map(|d| d.instances.len() as u32).sum();
+            let triangles: usize = gp.draws.iter().map(|d| p.batches[d.batch].mesh.triangle_count() * d.instances.len()).sum();
+            let mut record = json!({
+                "name": gp.name, "kind": "render",
                 // The last frame's time: the first of a cold process includes lazy driver work.
-                "gpu_time_ms": last_pass_ms(0),
-                "draws": p.batches.len(), "instances": scene.objects.len(), "triangles": triangles,
-                "targets": ["colour target", "depth target"],
-        });
-        match antialiasing {
-            Antialiasing::None {} => {}
-            Antialiasing::Msaa { samples } => {
-                main["targets"] = json!(["msaa colour target", "msaa depth target"]);
-                main["samples"] = json!(samples);
-                main["resolve_target"] = json!("colour target");
+                "gpu_time_ms": last_pass_ms(pi),
+                "draws": gp.draws.len(), "instances": instances, "triangles": triangles,
+                "targets": [graph.targets[gp.colour].name, graph.targets[gp.depth].name],
+            });
+            if !gp.reads.is_empty() {
+                record["reads"] = json!(gp.reads.iter().map(|&t| graph.targets[t].name).collect::<Vec<_>>());
             }
-            Antialiasing::Ssaa { .. } => {
-                main["targets"] = json!(["sample layers", "depth target"]);
-                // One render per sample position; gpu_time_ms covers them all.
-                main["renders"] = json!(positions.len());
-                main["sample_positions"] = json!(positions);
+            let loads: Vec<&str> = [(gp.load_colour, gp.colour), (gp.load_depth, gp.depth)].iter().filter(|(l, _)| *l).map(|&(_, t)| graph.targets[t].name).collect();
+            if !loads.is_empty() {
+                record["loads"] = json!(loads);
             }
-            Antialiasing::Fxaa {} | Antialiasing::Smaa {} => main["targets"] = json!(["aa input", "depth target"]),
+            if gp.name == "main" {
+                match antialiasing {
+                    Antialiasing::None {} => {}
+                    Antialiasing::Msaa { samples } => {
+                        record["targets"] = json!(["msaa colour target", "msaa depth target"]);
+                        record["samples"] = json!(samples);
+                        record["resolve_target"] = json!("colour target");
+                    }
+                    Antialiasing::Ssaa { .. } => {
+                        record["targets"] = json!(["sample layers", "depth target"]);
+                        // One render per sample position; gpu_time_ms covers them all.
+                        record["renders"] = json!(positions.len());
+                        record["sample_positions"] = json!(positions);
+                    }
+                    Antialiasing::Fxaa {} | Antialiasing::Smaa {} => record["targets"] = json!(["aa input", "depth target"]),
+                }
+            }
+            passes.push(record);
         }
-        passes.push(main);
         for (i, pass) in posts.iter().enumerate() {
             let (reads, target) = pass.io();
-            passes.push(json!({"name": pass.name(), "kind": "render", "gpu_time_ms": last_pass_ms(i + 1), "reads": reads, "target": target}));
+            passes.push(json!({"name": pass.name(), "kind": "render", "gpu_time_ms": last_pass_ms(npasses as usize + i), "reads": reads, "target": target}));
         }
         let stats = json!({
             "adapter": adapter_json(&self.gpu.info),
@@ -1029,6 +1362,8 @@ impl Engine {
             "total_bytes": ledger.total(),
             "pipelines_compiled": compiled,
             "shader_variants": plan.variants.iter().map(ShaderKey::name).collect::<Vec<_>>(),
+            // Shader variants with their fixed-function state (blending, depth, stencil).
+            "pipelines": graph.pipelines().iter().map(PipelineKey::name).collect::<Vec<_>>(),
             "textures_with_mips": plan.textures.iter().filter(|(_, n)| n.mips).map(|(n, _)| n.clone()).collect::<Vec<_>>(),
             "engine": {
                 "frames": self.counters.frames,
@@ -1053,6 +1388,11 @@ impl Engine {
         }
         Ok(Rendered { width, height, linear, stats })
     }
+}
+
+/// The material of an impostor's billboard: its texture as it is.
+fn billboard_material() -> Material {
+    serde_json::from_value(json!({"shading": "unlit"})).expect("a valid material")
 }
 
 pub fn median(v: &[f64]) -> f64 {
@@ -1095,6 +1435,67 @@ pub(crate) fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Fail
     let data = buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?.to_vec();
     buffer.unmap();
     Ok(data)
+}
+
+fn depth_format(d: DepthFormat) -> wgpu::TextureFormat {
+    match d {
+        DepthFormat::Depth32 => DEPTH_FORMAT,
+        DepthFormat::Depth24Stencil8 => wgpu::TextureFormat::Depth24PlusStencil8,
+    }
+}
+
+fn stencil_state(s: StencilUse) -> wgpu::StencilState {
+    let face = |compare, pass_op| wgpu::StencilFaceState { compare, fail_op: wgpu::StencilOperation::Keep, depth_fail_op: wgpu::StencilOperation::Keep, pass_op };
+    let (compare, pass_op) = match s {
+        StencilUse::None => return wgpu::StencilState::default(),
+        StencilUse::Mark => (wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace),
+        StencilUse::Equal => (wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep),
+    };
+    wgpu::StencilState { front: face(compare, pass_op), back: face(compare, pass_op), read_mask: 0xff, write_mask: 0xff }
+}
+
+fn compare(c: CompareFunction) -> wgpu::CompareFunction {
+    match c {
+        CompareFunction::Never => wgpu::CompareFunction::Never,
+        CompareFunction::Less => wgpu::CompareFunction::Less,
+        CompareFunction::Equal => wgpu::CompareFunction::Equal,
+        CompareFunction::LessEqual => wgpu::CompareFunction::LessEqual,
+        CompareFunction::Greater => wgpu::CompareFunction::Greater,
+        CompareFunction::NotEqual => wgpu::CompareFunction::NotEqual,
+        CompareFunction::GreaterEqual => wgpu::CompareFunction::GreaterEqual,
+        CompareFunction::Always => wgpu::CompareFunction::Always,
+    }
+}
+
+fn blend_component(c: BlendComponent) -> wgpu::BlendComponent {
+    let factor = |f| match f {
+        BlendFactor::Zero => wgpu::BlendFactor::Zero,
+        BlendFactor::One => wgpu::BlendFactor::One,
+        BlendFactor::Src => wgpu::BlendFactor::Src,
+        BlendFactor::OneMinusSrc => wgpu::BlendFactor::OneMinusSrc,
+        BlendFactor::SrcAlpha => wgpu::BlendFactor::SrcAlpha,
+        BlendFactor::OneMinusSrcAlpha => wgpu::BlendFactor::OneMinusSrcAlpha,
+        BlendFactor::Dst => wgpu::BlendFactor::Dst,
+        BlendFactor::OneMinusDst => wgpu::BlendFactor::OneMinusDst,
+        BlendFactor::DstAlpha => wgpu::BlendFactor::DstAlpha,
+        BlendFactor::OneMinusDstAlpha => wgpu::BlendFactor::OneMinusDstAlpha,
+        BlendFactor::SrcAlphaSaturated => wgpu::BlendFactor::SrcAlphaSaturated,
+        BlendFactor::Constant => wgpu::BlendFactor::Constant,
+        BlendFactor::OneMinusConstant => wgpu::BlendFactor::OneMinusConstant,
+    };
+    let operation = match c.operation {
+        BlendOperation::Add => wgpu::BlendOperation::Add,
+        BlendOperation::Subtract => wgpu::BlendOperation::Subtract,
+        BlendOperation::ReverseSubtract => wgpu::BlendOperation::ReverseSubtract,
+        BlendOperation::Min => wgpu::BlendOperation::Min,
+        BlendOperation::Max => wgpu::BlendOperation::Max,
+    };
+    // WebGPU requires factors of one with min and max (which ignore them).
+    let (src_factor, dst_factor) = match c.operation {
+        BlendOperation::Min | BlendOperation::Max => (wgpu::BlendFactor::One, wgpu::BlendFactor::One),
+        _ => (factor(c.src_factor), factor(c.dst_factor)),
+    };
+    wgpu::BlendComponent { src_factor, dst_factor, operation }
 }
 
 fn address(a: AddressMode) -> wgpu::AddressMode {

@@ -14,6 +14,7 @@ pub mod load;
 pub mod mesh;
 pub mod mipgen;
 pub mod output;
+pub mod passes;
 pub mod job;
 pub mod render;
 pub mod rng;

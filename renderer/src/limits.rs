@@ -37,6 +37,14 @@ pub const MAX_REFERENCE_SAMPLE_WORK: u64 = 1 << 31;
 /// Frames one service request may draw and time (`"frames"`; each needs two timestamp
 /// queries).
 pub const MAX_FRAMES: u32 = 1000;
+/// Texture slots of a material's `textures` (the shader's fixed slots in bind group 1; the
+/// scene format's `texture0`... sources name them).
+pub const MAX_TEXTURE_SLOTS: usize = 4;
+/// Combiner stages of a material.
+pub const MAX_STAGES: usize = 4;
+/// Side of the targets a scene sizes itself: environment cube faces and impostor textures
+/// (a 4096² cube is 768 MiB at 8 bytes a texel; the budget still applies).
+pub const MAX_PASS_TARGET_SIDE: u32 = 4096;
 /// Octaves of the value-noise procedural texture.
 pub const MAX_NOISE_OCTAVES: u32 = 16;
 /// Largest baked atlas side (a 4096² f32 RGBA light map is 256 MiB on the CPU).
@@ -182,6 +190,10 @@ impl Budget {
         b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
         if !matches!(scene.output.antialiasing, crate::scene::Antialiasing::None {}) {
             b.add("/output/antialiasing", "the antialiasing targets", antialiasing_bytes(&scene.output));
+        }
+        let extra = crate::passes::extra_target_bytes(scene, dims);
+        if extra > 0 {
+            b.add("/materials", "the targets of the mirror or environment-map passes, and stage uniforms", extra);
         }
         let instance = std::mem::size_of::<crate::render::InstanceData>() as u64;
         b.add("/objects", "per-object instance data and the frame uniforms", instance * scene.objects.len().max(1) as u64 + FIXED_BUFFERS);

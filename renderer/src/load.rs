@@ -257,6 +257,47 @@ pub fn check(s: &Scene) -> Vec<Problem> {
                 bad(format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set));
             }
         }
+        for (pointer, msg) in check_multipass_material(s, m) {
+            bad(format!("{at}{pointer}"), msg);
+        }
+    }
+    let mirrors: Vec<usize> = (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.mirror.is_some())).collect();
+    if mirrors.len() > 1 {
+        bad(format!("/objects/{}/material", mirrors[1]), format!("a second mirror (object {} is one); a scene has at most one", mirrors[0]));
+    }
+    let shiny: Vec<usize> = (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.environment.is_some())).collect();
+    if shiny.len() > 1 {
+        bad(format!("/objects/{}/material", shiny[1]), format!("a second object with an environment map (object {} has one); a scene has at most one", shiny[0]));
+    }
+    if !shiny.is_empty() && !mirrors.is_empty() {
+        bad(format!("/objects/{}/material", shiny[0]), "a scene has either a mirror or an environment-mapped object, not both".into());
+    }
+    let impostors: Vec<usize> = (0..s.objects.len()).filter(|&i| s.objects[i].impostor.is_some()).collect();
+    if impostors.len() > 1 {
+        bad(format!("/objects/{}/impostor", impostors[1]), format!("a second impostor (object {} is one); a scene has at most one", impostors[0]));
+    }
+    for &i in &impostors {
+        let imp = s.objects[i].impostor.as_ref().expect("filtered");
+        if imp.size == 0 || imp.size > crate::limits::MAX_PASS_TARGET_SIDE {
+            bad(format!("/objects/{i}/impostor/size"), format!("{} is outside 1..={}", imp.size, crate::limits::MAX_PASS_TARGET_SIDE));
+        }
+        if !mirrors.is_empty() || !shiny.is_empty() {
+            bad(format!("/objects/{i}/impostor"), "a scene has an impostor, or a mirror or environment map, not both".into());
+        }
+        if s.materials.get(&s.objects[i].material).is_some_and(|m| m.blend.is_some()) {
+            bad(format!("/objects/{i}/impostor"), "an impostor's object is opaque (its billboard is the blended one)".into());
+        }
+    }
+    // The multipass features draw through the frame graph's own targets; antialiasing's
+    // targets and passes are the main pass's alone.
+    let multipass = !mirrors.is_empty() || !shiny.is_empty() || !impostors.is_empty() || s.materials.values().any(|m| m.blend.is_some());
+    if multipass && !matches!(s.output.antialiasing, Antialiasing::None {}) {
+        bad("/output/antialiasing".into(), "antialiasing is not combined with blending, mirrors, environment maps or impostors (they add passes with targets of their own)".into());
+    }
+    for &i in &mirrors {
+        if !matches!(s.objects[i].mesh, Mesh::Plane { .. } | Mesh::Quad { .. }) {
+            bad(format!("/objects/{i}/mesh"), "a mirror must be a plane or a quad".into());
+        }
     }
 
     if s.lights.len() > MAX_LIGHTS {
@@ -327,6 +368,83 @@ pub fn check(s: &Scene) -> Vec<Problem> {
             if !(d > 0.0 && d.is_finite()) {
                 bad("/bake/ambient_occlusion/max_distance".into(), format!("{d} must be a finite number > 0"));
             }
+        }
+    }
+    p
+}
+
+/// The rules of blending, multitexturing and mirrors, as (pointer below the material, message).
+fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
+    let mut p = Vec::new();
+    let slots = crate::limits::MAX_TEXTURE_SLOTS;
+    if m.textures.len() > slots {
+        p.push(("/textures".into(), format!("{} textures; at most {slots}", m.textures.len())));
+    }
+    if !m.textures.is_empty() && m.base_color_texture.is_some() {
+        p.push(("/textures".into(), "use either base_color_texture or textures, not both".into()));
+    }
+    if !m.textures.is_empty() && m.stages.is_empty() {
+        p.push(("/stages".into(), "textures are read only by stages; add at least one".into()));
+    }
+    for (i, tu) in m.textures.iter().enumerate() {
+        let at = format!("/textures/{i}");
+        if !s.textures.contains_key(&tu.texture) {
+            p.push((format!("{at}/texture"), unknown("texture", &tu.texture, s.textures.keys())));
+        }
+        match s.samplers.get(&tu.sampler) {
+            None => p.push((format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()))),
+            // The stage slots are read by textureSample, the hardware filter without bias.
+            Some(sm) if sm.method != SamplerMethod::Hardware || sm.lod_bias != 0.0 => {
+                p.push((format!("{at}/sampler"), format!("texture slots read through the hardware method without lod_bias; \"{}\" is not such a sampler", tu.sampler)))
+            }
+            Some(_) => {}
+        }
+        if tu.uv_set != 0 {
+            p.push((format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set)));
+        }
+    }
+    if m.stages.len() > crate::limits::MAX_STAGES {
+        p.push(("/stages".into(), format!("{} stages; at most {}", m.stages.len(), crate::limits::MAX_STAGES)));
+    }
+    for (i, st) in m.stages.iter().enumerate() {
+        if st.args.len() != st.combine.arity() {
+            p.push((format!("/stages/{i}/args"), format!("{} takes {} arguments, not {}", crate::render::serde_name(&st.combine), st.combine.arity(), st.args.len())));
+        }
+        for (j, a) in st.args.iter().enumerate() {
+            let code = code_of::<Source>(&crate::render::serde_name(a)) as usize;
+            if code < slots && code >= m.textures.len() {
+                p.push((format!("/stages/{i}/args/{j}"), format!("the material has {} textures", m.textures.len())));
+            }
+        }
+    }
+    if let Some(env) = &m.environment {
+        if !(0.0..=1.0).contains(&env.reflectivity) {
+            p.push(("/environment/reflectivity".into(), format!("{} is outside [0, 1]", env.reflectivity)));
+        }
+        if m.base_color_texture.is_some() || !m.stages.is_empty() || m.mirror.is_some() {
+            p.push(("/environment".into(), "an environment-mapped material is untextured and no mirror".into()));
+        }
+        match &env.source {
+            EnvironmentSource::Dynamic { size } => {
+                if *size == 0 || *size > crate::limits::MAX_PASS_TARGET_SIDE {
+                    p.push(("/environment/source/dynamic/size".into(), format!("{size} is outside 1..={}", crate::limits::MAX_PASS_TARGET_SIDE)));
+                }
+            }
+            EnvironmentSource::Static { faces } => {
+                for (i, f) in faces.iter().enumerate() {
+                    if !s.textures.contains_key(f) {
+                        p.push((format!("/environment/source/static/faces/{i}"), unknown("texture", f, s.textures.keys())));
+                    }
+                }
+            }
+        }
+    }
+    if m.mirror.is_some() {
+        if m.blend.is_some() {
+            p.push(("/blend".into(), "a mirror blends over its reflection by its base_color alpha; it takes no blend".into()));
+        }
+        if m.base_color_texture.is_some() || !m.stages.is_empty() {
+            p.push(("/mirror".into(), "a mirror is untextured (its texture is the reflection)".into()));
         }
     }
     p

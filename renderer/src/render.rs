@@ -41,6 +41,9 @@ pub struct Batch {
     pub material: String,
     /// Indices into `scene.objects`.
     pub objects: Vec<usize>,
+    /// The billboard of the impostor of this (one) object: a unit quad whose instance
+    /// matrix the frame graph makes from the camera.
+    pub billboard: bool,
 }
 
 /// Decoded images and generated procedurals by source key, so that a long-lived process
@@ -113,7 +116,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if !dims.contains_key(name) {
             continue; // reported above, or by load::check
         }
-        let used = plan.textures.contains_key(name);
+        let used = plan.textures.contains_key(name) || plan.cube_faces.contains(name);
         let at = format!("/textures/{}", pointer_token(name));
         if let Some(f) = &t.file {
             // Every file is checked, even one no object uses: a typo should not hide.
@@ -139,7 +142,9 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     let mut batches: Vec<Batch> = Vec::new();
     let mut batch_of: HashMap<(String, &str), usize> = HashMap::new();
     for (i, o) in scene.objects.iter().enumerate() {
-        let key = (serde_json::to_string(&o.mesh).expect("serialisable"), o.material.as_str());
+        // An impostor's object is drawn on its own (into its texture), never instanced.
+        let mesh_key = serde_json::to_string(&o.mesh).expect("serialisable") + if o.impostor.is_some() { "#impostor" } else { "" };
+        let key = (mesh_key, o.material.as_str());
         if let Some(&b) = batch_of.get(&key) {
             batches[b].objects.push(i);
             continue;
@@ -156,7 +161,12 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 }
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
                 batch_of.insert(key, batches.len());
-                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i] });
+                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i], billboard: false });
+                if o.impostor.is_some() {
+                    let quad = Mesh::Quad { corners: [[-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]], uvs: [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]] };
+                    let mesh = mesh::build(&quad, base_dir).map_err(Failure::Device)?;
+                    batches.push(Batch { mesh, material: o.material.clone(), objects: vec![i], billboard: true });
+                }
             }
             Err(e) => problems.push(Problem::new(format!("/objects/{i}/mesh/{}/file", o.mesh.kind()), e)),
         }
@@ -180,6 +190,12 @@ pub struct ShaderKey {
     pub reconstruction: Reconstruction,
     /// The material has an `alpha_cutoff`.
     pub alpha_test: bool,
+    /// Combiner stages over the texture slots (`fs_stages`).
+    pub stages: bool,
+    /// A mirror that reads its reflection from a texture (`fs_mirror`).
+    pub mirror: bool,
+    /// A shiny surface reading an environment cube map (`fs_environment`).
+    pub environment: bool,
 }
 
 impl ShaderKey {
@@ -200,6 +216,9 @@ impl ShaderKey {
             method,
             reconstruction: if method == SamplerMethod::Hardware { Reconstruction::Bilinear } else { sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction) },
             alpha_test: m.alpha_cutoff.is_some(),
+            stages: !m.stages.is_empty(),
+            mirror: m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture),
+            environment: m.environment.is_some(),
         }
     }
 
@@ -222,6 +241,15 @@ impl ShaderKey {
         }
         if self.alpha_test {
             s.push_str("+alpha_test");
+        }
+        if self.stages {
+            s.push_str("+stages");
+        }
+        if self.mirror {
+            s.push_str("+mirror");
+        }
+        if self.environment {
+            s.push_str("+environment");
         }
         s
     }
@@ -248,6 +276,9 @@ pub struct Plan {
     pub textures: BTreeMap<String, TextureNeeds>,
     pub samplers: BTreeSet<String>,
     pub variants: BTreeSet<ShaderKey>,
+    /// Textures read only as the faces of a static environment cube map (decoded, but not
+    /// uploaded as 2D textures).
+    pub cube_faces: BTreeSet<String>,
 }
 
 impl Plan {
@@ -259,7 +290,7 @@ impl Plan {
         for name in &materials {
             let Some(m) = scene.materials.get(name) else { continue };
             variants.insert(ShaderKey::of(scene, m));
-            if let Some(tu) = &m.base_color_texture {
+            for tu in m.base_color_texture.iter().chain(&m.textures) {
                 let needs: &mut TextureNeeds = textures.entry(tu.texture.clone()).or_default();
                 if let Some(s) = scene.samplers.get(&tu.sampler) {
                     needs.mips |= s.reads_mips();
@@ -269,7 +300,17 @@ impl Plan {
                 samplers.insert(tu.sampler.clone());
             }
         }
-        Plan { materials, textures, samplers, variants }
+        let cube_faces = materials
+            .iter()
+            .filter_map(|n| scene.materials.get(n)?.environment.as_ref())
+            .filter_map(|e| match &e.source {
+                EnvironmentSource::Static { faces } => Some(faces.clone()),
+                EnvironmentSource::Dynamic { .. } => None,
+            })
+            .flatten()
+            .filter(|f| !textures.contains_key(f))
+            .collect();
+        Plan { materials, textures, samplers, variants, cube_faces }
     }
 }
 
@@ -317,7 +358,7 @@ pub(crate) struct LightUniform {
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct FrameUniform {
     pub view_proj: [[f32; 4]; 4],
-    eye: [f32; 4],
+    pub eye: [f32; 4],
     ambient_light: [f32; 4],
     light_count: [u32; 4],
     lights: [LightUniform; crate::limits::MAX_LIGHTS],
@@ -335,6 +376,32 @@ pub(crate) struct MaterialUniform {
     lod: [f32; 4],
     sampling: [u32; 4],
     border: [f32; 4],
+}
+
+/// A material's texture slots and combiner stages (`Stages` in wgsl/multipass.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct StageUniform {
+    uv: [[f32; 4]; 2 * crate::limits::MAX_TEXTURE_SLOTS],
+    ops: [[u32; 4]; crate::limits::MAX_STAGES],
+    constants: [[f32; 4]; crate::limits::MAX_STAGES],
+    count: [u32; 4],
+}
+
+pub(crate) fn stage_uniform(m: &Material) -> StageUniform {
+    let mut u = StageUniform::zeroed();
+    for (i, tu) in m.textures.iter().enumerate() {
+        let [r0, r1] = tu.transform.rows();
+        u.uv[2 * i] = [r0[0], r0[1], r0[2], 0.0];
+        u.uv[2 * i + 1] = [r1[0], r1[1], r1[2], 0.0];
+    }
+    for (i, st) in m.stages.iter().enumerate() {
+        let arg = |j: usize| st.args.get(j).map_or(0, |a| code_of::<Source>(&serde_name(a)));
+        u.ops[i] = [code_of::<Combiner>(&serde_name(&st.combine)), arg(0), arg(1), arg(2)];
+        u.constants[i] = st.constant;
+    }
+    u.count = [m.stages.len() as u32, m.textures.len() as u32, 0, 0];
+    u
 }
 
 /// Per object: read by the vertex shader from a storage buffer at its instance index.
@@ -451,6 +518,12 @@ pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
 
 use bytemuck::Zeroable;
 
+impl InstanceData {
+    pub(crate) fn of_matrix(model: Mat4) -> InstanceData {
+        InstanceData { model: model.to_cols_array_2d(), normal_matrix: model.inverse().transpose().to_cols_array_2d() }
+    }
+}
+
 pub(crate) fn instance_data(o: &Object) -> InstanceData {
     let model = object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY);
     InstanceData { model: model.to_cols_array_2d(), normal_matrix: model.inverse().transpose().to_cols_array_2d() }
@@ -465,7 +538,8 @@ pub(crate) fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> Mater
         base_color: m.base_color,
         // w: the alpha test's cutoff (read only by alpha-tested pipelines).
         ambient: rgb(m.ambient, m.alpha_cutoff.unwrap_or(0.0)),
-        diffuse: rgb(m.diffuse, 0.0),
+        // w: the environment map's share (0 without one).
+        diffuse: rgb(m.diffuse, m.environment.as_ref().map_or(0.0, |e| e.reflectivity)),
         specular: rgb(m.specular, m.shininess),
         uv_row0,
         uv_row1,

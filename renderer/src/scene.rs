@@ -553,6 +553,229 @@ pub struct Material {
     /// alpha test.
     #[serde(default)]
     pub alpha_to_coverage: bool,
+    /// Framebuffer blending of this material's fragments (none: they replace the target).
+    /// Blended objects are drawn after the opaque ones, in a `blend` pass, back to front.
+    pub blend: Option<Blend>,
+    /// The depth test (default `less`); `less_equal` lets a later pass redraw the same surface.
+    pub depth_compare: Option<CompareFunction>,
+    /// Whether fragments write depth (default: true for opaque materials, false for blended).
+    pub depth_write: Option<bool>,
+    /// Several textures, each with its own sampler and coordinate transform, read by `stages`
+    /// (at most `MAX_TEXTURE_SLOTS`; not together with `base_color_texture`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub textures: Vec<TextureUse>,
+    /// The combiner stages that make the fragment's colour from `textures`, the lighting and
+    /// constants, like fixed-function texture combiners: each stage's result is `previous`
+    /// for the next (the first stage's `previous` is `primary`), clamped to [0, 1]; the last
+    /// one's is the fragment colour (RGB and alpha combined alike).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<Stage>,
+    /// This object is a planar mirror (a plane or quad mesh): the scene reflected in its
+    /// plane shows through it, `base_color` alpha being the surface's own share:
+    /// C = α·surface + (1 − α)·reflection.
+    pub mirror: Option<Mirror>,
+    /// A shiny surface reflecting its surroundings from a cube map:
+    /// C = (1 − reflectivity)·surface + reflectivity·environment(reflect(−V, N)).
+    pub environment: Option<Environment>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    #[serde(default = "default_reflectivity")]
+    pub reflectivity: f32,
+    pub source: EnvironmentSource,
+}
+
+fn default_reflectivity() -> f32 {
+    1.0
+}
+
+/// Where an environment cube map comes from. Faces are in WebGPU's order +x, −x, +y, −y, +z,
+/// −z, each seen from the centre with the cube-map orientation (+y up on the side faces).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum EnvironmentSource {
+    /// Rendered every frame from the object's origin in six passes of `size`² pixels (the
+    /// object itself left out).
+    Dynamic {
+        #[serde(default = "default_cube_size_px")]
+        size: u32,
+    },
+    /// Six square textures of one size (names in `textures`), in face order.
+    Static { faces: [String; 6] },
+}
+
+fn default_cube_size_px() -> u32 {
+    128
+}
+
+/// A blend equation per channel group: C = Cs·S ⊕ Cd·D, with WebGPU's operations and
+/// factors (`min` and `max` ignore the factors). The dual-source factors (`src1`...) are
+/// left out: they need a second fragment output and a device feature.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Blend {
+    #[serde(default = "default_blend_component")]
+    pub color: BlendComponent,
+    #[serde(default = "default_blend_component")]
+    pub alpha: BlendComponent,
+    /// The colour of the `constant` factors, linear RGBA.
+    #[serde(default = "default_white")]
+    pub constant: [f32; 4],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BlendComponent {
+    #[serde(default = "default_blend_operation")]
+    pub operation: BlendOperation,
+    #[serde(default = "default_src_factor")]
+    pub src_factor: BlendFactor,
+    #[serde(default = "default_dst_factor")]
+    pub dst_factor: BlendFactor,
+}
+
+fn default_blend_operation() -> BlendOperation {
+    BlendOperation::Add
+}
+fn default_src_factor() -> BlendFactor {
+    BlendFactor::SrcAlpha
+}
+fn default_dst_factor() -> BlendFactor {
+    BlendFactor::OneMinusSrcAlpha
+}
+fn default_blend_component() -> BlendComponent {
+    BlendComponent { operation: BlendOperation::Add, src_factor: BlendFactor::SrcAlpha, dst_factor: BlendFactor::OneMinusSrcAlpha }
+}
+
+/// WebGPU's blend operations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BlendOperation {
+    /// Cs·S + Cd·D
+    Add,
+    /// Cs·S − Cd·D
+    Subtract,
+    /// Cd·D − Cs·S
+    ReverseSubtract,
+    /// min(Cs, Cd)
+    Min,
+    /// max(Cs, Cd)
+    Max,
+}
+
+/// WebGPU's blend factors (without the dual-source ones). `src_alpha_saturated` is
+/// min(As, 1 − Ad) for colour and 1 for alpha.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BlendFactor {
+    Zero,
+    One,
+    Src,
+    OneMinusSrc,
+    SrcAlpha,
+    OneMinusSrcAlpha,
+    Dst,
+    OneMinusDst,
+    DstAlpha,
+    OneMinusDstAlpha,
+    SrcAlphaSaturated,
+    Constant,
+    OneMinusConstant,
+}
+
+/// WebGPU's comparison functions (for the depth test).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CompareFunction {
+    Never,
+    Less,
+    Equal,
+    LessEqual,
+    Greater,
+    NotEqual,
+    GreaterEqual,
+    Always,
+}
+
+/// One combiner stage: `combine` applied to its `args` (as many as it takes).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    pub combine: Combiner,
+    pub args: Vec<Source>,
+    /// The value of the `constant` source in this stage, linear RGBA.
+    #[serde(default = "default_white")]
+    pub constant: [f32; 4],
+}
+
+/// The classic texture combiners (OpenGL's `ARB_texture_env_combine`, `ARB_texture_env_dot3`
+/// and `ATI_texture_env_combine3`'s modulate-add), on RGBA.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Combiner {
+    /// a
+    Replace,
+    /// a·b
+    Modulate,
+    /// a + b
+    Add,
+    /// a + b − ½
+    AddSigned,
+    /// a·c + b·(1 − c)
+    Interpolate,
+    /// 4·((a.rgb − ½)·(b.rgb − ½)) in every channel
+    Dot3,
+    /// a·b + c
+    ModulateAdd,
+}
+
+impl Combiner {
+    /// How many `args` the combiner reads.
+    pub fn arity(self) -> usize {
+        match self {
+            Combiner::Replace => 1,
+            Combiner::Modulate | Combiner::Add | Combiner::AddSigned | Combiner::Dot3 => 2,
+            Combiner::Interpolate | Combiner::ModulateAdd => 3,
+        }
+    }
+}
+
+/// What a combiner stage reads: one of the material's `textures` (by position), the previous
+/// stage's result, the lighting (`primary`: ambient + diffuse light × diffuse with
+/// `base_color` alpha, or `base_color` when unlit; `specular`: the specular light), or the
+/// stage's `constant`. The `textureN` names are the texture slots of the shader
+/// (`limits::MAX_TEXTURE_SLOTS`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    Texture0,
+    Texture1,
+    Texture2,
+    Texture3,
+    Previous,
+    Primary,
+    Specular,
+    Constant,
+}
+
+/// How a planar mirror's reflection is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MirrorMethod {
+    /// Mark the mirror in the stencil buffer, draw the reflected scene where stencil = 1,
+    /// then the scene, the mirror blended over its reflection.
+    Stencil,
+    /// Render the reflected scene (clipped at the mirror plane) into a texture first; the
+    /// mirror reads it at its own projected screen position.
+    RenderToTexture,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Mirror {
+    pub method: MirrorMethod,
 }
 
 fn default_shading() -> Shading {
@@ -677,6 +900,26 @@ pub struct Object {
     pub material: String,
     #[serde(default)]
     pub transform: Transform,
+    /// Draw the object as a dynamic impostor: rendered first into a texture from
+    /// `capture_eye`, then shown as a billboard facing the camera.
+    pub impostor: Option<Impostor>,
+}
+
+/// A dynamic impostor: the object drawn into a `size`² texture by a camera at `capture_eye`
+/// (default: the scene camera's eye, where the impostor is exact up to resampling) looking at
+/// the object's origin, its bounding sphere filling the view; then a square billboard at the
+/// origin, facing the camera, textured with that image (premultiplied alpha). Seen from
+/// elsewhere than the capture point, the flat image shows the wrong side of the object.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Impostor {
+    #[serde(default = "default_impostor_size")]
+    pub size: u32,
+    pub capture_eye: Option<[f32; 3]>,
+}
+
+fn default_impostor_size() -> u32 {
+    128
 }
 
 /// What the renderer bakes on the CPU before drawing: a light map, ambient occlusion, or both,
@@ -894,12 +1137,13 @@ pub fn names<T: JsonSchema>() -> Vec<String> {
 /// (`ADDRESS_MIRROR_REPEAT`, `RECON_GAUSSIAN`, `LIGHT_SPOT`, ...), plus `MAX_LIGHTS`.
 pub fn wgsl_constants() -> String {
     let mut out = String::from("// Generated by renderer::scene::wgsl_constants from the scene format's enums.\n");
-    for (prefix, variants) in [("ADDRESS", names::<AddressMode>()), ("RECON", names::<Reconstruction>()), ("LIGHT", names::<Light>())] {
+    for (prefix, variants) in [("ADDRESS", names::<AddressMode>()), ("RECON", names::<Reconstruction>()), ("LIGHT", names::<Light>()), ("COMBINE", names::<Combiner>()), ("SOURCE", names::<Source>())] {
         for (code, name) in variants.iter().enumerate() {
             out.push_str(&format!("const {prefix}_{}: u32 = {code}u;\n", name.to_uppercase()));
         }
     }
     out.push_str(&format!("const MAX_LIGHTS: u32 = {}u;\n", crate::load::MAX_LIGHTS));
+    out.push_str(&format!("const MAX_TEXTURE_SLOTS: u32 = {}u;\nconst MAX_STAGES: u32 = {}u;\n", crate::limits::MAX_TEXTURE_SLOTS, crate::limits::MAX_STAGES));
     out
 }
 
@@ -924,6 +1168,13 @@ pub fn vocabulary() -> serde_json::Value {
         "bc1_mode": names::<Bc1Mode>(),
         "antialiasing": antialiasing_methods(),
         "ssaa_grid": names::<SsaaGrid>(),
+        "blend_operation": names::<BlendOperation>(),
+        "blend_factor": names::<BlendFactor>(),
+        "compare_function": names::<CompareFunction>(),
+        "combiner": names::<Combiner>(),
+        "source": names::<Source>(),
+        "mirror_method": names::<MirrorMethod>(),
+        "environment_source": names::<EnvironmentSource>(),
     })
 }
 

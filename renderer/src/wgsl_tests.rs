@@ -10,7 +10,7 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl"];
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -46,4 +46,11 @@ fn generated_constants_follow_the_enums() {
     assert!(c.contains("const ADDRESS_REPEAT: u32 = 0u;") && c.contains("const ADDRESS_CLAMP_TO_BORDER: u32 = 3u;"), "{c}");
     assert!(c.contains("const RECON_GAUSSIAN: u32 = 3u;") && c.contains("const LIGHT_SPOT: u32 = 2u;"), "{c}");
     assert!(c.contains(&format!("const MAX_LIGHTS: u32 = {}u;", crate::load::MAX_LIGHTS)));
+    assert!(c.contains("const COMBINE_DOT3: u32 = 5u;") && c.contains("const SOURCE_PREVIOUS: u32 = 4u;"), "{c}");
+    // The texture sources come first, one per slot: their codes are the slot numbers.
+    let sources = crate::scene::names::<crate::scene::Source>();
+    for i in 0..crate::limits::MAX_TEXTURE_SLOTS {
+        assert_eq!(sources[i], format!("texture{i}"));
+    }
+    assert!(!sources[crate::limits::MAX_TEXTURE_SLOTS].starts_with("texture"), "{sources:?}");
 }

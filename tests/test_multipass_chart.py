@@ -1,0 +1,31 @@
+"""`python -m py_harness chart multipass --quick` draws its charts and writes its tables, and
+its measurements show what the charts claim."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from py_harness import charts_multipass
+
+
+def test_quick_chart_writes_its_files_and_finds_the_failure_region(tmp_path):
+    summary = charts_multipass.run(tmp_path, quick=True)
+    for f in ("multipass.png", "multipass_images.png", "multipass.csv", "multipass.json"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    rows = summary["rows"]
+    assert json.loads((tmp_path / "multipass.json").read_text())["rows"] == json.loads(json.dumps(rows))
+    assert len(list(csv.DictReader(open(tmp_path / "multipass.csv")))) == len(rows)
+    mirrors = [r for r in rows if r["family"] == "mirror"]
+    assert mirrors and all(r["flip_vs_other"] < 0.01 for r in mirrors)
+    assert all(r["gpu_ms"] is None or r["gpu_ms"] >= 0 for r in mirrors)
+    light = [r for r in rows if r["family"] == "light map" and r["sweep"] == "size"]
+    assert light and all(r["max_levels"] <= 1 for r in light)
+    tess = {r["value"]: r for r in rows if r["sweep"] == "second pass subdivisions"}
+    # Identical geometry: agreement; a differently tessellated second pass: z-fighting.
+    assert tess[1]["wrong_pixels"] == 0 and tess[max(tess)]["wrong_pixels"] > 0.005
+    imp = {r["value"]: r["flip_vs_other"] for r in rows if r["family"] == "impostor"}
+    assert imp[0] < imp[40]
+    blend = [r for r in rows if r["family"] == "blend"]
+    assert {r["method"] for r in blend} == {"add", "subtract", "reverse_subtract", "min", "max"}
+    assert all(r["max_error"] < 1.5e-3 for r in blend)

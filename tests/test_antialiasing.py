@@ -265,7 +265,10 @@ def test_quick_chart_writes_its_outputs(tmp_path):
     res = summary["scenes"][0]
     rows = {m["label"]: m for m in res["methods"]}
     assert set(rows) <= {"none", "msaa-4", "ssaa-2x2", "fxaa"} and "none" in rows and not res["failed"]
-    assert rows["none"]["time_vs_none"] == 1.0 and "none" in res["pareto_front"]
+    # Which methods are on the Pareto front depends on their measured times (on a loaded
+    # machine msaa-4 was once timed faster than none, taking none off the front), and no test
+    # asserts a time: the front is a non-empty subset of the methods.
+    assert rows["none"]["time_vs_none"] == 1.0 and res["pareto_front"] and set(res["pareto_front"]) <= set(rows)
     for m in rows.values():
         assert m["nan"] == 0 and m["inf"] == 0 and (tmp_path / m["png"]).is_file() and (tmp_path / m["error_map"]).is_file()
     assert (tmp_path / "thin_lines.png").is_file() and (tmp_path / "thin_lines_methods.png").is_file()

@@ -24,8 +24,6 @@ the edge, and what the post-processes do to edges already right), and the width 
 
 from __future__ import annotations
 
-import csv
-import json
 import platform
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +34,7 @@ from PIL import Image
 from tqdm import tqdm
 
 from . import charts, metrics
-from .filtering import RendererError, _json_default, file_name, finite_report, render_timed, renderer_name
+from .filtering import RendererError, file_name, finite_report, render_timed, renderer_name
 from .paths import REPO_ROOT, SCENES_DIR
 from .renderer import Renderer
 from .scenes import load_scene, variant
@@ -244,13 +242,7 @@ def run(opts: Options) -> dict:
         "scenes": results,
         "sweeps": sweeps,
     }
-    (opts.out / "antialiasing.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    with open(opts.out / "antialiasing.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        w.writeheader()
-        for res in results:
-            for row in res["methods"]:
-                w.writerow(row)
+    charts.write_results(opts.out, "antialiasing", summary, [row for res in results for row in res["methods"]], CSV_FIELDS)
     return summary
 
 

@@ -12,6 +12,30 @@ from PIL import Image, ImageDraw, ImageFont
 FAMILY_COLOURS = {"hardware": "#1f77b4", "shader": "#d62728", "reference": "#2ca02c", "ground truth": "#000000"}
 
 
+def json_default(o):
+    """JSON for the NumPy scalars and arrays and the paths that results carry."""
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def write_results(out: Path, stem: str, summary: Mapping, rows: Sequence[Mapping], fields: Sequence[str] | None = None) -> None:
+    """``<stem>.json`` (the whole summary) and ``<stem>.csv`` (one line per row; ``fields``
+    default to every key the rows have, in first-seen order) in ``out``."""
+    import csv
+    import json
+
+    (out / f"{stem}.json").write_text(json.dumps(summary, indent=2, default=json_default))
+    if fields is None:
+        fields = list(dict.fromkeys(k for r in rows for k in r))
+    with open(out / f"{stem}.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(fields), extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
 def _note(fig, note: str | None, width: int = 165) -> float:
     """Write ``note`` wrapped at the bottom of the figure; the fraction of the height it takes."""
     if not note:

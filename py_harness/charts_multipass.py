@@ -20,8 +20,6 @@ Writes ``multipass.png`` (the charts), ``multipass_images.png`` (the images side
 
 from __future__ import annotations
 
-import copy
-import csv
 import json
 import statistics
 from pathlib import Path
@@ -31,7 +29,7 @@ from tqdm import tqdm
 
 from . import metrics
 from . import multipass as mp
-from .charts import _note, _plt, side_by_side
+from .charts import _note, _plt, side_by_side, write_results
 from .filtering import render_timed, renderer_name
 from .renderer import Renderer
 
@@ -162,12 +160,8 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
 
 
 def _write(out: Path, rows: list[dict], summary: dict, images) -> None:
-    keys = sorted({k for r in rows for k in r}, key=lambda k: ["family", "method", "sweep", "value"].index(k) if k in ("family", "method", "sweep", "value") else 9)
-    with open(out / "multipass.csv", "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=keys)
-        wr.writeheader()
-        wr.writerows(rows)
-    (out / "multipass.json").write_text(json.dumps(summary, indent=1, default=float))
+    first = ["family", "method", "sweep", "value"]
+    write_results(out, "multipass", summary, rows, first + sorted({k for r in rows for k in r} - set(first)))
     if images:
         h = min(i.shape[0] for _, i in images)
         side_by_side(images, out / "multipass_images.png", crop=(h // 4, 0, min(48, h // 2)), magnify=3, cols=4)

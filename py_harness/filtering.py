@@ -18,9 +18,6 @@ For each scene in ``scenes/filtering/``:
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 import platform
 import time
 from dataclasses import dataclass, field
@@ -393,24 +390,8 @@ def run(opts: Options) -> dict:
         "skipped_methods": [{"label": m.label, "method": m.method, "reason": why} for m, why in skipped],
         "scenes": results,
     }
-    (opts.out / "filtering.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    with open(opts.out / "filtering.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        w.writeheader()
-        for res in results:
-            for row in res["methods"]:
-                w.writerow(row)
+    charts.write_results(opts.out, "filtering", summary, [row for res in results for row in res["methods"]], CSV_FIELDS)
     return summary
-
-
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    return str(o)
 
 
 def summary_text(summary: Mapping) -> str:

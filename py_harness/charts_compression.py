@@ -376,7 +376,7 @@ def print_summary(summaries: list[Summary], out: Path) -> None:
         gpu = f"{s.mean_psnr_gpu_db:9.3f}" if s.mean_psnr_gpu_db is not None else f"{'-':>9}"
         print(f"{s.encoder:<22} {s.mean_psnr_spec_db:9.3f} {gpu} {s.median_one_thread_cpu_mpix_s:10.2f} "
               f"{s.median_one_thread_wall_best_mpix_s:9.2f} {s.median_all_cores_wall_best_mpix_s:10.2f}  {'*' if s.pareto else ''}")
-    print(f"(dB: mean over the photos; MPix/s: median over the photos of the best run: one thread from CPU time,"
-          f" from wall time, all cores from wall time)")
+    print("(dB: mean over the photos; MPix/s: median over the photos of the best run: one thread from CPU time,"
+          " from wall time, all cores from wall time)")
     for name in ["compression.png", "compression.csv", "compression.json", "compression_error_maps.png"]:
         print(f"  {out / name}")

@@ -6,7 +6,6 @@ mirrors by stencil against render to texture. Shared by tests/test_multipass.py 
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 

@@ -203,6 +203,14 @@ def chart(args) -> int:
         print(cm.summary_text(summary))
         print(f"\nwrote {out}/multipass.png, multipass_images.png, multipass.csv, multipass.json")
         return 0
+    if args.what == "projection":
+        from . import projection
+
+        out = (args.out or REPO_ROOT / "out" / "charts" / "projection").resolve()
+        summary = projection.run(out, quick=args.quick)
+        print(projection.summary_text(summary))
+        print(f"\nwrote {out}/projection.png, projection.csv, projection.json")
+        return 0
     rc = 0
     if args.what == "filtering":
         from . import filtering
@@ -244,12 +252,19 @@ def main(argv: list[str] | None = None) -> int:
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
+    an = sub.add_parser("animate", help="render a texture animation (render --frames) into a GIF and a contact sheet")
+    an.add_argument("scene", type=Path, help="scene file, e.g. scenes/projection/conveyor_belt.json")
+    an.add_argument("--frames", type=int, default=12)
+    an.add_argument("--fps", type=float, default=6.0)
+    an.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "animation")
     cp = sub.add_parser("chart", help="measure a family of methods: quality against cost, and stability sweeps")
-    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression", "antialiasing", "multipass"],
+    cp.add_argument("what", choices=["filtering", "filtering-sweeps", "compression", "antialiasing", "multipass", "projection"],
                     help="filtering: error-vs-time charts per scene; filtering-sweeps: the stability sweeps; "
                          "compression: BC1 encoders against etcpak and quicktex; "
                          "antialiasing: every antialiasing method against an 8x8 supersampled reference; "
-                         "multipass: mirrors, multitexture vs multipass, environment maps, impostors, blending")
+                         "multipass: mirrors, multitexture vs multipass, environment maps, impostors, blending; "
+                         "projection: shadow maps, resolution × filter against time and the "
+                         "bias/resolution/grazing/near-far sweeps")
     cp.add_argument("--out", type=Path, default=None, help="output folder (default out/charts/<what>)")
     cp.add_argument("--quick", action="store_true", help="filtering, antialiasing, multipass: small images, few samples and frames")
     cp.add_argument("--sweeps", action="store_true",
@@ -270,6 +285,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.cmd == "chart":
         return chart(args)
+    if args.cmd == "animate":
+        from . import animation
+
+        gif, sheet = animation.run(args.scene.resolve(), args.out.resolve(), args.frames, args.fps)
+        print(f"wrote {gif} and {sheet}")
+        return 0
     if args.cmd == "showcase":
         return showcase(args.out.resolve(), args.scenes.resolve(), args.verbose)
     if args.cmd == "bench" and args.what == "mipgen":

@@ -290,7 +290,7 @@ impl World<'_> {
         let mut sum = Vec3::ZERO;
         for light in &self.scene.lights {
             let (to_light, distance, strength, color) = match *light {
-                Light::Directional { direction, color, intensity } => {
+                Light::Directional { direction, color, intensity, .. } => {
                     (-Vec3::from(direction).normalize(), f32::INFINITY, intensity, color)
                 }
                 Light::Point { position, color, intensity, attenuation } | Light::Spot { position, color, intensity, attenuation, .. } => {

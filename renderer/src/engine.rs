@@ -32,10 +32,56 @@ pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
 /// Multitexturing stages, the render-to-texture mirror and environment mapping, appended to scene.wgsl.
 pub const MULTIPASS_WGSL: &str = include_str!("../../wgsl/multipass.wgsl");
 
+/// Texture-coordinate generation, and its no-op stand-in (issue 4).
+pub const TEXGEN_WGSL: &str = include_str!("../../wgsl/texgen.wgsl");
+pub const TEXGEN_OFF_WGSL: &str = include_str!("../../wgsl/texgen_off.wgsl");
+pub const TEXGEN_FRAGMENT_WGSL: &str = include_str!("../../wgsl/texgen_fragment.wgsl");
+pub const TEXGEN_VERTEX_ONLY_WGSL: &str = include_str!("../../wgsl/texgen_vertex_only.wgsl");
+/// Projectors and shadow maps, and their no-op stand-in.
+pub const SHADOW_WGSL: &str = include_str!("../../wgsl/shadow.wgsl");
+pub const PROJECTION_OFF_WGSL: &str = include_str!("../../wgsl/projection_off.wgsl");
+pub const PROJECTORS_WGSL: &str = include_str!("../../wgsl/projectors.wgsl");
+pub const PROJECTORS_OFF_WGSL: &str = include_str!("../../wgsl/projectors_off.wgsl");
+
 /// The main pass's shader module source: the constants generated from the scene format's
 /// enums, the filtering library, then the pass.
 pub fn scene_shader_source() -> String {
-    format!("{}\n{FILTERING_WGSL}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}", crate::scene::wgsl_constants())
+    scene_shader_source_with(0, 0)
+}
+
+/// The main pass's shader with or without texgen.wgsl and shadow.wgsl: a scene that uses
+/// neither gets the shader it had before they existed, and the varyings they need exist only
+/// where they are used.
+/// `texgen` and `projection` are ShaderKey's: texgen 0 none, 1 per-vertex sources only, 2
+/// per-fragment sources too; projection 0 none, 1 shadow maps only, 2 projectors too.
+pub fn scene_shader_source_with(texgen: u8, projection: u8) -> String {
+    let t = match texgen {
+        0 => TEXGEN_OFF_WGSL.to_owned(),
+        1 => format!("{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
+        _ => format!("{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}"),
+    };
+    let p = match projection {
+        0 => PROJECTION_OFF_WGSL.to_owned(),
+        1 => format!("{SHADOW_WGSL}\n{PROJECTORS_OFF_WGSL}"),
+        _ => format!("{SHADOW_WGSL}\n{PROJECTORS_WGSL}"),
+    };
+    format!("{}\n{}\n{FILTERING_WGSL}\n{t}\n{p}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}", crate::scene::wgsl_constants(), vertex_out_struct(texgen, projection))
+}
+
+/// The main pass's inter-stage struct.
+pub fn vertex_out_struct(texgen: u8, projection: u8) -> String {
+    let mut s = String::from("struct VertexOut {\n    @builtin(position) clip: vec4<f32>,\n    @location(0) world: vec3<f32>,\n    @location(1) normal: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n    @location(3) diffuse_light: vec3<f32>,\n    @location(4) specular_light: vec3<f32>,\n");
+    if texgen > 0 {
+        s.push_str("    @location(5) stqr: vec4<f32>,\n    @location(6) @interpolate(linear) stqr_affine: vec4<f32>,\n");
+    }
+    if texgen > 1 {
+        s.push_str("    @location(7) object_pos: vec3<f32>,\n    @location(8) object_normal: vec3<f32>,\n");
+    }
+    if projection > 1 {
+        s.push_str("    @location(9) proj0: vec4<f32>,\n    @location(10) proj1: vec4<f32>,\n    @location(11) proj2: vec4<f32>,\n    @location(12) proj3: vec4<f32>,\n    @location(13) proj_clip: vec4<f32>,\n");
+    }
+    s.push_str("}\n");
+    s
 }
 
 /// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
@@ -71,6 +117,9 @@ fn entry_point(key: &ShaderKey) -> &'static str {
     }
     if !key.textured {
         return "fs_plain";
+    }
+    if key.cube {
+        return "fs_cube";
     }
     match key.method {
         SamplerMethod::Hardware => "fs_textured",
@@ -186,6 +235,12 @@ pub struct Engine {
     counters: Counters,
     /// GPU mip generation, made when a texture first needs it.
     mipgen: Option<crate::mipgen::MipGen>,
+    /// Shader modules with texgen.wgsl / shadow.wgsl, by (texgen, projection); made on first use.
+    modules: HashMap<(u8, u8), wgpu::ShaderModule>,
+    /// Issue 4's layouts and depth pipelines, made when a scene first needs them.
+    projection: Option<crate::projection_gpu::State>,
+    /// Pipeline layouts with a cube texture or bind group 2, by (cube, group 2 kind).
+    extra_layouts: HashMap<(u8, bool, u8), wgpu::PipelineLayout>,
 }
 
 /// Where the pipeline cache lives: `$FOOTPRINT_CACHE_DIR`, else `$XDG_CACHE_HOME/footprint`,
@@ -302,6 +357,9 @@ impl Engine {
             targets: HashMap::new(),
             counters: Counters::default(),
             mipgen: None,
+            modules: HashMap::new(),
+            projection: None,
+            extra_layouts: HashMap::new(),
         }
     }
 
@@ -354,19 +412,54 @@ impl Engine {
             label.push_str("+alpha_to_coverage");
         }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
+        // Group 1's kind (0 none, 1 texture, 2 RIP map, 3 summed area) and group 2's (0 none,
+        // 1 texgen, 2 texgen + projection).
+        let group1 = match (key.textured, key.method) {
+            (false, _) => 0u8,
+            (true, SamplerMethod::Ripmap) => 2,
+            (true, SamplerMethod::SummedArea) => 3,
+            (true, _) => 1,
+        };
+        let group2 = if key.projection > 0 { 2u8 } else { key.texgen.min(1) };
+        if (key.texgen > 0 || key.projection > 0) && !self.modules.contains_key(&(key.texgen, key.projection)) {
+            let source = scene_shader_source_with(key.texgen, key.projection);
+            let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });
+            self.modules.insert((key.texgen, key.projection), module);
+        }
+        if group2 > 0 || key.cube {
+            let state = self.projection.get_or_insert_with(|| crate::projection_gpu::State::new(&self.gpu.device));
+            self.extra_layouts.entry((group1, key.cube, group2)).or_insert_with(|| {
+                let g1 = match group1 {
+                    0 => None,
+                    _ if key.cube => Some(&state.cube_layout),
+                    2 => Some(&self.rip_layout),
+                    3 => Some(&self.sat_layout),
+                    _ => Some(&self.texture_layout),
+                };
+                let g2 = match group2 {
+                    0 => None,
+                    1 => Some(&state.texgen_layout),
+                    _ => Some(&state.projection_layout),
+                };
+                let groups: Vec<Option<&wgpu::BindGroupLayout>> = if g2.is_some() { vec![Some(&self.frame_layout), g1, g2] } else { vec![Some(&self.frame_layout), g1] };
+                self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("texgen/projection"), bind_group_layouts: &groups, immediate_size: 0 })
+            });
+        }
+        let module = self.modules.get(&(key.texgen, key.projection)).unwrap_or(&self.module);
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
-            layout: Some(match (key.textured, key.method) {
+            layout: Some(match (group1, key.cube, group2) {
                 _ if key.stages => &self.stages_pipeline_layout,
                 _ if key.mirror => &self.textured_layout,
                 _ if key.environment => &self.environment_pipeline_layout,
-                (false, _) => &self.plain_layout,
-                (true, SamplerMethod::Ripmap) => &self.rip_pipeline_layout,
-                (true, SamplerMethod::SummedArea) => &self.sat_pipeline_layout,
-                (true, _) => &self.textured_layout,
+                (_, true, _) | (_, _, 1..) => &self.extra_layouts[&(group1, key.cube, group2)],
+                (0, _, _) => &self.plain_layout,
+                (2, _, _) => &self.rip_pipeline_layout,
+                (3, _, _) => &self.sat_pipeline_layout,
+                _ => &self.textured_layout,
             }),
             vertex: wgpu::VertexState {
-                module: &self.module,
+                module,
                 entry_point: Some("vs_main"),
                 compilation_options: options.clone(),
                 buffers: &[Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
@@ -381,7 +474,7 @@ impl Engine {
             }),
             multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: alpha_to_coverage },
             fragment: Some(wgpu::FragmentState {
-                module: &self.module,
+                module,
                 entry_point: Some(entry_point(&key)),
                 compilation_options: options,
                 targets: &[Some(wgpu::ColorTargetState {
@@ -431,6 +524,12 @@ impl Engine {
         let key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
         if self.textures.contains_key(&key) {
             return Ok((key, true, None));
+        }
+        if t.key.starts_with("cube:") {
+            let (texture, view, record) = crate::projection_gpu::upload_cube(&self.gpu, name, t);
+            self.textures.insert(key.clone(), CachedTexture { _texture: texture, view, record });
+            self.counters.textures_uploaded += 1;
+            return Ok((key, false, None));
         }
         let up = match bc1 {
             Some(mode) => crate::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode)?,
@@ -998,7 +1097,12 @@ impl Engine {
                         wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&texture_keys[&tu.texture]].view) },
                         wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&sampler_keys[&tu.sampler]]) },
                     ];
+                    let cube = crate::projection::is_cube(scene, &tu.texture);
+                    if cube {
+                        entries[0].binding = 4;
+                    }
                     let layout = match scene.samplers[&tu.sampler].method {
+                        _ if cube => &self.projection.as_ref().expect("made with the cube pipeline").cube_layout,
                         SamplerMethod::Ripmap => {
                             entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.ripmaps[&ripmap_keys[&tu.texture]].view) });
                             &self.rip_layout
@@ -1124,6 +1228,33 @@ impl Engine {
         let timed_passes = npasses + posts.len() as u32;
         let timed = frames.min(wgpu::QUERY_SET_MAX_QUERIES / (2 * timed_passes));
         let first_timed = frames - timed;
+        // Bind group 2 (issue 4), only for scenes with generated coordinates, projectors or
+        // shadow maps.
+        let projection = plan.variants.iter().any(|k| k.projection > 0);
+        let mut depth_compiled = 0u64;
+        let group2 = if plan.variants.iter().any(|k| k.texgen > 0 || k.projection > 0) {
+            let projector_images: Vec<&crate::render::PreparedTexture> = scene.projectors.iter().map(|pr| &p.textures[&pr.texture]).collect();
+            let state = self.projection.get_or_insert_with(|| crate::projection_gpu::State::new(&self.gpu.device));
+            let mut add = |r| ledger.add(r, false);
+            // Made for each request (projector layers uploaded, shadow maps allocated): upload time.
+            let gpu = &self.gpu;
+            Some(phases.time("upload", || crate::projection_gpu::frame(state, gpu, scene, &p.batches, &projector_images, &instance_buffer, projection, &mut add, &mut depth_compiled))?)
+        } else {
+            None
+        };
+        self.counters.pipelines_compiled += depth_compiled;
+        let align = device.limits().min_uniform_buffer_offset_alignment as u64;
+        let shadow_queries = (self.gpu.timestamps && group2.as_ref().is_some_and(|g| g.has_depth_passes())).then(|| {
+            let bytes = 16 * frames as u64;
+            ledger.add(json!({"kind": "query_set", "label": "shadow timestamps", "bytes": 0}), false);
+            ledger.add(buffer_record("shadow timestamp resolve", bytes), false);
+            ledger.add(buffer_record("shadow timestamp readback", bytes), false);
+            (
+                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("shadow timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * frames }),
+                device.create_buffer(&wgpu::BufferDescriptor { label: Some("shadow timestamp resolve"), size: bytes, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false }),
+                device.create_buffer(&wgpu::BufferDescriptor { label: Some("shadow timestamp readback"), size: bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+            )
+        });
         let queries = self.gpu.timestamps.then(|| {
             let bytes = 16 * (timed * timed_passes) as u64;
             ledger.add(json!({"kind": "query_set", "label": "timestamps", "bytes": 0}), false);
@@ -1177,6 +1308,12 @@ impl Engine {
                 let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
                 // This frame's first query, when it is timed.
                 let slot = (f >= first_timed).then(|| 2 * timed_passes * (f - first_timed));
+                if let (Some(g2), Some(vb), Some(ib)) = (&group2, &vertex_buffer, &index_buffer) {
+                    if g2.has_depth_passes() {
+                        let state = self.projection.as_ref().expect("made with group 2");
+                        g2.encode_depth_passes(state, &mut encoder, vb, ib, &draws, shadow_queries.as_ref().map(|(q, _, _)| (q, 2 * f)), align);
+                    }
+                }
                 for (pi, gp) in graph.passes.iter().enumerate() {
                     // The main pass draws into the antialiasing targets (once per sample for
                     // supersampling); the graph's other passes into their own targets.
@@ -1241,6 +1378,9 @@ impl Engine {
                             } else if let Some(tu) = m.base_color_texture.as_ref().filter(|_| key.textured) {
                                 pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
                             }
+                            if let Some(g2) = group2.as_ref().filter(|_| key.texgen > 0 || key.projection > 0) {
+                                pass.set_bind_group(2, &g2.group, &[(d.batch as u64 * g2.stride) as u32]);
+                            }
                             if let Some(c) = d.blend_constant {
                                 pass.set_blend_constant(wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 });
                             }
@@ -1273,6 +1413,10 @@ impl Engine {
                 encoder.resolve_query_set(q, 0..2 * timed * timed_passes, resolve, 0);
                 encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16 * (timed * timed_passes) as u64);
             }
+            if let Some((q, resolve, read)) = &shadow_queries {
+                encoder.resolve_query_set(q, 0..2 * frames, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16 * frames as u64);
+            }
             self.gpu.queue.submit([encoder.finish()]);
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
             self.gpu.take_errors()
@@ -1301,6 +1445,15 @@ impl Engine {
         // A frame's GPU time: all its passes.
         let gpu_ms: Option<Vec<f64>> = pass_ms.as_ref().map(|f| f.iter().map(|p| p.iter().sum()).collect());
         let last_pass_ms = |i: usize| pass_ms.as_ref().and_then(|f| f.last()).map(|p| p[i]);
+        let shadow_ms: Option<Vec<f64>> = match &shadow_queries {
+            Some((_, _, read)) => {
+                let bytes = map_read(&self.gpu, read)?;
+                let t: &[u64] = bytemuck::cast_slice(&bytes);
+                let period = self.gpu.queue.get_timestamp_period() as f64;
+                Some(t.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect())
+            }
+            None => None,
+        };
         self.gpu.take_errors()?;
         self.counters.frames += frames as u64;
 
@@ -1308,6 +1461,12 @@ impl Engine {
         // tables), then the frame's own.
         let mut passes = mip_passes;
         passes.extend(extra_passes);
+        if let Some(g2) = group2.as_ref().filter(|g| g.has_depth_passes()) {
+            let mut record = g2.pass_record(shadow_ms.as_ref().and_then(|g| g.last().copied()));
+            // Over all the request's frames, as `frames.median_gpu_ms` is for the main pass.
+            record["median_gpu_ms"] = json!(shadow_ms.as_deref().map(median));
+            passes.push(record);
+        }
         for (pi, gp) in graph.passes.iter().enumerate() {
             let instances: u32 = gp.draws.iter().map(|d| d.instances.len() as u32).sum();
             let triangles: usize = gp.draws.iter().map(|d| p.batches[d.batch].mesh.triangle_count() * d.instances.len()).sum();
@@ -1385,6 +1544,10 @@ impl Engine {
                 let names = std::iter::once("main").chain(posts.iter().map(|p| p.name()));
                 stats["frames"]["median_pass_gpu_ms"] = names.enumerate().map(|(i, n)| (n.to_owned(), json!(median(&f.iter().map(|p| p[i]).collect::<Vec<_>>())))).collect::<serde_json::Map<_, _>>().into();
             }
+        }
+        if group2.as_ref().is_some_and(|g| g.has_depth_passes()) {
+            // The depth passes' pipelines (one per slope-scaled bias), beside the main pass's.
+            stats["depth_pipelines_compiled"] = json!(depth_compiled);
         }
         Ok(Rendered { width, height, linear, stats })
     }

@@ -15,6 +15,8 @@ pub mod mesh;
 pub mod mipgen;
 pub mod output;
 pub mod passes;
+pub mod projection;
+pub mod projection_gpu;
 pub mod job;
 pub mod render;
 pub mod rng;

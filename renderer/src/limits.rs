@@ -18,6 +18,10 @@ use std::collections::BTreeMap;
 pub const MAX_DIMENSION: u32 = 16384;
 /// Lights the shader's uniform block holds.
 pub const MAX_LIGHTS: usize = 8;
+/// Projectors a scene may have (each is a varying and a layer of the projector textures).
+pub const MAX_PROJECTORS: usize = 4;
+/// The largest shadow map side.
+pub const MAX_SHADOW_RESOLUTION: u32 = 4096;
 /// Tessellation limit per mesh parameter (plane subdivisions, sphere/torus segments and
 /// rings, cylinder segments).
 pub const MAX_TESSELLATION: u32 = 2048;
@@ -216,6 +220,17 @@ impl Budget {
                 if needs.summed_area {
                     b.add(&at, &format!("the summed-area table of \"{name}\""), summed_area_bytes(w, h));
                 }
+            }
+        }
+        // Issue 4: the shadow maps (one 4-byte layer per caster, each the largest's size) and
+        // the projectors' textures (layers of one array texture, so each counts again).
+        let casters: Vec<u32> = scene.lights.iter().filter_map(|l| l.shadow()).chain(scene.projectors.iter().filter_map(|p| p.shadow.as_ref())).map(|s| s.resolution.min(MAX_SHADOW_RESOLUTION)).collect();
+        if let Some(&side) = casters.iter().max() {
+            b.add("/lights", "the shadow maps", side as u64 * side as u64 * 4 * casters.len() as u64);
+        }
+        for (i, p) in scene.projectors.iter().enumerate() {
+            if let Some(&(w, h)) = dims.get(&p.texture) {
+                b.add(&format!("/projectors/{i}/texture"), &format!("projector {i}'s layer of the projector textures"), w as u64 * h as u64 * 4);
             }
         }
         // Objects with the same mesh and material share one mesh (an instanced draw, as

@@ -159,11 +159,17 @@ pub fn check(s: &Scene) -> Vec<Problem> {
 
     for (name, t) in &s.textures {
         let at = format!("/textures/{}", pointer_token(name));
-        match (&t.file, &t.procedural) {
-            (Some(_), Some(_)) | (None, None) => {
-                bad(at.clone(), "give exactly one of \"file\" and \"procedural\"".into())
+        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some()].iter().filter(|x| **x).count() != 1 {
+            let what = if t.cube.is_some() { "\"file\", \"procedural\" and \"cube\"" } else { "\"file\" and \"procedural\"" };
+            bad(at.clone(), format!("give exactly one of {what}"));
+        }
+        if let Some(CubeTexture::DirectionGradient { size }) = &t.cube {
+            if !(1..=4096).contains(size) {
+                bad(format!("{at}/cube/direction_gradient/size"), format!("{size} is outside 1..=4096"));
             }
-            _ => {}
+        }
+        if t.cube.is_some() && t.compression != Compression::None {
+            bad(format!("{at}/compression"), "cube textures are not compressed".into());
         }
         if t.bc1_mode.is_some() && t.compression != Compression::Bc1 {
             bad(format!("{at}/bc1_mode"), "applies only with \"compression\": \"bc1\"".into());
@@ -256,6 +262,9 @@ pub fn check(s: &Scene) -> Vec<Problem> {
             if tu.uv_set != 0 {
                 bad(format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set));
             }
+            for (pointer, msg) in crate::projection::check_texture_use(s, tu) {
+                bad(format!("{at}{pointer}"), msg);
+            }
         }
         for (pointer, msg) in check_multipass_material(s, m) {
             bad(format!("{at}{pointer}"), msg);
@@ -328,6 +337,10 @@ pub fn check(s: &Scene) -> Vec<Problem> {
                 bad(format!("{at}/attenuation"), "coefficients must be >= 0 and not all zero".into());
             }
         }
+    }
+
+    for (pointer, msg) in crate::projection::check_projection(s) {
+        bad(pointer, msg);
     }
 
     for (i, o) in s.objects.iter().enumerate() {

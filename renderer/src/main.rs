@@ -33,6 +33,13 @@ enum Command {
         /// Use the adapter whose name contains this (overrides WGPU_ADAPTER_NAME).
         #[arg(long)]
         adapter: Option<String>,
+        /// Render a sequence of N frames, frame k at the scene's time + k / fps, to numbered
+        /// files (`out.png` → `out_0000.png`, ...; likewise --linear and --stats).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10000))]
+        frames: Option<u32>,
+        /// Frames per second of the sequence.
+        #[arg(long, default_value_t = 24.0)]
+        fps: f32,
     },
     /// Check a scene and everything it names, without rendering.
     Validate { scene: PathBuf },
@@ -91,18 +98,40 @@ fn main() {
     }
 }
 
+/// `dir/out.png` → `dir/out_0007.png`.
+fn numbered_path(p: &std::path::Path, k: u32) -> PathBuf {
+    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match p.extension() {
+        Some(e) => format!("{stem}_{k:04}.{}", e.to_string_lossy()),
+        None => format!("{stem}_{k:04}"),
+    };
+    p.with_file_name(name)
+}
+
 fn run(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Render { scene, output: png, linear, stats, adapter } => {
+        Command::Render { scene, output: png, linear, stats, adapter, frames, fps } => {
             let mut phases = Phases::default();
             let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
-            let (name, prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut phases)?;
+            let (name, mut prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut phases)?;
             let outs = Outputs { png: Some(png), linear, stats };
             outs.check()?;
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(Failure::bad("--fps", "", format!("{fps} must be a positive number")));
+            }
             let gpu = phases.time("device", || gpu::Gpu::new(adapter.as_deref()))?;
             eprintln!("footprint: rendering {name} on {} ({:?})", gpu.info.name, gpu.info.backend);
             let mut engine = Engine::new(gpu);
-            job::render_to_files(&mut engine, &name, &prepared, &outs, 1, &mut phases).map(drop)
+            let Some(n) = frames else { return job::render_to_files(&mut engine, &name, &prepared, &outs, 1, &mut phases).map(drop) };
+            // An animation: the same scene at successive times, one engine for all frames.
+            let start = prepared.scene.time;
+            for k in 0..n {
+                prepared.scene.time = start + k as f32 / fps;
+                let numbered = |p: &Option<PathBuf>| p.as_ref().map(|p| numbered_path(p, k));
+                let outs_k = Outputs { png: numbered(&outs.png), linear: numbered(&outs.linear), stats: numbered(&outs.stats) };
+                job::render_to_files(&mut engine, &name, &prepared, &outs_k, 1, &mut Phases::default())?;
+            }
+            Ok(())
         }
         Command::Validate { scene } => {
             let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };

@@ -79,6 +79,49 @@ fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>,
     Ok((image, key))
 }
 
+/// The side of a cube texture's faces (all six square and of one size).
+fn cube_face_size(c: &CubeTexture, base_dir: &Path) -> Result<u32, (String, String)> {
+    match c {
+        CubeTexture::DirectionGradient { size } => Ok(*size),
+        CubeTexture::Faces(files) => {
+            let mut side = None;
+            for (i, f) in files.iter().enumerate() {
+                let at = format!("/faces/{i}");
+                let (w, h) = texture::file_dimensions(&base_dir.join(f)).map_err(|e| (at.clone(), e))?;
+                if w != h || side.is_some_and(|s| s != w) {
+                    return Err((at, format!("{w}×{h}: the faces of a cube must be squares of one size")));
+                }
+                side = Some(w);
+            }
+            Ok(side.unwrap_or(1))
+        }
+    }
+}
+
+/// A cube texture's faces, stacked top to bottom (+x, −x, +y, −y, +z, −z).
+fn load_cube(c: &CubeTexture, base_dir: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), (String, String)> {
+    match c {
+        CubeTexture::DirectionGradient { size } => {
+            let key = format!("cube:direction_gradient:{size}");
+            let img = cache.get_or(&key, || Ok(crate::projection::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
+            Ok((img, key))
+        }
+        CubeTexture::Faces(files) => {
+            let mut keys = Vec::new();
+            let mut stacked: Option<Rgba8> = None;
+            for (i, f) in files.iter().enumerate() {
+                let (img, key) = load_file_texture(&base_dir.join(f), cache).map_err(|e| (format!("/faces/{i}"), e))?;
+                keys.push(key);
+                match &mut stacked {
+                    None => stacked = Some(Rgba8 { width: img.width, height: img.height * 6, texels: { let mut t = img.texels.clone(); t.reserve(img.texels.len() * 5); t } }),
+                    Some(s) => s.texels.extend_from_slice(&img.texels),
+                }
+            }
+            Ok((Arc::new(stacked.expect("six faces")), format!("cube:{}", keys.join("|"))))
+        }
+    }
+}
+
 /// BC1 on the GPU needs whole blocks at level 0 (`bc1::gpu_size_problem`).
 fn compression_problem(t: &Texture, at: &str, w: u32, h: u32) -> Option<Problem> {
     let msg = (t.compression == Compression::Bc1).then(|| crate::bc1::gpu_size_problem(w, h)).flatten()?;
@@ -97,6 +140,12 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 Ok(d) => drop(dims.insert(name.clone(), d)),
                 Err(e) => problems.push(Problem::new(format!("/textures/{}/file", pointer_token(name)), e)),
             }
+        } else if let Some(c) = &t.cube {
+            // A cube texture is its six faces stacked top to bottom.
+            match cube_face_size(c, base_dir) {
+                Ok(n) => drop(dims.insert(name.clone(), (n, 6 * n))),
+                Err((at, e)) => problems.push(Problem::new(format!("/textures/{}/cube{at}", pointer_token(name)), e)),
+            }
         } else if let Some(p) = &t.procedural {
             dims.insert(name.clone(), (p.size()[0], p.size()[1]));
         }
@@ -105,6 +154,11 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if let Some(&(w, h)) = dims.get(name) {
             problems.extend(compression_problem(t, &format!("/textures/{}", pointer_token(name)), w, h));
         }
+    }
+    // Projector textures are the layers of one array texture.
+    let projector_dims: BTreeSet<(u32, u32)> = scene.projectors.iter().filter_map(|p| dims.get(&p.texture).copied()).collect();
+    if projector_dims.len() > 1 {
+        problems.push(Problem::new("/projectors", format!("the projectors' textures have sizes {projector_dims:?}; they must have one (layers of one array texture)")));
     }
     let mut budget = crate::limits::Budget::of_scene(&scene, &dims, &plan.textures);
     if let Err(p) = budget.check() {
@@ -116,9 +170,16 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if !dims.contains_key(name) {
             continue; // reported above, or by load::check
         }
-        let used = plan.textures.contains_key(name) || plan.cube_faces.contains(name);
+        let used = plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name);
         let at = format!("/textures/{}", pointer_token(name));
-        if let Some(f) = &t.file {
+        if let Some(c) = &t.cube {
+            if used {
+                match load_cube(c, base_dir, cache) {
+                    Ok((image, key)) => drop(textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key })),
+                    Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
+                }
+            }
+        } else if let Some(f) = &t.file {
             // Every file is checked, even one no object uses: a typo should not hide.
             match load_file_texture(&base_dir.join(f), cache) {
                 Ok((image, key)) if used => {
@@ -196,6 +257,14 @@ pub struct ShaderKey {
     pub mirror: bool,
     /// A shiny surface reading an environment cube map (`fs_environment`).
     pub environment: bool,
+    /// texgen.wgsl: generated coordinates, a texture matrix, animation or affine interpolation:
+    /// 0 none, 1 a per-vertex source, 2 a per-fragment source (texgen_fragment.wgsl too).
+    pub texgen: u8,
+    /// The texture is a cube texture (texgen.wgsl's `fs_cube`).
+    pub cube: bool,
+    /// shadow.wgsl (the scene has shadow maps: 1) and projectors.wgsl (it has projectors: 2),
+    /// for every pipeline of the frame.
+    pub projection: u8,
 }
 
 impl ShaderKey {
@@ -208,6 +277,7 @@ impl ShaderKey {
         };
         let sampler = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler));
         let method = sampler.map_or(SamplerMethod::Hardware, |s| s.method);
+        let own_pipeline = !m.stages.is_empty() || m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
         ShaderKey {
             shading,
             textured: m.base_color_texture.is_some(),
@@ -219,6 +289,11 @@ impl ShaderKey {
             stages: !m.stages.is_empty(),
             mirror: m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture),
             environment: m.environment.is_some(),
+            // Combiner stages, render-to-texture mirrors and environment maps have their own
+            // entry points and layouts: no generated coordinates, projectors or shadows there.
+            texgen: if own_pipeline { 0 } else { m.base_color_texture.as_ref().map_or(0, |t| crate::projection::texgen_kind(scene, t)) },
+            cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| crate::projection::is_cube(scene, &t.texture)),
+            projection: if own_pipeline { 0 } else if !scene.projectors.is_empty() { 2 } else { crate::projection::uses_projection(scene) as u8 },
         }
     }
 
@@ -251,6 +326,11 @@ impl ShaderKey {
         if self.environment {
             s.push_str("+environment");
         }
+        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection")] {
+            if on {
+                s.push_str(part);
+            }
+        }
         s
     }
 }
@@ -279,6 +359,8 @@ pub struct Plan {
     /// Textures read only as the faces of a static environment cube map (decoded, but not
     /// uploaded as 2D textures).
     pub cube_faces: BTreeSet<String>,
+    /// Textures the projectors project (uploaded as layers of one array texture).
+    pub projector_textures: BTreeSet<String>,
 }
 
 impl Plan {
@@ -310,7 +392,8 @@ impl Plan {
             .flatten()
             .filter(|f| !textures.contains_key(f))
             .collect();
-        Plan { materials, textures, samplers, variants, cube_faces }
+        let projector_textures = scene.projectors.iter().map(|p| p.texture.clone()).collect();
+        Plan { materials, textures, samplers, variants, cube_faces, projector_textures }
     }
 }
 
@@ -486,7 +569,7 @@ pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
     for (slot, l) in lights.iter_mut().zip(&scene.lights) {
         let rgb = |c: &[f32; 3], i: f32| [c[0] * i, c[1] * i, c[2] * i, 0.0];
         *slot = match l {
-            Light::Directional { direction, color, intensity } => LightUniform {
+            Light::Directional { direction, color, intensity, .. } => LightUniform {
                 position: [direction[0], direction[1], direction[2], 0.0],
                 color: rgb(color, *intensity),
                 attenuation: [1.0, 0.0, 0.0, light_code(l)],
@@ -498,7 +581,7 @@ pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
                 attenuation: [attenuation[0], attenuation[1], attenuation[2], light_code(l)],
                 ..LightUniform::zeroed()
             },
-            Light::Spot { position, direction, color, intensity, attenuation, cutoff_deg, exponent } => LightUniform {
+            Light::Spot { position, direction, color, intensity, attenuation, cutoff_deg, exponent, .. } => LightUniform {
                 position: [position[0], position[1], position[2], 1.0],
                 color: rgb(color, *intensity),
                 attenuation: [attenuation[0], attenuation[1], attenuation[2], light_code(l)],

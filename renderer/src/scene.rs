@@ -44,6 +44,14 @@ pub struct Scene {
     /// Light maps and ambient occlusion baked by the renderer (`footprint bake`).
     #[serde(default)]
     pub bake: Option<Bake>,
+    /// Slide projectors (projective texturing, `projection.rs`); each lights the scene
+    /// through its texture.
+    #[serde(default)]
+    pub projectors: Vec<Projector>,
+    /// The scene's time in seconds: texture animations are evaluated at it (`footprint
+    /// render --frames N --fps F` renders frame k at time + k / F).
+    #[serde(default)]
+    pub time: f32,
 }
 
 fn default_version() -> u32 {
@@ -226,6 +234,21 @@ pub struct Texture {
     pub compression: Compression,
     /// The BC1 encoder, with `compression: bc1` (default `fast`).
     pub bc1_mode: Option<Bc1Mode>,
+    /// A cube texture (six square faces), read with three-dimensional coordinates such as
+    /// `reflection_map` and `normal_map`; instead of `file` and `procedural`.
+    pub cube: Option<CubeTexture>,
+}
+
+/// A cube texture: six square faces in WebGPU's order +x, −x, +y, −y, +z, −z, either files of
+/// one size or the procedural direction gradient. Sampled at level 0 (no mips).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum CubeTexture {
+    /// Six PNG or JPEG files relative to the scene file, each seen from the cube's centre.
+    Faces([String; 6]),
+    /// Each texel holds its own unit direction d as (d + 1) / 2 (linear values), `size`
+    /// texels a side: a texel's colour says which direction read it.
+    DirectionGradient { size: u32 },
 }
 
 /// The filter that makes mip level n+1 from level n, separably (rows, then columns), in
@@ -804,12 +827,130 @@ pub struct TextureUse {
     pub uv_set: u32,
     #[serde(default)]
     pub transform: UvTransform,
+    /// Where the coordinates come from: the mesh's UVs (default), a projector
+    /// parametrisation, or texture-coordinate generation (`wgsl/texgen.wgsl`).
+    #[serde(default)]
+    pub coordinates: TexCoordSource,
+    /// The texture matrix, four rows, applied to the generated (s, t, r, q) before
+    /// `transform`; the texture is read at (s/q, t/q) (and a cube at (s, t, r)).
+    pub matrix: Option<[[f32; 4]; 4]>,
+    /// The texture matrix or the transform keyed over the scene's `time`.
+    pub animation: Option<TextureAnimation>,
+    /// How the coordinates are interpolated across a triangle.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+/// The source of a texture use's coordinates. Projector parametrisations and `object_linear`
+/// work in object space; `planar`, `cylindrical`, `spherical` and `box` first map the
+/// object-space point p into the projector's frame, q = projector⁻¹ · p.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TexCoordSource {
+    /// The mesh's own UVs.
+    #[default]
+    Natural,
+    /// Parallel projection along the projector's z: s = x + ½, t = ½ − y (the unit square
+    /// about the origin carries the image upright).
+    Planar {
+        #[serde(default)]
+        projector: Transform,
+    },
+    /// About the projector's y axis, as the cylinder mesh: s = atan2(x, z) / 2π in [0, 1),
+    /// t = ½ − y.
+    Cylindrical {
+        #[serde(default)]
+        projector: Transform,
+    },
+    /// About the projector's origin, as the sphere mesh: s as cylindrical,
+    /// t = acos(y / |q|) / π.
+    Spherical {
+        #[serde(default)]
+        projector: Transform,
+    },
+    /// Planar along the major axis of the normal, each face as the cube mesh's: a unit cube
+    /// at the projector's origin gets the cube's natural UVs.
+    Box {
+        #[serde(default)]
+        projector: Transform,
+    },
+    /// Each of s, t, r, q is a plane (rows of `planes`) dotted with the object-space point.
+    ObjectLinear {
+        #[serde(default = "identity4")]
+        planes: [[f32; 4]; 4],
+    },
+    /// Each of s, t, r, q is a plane dotted with the eye-space point; as in OpenGL the planes
+    /// are transformed by the inverse of the modelview matrix in force when they were given:
+    /// identity for `space: eye`, the camera's view matrix for `space: world`.
+    EyeLinear {
+        #[serde(default = "identity4")]
+        planes: [[f32; 4]; 4],
+        #[serde(default)]
+        space: PlaneSpace,
+    },
+    /// OpenGL's sphere map: with u the unit eye-space position and r = u − 2(n·u)n,
+    /// m = 2·sqrt(rx² + ry² + (rz + 1)²), s = rx/m + ½, t = ½ − ry/m (the image's top up).
+    SphereMap,
+    /// (s, t, r) = the world-space reflection of the view ray, for a cube texture (OpenGL's
+    /// eye-space one rotated by the inverse view: a cube fixed in the world).
+    ReflectionMap,
+    /// (s, t, r) = the world-space unit normal, for a cube texture.
+    NormalMap,
+}
+
+pub fn identity4() -> [[f32; 4]; 4] {
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+}
+
+/// The space an `eye_linear` plane was given in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PlaneSpace {
+    /// The camera's frame: the texture stays fixed on the screen.
+    #[default]
+    Eye,
+    /// The world: the texture stays fixed in the world as the camera moves.
+    World,
+}
+
+/// How texture coordinates are interpolated between vertices.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// (s/w, t/w, r/w, q/w) and 1/w interpolated in screen space: exact.
+    #[default]
+    Perspective,
+    /// (s, t, r, q) interpolated linearly in screen space (WGSL `@interpolate(linear)`), as
+    /// the first PC games did: wrong under perspective. For per-vertex sources (natural,
+    /// planar, object_linear, eye_linear).
+    Affine,
+}
+
+/// Keys over time, linearly interpolated; before the first key the first holds, after the
+/// last the last (or, with `repeat`, time wraps modulo the last key's time).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TextureAnimation {
+    pub keys: Vec<AnimationKey>,
+    #[serde(default)]
+    pub repeat: bool,
+}
+
+/// One key: the transform (offset, rotation, scale interpolated separately) or the whole
+/// texture matrix (interpolated element by element); all keys of an animation give the same.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AnimationKey {
+    /// Seconds, increasing from key to key.
+    pub time: f32,
+    pub transform: Option<UvTransform>,
+    pub matrix: Option<[[f32; 4]; 4]>,
 }
 
 /// uv' = offset + R(rotation) · (scale ⊙ uv): scale first, then rotate counter-clockwise (in
 /// the u-right, v-down image plane that is clockwise on screen) by `rotation` radians about
 /// the origin, then offset.
-#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UvTransform {
     #[serde(default)]
@@ -849,6 +990,8 @@ pub enum Light {
         color: [f32; 3],
         #[serde(default = "default_intensity")]
         intensity: f32,
+        /// Cast shadows through a shadow map (an orthographic view along `direction`).
+        shadow: Option<ShadowMap>,
     },
     /// Light from `position`, attenuated by 1 / (c + l·d + q·d²), attenuation = [c, l, q].
     Point {
@@ -875,8 +1018,162 @@ pub enum Light {
         cutoff_deg: f32,
         #[serde(default)]
         exponent: f32,
+        /// Cast shadows through a shadow map (a perspective view over the cone).
+        shadow: Option<ShadowMap>,
     },
 }
+
+impl Light {
+    pub fn shadow(&self) -> Option<&ShadowMap> {
+        match self {
+            Light::Directional { shadow, .. } | Light::Spot { shadow, .. } => shadow.as_ref(),
+            Light::Point { .. } => None,
+        }
+    }
+}
+
+/// A shadow map: a depth pass from the light (or projector) into a `resolution`² depth
+/// texture, read with a comparison sampler in the main pass. A fragment is lit where its
+/// light-space depth − `constant_bias` ≤ the stored depth; the depth pass adds the hardware's
+/// slope-scaled bias, `slope_bias` × the depth slope per shadow-map texel.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowMap {
+    #[serde(default = "default_shadow_resolution")]
+    pub resolution: u32,
+    /// In depth units (the light's clip depth, 0 at near, 1 at far).
+    #[serde(default)]
+    pub constant_bias: f32,
+    #[serde(default)]
+    pub slope_bias: f32,
+    #[serde(default)]
+    pub filter: ShadowFilter,
+    /// Taps per side of `pcf` (odd, 1 to 9).
+    #[serde(default = "default_pcf_size")]
+    pub pcf_size: u32,
+    /// The light's depth range (spot and directional; a projector uses its own frustum).
+    #[serde(default = "default_near")]
+    pub near: f32,
+    #[serde(default = "default_shadow_far")]
+    pub far: f32,
+    /// Directional lights: the centre of the square the map covers, across the light.
+    #[serde(default)]
+    pub center: [f32; 3],
+    /// Directional lights: half the side of that square, in world units. The light's eye
+    /// sits at center − direction·(near + far)/2.
+    #[serde(default = "default_shadow_half_extent")]
+    pub half_extent: f32,
+}
+
+fn default_shadow_resolution() -> u32 {
+    1024
+}
+fn default_pcf_size() -> u32 {
+    3
+}
+fn default_shadow_far() -> f32 {
+    20.0
+}
+fn default_shadow_half_extent() -> f32 {
+    2.0
+}
+
+/// How the shadow map is read.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ShadowFilter {
+    /// One comparison at the nearest texel: hard, aliased edges.
+    Nearest,
+    /// The hardware's bilinear comparison filter: four comparisons weighted bilinearly.
+    #[default]
+    #[serde(rename = "hardware_2x2")]
+    Hardware2x2,
+    /// Percentage-closer filtering: the mean of `pcf_size`² nearest comparisons one texel apart.
+    Pcf,
+}
+
+/// A slide projector (or flashlight): a light at `position` looking at `target` through a
+/// perspective frustum, whose colour at a point is its texture at the point's projection
+/// (the lecture's T = bias · P_light · V_light · V_eye⁻¹ applied to eye-space positions).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Projector {
+    pub position: [f32; 3],
+    pub target: [f32; 3],
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees (ignored with `frustum`).
+    #[serde(default = "default_projector_fov")]
+    pub fov_y_deg: f32,
+    /// Width / height of the image (ignored with `frustum`).
+    #[serde(default = "default_one")]
+    pub aspect: f32,
+    /// An explicit frustum [left, right, bottom, top] at the near plane.
+    pub frustum: Option<[f32; 4]>,
+    #[serde(default = "default_near")]
+    pub near: f32,
+    #[serde(default = "default_shadow_far")]
+    pub far: f32,
+    /// Name of a texture (read bilinearly, no mips, nothing outside its square). All
+    /// projectors' textures must have one size.
+    pub texture: String,
+    #[serde(default = "default_rgb_one")]
+    pub color: [f32; 3],
+    #[serde(default = "default_intensity")]
+    pub intensity: f32,
+    /// Light falls off as 1 / (c + l·d + q·d²) with the distance d.
+    #[serde(default = "default_attenuation")]
+    pub attenuation: [f32; 3],
+    /// What keeps the image off what lies behind the projector.
+    #[serde(default)]
+    pub reverse: ReverseProjection,
+    /// Which of the lecture's two equal formulations computes (s, t, r, q).
+    #[serde(default)]
+    pub formulation: ProjectorFormulation,
+    /// The projected light stops at occluders (the Doom 3 look); the map uses this frustum.
+    pub shadow: Option<ShadowMap>,
+}
+
+fn default_projector_fov() -> f32 {
+    30.0
+}
+fn default_one() -> f32 {
+    1.0
+}
+
+/// The remedies for reverse projection: behind the projector q < 0 and (s/q, t/q) lands in
+/// the image again, mirrored.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReverseProjection {
+    /// No remedy: the artefact shows.
+    #[default]
+    None,
+    /// Objects whose bounding sphere lies wholly behind the projector's plane get no light
+    /// from it (objects that straddle the plane keep the artefact).
+    Cull,
+    /// A clip plane at the projector's near plane, its distance interpolated per vertex.
+    ClipPlane,
+    /// An attenuation of the projector-space depth that is zero behind the projector:
+    /// smoothstep(0, near, q) (the lecture's back-projection factor, computed rather than
+    /// read from a 3D texture).
+    Attenuation,
+    /// The fragment test q < 0.
+    QTest,
+}
+
+/// Where the projector's matrix starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ProjectorFormulation {
+    /// Version 2: T = bias · P · V_light · V_eye⁻¹ applied to eye-space positions (one
+    /// matrix for all objects).
+    #[default]
+    EyeSpace,
+    /// Version 1: T = bias · P · V_light · M applied to object-space positions (M per object).
+    ObjectSpace,
+}
+
 
 fn default_rgb_one() -> [f32; 3] {
     [1.0, 1.0, 1.0]
@@ -1090,7 +1387,7 @@ fn default_minor() -> f32 {
 /// Placement of an object: either `matrix`, or translation · rotation · scale, with the
 /// rotation given as `rotation_quat` [x, y, z, w] or `rotation_euler_deg` [x, y, z]
 /// (applied x first, then y, then z: R = Rz · Ry · Rx).
-#[derive(Debug, Clone, Default, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Transform {
     pub translation: Option<[f32; 3]>,
@@ -1102,7 +1399,7 @@ pub struct Transform {
 }
 
 /// A uniform scale factor or one per axis.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(untagged)]
 pub enum Scale {
     Uniform(f32),
@@ -1137,13 +1434,24 @@ pub fn names<T: JsonSchema>() -> Vec<String> {
 /// (`ADDRESS_MIRROR_REPEAT`, `RECON_GAUSSIAN`, `LIGHT_SPOT`, ...), plus `MAX_LIGHTS`.
 pub fn wgsl_constants() -> String {
     let mut out = String::from("// Generated by renderer::scene::wgsl_constants from the scene format's enums.\n");
-    for (prefix, variants) in [("ADDRESS", names::<AddressMode>()), ("RECON", names::<Reconstruction>()), ("LIGHT", names::<Light>()), ("COMBINE", names::<Combiner>()), ("SOURCE", names::<Source>())] {
+    for (prefix, variants) in [
+        ("ADDRESS", names::<AddressMode>()),
+        ("RECON", names::<Reconstruction>()),
+        ("LIGHT", names::<Light>()),
+        ("COMBINE", names::<Combiner>()),
+        ("SOURCE", names::<Source>()),
+        ("TEXGEN", names::<TexCoordSource>()),
+        ("SHADOW", names::<ShadowFilter>()),
+        ("REVERSE", names::<ReverseProjection>()),
+    ] {
         for (code, name) in variants.iter().enumerate() {
             out.push_str(&format!("const {prefix}_{}: u32 = {code}u;\n", name.to_uppercase()));
         }
     }
     out.push_str(&format!("const MAX_LIGHTS: u32 = {}u;\n", crate::load::MAX_LIGHTS));
     out.push_str(&format!("const MAX_TEXTURE_SLOTS: u32 = {}u;\nconst MAX_STAGES: u32 = {}u;\n", crate::limits::MAX_TEXTURE_SLOTS, crate::limits::MAX_STAGES));
+    out.push_str(&format!("const MAX_PROJECTORS: u32 = {}u;\n", crate::limits::MAX_PROJECTORS));
+    out.push_str(&format!("const SHADOW_SLOTS: u32 = {}u;\n", crate::projection::SHADOW_SLOTS));
     out
 }
 
@@ -1175,6 +1483,11 @@ pub fn vocabulary() -> serde_json::Value {
         "source": names::<Source>(),
         "mirror_method": names::<MirrorMethod>(),
         "environment_source": names::<EnvironmentSource>(),
+        "tex_coord_source": names::<TexCoordSource>(),
+        "interpolation": names::<Interpolation>(),
+        "shadow_filter": names::<ShadowFilter>(),
+        "reverse_projection": names::<ReverseProjection>(),
+        "projector_formulation": names::<ProjectorFormulation>(),
     })
 }
 
@@ -1193,8 +1506,9 @@ fn collect_enum_names(v: &serde_json::Value, out: &mut Vec<String>) {
             if let Some(serde_json::Value::String(s)) = map.get("const") {
                 out.push(s.clone());
             }
+            // Named types used inside the enum live in `$defs`: their names are not its own.
             for (k, child) in map {
-                if k != "enum" {
+                if k != "enum" && k != "$defs" {
                     collect_enum_names(child, out);
                 }
             }

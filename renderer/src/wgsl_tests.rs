@@ -10,7 +10,7 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl"];
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl", "texgen.wgsl", "texgen_off.wgsl", "texgen_fragment.wgsl", "texgen_vertex_only.wgsl", "shadow.wgsl", "projection_off.wgsl", "projectors.wgsl", "projectors_off.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -41,6 +41,15 @@ fn the_assembled_post_process_shaders_validate() {
 }
 
 #[test]
+fn the_scene_shader_validates_with_every_combination_of_texgen_and_projection() {
+    for texgen in [0, 1, 2] {
+        for projection in [0, 1, 2] {
+            validate(&format!("scene shader texgen={texgen} projection={projection}"), &crate::engine::scene_shader_source_with(texgen, projection));
+        }
+    }
+}
+
+#[test]
 fn generated_constants_follow_the_enums() {
     let c = crate::scene::wgsl_constants();
     assert!(c.contains("const ADDRESS_REPEAT: u32 = 0u;") && c.contains("const ADDRESS_CLAMP_TO_BORDER: u32 = 3u;"), "{c}");
@@ -53,4 +62,7 @@ fn generated_constants_follow_the_enums() {
         assert_eq!(sources[i], format!("texture{i}"));
     }
     assert!(!sources[crate::limits::MAX_TEXTURE_SLOTS].starts_with("texture"), "{sources:?}");
+    assert!(c.contains("const LIGHT_SPOT: u32 = 2u;") && !c.contains("LIGHT_PCF"), "a light's shadow filter is not a light kind: {c}");
+    assert!(c.contains("const TEXGEN_NATURAL: u32 = 0u;") && c.contains("const TEXGEN_NORMAL_MAP: u32 = 9u;") && !c.contains("TEXGEN_WORLD"), "{c}");
+    assert!(c.contains("const SHADOW_HARDWARE_2X2: u32 = 1u;") && c.contains("const REVERSE_Q_TEST: u32 = 4u;"), "{c}");
 }

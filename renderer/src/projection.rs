@@ -1,0 +1,537 @@
+//! The CPU side of issue 4: texture-coordinate generation and texture matrices (evaluated by
+//! `wgsl/texgen.wgsl`), texture animation, projectors and shadow maps (`wgsl/shadow.wgsl`,
+//! `wgsl/shadow_depth.wgsl`). Everything here is derived from the scene per frame; a scene
+//! that uses none of it gets none of it (no bind group 2, no depth pass, the shader parts
+//! replaced by no-op hooks).
+
+use crate::load::object_matrix;
+use crate::render::{camera_matrices, serde_name, Batch};
+use crate::scene::*;
+use glam::{Mat4, Vec3, Vec4};
+
+/// Shadow maps a frame may have: one per light and one per projector.
+pub const SHADOW_SLOTS: usize = crate::limits::MAX_LIGHTS + crate::limits::MAX_PROJECTORS;
+
+/// Whether a texture use needs texgen.wgsl: anything but plain mesh UVs through `transform`.
+pub fn uses_texgen(tu: &TextureUse) -> bool {
+    tu.coordinates != TexCoordSource::Natural || tu.matrix.is_some() || tu.animation.is_some() || tu.interpolation != Interpolation::Perspective
+}
+
+/// ShaderKey's `texgen`: 0 none, 1 per-vertex sources (natural, planar, object_linear,
+/// eye_linear: texgen.wgsl), 2 per-fragment sources (texgen_fragment.wgsl too).
+pub fn texgen_kind(scene: &Scene, tu: &TextureUse) -> u8 {
+    let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    if !per_vertex {
+        2
+    } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {
+        1
+    } else {
+        0
+    }
+}
+
+/// Whether the scene needs shadow.wgsl and bind group 2's projection resources.
+pub fn uses_projection(scene: &Scene) -> bool {
+    !scene.projectors.is_empty() || scene.lights.iter().any(|l| l.shadow().is_some())
+}
+
+/// Whether a texture is a cube texture.
+pub fn is_cube(scene: &Scene, texture: &str) -> bool {
+    scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
+}
+
+fn rows(m: &[[f32; 4]; 4]) -> Mat4 {
+    Mat4::from_cols_array_2d(m).transpose()
+}
+
+/// The use's transform as a 4×4 acting on (s, t, r, q): s' = a·s + b·t + offset·q.
+fn transform_matrix(t: &UvTransform) -> Mat4 {
+    let (s, c) = t.rotation.sin_cos();
+    rows(&[[c * t.scale[0], -s * t.scale[1], 0.0, t.offset[0]], [s * t.scale[0], c * t.scale[1], 0.0, t.offset[1]], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+}
+
+/// The transform and texture matrix of a use at `time`: its animation's keys interpolated
+/// linearly (offset, rotation and scale separately; a matrix element by element).
+pub fn animated(tu: &TextureUse, time: f32) -> (UvTransform, Option<[[f32; 4]; 4]>) {
+    let (mut transform, mut matrix) = (tu.transform.clone(), tu.matrix);
+    let Some(a) = tu.animation.as_ref().filter(|a| !a.keys.is_empty()) else { return (transform, matrix) };
+    let last = a.keys[a.keys.len() - 1].time;
+    let t = if a.repeat && last > 0.0 { time.rem_euclid(last) } else { time };
+    let i = a.keys.iter().rposition(|k| k.time <= t).unwrap_or(0);
+    let (k0, k1) = (&a.keys[i], &a.keys[(i + 1).min(a.keys.len() - 1)]);
+    let f = if k1.time > k0.time { ((t - k0.time) / (k1.time - k0.time)).clamp(0.0, 1.0) } else { 0.0 };
+    let lerp = |x: f32, y: f32| x + (y - x) * f;
+    if let (Some(a), Some(b)) = (&k0.transform, &k1.transform) {
+        transform = UvTransform {
+            offset: [lerp(a.offset[0], b.offset[0]), lerp(a.offset[1], b.offset[1])],
+            rotation: lerp(a.rotation, b.rotation),
+            scale: [lerp(a.scale[0], b.scale[0]), lerp(a.scale[1], b.scale[1])],
+        };
+    }
+    if let (Some(a), Some(b)) = (&k0.matrix, &k1.matrix) {
+        let mut m = [[0.0; 4]; 4];
+        for r in 0..4 {
+            for c in 0..4 {
+                m[r][c] = lerp(a[r][c], b[r][c]);
+            }
+        }
+        matrix = Some(m);
+    }
+    (transform, matrix)
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct TexGenUniform {
+    input: [[f32; 4]; 4],
+    input_normal: [[f32; 4]; 4],
+    matrix: [[f32; 4]; 4],
+    view: [[f32; 4]; 4],
+    code: [u32; 4],
+}
+
+fn scene_view(scene: &Scene) -> Mat4 {
+    camera_matrices(&scene.camera, scene.output.width as f32 / scene.output.height as f32).0
+}
+
+/// The texgen uniform of a material's texture use (natural coordinates for none).
+pub(crate) fn texgen_uniform(scene: &Scene, tu: Option<&TextureUse>) -> TexGenUniform {
+    let view = scene_view(scene);
+    let source = tu.map(|t| t.coordinates.clone()).unwrap_or_default();
+    let frame = |t: &Transform| object_matrix(t).unwrap_or(Mat4::IDENTITY);
+    let (input, input_normal) = match &source {
+        TexCoordSource::Natural | TexCoordSource::SphereMap | TexCoordSource::ReflectionMap | TexCoordSource::NormalMap => (Mat4::IDENTITY, Mat4::IDENTITY),
+        TexCoordSource::Planar { projector } => {
+            let to_image = rows(&[[1.0, 0.0, 0.0, 0.5], [0.0, -1.0, 0.0, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+            (to_image * frame(projector).inverse(), Mat4::IDENTITY)
+        }
+        TexCoordSource::Cylindrical { projector } | TexCoordSource::Spherical { projector } | TexCoordSource::Box { projector } => {
+            let f = frame(projector);
+            // Normals go into the projector's frame by the inverse transpose of F⁻¹: Fᵀ.
+            (f.inverse(), f.transpose())
+        }
+        TexCoordSource::ObjectLinear { planes } => (rows(planes), Mat4::IDENTITY),
+        // OpenGL: the planes are multiplied by the inverse of the modelview matrix in force
+        // when they were specified: identity in eye space, the view matrix for world planes.
+        TexCoordSource::EyeLinear { planes, space } => match space {
+            PlaneSpace::Eye => (rows(planes), Mat4::IDENTITY),
+            PlaneSpace::World => (rows(planes) * view.inverse(), Mat4::IDENTITY),
+        },
+    };
+    let (transform, matrix) = tu.map(|t| animated(t, scene.time)).unwrap_or_default();
+    let matrix = transform_matrix(&transform) * matrix.map(|m| rows(&m)).unwrap_or(Mat4::IDENTITY);
+    let code = serde_json::to_value(&source).ok().and_then(|v| v["type"].as_str().map(code_of::<TexCoordSource>)).unwrap_or(0);
+    let affine = tu.is_some_and(|t| t.interpolation == Interpolation::Affine) as u32;
+    TexGenUniform {
+        input: input.to_cols_array_2d(),
+        input_normal: input_normal.to_cols_array_2d(),
+        matrix: matrix.to_cols_array_2d(),
+        view: view.to_cols_array_2d(),
+        code: [code, affine, 0, 0],
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ProjectorGpu {
+    matrix: [[f32; 4]; 4],
+    position: [f32; 4],
+    color: [f32; 4],
+    attenuation: [f32; 4],
+    plane: [f32; 4],
+    shadow: [i32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ShadowGpu {
+    matrix: [[f32; 4]; 4],
+    params: [f32; 4],
+    scale: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct ProjectionUniform {
+    view: [[f32; 4]; 4],
+    counts: [u32; 4],
+    projectors: [ProjectorGpu; crate::limits::MAX_PROJECTORS],
+    light_shadow: [[i32; 4]; crate::limits::MAX_LIGHTS],
+    shadows: [ShadowGpu; SHADOW_SLOTS],
+}
+
+/// A shadow map's depth pass: who casts it and how.
+#[derive(Debug, Clone)]
+pub struct Caster {
+    /// `light 0`, `projector 1`, ...
+    pub label: String,
+    /// World → the caster's clip space (WebGPU depth).
+    pub view_proj: Mat4,
+    pub resolution: u32,
+    pub slope_bias: f32,
+}
+
+/// Clip space x, y in [−1, 1] → texture u, v in [0, 1] with v down; depth unchanged (WebGPU
+/// clip depth is already 0..1): the lecture's bias matrix for WebGPU's conventions.
+fn bias() -> Mat4 {
+    rows(&[[0.5, 0.0, 0.0, 0.5], [0.0, -0.5, 0.0, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+}
+
+/// An up vector not parallel to `dir`.
+fn up_for(dir: Vec3) -> [f32; 3] {
+    if dir.normalize().y.abs() > 0.99 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] }
+}
+
+/// A projector's view and projection matrices.
+pub fn projector_matrices(p: &Projector) -> (Mat4, Mat4) {
+    let cam = Camera { projection: Projection::Perspective, eye: p.position, target: p.target, up: p.up, fov_y_deg: p.fov_y_deg, ortho_height: 2.0, near: p.near, far: p.far };
+    let (view, proj) = camera_matrices(&cam, p.aspect);
+    let Some([l, r, b, t]) = p.frustum else { return (view, proj) };
+    let (n, f) = (p.near, p.far);
+    // The off-centre frustum, with WebGPU depth (0 at near, 1 at far).
+    let proj = rows(&[
+        [2.0 * n / (r - l), 0.0, (r + l) / (r - l), 0.0],
+        [0.0, 2.0 * n / (t - b), (t + b) / (t - b), 0.0],
+        [0.0, 0.0, f / (n - f), n * f / (n - f)],
+        [0.0, 0.0, -1.0, 0.0],
+    ]);
+    (view, proj)
+}
+
+/// A shadow-casting light's view-projection.
+pub fn light_view_proj(l: &Light, s: &ShadowMap) -> Option<Mat4> {
+    let (cam, aspect) = match l {
+        Light::Spot { position, direction, cutoff_deg, .. } => {
+            let d = Vec3::from(*direction);
+            let target = (Vec3::from(*position) + d).into();
+            (Camera { projection: Projection::Perspective, eye: *position, target, up: up_for(d), fov_y_deg: 2.0 * cutoff_deg, ortho_height: 2.0, near: s.near, far: s.far }, 1.0)
+        }
+        Light::Directional { direction, .. } => {
+            let d = Vec3::from(*direction).normalize();
+            let eye = (Vec3::from(s.center) - d * (s.near + s.far) / 2.0).into();
+            (Camera { projection: Projection::Orthographic, eye, target: s.center, up: up_for(d), fov_y_deg: 60.0, ortho_height: 2.0 * s.half_extent, near: s.near, far: s.far }, 1.0)
+        }
+        Light::Point { .. } => return None,
+    };
+    let (v, p) = camera_matrices(&cam, aspect);
+    Some(p * v)
+}
+
+/// Every shadow map of the scene, lights first, then projectors, in slot order.
+pub fn casters(scene: &Scene) -> Vec<(Caster, ShadowMap)> {
+    let mut out = Vec::new();
+    for (i, l) in scene.lights.iter().enumerate() {
+        if let Some(s) = l.shadow() {
+            if let Some(vp) = light_view_proj(l, s) {
+                out.push((Caster { label: format!("light {i}"), view_proj: vp, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone()));
+            }
+        }
+    }
+    for (i, p) in scene.projectors.iter().enumerate() {
+        if let Some(s) = &p.shadow {
+            let (v, pr) = projector_matrices(p);
+            out.push((Caster { label: format!("projector {i}"), view_proj: pr * v, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone()));
+        }
+    }
+    out
+}
+
+/// The side of the shadow-map array's layers: the largest caster's resolution.
+pub fn shadow_layer_size(scene: &Scene) -> u32 {
+    casters(scene).iter().map(|(c, _)| c.resolution).max().unwrap_or(1)
+}
+
+fn shadow_code(f: ShadowFilter) -> f32 {
+    code_of::<ShadowFilter>(&serde_name(&f)) as f32
+}
+
+pub(crate) fn projection_uniform(scene: &Scene) -> ProjectionUniform {
+    use bytemuck::Zeroable;
+    let view = scene_view(scene);
+    let mut u = ProjectionUniform::zeroed();
+    u.view = view.to_cols_array_2d();
+    u.counts = [scene.projectors.len() as u32, 0, 0, 0];
+    u.light_shadow = [[-1; 4]; crate::limits::MAX_LIGHTS];
+    let size = shadow_layer_size(scene) as f32;
+    let mut slot = 0usize;
+    let mut shadow_slot = |s: &ShadowMap, vp: Mat4, u: &mut ProjectionUniform| {
+        let r = s.resolution as f32 / size;
+        u.shadows[slot] = ShadowGpu {
+            matrix: (bias() * vp).to_cols_array_2d(),
+            params: [s.constant_bias, slot as f32, shadow_code(s.filter), s.pcf_size as f32],
+            scale: [r, r, 1.0 / size, 0.0],
+        };
+        slot += 1;
+        slot as i32 - 1
+    };
+    for (i, l) in scene.lights.iter().enumerate() {
+        if let (Some(s), Some(vp)) = (l.shadow(), l.shadow().and_then(|s| light_view_proj(l, s))) {
+            u.light_shadow[i] = [shadow_slot(s, vp, &mut u), 0, 0, 0];
+        }
+    }
+    for (i, p) in scene.projectors.iter().enumerate() {
+        let (v, pr) = projector_matrices(p);
+        let shadow = p.shadow.as_ref().map_or(-1, |s| shadow_slot(s, pr * v, &mut u));
+        let object_space = p.formulation == ProjectorFormulation::ObjectSpace;
+        // Version 2 (eye space): T = bias · P · V_light · V_eye⁻¹. Version 1 (object space):
+        // bias · P · V_light here, times each object's model matrix in the vertex shader.
+        let matrix = if object_space { bias() * pr * v } else { bias() * pr * v * view.inverse() };
+        let forward = (Vec3::from(p.target) - Vec3::from(p.position)).normalize();
+        let pos = Vec3::from(p.position);
+        let rgb = Vec3::from(p.color) * p.intensity;
+        u.projectors[i] = ProjectorGpu {
+            matrix: matrix.to_cols_array_2d(),
+            position: [pos.x, pos.y, pos.z, p.near],
+            color: [rgb.x, rgb.y, rgb.z, code_of::<ReverseProjection>(&serde_name(&p.reverse)) as f32],
+            attenuation: [p.attenuation[0], p.attenuation[1], p.attenuation[2], object_space as u32 as f32],
+            plane: [forward.x, forward.y, forward.z, -forward.dot(pos) - p.near],
+            shadow: [shadow, 0, 0, 0],
+        };
+    }
+    u
+}
+
+/// Per instance (in the engine's batch order), bit i set where projector i culls the object:
+/// its bounding sphere lies wholly behind the projector's plane.
+pub fn cull_masks(scene: &Scene, batches: &[Batch]) -> Vec<u32> {
+    let mut out = Vec::new();
+    for b in batches {
+        let (lo, hi) = b.mesh.vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| (lo.min(v.position.into()), hi.max(v.position.into())));
+        let centre = (lo + hi) / 2.0;
+        let radius = b.mesh.vertices.iter().map(|v| (Vec3::from(v.position) - centre).length()).fold(0.0, f32::max);
+        for &i in &b.objects {
+            let m = object_matrix(&scene.objects[i].transform).unwrap_or(Mat4::IDENTITY);
+            let c = (m * Vec4::from((centre, 1.0))).truncate();
+            let scale = m.x_axis.truncate().length().max(m.y_axis.truncate().length()).max(m.z_axis.truncate().length());
+            let mut mask = 0u32;
+            for (k, p) in scene.projectors.iter().enumerate() {
+                let forward = (Vec3::from(p.target) - Vec3::from(p.position)).normalize();
+                if p.reverse == ReverseProjection::Cull && forward.dot(c - Vec3::from(p.position)) < -radius * scale {
+                    mask |= 1 << k;
+                }
+            }
+            out.push(mask);
+        }
+    }
+    if out.is_empty() {
+        out.push(0);
+    }
+    out
+}
+
+/// The six faces of the direction-gradient cube, stacked top to bottom (+x, −x, +y, −y, +z, −z):
+/// each texel is its unit direction d as (d + 1) / 2, in WebGPU's (Vulkan's) face frames.
+pub fn direction_gradient_cube(size: u32) -> crate::texture::Rgba8 {
+    let mut texels = Vec::with_capacity((size * size * 24) as usize);
+    for face in 0..6 {
+        for y in 0..size {
+            for x in 0..size {
+                let (sc, tc) = (2.0 * (x as f32 + 0.5) / size as f32 - 1.0, 2.0 * (y as f32 + 0.5) / size as f32 - 1.0);
+                let d = match face {
+                    0 => Vec3::new(1.0, -tc, -sc),
+                    1 => Vec3::new(-1.0, -tc, sc),
+                    2 => Vec3::new(sc, 1.0, tc),
+                    3 => Vec3::new(sc, -1.0, -tc),
+                    4 => Vec3::new(sc, -tc, 1.0),
+                    _ => Vec3::new(-sc, -tc, -1.0),
+                }
+                .normalize();
+                let c = (d + Vec3::ONE) * 0.5;
+                texels.extend([c.x, c.y, c.z, 1.0].map(crate::texture::to_unorm8));
+            }
+        }
+    }
+    crate::texture::Rgba8 { width: size, height: size * 6, texels }
+}
+
+/// What load::check says about a texture use's issue-4 fields: (pointer below the use, message).
+pub fn check_texture_use(scene: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
+    let mut p = Vec::new();
+    let cube = is_cube(scene, &tu.texture);
+    let three_d = matches!(tu.coordinates, TexCoordSource::ReflectionMap | TexCoordSource::NormalMap | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    if cube && !three_d {
+        p.push(("/coordinates".into(), "a cube texture needs three coordinates: reflection_map, normal_map, object_linear or eye_linear".into()));
+    }
+    if !cube && matches!(tu.coordinates, TexCoordSource::ReflectionMap | TexCoordSource::NormalMap) && scene.textures.contains_key(&tu.texture) {
+        p.push(("/coordinates".into(), "reflection_map and normal_map read a cube texture".into()));
+    }
+    if cube && scene.samplers.get(&tu.sampler).is_some_and(|s| s.method != SamplerMethod::Hardware) {
+        p.push(("/sampler".into(), "a cube texture is read by the hardware method only".into()));
+    }
+    let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    if tu.interpolation == Interpolation::Affine && !per_vertex {
+        p.push(("/interpolation".into(), "affine interpolation applies to per-vertex sources (natural, planar, object_linear, eye_linear)".into()));
+    }
+    if let TexCoordSource::Planar { projector } | TexCoordSource::Cylindrical { projector } | TexCoordSource::Spherical { projector } | TexCoordSource::Box { projector } = &tu.coordinates {
+        match object_matrix(projector) {
+            Err((pointer, msg)) => p.push((format!("/coordinates/projector{pointer}"), msg)),
+            Ok(m) if m.determinant().abs() < 1e-12 => p.push(("/coordinates/projector".into(), "must be invertible".into())),
+            Ok(_) => {}
+        }
+    }
+    if let Some(a) = &tu.animation {
+        if a.keys.is_empty() {
+            p.push(("/animation/keys".into(), "needs at least one key".into()));
+        }
+        let transforms = a.keys.iter().filter(|k| k.transform.is_some()).count();
+        for (i, k) in a.keys.iter().enumerate() {
+            if k.transform.is_some() == k.matrix.is_some() {
+                p.push((format!("/animation/keys/{i}"), "give exactly one of \"transform\" and \"matrix\"".into()));
+            }
+            if i > 0 && !(k.time > a.keys[i - 1].time) {
+                p.push((format!("/animation/keys/{i}/time"), format!("{} must be greater than the previous key's", k.time)));
+            }
+        }
+        if transforms != 0 && transforms != a.keys.len() {
+            p.push(("/animation/keys".into(), "all keys give a transform, or all a matrix".into()));
+        }
+    }
+    p
+}
+
+fn check_shadow(at: &str, s: &ShadowMap, p: &mut Vec<(String, String)>) {
+    if !(1..=crate::limits::MAX_SHADOW_RESOLUTION).contains(&s.resolution) {
+        p.push((format!("{at}/resolution"), format!("{} is outside 1..={}", s.resolution, crate::limits::MAX_SHADOW_RESOLUTION)));
+    }
+    if s.pcf_size % 2 == 0 || !(1..=9).contains(&s.pcf_size) {
+        p.push((format!("{at}/pcf_size"), format!("{} must be odd, 1 to 9", s.pcf_size)));
+    }
+    if !(s.near > 0.0 && s.far > s.near) {
+        p.push((format!("{at}/near"), format!("need 0 < near < far, not {} and {}", s.near, s.far)));
+    }
+    if !(s.half_extent > 0.0) {
+        p.push((format!("{at}/half_extent"), format!("{} must be > 0", s.half_extent)));
+    }
+    if !s.constant_bias.is_finite() || !s.slope_bias.is_finite() {
+        p.push((format!("{at}/constant_bias"), "biases must be finite".into()));
+    }
+}
+
+/// What load::check says about projectors and shadow maps.
+pub fn check_projection(scene: &Scene) -> Vec<(String, String)> {
+    let mut p = Vec::new();
+    if scene.projectors.len() > crate::limits::MAX_PROJECTORS {
+        p.push(("/projectors".into(), format!("{} projectors; at most {}", scene.projectors.len(), crate::limits::MAX_PROJECTORS)));
+    }
+    for (i, l) in scene.lights.iter().enumerate() {
+        if let Some(s) = l.shadow() {
+            check_shadow(&format!("/lights/{i}/shadow"), s, &mut p);
+        }
+    }
+    for (i, pr) in scene.projectors.iter().enumerate() {
+        let at = format!("/projectors/{i}");
+        match scene.textures.get(&pr.texture) {
+            None => p.push((format!("{at}/texture"), format!("unknown texture \"{}\"", pr.texture))),
+            Some(t) if t.cube.is_some() || t.compression != Compression::None => p.push((format!("{at}/texture"), "a projector projects an uncompressed 2D texture".into())),
+            Some(_) => {}
+        }
+        if !(pr.near > 0.0 && pr.far > pr.near) {
+            p.push((format!("{at}/near"), format!("need 0 < near < far, not {} and {}", pr.near, pr.far)));
+        }
+        if !(pr.fov_y_deg > 0.0 && pr.fov_y_deg < 180.0) {
+            p.push((format!("{at}/fov_y_deg"), format!("{} is outside (0, 180)", pr.fov_y_deg)));
+        }
+        if !(pr.aspect > 0.0) {
+            p.push((format!("{at}/aspect"), format!("{} must be > 0", pr.aspect)));
+        }
+        if let Some([l, r, b, t]) = pr.frustum {
+            if !(r > l && t > b) {
+                p.push((format!("{at}/frustum"), "need left < right and bottom < top".into()));
+            }
+        }
+        if (Vec3::from(pr.target) - Vec3::from(pr.position)).length() < 1e-9 {
+            p.push((format!("{at}/target"), "must differ from the position".into()));
+        }
+        if pr.attenuation.iter().any(|x| *x < 0.0) || pr.attenuation.iter().all(|x| *x == 0.0) {
+            p.push((format!("{at}/attenuation"), "coefficients must be >= 0 and not all zero".into()));
+        }
+        if let Some(s) = &pr.shadow {
+            check_shadow(&format!("{at}/shadow"), s, &mut p);
+        }
+    }
+    // Generated coordinates are evaluated for base_color_texture in the main shader; the
+    // combiner stages' slots, render-to-texture mirrors and environment maps have their own.
+    for (name, m) in &scene.materials {
+        let at = format!("/materials/{}", crate::error::pointer_token(name));
+        for (i, tu) in m.textures.iter().enumerate() {
+            if uses_texgen(tu) {
+                p.push((format!("{at}/textures/{i}/coordinates"), "coordinates, matrix, animation and interpolation apply to base_color_texture only".into()));
+            }
+        }
+        let own = m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
+        if own && m.base_color_texture.as_ref().is_some_and(uses_texgen) {
+            p.push((format!("{at}/base_color_texture/coordinates"), "a render-to-texture mirror or an environment-mapped material reads no generated coordinates".into()));
+        }
+    }
+    // One array texture has one format: sRGB-encoded or linear for all layers.
+    let srgb: std::collections::BTreeSet<bool> = scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).map(|t| t.srgb.unwrap_or(t.file.is_some())).collect();
+    if srgb.len() > 1 {
+        p.push(("/projectors".into(), "all projectors' textures must be sRGB-encoded, or all linear (they are layers of one array texture)".into()));
+    }
+    let sizes: std::collections::BTreeSet<String> = scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).filter_map(|t| t.procedural.as_ref().map(|pr| format!("{:?}", pr.size()))).collect();
+    if sizes.len() > 1 {
+        p.push(("/projectors".into(), "all projectors' textures must have one size (they are layers of one array texture)".into()));
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tu(animation: Option<TextureAnimation>) -> TextureUse {
+        TextureUse { texture: "t".into(), sampler: "s".into(), uv_set: 0, transform: UvTransform::default(), coordinates: TexCoordSource::Natural, matrix: None, animation, interpolation: Interpolation::Perspective }
+    }
+
+    #[test]
+    fn animation_keys_interpolate_clamp_and_repeat() {
+        let key = |time: f32, x: f32| AnimationKey { time, transform: Some(UvTransform { offset: [x, 0.0], ..UvTransform::default() }), matrix: None };
+        let mut a = TextureAnimation { keys: vec![key(1.0, 0.0), key(3.0, 1.0)], repeat: false };
+        let at = |a: &TextureAnimation, t: f32| animated(&tu(Some(a.clone())), t).0.offset[0];
+        assert_eq!(at(&a, 0.0), 0.0);
+        assert_eq!(at(&a, 2.0), 0.5);
+        assert_eq!(at(&a, 9.0), 1.0);
+        a.repeat = true;
+        // Time wraps modulo the last key's time (3): 4.5 → 1.5, a quarter of the way.
+        assert!((at(&a, 4.5) - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn world_eye_linear_planes_are_multiplied_by_the_inverse_view() {
+        let scene: Scene = serde_json::from_value(serde_json::json!({"camera": {"eye": [1.0, 2.0, 3.0], "target": [0.0, 0.0, 0.0]}})).unwrap();
+        let planes = [[0.3, 0.1, 0.2, 0.5], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+        let mut t = tu(None);
+        t.coordinates = TexCoordSource::EyeLinear { planes, space: PlaneSpace::World };
+        let u = texgen_uniform(&scene, Some(&t));
+        let (input, view) = (Mat4::from_cols_array_2d(&u.input), Mat4::from_cols_array_2d(&u.view));
+        // Applied to eye-space points, the world plane gives plane · p_world.
+        let p = Vec4::new(0.7, -0.2, 0.4, 1.0);
+        let s = (input * view * p).x;
+        assert!((s - (0.3 * 0.7 + 0.1 * -0.2 + 0.2 * 0.4 + 0.5)).abs() < 1e-5, "{s}");
+    }
+
+    #[test]
+    fn the_bias_matrix_maps_clip_space_to_texture_space_with_v_down() {
+        let b = bias();
+        let top_left = b * Vec4::new(-1.0, 1.0, 0.25, 1.0);
+        assert_eq!((top_left.x, top_left.y, top_left.z, top_left.w), (0.0, 0.0, 0.25, 1.0));
+        let bottom_right = b * Vec4::new(2.0, -2.0, 1.0, 2.0);
+        assert_eq!((bottom_right.x / bottom_right.w, bottom_right.y / bottom_right.w), (1.0, 1.0));
+    }
+
+    #[test]
+    fn cull_marks_objects_wholly_behind_the_projector() {
+        let scene: Scene = serde_json::from_value(serde_json::json!({
+            "camera": {"eye": [0.0, 0.0, 5.0], "target": [0.0, 0.0, 0.0]},
+            "projectors": [{"position": [0.0, 0.0, 0.0], "target": [0.0, 0.0, -1.0], "texture": "t", "reverse": "cull"}],
+            "objects": [
+                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, -3.0]}},
+                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 3.0]}},
+                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 0.5]}}
+            ]})).unwrap();
+        let mesh = crate::mesh::build(&Mesh::Cube { size: [1.0; 3] }, std::path::Path::new(".")).unwrap();
+        let batches = vec![Batch { mesh, material: "m".into(), objects: vec![0, 1, 2], billboard: false }];
+        // In front: lit; wholly behind: culled; straddling the plane: kept (the remedy's limit).
+        assert_eq!(cull_masks(&scene, &batches), vec![0, 1, 0]);
+    }
+}

@@ -1,0 +1,453 @@
+"""Issue 4 end to end: texture-coordinate sources against NumPy, eye-linear plane semantics,
+the texture matrix's q division, affine against perspective-correct interpolation, the two
+projector formulations, the reverse-projection remedies, shadow maps against an analytic
+shadow, PCF, and `render --frames`.
+
+Coordinate tests read the uv_gradient texture (red = s, green = t at texel centres, linear
+values) bilinearly without mips, so the rendered red/green *are* the coordinates the shader
+computed (as tests/test_perspective.py does).
+"""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+
+import numpy as np
+import pytest
+
+from py_harness import analytic
+from scenes_lib import LINEAR_NO_MIPS
+import test_perspective as persp
+
+W, H = 128, 96
+TEX = 256
+# Max |rendered - NumPy coordinate| over interior pixels. Measured on lavapipe (Mesa 22.3.6,
+# LLVM 15; 2026-12): planar 0.0029, cylindrical 0.0033, spherical 0.0033, box 0.0031,
+# object_linear+q 0.0028, eye_linear 0.0036 (the uv_gradient's 8-bit texels: floor ~1/510).
+# Bound 0.008 as in test_perspective; a swapped axis or a missing division is off by > 0.05.
+MAX_COORD_ERROR = 0.008
+
+# A quad facing mostly +x (normal (0.8, 0, 0.6)), seen obliquely.
+QUAD = np.array([[0.5, 0.3, 0.3], [0.5, -0.3, 0.3], [0.8, -0.3, -0.1], [0.8, 0.3, -0.1]])
+CAMERA = {"eye": [2.6, 0.4, 1.6], "target": [0.6, 0.0, 0.1], "fov_y_deg": 30.0, "near": 0.1, "far": 20.0}
+
+
+def coord_scene(tex_use: dict, camera=CAMERA) -> dict:
+    use = {"texture": "uv", "sampler": "bilinear", **tex_use}
+    return {
+        "output": {"width": W, "height": H, "background": [0.0, 0.0, 1.0, 1.0]},
+        "camera": dict(camera),
+        "textures": {"uv": {"procedural": {"uv_gradient": {"size": [TEX, TEX]}}}},
+        "samplers": {"bilinear": dict(LINEAR_NO_MIPS)},
+        "materials": {"m": {"shading": "unlit", "base_color_texture": use}},
+        "objects": [{"mesh": {"quad": {"corners": QUAD.tolist(), "uvs": [[0, 0], [0, 1], [1, 1], [1, 0]]}}, "material": "m"}],
+    }
+
+
+def hit_points(sc: dict):
+    """World (= object) positions at pixel centres on the quad, and the mask of hits."""
+    cam = analytic.Camera.from_scene(sc)
+    o, d = cam.rays(W, H)
+    n = np.cross(QUAD[1] - QUAD[0], QUAD[2] - QUAD[0])
+    p, t = analytic.intersect_plane(o, d, QUAD[0], n / np.linalg.norm(n))
+    ys, xs = np.mgrid[0:H, 0:W] + 0.5
+    idx, _ = analytic.locate_in_triangles(np.stack([xs, ys], -1), cam.project(QUAD, W, H)[0], analytic.quad_triangles())
+    return p, np.isfinite(t) & (idx >= 0)
+
+
+def check_coords(renderer, sc: dict, expected_st: np.ndarray, mask: np.ndarray, name: str) -> float:
+    res = renderer.render(sc)
+    got = res.linear[..., :2].astype(np.float64)
+    m = 4.0 / TEX
+    sel = mask & np.all((expected_st > m) & (expected_st < 1 - m), axis=-1)
+    # pixels at the quad's silhouette mix with the background: one pixel in from the edge
+    sel &= np.roll(mask, 1, 0) & np.roll(mask, -1, 0) & np.roll(mask, 1, 1) & np.roll(mask, -1, 1)
+    assert sel.sum() > 0.1 * W * H, f"{name}: the quad covers too little"
+    err = float(np.abs(got - expected_st)[sel].max())
+    print(f"{name}: max coordinate error {err:.5f} over {int(sel.sum())} pixels")
+    assert err < MAX_COORD_ERROR, f"{name}: {err}"
+    return err
+
+
+SHIFT = {"translation": [0.5, 0.0, 0.0]}
+
+
+@pytest.mark.parametrize("source", ["planar", "cylindrical", "spherical", "box"])
+def test_projector_parametrisations_match_numpy(renderer, source):
+    projector = SHIFT if source in ("planar", "box") else {}
+    sc = coord_scene({"coordinates": {"type": source, "projector": projector}})
+    p, mask = hit_points(sc)
+    q = p - (np.array(SHIFT["translation"]) if projector else 0.0)
+    x, y, z = q[..., 0], q[..., 1], q[..., 2]
+    if source == "planar":
+        st = np.stack([x + 0.5, 0.5 - y], -1)
+    elif source == "cylindrical":
+        st = np.stack([np.mod(np.arctan2(x, z) / (2 * np.pi), 1.0), 0.5 - y], -1)
+    elif source == "spherical":
+        r = np.linalg.norm(q, axis=-1)
+        st = np.stack([np.mod(np.arctan2(x, z) / (2 * np.pi), 1.0), np.arccos(np.clip(y / r, -1, 1)) / np.pi], -1)
+    else:  # box: the normal's major axis is +x, whose face has right = -z, up = +y
+        st = np.stack([-z + 0.5, 0.5 - y], -1)
+    check_coords(renderer, sc, st, mask, source)
+
+
+PLANES = [[0.6, 0.1, 0.0, 0.2], [0.0, 0.7, 0.1, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+
+
+def view_matrix(camera: dict) -> np.ndarray:
+    cam = analytic.Camera.from_scene({"camera": camera, "output": {"width": W, "height": H}})
+    right, up, forward = cam.basis()
+    back = -forward
+    eye = np.asarray(camera["eye"], float)
+    v = np.eye(4)
+    v[0, :3], v[1, :3], v[2, :3] = right, up, back
+    v[:3, 3] = -v[:3, :3] @ eye
+    return v
+
+
+@pytest.mark.parametrize("space", ["eye", "world"])
+def test_eye_linear_planes_follow_the_modelview_at_specification(renderer, space):
+    """space eye: s = plane · p_eye (texture fixed to the camera); space world: the plane was
+    given under the view matrix, so OpenGL multiplies it by V⁻¹ and s = plane · p_world."""
+    sc = coord_scene({"coordinates": {"type": "eye_linear", "planes": PLANES, "space": space}})
+    p, mask = hit_points(sc)
+    ph = np.concatenate([p, np.ones(p.shape[:-1] + (1,))], -1)
+    x = ph @ view_matrix(CAMERA).T if space == "eye" else ph
+    st = np.einsum("rc,hwc->hwr", np.array(PLANES)[:2], x)
+    check_coords(renderer, sc, st, mask, f"eye_linear/{space}")
+    # and the two spaces differ here, so the test tells them apart
+    other = ph if space == "eye" else ph @ view_matrix(CAMERA).T
+    other_st = np.einsum("rc,hwc->hwr", np.array(PLANES)[:2], other)
+    assert np.abs(other_st - st)[mask].max() > 0.1
+
+
+def test_texture_matrix_divides_by_q_per_fragment(renderer):
+    planes = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    # s, t from x, y; q = 1 + 0.8 z: a projective map, so the division per fragment matters
+    matrix = [[0.5, 0.0, 0.0, 0.2], [0.0, -0.5, 0.0, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.8, 1.0]]
+    sc = coord_scene({"coordinates": {"type": "object_linear", "planes": planes}, "matrix": matrix})
+    p, mask = hit_points(sc)
+    ph = np.concatenate([p, np.ones(p.shape[:-1] + (1,))], -1)
+    stqr = ph @ np.array(matrix).T
+    st = stqr[..., :2] / stqr[..., 3:4]
+    check_coords(renderer, sc, st, mask, "object_linear+matrix")
+    assert np.abs(stqr[..., :2] - st)[mask].max() > 0.05, "q must differ from 1 for the test to bite"
+
+
+def test_affine_interpolation_matches_screen_space_and_perspective_the_truth(renderer):
+    """test_perspective's tilted quad with `interpolation: affine` gives the screen-space
+    interpolation (measured max error against NumPy's affine prediction: 0.0038; bound 0.01);
+    the default gives the true mapping; the affine error against the truth is the artefact."""
+    sc = persp.scene()
+    sc["materials"]["m"]["base_color_texture"]["interpolation"] = "affine"
+    res = renderer.render(sc)
+    uv, inside = persp.true_uv(sc)
+    sel = persp.interior(uv, inside)
+    aff = persp.affine_uv(sc)
+    sel &= np.all(np.isfinite(aff), -1) & np.all((aff > 4 / persp.TEX) & (aff < 1 - 4 / persp.TEX), -1)
+    got = res.linear[..., :2].astype(np.float64)
+    err_aff = float(np.abs(got - aff)[sel].max())
+    err_true = float(np.abs(got - uv)[sel].max())
+    print(f"affine render: vs screen-space prediction {err_aff:.5f}, vs true mapping {err_true:.4f}")
+    assert err_aff < 0.01
+    assert err_true > 0.1, "the affine artefact is large on this quad"
+    # perspective-correct through the texgen pipeline (a texture matrix forces it) is exact
+    sc2 = persp.scene()
+    sc2["materials"]["m"]["base_color_texture"]["matrix"] = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    got2 = renderer.render(sc2).linear[..., :2].astype(np.float64)
+    err_persp = float(np.abs(got2 - uv)[sel].max())
+    print(f"perspective render through texgen: vs true mapping {err_persp:.5f}")
+    assert err_persp < persp.MAX_UV_ERROR
+    # Through texgen (q = 1, the division per fragment) the image is the plain pipeline's, bit
+    # for bit (measured difference 0): the remaining 0.0038 is the 8-bit gradient and
+    # lavapipe's interpolation (against the texture's exact bilinear value at the true uv the
+    # plain pipeline is off by 0.0024, a shift of about 0.1 pixel), not the texgen path.
+    plain = renderer.render(persp.scene()).linear[..., :2].astype(np.float64)
+    assert float(np.abs(got2 - plain)[sel].max()) == 0.0
+
+
+# ---- projectors
+
+def projector_scene(reverse="none", formulation="eye_space", intensity=6.0) -> dict:
+    sc = {
+        "output": {"width": 96, "height": 64},
+        "camera": {"eye": [4.5, 2.5, 0.0], "target": [0.0, 0.8, 0.0], "fov_y_deg": 50.0},
+        "textures": {"slide": {"procedural": {"checker": {"size": [64, 64], "cell": 8, "color_a": [1, 1, 1, 1], "color_b": [0.2, 0.6, 1.0, 1.0]}}}},
+        "ambient_light": [1.0, 1.0, 1.0],
+        "materials": {"wall": {"shading": "phong", "ambient": [0.05, 0.05, 0.05], "diffuse": [0.9, 0.9, 0.9]}},
+        "projectors": [{"position": [0.0, 1.0, 0.0], "target": [0.0, 1.0, -1.0], "fov_y_deg": 40.0, "aspect": 1.5, "texture": "slide",
+                        "intensity": intensity, "attenuation": [0.0, 0.0, 1.0], "reverse": reverse, "formulation": formulation}],
+        "objects": [
+            {"mesh": {"quad": {"corners": [[-1.5, 0.0, -2.0], [1.5, 0.0, -2.0], [1.5, 2.0, -2.0], [-1.5, 2.0, -2.0]], "uvs": [[0, 1], [1, 1], [1, 0], [0, 0]]}}, "material": "wall"},
+            {"mesh": {"quad": {"corners": [[1.5, 0.0, 2.0], [-1.5, 0.0, 2.0], [-1.5, 2.0, 2.0], [1.5, 2.0, 2.0]], "uvs": [[0, 1], [1, 1], [1, 0], [0, 0]]}}, "material": "wall",
+             "transform": {"translation": [0.0, 0.0, 0.0]}},
+        ],
+    }
+    return sc
+
+
+def test_object_space_projector_formulation_gives_the_eye_space_image(renderer):
+    def scene(formulation):
+        sc = projector_scene(formulation=formulation)
+        # an object with a rotated, scaled, moved model matrix in the beam: version 1 applies
+        # it in the shader, version 2 never sees it
+        sc["objects"].append({"mesh": {"cube": {}}, "material": "wall",
+                              "transform": {"translation": [0.3, 1.0, -1.2], "rotation_euler_deg": [20.0, 35.0, 10.0], "scale": [0.5, 0.4, 0.6]}})
+        return sc
+    a = renderer.render(scene("eye_space")).linear
+    b = renderer.render(scene("object_space")).linear
+    diff = float(np.abs(a - b).max())
+    # measured 0.0 on lavapipe (both round to the same half floats); bound: 1/1000 of white
+    print(f"projector version 1 vs version 2: max difference {diff}")
+    assert diff < 1e-3
+    assert float(a[..., :3].max()) > 0.5, "the projector lights the scene"
+
+
+def wall_halves():
+    """Masks of the front wall (z = -2, lit by the projector) and the back wall (z = +2, behind it)."""
+    sc = projector_scene()
+    cam = analytic.Camera.from_scene(sc)
+    o, d = cam.rays(96, 64)
+    masks = []
+    for z, n in [(-2.0, [0, 0, 1]), (2.0, [0, 0, -1])]:
+        p, t = analytic.intersect_plane(o, d, [0, 0, z], n)
+        masks.append(np.isfinite(t) & (np.abs(p[..., 0]) < 1.4) & (p[..., 1] > 0.1) & (p[..., 1] < 1.9))
+    return masks
+
+
+@pytest.mark.parametrize("remedy", ["cull", "clip_plane", "attenuation", "q_test"])
+def test_each_remedy_removes_the_reverse_projection(renderer, remedy):
+    front, back = wall_halves()
+    none = renderer.render(projector_scene("none")).linear[..., :3]
+    dark = renderer.render(projector_scene("none", intensity=0.0)).linear[..., :3]
+    fixed = renderer.render(projector_scene(remedy)).linear[..., :3]
+    artefact = float((none - dark)[back].mean())
+    left = float(np.abs(fixed - dark)[back].max())
+    kept = float((fixed - dark)[front].mean())
+    print(f"{remedy}: back-projected light {artefact:.4f} without a remedy, {left:.5f} left; front wall keeps {kept:.4f}")
+    assert artefact > 0.05, "without a remedy the image lands on the wall behind"
+    assert left < 1e-3
+    assert kept > 0.5 * float((none - dark)[front].mean())
+
+
+# ---- shadow maps
+
+from py_harness.projection import LIGHT, SIZE, analytic_shadow, shadow_scene  # noqa: E402
+
+LIGHT = np.array(LIGHT)
+SW = SIZE
+
+
+def shadow_errors(renderer, sc, light=LIGHT):
+    img = renderer.render(sc).linear[..., 0].astype(np.float64)
+    lit = -light[1] / np.linalg.norm(light)
+    vis = img / lit
+    ground, shadowed, edge = analytic_shadow(light)
+    ground &= ~edge
+    acne = float((vis[ground & ~shadowed] < 0.5).mean())
+    leak = float((vis[ground & shadowed] > 0.5).mean())
+    return acne, leak, vis, ground, shadowed
+
+
+def test_shadow_map_matches_the_analytic_shadow_and_bias_zero_shows_acne(renderer):
+    acne, leak, *_ = shadow_errors(renderer, shadow_scene())
+    print(f"biased shadow: acne {acne:.4f}, leak {leak:.4f}")
+    # measured 0.0 and 0.0 (512² map, 128² image); bound 1 %
+    assert acne < 0.01 and leak < 0.01
+    acne0, leak0, *_ = shadow_errors(renderer, shadow_scene(constant=0.0, slope=0.0))
+    print(f"bias 0: acne {acne0:.4f}, leak {leak0:.4f}")
+    assert acne0 > 0.1, "without a bias the lit ground shadows itself"
+
+
+def test_pcf_softens_the_shadow_edge(renderer):
+    def soft(filt, pcf=5):
+        _, _, vis, ground, _ = shadow_errors(renderer, shadow_scene(filt=filt, pcf=pcf, res=128, constant=0.01))
+        return float(((vis > 0.05) & (vis < 0.95))[ground].mean())
+    hard, pcf, hw = soft("nearest"), soft("pcf"), soft("hardware_2x2")
+    print(f"fraction of ground pixels in penumbra: nearest {hard:.4f}, hardware 2x2 {hw:.4f}, pcf 5x5 {pcf:.4f}")
+    assert hard < 0.002
+    assert pcf > 5 * max(hw, 0.002) and hw > hard
+
+
+# ---- animation
+
+def test_frames_writes_numbered_files_equal_to_single_renders(renderer, tmp_path):
+    import json
+    from pathlib import Path
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "projection" / "conveyor_belt.json"
+    sc = json.loads(scene.read_text())
+    sc["output"] = {"width": 64, "height": 40}
+    f = tmp_path / "belt.json"
+    f.write_text(json.dumps(sc))
+    # the textures are relative to the scene's folder
+    sc_abs = json.loads(json.dumps(sc).replace("../textures/", str(scene.parent.parent / "textures") + "/"))
+    f.write_text(json.dumps(sc_abs))
+    cp = subprocess.run([str(renderer.binary), "render", str(f), "-o", str(tmp_path / "belt.png"), "--frames", "3", "--fps", "4"], capture_output=True, text=True)
+    assert cp.returncode == 0, cp.stderr
+    files = sorted(p.name for p in tmp_path.glob("belt_*.png"))
+    assert files == ["belt_0000.png", "belt_0001.png", "belt_0002.png"]
+    single = dict(sc_abs, time=2 / 4)
+    g = tmp_path / "single.json"
+    g.write_text(json.dumps(single))
+    cp = subprocess.run([str(renderer.binary), "render", str(g), "-o", str(tmp_path / "single.png")], capture_output=True, text=True)
+    assert cp.returncode == 0, cp.stderr
+    assert (tmp_path / "belt_0002.png").read_bytes() == (tmp_path / "single.png").read_bytes()
+    assert (tmp_path / "belt_0000.png").read_bytes() != (tmp_path / "belt_0002.png").read_bytes(), "the belt moves"
+
+
+QUAD_NORMAL = np.cross(QUAD[1] - QUAD[0], QUAD[2] - QUAD[0])
+QUAD_NORMAL = QUAD_NORMAL / np.linalg.norm(QUAD_NORMAL)
+
+
+def test_sphere_map_matches_opengls_formula(renderer):
+    sc = coord_scene({"coordinates": {"type": "sphere_map"}})
+    p, mask = hit_points(sc)
+    v = view_matrix(CAMERA)
+    pe = np.concatenate([p, np.ones(p.shape[:-1] + (1,))], -1) @ v.T
+    u = pe[..., :3] / np.linalg.norm(pe[..., :3], axis=-1, keepdims=True)
+    n = v[:3, :3] @ QUAD_NORMAL
+    r = u - 2 * (u @ n)[..., None] * n
+    m = 2 * np.sqrt(r[..., 0] ** 2 + r[..., 1] ** 2 + (r[..., 2] + 1) ** 2)
+    st = np.stack([r[..., 0] / m + 0.5, 0.5 - r[..., 1] / m], -1)
+    check_coords(renderer, sc, st, mask, "sphere_map")
+
+
+# Max |rendered − (d + 1)/2| for the direction read from the direction-gradient cube (128² a
+# face, bilinear): measured 0.0022 (reflection) and 0.0002 (normal); bound 0.01. A wrong face
+# or axis is off by > 0.3.
+MAX_DIRECTION_ERROR = 0.01
+
+
+@pytest.mark.parametrize("source", ["reflection_map", "normal_map"])
+def test_cube_sources_read_the_right_direction(renderer, source):
+    sc = coord_scene({"coordinates": {"type": source}})
+    sc["textures"] = {"uv": {"cube": {"direction_gradient": {"size": 128}}}}
+    p, mask = hit_points(sc)
+    if source == "normal_map":
+        d = np.broadcast_to(QUAD_NORMAL, p.shape)
+    else:
+        i = p - np.asarray(CAMERA["eye"])
+        i = i / np.linalg.norm(i, axis=-1, keepdims=True)
+        d = i - 2 * (i @ QUAD_NORMAL)[..., None] * QUAD_NORMAL
+    want = (d / np.linalg.norm(d, axis=-1, keepdims=True) + 1) / 2
+    got = renderer.render(sc).linear[..., :3].astype(np.float64)
+    sel = mask & np.roll(mask, 1, 0) & np.roll(mask, -1, 0) & np.roll(mask, 1, 1) & np.roll(mask, -1, 1)
+    err = float(np.abs(got - want)[sel].max())
+    print(f"{source}: max direction error {err:.4f}")
+    assert err < MAX_DIRECTION_ERROR
+
+
+def test_cube_faces_from_six_files(renderer):
+    """A cube of six photo files: each face is the file at its WebGPU position (+x, −x, +y,
+    −y, +z, −z); the normal map of a quad facing +z reads the centre of the +z face."""
+    from pathlib import Path
+    textures = Path(__file__).resolve().parent.parent / "scenes" / "textures"
+    faces = [str(textures / f) for f in ["brick.png", "gravel.png", "brick.png", "gravel.png", "astronaut.png", "gravel.png"]]
+    sc = coord_scene({"coordinates": {"type": "normal_map"}})
+    sc["textures"] = {"uv": {"cube": {"faces": faces}}}
+    sc["objects"][0]["mesh"] = {"quad": {"corners": [[-0.3, -0.3, 0.5], [0.3, -0.3, 0.5], [0.3, 0.3, 0.5], [-0.3, 0.3, 0.5]], "uvs": [[0, 1], [1, 1], [1, 0], [0, 0]]}}
+    sc["camera"] = {"eye": [0.0, 0.0, 3.0], "target": [0.0, 0.0, 0.0], "fov_y_deg": 20.0}
+    got = renderer.render(sc).linear[H // 2, W // 2, :3]
+    from PIL import Image
+    astro = np.asarray(Image.open(textures / "astronaut.png").convert("RGB"), dtype=np.float64) / 255.0
+    centre = astro[255:257, 255:257].reshape(-1, 3).mean(0)
+    want = np.where(centre <= 0.04045, centre / 12.92, ((centre + 0.055) / 1.055) ** 2.4)
+    assert np.abs(got - want).max() < 0.03, (got, want)
+
+
+@pytest.mark.parametrize("change, pointer", [
+    (lambda s: s["materials"]["m"]["base_color_texture"].update(coordinates={"type": "reflection_map"}), "/materials/m/base_color_texture/coordinates"),
+    (lambda s: s["materials"]["m"]["base_color_texture"].update(coordinates={"type": "cylindrical"}, interpolation="affine"), "/materials/m/base_color_texture/interpolation"),
+    (lambda s: s["materials"]["m"]["base_color_texture"].update(animation={"keys": [{"time": 1.0, "transform": {}}, {"time": 0.5, "transform": {}}]}), "/materials/m/base_color_texture/animation/keys/1/time"),
+    (lambda s: s.update(projectors=[{"position": [0, 1, 0], "target": [0, 0, 0], "texture": "nope"}]), "/projectors/0/texture"),
+    (lambda s: s.update(projectors=[{"position": [0, 1, 0], "target": [0, 0, 0], "texture": "uv"}] * 5), "/projectors"),
+    (lambda s: s.update(lights=[{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "shadow": {"pcf_size": 4}}]), "/lights/0/shadow/pcf_size"),
+])
+def test_bad_issue4_input_names_the_field(renderer, change, pointer):
+    from py_harness import RenderError
+    sc = coord_scene({})
+    change(sc)
+    with pytest.raises(RenderError) as e:
+        renderer.render(sc)
+    assert e.value.returncode == 2
+    assert any(p.pointer == pointer for p in e.value.problems), [str(p) for p in e.value.problems]
+
+
+def test_a_scene_without_issue4_features_has_no_group_2_resources(renderer):
+    """Rule 3: plain scenes get no texgen uniforms, projection resources or depth pass, and
+    the shader variants keep their names."""
+    st = renderer.render(coord_scene({})).stats
+    labels = {r["label"] for r in st["resources"]}
+    assert not labels & {"texgen uniforms", "projection uniforms", "shadow maps", "projector textures"}
+    assert [p["name"] for p in st["passes"]] == ["main"]
+    assert st["shader_variants"] == ["unlit+texture"]
+    st = renderer.render(shadow_scene()).stats
+    assert [p["name"] for p in st["passes"]] == ["shadow_depth", "main"]
+    assert {"shadow maps", "projection uniforms"} <= {r["label"] for r in st["resources"]}
+
+
+def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
+    import json
+    from pathlib import Path
+    from PIL import Image
+    from py_harness import animation
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "projection" / "flowing_water.json"
+    sc = json.loads(scene.read_text())
+    sc["output"] = {"width": 48, "height": 32}
+    f = tmp_path / "water.json"
+    f.write_text(json.dumps(sc))
+    files = animation.render_sequence(f, tmp_path / "frames", 4, 2.0, renderer.binary)
+    animation.assemble(files, 2.0, tmp_path / "w.gif", tmp_path / "w_sheet.png", columns=2)
+    gif = Image.open(tmp_path / "w.gif")
+    assert gif.n_frames == 4
+    assert Image.open(tmp_path / "w_sheet.png").size == (96, 2 * (32 + 14))
+
+
+def test_projector_shadow_map_stops_the_image_at_occluders(renderer):
+    """The Doom 3 look: a projector with a shadow map lights the ground except where the box
+    hides it from the projector — the analytic shadow of a point light at its position."""
+    from py_harness.projection import unshadowed
+    d = LIGHT / np.linalg.norm(LIGHT)
+    pos = (-6.0 * d).tolist()
+
+    def scene(shadow: bool) -> dict:
+        sc = shadow_scene()
+        sc.pop("lights")
+        pr = {"position": pos, "target": [0.0, 0.0, 0.0], "fov_y_deg": 60.0, "near": 1.0, "far": 15.0, "texture": "white",
+              "reverse": "q_test", "attenuation": [1.0, 0.0, 0.0]}
+        if shadow:
+            pr["shadow"] = {"resolution": 1024, "constant_bias": 2e-5, "slope_bias": 1.0, "filter": "nearest"}
+        sc["projectors"] = [pr]
+        sc["textures"] = {"white": {"procedural": {"checker": {"size": [8, 8], "cell": 8}}}}
+        return sc
+
+    lit = renderer.render(scene(False)).linear[..., 0].astype(np.float64)
+    img = renderer.render(scene(True)).linear[..., 0].astype(np.float64)
+    ground, shadowed, edge = analytic_shadow(LIGHT, SW, kind="spot")
+    inside = ground & ~edge & (lit > 0.01)
+    vis = img / np.where(lit > 0, lit, 1)
+    acne = float((vis[inside & ~shadowed] < 0.5).mean())
+    leak = float((vis[inside & shadowed] > 0.5).mean())
+    print(f"projector shadow: acne {acne:.4f}, leak {leak:.4f} over {int(inside.sum())} pixels, {int((inside & shadowed).sum())} in shadow")
+    # measured 0.0 and 0.0; bound 1 %
+    assert (inside & shadowed).sum() > 200, "the box casts a shadow in the projector's frustum"
+    assert acne < 0.01 and leak < 0.01
+    assert float((lit[inside & shadowed] > 0.01).mean()) > 0.99, "without the map the image passes through the box"
+
+
+def test_a_unit_box_projector_gives_the_cube_its_natural_uvs(renderer):
+    """The box parametrisation uses the cube mesh's face frames: on a unit cube it reproduces
+    the mesh's own UVs (measured max difference 0.0: the same half floats; bound 0.01), and a
+    wrong face frame would mirror or rotate a face (error > 0.5)."""
+    def scene(coords):
+        sc = coord_scene({"coordinates": coords}, camera={"eye": [1.6, 1.3, 2.0], "target": [0, 0, 0], "fov_y_deg": 40.0})
+        sc["objects"] = [{"mesh": {"cube": {}}, "material": "m"}]
+        return sc
+    natural = renderer.render(scene({"type": "natural"})).linear
+    boxed = renderer.render(scene({"type": "box"})).linear
+    on = natural[..., 2] < 0.5  # the background is blue
+    on &= np.roll(on, 1, 0) & np.roll(on, -1, 0) & np.roll(on, 1, 1) & np.roll(on, -1, 1)
+    diff = float(np.abs(natural[..., :2] - boxed[..., :2])[on].max())
+    print(f"box projector vs the cube's natural UVs: {diff:.5f} over {int(on.sum())} pixels")
+    assert on.sum() > 0.2 * W * H and diff < 0.01

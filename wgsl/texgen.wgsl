@@ -1,0 +1,72 @@
+// Texture-coordinate generation (issue 4): where a texture use's (s, t, r, q) come from, the
+// texture matrix, and affine against perspective-correct interpolation. The engine adds this
+// file to the main pass's shader only for pipelines of materials that use it (ShaderKey
+// `texgen`); the source is a uniform code (TEXGEN_*, generated from scene::TexCoordSource),
+// so every source shares one pipeline.
+//
+// Linear sources (natural, planar, object_linear, eye_linear) are evaluated per vertex and
+// interpolated: a linear function of the position interpolated perspective-correctly is exact.
+// The others are not linear in the position and are evaluated per fragment from the
+// interpolated object-space point and normal (world-space for the environment sources), by
+// texgen_fragment.wgsl, which the engine adds only to pipelines of materials with such a
+// source (ShaderKey texgen 2): on lavapipe its code and varyings cost a per-vertex source's
+// fragments about 1.3 ms a 384² frame even where a uniform branch skips them.
+
+struct TexGen {
+    // Object/eye space → the source's input: planes (rows s, t, r, q), or projector⁻¹ (with
+    // planar's s = x + ½, t = ½ − y folded in); identity for natural.
+    input: mat4x4<f32>,
+    // Normals into the projector's frame (box).
+    input_normal: mat4x4<f32>,
+    // The texture matrix with the use's `transform` applied after it.
+    matrix: mat4x4<f32>,
+    // World → eye (eye_linear, sphere_map).
+    view: mat4x4<f32>,
+    // x: TEXGEN_* source; y: 1 for affine interpolation.
+    code: vec4<u32>,
+}
+
+@group(2) @binding(0) var<uniform> texgen: TexGen;
+// A cube texture, bound instead of base_texture (fs_cube).
+@group(1) @binding(4) var cube_texture: texture_cube<f32>;
+
+const TAU: f32 = 6.283185307179586;
+const PI: f32 = 3.141592653589793;
+
+fn is_per_vertex(code: u32) -> bool {
+    return code == TEXGEN_NATURAL || code == TEXGEN_PLANAR || code == TEXGEN_OBJECT_LINEAR || code == TEXGEN_EYE_LINEAR;
+}
+
+fn texgen_vertex(out: ptr<function, VertexOut>, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, world: vec4<f32>) {
+    let code = texgen.code.x;
+    var x = vec4<f32>(uv, 0.0, 1.0);
+    if code == TEXGEN_PLANAR || code == TEXGEN_OBJECT_LINEAR {
+        x = vec4<f32>(position, 1.0);
+    } else if code == TEXGEN_EYE_LINEAR {
+        x = texgen.view * world;
+    }
+    let c = texgen.matrix * (texgen.input * x);
+    (*out).stqr = c;
+    (*out).stqr_affine = c;
+    fragment_source_inputs(out, position, normal);
+}
+
+// The generated (s, t, r, q) at a fragment, after the texture matrix.
+fn generated(in: VertexOut) -> vec4<f32> {
+    let code = texgen.code.x;
+    if is_per_vertex(code) {
+        return select(in.stqr, in.stqr_affine, texgen.code.y == 1u);
+    }
+    return texgen.matrix * fragment_source(in, code);
+}
+
+// The 2D texture coordinate: the per-fragment division of the shading languages' textureProj.
+fn texcoord(in: VertexOut) -> vec2<f32> {
+    let c = generated(in);
+    return c.xy / c.w;
+}
+
+@fragment
+fn fs_cube(in: VertexOut) -> @location(0) vec4<f32> {
+    return shade(in, textureSampleLevel(cube_texture, base_sampler, generated(in).xyz, 0.0));
+}

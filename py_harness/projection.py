@@ -12,13 +12,13 @@ all ground pixels (edges included, so resolution and filtering show).
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
 from . import REPO_ROOT, Renderer
+from .charts import write_results
 
 BOX = np.array([[-0.5, 0.0, -0.5], [0.5, 1.0, 0.5]])
 LIGHT = (-0.6, -1.0, -0.3)
@@ -139,13 +139,8 @@ def run(out: Path, quick: bool = False) -> dict:
             shadow_bytes = sum(x["bytes"] for x in stats["resources"] if x["label"] == "shadow maps")
             rows.append({"family": family, **label, "acne": m["acne"], "leak": m["leak"], "error": m["error"],
                          "main_gpu_ms": main_ms, "shadow_gpu_ms": shadow_ms, "shadow_map_bytes": shadow_bytes})
-    with open(out / "projection.csv", "w", newline="") as f:
-        keys = sorted({k for row in rows for k in row})
-        w = csv.DictWriter(f, keys)
-        w.writeheader()
-        w.writerows(rows)
     remedies = reverse_projection_sheet(out)
-    (out / "projection.json").write_text(json.dumps({"rows": rows, "reverse_projection": remedies}, indent=1))
+    write_results(out, "projection", {"rows": rows, "reverse_projection": remedies}, rows)
     plot(rows, out)
     return {"rows": rows, "reverse_projection": remedies}
 

@@ -10,7 +10,6 @@ computed (as tests/test_perspective.py does).
 
 from __future__ import annotations
 
-import copy
 import subprocess
 
 import numpy as np
@@ -407,7 +406,6 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
 def test_projector_shadow_map_stops_the_image_at_occluders(renderer):
     """The Doom 3 look: a projector with a shadow map lights the ground except where the box
     hides it from the projector — the analytic shadow of a point light at its position."""
-    from py_harness.projection import unshadowed
     d = LIGHT / np.linalg.norm(LIGHT)
     pos = (-6.0 * d).tolist()
 

@@ -1,6 +1,7 @@
-"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]`` and
-``python -m py_harness chart compression|filtering|multipass [--out out/charts]``, ``python -m py_harness chart
-antialiasing [--quick]``."""
+"""Command line of the harness: ``python -m py_harness showcase [--out out/showcase]``,
+``python -m py_harness chart compression|filtering|multipass [--out out/charts]``,
+``python -m py_harness chart antialiasing [--quick]`` and
+``python -m py_harness report [--out out/report] [--quick]``."""
 
 from __future__ import annotations
 
@@ -238,7 +239,7 @@ def chart(args) -> int:
     return rc
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m py_harness", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
     sc = sub.add_parser("showcase", help="render every scene into PNGs, a contact sheet and index.html")
@@ -282,7 +283,28 @@ def main(argv: list[str] | None = None) -> int:
     cp.add_argument("--min-time", type=float, default=0.3, help="compression: seconds to time each encoder on each photo")
     cp.add_argument("--levels", default=None, help="compression: comma-separated quicktex levels (default 0,5,10,18)")
     cp.add_argument("--no-gpu", action="store_true", help="compression: skip the GPU's decode")
-    args = ap.parse_args(argv)
+    rp = sub.add_parser("report", help="the lecture as a static HTML site: every scene family rendered, measured "
+                                       "and charted (py_harness/report.py)")
+    rp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "report")
+    rp.add_argument("--quick", action="store_true", help="small images, few frames, short sweeps (the browser test's)")
+    rp.add_argument("--page", action="append", dest="pages", help="only this page (its slug; repeatable)")
+    return ap
+
+
+def chart_commands() -> list[str]:
+    """The families ``python -m py_harness chart`` knows (the report's pages look here)."""
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    what = next(a for a in sub.choices["chart"]._actions if a.dest == "what")
+    return list(what.choices)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.cmd == "report":
+        from . import report
+
+        return report.main(args.out.resolve(), quick=args.quick, pages=args.pages)
     if args.cmd == "chart":
         return chart(args)
     if args.cmd == "animate":

@@ -50,13 +50,17 @@ def _generate(service: ServeBackend, side: int, kernel: str, method: str, cell: 
     return gen
 
 
-def run(out: Path, *, quick: bool = False) -> dict:
+def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None, sizes: list[int] | None = None) -> dict:
+    """The benchmark; through ``renderer``'s service if given (the report shares one), else a fresh one."""
+    from .filtering import _shared_or_own
+
     out.mkdir(parents=True, exist_ok=True)
-    sizes = [256, 1024] if quick else [256, 1024, 2048, 4096]
+    sizes = sizes or ([256, 1024] if quick else [256, 1024, 2048, 4096])
     repeats = 2 if quick else 3
     rows = []
-    with Renderer(backend=None) as r, tqdm(total=len(sizes) * len(KERNELS), desc="bench mipgen", unit="case") as bar:
-        service = r.backend if isinstance(r.backend, ServeBackend) else ServeBackend(r.binary)
+    with _shared_or_own(renderer) as r, tqdm(total=len(sizes) * len(KERNELS), desc="bench mipgen", unit="case") as bar:
+        own = not isinstance(r.backend, ServeBackend)
+        service = r.backend if not own else ServeBackend(r.binary)
         # Warm up: the first dispatch of a pipeline compiles its shader on lavapipe.
         for kernel in KERNELS:
             for method in METHODS:
@@ -81,7 +85,8 @@ def run(out: Path, *, quick: bool = False) -> dict:
                 })
                 bar.update()
         adapter = r.info()["adapter"]
-        service.close()
+        if own:
+            service.close()
     result = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "adapter": adapter, "repeats": repeats, "rows": rows}
     (out / "mipgen.json").write_text(json.dumps(result, indent=2))
     return result

@@ -333,6 +333,13 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
             "pareto_front": front, "identical_images": same, "convergence_check": conv}
 
 
+def _shared_or_own(renderer: Renderer | None):
+    """``renderer`` kept open after the block (its owner closes it), else a fresh Renderer."""
+    import contextlib
+
+    return contextlib.nullcontext(renderer) if renderer is not None else Renderer()
+
+
 def file_name(label: str) -> str:
     """A method label as a file name (``fa-16/catmull_rom`` → ``fa-16+catmull_rom``)."""
     return label.replace("/", "+")
@@ -363,10 +370,11 @@ CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "med
               "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
 
 
-def run(opts: Options) -> dict:
+def run(opts: Options, renderer: Renderer | None = None) -> dict:
+    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    with Renderer() as r:
+    with _shared_or_own(renderer) as r:
         vocab = methods.vocabulary(r)
         todo, skipped = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
         if opts.methods:

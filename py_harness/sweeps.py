@@ -33,7 +33,7 @@ from PIL import Image
 from tqdm import tqdm
 
 from . import charts, ground_truth, methods, metrics
-from .filtering import RendererError, finite_report, render_timed
+from .filtering import RendererError, _shared_or_own, finite_report, render_timed
 from .paths import REPO_ROOT, TEXTURES_DIR
 from .renderer import Renderer
 
@@ -651,13 +651,13 @@ def _categorical_ticks(path: Path, res: SweepResult, fail) -> None:
 
 
 def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
-        method_labels: Sequence[str] | None = None) -> dict:
+        method_labels: Sequence[str] | None = None, renderer: Renderer | None = None) -> dict:
     M = methods
     out.mkdir(parents=True, exist_ok=True)
     wanted = list(method_labels or [])
     sweeps = [SWEEPS[n] for n in (names or SWEEPS)]
     results = []
-    with Renderer() as r:
+    with _shared_or_own(renderer) as r:
         vocab = M.vocabulary(r)
         todo, skipped = M.available(vocab)
         if wanted:

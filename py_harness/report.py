@@ -1,0 +1,612 @@
+"""``python -m py_harness report [--out DIR] [--quick]``: the lecture as a static HTML site.
+
+One page per technique family, each described by one :class:`PageSpec` in
+:mod:`py_harness.report_pages` (title, explanation, the scenes folder it renders, the chart
+command it needs and the function that calls the family's chart and sweep code). This module
+turns the specs into HTML: it renders every page's scenes through one :class:`Renderer` (one
+``footprint serve``), runs each page's measurement, and writes
+
+- ``index.html``: the headline table (per method: its error against ground truth and its cost
+  relative to its family's baseline, measured in this run), the machine, adapter, driver and
+  date, and every page — or, for a family whose scenes folder or chart command does not exist
+  yet, a "not built yet" note saying what is missing (found by looking, so a page appears as
+  soon as its family lands);
+- ``<slug>.html`` with its files under ``<slug>/``: scene JSON, images side by side, error
+  maps, charts, magnified crops, GIFs, and the CSV/JSON behind every chart.
+
+Everything is relative links and local files: no server or network is needed to view it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import html
+import io
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+from PIL import Image
+from tqdm import tqdm
+
+from . import charts, ground_truth, metrics
+from .filtering import RendererError, render_timed, scaled
+from .paths import REPO_ROOT, SCENES_DIR
+from .renderer import Renderer
+from .scenes import list_scenes, load_scene, scene_id
+
+# --------------------------------------------------------------------------- the registry's types
+
+
+@dataclass(frozen=True)
+class PageSpec:
+    """One page of the report: one family of techniques.
+
+    ``scenes``: folders of ``scenes/`` whose scenes are rendered through the service and shown
+    (JSON, image, ground truth and error map where the NumPy model covers the scene).
+    ``requires``: further folders of ``scenes/`` the page needs but renders itself.
+    ``chart``: the ``python -m py_harness chart`` family it needs. ``measure``: calls the
+    family's chart/sweep functions and adds their outputs to the page; without one the page
+    runs ``chart <chart>`` itself and shows the outputs matching ``show``.
+    ``baseline``: the method every other method's cost is relative to in the headline."""
+
+    slug: str
+    title: str
+    lecture: str
+    text: str
+    scenes: tuple[str, ...] = ()
+    requires: tuple[str, ...] = ()
+    chart: str | None = None
+    measure: Callable[["Page"], None] | None = None
+    show: tuple[str, ...] = ("*.png", "*.gif")
+    baseline: str | None = None
+
+
+def missing(spec: PageSpec, chart_commands: Sequence[str]) -> list[str]:
+    """What of the page's family does not exist in this checkout (empty: the page can be built)."""
+    out = []
+    for folder in spec.scenes + spec.requires:
+        d = SCENES_DIR / folder
+        if not d.is_dir() or not list_scenes(d):
+            out.append(f"scenes/{folder}/")
+    if spec.chart is not None and spec.chart not in chart_commands:
+        out.append(f"`python -m py_harness chart {spec.chart}`")
+    return out
+
+
+# --------------------------------------------------------------------------- a run
+
+
+@dataclass
+class Context:
+    out: Path
+    quick: bool
+    renderer: Renderer
+    info: dict
+    vocab: dict
+    chart_runs: dict = field(default_factory=dict)  # chart name -> its output folder (run once)
+
+    @property
+    def frames(self) -> int:
+        """Frames per timed render (median)."""
+        return 3 if self.quick else 10
+
+    @property
+    def max_side(self) -> int:
+        """Scenes are scaled down to this many pixels on their longer side."""
+        return 128 if self.quick else 512
+
+
+@dataclass
+class HeadlineRow:
+    page: str
+    method: str
+    error: float | None
+    metric: str  # what `error` is, e.g. "FLIP vs NumPy ground truth"
+    cost: float | None
+    cost_unit: str
+    baseline: str  # the family's baseline method
+    note: str = ""
+    relative: float | None = None  # cost / the baseline's cost, filled in by Page.finish
+
+
+def _esc(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+class Page:
+    """What a page's measurement writes to: files under ``<out>/<slug>/`` and HTML blocks in
+    order. Every method takes paths inside the page's folder."""
+
+    def __init__(self, spec: PageSpec, ctx: Context):
+        self.spec = spec
+        self.ctx = ctx
+        self.dir = ctx.out / spec.slug
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.blocks: list[str] = []
+        self.headline: list[HeadlineRow] = []
+        self.errors: list[str] = []
+
+    # -- paths
+    @property
+    def renderer(self) -> Renderer:
+        return self.ctx.renderer
+
+    @property
+    def quick(self) -> bool:
+        return self.ctx.quick
+
+    def rel(self, p: Path) -> str:
+        """A link to ``p`` from the page's HTML file (which sits beside the page's folder)."""
+        return Path(os.path.relpath(Path(p).resolve(), self.ctx.out.resolve())).as_posix()
+
+    # -- blocks
+    def heading(self, text: str, level: int = 2) -> None:
+        self.blocks.append(f"<h{level}>{_esc(text)}</h{level}>")
+
+    def para(self, text: str, cls: str = "") -> None:
+        c = f" class='{cls}'" if cls else ""
+        self.blocks.append(f"<p{c}>{_esc(text)}</p>")
+
+    def note(self, text: str) -> None:
+        self.para(text, "note")
+
+    def figure(self, path: Path, caption: str, *, wide: bool = True, pixelated: bool = False) -> None:
+        cls = "wide" if wide else ""
+        px = " pixelated" if pixelated else ""
+        self.blocks.append(f"<figure class='{cls}'><a href='{_esc(self.rel(path))}'><img class='{px.strip()}' "
+                           f"src='{_esc(self.rel(path))}' alt='{_esc(caption)}'></a>"
+                           f"<figcaption>{_esc(caption)}</figcaption></figure>")
+
+    def gallery(self, items: Sequence[tuple[Path, str]], *, pixelated: bool = True) -> None:
+        """Images side by side (each at its own size up to a cell; nearest-neighbour when enlarged)."""
+        cells = [f"<figure><a href='{_esc(self.rel(p))}'><img class='{'pixelated' if pixelated else ''}' "
+                 f"src='{_esc(self.rel(p))}' alt='{_esc(c)}'></a><figcaption>{_esc(c)}</figcaption></figure>"
+                 for p, c in items]
+        self.blocks.append("<div class='gallery'>" + "".join(cells) + "</div>")
+
+    def data(self, paths: Iterable[Path], label: str = "data behind the charts") -> None:
+        links = [f"<a href='{_esc(self.rel(p))}'>{_esc(Path(p).name)}</a>" for p in paths if Path(p).is_file()]
+        if links:
+            self.blocks.append(f"<p class='data'>{_esc(label)}: " + " · ".join(links) + "</p>")
+
+    def table(self, header: Sequence[str], rows: Iterable[Sequence], *, caption: str = "") -> None:
+        cap = f"<caption>{_esc(caption)}</caption>" if caption else ""
+        head = "".join(f"<th>{_esc(h)}</th>" for h in header)
+        body = "".join("<tr>" + "".join(f"<td>{_esc(_fmt(v))}</td>" for v in r) + "</tr>" for r in rows)
+        self.blocks.append(f"<table>{cap}<tr>{head}</tr>{body}</table>")
+
+    def scene_json(self, path: Path, text: str | None = None, *, title: str | None = None) -> None:
+        """The scene file in a <pre> (select and copy it) with a link to a copy of the file."""
+        text = Path(path).read_text(encoding="utf-8") if text is None else text
+        copy = self.dir / "json" / (scene_id(path).replace("/", "_") + ".json")
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_text(text, encoding="utf-8")
+        t = title or scene_id(path)
+        self.blocks.append(f"<details class='json'><summary>scene JSON: {_esc(t)} "
+                           f"(<a href='{_esc(self.rel(copy))}'>{_esc(copy.name)}</a>)</summary>"
+                           f"<pre>{_esc(text)}</pre></details>")
+
+    def gif(self, frames: Sequence[Path], path: Path, caption: str, *, ms: int = 700) -> None:
+        """An animated GIF of ``frames`` (PNG files of one size, or padded to the first's)."""
+        ims = []
+        for f in frames:
+            with Image.open(f) as im:
+                ims.append(im.convert("RGB"))
+        if not ims:
+            return
+        size = ims[0].size
+        ims = [im if im.size == size else _pad(im, size) for im in ims]
+        pal = [im.convert("P", palette=Image.Palette.ADAPTIVE, colors=255) for im in ims]
+        pal[0].save(path, save_all=True, append_images=pal[1:], duration=ms, loop=0, optimize=False)
+        self.figure(path, caption, pixelated=True)
+
+    def magnifier(self, shots: Sequence[tuple[str, np.ndarray]], path: Path, *, err_maps: Sequence[np.ndarray] = (),
+                  caption: str = "") -> None:
+        """The same region of every image, enlarged by nearest neighbour: the window where the
+        error maps are highest (else the image's centre)."""
+        if not shots:
+            return
+        h, w = shots[0][1].shape[:2]
+        size = max(8, min(48, min(h, w) // 4))
+        if err_maps:
+            r0, c0 = charts.hardest_window(list(err_maps), size)
+        else:
+            r0, c0 = (h - size) // 2, (w - size) // 2
+        charts.side_by_side(list(shots), path, crop=(r0, c0, size), magnify=max(3, 192 // size))
+        self.figure(path, caption or f"magnified {size}×{size}-pixel crop at ({c0}, {r0}), the same in every image "
+                                     f"(nearest neighbour): where the error maps are highest", pixelated=True)
+
+    def add_headline(self, method: str, error: float | None, metric: str, cost: float | None, cost_unit: str,
+                     note: str = "") -> None:
+        self.headline.append(HeadlineRow(self.spec.title, method, error, metric, cost, cost_unit,
+                                         self.spec.baseline or "", note))
+
+    def error(self, what: str, exc: BaseException) -> None:
+        tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        self.errors.append(f"{what}: {exc}")
+        self.blocks.append(f"<div class='error'><b>{_esc(what)} failed</b><pre>{_esc(tb)}</pre></div>")
+
+    def finish(self) -> None:
+        """Costs relative to the family's baseline (the first row if the spec names none)."""
+        if not self.headline:
+            return
+        base_name = self.spec.baseline or self.headline[0].method
+        base = next((r for r in self.headline if r.method == base_name), None)
+        for r in self.headline:
+            r.baseline = base_name
+            if base is not None and base.cost and r.cost is not None:
+                r.relative = r.cost / base.cost
+
+
+def _pad(im: Image.Image, size: tuple[int, int]) -> Image.Image:
+    out = Image.new("RGB", size, (28, 28, 28))
+    out.paste(im.crop((0, 0, min(im.size[0], size[0]), min(im.size[1], size[1]))), (0, 0))
+    return out
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else ""
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        a = abs(v)
+        return f"{v:.4f}" if a < 1 else f"{v:.2f}" if a < 1000 else f"{v:.0f}"
+    return str(v)
+
+
+# --------------------------------------------------------------------------- what every page shares
+
+
+def srgb_png(lin: np.ndarray, path: Path) -> np.ndarray:
+    """Write a linear image as an sRGB PNG; the 8-bit RGB array."""
+    img = metrics.linear_to_srgb8(np.nan_to_num(np.asarray(lin, np.float64), nan=0.0))[..., :3]
+    img = np.ascontiguousarray(img)
+    Image.fromarray(img).save(path)
+    return img
+
+
+def fit(scene: Mapping, max_side: int) -> dict:
+    """The scene with its output scaled so that its longer side is at most ``max_side``."""
+    out = scene.get("output", {})
+    w, h = int(out.get("width", 256)), int(out.get("height", 256))
+    f = min(1.0, max_side / max(w, h))
+    return scaled(scene, f) if f < 1.0 else dict(scene)
+
+
+def gt_samples(ctx: Context) -> int:
+    """Samples per pixel side of the NumPy ground truth of a page's scenes."""
+    return 4 if ctx.quick else 16
+
+
+def render_scene(page: Page, path: Path, scene: Mapping | None = None, *, name: str | None = None):
+    """One scene through the service, fitted to the run's size: (timed render, RGB array,
+    ground truth or None, why none)."""
+    scene = fit(load_scene(path) if scene is None else scene, page.ctx.max_side)
+    name = name or path.stem
+    t = render_timed(page.renderer, scene, base_dir=path.parent, workdir=page.dir / "img", name=name,
+                     frames=page.ctx.frames)
+    try:
+        ground_truth.model_of(scene, path.parent)
+    except ground_truth.Unsupported as e:
+        return t, scene, None, str(e)
+    gt = ground_truth.cached_render(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache",
+                                    k=gt_samples(page.ctx))
+    return t, scene, gt, ""
+
+
+def render_folder(page: Page, folder: str) -> None:
+    """Every scene of ``scenes/<folder>``: its JSON, its image, and where the NumPy model covers
+    it the ground truth, the FLIP error map and a magnified crop of both."""
+    root = SCENES_DIR / folder
+    for f in list_scenes(root):
+        sid = scene_id(f)
+        page.heading(sid, 3)
+        page.scene_json(f)
+        try:
+            t, scene, gt, why = render_scene(page, f, name=f.stem)
+        except RendererError as e:
+            page.error(f"rendering {sid}", e)
+            continue
+        w, h = scene["output"]["width"], scene["output"]["height"]
+        cost = (f"median GPU time {t.median_gpu_ms:.3f} ms per frame" if t.median_gpu_ms is not None
+                else f"median wall time {t.median_wall_ms:.2f} ms per frame")
+        items = [(t.png, f"footprint, {w}×{h}: {cost}")]
+        passes = ", ".join(f"{p.get('name')} ({p.get('kind')})" for p in t.stats.get("passes", []))
+        if gt is None:
+            page.gallery(items, pixelated=False)
+            page.note(f"passes: {passes}. No ground truth for this scene: the NumPy model says {why}.")
+            continue
+        lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0)
+        gt_png = page.dir / "img" / f"{f.stem}.ground_truth.png"
+        gt8 = srgb_png(gt, gt_png)
+        emap, fl = metrics.flip(gt, lin, linear=True)
+        fmap = page.dir / "img" / f"{f.stem}.flip.png"
+        Image.fromarray(metrics.flip_magma(gt, lin, linear=True)).save(fmap)
+        items += [(gt_png, f"ground truth (NumPy, {gt_samples(page.ctx)}² samples/pixel)"),
+                  (fmap, f"FLIP error map: mean {fl:.4f}, PSNR {metrics.psnr(gt, lin, linear=True):.2f} dB")]
+        page.gallery(items, pixelated=False)
+        with Image.open(t.png) as im:
+            mine = np.asarray(im.convert("RGB"))
+        page.magnifier([("footprint", mine), ("ground truth", gt8)], page.dir / "img" / f"{f.stem}.magnified.png",
+                       err_maps=[emap])
+        page.note(f"passes: {passes}.")
+
+
+def chart_outputs(page: Page) -> Path:
+    """For a page without a measure function: run ``python -m py_harness chart <chart>`` once
+    (its own renderer: the command makes one) into the page's folder; that folder."""
+    name = page.spec.chart
+    if name in page.ctx.chart_runs:
+        return page.ctx.chart_runs[name]
+    from .__main__ import main as cli
+
+    out = page.dir / "chart"
+    argv = ["chart", name, "--out", str(out)] + (["--quick"] if page.quick else [])
+    rc = cli(argv)
+    if rc != 0:
+        page.note(f"`python -m py_harness {' '.join(argv[:2])}` exited {rc}: see its output above the progress bar")
+    page.ctx.chart_runs[name] = out
+    return out
+
+
+# Column names a chart's CSV may use, in the order they are looked for.
+_METHOD_COLS = ("label", "method", "encoder", "technique")
+_ERROR_COLS = ("flip", "error", "rmse", "psnr_spec_db", "psnr")
+_COST_COLS = ("time_ms", "median_gpu_ms", "median_wall_ms", "gpu_ms", "ms")
+
+
+def generic_chart_page(page: Page) -> None:
+    """Show what ``chart <chart>`` wrote (the spec's ``show`` patterns), link its CSV/JSON,
+    and take headline rows from a CSV with a method, an error and a time column."""
+    out = chart_outputs(page)
+    shown = []
+    for pat in page.spec.show:
+        for p in sorted(out.rglob(pat)):
+            if p not in shown and not any(part.startswith(".") for part in p.relative_to(out).parts):
+                shown.append(p)
+    if not shown:
+        page.note(f"the chart wrote no files matching {', '.join(page.spec.show)}")
+    for p in shown:
+        page.figure(p, p.relative_to(out).as_posix(), pixelated=p.suffix == ".gif")
+    page.data(sorted(out.rglob("*.csv")) + sorted(out.rglob("*.json")))
+    for c in sorted(out.rglob("*.csv")):
+        rows = list(csv.DictReader(open(c, newline="")))
+        if not rows:
+            continue
+        cols = rows[0].keys()
+        mc = next((k for k in _METHOD_COLS if k in cols), None)
+        ec = next((k for k in _ERROR_COLS if k in cols), None)
+        tc = next((k for k in _COST_COLS if k in cols), None)
+        if not (mc and ec and tc):
+            continue
+        by: dict[str, list[tuple[float, float]]] = {}
+        for r in rows:
+            try:
+                by.setdefault(r[mc], []).append((float(r[ec]), float(r[tc])))
+            except (TypeError, ValueError):
+                continue
+        for m, v in by.items():
+            errs = [e for e, _ in v if math.isfinite(e)]
+            costs = [t for _, t in v if t > 0 and math.isfinite(t)]
+            page.add_headline(m, float(np.mean(errs)) if errs else None, f"{ec} (mean over {len(v)} rows of {c.name})",
+                              float(np.exp(np.mean(np.log(costs)))) if costs else None, f"{tc} (geometric mean)")
+        break
+
+
+# --------------------------------------------------------------------------- HTML
+
+
+CSS = """
+body{font-family:system-ui,sans-serif;background:#1e1e1e;color:#ddd;margin:0 auto;max-width:1400px;padding:0 16px 40px}
+a{color:#8cf}h1{margin-top:16px}h2{border-bottom:1px solid #444;padding-bottom:4px;margin-top:32px}
+.lecture{color:#aaa;font-style:italic}.explain p{max-width:60em;line-height:1.45}
+.note{color:#bbb;font-size:90%}.data{font-size:90%}
+figure{display:inline-block;margin:6px;vertical-align:top}figure.wide{display:block}
+figure img{max-width:100%;background:#555}.gallery figure img{width:320px;max-width:100%;height:auto}
+img.pixelated{image-rendering:pixelated}figcaption{font-size:85%;color:#bbb;max-width:320px}
+figure.wide figcaption{max-width:none}
+table{border-collapse:collapse;margin:8px 0}td,th{padding:2px 8px;border:1px solid #555;text-align:right}td.t,th.t{text-align:left}
+td:first-child,th:first-child{text-align:left}caption{text-align:left;color:#bbb;padding:4px 0}
+pre{background:#111;padding:8px;overflow:auto;max-height:420px;user-select:all;font-size:12px}
+details.json summary{cursor:pointer;color:#ccc}.error{border:1px solid #c44;padding:6px}
+.todo{color:#e9b}nav a{margin-right:12px}
+"""
+
+
+def _shell(title: str, body: str, nav: str) -> str:
+    return ("<!doctype html><html lang='en'><head><meta charset='utf-8'>"
+            f"<title>{_esc(title)}</title><link rel='stylesheet' href='style.css'>"
+            "<link rel='icon' href='data:,'></head>"
+            f"<body><nav>{nav}</nav>{body}</body></html>")
+
+
+def _nav(pages: Sequence[PageSpec], built: set[str]) -> str:
+    links = ["<a href='index.html'>index</a>"] + [f"<a href='{p.slug}.html'>{_esc(p.title)}</a>"
+                                                 for p in pages if p.slug in built]
+    return " ".join(links)
+
+
+def page_html(page: Page, nav: str, seconds: float) -> str:
+    s = page.spec
+    explain = "".join(f"<p>{_esc(p.strip())}</p>" for p in s.text.strip().split("\n\n"))
+    body = (f"<h1>{_esc(s.title)}</h1><p class='lecture'>lecture: {_esc(s.lecture)}</p>"
+            f"<div class='explain'>{explain}</div>" + "\n".join(page.blocks)
+            + f"<p class='note'>built in {seconds:.0f} s{' (--quick)' if page.quick else ''}</p>")
+    return _shell(f"footprint report: {s.title}", body, nav)
+
+
+def machine(info: Mapping) -> dict:
+    cpu = platform.processor() or ""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    commit = ""
+    with contextlib.suppress(Exception):
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO_ROOT, capture_output=True,
+                                text=True, timeout=10).stdout.strip()
+    a = info.get("adapter", {})
+    return {"host": platform.node(), "platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
+            "python": platform.python_version(), "adapter": a.get("name"), "backend": a.get("backend"),
+            "driver": a.get("driver"), "driver_info": a.get("driver_info"), "device_type": a.get("device_type"),
+            "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), "commit": commit}
+
+
+def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline: Sequence[HeadlineRow],
+               mach: Mapping, quick: bool, nav: str) -> str:
+    rows = []
+    slugs = {s.title: s.slug for s in specs}
+    for i, r in enumerate(headline):
+        rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
+        fam = ""
+        if i == 0 or headline[i - 1].page != r.page:  # one family cell for its rows
+            n = sum(1 for h in headline if h.page == r.page)
+            fam = (f"<td class='t' rowspan='{n}'><a href='{slugs.get(r.page, '')}.html'>{_esc(r.page)}</a>"
+                   f"<br><span class='note'>baseline: {_esc(r.baseline)}</span></td>")
+        rows.append(f"<tr>{fam}<td class='t'>{_esc(r.method)}</td><td>{_esc(_fmt(r.error))}</td>"
+                    f"<td class='t'>{_esc(r.metric)}</td><td>{_esc(rel)}</td>"
+                    f"<td>{_esc(_fmt(r.cost))} {_esc(r.cost_unit)}</td></tr>")
+    pages = []
+    for s in specs:
+        res = results[s.slug]
+        if res["status"] == "missing":
+            pages.append(f"<li class='todo'>{_esc(s.title)} — not built yet: {_esc(', '.join(res['missing']))} "
+                         f"does not exist in this checkout</li>")
+        else:
+            bad = f" — <span class='todo'>{len(res['errors'])} error(s)</span>" if res["errors"] else ""
+            pages.append(f"<li><a href='{s.slug}.html'>{_esc(s.title)}</a> ({res['seconds']:.0f} s){bad}</li>")
+    m = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in mach.items())
+    body = ("<h1>footprint: the texturing lecture, rendered and measured</h1>"
+            "<p>Every page renders its scenes through footprint's service, compares them with ground truth where one "
+            "exists and charts accuracy against cost. All numbers were measured in this run"
+            + (" in --quick mode (small images, few frames, short sweeps)" if quick else "") + ".</p>"
+            "<h2>pages</h2><ul>" + "".join(pages) + "</ul>"
+            "<h2>headline</h2><p class='note'>Per method: its error against the ground truth of its page (the metric "
+            "says which; PSNR is better when higher, the others when lower) and its cost relative to its family's "
+            "baseline, both measured in this run. <a href='headline.csv'>headline.csv</a> · "
+            "<a href='report.json'>report.json</a></p>"
+            "<table id='headline'><tr><th>family</th><th class='t'>method</th><th>error</th><th class='t'>metric</th>"
+            "<th>cost vs baseline</th><th>cost</th></tr>" + "".join(rows) + "</table>"
+            "<h2>machine</h2><table id='machine'>" + m + "</table>")
+    return _shell("footprint report", body, nav)
+
+
+HEADLINE_FIELDS = ["page", "method", "error", "metric", "relative", "cost", "cost_unit", "baseline", "note"]
+
+
+def headline_text(headline: Sequence[HeadlineRow]) -> str:
+    """The headline table as Markdown (printed at the end of a run)."""
+    lines = ["| family | method | error | metric | cost vs baseline | cost |", "|---|---|---|---|---|---|"]
+    for r in headline:
+        rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
+        lines.append(f"| {r.page} | {r.method} | {_fmt(r.error)} | {r.metric} | {rel} | {_fmt(r.cost)} {r.cost_unit} |")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
+          specs: Sequence[PageSpec] | None = None, renderer: Renderer | None = None) -> dict:
+    """Write the site into ``out``; the run's summary (also ``report.json``)."""
+    from .__main__ import chart_commands
+    from .report_pages import PAGES
+
+    specs = list(PAGES if specs is None else specs)
+    if pages:
+        unknown = set(pages) - {s.slug for s in specs}
+        if unknown:
+            raise SystemExit(f"no such page: {', '.join(sorted(unknown))} (pages: {', '.join(s.slug for s in specs)})")
+        specs = [s for s in specs if s.slug in pages]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "style.css").write_text(CSS, encoding="utf-8")
+    commands = chart_commands()
+    results: dict[str, dict] = {}
+    todo = []
+    for s in specs:
+        miss = missing(s, commands)
+        results[s.slug] = {"status": "missing", "missing": miss} if miss else {"status": "built"}
+        if not miss:
+            todo.append(s)
+    built = {s.slug for s in todo}
+    nav = _nav(specs, built)
+    headline: list[HeadlineRow] = []
+    own = renderer is None
+    r = renderer or Renderer()
+    try:
+        info = r.info()
+        ctx = Context(out, quick, r, info, info.get("vocabulary", {}))
+        with tqdm(total=len(todo), desc="report", unit="page", position=0) as bar:
+            for s in todo:
+                bar.set_postfix_str(s.slug)
+                t0 = time.perf_counter()
+                page = Page(s, ctx)
+                for folder in s.scenes:
+                    page.heading(f"scenes/{folder}")
+                    try:
+                        render_folder(page, folder)
+                    except Exception as e:  # the rest of the report still gets built
+                        page.error(f"scenes/{folder}", e)
+                try:
+                    if s.measure is not None:
+                        s.measure(page)
+                    elif s.chart is not None:
+                        generic_chart_page(page)
+                except Exception as e:
+                    page.error(f"measuring {s.slug}", e)
+                page.finish()
+                secs = time.perf_counter() - t0
+                (out / f"{s.slug}.html").write_text(page_html(page, nav, secs), encoding="utf-8")
+                headline += page.headline
+                results[s.slug].update(seconds=secs, errors=page.errors,
+                                       headline=[r.__dict__ for r in page.headline])
+                for e in page.errors:
+                    tqdm.write(f"{s.slug}: {e}")
+                bar.update(1)
+    finally:
+        if own:
+            r.close()
+    mach = machine(info)
+    (out / "index.html").write_text(index_html(specs, results, headline, mach, quick, nav), encoding="utf-8")
+    with open(out / "headline.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=HEADLINE_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for h in headline:
+            w.writerow(h.__dict__)
+    summary = {"quick": quick, "machine": mach, "pages": results, "headline": [h.__dict__ for h in headline]}
+    (out / "report.json").write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
+    shutil.rmtree(out / ".cache", ignore_errors=True)
+    return summary
+
+
+def main(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None) -> int:
+    t0 = time.perf_counter()
+    summary = build(out, quick=quick, pages=pages)
+    heads = [HeadlineRow(**h) for h in summary["headline"]]
+    print("\n" + headline_text(heads))
+    missing_pages = [(k, v["missing"]) for k, v in summary["pages"].items() if v["status"] == "missing"]
+    for k, miss in missing_pages:
+        print(f"not built yet: {k} ({', '.join(miss)} missing)")
+    failed = {k: v["errors"] for k, v in summary["pages"].items() if v.get("errors")}
+    print(f"\nwrote {out / 'index.html'} in {time.perf_counter() - t0:.0f} s")
+    if failed:
+        for k, errs in failed.items():
+            print(f"{k}: " + "; ".join(errs), file=sys.stderr)
+        return 1
+    return 0

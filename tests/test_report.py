@@ -1,0 +1,151 @@
+"""``python -m py_harness report --quick``: the site is built from every family that exists, and
+every page opens in headless Chromium with no broken image, no broken local link, no console
+error and no failed request; a screenshot of the index goes to test-artifacts/report/.
+
+The checker itself is tested on deliberately broken pages: a missing image, an image that is
+not an image, a link to a missing file and a script error each fail it."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pytest
+
+from browser import Browser, find_chromium
+from py_harness import report, report_pages
+from py_harness.__main__ import chart_commands
+from py_harness.paths import artifacts_dir
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not find_chromium():
+        # CI installs it (scripts/dev.sh setup); there its absence is a failure, not a skip
+        if os.environ.get("CI"):
+            pytest.fail("chromium is not installed (bash scripts/dev.sh setup installs it)")
+        pytest.skip("chromium is not installed (bash scripts/dev.sh setup installs it)")
+    with Browser() as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory, renderer):
+    out = tmp_path_factory.mktemp("report")
+    summary = report.build(out, quick=True, renderer=renderer)
+    return out, summary
+
+
+def problems(browser: Browser, page: Path, root: Path) -> list[str]:
+    """Everything wrong with one page of a site under ``root``."""
+    res = browser.check(page)
+    out = [f"broken image {src}" for src in res.broken_images]
+    out += [f"console: {e}" for e in res.console_errors]
+    out += [f"failed request: {e}" for e in res.failed_requests]
+    for href in res.links:
+        u = urlparse(href)
+        if u.scheme != "file":
+            out.append(f"non-local link {href}")  # the site must work with no network
+            continue
+        target = Path(unquote(u.path))
+        if not target.is_file():
+            out.append(f"broken link {href}")
+        elif root.resolve() not in target.resolve().parents:
+            out.append(f"link out of the site {href}")
+    return out
+
+
+def test_every_page_opens_cleanly_in_chromium(site, browser):
+    out, summary = site
+    pages = sorted(out.glob("*.html"))
+    built = [k for k, v in summary["pages"].items() if v["status"] == "built"]
+    assert {p.stem for p in pages} == set(built) | {"index"}
+    bad = {}
+    for p in pages:
+        probs = problems(browser, p, out)
+        if probs:
+            bad[p.name] = probs
+    assert not bad, bad
+    browser.check(out / "index.html")
+    shot = browser.screenshot(artifacts_dir() / "report" / "index.png")
+    assert shot.stat().st_size > 10_000
+
+
+def test_the_report_measures_every_family_that_exists(site):
+    out, summary = site
+    commands = chart_commands()
+    for spec in report_pages.PAGES:
+        res = summary["pages"][spec.slug]
+        assert (res["status"] == "missing") == bool(report.missing(spec, commands)), spec.slug
+        if res["status"] == "built":
+            assert not res["errors"], (spec.slug, res["errors"])
+    # the families on main today are all built, each with headline rows where it compares methods
+    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "compression"):
+        assert summary["pages"][slug]["status"] == "built", slug
+    heads = summary["headline"]
+    for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),
+                           ("mip-generation", "cpu box"), ("compression", "etcpak")):
+        rows = summary["pages"][slug]["headline"]
+        assert len(rows) >= 2, slug
+        base = [r for r in rows if r["method"] == baseline]
+        assert len(base) == 1 and base[0]["relative"] == pytest.approx(1.0), (slug, rows)
+        assert all(r["error"] is not None and r["relative"] is not None and r["relative"] > 0 for r in rows), rows
+    # the reference is the most accurate and the most expensive filtering method of the table
+    filt = {r["method"]: r for r in summary["pages"]["filtering"]["headline"]}
+    if "reference" in filt:
+        assert filt["reference"]["error"] == min(r["error"] for r in filt.values())
+        assert filt["reference"]["relative"] > filt["trilinear"]["relative"]
+    index = (out / "index.html").read_text()
+    assert len(heads) == index.count("<tr>") - 1 - len(summary["machine"])  # one row per headline entry
+    for k in ("adapter", "driver_info", "date"):
+        assert str(summary["machine"][k]) in index
+    # every chart ships the data behind it
+    for slug, files in (("filtering", ["chart/filtering.csv", "chart/filtering.json", "sweeps/sweeps.csv"]),
+                        ("compression", ["chart/compression.csv", "chart/compression.json"]),
+                        ("mip-generation", ["bench/mipgen.csv", "bench/mipgen.json"])):
+        for f in files:
+            assert (out / slug / f).is_file(), f
+    assert list((out / "filtering" / "sweeps").glob("*.gif")), "the sweeps' animations"
+
+
+def test_a_page_whose_family_is_missing_is_listed_as_not_built_yet(tmp_path, renderer):
+    spec = report.PageSpec("future", "A future family", "slide 0", "text", scenes=("no_such_family",),
+                           chart="no_such_chart")
+    assert report.missing(spec, chart_commands()) == ["scenes/no_such_family/", "`python -m py_harness chart no_such_chart`"]
+    present = report.PageSpec("here", "Present", "slide 0", "text", scenes=("shading",))
+    assert report.missing(present, chart_commands()) == []
+    summary = report.build(tmp_path, quick=True, specs=[spec], renderer=renderer)
+    assert summary["pages"]["future"]["status"] == "missing"
+    assert not (tmp_path / "future.html").exists()
+    index = (tmp_path / "index.html").read_text()
+    assert "not built yet" in index and "scenes/no_such_family/" in index
+
+
+BROKEN = {
+    "missing_image.html": "<img src='nothing_here.png'>",
+    "not_an_image.html": "<img src='not_an_image.png'>",
+    "broken_link.html": "<a href='no_such_page.html'>x</a>",
+    "script_error.html": "<script>undefined_function()</script>",
+    "console_error.html": "<script>console.error('deliberate')</script>",
+}
+
+
+def test_the_checker_fails_broken_pages(tmp_path, browser):
+    (tmp_path / "not_an_image.png").write_text("this is text")
+    from PIL import Image
+
+    Image.new("RGB", (4, 4), (200, 0, 0)).save(tmp_path / "ok.png")
+    (tmp_path / "good.html").write_text("<!doctype html><html><head><meta charset='utf-8'><link rel='icon' "
+                                        "href='data:,'></head><body><img src='ok.png'><a href='good.html'>me</a>"
+                                        "</body></html>")
+    assert problems(browser, tmp_path / "good.html", tmp_path) == []
+    for name, body in BROKEN.items():
+        (tmp_path / name).write_text(f"<!doctype html><html><head><meta charset='utf-8'><link rel='icon' "
+                                     f"href='data:,'></head><body>{body}</body></html>")
+        probs = problems(browser, tmp_path / name, tmp_path)
+        assert probs, f"{name} passed the check"
+        if "image" in name:
+            assert any(p.startswith("broken image") for p in probs), probs
+        if name == "broken_link.html":
+            assert any(p.startswith("broken link") for p in probs), probs

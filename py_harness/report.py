@@ -309,6 +309,26 @@ def render_scene(page: Page, path: Path, scene: Mapping | None = None, *, name: 
     return t, scene, gt, ""
 
 
+def ground_truth_caveats(scene: Mapping) -> list[str]:
+    """Where the NumPy ground truth (the box filter of the bilinear reconstruction of the
+    uncompressed texels) differs from what the scene asks for by design."""
+    out = []
+    used = {o.get("material") for o in scene.get("objects", [])}
+    for name, m in (scene.get("materials") or {}).items():
+        tu = m.get("base_color_texture") if name in used else None
+        if not tu:
+            continue
+        smp = (scene.get("samplers") or {}).get(tu["sampler"], {})
+        nearest = [k for k in ("mag_filter", "min_filter") if smp.get(k, "nearest") == "nearest"]
+        if nearest:
+            out.append(f"sampler {tu['sampler']!r} has {' and '.join(nearest)} nearest (point sampling)")
+        tex = (scene.get("textures") or {}).get(tu["texture"], {})
+        if tex.get("compression", "none") != "none":
+            out.append(f"texture {tu['texture']!r} is {tex['compression']}-compressed (the ground truth reads the "
+                       f"uncompressed texels)")
+    return sorted(set(out))
+
+
 def render_folder(page: Page, folder: str) -> None:
     """Every scene of ``scenes/<folder>``: its JSON, its image, and where the NumPy model covers
     it the ground truth, the FLIP error map and a magnified crop of both."""
@@ -344,7 +364,9 @@ def render_folder(page: Page, folder: str) -> None:
             mine = np.asarray(im.convert("RGB"))
         page.magnifier([("footprint", mine), ("ground truth", gt8)], page.dir / "img" / f"{f.stem}.magnified.png",
                        err_maps=[emap])
-        page.note(f"passes: {passes}.")
+        caveats = ground_truth_caveats(scene)
+        page.note(f"passes: {passes}." + (" The ground truth is the ideal filter of the uncompressed texture, so these "
+                                          "parts differ from it by design: " + "; ".join(caveats) + "." if caveats else ""))
 
 
 def chart_outputs(page: Page) -> Path:

@@ -2,6 +2,7 @@
 # footprint's one entry point on a fresh machine.
 #   bash scripts/dev.sh setup      install what is missing and build
 #   bash scripts/dev.sh showcase   setup, then render every scene in scenes/ with a contact sheet
+#   bash scripts/dev.sh report     setup, then build the HTML report into out/report (args: --quick, --out DIR)
 #   bash scripts/dev.sh test       setup, then run every test (Rust unit tests, then pytest)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,9 +12,10 @@ VENV=$ROOT/.venv
 say() { printf '\n== %s\n' "$*"; }
 
 install_system_packages() {
-    # lavapipe (software Vulkan) and the Vulkan loader, from Debian.
+    # lavapipe (software Vulkan) and the Vulkan loader, from Debian; Chromium for the report's
+    # browser test (tests/test_report.py drives it headless over the DevTools pipe).
     local missing=()
-    for pkg in mesa-vulkan-drivers libvulkan1; do
+    for pkg in mesa-vulkan-drivers libvulkan1 chromium; do
         dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
     done
     if [ ${#missing[@]} -gt 0 ]; then
@@ -61,6 +63,11 @@ case "${1:-}" in
         say "rendering the showcase"
         "$VENV/bin/python" -m py_harness showcase "${@:2}"
         ;;
+    report)
+        setup
+        say "building the report"
+        "$VENV/bin/python" -m py_harness report "${@:2}"
+        ;;
     test)
         setup
         say "Rust unit tests"
@@ -69,7 +76,7 @@ case "${1:-}" in
         "$VENV/bin/python" -m pytest "${@:2}"
         ;;
     *)
-        echo "usage: bash scripts/dev.sh setup|showcase|test [args...]" >&2
+        echo "usage: bash scripts/dev.sh setup|showcase|report|test [args...]" >&2
         exit 2
         ;;
 esac

@@ -149,3 +149,22 @@ def test_the_checker_fails_broken_pages(tmp_path, browser):
             assert any(p.startswith("broken image") for p in probs), probs
         if name == "broken_link.html":
             assert any(p.startswith("broken link") for p in probs), probs
+
+
+def test_a_family_with_only_a_chart_command_gets_its_outputs_shown(tmp_path, renderer, monkeypatch):
+    """A spec without a measure function shows what its chart command wrote and takes headline
+    rows from its CSV (here a chart folder prepared by hand, instead of a real run)."""
+    from PIL import Image
+
+    chart = tmp_path / "site" / "generic" / "chart"  # where chart_outputs runs the command
+    chart.mkdir(parents=True)
+    Image.new("RGB", (64, 32), (0, 90, 200)).save(chart / "errors.png")
+    (chart / "family.csv").write_text("label,flip,time_ms\nbase,0.2,2.0\nbase,0.4,8.0\nbetter,0.1,16.0\n")
+    monkeypatch.setattr(report, "chart_outputs", lambda page: chart)
+    spec = report.PageSpec("generic", "Generic family", "slide 0", "text", chart="filtering", baseline="base")
+    summary = report.build(tmp_path / "site", quick=True, specs=[spec], renderer=renderer)
+    rows = {r["method"]: r for r in summary["pages"]["generic"]["headline"]}
+    assert rows["base"]["error"] == pytest.approx(0.3) and rows["base"]["cost"] == pytest.approx(4.0)  # geometric mean
+    assert rows["better"]["relative"] == pytest.approx(4.0) and rows["base"]["relative"] == pytest.approx(1.0)
+    html = (tmp_path / "site" / "generic.html").read_text()
+    assert "errors.png" in html and "family.csv" in html

@@ -290,7 +290,7 @@ def fit(scene: Mapping, max_side: int) -> dict:
 
 def gt_samples(ctx: Context) -> int:
     """Samples per pixel side of the NumPy ground truth of a page's scenes."""
-    return 4 if ctx.quick else 16
+    return 8 if ctx.quick else 16
 
 
 def render_scene(page: Page, path: Path, scene: Mapping | None = None, *, name: str | None = None):

@@ -404,8 +404,9 @@ PAGES: list[PageSpec] = [
         compute pass on the GPU.
 
         The table and chart give the time to make a whole chain; the images read the chain through a trilinear
-        sampler on a tilted plane and compare it with the ground truth. Lanczos keeps the gravel sharper far away;
-        the GPU's and the CPU's chains of one kernel should look the same.""",
+        sampler on a tilted plane and compare it with the ground truth: look at the far gravel, where the lower
+        levels are read, for how much contrast each kernel keeps. The GPU's and the CPU's chains of one kernel are
+        meant to be the same texels, so their rows should agree.""",
         requires=("filtering",), measure=measure_mipgen, baseline="cpu box"),
     PageSpec(
         "antialiasing", "Antialiasing: supersampling, MSAA, post-process", "slide 32 (full-scene antialiasing)",

@@ -163,6 +163,10 @@ class Page:
         self.para(text, "note")
 
     def figure(self, path: Path, caption: str, *, wide: bool = True, pixelated: bool = False) -> None:
+        if not Path(path).is_file():  # a chart that was not drawn: say so instead of a broken image
+            self.errors.append(f"{self.rel(path)} was not written")
+            self.blocks.append(f"<div class='error'>{_esc(self.rel(path))} was not written ({_esc(caption)})</div>")
+            return
         cls = "wide" if wide else ""
         px = " pixelated" if pixelated else ""
         self.blocks.append(f"<figure class='{cls}'><a href='{_esc(self.rel(path))}'><img class='{px.strip()}' "
@@ -171,6 +175,10 @@ class Page:
 
     def gallery(self, items: Sequence[tuple[Path, str]], *, pixelated: bool = True) -> None:
         """Images side by side (each at its own size up to a cell; nearest-neighbour when enlarged)."""
+        for p, c in items:
+            if not Path(p).is_file():
+                self.errors.append(f"{self.rel(p)} was not written")
+        items = [(p, c) for p, c in items if Path(p).is_file()]
         cells = [f"<figure><a href='{_esc(self.rel(p))}'><img class='{'pixelated' if pixelated else ''}' "
                  f"src='{_esc(self.rel(p))}' alt='{_esc(c)}'></a><figcaption>{_esc(c)}</figcaption></figure>"
                  for p, c in items]
@@ -512,7 +520,8 @@ def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline:
                          f"does not exist in this checkout</li>")
         else:
             bad = f" — <span class='todo'>{len(res['errors'])} error(s)</span>" if res["errors"] else ""
-            pages.append(f"<li><a href='{s.slug}.html'>{_esc(s.title)}</a> ({res['seconds']:.0f} s){bad}</li>")
+            rows_note = "" if res["headline"] else " — renders its scenes, compares no methods"
+            pages.append(f"<li><a href='{s.slug}.html'>{_esc(s.title)}</a> ({res['seconds']:.0f} s){rows_note}{bad}</li>")
     m = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in mach.items())
     body = ("<h1>footprint: the texturing lecture, rendered and measured</h1>"
             "<p>Every page renders its scenes through footprint's service, compares them with ground truth where one "
@@ -556,6 +565,7 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
         if unknown:
             raise SystemExit(f"no such page: {', '.join(sorted(unknown))} (pages: {', '.join(s.slug for s in specs)})")
         specs = [s for s in specs if s.slug in pages]
+    started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     (out / "style.css").write_text(CSS, encoding="utf-8")
     commands = chart_commands()
@@ -605,6 +615,7 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
         if own:
             r.close()
     mach = machine(info)
+    mach["report_seconds"] = round(time.perf_counter() - started)
     (out / "index.html").write_text(index_html(specs, results, headline, mach, quick, nav), encoding="utf-8")
     with open(out / "headline.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=HEADLINE_FIELDS, extrasaction="ignore")
@@ -613,7 +624,12 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
             w.writerow(h.__dict__)
     summary = {"quick": quick, "machine": mach, "pages": results, "headline": [h.__dict__ for h in headline]}
     (out / "report.json").write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
-    shutil.rmtree(out / ".cache", ignore_errors=True)
+    # the charts' scratch files (ground-truth caches, timing renders, stats of hidden renders) are no part of the site
+    for q in sorted(out.rglob(".*"), key=lambda q: len(q.parts), reverse=True):
+        if q.is_dir():
+            shutil.rmtree(q, ignore_errors=True)
+        else:
+            q.unlink(missing_ok=True)
     return summary
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,31 @@ def _time_label(rows) -> str:
             if all(r.get("median_gpu_ms") is not None for r in rows) else "median wall time per frame (ms, log scale)")
 
 
+# The methods of the sweeps' animations: one per family of behaviour, so a frame stays readable.
+GIF_METHODS = ["nearest", "trilinear", "aniso-16", "fa-16", "ewa", "reference"]
+
+
+def _gif_frame(sheet: Path, cells: list[int], title: str, folder: Path) -> Path:
+    """A frame of a sweep's animation: the chosen cells of the point's sheet, titled."""
+    from PIL import ImageDraw
+
+    from .sweeps import sheet_box
+
+    folder.mkdir(parents=True, exist_ok=True)
+    with Image.open(sheet) as im:
+        crops = [im.convert("RGB").crop(sheet_box(k)) for k in cells]
+    w = sum(c.size[0] + 4 for c in crops) + 4
+    frame = Image.new("RGB", (w, crops[0].size[1] + 18), (28, 28, 28))
+    ImageDraw.Draw(frame).text((4, 2), title, fill=(255, 200, 0))
+    x = 4
+    for c in crops:
+        frame.paste(c, (x, 16))
+        x += c.size[0] + 4
+    out = folder / f"{sheet.parent.name}_{sheet.stem}.png"
+    frame.save(out)
+    return out
+
+
 def _sweep_figures(page: Page, summary: dict, folder: Path, gifs: tuple[str, ...] = ()) -> None:
     """Each sweep's chart (failure region marked) with its failures listed, and the sweep's
     image sheets as a GIF for the sweeps named in ``gifs``."""
@@ -55,10 +81,14 @@ def _sweep_figures(page: Page, summary: dict, folder: Path, gifs: tuple[str, ...
         if fails:
             page.note("fails at: " + "; ".join(f"{lab}: {', '.join(map(str, xs))}" for lab, xs in fails.items()))
         if s["name"] in gifs:
-            frames = sorted((folder / s["name"]).glob("*.png"))
+            labels = list(s["curves"])
+            shown = [lab for lab in GIF_METHODS if lab in labels]
+            frames = [_gif_frame(f, [0] + [1 + labels.index(lab) for lab in shown], f"{s['name']}: {x}", folder / "gif")
+                      for f, x in zip(sorted((folder / s["name"]).glob("*.png")), s["x"])]
             page.gif(frames, folder / f"{s['name']}.gif",
-                     f"{s['name']} as an animation, one frame per point ({', '.join(map(str, s['x']))}): "
-                     "ground truth first, then every method, magnified by nearest neighbour")
+                     f"{s['name']} as an animation, one frame per point ({', '.join(map(str, s['x']))}): the ground "
+                     f"truth, then {', '.join(shown)}, magnified by nearest neighbour (every method: sweeps/"
+                     f"{s['name']}/NN.png)")
     known = summary.get("known", [])
     new = summary.get("violations", [])
     if new:
@@ -202,6 +232,7 @@ def measure_filtering(page: Page) -> None:
     labels = QUICK_FILTERING if page.quick else None
     opts = filtering.Options.make(out, page.quick, methods=labels)
     summary = filtering.run(opts, renderer=page.renderer)
+    shutil.rmtree(out / "cache", ignore_errors=True)  # its ground-truth cache: large, and no part of the site
     per_method: dict[str, dict] = {}
     for res in summary["scenes"]:
         sid = res["scene"]
@@ -229,7 +260,7 @@ def measure_filtering(page: Page) -> None:
         for f in res["failed"]:
             page.para(f"{f['label']} failed: {f['error']}")
     page.data([out / "filtering.csv", out / "filtering.json"])
-    for lab, d in per_method.items():
+    for lab, d in sorted(per_method.items(), key=lambda kv: np.mean(kv[1]["flips"])):
         page.add_headline(lab, float(np.mean(d["flips"])), f"FLIP vs ground truth, mean over {len(d['flips'])} scenes",
                           _geomean(d["times"]), "ms/frame (geometric mean)")
     page.heading("stability sweeps: each method driven into the region where it fails")

@@ -568,6 +568,13 @@ def known_deviation(v: Mapping, pts: Sequence[Point]) -> Known | None:
     return None
 
 
+def sheet_box(k: int, cell: int = 128) -> tuple[int, int, int, int]:
+    """The box (left, top, right, bottom) of cell ``k`` (0: the ground truth, then the methods in
+    the curves' order) in a sheet of :func:`sheets`, its label included."""
+    x = 4 + k * (cell + 4)
+    return x, 0, x + cell, cell + 20
+
+
 def sheets(res: SweepResult, folder: Path, cell: int = 128) -> None:
     """Per point, the ground truth and every method's image side by side (sRGB, magnified by
     nearest neighbour to ``cell`` pixels), as ``<folder>/<index>.png``."""
@@ -587,8 +594,9 @@ def sheets(res: SweepResult, folder: Path, cell: int = 128) -> None:
             im = Image.fromarray(np.ascontiguousarray(srgb))
             f = cell / max(im.size)
             im = im.resize((max(1, round(im.size[0] * f)), max(1, round(im.size[1] * f))), Image.Resampling.NEAREST)
-            sheet.paste(im, (4 + k * (cell + 4), 2))
-            d.text((4 + k * (cell + 4), cell + 5), lab[:22], fill=(230, 230, 230), font=font)
+            x = sheet_box(k, cell)[0]
+            sheet.paste(im, (x, 2))
+            d.text((x, cell + 5), lab[:22], fill=(230, 230, 230), font=font)
         sheet.save(folder / f"{i:02d}.png")
 
 

@@ -83,8 +83,9 @@ def _sweep_figures(page: Page, summary: dict, folder: Path, gifs: tuple[str, ...
         if s["name"] in gifs:
             labels = list(s["curves"])
             shown = [lab for lab in GIF_METHODS if lab in labels]
-            frames = [_gif_frame(f, [0] + [1 + labels.index(lab) for lab in shown], f"{s['name']}: {x}", folder / "gif")
-                      for f, x in zip(sorted((folder / s["name"]).glob("*.png")), s["x"])]
+            cells = [0] + [1 + labels.index(lab) for lab in shown]
+            sheets = sorted((folder / s["name"]).glob("*.png"))
+            frames = [_gif_frame(f, cells, f"{s['name']}: {x}", folder / "gif") for f, x in zip(sheets, s["x"])]
             page.gif(frames, folder / f"{s['name']}.gif",
                      f"{s['name']} as an animation, one frame per point ({', '.join(map(str, s['x']))}): the ground "
                      f"truth, then {', '.join(shown)}, magnified by nearest neighbour (every method: sweeps/"

@@ -23,7 +23,7 @@ from . import charts, ground_truth, methods, metrics
 from .filtering import render_timed
 from .paths import SCENES_DIR
 from .report import Page, PageSpec, fit, gt_samples, srgb_png
-from .scenes import load_scene, variant
+from .scenes import DELETE, load_scene, variant
 
 # Filtering methods of the --quick report: one per behaviour (lavapipe gives identical images for
 # hardware anisotropy 2…16, footprint assembly's levels differ only in their probe cap).
@@ -342,6 +342,100 @@ def measure_mipgen(page: Page) -> None:
               "(made on the GPU with the box kernel, the default).")
 
 
+# --------------------------------------------------------------------------- light maps and AO
+
+
+BAKES = {"light_map": ("light map", "paths"), "ambient_occlusion": ("ambient occlusion", "rays")}
+
+
+def _bake(page: Page, scene: dict, base_dir: Path, folder: Path) -> tuple[dict, dict]:
+    """``footprint bake`` of ``scene`` into ``folder``: (bake.json, {kind: linear array})."""
+    import json
+    import subprocess
+
+    from .scenes import absolutize_paths, dump_scene
+
+    folder.mkdir(parents=True, exist_ok=True)
+    path = dump_scene(absolutize_paths(scene, base_dir), folder / "scene.json")
+    cp = subprocess.run([str(page.renderer.binary), "bake", str(path), "-o", str(folder)], capture_output=True,
+                        text=True, timeout=1200)
+    if cp.returncode != 0:
+        raise RuntimeError(f"footprint bake exited {cp.returncode}: {cp.stderr.strip()[-2000:]}")
+    info = json.loads((folder / "bake.json").read_text())
+    return info, {k: np.load(folder / f"{k}.npy") for k in BAKES if (folder / f"{k}.npy").is_file()}
+
+
+def measure_light_maps(page: Page) -> None:
+    """Each scene's bake (``footprint bake``) at rising sample counts, one kind at a time (so each
+    is timed alone), against a bake with 8× the largest count: Monte Carlo noise against cost."""
+    for f in sorted((SCENES_DIR / "light_maps").glob("*.json")):
+        base = load_scene(f)
+        if "bake" not in base:
+            continue
+        page.heading(f"baking light_maps/{f.stem}: noise against samples")
+        counts = [4, 16] if page.quick else [16, 32, 64, 128]
+        size = 64 if page.quick else None  # the scene's own atlas size in the full report
+        rows, curves = [], {}
+        for kind, (name, unit) in BAKES.items():
+            if kind not in base["bake"]:
+                continue
+            other = {f"/bake/{k}": DELETE for k in BAKES if k != kind}
+            ptr = f"/bake/{kind}"
+            sz = {f"{ptr}/size": size} if size else {}
+            ref_n = 8 * counts[-1]
+            _, ref = _bake(page, variant(base, {**other, **sz, f"{ptr}/samples": ref_n, f"{ptr}/seed": 7}), f.parent,
+                           page.dir / "bake" / f"{f.stem}_{kind}_ref")
+            ref = ref[kind].astype(np.float64)
+            covered = ref[..., 3] > 0 if ref.shape[-1] == 4 else np.ones(ref.shape[:2], bool)
+            scale = float(np.mean(ref[covered][..., :3])) or 1.0
+            shots, maps, items = [], [], []
+            for n in counts:
+                folder = page.dir / "bake" / f"{f.stem}_{kind}_{n}"
+                sc = variant(base, {**other, **sz, f"{ptr}/samples": n})
+                info, img = _bake(page, sc, f.parent, folder)
+                # the faster of two bakes (the same bytes: one seed), as the machine is shared
+                secs = min(float(info["stats"]["seconds"]), float(_bake(page, sc, f.parent, folder)[0]["stats"]["seconds"]))
+                a = img[kind].astype(np.float64)
+                err = np.sqrt(np.mean((a[covered][..., :3] - ref[covered][..., :3]) ** 2)) / scale
+                label = f"{name}, {n} {unit}/texel"
+                rows.append({"label": label, "family": "shader", "rel_rmse": err, "time_ms": secs * 1000, "kind": kind,
+                             "samples": n, "seconds": secs})
+                curves.setdefault(name, []).append(err)
+                items.append((folder / f"{kind}.png", f"{label}: relative RMSE {err:.4f}, {secs:.2f} s"))
+                shots.append((f"{n} {unit}", _rgb(folder / f"{kind}.png")))
+                page.add_headline(label, err, f"relative RMSE vs a {ref_n}-{unit} bake (covered texels)",
+                                  secs, "s to bake")
+            ref_png = page.dir / "bake" / f"{f.stem}_{kind}_ref" / f"{kind}.png"
+            items.append((ref_png, f"reference: {ref_n} {unit}/texel"))
+            shots.append((f"{ref_n} {unit} (reference)", _rgb(ref_png)))
+            # the window where the PNGs (what a reader sees: clipped, sRGB) differ most from the reference's
+            maps = [np.abs(im.astype(np.float64) - shots[-1][1]).mean(-1) for _, im in shots[:-1]]
+            page.gallery(items)
+            page.magnifier(shots, page.dir / "bake" / f"{f.stem}_{kind}_magnified.png", err_maps=maps,
+                           caption=f"{name}: the same atlas region at every sample count, magnified by nearest "
+                                   f"neighbour where the noise is highest")
+        curves["1/√N (Monte Carlo noise, from the first point)"] = [
+            rows[0]["rel_rmse"] * math.sqrt(counts[0] / n) for n in counts] if rows else []
+        chart = page.dir / "bake" / f"{f.stem}_noise.png"
+        charts.error_curves(counts, curves, chart, title=f"{f.stem}: bake noise against samples per texel",
+                            xlabel="samples per texel (log scale)", ylabel="relative RMSE vs the reference bake",
+                            xlog=True, ylog=True, note="A bake whose error stops falling like 1/√N has a bias the "
+                                                       "reference shares or a reference that is not converged.")
+        page.figure(chart, "error against samples per texel, with the 1/√N line of unbiased Monte Carlo noise")
+        front = charts.error_vs_time(rows, page.dir / "bake" / f"{f.stem}_cost.png", err_key="rel_rmse",
+                                     title=f"{f.stem}: bake error against bake time",
+                                     time_label="bake time (ms, CPU, all cores; log scale)")
+        page.figure(page.dir / "bake" / f"{f.stem}_cost.png", f"error against cost; Pareto front: {', '.join(front)}")
+        _write_csv(page.dir / "bake" / f"{f.stem}.csv", rows, ["label", "kind", "samples", "rel_rmse", "seconds"])
+        page.data([page.dir / "bake" / f"{f.stem}.csv"])
+    if page.quick:
+        page.note("--quick bakes 64² atlases, which take a fraction of a second: their times are mostly the bake's "
+                  "fixed cost, not the samples.")
+    page.note("The renderer does not draw with the baked maps yet (that needs the second UV set of "
+              "multitexturing), so the scenes above are rendered with their live lights; the atlases are what the "
+              "bake made.")
+
+
 # --------------------------------------------------------------------------- compression
 
 
@@ -463,8 +557,12 @@ PAGES: list[PageSpec] = [
         light map. A light map stores precomputed diffuse lighting (it does not depend on the view), so it can carry
         expensive global effects (soft shadows, colour bleeding) at no cost at run time; ambient occlusion is the
         special case of a diffuse sky: the cosine-weighted visibility of the environment darkens creases and
-        contacts.""",
-        scenes=("lightmaps",), chart="lightmaps"),
+        contacts.
+
+        The bake (footprint bake) is Monte Carlo: each texel averages random paths (light map) or rays (AO), so
+        its error is noise that falls like 1/√N with N samples per texel. The atlases below are baked at rising N
+        and compared with a bake of 8× the largest N; the magnified crops show the grain shrinking.""",
+        scenes=("light_maps",), measure=measure_light_maps),
     PageSpec(
         "multipass", "Multipass rendering and blending", "slides 73–81 (multipass, framebuffer blending)",
         """A second pass over the scene can add what one pass cannot: the first establishes depth (and the diffuse

@@ -81,7 +81,8 @@ def test_the_report_measures_every_family_that_exists(site):
         if res["status"] == "built":
             assert not res["errors"], (spec.slug, res["errors"])
     # the families on main today are all built, each with headline rows where it compares methods
-    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "compression"):
+    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "light-maps",
+                 "compression"):
         assert summary["pages"][slug]["status"] == "built", slug
     heads = summary["headline"]
     for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),
@@ -91,6 +92,10 @@ def test_the_report_measures_every_family_that_exists(site):
         base = [r for r in rows if r["method"] == baseline]
         assert len(base) == 1 and base[0]["relative"] == pytest.approx(1.0), (slug, rows)
         assert all(r["error"] is not None and r["relative"] is not None and r["relative"] > 0 for r in rows), rows
+    # more samples per texel, less noise in the bake
+    for kind in ("light map", "ambient occlusion"):
+        errs = [r["error"] for r in summary["pages"]["light-maps"]["headline"] if r["method"].startswith(kind)]
+        assert len(errs) >= 2 and errs == sorted(errs, reverse=True), (kind, errs)
     # the reference is the most accurate and the most expensive filtering method of the table
     filt = {r["method"]: r for r in summary["pages"]["filtering"]["headline"]}
     if "reference" in filt:

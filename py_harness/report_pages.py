@@ -258,6 +258,10 @@ def measure_filtering(page: Page) -> None:
                    [[m["label"], m["flip"], m["psnr"], m["ssim"], m["median_gpu_ms"], m["median_wall_ms"], m["pareto"]]
                     for m in sorted(res["methods"], key=lambda m: m["flip"])], caption=f"{sid}, {res['size'][0]}×"
                    f"{res['size'][1]} pixels, {opts.frames} frames per method (median)")
+        ties = res["convergence_check"].get("ties")
+        if ties:
+            page.note("tied (closer in FLIP than the ground truth's last doubling changes it): "
+                      + "; ".join(" ~ ".join(t) for t in ties))
         for f in res["failed"]:
             page.para(f"{f['label']} failed: {f['error']}")
     page.data([out / "filtering.csv", out / "filtering.json"])

@@ -400,6 +400,9 @@ _ERROR_COLS = ("flip", "error", "rmse", "psnr_spec_db", "psnr")
 _COST_COLS = ("time_ms", "median_gpu_ms", "median_wall_ms", "gpu_ms", "ms")
 
 
+MAX_FIGURES = 40
+
+
 def generic_chart_page(page: Page) -> None:
     """Show what ``chart <chart>`` wrote (the spec's ``show`` patterns), link its CSV/JSON,
     and take headline rows from a CSV with a method, an error and a time column."""
@@ -411,8 +414,10 @@ def generic_chart_page(page: Page) -> None:
                 shown.append(p)
     if not shown:
         page.note(f"the chart wrote no files matching {', '.join(page.spec.show)}")
-    for p in shown:
+    for p in shown[:MAX_FIGURES]:
         page.figure(p, p.relative_to(out).as_posix(), pixelated=p.suffix == ".gif")
+    if len(shown) > MAX_FIGURES:  # a page stays readable; the rest are a click away
+        page.data(shown[MAX_FIGURES:], f"{len(shown) - MAX_FIGURES} more images")
     page.data(sorted(out.rglob("*.csv")) + sorted(out.rglob("*.json")))
     for c in sorted(out.rglob("*.csv")):
         rows = list(csv.DictReader(open(c, newline="")))

@@ -22,7 +22,6 @@ from __future__ import annotations
 import contextlib
 import csv
 import html
-import io
 import json
 import math
 import os

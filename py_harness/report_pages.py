@@ -556,9 +556,8 @@ PAGES: list[PageSpec] = [
         turns the projector into a shadow.""",
         scenes=("projection",), chart="projection"),
     PageSpec(
-        "light-maps", "Multitexturing, light maps and ambient occlusion", "slides 33–45 (multitexturing, light maps, AO)",
-        """Multitexturing combines several textures in one pass, e.g. a tiling surface texture times a low-resolution
-        light map. A light map stores precomputed diffuse lighting (it does not depend on the view), so it can carry
+        "light-maps", "Light maps and ambient occlusion", "slides 35–45 (light maps, AO)",
+        """A light map stores precomputed diffuse lighting (it does not depend on the view), so it can carry
         expensive global effects (soft shadows, colour bleeding) at no cost at run time; ambient occlusion is the
         special case of a diffuse sky: the cosine-weighted visibility of the environment darkens creases and
         contacts.
@@ -568,8 +567,10 @@ PAGES: list[PageSpec] = [
         and compared with a bake of 8× the largest N; the magnified crops show the grain shrinking.""",
         scenes=("light_maps",), measure=measure_light_maps),
     PageSpec(
-        "multipass", "Multipass rendering and blending", "slides 73–81 (multipass, framebuffer blending)",
-        """A second pass over the scene can add what one pass cannot: the first establishes depth (and the diffuse
+        "multipass", "Multitexturing, multipass rendering and blending", "slides 33–34, 73–81 (multitexturing, "
+                                                                         "multipass, framebuffer blending)",
+        """Multitexturing combines several textures in one pass, e.g. a tiling surface texture times a
+        low-resolution light map (C = CT1 · CT0). A second pass over the scene can add what one pass cannot: the first establishes depth (and the diffuse
         light), the next ones test against it and blend into the framebuffer, C = Cs·S + Cd·D, with weights such as
         alpha and 1 − alpha for transparency or the destination colour for a multiplied light map. The same result
         as multitexturing, at the cost of drawing the scene again.""",

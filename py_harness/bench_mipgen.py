@@ -19,7 +19,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from .renderer import Renderer, ServeBackend
+from .renderer import Renderer, ServeBackend, shared_or_own
 
 KERNELS = ("box", "lanczos3")
 METHODS = ("gpu", "cpu")
@@ -52,13 +52,12 @@ def _generate(service: ServeBackend, side: int, kernel: str, method: str, cell: 
 
 def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None, sizes: list[int] | None = None) -> dict:
     """The benchmark; through ``renderer``'s service if given (the report shares one), else a fresh one."""
-    from .filtering import _shared_or_own
-
     out.mkdir(parents=True, exist_ok=True)
     sizes = sizes or ([256, 1024] if quick else [256, 1024, 2048, 4096])
     repeats = 2 if quick else 3
     rows = []
-    with _shared_or_own(renderer) as r, tqdm(total=len(sizes) * len(KERNELS), desc="bench mipgen", unit="case") as bar:
+    bar = tqdm(total=len(sizes) * len(KERNELS), desc="bench mipgen", unit="case")
+    with shared_or_own(renderer) as r, bar:
         own = not isinstance(r.backend, ServeBackend)
         service = r.backend if not own else ServeBackend(r.binary)
         # Warm up: the first dispatch of a pipeline compiles its shader on lavapipe.

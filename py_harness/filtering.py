@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from . import charts, ground_truth, methods, metrics
 from .paths import REPO_ROOT, SCENES_DIR
-from .renderer import RenderError, Renderer, ServeBackend
+from .renderer import RenderError, Renderer, ServeBackend, shared_or_own
 from .scenes import load_scene, variant
 
 FILTERING_DIR = SCENES_DIR / "filtering"
@@ -333,13 +333,6 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
             "pareto_front": front, "identical_images": same, "convergence_check": conv}
 
 
-def _shared_or_own(renderer: Renderer | None):
-    """``renderer`` kept open after the block (its owner closes it), else a fresh Renderer."""
-    import contextlib
-
-    return contextlib.nullcontext(renderer) if renderer is not None else Renderer()
-
-
 def file_name(label: str) -> str:
     """A method label as a file name (``fa-16/catmull_rom`` → ``fa-16+catmull_rom``)."""
     return label.replace("/", "+")
@@ -374,7 +367,7 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
     """The chart; through ``renderer`` if given (the report shares one service), else a fresh one."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    with _shared_or_own(renderer) as r:
+    with shared_or_own(renderer) as r:
         vocab = methods.vocabulary(r)
         todo, skipped = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
         if opts.methods:

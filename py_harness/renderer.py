@@ -397,3 +397,11 @@ class Renderer:
         if cp.returncode != 0:
             raise RenderError(cp.returncode, cp.stderr.splitlines(), cp.args, cp.stdout)
         return json.loads(cp.stdout)
+
+
+def shared_or_own(renderer: Renderer | None):
+    """A context for ``with``: ``renderer`` left open after the block (its owner closes it), or
+    a fresh Renderer closed after it. Lets a chart run on a caller's service (the report's)."""
+    import contextlib
+
+    return contextlib.nullcontext(renderer) if renderer is not None else Renderer()

@@ -33,9 +33,9 @@ from PIL import Image
 from tqdm import tqdm
 
 from . import charts, ground_truth, methods, metrics
-from .filtering import RendererError, _shared_or_own, finite_report, render_timed
+from .filtering import RendererError, finite_report, render_timed
 from .paths import REPO_ROOT, TEXTURES_DIR
-from .renderer import Renderer
+from .renderer import Renderer, shared_or_own
 
 GRAVEL = TEXTURES_DIR / "gravel.png"  # 512×512 grey photo
 CHELSEA = TEXTURES_DIR / "chelsea.png"  # 451×300 RGB photo
@@ -665,7 +665,7 @@ def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
     wanted = list(method_labels or [])
     sweeps = [SWEEPS[n] for n in (names or SWEEPS)]
     results = []
-    with _shared_or_own(renderer) as r:
+    with shared_or_own(renderer) as r:
         vocab = M.vocabulary(r)
         todo, skipped = M.available(vocab)
         if wanted:

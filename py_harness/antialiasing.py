@@ -36,7 +36,7 @@ from tqdm import tqdm
 from . import charts, metrics
 from .filtering import RendererError, file_name, finite_report, render_timed, renderer_name
 from .paths import REPO_ROOT, SCENES_DIR
-from .renderer import Renderer
+from .renderer import Renderer, shared_or_own
 from .scenes import load_scene, variant
 
 AA_DIR = SCENES_DIR / "antialiasing"
@@ -216,10 +216,11 @@ CSV_FIELDS = ["scene", "label", "family", "flip", "psnr", "ssim", "median_gpu_ms
               "aa_bytes", "total_bytes", "frames", "pareto", "nan", "inf", "png", "error_map"]
 
 
-def run(opts: Options) -> dict:
+def run(opts: Options, renderer: Renderer | None = None) -> dict:
+    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    with Renderer() as r:
+    with shared_or_own(renderer) as r:
         info = r.info()
         todo = methods(info)
         if opts.methods:

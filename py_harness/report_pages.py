@@ -275,6 +275,55 @@ def measure_filtering(page: Page) -> None:
     page.data([sw_out / "sweeps.csv", sw_out / "sweeps.json"])
 
 
+# --------------------------------------------------------------------------- antialiasing
+
+
+def measure_antialiasing(page: Page) -> None:
+    """``chart antialiasing`` (every method on every scenes/antialiasing scene against 8×8
+    supersampling) with its edge-angle and line-width sweeps."""
+    from . import antialiasing
+
+    out = page.dir / "chart"
+    opts = antialiasing.Options.make(out, page.quick, sweeps=True)
+    summary = antialiasing.run(opts, renderer=page.renderer)
+    per_method: dict[str, dict] = {}
+    for res in summary["scenes"]:
+        sid = res["scene"]
+        page.heading(f"antialiasing/{sid}")
+        page.scene_json(antialiasing.AA_DIR / f"{sid}.json")
+        page.figure(out / f"{sid}.png", f"{sid}: FLIP against 8×8 supersampling against GPU time per frame (every "
+                                        f"pass), Pareto front {', '.join(res['pareto_front'])}")
+        page.figure(out / f"{sid}_methods.png", "every method side by side; below each, the same crop magnified by "
+                                                "nearest neighbour where the methods' errors are highest",
+                    pixelated=True)
+        items = [(out / sid / "reference.png", "reference: 8×8 supersampling")]
+        for m in sorted(res["methods"], key=lambda m: m["flip"]):
+            items += [(out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms"),
+                      (out / m["error_map"], f"{m['label']}: FLIP error map")]
+            d = per_method.setdefault(m["label"], {"flips": [], "times": []})
+            d["flips"].append(m["flip"])
+            d["times"].append(m["time_ms"])
+        page.gallery(items)
+        page.table(["method", "FLIP", "PSNR dB", "GPU ms", "× none", "AA bytes", "Pareto"],
+                   [[m["label"], m["flip"], m["psnr"], m["median_gpu_ms"], m["time_vs_none"], m["aa_bytes"], m["pareto"]]
+                    for m in sorted(res["methods"], key=lambda m: m["flip"])],
+                   caption=f"{sid}, {res['size'][0]}×{res['size'][1]} pixels")
+        for f in res["failed"]:
+            page.para(f"{f['label']} failed: {f['error']}")
+    page.data([out / "antialiasing.csv", out / "antialiasing.json"])
+    for lab, d in sorted(per_method.items(), key=lambda kv: np.mean(kv[1]["flips"])):
+        page.add_headline(lab, float(np.mean(d["flips"])), f"FLIP vs 8×8 supersampling, mean over {len(d['flips'])} "
+                                                           "scenes", _geomean(d["times"]), "ms/frame (geometric mean)")
+    if summary["sweeps"]:
+        page.heading("sweeps: edge angle and line width")
+    for sw in summary["sweeps"]:
+        page.figure(out / f"sweep_{sw['sweep']}.png", f"{sw['sweep'].replace('_', ' ')}: × marks where a method fails "
+                                                      "(removes too little of no antialiasing's error)")
+        fails = {k: v for k, v in sw["fails"].items() if v}
+        if fails:
+            page.note("fails at: " + "; ".join(f"{k}: {', '.join(map(str, v))}" for k, v in fails.items()))
+
+
 # --------------------------------------------------------------------------- mip generation
 
 
@@ -385,7 +434,9 @@ def measure_light_maps(page: Page) -> None:
                 continue
             other = {f"/bake/{k}": DELETE for k in BAKES if k != kind}
             ptr = f"/bake/{kind}"
-            sz = {f"{ptr}/size": size} if size else {}
+            # the atlas size: one for both maps (bake.size) or, in older scenes, one per map
+            size_ptr = "/bake/size" if "size" in base["bake"] or "size" not in base["bake"][kind] else f"{ptr}/size"
+            sz = {size_ptr: size} if size else {}
             ref_n = 8 * counts[-1]
             _, ref = _bake(page, variant(base, {**other, **sz, f"{ptr}/samples": ref_n, f"{ptr}/seed": 7}), f.parent,
                            page.dir / "bake" / f"{f.stem}_{kind}_ref")
@@ -544,7 +595,7 @@ PAGES: list[PageSpec] = [
         samples per pixel and averages them; multisampling (MSAA) keeps several coverage and depth samples per pixel
         but runs the shader once; morphological methods (FXAA, SMAA) find edges in the finished image and blend
         across them.""",
-        scenes=("antialiasing",), chart="antialiasing"),
+        requires=("antialiasing",), chart="antialiasing", measure=measure_antialiasing, baseline="none"),
     PageSpec(
         "texture-coordinates", "Texture coordinate generation, animation, projective texturing and shadows",
         "slides 46–71 (texgen, texture matrix, projective texturing, shadows)",

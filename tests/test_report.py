@@ -81,12 +81,12 @@ def test_the_report_measures_every_family_that_exists(site):
         if res["status"] == "built":
             assert not res["errors"], (spec.slug, res["errors"])
     # the families on main today are all built, each with headline rows where it compares methods
-    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "light-maps",
-                 "compression"):
+    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing",
+                 "light-maps", "compression"):
         assert summary["pages"][slug]["status"] == "built", slug
     heads = summary["headline"]
     for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),
-                           ("mip-generation", "cpu box"), ("compression", "etcpak")):
+                           ("mip-generation", "cpu box"), ("antialiasing", "none"), ("compression", "etcpak")):
         rows = summary["pages"][slug]["headline"]
         assert len(rows) >= 2, slug
         base = [r for r in rows if r["method"] == baseline]
@@ -108,7 +108,8 @@ def test_the_report_measures_every_family_that_exists(site):
     # every chart ships the data behind it
     for slug, files in (("filtering", ["chart/filtering.csv", "chart/filtering.json", "sweeps/sweeps.csv"]),
                         ("compression", ["chart/compression.csv", "chart/compression.json"]),
-                        ("mip-generation", ["bench/mipgen.csv", "bench/mipgen.json"])):
+                        ("mip-generation", ["bench/mipgen.csv", "bench/mipgen.json"]),
+                        ("antialiasing", ["chart/antialiasing.csv", "chart/antialiasing.json"])):
         for f in files:
             assert (out / slug / f).is_file(), f
     assert list((out / "filtering" / "sweeps").glob("*.gif")), "the sweeps' animations"

@@ -406,19 +406,21 @@ def generic_chart_page(page: Page) -> None:
     """Show what ``chart <chart>`` wrote (the spec's ``show`` patterns), link its CSV/JSON,
     and take headline rows from a CSV with a method, an error and a time column."""
     out = chart_outputs(page)
+
+    def files(pattern: str) -> list[Path]:  # hidden ones are the chart's scratch, removed from the site
+        return [p for p in sorted(out.rglob(pattern)) if not any(q.startswith(".") for q in p.relative_to(out).parts)]
+
     shown = []
     for pat in page.spec.show:
-        for p in sorted(out.rglob(pat)):
-            if p not in shown and not any(part.startswith(".") for part in p.relative_to(out).parts):
-                shown.append(p)
+        shown += [p for p in files(pat) if p not in shown]
     if not shown:
         page.note(f"the chart wrote no files matching {', '.join(page.spec.show)}")
     for p in shown[:MAX_FIGURES]:
         page.figure(p, p.relative_to(out).as_posix(), pixelated=p.suffix == ".gif")
     if len(shown) > MAX_FIGURES:  # a page stays readable; the rest are a click away
         page.data(shown[MAX_FIGURES:], f"{len(shown) - MAX_FIGURES} more images")
-    page.data(sorted(out.rglob("*.csv")) + sorted(out.rglob("*.json")))
-    for c in sorted(out.rglob("*.csv")):
+    page.data(files("*.csv") + files("*.json"))
+    for c in files("*.csv"):
         rows = list(csv.DictReader(open(c, newline="")))
         if not rows:
             continue

@@ -82,7 +82,7 @@ def test_the_report_measures_every_family_that_exists(site):
             assert not res["errors"], (spec.slug, res["errors"])
     # the families on main today are all built, each with headline rows where it compares methods
     for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing",
-                 "light-maps", "multipass", "compression"):
+                 "texture-coordinates", "light-maps", "multipass", "compression"):
         assert summary["pages"][slug]["status"] == "built", slug
     heads = summary["headline"]
     for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),

@@ -15,6 +15,7 @@ import csv
 import math
 import shutil
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import numpy as np
 from PIL import Image
@@ -225,6 +226,19 @@ def measure_wrap(page: Page) -> None:
 # --------------------------------------------------------------------------- filtering
 
 
+def method_gallery(page, out: Path, first: tuple, rows: Sequence[Mapping], per_method: dict) -> None:
+    """``first`` (the reference image and its caption), then each method's image and FLIP error
+    map, best first; each method's FLIP and time go into ``per_method`` for the headline."""
+    items = [first]
+    for m in sorted(rows, key=lambda m: m["flip"]):
+        items += [(out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms"),
+                  (out / m["error_map"], f"{m['label']}: FLIP error map")]
+        d = per_method.setdefault(m["label"], {"flips": [], "times": []})
+        d["flips"].append(m["flip"])
+        d["times"].append(m["time_ms"])
+    page.gallery(items)
+
+
 def measure_filtering(page: Page) -> None:
     """``chart filtering`` (every method on every scenes/filtering scene) and the stability sweeps."""
     from . import filtering, sweeps
@@ -246,14 +260,7 @@ def measure_filtering(page: Page) -> None:
         page.figure(out / f"{sid}_methods.png", "every method side by side; below each, the same crop magnified "
                                                 "by nearest neighbour where the methods' errors are highest",
                     pixelated=True)
-        items = [(out / sid / "ground_truth.png", "ground truth")]
-        for m in sorted(res["methods"], key=lambda m: m["flip"]):
-            items += [(out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms"),
-                      (out / m["error_map"], f"{m['label']}: FLIP error map")]
-            d = per_method.setdefault(m["label"], {"flips": [], "times": []})
-            d["flips"].append(m["flip"])
-            d["times"].append(m["time_ms"])
-        page.gallery(items)
+        method_gallery(page, out, (out / sid / "ground_truth.png", "ground truth"), res["methods"], per_method)
         page.table(["method", "FLIP", "PSNR dB", "SSIM", "GPU ms", "wall ms", "Pareto"],
                    [[m["label"], m["flip"], m["psnr"], m["ssim"], m["median_gpu_ms"], m["median_wall_ms"], m["pareto"]]
                     for m in sorted(res["methods"], key=lambda m: m["flip"])], caption=f"{sid}, {res['size'][0]}×"
@@ -296,14 +303,7 @@ def measure_antialiasing(page: Page) -> None:
         page.figure(out / f"{sid}_methods.png", "every method side by side; below each, the same crop magnified by "
                                                 "nearest neighbour where the methods' errors are highest",
                     pixelated=True)
-        items = [(out / sid / "reference.png", "reference: 8×8 supersampling")]
-        for m in sorted(res["methods"], key=lambda m: m["flip"]):
-            items += [(out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms"),
-                      (out / m["error_map"], f"{m['label']}: FLIP error map")]
-            d = per_method.setdefault(m["label"], {"flips": [], "times": []})
-            d["flips"].append(m["flip"])
-            d["times"].append(m["time_ms"])
-        page.gallery(items)
+        method_gallery(page, out, (out / sid / "reference.png", "reference: 8×8 supersampling"), res["methods"], per_method)
         page.table(["method", "FLIP", "PSNR dB", "GPU ms", "× none", "AA bytes", "Pareto"],
                    [[m["label"], m["flip"], m["psnr"], m["median_gpu_ms"], m["time_vs_none"], m["aa_bytes"], m["pareto"]]
                     for m in sorted(res["methods"], key=lambda m: m["flip"])],

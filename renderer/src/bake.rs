@@ -408,10 +408,11 @@ pub struct Placed<'a> {
     pub material: &'a str,
 }
 
-/// Every object of a prepared scene with its mesh and placement, in scene order.
+/// Every object of a prepared scene with its mesh and placement, in scene order (an impostor's
+/// object by its real mesh, not its billboard).
 pub fn placed(prepared: &Prepared) -> Vec<Placed<'_>> {
     let mut out: Vec<(usize, Placed)> = Vec::new();
-    for b in &prepared.batches {
+    for b in prepared.batches.iter().filter(|b| !b.billboard) {
         for &i in &b.objects {
             let o = &prepared.scene.objects[i];
             out.push((i, Placed { mesh: &b.mesh, model: object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY), material: &o.material }));
@@ -1035,6 +1036,21 @@ mod tests {
                 assert!(apart, "{:?} {:?}", p.rect, q.rect);
             }
         }
+    }
+
+    #[test]
+    fn an_impostor_bakes_as_its_object_not_its_billboard() {
+        let json = r#"{"camera": {"eye": [0, 3, 3], "target": [0, 0, 0]}, "materials": {"m": {}},
+            "objects": [{"mesh": {"plane": {}}, "material": "m"},
+                        {"mesh": {"cube": {}}, "material": "m", "impostor": {"size": 16, "capture_eye": [0, 1, 3]}}],
+            "bake": {"light_map": {}}}"#;
+        let p = prepared(json);
+        assert_eq!(p.batches.len(), 3, "plane, cube and the cube's billboard");
+        let objects = placed(&p);
+        assert_eq!(objects.len(), 2);
+        assert_eq!(objects[1].mesh.triangle_count(), 12, "the cube, not the billboard quad");
+        // 1 plane chart + 6 cube faces: the billboard has none
+        assert_eq!(bake(&p, &quiet).unwrap().layout.charts.len(), 7);
     }
 
     #[test]

@@ -66,10 +66,15 @@ pub fn fuzz_scene(data: &[u8], base_dir: &std::path::Path) {
     match render::prepare("fuzz.json", scene, base_dir, &mut render::ImageCache::default()) {
         Ok(p) => {
             assert!(p.estimated_gpu_bytes <= limits::MAX_GPU_BYTES);
-            // Every object is drawn by exactly one batch.
-            let mut drawn: Vec<usize> = p.batches.iter().flat_map(|b| b.objects.iter().copied()).collect();
+            // Every object is drawn by exactly one batch of its mesh; an impostor's object also
+            // by one billboard batch of its own.
+            let mut drawn: Vec<usize> = p.batches.iter().filter(|b| !b.billboard).flat_map(|b| b.objects.iter().copied()).collect();
             drawn.sort_unstable();
             assert!(drawn.iter().copied().eq(0..p.scene.objects.len()), "objects and batches disagree");
+            let mut boards: Vec<usize> = p.batches.iter().filter(|b| b.billboard).flat_map(|b| b.objects.iter().copied()).collect();
+            boards.sort_unstable();
+            let impostors = (0..p.scene.objects.len()).filter(|&i| p.scene.objects[i].impostor.is_some());
+            assert!(boards.iter().copied().eq(impostors), "impostors and billboards disagree");
         }
         Err(f) => judge(f),
     }

@@ -24,7 +24,6 @@ the edge, and what the post-processes do to edges already right), and the width 
 
 from __future__ import annotations
 
-import platform
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -235,11 +234,8 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
             with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps", unit="render") as bar:
                 sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
     summary = {
-        "command": "python -m py_harness chart antialiasing" + (" --quick" if opts.quick else ""),
-        "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
-        "adapter": info.get("adapter"),
+        **charts.summary_head("antialiasing", opts, info),
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),
-        "platform": platform.platform(),
         "scenes": results,
         "sweeps": sweeps,
     }

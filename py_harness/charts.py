@@ -21,6 +21,19 @@ def json_default(o):
     return str(o)
 
 
+def summary_head(chart: str, opts, info: Mapping) -> dict:
+    """What every chart's JSON starts with: the command that made it, its options, the adapter
+    and the platform."""
+    import platform
+
+    return {
+        "command": f"python -m py_harness chart {chart}" + (" --quick" if opts.quick else ""),
+        "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
+        "adapter": info.get("adapter"),
+        "platform": platform.platform(),
+    }
+
+
 def write_results(out: Path, stem: str, summary: Mapping, rows: Sequence[Mapping], fields: Sequence[str] | None = None) -> None:
     """``<stem>.json`` (the whole summary) and ``<stem>.csv`` (one line per row; ``fields``
     default to every key the rows have, in first-seen order) in ``out``."""

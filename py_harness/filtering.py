@@ -18,7 +18,6 @@ For each scene in ``scenes/filtering/``:
 
 from __future__ import annotations
 
-import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -383,10 +382,7 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
         if ref is not None and res["ground_truth"]["kind"] == "numpy":
             res["reference_vs_numpy"] = {"psnr": ref["psnr"], "flip": ref["flip"], "ssim": ref["ssim"]}
     summary = {
-        "command": "python -m py_harness chart filtering" + (" --quick" if opts.quick else ""),
-        "options": {k: (str(v) if isinstance(v, Path) else v) for k, v in opts.__dict__.items()},
-        "adapter": info.get("adapter"),
-        "platform": platform.platform(),
+        **charts.summary_head("filtering", opts, info),
         "vocabulary": vocab,
         "skipped_methods": [{"label": m.label, "method": m.method, "reason": why} for m, why in skipped],
         "scenes": results,

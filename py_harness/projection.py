@@ -54,18 +54,51 @@ def shadow_scene(constant=0.002, slope=1.0, filt="nearest", pcf=3, res=512, ligh
 def analytic_shadow(light=LIGHT, n=SIZE, kind="directional"):
     """(ground mask, shadowed mask, edge band) at the pixel centres: a ground point is in
     shadow where the ray towards the light meets the box (slab test)."""
+    dl = np.asarray(light, float) / np.linalg.norm(light)
+    towards = (lambda g: np.broadcast_to(-dl, g.shape)) if kind == "directional" else (lambda g: (-6.0 * dl) - g)
+    return _shadow_masks(n, [BOX], towards, segment=False)
+
+
+# The point-light scene: a light just above the tops of four boxes around it, so each box
+# throws a long shadow outward in its own direction (through the ±x and ±z cube faces, one across the
+# −x/−z seam), the ground under the light seen through the −y face.
+POINT_LIGHT = (0.0, 0.9, 0.0)
+POINT_BOXES = [((1.3, 0.2), (0.6, 0.8, 0.6)), ((-1.2, -0.3), (0.5, 0.8, 0.7)), ((0.3, 1.4), (0.7, 0.8, 0.5)), ((-1.0, -1.0), (0.5, 0.8, 0.5))]
+
+
+def point_shadow_scene(constant=0.0005, slope=2.0, filt="nearest", pcf=3, res=512, near=0.05, far=10.0, size=SIZE) -> dict:
+    """The ground seen from straight above with POINT_BOXES around a shadow-casting point light."""
+    shadow = {"resolution": res, "constant_bias": constant, "slope_bias": slope, "filter": filt, "pcf_size": pcf, "near": near, "far": far}
+    sc = shadow_scene(size=size)
+    sc["lights"] = [{"type": "point", "position": list(POINT_LIGHT), "intensity": 1.0, "attenuation": [1.0, 0.0, 0.0], "shadow": shadow}]
+    sc["objects"] = sc["objects"][:1] + [
+        {"mesh": {"cube": {"size": list(ext)}}, "material": "ground", "transform": {"translation": [x, ext[1] / 2, z]}} for (x, z), ext in POINT_BOXES
+    ]
+    return sc
+
+
+def analytic_point_shadow(n=SIZE):
+    """(ground mask, shadowed mask, edge band) of point_shadow_scene at the pixel centres."""
+    boxes = [np.array([[x - e[0] / 2, 0.0, z - e[2] / 2], [x + e[0] / 2, e[1], z + e[2] / 2]]) for (x, z), e in POINT_BOXES]
+    return _shadow_masks(n, boxes, lambda g: np.asarray(POINT_LIGHT) - g, segment=True)
+
+
+def _shadow_masks(n, boxes, towards_light, segment):
     xs = (np.arange(n) + 0.5) / n * 2 * HALF - HALF
     X, Z = np.meshgrid(xs, xs)  # image x → world x, image y → world z (up = -z)
     g = np.stack([X, np.zeros_like(X), Z], -1)
-    dl = np.asarray(light, float) / np.linalg.norm(light)
-    d = -dl if kind == "directional" else (-6.0 * dl) - g
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0 = (BOX[0] - g) / d
-        t1 = (BOX[1] - g) / d
-    tmin = np.nanmax(np.minimum(t0, t1), -1)
-    tmax = np.nanmin(np.maximum(t0, t1), -1)
-    shadowed = tmax >= np.maximum(tmin, 0)
-    ground = ~((np.abs(X) < 0.5) & (np.abs(Z) < 0.5))
+    d = towards_light(g)
+    shadowed = np.zeros(X.shape, bool)
+    ground = np.ones(X.shape, bool)
+    for box in boxes:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0 = (box[0] - g) / d
+            t1 = (box[1] - g) / d
+        tmin = np.nanmax(np.minimum(t0, t1), -1)
+        tmax = np.nanmin(np.maximum(t0, t1), -1)
+        # a point light's ray ends at the light (t = 1): occluders beyond it cast nothing
+        shadowed |= (tmax >= np.maximum(tmin, 0)) & (tmin <= 1 if segment else True)
+        ground &= ~((X > box[0, 0]) & (X < box[1, 0]) & (Z > box[0, 2]) & (Z < box[1, 2]))
     edge = np.zeros_like(ground)
     for a in (0, 1):
         for s in (1, -1):
@@ -82,7 +115,8 @@ def unshadowed(sc: dict) -> dict:
 
 
 def measure(lin: np.ndarray, lit: np.ndarray, light=LIGHT, kind="directional") -> dict:
-    ground, shadowed, edge = analytic_shadow(light, lin.shape[0], kind)
+    """``kind`` point measures point_shadow_scene (``light`` unused)."""
+    ground, shadowed, edge = analytic_point_shadow(lin.shape[0]) if kind == "point" else analytic_shadow(light, lin.shape[0], kind)
     with np.errstate(divide="ignore", invalid="ignore"):
         vis = np.where(lit > 1e-6, lin[..., 0] / lit, 1.0)
     clean = ground & ~edge
@@ -124,6 +158,9 @@ def run(out: Path, quick: bool = False) -> dict:
         el = np.radians(a)
         light = (-np.cos(el) * 0.9, -np.sin(el), -np.cos(el) * 0.44)
         jobs.append(("grazing", dict(light=light, res=1024, constant=5e-4, slope=0.0), {"elevation_deg": a}))
+    # A point light's cube: six depth passes per frame (their time together in shadow_gpu_ms).
+    point_res = [64, 256, 1024] if quick else [64, 128, 256, 512, 1024, 2048]
+    jobs += [("point light", dict(kind="point", res=r, filt=f, pcf=k), {"resolution": r, "filter": label}) for r in point_res for label, f, k in FILTERS[:3]]
     nears = [3.0, 1.0, 0.1, 0.01, 1e-3, 1e-4] if not quick else [1.0, 1e-3]
     jobs += [("near/far", dict(kind="spot", near=n, far=20.0, res=1024, constant=2e-4, slope=1.0), {"far_over_near": 20.0 / n}) for n in nears]
     with Renderer() as r:
@@ -132,7 +169,7 @@ def run(out: Path, quick: bool = False) -> dict:
         for family, kw, label in tqdm(jobs, desc="chart projection", unit="render"):
             light = kw.get("light", LIGHT)
             kind = kw.get("kind", "directional")
-            sc = shadow_scene(**kw)
+            sc = point_shadow_scene(**{k: v for k, v in kw.items() if k != "kind"}) if kind == "point" else shadow_scene(**kw)
             lin, main_ms, shadow_ms, stats = _timed(r, sc, frames)
             lit, *_ = _timed(r, unshadowed(sc), 1)
             m = measure(lin, lit[..., 0], light, kind)
@@ -184,7 +221,7 @@ def plot(rows: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 4, figsize=(20, 8.5))
+    fig, axes = plt.subplots(2, 5, figsize=(25, 8.5))
     ax = axes[0, 0]
     rf = [r for r in rows if r["family"] == "resolution×filter"]
     for label, *_ in FILTERS:
@@ -221,8 +258,19 @@ def plot(rows: list[dict], out: Path) -> None:
     ax.plot([r["resolution"] for r in pts], [r["shadow_gpu_ms"] or 0 for r in pts], "o-", label="shadow depth pass")
     ax.plot([r["resolution"] for r in pts], [r["main_gpu_ms"] or 0 for r in pts], "s-", label="main pass")
     ax.set_xscale("log", base=2), ax.set_title("cost per pass (GPU ms)"), ax.set_xlabel("shadow map side"), ax.legend(fontsize=8)
-    axes[1, 3].axis("off")
-    axes[1, 3].text(0, 1, "Errors against the exact hard shadow of a point-sized light:\n"
+    ax = axes[1, 3]
+    pl = [r for r in rows if r["family"] == "point light"]
+    for label, *_ in FILTERS[:3]:
+        pts = [r for r in pl if r["filter"] == label]
+        t = [(r["main_gpu_ms"] or 0) + (r["shadow_gpu_ms"] or 0) for r in pts]
+        ax.plot(t, [r["error"] for r in pts], "o-", label=label)
+        for r, x in zip(pts, t):
+            ax.annotate(f"{r['resolution']}: depth {r['shadow_gpu_ms'] or 0:.1f} ms", (x, r["error"]), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    ax.set_xscale("log"), ax.set_yscale("log"), ax.legend(fontsize=8)
+    ax.set_title("point light: cube shadow map (6 depth passes)\nresolution × filter, four boxes around the light", fontsize=10)
+    ax.set_xlabel("GPU time, six depth passes + main pass (ms)"), ax.set_ylabel("mean |visibility error| on the ground")
+    axes[1, 4].axis("off")
+    axes[1, 4].text(0, 1, "Errors against the exact hard shadow of a point-sized light:\n"
                     "acne = lit ground shadowed, leak = shadowed ground lit\n(peter-panning, light bleeding at the map's edge),\n"
                     "mean |error| over all ground pixels (PCF's penumbra counts).\n"
                     "Time: median GPU ms of the main pass + of the depth pass.", va="top", fontsize=9)

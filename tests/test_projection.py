@@ -269,6 +269,57 @@ def test_pcf_softens_the_shadow_edge(renderer):
     assert pcf > 5 * max(hw, 0.002) and hw > hard
 
 
+def test_point_light_cube_shadow_matches_the_analytic_shadow(renderer):
+    """A point light between four boxes: six depth passes (one per cube face) into six layers
+    of the shadow-map array, read through the face of each fragment's direction; each box's
+    shadow (+x, −x, +z, and one across the −x/−z face seam) against the ray-cast shadow."""
+    from py_harness.projection import analytic_point_shadow, measure, point_shadow_scene, unshadowed
+
+    sc = point_shadow_scene()
+    res = renderer.render(sc)
+    lit = renderer.render(unshadowed(sc)).linear[..., 0]
+    m = measure(res.linear, lit, kind="point")
+    ground, shadowed, edge = analytic_point_shadow()
+    print(f"point light cube shadow (512², nearest): acne {m['acne']:.4f}, leak {m['leak']:.4f}, mean error {m['error']:.5f}")
+    # measured acne 0, leak 0, mean |error| 0.0009 (edges included); bounds 1 %, 1 %, 0.003
+    assert m["acne"] < 0.01 and m["leak"] < 0.01 and m["error"] < 0.003
+    # every box's shadow is there: each quadrant around the light has shadowed ground, dark
+    xs = (np.arange(SW) + 0.5) / SW * 5.0 - 2.5
+    X, Z = np.meshgrid(xs, xs)
+    clean = ground & ~edge
+    for name, side in {"+x": X > 1.0, "-x": X < -1.0, "+z": Z > 1.0, "-z": Z < -1.0}.items():
+        sel = clean & shadowed & side
+        assert sel.sum() > 50, name
+        assert float((m["vis"][sel] < 0.5).mean()) > 0.99, name
+    # the stats: one shadow_depth entry with six casters, six layers of 512² Depth32Float
+    depth = next(p for p in res.stats["passes"] if p["name"] == "shadow_depth")
+    assert [c["caster"] for c in depth["casters"]] == [f"light 0 {f}" for f in ["+x", "-x", "+y", "-y", "+z", "-z"]]
+    maps = next(r for r in res.stats["resources"] if r["label"] == "shadow maps")
+    assert maps["layers"] == 6 and maps["bytes"] == 512 * 512 * 4 * 6
+    # without a bias the cube map shows acne too (measured 0.43), so the bias is doing the work
+    m0 = measure(renderer.render(point_shadow_scene(constant=0.0, slope=0.0)).linear, lit, kind="point")
+    assert m0["acne"] > 0.1
+    # Rule 3: the same light without a shadow gets no depth pass and no shadow maps
+    st = renderer.render(unshadowed(sc)).stats
+    assert [p["name"] for p in st["passes"]] == ["main"] and "shadow maps" not in {r["label"] for r in st["resources"]}
+
+
+def test_gouraud_point_light_shadow_is_per_vertex(renderer):
+    """Gouraud evaluates the light model, the cube shadow included, at the vertices: a finely
+    tessellated ground shadows like Phong, away from the shadow's edges."""
+    from py_harness.projection import measure, point_shadow_scene, unshadowed
+
+    sc = point_shadow_scene()
+    sc["materials"]["ground"]["shading"] = "gouraud"
+    sc["objects"][0]["mesh"]["plane"]["subdivisions"] = 64
+    lin = renderer.render(sc).linear
+    lit = renderer.render(unshadowed(sc)).linear[..., 0]
+    m = measure(lin, lit, kind="point")
+    print(f"gouraud point shadow: acne {m['acne']:.4f} leak {m['leak']:.4f} error {m['error']:.4f}")
+    # measured 0.011 (the per-vertex verdicts blur the edges over a 5/64 cell); bound 0.04
+    assert m["error"] < 0.04
+
+
 # ---- animation
 
 def test_frames_writes_numbered_files_equal_to_single_renders(renderer, tmp_path):

@@ -15,7 +15,13 @@ def test_projection_chart_quick(tmp_path):
         assert (tmp_path / f).stat().st_size > 0, f
     rows = list(csv.DictReader(open(tmp_path / "projection.csv")))
     families = {r["family"] for r in rows}
-    assert families == {"resolution×filter", "bias", "slope bias", "grazing", "near/far"}
+    assert families == {"resolution×filter", "bias", "slope bias", "grazing", "near/far", "point light"}
+    # the cube map converges like the spot/directional maps: measured nearest error 0.0038 at
+    # 64², 0.0017 at 256², 0.0002 at 1024² (bounds: at least halved from 64² to 1024², and
+    # below 0.001 there), with no acne or leak at any size or filter (measured 0)
+    point = {(int(r["resolution"]), r["filter"]): float(r["error"]) for r in rows if r["family"] == "point light"}
+    assert point[(1024, "nearest")] < 0.5 * point[(64, "nearest")] and point[(1024, "nearest")] < 0.001, point
+    assert all(float(r["acne"]) < 0.01 and float(r["leak"]) < 0.01 for r in rows if r["family"] == "point light")
     bias = {float(r["constant_bias"]): r for r in rows if r["family"] == "bias"}
     # measured: acne 0.49 at bias 0; peter-panning 0.14 of the shadow at 0.1; neither at 1e-3
     assert float(bias[0.0]["acne"]) > 0.3

@@ -55,7 +55,7 @@ fn add_projectors(in: VertexOut, lit_in: Lit) -> Lit {
             continue;
         }
         if p.shadow.x >= 0 {
-            factor *= shadow_test(u32(p.shadow.x), stq);
+            factor *= shadow_test(u32(p.shadow.x), stq, 0);
         }
         let to_light = p.position.xyz - in.world;
         let d = length(to_light);

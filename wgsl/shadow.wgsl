@@ -21,11 +21,14 @@ struct ProjectorU {
 }
 
 struct ShadowU {
-    // World → (u, v, depth, w) of the light's shadow map (u, v in [0, 1], v down).
+    // World → (u, v, depth, w) of the light's shadow map (u, v in [0, 1], v down); for a
+    // point light's cube, a face's view space → the same (one 90° projection for all six).
     matrix: mat4x4<f32>,
-    // x: constant bias (depth units); y: array layer; z: SHADOW_* filter; w: PCF taps a side.
+    // x: constant bias (depth units); y: array layer (a cube's first); z: SHADOW_* filter;
+    // w: PCF taps a side.
     params: vec4<f32>,
-    // xy: the part of the layer the map covers (resolution / layer size); z: 1 / layer size.
+    // xy: the part of the layer the map covers (resolution / layer size); z: 1 / layer size;
+    // w: 1 for a cube (six layers +x, −x, +y, −y, +z, −z).
     scale: vec4<f32>,
 }
 
@@ -50,14 +53,16 @@ struct Projection {
 @group(2) @binding(7) var<storage, read> culled: array<u32>;
 
 // The fraction of the shadow map's comparisons that pass at (u, v, depth); 1 outside the map.
-fn shadow_test(slot: u32, coord: vec3<f32>) -> f32 {
+// `face` is the cube face (0 for a single map). PCF and the 2×2 filter stay on the face:
+// taps past its edge read the edge texel (clamp), not the neighbouring face.
+fn shadow_test(slot: u32, coord: vec3<f32>, face: i32) -> f32 {
     if any(coord.xy < vec2<f32>(0.0)) || any(coord.xy > vec2<f32>(1.0)) || coord.z > 1.0 {
         return 1.0;
     }
     let s = projection.shadows[slot];
     let uv = coord.xy * s.scale.xy;
     let depth = coord.z - s.params.x;
-    let layer = i32(s.params.y);
+    let layer = i32(s.params.y) + face;
     let kind = u32(s.params.z);
     if kind == SHADOW_NEAREST {
         return textureSampleCompareLevel(shadow_maps, shadow_nearest, uv, layer, depth);
@@ -82,7 +87,28 @@ fn light_visibility(i: u32, p: vec3<f32>) -> f32 {
     if slot < 0 {
         return 1.0;
     }
-    let c = projection.shadows[slot].matrix * vec4<f32>(p, 1.0);
-    return shadow_test(u32(slot), c.xyz / c.w);
+    let s = projection.shadows[slot];
+    var x = vec4<f32>(p, 1.0);
+    var face = 0;
+    if s.scale.w == 1.0 {
+        // A point light's cube: the face of the major axis of d = p − light, and d in that
+        // face's view frame as projection::cube_face_matrices makes it (up +y, or +z for the
+        // ±y faces; right = axis × up; looking down −z).
+        let d = p - frame.lights[i].position.xyz;
+        let a = abs(d);
+        var k = 2;
+        if a.x >= a.y && a.x >= a.z {
+            k = 0;
+        } else if a.y >= a.z {
+            k = 1;
+        }
+        var axis = vec3<f32>(0.0);
+        axis[k] = sign(d[k]);
+        face = 2 * k + select(0, 1, d[k] < 0.0);
+        let up = select(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), k == 1);
+        x = vec4<f32>(dot(cross(axis, up), d), dot(up, d), -a[k], 1.0);
+    }
+    let c = s.matrix * x;
+    return shadow_test(u32(slot), c.xyz / c.w, face);
 }
 

@@ -293,7 +293,7 @@ impl World<'_> {
                 Light::Directional { direction, color, intensity, .. } => {
                     (-Vec3::from(direction).normalize(), f32::INFINITY, intensity, color)
                 }
-                Light::Point { position, color, intensity, attenuation } | Light::Spot { position, color, intensity, attenuation, .. } => {
+                Light::Point { position, color, intensity, attenuation, .. } | Light::Spot { position, color, intensity, attenuation, .. } => {
                     let v = Vec3::from(position) - x;
                     let d = v.length();
                     let l = v / d;

@@ -224,9 +224,12 @@ impl Budget {
         }
         // Issue 4: the shadow maps (one 4-byte layer per caster, each the largest's size) and
         // the projectors' textures (layers of one array texture, so each counts again).
-        let casters: Vec<u32> = scene.lights.iter().filter_map(|l| l.shadow()).chain(scene.projectors.iter().filter_map(|p| p.shadow.as_ref())).map(|s| s.resolution.min(MAX_SHADOW_RESOLUTION)).collect();
-        if let Some(&side) = casters.iter().max() {
-            b.add("/lights", "the shadow maps", side as u64 * side as u64 * 4 * casters.len() as u64);
+        // A point light's cube takes six layers.
+        let lights = scene.lights.iter().filter_map(|l| l.shadow().map(|s| (s, l.shadow_layers())));
+        let casters: Vec<(u32, u32)> = lights.chain(scene.projectors.iter().filter_map(|p| p.shadow.as_ref().map(|s| (s, 1)))).map(|(s, n)| (s.resolution.min(MAX_SHADOW_RESOLUTION), n)).collect();
+        if let Some(side) = casters.iter().map(|c| c.0).max() {
+            let layers: u32 = casters.iter().map(|c| c.1).sum();
+            b.add("/lights", "the shadow maps", side as u64 * side as u64 * 4 * layers as u64);
         }
         for (i, p) in scene.projectors.iter().enumerate() {
             if let Some(&(w, h)) = dims.get(&p.texture) {

@@ -217,14 +217,32 @@ pub fn light_view_proj(l: &Light, s: &ShadowMap) -> Option<Mat4> {
     Some(p * v)
 }
 
+/// A point light's cube faces in layer order: the axis each looks along, and its name.
+pub const CUBE_FACES: [([f32; 3], &str); 6] = [([1.0, 0.0, 0.0], "+x"), ([-1.0, 0.0, 0.0], "-x"), ([0.0, 1.0, 0.0], "+y"), ([0.0, -1.0, 0.0], "-y"), ([0.0, 0.0, 1.0], "+z"), ([0.0, 0.0, -1.0], "-z")];
+
+/// A cube face's view and projection: a 90° square frustum from the light along `axis`, up
+/// `up_for(axis)` (+y, or +z for the ±y faces). shadow.wgsl's `light_visibility` rebuilds the
+/// same view frame per fragment (right = axis × up) and applies this projection.
+pub fn cube_face_matrices(position: [f32; 3], axis: [f32; 3], s: &ShadowMap) -> (Mat4, Mat4) {
+    let target = (Vec3::from(position) + Vec3::from(axis)).into();
+    let cam = Camera { projection: Projection::Perspective, eye: position, target, up: up_for(axis.into()), fov_y_deg: 90.0, ortho_height: 2.0, near: s.near, far: s.far };
+    camera_matrices(&cam, 1.0)
+}
+
 /// Every shadow map of the scene, lights first, then projectors, in slot order.
 pub fn casters(scene: &Scene) -> Vec<(Caster, ShadowMap)> {
     let mut out = Vec::new();
     for (i, l) in scene.lights.iter().enumerate() {
-        if let Some(s) = l.shadow() {
-            if let Some(vp) = light_view_proj(l, s) {
-                out.push((Caster { label: format!("light {i}"), view_proj: vp, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone()));
+        let Some(s) = l.shadow() else { continue };
+        let caster = |label: String, view_proj: Mat4| (Caster { label, view_proj, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone());
+        if let Light::Point { position, .. } = l {
+            // Six depth passes, one per face, into six consecutive layers.
+            for (axis, name) in CUBE_FACES {
+                let (v, p) = cube_face_matrices(*position, axis, s);
+                out.push(caster(format!("light {i} {name}"), p * v));
             }
+        } else if let Some(vp) = light_view_proj(l, s) {
+            out.push(caster(format!("light {i}"), vp));
         }
     }
     for (i, p) in scene.projectors.iter().enumerate() {
@@ -253,25 +271,32 @@ pub(crate) fn projection_uniform(scene: &Scene) -> ProjectionUniform {
     u.counts = [scene.projectors.len() as u32, 0, 0, 0];
     u.light_shadow = [[-1; 4]; crate::limits::MAX_LIGHTS];
     let size = shadow_layer_size(scene) as f32;
-    let mut slot = 0usize;
-    let mut shadow_slot = |s: &ShadowMap, vp: Mat4, u: &mut ProjectionUniform| {
+    // Slots are uniform entries (one per shadow-casting light or projector), layers the
+    // array's layers in `casters` order (six for a point light's cube).
+    let (mut slot, mut layer) = (0usize, 0u32);
+    let mut shadow_slot = |s: &ShadowMap, vp: Mat4, layers: u32, u: &mut ProjectionUniform| {
         let r = s.resolution as f32 / size;
         u.shadows[slot] = ShadowGpu {
             matrix: (bias() * vp).to_cols_array_2d(),
-            params: [s.constant_bias, slot as f32, shadow_code(s.filter), s.pcf_size as f32],
-            scale: [r, r, 1.0 / size, 0.0],
+            params: [s.constant_bias, layer as f32, shadow_code(s.filter), s.pcf_size as f32],
+            scale: [r, r, 1.0 / size, (layers == 6) as u32 as f32],
         };
         slot += 1;
+        layer += layers;
         slot as i32 - 1
     };
     for (i, l) in scene.lights.iter().enumerate() {
-        if let (Some(s), Some(vp)) = (l.shadow(), l.shadow().and_then(|s| light_view_proj(l, s))) {
-            u.light_shadow[i] = [shadow_slot(s, vp, &mut u), 0, 0, 0];
+        let Some(s) = l.shadow() else { continue };
+        // A cube's slot holds bias · P of its faces (one projection for all six); the shader
+        // puts each fragment into its face's view frame itself.
+        let vp = if let Light::Point { position, .. } = l { Some(cube_face_matrices(*position, CUBE_FACES[0].0, s).1) } else { light_view_proj(l, s) };
+        if let Some(vp) = vp {
+            u.light_shadow[i] = [shadow_slot(s, vp, l.shadow_layers(), &mut u), 0, 0, 0];
         }
     }
     for (i, p) in scene.projectors.iter().enumerate() {
         let (v, pr) = projector_matrices(p);
-        let shadow = p.shadow.as_ref().map_or(-1, |s| shadow_slot(s, pr * v, &mut u));
+        let shadow = p.shadow.as_ref().map_or(-1, |s| shadow_slot(s, pr * v, 1, &mut u));
         let object_space = p.formulation == ProjectorFormulation::ObjectSpace;
         // Version 2 (eye space): T = bias · P · V_light · V_eye⁻¹. Version 1 (object space):
         // bias · P · V_light here, times each object's model matrix in the vertex shader.

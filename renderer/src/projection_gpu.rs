@@ -313,7 +313,8 @@ impl Frame {
     pub fn encode_depth_passes(&self, state: &State, encoder: &mut wgpu::CommandEncoder, vertex_buffer: &wgpu::Buffer, index_buffer: &wgpu::Buffer, draws: &[(std::ops::Range<u32>, i32, std::ops::Range<u32>)], timestamps: Option<(&wgpu::QuerySet, u32)>, align: u64) {
         let n = self.casters.len();
         for (i, c) in self.casters.iter().enumerate() {
-            let writes = timestamps.map(|(q, base)| wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: (i == 0).then_some(base), end_of_pass_write_index: (i + 1 == n).then_some(base + 1) });
+            // The first pass writes the start, the last the end (passes between write none).
+            let writes = timestamps.filter(|_| i == 0 || i + 1 == n).map(|(q, base)| wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: (i == 0).then_some(base), end_of_pass_write_index: (i + 1 == n).then_some(base + 1) });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow depth"),
                 color_attachments: &[],

@@ -575,7 +575,7 @@ pub(crate) fn frame_uniform(scene: &Scene) -> FrameUniform {
                 attenuation: [1.0, 0.0, 0.0, light_code(l)],
                 ..LightUniform::zeroed()
             },
-            Light::Point { position, color, intensity, attenuation } => LightUniform {
+            Light::Point { position, color, intensity, attenuation, .. } => LightUniform {
                 position: [position[0], position[1], position[2], 1.0],
                 color: rgb(color, *intensity),
                 attenuation: [attenuation[0], attenuation[1], attenuation[2], light_code(l)],

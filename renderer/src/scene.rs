@@ -1002,6 +1002,9 @@ pub enum Light {
         intensity: f32,
         #[serde(default = "default_attenuation")]
         attenuation: [f32; 3],
+        /// Cast shadows in every direction through a cube shadow map: six depth passes, one
+        /// per face (90° frusta along ±x, ±y, ±z from `position`), into six layers.
+        shadow: Option<ShadowMap>,
     },
     /// A point light limited to a cone: zero outside `cutoff_deg` from `direction`, inside
     /// scaled by max(cos angle, 0)^`exponent` (OpenGL's spot model).
@@ -1026,8 +1029,17 @@ pub enum Light {
 impl Light {
     pub fn shadow(&self) -> Option<&ShadowMap> {
         match self {
-            Light::Directional { shadow, .. } | Light::Spot { shadow, .. } => shadow.as_ref(),
-            Light::Point { .. } => None,
+            Light::Directional { shadow, .. } | Light::Spot { shadow, .. } | Light::Point { shadow, .. } => shadow.as_ref(),
+        }
+    }
+
+    /// The shadow-map layers (and depth passes) the light's shadow takes: six for a point
+    /// light's cube, one otherwise, none without a shadow.
+    pub fn shadow_layers(&self) -> u32 {
+        match (self, self.shadow()) {
+            (_, None) => 0,
+            (Light::Point { .. }, Some(_)) => 6,
+            _ => 1,
         }
     }
 }
@@ -1051,7 +1063,8 @@ pub struct ShadowMap {
     /// Taps per side of `pcf` (odd, 1 to 9).
     #[serde(default = "default_pcf_size")]
     pub pcf_size: u32,
-    /// The light's depth range (spot and directional; a projector uses its own frustum).
+    /// The light's depth range (spot, directional, and a point light's six faces, along each
+    /// face's axis; a projector uses its own frustum).
     #[serde(default = "default_near")]
     pub near: f32,
     #[serde(default = "default_shadow_far")]

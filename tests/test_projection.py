@@ -159,9 +159,10 @@ def test_affine_interpolation_matches_screen_space_and_perspective_the_truth(ren
     print(f"perspective render through texgen: vs true mapping {err_persp:.5f}")
     assert err_persp < persp.MAX_UV_ERROR
     # Through texgen (q = 1, the division per fragment) the image is the plain pipeline's, bit
-    # for bit (measured difference 0): the remaining 0.0038 is the 8-bit gradient and
-    # lavapipe's interpolation (against the texture's exact bilinear value at the true uv the
-    # plain pipeline is off by 0.0024, a shift of about 0.1 pixel), not the texgen path.
+    # for bit (measured difference 0): the remaining 0.0038 is the 8-bit gradient and the
+    # texture filter (against the texture's exact bilinear value at the true uv the plain
+    # pipeline is off by 0.0024), not the interpolation: test_perspective's texcoords view
+    # measures the interpolated (s, t) themselves exact to one f16 ulp (0.00049).
     plain = renderer.render(persp.scene()).linear[..., :2].astype(np.float64)
     assert float(np.abs(got2 - plain)[sel].max()) == 0.0
 

@@ -209,6 +209,13 @@ fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
     return shade(in, textureSample(base_texture, base_sampler, uv));
 }
 
+// `output.view: texcoords`: the coordinates the base texture is read at, as interpolated and
+// divided (texcoord: the mesh's transformed UVs, or texgen's (s/q, t/q)), before any taming.
+@fragment
+fn fs_texcoords(in: VertexOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(texcoord(in), 0.0, 1.0);
+}
+
 // Texture coordinates a filter can work with: uv × size (texel positions) must stay finite.
 // Far past 2^23 a float has no fraction left, so a coordinate above 1e30 is a whole number of
 // periods: reduced modulo 2 (exact there, right for repeat's period 1 and mirror's 2) it keeps

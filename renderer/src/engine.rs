@@ -106,6 +106,9 @@ fn gpu_sampler(s: &Sampler) -> Sampler {
 
 /// The fragment entry point of a filtering method.
 fn entry_point(key: &ShaderKey) -> &'static str {
+    if key.texcoords {
+        return "fs_texcoords";
+    }
     if key.stages {
         return "fs_stages";
     }

@@ -265,6 +265,8 @@ pub struct ShaderKey {
     /// shadow.wgsl (the scene has shadow maps: 1) and projectors.wgsl (it has projectors: 2),
     /// for every pipeline of the frame.
     pub projection: u8,
+    /// `output.view: texcoords`: the fragment writes its texture coordinates (`fs_texcoords`).
+    pub texcoords: bool,
 }
 
 impl ShaderKey {
@@ -294,6 +296,7 @@ impl ShaderKey {
             texgen: if own_pipeline { 0 } else { m.base_color_texture.as_ref().map_or(0, |t| crate::projection::texgen_kind(scene, t)) },
             cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| crate::projection::is_cube(scene, &t.texture)),
             projection: if own_pipeline { 0 } else if !scene.projectors.is_empty() { 2 } else { crate::projection::uses_projection(scene) as u8 },
+            texcoords: scene.output.view == OutputView::Texcoords,
         }
     }
 
@@ -326,7 +329,7 @@ impl ShaderKey {
         if self.environment {
             s.push_str("+environment");
         }
-        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection")] {
+        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection"), (self.texcoords, "+texcoords")] {
             if on {
                 s.push_str(part);
             }

@@ -77,6 +77,29 @@ pub struct Output {
     /// Full-scene antialiasing (default none).
     #[serde(default)]
     pub antialiasing: Antialiasing,
+    /// What the pixels show: the shaded image (default), or a measurement view.
+    #[serde(default, skip_serializing_if = "OutputView::is_shaded")]
+    pub view: OutputView,
+}
+
+/// What the main pass writes to the Rgba16Float target.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum OutputView {
+    /// The light model and textures.
+    #[default]
+    Shaded,
+    /// Red, green = the (s, t) at which each fragment's base texture is read, as interpolated
+    /// (after texgen, the texture matrix and the division by q; the transformed mesh UVs for
+    /// untextured and multitexture materials), unclamped; blue 0, alpha 1. Read the linear
+    /// output (`--linear`, .npy): f16 keeps 11 significant bits, the PNG only 8.
+    Texcoords,
+}
+
+impl OutputView {
+    fn is_shaded(&self) -> bool {
+        *self == OutputView::Shaded
+    }
 }
 
 fn default_size() -> u32 {
@@ -88,7 +111,7 @@ fn default_background() -> [f32; 4] {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None {} }
+        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None {}, view: OutputView::Shaded }
     }
 }
 
@@ -1501,6 +1524,7 @@ pub fn vocabulary() -> serde_json::Value {
         "shadow_filter": names::<ShadowFilter>(),
         "reverse_projection": names::<ReverseProjection>(),
         "projector_formulation": names::<ProjectorFormulation>(),
+        "output_view": names::<OutputView>(),
     })
 }
 

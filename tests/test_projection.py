@@ -93,6 +93,51 @@ def test_projector_parametrisations_match_numpy(renderer, source):
 
 PLANES = [[0.6, 0.1, 0.0, 0.2], [0.0, 0.7, 0.1, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 
+SLOT_SOURCES = {
+    "planar": {"coordinates": {"type": "planar", "projector": SHIFT}},
+    "cylindrical": {"coordinates": {"type": "cylindrical"}},
+    "box": {"coordinates": {"type": "box", "projector": SHIFT}},
+    "object_linear+matrix": {"coordinates": {"type": "object_linear", "planes": PLANES}, "matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0.3, 0.2, 0.0, 1.0]]},
+    "eye_linear world": {"coordinates": {"type": "eye_linear", "planes": PLANES, "space": "world"}},
+}
+
+
+def stage_scene(slot1: dict) -> dict:
+    """coord_scene's quad with a multitexture material: slot 0 the mesh's UVs scaled, slot 1
+    ``slot1``'s coordinates; one stage shows slot 1 (replace)."""
+    sc = coord_scene({})
+    use = sc["materials"]["m"].pop("base_color_texture")
+    sc["materials"]["m"]["textures"] = [dict(use, transform={"scale": [0.5, 0.5]}), dict(use, **slot1)]
+    sc["materials"]["m"]["stages"] = [{"combine": "replace", "args": ["texture1"]}]
+    return sc
+
+
+@pytest.mark.parametrize("source", list(SLOT_SOURCES))
+def test_texgen_on_a_multitexture_slot_equals_it_on_base_color_texture(renderer, source):
+    """Each texture slot of a combiner-stage material has its own coordinates and texture
+    matrix, generated per fragment (fs_stages + texgen_fragment.wgsl's slot_coord): the image
+    equals base_color_texture's with the same texture use (measured max difference 0.0 for
+    every source: per-fragment evaluation of the linear sources rounds like interpolation
+    here; bound 2e-3, while the slot's natural UVs differ by > 0.1), and slot 0 keeps its own
+    transform."""
+    sc = stage_scene(SLOT_SOURCES[source])
+    res = renderer.render(sc)
+    assert res.stats["shader_variants"] == ["unlit+stages+texgen_slots"]
+    base = coord_scene(SLOT_SOURCES[source])
+    want = renderer.render(base).linear[..., :3].astype(np.float64)
+    got = res.linear[..., :3].astype(np.float64)
+    _, mask = hit_points(sc)
+    mask &= np.roll(mask, 1, 0) & np.roll(mask, -1, 0) & np.roll(mask, 1, 1) & np.roll(mask, -1, 1)
+    diff = float(np.abs(got - want)[mask].max())
+    natural = renderer.render(coord_scene({})).linear[..., :3].astype(np.float64)
+    print(f"{source} on slot 1: max |stage - base_color_texture| {diff:.6f}")
+    assert diff < 2e-3
+    assert float(np.abs(natural - want)[mask].max()) > 0.1, "the generated coordinates differ from the UVs"
+    sc["materials"]["m"]["stages"][0]["args"] = ["texture0"]
+    slot0 = renderer.render(sc).linear[..., :3].astype(np.float64)
+    half = renderer.render(coord_scene({"transform": {"scale": [0.5, 0.5]}})).linear[..., :3].astype(np.float64)
+    assert float(np.abs(slot0 - half)[mask].max()) < 2e-3
+
 
 def view_matrix(camera: dict) -> np.ndarray:
     cam = analytic.Camera.from_scene({"camera": camera, "output": {"width": W, "height": H}})
@@ -233,7 +278,7 @@ def test_each_remedy_removes_the_reverse_projection(renderer, remedy):
 
 # ---- shadow maps
 
-from py_harness.projection import LIGHT, SIZE, analytic_shadow, shadow_scene  # noqa: E402
+from py_harness.projection import LIGHT, SIZE, analytic_shadow, point_shadow_scene, shadow_scene  # noqa: E402
 
 LIGHT = np.array(LIGHT)
 SW = SIZE
@@ -484,6 +529,51 @@ def test_projector_shadow_map_stops_the_image_at_occluders(renderer):
     assert (inside & shadowed).sum() > 200, "the box casts a shadow in the projector's frustum"
     assert acne < 0.01 and leak < 0.01
     assert float((lit[inside & shadowed] > 0.01).mean()) > 0.99, "without the map the image passes through the box"
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud"])
+def test_projector_light_and_shadows_reach_multitexture_materials(renderer, shading):
+    """A combiner-stage ground (texture0 × primary) under a shadow-casting point light and a
+    shadowed projector renders as the same ground with base_color_texture (clamped to [0, 1],
+    as every combiner stage's result is): the stage pipeline
+    reads the light model with its shadows and adds the projectors' light (measured max
+    difference 0.0; bound 1e-3), and both are far from the unlit-by-projector image."""
+    def scene(stages: bool, projector: bool = True) -> dict:
+        sc = point_shadow_scene(res=256)
+        sc["textures"] = {"checker": {"procedural": {"checker": {"size": [64, 64], "cell": 8}}}, "slide": {"procedural": {"uv_gradient": {"size": [32, 32]}}}}
+        sc["samplers"] = {"s": {"mag_filter": "linear", "min_filter": "linear"}}
+        use = {"texture": "checker", "sampler": "s", "coordinates": {"type": "planar", "projector": {"rotation_euler_deg": [90.0, 0.0, 0.0]}}}
+        ground = dict(sc["materials"]["ground"], shading=shading)
+        if stages:
+            ground.update(textures=[use], stages=[{"combine": "modulate", "args": ["texture0", "primary"]}])
+        else:
+            ground.update(base_color_texture=use)
+        sc["materials"]["ground"] = ground
+        if projector:
+            sc["projectors"] = [{"position": [2.0, 3.0, 1.0], "target": [0.0, 0.0, 0.0], "fov_y_deg": 50.0, "texture": "slide", "intensity": 2.0,
+                                 "attenuation": [1.0, 0.0, 0.0], "shadow": {"resolution": 256, "constant_bias": 1e-4, "slope_bias": 2.0, "filter": "nearest"}}]
+        return sc
+
+    got = renderer.render(scene(True))
+    assert got.stats["shader_variants"] == [f"{shading}+stages+texgen_slots+projection"]
+    # the combiners clamp every stage's result to [0, 1]; the plain pipeline does not
+    want = np.clip(renderer.render(scene(False)).linear[..., :3], 0.0, 1.0)
+    diff = float(np.abs(got.linear[..., :3] - want).max())
+    print(f"{shading}: max |stages - base_color_texture| under a point shadow and a projector {diff:.6f}")
+    assert diff < 1e-3
+    no_projector = renderer.render(scene(True, projector=False)).linear[..., :3]
+    assert float(np.abs(got.linear[..., :3] - no_projector).mean()) > 0.02
+
+
+@pytest.mark.parametrize("slot1, pointer", [
+    ({"coordinates": {"type": "planar"}, "interpolation": "affine"}, "/materials/m/textures/1/interpolation"),
+    ({"coordinates": {"type": "sphere_map"}, "animation": {"keys": []}}, "/materials/m/textures/1/animation/keys"),
+])
+def test_bad_texgen_on_a_slot_names_the_field(renderer, slot1, pointer):
+    from py_harness import RenderError
+    with pytest.raises(RenderError) as e:
+        renderer.render(stage_scene(slot1))
+    assert e.value.returncode == 2 and any(p.pointer == pointer for p in e.value.problems), [str(p) for p in e.value.problems]
 
 
 def test_a_unit_box_projector_gives_the_cube_its_natural_uvs(renderer):

@@ -53,16 +53,17 @@ fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
     // uniform), so with implicit derivatives.
     var t = array<vec4<f32>, 4>(vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0));
     let slots = stages.count.y;
-    if slots > 0u { t[0] = textureSample(slot_texture0, slot_sampler0, slot_uv(in.uv, 0u)); }
-    if slots > 1u { t[1] = textureSample(slot_texture1, slot_sampler1, slot_uv(in.uv, 1u)); }
-    if slots > 2u { t[2] = textureSample(slot_texture2, slot_sampler2, slot_uv(in.uv, 2u)); }
-    if slots > 3u { t[3] = textureSample(slot_texture3, slot_sampler3, slot_uv(in.uv, 3u)); }
+    if slots > 0u { t[0] = textureSample(slot_texture0, slot_sampler0, slot_coord(in, 0u)); }
+    if slots > 1u { t[1] = textureSample(slot_texture1, slot_sampler1, slot_coord(in, 1u)); }
+    if slots > 2u { t[2] = textureSample(slot_texture2, slot_sampler2, slot_coord(in, 2u)); }
+    if slots > 3u { t[3] = textureSample(slot_texture3, slot_sampler3, slot_coord(in, 3u)); }
     var lit = Lit(material.base_color.rgb, vec3<f32>(0.0));
     if SHADING != 0u {
         lit = Lit(in.diffuse_light, in.specular_light);
         if SHADING == 3u {
             lit = phong_light_model(in.world, in.normal);
         }
+        lit = add_projectors(in, lit);
     }
     var previous = vec4<f32>(lit.diffuse, material.base_color.a);
     for (var s = 0u; s < stages.count.x; s++) {

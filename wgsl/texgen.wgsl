@@ -26,7 +26,9 @@ struct TexGen {
     code: vec4<u32>,
 }
 
-@group(2) @binding(0) var<uniform> texgen: TexGen;
+// One per texture use the pipeline reads: base_color_texture's (TEXGEN_USES 1), or each
+// combiner-stage slot's (TEXGEN_USES = MAX_TEXTURE_SLOTS, in stage pipelines' modules only).
+@group(2) @binding(0) var<uniform> texgen: array<TexGen, TEXGEN_USES>;
 // A cube texture, bound instead of base_texture (fs_cube).
 @group(1) @binding(4) var cube_texture: texture_cube<f32>;
 
@@ -37,15 +39,20 @@ fn is_per_vertex(code: u32) -> bool {
     return code == TEXGEN_NATURAL || code == TEXGEN_PLANAR || code == TEXGEN_OBJECT_LINEAR || code == TEXGEN_EYE_LINEAR;
 }
 
-fn texgen_vertex(out: ptr<function, VertexOut>, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, world: vec4<f32>) {
-    let code = texgen.code.x;
+// A per-vertex source's (s, t, r, q) from the mesh's position and UVs and the world point.
+fn per_vertex_source(g: TexGen, position: vec3<f32>, uv: vec2<f32>, world: vec4<f32>) -> vec4<f32> {
+    let code = g.code.x;
     var x = vec4<f32>(uv, 0.0, 1.0);
     if code == TEXGEN_PLANAR || code == TEXGEN_OBJECT_LINEAR {
         x = vec4<f32>(position, 1.0);
     } else if code == TEXGEN_EYE_LINEAR {
-        x = texgen.view * world;
+        x = g.view * world;
     }
-    let c = texgen.matrix * (texgen.input * x);
+    return g.matrix * (g.input * x);
+}
+
+fn texgen_vertex(out: ptr<function, VertexOut>, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, world: vec4<f32>) {
+    let c = per_vertex_source(texgen[0], position, uv, world);
     (*out).stqr = c;
     (*out).stqr_affine = c;
     fragment_source_inputs(out, position, normal);
@@ -53,12 +60,13 @@ fn texgen_vertex(out: ptr<function, VertexOut>, position: vec3<f32>, normal: vec
 
 // The generated (s, t, r, q) at a fragment, after the texture matrix.
 fn generated(in: VertexOut) -> vec4<f32> {
-    let code = texgen.code.x;
-    if is_per_vertex(code) {
-        return select(in.stqr, in.stqr_affine, texgen.code.y == 1u);
+    let g = texgen[0];
+    if is_per_vertex(g.code.x) {
+        return select(in.stqr, in.stqr_affine, g.code.y == 1u);
     }
-    return texgen.matrix * fragment_source(in, code);
+    return g.matrix * fragment_source(in, g);
 }
+
 
 // The 2D texture coordinate: the per-fragment division of the shading languages' textureProj.
 fn texcoord(in: VertexOut) -> vec2<f32> {

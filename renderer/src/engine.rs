@@ -53,12 +53,15 @@ pub fn scene_shader_source() -> String {
 /// neither gets the shader it had before they existed, and the varyings they need exist only
 /// where they are used.
 /// `texgen` and `projection` are ShaderKey's: texgen 0 none, 1 per-vertex sources only, 2
-/// per-fragment sources too; projection 0 none, 1 shadow maps only, 2 projectors too.
+/// per-fragment sources too, 3 combiner-stage slots (all per fragment); projection 0 none, 1
+/// shadow maps only, 2 projectors too.
 pub fn scene_shader_source_with(texgen: u8, projection: u8) -> String {
+    // Texgen 3 is 2 for combiner stages: one texgen uniform per texture slot.
+    let uses = if texgen == 3 { crate::limits::MAX_TEXTURE_SLOTS } else { 1 };
     let t = match texgen {
         0 => TEXGEN_OFF_WGSL.to_owned(),
-        1 => format!("{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
-        _ => format!("{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}"),
+        1 => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
+        _ => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}"),
     };
     let p = match projection {
         0 => PROJECTION_OFF_WGSL.to_owned(),
@@ -418,12 +421,14 @@ impl Engine {
         // Group 1's kind (0 none, 1 texture, 2 RIP map, 3 summed area) and group 2's (0 none,
         // 1 texgen, 2 texgen + projection).
         let group1 = match (key.textured, key.method) {
+            _ if key.stages => 4u8,
             (false, _) => 0u8,
             (true, SamplerMethod::Ripmap) => 2,
             (true, SamplerMethod::SummedArea) => 3,
             (true, _) => 1,
         };
-        let group2 = if key.projection > 0 { 2u8 } else { key.texgen.min(1) };
+        // 3 and 4: 1 and 2 with a texgen uniform per combiner-stage slot.
+        let group2 = if key.projection > 0 { 2u8 } else { key.texgen.min(1) } + if key.texgen == 3 { 2 } else { 0 };
         if (key.texgen > 0 || key.projection > 0) && !self.modules.contains_key(&(key.texgen, key.projection)) {
             let source = scene_shader_source_with(key.texgen, key.projection);
             let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });
@@ -437,12 +442,15 @@ impl Engine {
                     _ if key.cube => Some(&state.cube_layout),
                     2 => Some(&self.rip_layout),
                     3 => Some(&self.sat_layout),
+                    4 => Some(&self.stages_layout),
                     _ => Some(&self.texture_layout),
                 };
                 let g2 = match group2 {
                     0 => None,
                     1 => Some(&state.texgen_layout),
-                    _ => Some(&state.projection_layout),
+                    2 => Some(&state.projection_layout),
+                    3 => Some(&state.slots_texgen_layout),
+                    _ => Some(&state.slots_projection_layout),
                 };
                 let groups: Vec<Option<&wgpu::BindGroupLayout>> = if g2.is_some() { vec![Some(&self.frame_layout), g1, g2] } else { vec![Some(&self.frame_layout), g1] };
                 self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("texgen/projection"), bind_group_layouts: &groups, immediate_size: 0 })
@@ -452,7 +460,7 @@ impl Engine {
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
             layout: Some(match (group1, key.cube, group2) {
-                _ if key.stages => &self.stages_pipeline_layout,
+                _ if key.stages && group2 == 0 => &self.stages_pipeline_layout,
                 _ if key.mirror => &self.textured_layout,
                 _ if key.environment => &self.environment_pipeline_layout,
                 (_, true, _) | (_, _, 1..) => &self.extra_layouts[&(group1, key.cube, group2)],
@@ -1382,7 +1390,8 @@ impl Engine {
                                 pass.set_bind_group(1, &texture_groups[&(tu.texture.clone(), tu.sampler.clone())], &[]);
                             }
                             if let Some(g2) = group2.as_ref().filter(|_| key.texgen > 0 || key.projection > 0) {
-                                pass.set_bind_group(2, &g2.group, &[(d.batch as u64 * g2.stride) as u32]);
+                                let group = if key.texgen == 3 { g2.slots_group.as_ref().expect("made for stage texgen") } else { &g2.group };
+                                pass.set_bind_group(2, group, &[(d.batch as u64 * g2.stride) as u32]);
                             }
                             if let Some(c) = d.blend_constant {
                                 pass.set_blend_constant(wgpu::Color { r: c[0] as f64, g: c[1] as f64, b: c[2] as f64, a: c[3] as f64 });

@@ -474,13 +474,20 @@ pub fn check_projection(scene: &Scene) -> Vec<(String, String)> {
             check_shadow(&format!("{at}/shadow"), s, &mut p);
         }
     }
-    // Generated coordinates are evaluated for base_color_texture in the main shader; the
-    // combiner stages' slots, render-to-texture mirrors and environment maps have their own.
+    // The combiner stages' slots generate their coordinates per fragment (fs_stages reads 2D
+    // slots); render-to-texture mirrors and environment maps have coordinates of their own.
     for (name, m) in &scene.materials {
         let at = format!("/materials/{}", crate::error::pointer_token(name));
         for (i, tu) in m.textures.iter().enumerate() {
-            if uses_texgen(tu) {
-                p.push((format!("{at}/textures/{i}/coordinates"), "coordinates, matrix, animation and interpolation apply to base_color_texture only".into()));
+            let at = format!("{at}/textures/{i}");
+            for (pointer, msg) in check_texture_use(scene, tu) {
+                p.push((format!("{at}{pointer}"), msg));
+            }
+            if tu.interpolation == Interpolation::Affine {
+                p.push((format!("{at}/interpolation"), "a texture slot's coordinates are generated per fragment: affine interpolation applies to base_color_texture".into()));
+            }
+            if is_cube(scene, &tu.texture) {
+                p.push((format!("{at}/texture"), "texture slots read 2D textures".into()));
             }
         }
         let own = m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();

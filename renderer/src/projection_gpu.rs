@@ -22,6 +22,9 @@ pub struct State {
     pub texgen_layout: wgpu::BindGroupLayout,
     /// Group 2 with texgen's uniform and the projection resources.
     pub projection_layout: wgpu::BindGroupLayout,
+    /// The same two for combiner-stage pipelines: a texgen uniform per texture slot.
+    pub slots_texgen_layout: wgpu::BindGroupLayout,
+    pub slots_projection_layout: wgpu::BindGroupLayout,
     /// Group 1 for a cube texture: its sampler (1) and the cube (4).
     pub cube_layout: wgpu::BindGroupLayout,
     depth_layout: wgpu::BindGroupLayout,
@@ -43,11 +46,12 @@ fn uniform(dynamic: bool, size: usize) -> wgpu::BindingType {
 
 impl State {
     pub fn new(device: &wgpu::Device) -> State {
-        let texgen = entry(0, uniform(true, std::mem::size_of::<TexGenUniform>()));
-        let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texgen"), entries: &[texgen] });
+        let layouts = |uses: usize, label: &str| {
+        let texgen = entry(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
+        let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
         let array = |binding, sample_type| entry(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
         let projection_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("texgen+projection"),
+            label: Some(&format!("{label}+projection")),
             entries: &[
                 texgen,
                 entry(1, uniform(false, std::mem::size_of::<ProjectionUniform>())),
@@ -59,6 +63,10 @@ impl State {
                 entry(7, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: wgpu::BufferSize::new(4) }),
             ],
         });
+        (texgen_layout, projection_layout)
+        };
+        let (texgen_layout, projection_layout) = layouts(1, "texgen");
+        let (slots_texgen_layout, slots_projection_layout) = layouts(crate::limits::MAX_TEXTURE_SLOTS, "texgen slots");
         let cube_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("cube texture"),
             entries: &[
@@ -85,7 +93,7 @@ impl State {
         });
         let depth_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("shadow depth"), bind_group_layouts: &[Some(&depth_layout)], immediate_size: 0 });
         let depth_module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_depth.wgsl"), source: wgpu::ShaderSource::Wgsl(SHADOW_DEPTH_WGSL.into()) });
-        State { texgen_layout, projection_layout, cube_layout, depth_layout, depth_pipeline_layout, depth_module, depth_pipelines: HashMap::new(), samplers: None }
+        State { texgen_layout, projection_layout, slots_texgen_layout, slots_projection_layout, cube_layout, depth_layout, depth_pipeline_layout, depth_module, depth_pipelines: HashMap::new(), samplers: None }
     }
 
     /// The depth pass's pipeline for a slope-scaled bias; true when it was compiled now.
@@ -166,6 +174,8 @@ pub fn upload_cube(gpu: &Gpu, label: &str, t: &PreparedTexture) -> (wgpu::Textur
 /// What one frame's bind group 2 and depth passes hold.
 pub struct Frame {
     pub group: wgpu::BindGroup,
+    /// Group 2 for combiner-stage pipelines with texgen (a texgen uniform per slot).
+    pub slots_group: Option<wgpu::BindGroup>,
     /// The texgen uniform's stride (one slot per batch).
     pub stride: u64,
     casters: Vec<Caster>,
@@ -192,21 +202,31 @@ pub fn frame(
 ) -> Result<Frame, Failure> {
     let device = &gpu.device;
     let align = device.limits().min_uniform_buffer_offset_alignment as u64;
-    let stride = (std::mem::size_of::<TexGenUniform>() as u64).next_multiple_of(align);
+    let one = std::mem::size_of::<TexGenUniform>();
+    // A batch's slot holds one texgen uniform, or one per texture slot where a combiner-stage
+    // material generates coordinates (then every batch's slot is that size).
+    let slotted = |m: &Material| !m.stages.is_empty() && m.textures.iter().any(projection::uses_texgen);
+    let uses = if batches.iter().any(|b| slotted(&scene.materials[&b.material])) { crate::limits::MAX_TEXTURE_SLOTS } else { 1 };
+    let stride = ((uses * one) as u64).next_multiple_of(align);
     let mut texgen_bytes = vec![0u8; (stride * batches.len().max(1) as u64) as usize];
     for (i, b) in batches.iter().enumerate() {
-        let u = projection::texgen_uniform(scene, scene.materials[&b.material].base_color_texture.as_ref());
-        texgen_bytes[i * stride as usize..][..std::mem::size_of::<TexGenUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+        let m = &scene.materials[&b.material];
+        let tus: Vec<Option<&TextureUse>> = if slotted(m) { (0..uses).map(|k| m.textures.get(k)).collect() } else { vec![m.base_color_texture.as_ref()] };
+        for (k, tu) in tus.into_iter().enumerate() {
+            let u = projection::texgen_uniform(scene, tu);
+            texgen_bytes[i * stride as usize + k * one..][..one].copy_from_slice(bytemuck::bytes_of(&u));
+        }
     }
     let buffer = |add: &mut dyn FnMut(serde_json::Value), label: &str, bytes: &[u8], usage| {
         add(json!({"kind": "buffer", "label": label, "bytes": bytes.len()}));
         crate::engine::buffer_with(gpu, label, bytes, usage)
     };
     let texgen_buffer = buffer(add, "texgen uniforms", &texgen_bytes, wgpu::BufferUsages::UNIFORM);
-    let texgen_binding = wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &texgen_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<TexGenUniform>() as u64) });
+    let texgen_binding = |uses: usize| wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &texgen_buffer, offset: 0, size: wgpu::BufferSize::new((uses * one) as u64) });
     if !projection {
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("texgen"), layout: &state.texgen_layout, entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding }] });
-        return Ok(Frame { group, stride, casters: Vec::new(), depth_group: None, layer_views: Vec::new(), _keep: Vec::new(), _buffers: vec![texgen_buffer], layer_size: 1 });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("texgen"), layout: &state.texgen_layout, entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(1) }] });
+        let slots_group = (uses > 1).then(|| device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("texgen slots"), layout: &state.slots_texgen_layout, entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(uses) }] }));
+        return Ok(Frame { group, slots_group, stride, casters: Vec::new(), depth_group: None, layer_views: Vec::new(), _keep: Vec::new(), _buffers: vec![texgen_buffer], layer_size: 1 });
     }
     let projection_buffer = buffer(add, "projection uniforms", bytemuck::bytes_of(&projection::projection_uniform(scene)), wgpu::BufferUsages::UNIFORM);
     let masks = projection::cull_masks(scene, batches);
@@ -285,23 +305,27 @@ pub fn frame(
     for label in ["projector", "shadow nearest", "shadow linear"] {
         add(json!({"kind": "sampler", "label": label, "bytes": 0}));
     }
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("texgen+projection"),
-        layout: &state.projection_layout,
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: texgen_binding },
-            wgpu::BindGroupEntry { binding: 1, resource: projection_buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&pview) },
-            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(psampler) },
-            wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&sview) },
-            wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::Sampler(nearest) },
-            wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(linear) },
-            wgpu::BindGroupEntry { binding: 7, resource: cull_buffer.as_entire_binding() },
-        ],
-    });
+    let group_with = |uses: usize, layout, label| {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(uses) },
+                wgpu::BindGroupEntry { binding: 1, resource: projection_buffer.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&pview) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(psampler) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&sview) },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::Sampler(nearest) },
+                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(linear) },
+                wgpu::BindGroupEntry { binding: 7, resource: cull_buffer.as_entire_binding() },
+            ],
+        })
+    };
+    let group = group_with(1, &state.projection_layout, "texgen+projection");
+    let slots_group = (uses > 1).then(|| group_with(uses, &state.slots_projection_layout, "texgen slots+projection"));
     let mut buffers = vec![texgen_buffer, projection_buffer, cull_buffer];
     buffers.extend(caster_buffer);
-    Ok(Frame { group, stride, casters, depth_group, layer_views, _keep: vec![ptex, stex], _buffers: buffers, layer_size })
+    Ok(Frame { group, slots_group, stride, casters, depth_group, layer_views, _keep: vec![ptex, stex], _buffers: buffers, layer_size })
 }
 
 impl Frame {

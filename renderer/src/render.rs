@@ -258,7 +258,8 @@ pub struct ShaderKey {
     /// A shiny surface reading an environment cube map (`fs_environment`).
     pub environment: bool,
     /// texgen.wgsl: generated coordinates, a texture matrix, animation or affine interpolation:
-    /// 0 none, 1 a per-vertex source, 2 a per-fragment source (texgen_fragment.wgsl too).
+    /// 0 none, 1 a per-vertex source, 2 a per-fragment source (texgen_fragment.wgsl too), 3
+    /// combiner-stage slots (texgen_fragment.wgsl, a texgen uniform per slot).
     pub texgen: u8,
     /// The texture is a cube texture (texgen.wgsl's `fs_cube`).
     pub cube: bool,
@@ -291,11 +292,18 @@ impl ShaderKey {
             stages: !m.stages.is_empty(),
             mirror: m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture),
             environment: m.environment.is_some(),
-            // Combiner stages, render-to-texture mirrors and environment maps have their own
-            // entry points and layouts: no generated coordinates, projectors or shadows there.
-            texgen: if own_pipeline { 0 } else { m.base_color_texture.as_ref().map_or(0, |t| crate::projection::texgen_kind(scene, t)) },
+            // Render-to-texture mirrors and environment maps have their own entry points and
+            // layouts: no generated coordinates, projectors or shadows there. Combiner stages
+            // generate each slot's coordinates per fragment (3) and take projectors and shadows.
+            texgen: if !m.stages.is_empty() {
+                if m.textures.iter().any(crate::projection::uses_texgen) { 3 } else { 0 }
+            } else if own_pipeline {
+                0
+            } else {
+                m.base_color_texture.as_ref().map_or(0, |t| crate::projection::texgen_kind(scene, t))
+            },
             cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| crate::projection::is_cube(scene, &t.texture)),
-            projection: if own_pipeline { 0 } else if !scene.projectors.is_empty() { 2 } else { crate::projection::uses_projection(scene) as u8 },
+            projection: if own_pipeline && m.stages.is_empty() { 0 } else if !scene.projectors.is_empty() { 2 } else { crate::projection::uses_projection(scene) as u8 },
             texcoords: scene.output.view == OutputView::Texcoords,
         }
     }
@@ -329,7 +337,7 @@ impl ShaderKey {
         if self.environment {
             s.push_str("+environment");
         }
-        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection"), (self.texcoords, "+texcoords")] {
+        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.texgen == 3, "+texgen_slots"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection"), (self.texcoords, "+texcoords")] {
             if on {
                 s.push_str(part);
             }

@@ -42,7 +42,7 @@ fn the_assembled_post_process_shaders_validate() {
 
 #[test]
 fn the_scene_shader_validates_with_every_combination_of_texgen_and_projection() {
-    for texgen in [0, 1, 2] {
+    for texgen in [0, 1, 2, 3] {
         for projection in [0, 1, 2] {
             validate(&format!("scene shader texgen={texgen} projection={projection}"), &crate::engine::scene_shader_source_with(texgen, projection));
         }

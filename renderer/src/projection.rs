@@ -552,6 +552,27 @@ mod tests {
     }
 
     #[test]
+    fn cube_faces_share_one_projection_and_the_frame_shadow_wgsl_rebuilds() {
+        let s: ShadowMap = serde_json::from_value(serde_json::json!({"near": 0.1, "far": 10.0})).unwrap();
+        let light = [0.3, 1.2, -0.4];
+        let p0 = cube_face_matrices(light, CUBE_FACES[0].0, &s).1;
+        for (axis, name) in CUBE_FACES {
+            let (view, proj) = cube_face_matrices(light, axis, &s);
+            assert_eq!(proj, p0, "{name}: one projection for all faces (the uniform holds one)");
+            // shadow.wgsl: up = +y (+z for the ±y faces), right = axis × up, view = (right·d, up·d, −|d_axis|)
+            let a = Vec3::from(axis);
+            let up = if a.y != 0.0 { Vec3::Z } else { Vec3::Y };
+            for d in [Vec3::new(0.2, -0.3, 0.1), Vec3::new(-0.4, 0.1, 0.35)] {
+                let d = a * 1.5 + d; // inside this face's frustum
+                let p = Vec3::from(light) + d;
+                let rebuilt = Vec4::new(a.cross(up).dot(d), up.dot(d), -a.dot(d), 1.0);
+                let want = view * Vec4::from((p, 1.0));
+                assert!((want - rebuilt).abs().max_element() < 1e-5, "{name}: {want} vs {rebuilt}");
+            }
+        }
+    }
+
+    #[test]
     fn cull_marks_objects_wholly_behind_the_projector() {
         let scene: Scene = serde_json::from_value(serde_json::json!({
             "camera": {"eye": [0.0, 0.0, 5.0], "target": [0.0, 0.0, 0.0]},

@@ -418,8 +418,8 @@ impl Engine {
             label.push_str("+alpha_to_coverage");
         }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
-        // Group 1's kind (0 none, 1 texture, 2 RIP map, 3 summed area) and group 2's (0 none,
-        // 1 texgen, 2 texgen + projection).
+        // Group 1's kind (0 none, 1 texture, 2 RIP map, 3 summed area, 4 texture slots) and
+        // group 2's (0 none, 1 texgen, 2 texgen + projection).
         let group1 = match (key.textured, key.method) {
             _ if key.stages => 4u8,
             (false, _) => 0u8,
@@ -428,7 +428,7 @@ impl Engine {
             (true, _) => 1,
         };
         // 3 and 4: 1 and 2 with a texgen uniform per combiner-stage slot.
-        let group2 = if key.projection > 0 { 2u8 } else { key.texgen.min(1) } + if key.texgen == 3 { 2 } else { 0 };
+        let group2 = (if key.projection > 0 { 2u8 } else { key.texgen.min(1) }) + if key.texgen == 3 { 2 } else { 0 };
         if (key.texgen > 0 || key.projection > 0) && !self.modules.contains_key(&(key.texgen, key.projection)) {
             let source = scene_shader_source_with(key.texgen, key.projection);
             let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });

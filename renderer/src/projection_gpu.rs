@@ -47,23 +47,23 @@ fn uniform(dynamic: bool, size: usize) -> wgpu::BindingType {
 impl State {
     pub fn new(device: &wgpu::Device) -> State {
         let layouts = |uses: usize, label: &str| {
-        let texgen = entry(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
-        let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
-        let array = |binding, sample_type| entry(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
-        let projection_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(&format!("{label}+projection")),
-            entries: &[
-                texgen,
-                entry(1, uniform(false, std::mem::size_of::<ProjectionUniform>())),
-                array(2, wgpu::TextureSampleType::Float { filterable: true }),
-                entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
-                array(4, wgpu::TextureSampleType::Depth),
-                entry(5, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
-                entry(6, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
-                entry(7, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: wgpu::BufferSize::new(4) }),
-            ],
-        });
-        (texgen_layout, projection_layout)
+            let texgen = entry(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
+            let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
+            let array = |binding, sample_type| entry(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
+            let projection_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(&format!("{label}+projection")),
+                entries: &[
+                    texgen,
+                    entry(1, uniform(false, std::mem::size_of::<ProjectionUniform>())),
+                    array(2, wgpu::TextureSampleType::Float { filterable: true }),
+                    entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                    array(4, wgpu::TextureSampleType::Depth),
+                    entry(5, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
+                    entry(6, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
+                    entry(7, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: wgpu::BufferSize::new(4) }),
+                ],
+            });
+            (texgen_layout, projection_layout)
         };
         let (texgen_layout, projection_layout) = layouts(1, "texgen");
         let (slots_texgen_layout, slots_projection_layout) = layouts(crate::limits::MAX_TEXTURE_SLOTS, "texgen slots");

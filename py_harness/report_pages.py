@@ -604,7 +604,7 @@ PAGES: list[PageSpec] = [
         conveyor belt). Projective texturing is the same idea with a projector: the light's view and projection map
         each point to homogeneous (s, t, r, q), divided by q per fragment, so a slide is projected onto the scene
         (and behind the projector too, unless q < 0 is rejected). Comparing r/q with a depth map seen from the light
-        turns the projector into a shadow.""",
+        turns the projector into a shadow; a point light needs six such depth maps, one per cube face.""",
         scenes=("projection",), chart="projection"),
     PageSpec(
         "light-maps", "Light maps and ambient occlusion", "slides 35–45 (light maps, AO)",

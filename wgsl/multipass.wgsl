@@ -27,8 +27,13 @@ struct Stages {
 @group(1) @binding(11) var slot_sampler3: sampler;
 @group(1) @binding(12) var<uniform> stages: Stages;
 
+// The bake's atlas coordinates (xy, UV set 1) and per-vertex occlusion (z) at this fragment,
+// set by bake_fragment (wgsl/bake.wgsl; bake_off.wgsl leaves them in shaders without the bake).
+var<private> baked_attributes: vec3<f32> = vec3<f32>(0.0, 0.0, 1.0);
+
 fn slot_uv(uv: vec2<f32>, i: u32) -> vec2<f32> {
-    let p = vec3<f32>(uv, 1.0);
+    // The w of the slot's first row is its UV set.
+    let p = vec3<f32>(select(uv, baked_attributes.xy, stages.uv[2u * i].w > 0.5), 1.0);
     return vec2<f32>(dot(stages.uv[2u * i].xyz, p), dot(stages.uv[2u * i + 1u].xyz, p));
 }
 
@@ -38,7 +43,8 @@ fn slot_uv(uv: vec2<f32>, i: u32) -> vec2<f32> {
 // unrolled under uniform `if`s cost more, since llvmpipe runs masked-off code. The loop
 // itself and its uniform reads are cheap.)
 fn source(code: u32, t: array<vec4<f32>, 4>, previous: vec4<f32>, lit: Lit, constant: vec4<f32>) -> vec4<f32> {
-    var r = select(constant, vec4<f32>(lit.specular, 0.0), code == SOURCE_SPECULAR);
+    var r = select(constant, vec4<f32>(vec3<f32>(baked_attributes.z), 1.0), code == SOURCE_VERTEX_OCCLUSION);
+    r = select(r, vec4<f32>(lit.specular, 0.0), code == SOURCE_SPECULAR);
     r = select(r, vec4<f32>(lit.diffuse, material.base_color.a), code == SOURCE_PRIMARY);
     r = select(r, previous, code == SOURCE_PREVIOUS);
     r = select(r, t[3], code == SOURCE_TEXTURE3);
@@ -49,6 +55,7 @@ fn source(code: u32, t: array<vec4<f32>, 4>, previous: vec4<f32>, lit: Lit, cons
 
 @fragment
 fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
+    bake_fragment(in);
     // The slots the material fills are sampled here, in uniform control flow (the count is
     // uniform), so with implicit derivatives.
     var t = array<vec4<f32>, 4>(vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0));

@@ -143,6 +143,12 @@ fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
 
 @vertex
 fn vs_main(in: VertexIn, @builtin(instance_index) instance_index: u32) -> VertexOut {
+    return vertex_main(in, instance_index);
+}
+
+// The vertex stage, shared with wgsl/bake.wgsl's entry point (which adds the bake's
+// attributes from a second vertex buffer).
+fn vertex_main(in: VertexIn, instance_index: u32) -> VertexOut {
     var out: VertexOut;
     let object = instances[instance_index];
     let world = object.model * vec4<f32>(in.position, 1.0);

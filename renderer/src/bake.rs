@@ -18,7 +18,8 @@
 //! with albedo ρ = k_d × texture: M_ind(x) = (1/π) ∫ ρ(y) M(y) cos θ dω over the hemisphere,
 //! which cosine-weighted directions (pdf cos θ / π) estimate as the mean of ρ(y) M(y) over the
 //! paths. Specular light is view-dependent and not baked; unlit materials neither reflect nor
-//! emit; a ray that hits the back of a face stops there (one-sided lighting, as when drawing).
+//! emit (except one that draws with the bake: its light comes from the map, so it is baked as
+//! a lit surface of its `diffuse` colour); a ray that hits the back of a face stops there (one-sided lighting, as when drawing).
 //!
 //! Ambient occlusion is the cosine-weighted fraction of the hemisphere from which the
 //! environment is visible, baked per texel (an atlas of its own) and per vertex, against the
@@ -713,7 +714,7 @@ pub fn bake(prepared: &Prepared, progress: &dyn Fn(&str, f32)) -> Result<Baked, 
     let settings = scene.bake.as_ref().ok_or(("/bake".to_owned(), "the scene has no \"bake\" to bake".to_owned()))?;
     let (size, padding) = (settings.size, settings.padding);
     let objects = placed(prepared);
-    let lit = |p: &Placed| scene.materials.get(p.material).is_some_and(|m| m.shading != Shading::Unlit);
+    let lit = |p: &Placed| scene.materials.get(p.material).is_some_and(receives_light);
     let tris_by_object: Vec<Vec<Tri>> = objects.iter().enumerate().map(|(i, o)| world_triangles(o, i as u32)).collect();
     // Unlit objects occlude and are drawn as they are, but get no chart.
     let charted: Vec<Vec<Tri>> = objects.iter().zip(&tris_by_object).map(|(o, t)| if lit(o) { t.clone() } else { Vec::new() }).collect();
@@ -844,7 +845,14 @@ fn albedo_of(prepared: &Prepared, material: &str) -> Albedo {
             wrap: [s.address_mode_u, s.address_mode_v],
         })
     });
-    Albedo { diffuse: Vec3::from(m.diffuse), lit: m.shading != Shading::Unlit, texture }
+    Albedo { diffuse: Vec3::from(m.diffuse), lit: receives_light(m), texture }
+}
+
+/// Whether a material takes part in the bake as a lit surface (a chart, and albedo `diffuse`
+/// for the bounces): lit shading, or drawing with the bake itself, which is how an unlit
+/// material gets its light.
+fn receives_light(m: &crate::scene::Material) -> bool {
+    m.shading != Shading::Unlit || crate::render::reads_bake(m)
 }
 
 #[cfg(test)]

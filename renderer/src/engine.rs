@@ -42,6 +42,9 @@ pub const SHADOW_WGSL: &str = include_str!("../../wgsl/shadow.wgsl");
 pub const PROJECTION_OFF_WGSL: &str = include_str!("../../wgsl/projection_off.wgsl");
 pub const PROJECTORS_WGSL: &str = include_str!("../../wgsl/projectors.wgsl");
 pub const PROJECTORS_OFF_WGSL: &str = include_str!("../../wgsl/projectors_off.wgsl");
+/// Drawing with the bake's vertex buffer, and its no-op stand-in.
+pub const BAKE_WGSL: &str = include_str!("../../wgsl/bake.wgsl");
+pub const BAKE_OFF_WGSL: &str = include_str!("../../wgsl/bake_off.wgsl");
 
 /// The main pass's shader module source: the constants generated from the scene format's
 /// enums, the filtering library, then the pass.
@@ -55,6 +58,11 @@ pub fn scene_shader_source() -> String {
 /// `texgen` and `projection` are ShaderKey's: texgen 0 none, 1 per-vertex sources only, 2
 /// per-fragment sources too; projection 0 none, 1 shadow maps only, 2 projectors too.
 pub fn scene_shader_source_with(texgen: u8, projection: u8) -> String {
+    scene_shader_source_for(texgen, projection, false)
+}
+
+/// The same with wgsl/bake.wgsl (`baked`: the combiner stages read the bake's vertex buffer).
+pub fn scene_shader_source_for(texgen: u8, projection: u8, baked: bool) -> String {
     let t = match texgen {
         0 => TEXGEN_OFF_WGSL.to_owned(),
         1 => format!("{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
@@ -65,7 +73,12 @@ pub fn scene_shader_source_with(texgen: u8, projection: u8) -> String {
         1 => format!("{SHADOW_WGSL}\n{PROJECTORS_OFF_WGSL}"),
         _ => format!("{SHADOW_WGSL}\n{PROJECTORS_WGSL}"),
     };
-    format!("{}\n{}\n{FILTERING_WGSL}\n{t}\n{p}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}", crate::scene::wgsl_constants(), vertex_out_struct(texgen, projection))
+    let b = if baked { BAKE_WGSL } else { BAKE_OFF_WGSL };
+    let mut vertex_out = vertex_out_struct(texgen, projection);
+    if baked {
+        vertex_out.insert_str(vertex_out.len() - 2, "    @location(14) bake: vec3<f32>,\n");
+    }
+    format!("{}\n{vertex_out}\n{FILTERING_WGSL}\n{t}\n{p}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}\n{b}", crate::scene::wgsl_constants())
 }
 
 /// The main pass's inter-stage struct.
@@ -236,7 +249,7 @@ pub struct Engine {
     /// GPU mip generation, made when a texture first needs it.
     mipgen: Option<crate::mipgen::MipGen>,
     /// Shader modules with texgen.wgsl / shadow.wgsl, by (texgen, projection); made on first use.
-    modules: HashMap<(u8, u8), wgpu::ShaderModule>,
+    modules: HashMap<(u8, u8, bool), wgpu::ShaderModule>,
     /// Issue 4's layouts and depth pipelines, made when a scene first needs them.
     projection: Option<crate::projection_gpu::State>,
     /// Pipeline layouts with a cube texture or bind group 2, by (cube, group 2 kind).
@@ -421,10 +434,11 @@ impl Engine {
             (true, _) => 1,
         };
         let group2 = if key.projection > 0 { 2u8 } else { key.texgen.min(1) };
-        if (key.texgen > 0 || key.projection > 0) && !self.modules.contains_key(&(key.texgen, key.projection)) {
-            let source = scene_shader_source_with(key.texgen, key.projection);
+        let module_key = (key.texgen, key.projection, key.baked);
+        if (key.texgen > 0 || key.projection > 0 || key.baked) && !self.modules.contains_key(&module_key) {
+            let source = scene_shader_source_for(key.texgen, key.projection, key.baked);
             let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });
-            self.modules.insert((key.texgen, key.projection), module);
+            self.modules.insert(module_key, module);
         }
         if group2 > 0 || key.cube {
             let state = self.projection.get_or_insert_with(|| crate::projection_gpu::State::new(&self.gpu.device));
@@ -445,7 +459,12 @@ impl Engine {
                 self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("texgen/projection"), bind_group_layouts: &groups, immediate_size: 0 })
             });
         }
-        let module = self.modules.get(&(key.texgen, key.projection)).unwrap_or(&self.module);
+        let module = self.modules.get(&module_key).unwrap_or(&self.module);
+        let bake_attributes = wgpu::vertex_attr_array![4 => Float32x3];
+        let mut buffers = vec![Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
+        if key.baked {
+            buffers.push(Some(wgpu::VertexBufferLayout { array_stride: 12, step_mode: wgpu::VertexStepMode::Vertex, attributes: &bake_attributes }));
+        }
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
             layout: Some(match (group1, key.cube, group2) {
@@ -460,9 +479,9 @@ impl Engine {
             }),
             vertex: wgpu::VertexState {
                 module,
-                entry_point: Some("vs_main"),
+                entry_point: Some(if key.baked { "vs_baked" } else { "vs_main" }),
                 compilation_options: options.clone(),
-                buffers: &[Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
+                buffers: &buffers,
             },
             primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, cull_mode: None, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -870,7 +889,7 @@ impl Engine {
         // Mip chains made for this frame, and the `mipgen` passes of those made on the GPU.
         let (mut mip_made, mut mip_passes) = (Vec::new(), Vec::new());
         let graph = Graph::of(p, scene, samples);
-        let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride) = phases.time("upload", || {
+        let (texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vertex_buffer, index_buffer, draws, frame_buffer, material_buffer, instance_buffer, stride, bake_buffer) = phases.time("upload", || {
             let mut texture_keys = BTreeMap::new();
             let mut ripmap_keys = BTreeMap::new();
             let mut sat_keys = BTreeMap::new();
@@ -928,6 +947,11 @@ impl Engine {
                 vertices.extend(&b.mesh.vertices);
                 indices.extend(&b.mesh.indices);
             }
+            // The bake's attributes, vertex for vertex alongside `vertices` (zero for batches
+            // that do not read them), only when a batch has them.
+            let bake_attributes: Option<Vec<[f32; 3]>> = p.batches.iter().any(|b| b.bake_attributes.is_some()).then(|| {
+                p.batches.iter().flat_map(|b| b.bake_attributes.clone().unwrap_or_else(|| vec![[0.0; 3]; b.mesh.vertices.len()])).collect()
+            });
             let gpu = &self.gpu;
             let mut buffer = |label: &str, contents: &[u8], usage| {
                 ledger.add(buffer_record(label, contents.len() as u64), false);
@@ -935,6 +959,7 @@ impl Engine {
             };
             let vb = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
             let ib = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
+            let bake_buffer = bake_attributes.map(|a| buffer("bake attributes", bytemuck::cast_slice(&a), wgpu::BufferUsages::VERTEX));
             // A scene without objects still binds one (unused) instance.
             let instances = if instances.is_empty() { vec![InstanceData::zeroed()] } else { instances };
             let instance_buffer = buffer("instances", bytemuck::cast_slice(&instances), wgpu::BufferUsages::STORAGE);
@@ -965,7 +990,7 @@ impl Engine {
                 material_bytes[i * stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             }
             let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
-            Ok::<_, Failure>((texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride))
+            Ok::<_, Failure>((texture_keys, ripmap_keys, sat_keys, extra_passes, sampler_keys, vb, ib, draws, frame_buffer, material_buffer, instance_buffer, stride, bake_buffer))
         })?;
 
         let alpha_to_coverage = samples > 1 && plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
@@ -1351,6 +1376,9 @@ impl Engine {
                         });
                         let (Some(vb), Some(ib)) = (&vertex_buffer, &index_buffer) else { continue };
                         pass.set_vertex_buffer(0, vb.slice(..));
+                        if let Some(bb) = &bake_buffer {
+                            pass.set_vertex_buffer(1, bb.slice(..));
+                        }
                         pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
                         if stencil {
                             pass.set_stencil_reference(1);

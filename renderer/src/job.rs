@@ -40,6 +40,15 @@ pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Ph
     Ok((name, prepared))
 }
 
+/// Bakes what the frame draws with, when a material reads the scene's bake (once per
+/// prepared scene; timed as the `bake` phase). Other scenes are left as they are.
+pub fn bake_for_drawing(name: &str, prepared: &mut Prepared, phases: &mut Phases) -> Result<(), Failure> {
+    if !render::needs_bake(prepared) {
+        return Ok(());
+    }
+    phases.time("bake", || render::draw_with_bake(name, prepared))
+}
+
 /// Standard input, at most `MAX_SCENE_FILE_BYTES` of UTF-8.
 fn read_stdin_scene() -> Result<String, String> {
     use std::io::Read;
@@ -102,6 +111,9 @@ pub fn render_to_files(engine: &mut Engine, name: &str, prepared: &Prepared, out
     stats["scene"] = serde_json::json!(name);
     stats["size"] = serde_json::json!([frame.width, frame.height]);
     stats["phases_ms"] = phases.to_json();
+    if let Some(b) = &prepared.bake {
+        stats["bake"] = b.clone();
+    }
     stats["budget"] = serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": crate::limits::MAX_GPU_BYTES});
     if let Some(path) = &outs.stats {
         files.add(path, serde_json::to_vec_pretty(&stats).expect("stats serialise"));

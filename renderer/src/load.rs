@@ -159,9 +159,18 @@ pub fn check(s: &Scene) -> Vec<Problem> {
 
     for (name, t) in &s.textures {
         let at = format!("/textures/{}", pointer_token(name));
-        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some()].iter().filter(|x| **x).count() != 1 {
-            let what = if t.cube.is_some() { "\"file\", \"procedural\" and \"cube\"" } else { "\"file\" and \"procedural\"" };
+        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some(), t.baked.is_some()].iter().filter(|x| **x).count() != 1 {
+            let what = if t.cube.is_some() {
+                "\"file\", \"procedural\" and \"cube\""
+            } else if t.baked.is_some() {
+                "\"file\", \"procedural\" and \"baked\""
+            } else {
+                "\"file\" and \"procedural\""
+            };
             bad(at.clone(), format!("give exactly one of {what}"));
+        }
+        for (pointer, msg) in check_baked_texture(s, t) {
+            bad(format!("{at}{pointer}"), msg);
         }
         if let Some(CubeTexture::DirectionGradient { size }) = &t.cube {
             if !(1..=4096).contains(size) {
@@ -386,6 +395,37 @@ pub fn check(s: &Scene) -> Vec<Problem> {
     p
 }
 
+/// A `baked` texture's rules, as (pointer below the texture, message): the scene bakes the map.
+fn check_baked_texture(s: &Scene, t: &Texture) -> Vec<(String, String)> {
+    let Some(map) = t.baked else { return Vec::new() };
+    let mut p = Vec::new();
+    let baked = s.bake.as_ref().is_some_and(|b| match map {
+        BakedMap::LightMap => b.light_map.is_some(),
+        BakedMap::AmbientOcclusion => b.ambient_occlusion.is_some(),
+    });
+    if !baked {
+        let field = crate::render::serde_name(&map);
+        p.push(("/baked".into(), format!("the scene's \"bake\" has no \"{field}\" to make this texture from")));
+    }
+    if t.srgb.is_some() {
+        p.push(("/srgb".into(), "a baked map is stored sRGB-encoded by the renderer; leave srgb out".into()));
+    }
+    p
+}
+
+/// A texture slot's use of the bake: a baked texture is read through the atlas's UV set (1),
+/// and UV set 1 reads only baked textures (the atlas is the bake's parametrisation).
+fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
+    let baked = s.textures.get(&tu.texture).is_some_and(|t| t.baked.is_some());
+    match (baked, tu.uv_set) {
+        (true, 0) => vec![("/uv_set".into(), format!("\"{}\" is a baked map: read it through uv_set 1, the bake atlas", tu.texture))],
+        (false, 1) if s.textures.contains_key(&tu.texture) => {
+            vec![("/uv_set".into(), "uv_set 1 is the bake atlas; it reads only baked textures".into())]
+        }
+        _ => Vec::new(),
+    }
+}
+
 /// The rules of blending, multitexturing and mirrors, as (pointer below the material, message).
 fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
     let mut p = Vec::new();
@@ -412,9 +452,10 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
             }
             Some(_) => {}
         }
-        if tu.uv_set != 0 {
-            p.push((format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set)));
+        if tu.uv_set > 1 {
+            p.push((format!("{at}/uv_set"), format!("UV set 0 is the mesh's and 1 the bake atlas's; there is no {}", tu.uv_set)));
         }
+        p.extend(check_bake_use(s, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
     }
     if m.stages.len() > crate::limits::MAX_STAGES {
         p.push(("/stages".into(), format!("{} stages; at most {}", m.stages.len(), crate::limits::MAX_STAGES)));
@@ -424,6 +465,9 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
             p.push((format!("/stages/{i}/args"), format!("{} takes {} arguments, not {}", crate::render::serde_name(&st.combine), st.combine.arity(), st.args.len())));
         }
         for (j, a) in st.args.iter().enumerate() {
+            if *a == Source::VertexOcclusion && s.bake.as_ref().is_none_or(|b| b.ambient_occlusion.is_none()) {
+                p.push((format!("/stages/{i}/args/{j}"), "vertex_occlusion needs the scene's \"bake\" to have \"ambient_occlusion\"".into()));
+            }
             let code = code_of::<Source>(&crate::render::serde_name(a)) as usize;
             if code < slots && code >= m.textures.len() {
                 p.push((format!("/stages/{i}/args/{j}"), format!("the material has {} textures", m.textures.len())));

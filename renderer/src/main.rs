@@ -114,6 +114,7 @@ fn run(command: Command) -> Result<(), Failure> {
             let mut phases = Phases::default();
             let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
             let (name, mut prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut phases)?;
+            job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
             let outs = Outputs { png: Some(png), linear, stats };
             outs.check()?;
             if !(fps.is_finite() && fps > 0.0) {

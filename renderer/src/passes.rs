@@ -218,7 +218,7 @@ impl Graph {
         };
         // The billboard: unlit, its texture premultiplied by alpha, no depth written.
         let billboard_key = |depth_format| PipelineKey {
-            shader: ShaderKey { shading: 0, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, mirror: false, environment: false, texgen: 0, cube: false, projection: 0 },
+            shader: ShaderKey { shading: 0, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: 0, cube: false, projection: 0 },
             blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
             depth_compare: CompareFunction::Less,
             depth_write: false,

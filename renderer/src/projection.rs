@@ -530,7 +530,7 @@ mod tests {
                 {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 0.5]}}
             ]})).unwrap();
         let mesh = crate::mesh::build(&Mesh::Cube { size: [1.0; 3] }, std::path::Path::new(".")).unwrap();
-        let batches = vec![Batch { mesh, material: "m".into(), objects: vec![0, 1, 2], billboard: false }];
+        let batches = vec![Batch { mesh, material: "m".into(), objects: vec![0, 1, 2], billboard: false, bake_attributes: None }];
         // In front: lit; wholly behind: culled; straddling the plane: kept (the remedy's limit).
         assert_eq!(cull_masks(&scene, &batches), vec![0, 1, 0]);
     }

@@ -32,6 +32,8 @@ pub struct Prepared {
     pub batches: Vec<Batch>,
     /// The GPU memory the frame is estimated to need (at most `limits::MAX_GPU_BYTES`).
     pub estimated_gpu_bytes: u64,
+    /// The stats of the bake the frame draws with, once `draw_with_bake` has run.
+    pub bake: Option<serde_json::Value>,
 }
 
 /// Objects that share a mesh and a material: one mesh (expanded for flat shading where the
@@ -44,6 +46,11 @@ pub struct Batch {
     /// The billboard of the impostor of this (one) object: a unit quad whose instance
     /// matrix the frame graph makes from the camera.
     pub billboard: bool,
+    /// Per vertex, the bake atlas coordinates (UV set 1) and the vertex's ambient occlusion:
+    /// only for one object whose material reads the bake (`draw_with_bake`), its mesh
+    /// unwelded into one vertex per triangle corner (a vertex shared by two charts has two
+    /// atlas positions).
+    pub bake_attributes: Option<Vec<[f32; 3]>>,
 }
 
 /// Decoded images and generated procedurals by source key, so that a long-lived process
@@ -148,6 +155,8 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(p) = &t.procedural {
             dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        } else if let (Some(_), Some(b)) = (&t.baked, &scene.bake) {
+            dims.insert(name.clone(), (b.size, b.size));
         }
     }
     for (name, t) in &scene.textures {
@@ -222,21 +231,79 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 }
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
                 batch_of.insert(key, batches.len());
-                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i], billboard: false });
+                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i], billboard: false, bake_attributes: None });
                 if o.impostor.is_some() {
                     let quad = Mesh::Quad { corners: [[-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]], uvs: [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]] };
                     let mesh = mesh::build(&quad, base_dir).map_err(Failure::Device)?;
-                    batches.push(Batch { mesh, material: o.material.clone(), objects: vec![i], billboard: true });
+                    batches.push(Batch { mesh, material: o.material.clone(), objects: vec![i], billboard: true, bake_attributes: None });
                 }
             }
             Err(e) => problems.push(Problem::new(format!("/objects/{i}/mesh/{}/file", o.mesh.kind()), e)),
         }
     }
     if problems.is_empty() {
-        Ok(Prepared { scene, textures, batches, estimated_gpu_bytes: budget.total() })
+        Ok(Prepared { scene, textures, batches, estimated_gpu_bytes: budget.total(), bake: None })
     } else {
         Err(Failure::BadInput { file: file.to_owned(), problems })
     }
+}
+
+/// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
+/// or a stage reads the per-vertex ambient occlusion.
+pub fn reads_bake(m: &Material) -> bool {
+    m.textures.iter().any(|t| t.uv_set == 1) || m.stages.iter().any(|s| s.args.contains(&Source::VertexOcclusion))
+}
+
+/// Whether the frame needs the scene baked first: an object's material reads the bake, or a
+/// texture the frame uses is a baked map.
+pub fn needs_bake(p: &Prepared) -> bool {
+    let plan = Plan::of(&p.scene);
+    p.bake.is_none()
+        && (plan.materials.iter().any(|m| p.scene.materials.get(m).is_some_and(reads_bake))
+            || p.scene.textures.iter().any(|(name, t)| t.baked.is_some() && (plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name))))
+}
+
+/// Bakes the scene (`bake::bake`) and hands the frame what it draws with: each baked texture
+/// as an sRGB-encoded 8-bit image, and every object whose material reads the bake as a batch
+/// of its own with its mesh unwelded per triangle corner, carrying the atlas coordinates
+/// (`layout.corner_uvs`) and the per-vertex occlusion. Other batches keep their meshes (and
+/// their bytes): only pipelines that read the bake get the second vertex buffer.
+pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
+    let baked = crate::bake::bake(p, &|_, _| {}).map_err(|(at, e)| Failure::bad(name, at, e))?;
+    for (tex, t) in &p.scene.textures {
+        let Some(map) = t.baked else { continue };
+        let Some(texels) = (match map {
+            BakedMap::LightMap => baked.light_map.as_ref(),
+            BakedMap::AmbientOcclusion => baked.ambient_occlusion.as_ref(),
+        }) else {
+            continue;
+        };
+        let size = baked.layout.size;
+        // Opaque everywhere: coverage is the bake's business (bake.json), not the drawing's.
+        let flat: Vec<f32> = texels.iter().flat_map(|t| [t[0], t[1], t[2], 1.0]).map(|v| half::f16::from_f32(v).to_f32()).collect();
+        let image = Rgba8 { width: size, height: size, texels: crate::output::encode_srgb8(&flat) };
+        let hash = image.texels.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+        let key = format!("baked:{}:{size}:{hash:016x}", serde_name(&map));
+        p.textures.insert(tex.clone(), PreparedTexture { image: Arc::new(image), srgb: true, key });
+    }
+    let scene = &p.scene;
+    let mut batches = Vec::with_capacity(p.batches.len());
+    for b in std::mem::take(&mut p.batches) {
+        if b.billboard || !scene.materials.get(&b.material).is_some_and(reads_bake) {
+            batches.push(b);
+            continue;
+        }
+        for &object in &b.objects {
+            let uvs = &baked.layout.corner_uvs[object];
+            let occlusion = baked.vertex_occlusion.as_ref().map(|v| &v[object]);
+            let mesh = MeshData { vertices: b.mesh.indices.iter().map(|&i| b.mesh.vertices[i as usize]).collect(), indices: (0..b.mesh.indices.len() as u32).collect() };
+            let attributes = b.mesh.indices.iter().zip(uvs).map(|(&i, uv)| [uv[0], uv[1], occlusion.map_or(1.0, |o| o[i as usize])]).collect();
+            batches.push(Batch { mesh, material: b.material.clone(), objects: vec![object], billboard: false, bake_attributes: Some(attributes) });
+        }
+    }
+    p.batches = batches;
+    p.bake = Some(baked.stats);
+    Ok(())
 }
 
 /// The pipeline variant: shading model, whether a texture is read, and how: the filtering
@@ -253,6 +320,9 @@ pub struct ShaderKey {
     pub alpha_test: bool,
     /// Combiner stages over the texture slots (`fs_stages`).
     pub stages: bool,
+    /// Combiner stages that read the bake: a second vertex buffer with the atlas coordinates
+    /// and the per-vertex occlusion (`wgsl/bake.wgsl`).
+    pub baked: bool,
     /// A mirror that reads its reflection from a texture (`fs_mirror`).
     pub mirror: bool,
     /// A shiny surface reading an environment cube map (`fs_environment`).
@@ -287,6 +357,7 @@ impl ShaderKey {
             reconstruction: if method == SamplerMethod::Hardware { Reconstruction::Bilinear } else { sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction) },
             alpha_test: m.alpha_cutoff.is_some(),
             stages: !m.stages.is_empty(),
+            baked: !m.stages.is_empty() && reads_bake(m),
             mirror: m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture),
             environment: m.environment.is_some(),
             // Combiner stages, render-to-texture mirrors and environment maps have their own
@@ -319,6 +390,9 @@ impl ShaderKey {
         }
         if self.stages {
             s.push_str("+stages");
+        }
+        if self.baked {
+            s.push_str("+baked");
         }
         if self.mirror {
             s.push_str("+mirror");
@@ -475,7 +549,8 @@ pub(crate) fn stage_uniform(m: &Material) -> StageUniform {
     let mut u = StageUniform::zeroed();
     for (i, tu) in m.textures.iter().enumerate() {
         let [r0, r1] = tu.transform.rows();
-        u.uv[2 * i] = [r0[0], r0[1], r0[2], 0.0];
+        // w: the slot's UV set (1: the bake atlas).
+        u.uv[2 * i] = [r0[0], r0[1], r0[2], tu.uv_set as f32];
         u.uv[2 * i + 1] = [r1[0], r1[1], r1[2], 0.0];
     }
     for (i, st) in m.stages.iter().enumerate() {

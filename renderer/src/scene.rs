@@ -237,6 +237,22 @@ pub struct Texture {
     /// A cube texture (six square faces), read with three-dimensional coordinates such as
     /// `reflection_map` and `normal_map`; instead of `file` and `procedural`.
     pub cube: Option<CubeTexture>,
+    /// A map this scene's `bake` makes, baked by the renderer before the frame is drawn (as
+    /// `footprint bake` would write it), instead of `file` and `procedural`. Read it through
+    /// `uv_set` 1, the atlas coordinates. Stored sRGB-encoded in 8 bits (decoded to linear
+    /// light by the sampler before filtering, like a photo: finer steps in the dark where
+    /// shadows are), values clamped to [0, 1]; `srgb` is not given.
+    pub baked: Option<BakedMap>,
+}
+
+/// One of the maps of a scene's `bake`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BakedMap {
+    /// The light map: the diffuse light M per texel (the scene needs `bake.light_map`).
+    LightMap,
+    /// Ambient occlusion per texel, grey (the scene needs `bake.ambient_occlusion`).
+    AmbientOcclusion,
 }
 
 /// A cube texture: six square faces in WebGPU's order +x, −x, +y, −y, +z, −z, either files of
@@ -768,8 +784,9 @@ impl Combiner {
 /// What a combiner stage reads: one of the material's `textures` (by position), the previous
 /// stage's result, the lighting (`primary`: ambient + diffuse light × diffuse with
 /// `base_color` alpha, or `base_color` when unlit; `specular`: the specular light), or the
-/// stage's `constant`. The `textureN` names are the texture slots of the shader
-/// (`limits::MAX_TEXTURE_SLOTS`).
+/// stage's `constant`, or the ambient occlusion baked at the mesh's vertices and interpolated
+/// (`vertex_occlusion`, grey with alpha 1; the scene needs `bake.ambient_occlusion`). The
+/// `textureN` names are the texture slots of the shader (`limits::MAX_TEXTURE_SLOTS`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Source {
@@ -781,6 +798,7 @@ pub enum Source {
     Primary,
     Specular,
     Constant,
+    VertexOcclusion,
 }
 
 /// How a planar mirror's reflection is made.
@@ -822,7 +840,9 @@ pub struct TextureUse {
     pub texture: String,
     /// Name of a sampler in `samplers`.
     pub sampler: String,
-    /// Which of the mesh's UV sets; every built-in mesh and OBJ file has one (0).
+    /// Which of the mesh's UV sets: 0, the mesh's own (every built-in mesh and OBJ file has
+    /// one), or 1, the coordinates of the scene's `bake` atlas (texture slots only: a light
+    /// map or ambient occlusion, `baked` textures).
     #[serde(default)]
     pub uv_set: u32,
     #[serde(default)]

@@ -101,10 +101,11 @@ impl Service {
             }
             _ => return Err(Failure::bad("<request>", "/scene", "must be a scene file's path or a scene object")),
         };
-        let (name, prepared) = job::read_scene(&source, &mut self.images, &mut phases)?;
+        let (name, mut prepared) = job::read_scene(&source, &mut self.images, &mut phases)?;
         if r.command == Command::Validate {
             return Ok(json!({"scene": name, "valid": true}));
         }
+        job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
         if !(1..=crate::limits::MAX_FRAMES).contains(&r.frames) {
             return Err(Failure::bad("<request>", "/frames", format!("{} is outside 1..={}", r.frames, crate::limits::MAX_FRAMES)));
         }

@@ -10,7 +10,7 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl", "texgen.wgsl", "texgen_off.wgsl", "texgen_fragment.wgsl", "texgen_vertex_only.wgsl", "shadow.wgsl", "projection_off.wgsl", "projectors.wgsl", "projectors_off.wgsl"];
+const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl", "texgen.wgsl", "texgen_off.wgsl", "texgen_fragment.wgsl", "texgen_vertex_only.wgsl", "shadow.wgsl", "projection_off.wgsl", "projectors.wgsl", "projectors_off.wgsl", "bake.wgsl", "bake_off.wgsl"];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -47,6 +47,11 @@ fn the_scene_shader_validates_with_every_combination_of_texgen_and_projection() 
             validate(&format!("scene shader texgen={texgen} projection={projection}"), &crate::engine::scene_shader_source_with(texgen, projection));
         }
     }
+}
+
+#[test]
+fn the_scene_shader_validates_with_the_bake() {
+    validate("scene shader with bake.wgsl", &crate::engine::scene_shader_source_for(0, 0, true));
 }
 
 #[test]

@@ -202,7 +202,7 @@ def chart(args) -> int:
         out = (args.out or REPO_ROOT / "out" / "charts" / "multipass").resolve()
         summary = cm.run(out, quick=args.quick, frames=args.frames)
         print(cm.summary_text(summary))
-        print(f"\nwrote {out}/multipass.png, multipass_images.png, multipass.csv, multipass.json")
+        print(f"\nwrote {out}/multipass.png, multipass_images.png, multipass.csv, multipass.json, light_maps.png, light_maps_images.png, light_maps.csv, light_maps.json")
         return 0
     if args.what == "projection":
         from . import projection

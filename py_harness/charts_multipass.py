@@ -13,6 +13,9 @@
 - A dynamic impostor captured at angle 0 against the real object as the camera orbits away:
   FLIP, and the cost of the capture and billboard passes.
 - Blending: the largest error of each operation's equations against NumPy.
+- The lecture's light-map comparison (``light_map_chart``): a tiled texture × a low-resolution
+  light map against one premultiplied full-size texture, GPU bytes and FLIP against a
+  reference, swept over the light map's resolution (``light_maps.png``, ``light_maps.csv``).
 
 Writes ``multipass.png`` (the charts), ``multipass_images.png`` (the images side by side),
 ``multipass.csv`` (one row per measurement) and ``multipass.json`` (the rows and a summary).
@@ -28,6 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 from . import metrics
+from . import light_map_chart
 from . import multipass as mp
 from .charts import _note, _plt, side_by_side, write_results
 from .filtering import render_timed, renderer_name
@@ -71,7 +75,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
     vocab = renderer.info()["vocabulary"]
     cube_sizes = [16, 64] if quick else [16, 32, 64, 128, 256]
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
-    total = 2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes) + 2 * len(angles)
+    total = 2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes) + 2 * len(angles) + light_map_chart.count(quick)
     try:
         with tqdm(total=total, desc="chart multipass", unit="render") as bar:
             # Mirrors.
@@ -152,10 +156,19 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
                 errs = [float(np.max(np.abs(lin[y, x] - mp.expected_blend(c, a)))) for (c, a), (y, x) in zip(cases, centres) if c["operation"] == op]
                 rows.append({"family": "blend", "method": op, "sweep": "equations", "value": len(errs), "max_error": max(errs)})
             bar.update()
+            # Tiled × light map against one premultiplied texture.
+            lm_rows, lm_images, lm_settings = light_map_chart.run(renderer, work, quick=quick, frames=frames, bar=bar)
+            rows += lm_rows
     finally:
         renderer.close()
     summary = {"renderer": renderer_name(renderer), "frames": frames, "repeats": repeats, "rows": rows}
     _write(out, rows, summary, images)
+    lm_summary = {"renderer": summary["renderer"], "frames": frames, **lm_settings, "rows": lm_rows}
+    write_results(out, "light_maps", lm_summary, lm_rows)
+    light_map_chart.plot(out, lm_rows, f"reference: the tiled texture × a {lm_settings['reference_light_map']}² light map; "
+                         f"{summary['renderer']}; {frames} frames per point; texture bytes from the stats.")
+    h = min(i.shape[0] for _, i in lm_images)
+    side_by_side(lm_images, out / "light_maps_images.png", crop=(h // 3, lm_images[0][1].shape[1] // 2, min(64, h // 2)), magnify=3, cols=3)
     return summary
 
 

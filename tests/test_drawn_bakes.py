@@ -233,9 +233,10 @@ def test_uv_set_1_and_baked_textures_go_together(renderer):
     s["materials"]["floor"]["textures"][0]["uv_set"] = 0
     cases.append((s, "/materials/floor/textures/0/uv_set", "uv_set 1"))
     s = copy.deepcopy(base)
-    s["textures"]["brick"] = {"file": "textures/brick.png"}
+    s["textures"] = {"brick": {"file": "textures/brick.png"}}
     s["materials"]["floor"]["textures"][0]["texture"] = "brick"
-    cases.append((s, "/materials/floor/textures/0/uv_set", "only baked"))
+    del s["bake"]
+    cases.append((s, "/materials/floor/textures/0/uv_set", "has none"))
     s = copy.deepcopy(base)
     del s["bake"]["light_map"]
     s["bake"]["ambient_occlusion"] = {}

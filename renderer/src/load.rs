@@ -414,14 +414,14 @@ fn check_baked_texture(s: &Scene, t: &Texture) -> Vec<(String, String)> {
 }
 
 /// A texture slot's use of the bake: a baked texture is read through the atlas's UV set (1),
-/// and UV set 1 reads only baked textures (the atlas is the bake's parametrisation).
+/// and UV set 1 exists only where the scene has a bake (its layout is the parametrisation; a
+/// texture made for the atlas, such as a light map premultiplied into a surface texture from
+/// `footprint bake`'s files, may be read through it too).
 fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
     let baked = s.textures.get(&tu.texture).is_some_and(|t| t.baked.is_some());
     match (baked, tu.uv_set) {
         (true, 0) => vec![("/uv_set".into(), format!("\"{}\" is a baked map: read it through uv_set 1, the bake atlas", tu.texture))],
-        (false, 1) if s.textures.contains_key(&tu.texture) => {
-            vec![("/uv_set".into(), "uv_set 1 is the bake atlas; it reads only baked textures".into())]
-        }
+        (_, 1) if s.bake.is_none() => vec![("/uv_set".into(), "uv_set 1 is the atlas of the scene's \"bake\", and the scene has none".into())],
         _ => Vec::new(),
     }
 }

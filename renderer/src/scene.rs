@@ -841,8 +841,9 @@ pub struct TextureUse {
     /// Name of a sampler in `samplers`.
     pub sampler: String,
     /// Which of the mesh's UV sets: 0, the mesh's own (every built-in mesh and OBJ file has
-    /// one), or 1, the coordinates of the scene's `bake` atlas (texture slots only: a light
-    /// map or ambient occlusion, `baked` textures).
+    /// one), or 1, the coordinates of the scene's `bake` atlas (texture slots only): for its
+    /// `baked` maps, or a texture made for the atlas (a light map premultiplied into the
+    /// surface texture from `footprint bake`'s files at the same `bake` settings).
     #[serde(default)]
     pub uv_set: u32,
     #[serde(default)]

@@ -169,7 +169,7 @@ def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[li
     for n in resolutions:
         img = row("tiled × light map", n, 2, render(with_bake(scene, n, 2), f"lm_tiled_{n}"))
         if n in (resolutions[0], 64):
-            images.append((f"tiled × {n}² light map", img))
+            images.append((f"tiled x {n}^2 light map", img))
     # No padding: bilinear filtering at the seam reads the other chart (or the empty atlas).
     row("tiled × light map, no padding", 64, 0, render(with_bake(scene, 64, 0), "lm_tiled_64_nopad"))
     for r in full_sizes:
@@ -186,7 +186,7 @@ def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[li
         Image.fromarray(texture).save(tex_path)
         img = row("premultiplied", r, padding, render(premultiplied_scene(baked, tex_path), f"lm_premultiplied_{r}"))
         if r in (full_sizes[0], full_sizes[-1]):
-            images.append((f"premultiplied {r}²", img))
+            images.append((f"premultiplied {r}^2", img))
     return rows, images, {"reference_light_map": reference_size, "size": [w, h]}
 
 

@@ -686,7 +686,8 @@ fn parallel<T: Send + Default + Clone>(count: usize, what: &str, progress: &dyn 
             .collect();
         while handles.iter().any(|h| !h.is_finished()) {
             progress(what, done.load(Ordering::Relaxed) as f32 / count.max(1) as f32);
-            std::thread::sleep(std::time::Duration::from_millis(200));
+            // Short: a small bake drawn in a render should not wait long for its last poll.
+            std::thread::sleep(std::time::Duration::from_millis(5));
         }
     });
     progress(what, 1.0);

@@ -1,8 +1,9 @@
 """Drawing with the bake, end to end: a baked light map read through UV set 1 (the atlas)
 against the analytic irradiance, the baked AO map and the per-vertex AO against the values the
 bake wrote, padding and dilation against bleeding under bilinear filtering, per-object AO that
-moves with its object, and the rules that keep UV set 1 and baked textures together. (Older
-scenes keep their bytes: tests/test_rule3.py and the full-scene comparison in DESIGN.md.)"""
+moves with its object, the rules that keep UV set 1 and baked textures together, and that a
+scene not drawing with its bake renders as if it had none (every older scene was also checked
+byte for byte against the previous build: DESIGN.md, "Drawing with the bake")."""
 
 from __future__ import annotations
 
@@ -260,3 +261,21 @@ def test_a_baked_scene_renders_the_same_bytes_twice(renderer):
     scene = load("ao_per_object.json")
     a, b = renderer.render(scene), renderer.render(scene)
     assert a.png_path.read_bytes() == b.png_path.read_bytes()
+
+
+def test_a_bake_nobody_draws_with_changes_nothing(renderer):
+    """box_room.json has a bake section and no material reading it: it renders the bytes and
+    resources it renders without the section, with no bake phase, buffer or pipeline."""
+    scene = load("box_room.json")
+    for t in scene["textures"].values():
+        t["file"] = str((SCENES / t["file"]).resolve())
+    scene["output"].update(width=96, height=72)
+    with_bake = renderer.render(scene)
+    without = copy.deepcopy(scene)
+    del without["bake"]
+    plain = renderer.render(without)
+    assert with_bake.png_path.read_bytes() == plain.png_path.read_bytes()
+    strip = lambda st: [{k: v for k, v in r.items() if k != "reused"} for r in st["resources"]]
+    assert strip(with_bake.stats) == strip(plain.stats)
+    assert with_bake.stats["shader_variants"] == plain.stats["shader_variants"]
+    assert "bake" not in with_bake.stats and "bake" not in with_bake.stats["phases_ms"]

@@ -418,12 +418,19 @@ def _bake(page: Page, scene: dict, base_dir: Path, folder: Path) -> tuple[dict, 
     return info, {k: np.load(folder / f"{k}.npy") for k in BAKES if (folder / f"{k}.npy").is_file()}
 
 
+def _draws_with_bake(scene: dict) -> bool:
+    return any(t.get("baked") for t in scene.get("textures", {}).values()) or any(
+        tu.get("uv_set", 0) == 1 for m in scene.get("materials", {}).values() for tu in m.get("textures", []))
+
+
 def measure_light_maps(page: Page) -> None:
     """Each scene's bake (``footprint bake``) at rising sample counts, one kind at a time (so each
     is timed alone), against a bake with 8× the largest count: Monte Carlo noise against cost."""
     for f in sorted((SCENES_DIR / "light_maps").glob("*.json")):
         base = load_scene(f)
-        if "bake" not in base:
+        # Scenes drawn with their bake are shown as renders (above); their bakes are direct
+        # light or small, and one noise sweep per kind keeps the headline to one curve.
+        if "bake" not in base or _draws_with_bake(base):
             continue
         page.heading(f"baking light_maps/{f.stem}: noise against samples")
         counts = [4, 16] if page.quick else [16, 32, 64, 128]

@@ -287,6 +287,7 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
         p.textures.insert(tex.clone(), PreparedTexture { image: Arc::new(image), srgb: true, key });
     }
     let scene = &p.scene;
+    let before: u64 = p.batches.iter().map(|b| b.mesh.vertices.len() as u64).sum();
     let mut batches = Vec::with_capacity(p.batches.len());
     for b in std::mem::take(&mut p.batches) {
         if b.billboard || !scene.materials.get(&b.material).is_some_and(reads_bake) {
@@ -300,6 +301,15 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
             let attributes = b.mesh.indices.iter().zip(uvs).map(|(&i, uv)| [uv[0], uv[1], occlusion.map_or(1.0, |o| o[i as usize])]).collect();
             batches.push(Batch { mesh, material: b.material.clone(), objects: vec![object], billboard: false, bake_attributes: Some(attributes) });
         }
+    }
+    // The unwelded meshes and their bake attributes join the GPU memory estimate.
+    let after: u64 = batches.iter().map(|b| b.mesh.vertices.len() as u64).sum();
+    let vertex = std::mem::size_of::<crate::mesh::Vertex>() as u64;
+    let attributes: u64 = batches.iter().filter_map(|b| b.bake_attributes.as_ref()).map(|a| a.len() as u64 * 12).sum();
+    p.estimated_gpu_bytes += after.saturating_sub(before) * vertex + attributes;
+    if p.estimated_gpu_bytes > crate::limits::MAX_GPU_BYTES {
+        let limit = crate::limits::MAX_GPU_BYTES;
+        return Err(Failure::bad(name, "/objects", format!("drawing with the bake (meshes unwelded per triangle corner) needs about {} bytes of GPU memory; at most {limit}", p.estimated_gpu_bytes)));
     }
     p.batches = batches;
     p.bake = Some(baked.stats);

@@ -180,6 +180,25 @@ def test_dynamic_environment_map_reflects_the_box_as_the_analytic_cube_lookup(re
     assert mask.mean() > 0.2 and err.max() < 0.02, err.max()
 
 
+def test_a_cube_face_that_sees_nothing_is_only_cleared(renderer):
+    """With the +x wall alone, the −x face's frustum holds no object: its pass draws nothing
+    (the layer is cleared to the background), the faces whose border the wall touches keep it,
+    and the reflection is the analytic lookup with the background where the walls were."""
+    sc = mp.environment_scene("dynamic")
+    sc["objects"] = [sc["objects"][0], sc["objects"][6]]  # the +x wall and the sphere
+    res = renderer.render(sc)
+    draws = {p["name"]: p["draws"] for p in res.stats["passes"] if p["name"].startswith("environment")}
+    assert draws == {"environment +x": 1, "environment -x": 0, "environment +y": 1, "environment -y": 1,
+                     "environment +z": 1, "environment -z": 1}, draws
+    expected, mask = mp.expected_environment(64, 64)
+    wall = np.all(expected == np.asarray(mp.WALL_COLOURS[0]), -1)
+    expected = np.where(wall[..., None], expected, 0.0)
+    err = np.abs(res.linear[..., :3] - expected)[mask]
+    # Measured exact (0), as for the whole box; the −x face's stale or uncleared texels would
+    # show as a colour where the background belongs.
+    assert err.max() < 0.02 and (~wall & mask).sum() > 200, err.max()
+
+
 def test_the_faces_are_oriented_as_webgpu_samples_them(renderer):
     """A white marker off the +x/+y/+z diagonal shows at its own reflection point; a face
     drawn mirrored or upside down would put it at a mirrored point."""

@@ -247,7 +247,12 @@ impl Graph {
                 for (i, name) in CUBE_FACES.iter().enumerate() {
                     let (view, proj) = cube_face_camera(i, centre, scene.camera.near, scene.camera.far);
                     faces.push((proj * view, centre));
-                    let draws = everything(view, View::Face(i as u8), DepthFormat::Depth32, StencilUse::None);
+                    // A face draws only what its frustum may hold: a face that sees nothing
+                    // is cleared to the background and nothing more (its pass has no draws;
+                    // the layer must still be cleared, since seamless cube filtering reads
+                    // across the edges of the faces that are drawn).
+                    let mut draws = everything(view, View::Face(i as u8), DepthFormat::Depth32, StencilUse::None);
+                    draws.retain(|d| d.instances.clone().any(|k| in_face(i, centre, scene.camera.near, scene.camera.far, box_corners(p, scene, d.batch, k as usize))));
                     passes.push(Pass { name, colour: c, layer: i as u32, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
                 }
             }
@@ -369,8 +374,40 @@ pub fn extra_target_bytes(scene: &Scene, dims: &std::collections::BTreeMap<Strin
     bytes
 }
 
+/// The eight corners, in world space, of the bounding box of instance `k` of batch `b` (the
+/// mesh's box through the model matrix: they hold the object's convex hull).
+fn box_corners(p: &Prepared, scene: &Scene, b: usize, k: usize) -> [Vec3; 8] {
+    let mesh = &p.batches[b].mesh;
+    let (lo, hi) = mesh.vertices.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(Vec3::from(v.position)), hi.max(Vec3::from(v.position))));
+    let model = object_matrix(&scene.objects[p.batches[b].objects[k]].transform).unwrap_or(Mat4::IDENTITY);
+    std::array::from_fn(|i| model.transform_point3(Vec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][i >> 2])))
+}
+
+/// Whether an object may reach into cube face `i`'s 90° frustum from `centre`: it does not
+/// when all eight corners of its box lie outside one of the frustum's six planes
+/// (conservative: an object near a frustum's edge may be kept and draw nothing).
+fn in_face(i: usize, centre: Vec3, near: f32, far: f32, corners: [Vec3; 8]) -> bool {
+    let (forward, right, down) = face_axes(i);
+    // Each plane as a function ≥ 0 inside: depth − near, far − depth, depth ∓ d·side.
+    let planes: [&dyn Fn(Vec3) -> f32; 6] = [
+        &|d| d.dot(forward) - near,
+        &|d| far - d.dot(forward),
+        &|d| d.dot(forward) - d.dot(right),
+        &|d| d.dot(forward) + d.dot(right),
+        &|d| d.dot(forward) - d.dot(down),
+        &|d| d.dot(forward) + d.dot(down),
+    ];
+    planes.iter().all(|f| corners.iter().any(|c| f(*c - centre) >= 0.0))
+}
+
 /// The passes of a dynamic environment map, in WebGPU's cube face order.
 const CUBE_FACES: [&str; 6] = ["environment +x", "environment -x", "environment +y", "environment -y", "environment +z", "environment -z"];
+
+/// Cube face `i`'s (forward, right (sc), down (tc)) directions.
+fn face_axes(i: usize) -> (Vec3, Vec3, Vec3) {
+    let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
+    [(x, -z, -y), (-x, z, -y), (y, x, z), (-y, x, -z), (z, x, -y), (-z, -x, -y)][i]
+}
 
 /// The camera of cube face `i` at `centre`: 90° square frusta whose image axes are the cube
 /// map's (WebGPU/Vulkan face selection: u follows sc, v follows tc, v down), so the face is
@@ -378,9 +415,7 @@ const CUBE_FACES: [&str; 6] = ["environment +x", "environment -x", "environment 
 /// directions; for half the faces that is a reflection, which only flips the winding (no
 /// culling here).
 pub fn cube_face_camera(i: usize, centre: Vec3, near: f32, far: f32) -> (Mat4, Mat4) {
-    let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
-    // (forward, right (sc), down (tc)) per face.
-    let (forward, right, down) = [(x, -z, -y), (-x, z, -y), (y, x, z), (-y, x, -z), (z, x, -y), (-z, -x, -y)][i];
+    let (forward, right, down) = face_axes(i);
     let up = -down;
     let back = -forward;
     let view = Mat4::from_cols(

@@ -52,13 +52,13 @@ fn fragment_source(in: VertexOut, use_: TexGen) -> vec4<f32> {
 // Combiner-stage slot i's texture coordinate (fs_stages), all per fragment: a per-vertex
 // source is linear in the interpolated object point, UVs and world point, so evaluating it
 // here from them equals interpolating it (stage pipelines with texgen, ShaderKey texgen 3,
-// have these object-space varyings; their uv is the mesh's own, the material having no base
-// texture).
+// have these object-space varyings; `natural` reads the slot's UV set, the mesh's or the bake
+// atlas's).
 fn slot_coord(in: VertexOut, i: u32) -> vec2<f32> {
     let g = texgen[i];
     var c: vec4<f32>;
     if is_per_vertex(g.code.x) {
-        c = per_vertex_source(g, in.object_pos, in.uv, vec4<f32>(in.world, 1.0));
+        c = per_vertex_source(g, in.object_pos, slot_uv_set(in.uv, i), vec4<f32>(in.world, 1.0));
     } else {
         c = g.matrix * fragment_source(in, g);
     }

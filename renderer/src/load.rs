@@ -269,7 +269,7 @@ pub fn check(s: &Scene) -> Vec<Problem> {
                 bad(format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()));
             }
             if tu.uv_set != 0 {
-                bad(format!("{at}/uv_set"), format!("meshes have one UV set (0), not {}", tu.uv_set));
+                bad(format!("{at}/uv_set"), format!("base_color_texture reads the mesh's UV set 0, not {}; the bake atlas (1) is read by `textures` slots", tu.uv_set));
             }
             for (pointer, msg) in crate::projection::check_texture_use(s, tu) {
                 bad(format!("{at}{pointer}"), msg);

@@ -61,7 +61,7 @@ def _srgb8(lin: np.ndarray) -> np.ndarray:
     return metrics.linear_to_srgb8(lin)
 
 
-def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
+def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: Renderer | None = None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     work = out / ".work"
     frames = frames or (2 if quick else 5)
@@ -71,7 +71,8 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
     subdivisions = [1, 4] if quick else [1, 2, 4, 16]
     rows: list[dict] = []
     images: list[tuple[str, np.ndarray]] = []
-    renderer = Renderer()
+    own = renderer is None  # the report passes its one service; the command makes its own
+    renderer = renderer or Renderer()
     vocab = renderer.info()["vocabulary"]
     cube_sizes = [16, 64] if quick else [16, 32, 64, 128, 256]
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
@@ -160,7 +161,8 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None) -> dict:
             lm_rows, lm_images, lm_settings = light_map_chart.run(renderer, work, quick=quick, frames=frames, bar=bar)
             rows += lm_rows
     finally:
-        renderer.close()
+        if own:
+            renderer.close()
     summary = {"renderer": renderer_name(renderer), "frames": frames, "repeats": repeats, "rows": rows}
     _write(out, rows, summary, images)
     lm_summary = {"renderer": summary["renderer"], "frames": frames, **lm_settings, "rows": lm_rows}

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import REPO_ROOT, Renderer
 from .charts import write_results
+from .renderer import borrowed
 
 BOX = np.array([[-0.5, 0.0, -0.5], [0.5, 1.0, 0.5]])
 LIGHT = (-0.6, -1.0, -0.3)
@@ -141,7 +142,7 @@ FILTERS = [("nearest", "nearest", 1), ("hardware_2x2", "hardware_2x2", 1), ("pcf
 RESOLUTIONS = [64, 128, 256, 512, 1024, 2048, 4096]
 
 
-def run(out: Path, quick: bool = False) -> dict:
+def run(out: Path, quick: bool = False, renderer: Renderer | None = None) -> dict:
     from tqdm import tqdm
 
     out.mkdir(parents=True, exist_ok=True)
@@ -163,7 +164,7 @@ def run(out: Path, quick: bool = False) -> dict:
     jobs += [("point light", dict(kind="point", res=r, filt=f, pcf=k), {"resolution": r, "filter": label}) for r in point_res for label, f, k in FILTERS[:3]]
     nears = [3.0, 1.0, 0.1, 0.01, 1e-3, 1e-4] if not quick else [1.0, 1e-3]
     jobs += [("near/far", dict(kind="spot", near=n, far=20.0, res=1024, constant=2e-4, slope=1.0), {"far_over_near": 20.0 / n}) for n in nears]
-    with Renderer() as r:
+    with borrowed(renderer) as r:
         # A cold process's first frames include the driver's lazy work: not timed.
         _timed(r, shadow_scene(), 2)
         for family, kw, label in tqdm(jobs, desc="chart projection", unit="render"):
@@ -176,7 +177,7 @@ def run(out: Path, quick: bool = False) -> dict:
             shadow_bytes = sum(x["bytes"] for x in stats["resources"] if x["label"] == "shadow maps")
             rows.append({"family": family, **label, "acne": m["acne"], "leak": m["leak"], "error": m["error"],
                          "main_gpu_ms": main_ms, "shadow_gpu_ms": shadow_ms, "shadow_map_bytes": shadow_bytes})
-    remedies = reverse_projection_sheet(out)
+    remedies = reverse_projection_sheet(out, renderer)
     write_results(out, "projection", {"rows": rows, "reverse_projection": remedies}, rows)
     plot(rows, out)
     return {"rows": rows, "reverse_projection": remedies}
@@ -185,7 +186,7 @@ def run(out: Path, quick: bool = False) -> dict:
 REMEDIES = ["none", "cull", "clip_plane", "attenuation", "q_test"]
 
 
-def reverse_projection_sheet(out: Path) -> dict:
+def reverse_projection_sheet(out: Path, renderer: Renderer | None = None) -> dict:
     """scenes/projection/reverse_projection.json with each remedy side by side
     (reverse_projection.png), and the light each leaves on the wall behind the projector."""
     from PIL import Image, ImageDraw
@@ -193,7 +194,7 @@ def reverse_projection_sheet(out: Path) -> dict:
     scene_path = REPO_ROOT / "scenes" / "projection" / "reverse_projection.json"
     base = json.loads(scene_path.read_text())
     images, light = [], {}
-    with Renderer() as r:
+    with borrowed(renderer) as r:
         dark = json.loads(json.dumps(base))
         dark["projectors"][0]["intensity"] = 0.0
         off = r.render(dark, base_dir=scene_path.parent).linear[..., :3]

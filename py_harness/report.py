@@ -52,8 +52,9 @@ from .scenes import list_scenes, load_scene, scene_id
 class PageSpec:
     """One page of the report: one family of techniques.
 
-    ``scenes``: folders of ``scenes/`` whose scenes are rendered through the service and shown
-    (JSON, image, ground truth and error map where the NumPy model covers the scene).
+    ``scenes``: folders of ``scenes/`` (or ``folder/glob`` for some of a folder's files) whose
+    scenes are rendered through the service and shown (JSON, image, ground truth and error map
+    where the NumPy model covers the scene).
     ``requires``: further folders of ``scenes/`` the page needs but renders itself.
     ``chart``: the ``python -m py_harness chart`` family it needs. ``measure``: calls the
     family's chart/sweep functions and adds their outputs to the page; without one the page
@@ -75,13 +76,22 @@ class PageSpec:
 def missing(spec: PageSpec, chart_commands: Sequence[str]) -> list[str]:
     """What of the page's family does not exist in this checkout (empty: the page can be built)."""
     out = []
-    for folder in spec.scenes + spec.requires:
-        d = SCENES_DIR / folder
-        if not d.is_dir() or not list_scenes(d):
-            out.append(f"scenes/{folder}/")
+    for entry in spec.scenes + spec.requires:
+        if not scene_files(entry):
+            out.append(f"scenes/{entry}" + ("" if "*" in entry or entry.endswith(".json") else "/"))
     if spec.chart is not None and spec.chart not in chart_commands:
         out.append(f"`python -m py_harness chart {spec.chart}`")
     return out
+
+
+def scene_files(entry: str) -> list[Path]:
+    """The scenes a ``scenes`` entry names: a folder of ``scenes/`` (every scene under it) or
+    ``folder/glob`` (the matching files of that folder)."""
+    d = SCENES_DIR / entry
+    if d.is_dir():
+        return list_scenes(d)
+    folder, _, pattern = entry.rpartition("/")
+    return sorted(p for p in (SCENES_DIR / folder).glob(pattern) if p.suffix == ".json") if folder else []
 
 
 # --------------------------------------------------------------------------- a run
@@ -95,6 +105,7 @@ class Context:
     info: dict
     vocab: dict
     chart_runs: dict = field(default_factory=dict)  # chart name -> its output folder (run once)
+    shared: dict = field(default_factory=dict)  # measure name -> (its result, its folder): run once for all pages
 
     @property
     def frames(self) -> int:
@@ -118,6 +129,12 @@ class HeadlineRow:
     baseline: str  # the family's baseline method
     note: str = ""
     relative: float | None = None  # cost / the baseline's cost, filled in by Page.finish
+    group: str = ""  # a comparison of its own within the page (its own baseline); "" the page's
+    slug: str = ""
+
+    @property
+    def family(self) -> str:
+        return f"{self.page}: {self.group}" if self.group else self.page
 
 
 def _esc(s) -> str:
@@ -135,6 +152,7 @@ class Page:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.blocks: list[str] = []
         self.headline: list[HeadlineRow] = []
+        self.baselines: dict[str, str] = {}  # group -> its baseline method
         self.errors: list[str] = []
 
     # -- paths
@@ -236,9 +254,14 @@ class Page:
                                      f"(nearest neighbour): where the error maps are highest", pixelated=True)
 
     def add_headline(self, method: str, error: float | None, metric: str, cost: float | None, cost_unit: str,
-                     note: str = "") -> None:
+                     note: str = "", *, group: str = "", baseline: str | None = None) -> None:
+        """One row of the index's table. ``group``: a comparison of its own on this page, whose
+        costs are relative to ``baseline`` (given with any of its rows; default the spec's
+        baseline for the page's own rows, else the group's first row)."""
+        if baseline is not None:
+            self.baselines[group] = baseline
         self.headline.append(HeadlineRow(self.spec.title, method, error, metric, cost, cost_unit,
-                                         self.spec.baseline or "", note))
+                                         self.spec.baseline or "", note, group=group, slug=self.spec.slug))
 
     def error(self, what: str, exc: BaseException) -> None:
         tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
@@ -246,15 +269,19 @@ class Page:
         self.blocks.append(f"<div class='error'><b>{_esc(what)} failed</b><pre>{_esc(tb)}</pre></div>")
 
     def finish(self) -> None:
-        """Costs relative to the family's baseline (the first row if the spec names none)."""
-        if not self.headline:
-            return
-        base_name = self.spec.baseline or self.headline[0].method
-        base = next((r for r in self.headline if r.method == base_name), None)
+        """Costs relative to each group's baseline (the first row of the group if none is named);
+        a group's rows are kept together, in the order the groups first appear."""
+        groups: dict[str, list[HeadlineRow]] = {}
         for r in self.headline:
-            r.baseline = base_name
-            if base is not None and base.cost and r.cost is not None:
-                r.relative = r.cost / base.cost
+            groups.setdefault(r.group, []).append(r)
+        self.headline = [r for rows in groups.values() for r in rows]
+        for g, rows in groups.items():
+            base_name = self.baselines.get(g) or (self.spec.baseline if not g else None) or rows[0].method
+            base = next((r for r in rows if r.method == base_name), None)
+            for r in rows:
+                r.baseline = base_name
+                if base is not None and base.cost and r.cost is not None:
+                    r.relative = r.cost / base.cost
 
 
 def _pad(im: Image.Image, size: tuple[int, int]) -> Image.Image:
@@ -336,11 +363,11 @@ def ground_truth_caveats(scene: Mapping) -> list[str]:
     return sorted(set(out))
 
 
-def render_folder(page: Page, folder: str) -> None:
-    """Every scene of ``scenes/<folder>``: its JSON, its image, and where the NumPy model covers
-    it the ground truth, the FLIP error map and a magnified crop of both."""
-    root = SCENES_DIR / folder
-    for f in list_scenes(root):
+def render_folder(page: Page, entry: str) -> None:
+    """Every scene an entry of the spec's ``scenes`` names (:func:`scene_files`): its JSON, its
+    image, and where the NumPy model covers it the ground truth, the FLIP error map and a
+    magnified crop of both."""
+    for f in scene_files(entry):
         sid = scene_id(f)
         page.heading(sid, 3)
         page.scene_json(f)
@@ -391,6 +418,22 @@ def chart_outputs(page: Page) -> Path:
         page.note(f"`python -m py_harness {' '.join(argv[:2])}` exited {rc}: see its output above the progress bar")
     page.ctx.chart_runs[name] = out
     return out
+
+
+def shared_run(page: Page, key: str, fn: Callable[[Path], object]):
+    """``fn(folder)`` run once per report, for every page that reads it (the multipass chart
+    measures what three pages show): (its result, its folder ``<out>/shared/<key>``). A run that
+    failed fails every page that needs it, with the same exception."""
+    if key not in page.ctx.shared:
+        folder = page.ctx.out / "shared" / key
+        try:
+            page.ctx.shared[key] = (fn(folder), folder)
+        except Exception as e:
+            page.ctx.shared[key] = e
+    got = page.ctx.shared[key]
+    if isinstance(got, Exception):
+        raise got
+    return got
 
 
 # Column names a chart's CSV may use, in the order they are looked for.
@@ -507,13 +550,13 @@ def machine(info: Mapping) -> dict:
 def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline: Sequence[HeadlineRow],
                mach: Mapping, quick: bool, nav: str) -> str:
     rows = []
-    slugs = {s.title: s.slug for s in specs}
     for i, r in enumerate(headline):
         rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
         fam = ""
-        if i == 0 or headline[i - 1].page != r.page:  # one family cell for its rows
-            n = sum(1 for h in headline if h.page == r.page)
-            fam = (f"<td class='t' rowspan='{n}'><a href='{slugs.get(r.page, '')}.html'>{_esc(r.page)}</a>"
+        if i == 0 or headline[i - 1].family != r.family:  # one family cell for its rows
+            n = sum(1 for h in headline if h.family == r.family)
+            sub = f"<br>{_esc(r.group)}" if r.group else ""
+            fam = (f"<td class='t' rowspan='{n}'><a href='{_esc(r.slug)}.html'>{_esc(r.page)}</a>{sub}"
                    f"<br><span class='note'>baseline: {_esc(r.baseline)}</span></td>")
         rows.append(f"<tr>{fam}<td class='t'>{_esc(r.method)}</td><td>{_esc(_fmt(r.error))}</td>"
                     f"<td class='t'>{_esc(r.metric)}</td><td>{_esc(rel)}</td>"
@@ -544,7 +587,7 @@ def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline:
     return _shell("footprint report", body, nav)
 
 
-HEADLINE_FIELDS = ["page", "method", "error", "metric", "relative", "cost", "cost_unit", "baseline", "note"]
+HEADLINE_FIELDS = ["page", "group", "method", "error", "metric", "relative", "cost", "cost_unit", "baseline", "note"]
 
 
 def headline_text(headline: Sequence[HeadlineRow]) -> str:
@@ -552,7 +595,7 @@ def headline_text(headline: Sequence[HeadlineRow]) -> str:
     lines = ["| family | method | error | metric | cost vs baseline | cost |", "|---|---|---|---|---|---|"]
     for r in headline:
         rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
-        lines.append(f"| {r.page} | {r.method} | {_fmt(r.error)} | {r.metric} | {rel} | {_fmt(r.cost)} {r.cost_unit} |")
+        lines.append(f"| {r.family} | {r.method} | {_fmt(r.error)} | {r.metric} | {rel} | {_fmt(r.cost)} {r.cost_unit} |")
     return "\n".join(lines)
 
 
@@ -595,8 +638,10 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
                 bar.set_postfix_str(s.slug)
                 t0 = time.perf_counter()
                 page = Page(s, ctx)
-                for folder in s.scenes:
-                    page.heading(f"scenes/{folder}")
+                for k, folder in enumerate(s.scenes):
+                    top = folder.split("/")[0]
+                    if k == 0 or s.scenes[k - 1].split("/")[0] != top:
+                        page.heading(f"scenes/{top}")
                     try:
                         render_folder(page, folder)
                     except Exception as e:  # the rest of the report still gets built
@@ -613,7 +658,7 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
                 (out / f"{s.slug}.html").write_text(page_html(page, nav, secs), encoding="utf-8")
                 headline += page.headline
                 results[s.slug].update(seconds=secs, errors=page.errors,
-                                       headline=[r.__dict__ for r in page.headline])
+                                       headline=[dict(r.__dict__) for r in page.headline])
                 for e in page.errors:
                     tqdm.write(f"{s.slug}: {e}")
                 bar.update(1)

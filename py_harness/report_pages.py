@@ -12,6 +12,7 @@ built yet" with what is missing, and appears once they land.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import shutil
 from pathlib import Path
@@ -23,7 +24,7 @@ from PIL import Image
 from . import charts, ground_truth, methods, metrics
 from .filtering import render_timed
 from .paths import SCENES_DIR
-from .report import Page, PageSpec, fit, gt_samples, srgb_png
+from .report import Page, PageSpec, fit, gt_samples, shared_run, srgb_png
 from .scenes import DELETE, load_scene, variant
 
 # Filtering methods of the --quick report: one per behaviour (lavapipe gives identical images for
@@ -402,20 +403,9 @@ BAKES = {"light_map": ("light map", "paths"), "ambient_occlusion": ("ambient occ
 
 
 def _bake(page: Page, scene: dict, base_dir: Path, folder: Path) -> tuple[dict, dict]:
-    """``footprint bake`` of ``scene`` into ``folder``: (bake.json, {kind: linear array})."""
-    import json
-    import subprocess
+    from . import bakes
 
-    from .scenes import absolutize_paths, dump_scene
-
-    folder.mkdir(parents=True, exist_ok=True)
-    path = dump_scene(absolutize_paths(scene, base_dir), folder / "scene.json")
-    cp = subprocess.run([str(page.renderer.binary), "bake", str(path), "-o", str(folder)], capture_output=True,
-                        text=True, timeout=1200)
-    if cp.returncode != 0:
-        raise RuntimeError(f"footprint bake exited {cp.returncode}: {cp.stderr.strip()[-2000:]}")
-    info = json.loads((folder / "bake.json").read_text())
-    return info, {k: np.load(folder / f"{k}.npy") for k in BAKES if (folder / f"{k}.npy").is_file()}
+    return bakes.bake(page.renderer.binary, scene, base_dir, folder)
 
 
 def _draws_with_bake(scene: dict) -> bool:
@@ -423,79 +413,613 @@ def _draws_with_bake(scene: dict) -> bool:
         tu.get("uv_set", 0) == 1 for m in scene.get("materials", {}).values() for tu in m.get("textures", []))
 
 
-def measure_light_maps(page: Page) -> None:
-    """Each scene's bake (``footprint bake``) at rising sample counts, one kind at a time (so each
-    is timed alone), against a bake with 8× the largest count: Monte Carlo noise against cost."""
+def bake_noise(page: Page, kind: str) -> None:
+    """Each scenes/light_maps scene's bake of ``kind`` at rising sample counts (the other kind
+    left out, so each is timed alone) against a bake with 8× the largest count: Monte Carlo
+    noise against cost."""
+    name, unit = BAKES[kind]
     for f in sorted((SCENES_DIR / "light_maps").glob("*.json")):
         base = load_scene(f)
         # Scenes drawn with their bake are shown as renders (above); their bakes are direct
         # light or small, and one noise sweep per kind keeps the headline to one curve.
-        if "bake" not in base or _draws_with_bake(base):
+        if kind not in base.get("bake", {}) or _draws_with_bake(base):
             continue
-        page.heading(f"baking light_maps/{f.stem}: noise against samples")
+        page.heading(f"baking light_maps/{f.stem}: {name} noise against samples")
+        page.scene_json(f)
         counts = [4, 16] if page.quick else [16, 32, 64, 128]
         size = 64 if page.quick else None  # the scene's own atlas size in the full report
-        rows, curves = [], {}
-        for kind, (name, unit) in BAKES.items():
-            if kind not in base["bake"]:
-                continue
-            other = {f"/bake/{k}": DELETE for k in BAKES if k != kind}
-            ptr = f"/bake/{kind}"
-            # the atlas size: one for both maps (bake.size) or, in older scenes, one per map
-            size_ptr = "/bake/size" if "size" in base["bake"] or "size" not in base["bake"][kind] else f"{ptr}/size"
-            sz = {size_ptr: size} if size else {}
-            ref_n = 8 * counts[-1]
-            _, ref = _bake(page, variant(base, {**other, **sz, f"{ptr}/samples": ref_n, f"{ptr}/seed": 7}), f.parent,
-                           page.dir / "bake" / f"{f.stem}_{kind}_ref")
-            ref = ref[kind].astype(np.float64)
-            covered = ref[..., 3] > 0 if ref.shape[-1] == 4 else np.ones(ref.shape[:2], bool)
-            scale = float(np.mean(ref[covered][..., :3])) or 1.0
-            shots, maps, items = [], [], []
-            for n in counts:
-                folder = page.dir / "bake" / f"{f.stem}_{kind}_{n}"
-                sc = variant(base, {**other, **sz, f"{ptr}/samples": n})
-                info, img = _bake(page, sc, f.parent, folder)
-                # the faster of two bakes (the same bytes: one seed), as the machine is shared
-                secs = min(float(info["stats"]["seconds"]), float(_bake(page, sc, f.parent, folder)[0]["stats"]["seconds"]))
-                a = img[kind].astype(np.float64)
-                err = np.sqrt(np.mean((a[covered][..., :3] - ref[covered][..., :3]) ** 2)) / scale
-                label = f"{name}, {n} {unit}/texel"
-                rows.append({"label": label, "family": "shader", "rel_rmse": err, "time_ms": secs * 1000, "kind": kind,
-                             "samples": n, "seconds": secs})
-                curves.setdefault(name, []).append(err)
-                items.append((folder / f"{kind}.png", f"{label}: relative RMSE {err:.4f}, {secs:.2f} s"))
-                shots.append((f"{n} {unit}", _rgb(folder / f"{kind}.png")))
-                page.add_headline(label, err, f"relative RMSE vs a {ref_n}-{unit} bake (covered texels)",
-                                  secs, "s to bake")
-            ref_png = page.dir / "bake" / f"{f.stem}_{kind}_ref" / f"{kind}.png"
-            items.append((ref_png, f"reference: {ref_n} {unit}/texel"))
-            shots.append((f"{ref_n} {unit} (reference)", _rgb(ref_png)))
-            # the window where the PNGs (what a reader sees: clipped, sRGB) differ most from the reference's
-            maps = [np.abs(im.astype(np.float64) - shots[-1][1]).mean(-1) for _, im in shots[:-1]]
-            page.gallery(items)
-            page.magnifier(shots, page.dir / "bake" / f"{f.stem}_{kind}_magnified.png", err_maps=maps,
-                           caption=f"{name}: the same atlas region at every sample count, magnified by nearest "
-                                   f"neighbour where the noise is highest")
-        curves["1/√N (Monte Carlo noise, from the first point)"] = [
-            rows[0]["rel_rmse"] * math.sqrt(counts[0] / n) for n in counts] if rows else []
-        chart = page.dir / "bake" / f"{f.stem}_noise.png"
-        charts.error_curves(counts, curves, chart, title=f"{f.stem}: bake noise against samples per texel",
+        other = {f"/bake/{k}": DELETE for k in BAKES if k != kind}
+        ptr = f"/bake/{kind}"
+        # the atlas size: one for both maps (bake.size) or, in older scenes, one per map
+        size_ptr = "/bake/size" if "size" in base["bake"] or "size" not in base["bake"][kind] else f"{ptr}/size"
+        sz = {size_ptr: size} if size else {}
+        ref_n = 8 * counts[-1]
+        _, ref = _bake(page, variant(base, {**other, **sz, f"{ptr}/samples": ref_n, f"{ptr}/seed": 7}), f.parent,
+                       page.dir / "bake" / f"{f.stem}_{kind}_ref")
+        ref = ref[kind].astype(np.float64)
+        covered = ref[..., 3] > 0 if ref.shape[-1] == 4 else np.ones(ref.shape[:2], bool)
+        scale = float(np.mean(ref[covered][..., :3])) or 1.0
+        rows, shots, items = [], [], []
+        for n in counts:
+            folder = page.dir / "bake" / f"{f.stem}_{kind}_{n}"
+            sc = variant(base, {**other, **sz, f"{ptr}/samples": n})
+            info, img = _bake(page, sc, f.parent, folder)
+            # the faster of two bakes (the same bytes: one seed), as the machine is shared
+            secs = min(float(info["stats"]["seconds"]), float(_bake(page, sc, f.parent, folder)[0]["stats"]["seconds"]))
+            a = img[kind].astype(np.float64)
+            err = np.sqrt(np.mean((a[covered][..., :3] - ref[covered][..., :3]) ** 2)) / scale
+            label = f"{n} {unit}/texel"
+            rows.append({"label": label, "family": "shader", "rel_rmse": err, "time_ms": secs * 1000, "kind": kind,
+                         "samples": n, "seconds": secs})
+            items.append((folder / f"{kind}.png", f"{name}, {label}: relative RMSE {err:.4f}, {secs:.2f} s"))
+            shots.append((f"{n} {unit}", _rgb(folder / f"{kind}.png")))
+            page.add_headline(f"{name}, {label}", err, f"relative RMSE vs a {ref_n}-{unit} bake (covered texels)",
+                              secs, "s to bake", group=f"bake noise, {f.stem}")
+        ref_png = page.dir / "bake" / f"{f.stem}_{kind}_ref" / f"{kind}.png"
+        items.append((ref_png, f"reference: {ref_n} {unit}/texel"))
+        shots.append((f"{ref_n} {unit} (reference)", _rgb(ref_png)))
+        # the window where the PNGs (what a reader sees: clipped, sRGB) differ most from the reference's
+        maps = [np.abs(im.astype(np.float64) - shots[-1][1]).mean(-1) for _, im in shots[:-1]]
+        page.gallery(items)
+        page.magnifier(shots, page.dir / "bake" / f"{f.stem}_{kind}_magnified.png", err_maps=maps,
+                       caption=f"{name}: the same atlas region at every sample count, magnified by nearest "
+                               f"neighbour where the noise is highest")
+        curves = {name: [r["rel_rmse"] for r in rows],
+                  "1/√N (Monte Carlo noise, from the first point)": [rows[0]["rel_rmse"] * math.sqrt(counts[0] / n)
+                                                                      for n in counts]}
+        chart = page.dir / "bake" / f"{f.stem}_{kind}_noise.png"
+        charts.error_curves(counts, curves, chart, title=f"{f.stem}: {name} bake noise against samples per texel",
                             xlabel="samples per texel (log scale)", ylabel="relative RMSE vs the reference bake",
                             xlog=True, ylog=True, note="A bake whose error stops falling like 1/√N has a bias the "
                                                        "reference shares or a reference that is not converged.")
         page.figure(chart, "error against samples per texel, with the 1/√N line of unbiased Monte Carlo noise")
-        front = charts.error_vs_time(rows, page.dir / "bake" / f"{f.stem}_cost.png", err_key="rel_rmse",
-                                     title=f"{f.stem}: bake error against bake time",
-                                     time_label="bake time (ms, CPU, all cores; log scale)")
-        page.figure(page.dir / "bake" / f"{f.stem}_cost.png", f"error against cost; Pareto front: {', '.join(front)}")
-        _write_csv(page.dir / "bake" / f"{f.stem}.csv", rows, ["label", "kind", "samples", "rel_rmse", "seconds"])
-        page.data([page.dir / "bake" / f"{f.stem}.csv"])
+        cost = page.dir / "bake" / f"{f.stem}_{kind}_cost.png"
+        front = charts.error_vs_time(rows, cost, err_key="rel_rmse", title=f"{f.stem}: {name} bake error against "
+                                     "bake time", time_label="bake time (ms, CPU, all cores; log scale)")
+        page.figure(cost, f"error against cost; Pareto front: {', '.join(front)}")
+        _write_csv(page.dir / "bake" / f"{f.stem}_{kind}.csv", rows, ["label", "kind", "samples", "rel_rmse", "seconds"])
+        page.data([page.dir / "bake" / f"{f.stem}_{kind}.csv"])
     if page.quick:
         page.note("--quick bakes 64² atlases, which take a fraction of a second: their times are mostly the bake's "
                   "fixed cost, not the samples.")
-    page.note("The renderer does not draw with the baked maps yet (that needs the second UV set of "
-              "multitexturing), so the scenes above are rendered with their live lights; the atlases are what the "
-              "bake made.")
+
+
+def _analytic_sweep(page: Page, *, key: str, values, scene_of, measure, threshold: float, xlabel: str,
+                    ylabel: str, title: str, group: str, metric: str, label_of, cost_of, cost_unit: str,
+                    image_kind: str) -> list[dict]:
+    """A bake of ``scene_of(v)`` per value, its error against the exact answer (``measure(info,
+    maps) -> (error, texels_image)``), the sweep with the values past ``threshold`` marked as
+    the failure region, the error-against-cost chart with its Pareto front and a headline row
+    per value; the rows."""
+    folder = page.dir / "analytic" / key
+    rows, items, shots = [], [], []
+    for v in values:
+        info, maps = _bake(page, scene_of(v), SCENES_DIR, folder / str(v))
+        err = float(measure(info, maps))
+        secs = float(info["stats"]["seconds"])
+        label = label_of(v)
+        rows.append({"label": label, "family": "shader", "value": v, "error": err, "seconds": secs,
+                     "cost": cost_of(v, secs), "fails": err > threshold})
+        png = folder / str(v) / f"{image_kind}.png"
+        items.append((png, f"{label}: error {err:.4f}{' (fails)' if err > threshold else ''}"))
+        page.add_headline(label, err, metric, cost_of(v, secs), cost_unit, group=group)
+    page.gallery(items)
+    sweep = folder / "sweep.png"
+    charts.error_curves([r["value"] for r in rows], {ylabel: [r["error"] for r in rows]}, sweep, title=title,
+                        xlabel=xlabel, ylabel=ylabel, threshold=threshold, xlog=True, ylog=True,
+                        fail={ylabel: [r["fails"] for r in rows]})
+    fails = [r["label"] for r in rows if r["fails"]]
+    page.figure(sweep, f"{title}: red × and shading where the error exceeds {threshold:g} (the failure region"
+                       f"{': ' + ', '.join(fails) if fails else ', empty here'})")
+    cost = folder / "cost.png"
+    front = charts.error_vs_time([dict(r, time_ms=r["cost"]) for r in rows], cost, err_key="error",
+                                 title=f"{title}: error against cost", time_label=f"{cost_unit} (log scale)")
+    page.figure(cost, f"error against cost; Pareto front: {', '.join(front)}")
+    _write_csv(folder / f"{key}.csv", rows, ["label", "value", "error", "seconds", "cost", "fails"])
+    page.data([folder / f"{key}.csv"])
+    return rows
+
+
+# Failure thresholds of the analytic checks: the errors a reader would see as wrong light.
+# Light map: relative RMSE of the bilinearly read atlas against the exact irradiance; measured
+# 0.136 / 0.071 / 0.050 / 0.029 at 24² / 48² / 96² / 192² (4×4 floor, 2026-12-13).
+LIGHT_MAP_RMSE = 0.05
+# Ambient occlusion: mean |AO − exact| next to the wall; measured 0.105 / 0.052 / 0.026 at
+# 4 / 16 / 64 rays a texel (64² atlas): Monte Carlo noise, ∝ 1/√N.
+AO_ERROR = 0.03
+
+
+def light_map_analytic(page: Page) -> None:
+    """The floor under a point light (with a box's shadow), baked at rising atlas sizes and read
+    bilinearly, as a renderer draws a light map, against the exact irradiance on a fine grid."""
+    from . import bakes
+
+    page.heading("measured against the exact light: a floor under a point light")
+    page.para("The bake without bounces has no Monte Carlo noise: at each texel centre it is the exact direct "
+              "light (measured |error| below 2e-7 where no shadow edge crosses the texel). What a light map gets "
+              "wrong is between the texels: read bilinearly, a coarse atlas blurs the shadow's edge and the bright "
+              "spot under the light. The sweep reads the atlas at 200×200 points of the floor and compares them "
+              "with the irradiance I·cosθ/(c + l·d + q·d²), zero where the segment to the light meets the box.")
+    page.scene_json(Path("plane_under_point_light.json"), json.dumps(bakes.plane_under_point_light(), indent=1),
+                    title="the analytic scene (py_harness/bakes.py)")
+    sizes = [16, 48, 128] if page.quick else [16, 32, 64, 128, 256]
+    q = bakes.floor_points(100 if page.quick else 200)
+    want = bakes.direct_light(q)
+
+    def measure(info, maps):
+        floor = next(c for c in info["charts"] if c["object"] == 0)
+        got = bakes.atlas_lookup(maps["light_map"], info, floor, q)[..., 0]
+        return np.sqrt(np.mean((got - want) ** 2)) / want.mean()
+
+    _analytic_sweep(page, key="light_map_size", values=sizes, scene_of=bakes.plane_under_point_light,
+                    measure=measure, threshold=LIGHT_MAP_RMSE, xlabel="atlas side (texels, log scale)",
+                    ylabel="relative RMSE vs the exact irradiance", title="light map resolution",
+                    group="exact direct light, by atlas size", metric="relative RMSE vs the exact irradiance "
+                    "(atlas read bilinearly)", label_of=lambda s: f"atlas {s}²", cost_of=lambda s, secs: s * s,
+                    cost_unit="texels", image_kind="light_map")
+
+
+def ao_analytic(page: Page) -> None:
+    """A floor next to a wall, its ambient occlusion baked with rising rays per texel, against
+    one minus the wall's form factor at the texel centres."""
+    from . import bakes
+
+    page.heading("measured against the exact occlusion: a floor next to a wall")
+    page.para("Next to a wall the exact ambient occlusion of a floor point is one minus the wall's form factor, "
+              "the cosine-weighted share of the hemisphere the wall covers (Lambert's formula for a polygon). The "
+              "bake estimates it with N cosine-weighted rays per texel; its error is noise that falls like 1/√N, and "
+              "the sweep marks the ray counts whose mean error is still visible.")
+    page.scene_json(Path("floor_and_wall.json"), json.dumps(bakes.floor_and_wall(), indent=1),
+                    title="the analytic scene (py_harness/bakes.py)")
+    counts = [4, 16, 64] if page.quick else [4, 16, 64, 256, 1024]
+    size = 64 if page.quick else 128
+
+    def measure(info, maps):
+        floor = next(c for c in info["charts"] if c["object"] == 0)
+        ys, xs = bakes.chart_texels(info, floor)
+        p = bakes.texel_world(info, floor, xs, ys)
+        near = (p[..., 0] < 0.95) & (np.abs(p[..., 2]) < 1.0)  # the floor in front of the wall, off its ends
+        return np.abs(maps["ambient_occlusion"][ys, xs, 0] - (1 - bakes.wall_share(p)))[near].mean()
+
+    _analytic_sweep(page, key="ao_rays", values=counts, scene_of=lambda n: bakes.floor_and_wall(size, n),
+                    measure=measure, threshold=AO_ERROR, xlabel="rays per texel (log scale)",
+                    ylabel="mean |AO − exact| on the floor", title="ambient occlusion rays per texel",
+                    group="exact occlusion next to a wall, by rays", metric="mean |AO − exact| (1 − form factor)",
+                    label_of=lambda n: f"{n} rays/texel", cost_of=lambda n, secs: secs, cost_unit="s to bake",
+                    image_kind="ambient_occlusion")
+
+
+def drawn_light_maps(page: Page, rows: Sequence[Mapping]) -> None:
+    """The hook for drawing with baked light maps (issue 5): the rows of ``chart multipass``
+    that compare a tiled texture × a light map with one premultiplied texture, if the chart
+    has them, as a table, an error-against-bytes chart and headline rows. Until then, a note."""
+    drawn = [r for r in rows if "premultipl" in f"{r.get('family')} {r.get('method')}".lower()
+             or "tiled" in str(r.get("method", "")).lower()]
+    page.heading("drawn with the light map: tiled texture × light map against one premultiplied texture")
+    if not drawn:
+        page.note("Not measured yet: the renderer does not draw with baked light maps (a second UV set and baked "
+                  "maps as material textures come with issue 5). When `chart multipass` writes rows comparing a "
+                  "tiled texture × light map with a premultiplied texture, this section shows them.")
+        return
+    cols = [k for k in ("family", "method", "sweep", "value", "flip", "flip_vs_reference", "gpu_ms", "total_bytes",
+                        "texture_bytes") if any(k in r for r in drawn)]
+    page.table(cols, [[r.get(k) for k in cols] for r in drawn], caption="from chart multipass (multipass.csv)")
+    ek = next((k for k in ("flip", "flip_vs_reference", "flip_vs_other") if all(k in r for r in drawn)), None)
+    ck = next((k for k in ("texture_bytes", "total_bytes", "gpu_ms") if all(r.get(k) for r in drawn)), None)
+    if ek and ck:
+        pts = [{"label": f"{r['method']} {r.get('value', '')}".strip(), "family": "shader", "flip": float(r[ek]),
+                "time_ms": float(r[ck])} for r in drawn]
+        chart = page.dir / "drawn_light_maps.png"
+        front = charts.error_vs_time(pts, chart, title="light map drawn: error against cost",
+                                     time_label=f"{ck} (log scale)")
+        page.figure(chart, f"{ek} against {ck}; Pareto front: {', '.join(front)}")
+        for p in pts:
+            page.add_headline(p["label"], p["flip"], f"{ek} (chart multipass)", p["time_ms"], ck,
+                              group="drawn: tiled × light map vs premultiplied")
+
+
+# --------------------------------------------------------------------------- multitexturing, multipass, blending
+
+
+def multipass_chart(page: Page) -> tuple[list[dict], Path]:
+    """``chart multipass`` through the report's service, run once for the three pages that show
+    it (multitexturing, multipass, blending): (its rows, its folder)."""
+    from . import charts_multipass as cm
+
+    summary, out = shared_run(page, "multipass", lambda d: cm.run(d, quick=page.quick, renderer=page.renderer))
+    return summary["rows"], out
+
+
+def _chart_data(page: Page, out: Path) -> None:
+    page.figure(out / "multipass.png", "chart multipass, every panel (mirrors, multitexture against multipass, the "
+                                       "emulation's failure, environment maps, impostors); each page shows its part")
+    page.data([out / "multipass.csv", out / "multipass.json"], "data behind chart multipass")
+
+
+def _lin(t) -> np.ndarray:
+    return np.nan_to_num(t.linear.astype(np.float64), nan=0.0)
+
+
+def measure_multitexturing(page: Page) -> None:
+    """diffuse × light map in one pass (combiner stages) and by its multipass emulation, against
+    the product of the two textures rendered alone; the emulation's failure region from
+    ``chart multipass``; then the light map bakes and their exact check."""
+    import copy
+
+    from . import multipass as mp
+
+    rows, out = multipass_chart(page)
+    page.heading("diffuse × light map: one pass with two textures, or two passes and blending")
+    w, h = (128, 96) if page.quick else (384, 288)
+    multi, passes = mp.light_map_scenes(w, h)
+    folder = page.dir / "light_map"
+    # the reference: each factor drawn alone (unlit, one texture), multiplied in float64 — C = CT1·CT0 exactly,
+    # with the renderer's own sampling of each texture
+    factors = []
+    for k, tex in enumerate(multi["materials"]["lit_floor"]["textures"]):
+        sc = copy.deepcopy(multi)
+        sc["materials"] = {"lit_floor": {"shading": "unlit", "base_color_texture": tex}}
+        if k:  # a white background: the product keeps the first factor's background where no floor is
+            sc["output"]["background"] = [1.0, 1.0, 1.0, 1.0]
+        factors.append(_lin(render_timed(page.renderer, sc, base_dir=SCENES_DIR, workdir=folder, name=f"factor{k}")))
+    ref = factors[0] * factors[1]
+    ref[..., 3] = 1.0
+    ref8 = srgb_png(ref, folder / "reference.png")
+    items, shots, maps, crow = [(folder / "reference.png", "reference: texture0 × texture1, each drawn alone")], \
+        [("reference", ref8)], [], []
+    for label, sc in (("multitexture (1 pass)", multi), ("multipass emulation (2 passes)", passes)):
+        t = timed(page, sc, base_dir=SCENES_DIR, workdir=folder, name=label.split()[0])
+        lin = _lin(t)
+        emap, fl = metrics.flip(ref, lin, linear=True)
+        levels = int(np.abs(_rgb(t.png).astype(int) - ref8.astype(int)).max())
+        fmap = folder / f"{label.split()[0]}.flip.png"
+        Image.fromarray(metrics.flip_magma(ref, lin, linear=True)).save(fmap)
+        items += [(t.png, f"{label}: FLIP {fl:.4f}, largest difference {levels}/255, {t.time_ms:.3f} ms"),
+                  (fmap, f"{label}: FLIP error map")]
+        shots.append((label, _rgb(t.png)))
+        maps.append(emap)
+        passes_n = len([p for p in t.stats.get("passes", []) if p.get("kind") == "render"])
+        crow.append({"label": label, "family": "shader" if "multipass" in label else "hardware", "flip": fl,
+                     "max_levels": levels, "time_ms": t.time_ms, "passes": passes_n})
+        page.add_headline(label, fl, "FLIP vs texture0 × texture1 drawn alone", t.time_ms, "ms/frame")
+    page.gallery(items, pixelated=False)
+    page.magnifier(shots, folder / "magnified.png", err_maps=maps)
+    front = charts.error_vs_time(crow, folder / "chart.png", title="diffuse × light map: error against time",
+                                 time_label="median time per frame, all passes (ms, log scale)")
+    page.figure(folder / "chart.png", f"FLIP against the reference, against time; Pareto front: {', '.join(front)}")
+    _write_csv(folder / "light_map.csv", crow, ["label", "flip", "max_levels", "time_ms", "passes"])
+    page.data([folder / "light_map.csv"])
+    page.note(f"{w}×{h} pixels. Both agree with the reference within the f16 target's rounding; what differs is "
+              "the cost: the emulation draws the floor twice, the single pass samples two textures.")
+    size = [r for r in rows if r["family"] == "light map" and r["sweep"] == "size"]
+    if size:
+        page.table(["size", "method", "GPU ms (all passes)", "largest difference /255 (vs the other)", "FLIP vs the other"],
+                   [[r["value"], r["method"], r.get("gpu_ms"), r.get("max_levels"), r.get("flip_vs_other")] for r in size],
+                   caption="chart multipass: multitexture against multipass by output size")
+    sub = [r for r in rows if r["sweep"] == "second pass subdivisions"]
+    if sub:
+        page.heading("stability: the emulation needs the same geometry in both passes")
+        xs = [r["value"] for r in sub]
+        fails = [r["wrong_pixels"] > 0.001 for r in sub]
+        sweep = folder / "subdivisions.png"
+        charts.error_curves(xs, {"multipass: share of pixels off by > 1/255": [r["wrong_pixels"] for r in sub]}, sweep,
+                            title="multipass emulation: second pass tessellated differently from the first",
+                            xlabel="second pass's plane subdivisions (first pass: 1; log scale)",
+                            ylabel="share of pixels off by > 1/255", threshold=0.001, xlog=True,
+                            fail={"multipass: share of pixels off by > 1/255": fails})
+        page.figure(sweep, "the depth test less_equal holds only where both passes interpolate the same depth: with "
+                           "another tessellation the second pass's depths differ in the last bits and it is rejected "
+                           "in places (red: more than 0.1% of the pixels wrong)")
+    _chart_data(page, out)
+    bake_noise(page, "light_map")
+    light_map_analytic(page)
+    drawn_light_maps(page, rows)
+
+
+def measure_ambient_occlusion(page: Page) -> None:
+    """The ambient occlusion bakes: noise against rays, and the exact check next to a wall."""
+    bake_noise(page, "ambient_occlusion")
+    ao_analytic(page)
+    page.note("The renderer does not draw with baked ambient occlusion yet (baked maps as material textures and "
+              "per-vertex AO as a stage source come with issue 5): the atlases above are what the bake made, "
+              "measured directly.")
+
+
+def _sweep_chart(page: Page, path: Path, xs, curves: dict, fails: dict, *, threshold: float, title: str, xlabel: str,
+                 ylabel: str, caption: str, xlog: bool = False, ylog: bool = False) -> None:
+    charts.error_curves(xs, curves, path, title=title, xlabel=xlabel, ylabel=ylabel, threshold=threshold,
+                        xlog=xlog, ylog=ylog, fail=fails)
+    bad = sorted({str(x) for f in fails.values() for x, b in zip(xs, f) if b})
+    page.figure(path, f"{caption} Red × and shading: the failure region ({', '.join(bad) if bad else 'empty here'}).")
+
+
+def measure_multipass(page: Page) -> None:
+    """``chart multipass``'s mirrors, environment maps and impostors: images, headline rows and
+    their sweeps with the failure regions marked."""
+    rows, out = multipass_chart(page)
+    page.figure(out / "multipass_images.png", "the chart's images side by side; below each, the same crop magnified "
+                                              "by nearest neighbour", pixelated=True)
+    folder = page.dir / "multipass"
+    folder.mkdir(parents=True, exist_ok=True)
+    # planar mirrors: two methods, no ground truth — each measured against the other
+    mir = [r for r in rows if r["family"] == "mirror"]
+    if mir:
+        page.heading("planar mirrors: stencil against render to texture")
+        page.table(["sweep", "value", "method", "FLIP vs the other", "GPU ms", "target bytes", "total bytes"],
+                   [[r["sweep"], r["value"], r["method"], r["flip_vs_other"], r["gpu_ms"], r["target_bytes"],
+                     r["total_bytes"]] for r in mir])
+        big = [r for r in mir if r["sweep"] == "size" and r["value"] == [x for x in mir if x["sweep"] == "size"][-1]["value"]]
+        pts = []
+        for r in big:
+            page.add_headline(r["method"], r["flip_vs_other"], f"FLIP vs the other method ({r['value']}; no ground "
+                              "truth)", r["gpu_ms"], "GPU ms/frame", group="planar mirror", baseline="stencil")
+            pts.append({"label": r["method"], "family": "hardware", "flip": r["flip_vs_other"], "time_ms": r["gpu_ms"]})
+        front = charts.error_vs_time(pts, folder / "mirror.png", title="planar mirror: agreement against time",
+                                     time_label="GPU time per frame, all passes (ms, log scale)")
+        page.figure(folder / "mirror.png", f"FLIP between the two methods against GPU time; Pareto front: {', '.join(front)}")
+        el = [r for r in mir if r["sweep"] == "elevation" and r["method"] == "stencil"]
+        if el:
+            xs = [r["value"] for r in el]
+            c = {"FLIP, stencil vs render to texture": [r["flip_vs_other"] for r in el]}
+            _sweep_chart(page, folder / "mirror_elevation.png", xs, c, {k: [v > 0.05 for v in vs] for k, vs in c.items()},
+                         threshold=0.05, title="mirrors against camera elevation (grazing at the left)",
+                         xlabel="camera height over the mirror", ylabel="mean FLIP between the two",
+                         caption="The two methods agree down to grazing views (FLIP above 0.05 would be a visible "
+                                 "difference).")
+    env = [r for r in rows if r["family"] == "environment"]
+    if env:
+        page.heading("environment maps: rendered every frame against six images")
+        page.table(["cube size", "source", "share of wrong pixels vs analytic", "largest error", "GPU ms", "total bytes"],
+                   [[r["value"], r["method"], r["wrong_pixels"], r["max_error"], r["gpu_ms"], r["total_bytes"]]
+                    for r in env])
+        n = max(r["value"] for r in env)
+        pts = []
+        for r in env:
+            if r["value"] == n:
+                lab = "static (six images)" if r["method"] == "static" else "dynamic (six passes a frame)"
+                page.add_headline(lab, r["wrong_pixels"], f"share of pixels off the analytic cube lookup by > 0.1 "
+                                  f"({n}² faces)", r["gpu_ms"], "GPU ms/frame", group="environment map",
+                                  baseline="static (six images)")
+                pts.append({"label": lab, "family": "hardware" if r["method"] == "static" else "shader",
+                            "flip": r["wrong_pixels"], "time_ms": r["gpu_ms"]})
+        front = charts.error_vs_time(pts, folder / "environment.png", err_key="flip",
+                                     title="environment map: error against time",
+                                     time_label="GPU time per frame, all passes (ms, log scale)")
+        page.figure(folder / "environment.png", f"share of wrong pixels (y) against time; Pareto front: {', '.join(front)}")
+        xs = sorted({r["value"] for r in env})
+        c = {m: [next(r["wrong_pixels"] for r in env if r["method"] == m and r["value"] == x) for x in xs]
+             for m in ("dynamic", "static")}
+        _sweep_chart(page, folder / "environment_sizes.png", xs, c, {k: [v > 0.01 for v in vs] for k, vs in c.items()},
+                     threshold=0.01, title="environment map: cube face size", xlabel="cube face size (texels, log scale)",
+                     ylabel="share of pixels off the analytic lookup", xlog=True,
+                     caption="Too small a cube moves the walls' edges in the reflection (more than 1% of the "
+                             "sphere's pixels wrong).")
+    imp = [r for r in rows if r["family"] == "impostor"]
+    if imp:
+        page.heading("dynamic impostors: a captured image as the view moves away")
+        page.add_headline("real object", 0.0, "FLIP vs the real object (itself)", imp[0]["real_gpu_ms"], "GPU ms/frame",
+                          group="dynamic impostor", baseline="real object")
+        pts = [{"label": "real object", "family": "reference", "flip": 0.0, "time_ms": imp[0]["real_gpu_ms"]}]
+        for r in imp:
+            page.add_headline(f"impostor at {r['value']}°", r["flip_vs_other"], "FLIP vs the real object",
+                              r["gpu_ms"], "GPU ms/frame", group="dynamic impostor")
+            pts.append({"label": f"impostor {r['value']}°", "family": "shader", "flip": r["flip_vs_other"],
+                        "time_ms": r["gpu_ms"]})
+        front = charts.error_vs_time(pts, folder / "impostor.png", title="impostor: error against time",
+                                     time_label="GPU time per frame, all passes (ms, log scale)")
+        page.figure(folder / "impostor.png", f"FLIP against the real object, against time; Pareto front: {', '.join(front)}. "
+                                             "The impostor's frame includes its capture (the chart re-captures each frame).")
+        xs = [r["value"] for r in imp]
+        c = {"impostor vs the real object": [r["flip_vs_other"] for r in imp]}
+        _sweep_chart(page, folder / "impostor_angle.png", xs, c, {k: [v > 0.05 for v in vs] for k, vs in c.items()},
+                     threshold=0.05, title="impostor: camera angle from the capture direction",
+                     xlabel="degrees from the capture direction", ylabel="mean FLIP vs the real object",
+                     caption="A flat image holds while the view stays near the capture direction (FLIP above 0.05).")
+    _chart_data(page, out)
+
+
+def measure_blending(page: Page) -> None:
+    """Every blend operation against NumPy (``chart multipass``'s equations), each timed on a
+    scene of its own equations, and the transparency scene in every input order."""
+    import copy
+    import itertools
+
+    from . import multipass as mp
+
+    rows, out = multipass_chart(page)
+    folder = page.dir / "blend"
+    ops = [r for r in rows if r["family"] == "blend"]
+    page.heading("C = Cs·S ⊕ Cd·D: every operation and factor against NumPy")
+    page.table(["operation", "equations", "largest |error| vs NumPy"], [[r["method"], r["value"], r["max_error"]]
+                                                                       for r in ops],
+               caption="chart multipass: one cell per equation, the f16 target's rounding is the floor (2⁻¹⁰ near 1)")
+    vocab = page.ctx.vocab
+    cases = mp.blend_cases(vocab["blend_operation"], vocab["blend_factor"])
+    cell = 16 if page.quick else 48
+    pts = []
+    opaque_cases = [({"operation": "add", "src_factor": "one", "dst_factor": "zero"},
+                     {"operation": "add", "src_factor": "one", "dst_factor": "zero"})]
+    for label, sel in [("opaque (no blending)", opaque_cases)] + [
+            (op, [c for c in cases if c[0]["operation"] == op]) for op in vocab["blend_operation"]]:
+        n_eq = len(sel)
+        sel = (sel * 25)[:25]  # the same 25 cells for every operation, so their times compare
+        sc, centres = mp.blend_scene(sel, cell)
+        if label.startswith("opaque"):
+            for m in sc["materials"].values():
+                m.pop("blend", None)
+        t = timed(page, sc, base_dir=SCENES_DIR, workdir=folder, name=label.split()[0])
+        lin = _lin(t)
+        err = max(float(np.max(np.abs(lin[y, x] - (mp.f16(mp.SRC) if label.startswith("opaque")
+                                                      else mp.expected_blend(c, a)))))
+                  for (c, a), (y, x) in zip(sel, centres))
+        page.add_headline(label, err, "largest |error| vs NumPy's C = Cs·S ⊕ Cd·D", t.time_ms, "ms/frame",
+                          baseline="opaque (no blending)")
+        pts.append({"label": label, "family": "reference" if label.startswith("opaque") else "hardware", "flip": err,
+                    "time_ms": t.time_ms, "equations": n_eq})
+    page.gallery([(folder / f"{p['label'].split()[0]}.png", f"{p['label']}: {p['equations']} equations, largest error "
+                   f"{p['flip']:.2g}, {p['time_ms']:.3f} ms") for p in pts])
+    front = charts.error_vs_time(pts, folder / "chart.png", title="blending: error against time",
+                                 time_label="median time per frame (ms, log scale)")
+    page.figure(folder / "chart.png", f"largest error against NumPy (y) against time per frame, each scene {cell}-pixel "
+                                      f"cells of one operation's equations; Pareto front: {', '.join(front)}")
+    _write_csv(folder / "blend.csv", pts, ["label", "equations", "flip", "time_ms"])
+    page.data([folder / "blend.csv"])
+    page.heading("transparency: sorted back to front whatever the order in the scene")
+    want = mp.expected_transparency()
+    trows = []
+    for order in itertools.permutations([0.3, 0.6, 0.9]):
+        lin = _lin(render_timed(page.renderer, mp.transparency_scene(list(order)), base_dir=SCENES_DIR, workdir=folder,
+                                name="transparency", keep_png=False))
+        trows.append([", ".join(map(str, order)), float(np.max(np.abs(lin[8, 8, :3] - want)))])
+    page.table(["objects' z in the scene's order", "largest |error| vs ½·Cs + ½·Cd far to near"], trows)
+    page.note("No stability sweep: a blend equation has no parameter to drive into failure; its error is the f16 "
+              "target's rounding at every input. The multitexturing page shows where multipass blending fails "
+              "(geometry that differs between passes).")
+    _chart_data(page, out)
+
+
+# --------------------------------------------------------------------------- texgen and animation
+
+
+def measure_texgen(page: Page) -> None:
+    """The animated scenes as GIFs (frames at time k/fps through the service), and
+    perspective-correct against affine interpolation against the ground truth, swept to grazing
+    views."""
+    folder = page.dir / "texgen"
+    fps, n = 6.0, (6 if page.quick else 12)
+    for stem in ("conveyor_belt", "flowing_water"):
+        path = SCENES_DIR / "projection" / f"{stem}.json"
+        if not path.is_file():
+            continue
+        base = fit(load_scene(path), page.ctx.max_side)
+        frames = [render_timed(page.renderer, variant(base, {"/time": k / fps}), base_dir=path.parent,
+                               workdir=folder / stem, name=f"{k:03d}").png for k in range(n)]
+        page.heading(f"projection/{stem}: {n} frames at {fps:g} fps")
+        page.scene_json(path)
+        page.gif(frames, folder / f"{stem}.gif", f"{stem}: the texture matrix keyed over time, frames at t = k/{fps:g} s "
+                                                 f"(`footprint render --frames {n} --fps {fps:g}` writes the same frames)",
+                 ms=int(1000 / fps))
+    path = SCENES_DIR / "projection" / "affine_vs_perspective.json"
+    if not path.is_file():
+        return
+    page.heading("perspective-correct against affine interpolation")
+    base = load_scene(path)
+    modes = {"perspective-correct": "perspective", "affine (screen space)": "affine"}
+    side = 128 if page.quick else 320
+
+    def both(sc, mode):
+        return variant(sc, {f"/materials/{m}/base_color_texture/interpolation": mode for m in sc["materials"]})
+
+    rows, items, shots, maps = [], [], [], []
+    sc0 = fit(base, side)
+    gt = ground_truth.cached_render(sc0, base_dir=path.parent, cache_dir=page.ctx.out / ".cache", k=gt_samples(page.ctx))
+    gt8 = srgb_png(gt, folder / "ground_truth.png")
+    items.append((folder / "ground_truth.png", "ground truth (NumPy: rays cast per sample, so perspective-correct)"))
+    shots.append(("ground truth", gt8))
+    for label, mode in modes.items():
+        t = timed(page, both(sc0, mode), base_dir=path.parent, workdir=folder, name=mode)
+        lin = _lin(t)
+        emap, fl = metrics.flip(gt, lin, linear=True)
+        fmap = folder / f"{mode}.flip.png"
+        Image.fromarray(metrics.flip_magma(gt, lin, linear=True)).save(fmap)
+        items += [(t.png, f"{label}: FLIP {fl:.4f}, {t.time_ms:.3f} ms"), (fmap, f"{label}: FLIP error map")]
+        shots.append((label, _rgb(t.png)))
+        maps.append(emap)
+        rows.append({"label": label, "family": "hardware" if mode == "perspective" else "shader", "flip": fl,
+                     "time_ms": t.time_ms})
+        page.add_headline(label, fl, "FLIP vs NumPy ground truth (both quads in the mode)", t.time_ms, "ms/frame",
+                          baseline="perspective-correct")
+    page.gallery(items, pixelated=False)
+    page.magnifier(shots, folder / "magnified.png", err_maps=maps)
+    front = charts.error_vs_time(rows, folder / "chart.png", title="interpolation: error against time",
+                                 time_label="median time per frame (ms, log scale)")
+    page.figure(folder / "chart.png", f"FLIP against the ground truth, against time; Pareto front: {', '.join(front)}")
+    # the sweep: the camera lowered towards the quads, affine's error grows with the depth range
+    heights = [2.0, 1.0, 0.5, 0.25] if page.quick else [4.0, 2.0, 1.0, 0.5, 0.25, 0.12]
+    curves = {label: [] for label in modes}
+    small = fit(base, 96 if page.quick else 192)
+    for hgt in heights:
+        sc = variant(small, {"/camera/eye/1": hgt})
+        g = ground_truth.cached_render(sc, base_dir=path.parent, cache_dir=page.ctx.out / ".cache", k=8)
+        for label, mode in modes.items():
+            t = render_timed(page.renderer, both(sc, mode), base_dir=path.parent, workdir=folder / "sweep",
+                             name=f"{mode}_{hgt}", keep_png=False)
+            curves[label].append(metrics.flip(g, _lin(t), linear=True)[1])
+    _sweep_chart(page, folder / "sweep.png", heights, curves, {k: [v > 0.1 for v in vs] for k, vs in curves.items()},
+                 threshold=0.1, title="camera height over the quads (grazing at the left)",
+                 xlabel="camera height (log scale)", ylabel="FLIP vs NumPy ground truth", xlog=True,
+                 caption="Affine interpolation is exact only where depth is constant across a triangle; lowering the "
+                         "camera stretches the depth range, and its error rises above FLIP 0.1.")
+    _write_csv(folder / "sweep.csv", [{"height": h_, **{k: v[i] for k, v in curves.items()}} for i, h_ in enumerate(heights)],
+               ["height", *curves])
+    page.data([folder / "sweep.csv"])
+
+
+# --------------------------------------------------------------------------- projective texturing and shadows
+
+
+SHADOW_FAIL = 0.01  # acne or leak on more than 1% of the ground: visible
+
+
+def measure_projection(page: Page) -> None:
+    """``chart projection`` through the service: shadow maps against the exact shadow (resolution
+    × filter, and the sweeps with their failure regions marked), and the reverse-projection
+    remedies, timed."""
+    from . import projection
+
+    out = page.dir / "chart"
+    summary = projection.run(out, quick=page.quick, renderer=page.renderer)
+    rows = summary["rows"]
+    page.heading("shadow maps against the exact hard shadow")
+    page.figure(out / "projection.png", "chart projection: error against time by resolution × filter, and the sweeps")
+    rf = [r for r in rows if r["family"] == "resolution×filter"]
+    pts = [{"label": f"{r['filter']} {r['resolution']}²", "family": "hardware" if r["filter"] != "pcf 5×5" else "shader",
+            "flip": r["error"], "time_ms": (r["main_gpu_ms"] or 0) + (r["shadow_gpu_ms"] or 0)} for r in rf]
+    front = charts.error_vs_time(pts, page.dir / "shadow_cost.png", title="shadow maps: error against time",
+                                 time_label="GPU ms, shadow depth pass + main pass (log scale)")
+    page.figure(page.dir / "shadow_cost.png", "mean |visibility − exact| over the ground against GPU time; Pareto "
+                                              f"front: {', '.join(front)}")
+    res = 1024 if any(r["resolution"] == 1024 for r in rf) else max(r["resolution"] for r in rf)
+    metric = "mean |visibility − exact shadow| over the ground"
+    for p, r in zip(pts, rf):
+        if r["resolution"] == res:
+            page.add_headline(r["filter"], r["error"], metric, p["time_ms"], "GPU ms (depth + main pass)",
+                              group=f"shadow map filter, {res}²", baseline="nearest")
+    pl = [r for r in rows if r["family"] == "point light" and r["resolution"] == res]
+    for r in pl:  # a point light's cube: six depth passes
+        page.add_headline(r["filter"], r["error"], metric + " (four boxes around a point light)",
+                          (r["main_gpu_ms"] or 0) + (r["shadow_gpu_ms"] or 0), "GPU ms (six depth passes + main pass)",
+                          group=f"point light cube shadow map, {res}²", baseline="nearest")
+    for p, r in zip(pts, rf):
+        if r["filter"] == "nearest":
+            page.add_headline(f"{r['resolution']}²", r["error"], metric, p["time_ms"], "GPU ms (depth + main pass)",
+                              group="shadow map resolution, nearest", baseline=f"{res}²")
+    sweeps = [("bias", "constant_bias", "constant depth bias", True), ("slope bias", "slope_bias", "slope-scaled bias", True),
+              ("grazing", "elevation_deg", "light elevation (degrees)", False),
+              ("near/far", "far_over_near", "spot light far / near", True)]
+    for fam, key, xlabel, xlog in sweeps:
+        sel = [r for r in rows if r["family"] == fam]
+        if not sel:
+            continue
+        xs = [r[key] for r in sel]
+        c = {"acne (lit → shadowed)": [r["acne"] for r in sel], "leak (shadowed → lit)": [r["leak"] for r in sel],
+             "mean |error|": [r["error"] for r in sel]}
+        fails = {k: [v > SHADOW_FAIL for v in c[k]] for k in ("acne (lit → shadowed)", "leak (shadowed → lit)")}
+        _sweep_chart(page, page.dir / f"sweep_{key}.png", xs, c, fails, threshold=SHADOW_FAIL, title=f"shadow map: {fam}",
+                     xlabel=xlabel + (" (log scale)" if xlog else ""), ylabel="share of ground pixels", xlog=xlog,
+                     caption=f"{fam}: acne or leaking on more than {SHADOW_FAIL:.0%} of the ground is a failure.")
+    page.data([out / "projection.csv", out / "projection.json"])
+    page.heading("reverse projection: the light a projector throws behind itself, and its remedies")
+    page.figure(out / "reverse_projection.png", "every remedy side by side, with the light left on the wall behind")
+    path = SCENES_DIR / "projection" / "reverse_projection.json"
+    base = fit(load_scene(path), page.ctx.max_side)
+    for remedy, light in summary["reverse_projection"].items():
+        t = timed(page, variant(base, {"/projectors/0/reverse": remedy}), base_dir=path.parent,
+                  workdir=page.dir / "reverse", name=remedy)
+        page.add_headline(remedy, light, "light on the wall behind the projector (exact: 0)", t.time_ms, "ms/frame",
+                          group="reverse projection remedy", baseline="none")
+    page.note("No ground-truth renders of the projected slides: the NumPy model covers unlit scenes only. The "
+              "shadow errors are against the exact shadow of a point-sized light (slab test per pixel).")
 
 
 # --------------------------------------------------------------------------- compression
@@ -604,35 +1128,62 @@ PAGES: list[PageSpec] = [
         across them.""",
         requires=("antialiasing",), chart="antialiasing", measure=measure_antialiasing, baseline="none"),
     PageSpec(
-        "texture-coordinates", "Texture coordinate generation, animation, projective texturing and shadows",
-        "slides 46–71 (texgen, texture matrix, projective texturing, shadows)",
-        """Texture coordinates can be computed instead of stored: object-linear or eye-linear generation takes a
-        plane per coordinate (s = p·x), and a texture matrix applied every frame animates them (flowing water, a
-        conveyor belt). Projective texturing is the same idea with a projector: the light's view and projection map
-        each point to homogeneous (s, t, r, q), divided by q per fragment, so a slide is projected onto the scene
-        (and behind the projector too, unless q < 0 is rejected). Comparing r/q with a depth map seen from the light
-        turns the projector into a shadow; a point light needs six such depth maps, one per cube face.""",
-        scenes=("projection",), chart="projection"),
-    PageSpec(
-        "light-maps", "Light maps and ambient occlusion", "slides 35–45 (light maps, AO)",
-        """A light map stores precomputed diffuse lighting (it does not depend on the view), so it can carry
-        expensive global effects (soft shadows, colour bleeding) at no cost at run time; ambient occlusion is the
-        special case of a diffuse sky: the cosine-weighted visibility of the environment darkens creases and
-        contacts.
+        "multitexturing", "Multitexturing and light maps", "slides 33–40, 43–45 (multitexturing, light mapping, its issues)",
+        """Multitexturing combines several textures in one pass, each with its own coordinates, sampler and
+        transform, through combiner stages: a tiling surface texture times a low-resolution light map
+        (C = CT1 · CT0), or a gloss map that lets the specular highlight through only where it is bright. Before
+        hardware had several texture units the same product took two passes: the first lays the surface and its
+        depth, the second draws the light map over it with the depth test less-or-equal and the blend
+        C = Cd · Cs; the same image at the cost of drawing the scene twice, and only while both passes produce the
+        very same depths.
 
-        The bake (footprint bake) is Monte Carlo: each texel averages random paths (light map) or rays (AO), so
-        its error is noise that falls like 1/√N with N samples per texel. The atlases below are baked at rising N
-        and compared with a bake of 8× the largest N; the magnified crops show the grain shrinking.""",
-        scenes=("light_maps",), measure=measure_light_maps),
+        A light map stores precomputed diffuse lighting (it does not depend on the view), so it can carry expensive
+        global effects (soft shadows, colour bleeding) at no cost at run time. footprint bakes it itself (footprint
+        bake): direct light with shadows plus Monte Carlo bounces, so its error is noise that falls like 1/√N with
+        N paths per texel, and, read between texels, blur where the atlas is too coarse. Both are measured below,
+        the second against the exact light of a point light.""",
+        scenes=("multipass/light_map_*.json", "multipass/gloss_map.json", "light_maps"), chart="multipass",
+        measure=measure_multitexturing, baseline="multitexture (1 pass)"),
     PageSpec(
-        "multipass", "Multitexturing, multipass rendering and blending", "slides 33–34, 73–81 (multitexturing, "
-                                                                         "multipass, framebuffer blending)",
-        """Multitexturing combines several textures in one pass, e.g. a tiling surface texture times a
-        low-resolution light map (C = CT1 · CT0). A second pass over the scene can add what one pass cannot: the first establishes depth (and the diffuse
-        light), the next ones test against it and blend into the framebuffer, C = Cs·S + Cd·D, with weights such as
-        alpha and 1 − alpha for transparency or the destination colour for a multiplied light map. The same result
-        as multitexturing, at the cost of drawing the scene again.""",
-        scenes=("multipass",), chart="multipass"),
+        "ambient-occlusion", "Ambient occlusion", "slides 41–42, 45 (ambient occlusion)",
+        """Ambient occlusion is the light of a uniform, diffuse sky: the cosine-weighted share of the hemisphere
+        from which a point sees the environment. Creases and contacts get less of it, which gives a scene its
+        sense of contact without any light source. Baked per object (only the object occludes itself) it stays
+        valid wherever the object moves; baked with the whole scene it holds contact shadows too.
+
+        The bake casts N cosine-weighted rays per texel; the error is noise that falls like 1/√N. The atlases
+        below are baked at rising N against a bake with 8× more rays, and next to a wall against the exact answer,
+        one minus the wall's form factor.""",
+        requires=("light_maps",), measure=measure_ambient_occlusion),
+    PageSpec(
+        "texture-coordinates", "Texture coordinate generation and animation",
+        "slides 46–51, 60–61 (texgen, texture animation, perspective-correct interpolation)",
+        """Texture coordinates can be computed instead of stored: object-linear or eye-linear generation takes a
+        plane per coordinate (s = p·x), sphere and reflection maps take the view's reflection, and a texture matrix
+        applied every frame animates them (flowing water, a conveyor belt: the GIFs below, one frame per 1/6 s).
+
+        Coordinates are interpolated across a triangle perspective-correctly: (s/w, t/w, 1/w) are linear in screen
+        space, (s, t) are not. Interpolating (s, t) themselves (affine, as early hardware did) bends the texture
+        along the triangle's diagonal wherever depth varies across it; the sweep lowers the camera until it
+        does.""",
+        scenes=("projection/texgen_gallery.json", "projection/multitexture_texgen.json",
+                "projection/affine_vs_perspective.json", "projection/texcoords_view.json"),
+        measure=measure_texgen, baseline="perspective-correct"),
+    PageSpec(
+        "projective-texturing", "Projective texturing and shadows", "slides 52–59, 62–71 (projective texturing, shadows, Doom 3)",
+        """Projective texturing maps each point through a projector's view and projection to homogeneous
+        (s, t, r, q), divided by q per fragment, so a slide is projected onto the scene, and behind the projector
+        too (where q < 0) unless a remedy rejects it: back-face culling, a clip plane, attenuation or a test of q.
+
+        Comparing r/q with a depth map seen from the light turns the projector into a shadow. The depth map is
+        sampled, so a surface shadows itself where its own depth rounds below the map's (acne) unless a bias
+        pushes the comparison away, and too much bias lets light leak under the occluder (peter-panning). The
+        sweeps drive bias, grazing light and the depth range into those failures; the chart weighs resolution and
+        filtering (nearest, the 2×2 hardware comparison, PCF) against their time. A point light needs six such
+        depth maps, one per cube face.""",
+        scenes=("projection/doom3_projector.json", "projection/reverse_projection.json",
+                "projection/shadow_box.json", "projection/point_light_room.json"), chart="projection",
+        measure=measure_projection),
     PageSpec(
         "compression", "Texture compression: BC1 (S3TC/DXT1)", "slide 72 (texture compression)",
         """BC1 stores each 4×4 block of texels as two 16-bit colours (5 bits red, 6 green, 5 blue) and a 2-bit index
@@ -643,4 +1194,30 @@ PAGES: list[PageSpec] = [
         the error maps show blocks whose texels do not lie near one line in colour space. The rendered scene samples
         the same photo uncompressed and through both encoders, and the GPU decodes the blocks itself.""",
         scenes=("compression",), measure=measure_compression, baseline="etcpak"),
+    PageSpec(
+        "multipass", "Multipass rendering: mirrors, environment maps, impostors",
+        "slides 73–79 (multipass rendering, render to texture, stencil)",
+        """A second pass can add what one pass cannot. A planar mirror is the scene reflected in the mirror's
+        plane: either drawn directly where the stencil buffer marks the mirror (stencil method), or rendered into a
+        texture with a clip plane and looked up projectively on the mirror (render to texture). An environment map
+        is the scene seen from a point into the six faces of a cube, rendered every frame or given as six images;
+        a shiny object looks its reflection up there. A dynamic impostor is an object rendered into a texture once
+        and drawn as a flat billboard, right only while the view stays near the capture direction.
+
+        The mirrors have no ground truth here: the two methods are measured against each other. The environment
+        map has one (the analytic cube lookup of a sphere in a coloured box), the impostor is measured against the
+        real object.""",
+        scenes=("multipass/mirror_*.json", "multipass/environment_*.json", "multipass/impostor.json"),
+        chart="multipass", measure=measure_multipass),
+    PageSpec(
+        "blending", "Framebuffer blending", "slides 80–81 (framebuffer blending, transparency)",
+        """Blending combines the fragment's colour (source) with the colour already in the framebuffer
+        (destination): C = Cs·S ⊕ Cd·D, with ⊕ one of add, subtract, reverse subtract, min or max and the factors
+        S and D chosen from the colours and alphas of both, or a constant. Transparency is C = αs·Cs + (1 − αs)·Cd,
+        which is only right when the surfaces arrive back to front: footprint sorts them.
+
+        Every equation is rendered on known colours and compared with a NumPy evaluation; the error is the f16
+        target's rounding.""",
+        scenes=("multipass/blend_equations.json", "multipass/transparency.json"), chart="multipass",
+        measure=measure_blending, baseline="opaque (no blending)"),
 ]

@@ -80,22 +80,52 @@ def test_the_report_measures_every_family_that_exists(site):
         assert (res["status"] == "missing") == bool(report.missing(spec, commands)), spec.slug
         if res["status"] == "built":
             assert not res["errors"], (spec.slug, res["errors"])
-    # the families on main today are all built, each with headline rows where it compares methods
-    for slug in ("shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing",
-                 "texture-coordinates", "light-maps", "multipass", "compression"):
-        assert summary["pages"][slug]["status"] == "built", slug
+    # the issue's 13 families are all built, each with headline rows where it compares methods
+    assert [s.slug for s in report_pages.PAGES] == [
+        "shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing", "multitexturing",
+        "ambient-occlusion", "texture-coordinates", "projective-texturing", "compression", "multipass", "blending"]
+    for spec in report_pages.PAGES:
+        assert summary["pages"][spec.slug]["status"] == "built", spec.slug
     heads = summary["headline"]
     for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),
-                           ("mip-generation", "cpu box"), ("antialiasing", "none"), ("compression", "etcpak")):
-        rows = summary["pages"][slug]["headline"]
+                           ("mip-generation", "cpu box"), ("antialiasing", "none"), ("compression", "etcpak"),
+                           ("multitexturing", "multitexture (1 pass)"), ("texture-coordinates", "perspective-correct"),
+                           ("blending", "opaque (no blending)")):
+        rows = [r for r in summary["pages"][slug]["headline"] if not r["group"]]
         assert len(rows) >= 2, slug
         base = [r for r in rows if r["method"] == baseline]
         assert len(base) == 1 and base[0]["relative"] == pytest.approx(1.0), (slug, rows)
+    for slug in ("multitexturing", "ambient-occlusion", "texture-coordinates", "projective-texturing", "multipass",
+                 "blending"):
+        rows = summary["pages"][slug]["headline"]
         assert all(r["error"] is not None and r["relative"] is not None and r["relative"] > 0 for r in rows), rows
-    # more samples per texel, less noise in the bake
-    for kind in ("light map", "ambient occlusion"):
-        errs = [r["error"] for r in summary["pages"]["light-maps"]["headline"] if r["method"].startswith(kind)]
-        assert len(errs) >= 2 and errs == sorted(errs, reverse=True), (kind, errs)
+        for g in {r["group"] for r in rows}:  # every comparison has its baseline at 1.00×
+            base = [r for r in rows if r["group"] == g and r["method"] == r["baseline"]]
+            assert len(base) == 1 and base[0]["relative"] == pytest.approx(1.0), (slug, g)
+    assert all(r["error"] is not None and r["relative"] is not None and r["relative"] > 0 for r in heads
+               if r["slug"] in ("shading", "wrap-modes", "filtering", "mip-generation", "antialiasing")), heads
+
+    def group(slug, name):
+        return {r["method"]: r["error"] for r in summary["pages"][slug]["headline"] if r["group"].startswith(name)}
+
+    # more samples per texel, less noise in the bake; a finer atlas, a light map nearer the exact light
+    for slug in ("multitexturing", "ambient-occlusion"):
+        errs = list(group(slug, "bake noise").values())
+        assert len(errs) >= 2 and errs == sorted(errs, reverse=True), (slug, errs)
+    for slug, name in (("multitexturing", "exact direct light"), ("ambient-occlusion", "exact occlusion")):
+        errs = list(group(slug, name).values())
+        assert len(errs) >= 3 and errs == sorted(errs, reverse=True), (slug, errs)
+    # one pass and its two-pass emulation give the product of the two textures (f16 rounding: FLIP
+    # measured 0.0004 in --quick); affine interpolation is further from the ground truth
+    mt = {r["method"]: r for r in summary["pages"]["multitexturing"]["headline"] if not r["group"]}
+    assert all(r["error"] < 0.01 for r in mt.values()), mt
+    tc = {r["method"]: r["error"] for r in summary["pages"]["texture-coordinates"]["headline"]}
+    assert tc["affine (screen space)"] > 2 * tc["perspective-correct"], tc
+    # every reverse-projection remedy removes the light behind the projector; without one it is there
+    rp = group("projective-texturing", "reverse projection")
+    assert rp["none"] > 0.005 and all(v < 1e-3 for k, v in rp.items() if k != "none"), rp
+    # every blend equation within the f16 target's rounding of NumPy's (2^-10 near 1)
+    assert all(e <= 2 ** -10 + 1e-9 for e in group("blending", "").values())
     # the reference is the most accurate and the most expensive filtering method of the table
     filt = {r["method"]: r for r in summary["pages"]["filtering"]["headline"]}
     if "reference" in filt:
@@ -109,10 +139,15 @@ def test_the_report_measures_every_family_that_exists(site):
     for slug, files in (("filtering", ["chart/filtering.csv", "chart/filtering.json", "sweeps/sweeps.csv"]),
                         ("compression", ["chart/compression.csv", "chart/compression.json"]),
                         ("mip-generation", ["bench/mipgen.csv", "bench/mipgen.json"]),
-                        ("antialiasing", ["chart/antialiasing.csv", "chart/antialiasing.json"])):
+                        ("antialiasing", ["chart/antialiasing.csv", "chart/antialiasing.json"]),
+                        ("projective-texturing", ["chart/projection.csv", "chart/projection.json"])):
         for f in files:
             assert (out / slug / f).is_file(), f
     assert list((out / "filtering" / "sweeps").glob("*.gif")), "the sweeps' animations"
+    assert list((out / "texture-coordinates" / "texgen").glob("*.gif")), "the texture animations"
+    assert (out / "shared" / "multipass" / "multipass.csv").is_file()  # one chart run for three pages
+    for slug in ("multitexturing", "multipass", "blending"):
+        assert "shared/multipass/multipass.csv" in (out / f"{slug}.html").read_text(), slug
 
 
 def test_a_page_whose_family_is_missing_is_listed_as_not_built_yet(tmp_path, renderer):

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import REPO_ROOT, Renderer
 from .charts import write_results
-from .renderer import borrowed
+from .renderer import shared_or_own
 
 BOX = np.array([[-0.5, 0.0, -0.5], [0.5, 1.0, 0.5]])
 LIGHT = (-0.6, -1.0, -0.3)
@@ -164,7 +164,7 @@ def run(out: Path, quick: bool = False, renderer: Renderer | None = None) -> dic
     jobs += [("point light", dict(kind="point", res=r, filt=f, pcf=k), {"resolution": r, "filter": label}) for r in point_res for label, f, k in FILTERS[:3]]
     nears = [3.0, 1.0, 0.1, 0.01, 1e-3, 1e-4] if not quick else [1.0, 1e-3]
     jobs += [("near/far", dict(kind="spot", near=n, far=20.0, res=1024, constant=2e-4, slope=1.0), {"far_over_near": 20.0 / n}) for n in nears]
-    with borrowed(renderer) as r:
+    with shared_or_own(renderer) as r:
         # A cold process's first frames include the driver's lazy work: not timed.
         _timed(r, shadow_scene(), 2)
         for family, kw, label in tqdm(jobs, desc="chart projection", unit="render"):
@@ -194,7 +194,7 @@ def reverse_projection_sheet(out: Path, renderer: Renderer | None = None) -> dic
     scene_path = REPO_ROOT / "scenes" / "projection" / "reverse_projection.json"
     base = json.loads(scene_path.read_text())
     images, light = [], {}
-    with borrowed(renderer) as r:
+    with shared_or_own(renderer) as r:
         dark = json.loads(json.dumps(base))
         dark["projectors"][0]["intensity"] = 0.0
         off = r.render(dark, base_dir=scene_path.parent).linear[..., :3]

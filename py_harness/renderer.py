@@ -9,7 +9,6 @@ replace it behind the same API: it only has to implement :class:`Backend`.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import re
@@ -406,14 +405,3 @@ def shared_or_own(renderer: Renderer | None):
     import contextlib
 
     return contextlib.nullcontext(renderer) if renderer is not None else Renderer()
-
-
-@contextlib.contextmanager
-def borrowed(renderer: Renderer | None):
-    """``renderer`` for a block, left open (a caller's, e.g. the report's one service), or a new
-    Renderer closed at the block's end: how a chart command takes an optional renderer."""
-    if renderer is not None:
-        yield renderer
-        return
-    with Renderer() as r:
-        yield r

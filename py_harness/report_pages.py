@@ -1,8 +1,11 @@
 """The report's pages: one :class:`~py_harness.report.PageSpec` per technique family.
 
 A family's page is one entry of :data:`PAGES`. The measure functions below call the family's
-own chart and sweep code (filtering.py, sweeps.py, charts_compression.py, bench_mipgen.py) and
-add what they wrote to the page; they compute nothing those modules already do. A family
+own chart and sweep code (filtering.py, sweeps.py, antialiasing.py, charts_compression.py,
+bench_mipgen.py, charts_multipass.py, projection.py, bakes.py) through the report's service
+and add what they wrote to the page; they compute nothing those modules already do (what they
+add are references the charts lack: the multitexture product, the blend scenes per operation,
+perspective against affine, the remedies' times). A family
 without a measure function gets ``python -m py_harness chart <chart>`` run and its outputs
 shown (``show``), so adding a family that has a chart command and a scenes folder is one entry.
 A page whose scenes folder or chart command does not exist yet is listed on the index as "not
@@ -488,11 +491,11 @@ def _analytic_sweep(page: Page, *, key: str, values, scene_of, measure, threshol
                     ylabel: str, title: str, group: str, metric: str, label_of, cost_of, cost_unit: str,
                     image_kind: str) -> list[dict]:
     """A bake of ``scene_of(v)`` per value, its error against the exact answer (``measure(info,
-    maps) -> (error, texels_image)``), the sweep with the values past ``threshold`` marked as
+    maps) -> error``), the sweep with the values past ``threshold`` marked as
     the failure region, the error-against-cost chart with its Pareto front and a headline row
     per value; the rows."""
     folder = page.dir / "analytic" / key
-    rows, items, shots = [], [], []
+    rows, items = [], []
     for v in values:
         info, maps = _bake(page, scene_of(v), SCENES_DIR, folder / str(v))
         err = float(measure(info, maps))
@@ -821,7 +824,6 @@ def measure_multipass(page: Page) -> None:
 def measure_blending(page: Page) -> None:
     """Every blend operation against NumPy (``chart multipass``'s equations), each timed on a
     scene of its own equations, and the transparency scene in every input order."""
-    import copy
     import itertools
 
     from . import multipass as mp

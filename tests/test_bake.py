@@ -11,6 +11,8 @@ import subprocess
 
 import numpy as np
 
+from py_harness.bakes import texel_world
+
 LIGHT = np.array([0.3, 1.2, -0.2])
 
 
@@ -34,15 +36,6 @@ def bake(renderer, tmp_path, scene: dict, name="out"):
     cp = subprocess.run([str(renderer.binary), "bake", str(path), "-o", str(out)], capture_output=True, text=True,
                         timeout=120)
     return cp, out
-
-
-def texel_world(info: dict, chart: dict, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """World positions of texel centres (x, y) of a chart, from the frame bake.json gives."""
-    pad, scale = info["padding"], info["texels_per_unit"]
-    u = (x + 0.5 - chart["rect"][0] - pad) / scale + chart["min"][0]
-    v = (y + 0.5 - chart["rect"][1] - pad) / scale + chart["min"][1]
-    o, a, b = (np.array(chart[k]) for k in ("origin", "axis_u", "axis_v"))
-    return o + u[..., None] * a + v[..., None] * b
 
 
 def test_a_light_map_holds_the_analytic_direct_light_and_shadows(renderer, tmp_path):

@@ -180,6 +180,76 @@ def _write_csv(path: Path, rows, fields) -> None:
             w.writerow(r)
 
 
+# --------------------------------------------------------------------------- texture spaces and projectors
+
+
+# Mean |Δ(s, t)| above 2 texels of 256 is a visibly displaced texture. Measured at 32 segments:
+# 0.8 (planar) to 1.5 (box) texels; at 8 segments 10–17 (2026-12-13, lavapipe).
+TEXEL_FAIL = 2.0
+
+
+def _scalar_map(m: np.ndarray, path: Path, vmax: float) -> None:
+    import matplotlib
+
+    rgb = matplotlib.colormaps["magma"](np.clip(m / vmax, 0, 1))[..., :3]
+    Image.fromarray((rgb * 255 + 0.5).astype(np.uint8)).save(path)
+
+
+def measure_texture_spaces(page: Page) -> None:
+    """The sphere's coordinates from each source against their exact formulas
+    (texture_spaces.py), timed, and swept over the tessellation."""
+    from . import texture_spaces as ts
+
+    folder = page.dir / "sources"
+    side = 128 if page.quick else 256
+    page.heading("one sphere, five sources of coordinates, against their exact formulas")
+    page.scene_json(Path("sphere_spherical.json"), json.dumps(ts.sphere_scene("spherical", 32, side), indent=1),
+                    title="the measured scene, spherical projector (py_harness/texture_spaces.py)")
+    rows, items, shots, maps = [], [], [], []
+    for src in ts.SOURCES:
+        sc = ts.sphere_scene(src, 32, side)
+        t = timed(page, sc, base_dir=SCENES_DIR, workdir=folder, name=src)
+        lin = _lin(t)
+        uv, hit = ts.exact(sc)
+        err, m = ts.error_texels(lin, uv[src], hit & (lin[..., 2] < 0.5))  # blue: the background
+        _scalar_map(m, folder / f"{src}.error.png", 4.0)
+        items += [(t.png, f"{src}: (s, t) as (red, green), {t.time_ms:.3f} ms"),
+                  (folder / f"{src}.error.png", f"{src}: |Δ(s, t)| vs exact, 0 (black) to 4 texels (yellow); "
+                                                f"mean {err:.2f}")]
+        shots.append((src, _rgb(t.png)))
+        maps.append(m)
+        rows.append({"label": src, "family": "hardware" if src in ("natural", "planar") else "shader",
+                     "error": err, "time_ms": t.time_ms})
+        page.add_headline(src, err, "mean |Δ(s, t)| vs the exact formula (texels of 256²), 32 segments", t.time_ms,
+                          "ms/frame", baseline="natural")
+    page.gallery(items)
+    page.magnifier(shots, folder / "magnified.png", err_maps=maps)
+    front = charts.error_vs_time(rows, folder / "chart.png", err_key="error", title="coordinate sources: error "
+                                 "against time", time_label="median time per frame (ms, log scale)")
+    page.figure(folder / "chart.png", "mean |Δ(s, t)| in texels (hardware colour: per vertex; shader: per fragment) "
+                                      f"against time; Pareto front: {', '.join(front)}")
+    page.note("The floor of about 0.3–0.5 texels is the gradient's 8-bit texels. Natural UVs follow the spherical "
+              "formula at the vertices, so the two differ only in where the formula is evaluated; the rest of the "
+              "error is the tessellation: a pixel of the flat triangle is not the point of the sphere behind it.")
+    segs = [8, 16, 64] if page.quick else [6, 8, 12, 16, 32, 64, 128]
+    small = 96 if page.quick else 192
+    curves = {src: [] for src in ts.SOURCES}
+    for n in segs:
+        for src in ts.SOURCES:
+            sc = ts.sphere_scene(src, n, small)
+            lin = _lin(render_timed(page.renderer, sc, base_dir=SCENES_DIR, workdir=folder / "sweep",
+                                    name=f"{src}_{n}", keep_png=False))
+            uv, hit = ts.exact(sc)
+            curves[src].append(ts.error_texels(lin, uv[src], hit & (lin[..., 2] < 0.5))[0])
+    _sweep_chart(page, folder / "sweep.png", segs, curves, {k: [v > TEXEL_FAIL for v in vs] for k, vs in curves.items()},
+                 threshold=TEXEL_FAIL, title="sphere tessellation (segments around; rings = segments / 2)",
+                 xlabel="segments (log scale)", ylabel="mean |Δ(s, t)| (texels of 256²)", xlog=True, ylog=True,
+                 caption=f"Coarse spheres displace every source's coordinates (mean above {TEXEL_FAIL:g} texels).")
+    _write_csv(folder / "sweep.csv", [{"segments": n, **{k: v[i] for k, v in curves.items()}} for i, n in enumerate(segs)],
+               ["segments", *curves])
+    page.data([folder / "sweep.csv"])
+
+
 # --------------------------------------------------------------------------- wrap modes
 
 
@@ -963,6 +1033,39 @@ def measure_texgen(page: Page) -> None:
 SHADOW_FAIL = 0.01  # acne or leak on more than 1% of the ground: visible
 
 
+def shadow_failures(page: Page, projection) -> None:
+    """The chart's scene at a setting from each failure region and one that works, beside the
+    exact shadow, with the same crop magnified where they are most wrong."""
+    page.heading("the failures, magnified: acne, peter-panning, a coarse map")
+    folder = page.dir / "shadow_images"
+    # (labels without "²": the magnifier's bitmap font has no such glyph)
+    cases = [("bias 5e-4 + slope 1, 1024x1024 (works)", dict(constant=5e-4, slope=1.0, res=1024)),
+             ("no bias: acne", dict(constant=0.0, slope=0.0, res=1024)),
+             ("constant bias 0.1: peter-panning", dict(constant=0.1, slope=0.0, res=1024)),
+             ("64x64 map: blocky edge", dict(constant=5e-4, slope=1.0, res=64))]
+    ground, shadowed, _ = projection.analytic_shadow()
+    exact = None
+    items, shots, maps = [], [], []
+    for k, (label, kw) in enumerate(cases):
+        sc = projection.shadow_scene(**kw)
+        t = render_timed(page.renderer, sc, base_dir=SCENES_DIR, workdir=folder, name=f"case{k}")
+        lit = _lin(render_timed(page.renderer, projection.unshadowed(sc), base_dir=SCENES_DIR, workdir=folder,
+                                name="lit", keep_png=False))
+        if exact is None:  # the exact image: the unshadowed light where the slab test sees the light
+            ex = lit.copy()
+            ex[..., :3] *= np.where(ground & shadowed, 0.0, 1.0)[..., None]
+            exact = srgb_png(ex, folder / "exact.png")
+            items.append((folder / "exact.png", "exact hard shadow (slab test per pixel)"))
+            shots.append(("exact", exact))
+        m = projection.measure(_lin(t), lit[..., 0])
+        items.append((t.png, f"{label}: acne {m['acne']:.4f}, leak {m['leak']:.4f}, mean |error| {m['error']:.4f}"))
+        shots.append((label, _rgb(t.png)))
+        maps.append(np.where(ground, np.abs(np.nan_to_num(m["vis"]) - (~shadowed)), 0.0))
+    page.gallery(items)
+    # the crop where the edge cases are wrong (acne is wrong everywhere, so it does not choose)
+    page.magnifier(shots, folder / "magnified.png", err_maps=[maps[0]] + maps[2:])
+
+
 def measure_projection(page: Page) -> None:
     """``chart projection`` through the service: shadow maps against the exact shadow (resolution
     × filter, and the sweeps with their failure regions marked), and the reverse-projection
@@ -1011,6 +1114,7 @@ def measure_projection(page: Page) -> None:
                      xlabel=xlabel + (" (log scale)" if xlog else ""), ylabel="share of ground pixels", xlog=xlog,
                      caption=f"{fam}: acne or leaking on more than {SHADOW_FAIL:.0%} of the ground is a failure.")
     page.data([out / "projection.csv", out / "projection.json"])
+    shadow_failures(page, projection)
     page.heading("reverse projection: the light a projector throws behind itself, and its remedies")
     page.figure(out / "reverse_projection.png", "every remedy side by side, with the light left on the wall behind")
     path = SCENES_DIR / "projection" / "reverse_projection.json"
@@ -1077,8 +1181,9 @@ PAGES: list[PageSpec] = [
         The shapes show where each projector puts its seams and where it stretches the texture: a sphere's poles
         pinch the texture together, a cylinder's cap gets a smeared projection, a plane stretches the texture along
         whatever it does not face. These scenes are lit, which the NumPy ground-truth model does not cover, so they
-        have no error map.""",
-        scenes=("meshes",)),
+        have no error map; the measurement below renders an unlit sphere whose colours are its coordinates and
+        compares each source with its exact formula.""",
+        scenes=("meshes",), measure=measure_texture_spaces, baseline="natural"),
     PageSpec(
         "wrap-modes", "Wrap modes and procedural textures", "slide 13 (texture functions: repeat, mirror, clamp, border)",
         """Texture coordinates outside [0, 1] are folded back by the sampler's address mode: repeat tiles the image,

@@ -90,13 +90,14 @@ def test_the_report_measures_every_family_that_exists(site):
     for slug, baseline in (("shading", "flat"), ("wrap-modes", "repeat"), ("filtering", "trilinear"),
                            ("mip-generation", "cpu box"), ("antialiasing", "none"), ("compression", "etcpak"),
                            ("multitexturing", "multitexture (1 pass)"), ("texture-coordinates", "perspective-correct"),
+                           ("texture-spaces", "natural"),
                            ("blending", "opaque (no blending)")):
         rows = [r for r in summary["pages"][slug]["headline"] if not r["group"]]
         assert len(rows) >= 2, slug
         base = [r for r in rows if r["method"] == baseline]
         assert len(base) == 1 and base[0]["relative"] == pytest.approx(1.0), (slug, rows)
-    for slug in ("multitexturing", "ambient-occlusion", "texture-coordinates", "projective-texturing", "multipass",
-                 "blending"):
+    for slug in ("texture-spaces", "multitexturing", "ambient-occlusion", "texture-coordinates", "projective-texturing",
+                 "multipass", "blending"):
         rows = summary["pages"][slug]["headline"]
         assert all(r["error"] is not None and r["relative"] is not None and r["relative"] > 0 for r in rows), rows
         for g in {r["group"] for r in rows}:  # every comparison has its baseline at 1.00×
@@ -124,6 +125,10 @@ def test_the_report_measures_every_family_that_exists(site):
     # every reverse-projection remedy removes the light behind the projector; without one it is there
     rp = group("projective-texturing", "reverse projection")
     assert rp["none"] > 0.005 and all(v < 1e-3 for k, v in rp.items() if k != "none"), rp
+    # every source of a sphere's coordinates within 2 texels of its exact formula at 32 segments (measured
+    # 0.8–1.5, the 8-bit gradient's floor about 0.4), each timed
+    ts = group("texture-spaces", "")
+    assert set(ts) == {"natural", "planar", "cylindrical", "spherical", "box"} and max(ts.values()) < 2.0, ts
     # every blend equation within the f16 target's rounding of NumPy's (2^-10 near 1)
     assert all(e <= 2 ** -10 + 1e-9 for e in group("blending", "").values())
     # the reference is the most accurate and the most expensive filtering method of the table

@@ -569,7 +569,9 @@ def _analytic_sweep(page: Page, *, key: str, values, scene_of, measure, threshol
     for v in values:
         info, maps = _bake(page, scene_of(v), SCENES_DIR, folder / str(v))
         err = float(measure(info, maps))
-        secs = float(info["stats"]["seconds"])
+        # the faster of two bakes (the same bytes: one seed), as the machine is shared
+        secs = min(float(info["stats"]["seconds"]),
+                   float(_bake(page, scene_of(v), SCENES_DIR, folder / str(v))[0]["stats"]["seconds"]))
         label = label_of(v)
         rows.append({"label": label, "family": "shader", "value": v, "error": err, "seconds": secs,
                      "cost": cost_of(v, secs), "fails": err > threshold})

@@ -593,9 +593,14 @@ HEADLINE_FIELDS = ["page", "group", "method", "error", "metric", "relative", "co
 def headline_text(headline: Sequence[HeadlineRow]) -> str:
     """The headline table as Markdown (printed at the end of a run)."""
     lines = ["| family | method | error | metric | cost vs baseline | cost |", "|---|---|---|---|---|---|"]
+
+    def cell(v) -> str:  # a metric such as "mean |Δ(s, t)|" must not end the cell
+        return str(v).replace("|", "\\|")
+
     for r in headline:
         rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
-        lines.append(f"| {r.family} | {r.method} | {_fmt(r.error)} | {r.metric} | {rel} | {_fmt(r.cost)} {r.cost_unit} |")
+        lines.append(f"| {cell(r.family)} | {cell(r.method)} | {_fmt(r.error)} | {cell(r.metric)} | {rel} | "
+                     f"{_fmt(r.cost)} {cell(r.cost_unit)} |")
     return "\n".join(lines)
 
 

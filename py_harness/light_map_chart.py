@@ -26,6 +26,7 @@ from PIL import Image
 
 from . import metrics
 from .analytic import Camera, intersect_plane
+from .bakes import texel_world
 from .filtering import render_timed
 
 SCENE = Path(__file__).resolve().parent.parent / "scenes" / "light_maps" / "tiled_light_map.json"
@@ -55,14 +56,6 @@ def uv0_of(mesh: dict):
     e = np.stack([c[1] - c[0], c[3] - c[0]], -1)  # 3×2: a parallelogram's two edges
     pinv = np.linalg.pinv(e)
     return lambda p: uv[0] + ((p - c[0]) @ pinv.T) @ np.stack([uv[1] - uv[0], uv[3] - uv[0]])
-
-
-def texel_world(info: dict, chart: dict, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    pad, scale = info["padding"], info["texels_per_unit"]
-    u = (x + 0.5 - chart["rect"][0] - pad) / scale + chart["min"][0]
-    v = (y + 0.5 - chart["rect"][1] - pad) / scale + chart["min"][1]
-    o, a, b = (np.array(chart[k]) for k in ("origin", "axis_u", "axis_v"))
-    return o + u[..., None] * a + v[..., None] * b
 
 
 def _bilinear_wrap(tex: np.ndarray, uv: np.ndarray) -> np.ndarray:

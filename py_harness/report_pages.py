@@ -664,33 +664,38 @@ def ao_analytic(page: Page) -> None:
                     image_kind="ambient_occlusion")
 
 
-def drawn_light_maps(page: Page, rows: Sequence[Mapping]) -> None:
-    """The hook for drawing with baked light maps (issue 5): the rows of ``chart multipass``
-    that compare a tiled texture × a light map with one premultiplied texture, if the chart
-    has them, as a table, an error-against-bytes chart and headline rows. Until then, a note."""
-    drawn = [r for r in rows if "premultipl" in f"{r.get('family')} {r.get('method')}".lower()
-             or "tiled" in str(r.get("method", "")).lower()]
+def drawn_light_maps(page: Page, rows: Sequence[Mapping], out: Path) -> None:
+    """The lecture's comparison drawn (``chart multipass``'s ``light_map_chart``, from the
+    shared run in ``out``): a tiled texture × a low-resolution light map against one
+    premultiplied texture, FLIP against the reference render and GPU texture bytes, with the
+    chart's resolution sweep; headline rows. A checkout whose chart has no such rows gets a note."""
+    drawn = [r for r in rows if r.get("family") == "light map vs premultiplied"]
     page.heading("drawn with the light map: tiled texture × light map against one premultiplied texture")
     if not drawn:
-        page.note("Not measured yet: the renderer does not draw with baked light maps (a second UV set and baked "
-                  "maps as material textures come with issue 5). When `chart multipass` writes rows comparing a "
-                  "tiled texture × light map with a premultiplied texture, this section shows them.")
+        page.note("Not measured in this checkout: `chart multipass` wrote no rows comparing a tiled texture × "
+                  "light map with a premultiplied texture.")
         return
-    cols = [k for k in ("family", "method", "sweep", "value", "flip", "flip_vs_reference", "gpu_ms", "total_bytes",
-                        "texture_bytes") if any(k in r for r in drawn)]
-    page.table(cols, [[r.get(k) for k in cols] for r in drawn], caption="from chart multipass (multipass.csv)")
-    ek = next((k for k in ("flip", "flip_vs_reference", "flip_vs_other") if all(k in r for r in drawn)), None)
-    ck = next((k for k in ("texture_bytes", "total_bytes", "gpu_ms") if all(r.get(k) for r in drawn)), None)
-    if ek and ck:
-        pts = [{"label": f"{r['method']} {r.get('value', '')}".strip(), "family": "shader", "flip": float(r[ek]),
-                "time_ms": float(r[ck])} for r in drawn]
-        chart = page.dir / "drawn_light_maps.png"
-        front = charts.error_vs_time(pts, chart, title="light map drawn: error against cost",
-                                     time_label=f"{ck} (log scale)")
-        page.figure(chart, f"{ek} against {ck}; Pareto front: {', '.join(front)}")
-        for p in pts:
-            page.add_headline(p["label"], p["flip"], f"{ek} (chart multipass)", p["time_ms"], ck,
-                              group="drawn: tiled × light map vs premultiplied")
+    page.figure(out / "light_maps.png", "chart multipass, light maps: FLIP against the reference (the tiled texture × "
+                                        "a large light map, supersampled) and texture bytes, by atlas size")
+    page.figure(out / "light_maps_images.png", "the images side by side; below each, the same crop magnified by "
+                                               "nearest neighbour", pixelated=True)
+    page.table(["method", "atlas", "padding", "FLIP vs reference", "FLIP at the floor/wall seam", "texture bytes",
+                "GPU ms", "bake s"],
+               [[r["method"], f"{r['value']}²", r.get("padding"), r.get("flip_vs_reference"), r.get("flip_seam"),
+                 r.get("texture_bytes"), r.get("gpu_ms"), r.get("bake_s")] for r in drawn],
+               caption="chart multipass (light_maps.csv)")
+    pts = [{"label": f"{r['method']}, {r['value']}²", "family": "shader" if "premultiplied" in r["method"] else "hardware",
+            "flip": float(r["flip_vs_reference"]), "time_ms": float(r["texture_bytes"])} for r in drawn]
+    chart = page.dir / "drawn_light_maps.png"
+    front = charts.error_vs_time(pts, chart, title="light map drawn: error against texture memory",
+                                 time_label="GPU texture bytes (log scale)")
+    page.figure(chart, f"FLIP against the reference, against the textures' GPU bytes; Pareto front: {', '.join(front)}")
+    base = next((p["label"] for p in pts if p["label"].startswith("premultiplied")), pts[0]["label"])
+    for p in pts:
+        page.add_headline(p["label"], p["flip"], "FLIP vs tiled × a large light map, supersampled 4×4",
+                          p["time_ms"], "texture bytes on the GPU", group="drawn: tiled × light map vs premultiplied",
+                          baseline=base)
+    page.data([out / "light_maps.csv", out / "light_maps.json"], "data behind the light-map chart")
 
 
 # --------------------------------------------------------------------------- multitexturing, multipass, blending
@@ -788,16 +793,15 @@ def measure_multitexturing(page: Page) -> None:
     _chart_data(page, out)
     bake_noise(page, "light_map")
     light_map_analytic(page)
-    drawn_light_maps(page, rows)
+    drawn_light_maps(page, rows, out)
 
 
 def measure_ambient_occlusion(page: Page) -> None:
     """The ambient occlusion bakes: noise against rays, and the exact check next to a wall."""
     bake_noise(page, "ambient_occlusion")
     ao_analytic(page)
-    page.note("The renderer does not draw with baked ambient occlusion yet (baked maps as material textures and "
-              "per-vertex AO as a stage source come with issue 5): the atlases above are what the bake made, "
-              "measured directly.")
+    page.note("The scene at the top draws with its bake (per-object occlusion as a texture on UV set 1, and per "
+              "vertex as a stage source); the measurements above are of the atlases the bake made.")
 
 
 def _sweep_chart(page: Page, path: Path, xs, curves: dict, fails: dict, *, threshold: float, title: str, xlabel: str,
@@ -1251,7 +1255,8 @@ PAGES: list[PageSpec] = [
         bake): direct light with shadows plus Monte Carlo bounces, so its error is noise that falls like 1/√N with
         N paths per texel, and, read between texels, blur where the atlas is too coarse. Both are measured below,
         the second against the exact light of a point light.""",
-        scenes=("multipass/light_map_*.json", "multipass/gloss_map.json", "light_maps"), chart="multipass",
+        scenes=("multipass/light_map_*.json", "multipass/gloss_map.json", "light_maps/box_room.json",
+                "light_maps/plane_light_map.json", "light_maps/tiled_light_map.json"), chart="multipass",
         measure=measure_multitexturing, baseline="multitexture (1 pass)"),
     PageSpec(
         "ambient-occlusion", "Ambient occlusion", "slides 41–42, 45 (ambient occlusion)",
@@ -1263,7 +1268,7 @@ PAGES: list[PageSpec] = [
         The bake casts N cosine-weighted rays per texel; the error is noise that falls like 1/√N. The atlases
         below are baked at rising N against a bake with 8× more rays, and next to a wall against the exact answer,
         one minus the wall's form factor.""",
-        requires=("light_maps",), measure=measure_ambient_occlusion),
+        scenes=("light_maps/ao_per_object.json",), requires=("light_maps",), measure=measure_ambient_occlusion),
     PageSpec(
         "texture-coordinates", "Texture coordinate generation and animation",
         "slides 46–51, 60–61 (texgen, texture animation, perspective-correct interpolation)",

@@ -125,6 +125,11 @@ def test_the_report_measures_every_family_that_exists(site):
     # every reverse-projection remedy removes the light behind the projector; without one it is there
     rp = group("projective-texturing", "reverse projection")
     assert rp["none"] > 0.005 and all(v < 1e-3 for k, v in rp.items() if k != "none"), rp
+    # the lecture's light-map comparison, drawn: a finer light map is nearer the reference (FLIP measured
+    # 0.035 at 16², 0.010 at 64² in --quick)
+    drawn = group("multitexturing", "drawn")
+    assert drawn["tiled × light map, 64²"] < drawn["tiled × light map, 16²"], drawn
+    assert any(k.startswith("premultiplied") for k in drawn), drawn
     # every source of a sphere's coordinates within 2 texels of its exact formula at 32 segments (measured
     # 0.8–1.5, the 8-bit gradient's floor about 0.4), each timed
     ts = group("texture-spaces", "")

@@ -12,7 +12,9 @@ use crate::mesh::Vertex;
 use crate::passes::{DepthFormat, Graph, PipelineKey, StencilUse, TargetFormat, View};
 use crate::render::{frame_uniform, instance_data, material_uniform, stage_uniform, FrameUniform, InstanceData, MaterialUniform, Phases, Plan, Prepared, Rendered, ShaderKey, StageUniform};
 use crate::scene::*;
+use crate::shader_source::{scene_shader_source, scene_shader_source_for, SUMMED_AREA_WGSL};
 use crate::texture;
+use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
 use serde_json::json;
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
@@ -22,80 +24,7 @@ use bytemuck::Zeroable;
 /// The colour target: blendable, filterable, multisample-capable, and precise enough that an
 /// 8-bit sRGB texel survives the round trip through it.
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// The shader filters, a library of functions prepended to the main pass's shader.
-pub const FILTERING_WGSL: &str = include_str!("../../wgsl/filtering.wgsl");
-/// The compute shader that builds summed-area tables.
-pub const SUMMED_AREA_WGSL: &str = include_str!("../../wgsl/summed_area.wgsl");
-/// The main pass's own WGSL.
-pub const SCENE_WGSL: &str = include_str!("../../wgsl/scene.wgsl");
-/// Multitexturing stages, the render-to-texture mirror and environment mapping, appended to scene.wgsl.
-pub const MULTIPASS_WGSL: &str = include_str!("../../wgsl/multipass.wgsl");
-
-/// Texture-coordinate generation, and its no-op stand-in (issue 4).
-pub const TEXGEN_WGSL: &str = include_str!("../../wgsl/texgen.wgsl");
-pub const TEXGEN_OFF_WGSL: &str = include_str!("../../wgsl/texgen_off.wgsl");
-pub const TEXGEN_FRAGMENT_WGSL: &str = include_str!("../../wgsl/texgen_fragment.wgsl");
-pub const TEXGEN_VERTEX_ONLY_WGSL: &str = include_str!("../../wgsl/texgen_vertex_only.wgsl");
-/// Projectors and shadow maps, and their no-op stand-in.
-pub const SHADOW_WGSL: &str = include_str!("../../wgsl/shadow.wgsl");
-pub const PROJECTION_OFF_WGSL: &str = include_str!("../../wgsl/projection_off.wgsl");
-pub const PROJECTORS_WGSL: &str = include_str!("../../wgsl/projectors.wgsl");
-pub const PROJECTORS_OFF_WGSL: &str = include_str!("../../wgsl/projectors_off.wgsl");
-/// Drawing with the bake's vertex buffer, and its no-op stand-in.
-pub const BAKE_WGSL: &str = include_str!("../../wgsl/bake.wgsl");
-pub const BAKE_OFF_WGSL: &str = include_str!("../../wgsl/bake_off.wgsl");
-
-/// The main pass's shader module source: the constants generated from the scene format's
-/// enums, the filtering library, then the pass.
-pub fn scene_shader_source() -> String {
-    scene_shader_source_for(0, 0, false)
-}
-
-/// The main pass's shader with or without texgen.wgsl and shadow.wgsl: a scene that uses
-/// neither gets the shader it had before they existed, and the varyings they need exist only
-/// where they are used.
-/// `texgen` and `projection` are ShaderKey's: texgen 0 none, 1 per-vertex sources only, 2
-/// per-fragment sources too, 3 combiner-stage slots (all per fragment); projection 0 none, 1
-/// shadow maps only, 2 projectors too.
-/// `baked`: the combiner stages read the bake's vertex buffer (wgsl/bake.wgsl).
-pub fn scene_shader_source_for(texgen: u8, projection: u8, baked: bool) -> String {
-    // Texgen 3 is 2 for combiner stages: one texgen uniform per texture slot.
-    let uses = if texgen == 3 { crate::limits::MAX_TEXTURE_SLOTS } else { 1 };
-    let t = match texgen {
-        0 => TEXGEN_OFF_WGSL.to_owned(),
-        1 => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
-        _ => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}"),
-    };
-    let p = match projection {
-        0 => PROJECTION_OFF_WGSL.to_owned(),
-        1 => format!("{SHADOW_WGSL}\n{PROJECTORS_OFF_WGSL}"),
-        _ => format!("{SHADOW_WGSL}\n{PROJECTORS_WGSL}"),
-    };
-    let b = if baked { BAKE_WGSL } else { BAKE_OFF_WGSL };
-    let mut vertex_out = vertex_out_struct(texgen, projection);
-    if baked {
-        vertex_out.insert_str(vertex_out.len() - 2, "    @location(14) bake: vec3<f32>,\n");
-    }
-    format!("{}\n{vertex_out}\n{FILTERING_WGSL}\n{t}\n{p}\n{SCENE_WGSL}\n{MULTIPASS_WGSL}\n{b}", crate::scene::wgsl_constants())
-}
-
-/// The main pass's inter-stage struct.
-pub fn vertex_out_struct(texgen: u8, projection: u8) -> String {
-    let mut s = String::from("struct VertexOut {\n    @builtin(position) clip: vec4<f32>,\n    @location(0) world: vec3<f32>,\n    @location(1) normal: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n    @location(3) diffuse_light: vec3<f32>,\n    @location(4) specular_light: vec3<f32>,\n");
-    if texgen > 0 {
-        s.push_str("    @location(5) stqr: vec4<f32>,\n    @location(6) @interpolate(linear) stqr_affine: vec4<f32>,\n");
-    }
-    if texgen > 1 {
-        s.push_str("    @location(7) object_pos: vec3<f32>,\n    @location(8) object_normal: vec3<f32>,\n");
-    }
-    if projection > 1 {
-        s.push_str("    @location(9) proj0: vec4<f32>,\n    @location(10) proj1: vec4<f32>,\n    @location(11) proj2: vec4<f32>,\n    @location(12) proj3: vec4<f32>,\n    @location(13) proj_clip: vec4<f32>,\n");
-    }
-    s.push_str("}\n");
-    s
-}
-
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
 /// sampler for bilinear taps and trilinear probes only, so theirs has linear filters and no
 /// anisotropy, but the scene's wrap modes, border colour and level clamps.
@@ -1634,96 +1563,4 @@ pub(crate) fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Fail
     let data = buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?.to_vec();
     buffer.unmap();
     Ok(data)
-}
-
-fn depth_format(d: DepthFormat) -> wgpu::TextureFormat {
-    match d {
-        DepthFormat::Depth32 => DEPTH_FORMAT,
-        DepthFormat::Depth24Stencil8 => wgpu::TextureFormat::Depth24PlusStencil8,
-    }
-}
-
-fn stencil_state(s: StencilUse) -> wgpu::StencilState {
-    let face = |compare, pass_op| wgpu::StencilFaceState { compare, fail_op: wgpu::StencilOperation::Keep, depth_fail_op: wgpu::StencilOperation::Keep, pass_op };
-    let (compare, pass_op) = match s {
-        StencilUse::None => return wgpu::StencilState::default(),
-        StencilUse::Mark => (wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace),
-        StencilUse::Equal => (wgpu::CompareFunction::Equal, wgpu::StencilOperation::Keep),
-    };
-    wgpu::StencilState { front: face(compare, pass_op), back: face(compare, pass_op), read_mask: 0xff, write_mask: 0xff }
-}
-
-fn compare(c: CompareFunction) -> wgpu::CompareFunction {
-    match c {
-        CompareFunction::Never => wgpu::CompareFunction::Never,
-        CompareFunction::Less => wgpu::CompareFunction::Less,
-        CompareFunction::Equal => wgpu::CompareFunction::Equal,
-        CompareFunction::LessEqual => wgpu::CompareFunction::LessEqual,
-        CompareFunction::Greater => wgpu::CompareFunction::Greater,
-        CompareFunction::NotEqual => wgpu::CompareFunction::NotEqual,
-        CompareFunction::GreaterEqual => wgpu::CompareFunction::GreaterEqual,
-        CompareFunction::Always => wgpu::CompareFunction::Always,
-    }
-}
-
-fn blend_component(c: BlendComponent) -> wgpu::BlendComponent {
-    let factor = |f| match f {
-        BlendFactor::Zero => wgpu::BlendFactor::Zero,
-        BlendFactor::One => wgpu::BlendFactor::One,
-        BlendFactor::Src => wgpu::BlendFactor::Src,
-        BlendFactor::OneMinusSrc => wgpu::BlendFactor::OneMinusSrc,
-        BlendFactor::SrcAlpha => wgpu::BlendFactor::SrcAlpha,
-        BlendFactor::OneMinusSrcAlpha => wgpu::BlendFactor::OneMinusSrcAlpha,
-        BlendFactor::Dst => wgpu::BlendFactor::Dst,
-        BlendFactor::OneMinusDst => wgpu::BlendFactor::OneMinusDst,
-        BlendFactor::DstAlpha => wgpu::BlendFactor::DstAlpha,
-        BlendFactor::OneMinusDstAlpha => wgpu::BlendFactor::OneMinusDstAlpha,
-        BlendFactor::SrcAlphaSaturated => wgpu::BlendFactor::SrcAlphaSaturated,
-        BlendFactor::Constant => wgpu::BlendFactor::Constant,
-        BlendFactor::OneMinusConstant => wgpu::BlendFactor::OneMinusConstant,
-    };
-    let operation = match c.operation {
-        BlendOperation::Add => wgpu::BlendOperation::Add,
-        BlendOperation::Subtract => wgpu::BlendOperation::Subtract,
-        BlendOperation::ReverseSubtract => wgpu::BlendOperation::ReverseSubtract,
-        BlendOperation::Min => wgpu::BlendOperation::Min,
-        BlendOperation::Max => wgpu::BlendOperation::Max,
-    };
-    // WebGPU requires factors of one with min and max (which ignore them).
-    let (src_factor, dst_factor) = match c.operation {
-        BlendOperation::Min | BlendOperation::Max => (wgpu::BlendFactor::One, wgpu::BlendFactor::One),
-        _ => (factor(c.src_factor), factor(c.dst_factor)),
-    };
-    wgpu::BlendComponent { src_factor, dst_factor, operation }
-}
-
-fn address(a: AddressMode) -> wgpu::AddressMode {
-    match a {
-        AddressMode::Repeat => wgpu::AddressMode::Repeat,
-        AddressMode::MirrorRepeat => wgpu::AddressMode::MirrorRepeat,
-        AddressMode::ClampToEdge => wgpu::AddressMode::ClampToEdge,
-        AddressMode::ClampToBorder => wgpu::AddressMode::ClampToBorder,
-    }
-}
-
-fn filter(f: FilterMode) -> wgpu::FilterMode {
-    match f {
-        FilterMode::Nearest => wgpu::FilterMode::Nearest,
-        FilterMode::Linear => wgpu::FilterMode::Linear,
-    }
-}
-
-fn mip_filter(f: FilterMode) -> wgpu::MipmapFilterMode {
-    match f {
-        FilterMode::Nearest => wgpu::MipmapFilterMode::Nearest,
-        FilterMode::Linear => wgpu::MipmapFilterMode::Linear,
-    }
-}
-
-fn border(b: BorderColor) -> wgpu::SamplerBorderColor {
-    match b {
-        BorderColor::TransparentBlack => wgpu::SamplerBorderColor::TransparentBlack,
-        BorderColor::OpaqueBlack => wgpu::SamplerBorderColor::OpaqueBlack,
-        BorderColor::OpaqueWhite => wgpu::SamplerBorderColor::OpaqueWhite,
-    }
 }

@@ -22,7 +22,9 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod serve;
+pub mod shader_source;
 pub mod texture;
+mod to_wgpu;
 pub mod upload;
 
 #[cfg(test)]

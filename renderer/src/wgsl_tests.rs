@@ -29,7 +29,7 @@ fn every_wgsl_file_parses_and_validates() {
 
 #[test]
 fn the_assembled_scene_shader_validates() {
-    validate("filtering.wgsl + scene.wgsl", &crate::engine::scene_shader_source());
+    validate("filtering.wgsl + scene.wgsl", &crate::shader_source::scene_shader_source());
 }
 
 #[test]
@@ -46,7 +46,7 @@ fn the_scene_shader_validates_with_every_combination_of_texgen_projection_and_ba
         for projection in [0, 1, 2] {
             for baked in [false, true] {
                 let name = format!("scene shader texgen={texgen} projection={projection} baked={baked}");
-                validate(&name, &crate::engine::scene_shader_source_for(texgen, projection, baked));
+                validate(&name, &crate::shader_source::scene_shader_source_for(texgen, projection, baked));
             }
         }
     }

@@ -11,6 +11,7 @@
 //! Nothing here is made for `none`: the frame then has exactly the targets and passes it had
 //! before antialiasing existed.
 
+use crate::bind_layout::{entry, texture, FILTERING_SAMPLER};
 use crate::engine::{texture_record, TARGET_FORMAT};
 use crate::scene::{Antialiasing, Scene, SsaaGrid};
 use glam::{Mat4, Vec3};
@@ -218,21 +219,16 @@ pub struct PostPipelines {
 
 impl PostPipelines {
     pub fn new(device: &wgpu::Device) -> PostPipelines {
-        let texture = |binding, dim| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: dim, multisampled: false },
-            count: None,
-        };
+        let texture_entry = |binding, dim| entry(binding, wgpu::ShaderStages::FRAGMENT, texture(dim, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("post-process"),
             entries: &[
-                texture(0, wgpu::TextureViewDimension::D2),
-                texture(1, wgpu::TextureViewDimension::D2),
-                wgpu::BindGroupLayoutEntry { binding: 2, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None },
+                texture_entry(0, wgpu::TextureViewDimension::D2),
+                texture_entry(1, wgpu::TextureViewDimension::D2),
+                entry(2, wgpu::ShaderStages::FRAGMENT, FILTERING_SAMPLER),
             ],
         });
-        let array_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("downsample"), entries: &[texture(0, wgpu::TextureViewDimension::D2Array)] });
+        let array_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("downsample"), entries: &[texture_entry(0, wgpu::TextureViewDimension::D2Array)] });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("post-process linear clamp"),
             mag_filter: wgpu::FilterMode::Linear,

@@ -10,6 +10,7 @@
 //! the main pass's WGSL is assembled in shader_source.rs, the scene's fixed-function enums
 //! become wgpu's in to_wgpu.rs.
 
+use crate::bind_layout::{entry, storage, texture, uniform, FILTERING_SAMPLER};
 use crate::error::{pointer_token, Failure, Problem};
 use crate::gpu::Gpu;
 use crate::mesh::Vertex;
@@ -209,48 +210,20 @@ pub fn cache_dir() -> Option<PathBuf> {
 impl Engine {
     pub fn new(gpu: Gpu) -> Engine {
         let device = &gpu.device;
-        let uniform = |binding, dynamic: bool, size: usize| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
-                min_binding_size: wgpu::BufferSize::new(size as u64),
-            },
-            count: None,
-        };
+        let (vertex_fragment, fragment) = (wgpu::ShaderStages::VERTEX_FRAGMENT, wgpu::ShaderStages::FRAGMENT);
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame+material+instances"),
             entries: &[
-                uniform(0, false, std::mem::size_of::<FrameUniform>()),
-                uniform(1, true, std::mem::size_of::<MaterialUniform>()),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::VERTEX,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<InstanceData>() as u64),
-                    },
-                    count: None,
-                },
+                entry(0, vertex_fragment, uniform(false, std::mem::size_of::<FrameUniform>())),
+                entry(1, vertex_fragment, uniform(true, std::mem::size_of::<MaterialUniform>())),
+                entry(2, wgpu::ShaderStages::VERTEX, storage(true, Some(std::mem::size_of::<InstanceData>()))),
             ],
         });
-        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
-            count: None,
-        };
-        let sampler_entry = wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None };
+        let texture_entry = |binding| entry(binding, fragment, texture(wgpu::TextureViewDimension::D2, true));
+        let sampler_entry = entry(1, fragment, FILTERING_SAMPLER);
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture"), entries: &[texture_entry(0), sampler_entry] });
         let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+ripmap"), entries: &[texture_entry(0), sampler_entry, texture_entry(2)] });
-        let sat_entry = wgpu::BindGroupLayoutEntry {
-            binding: 3,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
+        let sat_entry = entry(3, fragment, storage(true, None));
         let sat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+summed_area"), entries: &[texture_entry(0), sampler_entry, sat_entry] });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("filtering.wgsl+scene.wgsl"), source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()) });
         let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: groups, immediate_size: 0 });
@@ -261,20 +234,12 @@ impl Engine {
         // Multitexturing: the fixed texture slots, their samplers and the stage uniforms.
         let mut stage_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..crate::limits::MAX_TEXTURE_SLOTS as u32).map(|i| texture_entry(4 + i)).collect();
         stage_entries.extend((0..crate::limits::MAX_TEXTURE_SLOTS as u32).map(|i| wgpu::BindGroupLayoutEntry { binding: 8 + i, ..sampler_entry }));
-        stage_entries.push(wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::FRAGMENT, ..uniform(12, false, std::mem::size_of::<StageUniform>()) });
+        stage_entries.push(entry(12, fragment, uniform(false, std::mem::size_of::<StageUniform>())));
         let stages_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture slots+stages"), entries: &stage_entries });
         let stages_pipeline_layout = pipeline_layout("stages", &[Some(&frame_layout), Some(&stages_layout)]);
         let environment_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("environment cube"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 13,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::Cube, multisampled: false },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry { binding: 14, ..sampler_entry },
-            ],
+            entries: &[entry(13, fragment, texture(wgpu::TextureViewDimension::Cube, true)), entry(14, fragment, FILTERING_SAMPLER)],
         });
         let environment_pipeline_layout = pipeline_layout("environment", &[Some(&frame_layout), Some(&environment_layout)]);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
@@ -562,20 +527,7 @@ impl Engine {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("summed_area.wgsl"), source: wgpu::ShaderSource::Wgsl(SUMMED_AREA_WGSL.into()) });
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("summed-area build"),
-                entries: &[
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::COMPUTE,
-                        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
-                        count: None,
-                    },
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: wgpu::ShaderStages::COMPUTE,
-                        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: false }, has_dynamic_offset: false, min_binding_size: None },
-                        count: None,
-                    },
-                ],
+                entries: &[entry(0, wgpu::ShaderStages::COMPUTE, texture(wgpu::TextureViewDimension::D2, true)), entry(1, wgpu::ShaderStages::COMPUTE, storage(false, None))],
             });
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("summed-area build"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
             let pipeline = |entry| {

@@ -2,6 +2,7 @@
 
 pub mod aa;
 pub mod bake;
+mod bind_layout;
 pub mod bc1;
 pub mod bc1_cli;
 pub mod bc1_gpu;

@@ -8,6 +8,7 @@
 //! the texture after the pass. Transient resources (tables, float levels, packed texels,
 //! timestamp queries) live only for the upload; the `mipgen` pass lists them with their bytes.
 
+use crate::bind_layout::{entry, storage, texture, uniform};
 use crate::error::Failure;
 use crate::gpu::Gpu;
 use crate::scene::{MipGeneration, MipKernel};
@@ -119,36 +120,18 @@ pub struct MipReport {
 impl MipGen {
     pub fn new(gpu: &Gpu) -> MipGen {
         let device = &gpu.device;
-        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
-            count: None,
-        };
+        let compute = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
+        let storage_entry = |binding, read_only| compute(binding, storage(read_only, None));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("mipgen"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<LevelUniform>() as u64),
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
-                    count: None,
-                },
-                storage(2, true),
-                storage(3, false),
-                storage(4, true),
-                storage(5, true),
-                storage(6, false),
+                compute(0, uniform(false, std::mem::size_of::<LevelUniform>())),
+                compute(1, texture(wgpu::TextureViewDimension::D2, false)),
+                storage_entry(2, true),
+                storage_entry(3, false),
+                storage_entry(4, true),
+                storage_entry(5, true),
+                storage_entry(6, false),
             ],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("mipgen.wgsl"), source: wgpu::ShaderSource::Wgsl(MIPGEN_WGSL.into()) });

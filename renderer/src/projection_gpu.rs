@@ -4,6 +4,7 @@
 //! first needs it; a scene without generated coordinates, projectors or shadows touches none
 //! of it.
 
+use crate::bind_layout::{entry, storage, texture, uniform, COMPARISON_SAMPLER, FILTERING_SAMPLER};
 use crate::engine::texture_record;
 use crate::error::Failure;
 use crate::gpu::Gpu;
@@ -35,61 +36,42 @@ pub struct State {
     samplers: Option<(wgpu::Sampler, wgpu::Sampler, wgpu::Sampler)>,
 }
 
-fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+fn vertex_fragment(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
     // Gouraud and flat shading evaluate the light model, shadows included, per vertex.
-    wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::VERTEX_FRAGMENT, ty, count: None }
-}
-
-fn uniform(dynamic: bool, size: usize) -> wgpu::BindingType {
-    wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: dynamic, min_binding_size: wgpu::BufferSize::new(size as u64) }
+    entry(binding, wgpu::ShaderStages::VERTEX_FRAGMENT, ty)
 }
 
 impl State {
     pub fn new(device: &wgpu::Device) -> State {
         let layouts = |uses: usize, label: &str| {
-            let texgen = entry(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
+            let texgen = vertex_fragment(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
             let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
-            let array = |binding, sample_type| entry(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
+            let array = |binding, sample_type| vertex_fragment(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
             let projection_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(&format!("{label}+projection")),
                 entries: &[
                     texgen,
-                    entry(1, uniform(false, std::mem::size_of::<ProjectionUniform>())),
+                    vertex_fragment(1, uniform(false, std::mem::size_of::<ProjectionUniform>())),
                     array(2, wgpu::TextureSampleType::Float { filterable: true }),
-                    entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                    vertex_fragment(3, FILTERING_SAMPLER),
                     array(4, wgpu::TextureSampleType::Depth),
-                    entry(5, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
-                    entry(6, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)),
-                    entry(7, wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: wgpu::BufferSize::new(4) }),
+                    vertex_fragment(5, COMPARISON_SAMPLER),
+                    vertex_fragment(6, COMPARISON_SAMPLER),
+                    vertex_fragment(7, storage(true, Some(4))),
                 ],
             });
             (texgen_layout, projection_layout)
         };
         let (texgen_layout, projection_layout) = layouts(1, "texgen");
         let (slots_texgen_layout, slots_projection_layout) = layouts(crate::limits::MAX_TEXTURE_SLOTS, "texgen slots");
+        let fragment = wgpu::ShaderStages::FRAGMENT;
         let cube_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("cube texture"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry { binding: 1, visibility: wgpu::ShaderStages::FRAGMENT, ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering), count: None },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: true }, view_dimension: wgpu::TextureViewDimension::Cube, multisampled: false },
-                    count: None,
-                },
-            ],
+            entries: &[entry(1, fragment, FILTERING_SAMPLER), entry(4, fragment, texture(wgpu::TextureViewDimension::Cube, true))],
         });
         let depth_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow depth"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry { binding: 0, visibility: wgpu::ShaderStages::VERTEX, ty: uniform(true, 64), count: None },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::VERTEX,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
-                    count: None,
-                },
-            ],
+            entries: &[entry(0, wgpu::ShaderStages::VERTEX, uniform(true, 64)), entry(1, wgpu::ShaderStages::VERTEX, storage(true, None))],
         });
         let depth_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("shadow depth"), bind_group_layouts: &[Some(&depth_layout)], immediate_size: 0 });
         let depth_module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_depth.wgsl"), source: wgpu::ShaderSource::Wgsl(SHADOW_DEPTH_WGSL.into()) });

@@ -480,23 +480,7 @@ impl Engine {
         }
         let atlas = texture::ripmap_atlas(&t.image, t.srgb);
         let label = format!("{name} ripmap");
-        let desc = wgpu::TextureDescriptor {
-            label: Some(&label),
-            size: wgpu::Extent3d { width: atlas.width, height: atlas.height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: if t.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        };
-        let tex = self.gpu.device.create_texture(&desc);
-        self.gpu.queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            &atlas.texels,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * atlas.width), rows_per_image: Some(atlas.height) },
-            desc.size,
-        );
+        let (tex, desc) = self.gpu.rgba8_layers(&label, atlas.width, atlas.height, t.srgb, &[&atlas.texels]);
         let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
         let record = texture_record(&label, "ripmap atlas", &desc);
         if self.ripmaps.len() >= 16 {

@@ -137,6 +137,32 @@ impl Gpu {
         }
     }
 
+    /// A sampled 8-bit RGBA texture of one level whose array layers are `layers` in order,
+    /// each `width` × `height` texels (sRGB-decoded when sampled if `srgb`). The descriptor is
+    /// returned for the texture's stats record.
+    pub fn rgba8_layers<'a>(&self, label: &'a str, width: u32, height: u32, srgb: bool, layers: &[&[u8]]) -> (wgpu::Texture, wgpu::TextureDescriptor<'a>) {
+        let desc = wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: layers.len() as u32 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        };
+        let texture = self.device.create_texture(&desc);
+        for (z, texels) in layers.iter().enumerate() {
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: z as u32 }, aspect: wgpu::TextureAspect::All },
+                texels,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * width), rows_per_image: Some(height) },
+                wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            );
+        }
+        (texture, desc)
+    }
+
     pub fn has(&self, f: wgpu::Features) -> bool {
         self.device.features().contains(f)
     }

@@ -130,23 +130,8 @@ impl State {
 /// Upload a cube texture (its six faces stacked in `t.image`) as a six-layer texture, level 0.
 pub fn upload_cube(gpu: &Gpu, label: &str, t: &PreparedTexture) -> (wgpu::Texture, wgpu::TextureView, serde_json::Value) {
     let side = t.image.width;
-    let desc = wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 6 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: if t.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    };
-    let texture = gpu.device.create_texture(&desc);
-    gpu.queue.write_texture(
-        wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        &t.image.texels,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * side), rows_per_image: Some(side) },
-        desc.size,
-    );
+    let faces: Vec<&[u8]> = t.image.texels.chunks_exact((4 * side * side) as usize).collect();
+    let (texture, desc) = gpu.rgba8_layers(label, side, side, t.srgb, &faces);
     let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
     let mut record = texture_record(label, "cube texture", &desc);
     record["layers"] = json!(6);
@@ -216,30 +201,12 @@ pub fn frame(
     // The projectors' images as layers of one array texture (a 1×1 one when there are none).
     let (pw, ph) = projector_images.first().map_or((1, 1), |t| (t.image.width, t.image.height));
     let srgb = projector_images.first().is_none_or(|t| t.srgb);
-    let pdesc = wgpu::TextureDescriptor {
-        label: Some("projector textures"),
-        size: wgpu::Extent3d { width: pw, height: ph, depth_or_array_layers: projector_images.len().max(1) as u32 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    };
-    let ptex = device.create_texture(&pdesc);
+    let white = [255u8; 4];
+    let layers: Vec<&[u8]> = if projector_images.is_empty() { vec![&white] } else { projector_images.iter().map(|t| t.image.texels.as_slice()).collect() };
+    let (ptex, pdesc) = gpu.rgba8_layers("projector textures", pw, ph, srgb, &layers);
     let mut record = texture_record("projector textures", "projector textures", &pdesc);
     record["layers"] = json!(pdesc.size.depth_or_array_layers);
     add(record);
-    let white = [255u8; 4];
-    for layer in 0..pdesc.size.depth_or_array_layers {
-        let texels: &[u8] = projector_images.get(layer as usize).map_or(&white, |t| &t.image.texels);
-        gpu.queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture: &ptex, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: layer }, aspect: wgpu::TextureAspect::All },
-            texels,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * pw), rows_per_image: Some(ph) },
-            wgpu::Extent3d { width: pw, height: ph, depth_or_array_layers: 1 },
-        );
-    }
     // Shadow maps: one layer per caster, each the size of the largest (1×1 when none casts).
     let casters: Vec<Caster> = projection::casters(scene).into_iter().map(|(c, _)| c).collect();
     let layer_size = projection::shadow_layer_size(scene);

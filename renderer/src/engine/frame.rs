@@ -449,24 +449,8 @@ impl Engine {
                 }
                 EnvironmentSource::Static { faces } => {
                     let first = &p.textures[&faces[0]];
-                    let (w, h) = (first.image.width, first.image.height);
-                    let desc = wgpu::TextureDescriptor {
-                        label: Some("static environment cube"),
-                        size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 6 },
-                        mip_level_count: 1,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format: if first.srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
-                        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                        view_formats: &[],
-                    };
-                    let tex = device.create_texture(&desc);
-                    for (i, f) in faces.iter().enumerate() {
-                        let origin = wgpu::Origin3d { x: 0, y: 0, z: i as u32 };
-                        let copy = wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: 0, origin, aspect: wgpu::TextureAspect::All };
-                        let layout = wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) };
-                        self.gpu.queue.write_texture(copy, &p.textures[f].image.texels, layout, wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 });
-                    }
+                    let layers: Vec<&[u8]> = faces.iter().map(|f| p.textures[f].image.texels.as_slice()).collect();
+                    let (tex, desc) = self.gpu.rgba8_layers("static environment cube", first.image.width, first.image.height, first.srgb, &layers);
                     ledger.add(texture_record("static environment cube", "environment cube", &desc), false);
                     tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() })
                 }

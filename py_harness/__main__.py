@@ -254,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     an = sub.add_parser("animate", help="render a texture animation (render --frames) into a GIF and a contact sheet")
-    an.add_argument("scene", type=Path, help="scene file, e.g. scenes/projection/conveyor_belt.json")
+    an.add_argument("scene", type=Path, help="scene file, e.g. scenes/texgen/conveyor_belt.json")
     an.add_argument("--frames", type=int, default=12)
     an.add_argument("--fps", type=float, default=6.0)
     an.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "animation")

@@ -213,7 +213,9 @@ class Options:
 
 
 def scene_files(names: Sequence[str] | None = None) -> list[Path]:
-    files = sorted(FILTERING_DIR.glob("*.json"))
+    # The side-by-side scene shows every method at once; the chart applies one method at a time
+    # to each single-sampler scene.
+    files = sorted(f for f in FILTERING_DIR.glob("*.json") if f.stem != "methods_side_by_side")
     if names:
         files = [f for f in files if f.stem in names]
     return files

@@ -11,7 +11,7 @@ with the GPU bytes of their textures from the stats. The light-map resolution is
 up, and once without padding, to show where it breaks: blocky and blurred shadows, and light
 bleeding across the floor/wall seam.
 
-Scene: ``scenes/light_maps/tiled_light_map.json`` (a floor and a wall light-mapped, a box
+Scene: ``scenes/multitexturing/tiled_light_map.json`` (a floor and a wall light-mapped, a box
 casting a shadow, one point light; direct light only so that every bake is exact).
 """
 
@@ -29,7 +29,7 @@ from .analytic import Camera, intersect_plane
 from .bakes import texel_world
 from .filtering import render_timed
 
-SCENE = Path(__file__).resolve().parent.parent / "scenes" / "light_maps" / "tiled_light_map.json"
+SCENE = Path(__file__).resolve().parent.parent / "scenes" / "multitexturing" / "tiled_light_map.json"
 SURFACE_MATERIALS = ("floor", "wall")
 
 

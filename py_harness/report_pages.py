@@ -487,17 +487,17 @@ def _draws_with_bake(scene: dict) -> bool:
 
 
 def bake_noise(page: Page, kind: str) -> None:
-    """Each scenes/light_maps scene's bake of ``kind`` at rising sample counts (the other kind
+    """Each baked scene's (scenes/multitexturing, scenes/ambient_occlusion) bake of ``kind`` at rising sample counts (the other kind
     left out, so each is timed alone) against a bake with 8× the largest count: Monte Carlo
     noise against cost."""
     name, unit = BAKES[kind]
-    for f in sorted((SCENES_DIR / "light_maps").glob("*.json")):
+    for f in sorted([*(SCENES_DIR / "multitexturing").glob("*.json"), *(SCENES_DIR / "ambient_occlusion").glob("*.json")], key=lambda p: p.name):
         base = load_scene(f)
         # Scenes drawn with their bake are shown as renders (above); their bakes are direct
         # light or small, and one noise sweep per kind keeps the headline to one curve.
         if kind not in base.get("bake", {}) or _draws_with_bake(base):
             continue
-        page.heading(f"baking light_maps/{f.stem}: {name} noise against samples")
+        page.heading(f"baking {f.parent.name}/{f.stem}: {name} noise against samples")
         page.scene_json(f)
         counts = [4, 16] if page.quick else [16, 32, 64, 128]
         size = 64 if page.quick else None  # the scene's own atlas size in the full report
@@ -966,18 +966,18 @@ def measure_texgen(page: Page) -> None:
     folder = page.dir / "texgen"
     fps, n = 6.0, (6 if page.quick else 12)
     for stem in ("conveyor_belt", "flowing_water"):
-        path = SCENES_DIR / "projection" / f"{stem}.json"
+        path = SCENES_DIR / "texgen" / f"{stem}.json"
         if not path.is_file():
             continue
         base = fit(load_scene(path), page.ctx.max_side)
         frames = [render_timed(page.renderer, variant(base, {"/time": k / fps}), base_dir=path.parent,
                                workdir=folder / stem, name=f"{k:03d}").png for k in range(n)]
-        page.heading(f"projection/{stem}: {n} frames at {fps:g} fps")
+        page.heading(f"texgen/{stem}: {n} frames at {fps:g} fps")
         page.scene_json(path)
         page.gif(frames, folder / f"{stem}.gif", f"{stem}: the texture matrix keyed over time, frames at t = k/{fps:g} s "
                                                  f"(`footprint render --frames {n} --fps {fps:g}` writes the same frames)",
                  ms=int(1000 / fps))
-    path = SCENES_DIR / "projection" / "affine_vs_perspective.json"
+    path = SCENES_DIR / "texgen" / "affine_vs_perspective.json"
     if not path.is_file():
         return
     page.heading("perspective-correct against affine interpolation")
@@ -1189,7 +1189,7 @@ PAGES: list[PageSpec] = [
         whatever it does not face. These scenes are lit, which the NumPy ground-truth model does not cover, so they
         have no error map; the measurement below renders an unlit sphere whose colours are its coordinates and
         compares each source with its exact formula.""",
-        scenes=("meshes",), measure=measure_texture_spaces, baseline="natural"),
+        scenes=("texture_spaces",), measure=measure_texture_spaces, baseline="natural"),
     PageSpec(
         "wrap-modes", "Wrap modes and procedural textures", "slide 13 (texture functions: repeat, mirror, clamp, border)",
         """Texture coordinates outside [0, 1] are folded back by the sampler's address mode: repeat tiles the image,
@@ -1201,7 +1201,7 @@ PAGES: list[PageSpec] = [
         tiles fall into one pixel) and compares each filtering method with the exact box-filtered ground truth. The
         failures it marks at clamp_to_edge minified are inherent: a mip level's edge texel is already the average of
         texels inwards, so no method that reads mip levels gets the stretched level-0 edge.""",
-        scenes=("textures_and_wrap",), measure=measure_wrap, baseline="repeat"),
+        scenes=("wrap_modes",), measure=measure_wrap, baseline="repeat"),
     PageSpec(
         "filtering", "Texture filtering: aliasing, mipmaps, anisotropy", "slides 14–31 (aliasing, MIP mapping, "
                                                                           "anisotropic filtering, signal pipeline)",
@@ -1219,7 +1219,7 @@ PAGES: list[PageSpec] = [
         Each scene's chart plots error against time with the Pareto front (the methods nothing beats on both); the
         magnified crops show blur and aliasing texel by texel; the sweeps drive each method into the region where it
         breaks (grazing angles, huge coordinates, tiny textures, extreme scales and biases).""",
-        scenes=("sampling",), requires=("filtering",), chart="filtering", measure=measure_filtering,
+        scenes=("filtering/methods_side_by_side.json",), requires=("filtering",), chart="filtering", measure=measure_filtering,
         baseline="trilinear"),
     PageSpec(
         "mip-generation", "Mip generation: box and Lanczos, GPU and CPU", "slides 17–19 (MIP mapping)",
@@ -1255,8 +1255,7 @@ PAGES: list[PageSpec] = [
         bake): direct light with shadows plus Monte Carlo bounces, so its error is noise that falls like 1/√N with
         N paths per texel, and, read between texels, blur where the atlas is too coarse. Both are measured below,
         the second against the exact light of a point light.""",
-        scenes=("multipass/light_map_*.json", "multipass/gloss_map.json", "light_maps/box_room.json",
-                "light_maps/plane_light_map.json", "light_maps/tiled_light_map.json"), chart="multipass",
+        scenes=("multitexturing",), chart="multipass",
         measure=measure_multitexturing, baseline="multitexture (1 pass)"),
     PageSpec(
         "ambient-occlusion", "Ambient occlusion", "slides 41–42, 45 (ambient occlusion)",
@@ -1268,7 +1267,7 @@ PAGES: list[PageSpec] = [
         The bake casts N cosine-weighted rays per texel; the error is noise that falls like 1/√N. The atlases
         below are baked at rising N against a bake with 8× more rays, and next to a wall against the exact answer,
         one minus the wall's form factor.""",
-        scenes=("light_maps/ao_per_object.json",), requires=("light_maps",), measure=measure_ambient_occlusion),
+        scenes=("ambient_occlusion",), requires=("multitexturing",), measure=measure_ambient_occlusion),
     PageSpec(
         "texture-coordinates", "Texture coordinate generation and animation",
         "slides 46–51, 60–61 (texgen, texture animation, perspective-correct interpolation)",
@@ -1280,8 +1279,8 @@ PAGES: list[PageSpec] = [
         space, (s, t) are not. Interpolating (s, t) themselves (affine, as early hardware did) bends the texture
         along the triangle's diagonal wherever depth varies across it; the sweep lowers the camera until it
         does.""",
-        scenes=("projection/texgen_gallery.json", "projection/multitexture_texgen.json",
-                "projection/affine_vs_perspective.json", "projection/texcoords_view.json"),
+        scenes=("texgen/texgen_gallery.json", "texgen/multitexture_texgen.json",
+                "texgen/affine_vs_perspective.json", "texgen/texcoords_view.json"),
         measure=measure_texgen, baseline="perspective-correct"),
     PageSpec(
         "projective-texturing", "Projective texturing and shadows", "slides 52–59, 62–71 (projective texturing, shadows, Doom 3)",
@@ -1332,6 +1331,6 @@ PAGES: list[PageSpec] = [
 
         Every equation is rendered on known colours and compared with a NumPy evaluation; the error is the f16
         target's rounding.""",
-        scenes=("multipass/blend_equations.json", "multipass/transparency.json"), chart="multipass",
+        scenes=("blending",), chart="multipass",
         measure=measure_blending, baseline="opaque (no blending)"),
 ]

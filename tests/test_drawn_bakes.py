@@ -17,15 +17,17 @@ import pytest
 
 from py_harness.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
 
-SCENES = Path(__file__).resolve().parent.parent / "scenes" / "light_maps"
+SCENES = Path(__file__).resolve().parent.parent / "scenes" / "multitexturing"
+AO_SCENES = SCENES.parent / "ambient_occlusion"
 
 
 def load(name: str) -> dict:
-    scene = json.loads((SCENES / name).read_text())
+    folder = SCENES if (SCENES / name).exists() else AO_SCENES
+    scene = json.loads((folder / name).read_text())
     # Dict scenes resolve relative paths against scenes/; these live one folder down.
     for o in scene["objects"]:
         if "obj" in o["mesh"]:
-            o["mesh"]["obj"]["file"] = str((SCENES / o["mesh"]["obj"]["file"]).resolve())
+            o["mesh"]["obj"]["file"] = str((folder / o["mesh"]["obj"]["file"]).resolve())
     return scene
 
 

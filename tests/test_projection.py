@@ -371,7 +371,7 @@ def test_gouraud_point_light_shadow_is_per_vertex(renderer):
 def test_frames_writes_numbered_files_equal_to_single_renders(renderer, tmp_path):
     import json
     from pathlib import Path
-    scene = Path(__file__).resolve().parent.parent / "scenes" / "projection" / "conveyor_belt.json"
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "texgen" / "conveyor_belt.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 64, "height": 40}
     f = tmp_path / "belt.json"
@@ -488,7 +488,7 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
     from pathlib import Path
     from PIL import Image
     from py_harness import animation
-    scene = Path(__file__).resolve().parent.parent / "scenes" / "projection" / "flowing_water.json"
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "texgen" / "flowing_water.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 48, "height": 32}
     f = tmp_path / "water.json"

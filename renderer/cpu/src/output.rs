@@ -1,0 +1,190 @@
+//! Writing results: the 8-bit sRGB PNG, the linear float image as .npy, the stats JSON, each
+//! written under a temporary name and renamed when complete, so a failure never leaves a
+//! partial file or destroys an existing one.
+
+use crate::image::{linear_to_srgb, to_unorm8};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// The 8-bit sRGB encoding of a linear RGBA image (alpha stays linear).
+///
+/// The frame comes from an rgba16float target, so every value is a half float: a table over
+/// all 65536 of them gives exactly `to_unorm8(linear_to_srgb(v))` at a lookup per channel
+/// (about 5× faster than evaluating the transfer function for a 384² frame).
+pub fn encode_srgb8(linear: &[f32]) -> Vec<u8> {
+    static TABLES: std::sync::OnceLock<(Vec<u8>, Vec<u8>)> = std::sync::OnceLock::new();
+    let (colour, alpha) = TABLES.get_or_init(|| {
+        let values = (0..=u16::MAX).map(|bits| half::f16::from_bits(bits).to_f32());
+        (values.clone().map(|v| to_unorm8(linear_to_srgb(v))).collect(), values.map(to_unorm8).collect())
+    });
+    let half_bits = |v: f32| half::f16::from_f32(v).to_bits() as usize;
+    linear
+        .chunks_exact(4)
+        .flat_map(|p| {
+            debug_assert!(p.iter().all(|&v| half::f16::from_f32(v).to_f32() == v || v.is_nan()), "not a half-float frame");
+            [colour[half_bits(p[0])], colour[half_bits(p[1])], colour[half_bits(p[2])], alpha[half_bits(p[3])]]
+        })
+        .collect()
+}
+
+pub fn png_bytes(width: u32, height: u32, rgba8: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut out);
+    image::ImageEncoder::write_image(encoder, rgba8, width, height, image::ExtendedColorType::Rgba8).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// A little-endian float32 NumPy array of shape (height, width, 4), format version 1.0.
+pub fn npy_bytes(width: u32, height: u32, data: &[f32]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({height}, {width}, 4), }}");
+    // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Temporary files that exist right now, for the signal handler to remove.
+static STAGED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn staged() -> MutexGuard<'static, Vec<PathBuf>> {
+    STAGED.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: remove every temporary output file, say so in one line and
+/// exit with 128 + the signal number (130, 143, 129). Outputs are only touched by the
+/// renames at the end of `AtomicOutputs::commit`, which hold the same lock as the handler,
+/// so an interrupted run leaves either every output as it was, or (interrupted during the
+/// renames, which take microseconds) every output complete.
+pub fn install_signal_cleanup() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new().name("footprint-signals".into()).spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            // Held until the process is gone: no temporary file can be created after this.
+            let files = staged();
+            for tmp in files.iter() {
+                let _ = std::fs::remove_file(tmp);
+            }
+            let name = match sig {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            if files.is_empty() {
+                eprintln!("footprint: interrupted by {name}; no output was being written");
+            } else {
+                eprintln!("footprint: interrupted by {name} while writing outputs: the temporary files were removed and no output was changed");
+            }
+            // _exit: no atexit handlers, which could run the driver's destructors under its
+            // own running threads.
+            signal_hook::low_level::exit(128 + sig);
+        }
+    })?;
+    Ok(())
+}
+
+/// Files to be written together: all are written to temporary names first, then renamed, so
+/// either every output appears complete or none is touched.
+#[derive(Default)]
+pub struct AtomicOutputs(Vec<(PathBuf, Vec<u8>)>);
+
+impl AtomicOutputs {
+    pub fn add(&mut self, path: &Path, bytes: Vec<u8>) {
+        self.0.push((path.to_owned(), bytes));
+    }
+
+    pub fn commit(self) -> Result<(), String> {
+        let mut staged_here: Vec<(PathBuf, PathBuf)> = Vec::new();
+        let cleanup = |files: &[(PathBuf, PathBuf)], registry: &mut Vec<PathBuf>| {
+            for (t, _) in files {
+                drop(std::fs::remove_file(t));
+                registry.retain(|r| r != t);
+            }
+        };
+        for (i, (path, bytes)) in self.0.iter().enumerate() {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let tmp = path.with_file_name(format!(".{name}.tmp-{}-{i}", std::process::id()));
+            // Created and registered under the handler's lock, so the handler never misses one.
+            let file = {
+                let mut registry = staged();
+                let f = std::fs::File::create(&tmp);
+                if f.is_ok() {
+                    registry.push(tmp.clone());
+                }
+                f
+            };
+            let written = file.and_then(|mut f| {
+                f.write_all(bytes)?;
+                f.sync_all()
+            });
+            if let Err(e) = written {
+                let mut registry = staged();
+                cleanup(&[(tmp, path.clone())], &mut registry);
+                cleanup(&staged_here, &mut registry);
+                return Err(format!("cannot write {}: {e}", path.display()));
+            }
+            staged_here.push((tmp, path.clone()));
+        }
+        let mut registry = staged();
+        for (i, (tmp, path)) in staged_here.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, path) {
+                cleanup(&staged_here[i..], &mut registry);
+                return Err(format!("cannot write {}: {e}", path.display()));
+            }
+        }
+        registry.retain(|r| !staged_here.iter().any(|(t, _)| t == r));
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_srgb_table_matches_the_transfer_function_for_every_half_float() {
+        let values: Vec<f32> = (0..=u16::MAX).map(|b| half::f16::from_bits(b).to_f32()).filter(|v| !v.is_nan()).collect();
+        let rgba: Vec<f32> = values.iter().flat_map(|&v| [v, v, v, v]).collect();
+        let enc = encode_srgb8(&rgba);
+        for (v, px) in values.iter().zip(enc.chunks_exact(4)) {
+            assert_eq!(px, [to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(*v)], "at {v}");
+        }
+    }
+
+    #[test]
+    fn npy_header_is_aligned_and_describes_the_shape() {
+        let b = npy_bytes(3, 2, &[0.5; 24]);
+        let header_len = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + header_len) % 64, 0);
+        let header = std::str::from_utf8(&b[10..10 + header_len]).unwrap();
+        assert!(header.contains("'shape': (2, 3, 4)"), "{header}");
+        assert_eq!(b.len(), 10 + header_len + 24 * 4);
+        assert_eq!(&b[10 + header_len..][..4], &0.5f32.to_le_bytes());
+    }
+
+    #[test]
+    fn failed_commit_leaves_existing_files_alone() {
+        let dir = std::env::temp_dir().join(format!("footprint-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let keep = dir.join("keep.png");
+        std::fs::write(&keep, b"old").unwrap();
+        let mut outs = AtomicOutputs::default();
+        outs.add(&keep, b"new".to_vec());
+        outs.add(&dir.join("missing-dir").join("x.npy"), b"x".to_vec());
+        assert!(outs.commit().is_err());
+        assert_eq!(std::fs::read(&keep).unwrap(), b"old");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("keep.png")], "no temporary file is left");
+        assert!(staged().is_empty(), "the signal handler has nothing left to remove");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

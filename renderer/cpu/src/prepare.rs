@@ -1,0 +1,284 @@
+//! Load what a checked scene names — images (through a cache that outlives one request),
+//! procedural textures, meshes grouped into batches — and estimate its GPU memory: a
+//! `Prepared` frame, ready for the engine.
+
+use crate::plan::Plan;
+use footprint_scene::uses::reads_bake;
+use footprint_scene::error::{pointer_token, Failure, Problem};
+use crate::mesh::{self, MeshData};
+use footprint_scene::*;
+use crate::image::{self, Rgba8};
+
+use serde_json::json;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A texture's texels, shared with the image cache, and the key that names their source
+/// (the file and its modification time and size, or the procedural's parameters).
+#[derive(Clone)]
+pub struct PreparedTexture {
+    pub image: Arc<Rgba8>,
+    pub srgb: bool,
+    pub key: String,
+}
+
+/// A scene with every file it names loaded and every mesh built: all the CPU work and every
+/// input error, before a device is touched. `footprint validate` stops here.
+pub struct Prepared {
+    pub scene: Scene,
+    /// The textures the frame uses (others are checked but not kept).
+    pub textures: BTreeMap<String, PreparedTexture>,
+    /// The objects grouped into instanced draws, in the order of their first object.
+    pub batches: Vec<Batch>,
+    /// The GPU memory the frame is estimated to need (at most `limits::MAX_GPU_BYTES`).
+    pub estimated_gpu_bytes: u64,
+    /// The stats of the bake the frame draws with, once `draw_with_bake` has run.
+    pub bake: Option<serde_json::Value>,
+}
+
+/// Objects that share a mesh and a material: one mesh (expanded for flat shading where the
+/// material asks) drawn once per object as instances.
+pub struct Batch {
+    pub mesh: MeshData,
+    pub material: String,
+    /// Indices into `scene.objects`.
+    pub objects: Vec<usize>,
+    /// The billboard of the impostor of this (one) object: a unit quad whose instance
+    /// matrix the frame graph makes from the camera.
+    pub billboard: bool,
+    /// Per vertex, the bake atlas coordinates (UV set 1) and the vertex's ambient occlusion:
+    /// only for one object whose material reads the bake (`draw_with_bake`), its mesh
+    /// unwelded into one vertex per triangle corner (a vertex shared by two charts has two
+    /// atlas positions).
+    pub bake_attributes: Option<Vec<[f32; 3]>>,
+}
+
+/// Decoded images and generated procedurals by source key, so that a long-lived process
+/// decodes a file only once while it is unchanged on disk.
+#[derive(Default)]
+pub struct ImageCache {
+    images: HashMap<String, Arc<Rgba8>>,
+}
+
+impl ImageCache {
+    fn get_or(&mut self, key: &str, make: impl FnOnce() -> Result<Rgba8, String>) -> Result<Arc<Rgba8>, String> {
+        if let Some(img) = self.images.get(key) {
+            return Ok(img.clone());
+        }
+        let img = Arc::new(make()?);
+        // A service sees many scenes: keep at most ~1 GiB of decoded texels.
+        let bytes: usize = self.images.values().map(|i| i.texels.len()).sum();
+        if bytes + img.texels.len() > 1 << 30 {
+            self.images.clear();
+        }
+        self.images.insert(key.to_owned(), img.clone());
+        Ok(img)
+    }
+}
+
+fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos());
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_owned());
+    let key = format!("file:{}@{modified}:{}", canonical.display(), meta.len());
+    // A regular file of at most MAX_ASSET_FILE_BYTES, decoded within the scene limits.
+    let image = cache.get_or(&key, || image::load_file(path))?;
+    Ok((image, key))
+}
+
+/// The side of a cube texture's faces (all six square and of one size).
+fn cube_face_size(c: &CubeTexture, base_dir: &Path) -> Result<u32, (String, String)> {
+    match c {
+        CubeTexture::DirectionGradient { size } => Ok(*size),
+        CubeTexture::Faces(files) => {
+            let mut side = None;
+            for (i, f) in files.iter().enumerate() {
+                let at = format!("/faces/{i}");
+                let (w, h) = image::file_dimensions(&base_dir.join(f)).map_err(|e| (at.clone(), e))?;
+                if w != h || side.is_some_and(|s| s != w) {
+                    return Err((at, format!("{w}×{h}: the faces of a cube must be squares of one size")));
+                }
+                side = Some(w);
+            }
+            Ok(side.unwrap_or(1))
+        }
+    }
+}
+
+/// A cube texture's faces, stacked top to bottom (+x, −x, +y, −y, +z, −z).
+fn load_cube(c: &CubeTexture, base_dir: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), (String, String)> {
+    match c {
+        CubeTexture::DirectionGradient { size } => {
+            let key = format!("cube:direction_gradient:{size}");
+            let img = cache.get_or(&key, || Ok(crate::image::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
+            Ok((img, key))
+        }
+        CubeTexture::Faces(files) => {
+            let mut keys = Vec::new();
+            let mut stacked: Option<Rgba8> = None;
+            for (i, f) in files.iter().enumerate() {
+                let (img, key) = load_file_texture(&base_dir.join(f), cache).map_err(|e| (format!("/faces/{i}"), e))?;
+                keys.push(key);
+                match &mut stacked {
+                    None => stacked = Some(Rgba8 { width: img.width, height: img.height * 6, texels: { let mut t = img.texels.clone(); t.reserve(img.texels.len() * 5); t } }),
+                    Some(s) => s.texels.extend_from_slice(&img.texels),
+                }
+            }
+            Ok((Arc::new(stacked.expect("six faces")), format!("cube:{}", keys.join("|"))))
+        }
+    }
+}
+
+/// BC1 on the GPU needs whole blocks at level 0 (`bc1::gpu_size_problem`).
+fn compression_problem(t: &Texture, at: &str, w: u32, h: u32) -> Option<Problem> {
+    let msg = (t.compression == Compression::Bc1).then(|| crate::bc1::gpu_size_problem(w, h)).flatten()?;
+    Some(Problem::new(format!("{at}/compression"), msg))
+}
+
+pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache) -> Result<Prepared, Failure> {
+    let mut problems = Vec::new();
+    let plan = Plan::of(&scene);
+    // Sizes first — procedurals from the scene, files from their headers — so that the GPU
+    // memory budget is checked before anything big is decoded, generated or built.
+    let mut dims = BTreeMap::new();
+    for (name, t) in &scene.textures {
+        if let Some(f) = &t.file {
+            match image::file_dimensions(&base_dir.join(f)) {
+                Ok(d) => drop(dims.insert(name.clone(), d)),
+                Err(e) => problems.push(Problem::new(format!("/textures/{}/file", pointer_token(name)), e)),
+            }
+        } else if let Some(c) = &t.cube {
+            // A cube texture is its six faces stacked top to bottom.
+            match cube_face_size(c, base_dir) {
+                Ok(n) => drop(dims.insert(name.clone(), (n, 6 * n))),
+                Err((at, e)) => problems.push(Problem::new(format!("/textures/{}/cube{at}", pointer_token(name)), e)),
+            }
+        } else if let Some(p) = &t.procedural {
+            dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        } else if let (Some(_), Some(b)) = (&t.baked, &scene.bake) {
+            dims.insert(name.clone(), (b.size, b.size));
+        }
+    }
+    for (name, t) in &scene.textures {
+        if let Some(&(w, h)) = dims.get(name) {
+            problems.extend(compression_problem(t, &format!("/textures/{}", pointer_token(name)), w, h));
+        }
+    }
+    // Projector textures are the layers of one array texture.
+    let projector_dims: BTreeSet<(u32, u32)> = scene.projectors.iter().filter_map(|p| dims.get(&p.texture).copied()).collect();
+    if projector_dims.len() > 1 {
+        problems.push(Problem::new("/projectors", format!("the projectors' textures have sizes {projector_dims:?}; they must have one (layers of one array texture)")));
+    }
+    let mut budget = crate::budget::Budget::of_scene(&scene, &dims, &plan.textures);
+    if let Err(p) = budget.check() {
+        problems.push(p);
+        return Err(Failure::BadInput { file: file.to_owned(), problems });
+    }
+    let mut textures = BTreeMap::new();
+    for (name, t) in &scene.textures {
+        if !dims.contains_key(name) {
+            continue; // reported above, or by load::check
+        }
+        let used = plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name);
+        let at = format!("/textures/{}", pointer_token(name));
+        if let Some(c) = &t.cube {
+            if used {
+                match load_cube(c, base_dir, cache) {
+                    Ok((image, key)) => drop(textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key })),
+                    Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
+                }
+            }
+        } else if let Some(f) = &t.file {
+            // Every file is checked, even one no object uses: a typo should not hide.
+            match load_file_texture(&base_dir.join(f), cache) {
+                Ok((image, key)) if used => {
+                    textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key });
+                }
+                Ok(_) => {}
+                Err(e) => problems.push(Problem::new(format!("{at}/file"), e)),
+            }
+        } else if let Some(p) = &t.procedural {
+            // Unused procedurals are not generated: model no more than the scene needs.
+            if used {
+                let srgb = t.srgb.unwrap_or(false);
+                let key = format!("procedural:{}:srgb={srgb}", serde_json::to_string(p).expect("serialisable"));
+                let image = cache.get_or(&key, || Ok(image::procedural(p, srgb))).map_err(Failure::Device)?;
+                textures.insert(name.clone(), PreparedTexture { image, srgb, key });
+            }
+        }
+    }
+    // Objects with the same mesh and material become one instanced draw, with the mesh
+    // built once.
+    let mut batches: Vec<Batch> = Vec::new();
+    let mut batch_of: HashMap<(String, &str), usize> = HashMap::new();
+    for (i, o) in scene.objects.iter().enumerate() {
+        // An impostor's object is drawn on its own (into its texture), never instanced.
+        let mesh_key = serde_json::to_string(&o.mesh).expect("serialisable") + if o.impostor.is_some() { "#impostor" } else { "" };
+        let key = (mesh_key, o.material.as_str());
+        if let Some(&b) = batch_of.get(&key) {
+            batches[b].objects.push(i);
+            continue;
+        }
+        match mesh::build(&o.mesh, base_dir) {
+            Ok(m) => {
+                if crate::budget::mesh_counts(&o.mesh).is_none() {
+                    // An OBJ file: its size is known now.
+                    budget.add_mesh(&scene, i, m.vertices.len() as u64, m.indices.len() as u64);
+                    if let Err(p) = budget.check_last() {
+                        problems.push(p);
+                        return Err(Failure::BadInput { file: file.to_owned(), problems });
+                    }
+                }
+                let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
+                batch_of.insert(key, batches.len());
+                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i], billboard: false, bake_attributes: None });
+                if o.impostor.is_some() {
+                    let quad = Mesh::Quad { corners: [[-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]], uvs: [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]] };
+                    let mesh = mesh::build(&quad, base_dir).map_err(Failure::Device)?;
+                    batches.push(Batch { mesh, material: o.material.clone(), objects: vec![i], billboard: true, bake_attributes: None });
+                }
+            }
+            Err(e) => problems.push(Problem::new(format!("/objects/{i}/mesh/{}/file", o.mesh.kind()), e)),
+        }
+    }
+    if problems.is_empty() {
+        Ok(Prepared { scene, textures, batches, estimated_gpu_bytes: budget.total(), bake: None })
+    } else {
+        Err(Failure::BadInput { file: file.to_owned(), problems })
+    }
+}
+
+/// Whether the frame needs the scene baked first: an object's material reads the bake, or a
+/// texture the frame uses is a baked map.
+pub fn needs_bake(p: &Prepared) -> bool {
+    let plan = Plan::of(&p.scene);
+    p.bake.is_none()
+        && (plan.materials.iter().any(|m| p.scene.materials.get(m).is_some_and(reads_bake))
+            || p.scene.textures.iter().any(|(name, t)| t.baked.is_some() && (plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name))))
+}
+
+
+/// Wall time of each phase, in milliseconds.
+#[derive(Debug, Default, Clone)]
+pub struct Phases(pub Vec<(&'static str, f64)>);
+
+impl Phases {
+    /// Run `f`, adding its wall time to phase `name` (a phase may be timed in several parts).
+    pub fn time<T>(&mut self, name: &'static str, f: impl FnOnce() -> T) -> T {
+        let t = Instant::now();
+        let r = f();
+        let ms = t.elapsed().as_secs_f64() * 1000.0;
+        match self.0.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, total)) => *total += ms,
+            None => self.0.push((name, ms)),
+        }
+        r
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::Value::Object(self.0.iter().map(|(k, v)| (k.to_string(), json!(v))).collect())
+    }
+}
+

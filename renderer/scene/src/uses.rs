@@ -1,0 +1,39 @@
+//! What a scene uses: the questions that the checker, the frame plan and the engine all ask of
+//! the scene's textures, materials, lights and projectors.
+
+use crate::*;
+
+/// Whether a texture use needs texgen.wgsl: anything but plain mesh UVs through `transform`.
+pub fn uses_texgen(tu: &TextureUse) -> bool {
+    tu.coordinates != TexCoordSource::Natural || tu.matrix.is_some() || tu.animation.is_some() || tu.interpolation != Interpolation::Perspective
+}
+
+/// ShaderKey's `texgen`: 0 none, 1 per-vertex sources (natural, planar, object_linear,
+/// eye_linear: texgen.wgsl), 2 per-fragment sources (texgen_fragment.wgsl too).
+pub fn texgen_kind(scene: &Scene, tu: &TextureUse) -> u8 {
+    let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    if !per_vertex {
+        2
+    } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {
+        1
+    } else {
+        0
+    }
+}
+
+/// Whether the scene needs shadow.wgsl and bind group 2's projection resources.
+pub fn uses_projection(scene: &Scene) -> bool {
+    !scene.projectors.is_empty() || scene.lights.iter().any(|l| l.shadow().is_some())
+}
+
+/// Whether a texture is a cube texture.
+pub fn is_cube(scene: &Scene, texture: &str) -> bool {
+    scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
+}
+
+
+/// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
+/// or a stage reads the per-vertex ambient occlusion.
+pub fn reads_bake(m: &Material) -> bool {
+    m.textures.iter().any(|t| t.uv_set == 1) || m.stages.iter().any(|s| s.args.contains(&Source::VertexOcclusion))
+}

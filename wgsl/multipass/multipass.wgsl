@@ -1,0 +1,129 @@
+// Multitexturing and the render-to-texture mirror, appended to scene.wgsl (whose bindings,
+// VertexOut, Lit and light model they use).
+//
+// Combiner stages are data, not code: one entry point reads every texture slot (fixed in
+// number, MAX_TEXTURE_SLOTS, generated from the scene format) and runs a loop over the
+// material's stages, whose combiners and arguments come from a uniform block
+// (renderer::render::StageUniform), so every combination of combiners is one pipeline per
+// shading model.
+
+struct Stages {
+    // Slot i's coordinate transform: rows 2i and 2i + 1 of a 2×3 affine matrix.
+    uv: array<vec4<f32>, 8>,
+    // Stage i: x its combiner (COMBINE_*), y, z, w its arguments (SOURCE_*).
+    ops: array<vec4<u32>, MAX_STAGES>,
+    constants: array<vec4<f32>, MAX_STAGES>,
+    // x: stages, y: textures.
+    count: vec4<u32>,
+}
+
+@group(1) @binding(4) var slot_texture0: texture_2d<f32>;
+@group(1) @binding(5) var slot_texture1: texture_2d<f32>;
+@group(1) @binding(6) var slot_texture2: texture_2d<f32>;
+@group(1) @binding(7) var slot_texture3: texture_2d<f32>;
+@group(1) @binding(8) var slot_sampler0: sampler;
+@group(1) @binding(9) var slot_sampler1: sampler;
+@group(1) @binding(10) var slot_sampler2: sampler;
+@group(1) @binding(11) var slot_sampler3: sampler;
+@group(1) @binding(12) var<uniform> stages: Stages;
+
+// The bake's atlas coordinates (xy, UV set 1) and per-vertex occlusion (z) at this fragment,
+// set by bake_fragment (wgsl/bake/bake.wgsl; bake_off.wgsl leaves them in shaders without the bake).
+var<private> baked_attributes: vec3<f32> = vec3<f32>(0.0, 0.0, 1.0);
+
+// Slot i's UV set at this fragment: the mesh's (0) or the bake atlas's (1; the w of the slot's
+// first row says which).
+fn slot_uv_set(uv: vec2<f32>, i: u32) -> vec2<f32> {
+    return select(uv, baked_attributes.xy, stages.uv[2u * i].w > 0.5);
+}
+
+fn slot_uv(uv: vec2<f32>, i: u32) -> vec2<f32> {
+    let p = vec3<f32>(slot_uv_set(uv, i), 1.0);
+    return vec2<f32>(dot(stages.uv[2u * i].xyz, p), dot(stages.uv[2u * i + 1u].xyz, p));
+}
+
+// One source by its SOURCE_* code, by selects. (Measured on llvmpipe: a stage costs about
+// 30 ns a pixel on this loaded 2-core machine whether its sources come from selects, an
+// indexed array or weighted sums, and its combiner from a switch or weighted sums; stages
+// unrolled under uniform `if`s cost more, since llvmpipe runs masked-off code. The loop
+// itself and its uniform reads are cheap.)
+fn source(code: u32, t: array<vec4<f32>, 4>, previous: vec4<f32>, lit: Lit, constant: vec4<f32>) -> vec4<f32> {
+    var r = select(constant, vec4<f32>(vec3<f32>(baked_attributes.z), 1.0), code == SOURCE_VERTEX_OCCLUSION);
+    r = select(r, vec4<f32>(lit.specular, 0.0), code == SOURCE_SPECULAR);
+    r = select(r, vec4<f32>(lit.diffuse, material.base_color.a), code == SOURCE_PRIMARY);
+    r = select(r, previous, code == SOURCE_PREVIOUS);
+    r = select(r, t[3], code == SOURCE_TEXTURE3);
+    r = select(r, t[2], code == SOURCE_TEXTURE2);
+    r = select(r, t[1], code == SOURCE_TEXTURE1);
+    return select(r, t[0], code == SOURCE_TEXTURE0);
+}
+
+@fragment
+fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
+    bake_fragment(in);
+    // The slots the material fills are sampled here, in uniform control flow (the count is
+    // uniform), so with implicit derivatives.
+    var t = array<vec4<f32>, 4>(vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0));
+    let slots = stages.count.y;
+    if slots > 0u { t[0] = textureSample(slot_texture0, slot_sampler0, slot_coord(in, 0u)); }
+    if slots > 1u { t[1] = textureSample(slot_texture1, slot_sampler1, slot_coord(in, 1u)); }
+    if slots > 2u { t[2] = textureSample(slot_texture2, slot_sampler2, slot_coord(in, 2u)); }
+    if slots > 3u { t[3] = textureSample(slot_texture3, slot_sampler3, slot_coord(in, 3u)); }
+    var lit = Lit(material.base_color.rgb, vec3<f32>(0.0));
+    if SHADING != 0u {
+        lit = Lit(in.diffuse_light, in.specular_light);
+        if SHADING == 3u {
+            lit = phong_light_model(in.world, in.normal);
+        }
+        lit = add_projectors(in, lit);
+    }
+    var previous = vec4<f32>(lit.diffuse, material.base_color.a);
+    for (var s = 0u; s < stages.count.x; s++) {
+        let op = stages.ops[s];
+        let k = stages.constants[s];
+        let a = source(op.y, t, previous, lit, k);
+        let b = source(op.z, t, previous, lit, k);
+        let c = source(op.w, t, previous, lit, k);
+        var r = a;
+        switch op.x {
+            case COMBINE_MODULATE: { r = a * b; }
+            case COMBINE_ADD: { r = a + b; }
+            case COMBINE_ADD_SIGNED: { r = a + b - 0.5; }
+            case COMBINE_INTERPOLATE: { r = mix(b, a, c); }
+            case COMBINE_DOT3: { r = vec4<f32>(4.0 * dot(a.rgb - 0.5, b.rgb - 0.5)); }
+            case COMBINE_MODULATE_ADD: { r = a * b + c; }
+            default: {}
+        }
+        // Fixed-function combiners clamp every stage's result.
+        previous = clamp(r, vec4<f32>(0.0), vec4<f32>(1.0));
+    }
+    return previous;
+}
+
+// The render-to-texture mirror: the reflection (bound as base_texture, drawn with the
+// reflected camera) is read where this fragment lands on screen — a projective lookup of the
+// fragment's own world position through the camera — and the surface is blended over it as
+// the stencil way's blend state does: C = α·surface + (1 − α)·reflection.
+@fragment
+fn fs_mirror(in: VertexOut) -> @location(0) vec4<f32> {
+    let surface = shade(in, vec4<f32>(1.0));
+    let clip = frame.view_proj * vec4<f32>(in.world, 1.0);
+    let ndc = clip.xy / clip.w;
+    let reflection = textureSample(base_texture, base_sampler, vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y));
+    return vec4<f32>(mix(reflection.rgb, surface.rgb, surface.a), surface.a + (1.0 - surface.a) * reflection.a);
+}
+
+// Environment mapping: the cube map seen from the shiny object's origin (six passes of the
+// frame graph, or six images), read in the direction of the view ray reflected at the surface.
+@group(1) @binding(13) var environment_cube: texture_cube<f32>;
+@group(1) @binding(14) var environment_sampler: sampler;
+
+@fragment
+fn fs_environment(in: VertexOut) -> @location(0) vec4<f32> {
+    let surface = shade(in, vec4<f32>(1.0));
+    let r = reflect(normalize(in.world - frame.eye.xyz), normalize(in.normal));
+    let environment = textureSample(environment_cube, environment_sampler, r);
+    // The material's reflectivity rides in the spare w of its diffuse colour.
+    let k = material.diffuse.w;
+    return vec4<f32>(mix(surface.rgb, environment.rgb, k), surface.a);
+}

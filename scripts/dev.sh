@@ -3,7 +3,8 @@
 #   bash scripts/dev.sh setup      install what is missing and build
 #   bash scripts/dev.sh showcase   setup, then render every scene in scenes/ with a contact sheet
 #   bash scripts/dev.sh report     setup, then build the HTML report into out/report (args: --quick, --out DIR)
-#   bash scripts/dev.sh test       setup, then run every test (Rust unit tests, then pytest)
+#   bash scripts/dev.sh test       setup, then the static checks, then every test (Rust tests, then pytest)
+#   bash scripts/dev.sh lint       only the static checks: rustfmt, clippy, ruff, the import cycle check
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -43,6 +44,17 @@ install_python() {
     fi
 }
 
+install_rust_components() {
+    # rustfmt and clippy for the static checks (a minimal rustup profile has neither).
+    local missing=()
+    cargo fmt --version >/dev/null 2>&1 || missing+=(rustfmt)
+    cargo clippy --version >/dev/null 2>&1 || missing+=(clippy)
+    if [ ${#missing[@]} -gt 0 ]; then
+        say "installing ${missing[*]} (rustup component add)"
+        rustup component add "${missing[@]}"
+    fi
+}
+
 build() {
     say "building the renderer (cargo build --release --locked)"
     cargo build --release --locked
@@ -51,7 +63,32 @@ build() {
 setup() {
     install_system_packages
     install_python
+    install_rust_components
     build
+}
+
+# The static checks, each named in the output. All of them run; the step fails at the end if
+# any of them failed, naming which.
+lint() {
+    local failed=()
+    check() {
+        local name=$1
+        shift
+        say "$name ($*)"
+        "$@" || failed+=("$name")
+    }
+    check rustfmt cargo fmt --all --check
+    # --release: the release build's profile, so clippy shares its build scripts and proc-macros
+    # and keeps its own checked dependencies in target/release between runs.
+    check clippy cargo clippy --workspace --all-targets --release --locked -- -D warnings
+    check ruff "$VENV/bin/ruff" check .
+    check "import cycles" "$VENV/bin/python" scripts/check_cycles.py .
+    if [ ${#failed[@]} -gt 0 ]; then
+        local list
+        list=$(printf ', %s' "${failed[@]}")
+        printf '\n== static checks failed: %s\n' "${list:2}" >&2
+        return 1
+    fi
 }
 
 case "${1:-}" in
@@ -68,15 +105,21 @@ case "${1:-}" in
         say "building the report"
         "$VENV/bin/python" -m py_harness report "${@:2}"
         ;;
+    lint)
+        install_python
+        install_rust_components
+        lint
+        ;;
     test)
         setup
-        say "Rust unit tests"
-        cargo test --release --locked
+        lint
+        say "Rust tests (cargo test --release --locked --workspace)"
+        cargo test --release --locked --workspace
         say "end-to-end tests (pytest)"
         "$VENV/bin/python" -m pytest "${@:2}"
         ;;
     *)
-        echo "usage: bash scripts/dev.sh setup|showcase|report|test [args...]" >&2
+        echo "usage: bash scripts/dev.sh setup|showcase|report|test|lint [args...]" >&2
         exit 2
         ;;
 esac

@@ -3,7 +3,7 @@
     .venv/bin/python fuzz/seed_corpus.py
 
 Seeds: every scene in scenes/ (file names pointed at fuzz/files/), every bad input of
-tests/test_bad_input.py, and a few broken texts. The dictionary (scene.dict) has every field
+tests/system/test_bad_input.py, and a few broken texts. The dictionary (scene.dict) has every field
 name and enum value of the format, from scenes/schema.json. The fuzzer adds its own finds to
 corpus/scene; `bash scripts/fuzz.sh cmin` minimises the corpus before it is committed.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "tests" / "system"))
 
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
@@ -87,7 +87,7 @@ def write_corpus() -> None:
     CORPUS.mkdir(parents=True, exist_ok=True)
     for path in list_scenes():
         seed(json.dumps(repoint(load_scene(path)), indent=1))
-    import test_bad_input as bad  # tests/test_bad_input.py
+    import test_bad_input as bad  # tests/system/test_bad_input.py
 
     good = bad.good_scene("ok.png")
     seed(json.dumps(good))

@@ -14,7 +14,7 @@ from skimage import data as skdata
 
 from py_harness import bc1, metrics
 from py_harness.paths import artifacts_dir
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 MODES = ["fast", "hq"]
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from py_harness import analytic
-from scenes_lib import LINEAR_NO_MIPS
+from support.scenes_lib import LINEAR_NO_MIPS
 
 TEX = 256
 LO, HI = 0.5 / TEX, 1 - 0.5 / TEX  # bilinear of the clamped ramp is exact between these

@@ -16,7 +16,7 @@ from py_harness import methods, metrics
 from py_harness.paths import SCENES_DIR
 from py_harness.renderer import RenderError
 from py_harness.scenes import load_scene
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 W, H = 61, 37
 

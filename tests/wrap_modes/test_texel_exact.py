@@ -8,7 +8,7 @@ from PIL import Image
 from skimage import data as skdata
 
 from py_harness import metrics
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 
 def photo_crop(w: int, h: int) -> np.ndarray:

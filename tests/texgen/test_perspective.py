@@ -14,7 +14,7 @@ import numpy as np
 
 from py_harness import analytic
 from py_harness.compare import assert_images_close
-from scenes_lib import LINEAR_NO_MIPS
+from support.scenes_lib import LINEAR_NO_MIPS
 
 W, H = 160, 120
 TEX = 256

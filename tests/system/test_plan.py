@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 
 def textures(stats, role=None):

@@ -17,7 +17,7 @@ import pytest
 
 from py_harness.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
 
-SCENES = Path(__file__).resolve().parent.parent / "scenes" / "multitexturing"
+SCENES = Path(__file__).resolve().parent.parent.parent / "scenes" / "multitexturing"
 AO_SCENES = SCENES.parent / "ambient_occlusion"
 
 

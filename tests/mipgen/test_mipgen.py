@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 
 def noise_texture(w, h, **extra):

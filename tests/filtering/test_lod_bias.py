@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenes_lib import texel_exact_scene
+from support.scenes_lib import texel_exact_scene
 
 W = H = 32
 CHECKER = {"procedural": {"checker": {"size": [W, H], "cell": 1}}}

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from py_harness import analytic
-from scenes_lib import LINEAR_NO_MIPS
+from support.scenes_lib import LINEAR_NO_MIPS
 import test_perspective as persp
 
 W, H = 128, 96
@@ -371,7 +371,7 @@ def test_gouraud_point_light_shadow_is_per_vertex(renderer):
 def test_frames_writes_numbered_files_equal_to_single_renders(renderer, tmp_path):
     import json
     from pathlib import Path
-    scene = Path(__file__).resolve().parent.parent / "scenes" / "texgen" / "conveyor_belt.json"
+    scene = Path(__file__).resolve().parent.parent.parent / "scenes" / "texgen" / "conveyor_belt.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 64, "height": 40}
     f = tmp_path / "belt.json"
@@ -438,7 +438,7 @@ def test_cube_faces_from_six_files(renderer):
     """A cube of six photo files: each face is the file at its WebGPU position (+x, −x, +y,
     −y, +z, −z); the normal map of a quad facing +z reads the centre of the +z face."""
     from pathlib import Path
-    textures = Path(__file__).resolve().parent.parent / "scenes" / "textures"
+    textures = Path(__file__).resolve().parent.parent.parent / "scenes" / "textures"
     faces = [str(textures / f) for f in ["brick.png", "gravel.png", "brick.png", "gravel.png", "astronaut.png", "gravel.png"]]
     sc = coord_scene({"coordinates": {"type": "normal_map"}})
     sc["textures"] = {"uv": {"cube": {"faces": faces}}}
@@ -488,7 +488,7 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
     from pathlib import Path
     from PIL import Image
     from py_harness import animation
-    scene = Path(__file__).resolve().parent.parent / "scenes" / "texgen" / "flowing_water.json"
+    scene = Path(__file__).resolve().parent.parent.parent / "scenes" / "texgen" / "flowing_water.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 48, "height": 32}
     f = tmp_path / "water.json"

@@ -14,8 +14,8 @@ import pytest
 
 from py_harness import analytic
 from py_harness.compare import assert_images_close
-from scenes_lib import LINEAR_NO_MIPS
-from shading_model import edge_distance_px, planar_mesh_expectation
+from support.scenes_lib import LINEAR_NO_MIPS
+from support.shading_model import edge_distance_px, planar_mesh_expectation
 
 W, H = 128, 96
 TEX = 64

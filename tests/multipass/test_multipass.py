@@ -1,6 +1,7 @@
-"""Multipass rendering end to end: the pass graph in the stats, every blend equation against
-NumPy, back-to-front transparency, combiner stages, multitexturing against its multipass
-emulation, and planar mirrors by stencil against render to texture."""
+"""Multipass rendering end to end: planar mirrors by stencil against render to texture, the
+mirror's clip plane, dynamic and static environment cube maps against the analytic lookup,
+impostors against their object, and bad mirror, environment and impostor input named by its
+JSON pointer."""
 
 from __future__ import annotations
 
@@ -12,128 +13,12 @@ import pytest
 from py_harness import metrics
 from py_harness import multipass as mp
 from py_harness.compare import assert_images_close
-
-
-def pass_names(stats):
-    return [p["name"] for p in stats["passes"] if p["kind"] == "render"]
+from support.checks import pass_names
+from support.checks import validation_problems as _problems
 
 
 def targets(stats):
     return {r["label"]: r for r in stats["resources"] if r.get("role") == "render target"}
-
-
-def test_every_blend_operation_and_factor_matches_numpy(renderer):
-    vocab = renderer.info()["vocabulary"]
-    cases = mp.blend_cases(vocab["blend_operation"], vocab["blend_factor"])
-    assert {c["operation"] for c, _ in cases} == set(vocab["blend_operation"])
-    assert {c.get("src_factor") for c, _ in cases} | {c.get("dst_factor") for c, _ in cases} >= set(vocab["blend_factor"])
-    scene, centres = mp.blend_scene(cases)
-    res = renderer.render(scene)
-    assert pass_names(res.stats) == ["main", "blend"]
-    worst, wrong = 0.0, []
-    for (color, alpha), (y, x) in zip(cases, centres):
-        expected = mp.expected_blend(color, alpha)
-        err = float(np.max(np.abs(res.linear[y, x] - expected)))
-        worst = max(worst, err)
-        # Measured at most 0.98e-3, one f16 step below 1 (the GPU and NumPy round the f16
-        # result apart); a wrong factor or operation is off by 0.05 or more.
-        if err > 1.5e-3:
-            wrong.append((color, alpha, expected.tolist(), res.linear[y, x].tolist()))
-    assert not wrong, wrong
-
-
-def test_transparency_is_drawn_back_to_front_whatever_the_scene_order(renderer):
-    images = [renderer.render(mp.transparency_scene(order)).linear for order in ([0.3, 0.6, 0.9], [0.9, 0.3, 0.6], [0.6, 0.9, 0.3])]
-    np.testing.assert_allclose(images[0][8, 8, :3], mp.expected_transparency(), atol=1e-3)
-    for img in images[1:]:
-        assert np.array_equal(img, images[0])
-
-
-def test_a_scene_without_the_new_features_is_one_main_pass(renderer):
-    scene, _ = mp.blend_scene([({"operation": "add"}, {"operation": "add"})])
-    for m in scene["materials"].values():
-        m.pop("blend", None)
-    st = renderer.render(scene).stats
-    assert pass_names(st) == ["main"]
-    assert [r["label"] for r in st["resources"] if r["kind"] == "texture"] == ["colour target", "depth target"]
-    assert "targets" not in st["passes"][0] or st["passes"][0]["targets"] == ["colour target", "depth target"]
-
-
-def combiner_scene():
-    """One unit square per combiner, unlit, over one 4×4 texture of a single colour: every
-    combiner evaluated on (texture0, primary, constant)."""
-    t, p, c = (0.9, 0.3, 0.6, 1.0), (0.5, 0.8, 0.25, 0.75), (0.4, 0.7, 0.2, 0.5)
-    combiners = ["replace", "modulate", "add", "add_signed", "interpolate", "dot3", "modulate_add"]
-    scene, centres = mp.blend_scene([({"operation": "add"}, {"operation": "add"})] * len(combiners))
-    scene["textures"] = {"flat": {"procedural": {"checker": {"size": [4, 4], "cell": 4, "color_a": list(t), "color_b": list(t)}}}}
-    scene["samplers"] = {"s": {"lod_max_clamp": 0.0}}
-    scene["objects"] = [o for o in scene["objects"] if o["material"] != "dst"]
-    for i, name in enumerate(combiners):
-        args = ["texture0", "primary", "constant"][: {"replace": 1, "interpolate": 3, "modulate_add": 3}.get(name, 2)]
-        scene["materials"][f"case{i}"] = {
-            "shading": "unlit", "base_color": list(p),
-            "textures": [{"texture": "flat", "sampler": "s"}],
-            "stages": [{"combine": name, "args": args, "constant": list(c)}],
-        }
-    a, b, cc = (np.array(v) for v in (t, p, c))
-    dot = 4 * np.dot(a[:3] - 0.5, b[:3] - 0.5)
-    expected = {
-        "replace": a, "modulate": a * b, "add": a + b, "add_signed": a + b - 0.5,
-        "interpolate": a * cc + b * (1 - cc), "dot3": np.full(4, dot), "modulate_add": a * b + cc,
-    }
-    return scene, centres, [np.clip(expected[n], 0, 1) for n in combiners]
-
-
-def test_each_combiner_matches_its_formula_in_one_pipeline(renderer):
-    scene, centres, expected = combiner_scene()
-    res = renderer.render(scene)
-    # Combiners are uniform data: seven combiners, one shader variant.
-    assert res.stats["shader_variants"] == ["unlit+stages"]
-    for (y, x), e in zip(centres, expected):
-        # Measured at most 1.95e-3: the texture is 8-bit (its texel the nearest of 256
-        # levels), the target f16. A wrong combiner is off by 0.1 or more.
-        np.testing.assert_allclose(res.linear[y, x], mp.f16(e), atol=4e-3)
-
-
-def test_gloss_map_stages_equal_the_built_in_light_model_at_the_extremes(renderer):
-    """modulate(texture0, primary) then modulate_add(gloss, specular, previous) is the
-    built-in `texture × (ambient + diffuse) + specular` where the gloss map is white, and
-    the diffuse part alone where it is black."""
-    sc = mp.gloss_map_scene()
-    builtin = copy.deepcopy(sc)
-    m = builtin["materials"]["glossy"]
-    m["base_color_texture"] = m.pop("textures")[0]
-    m.pop("stages")
-    no_specular = copy.deepcopy(builtin)
-    no_specular["materials"]["glossy"]["specular"] = [0.0, 0.0, 0.0]
-    for colour, reference in ((1.0, builtin), (0.0, no_specular)):
-        s = copy.deepcopy(sc)
-        s["textures"]["gloss"]["procedural"]["checker"]["color_a"] = [colour, colour, colour, 1.0]
-        s["textures"]["gloss"]["procedural"]["checker"]["color_b"] = [colour, colour, colour, 1.0]
-        got, want = renderer.render(s), renderer.render(reference)
-        assert_images_close(got.srgb, want.srgb, name=f"gloss_{colour}", max_abs=1)
-    # The real gloss map (a checker) lets the highlight through only on its white squares.
-    full, dull = renderer.render(sc).linear, renderer.render(no_specular).linear
-    assert np.max(full - dull) > 0.2 and np.mean(full - dull) < 0.5 * np.max(full - dull)
-
-
-def test_multitexture_and_multipass_emulation_agree_within_1_255(renderer):
-    multi, passes = mp.light_map_scenes()
-    a, b = renderer.render(multi), renderer.render(passes)
-    # Measured: at most 1 level of 255 apart (f16 rounding of the first pass's colour before
-    # the blend), linear values at most 1.2e-4.
-    assert_images_close(a.srgb, b.srgb, name="multitexture_vs_multipass", max_abs=1)
-    assert pass_names(a.stats) == ["main"] and pass_names(b.stats) == ["main", "blend"]
-    blend_pass = [p for p in b.stats["passes"] if p["name"] == "blend"][0]
-    assert blend_pass["loads"] == ["colour target", "depth target"]
-    # The light map really is applied: without it the image is brighter.
-    plain = copy.deepcopy(passes)
-    plain["objects"] = plain["objects"][:1]
-    assert np.mean(renderer.render(plain).linear[..., :3]) > 1.3 * np.mean(a.linear[..., :3])
-    # With the default depth test (less) the second pass fails everywhere.
-    strict = copy.deepcopy(passes)
-    strict["materials"]["light_pass"].pop("depth_compare")
-    assert np.array_equal(renderer.render(strict).srgb, renderer.render(plain).srgb)
 
 
 def test_mirrors_by_stencil_and_by_render_to_texture_agree(renderer):
@@ -239,25 +124,6 @@ def test_an_impostor_matches_its_object_from_the_capture_point_and_drifts_away_f
     assert flips[0] < 0.02, flips
     assert all(a < b for a, b in zip(flips, flips[1:])), flips
     assert flips[-1] > 3 * flips[0], flips
-
-
-def _problems(renderer, scene):
-    cp = renderer.validate(scene)
-    assert cp.returncode == 2, (cp.returncode, cp.stderr)
-    return cp.stderr
-
-
-@pytest.mark.parametrize("change, pointer", [
-    (lambda s: s["materials"]["lit_floor"]["stages"][0].update(args=["texture0"]), "/materials/lit_floor/stages/0/args"),
-    (lambda s: s["materials"]["lit_floor"]["stages"][1].update(args=["previous", "texture2"]), "/materials/lit_floor/stages/1/args/1"),
-    (lambda s: s["materials"]["lit_floor"].update(base_color_texture=s["materials"]["lit_floor"]["textures"][0]), "/materials/lit_floor/textures"),
-    (lambda s: s["materials"]["lit_floor"].update(textures=s["materials"]["lit_floor"]["textures"] * 3), "/materials/lit_floor/textures"),
-    (lambda s: s["materials"]["lit_floor"].update(blend={"color": {"operation": "divide"}}), "/materials/lit_floor/blend/color/operation"),
-])
-def test_bad_multitexture_and_blend_input_names_its_pointer(renderer, change, pointer):
-    multi, _ = mp.light_map_scenes()
-    change(multi)
-    assert f": {pointer}: " in _problems(renderer, multi)
 
 
 def test_bad_mirror_environment_and_impostor_input_names_its_pointer(renderer):

@@ -7,11 +7,11 @@ renderer/src/bake.rs.)"""
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 
 from py_harness.bakes import texel_world
+from support.bakes import bake
 
 LIGHT = np.array([0.3, 1.2, -0.2])
 
@@ -27,15 +27,6 @@ def plane_scene(atlas: dict | None = None, **light_map) -> dict:
         "bake": {"size": 96, "padding": 2, **(atlas or {}), "light_map": {"bounces": 0, **light_map},
                  "ambient_occlusion": {"samples": 16, "occluders": "object"}},
     }
-
-
-def bake(renderer, tmp_path, scene: dict, name="out"):
-    path = tmp_path / f"{name}.json"
-    path.write_text(json.dumps(scene))
-    out = tmp_path / name
-    cp = subprocess.run([str(renderer.binary), "bake", str(path), "-o", str(out)], capture_output=True, text=True,
-                        timeout=120)
-    return cp, out
 
 
 def test_a_light_map_holds_the_analytic_direct_light_and_shadows(renderer, tmp_path):

@@ -154,7 +154,7 @@ def test_renderer_samples_what_the_gpu_decodes(renderer, tmp_path, srgb):
     res = renderer.render(texel_exact_scene(w, h, {"file": str(png), "srgb": srgb, "compression": "bc1", "bc1_mode": "hq"}))
     if srgb:
         expected = metrics.srgb8_to_linear(gpu[..., :3])
-        # the tolerances of tests/test_texel_exact.py's sRGB decode
+        # the tolerances of tests/wrap_modes/test_texel_exact.py's sRGB decode
         assert np.abs(res.linear[..., :3] - expected).max() <= 3.3e-3
         np.testing.assert_array_equal(res.srgb[..., :3], gpu[..., :3])
     else:

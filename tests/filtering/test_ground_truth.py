@@ -168,8 +168,8 @@ def test_unsupported_scenes_say_why():
 
 # Agreement of the renderer's `reference` (16×16 stratified samples per pixel) with the NumPy
 # ground truth (16×16 jittered samples, another seed and pattern) on the foundation plane,
-# over every 8th row (48 of 384: the NumPy side's cost): the issue asks for PSNR > 40 dB.
-# Measured: see README (filtering); the threshold is the issue's.
+# over every 8th row (48 of 384: the NumPy side's cost): the requirement is PSNR > 40 dB.
+# Measured: see README (filtering); the threshold is that requirement.
 REFERENCE_PSNR_DB = 40.0
 REFERENCE_ROWS = slice(0, 384, 8)
 

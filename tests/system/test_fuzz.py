@@ -20,7 +20,7 @@ quarter run ``footprint render`` at a few pixels.
 
 CI runs ``FOOTPRINT_FUZZ_EXAMPLES`` (default 600) derandomized examples: the same cases on every
 run. On demand: ``FOOTPRINT_FUZZ_EXAMPLES=5000 FOOTPRINT_FUZZ_SEED=random .venv/bin/python -m
-pytest tests/test_fuzz.py`` draws new ones; the seed is printed, and ``FOOTPRINT_FUZZ_SEED=N``
+pytest tests/system/test_fuzz.py`` draws new ones; the seed is printed, and ``FOOTPRINT_FUZZ_SEED=N``
 replays it. Every failing case is also written to ``test-artifacts/fuzz/CASE/`` (the scene,
 its files, and the command that reproduces it), and its folder is named in the failure.
 """

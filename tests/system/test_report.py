@@ -80,7 +80,7 @@ def test_the_report_measures_every_family_that_exists(site):
         assert (res["status"] == "missing") == bool(report.missing(spec, commands)), spec.slug
         if res["status"] == "built":
             assert not res["errors"], (spec.slug, res["errors"])
-    # the 13 families are all built, each with headline rows where it compares methods
+    # all 13 families are built, each with headline rows where it compares methods
     assert [s.slug for s in report_pages.PAGES] == [
         "shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing", "multitexturing",
         "ambient-occlusion", "texture-coordinates", "projective-texturing", "compression", "multipass", "blending"]

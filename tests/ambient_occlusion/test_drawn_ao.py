@@ -7,9 +7,9 @@ from __future__ import annotations
 import copy
 
 import numpy as np
+from support.bakes import bake_files, floor_hits, load
 
 from py_harness.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
-from support.bakes import bake_files, floor_hits, load
 
 
 def atlas_position(info: dict, chart: dict, p: np.ndarray) -> np.ndarray:
@@ -24,7 +24,10 @@ def bilinear(texels: np.ndarray, xy: np.ndarray) -> np.ndarray:
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
     fx, fy = x - x0, y - y0
     n = texels.shape[0]
-    at = lambda yy, xx: texels[np.clip(yy, 0, n - 1), np.clip(xx, 0, n - 1)]
+
+    def at(yy, xx):
+        return texels[np.clip(yy, 0, n - 1), np.clip(xx, 0, n - 1)]
+
     return ((1 - fx) * (1 - fy)) * at(y0, x0) + (fx * (1 - fy)) * at(y0, x0 + 1) + ((1 - fx) * fy) * at(y0 + 1, x0) + (fx * fy) * at(y0 + 1, x0 + 1)
 
 

@@ -218,7 +218,7 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
     del sc["output"]["antialiasing"]
     plain = renderer.render(sc, base_dir=AA_DIR).stats
     none = render(renderer, sc, {"method": "none"}).stats
-    shape = lambda st: ([p["name"] for p in st["passes"]], [(r["label"], r["bytes"]) for r in st["resources"]], st["total_bytes"])
+    shape = lambda st: ([p["name"] for p in st["passes"]], [(r["label"], r["bytes"]) for r in st["resources"]], st["total_bytes"])  # noqa: E731
     assert shape(none) == shape(plain)
     assert [p["name"] for p in plain["passes"]] == ["main"] and "antialiasing" not in plain
     labels = {r["label"] for r in plain["resources"]}
@@ -254,7 +254,7 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
 def test_the_chart_lists_every_method_the_adapter_offers(renderer, msaa_counts):
     labels = [m.label for m in antialiasing.methods(renderer.info())]
     assert labels[0] == "none" and labels[-2:] == ["fxaa", "smaa"]
-    assert [f"msaa-{n}" for n in msaa_counts] == [l for l in labels if l.startswith("msaa")]
+    assert [f"msaa-{n}" for n in msaa_counts] == [l for l in labels if l.startswith("msaa")]  # noqa: E741
     assert {f"ssaa-{k}x{k}{g}" for k in (2, 3, 4) for g in ("", "-rot")} <= set(labels)
 
 

@@ -4,9 +4,9 @@ transparency whatever the scene order, and a scene without blending as one main 
 from __future__ import annotations
 
 import numpy as np
+from support.checks import pass_names
 
 from py_harness import multipass as mp
-from support.checks import pass_names
 
 
 def test_every_blend_operation_and_factor_matches_numpy(renderer):

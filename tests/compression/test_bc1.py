@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from PIL import Image
 from skimage import data as skdata
+from support.scenes_lib import texel_exact_scene
 
 from py_harness import bc1, metrics
 from py_harness.paths import artifacts_dir
-from support.scenes_lib import texel_exact_scene
 
 MODES = ["fast", "hq"]
 
@@ -72,7 +72,7 @@ def test_pillow_reads_our_dds_files(renderer, tmp_path):
     dds = tmp_path / "p.dds"
     t = encode(renderer, save_png(tmp_path / "p.png", img), dds, "fast", "--mips")
     assert len(t.levels) == 7  # 64×40, 32×20, 16×10, 8×5, 4×2, 2×1, 1×1
-    assert [len(l) for l in t.levels] == [bc1.level_bytes(*bc1.level_size(64, 40, l)) for l in range(7)]
+    assert [len(l) for l in t.levels] == [bc1.level_bytes(*bc1.level_size(64, 40, l)) for l in range(7)]  # noqa: E741
     with Image.open(dds) as im:
         assert im.format == "DDS" and im.size == (64, 40)
         theirs = np.asarray(im.convert("RGBA"))
@@ -107,7 +107,7 @@ def test_gpu_decode_is_the_specification_within_one_level(renderer, tmp_path, rn
     spec = bc1.decode(blocks, w, h)
     c0, c1, idx = bc1.split_blocks(blocks)
     texel_index = (idx[:, None] >> (2 * np.arange(16, dtype=np.uint32))) & 3
-    per_block = lambda img: img.reshape(h // 4, 4, w // 4, 4, 4).swapaxes(1, 2).reshape(-1, 16, 4).astype(int)
+    per_block = lambda img: img.reshape(h // 4, 4, w // 4, 4, 4).swapaxes(1, 2).reshape(-1, 16, 4).astype(int)  # noqa: E731
     g, s = per_block(gpu), per_block(spec)
     four = np.broadcast_to((c0 > c1)[:, None], texel_index.shape)
     diff = g - s
@@ -172,7 +172,7 @@ def test_stats_count_compressed_bytes_and_the_savings(renderer, tmp_path):
     sc["samplers"]["nearest"]["lod_max_clamp"] = 32.0
     res = renderer.render(sc)
     tex = [r for r in res.stats["resources"] if r.get("label") == "tex"][0]
-    sizes = [bc1.level_size(64, 32, l) for l in range(7)]
+    sizes = [bc1.level_size(64, 32, l) for l in range(7)]  # noqa: E741
     assert tex["mip_levels"] == 7
     assert tex["bytes"] == sum(bc1.level_bytes(*s) for s in sizes) == 8 * (128 + 32 + 8 + 2 + 1 + 1 + 1)
     assert tex["rgba8_bytes"] == sum(4 * a * b for a, b in sizes)
@@ -195,7 +195,7 @@ def test_bad_compression_input_is_reported_with_its_pointer(renderer, tmp_path):
     cp = renderer.run_raw(["validate", path])
     assert cp.returncode == 2, cp.stderr
     lines = cp.stderr.strip().splitlines()
-    assert any("/textures/plain/bc1_mode" in l for l in lines), lines
+    assert any("/textures/plain/bc1_mode" in l for l in lines), lines  # noqa: E741
     del sc["textures"]["plain"]
     path.write_text(json.dumps(sc))
     cp = renderer.run_raw(["validate", path])

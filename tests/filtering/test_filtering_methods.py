@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from PIL import Image
 from skimage import data as skdata
+from support.scenes_lib import texel_exact_scene
 
 from py_harness import metrics
 from py_harness.paths import SCENES_DIR
 from py_harness.scenes import load_scene
-from support.scenes_lib import texel_exact_scene
 
 SHADER_METHODS = ["footprint_assembly", "ewa", "summed_area", "ripmap"]
 MODES = ["repeat", "mirror_repeat", "clamp_to_edge", "clamp_to_border"]

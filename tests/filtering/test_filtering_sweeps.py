@@ -29,7 +29,7 @@ CI_METHODS = ["nearest", "bilinear", "trilinear", "aniso-16", "fa-4", "fa-16", "
 @pytest.fixture(scope="module")
 def todo(renderer):
     vocab = methods.vocabulary(renderer)
-    ok, skipped = methods.available(vocab, [methods.by_label(l) for l in CI_METHODS])
+    ok, skipped = methods.available(vocab, [methods.by_label(label) for label in CI_METHODS])
     for m, why in skipped:
         print(f"skipped {m.label}: {why}")
     return ok, skipped

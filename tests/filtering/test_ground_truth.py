@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from PIL import Image
 from skimage import data as skdata
+from support.scenes_lib import texel_exact_scene
 
 from py_harness import ground_truth as gt
 from py_harness import methods, metrics
 from py_harness.paths import SCENES_DIR
 from py_harness.renderer import RenderError
 from py_harness.scenes import load_scene
-from support.scenes_lib import texel_exact_scene
 
 W, H = 61, 37
 

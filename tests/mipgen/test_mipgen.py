@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from support.scenes_lib import texel_exact_scene
 
 

@@ -9,12 +9,12 @@ import copy
 
 import numpy as np
 import pytest
+from support.checks import pass_names
+from support.checks import validation_problems as _problems
 
 from py_harness import metrics
 from py_harness import multipass as mp
 from py_harness.compare import assert_images_close
-from support.checks import pass_names
-from support.checks import validation_problems as _problems
 
 
 def targets(stats):

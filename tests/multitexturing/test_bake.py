@@ -9,9 +9,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from support.bakes import bake
 
 from py_harness.bakes import texel_world
-from support.bakes import bake
 
 LIGHT = np.array([0.3, 1.2, -0.2])
 

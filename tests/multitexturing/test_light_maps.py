@@ -11,9 +11,9 @@ import copy
 
 import numpy as np
 import pytest
+from support.bakes import SCENES, floor_hits, load
 
 from py_harness.analytic import Camera
-from support.bakes import SCENES, floor_hits, load
 
 
 def test_diffuse_times_the_light_map_on_a_plane_is_the_analytic_irradiance_times_albedo(renderer):
@@ -138,7 +138,7 @@ def test_a_bake_nobody_draws_with_changes_nothing(renderer):
     del without["bake"]
     plain = renderer.render(without)
     assert with_bake.png_path.read_bytes() == plain.png_path.read_bytes()
-    strip = lambda st: [{k: v for k, v in r.items() if k != "reused"} for r in st["resources"]]
+    strip = lambda st: [{k: v for k, v in r.items() if k != "reused"} for r in st["resources"]]  # noqa: E731
     assert strip(with_bake.stats) == strip(plain.stats)
     assert with_bake.stats["shader_variants"] == plain.stats["shader_variants"]
     assert "bake" not in with_bake.stats and "bake" not in with_bake.stats["phases_ms"]

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.scenes_lib import LINEAR_NO_MIPS
+from support.shading_model import edge_distance_px, planar_mesh_expectation
 
 from py_harness import analytic
 from py_harness.compare import assert_images_close
-from support.scenes_lib import LINEAR_NO_MIPS
-from support.shading_model import edge_distance_px, planar_mesh_expectation
 
 W, H = 128, 96
 TEX = 64

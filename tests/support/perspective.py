@@ -10,7 +10,6 @@ import numpy as np
 from py_harness import analytic
 from support.scenes_lib import LINEAR_NO_MIPS
 
-
 W, H = 160, 120
 TEX = 256
 # corners of the quad in y = 0: far-left, near-left, near-right, far-right (counter-clockwise

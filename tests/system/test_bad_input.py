@@ -66,12 +66,12 @@ def check_bad(cp, scene, outs, pointers, *, words=(), code=2):
     assert not PANIC_WORDS.search(err + cp.stdout), f"panic/backtrace text in output:\n{err}"
     for o in outs:
         assert not o.exists(), f"{o.name} was written by a failed run"
-    lines = [l for l in err.splitlines() if l.strip()]
+    lines = [line for line in err.splitlines() if line.strip()]
     assert lines, "no error message"
-    for l in lines:
+    for l in lines:  # noqa: E741
         assert l.startswith(f"{scene}: "), f"error line does not start with the file name: {l!r}"
     for ptr in pointers:
-        hit = [l for l in lines if l.startswith(f"{scene}: {ptr}:") or l.startswith(f"{scene}: {ptr}/")]
+        hit = [line for line in lines if line.startswith(f"{scene}: {ptr}:") or line.startswith(f"{scene}: {ptr}/")]
         assert hit, f"no line for {ptr!r} in:\n{err}"
     for w in words:
         assert w in err, f"{w!r} not in:\n{err}"
@@ -121,7 +121,7 @@ def test_syntax_error(renderer, tmp_path, good_png):
     text = text.replace('"height": 24', '"height": 24,,', 1)
     cp, scene, outs = run_bad(renderer, tmp_path, text)
     lines = check_bad(cp, scene, outs, [])
-    assert any("line" in l for l in lines), "a syntax error should say where (line/column)"
+    assert any("line" in l for l in lines), "a syntax error should say where (line/column)"  # noqa: E741
 
 
 def test_truncated_file(renderer, tmp_path, good_png):
@@ -185,7 +185,7 @@ def test_good_scene_renders_and_replaces_outputs(renderer, tmp_path, good_png):
     assert sorted(x.name for x in tmp_path.iterdir()) == ["good.json", "o.json", "o.png", "photo.png"]
     cp = renderer.run_raw(["validate", scene])
     assert cp.returncode == 0, cp.stderr
-    assert all(l.endswith(": ok") for l in cp.stderr.splitlines() if l.strip()), cp.stderr
+    assert all(l.endswith(": ok") for l in cp.stderr.splitlines() if l.strip()), cp.stderr  # noqa: E741
 
 
 def test_scene_from_stdin(renderer, tmp_path, good_png):

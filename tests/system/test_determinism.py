@@ -63,10 +63,14 @@ def assert_same(a, b):
     assert a.linear_path.read_bytes() == b.linear_path.read_bytes(), ".npy bytes differ between two renders"
     # The frame's own passes are the same; passes that build cached resources (a summed-area
     # table, say) run only for the first render in a service.
-    frame_passes = lambda stats: [p["name"] for p in stats["passes"] if p["kind"] == "render"]
+    def frame_passes(stats):
+        return [p["name"] for p in stats["passes"] if p["kind"] == "render"]
+
     assert frame_passes(a.stats) == frame_passes(b.stats)
     # The same resources, whether made for the frame or (in the service) reused.
-    strip = lambda stats: [{k: v for k, v in r.items() if k != "reused"} for r in stats["resources"]]
+    def strip(stats):
+        return [{k: v for k, v in r.items() if k != "reused"} for r in stats["resources"]]
+
     assert strip(a.stats) == strip(b.stats)
 
 

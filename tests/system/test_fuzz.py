@@ -260,21 +260,21 @@ def meshes(draw, files):
 @st.composite
 def lights(draw):
     kind = draw(st.sampled_from(["directional", "point", "spot"]))
-    l = {"type": kind}
+    light = {"type": kind}
     if kind in ("point", "spot"):
-        l["position"] = draw(vec3)
+        light["position"] = draw(vec3)
         if draw(st.booleans()):
-            l["attenuation"] = [draw(st.floats(0.1, 2)), draw(st.floats(0, 1)), draw(st.floats(0, 1))]
+            light["attenuation"] = [draw(st.floats(0.1, 2)), draw(st.floats(0, 1)), draw(st.floats(0, 1))]
     if kind in ("directional", "spot"):
-        l["direction"] = [draw(st.floats(-1, 1)), draw(st.floats(-1, -0.1)), draw(st.floats(-1, 1))]
+        light["direction"] = [draw(st.floats(-1, 1)), draw(st.floats(-1, -0.1)), draw(st.floats(-1, 1))]
     if kind == "spot":
-        l["cutoff_deg"] = draw(st.floats(1, 90))
-        l["exponent"] = draw(st.floats(0, 64))
+        light["cutoff_deg"] = draw(st.floats(1, 90))
+        light["exponent"] = draw(st.floats(0, 64))
     if draw(st.booleans()):
-        l["color"] = draw(colour3)
+        light["color"] = draw(colour3)
     if draw(st.booleans()):
-        l["intensity"] = draw(st.floats(0, 4))
-    return l
+        light["intensity"] = draw(st.floats(0, 4))
+    return light
 
 
 @st.composite
@@ -762,12 +762,12 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
     temps = [n for n in left if ".tmp" in n]
     if temps:
         problems.append(f"temporary files left: {temps}")
-    lines = [l for l in err.splitlines() if l.strip() and not l.startswith("footprint: rendering")]
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("footprint: rendering")]
     if cp.returncode == 0:
         if case.must_fail:
             problems.append("accepted a scene that is certainly invalid")
         if case.mode == "validate":
-            if not any(l.endswith(": ok") for l in lines):
+            if not any(line.endswith(": ok") for line in lines):
                 problems.append("validate exited 0 without saying ok")
         elif case.scene is not None:
             w = case.scene.get("output", {}).get("width", 256)
@@ -791,12 +791,12 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
         if not lines:
             problems.append("exit 2 with no message")
         found = []
-        for l in lines:
+        for line in lines:
             prefix = f"{scene_path}: "
-            if not l.startswith(prefix):
-                problems.append(f"error line does not start with the file name: {l!r}")
+            if not line.startswith(prefix):
+                problems.append(f"error line does not start with the file name: {line!r}")
                 continue
-            rest = l[len(prefix):]
+            rest = line[len(prefix):]
             m = re.match(r"(/[^:]*): ", rest)
             ptr = m.group(1) if m else ""
             found.append(ptr)

@@ -44,11 +44,11 @@ def write(tmp_path, scene, name="scene.json") -> Path:
 def assert_refused(cp, scene_path, pointer, *words):
     assert cp.returncode == 2, f"exit {cp.returncode}:\n{cp.stderr}"
     assert not any(w in cp.stderr for w in PANIC), cp.stderr
-    lines = [l for l in cp.stderr.splitlines() if l.strip() and not l.startswith("footprint: rendering")]
-    hit = [l for l in lines if l.startswith(f"{scene_path}: {pointer}: ")]
+    lines = [line for line in cp.stderr.splitlines() if line.strip() and not line.startswith("footprint: rendering")]
+    hit = [line for line in lines if line.startswith(f"{scene_path}: {pointer}: ")]
     assert hit, f"no line for {pointer} in:\n{cp.stderr}"
     for w in words:
-        assert any(w in l for l in hit), f"{w!r} not in {hit}"
+        assert any(w in l for l in hit), f"{w!r} not in {hit}"  # noqa: E741
     return hit
 
 
@@ -101,7 +101,7 @@ def test_budget_counts_a_big_obj_once_loaded(renderer, tmp_path):
                        objects=[{"mesh": {"obj": {"file": "grid.obj"}}, "material": f"m{k}"} for k in range(count)])
     path = write(tmp_path, scene)
     cp = run(renderer, ["validate", path], timeout=300)
-    lines_ = [l for l in cp.stderr.splitlines() if "GPU memory" in l]
+    lines_ = [l for l in cp.stderr.splitlines() if "GPU memory" in l]  # noqa: E741
     assert cp.returncode == 2 and len(lines_) == 1, cp.stderr
     ptr = lines_[0].split(": ")[1]
     k = int(ptr.split("/")[2])
@@ -317,7 +317,7 @@ def test_without_a_vulkan_driver_one_line_names_the_package(renderer, tmp_path, 
     args = ["render", path, "-o", out] if command == "render" else ["info"]
     cp = run(renderer, args, env=NO_DRIVER)
     assert cp.returncode == 3, f"exit {cp.returncode}: {cp.stderr}"
-    lines = [l for l in cp.stderr.splitlines() if l.strip()]
+    lines = [l for l in cp.stderr.splitlines() if l.strip()]  # noqa: E741
     assert len(lines) == 1, lines
     assert "no Vulkan adapter" in lines[0] and "mesa-vulkan-drivers" in lines[0], lines[0]
     assert not any(w in cp.stderr for w in PANIC)

@@ -12,8 +12,8 @@ from pathlib import Path
 from urllib.parse import unquote, urlparse
 
 import pytest
-
 from support.browser import Browser, find_chromium
+
 from py_harness import report, report_pages
 from py_harness.__main__ import chart_commands
 from py_harness.paths import artifacts_dir

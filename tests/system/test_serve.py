@@ -26,11 +26,11 @@ def serve(renderer, lines: list[str], timeout=120) -> tuple[list[dict], subproce
         [str(renderer.binary), "serve"], input="".join(lines), capture_output=True, text=True,
         timeout=timeout, cwd=str(REPO_ROOT),
     )
-    return [json.loads(l) for l in cp.stdout.splitlines()], cp
+    return [json.loads(line) for line in cp.stdout.splitlines()], cp
 
 
 def test_many_requests_and_every_kind_of_bad_one(renderer, tmp_path):
-    good = lambda i: json.dumps({"id": i, "scene": str(GRAVEL), "output": str(tmp_path / f"g{i}.png")}) + "\n"
+    good = lambda i: json.dumps({"id": i, "scene": str(GRAVEL), "output": str(tmp_path / f"g{i}.png")}) + "\n"  # noqa: E731
     lines = [
         good(1),
         "this is not json\n",

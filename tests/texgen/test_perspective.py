@@ -11,9 +11,9 @@ and checks that the chosen tolerance rejects it, so the test discriminates.
 from __future__ import annotations
 
 import numpy as np
+from support.perspective import AFFINE_FACTOR, MAX_UV_ERROR, H, W, affine_uv, interior, scene, true_uv
 
 from py_harness.compare import assert_images_close
-from support.perspective import AFFINE_FACTOR, MAX_UV_ERROR, H, W, affine_uv, interior, scene, true_uv
 
 
 def test_uv_is_perspective_correct(renderer):

@@ -16,11 +16,11 @@ import subprocess
 
 import numpy as np
 import pytest
+from support import perspective as persp
+from support.scenes_lib import LINEAR_NO_MIPS
 
 from py_harness import analytic
 from py_harness.projection import shadow_scene
-from support import perspective as persp
-from support.scenes_lib import LINEAR_NO_MIPS
 
 W, H = 128, 96
 TEX = 256
@@ -335,7 +335,9 @@ def test_a_scene_without_issue4_features_has_no_group_2_resources(renderer):
 def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
     import json
     from pathlib import Path
+
     from PIL import Image
+
     from py_harness import animation
     scene = Path(__file__).resolve().parent.parent.parent / "scenes" / "texgen" / "flowing_water.json"
     sc = json.loads(scene.read_text())

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.scenes_lib import LINEAR_NO_MIPS
 
 from py_harness import analytic
-from support.scenes_lib import LINEAR_NO_MIPS
 
 TEX = 256
 LO, HI = 0.5 / TEX, 1 - 0.5 / TEX  # bilinear of the clamped ramp is exact between these

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from PIL import Image
 from skimage import data as skdata
+from support.scenes_lib import texel_exact_scene
 
 from py_harness import metrics
-from support.scenes_lib import texel_exact_scene
 
 
 def photo_crop(w: int, h: int) -> np.ndarray:

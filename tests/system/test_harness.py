@@ -127,7 +127,7 @@ def test_camera_rays_hit_what_project_maps_back():
 def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path):
     """A dict scene's relative texture path is relative to base_dir (default scenes/)."""
     from PIL import Image
-    from scenes_lib import texel_exact_scene
+    from support.scenes_lib import texel_exact_scene
 
     img = np.zeros((4, 6, 3), np.uint8)
     img[..., 0] = 200

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from py_harness.scenes import list_scenes, load_scene, variant  # noqa: E402
+from py_harness.core.scenes import list_scenes, load_scene, variant  # noqa: E402
 
 FILES = HERE / "files"
 CORPUS = HERE / "corpus" / "scene"

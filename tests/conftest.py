@@ -11,8 +11,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from py_harness import Renderer  # noqa: E402
-from py_harness.renderer import OneShotBackend  # noqa: E402
+from py_harness.core.renderer import OneShotBackend, Renderer  # noqa: E402
 
 SEED = 20261213
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from py_harness import analytic
+from py_harness.oracles import analytic
 
 
 def segment_distance(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

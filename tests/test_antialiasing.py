@@ -13,9 +13,10 @@ import json
 import numpy as np
 import pytest
 
-from py_harness import antialiasing, metrics
-from py_harness.paths import SCENES_DIR
-from py_harness.scenes import load_scene, variant
+from py_harness.core import metrics
+from py_harness.families import antialiasing
+from py_harness.core.paths import SCENES_DIR
+from py_harness.core.scenes import load_scene, variant
 
 AA_DIR = SCENES_DIR / "antialiasing"
 REFERENCE = antialiasing.reference_setting()

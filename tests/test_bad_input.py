@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from py_harness.scenes import variant
+from py_harness.core.scenes import variant
 
 PANIC_WORDS = re.compile(r"panicked|backtrace|RUST_BACKTRACE|thread '.*' ", re.IGNORECASE)
 

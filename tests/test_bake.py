@@ -11,7 +11,7 @@ import subprocess
 
 import numpy as np
 
-from py_harness.bakes import texel_world
+from py_harness.families.bake import texel_world
 
 LIGHT = np.array([0.3, 1.2, -0.2])
 

@@ -12,8 +12,9 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness import bc1, metrics
-from py_harness.paths import artifacts_dir
+from py_harness.core import metrics
+from py_harness.families.compression import bc1
+from py_harness.core.paths import artifacts_dir
 from scenes_lib import texel_exact_scene
 
 MODES = ["fast", "hq"]
@@ -280,7 +281,7 @@ def test_bench_reports_speed_and_the_psnr_of_its_output(renderer, tmp_path):
 
 
 def test_pareto_front():
-    from py_harness.charts_compression import pareto_front
+    from py_harness.families.compression.chart import pareto_front
 
     pts = [(1.0, 36.0), (10.0, 35.0), (5.0, 34.0), (100.0, 33.0), (10.0, 35.0 - 1e-9)]
     assert pareto_front(pts) == [0, 1, 3]
@@ -291,7 +292,7 @@ def test_compression_chart_runs(tmp_path):
     import subprocess
     import sys
 
-    from py_harness.paths import REPO_ROOT
+    from py_harness.core.paths import REPO_ROOT
 
     cp = subprocess.run(
         [sys.executable, "-m", "py_harness", "chart", "compression", "--photos", "coffee", "--levels", "0",

@@ -8,8 +8,8 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness.renderer import ServeBackend
-from py_harness.scenes import list_scenes, scene_id
+from py_harness.core.renderer import ServeBackend
+from py_harness.core.scenes import list_scenes, scene_id
 
 
 def busy_scene(photo_path) -> dict:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from py_harness.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
+from py_harness.oracles.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes" / "multitexturing"
 AO_SCENES = SCENES.parent / "ambient_occlusion"

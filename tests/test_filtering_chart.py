@@ -6,7 +6,9 @@ from __future__ import annotations
 import csv
 import json
 
-from py_harness import charts, filtering, methods
+from py_harness.core import charts
+from py_harness.families.filtering import chart as filtering
+from py_harness.families.filtering import methods
 
 
 def test_every_method_the_renderer_knows_is_charted(renderer):
@@ -55,9 +57,9 @@ def test_an_unknown_method_is_recognised_as_such(renderer):
     sampler method it does not know is recognised (and other bad input is not)."""
     import pytest
 
-    from py_harness.paths import SCENES_DIR
-    from py_harness.renderer import RenderError
-    from py_harness.scenes import load_scene
+    from py_harness.core.paths import SCENES_DIR
+    from py_harness.core.renderer import RenderError
+    from py_harness.core.scenes import load_scene
 
     sc = load_scene(SCENES_DIR / "gravel_plane.json")
     sc["samplers"]["trilinear"]["method"] = "no_such_method"

@@ -16,9 +16,9 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness import metrics
-from py_harness.paths import SCENES_DIR
-from py_harness.scenes import load_scene
+from py_harness.core import metrics
+from py_harness.core.paths import SCENES_DIR
+from py_harness.core.scenes import load_scene
 from scenes_lib import texel_exact_scene
 
 SHADER_METHODS = ["footprint_assembly", "ewa", "summed_area", "ripmap"]

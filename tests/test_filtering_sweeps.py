@@ -1,8 +1,8 @@
-"""The stability sweeps of py_harness.sweeps, quick version (few points, images of 32–110
+"""The stability sweeps of py_harness.families.filtering.sweeps, quick version (few points, images of 32–110
 pixels), asserting what must hold for every method the renderer knows:
 
 - every render succeeds and no image has a NaN or an Inf;
-- where a method is meant to work (the sweep's domain: see py_harness/sweeps.py,
+- where a method is meant to work (the sweep's domain: see py_harness/families/filtering/sweeps.py,
   ``meant_for_footprint``), its FLIP against the exact ground truth stays under the sweep's
   bound (``sweeps.BOUNDS``: 0.075 to 0.1, about 1.5× the worst measured where meant — the
   measurements are listed beside them);
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import pytest
 
-from py_harness import methods, sweeps
+from py_harness.families.filtering import methods, sweeps
 
 # One method per behaviour: lavapipe gives identical images for hardware anisotropy 2…16
 # (the charts show it), and footprint assembly differs only in its probe cap.

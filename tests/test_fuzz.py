@@ -48,8 +48,8 @@ from hypothesis import HealthCheck, given, note, seed, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from py_harness.paths import artifacts_dir
-from py_harness.scenes import delete_pointer, escape_token, get_pointer, set_pointer
+from py_harness.core.paths import artifacts_dir
+from py_harness.core.scenes import delete_pointer, escape_token, get_pointer, set_pointer
 
 EXAMPLES = int(os.environ.get("FOOTPRINT_FUZZ_EXAMPLES", "600"))
 # FOOTPRINT_FUZZ_COLLECT=1: keep going after a failure and list every failing case at the end

@@ -1,4 +1,4 @@
-"""The NumPy ground truth (py_harness.ground_truth): checked against closed forms, against its
+"""The NumPy ground truth (py_harness.oracles.ground_truth): checked against closed forms, against its
 exact axis-aligned twin, against the renderer's texel-exact output, and — where the renderer
 has it — against the renderer's own supersampled `reference` method."""
 
@@ -11,11 +11,12 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness import ground_truth as gt
-from py_harness import methods, metrics
-from py_harness.paths import SCENES_DIR
-from py_harness.renderer import RenderError
-from py_harness.scenes import load_scene
+from py_harness.oracles import ground_truth as gt
+from py_harness.core import metrics
+from py_harness.families.filtering import methods
+from py_harness.core.paths import SCENES_DIR
+from py_harness.core.renderer import RenderError
+from py_harness.core.scenes import load_scene
 from scenes_lib import texel_exact_scene
 
 W, H = 61, 37

@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness import analytic, metrics
-from py_harness.compare import assert_images_close
-from py_harness.renderer import parse_problems
-from py_harness.scenes import (
+from py_harness.core import metrics
+from py_harness.oracles import analytic
+from py_harness.core.compare import assert_images_close
+from py_harness.core.renderer import parse_problems
+from py_harness.core.scenes import (
     DELETE,
     absolutize_paths,
     get_pointer,
@@ -139,7 +140,7 @@ def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path)
     res = renderer.render(sc, base_dir=tmp_path)
     np.testing.assert_array_equal(res.srgb[..., :3], img)
     # the default base_dir is scenes/
-    from py_harness.paths import TEXTURES_DIR
+    from py_harness.core.paths import TEXTURES_DIR
 
     some = sorted(TEXTURES_DIR.glob("*.png"))[0]
     w, h = Image.open(some).size
@@ -148,7 +149,7 @@ def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path)
 
 
 def test_render_error_carries_the_problems(renderer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
 
     sc = {"camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}, "output": {"width": 0}}
     with pytest.raises(RenderError) as ei:

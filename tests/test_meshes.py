@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness import analytic
+from py_harness.oracles import analytic
 from scenes_lib import LINEAR_NO_MIPS
 
 TEX = 256

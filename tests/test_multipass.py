@@ -9,9 +9,9 @@ import copy
 import numpy as np
 import pytest
 
-from py_harness import metrics
-from py_harness import multipass as mp
-from py_harness.compare import assert_images_close
+from py_harness.core import metrics
+from py_harness.families.multipass import scenes as mp
+from py_harness.core.compare import assert_images_close
 
 
 def pass_names(stats):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import csv
 import json
 
-from py_harness import charts_multipass
+from py_harness.families.multipass import chart as charts_multipass
 
 
 def test_quick_chart_writes_its_files_and_finds_the_failure_region(tmp_path):
@@ -35,8 +35,8 @@ def test_quick_light_map_comparison_shows_the_lectures_trade(tmp_path):
     """The lecture's comparison: a tiled texture × a small light map beats one premultiplied
     texture of the same bytes, the small light map breaks at the lowest resolution (blocky
     shadows, light across the seam), and no padding bleeds at the seam."""
-    from py_harness import light_map_chart
-    from py_harness.renderer import Renderer
+    from py_harness.families import light_maps as light_map_chart
+    from py_harness.core.renderer import Renderer
 
     r = Renderer()
     try:

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from py_harness import analytic
-from py_harness.compare import assert_images_close
+from py_harness.oracles import analytic
+from py_harness.core.compare import assert_images_close
 from scenes_lib import LINEAR_NO_MIPS
 
 W, H = 160, 120

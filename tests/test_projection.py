@@ -15,7 +15,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from py_harness import analytic
+from py_harness.oracles import analytic
 from scenes_lib import LINEAR_NO_MIPS
 import test_perspective as persp
 
@@ -278,7 +278,7 @@ def test_each_remedy_removes_the_reverse_projection(renderer, remedy):
 
 # ---- shadow maps
 
-from py_harness.projection import LIGHT, SIZE, analytic_shadow, point_shadow_scene, shadow_scene  # noqa: E402
+from py_harness.families.projection import LIGHT, SIZE, analytic_shadow, point_shadow_scene, shadow_scene  # noqa: E402
 
 LIGHT = np.array(LIGHT)
 SW = SIZE
@@ -319,7 +319,7 @@ def test_point_light_cube_shadow_matches_the_analytic_shadow(renderer):
     """A point light between four boxes: six depth passes (one per cube face) into six layers
     of the shadow-map array, read through the face of each fragment's direction; each box's
     shadow (+x, −x, +z, and one across the −x/−z face seam) against the ray-cast shadow."""
-    from py_harness.projection import analytic_point_shadow, measure, point_shadow_scene, unshadowed
+    from py_harness.families.projection import analytic_point_shadow, measure, point_shadow_scene, unshadowed
 
     sc = point_shadow_scene()
     res = renderer.render(sc)
@@ -353,7 +353,7 @@ def test_point_light_cube_shadow_matches_the_analytic_shadow(renderer):
 def test_gouraud_point_light_shadow_is_per_vertex(renderer):
     """Gouraud evaluates the light model, the cube shadow included, at the vertices: a finely
     tessellated ground shadows like Phong, away from the shadow's edges."""
-    from py_harness.projection import measure, point_shadow_scene, unshadowed
+    from py_harness.families.projection import measure, point_shadow_scene, unshadowed
 
     sc = point_shadow_scene()
     sc["materials"]["ground"]["shading"] = "gouraud"
@@ -461,7 +461,7 @@ def test_cube_faces_from_six_files(renderer):
     (lambda s: s.update(lights=[{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "shadow": {"pcf_size": 4}}]), "/lights/0/shadow/pcf_size"),
 ])
 def test_bad_issue4_input_names_the_field(renderer, change, pointer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
     sc = coord_scene({})
     change(sc)
     with pytest.raises(RenderError) as e:
@@ -487,7 +487,7 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
     import json
     from pathlib import Path
     from PIL import Image
-    from py_harness import animation
+    from py_harness.families import texgen as animation
     scene = Path(__file__).resolve().parent.parent / "scenes" / "texgen" / "flowing_water.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 48, "height": 32}
@@ -570,7 +570,7 @@ def test_projector_light_and_shadows_reach_multitexture_materials(renderer, shad
     ({"coordinates": {"type": "sphere_map"}, "animation": {"keys": []}}, "/materials/m/textures/1/animation/keys"),
 ])
 def test_bad_texgen_on_a_slot_names_the_field(renderer, slot1, pointer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
     with pytest.raises(RenderError) as e:
         renderer.render(stage_scene(slot1))
     assert e.value.returncode == 2 and any(p.pointer == pointer for p in e.value.problems), [str(p) for p in e.value.problems]

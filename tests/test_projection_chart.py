@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import csv
 
-from py_harness import projection
+from py_harness.families import projection
 
 
 def test_projection_chart_quick(tmp_path):

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from py_harness.paths import REPO_ROOT
+from py_harness.core.paths import REPO_ROOT
 
 PANIC = ("panicked", "backtrace", "internal error")
 GiB = 1 << 30
@@ -112,7 +112,7 @@ def test_estimate_is_close_to_what_the_frame_allocates(oneshot_renderer):
     """The budget's estimate (in the stats) is an upper bound of the resources the frame really
     creates — its resources and the passes' transient buffers (GPU mip generation) — and a
     close one, for every scene in scenes/. (One process per scene: nothing comes from a cache.)"""
-    from py_harness.scenes import list_scenes
+    from py_harness.core.scenes import list_scenes
 
     for path in list_scenes():
         res = oneshot_renderer.render(path, linear=False)

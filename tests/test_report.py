@@ -14,9 +14,10 @@ from urllib.parse import unquote, urlparse
 import pytest
 
 from browser import Browser, find_chromium
-from py_harness import report, report_pages
-from py_harness.__main__ import chart_commands
-from py_harness.paths import artifacts_dir
+from py_harness.report import pages as report_pages
+from py_harness.report import site as report
+from py_harness.families.registry import chart_commands
+from py_harness.core.paths import artifacts_dir
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from py_harness import metrics
-from py_harness.paths import SCHEMA_PATH, SCENES_DIR
-from py_harness.scenes import list_scenes, load_scene, scene_id
+from py_harness.core import metrics
+from py_harness.core.paths import SCHEMA_PATH, SCENES_DIR
+from py_harness.core.scenes import list_scenes, load_scene, scene_id
 
 SCENES = list_scenes()
 IDS = [scene_id(p) for p in SCENES]

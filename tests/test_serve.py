@@ -9,7 +9,7 @@ import subprocess
 import numpy as np
 from PIL import Image
 
-from py_harness.paths import REPO_ROOT, SCENES_DIR
+from py_harness.core.paths import REPO_ROOT, SCENES_DIR
 
 GRAVEL = SCENES_DIR / "gravel_plane.json"
 
@@ -129,7 +129,7 @@ def test_a_client_that_stops_reading_does_not_crash_the_service(renderer):
 
 
 def test_the_harness_uses_the_service(renderer):
-    from py_harness.renderer import ServeBackend
+    from py_harness.core.renderer import ServeBackend
 
     assert isinstance(renderer.backend, ServeBackend)
     a = renderer.render(GRAVEL, linear=False)

@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness import metrics
+from py_harness.core import metrics
 from scenes_lib import texel_exact_scene
 
 

@@ -1,0 +1,67 @@
+"""Timed renders: a scene through the service with N frames, its linear image, stats and median
+frame times (GPU from timestamp queries where the adapter has them, else wall)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from .renderer import EXIT_INTERNAL, Renderer, RenderError, ServeBackend
+
+
+@dataclass
+class Timed:
+    linear: np.ndarray  # H×W×4 float32
+    stats: dict
+    median_wall_ms: float | None
+    median_gpu_ms: float | None
+    png: Path | None = None
+
+    @property
+    def time_ms(self) -> float:
+        return float(self.median_gpu_ms if self.median_gpu_ms is not None else self.median_wall_ms)
+
+
+def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir: Path, name: str,
+                 frames: int = 1, keep_png: bool = True, image: bool = True) -> Timed:
+    """Render ``scene`` through the service with ``frames`` frames; the linear image (unless
+    ``image`` is false: a timing-only request), the stats and the median frame times. Raises
+    :class:`~.renderer.RenderError` on a failed render."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    # a fresh folder per render (in the Renderer's temporary folder): a scene file is never
+    # rewritten in place while the service might read it
+    path = renderer.scene_file(scene, base_dir=base_dir)
+    png, npy, stj = workdir / f"{name}.png", workdir / f".{name}.npy", workdir / f".{name}.stats.json"
+    backend = renderer.backend
+    if isinstance(backend, ServeBackend):
+        req = {"scene": str(path), "frames": int(max(1, frames))}
+        if image:
+            req.update(linear=str(npy), stats=str(stj))
+        if image and keep_png:
+            req["output"] = str(png)
+        ans = backend.request(req)
+        if not ans.get("ok"):
+            message = ans.get("message", "") or ans.get("error", "")
+            raise RenderError(int(ans.get("exit_code", EXIT_INTERNAL)), [l for l in message.splitlines() if l.strip()],
+                              [str(backend.binary), "serve", json.dumps(req)], message=message)
+        st = ans["stats"]
+    else:  # one process per render: no frame loop, the main pass's GPU time
+        res = renderer.render(path, workdir=workdir, name=name)
+        st = res.stats
+        npy = res.linear_path
+    lin = None
+    if image:
+        lin = np.load(npy)
+        npy.unlink(missing_ok=True)
+    fr = st.get("frames") or {}
+    gpu = fr.get("median_gpu_ms")
+    wall = fr.get("median_wall_ms")
+    if gpu is None and wall is None:
+        passes = [p.get("gpu_time_ms") for p in st.get("passes", []) if p.get("gpu_time_ms") is not None]
+        gpu = sum(passes) if passes else None
+        wall = st.get("phases_ms", {}).get("render")
+    return Timed(lin, st, wall, gpu, png if (keep_png and image) else None)

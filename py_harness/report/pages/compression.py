@@ -1,0 +1,41 @@
+"""The compression page: ``chart compression``, footprint's BC1 encoders against etcpak and
+quicktex."""
+
+from __future__ import annotations
+
+from ...families.compression import chart as cc
+from ..page import Page, PageSpec
+
+
+def measure_compression(page: Page) -> None:
+    """``chart compression``: footprint's BC1 encoders against etcpak and quicktex."""
+    out = page.dir / "chart"
+    names = ["astronaut", "coffee"] if page.quick else cc.PHOTOS
+    levels = [0, 10] if page.quick else cc.QUICKTEX_LEVELS
+    summaries = cc.run(out, names, 0.05 if page.quick else 0.3, levels, gpu=True)
+    page.heading("BC1 encoders: quality against speed")
+    page.figure(out / "compression.png", "PSNR of the specification's decode against encode speed (one thread; "
+                                         "hollow: all cores), Pareto front dashed")
+    page.figure(out / "compression_error_maps.png", "|decoded − original| × 8 on a crop, per encoder")
+    page.table(["encoder", "PSNR dB (spec decode)", "PSNR dB (GPU decode)", "MPix/s 1 thread", "MPix/s all cores",
+                "Pareto"], [[s.encoder, s.mean_psnr_spec_db, s.mean_psnr_gpu_db, s.median_one_thread_cpu_mpix_s,
+                             s.median_all_cores_wall_best_mpix_s, s.pareto] for s in summaries],
+               caption=f"photos: {', '.join(names)}")
+    page.data([out / "compression.csv", out / "compression.json"])
+    for s in summaries:
+        page.add_headline(s.encoder, s.mean_psnr_spec_db, f"PSNR dB vs the photo (higher is better), mean of {len(names)}",
+                          1.0 / s.median_one_thread_cpu_mpix_s, "s/MPix, one thread")
+    page.note("No stability sweep: an encoder has no parameter to drive into failure; its error maps show where "
+              "4×4 blocks with more than two colour directions lose detail.")
+
+
+SPEC = PageSpec(
+    "compression", "Texture compression: BC1 (S3TC/DXT1)", "slide 72 (texture compression)",
+    """BC1 stores each 4×4 block of texels as two 16-bit colours (5 bits red, 6 green, 5 blue) and a 2-bit index
+        per texel choosing one of four colours on the line between them: 8:1 against RGBA8 (6:1 against RGB8). The
+        decoder is fixed; the encoder decides the quality by how well it picks the two end points.
+
+        The chart sets footprint's two encoders against etcpak and quicktex (a port of rgbcx) on real photos;
+        the error maps show blocks whose texels do not lie near one line in colour space. The rendered scene samples
+        the same photo uncompressed and through both encoders, and the GPU decodes the blocks itself.""",
+    scenes=("compression",), measure=measure_compression, baseline="etcpak")

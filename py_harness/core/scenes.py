@@ -1,6 +1,6 @@
 """Scenes as plain JSON data: load them, list them, derive variants.
 
-A scene is a ``dict`` in the format that ``renderer/src/scene.rs`` defines (the source of
+A scene is a ``dict`` in the format that the renderer's scene types define (the source of
 truth; ``footprint schema`` prints it as JSON Schema). Variants are made by deep-copying and
 setting values by JSON pointer (RFC 6901), so a test can say exactly what it changes::
 

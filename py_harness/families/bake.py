@@ -6,9 +6,9 @@
 - Two scenes with an exact answer: :func:`plane_under_point_light` (the direct light of a
   point light with the shadow of a box, :func:`direct_light`) and :func:`floor_and_wall`
   (ambient occlusion of a floor next to a wall, one minus the wall's form factor,
-  :func:`wall_share`; the same scene as the bake's unit tests in renderer/src/bake.rs).
+  :func:`wall_share`; the same scene as the renderer's own unit tests of the bake).
 
-Used by the report's light-map and ambient-occlusion pages (py_harness/report_pages.py).
+Used by the report's multitexturing and ambient-occlusion pages (:mod:`py_harness.report.pages`).
 """
 
 from __future__ import annotations

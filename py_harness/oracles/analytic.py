@@ -1,7 +1,7 @@
 """Independent NumPy models of what the renderer should draw, for analytic scenes.
 
-Everything here follows the conventions of ``renderer/src/scene.rs``: right-handed world, y
-up, the camera looking from ``eye`` to ``target``; pixel (i, j) has its centre at
+Everything here follows the conventions of the scene format (``footprint schema``): right-handed
+world, y up, the camera looking from ``eye`` to ``target``; pixel (i, j) has its centre at
 (i + 0.5, j + 0.5) with j growing downward; texture coordinate (0,0) is the top-left of the
 image and v grows downward; the Phong model with separate specular colour.
 """

@@ -3,7 +3,7 @@ it fails, its error recorded as a curve against ground truth.
 
 ``python -m py_harness chart filtering-sweeps [--quick]`` runs every sweep (``--sweep NAME``
 one), draws each as error curves with the failure region marked, and writes
-``sweeps.json`` / ``sweeps.csv``; ``tests/test_filtering_sweeps.py`` runs the quick version
+``sweeps.json`` / ``sweeps.csv``; the filtering tests run the quick version
 of each and asserts what must hold.
 
 Every scene is an orthographic view of one textured quad that covers the whole image, with u

@@ -1,6 +1,6 @@
 """Scenes and reference evaluations of multipass rendering: framebuffer blending against a NumPy
 evaluation of C = Cs·S ⊕ Cd·D, multitexturing against its multipass emulation, and planar
-mirrors by stencil against render to texture. Shared by tests/test_multipass.py and
+mirrors by stencil against render to texture. Shared by the multipass tests and
 ``python -m py_harness chart multipass``."""
 
 from __future__ import annotations

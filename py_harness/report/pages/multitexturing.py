@@ -56,7 +56,7 @@ def light_map_analytic(page: Page) -> None:
 
 
 def drawn_light_maps(page: Page, rows: Sequence[Mapping], out: Path) -> None:
-    """The lecture's comparison drawn (``chart multipass``'s ``light_map_chart``, from the
+    """The lecture's comparison drawn (``chart multipass``'s :mod:`py_harness.families.light_maps`, from the
     shared run in ``out``): a tiled texture × a low-resolution light map against one
     premultiplied texture, FLIP against the reference render and GPU texture bytes, with the
     chart's resolution sweep; headline rows. A checkout whose chart has no such rows gets a note."""

@@ -32,7 +32,7 @@ def _scalar_map(m: np.ndarray, path: Path, vmax: float) -> None:
 
 def measure_texture_spaces(page: Page) -> None:
     """The sphere's coordinates from each source against their exact formulas
-    (texture_spaces.py), timed, and swept over the tessellation."""
+    (:mod:`py_harness.families.texture_spaces`), timed, and swept over the tessellation."""
     folder = page.dir / "sources"
     side = 128 if page.quick else 256
     page.heading("one sphere, five sources of coordinates, against their exact formulas")

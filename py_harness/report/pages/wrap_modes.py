@@ -14,7 +14,7 @@ from .common import QUICK_FILTERING, sweep_figures, timed
 
 
 def measure_wrap(page: Page) -> None:
-    """The wrap_modes sweep (sweeps.py) and, per address mode, trilinear's error on the sweep's
+    """The wrap_modes sweep (:mod:`py_harness.families.filtering.sweeps`) and, per address mode, trilinear's error on the sweep's
     scenes (exact ground truth) and its time on them."""
     out = page.dir / "sweep"
     labels = QUICK_FILTERING if page.quick else None

@@ -91,6 +91,11 @@ class Context:
         """Scenes are scaled down to this many pixels on their longer side."""
         return 128 if self.quick else 512
 
+    @property
+    def gt_samples(self) -> int:
+        """Samples per pixel side of the NumPy ground truth of a page's scenes."""
+        return 8 if self.quick else 16
+
 
 @dataclass
 class HeadlineRow:
@@ -242,6 +247,21 @@ class Page:
         self.errors.append(f"{what}: {exc}")
         self.blocks.append(f"<div class='error'><b>{esc(what)} failed</b><pre>{esc(tb)}</pre></div>")
 
+    def shared_run(self, key: str, fn: Callable[[Path], object]):
+        """``fn(folder)`` run once per report, for every page that reads it (the multipass chart
+        measures what three pages show): (its result, its folder ``<out>/shared/<key>``). A run that
+        failed fails every page that needs it, with the same exception."""
+        if key not in self.ctx.shared:
+            folder = self.ctx.out / "shared" / key
+            try:
+                self.ctx.shared[key] = (fn(folder), folder)
+            except Exception as e:
+                self.ctx.shared[key] = e
+        got = self.ctx.shared[key]
+        if isinstance(got, Exception):
+            raise got
+        return got
+
     def finish(self) -> None:
         """Costs relative to each group's baseline (the first row of the group if none is named);
         a group's rows are kept together, in the order the groups first appear."""
@@ -275,27 +295,3 @@ def fmt(v) -> str:
         a = abs(v)
         return f"{v:.4f}" if a < 1 else f"{v:.2f}" if a < 1000 else f"{v:.0f}"
     return str(v)
-
-
-def gt_samples(ctx: Context) -> int:
-    """Samples per pixel side of the NumPy ground truth of a page's scenes."""
-    return 8 if ctx.quick else 16
-
-
-def shared_run(page: Page, key: str, fn: Callable[[Path], object]):
-    """``fn(folder)`` run once per report, for every page that reads it (the multipass chart
-    measures what three pages show): (its result, its folder ``<out>/shared/<key>``). A run that
-    failed fails every page that needs it, with the same exception."""
-    if key not in page.ctx.shared:
-        folder = page.ctx.out / "shared" / key
-        try:
-            page.ctx.shared[key] = (fn(folder), folder)
-        except Exception as e:
-            page.ctx.shared[key] = e
-    got = page.ctx.shared[key]
-    if isinstance(got, Exception):
-        raise got
-    return got
-
-
-# Column names a chart's CSV may use, in the order they are looked for.

@@ -43,7 +43,7 @@ from ..core.scenes import fit, load_scene, scene_id
 from ..core.timing import render_timed
 from ..families.registry import chart_commands, run_chart
 from ..oracles import ground_truth
-from .page import Context, HeadlineRow, Page, PageSpec, esc, fmt, gt_samples, missing, scene_files
+from .page import Context, HeadlineRow, Page, PageSpec, esc, fmt, missing, scene_files
 from .pages import PAGES
 
 # --------------------------------------------------------------------------- what every page shows
@@ -61,7 +61,7 @@ def render_scene(page: Page, path: Path, scene: Mapping | None = None, *, name: 
     except ground_truth.Unsupported as e:
         return t, scene, None, str(e)
     gt = ground_truth.cached_render(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache",
-                                    k=gt_samples(page.ctx))
+                                    k=page.ctx.gt_samples)
     return t, scene, gt, ""
 
 
@@ -113,7 +113,7 @@ def render_folder(page: Page, entry: str) -> None:
         emap, fl = metrics.flip(gt, lin, linear=True)
         fmap = page.dir / "img" / f"{f.stem}.flip.png"
         Image.fromarray(metrics.flip_magma(gt, lin, linear=True)).save(fmap)
-        items += [(gt_png, f"ground truth (NumPy, {gt_samples(page.ctx)}² samples/pixel)"),
+        items += [(gt_png, f"ground truth (NumPy, {page.ctx.gt_samples}² samples/pixel)"),
                   (fmap, f"FLIP error map: mean {fl:.4f}, PSNR {metrics.psnr(gt, lin, linear=True):.2f} dB")]
         page.gallery(items, pixelated=False)
         page.magnifier([("footprint", sheets.rgb(t.png)), ("ground truth", gt8)], page.dir / "img" / f"{f.stem}.magnified.png",

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from PIL import Image
+from PIL import Image, ImageDraw
 
 from ...core import charts
 from ...core.paths import SCENES_DIR
@@ -20,7 +20,7 @@ from ...core.timing import render_timed
 from ...families import bake
 from ...families.filtering.sweeps import sheet_box
 from ...families.multipass import chart as mp_chart
-from ..page import Page, shared_run
+from ..page import Page
 
 # Filtering methods of the --quick report: one per behaviour (lavapipe gives identical images for
 # hardware anisotropy 2…16, footprint assembly's levels differ only in their probe cap).
@@ -44,9 +44,6 @@ GIF_METHODS = ["nearest", "trilinear", "aniso-16", "fa-16", "ewa", "reference"]
 
 def _gif_frame(sheet: Path, cells: list[int], title: str, folder: Path) -> Path:
     """A frame of a sweep's animation: the chosen cells of the point's sheet, titled."""
-    from PIL import ImageDraw
-
-
     folder.mkdir(parents=True, exist_ok=True)
     with Image.open(sheet) as im:
         crops = [im.convert("RGB").crop(sheet_box(k)) for k in cells]
@@ -243,7 +240,7 @@ def analytic_sweep(page: Page, *, key: str, values, scene_of, measure, threshold
 def multipass_chart(page: Page) -> tuple[list[dict], Path]:
     """``chart multipass`` through the report's service, run once for the three pages that show
     it (multitexturing, multipass, blending): (its rows, its folder)."""
-    summary, out = shared_run(page, "multipass", lambda d: mp_chart.run(d, quick=page.quick, renderer=page.renderer))
+    summary, out = page.shared_run("multipass", lambda d: mp_chart.run(d, quick=page.quick, renderer=page.renderer))
     return summary["rows"], out
 
 

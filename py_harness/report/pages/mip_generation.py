@@ -14,7 +14,7 @@ from ...core.sheets import rgb, srgb_png
 from ...core.timing import render_timed
 from ...families import mipgen
 from ...oracles import ground_truth
-from ..page import Page, PageSpec, gt_samples
+from ..page import Page, PageSpec
 
 
 def measure_mipgen(page: Page) -> None:
@@ -49,7 +49,7 @@ def measure_mipgen(page: Page) -> None:
     scene = fit(load_scene(path), 96 if page.quick else 256)
     page.scene_json(path)
     gt = ground_truth.cached_render(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache",
-                                    k=gt_samples(page.ctx))
+                                    k=page.ctx.gt_samples)
     gt8 = srgb_png(gt, out / "ground_truth.png")
     largest = max(sides)
     shots, maps, items, chart_rows = [("ground truth", gt8)], [], [(out / "ground_truth.png", "ground truth")], []

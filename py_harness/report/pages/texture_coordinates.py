@@ -12,7 +12,7 @@ from ...core.scenes import fit, load_scene, variant
 from ...core.sheets import rgb, srgb_png
 from ...core.timing import render_timed
 from ...oracles import ground_truth
-from ..page import Page, PageSpec, gt_samples
+from ..page import Page, PageSpec
 from .common import linear_of, sweep_chart, timed
 
 
@@ -47,7 +47,7 @@ def measure_texgen(page: Page) -> None:
 
     rows, items, shots, maps = [], [], [], []
     sc0 = fit(base, side)
-    gt = ground_truth.cached_render(sc0, base_dir=path.parent, cache_dir=page.ctx.out / ".cache", k=gt_samples(page.ctx))
+    gt = ground_truth.cached_render(sc0, base_dir=path.parent, cache_dir=page.ctx.out / ".cache", k=page.ctx.gt_samples)
     gt8 = srgb_png(gt, folder / "ground_truth.png")
     items.append((folder / "ground_truth.png", "ground truth (NumPy: rays cast per sample, so perspective-correct)"))
     shots.append(("ground truth", gt8))

@@ -7,9 +7,9 @@ from __future__ import annotations
 import copy
 
 import numpy as np
-from support.bakes import bake_files, floor_hits, load
 
-from py_harness.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
+from py_harness.oracles.analytic import Camera, intersect_plane, locate_in_triangles, plane_grid
+from support.bakes import bake_files, floor_hits, load
 
 
 def atlas_position(info: dict, chart: dict, p: np.ndarray) -> np.ndarray:

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 from PIL import Image
 from skimage import data as skdata
-from support.scenes_lib import texel_exact_scene
 
-from py_harness import ground_truth as gt
-from py_harness import methods, metrics
-from py_harness.paths import SCENES_DIR
-from py_harness.renderer import RenderError
-from py_harness.scenes import load_scene
+from py_harness.core import metrics
+from py_harness.core.paths import SCENES_DIR
+from py_harness.core.renderer import RenderError
+from py_harness.core.scenes import load_scene
+from py_harness.families.filtering import methods
+from py_harness.oracles import ground_truth as gt
+from support.scenes_lib import texel_exact_scene
 
 W, H = 61, 37
 

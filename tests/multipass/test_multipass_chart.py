@@ -6,7 +6,7 @@ from __future__ import annotations
 import csv
 import json
 
-from py_harness import charts_multipass
+from py_harness.families.multipass import chart as charts_multipass
 
 
 def test_quick_chart_writes_its_files_and_finds_the_failure_region(tmp_path):

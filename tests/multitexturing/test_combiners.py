@@ -8,11 +8,11 @@ import copy
 
 import numpy as np
 import pytest
+
+from py_harness.core.compare import assert_images_close
+from py_harness.families.multipass import scenes as mp
 from support.checks import pass_names
 from support.checks import validation_problems as _problems
-
-from py_harness import multipass as mp
-from py_harness.compare import assert_images_close
 
 
 def combiner_scene():

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness import analytic
+from py_harness.oracles import analytic
 
 
 def projector_scene(reverse="none", formulation="eye_space", intensity=6.0) -> dict:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness.projection import LIGHT, SIZE, analytic_shadow, point_shadow_scene, shadow_scene
+from py_harness.families.projection import LIGHT, SIZE, analytic_shadow, point_shadow_scene, shadow_scene
 
 LIGHT = np.array(LIGHT)
 SW = SIZE
@@ -49,7 +49,7 @@ def test_point_light_cube_shadow_matches_the_analytic_shadow(renderer):
     """A point light between four boxes: six depth passes (one per cube face) into six layers
     of the shadow-map array, read through the face of each fragment's direction; each box's
     shadow (+x, −x, +z, and one across the −x/−z face seam) against the ray-cast shadow."""
-    from py_harness.projection import analytic_point_shadow, measure, point_shadow_scene, unshadowed
+    from py_harness.families.projection import analytic_point_shadow, measure, point_shadow_scene, unshadowed
 
     sc = point_shadow_scene()
     res = renderer.render(sc)
@@ -83,7 +83,7 @@ def test_point_light_cube_shadow_matches_the_analytic_shadow(renderer):
 def test_gouraud_point_light_shadow_is_per_vertex(renderer):
     """Gouraud evaluates the light model, the cube shadow included, at the vertices: a finely
     tessellated ground shadows like Phong, away from the shadow's edges."""
-    from py_harness.projection import measure, point_shadow_scene, unshadowed
+    from py_harness.families.projection import measure, point_shadow_scene, unshadowed
 
     sc = point_shadow_scene()
     sc["materials"]["ground"]["shading"] = "gouraud"

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from py_harness.core.compare import assert_images_close
+from py_harness.oracles import analytic
 from support.scenes_lib import LINEAR_NO_MIPS
 from support.shading_model import edge_distance_px, planar_mesh_expectation
-
-from py_harness import analytic
-from py_harness.compare import assert_images_close
 
 W, H = 128, 96
 TEX = 64

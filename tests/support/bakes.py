@@ -8,7 +8,7 @@ import json
 import subprocess
 from pathlib import Path
 
-from py_harness.analytic import Camera, intersect_plane
+from py_harness.oracles.analytic import Camera, intersect_plane
 
 SCENES = Path(__file__).resolve().parent.parent.parent / "scenes" / "multitexturing"
 AO_SCENES = SCENES.parent / "ambient_occlusion"

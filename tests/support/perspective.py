@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from py_harness import analytic
+from py_harness.oracles import analytic
 from support.scenes_lib import LINEAR_NO_MIPS
 
 W, H = 160, 120

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness import analytic, metrics
-from py_harness.compare import assert_images_close
-from py_harness.renderer import parse_problems
-from py_harness.scenes import (
+from py_harness.core import metrics
+from py_harness.core.compare import assert_images_close
+from py_harness.core.renderer import parse_problems
+from py_harness.core.scenes import (
     DELETE,
     absolutize_paths,
     get_pointer,
@@ -16,6 +16,7 @@ from py_harness.scenes import (
     set_pointer,
     variant,
 )
+from py_harness.oracles import analytic
 
 
 def test_srgb_formulas_known_values():
@@ -127,6 +128,7 @@ def test_camera_rays_hit_what_project_maps_back():
 def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path):
     """A dict scene's relative texture path is relative to base_dir (default scenes/)."""
     from PIL import Image
+
     from support.scenes_lib import texel_exact_scene
 
     img = np.zeros((4, 6, 3), np.uint8)
@@ -137,7 +139,7 @@ def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path)
     res = renderer.render(sc, base_dir=tmp_path)
     np.testing.assert_array_equal(res.srgb[..., :3], img)
     # the default base_dir is scenes/
-    from py_harness.paths import TEXTURES_DIR
+    from py_harness.core.paths import TEXTURES_DIR
 
     some = sorted(TEXTURES_DIR.glob("*.png"))[0]
     w, h = Image.open(some).size
@@ -146,7 +148,7 @@ def test_dict_scene_resolves_relative_paths_against_base_dir(renderer, tmp_path)
 
 
 def test_render_error_carries_the_problems(renderer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
 
     sc = {"camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}, "output": {"width": 0}}
     with pytest.raises(RenderError) as ei:

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from py_harness.paths import REPO_ROOT
+from py_harness.core.paths import REPO_ROOT
 
 PANIC = ("panicked", "backtrace", "internal error")
 GiB = 1 << 30
@@ -48,7 +48,7 @@ def assert_refused(cp, scene_path, pointer, *words):
     hit = [line for line in lines if line.startswith(f"{scene_path}: {pointer}: ")]
     assert hit, f"no line for {pointer} in:\n{cp.stderr}"
     for w in words:
-        assert any(w in l for l in hit), f"{w!r} not in {hit}"  # noqa: E741
+        assert any(w in l for l in hit), f"{w!r} not in {hit}"
     return hit
 
 
@@ -93,7 +93,7 @@ def test_budget_counts_a_big_obj_once_loaded(renderer, tmp_path):
     not after loading all of them."""
     n = 400  # a 400×400 grid of quads, flat-shaded: 960 000 vertices, about 46 MiB a draw
     lines = [f"v {i} {j} 0" for i in range(n + 1) for j in range(n + 1)]
-    idx = lambda i, j: i * (n + 1) + j + 1  # noqa: E731
+    idx = lambda i, j: i * (n + 1) + j + 1
     lines += [f"f {idx(i, j)} {idx(i + 1, j)} {idx(i + 1, j + 1)} {idx(i, j + 1)}" for i in range(n) for j in range(n)]
     (tmp_path / "grid.obj").write_text("\n".join(lines) + "\n")
     count = 60  # 60 × 46 MiB > 2 GiB
@@ -101,7 +101,7 @@ def test_budget_counts_a_big_obj_once_loaded(renderer, tmp_path):
                        objects=[{"mesh": {"obj": {"file": "grid.obj"}}, "material": f"m{k}"} for k in range(count)])
     path = write(tmp_path, scene)
     cp = run(renderer, ["validate", path], timeout=300)
-    lines_ = [l for l in cp.stderr.splitlines() if "GPU memory" in l]  # noqa: E741
+    lines_ = [l for l in cp.stderr.splitlines() if "GPU memory" in l]
     assert cp.returncode == 2 and len(lines_) == 1, cp.stderr
     ptr = lines_[0].split(": ")[1]
     k = int(ptr.split("/")[2])
@@ -112,7 +112,7 @@ def test_estimate_is_close_to_what_the_frame_allocates(oneshot_renderer):
     """The budget's estimate (in the stats) is an upper bound of the resources the frame really
     creates — its resources and the passes' transient buffers (GPU mip generation) — and a
     close one, for every scene in scenes/. (One process per scene: nothing comes from a cache.)"""
-    from py_harness.scenes import list_scenes
+    from py_harness.core.scenes import list_scenes
 
     for path in list_scenes():
         res = oneshot_renderer.render(path, linear=False)
@@ -317,7 +317,7 @@ def test_without_a_vulkan_driver_one_line_names_the_package(renderer, tmp_path, 
     args = ["render", path, "-o", out] if command == "render" else ["info"]
     cp = run(renderer, args, env=NO_DRIVER)
     assert cp.returncode == 3, f"exit {cp.returncode}: {cp.stderr}"
-    lines = [l for l in cp.stderr.splitlines() if l.strip()]  # noqa: E741
+    lines = [l for l in cp.stderr.splitlines() if l.strip()]
     assert len(lines) == 1, lines
     assert "no Vulkan adapter" in lines[0] and "mesa-vulkan-drivers" in lines[0], lines[0]
     assert not any(w in cp.stderr for w in PANIC)

@@ -9,7 +9,7 @@ import subprocess
 import numpy as np
 from PIL import Image
 
-from py_harness.paths import REPO_ROOT, SCENES_DIR
+from py_harness.core.paths import REPO_ROOT, SCENES_DIR
 
 GRAVEL = SCENES_DIR / "gravel_plane.json"
 
@@ -30,7 +30,7 @@ def serve(renderer, lines: list[str], timeout=120) -> tuple[list[dict], subproce
 
 
 def test_many_requests_and_every_kind_of_bad_one(renderer, tmp_path):
-    good = lambda i: json.dumps({"id": i, "scene": str(GRAVEL), "output": str(tmp_path / f"g{i}.png")}) + "\n"  # noqa: E731
+    good = lambda i: json.dumps({"id": i, "scene": str(GRAVEL), "output": str(tmp_path / f"g{i}.png")}) + "\n"
     lines = [
         good(1),
         "this is not json\n",
@@ -129,7 +129,7 @@ def test_a_client_that_stops_reading_does_not_crash_the_service(renderer):
 
 
 def test_the_harness_uses_the_service(renderer):
-    from py_harness.renderer import ServeBackend
+    from py_harness.core.renderer import ServeBackend
 
     assert isinstance(renderer.backend, ServeBackend)
     a = renderer.render(GRAVEL, linear=False)

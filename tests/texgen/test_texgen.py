@@ -16,11 +16,11 @@ import subprocess
 
 import numpy as np
 import pytest
+
+from py_harness.families.projection import shadow_scene
+from py_harness.oracles import analytic
 from support import perspective as persp
 from support.scenes_lib import LINEAR_NO_MIPS
-
-from py_harness import analytic
-from py_harness.projection import shadow_scene
 
 W, H = 128, 96
 TEX = 256
@@ -310,7 +310,7 @@ def test_cube_faces_from_six_files(renderer):
     (lambda s: s.update(lights=[{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "shadow": {"pcf_size": 4}}]), "/lights/0/shadow/pcf_size"),
 ])
 def test_bad_issue4_input_names_the_field(renderer, change, pointer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
     sc = coord_scene({})
     change(sc)
     with pytest.raises(RenderError) as e:
@@ -338,7 +338,7 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
 
     from PIL import Image
 
-    from py_harness import animation
+    from py_harness.families import texgen as animation
     scene = Path(__file__).resolve().parent.parent.parent / "scenes" / "texgen" / "flowing_water.json"
     sc = json.loads(scene.read_text())
     sc["output"] = {"width": 48, "height": 32}
@@ -356,7 +356,7 @@ def test_animation_assembles_a_gif_and_a_contact_sheet(renderer, tmp_path):
     ({"coordinates": {"type": "sphere_map"}, "animation": {"keys": []}}, "/materials/m/textures/1/animation/keys"),
 ])
 def test_bad_texgen_on_a_slot_names_the_field(renderer, slot1, pointer):
-    from py_harness import RenderError
+    from py_harness.core.renderer import RenderError
     with pytest.raises(RenderError) as e:
         renderer.render(stage_scene(slot1))
     assert e.value.returncode == 2 and any(p.pointer == pointer for p in e.value.problems), [str(p) for p in e.value.problems]

@@ -6,7 +6,7 @@
 #   bash scripts/fuzz.sh cmin          minimise fuzz/corpus/scene (before committing it)
 #   bash scripts/fuzz.sh seed          rewrite the seed corpus, fuzz/files/ and fuzz/scene.dict
 # A crash is saved under fuzz/artifacts/scene/; `cargo test` replays that folder and the
-# corpus on stable (renderer/tests/fuzz_corpus.rs), so commit a crash with its fix.
+# corpus on stable (renderer/cpu/tests/fuzz_corpus.rs), so commit a crash with its fix.
 # FUZZ_SANITIZER=address builds with AddressSanitizer (slower; default none: the code is safe
 # Rust, and panics, overflows and debug assertions are what the target looks for).
 set -euo pipefail

@@ -11,7 +11,7 @@
 use footprint_scene::transform::object_matrix;
 use footprint_scene::transform::camera_matrices;
 use crate::prepare::Prepared;
-use crate::plan::ShaderKey;
+use crate::plan::{ProjectionVariant, ShaderKey, TexgenVariant};
 use footprint_scene::*;
 use glam::{Mat4, Vec3, Vec4};
 use std::ops::Range;
@@ -220,7 +220,7 @@ impl Graph {
         };
         // The billboard: unlit, its texture premultiplied by alpha, no depth written.
         let billboard_key = |depth_format| PipelineKey {
-            shader: ShaderKey { shading: 0, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: 0, cube: false, projection: 0, texcoords: false },
+            shader: ShaderKey { shading: Shading::Unlit, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: TexgenVariant::Off, cube: false, projection: ProjectionVariant::Off, texcoords: false },
             blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
             depth_compare: CompareFunction::Less,
             depth_write: false,

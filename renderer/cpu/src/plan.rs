@@ -2,7 +2,7 @@
 //! only their textures and samplers, mips only where a sampler reads them, and one shader
 //! variant (`ShaderKey`) per distinct way of drawing.
 
-use footprint_scene::uses::reads_bake;
+use footprint_scene::uses::{is_cube, reads_bake, uses_projection, uses_texgen};
 use footprint_scene::*;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 /// kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ShaderKey {
-    pub shading: u8,
+    pub shading: Shading,
     pub textured: bool,
     pub lod_bias: bool,
     pub method: SamplerMethod,
@@ -27,32 +27,24 @@ pub struct ShaderKey {
     pub mirror: bool,
     /// A shiny surface reading an environment cube map (`fs_environment`).
     pub environment: bool,
-    /// texgen.wgsl: generated coordinates, a texture matrix, animation or affine interpolation:
-    /// 0 none, 1 a per-vertex source, 2 a per-fragment source (texgen_fragment.wgsl too), 3
-    /// combiner-stage slots (texgen_fragment.wgsl, a texgen uniform per slot).
-    pub texgen: u8,
+    /// Which parts of texgen.wgsl the shader has.
+    pub texgen: TexgenVariant,
     /// The texture is a cube texture (texgen.wgsl's `fs_cube`).
     pub cube: bool,
-    /// shadow.wgsl (the scene has shadow maps: 1) and projectors.wgsl (it has projectors: 2),
-    /// for every pipeline of the frame.
-    pub projection: u8,
+    /// Which parts of the projection shaders the shader has (the same for every pipeline of
+    /// the frame).
+    pub projection: ProjectionVariant,
     /// `output.view: texcoords`: the fragment writes its texture coordinates (`fs_texcoords`).
     pub texcoords: bool,
 }
 
 impl ShaderKey {
     pub fn of(scene: &Scene, m: &Material) -> ShaderKey {
-        let shading = match m.shading {
-            Shading::Unlit => 0,
-            Shading::Flat => 1,
-            Shading::Gouraud => 2,
-            Shading::Phong => 3,
-        };
         let sampler = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler));
         let method = sampler.map_or(SamplerMethod::Hardware, |s| s.method);
         let own_pipeline = !m.stages.is_empty() || m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
         ShaderKey {
-            shading,
+            shading: m.shading,
             textured: m.base_color_texture.is_some(),
             // Shader methods apply the bias themselves.
             lod_bias: method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0),
@@ -65,23 +57,31 @@ impl ShaderKey {
             environment: m.environment.is_some(),
             // Render-to-texture mirrors and environment maps have their own entry points and
             // layouts: no generated coordinates, projectors or shadows there. Combiner stages
-            // generate each slot's coordinates per fragment (3) and take projectors and shadows.
+            // generate each slot's coordinates per fragment and take projectors and shadows.
             texgen: if !m.stages.is_empty() {
-                if m.textures.iter().any(footprint_scene::uses::uses_texgen) { 3 } else { 0 }
+                if m.textures.iter().any(uses_texgen) { TexgenVariant::StageSlots } else { TexgenVariant::Off }
             } else if own_pipeline {
-                0
+                TexgenVariant::Off
             } else {
-                m.base_color_texture.as_ref().map_or(0, |t| footprint_scene::uses::texgen_kind(scene, t))
+                m.base_color_texture.as_ref().map_or(TexgenVariant::Off, |t| TexgenVariant::of(scene, t))
             },
-            cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| footprint_scene::uses::is_cube(scene, &t.texture)),
-            projection: if own_pipeline && m.stages.is_empty() { 0 } else if !scene.projectors.is_empty() { 2 } else { footprint_scene::uses::uses_projection(scene) as u8 },
+            cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| is_cube(scene, &t.texture)),
+            projection: if own_pipeline && m.stages.is_empty() {
+                ProjectionVariant::Off
+            } else if !scene.projectors.is_empty() {
+                ProjectionVariant::Projectors
+            } else if uses_projection(scene) {
+                ProjectionVariant::Shadows
+            } else {
+                ProjectionVariant::Off
+            },
             texcoords: scene.output.view == OutputView::Texcoords,
         }
     }
 
     /// A readable name built from the scene format's own names (e.g. `phong+texture+ewa`).
     pub fn name(&self) -> String {
-        let mut s = ["unlit", "flat", "gouraud", "phong"][self.shading as usize].to_owned();
+        let mut s = serde_name(&self.shading);
         if self.textured {
             s.push_str("+texture");
             if self.method != SamplerMethod::Hardware {
@@ -111,13 +111,66 @@ impl ShaderKey {
         if self.environment {
             s.push_str("+environment");
         }
-        for (on, part) in [(self.texgen == 1, "+texgen"), (self.texgen == 2, "+texgen_fragment"), (self.texgen == 3, "+texgen_slots"), (self.cube, "+cube"), (self.projection == 1, "+shadows"), (self.projection == 2, "+projection"), (self.texcoords, "+texcoords")] {
-            if on {
-                s.push_str(part);
-            }
+        s.push_str(match self.texgen {
+            TexgenVariant::Off => "",
+            TexgenVariant::PerVertex => "+texgen",
+            TexgenVariant::PerFragment => "+texgen_fragment",
+            TexgenVariant::StageSlots => "+texgen_slots",
+        });
+        if self.cube {
+            s.push_str("+cube");
+        }
+        s.push_str(match self.projection {
+            ProjectionVariant::Off => "",
+            ProjectionVariant::Shadows => "+shadows",
+            ProjectionVariant::Projectors => "+projection",
+        });
+        if self.texcoords {
+            s.push_str("+texcoords");
         }
         s
     }
+}
+
+/// Which parts of texgen.wgsl a shader variant has. Ordered as the variants are cached and
+/// listed in the stats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum TexgenVariant {
+    /// Plain mesh UVs through `transform` (texgen_off.wgsl).
+    Off,
+    /// A per-vertex source (natural, planar, object_linear, eye_linear), a texture matrix,
+    /// animation or affine interpolation (texgen.wgsl and texgen_vertex_only.wgsl).
+    PerVertex,
+    /// A per-fragment source: sphere, cube or reflection maps (texgen_fragment.wgsl too).
+    PerFragment,
+    /// Combiner stages generating each texture slot's coordinates per fragment, with a texgen
+    /// uniform per slot.
+    StageSlots,
+}
+
+impl TexgenVariant {
+    /// The variant a base-colour texture use needs.
+    pub fn of(scene: &Scene, tu: &TextureUse) -> TexgenVariant {
+        let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+        if !per_vertex {
+            TexgenVariant::PerFragment
+        } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {
+            TexgenVariant::PerVertex
+        } else {
+            TexgenVariant::Off
+        }
+    }
+}
+
+/// Which parts of the projection shaders a shader variant has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ProjectionVariant {
+    /// Neither shadow maps nor projectors (projection_off.wgsl).
+    Off,
+    /// Shadow maps only (shadow.wgsl and projectors_off.wgsl).
+    Shadows,
+    /// Projectors, with or without shadow maps (shadow.wgsl and projectors.wgsl).
+    Projectors,
 }
 
 /// What a texture needs besides level 0, from the samplers that read it.

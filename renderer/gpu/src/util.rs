@@ -73,3 +73,10 @@ pub struct Uploaded {
     pub record: serde_json::Value,
     pub report: Option<MipReport>,
 }
+
+/// A cached texture: the view a bind group reads, the texture it keeps alive and its record.
+pub struct CachedTexture {
+    pub _texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub record: serde_json::Value,
+}

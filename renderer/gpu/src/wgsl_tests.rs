@@ -39,7 +39,7 @@ fn every_wgsl_file_parses_and_validates() {
 
 #[test]
 fn the_assembled_scene_shader_validates() {
-    validate("filtering.wgsl + scene.wgsl", &crate::shader_source::scene_shader_source());
+    validate("filtering.wgsl + scene.wgsl", &crate::engine::shader::scene_shader_source());
 }
 
 #[test]
@@ -52,11 +52,12 @@ fn the_assembled_post_process_shaders_validate() {
 
 #[test]
 fn the_scene_shader_validates_with_every_combination_of_texgen_projection_and_bake() {
-    for texgen in [0, 1, 2, 3] {
-        for projection in [0, 1, 2] {
+    use footprint_cpu::plan::{ProjectionVariant, TexgenVariant};
+    for texgen in [TexgenVariant::Off, TexgenVariant::PerVertex, TexgenVariant::PerFragment, TexgenVariant::StageSlots] {
+        for projection in [ProjectionVariant::Off, ProjectionVariant::Shadows, ProjectionVariant::Projectors] {
             for baked in [false, true] {
-                let name = format!("scene shader texgen={texgen} projection={projection} baked={baked}");
-                validate(&name, &crate::shader_source::scene_shader_source_for(texgen, projection, baked));
+                let name = format!("scene shader texgen={texgen:?} projection={projection:?} baked={baked}");
+                validate(&name, &crate::engine::shader::scene_shader_source_for(texgen, projection, baked));
             }
         }
     }
@@ -67,7 +68,7 @@ fn generated_constants_follow_the_enums() {
     let c = footprint_scene::wgsl_constants();
     assert!(c.contains("const ADDRESS_REPEAT: u32 = 0u;") && c.contains("const ADDRESS_CLAMP_TO_BORDER: u32 = 3u;"), "{c}");
     assert!(c.contains("const RECON_GAUSSIAN: u32 = 3u;") && c.contains("const LIGHT_SPOT: u32 = 2u;"), "{c}");
-    assert!(c.contains(&format!("const MAX_LIGHTS: u32 = {}u;", footprint_scene::check::MAX_LIGHTS)));
+    assert!(c.contains(&format!("const MAX_LIGHTS: u32 = {}u;", footprint_scene::limits::MAX_LIGHTS)));
     assert!(c.contains("const COMBINE_DOT3: u32 = 5u;") && c.contains("const SOURCE_PREVIOUS: u32 = 4u;"), "{c}");
     // The texture sources come first, one per slot: their codes are the slot numbers.
     let sources = footprint_scene::names::<footprint_scene::Source>();

@@ -8,19 +8,6 @@ pub fn uses_texgen(tu: &TextureUse) -> bool {
     tu.coordinates != TexCoordSource::Natural || tu.matrix.is_some() || tu.animation.is_some() || tu.interpolation != Interpolation::Perspective
 }
 
-/// ShaderKey's `texgen`: 0 none, 1 per-vertex sources (natural, planar, object_linear,
-/// eye_linear: texgen.wgsl), 2 per-fragment sources (texgen_fragment.wgsl too).
-pub fn texgen_kind(scene: &Scene, tu: &TextureUse) -> u8 {
-    let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
-    if !per_vertex {
-        2
-    } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {
-        1
-    } else {
-        0
-    }
-}
-
 /// Whether the scene needs shadow.wgsl and bind group 2's projection resources.
 pub fn uses_projection(scene: &Scene) -> bool {
     !scene.projectors.is_empty() || scene.lights.iter().any(|l| l.shadow().is_some())

@@ -11,7 +11,7 @@ use footprint_cpu::mesh::Vertex;
 use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
 use footprint_cpu::uniforms::{frame_uniform, instance_data, material_uniform, stage_uniform, FrameUniform, InstanceData, MaterialUniform, StageUniform};
 use footprint_cpu::prepare::{Phases, Prepared};
-use footprint_cpu::plan::{Plan, ShaderKey};
+use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
 use crate::engine::Rendered;
 use footprint_scene::*;
 use bytemuck::Zeroable;
@@ -134,14 +134,14 @@ impl Engine {
             }
             keys.textures.insert(name.clone(), key);
             if needs.ripmap {
-                let (key, reused) = self.ensure_ripmap(name, &p.textures[name]);
-                ledger.add(self.ripmaps[&key].record.clone(), reused);
+                let (key, reused) = self.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
+                ledger.add(self.filtering.ripmaps[&key].record.clone(), reused);
                 keys.ripmaps.insert(name.clone(), key);
             }
             if needs.summed_area {
                 let texture_key = keys.textures[name].clone();
-                let (key, reused, ms) = self.ensure_sat(name, &texture_key, &p.textures[name])?;
-                ledger.add(self.sats[&key].1.clone(), reused);
+                let (key, reused, ms) = self.filtering.ensure_sat(&self.gpu, name, &self.textures[&texture_key].view, &texture_key, &p.textures[name])?;
+                ledger.add(self.filtering.sats[&key].1.clone(), reused);
                 if !reused {
                     keys.sat_passes.push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
                 }
@@ -364,12 +364,12 @@ impl Engine {
                     let layout = match scene.samplers[&tu.sampler].method {
                         _ if cube => &self.projection.as_ref().expect("made with the cube pipeline").cube_layout,
                         SamplerMethod::Ripmap => {
-                            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.ripmaps[&keys.ripmaps[&tu.texture]].view) });
-                            &self.rip_layout
+                            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.filtering.ripmaps[&keys.ripmaps[&tu.texture]].view) });
+                            &self.filtering.rip_layout
                         }
                         SamplerMethod::SummedArea => {
-                            entries.push(wgpu::BindGroupEntry { binding: 3, resource: self.sats[&keys.sats[&tu.texture]].0.as_entire_binding() });
-                            &self.sat_layout
+                            entries.push(wgpu::BindGroupEntry { binding: 3, resource: self.filtering.sats[&keys.sats[&tu.texture]].0.as_entire_binding() });
+                            &self.filtering.sat_layout
                         }
                         _ => &self.texture_layout,
                     };
@@ -421,7 +421,7 @@ impl Engine {
                 entries.push(wgpu::BindGroupEntry { binding: 8 + i as u32, resource: wgpu::BindingResource::Sampler(sampler) });
             }
             entries.push(wgpu::BindGroupEntry { binding: 12, resource: uniforms.as_entire_binding() });
-            stage_groups.insert(name.clone(), device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&label), layout: &self.stages_layout, entries: &entries }));
+            stage_groups.insert(name.clone(), device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&label), layout: &self.multipass.stages_layout, entries: &entries }));
         }
         stage_groups
     }
@@ -464,7 +464,7 @@ impl Engine {
             let sampler = device.create_sampler(&wgpu::SamplerDescriptor { mag_filter: wgpu::FilterMode::Linear, min_filter: wgpu::FilterMode::Linear, ..Default::default() });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment cube"),
-                layout: &self.environment_layout,
+                layout: &self.multipass.environment_layout,
                 entries: &[wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) }, wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) }],
             })
         })
@@ -473,10 +473,10 @@ impl Engine {
     /// Bind group 2 (issue 4), only for scenes with generated coordinates, projectors or
     /// shadow maps; with the depth pipelines it compiled.
     fn projection_frame(&mut self, r: &Request, geometry: &Geometry, phases: &mut Phases, ledger: &mut Ledger) -> Result<(Option<crate::techniques::projection::Frame>, u64), Failure> {
-        if !r.plan.variants.iter().any(|k| k.texgen > 0 || k.projection > 0) {
+        if !r.plan.variants.iter().any(|k| k.texgen != TexgenVariant::Off || k.projection != ProjectionVariant::Off) {
             return Ok((None, 0));
         }
-        let projection = r.plan.variants.iter().any(|k| k.projection > 0);
+        let projection = r.plan.variants.iter().any(|k| k.projection != ProjectionVariant::Off);
         let mut depth_compiled = 0u64;
         let projector_images: Vec<&footprint_cpu::prepare::PreparedTexture> = r.scene.projectors.iter().map(|pr| &r.p.textures[&pr.texture]).collect();
         let state = self.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
@@ -615,8 +615,8 @@ impl Engine {
                 if let Some(group) = res.groups.material(&key, b, m) {
                     pass.set_bind_group(1, group, &[]);
                 }
-                if let Some(g2) = res.group2.filter(|_| key.texgen > 0 || key.projection > 0) {
-                    let group = if key.texgen == 3 { g2.slots_group.as_ref().expect("made for stage texgen") } else { &g2.group };
+                if let Some(g2) = res.group2.filter(|_| key.texgen != TexgenVariant::Off || key.projection != ProjectionVariant::Off) {
+                    let group = if key.texgen == TexgenVariant::StageSlots { g2.slots_group.as_ref().expect("made for stage texgen") } else { &g2.group };
                     pass.set_bind_group(2, group, &[(d.batch as u64 * g2.stride) as u32]);
                 }
                 if let Some(c) = d.blend_constant {

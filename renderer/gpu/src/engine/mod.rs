@@ -7,51 +7,33 @@
 //! frame's stats say which resources it made and which it reused.
 //!
 //! What one request makes and draws with, phase by phase, is `frame.rs` (engine/frame.rs);
-//! the main pass's WGSL is assembled in shader_source.rs, the scene's fixed-function enums
+//! the main pass's WGSL is assembled in shader.rs from the techniques' parts, the scene's fixed-function enums
 //! become wgpu's in to_wgpu.rs.
 
 use crate::bind_layout::{entry, storage, texture, uniform, FILTERING_SAMPLER};
 use footprint_scene::error::{pointer_token, Failure, Problem};
 use crate::device::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
-use crate::util::{buffer_record, texture_record};
+use crate::util::{buffer_record, texture_record, CachedTexture};
 use footprint_cpu::mesh::Vertex;
 use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
-use footprint_cpu::uniforms::{FrameUniform, InstanceData, MaterialUniform, StageUniform};
+use footprint_cpu::uniforms::{FrameUniform, InstanceData, MaterialUniform};
 use footprint_cpu::prepare::{Phases, Prepared};
-use footprint_cpu::plan::{Plan, ShaderKey};
+use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
 use footprint_scene::*;
-use crate::shader_source::{scene_shader_source, scene_shader_source_for, SUMMED_AREA_WGSL};
+use crate::techniques::filtering;
+use shader::{scene_shader_source, scene_shader_source_for};
 use footprint_cpu::image;
 use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
 use serde_json::json;
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::time::Instant;
 
 mod frame;
+pub mod shader;
 
 
-/// The GPU sampler behind a scene sampler. Shader methods filter themselves and use the GPU
-/// sampler for bilinear taps and trilinear probes only, so theirs has linear filters and no
-/// anisotropy, but the scene's wrap modes, border colour and level clamps.
-fn gpu_sampler(s: &Sampler) -> Sampler {
-    if s.method == SamplerMethod::Hardware {
-        return s.clone();
-    }
-    Sampler {
-        mag_filter: FilterMode::Linear,
-        min_filter: FilterMode::Linear,
-        mipmap_filter: FilterMode::Linear,
-        max_anisotropy: 1,
-        lod_bias: 0.0,
-        method: SamplerMethod::Hardware,
-        reference_samples: 1,
-        reconstruction: Reconstruction::Bilinear,
-        ..s.clone()
-    }
-}
 
-/// The fragment entry point of a filtering method.
+/// The fragment entry point of a shader variant.
 fn entry_point(key: &ShaderKey) -> &'static str {
     if key.texcoords {
         return "fs_texcoords";
@@ -71,15 +53,59 @@ fn entry_point(key: &ShaderKey) -> &'static str {
     if key.cube {
         return "fs_cube";
     }
-    match key.method {
-        SamplerMethod::Hardware => "fs_textured",
-        SamplerMethod::FootprintAssembly => "fs_footprint_assembly",
-        SamplerMethod::Ewa => "fs_ewa",
-        SamplerMethod::Ripmap => "fs_ripmap",
-        SamplerMethod::Reference => "fs_reference",
-        SamplerMethod::SummedArea => "fs_summed_area",
+    filtering::entry_point(key.method)
+}
+
+/// What bind group 1 of a pipeline holds: what its fragment samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum TextureGroup {
+    None,
+    /// A texture and its sampler.
+    Texture,
+    /// The texture, its sampler and its RIP-map atlas.
+    Ripmap,
+    /// The texture, its sampler and its summed-area table.
+    SummedArea,
+    /// The combiner stages' texture slots, samplers and stage uniforms.
+    Slots,
+}
+
+impl TextureGroup {
+    fn of(key: &ShaderKey) -> TextureGroup {
+        match (key.textured, key.method) {
+            _ if key.stages => TextureGroup::Slots,
+            (false, _) => TextureGroup::None,
+            (true, SamplerMethod::Ripmap) => TextureGroup::Ripmap,
+            (true, SamplerMethod::SummedArea) => TextureGroup::SummedArea,
+            (true, _) => TextureGroup::Texture,
+        }
     }
 }
+
+/// What bind group 2 of a pipeline holds: texgen's uniform, with the projection resources or
+/// without, one uniform or one per combiner-stage slot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Group2 {
+    None,
+    Texgen,
+    Projection,
+    SlotsTexgen,
+    SlotsProjection,
+}
+
+impl Group2 {
+    fn of(key: &ShaderKey) -> Group2 {
+        let slots = key.texgen == TexgenVariant::StageSlots;
+        match (key.projection != ProjectionVariant::Off, key.texgen != TexgenVariant::Off) {
+            (true, _) if slots => Group2::SlotsProjection,
+            (true, _) => Group2::Projection,
+            (false, true) if slots => Group2::SlotsTexgen,
+            (false, true) => Group2::Texgen,
+            (false, false) => Group2::None,
+        }
+    }
+}
+
 /// Frames one request may time (each needs two timestamp queries); the limit lives in limits.rs.
 pub use footprint_scene::limits::MAX_FRAMES;
 
@@ -99,11 +125,6 @@ impl Ledger {
     }
 }
 
-struct CachedTexture {
-    _texture: wgpu::Texture,
-    view: wgpu::TextureView,
-    record: serde_json::Value,
-}
 
 /// The colour and depth targets and the readback buffer for one output size. The depth
 /// target is made when a frame first draws into it (an MSAA frame has its own).
@@ -146,15 +167,10 @@ pub struct Engine {
     module: wgpu::ShaderModule,
     frame_layout: wgpu::BindGroupLayout,
     texture_layout: wgpu::BindGroupLayout,
-    rip_layout: wgpu::BindGroupLayout,
-    sat_layout: wgpu::BindGroupLayout,
-    sat_pipeline_layout: wgpu::PipelineLayout,
-    sat_build: Option<(wgpu::BindGroupLayout, wgpu::ComputePipeline, wgpu::ComputePipeline)>,
-    sats: HashMap<String, (wgpu::Buffer, serde_json::Value)>,
+    /// RIP maps and summed-area tables, their layouts and caches.
+    filtering: crate::techniques::filtering::Filtering,
     plain_layout: wgpu::PipelineLayout,
     textured_layout: wgpu::PipelineLayout,
-    rip_pipeline_layout: wgpu::PipelineLayout,
-    ripmaps: HashMap<String, CachedTexture>,
     pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     /// Antialiasing's post-process pipelines and extra targets, made when a scene asks.
@@ -162,10 +178,8 @@ pub struct Engine {
     aa_targets: HashMap<(u32, u32, Antialiasing), crate::techniques::antialiasing::Targets>,
     /// Alpha-to-coverage's offset per sample count, measured when a frame first needs it.
     coverage_offsets: HashMap<u32, f32>,
-    stages_layout: wgpu::BindGroupLayout,
-    stages_pipeline_layout: wgpu::PipelineLayout,
-    environment_layout: wgpu::BindGroupLayout,
-    environment_pipeline_layout: wgpu::PipelineLayout,
+    /// Combiner stages' texture slots and environment maps' cube: their layouts.
+    multipass: crate::techniques::multipass::Multipass,
     /// Render targets of the frame graph beyond the colour and depth targets.
     target_pool: Vec<PooledTarget>,
     samplers: HashMap<String, wgpu::Sampler>,
@@ -174,12 +188,12 @@ pub struct Engine {
     counters: Counters,
     /// GPU mip generation, made when a texture first needs it.
     mipgen: Option<crate::techniques::mipgen::MipGen>,
-    /// Shader modules with texgen.wgsl / shadow.wgsl, by (texgen, projection); made on first use.
-    modules: HashMap<(u8, u8, bool), wgpu::ShaderModule>,
+    /// Shader modules with texgen, projection or bake parts, by those parts; made on first use.
+    modules: HashMap<(TexgenVariant, ProjectionVariant, bool), wgpu::ShaderModule>,
     /// Issue 4's layouts and depth pipelines, made when a scene first needs them.
     projection: Option<crate::techniques::projection::State>,
     /// Pipeline layouts with a cube texture or bind group 2, by (cube, group 2 kind).
-    extra_layouts: HashMap<(u8, bool, u8), wgpu::PipelineLayout>,
+    extra_layouts: HashMap<(TextureGroup, bool, Group2), wgpu::PipelineLayout>,
 }
 
 /// Where the pipeline cache lives: `$FOOTPRINT_CACHE_DIR`, else `$XDG_CACHE_HOME/footprint`,
@@ -210,50 +224,27 @@ impl Engine {
         let texture_entry = |binding| entry(binding, fragment, texture(wgpu::TextureViewDimension::D2, true));
         let sampler_entry = entry(1, fragment, FILTERING_SAMPLER);
         let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture"), entries: &[texture_entry(0), sampler_entry] });
-        let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+ripmap"), entries: &[texture_entry(0), sampler_entry, texture_entry(2)] });
-        let sat_entry = entry(3, fragment, storage(true, None));
-        let sat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+summed_area"), entries: &[texture_entry(0), sampler_entry, sat_entry] });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("filtering.wgsl+scene.wgsl"), source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()) });
         let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: groups, immediate_size: 0 });
         let plain_layout = pipeline_layout("plain", &[Some(&frame_layout)]);
         let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
-        let rip_pipeline_layout = pipeline_layout("textured+ripmap", &[Some(&frame_layout), Some(&rip_layout)]);
-        let sat_pipeline_layout = pipeline_layout("textured+summed_area", &[Some(&frame_layout), Some(&sat_layout)]);
-        // Multitexturing: the fixed texture slots, their samplers and the stage uniforms.
-        let mut stage_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..footprint_scene::limits::MAX_TEXTURE_SLOTS as u32).map(|i| texture_entry(4 + i)).collect();
-        stage_entries.extend((0..footprint_scene::limits::MAX_TEXTURE_SLOTS as u32).map(|i| wgpu::BindGroupLayoutEntry { binding: 8 + i, ..sampler_entry }));
-        stage_entries.push(entry(12, fragment, uniform(false, std::mem::size_of::<StageUniform>())));
-        let stages_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture slots+stages"), entries: &stage_entries });
-        let stages_pipeline_layout = pipeline_layout("stages", &[Some(&frame_layout), Some(&stages_layout)]);
-        let environment_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("environment cube"),
-            entries: &[entry(13, fragment, texture(wgpu::TextureViewDimension::Cube, true)), entry(14, fragment, FILTERING_SAMPLER)],
-        });
-        let environment_pipeline_layout = pipeline_layout("environment", &[Some(&frame_layout), Some(&environment_layout)]);
+        let filtering = crate::techniques::filtering::Filtering::new(device, &frame_layout);
+        let multipass = crate::techniques::multipass::Multipass::new(device, &frame_layout);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
         Engine {
             gpu,
             module,
             frame_layout,
             texture_layout,
-            rip_layout,
-            sat_layout,
-            sat_pipeline_layout,
-            sat_build: None,
-            sats: HashMap::new(),
+            filtering,
             plain_layout,
             textured_layout,
-            rip_pipeline_layout,
-            ripmaps: HashMap::new(),
             pipeline_cache,
             pipelines: HashMap::new(),
             post: None,
             aa_targets: HashMap::new(),
             coverage_offsets: HashMap::new(),
-            stages_layout,
-            stages_pipeline_layout,
-            environment_layout,
-            environment_pipeline_layout,
+            multipass,
             target_pool: Vec::new(),
             samplers: HashMap::new(),
             textures: HashMap::new(),
@@ -299,7 +290,7 @@ impl Engine {
         }
         let (key, samples, alpha_to_coverage) = (pkey.shader, pkey.samples, pkey.alpha_to_coverage);
         let constants = [
-            ("SHADING", key.shading as f64),
+            ("SHADING", footprint_scene::code_of::<Shading>(&footprint_scene::serde_name(&key.shading)) as f64),
             ("LOD_BIAS", key.lod_bias as u8 as f64),
             ("RECONSTRUCTION", footprint_scene::code_of::<Reconstruction>(&footprint_scene::serde_name(&key.reconstruction)) as f64),
             ("ALPHA_TEST", key.alpha_test as u8 as f64),
@@ -315,61 +306,52 @@ impl Engine {
             label.push_str("+alpha_to_coverage");
         }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
-        // Group 1's kind (0 none, 1 texture, 2 RIP map, 3 summed area, 4 texture slots) and
-        // group 2's (0 none, 1 texgen, 2 texgen + projection).
-        let group1 = match (key.textured, key.method) {
-            _ if key.stages => 4u8,
-            (false, _) => 0u8,
-            (true, SamplerMethod::Ripmap) => 2,
-            (true, SamplerMethod::SummedArea) => 3,
-            (true, _) => 1,
-        };
-        // 3 and 4: 1 and 2 with a texgen uniform per combiner-stage slot.
-        let group2 = (if key.projection > 0 { 2u8 } else { key.texgen.min(1) }) + if key.texgen == 3 { 2 } else { 0 };
+        let (group1, group2) = (TextureGroup::of(&key), Group2::of(&key));
         let module_key = (key.texgen, key.projection, key.baked);
-        if (key.texgen > 0 || key.projection > 0 || key.baked) && !self.modules.contains_key(&module_key) {
+        let plain_module = key.texgen == TexgenVariant::Off && key.projection == ProjectionVariant::Off && !key.baked;
+        if !plain_module && !self.modules.contains_key(&module_key) {
             let source = scene_shader_source_for(key.texgen, key.projection, key.baked);
             let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });
             self.modules.insert(module_key, module);
         }
-        if group2 > 0 || key.cube {
+        if group2 != Group2::None || key.cube {
             let state = self.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
             self.extra_layouts.entry((group1, key.cube, group2)).or_insert_with(|| {
                 let g1 = match group1 {
-                    0 => None,
+                    TextureGroup::None => None,
                     _ if key.cube => Some(&state.cube_layout),
-                    2 => Some(&self.rip_layout),
-                    3 => Some(&self.sat_layout),
-                    4 => Some(&self.stages_layout),
-                    _ => Some(&self.texture_layout),
+                    TextureGroup::Ripmap => Some(&self.filtering.rip_layout),
+                    TextureGroup::SummedArea => Some(&self.filtering.sat_layout),
+                    TextureGroup::Slots => Some(&self.multipass.stages_layout),
+                    TextureGroup::Texture => Some(&self.texture_layout),
                 };
                 let g2 = match group2 {
-                    0 => None,
-                    1 => Some(&state.texgen_layout),
-                    2 => Some(&state.projection_layout),
-                    3 => Some(&state.slots_texgen_layout),
-                    _ => Some(&state.slots_projection_layout),
+                    Group2::None => None,
+                    Group2::Texgen => Some(&state.texgen_layout),
+                    Group2::Projection => Some(&state.projection_layout),
+                    Group2::SlotsTexgen => Some(&state.slots_texgen_layout),
+                    Group2::SlotsProjection => Some(&state.slots_projection_layout),
                 };
                 let groups: Vec<Option<&wgpu::BindGroupLayout>> = if g2.is_some() { vec![Some(&self.frame_layout), g1, g2] } else { vec![Some(&self.frame_layout), g1] };
                 self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("texgen/projection"), bind_group_layouts: &groups, immediate_size: 0 })
             });
         }
         let module = self.modules.get(&module_key).unwrap_or(&self.module);
-        let bake_attributes = wgpu::vertex_attr_array![4 => Float32x3];
         let mut buffers = vec![Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
         if key.baked {
-            buffers.push(Some(wgpu::VertexBufferLayout { array_stride: 12, step_mode: wgpu::VertexStepMode::Vertex, attributes: &bake_attributes }));
+            buffers.push(Some(wgpu::VertexBufferLayout { array_stride: 12, step_mode: wgpu::VertexStepMode::Vertex, attributes: &crate::techniques::bake::VERTEX_ATTRIBUTES }));
         }
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
             layout: Some(match (group1, key.cube, group2) {
-                _ if key.stages && group2 == 0 => &self.stages_pipeline_layout,
+                _ if key.stages && group2 == Group2::None => &self.multipass.stages_pipeline_layout,
                 _ if key.mirror => &self.textured_layout,
-                _ if key.environment => &self.environment_pipeline_layout,
-                (_, true, _) | (_, _, 1..) => &self.extra_layouts[&(group1, key.cube, group2)],
-                (0, _, _) => &self.plain_layout,
-                (2, _, _) => &self.rip_pipeline_layout,
-                (3, _, _) => &self.sat_pipeline_layout,
+                _ if key.environment => &self.multipass.environment_pipeline_layout,
+                (_, true, _) => &self.extra_layouts[&(group1, true, group2)],
+                (_, _, g2) if g2 != Group2::None => &self.extra_layouts[&(group1, false, g2)],
+                (TextureGroup::None, _, _) => &self.plain_layout,
+                (TextureGroup::Ripmap, _, _) => &self.filtering.rip_pipeline_layout,
+                (TextureGroup::SummedArea, _, _) => &self.filtering.sat_pipeline_layout,
                 _ => &self.textured_layout,
             }),
             vertex: wgpu::VertexState {
@@ -407,7 +389,7 @@ impl Engine {
     }
 
     fn ensure_sampler(&mut self, scene_sampler: &Sampler) -> (String, bool) {
-        let s = &gpu_sampler(scene_sampler);
+        let s = &filtering::gpu_sampler(scene_sampler);
         let key = serde_json::to_string(s).expect("serialisable");
         if self.samplers.contains_key(&key) {
             return (key, true);
@@ -460,78 +442,6 @@ impl Engine {
         Ok((key, false, up.report))
     }
 
-    /// Build and upload a texture's RIP-map atlas unless the same source is cached.
-    fn ensure_ripmap(&mut self, name: &str, t: &footprint_cpu::prepare::PreparedTexture) -> (String, bool) {
-        let key = format!("{}:srgb={}:ripmap", t.key, t.srgb);
-        if self.ripmaps.contains_key(&key) {
-            return (key, true);
-        }
-        let atlas = image::ripmap_atlas(&t.image, t.srgb);
-        let label = format!("{name} ripmap");
-        let (tex, desc) = self.gpu.rgba8_layers(&label, atlas.width, atlas.height, t.srgb, &[&atlas.texels]);
-        let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
-        let record = texture_record(&label, "ripmap atlas", &desc);
-        if self.ripmaps.len() >= 16 {
-            self.ripmaps.clear();
-        }
-        self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record });
-        (key, false)
-    }
-
-    /// Build a texture's summed-area table on the GPU (summed_area.wgsl) unless cached. The
-    /// texture must already be uploaded under `texture_key`. Returns (key, reused, build ms).
-    fn ensure_sat(&mut self, name: &str, texture_key: &str, t: &footprint_cpu::prepare::PreparedTexture) -> Result<(String, bool, f64), Failure> {
-        // Built from the GPU texture, so a BC1 texture's table is of its decoded texels.
-        let bc1 = texture_key.split(":bc1=").nth(1).unwrap_or("None");
-        let key = format!("{}:srgb={}:sat:bc1={bc1}", t.key, t.srgb);
-        if self.sats.contains_key(&key) {
-            return Ok((key, true, 0.0));
-        }
-        let started = Instant::now();
-        let device = &self.gpu.device;
-        let (w, h) = (t.image.width as u64, t.image.height as u64);
-        let bytes = (w + 1) * (h + 1) * 32;
-        let limit = device.limits().max_storage_buffer_binding_size as u64;
-        if bytes > limit {
-            return Err(Failure::Device(format!("the summed-area table of \"{name}\" needs {bytes} bytes; the device binds at most {limit}")));
-        }
-        let (layout, rows, columns) = self.sat_build.get_or_insert_with(|| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("summed_area.wgsl"), source: wgpu::ShaderSource::Wgsl(SUMMED_AREA_WGSL.into()) });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("summed-area build"),
-                entries: &[entry(0, wgpu::ShaderStages::COMPUTE, texture(wgpu::TextureViewDimension::D2, true)), entry(1, wgpu::ShaderStages::COMPUTE, storage(false, None))],
-            });
-            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("summed-area build"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
-            let pipeline = |entry| {
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: Some(&pl), module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
-            };
-            (layout.clone(), pipeline("rows"), pipeline("columns"))
-        });
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor { label: Some("summed-area table"), size: bytes, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("summed-area build"),
-            layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[texture_key].view) },
-                wgpu::BindGroupEntry { binding: 1, resource: buffer.as_entire_binding() },
-            ],
-        });
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("summed-area build") });
-        for (pipeline, count) in [(&*rows, h + 1), (&*columns, w + 1)] {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("summed_area"), timestamp_writes: None });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(count.div_ceil(64) as u32, 1, 1);
-        }
-        self.gpu.queue.submit([encoder.finish()]);
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
-        let record = json!({"kind": "buffer", "role": "summed-area table", "label": format!("{name} summed-area table"), "bytes": bytes});
-        if self.sats.len() >= 8 {
-            self.sats.clear();
-        }
-        self.sats.insert(key.clone(), (buffer, record));
-        Ok((key, false, started.elapsed().as_secs_f64() * 1000.0))
-    }
 
     /// The colour target and readback buffer for the size (and the depth target when `depth`),
     /// with their records in the order the stats list them, each marked reused or not.

@@ -1,4 +1,5 @@
-//! The GPU side of issue 4 (see `projection.rs` for the CPU side): bind group 2 (texgen's
+//! Projective texturing and shadow maps on the GPU (the CPU side is `footprint_cpu::projection`):
+//! the shader parts a variant gets, bind group 2 (texgen's
 //! per-material uniform; projectors' textures, shadow maps, comparison samplers and matrices),
 //! cube textures, and the shadow maps' depth passes. Everything is made lazily, when a scene
 //! first needs it; a scene without generated coordinates, projectors or shadows touches none
@@ -9,13 +10,37 @@ use crate::util::texture_record;
 use footprint_scene::error::Failure;
 use crate::device::Gpu;
 use footprint_cpu::projection::{self, Caster, ProjectionUniform, TexGenUniform};
+use footprint_cpu::plan::ProjectionVariant;
 use footprint_cpu::prepare::{Batch, PreparedTexture};
 use footprint_scene::*;
 use serde_json::json;
 use std::collections::HashMap;
 
 pub const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Shadow maps and projectors in the main pass, and their no-op stand-ins.
+pub const SHADOW_WGSL: &str = include_str!("../../../../../wgsl/projection/shadow.wgsl");
+pub const PROJECTION_OFF_WGSL: &str = include_str!("../../../../../wgsl/projection/projection_off.wgsl");
+pub const PROJECTORS_WGSL: &str = include_str!("../../../../../wgsl/projection/projectors.wgsl");
+pub const PROJECTORS_OFF_WGSL: &str = include_str!("../../../../../wgsl/projection/projectors_off.wgsl");
 pub const SHADOW_DEPTH_WGSL: &str = include_str!("../../../../../wgsl/projection/shadow_depth.wgsl");
+
+/// The projection part of the main pass's shader.
+pub fn shader_part(variant: ProjectionVariant) -> String {
+    match variant {
+        ProjectionVariant::Off => PROJECTION_OFF_WGSL.to_owned(),
+        ProjectionVariant::Shadows => format!("{SHADOW_WGSL}\n{PROJECTORS_OFF_WGSL}"),
+        ProjectionVariant::Projectors => format!("{SHADOW_WGSL}\n{PROJECTORS_WGSL}"),
+    }
+}
+
+/// The varyings the projectors add to the main pass's inter-stage struct: (s, t, r, q) per
+/// projector and the clip position for the reverse-projection remedies.
+pub fn varyings(variant: ProjectionVariant) -> &'static str {
+    match variant {
+        ProjectionVariant::Projectors => "    @location(9) proj0: vec4<f32>,\n    @location(10) proj1: vec4<f32>,\n    @location(11) proj2: vec4<f32>,\n    @location(12) proj3: vec4<f32>,\n    @location(13) proj_clip: vec4<f32>,\n",
+        _ => "",
+    }
+}
 
 /// Layouts and pipelines kept by the engine once made.
 pub struct State {

@@ -6,7 +6,7 @@ use std::path::Path;
 
 #[test]
 fn every_corpus_input_parses_or_fails_cleanly() {
-    let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz");
+    let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz");
     let files = fuzz.join("files");
     let mut inputs = Vec::new();
     for dir in ["corpus/scene", "artifacts/scene"] {

@@ -38,7 +38,7 @@ impl Engine {
         })?;
 
         let alpha_to_coverage = r.samples > 1 && r.plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
-        let coverage_measured = alpha_to_coverage && !self.coverage_offsets.contains_key(&r.samples);
+        let coverage_measured = alpha_to_coverage && !self.antialiasing.coverage_offsets.contains_key(&r.samples);
         phases.time("pipelines", || self.ensure_frame_pipelines(&r, coverage_measured))?;
         let compiled = self.counters.pipelines_compiled - compiled_before;
         if compiled > 0 {
@@ -60,7 +60,7 @@ impl Engine {
         let shadow_queries = (self.gpu.timestamps && depth_passes).then(|| Timestamps::new(device, "shadow ", 2 * r.frames, &mut ledger));
         let queries = self.gpu.timestamps.then(|| Timestamps::new(device, "", 2 * timed * timed_passes, &mut ledger));
 
-        let aa_targets = self.aa_targets.get(&(r.width, r.height, r.antialiasing));
+        let aa_targets = self.antialiasing.targets.get(&(r.width, r.height, r.antialiasing));
         let views = self.views(&r, &extra_textures);
         let resources = FrameResources {
             geometry: &geometry,
@@ -97,7 +97,7 @@ impl Engine {
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(r.antialiasing);
             if alpha_to_coverage {
-                stats["alpha_to_coverage"] = json!({"coverage_offset": self.coverage_offsets[&r.samples], "measured_now": coverage_measured});
+                stats["alpha_to_coverage"] = json!({"coverage_offset": self.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
             }
             // With post-process passes, each pass's median over the timed frames too.
             if let (Some(f), false) = (&timings.pass_ms, r.posts.is_empty()) {
@@ -232,14 +232,14 @@ impl Engine {
     fn ensure_frame_pipelines(&mut self, r: &Request, measure_coverage: bool) -> Result<(), Failure> {
         if measure_coverage {
             let offset = crate::techniques::antialiasing::measure_coverage_offset(&self.gpu, r.samples)?;
-            self.coverage_offsets.insert(r.samples, offset);
+            self.antialiasing.coverage_offsets.insert(r.samples, offset);
         }
         for key in r.graph.pipelines() {
             self.ensure_pipeline(key);
         }
         if !r.posts.is_empty() {
             let cache = self.pipeline_cache.as_ref().map(|(c, _)| c);
-            let post = self.post.get_or_insert_with(|| crate::techniques::antialiasing::PostPipelines::new(&self.gpu.device));
+            let post = self.antialiasing.post.get_or_insert_with(|| crate::techniques::antialiasing::PostPipelines::new(&self.gpu.device));
             for &pass in r.posts {
                 if post.ensure(&self.gpu.device, pass, cache) {
                     self.counters.pipelines_compiled += 1;
@@ -271,15 +271,15 @@ impl Engine {
         }
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             let key = (width, height, r.antialiasing);
-            let reused = self.aa_targets.contains_key(&key);
+            let reused = self.antialiasing.targets.contains_key(&key);
             if !reused {
                 // Keep the extra targets of a few sizes and methods only.
-                if self.aa_targets.len() >= 4 {
-                    self.aa_targets.clear();
+                if self.antialiasing.targets.len() >= 4 {
+                    self.antialiasing.targets.clear();
                 }
-                self.aa_targets.insert(key, crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT));
+                self.antialiasing.targets.insert(key, crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT));
             }
-            for rec in &self.aa_targets[&key].records {
+            for rec in &self.antialiasing.targets[&key].records {
                 ledger.add(rec.clone(), reused);
             }
         }
@@ -548,7 +548,7 @@ impl Engine {
         for (pi, gp) in r.graph.passes.iter().enumerate() {
             self.encode_graph_pass(r, res, gp, slot.map(|s| s + 2 * pi as u32), encoder);
         }
-        if let (Some(post), Some(aa_t)) = (&self.post, res.aa_targets) {
+        if let (Some(post), Some(aa_t)) = (&self.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
             for (i, &pass) in r.posts.iter().enumerate() {
                 let ts = res.queries.zip(slot).map(|(q, s)| {

@@ -173,11 +173,8 @@ pub struct Engine {
     textured_layout: wgpu::PipelineLayout,
     pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    /// Antialiasing's post-process pipelines and extra targets, made when a scene asks.
-    post: Option<crate::techniques::antialiasing::PostPipelines>,
-    aa_targets: HashMap<(u32, u32, Antialiasing), crate::techniques::antialiasing::Targets>,
-    /// Alpha-to-coverage's offset per sample count, measured when a frame first needs it.
-    coverage_offsets: HashMap<u32, f32>,
+    /// Antialiasing's post-process pipelines, extra targets and coverage offsets.
+    antialiasing: crate::techniques::antialiasing::State,
     /// Combiner stages' texture slots and environment maps' cube: their layouts.
     multipass: crate::techniques::multipass::Multipass,
     /// Render targets of the frame graph beyond the colour and depth targets.
@@ -241,9 +238,7 @@ impl Engine {
             textured_layout,
             pipeline_cache,
             pipelines: HashMap::new(),
-            post: None,
-            aa_targets: HashMap::new(),
-            coverage_offsets: HashMap::new(),
+            antialiasing: Default::default(),
             multipass,
             target_pool: Vec::new(),
             samplers: HashMap::new(),
@@ -295,7 +290,7 @@ impl Engine {
             ("RECONSTRUCTION", footprint_scene::code_of::<Reconstruction>(&footprint_scene::serde_name(&key.reconstruction)) as f64),
             ("ALPHA_TEST", key.alpha_test as u8 as f64),
             ("ALPHA_TO_COVERAGE", alpha_to_coverage as u8 as f64),
-            ("COVERAGE_OFFSET", if alpha_to_coverage { self.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 }),
+            ("COVERAGE_OFFSET", if alpha_to_coverage { self.antialiasing.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 }),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let mut label = key.name();

@@ -12,8 +12,8 @@
 //! before antialiasing existed.
 
 use crate::bind_layout::{entry, texture, FILTERING_SAMPLER};
-use crate::util::{texture_record};
-use crate::device::{TARGET_FORMAT};
+use crate::util::texture_record;
+use crate::device::TARGET_FORMAT;
 use footprint_scene::{Antialiasing, Scene, SsaaGrid};
 use glam::{Mat4, Vec3};
 use std::collections::HashMap;
@@ -137,6 +137,16 @@ pub fn post_passes(aa: &Antialiasing) -> &'static [Post] {
         Antialiasing::Fxaa {} => &[Post::Fxaa],
         Antialiasing::Smaa {} => &[Post::SmaaEdges, Post::SmaaWeights, Post::SmaaBlend],
     }
+}
+
+/// What antialiasing keeps between frames, made when a scene first asks: the post-process
+/// pipelines, the extra targets per output size and method, and alpha-to-coverage's offset per
+/// sample count (measured with coverage_probe.wgsl).
+#[derive(Default)]
+pub struct State {
+    pub post: Option<PostPipelines>,
+    pub targets: HashMap<(u32, u32, Antialiasing), Targets>,
+    pub coverage_offsets: HashMap<u32, f32>,
 }
 
 /// The targets an antialiasing method adds for one output size, with their stats records.

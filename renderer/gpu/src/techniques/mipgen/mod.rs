@@ -140,45 +140,7 @@ impl MipGen {
         let levels = image::mip_level_count(w, h);
         assert!(levels > 1 && texture.mip_level_count() == levels);
 
-        // Tables, uniforms and the packed-texel layout, level by level.
-        let stride = (std::mem::size_of::<LevelUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
-        let mut table = Vec::new();
-        let mut uniforms = vec![0u8; stride * (levels - 1) as usize];
-        let mut copies = Vec::new();
-        let mut packed_words = 0u32;
-        let mut tables_made: Vec<((u32, bool), u32)> = Vec::new();
-        for level in 1..levels {
-            let (sw, sh) = level_size(w, h, level - 1);
-            let (dw, dh) = level_size(w, h, level);
-            let mut table_for = |n: u32, vertical: bool, table: &mut Vec<u32>| {
-                if let Some(&(_, at)) = tables_made.iter().find(|(k, _)| *k == (n, vertical)) {
-                    return at;
-                }
-                let taps = image::mip_weights(kernel, n);
-                // The shader's workgroup memory holds SPAN rows and columns per tile.
-                assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
-                let at = push_table(&taps, table);
-                tables_made.push(((n, vertical), at));
-                at
-            };
-            let taps_x = table_for(sw, false, &mut table);
-            let taps_y = table_for(sh, true, &mut table);
-            let row_bytes = (4 * dw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let u = LevelUniform {
-                src_size: [sw, sh],
-                dst_size: [dw, dh],
-                taps_x,
-                taps_y,
-                out_offset: packed_words,
-                out_row: row_bytes / 4,
-                from_texture: (level == 1) as u32,
-                srgb: srgb as u32,
-                _pad: [0; 2],
-            };
-            uniforms[(level - 1) as usize * stride..][..std::mem::size_of::<LevelUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
-            copies.push((level, packed_words as u64 * 4, row_bytes, dw, dh));
-            packed_words += row_bytes / 4 * dh;
-        }
+        let LevelPlan { table, uniforms, stride, copies, packed_words } = LevelPlan::of(device, w, h, srgb, kernel);
 
         let (a_bytes, b_bytes) = float_level_bytes(w, h);
         let storage = wgpu::BufferUsages::STORAGE;
@@ -202,32 +164,7 @@ impl MipGen {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let groups: Vec<wgpu::BindGroup> = (1..levels)
-            .map(|level| {
-                // Odd levels are written to A, even ones to B; each reads the other.
-                let (src, dst) = if level % 2 == 1 { (&float_b, &float_a) } else { (&float_a, &float_b) };
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("mipgen level"),
-                    layout: &self.layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                                buffer: &uniform,
-                                offset: (level - 1) as u64 * stride as u64,
-                                size: wgpu::BufferSize::new(std::mem::size_of::<LevelUniform>() as u64),
-                            }),
-                        },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&base) },
-                        wgpu::BindGroupEntry { binding: 2, resource: src.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 3, resource: dst.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 4, resource: tables.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 5, resource: self.lut.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 6, resource: packed.as_entire_binding() },
-                    ],
-                })
-            })
-            .collect();
+        let groups = self.level_groups(device, levels, stride, [&uniform, &float_a, &float_b, &tables, &packed], &base);
 
         let queries = gpu.timestamps.then(|| {
             resources.push(json!({"kind": "query_set", "label": "mipgen timestamps", "bytes": 0}));
@@ -271,18 +208,7 @@ impl MipGen {
             encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
         }
         gpu.queue.submit([encoder.finish()]);
-        let gpu_time_ms = match &queries {
-            // Mapping waits for the submission.
-            Some((_, _, read)) => {
-                let bytes = crate::util::map_read(gpu, read)?;
-                let t: &[u64] = bytemuck::cast_slice(&bytes);
-                Some(t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 / 1e6)
-            }
-            None => {
-                device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
-                None
-            }
-        };
+        let gpu_time_ms = gpu_time(gpu, queries.as_ref().map(|(_, _, read)| read))?;
         gpu.take_errors()?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
         Ok(MipReport {
@@ -297,6 +223,110 @@ impl MipGen {
             })),
             generation: json!({"method": "gpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "gpu_time_ms": gpu_time_ms}),
         })
+    }
+
+    /// One bind group per level 1..: its uniform slice, level 0, the float level it reads and
+    /// the one it writes, the tap tables, the kernel's lookup table and the packed texels.
+    fn level_groups(&self, device: &wgpu::Device, levels: u32, stride: usize, [uniform, float_a, float_b, tables, packed]: [&wgpu::Buffer; 5], base: &wgpu::TextureView) -> Vec<wgpu::BindGroup> {
+        (1..levels)
+            .map(|level| {
+                // Odd levels are written to A, even ones to B; each reads the other.
+                let (src, dst) = if level % 2 == 1 { (float_b, float_a) } else { (float_a, float_b) };
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("mipgen level"),
+                    layout: &self.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: uniform,
+                                offset: (level - 1) as u64 * stride as u64,
+                                size: wgpu::BufferSize::new(std::mem::size_of::<LevelUniform>() as u64),
+                            }),
+                        },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(base) },
+                        wgpu::BindGroupEntry { binding: 2, resource: src.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 3, resource: dst.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 4, resource: tables.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 5, resource: self.lut.as_entire_binding() },
+                        wgpu::BindGroupEntry { binding: 6, resource: packed.as_entire_binding() },
+                    ],
+                })
+            })
+            .collect()
+    }
+}
+
+/// The tap tables, level uniforms and packed-texel layout of one chain, level by level.
+struct LevelPlan {
+    /// Every distinct tap table, concatenated.
+    table: Vec<u32>,
+    /// One `LevelUniform` per level 1.., `stride` bytes apart (the dynamic-offset alignment).
+    uniforms: Vec<u8>,
+    stride: usize,
+    /// Per level: (level, byte offset in the packed buffer, bytes per row, width, height).
+    copies: Vec<(u32, u64, u32, u32, u32)>,
+    packed_words: u32,
+}
+
+impl LevelPlan {
+    fn of(device: &wgpu::Device, w: u32, h: u32, srgb: bool, kernel: MipKernel) -> LevelPlan {
+        let levels = image::mip_level_count(w, h);
+            let stride = (std::mem::size_of::<LevelUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
+            let mut table = Vec::new();
+            let mut uniforms = vec![0u8; stride * (levels - 1) as usize];
+            let mut copies = Vec::new();
+            let mut packed_words = 0u32;
+            let mut tables_made: Vec<((u32, bool), u32)> = Vec::new();
+            for level in 1..levels {
+                let (sw, sh) = level_size(w, h, level - 1);
+                let (dw, dh) = level_size(w, h, level);
+                let mut table_for = |n: u32, vertical: bool, table: &mut Vec<u32>| {
+                    if let Some(&(_, at)) = tables_made.iter().find(|(k, _)| *k == (n, vertical)) {
+                        return at;
+                    }
+                    let taps = image::mip_weights(kernel, n);
+                    // The shader's workgroup memory holds SPAN rows and columns per tile.
+                    assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
+                    let at = push_table(&taps, table);
+                    tables_made.push(((n, vertical), at));
+                    at
+                };
+                let taps_x = table_for(sw, false, &mut table);
+                let taps_y = table_for(sh, true, &mut table);
+                let row_bytes = (4 * dw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                let u = LevelUniform {
+                    src_size: [sw, sh],
+                    dst_size: [dw, dh],
+                    taps_x,
+                    taps_y,
+                    out_offset: packed_words,
+                    out_row: row_bytes / 4,
+                    from_texture: (level == 1) as u32,
+                    srgb: srgb as u32,
+                    _pad: [0; 2],
+                };
+                uniforms[(level - 1) as usize * stride..][..std::mem::size_of::<LevelUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+                copies.push((level, packed_words as u64 * 4, row_bytes, dw, dh));
+                packed_words += row_bytes / 4 * dh;
+            }
+        LevelPlan { table, uniforms, stride, copies, packed_words }
+    }
+}
+
+/// The GPU time of the pass from its two timestamps, read back (which waits for the
+/// submission); without timestamps, only the wait.
+fn gpu_time(gpu: &Gpu, readback: Option<&wgpu::Buffer>) -> Result<Option<f64>, Failure> {
+    match readback {
+        Some(read) => {
+            let bytes = crate::util::map_read(gpu, read)?;
+            let t: &[u64] = bytemuck::cast_slice(&bytes);
+            Ok(Some(t[1].saturating_sub(t[0]) as f64 * gpu.queue.get_timestamp_period() as f64 / 1e6))
+        }
+        None => {
+            gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
+            Ok(None)
+        }
     }
 }
 

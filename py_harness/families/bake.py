@@ -124,7 +124,7 @@ def floor_points(n: int, half: float = 1.95) -> np.ndarray:
 
 
 def floor_and_wall(size: int = 128, samples: int = 64, seed: int = 7) -> dict:
-    """A 4×4 floor and a wall 1 high and 4 long whose face is x = 1 (the one of bake.rs's
+    """A 4×4 floor and a wall 1 high and 4 long whose face is x = 1 (the one of renderer/cpu/src/bake/'s
     tests); ambient occlusion with every object an occluder."""
     return {
         "camera": {"eye": [0, 3, 3], "target": [0, 0, 0]},

@@ -1,7 +1,7 @@
 """`python -m py_harness bench mipgen`: GPU against CPU mip generation, in one run.
 
 For each texture size and mip kernel, one warm service makes the same texture's full chain
-with `"mip_generation": "gpu"` (wgsl/mipgen.wgsl) and with `"cpu"` (texture::mip_chain, the
+with `"mip_generation": "gpu"` (wgsl/mipgen/mipgen.wgsl) and with `"cpu"` (texture::mip_chain, the
 reference), several times each, and reports the medians and their ratio. The times are the
 renderer's own (`stats.mip_generation`): for the GPU, from building the weight tables to the
 GPU finishing (dispatches and level copies; `gpu_time_ms` is the compute pass alone, from

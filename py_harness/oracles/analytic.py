@@ -134,7 +134,7 @@ def barycentric(p: np.ndarray, a, b, c) -> np.ndarray:
 
 
 def quad_triangles() -> list[tuple[int, int, int]]:
-    """The quad mesh's triangles, as scene.rs documents: (0,1,2) and (0,2,3)."""
+    """The quad mesh's triangles, as the scene format documents: (0,1,2) and (0,2,3)."""
     return [(0, 1, 2), (0, 2, 3)]
 
 
@@ -156,7 +156,7 @@ def plane_grid(size: Sequence[float], subdivisions: int, diagonal: str = "02"):
 
     Each cell (i, j) with corners a=(i,j), b=(i,j+1), c=(i+1,j+1), d=(i+1,j) (i along x, j
     along z) is split along ``diagonal``: "02" gives (a,b,c),(a,c,d) — the diagonal a–c,
-    "13" gives (a,b,d),(b,c,d) — the diagonal b–d. scene.rs does not fix the choice; the
+    "13" gives (a,b,d),(b,c,d) — the diagonal b–d. the scene format does not fix the choice; the
     tests pass the renderer's.
     """
     n = int(subdivisions)
@@ -194,7 +194,7 @@ def euler_matrix(deg: Sequence[float]) -> np.ndarray:
 
 def light_terms(P: np.ndarray, N: np.ndarray, eye, lights: Sequence[Mapping], material: Mapping,
                 ambient_light=(1.0, 1.0, 1.0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The Phong model of scene.rs at points P (…×3) with unit normals N.
+    """The Phong model of the scene format at points P (…×3) with unit normals N.
 
     Returns (ambient+diffuse, specular, min N·L over the lights): the colour is
     ``texture × ambient_diffuse + specular``. L points from P to the light; V from P to

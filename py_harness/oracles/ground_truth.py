@@ -6,7 +6,7 @@ that are intersected analytically with the scene's quads and planes (two-sided, 
 clipped by the camera's near and far planes). A hit's texture coordinate is the
 perspective-correct interpolation of its triangle's corner UVs (the ray's barycentrics on the
 triangle — a quad is the triangles (0,1,2) and (0,2,3)), transformed by the material's
-``transform`` (offset · rotation · scale, as ``scene.rs`` ``UvTransform``), and the texture —
+``transform`` (offset · rotation · scale, as the scene format's ``UvTransform``), and the texture —
 level 0, decoded to linear light by the exact IEC 61966-2-1 formula — is reconstructed
 bilinearly with the sampler's address modes and border colour. The pixel is the box-filtered
 mean of its samples, the background where a sample misses.
@@ -63,7 +63,7 @@ def _unorm8(v: np.ndarray) -> np.ndarray:
 
 
 def _value_noise(w: int, h: int, cell: int, octaves: int, seed: int) -> np.ndarray:
-    """Grey value noise as scene.rs documents it (lowbias32 lattice hash, bilinear, f32)."""
+    """Grey value noise as the scene format documents it (lowbias32 lattice hash, bilinear, f32)."""
     M = np.uint64(0xFFFFFFFF)
     ys, xs = np.mgrid[0:h, 0:w].astype(np.uint64)
 
@@ -97,7 +97,7 @@ def _value_noise(w: int, h: int, cell: int, octaves: int, seed: int) -> np.ndarr
 
 
 def procedural_texels(p: Mapping, srgb: bool = False) -> np.ndarray:
-    """The 8-bit RGBA texels (H×W×4 uint8) of a procedural texture (scene.rs ``Procedural``)."""
+    """The 8-bit RGBA texels (H×W×4 uint8) of a procedural texture (the scene format's ``Procedural``)."""
     (kind, a), = p.items()
     w, h = (int(x) for x in a.get("size", [256, 256]))
     ys, xs = np.mgrid[0:h, 0:w]

@@ -1,6 +1,6 @@
-"""Mip chains made on the GPU (wgsl/mipgen.wgsl) through the whole renderer: the stats show the
+"""Mip chains made on the GPU (wgsl/mipgen/mipgen.wgsl) through the whole renderer: the stats show the
 pass and its transient resources, and the levels a sampler reads match the CPU reference's.
-(Every level of every case is compared texel for texel in renderer/src/mipgen.rs's tests.)"""
+(Every level of every case is compared texel for texel in renderer/gpu/src/techniques/mipgen/'s tests.)"""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 expectation computed here from the chart frames in bake.json, identical bytes twice, progress
 on standard error, and bad bake settings as exit 2 with the JSON pointer and nothing written.
 (The bake's own unit tests — AO next to a wall, one bounce off a lit wall — are in
-renderer/src/bake.rs.)"""
+renderer/cpu/src/bake/.)"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Flat, Gouraud and Phong shading against the light model of scene.rs evaluated in NumPy.
+"""Flat, Gouraud and Phong shading against the light model of the scene format evaluated in NumPy.
 
 Planar meshes (a subdivided plane, a single quad) have vertices that are easy to replicate, so
 all three models are compared exactly there; the sphere checks per-fragment Phong against the
@@ -30,7 +30,7 @@ AMBIENT_LIGHT = [0.4, 0.45, 0.5]
 
 # The diagonal the renderer's plane uses to split each cell (see analytic.plane_grid): the
 # renderer's mesh.rs splits cell (row z, column x) as (a,b,c),(a,c,d) with a=(x,z),
-# b=(x,z+1), c=(x+1,z+1), d=(x+1,z). scene.rs does not document it; the other diagonal changes
+# b=(x,z+1), c=(x+1,z+1), d=(x+1,z). the scene format does not document it; the other diagonal changes
 # the expected image by 0.048 (Gouraud) and 0.17 (flat), so the test would notice a change.
 PLANE_DIAGONAL = "02"
 
@@ -86,7 +86,7 @@ def compare_planar(renderer, scene, verts, uvs, tris, shading, name, max_err, te
     # away from the mesh outline (background mixes in) and, for flat shading, from every
     # triangle edge (which triangle owns a pixel centre right on an edge is the rasteriser's
     # tie-break); and where every light faces the surface (N·L > 0: the specular term of a
-    # light behind the surface is not specified by scene.rs)
+    # light behind the surface is not specified by the scene format)
     outline = np.array([verts[np.argmin(verts[:, 0] + verts[:, 2])], verts[np.argmin(verts[:, 0] - verts[:, 2])],
                         verts[np.argmax(verts[:, 0] + verts[:, 2])], verts[np.argmax(verts[:, 0] - verts[:, 2])]])
     sel = on & (edge_distance_px(cam, outline, None, W, H, polygon=True) > 1.0) & (ndl > 0.02)

@@ -1,4 +1,4 @@
-"""Small scene builders the tests share (plain dicts in the scene.rs format)."""
+"""Small scene builders the tests share (plain dicts in the scene format (renderer/scene/))."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""NumPy expectations for lit scenes: the Phong model of scene.rs evaluated per fragment,
+"""NumPy expectations for lit scenes: the Phong model of the scene format evaluated per fragment,
 per vertex (Gouraud) and per triangle (flat) on planar triangle meshes seen by a camera."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The built-in meshes' UV parametrisations, as scene.rs documents them, checked with the
+"""The built-in meshes' UV parametrisations, as the scene format documents them, checked with the
 uv_gradient (red = u, green = v) seen unlit: NumPy casts rays onto the analytic surface and
 computes the documented (u, v)."""
 

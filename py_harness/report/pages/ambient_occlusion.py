@@ -27,7 +27,7 @@ def ao_analytic(page: Page) -> None:
               "bake estimates it with N cosine-weighted rays per texel; its error is noise that falls like 1/√N, and "
               "the sweep marks the ray counts whose mean error is still visible.")
     page.scene_json(Path("floor_and_wall.json"), json.dumps(bake.floor_and_wall(), indent=1),
-                    title="the analytic scene (py_harness/bake.py)")
+                    title="the analytic scene (py_harness/families/bake.py)")
     counts = [4, 16, 64] if page.quick else [4, 16, 64, 256, 1024]
     size = 64 if page.quick else 128
 

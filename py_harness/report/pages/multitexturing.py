@@ -37,7 +37,7 @@ def light_map_analytic(page: Page) -> None:
               "spot under the light. The sweep reads the atlas at 200×200 points of the floor and compares them "
               "with the irradiance I·cosθ/(c + l·d + q·d²), zero where the segment to the light meets the box.")
     page.scene_json(Path("plane_under_point_light.json"), json.dumps(bake.plane_under_point_light(), indent=1),
-                    title="the analytic scene (py_harness/bake.py)")
+                    title="the analytic scene (py_harness/families/bake.py)")
     sizes = [16, 48, 128] if page.quick else [16, 32, 64, 128, 256]
     q = bake.floor_points(100 if page.quick else 200)
     want = bake.direct_light(q)

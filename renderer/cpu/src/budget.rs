@@ -192,7 +192,7 @@ impl Budget {
             return Ok(());
         }
         let mut sorted: Vec<&(String, String, u64)> = self.items.iter().collect();
-        sorted.sort_by(|a, b| b.2.cmp(&a.2));
+        sorted.sort_by_key(|item| std::cmp::Reverse(item.2));
         let largest: Vec<String> = sorted.iter().take(3).map(|(_, what, bytes)| format!("{what}: {}", human(*bytes))).collect();
         let blamed = if last { self.items.last().unwrap_or(sorted[0]) } else { sorted[0] };
         Err(Problem::new(

@@ -115,7 +115,7 @@ const fn third(x: u8, y: u8) -> u8 {
 /// (x + y) / 2 rounded to the nearest integer, halves up.
 #[inline(always)]
 const fn half(x: u8, y: u8) -> u8 {
-    ((x as u32 + y as u32 + 1) / 2) as u8
+    (x as u32 + y as u32).div_ceil(2) as u8
 }
 
 // ------------------------------------------------------------------------------------------
@@ -920,7 +920,7 @@ pub fn default_threads() -> usize {
 /// requires block-compressed textures to be a whole number of blocks at level 0 (smaller
 /// levels are padded by the format itself).
 pub fn gpu_size_problem(w: u32, h: u32) -> Option<String> {
-    (w % 4 != 0 || h % 4 != 0).then(|| {
+    (!w.is_multiple_of(4) || !h.is_multiple_of(4)).then(|| {
         format!("bc1 needs a texture whose sides are multiples of 4 (the GPU's rule for block-compressed textures); this one is {w}×{h}")
     })
 }

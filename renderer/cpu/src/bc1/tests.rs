@@ -45,7 +45,8 @@ fn best_single_colour_error(texels: &[[u8; 4]; 16], inside: u16) -> u32 {
     let channel = |values: &Vec<u8>, c: usize| {
         values.iter().map(|&v| counted.iter().map(|&i| (texels[i][c] as i32 - v as i32).pow(2) as u32).sum::<u32>()).min().unwrap()
     };
-    let mode = |f: fn(&(Vec<u8>, Vec<u8>)) -> &Vec<u8>| channel(f(&five), 0) + channel(f(&six), 1) + channel(f(&five), 2);
+    type Palettes = (Vec<u8>, Vec<u8>);
+    let mode = |f: fn(&Palettes) -> &Vec<u8>| channel(f(&five), 0) + channel(f(&six), 1) + channel(f(&five), 2);
     let three = mode(|s| &s.1);
     if transparent { three } else { three.min(mode(|s| &s.0)) }
 }

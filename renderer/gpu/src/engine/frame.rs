@@ -542,7 +542,8 @@ impl Engine {
         if let (Some(g2), Some(vb), Some(ib)) = (res.group2, &geometry.vertex_buffer, &geometry.index_buffer) {
             if g2.has_depth_passes() {
                 let state = self.projection.as_ref().expect("made with group 2");
-                g2.encode_depth_passes(state, encoder, vb, ib, &geometry.draws, res.shadow_queries.map(|q| (&q.set, 2 * f)), res.align);
+                let meshes = crate::techniques::projection::Meshes { vertex_buffer: vb, index_buffer: ib, draws: &geometry.draws };
+                g2.encode_depth_passes(state, encoder, meshes, res.shadow_queries.map(|q| (&q.set, 2 * f)), res.align);
             }
         }
         for (pi, gp) in r.graph.passes.iter().enumerate() {

@@ -551,7 +551,7 @@ impl Engine {
                 problems.push(Problem::new(format!("/output/{name}"), format!("{v} exceeds the device's limit of {max}")));
             }
         }
-        let binding = self.gpu.device.limits().max_storage_buffer_binding_size as u64;
+        let binding = self.gpu.device.limits().max_storage_buffer_binding_size;
         for (name, needs) in &plan.textures {
             let img = &p.textures[name].image;
             let at = format!("/textures/{}", pointer_token(name));

@@ -109,7 +109,7 @@ impl Filtering {
         let device = &gpu.device;
         let (w, h) = (t.image.width as u64, t.image.height as u64);
         let bytes = (w + 1) * (h + 1) * 32;
-        let limit = device.limits().max_storage_buffer_binding_size as u64;
+        let limit = device.limits().max_storage_buffer_binding_size;
         if bytes > limit {
             return Err(Failure::Device(format!("the summed-area table of \"{name}\" needs {bytes} bytes; the device binds at most {limit}")));
         }

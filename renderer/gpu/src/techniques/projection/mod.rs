@@ -42,6 +42,14 @@ pub fn varyings(variant: ProjectionVariant) -> &'static str {
     }
 }
 
+/// The frame's meshes as the depth passes draw them: one vertex and one index buffer, and per
+/// batch its index range, base vertex and instances.
+pub struct Meshes<'a> {
+    pub vertex_buffer: &'a wgpu::Buffer,
+    pub index_buffer: &'a wgpu::Buffer,
+    pub draws: &'a [(std::ops::Range<u32>, i32, std::ops::Range<u32>)],
+}
+
 /// Layouts and pipelines kept by the engine once made.
 pub struct State {
     /// Group 2 with texgen's uniform only.
@@ -178,6 +186,39 @@ pub struct Frame {
     layer_size: u32,
 }
 
+/// Texgen's uniforms, one slot per batch (`stride` bytes apart, the dynamic-offset alignment):
+/// a slot holds one uniform, or one per texture slot where a combiner-stage material generates
+/// coordinates (then every batch's slot is that size, `uses` uniforms).
+fn texgen_uniforms(scene: &Scene, batches: &[Batch], align: u64) -> (Vec<u8>, u64, usize) {
+    let one = std::mem::size_of::<TexGenUniform>();
+    let slotted = |m: &Material| !m.stages.is_empty() && m.textures.iter().any(footprint_scene::uses::uses_texgen);
+    let uses = if batches.iter().any(|b| slotted(&scene.materials[&b.material])) { footprint_scene::limits::MAX_TEXTURE_SLOTS } else { 1 };
+    let stride = ((uses * one) as u64).next_multiple_of(align);
+    let mut bytes = vec![0u8; (stride * batches.len().max(1) as u64) as usize];
+    for (i, b) in batches.iter().enumerate() {
+        let m = &scene.materials[&b.material];
+        let tus: Vec<Option<&TextureUse>> = if slotted(m) { (0..uses).map(|k| m.textures.get(k)).collect() } else { vec![m.base_color_texture.as_ref()] };
+        for (k, tu) in tus.into_iter().enumerate() {
+            let u = projection::texgen_uniform(scene, tu);
+            bytes[i * stride as usize + k * one..][..one].copy_from_slice(bytemuck::bytes_of(&u));
+        }
+    }
+    (bytes, stride, uses)
+}
+
+/// The projectors' images as layers of one array texture (a 1×1 white one when there are none).
+fn projector_textures(gpu: &Gpu, projector_images: &[&PreparedTexture], add: &mut dyn FnMut(serde_json::Value)) -> wgpu::Texture {
+    let (pw, ph) = projector_images.first().map_or((1, 1), |t| (t.image.width, t.image.height));
+    let srgb = projector_images.first().is_none_or(|t| t.srgb);
+    let white = [255u8; 4];
+    let layers: Vec<&[u8]> = if projector_images.is_empty() { vec![&white] } else { projector_images.iter().map(|t| t.image.texels.as_slice()).collect() };
+    let (ptex, pdesc) = gpu.rgba8_layers("projector textures", pw, ph, srgb, &layers);
+    let mut record = texture_record("projector textures", "projector textures", &pdesc);
+    record["layers"] = json!(pdesc.size.depth_or_array_layers);
+    add(record);
+    ptex
+}
+
 /// Build bind group 2 for a frame: texgen uniforms for every batch, and with `projection` the
 /// projector textures, shadow maps, samplers and matrices. `add` records each resource.
 #[allow(clippy::too_many_arguments)]
@@ -195,20 +236,7 @@ pub fn frame(
     let device = &gpu.device;
     let align = device.limits().min_uniform_buffer_offset_alignment as u64;
     let one = std::mem::size_of::<TexGenUniform>();
-    // A batch's slot holds one texgen uniform, or one per texture slot where a combiner-stage
-    // material generates coordinates (then every batch's slot is that size).
-    let slotted = |m: &Material| !m.stages.is_empty() && m.textures.iter().any(footprint_scene::uses::uses_texgen);
-    let uses = if batches.iter().any(|b| slotted(&scene.materials[&b.material])) { footprint_scene::limits::MAX_TEXTURE_SLOTS } else { 1 };
-    let stride = ((uses * one) as u64).next_multiple_of(align);
-    let mut texgen_bytes = vec![0u8; (stride * batches.len().max(1) as u64) as usize];
-    for (i, b) in batches.iter().enumerate() {
-        let m = &scene.materials[&b.material];
-        let tus: Vec<Option<&TextureUse>> = if slotted(m) { (0..uses).map(|k| m.textures.get(k)).collect() } else { vec![m.base_color_texture.as_ref()] };
-        for (k, tu) in tus.into_iter().enumerate() {
-            let u = projection::texgen_uniform(scene, tu);
-            texgen_bytes[i * stride as usize + k * one..][..one].copy_from_slice(bytemuck::bytes_of(&u));
-        }
-    }
+    let (texgen_bytes, stride, uses) = texgen_uniforms(scene, batches, align);
     let buffer = |add: &mut dyn FnMut(serde_json::Value), label: &str, bytes: &[u8], usage| {
         add(json!({"kind": "buffer", "label": label, "bytes": bytes.len()}));
         crate::util::buffer_with(gpu, label, bytes, usage)
@@ -223,15 +251,7 @@ pub fn frame(
     let projection_buffer = buffer(add, "projection uniforms", bytemuck::bytes_of(&projection::projection_uniform(scene)), wgpu::BufferUsages::UNIFORM);
     let masks = projection::cull_masks(scene, batches);
     let cull_buffer = buffer(add, "projector cull masks", bytemuck::cast_slice(&masks), wgpu::BufferUsages::STORAGE);
-    // The projectors' images as layers of one array texture (a 1×1 one when there are none).
-    let (pw, ph) = projector_images.first().map_or((1, 1), |t| (t.image.width, t.image.height));
-    let srgb = projector_images.first().is_none_or(|t| t.srgb);
-    let white = [255u8; 4];
-    let layers: Vec<&[u8]> = if projector_images.is_empty() { vec![&white] } else { projector_images.iter().map(|t| t.image.texels.as_slice()).collect() };
-    let (ptex, pdesc) = gpu.rgba8_layers("projector textures", pw, ph, srgb, &layers);
-    let mut record = texture_record("projector textures", "projector textures", &pdesc);
-    record["layers"] = json!(pdesc.size.depth_or_array_layers);
-    add(record);
+    let ptex = projector_textures(gpu, projector_images, add);
     // Shadow maps: one layer per caster, each the size of the largest (1×1 when none casts).
     let casters: Vec<Caster> = projection::casters(scene).into_iter().map(|(c, _)| c).collect();
     let layer_size = projection::shadow_layer_size(scene);
@@ -308,7 +328,8 @@ impl Frame {
     }
 
     /// The casters' depth passes (before the main pass); `timestamps` brackets them all.
-    pub fn encode_depth_passes(&self, state: &State, encoder: &mut wgpu::CommandEncoder, vertex_buffer: &wgpu::Buffer, index_buffer: &wgpu::Buffer, draws: &[(std::ops::Range<u32>, i32, std::ops::Range<u32>)], timestamps: Option<(&wgpu::QuerySet, u32)>, align: u64) {
+    pub fn encode_depth_passes(&self, state: &State, encoder: &mut wgpu::CommandEncoder, meshes: Meshes, timestamps: Option<(&wgpu::QuerySet, u32)>, align: u64) {
+        let Meshes { vertex_buffer, index_buffer, draws } = meshes;
         let n = self.casters.len();
         for (i, c) in self.casters.iter().enumerate() {
             // The first pass writes the start, the last the end (passes between write none).

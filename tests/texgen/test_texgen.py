@@ -309,7 +309,7 @@ def test_cube_faces_from_six_files(renderer):
     (lambda s: s.update(projectors=[{"position": [0, 1, 0], "target": [0, 0, 0], "texture": "uv"}] * 5), "/projectors"),
     (lambda s: s.update(lights=[{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "shadow": {"pcf_size": 4}}]), "/lights/0/shadow/pcf_size"),
 ])
-def test_bad_issue4_input_names_the_field(renderer, change, pointer):
+def test_bad_texgen_or_projection_input_names_the_field(renderer, change, pointer):
     from py_harness.core.renderer import RenderError
     sc = coord_scene({})
     change(sc)
@@ -319,7 +319,7 @@ def test_bad_issue4_input_names_the_field(renderer, change, pointer):
     assert any(p.pointer == pointer for p in e.value.problems), [str(p) for p in e.value.problems]
 
 
-def test_a_scene_without_issue4_features_has_no_group_2_resources(renderer):
+def test_a_scene_without_texgen_or_projection_has_no_group_2_resources(renderer):
     """Rule 3: plain scenes get no texgen uniforms, projection resources or depth pass, and
     the shader variants keep their names."""
     st = renderer.render(coord_scene({})).stats

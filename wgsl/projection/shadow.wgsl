@@ -1,4 +1,4 @@
-// Shadow maps and the projectors' data (issue 4), in bind group 2 beside texgen's uniform.
+// Shadow maps and the projectors' data, in bind group 2 beside texgen's uniform.
 // The engine adds this file only when the scene has a projector or a shadow-casting light
 // (ShaderKey `projection`), and projectors.wgsl only when it has a projector (their varyings
 // and loop cost lavapipe's fragments even with no projector to light); projection_off.wgsl

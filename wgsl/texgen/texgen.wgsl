@@ -1,4 +1,4 @@
-// Texture-coordinate generation (issue 4): where a texture use's (s, t, r, q) come from, the
+// Texture-coordinate generation: where a texture use's (s, t, r, q) come from, the
 // texture matrix, and affine against perspective-correct interpolation. The engine adds this
 // file to the main pass's shader only for pipelines of materials that use it (ShaderKey
 // `texgen`); the source is a uniform code (TEXGEN_*, generated from scene::TexCoordSource),

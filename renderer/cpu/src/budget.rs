@@ -130,7 +130,7 @@ impl Budget {
                 }
             }
         }
-        // Issue 4: the shadow maps (one 4-byte layer per caster, each the largest's size) and
+        // Projection: the shadow maps (one 4-byte layer per caster, each the largest's size) and
         // the projectors' textures (layers of one array texture, so each counts again).
         // A point light's cube takes six layers.
         let lights = scene.lights.iter().filter_map(|l| l.shadow().map(|s| (s, l.shadow_layers())));

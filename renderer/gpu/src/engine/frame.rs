@@ -470,7 +470,7 @@ impl Engine {
         })
     }
 
-    /// Bind group 2 (issue 4), only for scenes with generated coordinates, projectors or
+    /// Bind group 2 (texgen and projection), only for scenes with generated coordinates, projectors or
     /// shadow maps; with the depth pipelines it compiled.
     fn projection_frame(&mut self, r: &Request, geometry: &Geometry, phases: &mut Phases, ledger: &mut Ledger) -> Result<(Option<crate::techniques::projection::Frame>, u64), Failure> {
         if !r.plan.variants.iter().any(|k| k.texgen != TexgenVariant::Off || k.projection != ProjectionVariant::Off) {

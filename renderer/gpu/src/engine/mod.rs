@@ -187,7 +187,8 @@ pub struct Engine {
     mipgen: Option<crate::techniques::mipgen::MipGen>,
     /// Shader modules with texgen, projection or bake parts, by those parts; made on first use.
     modules: HashMap<(TexgenVariant, ProjectionVariant, bool), wgpu::ShaderModule>,
-    /// Issue 4's layouts and depth pipelines, made when a scene first needs them.
+    /// Texgen's and projection's layouts and the shadow maps' depth pipelines, made when a
+    /// scene first needs them.
     projection: Option<crate::techniques::projection::State>,
     /// Pipeline layouts with a cube texture or bind group 2, by (cube, group 2 kind).
     extra_layouts: HashMap<(TextureGroup, bool, Group2), wgpu::PipelineLayout>,

@@ -1,5 +1,6 @@
-//! The CPU side of texture-coordinate generation, projectors and shadow maps: texgen and texture matrices (evaluated by
-//! `wgsl/texgen/texgen.wgsl`), texture animation, projectors and shadow maps (`wgsl/projection/shadow.wgsl`,
+//! The CPU side of texture-coordinate generation, projectors and shadow maps: texgen sources
+//! and texture matrices (evaluated by `wgsl/texgen/texgen.wgsl`), texture animation, and the
+//! projectors' and shadow casters' matrices and uniforms (`wgsl/projection/shadow.wgsl`,
 //! `wgsl/projection/shadow_depth.wgsl`). Everything here is derived from the scene per frame; a scene
 //! that uses none of it gets none of it (no bind group 2, no depth pass, the shader parts
 //! replaced by no-op hooks).

@@ -80,7 +80,7 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
         Bc1Command::Encode { input, output: out, mode, mips, linear, threads } => {
             check_writable(&out)?;
             let img = read_image(&input)?;
-            let levels = if mips { image::mip_chain(&img, !linear, MipKernel::Box) } else { vec![img.clone()] };
+            let levels = if mips { image::mips::mip_chain(&img, !linear, MipKernel::Box) } else { vec![img.clone()] };
             let t = Instant::now();
             let blocks = bc1::encode_levels(&levels, mode, threads.map_or_else(bc1::default_threads, |n| n as usize));
             let ms = t.elapsed().as_secs_f64() * 1000.0;

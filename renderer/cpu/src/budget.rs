@@ -33,7 +33,7 @@ pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
 
 /// Bytes of a BC1 texture (with its full chain when `mips`): 8 per block of every level.
 pub fn bc1_texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
-    let levels = if mips { crate::image::mip_level_count(w.max(1), h.max(1)) } else { 1 };
+    let levels = if mips { crate::image::mips::mip_level_count(w.max(1), h.max(1)) } else { 1 };
     (0..levels).map(|l| crate::bc1::level_bytes((w >> l).max(1), (h >> l).max(1)) as u64).sum()
 }
 
@@ -122,7 +122,7 @@ impl Budget {
                     b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), mipgen_scratch_bytes(w, h));
                 }
                 if needs.ripmap {
-                    let (aw, ah) = crate::image::ripmap_atlas_size(w, h);
+                    let (aw, ah) = crate::image::ripmap::ripmap_atlas_size(w, h);
                     b.add(&at, &format!("the RIP-map atlas of \"{name}\""), aw as u64 * ah as u64 * 4);
                 }
                 if needs.summed_area {
@@ -262,7 +262,7 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
 /// Bytes of the packed 8-bit levels 1.. that GPU mip generation copies out (rows padded for
 /// the copies).
 pub fn packed_level_bytes(w: u32, h: u32) -> u64 {
-    (1..crate::image::mip_level_count(w, h)).map(|l| level_size(w, h, l)).map(|(lw, lh)| (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64).sum()
+    (1..crate::image::mips::mip_level_count(w, h)).map(|l| level_size(w, h, l)).map(|(lw, lh)| (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64).sum()
 }
 
 /// GPU memory a chain made on the GPU needs while it is made, beside the texture: both float

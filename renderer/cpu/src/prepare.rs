@@ -112,7 +112,7 @@ fn load_cube(c: &CubeTexture, base_dir: &Path, cache: &mut ImageCache) -> Result
     match c {
         CubeTexture::DirectionGradient { size } => {
             let key = format!("cube:direction_gradient:{size}");
-            let img = cache.get_or(&key, || Ok(crate::image::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
+            let img = cache.get_or(&key, || Ok(crate::image::procedural::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
             Ok((img, key))
         }
         CubeTexture::Faces(files) => {
@@ -204,7 +204,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             if used {
                 let srgb = t.srgb.unwrap_or(false);
                 let key = format!("procedural:{}:srgb={srgb}", serde_json::to_string(p).expect("serialisable"));
-                let image = cache.get_or(&key, || Ok(image::procedural(p, srgb))).map_err(Failure::Device)?;
+                let image = cache.get_or(&key, || Ok(image::procedural::procedural(p, srgb))).map_err(Failure::Device)?;
                 textures.insert(name.clone(), PreparedTexture { image, srgb, key });
             }
         }

@@ -466,7 +466,7 @@ impl Engine {
         if self.ripmaps.contains_key(&key) {
             return (key, true);
         }
-        let atlas = image::ripmap_atlas(&t.image, t.srgb);
+        let atlas = image::ripmap::ripmap_atlas(&t.image, t.srgb);
         let label = format!("{name} ripmap");
         let (tex, desc) = self.gpu.rgba8_layers(&label, atlas.width, atlas.height, t.srgb, &[&atlas.texels]);
         let view = tex.create_view(&wgpu::TextureViewDescriptor::default());
@@ -656,7 +656,7 @@ impl Engine {
             // What a sampler method derives from the texture must fit the device too: bad
             // input (exit 2) rather than a device error.
             if needs.ripmap {
-                let (aw, ah) = image::ripmap_atlas_size(img.width, img.height);
+                let (aw, ah) = image::ripmap::ripmap_atlas_size(img.width, img.height);
                 if aw.max(ah) > max {
                     problems.push(Problem::new(at.clone(), format!("its RIP-map atlas would be {aw}×{ah}, over the device's limit of {max}")));
                 }

@@ -22,7 +22,7 @@ pub fn upload_bc1(gpu: &Gpu, label: &str, img: &Rgba8, srgb: bool, mips: Option<
     }
     let t0 = Instant::now();
     let levels = match mips {
-        Some(kernel) => image::mip_chain(img, srgb, kernel),
+        Some(kernel) => image::mips::mip_chain(img, srgb, kernel),
         None => vec![img.clone()],
     };
     let chain_ms = t0.elapsed().as_secs_f64() * 1000.0;

@@ -1,8 +1,8 @@
 //! Mip chains made on the GPU: `wgsl/mipgen/mipgen.wgsl`'s compute passes, recorded and submitted at
-//! upload, with the CPU reference (`image::mip_chain`) as the other choice.
+//! upload, with the CPU reference (`image::mips::mip_chain`) as the other choice.
 //!
 //! One dispatch per level: level n+1 from the float values of level n (see the shader's
-//! header for the precision argument). The weight tables are `image::mip_weights`, built
+//! header for the precision argument). The weight tables are `image::mips::mip_weights`, built
 //! here once per axis and level and uploaded, so the shader and the CPU reference apply the
 //! same numbers. The 8-bit levels are written as packed texels into one buffer and copied into
 //! the texture after the pass. Transient resources (tables, float levels, packed texels,
@@ -50,7 +50,7 @@ pub fn lut() -> Vec<f32> {
 
 /// Append one axis's taps to the shader's table: per output [first, count, weights offset],
 /// then the weights as f32 bits. Returns the table's offset.
-fn push_table(taps: &[image::Taps], out: &mut Vec<u32>) -> u32 {
+fn push_table(taps: &[image::mips::Taps], out: &mut Vec<u32>) -> u32 {
     let base = out.len() as u32;
     let mut weights = base + 3 * taps.len() as u32;
     for t in taps {
@@ -65,7 +65,7 @@ fn push_table(taps: &[image::Taps], out: &mut Vec<u32>) -> u32 {
 }
 
 /// The most input texels a tile of 8 outputs reaches along one axis with these taps.
-fn max_tile_span(taps: &[image::Taps]) -> u32 {
+fn max_tile_span(taps: &[image::mips::Taps]) -> u32 {
     taps.chunks(TILE as usize).map(|c| c.last().map_or(0, |l| l.last().unwrap().0 + 1) - c[0][0].0).max().unwrap_or(0)
 }
 
@@ -137,7 +137,7 @@ impl MipGen {
     pub fn generate(&self, gpu: &Gpu, texture: &wgpu::Texture, w: u32, h: u32, srgb: bool, kernel: MipKernel) -> Result<MipReport, Failure> {
         let t0 = Instant::now();
         let device = &gpu.device;
-        let levels = image::mip_level_count(w, h);
+        let levels = image::mips::mip_level_count(w, h);
         assert!(levels > 1 && texture.mip_level_count() == levels);
 
         // Tables, uniforms and the packed-texel layout, level by level.
@@ -154,7 +154,7 @@ impl MipGen {
                 if let Some(&(_, at)) = tables_made.iter().find(|(k, _)| *k == (n, vertical)) {
                     return at;
                 }
-                let taps = image::mip_weights(kernel, n);
+                let taps = image::mips::mip_weights(kernel, n);
                 // The shader's workgroup memory holds SPAN rows and columns per tile.
                 assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
                 let at = push_table(&taps, table);
@@ -307,7 +307,7 @@ impl MipGen {
 /// says why.
 pub fn upload(gpu: &Gpu, mipgen: &mut Option<MipGen>, label: &str, img: &Rgba8, srgb: bool, mips: Option<(MipKernel, MipGeneration)>) -> Result<Uploaded, Failure> {
     let device = &gpu.device;
-    let levels = if mips.is_some() { image::mip_level_count(img.width, img.height) } else { 1 };
+    let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
     let mut method = mips.map(|(_, g)| g);
     let mut fallback = None;
     if levels > 1 && method == Some(MipGeneration::Gpu) {
@@ -345,7 +345,7 @@ pub fn upload(gpu: &Gpu, mipgen: &mut Option<MipGen>, label: &str, img: &Rgba8, 
             report = Some(mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate(gpu, &tex, img.width, img.height, srgb, kernel)?);
         } else {
             let t0 = Instant::now();
-            let chain = image::mip_chain(img, srgb, kernel);
+            let chain = image::mips::mip_chain(img, srgb, kernel);
             let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
             for (level, l) in chain.iter().enumerate().skip(1) {
                 write(level as u32, l);
@@ -439,12 +439,12 @@ mod tests {
                 for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
                     // Noise (every rounding boundary crossed somewhere, the worst case for
                     // ringing) and smooth value noise (errors that only show on gradients).
-                    let smooth = image::procedural(&Procedural::ValueNoise { size: [w, h], cell: 16, octaves: 3, seed: 3 }, srgb);
+                    let smooth = image::procedural::procedural(&Procedural::ValueNoise { size: [w, h], cell: 16, octaves: 3, seed: 3 }, srgb);
                     for (what, img) in [("noise", noise(w, h)), ("value noise", smooth)] {
                         let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((kernel, MipGeneration::Gpu))).unwrap();
                         assert_eq!(up.record["mip_generation"], "gpu");
                         let got = read_levels(gpu, &up.texture);
-                        let want = image::mip_chain(&img, srgb, kernel);
+                        let want = image::mips::mip_chain(&img, srgb, kernel);
                         assert_eq!(got.len(), want.len());
                         assert!(got[0] == img, "{w}×{h}: level 0 is not the image");
                         let (mut worst, mut differing, mut total) = (0, 0, 0);
@@ -513,16 +513,16 @@ mod tests {
         let photo = image::decode_image(&std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/textures/gravel.png")).unwrap()).unwrap();
         let cases = [
             ("gravel photo", photo),
-            ("value noise 1023×511", image::procedural(&Procedural::ValueNoise { size: [1023, 511], cell: 64, octaves: 4, seed: 3 }, true)),
-            ("uv gradient 1024²", image::procedural(&Procedural::UvGradient { size: [1024, 1024] }, true)),
+            ("value noise 1023×511", image::procedural::procedural(&Procedural::ValueNoise { size: [1023, 511], cell: 64, octaves: 4, seed: 3 }, true)),
+            ("uv gradient 1024²", image::procedural::procedural(&Procedural::UvGradient { size: [1024, 1024] }, true)),
         ];
         let (mut lines, mut overall) = (Vec::new(), 0);
         for (name, img) in &cases {
             for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
-                let float = image::mip_chain(img, true, kernel);
+                let float = image::mips::mip_chain(img, true, kernel);
                 let mut quantised = vec![img.clone()];
                 while let Some(l) = quantised.last().filter(|l| l.width > 1 || l.height > 1) {
-                    let (w, h, px) = image::downsample(kernel, l.width, l.height, &image::to_linear(l, true));
+                    let (w, h, px) = image::mips::downsample(kernel, l.width, l.height, &image::to_linear(l, true));
                     quantised.push(image::from_linear(w, h, &px, true));
                 }
                 let diffs: Vec<(u8, usize)> = float.iter().zip(&quantised).skip(1).map(|(a, b)| max_diff(a, b)).collect();
@@ -541,7 +541,7 @@ mod tests {
     fn tables_are_contiguous_and_fit_the_shader_tile() {
         for n in (1u32..=600).chain([1023, 1024, 1025, 4095, 4096, 4097, 16383, 16384]) {
             for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
-                let taps = image::mip_weights(kernel, n);
+                let taps = image::mips::mip_weights(kernel, n);
                 assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} n={n}: {}", max_tile_span(&taps));
                 let mut table = Vec::new();
                 push_table(&taps, &mut table);

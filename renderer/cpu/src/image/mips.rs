@@ -1,180 +1,8 @@
-//! Texture texels on the CPU: image files, procedural patterns, and the CPU mip chain.
+//! Mip maps on the CPU: the level count, the box and Lanczos-3 kernels' weights (the one home
+//! of the tables the GPU's mip generation uploads too), downsampling by them, and mip chains.
 
-use glam::Vec3;
-use footprint_scene::{MipKernel, Procedural};
-
-/// An RGBA8 image, row-major from the top-left texel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Rgba8 {
-    pub width: u32,
-    pub height: u32,
-    pub texels: Vec<u8>,
-}
-
-/// The sRGB transfer function (IEC 61966-2-1), encoded value -> linear light.
-pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// Linear light -> sRGB-encoded value.
-pub fn linear_to_srgb(l: f32) -> f32 {
-    if l <= 0.0031308 {
-        l * 12.92
-    } else {
-        1.055 * l.powf(1.0 / 2.4) - 0.055
-    }
-}
-
-/// Quantise a [0, 1] value to 8 bits, rounding to nearest.
-pub fn to_unorm8(v: f32) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0).round() as u8
-}
-
-/// Decode a PNG or JPEG file's bytes to RGBA8. The decoder's limits are the scene limits
-/// (`MAX_DIMENSION` per side, `MAX_GPU_BYTES` of memory), so a file whose header claims a huge
-/// image fails cleanly instead of allocating it.
-pub fn decode_image(bytes: &[u8]) -> Result<Rgba8, String> {
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format().map_err(|e| e.to_string())?;
-    reader.limits(decoder_limits());
-    let img = reader.decode().map_err(|e| e.to_string())?;
-    let rgba = img.to_rgba8();
-    Ok(Rgba8 { width: rgba.width(), height: rgba.height(), texels: rgba.into_raw() })
-}
-
-fn decoder_limits() -> image::Limits {
-    let mut l = image::Limits::default();
-    l.max_image_width = Some(footprint_scene::limits::MAX_DIMENSION);
-    l.max_image_height = Some(footprint_scene::limits::MAX_DIMENSION);
-    l.max_alloc = Some(footprint_scene::limits::MAX_GPU_BYTES);
-    l
-}
-
-/// Read a texture file's header: its size, checked against `MAX_DIMENSION`. The file must be
-/// a regular file of at most `MAX_ASSET_FILE_BYTES`.
-pub fn file_dimensions(path: &std::path::Path) -> Result<(u32, u32), String> {
-    use footprint_scene::limits::{check_regular_file, MAX_ASSET_FILE_BYTES, MAX_DIMENSION};
-    check_regular_file(path, MAX_ASSET_FILE_BYTES)?;
-    // Only the header is read (the file is read whole once, when it is decoded).
-    let (w, h) = image::ImageReader::open(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))
-        .and_then(|r| r.with_guessed_format().map_err(|e| format!("cannot read {}: {e}", path.display())))
-        .and_then(|mut r| {
-            r.no_limits();
-            r.into_dimensions().map_err(|e| format!("cannot decode {}: {e}", path.display()))
-        })?;
-    if w == 0 || h == 0 || w > MAX_DIMENSION || h > MAX_DIMENSION {
-        return Err(format!("{} is {w}×{h}; each side must be 1..={MAX_DIMENSION}", path.display()));
-    }
-    Ok((w, h))
-}
-
-/// Read and decode a texture file (after `file_dimensions` accepted it).
-pub fn load_file(path: &std::path::Path) -> Result<Rgba8, String> {
-    let bytes = footprint_scene::limits::read_regular_file(path, footprint_scene::limits::MAX_ASSET_FILE_BYTES)?;
-    decode_image(&bytes).map_err(|e| format!("cannot decode {}: {e}", path.display()))
-}
-
-/// Generate a procedural texture. Colours are linear; with `srgb` the texels are sRGB-encoded.
-pub fn procedural(p: &Procedural, srgb: bool) -> Rgba8 {
-    let size = match p {
-        Procedural::Checker { size, .. }
-        | Procedural::Grid { size, .. }
-        | Procedural::UvGradient { size }
-        | Procedural::ValueNoise { size, .. } => *size,
-    };
-    let (w, h) = (size[0], size[1]);
-    let noise = match p {
-        Procedural::ValueNoise { cell, octaves, seed, .. } => Some(ValueNoise { w, h, cell: *cell, octaves: *octaves, seed: *seed }),
-        _ => None,
-    };
-    let mut texels = Vec::with_capacity((w * h * 4) as usize);
-    for y in 0..h {
-        for x in 0..w {
-            let c: [f32; 4] = match p {
-                Procedural::Checker { cell, color_a, color_b, .. } => {
-                    if ((x / cell) + (y / cell)) % 2 == 0 { *color_a } else { *color_b }
-                }
-                Procedural::Grid { cell, line_width, line_color, background, .. } => {
-                    if x % cell < *line_width || y % cell < *line_width { *line_color } else { *background }
-                }
-                Procedural::UvGradient { .. } => [(x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32, 0.0, 1.0],
-                Procedural::ValueNoise { .. } => {
-                    let v = noise.as_ref().map_or(0.0, |n| n.at(x, y));
-                    [v, v, v, 1.0]
-                }
-            };
-            for (i, ch) in c.iter().enumerate() {
-                let v = if srgb && i < 3 { linear_to_srgb(*ch) } else { *ch };
-                texels.push(to_unorm8(v));
-            }
-        }
-    }
-    Rgba8 { width: w, height: h, texels }
-}
-
-struct ValueNoise {
-    w: u32,
-    h: u32,
-    cell: u32,
-    octaves: u32,
-    seed: u32,
-}
-
-impl ValueNoise {
-    /// A lattice value in [0, 1), from an integer hash (lowbias32 by Chris Wellons).
-    fn lattice(&self, ix: u32, iy: u32, octave: u32) -> f32 {
-        let mut v = ix.wrapping_mul(0x9E37_79B9) ^ iy.wrapping_mul(0x85EB_CA6B) ^ octave.wrapping_mul(0xC2B2_AE35) ^ self.seed;
-        v ^= v >> 16;
-        v = v.wrapping_mul(0x7feb_352d);
-        v ^= v >> 15;
-        v = v.wrapping_mul(0x846c_a68b);
-        v ^= v >> 16;
-        (v >> 8) as f32 / (1u32 << 24) as f32
-    }
-
-    fn at(&self, x: u32, y: u32) -> f32 {
-        let (mut sum, mut weight, mut amplitude) = (0.0, 0.0, 1.0);
-        for o in 0..self.octaves {
-            let cell = (self.cell >> o).max(1);
-            // The lattice wraps with the texture, so a size divisible by the cell tiles.
-            let (nx, ny) = (self.w.div_ceil(cell), self.h.div_ceil(cell));
-            let (fx, fy) = (x as f32 / cell as f32, y as f32 / cell as f32);
-            let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
-            let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
-            let l = |ix: u32, iy: u32| self.lattice(ix % nx, iy % ny, o);
-            let top = l(x0, y0) * (1.0 - tx) + l(x0 + 1, y0) * tx;
-            let bottom = l(x0, y0 + 1) * (1.0 - tx) + l(x0 + 1, y0 + 1) * tx;
-            sum += amplitude * (top * (1.0 - ty) + bottom * ty);
-            weight += amplitude;
-            amplitude *= 0.5;
-        }
-        sum / weight
-    }
-}
-
-/// Linear-light float RGBA of an RGBA8 image (alpha is always linear). The decode is a table
-/// of `srgb_to_linear(k / 255)` for the 256 values: the same numbers, without a `powf` each.
-pub fn to_linear(img: &Rgba8, srgb: bool) -> Vec<[f32; 4]> {
-    static TABLES: std::sync::OnceLock<([f32; 256], [f32; 256])> = std::sync::OnceLock::new();
-    let (decode, unorm) = TABLES.get_or_init(|| (std::array::from_fn(|k| srgb_to_linear(k as f32 / 255.0)), std::array::from_fn(|k| k as f32 / 255.0)));
-    let colour = if srgb { decode } else { unorm };
-    img.texels.chunks_exact(4).map(|t| [colour[t[0] as usize], colour[t[1] as usize], colour[t[2] as usize], unorm[t[3] as usize]]).collect()
-}
-
-/// RGBA8 texels of linear-light float RGBA (sRGB-encoded when `srgb`; alpha stays linear).
-pub fn from_linear(w: u32, h: u32, px: &[[f32; 4]], srgb: bool) -> Rgba8 {
-    let mut texels = Vec::with_capacity(px.len() * 4);
-    for p in px {
-        for (i, v) in p.iter().enumerate() {
-            texels.push(to_unorm8(if srgb && i < 3 { linear_to_srgb(*v) } else { *v }));
-        }
-    }
-    Rgba8 { width: w, height: h, texels }
-}
+use super::{from_linear, to_linear, Rgba8};
+use footprint_scene::MipKernel;
 
 /// Number of levels in a full chain down to 1×1.
 pub fn mip_level_count(w: u32, h: u32) -> u32 {
@@ -325,45 +153,6 @@ pub fn downsample_axis(w: u32, h: u32, px: &[[f32; 4]], along_x: bool) -> (u32, 
     (nw, nh, out)
 }
 
-/// The RIP map of `base` (levels reduced separately along u and v, in linear light when
-/// `srgb`) packed in one atlas: level (i, j), of size max(1, W >> i) × max(1, H >> j), starts at
-/// (Σ_{k<i} max(1, W >> k), Σ_{k<j} max(1, H >> k)) — the layout `rip_offset` in
-/// wgsl/filtering/filtering.wgsl reads. The atlas is about 4× the texture (a mip chain is 4/3×).
-/// The size of the RIP-map atlas of a `width`×`height` texture: every level w / 2^i × h / 2^j
-/// side by side, so about twice the texture's size on each axis.
-pub fn ripmap_atlas_size(width: u32, height: u32) -> (u32, u32) {
-    let side = |n: u32| (0..mip_level_count(n, 1)).map(|k| (n >> k).max(1)).sum::<u32>();
-    (side(width), side(height))
-}
-
-pub fn ripmap_atlas(base: &Rgba8, srgb: bool) -> Rgba8 {
-    let (nx, ny) = (mip_level_count(base.width, 1), mip_level_count(1, base.height));
-    let (aw, ah) = ripmap_atlas_size(base.width, base.height);
-    let mut atlas = vec![[0.0f32; 4]; (aw * ah) as usize];
-    let (mut w, mut h, mut column) = (base.width, base.height, to_linear(base, srgb));
-    let mut ox = 0;
-    for i in 0..nx {
-        if i > 0 {
-            (w, h, column) = downsample_axis(w, h, &column, true);
-        }
-        let (mut lw, mut lh, mut level) = (w, h, column.clone());
-        let mut oy = 0;
-        for j in 0..ny {
-            if j > 0 {
-                (lw, lh, level) = downsample_axis(lw, lh, &level, false);
-            }
-            for y in 0..lh {
-                for x in 0..lw {
-                    atlas[((oy + y) * aw + ox + x) as usize] = level[(y * lw + x) as usize];
-                }
-            }
-            oy += lh;
-        }
-        ox += w;
-    }
-    from_linear(aw, ah, &atlas, srgb)
-}
-
 /// The full mip chain of `base` with `kernel`, filtered in linear light when `srgb`. Each
 /// level is made from the float values of the level above, not from its 8-bit texels.
 pub fn mip_chain(base: &Rgba8, srgb: bool, kernel: MipKernel) -> Vec<Rgba8> {
@@ -382,42 +171,11 @@ pub fn mip_chain_cpu(base: &Rgba8, srgb: bool) -> Vec<Rgba8> {
     mip_chain(base, srgb, MipKernel::Box)
 }
 
-/// The six faces of the direction-gradient cube, stacked top to bottom (+x, −x, +y, −y, +z, −z):
-/// each texel is its unit direction d as (d + 1) / 2, in WebGPU's (Vulkan's) face frames.
-pub fn direction_gradient_cube(size: u32) -> Rgba8 {
-    let mut texels = Vec::with_capacity((size * size * 24) as usize);
-    for face in 0..6 {
-        for y in 0..size {
-            for x in 0..size {
-                let (sc, tc) = (2.0 * (x as f32 + 0.5) / size as f32 - 1.0, 2.0 * (y as f32 + 0.5) / size as f32 - 1.0);
-                let d = match face {
-                    0 => Vec3::new(1.0, -tc, -sc),
-                    1 => Vec3::new(-1.0, -tc, sc),
-                    2 => Vec3::new(sc, 1.0, tc),
-                    3 => Vec3::new(sc, -1.0, -tc),
-                    4 => Vec3::new(sc, -tc, 1.0),
-                    _ => Vec3::new(-sc, -tc, -1.0),
-                }
-                .normalize();
-                let c = (d + Vec3::ONE) * 0.5;
-                texels.extend([c.x, c.y, c.z, 1.0].map(crate::image::to_unorm8));
-            }
-        }
-    }
-    Rgba8 { width: size, height: size * 6, texels }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn srgb_round_trips_every_8_bit_value() {
-        for v in 0..=255u8 {
-            let l = srgb_to_linear(v as f32 / 255.0);
-            assert_eq!(to_unorm8(linear_to_srgb(l)), v);
-        }
-    }
+    use crate::image::procedural::procedural;
+    use footprint_scene::Procedural;
 
     #[test]
     fn box_weights_give_every_input_equal_total_weight() {
@@ -551,43 +309,5 @@ mod tests {
         let img = Rgba8 { width: 2, height: 1, texels: vec![0, 0, 0, 255, 255, 255, 255, 255] };
         let chain = mip_chain_cpu(&img, true);
         assert_eq!(chain[1].texels, vec![188, 188, 188, 255]);
-    }
-
-    #[test]
-    fn ripmap_levels_sit_where_the_shader_looks_and_keep_the_mean() {
-        let img = procedural(&Procedural::ValueNoise { size: [8, 4], cell: 2, octaves: 2, seed: 3 }, false);
-        let atlas = ripmap_atlas(&img, false);
-        // x levels 8, 4, 2, 1 and y levels 4, 2, 1.
-        assert_eq!((atlas.width, atlas.height), (8 + 4 + 2 + 1, 4 + 2 + 1));
-        let texel = |x: u32, y: u32| atlas.texels[((y * atlas.width + x) * 4) as usize];
-        // Level (0, 0) is the texture itself.
-        assert_eq!(texel(3, 2), img.texels[((2 * 8 + 3) * 4) as usize]);
-        // Level (3, 2) is 1×1 at (8+4+2, 4+2): the mean of everything.
-        let mean = img.texels.chunks_exact(4).map(|t| t[0] as f32).sum::<f32>() / 32.0;
-        assert!((texel(14, 6) as f32 - mean).abs() <= 1.0, "{} vs {mean}", texel(14, 6));
-        // Level (1, 0) is 4×4 at (8, 0): pairs along x averaged, rows untouched.
-        let pair = (img.texels[0] as f32 + img.texels[4] as f32) / 2.0;
-        assert!((texel(8, 0) as f32 - pair).abs() <= 0.5 + 1e-3);
-    }
-
-    #[test]
-    fn checker_starts_with_color_a_top_left() {
-        let img = procedural(&Procedural::Checker { size: [4, 4], cell: 2, color_a: [1.0; 4], color_b: [0.0, 0.0, 0.0, 1.0] }, false);
-        assert_eq!(&img.texels[0..4], &[255, 255, 255, 255]);
-        assert_eq!(&img.texels[8..12], &[0, 0, 0, 255]);
-    }
-
-    #[test]
-    fn value_noise_tiles_when_the_cell_divides_the_size() {
-        let n = ValueNoise { w: 64, h: 64, cell: 16, octaves: 3, seed: 1 };
-        for y in 0..64 {
-            for x in 0..64 {
-                // One tile further on must read the same lattice values.
-                assert_eq!(n.at(x + 64, y), n.at(x, y));
-                assert_eq!(n.at(x, y + 64), n.at(x, y));
-            }
-        }
-        let other_seed = ValueNoise { seed: 2, ..n };
-        assert_ne!(other_seed.at(5, 5), ValueNoise { w: 64, h: 64, cell: 16, octaves: 3, seed: 1 }.at(5, 5));
     }
 }

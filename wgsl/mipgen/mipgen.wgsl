@@ -2,7 +2,7 @@
 //
 // The filter is separable and table-driven. For each output column and row the tables give
 // the first input texel, the tap count and the weights; they are made on the CPU by
-// `texture::mip_weights` (renderer/cpu/src/image.rs) -- box with the 3-tap polyphase weights for
+// `image::mips::mip_weights` (renderer/cpu/src/image/mips.rs) -- box with the 3-tap polyphase weights for
 // odd sizes, or Lanczos-3 on the same polyphase positions -- the very tables the CPU reference
 // applies, so the weights have one home and GPU and CPU differ only in float rounding.
 //

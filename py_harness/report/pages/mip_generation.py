@@ -39,7 +39,7 @@ def measure_mipgen(page: Page) -> None:
                         xlog=True, ylog=True, families={c: ("shader" if c.startswith("gpu") else "hardware")
                                                         for c in curves})
     page.figure(out / "mipgen_sizes.png", "time to make the whole chain against texture size (GPU: compute "
-                                          "passes on lavapipe, i.e. the same CPU; CPU: texture::mip_chain)")
+                                          "passes on lavapipe, i.e. the same CPU; CPU: image::mips::mip_chain)")
     write_csv(out / "mipgen.csv", [{k: v for k, v in r.items() if k != "runs"} for r in rows],
                ["side", "kernel", "levels", "gpu_wall_ms", "gpu_pass_ms", "cpu_wall_ms", "cpu_over_gpu"])
     page.data([out / "mipgen.csv", out / "mipgen.json"])

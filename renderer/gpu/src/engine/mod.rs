@@ -562,7 +562,7 @@ impl Engine {
             // What a sampler method derives from the texture must fit the device too: bad
             // input (exit 2) rather than a device error.
             if needs.ripmap {
-                let (aw, ah) = image::ripmap_atlas_size(img.width, img.height);
+                let (aw, ah) = image::ripmap::ripmap_atlas_size(img.width, img.height);
                 if aw.max(ah) > max {
                     problems.push(Problem::new(at.clone(), format!("its RIP-map atlas would be {aw}×{ah}, over the device's limit of {max}")));
                 }

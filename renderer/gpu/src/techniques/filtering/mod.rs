@@ -84,7 +84,7 @@ impl Filtering {
         if self.ripmaps.contains_key(&key) {
             return (key, true);
         }
-        let atlas = footprint_cpu::image::ripmap_atlas(&t.image, t.srgb);
+        let atlas = footprint_cpu::image::ripmap::ripmap_atlas(&t.image, t.srgb);
         let label = format!("{name} ripmap");
         let (tex, desc) = gpu.rgba8_layers(&label, atlas.width, atlas.height, t.srgb, &[&atlas.texels]);
         let view = tex.create_view(&wgpu::TextureViewDescriptor::default());

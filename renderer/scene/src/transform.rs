@@ -106,4 +106,26 @@ mod tests {
         let c = proj * view * glam::Vec4::new(1.0 + 2.0, 2.0 + 1.0, 2.0, 1.0);
         assert!(((c.x / c.w) - 1.0).abs() < 1e-6 && ((c.y / c.w) - 1.0).abs() < 1e-6, "{c}");
     }
+
+    #[test]
+    fn euler_rotation_applies_x_then_y_then_z() {
+        let t = Transform { rotation_euler_deg: Some([90.0, 90.0, 0.0]), ..Default::default() };
+        let m = object_matrix(&t).unwrap();
+        // +y rotated 90° about x gives +z, then 90° about y gives +x.
+        let v = m.transform_vector3(Vec3::Y);
+        assert!((v - Vec3::X).length() < 1e-6, "{v}");
+    }
+
+    #[test]
+    fn matrix_rows_put_translation_in_the_last_column() {
+        let t = Transform { matrix: Some([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]), ..Default::default() };
+        let m = object_matrix(&t).unwrap();
+        assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(5.0, 6.0, 7.0));
+    }
+
+    #[test]
+    fn zero_scale_is_singular() {
+        let t = Transform { scale: Some(Scale::PerAxis([1.0, 0.0, 1.0])), ..Default::default() };
+        assert_eq!(object_matrix(&t).unwrap_err().0, "/scale");
+    }
 }

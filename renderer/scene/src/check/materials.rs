@@ -1,0 +1,137 @@
+//! The checks of `materials`: their texture uses, blending, multitexturing, mirrors and
+//! environment maps.
+
+use super::projection;
+use super::unknown;
+use crate::error::{pointer_token, Problem};
+use crate::*;
+
+/// Each material: shininess, the alpha test, its base colour texture and the multipass rules.
+pub fn check_materials(s: &Scene, p: &mut Vec<Problem>) {
+    let mut bad = |at: String, msg: String| p.push(Problem::new(at, msg));
+    for (name, m) in &s.materials {
+        let at = format!("/materials/{}", pointer_token(name));
+        if m.shininess < 0.0 {
+            bad(format!("{at}/shininess"), format!("{} must be >= 0", m.shininess));
+        }
+        if let Some(c) = m.alpha_cutoff {
+            if !(0.0..=1.0).contains(&c) {
+                bad(format!("{at}/alpha_cutoff"), format!("{c} is outside 0..=1"));
+            }
+        } else if m.alpha_to_coverage {
+            bad(format!("{at}/alpha_to_coverage"), "needs \"alpha_cutoff\" (the alpha test it turns into coverage)".into());
+        }
+        if let Some(tu) = &m.base_color_texture {
+            let at = format!("{at}/base_color_texture");
+            if !s.textures.contains_key(&tu.texture) {
+                bad(format!("{at}/texture"), unknown("texture", &tu.texture, s.textures.keys()));
+            }
+            if !s.samplers.contains_key(&tu.sampler) {
+                bad(format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()));
+            }
+            if tu.uv_set != 0 {
+                bad(format!("{at}/uv_set"), format!("base_color_texture reads the mesh's UV set 0, not {}; the bake atlas (1) is read by `textures` slots", tu.uv_set));
+            }
+            for (pointer, msg) in projection::check_texture_use(s, tu) {
+                bad(format!("{at}{pointer}"), msg);
+            }
+        }
+        for (pointer, msg) in check_multipass_material(s, m) {
+            bad(format!("{at}{pointer}"), msg);
+        }
+    }
+}
+
+/// A texture slot's use of the bake: a baked texture is read through the atlas's UV set (1),
+/// and UV set 1 exists only where the scene has a bake (its layout is the parametrisation; a
+/// texture made for the atlas, such as a light map premultiplied into a surface texture from
+/// `footprint bake`'s files, may be read through it too).
+fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
+    let baked = s.textures.get(&tu.texture).is_some_and(|t| t.baked.is_some());
+    match (baked, tu.uv_set) {
+        (true, 0) => vec![("/uv_set".into(), format!("\"{}\" is a baked map: read it through uv_set 1, the bake atlas", tu.texture))],
+        (_, 1) if s.bake.is_none() => vec![("/uv_set".into(), "uv_set 1 is the atlas of the scene's \"bake\", and the scene has none".into())],
+        _ => Vec::new(),
+    }
+}
+
+/// The rules of blending, multitexturing and mirrors, as (pointer below the material, message).
+fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
+    let mut p = Vec::new();
+    let slots = crate::limits::MAX_TEXTURE_SLOTS;
+    if m.textures.len() > slots {
+        p.push(("/textures".into(), format!("{} textures; at most {slots}", m.textures.len())));
+    }
+    if !m.textures.is_empty() && m.base_color_texture.is_some() {
+        p.push(("/textures".into(), "use either base_color_texture or textures, not both".into()));
+    }
+    if !m.textures.is_empty() && m.stages.is_empty() {
+        p.push(("/stages".into(), "textures are read only by stages; add at least one".into()));
+    }
+    for (i, tu) in m.textures.iter().enumerate() {
+        let at = format!("/textures/{i}");
+        if !s.textures.contains_key(&tu.texture) {
+            p.push((format!("{at}/texture"), unknown("texture", &tu.texture, s.textures.keys())));
+        }
+        match s.samplers.get(&tu.sampler) {
+            None => p.push((format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()))),
+            // The stage slots are read by textureSample, the hardware filter without bias.
+            Some(sm) if sm.method != SamplerMethod::Hardware || sm.lod_bias != 0.0 => {
+                p.push((format!("{at}/sampler"), format!("texture slots read through the hardware method without lod_bias; \"{}\" is not such a sampler", tu.sampler)))
+            }
+            Some(_) => {}
+        }
+        if tu.uv_set > 1 {
+            p.push((format!("{at}/uv_set"), format!("UV set 0 is the mesh's and 1 the bake atlas's; there is no {}", tu.uv_set)));
+        }
+        p.extend(check_bake_use(s, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
+    }
+    if m.stages.len() > crate::limits::MAX_STAGES {
+        p.push(("/stages".into(), format!("{} stages; at most {}", m.stages.len(), crate::limits::MAX_STAGES)));
+    }
+    for (i, st) in m.stages.iter().enumerate() {
+        if st.args.len() != st.combine.arity() {
+            p.push((format!("/stages/{i}/args"), format!("{} takes {} arguments, not {}", serde_name(&st.combine), st.combine.arity(), st.args.len())));
+        }
+        for (j, a) in st.args.iter().enumerate() {
+            if *a == Source::VertexOcclusion && s.bake.as_ref().is_none_or(|b| b.ambient_occlusion.is_none()) {
+                p.push((format!("/stages/{i}/args/{j}"), "vertex_occlusion needs the scene's \"bake\" to have \"ambient_occlusion\"".into()));
+            }
+            let code = code_of::<Source>(&serde_name(a)) as usize;
+            if code < slots && code >= m.textures.len() {
+                p.push((format!("/stages/{i}/args/{j}"), format!("the material has {} textures", m.textures.len())));
+            }
+        }
+    }
+    if let Some(env) = &m.environment {
+        if !(0.0..=1.0).contains(&env.reflectivity) {
+            p.push(("/environment/reflectivity".into(), format!("{} is outside [0, 1]", env.reflectivity)));
+        }
+        if m.base_color_texture.is_some() || !m.stages.is_empty() || m.mirror.is_some() {
+            p.push(("/environment".into(), "an environment-mapped material is untextured and no mirror".into()));
+        }
+        match &env.source {
+            EnvironmentSource::Dynamic { size } => {
+                if *size == 0 || *size > crate::limits::MAX_PASS_TARGET_SIDE {
+                    p.push(("/environment/source/dynamic/size".into(), format!("{size} is outside 1..={}", crate::limits::MAX_PASS_TARGET_SIDE)));
+                }
+            }
+            EnvironmentSource::Static { faces } => {
+                for (i, f) in faces.iter().enumerate() {
+                    if !s.textures.contains_key(f) {
+                        p.push((format!("/environment/source/static/faces/{i}"), unknown("texture", f, s.textures.keys())));
+                    }
+                }
+            }
+        }
+    }
+    if m.mirror.is_some() {
+        if m.blend.is_some() {
+            p.push(("/blend".into(), "a mirror blends over its reflection by its base_color alpha; it takes no blend".into()));
+        }
+        if m.base_color_texture.is_some() || !m.stages.is_empty() {
+            p.push(("/mirror".into(), "a mirror is untextured (its texture is the reflection)".into()));
+        }
+    }
+    p
+}

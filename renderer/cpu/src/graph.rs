@@ -182,7 +182,8 @@ const MIRROR_BLEND: (BlendComponent, BlendComponent) = (
 
 impl Graph {
     /// The graph of `p` drawn as `scene` (which supersampling derives from `p.scene`) with
-    /// `samples` samples a pixel.
+    /// `samples` samples a pixel: the passes of a dynamic environment map, an impostor and a
+    /// mirror's reflection, then the main pass and the blended objects.
     pub fn of(p: &Prepared, scene: &Scene, samples: u32) -> Graph {
         let (w, h) = (scene.output.width, scene.output.height);
         let aspect = w as f32 / h as f32;
@@ -191,57 +192,112 @@ impl Graph {
             Target { name: "colour target", format: TargetFormat::Colour, width: w, height: h, sampled: false, read_back: true, layers: 1 },
             Target { name: "depth target", format: TargetFormat::Depth(DepthFormat::Depth32), width: w, height: h, sampled: false, read_back: false, layers: 1 },
         ];
-        let material = |b: usize| &scene.materials[&p.batches[b].material];
-        let mirror = (0..p.batches.len()).find_map(|b| material(b).mirror.as_ref().map(|m| (b, m.method)));
+        let frame = Frame::new(p, scene, samples);
+        let mirror = (0..p.batches.len()).find_map(|b| frame.material(b).mirror.as_ref().map(|m| (b, m.method)));
         let reflected = mirror.map(|(b, _)| reflected_camera(p, b, view, proj));
-        let key = |b: usize, depth_format| {
-            let m = material(b);
-            let (blend, depth_compare, depth_write) = material_state(m);
-            PipelineKey { shader: ShaderKey::of(scene, m), blend, depth_compare, depth_write, stencil: StencilUse::None, depth_format, samples, alpha_to_coverage: samples > 1 && m.alpha_to_coverage }
-        };
-        // Opaque batches keep their instanced draws; blended objects are drawn one by one,
-        // farthest first (by the view depth of their origins; a stable sort keeps the scene's
-        // order among equals, so a surface drawn twice is drawn in the order given).
+        let mut passes = Vec::new();
+        let faces = frame.environment_passes(&mut targets, &mut passes);
+        let (capture, billboard_matrix) = frame.impostor_pass(&mut targets, &mut passes).unzip();
+        let mut main = MainPass { draws: Vec::new(), reads: targets.iter().position(|t| t.name == "environment cube").into_iter().collect(), load_colour: false };
+        frame.mirror_passes(mirror, reflected, &mut targets, &mut passes, &mut main);
+        frame.main_passes(view, main, &targets, &mut passes);
+        let (physical, textures) = allocate(&targets, &passes);
+        Graph { targets, passes, physical, textures, reflected: reflected.map(|(vp, eye, _)| (vp, eye)), faces, capture, billboard: billboard_matrix }
+    }
+
+    pub fn pipelines(&self) -> std::collections::BTreeSet<PipelineKey> {
+        self.passes.iter().flat_map(|p| p.draws.iter().map(|d| d.pipeline)).collect()
+    }
+}
+
+/// What the passes of one frame share: the scene, the roles of its batches, and the pipeline
+/// each batch is drawn with.
+struct Frame<'a> {
+    p: &'a Prepared,
+    scene: &'a Scene,
+    samples: u32,
+    /// The batch of the environment-mapped material.
+    shiny: Option<usize>,
+    /// The impostor's billboard, and the batch of the object it shows.
+    billboard: Option<usize>,
+    captured: Option<usize>,
+    /// The batches drawn with their instanced draws: neither blended, nor a mirror, the
+    /// billboard or its object.
+    opaque: Vec<usize>,
+}
+
+/// What the passes before the main pass leave it: its first draws (the mirror's), the targets
+/// it reads, and whether it keeps the colour drawn before it.
+struct MainPass {
+    draws: Vec<Draw>,
+    reads: Vec<usize>,
+    load_colour: bool,
+}
+
+impl<'a> Frame<'a> {
+    fn new(p: &'a Prepared, scene: &'a Scene, samples: u32) -> Frame<'a> {
+        let material = |b: usize| &scene.materials[&p.batches[b].material];
         let shiny = (0..p.batches.len()).find(|&b| material(b).environment.is_some());
         let billboard = (0..p.batches.len()).find(|&b| p.batches[b].billboard);
         // The impostor's own object is drawn only into its texture.
         let captured = billboard.and_then(|bb| (0..p.batches.len()).find(|&b| !p.batches[b].billboard && p.batches[b].objects == p.batches[bb].objects));
         let opaque: Vec<usize> = (0..p.batches.len()).filter(|&b| material(b).blend.is_none() && material(b).mirror.is_none() && Some(b) != billboard && Some(b) != captured).collect();
-        let blended = |view_matrix: Mat4| {
-            let mut items: Vec<(f32, usize, u32)> = Vec::new();
-            for b in (0..p.batches.len()).filter(|&b| (material(b).blend.is_some() && !p.batches[b].billboard) || Some(b) == billboard) {
-                for (k, &o) in p.batches[b].objects.iter().enumerate() {
-                    let origin = object_matrix(&scene.objects[o].transform).unwrap_or(Mat4::IDENTITY).col(3);
-                    items.push((-(view_matrix * origin).z, b, k as u32));
-                }
+        Frame { p, scene, samples, shiny, billboard, captured, opaque }
+    }
+
+    fn material(&self, b: usize) -> &'a Material {
+        &self.scene.materials[&self.p.batches[b].material]
+    }
+
+    /// The pipeline of batch `b`'s draws: its material's, or the billboard's.
+    fn key(&self, b: usize, depth_format: DepthFormat) -> PipelineKey {
+        if Some(b) == self.billboard {
+            return billboard_key(self.samples, depth_format);
+        }
+        let (scene, samples) = (self.scene, self.samples);
+        let m = self.material(b);
+        let (blend, depth_compare, depth_write) = material_state(m);
+        PipelineKey { shader: ShaderKey::of(scene, m), blend, depth_compare, depth_write, stencil: StencilUse::None, depth_format, samples, alpha_to_coverage: samples > 1 && m.alpha_to_coverage }
+    }
+
+    /// Blended objects (and the billboard) are drawn one by one, farthest first (by the view
+    /// depth of their origins; a stable sort keeps the scene's order among equals, so a
+    /// surface drawn twice is drawn in the order given): (depth, batch, instance).
+    fn blended(&self, view_matrix: Mat4) -> Vec<(f32, usize, u32)> {
+        let (p, scene, billboard) = (self.p, self.scene, self.billboard);
+        let mut items: Vec<(f32, usize, u32)> = Vec::new();
+        for b in (0..p.batches.len()).filter(|&b| (self.material(b).blend.is_some() && !p.batches[b].billboard) || Some(b) == billboard) {
+            for (k, &o) in p.batches[b].objects.iter().enumerate() {
+                let origin = object_matrix(&scene.objects[o].transform).unwrap_or(Mat4::IDENTITY).col(3);
+                items.push((-(view_matrix * origin).z, b, k as u32));
             }
-            items.sort_by(|a, b| b.0.total_cmp(&a.0));
-            items
-        };
-        // The billboard: unlit, its texture premultiplied by alpha, no depth written.
-        let billboard_key = |depth_format| PipelineKey {
-            shader: ShaderKey { shading: 0, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: 0, cube: false, projection: 0, texcoords: false },
-            blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
-            depth_compare: CompareFunction::Less,
-            depth_write: false,
-            stencil: StencilUse::None,
-            depth_format,
-            samples,
-            alpha_to_coverage: false,
-        };
-        let key = |b: usize, depth_format| if Some(b) == billboard { billboard_key(depth_format) } else { key(b, depth_format) };
-        let draw = |b: usize, instances: Range<u32>, pipeline: PipelineKey, view: View| Draw { batch: b, instances, pipeline, view, blend_constant: material(b).blend.as_ref().map(|x| x.constant) };
-        let everything = |view_matrix: Mat4, v: View, depth_format, stencil| {
-            // The reflections leave out the shiny object that shows them.
-            let opaque = opaque.iter().filter(|&&b| Some(b) != shiny || v == View::Camera || v == View::Reflected);
-            let mut draws: Vec<Draw> = opaque.map(|&b| draw(b, 0..p.batches[b].objects.len() as u32, PipelineKey { stencil, ..key(b, depth_format) }, v)).collect();
-            draws.extend(blended(view_matrix).into_iter().map(|(_, b, k)| draw(b, k..k + 1, PipelineKey { stencil, ..key(b, depth_format) }, v)));
-            draws
-        };
-        let mut passes = Vec::new();
+        }
+        items.sort_by(|a, b| b.0.total_cmp(&a.0));
+        items
+    }
+
+    fn draw(&self, b: usize, instances: Range<u32>, pipeline: PipelineKey, view: View) -> Draw {
+        Draw { batch: b, instances, pipeline, view, blend_constant: self.material(b).blend.as_ref().map(|x| x.constant) }
+    }
+
+    /// The draws of everything seen from `view_matrix` as `v`: the opaque batches, then the
+    /// blended objects back to front.
+    fn everything(&self, view_matrix: Mat4, v: View, depth_format: DepthFormat, stencil: StencilUse) -> Vec<Draw> {
+        let (p, shiny) = (self.p, self.shiny);
+        // The reflections leave out the shiny object that shows them.
+        let opaque = self.opaque.iter().filter(|&&b| Some(b) != shiny || v == View::Camera || v == View::Reflected);
+        let mut draws: Vec<Draw> = opaque.map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, PipelineKey { stencil, ..self.key(b, depth_format) }, v)).collect();
+        draws.extend(self.blended(view_matrix).into_iter().map(|(_, b, k)| self.draw(b, k..k + 1, PipelineKey { stencil, ..self.key(b, depth_format) }, v)));
+        draws
+    }
+
+    /// The six passes of a dynamic environment map, one per cube face into the layers of the
+    /// `environment cube`; returns each face's view-projection matrix and eye.
+    fn environment_passes(&self, targets: &mut Vec<Target>, passes: &mut Vec<Pass>) -> Vec<(Mat4, Vec3)> {
+        let (p, scene) = (self.p, self.scene);
         let mut faces = Vec::new();
-        if let Some(b) = shiny {
-            if let Some(EnvironmentSource::Dynamic { size }) = material(b).environment.as_ref().map(|e| &e.source) {
+        if let Some(b) = self.shiny {
+            if let Some(EnvironmentSource::Dynamic { size }) = self.material(b).environment.as_ref().map(|e| &e.source) {
                 let centre = object_matrix(&scene.objects[p.batches[b].objects[0]].transform).unwrap_or(Mat4::IDENTITY).transform_point3(Vec3::ZERO);
                 let (c, d) = (targets.len(), targets.len() + 1);
                 targets.push(Target { name: "environment cube", format: TargetFormat::Colour, width: *size, height: *size, sampled: true, read_back: false, layers: 6 });
@@ -253,90 +309,117 @@ impl Graph {
                     // is cleared to the background and nothing more (its pass has no draws;
                     // the layer must still be cleared, since seamless cube filtering reads
                     // across the edges of the faces that are drawn).
-                    let mut draws = everything(view, View::Face(i as u8), DepthFormat::Depth32, StencilUse::None);
+                    let mut draws = self.everything(view, View::Face(i as u8), DepthFormat::Depth32, StencilUse::None);
                     draws.retain(|d| d.instances.clone().any(|k| in_face(i, centre, scene.camera.near, scene.camera.far, box_corners(p, scene, d.batch, k as usize))));
                     passes.push(Pass { name, colour: c, layer: i as u32, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
                 }
             }
         }
-        let mut capture = None;
-        let mut billboard_matrix = None;
-        if let (Some(bb), Some(cb)) = (billboard, captured) {
-            let o = &scene.objects[p.batches[cb].objects[0]];
-            let imp = o.impostor.as_ref().expect("a billboard's object has an impostor");
-            let model = object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY);
-            let centre = model.transform_point3(Vec3::ZERO);
-            let radius = p.batches[cb].mesh.vertices.iter().map(|v| (model.transform_point3(Vec3::from(v.position)) - centre).length()).fold(0.0f32, f32::max).max(1e-6);
-            let eye = imp.capture_eye.map_or(Vec3::from(scene.camera.eye), Vec3::from);
-            let distance = (eye - centre).length().max(1.01 * radius);
-            // The bounding sphere fills the view; the billboard is the view's cross-section
-            // at the centre, so seen from the capture point it covers exactly what was drawn.
-            let half_angle = (radius / distance).min(0.99).asin();
-            let cam = Camera {
-                projection: Projection::Perspective,
-                eye: eye.into(),
-                target: centre.into(),
-                up: scene.camera.up,
-                fov_y_deg: 2.0 * half_angle.to_degrees(),
-                ortho_height: 2.0,
-                near: (distance - 1.01 * radius).max(1e-3 * distance),
-                far: distance + 1.01 * radius,
-            };
-            let (view_m, proj_m) = camera_matrices(&cam, 1.0);
-            capture = Some((proj_m * view_m, eye));
-            let half = distance * half_angle.tan();
-            let n = (Vec3::from(scene.camera.eye) - centre).normalize();
-            let right = Vec3::from(scene.camera.up).cross(n).normalize();
-            let up = n.cross(right);
-            billboard_matrix = Some((bb, Mat4::from_cols((right * half).extend(0.0), (up * half).extend(0.0), n.extend(0.0), centre.extend(1.0))));
-            let (c, d) = (targets.len(), targets.len() + 1);
-            targets.push(Target { name: "impostor texture", format: TargetFormat::Colour, width: imp.size, height: imp.size, sampled: true, read_back: false, layers: 1 });
-            targets.push(Target { name: "impostor depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: imp.size, height: imp.size, sampled: false, read_back: false, layers: 1 });
-            let draws = vec![draw(cb, 0..1, key(cb, DepthFormat::Depth32), View::Capture)];
-            passes.push(Pass { name: "impostor", colour: c, layer: 0, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: true, reads: vec![], draws });
-        }
-        let mut main_draws = Vec::new();
-        let mut main_reads: Vec<usize> = targets.iter().position(|t| t.name == "environment cube").into_iter().collect();
-        let mut load_colour = false;
+        faces
+    }
+
+    /// The `impostor` pass: the impostor's object drawn from the capture camera into the
+    /// `impostor texture`. Returns the capture camera (view-projection, eye), and the
+    /// billboard's batch with the instance matrix that places the unit quad facing the camera.
+    fn impostor_pass(&self, targets: &mut Vec<Target>, passes: &mut Vec<Pass>) -> Option<((Mat4, Vec3), (usize, Mat4))> {
+        let (p, scene) = (self.p, self.scene);
+        let (Some(bb), Some(cb)) = (self.billboard, self.captured) else { return None };
+        let o = &scene.objects[p.batches[cb].objects[0]];
+        let imp = o.impostor.as_ref().expect("a billboard's object has an impostor");
+        let model = object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY);
+        let centre = model.transform_point3(Vec3::ZERO);
+        let radius = p.batches[cb].mesh.vertices.iter().map(|v| (model.transform_point3(Vec3::from(v.position)) - centre).length()).fold(0.0f32, f32::max).max(1e-6);
+        let eye = imp.capture_eye.map_or(Vec3::from(scene.camera.eye), Vec3::from);
+        let distance = (eye - centre).length().max(1.01 * radius);
+        // The bounding sphere fills the view; the billboard is the view's cross-section
+        // at the centre, so seen from the capture point it covers exactly what was drawn.
+        let half_angle = (radius / distance).min(0.99).asin();
+        let cam = Camera {
+            projection: Projection::Perspective,
+            eye: eye.into(),
+            target: centre.into(),
+            up: scene.camera.up,
+            fov_y_deg: 2.0 * half_angle.to_degrees(),
+            ortho_height: 2.0,
+            near: (distance - 1.01 * radius).max(1e-3 * distance),
+            far: distance + 1.01 * radius,
+        };
+        let (view_m, proj_m) = camera_matrices(&cam, 1.0);
+        let capture = (proj_m * view_m, eye);
+        let half = distance * half_angle.tan();
+        let n = (Vec3::from(scene.camera.eye) - centre).normalize();
+        let right = Vec3::from(scene.camera.up).cross(n).normalize();
+        let up = n.cross(right);
+        let billboard_matrix = (bb, Mat4::from_cols((right * half).extend(0.0), (up * half).extend(0.0), n.extend(0.0), centre.extend(1.0)));
+        let (c, d) = (targets.len(), targets.len() + 1);
+        targets.push(Target { name: "impostor texture", format: TargetFormat::Colour, width: imp.size, height: imp.size, sampled: true, read_back: false, layers: 1 });
+        targets.push(Target { name: "impostor depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: imp.size, height: imp.size, sampled: false, read_back: false, layers: 1 });
+        let draws = vec![self.draw(cb, 0..1, self.key(cb, DepthFormat::Depth32), View::Capture)];
+        passes.push(Pass { name: "impostor", colour: c, layer: 0, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: true, reads: vec![], draws });
+        Some((capture, billboard_matrix))
+    }
+
+    /// The pass that makes the mirror's reflection, with the reflected camera's view: into a
+    /// texture the main pass reads (`mirror_texture`), or into the colour target where the
+    /// stencil marks the mirror (`mirror_reflection`, the main pass then keeping the colour
+    /// and blending the mirror over it). The mirror's draw is the main pass's first.
+    fn mirror_passes(&self, mirror: Option<(usize, MirrorMethod)>, reflected: Option<(Mat4, Vec3, Mat4)>, targets: &mut Vec<Target>, passes: &mut Vec<Pass>, main: &mut MainPass) {
+        let (p, scene, samples) = (self.p, self.scene, self.samples);
+        let (w, h) = (scene.output.width, scene.output.height);
         if let (Some((mb, method)), Some((_, _, reflected_view))) = (mirror, reflected) {
             let all = 0..p.batches[mb].objects.len() as u32;
-            let plain = ShaderKey { mirror: false, ..ShaderKey::of(scene, material(mb)) };
+            let plain = ShaderKey { mirror: false, ..ShaderKey::of(scene, self.material(mb)) };
             match method {
                 MirrorMethod::RenderToTexture => {
                     targets.push(Target { name: "mirror texture", format: TargetFormat::Colour, width: w, height: h, sampled: true, read_back: false, layers: 1 });
                     targets.push(Target { name: "mirror depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: w, height: h, sampled: false, read_back: false, layers: 1 });
-                    let draws = everything(reflected_view, View::Reflected, DepthFormat::Depth32, StencilUse::None);
+                    let draws = self.everything(reflected_view, View::Reflected, DepthFormat::Depth32, StencilUse::None);
                     passes.push(Pass { name: "mirror_texture", colour: 2, layer: 0, depth: 3, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
-                    main_reads.push(2);
-                    main_draws.push(draw(mb, all, key(mb, DepthFormat::Depth32), View::Camera));
+                    main.reads.push(2);
+                    main.draws.push(self.draw(mb, all, self.key(mb, DepthFormat::Depth32), View::Camera));
                 }
                 MirrorMethod::Stencil => {
                     targets.push(Target { name: "depth-stencil target", format: TargetFormat::Depth(DepthFormat::Depth24Stencil8), width: w, height: h, sampled: false, read_back: false, layers: 1 });
                     let mark = PipelineKey { shader: plain, blend: None, depth_compare: CompareFunction::Always, depth_write: false, stencil: StencilUse::Mark, depth_format: DepthFormat::Depth24Stencil8, samples, alpha_to_coverage: false };
-                    let mut draws = vec![draw(mb, all.clone(), mark, View::Camera)];
-                    draws.extend(everything(reflected_view, View::Reflected, DepthFormat::Depth24Stencil8, StencilUse::Equal));
+                    let mut draws = vec![self.draw(mb, all.clone(), mark, View::Camera)];
+                    draws.extend(self.everything(reflected_view, View::Reflected, DepthFormat::Depth24Stencil8, StencilUse::Equal));
                     passes.push(Pass { name: "mirror_reflection", colour: 0, layer: 0, depth: 2, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
-                    load_colour = true;
-                    let over = PipelineKey { shader: plain, blend: Some(MIRROR_BLEND), ..key(mb, DepthFormat::Depth32) };
-                    main_draws.push(draw(mb, all, over, View::Camera));
+                    main.load_colour = true;
+                    let over = PipelineKey { shader: plain, blend: Some(MIRROR_BLEND), ..self.key(mb, DepthFormat::Depth32) };
+                    main.draws.push(self.draw(mb, all, over, View::Camera));
                 }
             }
         }
+    }
+
+    /// The `main` pass from the camera, after `main`'s draws, and a `blend` pass for the
+    /// blended objects (and the billboard) when there are any.
+    fn main_passes(&self, view: Mat4, main: MainPass, targets: &[Target], passes: &mut Vec<Pass>) {
+        let p = self.p;
+        let MainPass { draws: mut main_draws, reads: main_reads, load_colour } = main;
         // The mirror comes first in the main pass: what lies behind it then fails the depth
         // test instead of covering the reflection.
-        main_draws.extend(opaque.iter().map(|&b| draw(b, 0..p.batches[b].objects.len() as u32, key(b, DepthFormat::Depth32), View::Camera)));
-        let blend_draws: Vec<Draw> = blended(view).into_iter().map(|(_, b, k)| draw(b, k..k + 1, key(b, DepthFormat::Depth32), View::Camera)).collect();
+        main_draws.extend(self.opaque.iter().map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, self.key(b, DepthFormat::Depth32), View::Camera)));
+        let blend_draws: Vec<Draw> = self.blended(view).into_iter().map(|(_, b, k)| self.draw(b, k..k + 1, self.key(b, DepthFormat::Depth32), View::Camera)).collect();
         passes.push(Pass { name: "main", colour: 0, layer: 0, depth: 1, load_colour, load_depth: false, store_depth: !blend_draws.is_empty(), transparent: false, reads: main_reads, draws: main_draws });
         if !blend_draws.is_empty() {
             let reads = targets.iter().position(|t| t.name == "impostor texture").into_iter().collect();
             passes.push(Pass { name: "blend", colour: 0, layer: 0, depth: 1, load_colour: true, load_depth: true, store_depth: false, transparent: false, reads, draws: blend_draws });
         }
-        let (physical, textures) = allocate(&targets, &passes);
-        Graph { targets, passes, physical, textures, reflected: reflected.map(|(vp, eye, _)| (vp, eye)), faces, capture, billboard: billboard_matrix }
     }
+}
 
-    pub fn pipelines(&self) -> std::collections::BTreeSet<PipelineKey> {
-        self.passes.iter().flat_map(|p| p.draws.iter().map(|d| d.pipeline)).collect()
+/// The billboard's pipeline: unlit, its texture premultiplied by alpha, no depth written.
+fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
+    PipelineKey {
+        shader: ShaderKey { shading: 0, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: 0, cube: false, projection: 0, texcoords: false },
+        blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
+        depth_compare: CompareFunction::Less,
+        depth_write: false,
+        stencil: StencilUse::None,
+        depth_format,
+        samples,
+        alpha_to_coverage: false,
     }
 }
 

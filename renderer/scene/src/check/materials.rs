@@ -58,6 +58,16 @@ fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
 /// The rules of blending, multitexturing and mirrors, as (pointer below the material, message).
 fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
     let mut p = Vec::new();
+    check_texture_slots(s, m, &mut p);
+    check_stages(s, m, &mut p);
+    check_environment(s, m, &mut p);
+    check_mirror(m, &mut p);
+    p
+}
+
+/// The material's `textures`: how many, not with base_color_texture, read by stages, and each
+/// slot's texture, sampler and UV set.
+fn check_texture_slots(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
     let slots = crate::limits::MAX_TEXTURE_SLOTS;
     if m.textures.len() > slots {
         p.push(("/textures".into(), format!("{} textures; at most {slots}", m.textures.len())));
@@ -86,6 +96,11 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
         }
         p.extend(check_bake_use(s, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
     }
+}
+
+/// The combiner stages: how many, and each one's arguments.
+fn check_stages(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
+    let slots = crate::limits::MAX_TEXTURE_SLOTS;
     if m.stages.len() > crate::limits::MAX_STAGES {
         p.push(("/stages".into(), format!("{} stages; at most {}", m.stages.len(), crate::limits::MAX_STAGES)));
     }
@@ -103,6 +118,10 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
             }
         }
     }
+}
+
+/// An environment map's reflectivity and source; the material is untextured and no mirror.
+fn check_environment(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
     if let Some(env) = &m.environment {
         if !(0.0..=1.0).contains(&env.reflectivity) {
             p.push(("/environment/reflectivity".into(), format!("{} is outside [0, 1]", env.reflectivity)));
@@ -125,6 +144,10 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
             }
         }
     }
+}
+
+/// A mirror takes no blend and no texture.
+fn check_mirror(m: &Material, p: &mut Vec<(String, String)>) {
     if m.mirror.is_some() {
         if m.blend.is_some() {
             p.push(("/blend".into(), "a mirror blends over its reflection by its base_color alpha; it takes no blend".into()));
@@ -133,5 +156,4 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
             p.push(("/mirror".into(), "a mirror is untextured (its texture is the reflection)".into()));
         }
     }
-    p
 }

@@ -80,38 +80,50 @@ pub fn check_projection(scene: &Scene) -> Vec<(String, String)> {
         }
     }
     for (i, pr) in scene.projectors.iter().enumerate() {
-        let at = format!("/projectors/{i}");
-        match scene.textures.get(&pr.texture) {
-            None => p.push((format!("{at}/texture"), format!("unknown texture \"{}\"", pr.texture))),
-            Some(t) if t.cube.is_some() || t.compression != Compression::None => p.push((format!("{at}/texture"), "a projector projects an uncompressed 2D texture".into())),
-            Some(_) => {}
-        }
-        if !(pr.near > 0.0 && pr.far > pr.near) {
-            p.push((format!("{at}/near"), format!("need 0 < near < far, not {} and {}", pr.near, pr.far)));
-        }
-        if !(pr.fov_y_deg > 0.0 && pr.fov_y_deg < 180.0) {
-            p.push((format!("{at}/fov_y_deg"), format!("{} is outside (0, 180)", pr.fov_y_deg)));
-        }
-        if !(pr.aspect > 0.0) {
-            p.push((format!("{at}/aspect"), format!("{} must be > 0", pr.aspect)));
-        }
-        if let Some([l, r, b, t]) = pr.frustum {
-            if !(r > l && t > b) {
-                p.push((format!("{at}/frustum"), "need left < right and bottom < top".into()));
-            }
-        }
-        if (Vec3::from(pr.target) - Vec3::from(pr.position)).length() < 1e-9 {
-            p.push((format!("{at}/target"), "must differ from the position".into()));
-        }
-        if pr.attenuation.iter().any(|x| *x < 0.0) || pr.attenuation.iter().all(|x| *x == 0.0) {
-            p.push((format!("{at}/attenuation"), "coefficients must be >= 0 and not all zero".into()));
-        }
-        if let Some(s) = &pr.shadow {
-            check_shadow(&format!("{at}/shadow"), s, &mut p);
+        check_projector(scene, i, pr, &mut p);
+    }
+    check_slot_coordinates(scene, &mut p);
+    check_projector_layers(scene, &mut p);
+    p
+}
+
+/// Projector `i`: its texture, frustum, direction, attenuation and shadow map.
+fn check_projector(scene: &Scene, i: usize, pr: &Projector, p: &mut Vec<(String, String)>) {
+    let at = format!("/projectors/{i}");
+    match scene.textures.get(&pr.texture) {
+        None => p.push((format!("{at}/texture"), format!("unknown texture \"{}\"", pr.texture))),
+        Some(t) if t.cube.is_some() || t.compression != Compression::None => p.push((format!("{at}/texture"), "a projector projects an uncompressed 2D texture".into())),
+        Some(_) => {}
+    }
+    if !(pr.near > 0.0 && pr.far > pr.near) {
+        p.push((format!("{at}/near"), format!("need 0 < near < far, not {} and {}", pr.near, pr.far)));
+    }
+    if !(pr.fov_y_deg > 0.0 && pr.fov_y_deg < 180.0) {
+        p.push((format!("{at}/fov_y_deg"), format!("{} is outside (0, 180)", pr.fov_y_deg)));
+    }
+    if !(pr.aspect > 0.0) {
+        p.push((format!("{at}/aspect"), format!("{} must be > 0", pr.aspect)));
+    }
+    if let Some([l, r, b, t]) = pr.frustum {
+        if !(r > l && t > b) {
+            p.push((format!("{at}/frustum"), "need left < right and bottom < top".into()));
         }
     }
-    // The combiner stages' slots generate their coordinates per fragment (fs_stages reads 2D
-    // slots); render-to-texture mirrors and environment maps have coordinates of their own.
+    if (Vec3::from(pr.target) - Vec3::from(pr.position)).length() < 1e-9 {
+        p.push((format!("{at}/target"), "must differ from the position".into()));
+    }
+    if pr.attenuation.iter().any(|x| *x < 0.0) || pr.attenuation.iter().all(|x| *x == 0.0) {
+        p.push((format!("{at}/attenuation"), "coefficients must be >= 0 and not all zero".into()));
+    }
+    if let Some(s) = &pr.shadow {
+        check_shadow(&format!("{at}/shadow"), s, p);
+    }
+}
+
+/// The coordinates of texture uses: the combiner stages' slots generate theirs per fragment
+/// (fs_stages reads 2D slots); render-to-texture mirrors and environment maps have coordinates
+/// of their own.
+fn check_slot_coordinates(scene: &Scene, p: &mut Vec<(String, String)>) {
     for (name, m) in &scene.materials {
         let at = format!("/materials/{}", crate::error::pointer_token(name));
         for (i, tu) in m.textures.iter().enumerate() {
@@ -131,6 +143,10 @@ pub fn check_projection(scene: &Scene) -> Vec<(String, String)> {
             p.push((format!("{at}/base_color_texture/coordinates"), "a render-to-texture mirror or an environment-mapped material reads no generated coordinates".into()));
         }
     }
+}
+
+/// The projectors' textures are the layers of one array texture: one encoding and one size.
+fn check_projector_layers(scene: &Scene, p: &mut Vec<(String, String)>) {
     // One array texture has one format: sRGB-encoded or linear for all layers.
     let srgb: std::collections::BTreeSet<bool> = scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).map(|t| t.srgb.unwrap_or(t.file.is_some())).collect();
     if srgb.len() > 1 {
@@ -140,6 +156,5 @@ pub fn check_projection(scene: &Scene) -> Vec<(String, String)> {
     if sizes.len() > 1 {
         p.push(("/projectors".into(), "all projectors' textures must have one size (they are layers of one array texture)".into()));
     }
-    p
 }
 

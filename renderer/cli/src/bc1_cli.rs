@@ -1,16 +1,16 @@
 //! `footprint bc1`: encode images to BC1 DDS files, decode them (with the specification's
 //! decoder or the GPU's), and measure the encoder.
 
-use footprint_scene::error::Failure;
 use crate::job::Outputs;
-use footprint_scene::{Bc1Mode, MipKernel};
-use footprint_cpu::image::{self, Rgba8};
-use footprint_cpu::bc1;
-use footprint_gpu::techniques::bc1 as bc1_gpu;
-use footprint_cpu::bc1::dds;
-use footprint_gpu::device;
-use footprint_cpu::output;
 use clap::Subcommand;
+use footprint_cpu::bc1;
+use footprint_cpu::bc1::dds;
+use footprint_cpu::image::{self, Rgba8};
+use footprint_cpu::output;
+use footprint_gpu::device;
+use footprint_gpu::techniques::bc1 as bc1_gpu;
+use footprint_scene::error::Failure;
+use footprint_scene::{Bc1Mode, MipKernel};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -88,7 +88,13 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
             let rgba8: usize = levels.iter().map(|l| l.texels.len()).sum();
             eprintln!(
                 "footprint: {} ({}×{}, {} level{}) → {}: {} bytes of blocks (RGBA8: {rgba8}), {mode:?} in {ms:.1} ms",
-                input.display(), img.width, img.height, levels.len(), if levels.len() == 1 { "" } else { "s" }, out.display(), bytes.len() - 128
+                input.display(),
+                img.width,
+                img.height,
+                levels.len(),
+                if levels.len() == 1 { "" } else { "s" },
+                out.display(),
+                bytes.len() - 128
             );
             commit(&out, bytes)
         }

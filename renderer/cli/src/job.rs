@@ -1,9 +1,9 @@
 //! One render job from scene to files, shared by the one-shot program and the service.
 
-use footprint_gpu::engine::Engine;
-use footprint_scene::error::Failure;
 use footprint_cpu::output;
 use footprint_cpu::prepare::{self, ImageCache, Phases, Prepared};
+use footprint_gpu::engine::Engine;
+use footprint_scene::error::Failure;
 use std::path::{Path, PathBuf};
 
 /// Where a scene comes from.
@@ -94,7 +94,14 @@ impl Outputs {
 }
 
 /// Render a prepared scene and write the outputs atomically; returns the stats.
-pub fn render_to_files(engine: &mut Engine, name: &str, prepared: &Prepared, outs: &Outputs, frames: u32, phases: &mut Phases) -> Result<serde_json::Value, Failure> {
+pub fn render_to_files(
+    engine: &mut Engine,
+    name: &str,
+    prepared: &Prepared,
+    outs: &Outputs,
+    frames: u32,
+    phases: &mut Phases,
+) -> Result<serde_json::Value, Failure> {
     let frame = engine.render(name, prepared, phases, frames)?;
     let mut files = output::AtomicOutputs::default();
     phases.time("encode", || -> Result<(), Failure> {
@@ -114,7 +121,8 @@ pub fn render_to_files(engine: &mut Engine, name: &str, prepared: &Prepared, out
     if let Some(b) = &prepared.bake {
         stats["bake"] = b.clone();
     }
-    stats["budget"] = serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": footprint_scene::limits::MAX_GPU_BYTES});
+    stats["budget"] =
+        serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": footprint_scene::limits::MAX_GPU_BYTES});
     if let Some(path) = &outs.stats {
         files.add(path, serde_json::to_vec_pretty(&stats).expect("stats serialise"));
     }

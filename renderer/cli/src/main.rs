@@ -152,7 +152,12 @@ fn run(command: Command) -> Result<(), Failure> {
                 println!("{}", serde_json::to_string_pretty(&info).expect("info serialises"));
             } else {
                 let a = &info["adapter"];
-                println!("adapter: {} ({}, {})", a["name"].as_str().unwrap_or("?"), a["backend"].as_str().unwrap_or("?"), a["driver_info"].as_str().unwrap_or(""));
+                println!(
+                    "adapter: {} ({}, {})",
+                    a["name"].as_str().unwrap_or("?"),
+                    a["backend"].as_str().unwrap_or("?"),
+                    a["driver_info"].as_str().unwrap_or("")
+                );
                 println!("features: {}", info["features"]);
                 println!("limits: {}", info["limits"]);
             }

@@ -11,11 +11,11 @@
 //! Response: `{"id", "ok": true, "stats": {...}}` or `{"id", "ok": false, "exit_code": 2 | 3,
 //! "error": {...}, "message": "the lines the one-shot program would print"}`.
 
-use footprint_gpu::engine::Engine;
-use footprint_scene::error::Failure;
-use footprint_gpu::device::Gpu;
 use crate::job::{self, Outputs, SceneSource};
 use footprint_cpu::prepare::{ImageCache, Phases};
+use footprint_gpu::device::Gpu;
+use footprint_gpu::engine::Engine;
+use footprint_scene::error::Failure;
 use serde::Deserialize;
 use serde_json::{json, Value};
 use std::io::{BufRead, Write};
@@ -97,7 +97,11 @@ impl Service {
             Value::String(path) => SceneSource::File(std::path::Path::new(path)),
             inline @ Value::Object(_) => {
                 name = format!("<request {}>", if r.id.is_null() { self.requests.to_string() } else { r.id.to_string() });
-                SceneSource::Inline { scene: inline, base_dir: r.base_dir.clone().unwrap_or_else(|| PathBuf::from(".")), name: name.clone() }
+                SceneSource::Inline {
+                    scene: inline,
+                    base_dir: r.base_dir.clone().unwrap_or_else(|| PathBuf::from(".")),
+                    name: name.clone(),
+                }
             }
             _ => return Err(Failure::bad("<request>", "/scene", "must be a scene file's path or a scene object")),
         };
@@ -107,7 +111,11 @@ impl Service {
         }
         job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
         if !(1..=footprint_scene::limits::MAX_FRAMES).contains(&r.frames) {
-            return Err(Failure::bad("<request>", "/frames", format!("{} is outside 1..={}", r.frames, footprint_scene::limits::MAX_FRAMES)));
+            return Err(Failure::bad(
+                "<request>",
+                "/frames",
+                format!("{} is outside 1..={}", r.frames, footprint_scene::limits::MAX_FRAMES),
+            ));
         }
         let outs = Outputs { png: r.output.clone(), linear: r.linear.clone(), stats: r.stats.clone() };
         outs.check()?;

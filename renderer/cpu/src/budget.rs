@@ -18,7 +18,6 @@ const MATERIAL_SLOT: u64 = 256;
 /// frames), rounded up.
 const FIXED_BUFFERS: u64 = 64 << 10;
 
-
 /// Bytes of an RGBA8 texture of `w`×`h`, with its full mip chain when `mips`.
 pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
     let (mut w, mut h) = (w.max(1) as u64, h.max(1) as u64);
@@ -134,14 +133,21 @@ impl Budget {
         // the projectors' textures (layers of one array texture, so each counts again).
         // A point light's cube takes six layers.
         let lights = scene.lights.iter().filter_map(|l| l.shadow().map(|s| (s, l.shadow_layers())));
-        let casters: Vec<(u32, u32)> = lights.chain(scene.projectors.iter().filter_map(|p| p.shadow.as_ref().map(|s| (s, 1)))).map(|(s, n)| (s.resolution.min(MAX_SHADOW_RESOLUTION), n)).collect();
+        let casters: Vec<(u32, u32)> = lights
+            .chain(scene.projectors.iter().filter_map(|p| p.shadow.as_ref().map(|s| (s, 1))))
+            .map(|(s, n)| (s.resolution.min(MAX_SHADOW_RESOLUTION), n))
+            .collect();
         if let Some(side) = casters.iter().map(|c| c.0).max() {
             let layers: u32 = casters.iter().map(|c| c.1).sum();
             b.add("/lights", "the shadow maps", side as u64 * side as u64 * 4 * layers as u64);
         }
         for (i, p) in scene.projectors.iter().enumerate() {
             if let Some(&(w, h)) = dims.get(&p.texture) {
-                b.add(&format!("/projectors/{i}/texture"), &format!("projector {i}'s layer of the projector textures"), w as u64 * h as u64 * 4);
+                b.add(
+                    &format!("/projectors/{i}/texture"),
+                    &format!("projector {i}'s layer of the projector textures"),
+                    w as u64 * h as u64 * 4,
+                );
             }
         }
         // Objects with the same mesh and material share one mesh (an instanced draw, as
@@ -168,7 +174,11 @@ impl Budget {
     pub fn add_mesh(&mut self, scene: &Scene, i: usize, vertices: u64, indices: u64) {
         let o = &scene.objects[i];
         let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
-        self.add(&format!("/objects/{i}/mesh/{}", o.mesh.kind()), &format!("the mesh of object {i}"), mesh_bytes(vertices, indices, flat) + MATERIAL_SLOT);
+        self.add(
+            &format!("/objects/{i}/mesh/{}", o.mesh.kind()),
+            &format!("the mesh of object {i}"),
+            mesh_bytes(vertices, indices, flat) + MATERIAL_SLOT,
+        );
     }
 
     pub fn total(&self) -> u64 {
@@ -262,7 +272,10 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
 /// Bytes of the packed 8-bit levels 1.. that GPU mip generation copies out (rows padded for
 /// the copies).
 pub fn packed_level_bytes(w: u32, h: u32) -> u64 {
-    (1..crate::image::mips::mip_level_count(w, h)).map(|l| level_size(w, h, l)).map(|(lw, lh)| (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64).sum()
+    (1..crate::image::mips::mip_level_count(w, h))
+        .map(|l| level_size(w, h, l))
+        .map(|(lw, lh)| (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64)
+        .sum()
 }
 
 /// GPU memory a chain made on the GPU needs while it is made, beside the texture: both float
@@ -288,8 +301,8 @@ mod tests {
     #[test]
     fn antialiasing_targets_are_in_the_budget() {
         use footprint_scene::Antialiasing;
-use footprint_scene::Output;
-use footprint_scene::SsaaGrid;
+        use footprint_scene::Output;
+        use footprint_scene::SsaaGrid;
         let out = |antialiasing| Output { width: 10, height: 10, antialiasing, ..Output::default() };
         assert_eq!(antialiasing_bytes(&out(Antialiasing::None {})), 0);
         // 4 samples of rgba16float and depth32float, less the single-sampled depth it replaces.
@@ -320,5 +333,4 @@ use footprint_scene::SsaaGrid;
         assert_eq!(ok.check_last().unwrap_err().pointer, "/objects/7/mesh/obj", "the item that crossed the budget");
         assert_eq!(ok.check().unwrap_err().pointer, "/output", "the largest item");
     }
-
 }

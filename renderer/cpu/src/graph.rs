@@ -8,10 +8,10 @@
 //! (render to texture) or `mirror_reflection` (stencil), both with the camera reflected in the
 //! mirror's plane and that plane as the near clip plane.
 
-use footprint_scene::transform::object_matrix;
-use footprint_scene::transform::camera_matrices;
-use crate::prepare::Prepared;
 use crate::plan::{ProjectionVariant, ShaderKey, TexgenVariant};
+use crate::prepare::Prepared;
+use footprint_scene::transform::camera_matrices;
+use footprint_scene::transform::object_matrix;
 use footprint_scene::*;
 use glam::{Mat4, Vec3, Vec4};
 use std::ops::Range;
@@ -53,7 +53,8 @@ impl PipelineKey {
         use footprint_scene::serde_name;
         let mut s = self.shader.name();
         if let Some((c, a)) = self.blend {
-            let eq = |b: BlendComponent| format!("{}({},{})", serde_name(&b.operation), serde_name(&b.src_factor), serde_name(&b.dst_factor));
+            let eq =
+                |b: BlendComponent| format!("{}({},{})", serde_name(&b.operation), serde_name(&b.src_factor), serde_name(&b.dst_factor));
             s.push_str(&format!(" blend {} alpha {}", eq(c), eq(a)));
         }
         if self.depth_compare != CompareFunction::Less {
@@ -172,7 +173,8 @@ pub fn material_state(m: &Material) -> (Option<(BlendComponent, BlendComponent)>
 }
 
 /// Premultiplied alpha: C = Cs + (1 − As)·Cd.
-const PREMULTIPLIED: BlendComponent = BlendComponent { operation: BlendOperation::Add, src_factor: BlendFactor::One, dst_factor: BlendFactor::OneMinusSrcAlpha };
+const PREMULTIPLIED: BlendComponent =
+    BlendComponent { operation: BlendOperation::Add, src_factor: BlendFactor::One, dst_factor: BlendFactor::OneMinusSrcAlpha };
 
 /// The mirror's blend: C = α·surface + (1 − α)·reflection, A = α + (1 − α)·A_reflection.
 const MIRROR_BLEND: (BlendComponent, BlendComponent) = (
@@ -190,7 +192,15 @@ impl Graph {
         let (view, proj) = camera_matrices(&scene.camera, aspect);
         let mut targets = vec![
             Target { name: "colour target", format: TargetFormat::Colour, width: w, height: h, sampled: false, read_back: true, layers: 1 },
-            Target { name: "depth target", format: TargetFormat::Depth(DepthFormat::Depth32), width: w, height: h, sampled: false, read_back: false, layers: 1 },
+            Target {
+                name: "depth target",
+                format: TargetFormat::Depth(DepthFormat::Depth32),
+                width: w,
+                height: h,
+                sampled: false,
+                read_back: false,
+                layers: 1,
+            },
         ];
         let frame = Frame::new(p, scene, samples);
         let mirror = (0..p.batches.len()).find_map(|b| frame.material(b).mirror.as_ref().map(|m| (b, m.method)));
@@ -198,11 +208,24 @@ impl Graph {
         let mut passes = Vec::new();
         let faces = frame.environment_passes(&mut targets, &mut passes);
         let (capture, billboard_matrix) = frame.impostor_pass(&mut targets, &mut passes).unzip();
-        let mut main = MainPass { draws: Vec::new(), reads: targets.iter().position(|t| t.name == "environment cube").into_iter().collect(), load_colour: false };
+        let mut main = MainPass {
+            draws: Vec::new(),
+            reads: targets.iter().position(|t| t.name == "environment cube").into_iter().collect(),
+            load_colour: false,
+        };
         frame.mirror_passes(mirror, reflected, &mut targets, &mut passes, &mut main);
         frame.main_passes(view, main, &targets, &mut passes);
         let (physical, textures) = allocate(&targets, &passes);
-        Graph { targets, passes, physical, textures, reflected: reflected.map(|(vp, eye, _)| (vp, eye)), faces, capture, billboard: billboard_matrix }
+        Graph {
+            targets,
+            passes,
+            physical,
+            textures,
+            reflected: reflected.map(|(vp, eye, _)| (vp, eye)),
+            faces,
+            capture,
+            billboard: billboard_matrix,
+        }
     }
 
     pub fn pipelines(&self) -> std::collections::BTreeSet<PipelineKey> {
@@ -240,8 +263,11 @@ impl<'a> Frame<'a> {
         let shiny = (0..p.batches.len()).find(|&b| material(b).environment.is_some());
         let billboard = (0..p.batches.len()).find(|&b| p.batches[b].billboard);
         // The impostor's own object is drawn only into its texture.
-        let captured = billboard.and_then(|bb| (0..p.batches.len()).find(|&b| !p.batches[b].billboard && p.batches[b].objects == p.batches[bb].objects));
-        let opaque: Vec<usize> = (0..p.batches.len()).filter(|&b| material(b).blend.is_none() && material(b).mirror.is_none() && Some(b) != billboard && Some(b) != captured).collect();
+        let captured = billboard
+            .and_then(|bb| (0..p.batches.len()).find(|&b| !p.batches[b].billboard && p.batches[b].objects == p.batches[bb].objects));
+        let opaque: Vec<usize> = (0..p.batches.len())
+            .filter(|&b| material(b).blend.is_none() && material(b).mirror.is_none() && Some(b) != billboard && Some(b) != captured)
+            .collect();
         Frame { p, scene, samples, shiny, billboard, captured, opaque }
     }
 
@@ -257,7 +283,16 @@ impl<'a> Frame<'a> {
         let (scene, samples) = (self.scene, self.samples);
         let m = self.material(b);
         let (blend, depth_compare, depth_write) = material_state(m);
-        PipelineKey { shader: ShaderKey::of(scene, m), blend, depth_compare, depth_write, stencil: StencilUse::None, depth_format, samples, alpha_to_coverage: samples > 1 && m.alpha_to_coverage }
+        PipelineKey {
+            shader: ShaderKey::of(scene, m),
+            blend,
+            depth_compare,
+            depth_write,
+            stencil: StencilUse::None,
+            depth_format,
+            samples,
+            alpha_to_coverage: samples > 1 && m.alpha_to_coverage,
+        }
     }
 
     /// Blended objects (and the billboard) are drawn one by one, farthest first (by the view
@@ -286,8 +321,14 @@ impl<'a> Frame<'a> {
         let (p, shiny) = (self.p, self.shiny);
         // The reflections leave out the shiny object that shows them.
         let opaque = self.opaque.iter().filter(|&&b| Some(b) != shiny || v == View::Camera || v == View::Reflected);
-        let mut draws: Vec<Draw> = opaque.map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, PipelineKey { stencil, ..self.key(b, depth_format) }, v)).collect();
-        draws.extend(self.blended(view_matrix).into_iter().map(|(_, b, k)| self.draw(b, k..k + 1, PipelineKey { stencil, ..self.key(b, depth_format) }, v)));
+        let mut draws: Vec<Draw> = opaque
+            .map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, PipelineKey { stencil, ..self.key(b, depth_format) }, v))
+            .collect();
+        draws.extend(
+            self.blended(view_matrix)
+                .into_iter()
+                .map(|(_, b, k)| self.draw(b, k..k + 1, PipelineKey { stencil, ..self.key(b, depth_format) }, v)),
+        );
         draws
     }
 
@@ -298,10 +339,27 @@ impl<'a> Frame<'a> {
         let mut faces = Vec::new();
         if let Some(b) = self.shiny {
             if let Some(EnvironmentSource::Dynamic { size }) = self.material(b).environment.as_ref().map(|e| &e.source) {
-                let centre = object_matrix(&scene.objects[p.batches[b].objects[0]].transform).unwrap_or(Mat4::IDENTITY).transform_point3(Vec3::ZERO);
+                let centre =
+                    object_matrix(&scene.objects[p.batches[b].objects[0]].transform).unwrap_or(Mat4::IDENTITY).transform_point3(Vec3::ZERO);
                 let (c, d) = (targets.len(), targets.len() + 1);
-                targets.push(Target { name: "environment cube", format: TargetFormat::Colour, width: *size, height: *size, sampled: true, read_back: false, layers: 6 });
-                targets.push(Target { name: "environment depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: *size, height: *size, sampled: false, read_back: false, layers: 1 });
+                targets.push(Target {
+                    name: "environment cube",
+                    format: TargetFormat::Colour,
+                    width: *size,
+                    height: *size,
+                    sampled: true,
+                    read_back: false,
+                    layers: 6,
+                });
+                targets.push(Target {
+                    name: "environment depth",
+                    format: TargetFormat::Depth(DepthFormat::Depth32),
+                    width: *size,
+                    height: *size,
+                    sampled: false,
+                    read_back: false,
+                    layers: 1,
+                });
                 for (i, name) in CUBE_FACES.iter().enumerate() {
                     let (view, proj) = cube_face_camera(i, centre, scene.camera.near, scene.camera.far);
                     faces.push((proj * view, centre));
@@ -310,8 +368,23 @@ impl<'a> Frame<'a> {
                     // the layer must still be cleared, since seamless cube filtering reads
                     // across the edges of the faces that are drawn).
                     let mut draws = self.everything(view, View::Face(i as u8), DepthFormat::Depth32, StencilUse::None);
-                    draws.retain(|d| d.instances.clone().any(|k| in_face(i, centre, scene.camera.near, scene.camera.far, box_corners(p, scene, d.batch, k as usize))));
-                    passes.push(Pass { name, colour: c, layer: i as u32, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
+                    draws.retain(|d| {
+                        d.instances
+                            .clone()
+                            .any(|k| in_face(i, centre, scene.camera.near, scene.camera.far, box_corners(p, scene, d.batch, k as usize)))
+                    });
+                    passes.push(Pass {
+                        name,
+                        colour: c,
+                        layer: i as u32,
+                        depth: d,
+                        load_colour: false,
+                        load_depth: false,
+                        store_depth: false,
+                        transparent: false,
+                        reads: vec![],
+                        draws,
+                    });
                 }
             }
         }
@@ -328,7 +401,13 @@ impl<'a> Frame<'a> {
         let imp = o.impostor.as_ref().expect("a billboard's object has an impostor");
         let model = object_matrix(&o.transform).unwrap_or(Mat4::IDENTITY);
         let centre = model.transform_point3(Vec3::ZERO);
-        let radius = p.batches[cb].mesh.vertices.iter().map(|v| (model.transform_point3(Vec3::from(v.position)) - centre).length()).fold(0.0f32, f32::max).max(1e-6);
+        let radius = p.batches[cb]
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| (model.transform_point3(Vec3::from(v.position)) - centre).length())
+            .fold(0.0f32, f32::max)
+            .max(1e-6);
         let eye = imp.capture_eye.map_or(Vec3::from(scene.camera.eye), Vec3::from);
         let distance = (eye - centre).length().max(1.01 * radius);
         // The bounding sphere fills the view; the billboard is the view's cross-section
@@ -350,12 +429,40 @@ impl<'a> Frame<'a> {
         let n = (Vec3::from(scene.camera.eye) - centre).normalize();
         let right = Vec3::from(scene.camera.up).cross(n).normalize();
         let up = n.cross(right);
-        let billboard_matrix = (bb, Mat4::from_cols((right * half).extend(0.0), (up * half).extend(0.0), n.extend(0.0), centre.extend(1.0)));
+        let billboard_matrix =
+            (bb, Mat4::from_cols((right * half).extend(0.0), (up * half).extend(0.0), n.extend(0.0), centre.extend(1.0)));
         let (c, d) = (targets.len(), targets.len() + 1);
-        targets.push(Target { name: "impostor texture", format: TargetFormat::Colour, width: imp.size, height: imp.size, sampled: true, read_back: false, layers: 1 });
-        targets.push(Target { name: "impostor depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: imp.size, height: imp.size, sampled: false, read_back: false, layers: 1 });
+        targets.push(Target {
+            name: "impostor texture",
+            format: TargetFormat::Colour,
+            width: imp.size,
+            height: imp.size,
+            sampled: true,
+            read_back: false,
+            layers: 1,
+        });
+        targets.push(Target {
+            name: "impostor depth",
+            format: TargetFormat::Depth(DepthFormat::Depth32),
+            width: imp.size,
+            height: imp.size,
+            sampled: false,
+            read_back: false,
+            layers: 1,
+        });
         let draws = vec![self.draw(cb, 0..1, self.key(cb, DepthFormat::Depth32), View::Capture)];
-        passes.push(Pass { name: "impostor", colour: c, layer: 0, depth: d, load_colour: false, load_depth: false, store_depth: false, transparent: true, reads: vec![], draws });
+        passes.push(Pass {
+            name: "impostor",
+            colour: c,
+            layer: 0,
+            depth: d,
+            load_colour: false,
+            load_depth: false,
+            store_depth: false,
+            transparent: true,
+            reads: vec![],
+            draws,
+        });
         Some((capture, billboard_matrix))
     }
 
@@ -363,7 +470,14 @@ impl<'a> Frame<'a> {
     /// texture the main pass reads (`mirror_texture`), or into the colour target where the
     /// stencil marks the mirror (`mirror_reflection`, the main pass then keeping the colour
     /// and blending the mirror over it). The mirror's draw is the main pass's first.
-    fn mirror_passes(&self, mirror: Option<(usize, MirrorMethod)>, reflected: Option<(Mat4, Vec3, Mat4)>, targets: &mut Vec<Target>, passes: &mut Vec<Pass>, main: &mut MainPass) {
+    fn mirror_passes(
+        &self,
+        mirror: Option<(usize, MirrorMethod)>,
+        reflected: Option<(Mat4, Vec3, Mat4)>,
+        targets: &mut Vec<Target>,
+        passes: &mut Vec<Pass>,
+        main: &mut MainPass,
+    ) {
         let (p, scene, samples) = (self.p, self.scene, self.samples);
         let (w, h) = (scene.output.width, scene.output.height);
         if let (Some((mb, method)), Some((_, _, reflected_view))) = (mirror, reflected) {
@@ -371,19 +485,74 @@ impl<'a> Frame<'a> {
             let plain = ShaderKey { mirror: false, ..ShaderKey::of(scene, self.material(mb)) };
             match method {
                 MirrorMethod::RenderToTexture => {
-                    targets.push(Target { name: "mirror texture", format: TargetFormat::Colour, width: w, height: h, sampled: true, read_back: false, layers: 1 });
-                    targets.push(Target { name: "mirror depth", format: TargetFormat::Depth(DepthFormat::Depth32), width: w, height: h, sampled: false, read_back: false, layers: 1 });
+                    targets.push(Target {
+                        name: "mirror texture",
+                        format: TargetFormat::Colour,
+                        width: w,
+                        height: h,
+                        sampled: true,
+                        read_back: false,
+                        layers: 1,
+                    });
+                    targets.push(Target {
+                        name: "mirror depth",
+                        format: TargetFormat::Depth(DepthFormat::Depth32),
+                        width: w,
+                        height: h,
+                        sampled: false,
+                        read_back: false,
+                        layers: 1,
+                    });
                     let draws = self.everything(reflected_view, View::Reflected, DepthFormat::Depth32, StencilUse::None);
-                    passes.push(Pass { name: "mirror_texture", colour: 2, layer: 0, depth: 3, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
+                    passes.push(Pass {
+                        name: "mirror_texture",
+                        colour: 2,
+                        layer: 0,
+                        depth: 3,
+                        load_colour: false,
+                        load_depth: false,
+                        store_depth: false,
+                        transparent: false,
+                        reads: vec![],
+                        draws,
+                    });
                     main.reads.push(2);
                     main.draws.push(self.draw(mb, all, self.key(mb, DepthFormat::Depth32), View::Camera));
                 }
                 MirrorMethod::Stencil => {
-                    targets.push(Target { name: "depth-stencil target", format: TargetFormat::Depth(DepthFormat::Depth24Stencil8), width: w, height: h, sampled: false, read_back: false, layers: 1 });
-                    let mark = PipelineKey { shader: plain, blend: None, depth_compare: CompareFunction::Always, depth_write: false, stencil: StencilUse::Mark, depth_format: DepthFormat::Depth24Stencil8, samples, alpha_to_coverage: false };
+                    targets.push(Target {
+                        name: "depth-stencil target",
+                        format: TargetFormat::Depth(DepthFormat::Depth24Stencil8),
+                        width: w,
+                        height: h,
+                        sampled: false,
+                        read_back: false,
+                        layers: 1,
+                    });
+                    let mark = PipelineKey {
+                        shader: plain,
+                        blend: None,
+                        depth_compare: CompareFunction::Always,
+                        depth_write: false,
+                        stencil: StencilUse::Mark,
+                        depth_format: DepthFormat::Depth24Stencil8,
+                        samples,
+                        alpha_to_coverage: false,
+                    };
                     let mut draws = vec![self.draw(mb, all.clone(), mark, View::Camera)];
                     draws.extend(self.everything(reflected_view, View::Reflected, DepthFormat::Depth24Stencil8, StencilUse::Equal));
-                    passes.push(Pass { name: "mirror_reflection", colour: 0, layer: 0, depth: 2, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws });
+                    passes.push(Pass {
+                        name: "mirror_reflection",
+                        colour: 0,
+                        layer: 0,
+                        depth: 2,
+                        load_colour: false,
+                        load_depth: false,
+                        store_depth: false,
+                        transparent: false,
+                        reads: vec![],
+                        draws,
+                    });
                     main.load_colour = true;
                     let over = PipelineKey { shader: plain, blend: Some(MIRROR_BLEND), ..self.key(mb, DepthFormat::Depth32) };
                     main.draws.push(self.draw(mb, all, over, View::Camera));
@@ -399,12 +568,42 @@ impl<'a> Frame<'a> {
         let MainPass { draws: mut main_draws, reads: main_reads, load_colour } = main;
         // The mirror comes first in the main pass: what lies behind it then fails the depth
         // test instead of covering the reflection.
-        main_draws.extend(self.opaque.iter().map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, self.key(b, DepthFormat::Depth32), View::Camera)));
-        let blend_draws: Vec<Draw> = self.blended(view).into_iter().map(|(_, b, k)| self.draw(b, k..k + 1, self.key(b, DepthFormat::Depth32), View::Camera)).collect();
-        passes.push(Pass { name: "main", colour: 0, layer: 0, depth: 1, load_colour, load_depth: false, store_depth: !blend_draws.is_empty(), transparent: false, reads: main_reads, draws: main_draws });
+        main_draws.extend(
+            self.opaque
+                .iter()
+                .map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, self.key(b, DepthFormat::Depth32), View::Camera)),
+        );
+        let blend_draws: Vec<Draw> = self
+            .blended(view)
+            .into_iter()
+            .map(|(_, b, k)| self.draw(b, k..k + 1, self.key(b, DepthFormat::Depth32), View::Camera))
+            .collect();
+        passes.push(Pass {
+            name: "main",
+            colour: 0,
+            layer: 0,
+            depth: 1,
+            load_colour,
+            load_depth: false,
+            store_depth: !blend_draws.is_empty(),
+            transparent: false,
+            reads: main_reads,
+            draws: main_draws,
+        });
         if !blend_draws.is_empty() {
             let reads = targets.iter().position(|t| t.name == "impostor texture").into_iter().collect();
-            passes.push(Pass { name: "blend", colour: 0, layer: 0, depth: 1, load_colour: true, load_depth: true, store_depth: false, transparent: false, reads, draws: blend_draws });
+            passes.push(Pass {
+                name: "blend",
+                colour: 0,
+                layer: 0,
+                depth: 1,
+                load_colour: true,
+                load_depth: true,
+                store_depth: false,
+                transparent: false,
+                reads,
+                draws: blend_draws,
+            });
         }
     }
 }
@@ -412,7 +611,22 @@ impl<'a> Frame<'a> {
 /// The billboard's pipeline: unlit, its texture premultiplied by alpha, no depth written.
 fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
     PipelineKey {
-        shader: ShaderKey { shading: Shading::Unlit, textured: true, lod_bias: false, method: SamplerMethod::Hardware, reconstruction: Reconstruction::Bilinear, alpha_test: false, stages: false, baked: false, mirror: false, environment: false, texgen: TexgenVariant::Off, cube: false, projection: ProjectionVariant::Off, texcoords: false },
+        shader: ShaderKey {
+            shading: Shading::Unlit,
+            textured: true,
+            lod_bias: false,
+            method: SamplerMethod::Hardware,
+            reconstruction: Reconstruction::Bilinear,
+            alpha_test: false,
+            stages: false,
+            baked: false,
+            mirror: false,
+            environment: false,
+            texgen: TexgenVariant::Off,
+            cube: false,
+            projection: ProjectionVariant::Off,
+            texcoords: false,
+        },
         blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
         depth_compare: CompareFunction::Less,
         depth_write: false,
@@ -427,7 +641,9 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
 /// mesh's box through the model matrix: they hold the object's convex hull).
 fn box_corners(p: &Prepared, scene: &Scene, b: usize, k: usize) -> [Vec3; 8] {
     let mesh = &p.batches[b].mesh;
-    let (lo, hi) = mesh.vertices.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(Vec3::from(v.position)), hi.max(Vec3::from(v.position))));
+    let (lo, hi) = mesh.vertices.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| {
+        (lo.min(Vec3::from(v.position)), hi.max(Vec3::from(v.position)))
+    });
     let model = object_matrix(&scene.objects[p.batches[b].objects[k]].transform).unwrap_or(Mat4::IDENTITY);
     std::array::from_fn(|i| model.transform_point3(Vec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][i >> 2])))
 }
@@ -473,7 +689,16 @@ pub fn cube_face_camera(i: usize, centre: Vec3, near: f32, far: f32) -> (Mat4, M
         Vec4::new(right.z, up.z, back.z, 0.0),
         Vec4::new(-right.dot(centre), -up.dot(centre), -back.dot(centre), 1.0),
     );
-    let camera = Camera { projection: Projection::Perspective, eye: centre.into(), target: (centre + forward).into(), up: up.into(), fov_y_deg: 90.0, ortho_height: 2.0, near, far };
+    let camera = Camera {
+        projection: Projection::Perspective,
+        eye: centre.into(),
+        target: (centre + forward).into(),
+        up: up.into(),
+        fov_y_deg: 90.0,
+        ortho_height: 2.0,
+        near,
+        far,
+    };
     (view, camera_matrices(&camera, 1.0).1)
 }
 
@@ -482,7 +707,9 @@ pub fn cube_face_camera(i: usize, centre: Vec3, near: f32, far: f32) -> (Mat4, M
 /// is read back after the last pass, so it is never free.
 pub fn allocate(targets: &[Target], passes: &[Pass]) -> (Vec<usize>, Vec<Vec<usize>>) {
     let uses = |t: usize, p: &Pass| p.colour == t || p.depth == t || p.reads.contains(&t);
-    let last_use: Vec<usize> = (0..targets.len()).map(|t| if targets[t].read_back { usize::MAX } else { passes.iter().rposition(|p| uses(t, p)).unwrap_or(0) }).collect();
+    let last_use: Vec<usize> = (0..targets.len())
+        .map(|t| if targets[t].read_back { usize::MAX } else { passes.iter().rposition(|p| uses(t, p)).unwrap_or(0) })
+        .collect();
     let mut physical = vec![usize::MAX; targets.len()];
     let mut textures: Vec<Vec<usize>> = Vec::new();
     let mut free: Vec<usize> = Vec::new();
@@ -568,7 +795,18 @@ mod tests {
         Target { name, format, width: 8, height: 8, sampled: false, read_back, layers: 1 }
     }
     fn pass(colour: usize, depth: usize) -> Pass {
-        Pass { name: "p", colour, layer: 0, depth, load_colour: false, load_depth: false, store_depth: false, transparent: false, reads: vec![], draws: vec![] }
+        Pass {
+            name: "p",
+            colour,
+            layer: 0,
+            depth,
+            load_colour: false,
+            load_depth: false,
+            store_depth: false,
+            transparent: false,
+            reads: vec![],
+            draws: vec![],
+        }
     }
 
     #[test]
@@ -576,7 +814,8 @@ mod tests {
         let d = TargetFormat::Depth(DepthFormat::Depth32);
         let mut sampled = t("sampled colour", TargetFormat::Colour, false);
         sampled.sampled = true;
-        let targets = [t("colour", TargetFormat::Colour, true), t("depth", d, false), sampled, t("depth a", d, false), t("depth b", d, false)];
+        let targets =
+            [t("colour", TargetFormat::Colour, true), t("depth", d, false), sampled, t("depth a", d, false), t("depth b", d, false)];
         // Pass 0 draws into 2 and 3; pass 1 into 0 and 4, reading 2: 4 takes 3's texture,
         // which no later pass uses; the main pass's depth (1) has its own all the same.
         let mut second = pass(0, 4);
@@ -595,7 +834,16 @@ mod tests {
 
     #[test]
     fn the_oblique_projection_clips_at_the_plane_and_keeps_the_far_corner() {
-        let cam = Camera { projection: Projection::Perspective, eye: [0.0; 3], target: [0.0, 0.0, -1.0], up: [0.0, 1.0, 0.0], fov_y_deg: 60.0, ortho_height: 2.0, near: 0.1, far: 10.0 };
+        let cam = Camera {
+            projection: Projection::Perspective,
+            eye: [0.0; 3],
+            target: [0.0, 0.0, -1.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 60.0,
+            ortho_height: 2.0,
+            near: 0.1,
+            far: 10.0,
+        };
         let (_, proj) = camera_matrices(&cam, 1.0);
         // Keep y ≥ -0.5·(−z) − 0.2, an oblique plane through the frustum.
         let plane = Vec4::new(0.0, 1.0, 0.5, 0.2).normalize();

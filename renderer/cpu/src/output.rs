@@ -82,7 +82,9 @@ pub fn install_signal_cleanup() -> std::io::Result<()> {
             if files.is_empty() {
                 eprintln!("footprint: interrupted by {name}; no output was being written");
             } else {
-                eprintln!("footprint: interrupted by {name} while writing outputs: the temporary files were removed and no output was changed");
+                eprintln!(
+                    "footprint: interrupted by {name} while writing outputs: the temporary files were removed and no output was changed"
+                );
             }
             // _exit: no atexit handlers, which could run the driver's destructors under its
             // own running threads.
@@ -156,7 +158,11 @@ mod tests {
         let rgba: Vec<f32> = values.iter().flat_map(|&v| [v, v, v, v]).collect();
         let enc = encode_srgb8(&rgba);
         for (v, px) in values.iter().zip(enc.chunks_exact(4)) {
-            assert_eq!(px, [to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(*v)], "at {v}");
+            assert_eq!(
+                px,
+                [to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(*v)],
+                "at {v}"
+            );
         }
     }
 

@@ -42,14 +42,19 @@ impl ShaderKey {
     pub fn of(scene: &Scene, m: &Material) -> ShaderKey {
         let sampler = m.base_color_texture.as_ref().and_then(|t| scene.samplers.get(&t.sampler));
         let method = sampler.map_or(SamplerMethod::Hardware, |s| s.method);
-        let own_pipeline = !m.stages.is_empty() || m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
+        let own_pipeline =
+            !m.stages.is_empty() || m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
         ShaderKey {
             shading: m.shading,
             textured: m.base_color_texture.is_some(),
             // Shader methods apply the bias themselves.
             lod_bias: method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0),
             method,
-            reconstruction: if method == SamplerMethod::Hardware { Reconstruction::Bilinear } else { sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction) },
+            reconstruction: if method == SamplerMethod::Hardware {
+                Reconstruction::Bilinear
+            } else {
+                sampler.map_or(Reconstruction::Bilinear, |s| s.reconstruction)
+            },
             alpha_test: m.alpha_cutoff.is_some(),
             stages: !m.stages.is_empty(),
             baked: !m.stages.is_empty() && reads_bake(m),
@@ -59,7 +64,11 @@ impl ShaderKey {
             // layouts: no generated coordinates, projectors or shadows there. Combiner stages
             // generate each slot's coordinates per fragment and take projectors and shadows.
             texgen: if !m.stages.is_empty() {
-                if m.textures.iter().any(uses_texgen) { TexgenVariant::StageSlots } else { TexgenVariant::Off }
+                if m.textures.iter().any(uses_texgen) {
+                    TexgenVariant::StageSlots
+                } else {
+                    TexgenVariant::Off
+                }
             } else if own_pipeline {
                 TexgenVariant::Off
             } else {
@@ -151,7 +160,13 @@ pub enum TexgenVariant {
 impl TexgenVariant {
     /// The variant a base-colour texture use needs.
     pub fn of(scene: &Scene, tu: &TextureUse) -> TexgenVariant {
-        let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+        let per_vertex = matches!(
+            tu.coordinates,
+            TexCoordSource::Natural
+                | TexCoordSource::Planar { .. }
+                | TexCoordSource::ObjectLinear { .. }
+                | TexCoordSource::EyeLinear { .. }
+        );
         if !per_vertex {
             TexgenVariant::PerFragment
         } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {

@@ -2,12 +2,12 @@
 //! procedural textures, meshes grouped into batches — and estimate its GPU memory: a
 //! `Prepared` frame, ready for the engine.
 
-use crate::plan::Plan;
-use footprint_scene::uses::reads_bake;
-use footprint_scene::error::{pointer_token, Failure, Problem};
-use crate::mesh::{self, MeshData};
-use footprint_scene::*;
 use crate::image::{self, Rgba8};
+use crate::mesh::{self, MeshData};
+use crate::plan::Plan;
+use footprint_scene::error::{pointer_token, Failure, Problem};
+use footprint_scene::uses::reads_bake;
+use footprint_scene::*;
 
 use serde_json::json;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -112,7 +112,8 @@ fn load_cube(c: &CubeTexture, base_dir: &Path, cache: &mut ImageCache) -> Result
     match c {
         CubeTexture::DirectionGradient { size } => {
             let key = format!("cube:direction_gradient:{size}");
-            let img = cache.get_or(&key, || Ok(crate::image::procedural::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
+            let img =
+                cache.get_or(&key, || Ok(crate::image::procedural::direction_gradient_cube(*size))).map_err(|e| (String::new(), e))?;
             Ok((img, key))
         }
         CubeTexture::Faces(files) => {
@@ -122,7 +123,17 @@ fn load_cube(c: &CubeTexture, base_dir: &Path, cache: &mut ImageCache) -> Result
                 let (img, key) = load_file_texture(&base_dir.join(f), cache).map_err(|e| (format!("/faces/{i}"), e))?;
                 keys.push(key);
                 match &mut stacked {
-                    None => stacked = Some(Rgba8 { width: img.width, height: img.height * 6, texels: { let mut t = img.texels.clone(); t.reserve(img.texels.len() * 5); t } }),
+                    None => {
+                        stacked = Some(Rgba8 {
+                            width: img.width,
+                            height: img.height * 6,
+                            texels: {
+                                let mut t = img.texels.clone();
+                                t.reserve(img.texels.len() * 5);
+                                t
+                            },
+                        })
+                    }
                     Some(s) => s.texels.extend_from_slice(&img.texels),
                 }
             }
@@ -169,7 +180,10 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     // Projector textures are the layers of one array texture.
     let projector_dims: BTreeSet<(u32, u32)> = scene.projectors.iter().filter_map(|p| dims.get(&p.texture).copied()).collect();
     if projector_dims.len() > 1 {
-        problems.push(Problem::new("/projectors", format!("the projectors' textures have sizes {projector_dims:?}; they must have one (layers of one array texture)")));
+        problems.push(Problem::new(
+            "/projectors",
+            format!("the projectors' textures have sizes {projector_dims:?}; they must have one (layers of one array texture)"),
+        ));
     }
     let mut budget = crate::budget::Budget::of_scene(&scene, &dims, &plan.textures);
     if let Err(p) = budget.check() {
@@ -186,7 +200,12 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if let Some(c) = &t.cube {
             if used {
                 match load_cube(c, base_dir, cache) {
-                    Ok((image, key)) => drop(textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key })),
+                    Ok((image, key)) => {
+                        drop(textures.insert(
+                            name.clone(),
+                            PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
+                        ))
+                    }
                     Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
                 }
             }
@@ -233,9 +252,18 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 }
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
                 batch_of.insert(key, batches.len());
-                batches.push(Batch { mesh: if flat { m.flat() } else { m }, material: o.material.clone(), objects: vec![i], billboard: false, bake_attributes: None });
+                batches.push(Batch {
+                    mesh: if flat { m.flat() } else { m },
+                    material: o.material.clone(),
+                    objects: vec![i],
+                    billboard: false,
+                    bake_attributes: None,
+                });
                 if o.impostor.is_some() {
-                    let quad = Mesh::Quad { corners: [[-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]], uvs: [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]] };
+                    let quad = Mesh::Quad {
+                        corners: [[-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]],
+                        uvs: [[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]],
+                    };
                     let mesh = mesh::build(&quad, base_dir).map_err(Failure::Device)?;
                     batches.push(Batch { mesh, material: o.material.clone(), objects: vec![i], billboard: true, bake_attributes: None });
                 }
@@ -256,9 +284,11 @@ pub fn needs_bake(p: &Prepared) -> bool {
     let plan = Plan::of(&p.scene);
     p.bake.is_none()
         && (plan.materials.iter().any(|m| p.scene.materials.get(m).is_some_and(reads_bake))
-            || p.scene.textures.iter().any(|(name, t)| t.baked.is_some() && (plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name))))
+            || p.scene.textures.iter().any(|(name, t)| {
+                t.baked.is_some()
+                    && (plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name))
+            }))
 }
-
 
 /// Wall time of each phase, in milliseconds.
 #[derive(Debug, Default, Clone)]
@@ -281,4 +311,3 @@ impl Phases {
         serde_json::Value::Object(self.0.iter().map(|(k, v)| (k.to_string(), json!(v))).collect())
     }
 }
-

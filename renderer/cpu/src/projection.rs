@@ -5,13 +5,12 @@
 //! that uses none of it gets none of it (no bind group 2, no depth pass, the shader parts
 //! replaced by no-op hooks).
 
-use footprint_scene::transform::object_matrix;
-use footprint_scene::transform::camera_matrices;
-use footprint_scene::serde_name;
 use crate::prepare::Batch;
+use footprint_scene::serde_name;
+use footprint_scene::transform::camera_matrices;
+use footprint_scene::transform::object_matrix;
 use footprint_scene::*;
 use glam::{Mat4, Vec3, Vec4};
-
 
 fn rows(m: &[[f32; 4]; 4]) -> Mat4 {
     Mat4::from_cols_array_2d(m).transpose()
@@ -20,7 +19,12 @@ fn rows(m: &[[f32; 4]; 4]) -> Mat4 {
 /// The use's transform as a 4×4 acting on (s, t, r, q): s' = a·s + b·t + offset·q.
 fn transform_matrix(t: &UvTransform) -> Mat4 {
     let (s, c) = t.rotation.sin_cos();
-    rows(&[[c * t.scale[0], -s * t.scale[1], 0.0, t.offset[0]], [s * t.scale[0], c * t.scale[1], 0.0, t.offset[1]], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    rows(&[
+        [c * t.scale[0], -s * t.scale[1], 0.0, t.offset[0]],
+        [s * t.scale[0], c * t.scale[1], 0.0, t.offset[1]],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ])
 }
 
 /// The transform and texture matrix of a use at `time`: its animation's keys interpolated
@@ -73,7 +77,9 @@ pub fn texgen_uniform(scene: &Scene, tu: Option<&TextureUse>) -> TexGenUniform {
     let source = tu.map(|t| t.coordinates.clone()).unwrap_or_default();
     let frame = |t: &Transform| object_matrix(t).unwrap_or(Mat4::IDENTITY);
     let (input, input_normal) = match &source {
-        TexCoordSource::Natural | TexCoordSource::SphereMap | TexCoordSource::ReflectionMap | TexCoordSource::NormalMap => (Mat4::IDENTITY, Mat4::IDENTITY),
+        TexCoordSource::Natural | TexCoordSource::SphereMap | TexCoordSource::ReflectionMap | TexCoordSource::NormalMap => {
+            (Mat4::IDENTITY, Mat4::IDENTITY)
+        }
         TexCoordSource::Planar { projector } => {
             let to_image = rows(&[[1.0, 0.0, 0.0, 0.5], [0.0, -1.0, 0.0, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
             (to_image * frame(projector).inverse(), Mat4::IDENTITY)
@@ -152,12 +158,25 @@ fn bias() -> Mat4 {
 
 /// An up vector not parallel to `dir`.
 fn up_for(dir: Vec3) -> [f32; 3] {
-    if dir.normalize().y.abs() > 0.99 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] }
+    if dir.normalize().y.abs() > 0.99 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    }
 }
 
 /// A projector's view and projection matrices.
 pub fn projector_matrices(p: &Projector) -> (Mat4, Mat4) {
-    let cam = Camera { projection: Projection::Perspective, eye: p.position, target: p.target, up: p.up, fov_y_deg: p.fov_y_deg, ortho_height: 2.0, near: p.near, far: p.far };
+    let cam = Camera {
+        projection: Projection::Perspective,
+        eye: p.position,
+        target: p.target,
+        up: p.up,
+        fov_y_deg: p.fov_y_deg,
+        ortho_height: 2.0,
+        near: p.near,
+        far: p.far,
+    };
     let (view, proj) = camera_matrices(&cam, p.aspect);
     let Some([l, r, b, t]) = p.frustum else { return (view, proj) };
     let (n, f) = (p.near, p.far);
@@ -177,12 +196,36 @@ pub fn light_view_proj(l: &Light, s: &ShadowMap) -> Option<Mat4> {
         Light::Spot { position, direction, cutoff_deg, .. } => {
             let d = Vec3::from(*direction);
             let target = (Vec3::from(*position) + d).into();
-            (Camera { projection: Projection::Perspective, eye: *position, target, up: up_for(d), fov_y_deg: 2.0 * cutoff_deg, ortho_height: 2.0, near: s.near, far: s.far }, 1.0)
+            (
+                Camera {
+                    projection: Projection::Perspective,
+                    eye: *position,
+                    target,
+                    up: up_for(d),
+                    fov_y_deg: 2.0 * cutoff_deg,
+                    ortho_height: 2.0,
+                    near: s.near,
+                    far: s.far,
+                },
+                1.0,
+            )
         }
         Light::Directional { direction, .. } => {
             let d = Vec3::from(*direction).normalize();
             let eye = (Vec3::from(s.center) - d * (s.near + s.far) / 2.0).into();
-            (Camera { projection: Projection::Orthographic, eye, target: s.center, up: up_for(d), fov_y_deg: 60.0, ortho_height: 2.0 * s.half_extent, near: s.near, far: s.far }, 1.0)
+            (
+                Camera {
+                    projection: Projection::Orthographic,
+                    eye,
+                    target: s.center,
+                    up: up_for(d),
+                    fov_y_deg: 60.0,
+                    ortho_height: 2.0 * s.half_extent,
+                    near: s.near,
+                    far: s.far,
+                },
+                1.0,
+            )
         }
         Light::Point { .. } => return None,
     };
@@ -191,14 +234,30 @@ pub fn light_view_proj(l: &Light, s: &ShadowMap) -> Option<Mat4> {
 }
 
 /// A point light's cube faces in layer order: the axis each looks along, and its name.
-pub const CUBE_FACES: [([f32; 3], &str); 6] = [([1.0, 0.0, 0.0], "+x"), ([-1.0, 0.0, 0.0], "-x"), ([0.0, 1.0, 0.0], "+y"), ([0.0, -1.0, 0.0], "-y"), ([0.0, 0.0, 1.0], "+z"), ([0.0, 0.0, -1.0], "-z")];
+pub const CUBE_FACES: [([f32; 3], &str); 6] = [
+    ([1.0, 0.0, 0.0], "+x"),
+    ([-1.0, 0.0, 0.0], "-x"),
+    ([0.0, 1.0, 0.0], "+y"),
+    ([0.0, -1.0, 0.0], "-y"),
+    ([0.0, 0.0, 1.0], "+z"),
+    ([0.0, 0.0, -1.0], "-z"),
+];
 
 /// A cube face's view and projection: a 90° square frustum from the light along `axis`, up
 /// `up_for(axis)` (+y, or +z for the ±y faces). shadow.wgsl's `light_visibility` rebuilds the
 /// same view frame per fragment (right = axis × up) and applies this projection.
 pub fn cube_face_matrices(position: [f32; 3], axis: [f32; 3], s: &ShadowMap) -> (Mat4, Mat4) {
     let target = (Vec3::from(position) + Vec3::from(axis)).into();
-    let cam = Camera { projection: Projection::Perspective, eye: position, target, up: up_for(axis.into()), fov_y_deg: 90.0, ortho_height: 2.0, near: s.near, far: s.far };
+    let cam = Camera {
+        projection: Projection::Perspective,
+        eye: position,
+        target,
+        up: up_for(axis.into()),
+        fov_y_deg: 90.0,
+        ortho_height: 2.0,
+        near: s.near,
+        far: s.far,
+    };
     camera_matrices(&cam, 1.0)
 }
 
@@ -207,7 +266,8 @@ pub fn casters(scene: &Scene) -> Vec<(Caster, ShadowMap)> {
     let mut out = Vec::new();
     for (i, l) in scene.lights.iter().enumerate() {
         let Some(s) = l.shadow() else { continue };
-        let caster = |label: String, view_proj: Mat4| (Caster { label, view_proj, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone());
+        let caster =
+            |label: String, view_proj: Mat4| (Caster { label, view_proj, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone());
         if let Light::Point { position, .. } = l {
             // Six depth passes, one per face, into six consecutive layers.
             for (axis, name) in CUBE_FACES {
@@ -221,7 +281,10 @@ pub fn casters(scene: &Scene) -> Vec<(Caster, ShadowMap)> {
     for (i, p) in scene.projectors.iter().enumerate() {
         if let Some(s) = &p.shadow {
             let (v, pr) = projector_matrices(p);
-            out.push((Caster { label: format!("projector {i}"), view_proj: pr * v, resolution: s.resolution, slope_bias: s.slope_bias }, s.clone()));
+            out.push((
+                Caster { label: format!("projector {i}"), view_proj: pr * v, resolution: s.resolution, slope_bias: s.slope_bias },
+                s.clone(),
+            ));
         }
     }
     out
@@ -262,7 +325,11 @@ pub fn projection_uniform(scene: &Scene) -> ProjectionUniform {
         let Some(s) = l.shadow() else { continue };
         // A cube's slot holds bias · P of its faces (one projection for all six); the shader
         // puts each fragment into its face's view frame itself.
-        let vp = if let Light::Point { position, .. } = l { Some(cube_face_matrices(*position, CUBE_FACES[0].0, s).1) } else { light_view_proj(l, s) };
+        let vp = if let Light::Point { position, .. } = l {
+            Some(cube_face_matrices(*position, CUBE_FACES[0].0, s).1)
+        } else {
+            light_view_proj(l, s)
+        };
         if let Some(vp) = vp {
             u.light_shadow[i] = [shadow_slot(s, vp, l.shadow_layers(), &mut u), 0, 0, 0];
         }
@@ -294,7 +361,11 @@ pub fn projection_uniform(scene: &Scene) -> ProjectionUniform {
 pub fn cull_masks(scene: &Scene, batches: &[Batch]) -> Vec<u32> {
     let mut out = Vec::new();
     for b in batches {
-        let (lo, hi) = b.mesh.vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| (lo.min(v.position.into()), hi.max(v.position.into())));
+        let (lo, hi) = b
+            .mesh
+            .vertices
+            .iter()
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| (lo.min(v.position.into()), hi.max(v.position.into())));
         let centre = (lo + hi) / 2.0;
         let radius = b.mesh.vertices.iter().map(|v| (Vec3::from(v.position) - centre).length()).fold(0.0, f32::max);
         for &i in &b.objects {
@@ -322,12 +393,25 @@ mod tests {
     use super::*;
 
     fn tu(animation: Option<TextureAnimation>) -> TextureUse {
-        TextureUse { texture: "t".into(), sampler: "s".into(), uv_set: 0, transform: UvTransform::default(), coordinates: TexCoordSource::Natural, matrix: None, animation, interpolation: Interpolation::Perspective }
+        TextureUse {
+            texture: "t".into(),
+            sampler: "s".into(),
+            uv_set: 0,
+            transform: UvTransform::default(),
+            coordinates: TexCoordSource::Natural,
+            matrix: None,
+            animation,
+            interpolation: Interpolation::Perspective,
+        }
     }
 
     #[test]
     fn animation_keys_interpolate_clamp_and_repeat() {
-        let key = |time: f32, x: f32| AnimationKey { time, transform: Some(UvTransform { offset: [x, 0.0], ..UvTransform::default() }), matrix: None };
+        let key = |time: f32, x: f32| AnimationKey {
+            time,
+            transform: Some(UvTransform { offset: [x, 0.0], ..UvTransform::default() }),
+            matrix: None,
+        };
         let mut a = TextureAnimation { keys: vec![key(1.0, 0.0), key(3.0, 1.0)], repeat: false };
         let at = |a: &TextureAnimation, t: f32| animated(&tu(Some(a.clone())), t).0.offset[0];
         assert_eq!(at(&a, 0.0), 0.0);
@@ -340,7 +424,8 @@ mod tests {
 
     #[test]
     fn world_eye_linear_planes_are_multiplied_by_the_inverse_view() {
-        let scene: Scene = serde_json::from_value(serde_json::json!({"camera": {"eye": [1.0, 2.0, 3.0], "target": [0.0, 0.0, 0.0]}})).unwrap();
+        let scene: Scene =
+            serde_json::from_value(serde_json::json!({"camera": {"eye": [1.0, 2.0, 3.0], "target": [0.0, 0.0, 0.0]}})).unwrap();
         let planes = [[0.3, 0.1, 0.2, 0.5], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
         let mut t = tu(None);
         t.coordinates = TexCoordSource::EyeLinear { planes, space: PlaneSpace::World };
@@ -385,13 +470,14 @@ mod tests {
     #[test]
     fn cull_marks_objects_wholly_behind_the_projector() {
         let scene: Scene = serde_json::from_value(serde_json::json!({
-            "camera": {"eye": [0.0, 0.0, 5.0], "target": [0.0, 0.0, 0.0]},
-            "projectors": [{"position": [0.0, 0.0, 0.0], "target": [0.0, 0.0, -1.0], "texture": "t", "reverse": "cull"}],
-            "objects": [
-                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, -3.0]}},
-                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 3.0]}},
-                {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 0.5]}}
-            ]})).unwrap();
+        "camera": {"eye": [0.0, 0.0, 5.0], "target": [0.0, 0.0, 0.0]},
+        "projectors": [{"position": [0.0, 0.0, 0.0], "target": [0.0, 0.0, -1.0], "texture": "t", "reverse": "cull"}],
+        "objects": [
+            {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, -3.0]}},
+            {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 3.0]}},
+            {"mesh": {"cube": {}}, "material": "m", "transform": {"translation": [0.0, 0.0, 0.5]}}
+        ]}))
+        .unwrap();
         let mesh = crate::mesh::build(&Mesh::Cube { size: [1.0; 3] }, std::path::Path::new(".")).unwrap();
         let batches = vec![Batch { mesh, material: "m".into(), objects: vec![0, 1, 2], billboard: false, bake_attributes: None }];
         // In front: lit; wholly behind: culled; straddling the plane: kept (the remedy's limit).

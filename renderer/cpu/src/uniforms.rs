@@ -1,10 +1,10 @@
 //! The uniform blocks and per-object data the shaders read, in their GPU layouts (bytemuck),
 //! built from the scene. The engine uploads them; the budget counts their bytes.
 
-use footprint_scene::transform::camera_matrices;
-use footprint_scene::*;
 use bytemuck::Zeroable;
+use footprint_scene::transform::camera_matrices;
 use footprint_scene::transform::object_matrix;
+use footprint_scene::*;
 use glam::Mat4;
 
 #[repr(C)]
@@ -112,7 +112,6 @@ pub fn frame_uniform(scene: &Scene) -> FrameUniform {
     }
 }
 
-
 impl InstanceData {
     pub fn of_matrix(model: Mat4) -> InstanceData {
         InstanceData { model: model.to_cols_array_2d(), normal_matrix: model.inverse().transpose().to_cols_array_2d() }
@@ -158,5 +157,3 @@ fn light_code(l: &Light) -> f32 {
 fn address_code(a: AddressMode) -> u32 {
     code_of::<AddressMode>(&serde_name(&a))
 }
-
-

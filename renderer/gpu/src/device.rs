@@ -45,7 +45,10 @@ pub fn msaa_sample_counts(adapter: &wgpu::Adapter) -> Vec<u32> {
     if !colour.contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE) {
         return Vec::new();
     }
-    [2u32, 4, 8, 16].into_iter().filter(|&n| (specific || n == 4) && colour.sample_count_supported(n) && depth.sample_count_supported(n)).collect()
+    [2u32, 4, 8, 16]
+        .into_iter()
+        .filter(|&n| (specific || n == 4) && colour.sample_count_supported(n) && depth.sample_count_supported(n))
+        .collect()
 }
 
 fn no_driver_message() -> String {
@@ -107,7 +110,13 @@ impl Gpu {
         device.set_device_lost_callback(move |reason, message| {
             let why = match reason {
                 wgpu::DeviceLostReason::Destroyed => "it was destroyed".to_owned(),
-                _ => if message.is_empty() { "the driver gave no reason".to_owned() } else { message },
+                _ => {
+                    if message.is_empty() {
+                        "the driver gave no reason".to_owned()
+                    } else {
+                        message
+                    }
+                }
             };
             *lost_sink.lock().unwrap_or_else(|p| p.into_inner()) = Some(why);
         });
@@ -145,7 +154,14 @@ impl Gpu {
     /// A sampled 8-bit RGBA texture of one level whose array layers are `layers` in order,
     /// each `width` × `height` texels (sRGB-decoded when sampled if `srgb`). The descriptor is
     /// returned for the texture's stats record.
-    pub fn rgba8_layers<'a>(&self, label: &'a str, width: u32, height: u32, srgb: bool, layers: &[&[u8]]) -> (wgpu::Texture, wgpu::TextureDescriptor<'a>) {
+    pub fn rgba8_layers<'a>(
+        &self,
+        label: &'a str,
+        width: u32,
+        height: u32,
+        srgb: bool,
+        layers: &[&[u8]],
+    ) -> (wgpu::Texture, wgpu::TextureDescriptor<'a>) {
         let desc = wgpu::TextureDescriptor {
             label: Some(label),
             size: wgpu::Extent3d { width, height, depth_or_array_layers: layers.len() as u32 },
@@ -159,7 +175,12 @@ impl Gpu {
         let texture = self.device.create_texture(&desc);
         for (z, texels) in layers.iter().enumerate() {
             self.queue.write_texture(
-                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: z as u32 }, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: z as u32 },
+                    aspect: wgpu::TextureAspect::All,
+                },
                 texels,
                 wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * width), rows_per_image: Some(height) },
                 wgpu::Extent3d { width, height, depth_or_array_layers: 1 },

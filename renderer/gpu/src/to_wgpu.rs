@@ -12,7 +12,12 @@ pub(crate) fn depth_format(d: DepthFormat) -> wgpu::TextureFormat {
 }
 
 pub(crate) fn stencil_state(s: StencilUse) -> wgpu::StencilState {
-    let face = |compare, pass_op| wgpu::StencilFaceState { compare, fail_op: wgpu::StencilOperation::Keep, depth_fail_op: wgpu::StencilOperation::Keep, pass_op };
+    let face = |compare, pass_op| wgpu::StencilFaceState {
+        compare,
+        fail_op: wgpu::StencilOperation::Keep,
+        depth_fail_op: wgpu::StencilOperation::Keep,
+        pass_op,
+    };
     let (compare, pass_op) = match s {
         StencilUse::None => return wgpu::StencilState::default(),
         StencilUse::Mark => (wgpu::CompareFunction::Always, wgpu::StencilOperation::Replace),

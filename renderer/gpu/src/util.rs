@@ -6,7 +6,6 @@ use crate::device::Gpu;
 use footprint_scene::error::Failure;
 use serde_json::json;
 
-
 /// One GPU resource as the stats list it.
 pub fn texture_record(label: &str, role: &str, desc: &wgpu::TextureDescriptor) -> serde_json::Value {
     let bytes: u64 = (0..desc.mip_level_count)
@@ -33,7 +32,12 @@ pub fn buffer_record(label: &str, bytes: u64) -> serde_json::Value {
 /// where this records a device error instead.)
 pub fn buffer_with(gpu: &Gpu, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
     let size = (contents.len() as u64).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT).max(wgpu::COPY_BUFFER_ALIGNMENT);
-    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage: usage | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     if contents.len() as u64 == size {
         gpu.queue.write_buffer(&buffer, 0, contents);
     } else {

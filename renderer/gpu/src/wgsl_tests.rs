@@ -10,7 +10,26 @@ fn validate(name: &str, source: &str) {
 
 /// Files that are only a part of an assembled shader (they use generated constants or another
 /// file's functions); the assembled shaders are validated below.
-const PARTS: &[&str] = &["scene.wgsl", "filtering.wgsl", "multipass.wgsl", "post.wgsl", "downsample.wgsl", "fxaa.wgsl", "smaa.wgsl", "coverage_probe.wgsl", "texgen.wgsl", "texgen_off.wgsl", "texgen_fragment.wgsl", "texgen_vertex_only.wgsl", "shadow.wgsl", "projection_off.wgsl", "projectors.wgsl", "projectors_off.wgsl", "bake.wgsl", "bake_off.wgsl"];
+const PARTS: &[&str] = &[
+    "scene.wgsl",
+    "filtering.wgsl",
+    "multipass.wgsl",
+    "post.wgsl",
+    "downsample.wgsl",
+    "fxaa.wgsl",
+    "smaa.wgsl",
+    "coverage_probe.wgsl",
+    "texgen.wgsl",
+    "texgen_off.wgsl",
+    "texgen_fragment.wgsl",
+    "texgen_vertex_only.wgsl",
+    "shadow.wgsl",
+    "projection_off.wgsl",
+    "projectors.wgsl",
+    "projectors_off.wgsl",
+    "bake.wgsl",
+    "bake_off.wgsl",
+];
 
 #[test]
 fn every_wgsl_file_parses_and_validates() {
@@ -45,7 +64,12 @@ fn the_assembled_scene_shader_validates() {
 #[test]
 fn the_assembled_post_process_shaders_validate() {
     use crate::techniques::antialiasing::*;
-    for (name, pass) in [("downsample.wgsl", DOWNSAMPLE_WGSL), ("fxaa.wgsl", FXAA_WGSL), ("smaa.wgsl", SMAA_WGSL), ("coverage_probe.wgsl", COVERAGE_PROBE_WGSL)] {
+    for (name, pass) in [
+        ("downsample.wgsl", DOWNSAMPLE_WGSL),
+        ("fxaa.wgsl", FXAA_WGSL),
+        ("smaa.wgsl", SMAA_WGSL),
+        ("coverage_probe.wgsl", COVERAGE_PROBE_WGSL),
+    ] {
         validate(&format!("post.wgsl + {name}"), &post_shader_source(pass));
     }
 }
@@ -77,6 +101,9 @@ fn generated_constants_follow_the_enums() {
     }
     assert!(!sources[footprint_scene::limits::MAX_TEXTURE_SLOTS].starts_with("texture"), "{sources:?}");
     assert!(c.contains("const LIGHT_SPOT: u32 = 2u;") && !c.contains("LIGHT_PCF"), "a light's shadow filter is not a light kind: {c}");
-    assert!(c.contains("const TEXGEN_NATURAL: u32 = 0u;") && c.contains("const TEXGEN_NORMAL_MAP: u32 = 9u;") && !c.contains("TEXGEN_WORLD"), "{c}");
+    assert!(
+        c.contains("const TEXGEN_NATURAL: u32 = 0u;") && c.contains("const TEXGEN_NORMAL_MAP: u32 = 9u;") && !c.contains("TEXGEN_WORLD"),
+        "{c}"
+    );
     assert!(c.contains("const SHADOW_HARDWARE_2X2: u32 = 1u;") && c.contains("const REVERSE_Q_TEST: u32 = 4u;"), "{c}");
 }

@@ -5,8 +5,6 @@
 //! The GPU memory budget that `MAX_GPU_BYTES` bounds is estimated from the scene in
 //! `footprint_cpu::budget`.
 
-
-
 /// Largest texture or output side we accept before asking the device (wgpu's downlevel
 /// guarantee is 2048, lavapipe offers 16384; the device's own limit is checked when rendering).
 pub const MAX_DIMENSION: u32 = 16384;
@@ -55,7 +53,6 @@ pub const MAX_BAKE_BOUNCES: u32 = 16;
 pub const MAX_BAKE_PADDING: u32 = 64;
 /// Supersampling's most samples per pixel side (8 × 8, the antialiasing reference).
 pub const MAX_SSAA_FACTOR: u32 = 8;
-
 
 /// Read a file that the scene names, refusing what is not a regular file (a folder, a FIFO
 /// that would block forever, `/dev/zero` that would never end) and what is larger than `max`.

@@ -35,7 +35,10 @@ pub fn object_matrix(t: &Transform) -> Result<Mat4, (String, String)> {
     };
     let det = m.determinant();
     if !det.is_finite() || det.abs() < 1e-12 {
-        return Err((if t.matrix.is_some() { "/matrix" } else { "/scale" }.into(), "the transform is singular (it flattens the object)".into()));
+        return Err((
+            if t.matrix.is_some() { "/matrix" } else { "/scale" }.into(),
+            "the transform is singular (it flattens the object)".into(),
+        ));
     }
     Ok(m)
 }
@@ -83,7 +86,16 @@ mod tests {
     use super::*;
 
     fn cam(projection: Projection) -> Camera {
-        Camera { projection, eye: [1.0, 2.0, 3.0], target: [1.0, 2.0, -1.0], up: [0.0, 1.0, 0.0], fov_y_deg: 90.0, ortho_height: 2.0, near: 0.5, far: 10.0 }
+        Camera {
+            projection,
+            eye: [1.0, 2.0, 3.0],
+            target: [1.0, 2.0, -1.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 90.0,
+            ortho_height: 2.0,
+            near: 0.5,
+            far: 10.0,
+        }
     }
 
     #[test]
@@ -118,7 +130,10 @@ mod tests {
 
     #[test]
     fn matrix_rows_put_translation_in_the_last_column() {
-        let t = Transform { matrix: Some([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]), ..Default::default() };
+        let t = Transform {
+            matrix: Some([[1.0, 0.0, 0.0, 5.0], [0.0, 1.0, 0.0, 6.0], [0.0, 0.0, 1.0, 7.0], [0.0, 0.0, 0.0, 1.0]]),
+            ..Default::default()
+        };
         let m = object_matrix(&t).unwrap();
         assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(5.0, 6.0, 7.0));
     }

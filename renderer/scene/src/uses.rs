@@ -5,7 +5,10 @@ use crate::*;
 
 /// Whether a texture use needs texgen.wgsl: anything but plain mesh UVs through `transform`.
 pub fn uses_texgen(tu: &TextureUse) -> bool {
-    tu.coordinates != TexCoordSource::Natural || tu.matrix.is_some() || tu.animation.is_some() || tu.interpolation != Interpolation::Perspective
+    tu.coordinates != TexCoordSource::Natural
+        || tu.matrix.is_some()
+        || tu.animation.is_some()
+        || tu.interpolation != Interpolation::Perspective
 }
 
 /// Whether the scene needs shadow.wgsl and bind group 2's projection resources.
@@ -17,7 +20,6 @@ pub fn uses_projection(scene: &Scene) -> bool {
 pub fn is_cube(scene: &Scene, texture: &str) -> bool {
     scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
 }
-
 
 /// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
 /// or a stage reads the per-vertex ambient occlusion.

@@ -53,7 +53,11 @@ pub fn wgsl_constants() -> String {
         }
     }
     out.push_str(&format!("const MAX_LIGHTS: u32 = {}u;\n", crate::limits::MAX_LIGHTS));
-    out.push_str(&format!("const MAX_TEXTURE_SLOTS: u32 = {}u;\nconst MAX_STAGES: u32 = {}u;\n", crate::limits::MAX_TEXTURE_SLOTS, crate::limits::MAX_STAGES));
+    out.push_str(&format!(
+        "const MAX_TEXTURE_SLOTS: u32 = {}u;\nconst MAX_STAGES: u32 = {}u;\n",
+        crate::limits::MAX_TEXTURE_SLOTS,
+        crate::limits::MAX_STAGES
+    ));
     out.push_str(&format!("const MAX_PROJECTORS: u32 = {}u;\n", crate::limits::MAX_PROJECTORS));
     out.push_str(&format!("const SHADOW_SLOTS: u32 = {}u;\n", crate::limits::SHADOW_SLOTS));
     out

@@ -280,9 +280,19 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
         for &object in &b.objects {
             let uvs = &baked.layout.corner_uvs[object];
             let occlusion = baked.vertex_occlusion.as_ref().map(|v| &v[object]);
-            let mesh = MeshData { vertices: b.mesh.indices.iter().map(|&i| b.mesh.vertices[i as usize]).collect(), indices: (0..b.mesh.indices.len() as u32).collect() };
-            let attributes = b.mesh.indices.iter().zip(uvs).map(|(&i, uv)| [uv[0], uv[1], occlusion.map_or(1.0, |o| o[i as usize])]).collect();
-            batches.push(Batch { mesh, material: b.material.clone(), objects: vec![object], billboard: false, bake_attributes: Some(attributes) });
+            let mesh = MeshData {
+                vertices: b.mesh.indices.iter().map(|&i| b.mesh.vertices[i as usize]).collect(),
+                indices: (0..b.mesh.indices.len() as u32).collect(),
+            };
+            let attributes =
+                b.mesh.indices.iter().zip(uvs).map(|(&i, uv)| [uv[0], uv[1], occlusion.map_or(1.0, |o| o[i as usize])]).collect();
+            batches.push(Batch {
+                mesh,
+                material: b.material.clone(),
+                objects: vec![object],
+                billboard: false,
+                bake_attributes: Some(attributes),
+            });
         }
     }
     // The unwelded meshes and their bake attributes join the GPU memory estimate.
@@ -292,13 +302,19 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
     p.estimated_gpu_bytes += after.saturating_sub(before) * vertex + attributes;
     if p.estimated_gpu_bytes > footprint_scene::limits::MAX_GPU_BYTES {
         let limit = footprint_scene::limits::MAX_GPU_BYTES;
-        return Err(Failure::bad(name, "/objects", format!("drawing with the bake (meshes unwelded per triangle corner) needs about {} bytes of GPU memory; at most {limit}", p.estimated_gpu_bytes)));
+        return Err(Failure::bad(
+            name,
+            "/objects",
+            format!(
+                "drawing with the bake (meshes unwelded per triangle corner) needs about {} bytes of GPU memory; at most {limit}",
+                p.estimated_gpu_bytes
+            ),
+        ));
     }
     p.batches = batches;
     p.bake = Some(baked.stats);
     Ok(())
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -315,7 +331,8 @@ mod tests {
 
     /// World position of an atlas texel's centre on its chart.
     fn texel_world(a: &Layout, c: &Chart, x: u32, y: u32) -> Vec3 {
-        let q = (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) - Vec2::new(c.rect[0] as f32, c.rect[1] as f32) - Vec2::splat(a.padding as f32)) / a.scale
+        let q = (Vec2::new(x as f32 + 0.5, y as f32 + 0.5) - Vec2::new(c.rect[0] as f32, c.rect[1] as f32) - Vec2::splat(a.padding as f32))
+            / a.scale
             + Vec2::from(c.min);
         Vec3::from(c.origin) + Vec3::from(c.axis_u) * q.x + Vec3::from(c.axis_v) * q.y
     }
@@ -391,9 +408,8 @@ mod tests {
     /// for a polygon, F = (1/2π) Σ γᵢ N·(Rᵢ × Rᵢ₊₁)/|Rᵢ × Rᵢ₊₁|, γᵢ the angle between the
     /// corner directions Rᵢ and Rᵢ₊₁.
     fn wall_share(d: f32, z: f32) -> f32 {
-        let corners = [[1.0, 0.0, -2.0], [1.0, 1.0, -2.0], [1.0, 1.0, 2.0], [1.0, 0.0, 2.0]].map(|c: [f64; 3]| {
-            glam::DVec3::from(c) - glam::DVec3::new(1.0 - d as f64, 0.0, z as f64)
-        });
+        let corners = [[1.0, 0.0, -2.0], [1.0, 1.0, -2.0], [1.0, 1.0, 2.0], [1.0, 0.0, 2.0]]
+            .map(|c: [f64; 3]| glam::DVec3::from(c) - glam::DVec3::new(1.0 - d as f64, 0.0, z as f64));
         let mut sum = 0.0;
         for i in 0..4 {
             let (a, b) = (corners[i], corners[(i + 1) % 4]);
@@ -485,8 +501,10 @@ mod tests {
         // No two charts overlap.
         for (i, p) in a.charts.iter().enumerate() {
             for q in &a.charts[i + 1..] {
-                let apart = p.rect[0] + p.rect[2] <= q.rect[0] || q.rect[0] + q.rect[2] <= p.rect[0]
-                    || p.rect[1] + p.rect[3] <= q.rect[1] || q.rect[1] + q.rect[3] <= p.rect[1];
+                let apart = p.rect[0] + p.rect[2] <= q.rect[0]
+                    || q.rect[0] + q.rect[2] <= p.rect[0]
+                    || p.rect[1] + p.rect[3] <= q.rect[1]
+                    || q.rect[1] + q.rect[3] <= p.rect[1];
                 assert!(apart, "{:?} {:?}", p.rect, q.rect);
             }
         }

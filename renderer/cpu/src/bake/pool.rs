@@ -5,7 +5,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Runs `f(i)` for i in 0..count on every core, in fixed contiguous ranges, reporting
 /// progress; the results come back in index order.
-pub(super) fn parallel<T: Send + Default + Clone>(count: usize, what: &str, progress: &dyn Fn(&str, f32), f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+pub(super) fn parallel<T: Send + Default + Clone>(
+    count: usize,
+    what: &str,
+    progress: &dyn Fn(&str, f32),
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(count.max(1));
     let mut out = vec![T::default(); count];
     let done = AtomicUsize::new(0);

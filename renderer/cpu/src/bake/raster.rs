@@ -22,7 +22,13 @@ pub(super) struct TexelPoint {
 
 /// The texels whose centres the charts' triangles cover (the first triangle wins), and each
 /// object's corner coordinates in the atlas.
-pub(super) fn rasterize(tris_by_object: &[Vec<Tri>], charts: &[Chart], scale: f32, size: u32, padding: u32) -> (Vec<TexelPoint>, Vec<Vec<[f32; 2]>>) {
+pub(super) fn rasterize(
+    tris_by_object: &[Vec<Tri>],
+    charts: &[Chart],
+    scale: f32,
+    size: u32,
+    padding: u32,
+) -> (Vec<TexelPoint>, Vec<Vec<[f32; 2]>>) {
     let mut taken = vec![false; (size * size) as usize];
     let mut points = Vec::new();
     let mut corner_uvs: Vec<Vec<[f32; 2]>> = tris_by_object.iter().map(|t| vec![[0.0; 2]; t.len() * 3]).collect();

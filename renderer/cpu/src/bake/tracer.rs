@@ -100,7 +100,8 @@ impl World<'_> {
                 Light::Directional { direction, color, intensity, .. } => {
                     (-Vec3::from(direction).normalize(), f32::INFINITY, intensity, color)
                 }
-                Light::Point { position, color, intensity, attenuation, .. } | Light::Spot { position, color, intensity, attenuation, .. } => {
+                Light::Point { position, color, intensity, attenuation, .. }
+                | Light::Spot { position, color, intensity, attenuation, .. } => {
                     let v = Vec3::from(position) - x;
                     let d = v.length();
                     let l = v / d;
@@ -136,7 +137,8 @@ impl World<'_> {
             let (mut p, mut pn, mut png) = (x, n, ng);
             let mut throughput = Vec3::ONE;
             for bounce in 0..bounces {
-                let d = if bounce == 0 { sample_direction(rng, pn, s, samples) } else { cosine_direction(pn, rng.next_f32(), rng.next_f32()) };
+                let d =
+                    if bounce == 0 { sample_direction(rng, pn, s, samples) } else { cosine_direction(pn, rng.next_f32(), rng.next_f32()) };
                 if d.dot(png) <= 0.0 {
                     break; // a shading normal leaning past the face: the direction is inside
                 }

@@ -89,7 +89,13 @@ pub unsafe fn row_scores(base: [f32; 3], r: &[f32; 16], g: &[f32; 16], b: &[f32;
 /// # Safety
 /// The processor must support AVX2.
 #[target_feature(enable = "avx2")]
-pub unsafe fn planes(texels: &[[u8; 4]; 16], inside: u16, c: &mut [[f32; 16]; 3], w: &mut [f32; 16], wc: &mut [[f32; 16]; 3]) -> (u32, u32) {
+pub unsafe fn planes(
+    texels: &[[u8; 4]; 16],
+    inside: u16,
+    c: &mut [[f32; 16]; 3],
+    w: &mut [f32; 16],
+    wc: &mut [[f32; 16]; 3],
+) -> (u32, u32) {
     let byte = _mm256_set1_epi32(0xFF);
     let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
     let (mut counted, mut transparent) = (0u32, 0u32);
@@ -148,13 +154,33 @@ pub unsafe fn moment_sums(c: &[[f32; 16]; 3], w: &[f32; 16], wc: &[[f32; 16]; 3]
         let load = |p: &[f32; 16]| unsafe { _mm256_loadu_ps(p.as_ptr().add(at)) };
         let (c0, c1, c2) = (load(&c[0]), load(&c[1]), load(&c[2]));
         let (w0, w1, w2) = (load(&wc[0]), load(&wc[1]), load(&wc[2]));
-        let terms = [load(w), w0, w1, w2, _mm256_mul_ps(w0, c0), _mm256_mul_ps(w0, c1), _mm256_mul_ps(w0, c2), _mm256_mul_ps(w1, c1), _mm256_mul_ps(w1, c2), _mm256_mul_ps(w2, c2)];
+        let terms = [
+            load(w),
+            w0,
+            w1,
+            w2,
+            _mm256_mul_ps(w0, c0),
+            _mm256_mul_ps(w0, c1),
+            _mm256_mul_ps(w0, c2),
+            _mm256_mul_ps(w1, c1),
+            _mm256_mul_ps(w1, c2),
+            _mm256_mul_ps(w2, c2),
+        ];
         for (a, t) in acc.iter_mut().zip(terms) {
             *a = _mm256_add_ps(*a, t);
         }
     }
     let first = sums8([acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7]]);
-    let last = sums8([acc[8], acc[9], _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()]);
+    let last = sums8([
+        acc[8],
+        acc[9],
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+    ]);
     [first[0], first[1], first[2], first[3], first[4], first[5], first[6], first[7], last[0], last[1]]
 }
 
@@ -177,7 +203,8 @@ pub unsafe fn least_squares_sums(c: &[[f32; 16]; 3], w: &[f32; 16], indices: u32
         // SAFETY: at + 8 ≤ 16, within every array.
         let load = |p: &[f32; 16]| unsafe { _mm256_loadu_ps(p.as_ptr().add(at)) };
         let wa = _mm256_mul_ps(load(w), alpha);
-        let terms = [wa, _mm256_mul_ps(wa, alpha), _mm256_mul_ps(wa, load(&c[0])), _mm256_mul_ps(wa, load(&c[1])), _mm256_mul_ps(wa, load(&c[2]))];
+        let terms =
+            [wa, _mm256_mul_ps(wa, alpha), _mm256_mul_ps(wa, load(&c[0])), _mm256_mul_ps(wa, load(&c[1])), _mm256_mul_ps(wa, load(&c[2]))];
         for (a, t) in acc.iter_mut().zip(terms) {
             *a = _mm256_add_ps(*a, t);
         }

@@ -114,7 +114,10 @@ pub fn read(bytes: &[u8]) -> Result<Bc1Dds, String> {
         let (w, h) = level_size(width, height, l);
         let n = level_bytes(w, h);
         let Some(level) = bytes.get(data..data + n) else {
-            return Err(format!("the DDS file is truncated: level {l} ({w}×{h}) needs {n} bytes at offset {data}, the file has {}", bytes.len()));
+            return Err(format!(
+                "the DDS file is truncated: level {l} ({w}×{h}) needs {n} bytes at offset {data}, the file has {}",
+                bytes.len()
+            ));
         };
         out.push(level.to_vec());
         data += n;

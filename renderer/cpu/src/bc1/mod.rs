@@ -18,8 +18,8 @@
 //! bytes for sRGB textures, as the GPU interpolates before it decodes sRGB). Texels with
 //! alpha < 128 become transparent black, which forces the 3-colour mode on their block.
 
-use footprint_scene::Bc1Mode;
 use crate::image::Rgba8;
+use footprint_scene::Bc1Mode;
 use std::sync::{LazyLock, Mutex};
 
 /// Bytes per 4×4 block.
@@ -259,7 +259,11 @@ fn nearest_single(table: &[Single; 256], v: f32) -> Single {
     let v = v.clamp(0.0, 255.0);
     let below = v as usize; // v ≥ 0: the cast is the floor
     let (lo, hi) = (table[below], table[(below + (v > below as f32) as usize).min(255)]);
-    if (lo.value as f32 - v).abs() <= (hi.value as f32 - v).abs() { lo } else { hi }
+    if (lo.value as f32 - v).abs() <= (hi.value as f32 - v).abs() {
+        lo
+    } else {
+        hi
+    }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -297,7 +301,11 @@ struct Fit {
 
 #[inline(always)]
 fn better(a: Fit, b: Fit) -> Fit {
-    if b.err < a.err { b } else { a }
+    if b.err < a.err {
+        b
+    } else {
+        a
+    }
 }
 
 /// Give every counted texel its nearest palette entry of (c0, c1); the mode follows from the
@@ -393,7 +401,18 @@ fn moment_sums(t: &Texels) -> [f32; 10] {
 fn moment_sums_portable(t: &Texels) -> [f32; 10] {
     let s = |a: &[f32; 16], b: &[f32; 16]| sum16(|i| a[i] * b[i]);
     let (c, wc) = (&t.c, &t.wc);
-    [s(&t.w, &ONES), s(&wc[0], &ONES), s(&wc[1], &ONES), s(&wc[2], &ONES), s(&wc[0], &c[0]), s(&wc[0], &c[1]), s(&wc[0], &c[2]), s(&wc[1], &c[1]), s(&wc[1], &c[2]), s(&wc[2], &c[2])]
+    [
+        s(&t.w, &ONES),
+        s(&wc[0], &ONES),
+        s(&wc[1], &ONES),
+        s(&wc[2], &ONES),
+        s(&wc[0], &c[0]),
+        s(&wc[0], &c[1]),
+        s(&wc[0], &c[2]),
+        s(&wc[1], &c[1]),
+        s(&wc[1], &c[2]),
+        s(&wc[2], &c[2]),
+    ]
 }
 
 /// Count, mean and covariance [xx, xy, xz, yy, yz, zz] (sums over the texels, not divided by
@@ -416,7 +435,13 @@ fn moments(t: &Texels) -> ([f32; 3], [f32; 6], f32) {
 fn principal_axis(cov: [f32; 6]) -> [f32; 3] {
     let [xx, xy, xz, yy, yz, zz] = cov;
     let m = [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]];
-    let k = if xx >= yy && xx >= zz { 0 } else if yy >= zz { 1 } else { 2 };
+    let k = if xx >= yy && xx >= zz {
+        0
+    } else if yy >= zz {
+        1
+    } else {
+        2
+    };
     let mut v = m[k];
     for _ in 0..2 {
         let next = rgb(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2]);
@@ -428,7 +453,11 @@ fn principal_axis(cov: [f32; 6]) -> [f32; 3] {
         v = rgb(|ch| next[ch] * inv);
     }
     let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if len > 0.0 { rgb(|ch| v[ch] / len) } else { [0.0; 3] }
+    if len > 0.0 {
+        rgb(|ch| v[ch] / len)
+    } else {
+        [0.0; 3]
+    }
 }
 
 /// Range fit: the endpoints are the extreme projections of the counted texels on the axis
@@ -494,7 +523,13 @@ fn least_squares_sums_portable(t: &Texels, indices: u32, scaled: [f32; 4]) -> [f
         alpha[i] = scaled[(indices >> (2 * i) & 3) as usize];
         wa[i] = t.w[i] * alpha[i];
     }
-    [sum16(|i| wa[i]), sum16(|i| wa[i] * alpha[i]), sum16(|i| wa[i] * t.c[0][i]), sum16(|i| wa[i] * t.c[1][i]), sum16(|i| wa[i] * t.c[2][i])]
+    [
+        sum16(|i| wa[i]),
+        sum16(|i| wa[i] * alpha[i]),
+        sum16(|i| wa[i] * t.c[0][i]),
+        sum16(|i| wa[i] * t.c[1][i]),
+        sum16(|i| wa[i] * t.c[2][i]),
+    ]
 }
 
 /// The fast fit: range fit on the principal axis, quantised, then one least-squares pass
@@ -552,7 +587,11 @@ fn refine(t: &Texels, start: Fit, four: bool) -> Fit {
 fn split_inverse_dets(n: usize, four: bool) -> Vec<f32> {
     let inv = |aa: f64, bb: f64, ab: f64| {
         let det = aa * bb - ab * ab;
-        if det > 1e-9 { (1.0 / det) as f32 } else { 0.0 }
+        if det > 1e-9 {
+            (1.0 / det) as f32
+        } else {
+            0.0
+        }
     };
     let mut out = Vec::new();
     for s0 in 0..=n {
@@ -667,7 +706,11 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
     let (k1, k2, k3) = (s0, s0 + s1, s0 + s1 + s2);
     let splits_inv = |k1: usize, k2: usize, j: usize| {
         let row = (0..k1).map(|r| n + 1 - r).sum::<usize>() + (k2 - k1);
-        if four { inv_det[row * 16 + j] } else { inv_det[row] }
+        if four {
+            inv_det[row * 16 + j]
+        } else {
+            inv_det[row]
+        }
     };
     let det_inv = splits_inv(k1, k2, s2);
     let (s0, s1, s2) = (s0 as f32, s1 as f32, s2 as f32);
@@ -733,7 +776,11 @@ fn single_colour_fit(t: &Texels, c: [f32; 3], four_allowed: bool) -> Fit {
         evaluate_levels(t, hi, lo, point == 0)
     };
     let three = fit(1);
-    if four_allowed { better(fit(0), three) } else { three }
+    if four_allowed {
+        better(fit(0), three)
+    } else {
+        three
+    }
 }
 
 /// The encoder's view of a block (see `Texels`; n and mean are filled in later), the mask of
@@ -935,7 +982,11 @@ pub fn psnr_rgb(original: &Rgba8, decoded: &Rgba8) -> f64 {
         .map(|(a, b)| (0..3).map(|c| (a[c] as i64 - b[c] as i64).pow(2) as u64).sum::<u64>())
         .sum();
     let mse = se as f64 / (original.texels.len() / 4 * 3) as f64;
-    if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() }
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
 }
 
 /// Whether to use the AVX2 kernels: the processor has AVX2 (a test can turn them off on its

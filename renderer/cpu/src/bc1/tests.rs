@@ -48,7 +48,11 @@ fn best_single_colour_error(texels: &[[u8; 4]; 16], inside: u16) -> u32 {
     type Palettes = (Vec<u8>, Vec<u8>);
     let mode = |f: fn(&Palettes) -> &Vec<u8>| channel(f(&five), 0) + channel(f(&six), 1) + channel(f(&five), 2);
     let three = mode(|s| &s.1);
-    if transparent { three } else { three.min(mode(|s| &s.0)) }
+    if transparent {
+        three
+    } else {
+        three.min(mode(|s| &s.0))
+    }
 }
 
 #[test]
@@ -204,7 +208,13 @@ fn test_blocks(seed: u64, count: usize) -> Vec<([[u8; 4]; 16], u16)> {
                         let s = (i as u32 * spread / 15).min(255) as u8;
                         [base[0].saturating_add(s), base[1].saturating_add(s / 2), base[2].saturating_sub(s), 255]
                     }
-                    2 => if rng.below(2) == 0 { [base[0], base[1], base[2], 255] } else { [!base[0], base[1] / 2, !base[2], 255] },
+                    2 => {
+                        if rng.below(2) == 0 {
+                            [base[0], base[1], base[2], 255]
+                        } else {
+                            [!base[0], base[1] / 2, !base[2], 255]
+                        }
+                    }
                     _ => {
                         let g = jitter(&mut rng, base[0]);
                         [g, g, g, 255]
@@ -358,7 +368,9 @@ fn odd_sizes_encode_only_their_texels() {
 
 #[test]
 fn black_white_and_transparent_images() {
-    for (colour, expect) in [([0u8, 0, 0, 255], [0u8, 0, 0, 255]), ([255, 255, 255, 255], [255, 255, 255, 255]), ([90, 10, 200, 0], [0, 0, 0, 0])] {
+    for (colour, expect) in
+        [([0u8, 0, 0, 255], [0u8, 0, 0, 255]), ([255, 255, 255, 255], [255, 255, 255, 255]), ([90, 10, 200, 0], [0, 0, 0, 0])]
+    {
         let img = Rgba8 { width: 8, height: 4, texels: colour.repeat(32) };
         for mode in [Bc1Mode::Fast, Bc1Mode::Hq] {
             let d = decode_image(8, 4, &encode_image(&img, mode, 1)).unwrap();
@@ -432,7 +444,12 @@ fn cluster_fit_finds_the_least_squares_optimum_of_its_splits() {
             };
             // The fit's own error, with each texel at its nearest weight.
             let fit_err: f64 = (0..16)
-                .map(|i| weights.iter().map(|&al| (0..3).map(|c| ((al * a[c] + (1.0 - al) * b[c] - t.c[c][i]) as f64).powi(2)).sum::<f64>()).fold(f64::MAX, f64::min))
+                .map(|i| {
+                    weights
+                        .iter()
+                        .map(|&al| (0..3).map(|c| ((al * a[c] + (1.0 - al) * b[c] - t.c[c][i]) as f64).powi(2)).sum::<f64>())
+                        .fold(f64::MAX, f64::min)
+                })
                 .sum();
             // Some random splits, solved by least squares.
             for _ in 0..200 {

@@ -36,7 +36,7 @@ pub fn box_weights(n: u32) -> Vec<Taps> {
         .map(|i| {
             if n == 1 {
                 vec![(0, 1.0)]
-            } else if n % 2 == 0 {
+            } else if n.is_multiple_of(2) {
                 vec![(2 * i, 0.5), (2 * i + 1, 0.5)]
             } else {
                 let d = (2 * m + 1) as f32;
@@ -247,7 +247,8 @@ mod tests {
     fn lanczos3_passes_more_below_and_aliases_less_above_the_new_nyquist_limit() {
         let amplitude_after = |kernel: MipKernel, f: f64| {
             let n = 512u32;
-            let px: Vec<[f32; 4]> = (0..n).map(|x| [(0.5 + 0.5 * (2.0 * std::f64::consts::PI * f * (x as f64 + 0.5)).cos()) as f32; 4]).collect();
+            let px: Vec<[f32; 4]> =
+                (0..n).map(|x| [(0.5 + 0.5 * (2.0 * std::f64::consts::PI * f * (x as f64 + 0.5)).cos()) as f32; 4]).collect();
             let (_, _, out) = downsample(kernel, n, 1, &px);
             // The output is 0.5 + 0.5·H·cos(2πf·c) at its centres c = 2i + 1: fit H over the
             // interior, away from the edges (a symmetric kernel shifts no phase).

@@ -87,9 +87,13 @@ pub fn load_file(path: &std::path::Path) -> Result<Rgba8, String> {
 /// of `srgb_to_linear(k / 255)` for the 256 values: the same numbers, without a `powf` each.
 pub fn to_linear(img: &Rgba8, srgb: bool) -> Vec<[f32; 4]> {
     static TABLES: std::sync::OnceLock<([f32; 256], [f32; 256])> = std::sync::OnceLock::new();
-    let (decode, unorm) = TABLES.get_or_init(|| (std::array::from_fn(|k| srgb_to_linear(k as f32 / 255.0)), std::array::from_fn(|k| k as f32 / 255.0)));
+    let (decode, unorm) =
+        TABLES.get_or_init(|| (std::array::from_fn(|k| srgb_to_linear(k as f32 / 255.0)), std::array::from_fn(|k| k as f32 / 255.0)));
     let colour = if srgb { decode } else { unorm };
-    img.texels.chunks_exact(4).map(|t| [colour[t[0] as usize], colour[t[1] as usize], colour[t[2] as usize], unorm[t[3] as usize]]).collect()
+    img.texels
+        .chunks_exact(4)
+        .map(|t| [colour[t[0] as usize], colour[t[1] as usize], colour[t[2] as usize], unorm[t[3] as usize]])
+        .collect()
 }
 
 /// RGBA8 texels of linear-light float RGBA (sRGB-encoded when `srgb`; alpha stays linear).

@@ -23,10 +23,18 @@ pub fn procedural(p: &Procedural, srgb: bool) -> Rgba8 {
         for x in 0..w {
             let c: [f32; 4] = match p {
                 Procedural::Checker { cell, color_a, color_b, .. } => {
-                    if ((x / cell) + (y / cell)) % 2 == 0 { *color_a } else { *color_b }
+                    if ((x / cell) + (y / cell)) % 2 == 0 {
+                        *color_a
+                    } else {
+                        *color_b
+                    }
                 }
                 Procedural::Grid { cell, line_width, line_color, background, .. } => {
-                    if x % cell < *line_width || y % cell < *line_width { *line_color } else { *background }
+                    if x % cell < *line_width || y % cell < *line_width {
+                        *line_color
+                    } else {
+                        *background
+                    }
                 }
                 Procedural::UvGradient { .. } => [(x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32, 0.0, 1.0],
                 Procedural::ValueNoise { .. } => {

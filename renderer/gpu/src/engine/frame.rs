@@ -4,17 +4,19 @@
 
 use super::{median, Engine, Ledger, MAX_FRAMES};
 use crate::device::DEPTH_FORMAT;
-use crate::util::{buffer_record, buffer_with, map_read, texture_record};
-use footprint_scene::error::Failure;
 use crate::device::{adapter_json, Gpu};
-use footprint_cpu::mesh::Vertex;
-use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
-use footprint_cpu::uniforms::{frame_uniform, instance_data, material_uniform, stage_uniform, FrameUniform, InstanceData, MaterialUniform, StageUniform};
-use footprint_cpu::prepare::{Phases, Prepared};
-use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
 use crate::engine::Rendered;
-use footprint_scene::*;
+use crate::util::{buffer_record, buffer_with, map_read, texture_record};
 use bytemuck::Zeroable;
+use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
+use footprint_cpu::mesh::Vertex;
+use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
+use footprint_cpu::prepare::{Phases, Prepared};
+use footprint_cpu::uniforms::{
+    frame_uniform, instance_data, material_uniform, stage_uniform, FrameUniform, InstanceData, MaterialUniform, StageUniform,
+};
+use footprint_scene::error::Failure;
+use footprint_scene::*;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -37,7 +39,8 @@ impl Engine {
             Ok((keys, self.upload_geometry(&r, &mut ledger)))
         })?;
 
-        let alpha_to_coverage = r.samples > 1 && r.plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
+        let alpha_to_coverage =
+            r.samples > 1 && r.plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
         let coverage_measured = alpha_to_coverage && !self.antialiasing.coverage_offsets.contains_key(&r.samples);
         phases.time("pipelines", || self.ensure_frame_pipelines(&r, coverage_measured))?;
         let compiled = self.counters.pipelines_compiled - compiled_before;
@@ -80,7 +83,11 @@ impl Engine {
         let timings = Timings {
             frame_wall_ms,
             // Per timed frame, each timed pass's milliseconds.
-            pass_ms: queries.as_ref().map(|q| q.read_ms(&self.gpu)).transpose()?.map(|ms| ms.chunks_exact(timed_passes as usize).map(<[f64]>::to_vec).collect()),
+            pass_ms: queries
+                .as_ref()
+                .map(|q| q.read_ms(&self.gpu))
+                .transpose()?
+                .map(|ms| ms.chunks_exact(timed_passes as usize).map(<[f64]>::to_vec).collect()),
             shadow_ms: shadow_queries.as_ref().map(|q| q.read_ms(&self.gpu)).transpose()?,
         };
         self.gpu.take_errors()?;
@@ -97,12 +104,17 @@ impl Engine {
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(r.antialiasing);
             if alpha_to_coverage {
-                stats["alpha_to_coverage"] = json!({"coverage_offset": self.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
+                stats["alpha_to_coverage"] =
+                    json!({"coverage_offset": self.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
             }
             // With post-process passes, each pass's median over the timed frames too.
             if let (Some(f), false) = (&timings.pass_ms, r.posts.is_empty()) {
                 let names = std::iter::once("main").chain(r.posts.iter().map(|p| p.name()));
-                stats["frames"]["median_pass_gpu_ms"] = names.enumerate().map(|(i, n)| (n.to_owned(), json!(median(&f.iter().map(|p| p[i]).collect::<Vec<_>>())))).collect::<serde_json::Map<_, _>>().into();
+                stats["frames"]["median_pass_gpu_ms"] = names
+                    .enumerate()
+                    .map(|(i, n)| (n.to_owned(), json!(median(&f.iter().map(|p| p[i]).collect::<Vec<_>>()))))
+                    .collect::<serde_json::Map<_, _>>()
+                    .into();
             }
         }
         if depth_passes {
@@ -140,10 +152,12 @@ impl Engine {
             }
             if needs.summed_area {
                 let texture_key = keys.textures[name].clone();
-                let (key, reused, ms) = self.filtering.ensure_sat(&self.gpu, name, &self.textures[&texture_key].view, &texture_key, &p.textures[name])?;
+                let (key, reused, ms) =
+                    self.filtering.ensure_sat(&self.gpu, name, &self.textures[&texture_key].view, &texture_key, &p.textures[name])?;
                 ledger.add(self.filtering.sats[&key].1.clone(), reused);
                 if !reused {
-                    keys.sat_passes.push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
+                    keys.sat_passes
+                        .push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
                 }
                 keys.sats.insert(name.clone(), key);
             }
@@ -171,7 +185,11 @@ impl Engine {
                 Some((bb, model)) if std::ptr::eq(b, &p.batches[bb]) => instances.push(InstanceData::of_matrix(model)),
                 _ => instances.extend(b.objects.iter().map(|&i| instance_data(&scene.objects[i]))),
             }
-            draws.push((indices.len() as u32..(indices.len() + b.mesh.indices.len()) as u32, vertices.len() as i32, first..instances.len() as u32));
+            draws.push((
+                indices.len() as u32..(indices.len() + b.mesh.indices.len()) as u32,
+                vertices.len() as i32,
+                first..instances.len() as u32,
+            ));
             vertices.extend(&b.mesh.vertices);
             indices.extend(&b.mesh.indices);
         }
@@ -215,7 +233,8 @@ impl Engine {
             let sampler = m.base_color_texture.as_ref().map(|t| &scene.samplers[&t.sampler]);
             // A billboard shows its impostor texture as it is: unlit, white.
             let u = if b.billboard { material_uniform(&billboard_material(), None) } else { material_uniform(m, sampler) };
-            material_bytes[i * material_stride as usize..][..std::mem::size_of::<MaterialUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+            material_bytes[i * material_stride as usize..][..std::mem::size_of::<MaterialUniform>()]
+                .copy_from_slice(bytemuck::bytes_of(&u));
         }
         let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
         Geometry { vertex_buffer, index_buffer, bake_buffer, draws, frame_buffer, material_buffer, instance_buffer, material_stride }
@@ -277,7 +296,10 @@ impl Engine {
                 if self.antialiasing.targets.len() >= 4 {
                     self.antialiasing.targets.clear();
                 }
-                self.antialiasing.targets.insert(key, crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT));
+                self.antialiasing.targets.insert(
+                    key,
+                    crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT),
+                );
             }
             for rec in &self.antialiasing.targets[&key].records {
                 ledger.add(rec.clone(), reused);
@@ -298,23 +320,44 @@ impl Engine {
 
     /// Every bind group the draws use, made for this request (what they bind is cached or the
     /// request's own).
-    fn bind_groups(&self, r: &Request, keys: &TextureKeys, geometry: &Geometry, extra_textures: &[Option<(usize, bool)>], ledger: &mut Ledger) -> BindGroups {
+    fn bind_groups(
+        &self,
+        r: &Request,
+        keys: &TextureKeys,
+        geometry: &Geometry,
+        extra_textures: &[Option<(usize, bool)>],
+        ledger: &mut Ledger,
+    ) -> BindGroups {
         let frame_slot = self.uniform_slot(std::mem::size_of::<FrameUniform>());
         let camera = (0..r.positions.len().max(1) as u64)
             .map(|k| {
-                let frame = wgpu::BufferBinding { buffer: &geometry.frame_buffer, offset: k * frame_slot, size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64) };
+                let frame = wgpu::BufferBinding {
+                    buffer: &geometry.frame_buffer,
+                    offset: k * frame_slot,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<FrameUniform>() as u64),
+                };
                 self.frame_group("frame+material+instances", wgpu::BindingResource::Buffer(frame), geometry)
             })
             .collect();
         // The reflected camera's uniforms, only for a mirror.
-        let reflected = r.graph.reflected.map(|view| self.view_group(r.scene, geometry, view, "reflected frame uniforms", "reflected frame", ledger));
+        let reflected =
+            r.graph.reflected.map(|view| self.view_group(r.scene, geometry, view, "reflected frame uniforms", "reflected frame", ledger));
         // Each face's camera of a dynamic environment map.
-        let faces = r.graph.faces.iter().enumerate().map(|(i, &view)| self.view_group(r.scene, geometry, view, &format!("environment face {i} frame uniforms"), "environment face", ledger)).collect();
+        let faces = r
+            .graph
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(i, &view)| {
+                self.view_group(r.scene, geometry, view, &format!("environment face {i} frame uniforms"), "environment face", ledger)
+            })
+            .collect();
         let textures = self.texture_groups(r, keys);
         let stages = self.stage_groups(r, keys, ledger);
         let mirror = self.sampled_target_group(r, extra_textures, "mirror texture", ledger);
         let impostor = self.sampled_target_group(r, extra_textures, "impostor texture", ledger);
-        let capture = r.graph.capture.map(|view| self.view_group(r.scene, geometry, view, "impostor frame uniforms", "impostor capture", ledger));
+        let capture =
+            r.graph.capture.map(|view| self.view_group(r.scene, geometry, view, "impostor frame uniforms", "impostor capture", ledger));
         let environment = self.environment_group(r, extra_textures, ledger);
         BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment }
     }
@@ -328,7 +371,11 @@ impl Engine {
                 wgpu::BindGroupEntry { binding: 0, resource: frame },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &geometry.material_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64) }),
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &geometry.material_buffer,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<MaterialUniform>() as u64),
+                    }),
                 },
                 wgpu::BindGroupEntry { binding: 2, resource: geometry.instance_buffer.as_entire_binding() },
             ],
@@ -337,7 +384,15 @@ impl Engine {
 
     /// Group 0 seen from another camera (`view`: its view-projection matrix and eye), with its
     /// own uniform buffer.
-    fn view_group(&self, scene: &Scene, geometry: &Geometry, (view_proj, eye): (glam::Mat4, glam::Vec3), buffer_label: &str, label: &str, ledger: &mut Ledger) -> wgpu::BindGroup {
+    fn view_group(
+        &self,
+        scene: &Scene,
+        geometry: &Geometry,
+        (view_proj, eye): (glam::Mat4, glam::Vec3),
+        buffer_label: &str,
+        label: &str,
+        ledger: &mut Ledger,
+    ) -> wgpu::BindGroup {
         let mut u = frame_uniform(scene);
         u.view_proj = view_proj.to_cols_array_2d();
         u.eye = [eye.x, eye.y, eye.z, 1.0];
@@ -354,8 +409,14 @@ impl Engine {
             if let Some(tu) = scene.materials.get(name).and_then(|m| m.base_color_texture.as_ref()) {
                 texture_groups.entry((tu.texture.clone(), tu.sampler.clone())).or_insert_with(|| {
                     let mut entries = vec![
-                        wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&self.textures[&keys.textures[&tu.texture]].view) },
-                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.samplers[&keys.samplers[&tu.sampler]]) },
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&self.textures[&keys.textures[&tu.texture]].view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Sampler(&self.samplers[&keys.samplers[&tu.sampler]]),
+                        },
                     ];
                     let cube = footprint_scene::uses::is_cube(scene, &tu.texture);
                     if cube {
@@ -364,11 +425,17 @@ impl Engine {
                     let layout = match scene.samplers[&tu.sampler].method {
                         _ if cube => &self.projection.as_ref().expect("made with the cube pipeline").cube_layout,
                         SamplerMethod::Ripmap => {
-                            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.filtering.ripmaps[&keys.ripmaps[&tu.texture]].view) });
+                            entries.push(wgpu::BindGroupEntry {
+                                binding: 2,
+                                resource: wgpu::BindingResource::TextureView(&self.filtering.ripmaps[&keys.ripmaps[&tu.texture]].view),
+                            });
                             &self.filtering.rip_layout
                         }
                         SamplerMethod::SummedArea => {
-                            entries.push(wgpu::BindGroupEntry { binding: 3, resource: self.filtering.sats[&keys.sats[&tu.texture]].0.as_entire_binding() });
+                            entries.push(wgpu::BindGroupEntry {
+                                binding: 3,
+                                resource: self.filtering.sats[&keys.sats[&tu.texture]].0.as_entire_binding(),
+                            });
                             &self.filtering.sat_layout
                         }
                         _ => &self.texture_layout,
@@ -384,24 +451,31 @@ impl Engine {
     /// sampler in the empty ones) and their stage uniforms.
     fn stage_groups(&self, r: &Request, keys: &TextureKeys, ledger: &mut Ledger) -> BTreeMap<String, wgpu::BindGroup> {
         let (scene, device) = (r.scene, &self.gpu.device);
-        let stage_materials: Vec<&String> = r.plan.materials.iter().filter(|m| scene.materials.get(*m).is_some_and(|m| !m.stages.is_empty())).collect();
-        let empty_slot = stage_materials.iter().any(|m| scene.materials[*m].textures.len() < footprint_scene::limits::MAX_TEXTURE_SLOTS).then(|| {
-            let desc = wgpu::TextureDescriptor {
-                label: Some("empty texture slot"),
-                size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            };
-            let tex = device.create_texture(&desc);
-            self.gpu.queue.write_texture(tex.as_image_copy(), &[255; 4], wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4), rows_per_image: None }, desc.size);
-            ledger.add(texture_record("empty texture slot", "texture slot", &desc), false);
-            ledger.add(json!({"kind": "sampler", "label": "empty slot sampler", "bytes": 0}), false);
-            (tex.create_view(&Default::default()), device.create_sampler(&Default::default()))
-        });
+        let stage_materials: Vec<&String> =
+            r.plan.materials.iter().filter(|m| scene.materials.get(*m).is_some_and(|m| !m.stages.is_empty())).collect();
+        let empty_slot =
+            stage_materials.iter().any(|m| scene.materials[*m].textures.len() < footprint_scene::limits::MAX_TEXTURE_SLOTS).then(|| {
+                let desc = wgpu::TextureDescriptor {
+                    label: Some("empty texture slot"),
+                    size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                };
+                let tex = device.create_texture(&desc);
+                self.gpu.queue.write_texture(
+                    tex.as_image_copy(),
+                    &[255; 4],
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4), rows_per_image: None },
+                    desc.size,
+                );
+                ledger.add(texture_record("empty texture slot", "texture slot", &desc), false);
+                ledger.add(json!({"kind": "sampler", "label": "empty slot sampler", "bytes": 0}), false);
+                (tex.create_view(&Default::default()), device.create_sampler(&Default::default()))
+            });
         let mut stage_groups = BTreeMap::new();
         for name in stage_materials {
             let m = &scene.materials[name];
@@ -421,23 +495,43 @@ impl Engine {
                 entries.push(wgpu::BindGroupEntry { binding: 8 + i as u32, resource: wgpu::BindingResource::Sampler(sampler) });
             }
             entries.push(wgpu::BindGroupEntry { binding: 12, resource: uniforms.as_entire_binding() });
-            stage_groups.insert(name.clone(), device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&label), layout: &self.multipass.stages_layout, entries: &entries }));
+            stage_groups.insert(
+                name.clone(),
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&label),
+                    layout: &self.multipass.stages_layout,
+                    entries: &entries,
+                }),
+            );
         }
         stage_groups
     }
 
     /// A target read as a texture through a bilinear sampler: the render-to-texture mirror
     /// reads its reflection at its own pixel's position, a billboard its impostor image.
-    fn sampled_target_group(&self, r: &Request, extra_textures: &[Option<(usize, bool)>], name: &str, ledger: &mut Ledger) -> Option<wgpu::BindGroup> {
+    fn sampled_target_group(
+        &self,
+        r: &Request,
+        extra_textures: &[Option<(usize, bool)>],
+        name: &str,
+        ledger: &mut Ledger,
+    ) -> Option<wgpu::BindGroup> {
         let device = &self.gpu.device;
         r.graph.targets.iter().position(|t| t.name == name).map(|t| {
             ledger.add(json!({"kind": "sampler", "label": format!("{name} sampler"), "bytes": 0}), false);
-            let sampler = device.create_sampler(&wgpu::SamplerDescriptor { mag_filter: wgpu::FilterMode::Linear, min_filter: wgpu::FilterMode::Linear, ..Default::default() });
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            });
             let view = self.target_texture(r, extra_textures, t).create_view(&Default::default());
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(name),
                 layout: &self.texture_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }, wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) }],
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
             })
         })
     }
@@ -450,40 +544,73 @@ impl Engine {
             let view = match &env.source {
                 EnvironmentSource::Dynamic { .. } => {
                     let t = r.graph.targets.iter().position(|t| t.name == "environment cube").expect("the graph has the cube");
-                    self.target_texture(r, extra_textures, t).create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() })
+                    self.target_texture(r, extra_textures, t).create_view(&wgpu::TextureViewDescriptor {
+                        dimension: Some(wgpu::TextureViewDimension::Cube),
+                        ..Default::default()
+                    })
                 }
                 EnvironmentSource::Static { faces } => {
                     let first = &p.textures[&faces[0]];
                     let layers: Vec<&[u8]> = faces.iter().map(|f| p.textures[f].image.texels.as_slice()).collect();
-                    let (tex, desc) = self.gpu.rgba8_layers("static environment cube", first.image.width, first.image.height, first.srgb, &layers);
+                    let (tex, desc) =
+                        self.gpu.rgba8_layers("static environment cube", first.image.width, first.image.height, first.srgb, &layers);
                     ledger.add(texture_record("static environment cube", "environment cube", &desc), false);
-                    tex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() })
+                    tex.create_view(&wgpu::TextureViewDescriptor {
+                        dimension: Some(wgpu::TextureViewDimension::Cube),
+                        ..Default::default()
+                    })
                 }
             };
             ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
-            let sampler = device.create_sampler(&wgpu::SamplerDescriptor { mag_filter: wgpu::FilterMode::Linear, min_filter: wgpu::FilterMode::Linear, ..Default::default() });
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment cube"),
                 layout: &self.multipass.environment_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) }, wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) }],
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
             })
         })
     }
 
     /// Bind group 2 (texgen and projection), only for scenes with generated coordinates, projectors or
     /// shadow maps; with the depth pipelines it compiled.
-    fn projection_frame(&mut self, r: &Request, geometry: &Geometry, phases: &mut Phases, ledger: &mut Ledger) -> Result<(Option<crate::techniques::projection::Frame>, u64), Failure> {
+    fn projection_frame(
+        &mut self,
+        r: &Request,
+        geometry: &Geometry,
+        phases: &mut Phases,
+        ledger: &mut Ledger,
+    ) -> Result<(Option<crate::techniques::projection::Frame>, u64), Failure> {
         if !r.plan.variants.iter().any(|k| k.texgen != TexgenVariant::Off || k.projection != ProjectionVariant::Off) {
             return Ok((None, 0));
         }
         let projection = r.plan.variants.iter().any(|k| k.projection != ProjectionVariant::Off);
         let mut depth_compiled = 0u64;
-        let projector_images: Vec<&footprint_cpu::prepare::PreparedTexture> = r.scene.projectors.iter().map(|pr| &r.p.textures[&pr.texture]).collect();
+        let projector_images: Vec<&footprint_cpu::prepare::PreparedTexture> =
+            r.scene.projectors.iter().map(|pr| &r.p.textures[&pr.texture]).collect();
         let state = self.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
         let mut add = |rec| ledger.add(rec, false);
         // Made for each request (projector layers uploaded, shadow maps allocated): upload time.
         let gpu = &self.gpu;
-        let frame = phases.time("upload", || crate::techniques::projection::frame(state, gpu, r.scene, &r.p.batches, &projector_images, &geometry.instance_buffer, projection, &mut add, &mut depth_compiled))?;
+        let frame = phases.time("upload", || {
+            crate::techniques::projection::frame(
+                state,
+                gpu,
+                r.scene,
+                &r.p.batches,
+                &projector_images,
+                &geometry.instance_buffer,
+                projection,
+                &mut add,
+                &mut depth_compiled,
+            )
+        })?;
         Ok((Some(frame), depth_compiled))
     }
 
@@ -497,11 +624,22 @@ impl Engine {
                     return Vec::new();
                 }
                 (0..r.graph.targets[t].layers)
-                    .map(|l| self.target_texture(r, extra_textures, t).create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2), base_array_layer: l, array_layer_count: Some(1), ..Default::default() }))
+                    .map(|l| {
+                        self.target_texture(r, extra_textures, t).create_view(&wgpu::TextureViewDescriptor {
+                            dimension: Some(wgpu::TextureViewDimension::D2),
+                            base_array_layer: l,
+                            array_layer_count: Some(1),
+                            ..Default::default()
+                        })
+                    })
                     .collect()
             })
             .collect();
-        Views { target: targets.colour.create_view(&Default::default()), depth: targets.depth.as_ref().map(|(d, _)| d.create_view(&Default::default())), extra }
+        Views {
+            target: targets.colour.create_view(&Default::default()),
+            depth: targets.depth.as_ref().map(|(d, _)| d.create_view(&Default::default())),
+            extra,
+        }
     }
 
     /// The request's `frames` frames, each encoded, submitted and waited for (their wall
@@ -520,8 +658,20 @@ impl Engine {
         let targets = &self.targets[&(r.width, r.height)];
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: &targets.colour, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            wgpu::TexelCopyBufferInfo { buffer: &targets.readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(targets.bytes_per_row), rows_per_image: Some(r.height) } },
+            wgpu::TexelCopyTextureInfo {
+                texture: &targets.colour,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &targets.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(targets.bytes_per_row),
+                    rows_per_image: Some(r.height),
+                },
+            },
             wgpu::Extent3d { width: r.width, height: r.height, depth_or_array_layers: 1 },
         );
         for q in [resources.queries, resources.shadow_queries].into_iter().flatten() {
@@ -554,7 +704,11 @@ impl Engine {
             for (i, &pass) in r.posts.iter().enumerate() {
                 let ts = res.queries.zip(slot).map(|(q, s)| {
                     let at = s + 2 * (npasses + i as u32);
-                    wgpu::RenderPassTimestampWrites { query_set: &q.set, beginning_of_pass_write_index: Some(at), end_of_pass_write_index: Some(at + 1) }
+                    wgpu::RenderPassTimestampWrites {
+                        query_set: &q.set,
+                        beginning_of_pass_write_index: Some(at),
+                        end_of_pass_write_index: Some(at + 1),
+                    }
                 });
                 post.encode(&self.gpu.device, encoder, pass, aa_t, &res.views.target, ts);
             }
@@ -564,13 +718,25 @@ impl Engine {
     /// One of the graph's passes, its timestamps at `query` and `query + 1` when timed. The
     /// main pass draws into the antialiasing targets (once per sample for supersampling); the
     /// graph's other passes into their own targets.
-    fn encode_graph_pass(&self, r: &Request, res: &FrameResources, gp: &footprint_cpu::graph::Pass, query: Option<u32>, encoder: &mut wgpu::CommandEncoder) {
-        let attachments: Vec<Attachment> = if gp.name == "main" { res.mains.clone() } else { vec![(res.views.of(gp.colour, gp.layer), None, res.views.of(gp.depth, 0))] };
+    fn encode_graph_pass(
+        &self,
+        r: &Request,
+        res: &FrameResources,
+        gp: &footprint_cpu::graph::Pass,
+        query: Option<u32>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) {
+        let attachments: Vec<Attachment> =
+            if gp.name == "main" { res.mains.clone() } else { vec![(res.views.of(gp.colour, gp.layer), None, res.views.of(gp.depth, 0))] };
         let last = attachments.len() - 1;
         let stencil = r.graph.targets[gp.depth].format == TargetFormat::Depth(DepthFormat::Depth24Stencil8);
         let bg = if gp.transparent { [0.0; 4] } else { r.scene.output.background };
         for (k, (colour, resolve, depth)) in attachments.iter().enumerate() {
-            let load = if gp.load_colour { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 }) };
+            let load = if gp.load_colour {
+                wgpu::LoadOp::Load
+            } else {
+                wgpu::LoadOp::Clear(wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 })
+            };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(gp.name),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -617,7 +783,11 @@ impl Engine {
                     pass.set_bind_group(1, group, &[]);
                 }
                 if let Some(g2) = res.group2.filter(|_| key.texgen != TexgenVariant::Off || key.projection != ProjectionVariant::Off) {
-                    let group = if key.texgen == TexgenVariant::StageSlots { g2.slots_group.as_ref().expect("made for stage texgen") } else { &g2.group };
+                    let group = if key.texgen == TexgenVariant::StageSlots {
+                        g2.slots_group.as_ref().expect("made for stage texgen")
+                    } else {
+                        &g2.group
+                    };
                     pass.set_bind_group(2, group, &[(d.batch as u64 * g2.stride) as u32]);
                 }
                 if let Some(c) = d.blend_constant {
@@ -636,7 +806,8 @@ impl Engine {
         let bytes = map_read(&self.gpu, &targets.readback)?;
         let mut linear = Vec::with_capacity((r.width * r.height * 4) as usize);
         for row in bytes.chunks_exact(targets.bytes_per_row as usize) {
-            linear.extend(bytemuck::cast_slice::<u8, u16>(&row[..(r.width * 8) as usize]).iter().map(|&h| half::f16::from_bits(h).to_f32()));
+            linear
+                .extend(bytemuck::cast_slice::<u8, u16>(&row[..(r.width * 8) as usize]).iter().map(|&h| half::f16::from_bits(h).to_f32()));
         }
         Ok(linear)
     }
@@ -799,14 +970,25 @@ impl Timestamps {
     /// `count` timestamps, in the ledger as `{prefix}timestamps` with its two buffers.
     fn new(device: &wgpu::Device, prefix: &str, count: u32, ledger: &mut Ledger) -> Timestamps {
         let bytes = 8 * count as u64;
-        let (set, resolve, readback) = (format!("{prefix}timestamps"), format!("{prefix}timestamp resolve"), format!("{prefix}timestamp readback"));
+        let (set, resolve, readback) =
+            (format!("{prefix}timestamps"), format!("{prefix}timestamp resolve"), format!("{prefix}timestamp readback"));
         ledger.add(json!({"kind": "query_set", "label": set, "bytes": 0}), false);
         ledger.add(buffer_record(&resolve, bytes), false);
         ledger.add(buffer_record(&readback, bytes), false);
         Timestamps {
             set: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some(&set), ty: wgpu::QueryType::Timestamp, count }),
-            resolve: device.create_buffer(&wgpu::BufferDescriptor { label: Some(&resolve), size: bytes, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false }),
-            readback: device.create_buffer(&wgpu::BufferDescriptor { label: Some(&readback), size: bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&resolve),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&readback),
+                size: bytes,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            }),
             count,
         }
     }
@@ -850,7 +1032,11 @@ impl Views {
 
 /// The main pass's renders: one, or one per sample for supersampling, into the antialiasing
 /// targets where the method has them.
-fn main_attachments<'v>(antialiasing: &Antialiasing, views: &'v Views, aa_targets: Option<&'v crate::techniques::antialiasing::Targets>) -> Vec<Attachment<'v>> {
+fn main_attachments<'v>(
+    antialiasing: &Antialiasing,
+    views: &'v Views,
+    aa_targets: Option<&'v crate::techniques::antialiasing::Targets>,
+) -> Vec<Attachment<'v>> {
     let depth = || views.depth.as_ref().expect("a depth target");
     match (antialiasing, aa_targets) {
         (Antialiasing::Msaa { .. }, Some(t)) => {
@@ -914,7 +1100,11 @@ fn pass_records(r: &Request, group2: Option<&crate::techniques::projection::Fram
         if !gp.reads.is_empty() {
             record["reads"] = json!(gp.reads.iter().map(|&t| graph.targets[t].name).collect::<Vec<_>>());
         }
-        let loads: Vec<&str> = [(gp.load_colour, gp.colour), (gp.load_depth, gp.depth)].iter().filter(|(l, _)| *l).map(|&(_, t)| graph.targets[t].name).collect();
+        let loads: Vec<&str> = [(gp.load_colour, gp.colour), (gp.load_depth, gp.depth)]
+            .iter()
+            .filter(|(l, _)| *l)
+            .map(|&(_, t)| graph.targets[t].name)
+            .collect();
         if !loads.is_empty() {
             record["loads"] = json!(loads);
         }
@@ -939,7 +1129,9 @@ fn pass_records(r: &Request, group2: Option<&crate::techniques::projection::Fram
     }
     for (i, pass) in r.posts.iter().enumerate() {
         let (reads, target) = pass.io();
-        passes.push(json!({"name": pass.name(), "kind": "render", "gpu_time_ms": last_pass_ms(npasses + i), "reads": reads, "target": target}));
+        passes.push(
+            json!({"name": pass.name(), "kind": "render", "gpu_time_ms": last_pass_ms(npasses + i), "reads": reads, "target": target}),
+        );
     }
     passes
 }

@@ -11,27 +11,25 @@
 //! become wgpu's in to_wgpu.rs.
 
 use crate::bind_layout::{entry, storage, texture, uniform, FILTERING_SAMPLER};
-use footprint_scene::error::{pointer_token, Failure, Problem};
 use crate::device::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
-use crate::util::{buffer_record, texture_record, CachedTexture};
-use footprint_cpu::mesh::Vertex;
-use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
-use footprint_cpu::uniforms::{FrameUniform, InstanceData, MaterialUniform};
-use footprint_cpu::prepare::{Phases, Prepared};
-use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
-use footprint_scene::*;
 use crate::techniques::filtering;
-use shader::{scene_shader_source, scene_shader_source_for};
-use footprint_cpu::image;
 use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
+use crate::util::{buffer_record, texture_record, CachedTexture};
+use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
+use footprint_cpu::image;
+use footprint_cpu::mesh::Vertex;
+use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
+use footprint_cpu::prepare::{Phases, Prepared};
+use footprint_cpu::uniforms::{FrameUniform, InstanceData, MaterialUniform};
+use footprint_scene::error::{pointer_token, Failure, Problem};
+use footprint_scene::*;
 use serde_json::json;
+use shader::{scene_shader_source, scene_shader_source_for};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
 mod frame;
 pub mod shader;
-
-
 
 /// The fragment entry point of a shader variant.
 fn entry_point(key: &ShaderKey) -> &'static str {
@@ -109,7 +107,6 @@ impl Group2 {
 /// Frames one request may time (each needs two timestamp queries); the limit lives in limits.rs.
 pub use footprint_scene::limits::MAX_FRAMES;
 
-
 /// The resources one frame used, each marked as made for it or reused from the caches.
 #[derive(Default)]
 struct Ledger(Vec<serde_json::Value>);
@@ -124,7 +121,6 @@ impl Ledger {
         self.0.iter().filter_map(|r| r["bytes"].as_u64()).sum()
     }
 }
-
 
 /// The colour and depth targets and the readback buffer for one output size. The depth
 /// target is made when a frame first draws into it (an MSAA frame has its own).
@@ -160,7 +156,6 @@ pub struct Rendered {
     pub linear: Vec<f32>,
     pub stats: serde_json::Value,
 }
-
 
 pub struct Engine {
     pub gpu: Gpu,
@@ -221,9 +216,21 @@ impl Engine {
         });
         let texture_entry = |binding| entry(binding, fragment, texture(wgpu::TextureViewDimension::D2, true));
         let sampler_entry = entry(1, fragment, FILTERING_SAMPLER);
-        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture"), entries: &[texture_entry(0), sampler_entry] });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("filtering.wgsl+scene.wgsl"), source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()) });
-        let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: groups, immediate_size: 0 });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture"),
+            entries: &[texture_entry(0), sampler_entry],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("filtering.wgsl+scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(scene_shader_source().into()),
+        });
+        let pipeline_layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            })
+        };
         let plain_layout = pipeline_layout("plain", &[Some(&frame_layout)]);
         let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
         let filtering = crate::techniques::filtering::Filtering::new(device, &frame_layout);
@@ -262,7 +269,11 @@ impl Engine {
         // SAFETY: the data is what `PipelineCache::get_data` wrote for an adapter with this
         // cache key; `fallback: true` makes the driver start empty if it rejects the data.
         let cache = unsafe {
-            gpu.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor { label: Some("footprint pipelines"), data: data.as_deref(), fallback: true })
+            gpu.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                label: Some("footprint pipelines"),
+                data: data.as_deref(),
+                fallback: true,
+            })
         };
         Some((cache, path))
     }
@@ -291,7 +302,10 @@ impl Engine {
             ("RECONSTRUCTION", footprint_scene::code_of::<Reconstruction>(&footprint_scene::serde_name(&key.reconstruction)) as f64),
             ("ALPHA_TEST", key.alpha_test as u8 as f64),
             ("ALPHA_TO_COVERAGE", alpha_to_coverage as u8 as f64),
-            ("COVERAGE_OFFSET", if alpha_to_coverage { self.antialiasing.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 }),
+            (
+                "COVERAGE_OFFSET",
+                if alpha_to_coverage { self.antialiasing.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 },
+            ),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
         let mut label = key.name();
@@ -307,7 +321,10 @@ impl Engine {
         let plain_module = key.texgen == TexgenVariant::Off && key.projection == ProjectionVariant::Off && !key.baked;
         if !plain_module && !self.modules.contains_key(&module_key) {
             let source = scene_shader_source_for(key.texgen, key.projection, key.baked);
-            let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("scene.wgsl+texgen/shadow"), source: wgpu::ShaderSource::Wgsl(source.into()) });
+            let module = self.gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("scene.wgsl+texgen/shadow"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
             self.modules.insert(module_key, module);
         }
         if group2 != Group2::None || key.cube {
@@ -328,14 +345,27 @@ impl Engine {
                     Group2::SlotsTexgen => Some(&state.slots_texgen_layout),
                     Group2::SlotsProjection => Some(&state.slots_projection_layout),
                 };
-                let groups: Vec<Option<&wgpu::BindGroupLayout>> = if g2.is_some() { vec![Some(&self.frame_layout), g1, g2] } else { vec![Some(&self.frame_layout), g1] };
-                self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("texgen/projection"), bind_group_layouts: &groups, immediate_size: 0 })
+                let groups: Vec<Option<&wgpu::BindGroupLayout>> =
+                    if g2.is_some() { vec![Some(&self.frame_layout), g1, g2] } else { vec![Some(&self.frame_layout), g1] };
+                self.gpu.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("texgen/projection"),
+                    bind_group_layouts: &groups,
+                    immediate_size: 0,
+                })
             });
         }
         let module = self.modules.get(&module_key).unwrap_or(&self.module);
-        let mut buffers = vec![Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
+        let mut buffers = vec![Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attributes,
+        })];
         if key.baked {
-            buffers.push(Some(wgpu::VertexBufferLayout { array_stride: 12, step_mode: wgpu::VertexStepMode::Vertex, attributes: &crate::techniques::bake::VERTEX_ATTRIBUTES }));
+            buffers.push(Some(wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &crate::techniques::bake::VERTEX_ATTRIBUTES,
+            }));
         }
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
@@ -371,7 +401,9 @@ impl Engine {
                 compilation_options: options,
                 targets: &[Some(wgpu::ColorTargetState {
                     format: TARGET_FORMAT,
-                    blend: pkey.blend.map(|(color, alpha)| wgpu::BlendState { color: blend_component(color), alpha: blend_component(alpha) }),
+                    blend: pkey
+                        .blend
+                        .map(|(color, alpha)| wgpu::BlendState { color: blend_component(color), alpha: blend_component(alpha) }),
                     // Marking the stencil draws nothing else.
                     write_mask: if pkey.stencil == StencilUse::Mark { wgpu::ColorWrites::empty() } else { wgpu::ColorWrites::ALL },
                 })],
@@ -411,7 +443,13 @@ impl Engine {
 
     /// Upload a texture (with its mip chain, made as `mips` says) unless the same source is
     /// cached; a new chain comes with its report (pass, transient resources, time).
-    fn ensure_texture(&mut self, name: &str, t: &footprint_cpu::prepare::PreparedTexture, mips: Option<(MipKernel, MipGeneration)>, bc1: Option<Bc1Mode>) -> Result<(String, bool, Option<crate::util::MipReport>), Failure> {
+    fn ensure_texture(
+        &mut self,
+        name: &str,
+        t: &footprint_cpu::prepare::PreparedTexture,
+        mips: Option<(MipKernel, MipGeneration)>,
+        bc1: Option<Bc1Mode>,
+    ) -> Result<(String, bool, Option<crate::util::MipReport>), Failure> {
         // The same file read as sRGB or as linear values is two different GPU textures.
         let key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
         if self.textures.contains_key(&key) {
@@ -437,7 +475,6 @@ impl Engine {
         self.counters.textures_uploaded += 1;
         Ok((key, false, up.report))
     }
-
 
     /// The colour target and readback buffer for the size (and the depth target when `depth`),
     /// with their records in the order the stats list them, each marked reused or not.
@@ -508,7 +545,11 @@ impl Engine {
                 usage,
                 view_formats: &[],
             };
-            self.target_pool.push(PooledTarget { key: t.key(), texture: device.create_texture(&desc), record: texture_record(t.name, "render target", &desc) });
+            self.target_pool.push(PooledTarget {
+                key: t.key(),
+                texture: device.create_texture(&desc),
+                record: texture_record(t.name, "render target", &desc),
+            });
             taken.push(true);
             out.push(Some((self.target_pool.len() - 1, false)));
         }
@@ -532,7 +573,12 @@ impl Engine {
         let targets = Targets {
             colour: device.create_texture(&colour_desc),
             depth: None,
-            readback: device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: readback_bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+            readback: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: readback_bytes,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            }),
             bytes_per_row,
             records: [texture_record("colour target", "render target", &colour_desc), buffer_record("readback", readback_bytes)],
         };
@@ -564,18 +610,24 @@ impl Engine {
             if needs.ripmap {
                 let (aw, ah) = image::ripmap::ripmap_atlas_size(img.width, img.height);
                 if aw.max(ah) > max {
-                    problems.push(Problem::new(at.clone(), format!("its RIP-map atlas would be {aw}×{ah}, over the device's limit of {max}")));
+                    problems
+                        .push(Problem::new(at.clone(), format!("its RIP-map atlas would be {aw}×{ah}, over the device's limit of {max}")));
                 }
             }
             if needs.summed_area {
                 let bytes = (img.width as u64 + 1) * (img.height as u64 + 1) * 32;
                 if bytes > binding {
-                    problems.push(Problem::new(at.clone(), format!("its summed-area table would need {bytes} bytes; the device binds at most {binding}")));
+                    problems.push(Problem::new(
+                        at.clone(),
+                        format!("its summed-area table would need {bytes} bytes; the device binds at most {binding}"),
+                    ));
                 }
             }
         }
         for (name, m) in &p.scene.materials {
-            if let Some(EnvironmentSource::Static { faces }) = m.environment.as_ref().map(|e| &e.source).filter(|_| plan.materials.contains(name)) {
+            if let Some(EnvironmentSource::Static { faces }) =
+                m.environment.as_ref().map(|e| &e.source).filter(|_| plan.materials.contains(name))
+            {
                 let img = |f: &String| (p.textures[f].image.width, p.textures[f].image.height, p.textures[f].srgb);
                 let first = img(&faces[0]);
                 for (i, f) in faces.iter().enumerate() {
@@ -602,7 +654,11 @@ impl Engine {
                 let offered = crate::device::msaa_sample_counts(&self.gpu.adapter);
                 if !offered.contains(&samples) {
                     let list: Vec<String> = offered.iter().map(u32::to_string).collect();
-                    let msg = format!("{} offers no {samples}× multisampling of the render target (it offers: {})", self.gpu.info.name, if list.is_empty() { "none".into() } else { list.join(", ") });
+                    let msg = format!(
+                        "{} offers no {samples}× multisampling of the render target (it offers: {})",
+                        self.gpu.info.name,
+                        if list.is_empty() { "none".into() } else { list.join(", ") }
+                    );
                     return Err(Failure::BadInput { file: file.to_owned(), problems: vec![Problem::new(format!("{aa_at}/samples"), msg)] });
                 }
             }
@@ -649,4 +705,3 @@ pub fn median(v: &[f64]) -> f64 {
         n => (s[n / 2 - 1] + s[n / 2]) / 2.0,
     }
 }
-

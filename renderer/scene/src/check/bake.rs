@@ -17,7 +17,10 @@ pub fn check_bake(s: &Scene, p: &mut Vec<Problem>) {
         if b.light_map.is_none() && b.ambient_occlusion.is_none() {
             bad("/bake".into(), "give \"light_map\", \"ambient_occlusion\" or both".into());
         }
-        let samples = [("light_map", b.light_map.as_ref().map(|l| l.samples)), ("ambient_occlusion", b.ambient_occlusion.as_ref().map(|a| a.samples))];
+        let samples = [
+            ("light_map", b.light_map.as_ref().map(|l| l.samples)),
+            ("ambient_occlusion", b.ambient_occlusion.as_ref().map(|a| a.samples)),
+        ];
         for (what, n) in samples {
             if let Some(n) = n.filter(|n| !(1..=MAX_BAKE_SAMPLES).contains(n)) {
                 bad(format!("/bake/{what}/samples"), format!("{n} is outside 1..={MAX_BAKE_SAMPLES}"));

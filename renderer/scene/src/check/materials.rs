@@ -30,7 +30,13 @@ pub fn check_materials(s: &Scene, p: &mut Vec<Problem>) {
                 bad(format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()));
             }
             if tu.uv_set != 0 {
-                bad(format!("{at}/uv_set"), format!("base_color_texture reads the mesh's UV set 0, not {}; the bake atlas (1) is read by `textures` slots", tu.uv_set));
+                bad(
+                    format!("{at}/uv_set"),
+                    format!(
+                        "base_color_texture reads the mesh's UV set 0, not {}; the bake atlas (1) is read by `textures` slots",
+                        tu.uv_set
+                    ),
+                );
             }
             for (pointer, msg) in projection::check_texture_use(s, tu) {
                 bad(format!("{at}{pointer}"), msg);
@@ -50,7 +56,9 @@ fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
     let baked = s.textures.get(&tu.texture).is_some_and(|t| t.baked.is_some());
     match (baked, tu.uv_set) {
         (true, 0) => vec![("/uv_set".into(), format!("\"{}\" is a baked map: read it through uv_set 1, the bake atlas", tu.texture))],
-        (_, 1) if s.bake.is_none() => vec![("/uv_set".into(), "uv_set 1 is the atlas of the scene's \"bake\", and the scene has none".into())],
+        (_, 1) if s.bake.is_none() => {
+            vec![("/uv_set".into(), "uv_set 1 is the atlas of the scene's \"bake\", and the scene has none".into())]
+        }
         _ => Vec::new(),
     }
 }
@@ -86,9 +94,10 @@ fn check_texture_slots(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
         match s.samplers.get(&tu.sampler) {
             None => p.push((format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()))),
             // The stage slots are read by textureSample, the hardware filter without bias.
-            Some(sm) if sm.method != SamplerMethod::Hardware || sm.lod_bias != 0.0 => {
-                p.push((format!("{at}/sampler"), format!("texture slots read through the hardware method without lod_bias; \"{}\" is not such a sampler", tu.sampler)))
-            }
+            Some(sm) if sm.method != SamplerMethod::Hardware || sm.lod_bias != 0.0 => p.push((
+                format!("{at}/sampler"),
+                format!("texture slots read through the hardware method without lod_bias; \"{}\" is not such a sampler", tu.sampler),
+            )),
             Some(_) => {}
         }
         if tu.uv_set > 1 {
@@ -106,11 +115,17 @@ fn check_stages(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
     }
     for (i, st) in m.stages.iter().enumerate() {
         if st.args.len() != st.combine.arity() {
-            p.push((format!("/stages/{i}/args"), format!("{} takes {} arguments, not {}", serde_name(&st.combine), st.combine.arity(), st.args.len())));
+            p.push((
+                format!("/stages/{i}/args"),
+                format!("{} takes {} arguments, not {}", serde_name(&st.combine), st.combine.arity(), st.args.len()),
+            ));
         }
         for (j, a) in st.args.iter().enumerate() {
             if *a == Source::VertexOcclusion && s.bake.as_ref().is_none_or(|b| b.ambient_occlusion.is_none()) {
-                p.push((format!("/stages/{i}/args/{j}"), "vertex_occlusion needs the scene's \"bake\" to have \"ambient_occlusion\"".into()));
+                p.push((
+                    format!("/stages/{i}/args/{j}"),
+                    "vertex_occlusion needs the scene's \"bake\" to have \"ambient_occlusion\"".into(),
+                ));
             }
             let code = code_of::<Source>(&serde_name(a)) as usize;
             if code < slots && code >= m.textures.len() {
@@ -132,7 +147,10 @@ fn check_environment(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
         match &env.source {
             EnvironmentSource::Dynamic { size } => {
                 if *size == 0 || *size > crate::limits::MAX_PASS_TARGET_SIDE {
-                    p.push(("/environment/source/dynamic/size".into(), format!("{size} is outside 1..={}", crate::limits::MAX_PASS_TARGET_SIDE)));
+                    p.push((
+                        "/environment/source/dynamic/size".into(),
+                        format!("{size} is outside 1..={}", crate::limits::MAX_PASS_TARGET_SIDE),
+                    ));
                 }
             }
             EnvironmentSource::Static { faces } => {

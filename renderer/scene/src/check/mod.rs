@@ -15,8 +15,8 @@ use glam::Vec3;
 
 // The limits live in one place, `limits.rs`; these names stay for the code that used them here.
 pub use crate::limits::{
-    MAX_BAKE_BOUNCES, MAX_BAKE_PADDING, MAX_BAKE_SAMPLES, MAX_BAKE_SIZE, MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES, MAX_REFERENCE_SAMPLES,
-    MAX_REFERENCE_SAMPLE_WORK, MAX_SSAA_FACTOR, MAX_TESSELLATION,
+    MAX_BAKE_BOUNCES, MAX_BAKE_PADDING, MAX_BAKE_SAMPLES, MAX_BAKE_SIZE, MAX_DIMENSION, MAX_LIGHTS, MAX_NOISE_OCTAVES,
+    MAX_REFERENCE_SAMPLES, MAX_REFERENCE_SAMPLE_WORK, MAX_SSAA_FACTOR, MAX_TESSELLATION,
 };
 
 /// Parse scene JSON. `file` names the source in messages.
@@ -149,9 +149,10 @@ fn check_output(s: &Scene, p: &mut Vec<Problem>) {
     }
 
     match s.output.antialiasing {
-        Antialiasing::Msaa { samples } if ![2, 4, 8, 16].contains(&samples) => {
-            bad("/output/antialiasing/samples".into(), format!("{samples} is not a multisample count (2, 4, 8 or 16; the adapter's are in `footprint info`)"))
-        }
+        Antialiasing::Msaa { samples } if ![2, 4, 8, 16].contains(&samples) => bad(
+            "/output/antialiasing/samples".into(),
+            format!("{samples} is not a multisample count (2, 4, 8 or 16; the adapter's are in `footprint info`)"),
+        ),
         Antialiasing::Ssaa { factor, .. } if !(2..=MAX_SSAA_FACTOR).contains(&factor) => {
             bad("/output/antialiasing/factor".into(), format!("{factor} is outside 2..={MAX_SSAA_FACTOR}"))
         }
@@ -277,19 +278,25 @@ mod tests {
         let p = problems(r#"{"output": [1, 2], "camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}}"#);
         assert_eq!(p.len(), 1);
         assert_eq!((p[0].pointer.as_str(), p[0].message.as_str()), ("/output", "invalid type: array, expected an object"));
-        let p = problems(r#"{"camera": ["perspective", [0, 0, 2], [0, 0, 0]], "materials": {"m": {}},
-            "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": [[0, 0, 1], null, null, null, null]}]}"#);
+        let p = problems(
+            r#"{"camera": ["perspective", [0, 0, 2], [0, 0, 0]], "materials": {"m": {}},
+            "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": [[0, 0, 1], null, null, null, null]}]}"#,
+        );
         let pointers: Vec<_> = p.iter().map(|p| p.pointer.as_str()).collect();
         assert_eq!(pointers, ["/camera", "/objects/0/transform"]);
         // Arrays where the format has arrays stay fine, as do uniform and per-axis scales.
-        assert!(problems(r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "materials": {"m": {}},
+        assert!(problems(
+            r#"{"camera": {"eye": [0, 0, 2], "target": [0, 0, 0]}, "materials": {"m": {}},
             "objects": [{"mesh": {"cube": {}}, "material": "m", "transform": {"scale": [1, 2, 3]}},
-                        {"mesh": {"cube": {}}, "material": "m", "transform": {"scale": 2}}]}"#).is_empty());
+                        {"mesh": {"cube": {}}, "material": "m", "transform": {"scale": 2}}]}"#
+        )
+        .is_empty());
     }
 
     #[test]
     fn antialiasing_values_are_checked_with_their_pointers() {
-        let with = |aa: &str| problems(&format!(r#"{{"output": {{"antialiasing": {aa}}}, "camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}}}"#));
+        let with =
+            |aa: &str| problems(&format!(r#"{{"output": {{"antialiasing": {aa}}}, "camera": {{"eye": [0, 0, 2], "target": [0, 0, 0]}}}}"#));
         assert!(with(r#"{"method": "msaa"}"#).is_empty() && with(r#"{"method": "ssaa", "factor": 8, "grid": "rotated"}"#).is_empty());
         assert_eq!(with(r#"{"method": "msaa", "samples": 3}"#)[0].pointer, "/output/antialiasing/samples");
         assert_eq!(with(r#"{"method": "ssaa", "factor": 9}"#)[0].pointer, "/output/antialiasing/factor");

@@ -12,20 +12,31 @@ use glam::Vec3;
 /// impostor, not together, and none with antialiasing; a mirror is a plane or a quad.
 pub fn check_multipass_features(s: &Scene, p: &mut Vec<Problem>) {
     let mut bad = |at: String, msg: String| p.push(Problem::new(at, msg));
-    let mirrors: Vec<usize> = (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.mirror.is_some())).collect();
+    let mirrors: Vec<usize> =
+        (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.mirror.is_some())).collect();
     if mirrors.len() > 1 {
-        bad(format!("/objects/{}/material", mirrors[1]), format!("a second mirror (object {} is one); a scene has at most one", mirrors[0]));
+        bad(
+            format!("/objects/{}/material", mirrors[1]),
+            format!("a second mirror (object {} is one); a scene has at most one", mirrors[0]),
+        );
     }
-    let shiny: Vec<usize> = (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.environment.is_some())).collect();
+    let shiny: Vec<usize> =
+        (0..s.objects.len()).filter(|&i| s.materials.get(&s.objects[i].material).is_some_and(|m| m.environment.is_some())).collect();
     if shiny.len() > 1 {
-        bad(format!("/objects/{}/material", shiny[1]), format!("a second object with an environment map (object {} has one); a scene has at most one", shiny[0]));
+        bad(
+            format!("/objects/{}/material", shiny[1]),
+            format!("a second object with an environment map (object {} has one); a scene has at most one", shiny[0]),
+        );
     }
     if !shiny.is_empty() && !mirrors.is_empty() {
         bad(format!("/objects/{}/material", shiny[0]), "a scene has either a mirror or an environment-mapped object, not both".into());
     }
     let impostors: Vec<usize> = (0..s.objects.len()).filter(|&i| s.objects[i].impostor.is_some()).collect();
     if impostors.len() > 1 {
-        bad(format!("/objects/{}/impostor", impostors[1]), format!("a second impostor (object {} is one); a scene has at most one", impostors[0]));
+        bad(
+            format!("/objects/{}/impostor", impostors[1]),
+            format!("a second impostor (object {} is one); a scene has at most one", impostors[0]),
+        );
     }
     for &i in &impostors {
         let imp = s.objects[i].impostor.as_ref().expect("filtered");

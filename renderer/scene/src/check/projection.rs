@@ -2,28 +2,47 @@
 
 use crate::transform::object_matrix;
 use crate::uses::{is_cube, uses_texgen};
-use glam::Vec3;
 use crate::*;
+use glam::Vec3;
 
 /// What `check` says about a texture use's coordinate fields (source, matrix, animation): (pointer below the use, message).
 pub fn check_texture_use(scene: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
     let mut p = Vec::new();
     let cube = is_cube(scene, &tu.texture);
-    let three_d = matches!(tu.coordinates, TexCoordSource::ReflectionMap | TexCoordSource::NormalMap | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    let three_d = matches!(
+        tu.coordinates,
+        TexCoordSource::ReflectionMap | TexCoordSource::NormalMap | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. }
+    );
     if cube && !three_d {
-        p.push(("/coordinates".into(), "a cube texture needs three coordinates: reflection_map, normal_map, object_linear or eye_linear".into()));
+        p.push((
+            "/coordinates".into(),
+            "a cube texture needs three coordinates: reflection_map, normal_map, object_linear or eye_linear".into(),
+        ));
     }
-    if !cube && matches!(tu.coordinates, TexCoordSource::ReflectionMap | TexCoordSource::NormalMap) && scene.textures.contains_key(&tu.texture) {
+    if !cube
+        && matches!(tu.coordinates, TexCoordSource::ReflectionMap | TexCoordSource::NormalMap)
+        && scene.textures.contains_key(&tu.texture)
+    {
         p.push(("/coordinates".into(), "reflection_map and normal_map read a cube texture".into()));
     }
     if cube && scene.samplers.get(&tu.sampler).is_some_and(|s| s.method != SamplerMethod::Hardware) {
         p.push(("/sampler".into(), "a cube texture is read by the hardware method only".into()));
     }
-    let per_vertex = matches!(tu.coordinates, TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. });
+    let per_vertex = matches!(
+        tu.coordinates,
+        TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. }
+    );
     if tu.interpolation == Interpolation::Affine && !per_vertex {
-        p.push(("/interpolation".into(), "affine interpolation applies to per-vertex sources (natural, planar, object_linear, eye_linear)".into()));
+        p.push((
+            "/interpolation".into(),
+            "affine interpolation applies to per-vertex sources (natural, planar, object_linear, eye_linear)".into(),
+        ));
     }
-    if let TexCoordSource::Planar { projector } | TexCoordSource::Cylindrical { projector } | TexCoordSource::Spherical { projector } | TexCoordSource::Box { projector } = &tu.coordinates {
+    if let TexCoordSource::Planar { projector }
+    | TexCoordSource::Cylindrical { projector }
+    | TexCoordSource::Spherical { projector }
+    | TexCoordSource::Box { projector } = &tu.coordinates
+    {
         match object_matrix(projector) {
             Err((pointer, msg)) => p.push((format!("/coordinates/projector{pointer}"), msg)),
             Ok(m) if m.determinant().abs() < 1e-12 => p.push(("/coordinates/projector".into(), "must be invertible".into())),
@@ -54,7 +73,7 @@ fn check_shadow(at: &str, s: &ShadowMap, p: &mut Vec<(String, String)>) {
     if !(1..=crate::limits::MAX_SHADOW_RESOLUTION).contains(&s.resolution) {
         p.push((format!("{at}/resolution"), format!("{} is outside 1..={}", s.resolution, crate::limits::MAX_SHADOW_RESOLUTION)));
     }
-    if s.pcf_size % 2 == 0 || !(1..=9).contains(&s.pcf_size) {
+    if s.pcf_size.is_multiple_of(2) || !(1..=9).contains(&s.pcf_size) {
         p.push((format!("{at}/pcf_size"), format!("{} must be odd, 1 to 9", s.pcf_size)));
     }
     if !(s.near > 0.0 && s.far > s.near) {
@@ -92,7 +111,9 @@ fn check_projector(scene: &Scene, i: usize, pr: &Projector, p: &mut Vec<(String,
     let at = format!("/projectors/{i}");
     match scene.textures.get(&pr.texture) {
         None => p.push((format!("{at}/texture"), format!("unknown texture \"{}\"", pr.texture))),
-        Some(t) if t.cube.is_some() || t.compression != Compression::None => p.push((format!("{at}/texture"), "a projector projects an uncompressed 2D texture".into())),
+        Some(t) if t.cube.is_some() || t.compression != Compression::None => {
+            p.push((format!("{at}/texture"), "a projector projects an uncompressed 2D texture".into()))
+        }
         Some(_) => {}
     }
     if !(pr.near > 0.0 && pr.far > pr.near) {
@@ -132,7 +153,10 @@ fn check_slot_coordinates(scene: &Scene, p: &mut Vec<(String, String)>) {
                 p.push((format!("{at}{pointer}"), msg));
             }
             if tu.interpolation == Interpolation::Affine {
-                p.push((format!("{at}/interpolation"), "a texture slot's coordinates are generated per fragment: affine interpolation applies to base_color_texture".into()));
+                p.push((
+                    format!("{at}/interpolation"),
+                    "a texture slot's coordinates are generated per fragment: affine interpolation applies to base_color_texture".into(),
+                ));
             }
             if is_cube(scene, &tu.texture) {
                 p.push((format!("{at}/texture"), "texture slots read 2D textures".into()));
@@ -140,7 +164,10 @@ fn check_slot_coordinates(scene: &Scene, p: &mut Vec<(String, String)>) {
         }
         let own = m.mirror.as_ref().is_some_and(|x| x.method == MirrorMethod::RenderToTexture) || m.environment.is_some();
         if own && m.base_color_texture.as_ref().is_some_and(uses_texgen) {
-            p.push((format!("{at}/base_color_texture/coordinates"), "a render-to-texture mirror or an environment-mapped material reads no generated coordinates".into()));
+            p.push((
+                format!("{at}/base_color_texture/coordinates"),
+                "a render-to-texture mirror or an environment-mapped material reads no generated coordinates".into(),
+            ));
         }
     }
 }
@@ -148,13 +175,21 @@ fn check_slot_coordinates(scene: &Scene, p: &mut Vec<(String, String)>) {
 /// The projectors' textures are the layers of one array texture: one encoding and one size.
 fn check_projector_layers(scene: &Scene, p: &mut Vec<(String, String)>) {
     // One array texture has one format: sRGB-encoded or linear for all layers.
-    let srgb: std::collections::BTreeSet<bool> = scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).map(|t| t.srgb.unwrap_or(t.file.is_some())).collect();
+    let srgb: std::collections::BTreeSet<bool> =
+        scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).map(|t| t.srgb.unwrap_or(t.file.is_some())).collect();
     if srgb.len() > 1 {
-        p.push(("/projectors".into(), "all projectors' textures must be sRGB-encoded, or all linear (they are layers of one array texture)".into()));
+        p.push((
+            "/projectors".into(),
+            "all projectors' textures must be sRGB-encoded, or all linear (they are layers of one array texture)".into(),
+        ));
     }
-    let sizes: std::collections::BTreeSet<String> = scene.projectors.iter().filter_map(|pr| scene.textures.get(&pr.texture)).filter_map(|t| t.procedural.as_ref().map(|pr| format!("{:?}", pr.size()))).collect();
+    let sizes: std::collections::BTreeSet<String> = scene
+        .projectors
+        .iter()
+        .filter_map(|pr| scene.textures.get(&pr.texture))
+        .filter_map(|t| t.procedural.as_ref().map(|pr| format!("{:?}", pr.size())))
+        .collect();
     if sizes.len() > 1 {
         p.push(("/projectors".into(), "all projectors' textures must have one size (they are layers of one array texture)".into()));
     }
 }
-

@@ -213,7 +213,6 @@ pub enum ProjectorFormulation {
     ObjectSpace,
 }
 
-
 fn default_rgb_one() -> [f32; 3] {
     [1.0, 1.0, 1.0]
 }

@@ -19,8 +19,8 @@ pub use bake::{AmbientOcclusionBake, Bake, LightMapBake, Occluders};
 pub use camera::{Camera, Projection};
 pub use light::{Light, Projector, ProjectorFormulation, ReverseProjection, ShadowFilter, ShadowMap};
 pub use material::{
-    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror, MirrorMethod, Shading, Source,
-    Stage,
+    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror,
+    MirrorMethod, Shading, Source, Stage,
 };
 pub use object::{Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SsaaGrid};

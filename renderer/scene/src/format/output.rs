@@ -53,7 +53,13 @@ fn default_background() -> [f32; 4] {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { width: default_size(), height: default_size(), background: default_background(), antialiasing: Antialiasing::None {}, view: OutputView::Shaded }
+        Output {
+            width: default_size(),
+            height: default_size(),
+            background: default_background(),
+            antialiasing: Antialiasing::None {},
+            view: OutputView::Shaded,
+        }
     }
 }
 

@@ -178,7 +178,10 @@ impl Procedural {
     /// Its size in texels, [width, height].
     pub fn size(&self) -> [u32; 2] {
         match self {
-            Procedural::Checker { size, .. } | Procedural::Grid { size, .. } | Procedural::UvGradient { size } | Procedural::ValueNoise { size, .. } => *size,
+            Procedural::Checker { size, .. }
+            | Procedural::Grid { size, .. }
+            | Procedural::UvGradient { size }
+            | Procedural::ValueNoise { size, .. } => *size,
         }
     }
 

@@ -12,8 +12,8 @@
 //! before antialiasing existed.
 
 use crate::bind_layout::{entry, texture, FILTERING_SAMPLER};
-use crate::util::texture_record;
 use crate::device::TARGET_FORMAT;
+use crate::util::texture_record;
 use footprint_scene::{Antialiasing, Scene, SsaaGrid};
 use glam::{Mat4, Vec3};
 use std::collections::HashMap;
@@ -166,7 +166,16 @@ pub struct Targets {
 
 impl Targets {
     pub fn new(device: &wgpu::Device, width: u32, height: u32, aa: &Antialiasing, depth_format: wgpu::TextureFormat) -> Targets {
-        let mut t = Targets { msaa: None, layers: Vec::new(), layer_array: None, input: None, edges: None, weights: None, records: Vec::new(), _textures: Vec::new() };
+        let mut t = Targets {
+            msaa: None,
+            layers: Vec::new(),
+            layer_array: None,
+            input: None,
+            edges: None,
+            weights: None,
+            records: Vec::new(),
+            _textures: Vec::new(),
+        };
         let mut make = |label: &'static str, role: &str, format, samples, layers: u32, usage| {
             let desc = wgpu::TextureDescriptor {
                 label: Some(label),
@@ -197,9 +206,19 @@ impl Targets {
                 let n = factor * factor;
                 let layers = make("sample layers", "supersample target", TARGET_FORMAT, 1, n, read);
                 t.layers = (0..n)
-                    .map(|k| layers.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2), base_array_layer: k, array_layer_count: Some(1), ..Default::default() }))
+                    .map(|k| {
+                        layers.create_view(&wgpu::TextureViewDescriptor {
+                            dimension: Some(wgpu::TextureViewDimension::D2),
+                            base_array_layer: k,
+                            array_layer_count: Some(1),
+                            ..Default::default()
+                        })
+                    })
                     .collect();
-                t.layer_array = Some(layers.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() }));
+                t.layer_array = Some(layers.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2Array),
+                    ..Default::default()
+                }));
                 textures.push(layers);
             }
             Antialiasing::Fxaa {} | Antialiasing::Smaa {} => {
@@ -239,7 +258,10 @@ impl PostPipelines {
                 entry(2, wgpu::ShaderStages::FRAGMENT, FILTERING_SAMPLER),
             ],
         });
-        let array_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("downsample"), entries: &[texture_entry(0, wgpu::TextureViewDimension::D2Array)] });
+        let array_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("downsample"),
+            entries: &[texture_entry(0, wgpu::TextureViewDimension::D2Array)],
+        });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("post-process linear clamp"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -259,13 +281,25 @@ impl PostPipelines {
             Post::Fxaa => ("post.wgsl+fxaa.wgsl", FXAA_WGSL),
             _ => ("post.wgsl+smaa.wgsl", SMAA_WGSL),
         };
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(file), source: wgpu::ShaderSource::Wgsl(post_shader_source(source).into()) });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(file),
+            source: wgpu::ShaderSource::Wgsl(post_shader_source(source).into()),
+        });
         let group = if post == Post::Downsample { &self.array_layout } else { &self.layout };
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(post.name()), bind_group_layouts: &[Some(group)], immediate_size: 0 });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(post.name()),
+            bind_group_layouts: &[Some(group)],
+            immediate_size: 0,
+        });
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(post.name()),
             layout: Some(&layout),
-            vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_fullscreen"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: None,
             multisample: wgpu::MultisampleState::default(),
@@ -283,12 +317,23 @@ impl PostPipelines {
     }
 
     /// Record `post` into `encoder`, writing `colour` (the colour target) where it is the last.
-    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, post: Post, t: &Targets, colour: &wgpu::TextureView, timestamps: Option<wgpu::RenderPassTimestampWrites>) {
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        post: Post,
+        t: &Targets,
+        colour: &wgpu::TextureView,
+        timestamps: Option<wgpu::RenderPassTimestampWrites>,
+    ) {
         let group = match post {
             Post::Downsample => device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("downsample"),
                 layout: &self.array_layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(t.layer_array.as_ref().expect("ssaa targets")) }],
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(t.layer_array.as_ref().expect("ssaa targets")),
+                }],
             }),
             _ => {
                 let (a, b) = match post {
@@ -341,12 +386,20 @@ pub fn measure_coverage_offset(gpu: &crate::device::Gpu, samples: u32) -> Result
     const WIDTH: u32 = 64;
     const HEIGHT: u32 = 16;
     let device = &gpu.device;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("coverage_probe.wgsl"), source: wgpu::ShaderSource::Wgsl(post_shader_source(COVERAGE_PROBE_WGSL).into()) });
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("coverage_probe.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(post_shader_source(COVERAGE_PROBE_WGSL).into()),
+    });
     let constants = [("PROBE_WIDTH", WIDTH as f64)];
     let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("coverage probe"),
         layout: None,
-        vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil: None,
         multisample: wgpu::MultisampleState { count: samples, mask: !0, alpha_to_coverage_enabled: true },
@@ -374,7 +427,12 @@ pub fn measure_coverage_offset(gpu: &crate::device::Gpu, samples: u32) -> Result
     let msaa = texture(samples, wgpu::TextureUsages::RENDER_ATTACHMENT);
     let resolved = texture(1, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
     let row = WIDTH * 8; // a multiple of 256, as copies need
-    let readback = device.create_buffer(&wgpu::BufferDescriptor { label: Some("coverage probe"), size: (row * HEIGHT) as u64, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false });
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("coverage probe"),
+        size: (row * HEIGHT) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
     let mut encoder = device.create_command_encoder(&Default::default());
     {
         let (view, resolve) = (msaa.create_view(&Default::default()), resolved.create_view(&Default::default()));
@@ -396,7 +454,10 @@ pub fn measure_coverage_offset(gpu: &crate::device::Gpu, samples: u32) -> Result
     }
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo { texture: &resolved, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        wgpu::TexelCopyBufferInfo { buffer: &readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(HEIGHT) } },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(HEIGHT) },
+        },
         wgpu::Extent3d { width: WIDTH, height: HEIGHT, depth_or_array_layers: 1 },
     );
     gpu.queue.submit([encoder.finish()]);
@@ -410,7 +471,10 @@ pub fn measure_coverage_offset(gpu: &crate::device::Gpu, samples: u32) -> Result
     }
     let offset = -(excess / (WIDTH * HEIGHT) as f64) as f32;
     if !offset.is_finite() || offset.abs() > 0.5 {
-        return Err(Failure::Device(format!("alpha-to-coverage with {samples} samples covers an implausible share (mean excess {:.3})", -offset)));
+        return Err(Failure::Device(format!(
+            "alpha-to-coverage with {samples} samples covers an implausible share (mean excess {:.3})",
+            -offset
+        )));
     }
     Ok(offset)
 }

@@ -4,10 +4,10 @@
 
 pub mod upload;
 
-use footprint_cpu::bc1::{block_counts, BLOCK_BYTES};
-use footprint_scene::error::Failure;
 use crate::device::Gpu;
+use footprint_cpu::bc1::{block_counts, BLOCK_BYTES};
 use footprint_cpu::image::Rgba8;
+use footprint_scene::error::Failure;
 use wgpu::util::DeviceExt;
 
 /// The compute shader, compiled into the binary.
@@ -39,10 +39,27 @@ pub fn decode(gpu: &Gpu, w: u32, h: u32, blocks: &[u8]) -> Result<Rgba8, Failure
         size,
     );
     let bytes = w as u64 * h as u64 * 4;
-    let storage = device.create_buffer(&wgpu::BufferDescriptor { label: Some("decoded"), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-    let readback = device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: bytes, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false });
-    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("size"), contents: bytemuck::cast_slice(&[w, h]), usage: wgpu::BufferUsages::UNIFORM });
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("bc1_decode.wgsl"), source: wgpu::ShaderSource::Wgsl(DECODE_WGSL.into()) });
+    let storage = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("decoded"),
+        size: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("size"),
+        contents: bytemuck::cast_slice(&[w, h]),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("bc1_decode.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(DECODE_WGSL.into()),
+    });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("bc1 decode"),
         layout: None,
@@ -74,4 +91,3 @@ pub fn decode(gpu: &Gpu, w: u32, h: u32, blocks: &[u8]) -> Result<Rgba8, Failure
     gpu.take_errors()?;
     Ok(Rgba8 { width: w, height: h, texels })
 }
-

@@ -2,12 +2,12 @@
 //! kernel) encoded level by level and uploaded as `Bc1RgbaUnorm[Srgb]`. The GPU mip
 //! generator writes 8-bit levels, so a compressed texture's chain is always made on the CPU.
 
-use footprint_cpu::bc1::{self, BLOCK_BYTES};
-use footprint_scene::error::Failure;
 use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
-use footprint_scene::{Bc1Mode, MipKernel};
+use footprint_cpu::bc1::{self, BLOCK_BYTES};
 use footprint_cpu::image::{self, Rgba8};
+use footprint_scene::error::Failure;
+use footprint_scene::{Bc1Mode, MipKernel};
 use serde_json::json;
 use std::time::Instant;
 
@@ -46,7 +46,12 @@ pub fn upload_bc1(gpu: &Gpu, label: &str, img: &Rgba8, srgb: bool, mips: Option<
         // Copies of a block-compressed level are whole blocks, so a 2×2 level copies 4×4.
         let (bw, bh) = bc1::block_counts(l.width, l.height);
         gpu.queue.write_texture(
-            wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level as u32, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyTextureInfo {
+                texture: &tex,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
             bytes,
             wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bw * BLOCK_BYTES as u32), rows_per_image: Some(bh) },
             wgpu::Extent3d { width: bw * 4, height: bh * 4, depth_or_array_layers: 1 },

@@ -69,13 +69,33 @@ impl Filtering {
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let texture_entry = |binding| entry(binding, fragment, texture(wgpu::TextureViewDimension::D2, true));
         let sampler_entry = entry(1, fragment, FILTERING_SAMPLER);
-        let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+ripmap"), entries: &[texture_entry(0), sampler_entry, texture_entry(2)] });
+        let rip_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture+ripmap"),
+            entries: &[texture_entry(0), sampler_entry, texture_entry(2)],
+        });
         let sat_entry = entry(3, fragment, storage(true, None));
-        let sat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture+summed_area"), entries: &[texture_entry(0), sampler_entry, sat_entry] });
-        let pipeline_layout = |label, group: &wgpu::BindGroupLayout| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: &[Some(frame_layout), Some(group)], immediate_size: 0 });
+        let sat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture+summed_area"),
+            entries: &[texture_entry(0), sampler_entry, sat_entry],
+        });
+        let pipeline_layout = |label, group: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(frame_layout), Some(group)],
+                immediate_size: 0,
+            })
+        };
         let rip_pipeline_layout = pipeline_layout("textured+ripmap", &rip_layout);
         let sat_pipeline_layout = pipeline_layout("textured+summed_area", &sat_layout);
-        Filtering { rip_layout, sat_layout, rip_pipeline_layout, sat_pipeline_layout, sat_build: None, sats: HashMap::new(), ripmaps: HashMap::new() }
+        Filtering {
+            rip_layout,
+            sat_layout,
+            rip_pipeline_layout,
+            sat_pipeline_layout,
+            sat_build: None,
+            sats: HashMap::new(),
+            ripmaps: HashMap::new(),
+        }
     }
 
     /// Build and upload a texture's RIP-map atlas unless the same source is cached.
@@ -98,7 +118,14 @@ impl Filtering {
 
     /// Build a texture's summed-area table on the GPU (summed_area.wgsl) unless cached. The
     /// texture must already be uploaded under `texture_key`. Returns (key, reused, build ms).
-    pub fn ensure_sat(&mut self, gpu: &Gpu, name: &str, texture_view: &wgpu::TextureView, texture_key: &str, t: &PreparedTexture) -> Result<(String, bool, f64), Failure> {
+    pub fn ensure_sat(
+        &mut self,
+        gpu: &Gpu,
+        name: &str,
+        texture_view: &wgpu::TextureView,
+        texture_key: &str,
+        t: &PreparedTexture,
+    ) -> Result<(String, bool, f64), Failure> {
         // Built from the GPU texture, so a BC1 texture's table is of its decoded texels.
         let bc1 = texture_key.split(":bc1=").nth(1).unwrap_or("None");
         let key = format!("{}:srgb={}:sat:bc1={bc1}", t.key, t.srgb);
@@ -111,21 +138,45 @@ impl Filtering {
         let bytes = (w + 1) * (h + 1) * 32;
         let limit = device.limits().max_storage_buffer_binding_size;
         if bytes > limit {
-            return Err(Failure::Device(format!("the summed-area table of \"{name}\" needs {bytes} bytes; the device binds at most {limit}")));
+            return Err(Failure::Device(format!(
+                "the summed-area table of \"{name}\" needs {bytes} bytes; the device binds at most {limit}"
+            )));
         }
         let (layout, rows, columns) = self.sat_build.get_or_insert_with(|| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("summed_area.wgsl"), source: wgpu::ShaderSource::Wgsl(SUMMED_AREA_WGSL.into()) });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("summed_area.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SUMMED_AREA_WGSL.into()),
+            });
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("summed-area build"),
-                entries: &[entry(0, wgpu::ShaderStages::COMPUTE, texture(wgpu::TextureViewDimension::D2, true)), entry(1, wgpu::ShaderStages::COMPUTE, storage(false, None))],
+                entries: &[
+                    entry(0, wgpu::ShaderStages::COMPUTE, texture(wgpu::TextureViewDimension::D2, true)),
+                    entry(1, wgpu::ShaderStages::COMPUTE, storage(false, None)),
+                ],
             });
-            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("summed-area build"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("summed-area build"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
             let pipeline = |entry| {
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: Some(&pl), module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None })
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pl),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
             };
             (layout.clone(), pipeline("rows"), pipeline("columns"))
         });
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor { label: Some("summed-area table"), size: bytes, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("summed-area table"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("summed-area build"),
             layout,

@@ -9,12 +9,12 @@
 //! timestamp queries) live only for the upload; the `mipgen` pass lists them with their bytes.
 
 use crate::bind_layout::{entry, storage, texture, uniform};
-use footprint_scene::error::Failure;
 use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
-use footprint_scene::{MipGeneration, MipKernel};
 use footprint_cpu::budget::{float_level_bytes, level_size, packed_level_bytes};
 use footprint_cpu::image::{self, Rgba8};
+use footprint_scene::error::Failure;
+use footprint_scene::{MipGeneration, MipKernel};
 use serde_json::json;
 use std::time::Instant;
 
@@ -74,7 +74,11 @@ fn max_tile_span(taps: &[image::mips::Taps]) -> u32 {
 fn largest_binding(w: u32, h: u32) -> (&'static str, u64) {
     let (a, _) = float_level_bytes(w, h);
     let packed = packed_level_bytes(w, h);
-    if a >= packed { ("float level 1", a) } else { ("packed texels", packed) }
+    if a >= packed {
+        ("float level 1", a)
+    } else {
+        ("packed texels", packed)
+    }
 }
 
 /// The compute pipelines and what every generation shares; made on first use.
@@ -86,7 +90,6 @@ pub struct MipGen {
     tiled: wgpu::ComputePipeline,
     lut: wgpu::Buffer,
 }
-
 
 impl MipGen {
     pub fn new(gpu: &Gpu) -> MipGen {
@@ -105,8 +108,15 @@ impl MipGen {
                 storage_entry(6, false),
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("mipgen.wgsl"), source: wgpu::ShaderSource::Wgsl(MIPGEN_WGSL.into()) });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("mipgen"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("mipgen.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(MIPGEN_WGSL.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("mipgen"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
         let pipeline = |entry_point| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry_point),
@@ -134,7 +144,15 @@ impl MipGen {
 
     /// Make levels 1.. of `texture` (whose level 0 holds `w`×`h` texels) with `kernel`,
     /// filtering in linear light when `srgb`. Waits for the GPU.
-    pub fn generate(&self, gpu: &Gpu, texture: &wgpu::Texture, w: u32, h: u32, srgb: bool, kernel: MipKernel) -> Result<MipReport, Failure> {
+    pub fn generate(
+        &self,
+        gpu: &Gpu,
+        texture: &wgpu::Texture,
+        w: u32,
+        h: u32,
+        srgb: bool,
+        kernel: MipKernel,
+    ) -> Result<MipReport, Failure> {
         let t0 = Instant::now();
         let device = &gpu.device;
         let levels = image::mips::mip_level_count(w, h);
@@ -146,9 +164,24 @@ impl MipGen {
         let storage = wgpu::BufferUsages::STORAGE;
         let tables = crate::util::buffer_with(gpu, "mipgen taps", bytemuck::cast_slice(&table), storage);
         let uniform = crate::util::buffer_with(gpu, "mipgen levels", &uniforms, wgpu::BufferUsages::UNIFORM);
-        let float_a = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen float A"), size: a_bytes, usage: storage, mapped_at_creation: false });
-        let float_b = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen float B"), size: b_bytes, usage: storage, mapped_at_creation: false });
-        let packed = device.create_buffer(&wgpu::BufferDescriptor { label: Some("mipgen texels"), size: packed_words as u64 * 4, usage: storage | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let float_a = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mipgen float A"),
+            size: a_bytes,
+            usage: storage,
+            mapped_at_creation: false,
+        });
+        let float_b = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mipgen float B"),
+            size: b_bytes,
+            usage: storage,
+            mapped_at_creation: false,
+        });
+        let packed = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mipgen texels"),
+            size: packed_words as u64 * 4,
+            usage: storage | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         let mut resources = vec![
             json!({"kind": "buffer", "label": "mipgen taps", "bytes": table.len() * 4}),
             json!({"kind": "buffer", "label": "mipgen levels", "bytes": uniforms.len()}),
@@ -171,9 +204,23 @@ impl MipGen {
             resources.push(json!({"kind": "buffer", "label": "mipgen timestamp resolve", "bytes": 16}));
             resources.push(json!({"kind": "buffer", "label": "mipgen timestamp readback", "bytes": 16}));
             (
-                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("mipgen timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 }),
-                device.create_buffer(&wgpu::BufferDescriptor { label: None, size: 16, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false }),
-                device.create_buffer(&wgpu::BufferDescriptor { label: None, size: 16, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false }),
+                device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("mipgen timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 2,
+                }),
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: None,
+                    size: 16,
+                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                }),
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: None,
+                    size: 16,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                }),
             )
         });
 
@@ -181,7 +228,11 @@ impl MipGen {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("mipgen"),
-                timestamp_writes: queries.as_ref().map(|(q, _, _)| wgpu::ComputePassTimestampWrites { query_set: q, beginning_of_pass_write_index: Some(0), end_of_pass_write_index: Some(1) }),
+                timestamp_writes: queries.as_ref().map(|(q, _, _)| wgpu::ComputePassTimestampWrites {
+                    query_set: q,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
             });
             // Measured on lavapipe, 1024² sRGB, wall ms of the chain (direct / tiled): box
             // 90-104 / 131-181, Lanczos-3 1176-1515 / 331-380. Workgroup barriers cost more
@@ -198,7 +249,10 @@ impl MipGen {
         }
         for &(level, offset, row_bytes, dw, dh) in &copies {
             encoder.copy_buffer_to_texture(
-                wgpu::TexelCopyBufferInfo { buffer: &packed, layout: wgpu::TexelCopyBufferLayout { offset, bytes_per_row: Some(row_bytes), rows_per_image: Some(dh) } },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &packed,
+                    layout: wgpu::TexelCopyBufferLayout { offset, bytes_per_row: Some(row_bytes), rows_per_image: Some(dh) },
+                },
                 wgpu::TexelCopyTextureInfo { texture, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
                 wgpu::Extent3d { width: dw, height: dh, depth_or_array_layers: 1 },
             );
@@ -227,7 +281,14 @@ impl MipGen {
 
     /// One bind group per level 1..: its uniform slice, level 0, the float level it reads and
     /// the one it writes, the tap tables, the kernel's lookup table and the packed texels.
-    fn level_groups(&self, device: &wgpu::Device, levels: u32, stride: usize, [uniform, float_a, float_b, tables, packed]: [&wgpu::Buffer; 5], base: &wgpu::TextureView) -> Vec<wgpu::BindGroup> {
+    fn level_groups(
+        &self,
+        device: &wgpu::Device,
+        levels: u32,
+        stride: usize,
+        [uniform, float_a, float_b, tables, packed]: [&wgpu::Buffer; 5],
+        base: &wgpu::TextureView,
+    ) -> Vec<wgpu::BindGroup> {
         (1..levels)
             .map(|level| {
                 // Odd levels are written to A, even ones to B; each reads the other.
@@ -272,44 +333,45 @@ struct LevelPlan {
 impl LevelPlan {
     fn of(device: &wgpu::Device, w: u32, h: u32, srgb: bool, kernel: MipKernel) -> LevelPlan {
         let levels = image::mips::mip_level_count(w, h);
-            let stride = (std::mem::size_of::<LevelUniform>() as u64).next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
-            let mut table = Vec::new();
-            let mut uniforms = vec![0u8; stride * (levels - 1) as usize];
-            let mut copies = Vec::new();
-            let mut packed_words = 0u32;
-            let mut tables_made: Vec<((u32, bool), u32)> = Vec::new();
-            for level in 1..levels {
-                let (sw, sh) = level_size(w, h, level - 1);
-                let (dw, dh) = level_size(w, h, level);
-                let mut table_for = |n: u32, vertical: bool, table: &mut Vec<u32>| {
-                    if let Some(&(_, at)) = tables_made.iter().find(|(k, _)| *k == (n, vertical)) {
-                        return at;
-                    }
-                    let taps = image::mips::mip_weights(kernel, n);
-                    // The shader's workgroup memory holds SPAN rows and columns per tile.
-                    assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
-                    let at = push_table(&taps, table);
-                    tables_made.push(((n, vertical), at));
-                    at
-                };
-                let taps_x = table_for(sw, false, &mut table);
-                let taps_y = table_for(sh, true, &mut table);
-                let row_bytes = (4 * dw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-                let u = LevelUniform {
-                    src_size: [sw, sh],
-                    dst_size: [dw, dh],
-                    taps_x,
-                    taps_y,
-                    out_offset: packed_words,
-                    out_row: row_bytes / 4,
-                    from_texture: (level == 1) as u32,
-                    srgb: srgb as u32,
-                    _pad: [0; 2],
-                };
-                uniforms[(level - 1) as usize * stride..][..std::mem::size_of::<LevelUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
-                copies.push((level, packed_words as u64 * 4, row_bytes, dw, dh));
-                packed_words += row_bytes / 4 * dh;
-            }
+        let stride = (std::mem::size_of::<LevelUniform>() as u64)
+            .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
+        let mut table = Vec::new();
+        let mut uniforms = vec![0u8; stride * (levels - 1) as usize];
+        let mut copies = Vec::new();
+        let mut packed_words = 0u32;
+        let mut tables_made: Vec<((u32, bool), u32)> = Vec::new();
+        for level in 1..levels {
+            let (sw, sh) = level_size(w, h, level - 1);
+            let (dw, dh) = level_size(w, h, level);
+            let mut table_for = |n: u32, vertical: bool, table: &mut Vec<u32>| {
+                if let Some(&(_, at)) = tables_made.iter().find(|(k, _)| *k == (n, vertical)) {
+                    return at;
+                }
+                let taps = image::mips::mip_weights(kernel, n);
+                // The shader's workgroup memory holds SPAN rows and columns per tile.
+                assert!(max_tile_span(&taps) <= SPAN, "{kernel:?} taps for a side of {n} reach more than {SPAN} texels per tile");
+                let at = push_table(&taps, table);
+                tables_made.push(((n, vertical), at));
+                at
+            };
+            let taps_x = table_for(sw, false, &mut table);
+            let taps_y = table_for(sh, true, &mut table);
+            let row_bytes = (4 * dw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let u = LevelUniform {
+                src_size: [sw, sh],
+                dst_size: [dw, dh],
+                taps_x,
+                taps_y,
+                out_offset: packed_words,
+                out_row: row_bytes / 4,
+                from_texture: (level == 1) as u32,
+                srgb: srgb as u32,
+                _pad: [0; 2],
+            };
+            uniforms[(level - 1) as usize * stride..][..std::mem::size_of::<LevelUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
+            copies.push((level, packed_words as u64 * 4, row_bytes, dw, dh));
+            packed_words += row_bytes / 4 * dh;
+        }
         LevelPlan { table, uniforms, stride, copies, packed_words }
     }
 }
@@ -330,12 +392,18 @@ fn gpu_time(gpu: &Gpu, readback: Option<&wgpu::Buffer>) -> Result<Option<f64>, F
     }
 }
 
-
 /// Create `img` as a texture (rgba8unorm-srgb when `srgb`, else rgba8unorm) and, with `mips`,
 /// make its full chain with the chosen kernel, on the GPU (`mipgen`, made on first use) or
 /// with the CPU reference. A chain the GPU cannot hold is made on the CPU, and the report
 /// says why.
-pub fn upload(gpu: &Gpu, mipgen: &mut Option<MipGen>, label: &str, img: &Rgba8, srgb: bool, mips: Option<(MipKernel, MipGeneration)>) -> Result<Uploaded, Failure> {
+pub fn upload(
+    gpu: &Gpu,
+    mipgen: &mut Option<MipGen>,
+    label: &str,
+    img: &Rgba8,
+    srgb: bool,
+    mips: Option<(MipKernel, MipGeneration)>,
+) -> Result<Uploaded, Failure> {
     let device = &gpu.device;
     let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
     let mut method = mips.map(|(_, g)| g);
@@ -380,7 +448,10 @@ pub fn upload(gpu: &Gpu, mipgen: &mut Option<MipGen>, label: &str, img: &Rgba8, 
             for (level, l) in chain.iter().enumerate().skip(1) {
                 write(level as u32, l);
             }
-            report = Some(MipReport { pass: None, generation: json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback}) });
+            report = Some(MipReport {
+                pass: None,
+                generation: json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback}),
+            });
         }
     }
     let mut record = crate::util::texture_record(label, "material texture", &desc);
@@ -406,11 +477,11 @@ mod tests {
                 std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
             }
             match Gpu::new(None) {
-            Ok(g) => Some(g),
-            Err(e) => {
-                eprintln!("SKIPPED: GPU mip tests need a Vulkan adapter (lavapipe is enough): {e}");
-                None
-            }
+                Ok(g) => Some(g),
+                Err(e) => {
+                    eprintln!("SKIPPED: GPU mip tests need a Vulkan adapter (lavapipe is enough): {e}");
+                    None
+                }
             }
         })
         .as_ref()
@@ -423,11 +494,24 @@ mod tests {
             .map(|level| {
                 let (lw, lh) = level_size(w, h, level);
                 let row = (4 * lw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-                let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: None, size: (row * lh) as u64, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ, mapped_at_creation: false });
+                let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: None,
+                    size: (row * lh) as u64,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
                 let mut enc = gpu.device.create_command_encoder(&Default::default());
                 enc.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo { texture: tex, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                    wgpu::TexelCopyBufferInfo { buffer: &buf, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(lh) } },
+                    wgpu::TexelCopyTextureInfo {
+                        texture: tex,
+                        mip_level: level,
+                        origin: wgpu::Origin3d::ZERO,
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &buf,
+                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(lh) },
+                    },
                     wgpu::Extent3d { width: lw, height: lh, depth_or_array_layers: 1 },
                 );
                 gpu.queue.submit([enc.finish()]);
@@ -469,7 +553,8 @@ mod tests {
                 for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
                     // Noise (every rounding boundary crossed somewhere, the worst case for
                     // ringing) and smooth value noise (errors that only show on gradients).
-                    let smooth = image::procedural::procedural(&Procedural::ValueNoise { size: [w, h], cell: 16, octaves: 3, seed: 3 }, srgb);
+                    let smooth =
+                        image::procedural::procedural(&Procedural::ValueNoise { size: [w, h], cell: 16, octaves: 3, seed: 3 }, srgb);
                     for (what, img) in [("noise", noise(w, h)), ("value noise", smooth)] {
                         let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((kernel, MipGeneration::Gpu))).unwrap();
                         assert_eq!(up.record["mip_generation"], "gpu");
@@ -485,7 +570,9 @@ mod tests {
                             differing += n;
                             total += g.texels.len();
                         }
-                        report.push(format!("{w}×{h} {what} srgb={srgb} {kernel:?}: max {worst}/255, {differing} of {total} bytes of levels 1.. differ"));
+                        report.push(format!(
+                            "{w}×{h} {what} srgb={srgb} {kernel:?}: max {worst}/255, {differing} of {total} bytes of levels 1.. differ"
+                        ));
                     }
                 }
             }
@@ -507,16 +594,19 @@ mod tests {
             }
         }
         let mean = (w + h - 1) as f64 / (w * h) as f64; // linear, sRGB or not
-        // The naive 2×2 box (texels 2i and 2i+1, the last odd one dropped) loses it all.
+                                                        // The naive 2×2 box (texels 2i and 2i+1, the last odd one dropped) loses it all.
         let naive = {
             let (mut w, mut h, mut px) = (w, h, image::to_linear(&img, false));
             while w > 1 || h > 1 {
                 let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
                 let at = |x: u32, y: u32| px[(y.min(h - 1) * w + x.min(w - 1)) as usize][0];
-                px = (0..nh).flat_map(|y| (0..nw).map(move |x| (x, y))).map(|(x, y)| {
-                    let v = (at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1)) / 4.0;
-                    [v; 4]
-                }).collect();
+                px = (0..nh)
+                    .flat_map(|y| (0..nw).map(move |x| (x, y)))
+                    .map(|(x, y)| {
+                        let v = (at(2 * x, 2 * y) + at(2 * x + 1, 2 * y) + at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1)) / 4.0;
+                        [v; 4]
+                    })
+                    .collect();
                 (w, h) = (nw, nh);
             }
             px[0][0] as f64
@@ -540,10 +630,14 @@ mod tests {
     /// the float chain (the CPU reference) where the GPU's stays within float rounding.
     #[test]
     fn quantised_chain_drifts_from_the_float_chain() {
-        let photo = image::decode_image(&std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/textures/gravel.png")).unwrap()).unwrap();
+        let photo =
+            image::decode_image(&std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/textures/gravel.png")).unwrap()).unwrap();
         let cases = [
             ("gravel photo", photo),
-            ("value noise 1023×511", image::procedural::procedural(&Procedural::ValueNoise { size: [1023, 511], cell: 64, octaves: 4, seed: 3 }, true)),
+            (
+                "value noise 1023×511",
+                image::procedural::procedural(&Procedural::ValueNoise { size: [1023, 511], cell: 64, octaves: 4, seed: 3 }, true),
+            ),
             ("uv gradient 1024²", image::procedural::procedural(&Procedural::UvGradient { size: [1024, 1024] }, true)),
         ];
         let (mut lines, mut overall) = (Vec::new(), 0);
@@ -559,7 +653,10 @@ mod tests {
                 let worst = diffs.iter().map(|d| d.0).max().unwrap();
                 overall = overall.max(worst);
                 let bytes: usize = float.iter().skip(1).map(|l| l.texels.len()).sum();
-                lines.push(format!("{name} {kernel:?}: max {worst}/255, {} of {bytes} bytes differ", diffs.iter().map(|d| d.1).sum::<usize>()));
+                lines.push(format!(
+                    "{name} {kernel:?}: max {worst}/255, {} of {bytes} bytes differ",
+                    diffs.iter().map(|d| d.1).sum::<usize>()
+                ));
             }
         }
         eprintln!("quantised (8-bit re-read) chain vs float chain, sRGB:\n  {}", lines.join("\n  "));

@@ -29,12 +29,19 @@ impl Multipass {
         let mut stage_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..MAX_TEXTURE_SLOTS as u32).map(|i| texture_entry(4 + i)).collect();
         stage_entries.extend((0..MAX_TEXTURE_SLOTS as u32).map(|i| wgpu::BindGroupLayoutEntry { binding: 8 + i, ..sampler_entry }));
         stage_entries.push(entry(12, fragment, uniform(false, std::mem::size_of::<StageUniform>())));
-        let stages_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture slots+stages"), entries: &stage_entries });
+        let stages_layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("texture slots+stages"), entries: &stage_entries });
         let environment_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("environment cube"),
             entries: &[entry(13, fragment, texture(wgpu::TextureViewDimension::Cube, true)), entry(14, fragment, FILTERING_SAMPLER)],
         });
-        let pipeline_layout = |label, group: &wgpu::BindGroupLayout| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(label), bind_group_layouts: &[Some(frame_layout), Some(group)], immediate_size: 0 });
+        let pipeline_layout = |label, group: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(frame_layout), Some(group)],
+                immediate_size: 0,
+            })
+        };
         let stages_pipeline_layout = pipeline_layout("stages", &stages_layout);
         let environment_pipeline_layout = pipeline_layout("environment", &environment_layout);
         Multipass { stages_layout, stages_pipeline_layout, environment_layout, environment_pipeline_layout }

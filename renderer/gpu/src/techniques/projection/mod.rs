@@ -6,12 +6,12 @@
 //! of it.
 
 use crate::bind_layout::{entry, storage, texture, uniform, COMPARISON_SAMPLER, FILTERING_SAMPLER};
-use crate::util::texture_record;
-use footprint_scene::error::Failure;
 use crate::device::Gpu;
-use footprint_cpu::projection::{self, Caster, ProjectionUniform, TexGenUniform};
+use crate::util::texture_record;
 use footprint_cpu::plan::ProjectionVariant;
 use footprint_cpu::prepare::{Batch, PreparedTexture};
+use footprint_cpu::projection::{self, Caster, ProjectionUniform, TexGenUniform};
+use footprint_scene::error::Failure;
 use footprint_scene::*;
 use serde_json::json;
 use std::collections::HashMap;
@@ -78,8 +78,14 @@ impl State {
     pub fn new(device: &wgpu::Device) -> State {
         let layouts = |uses: usize, label: &str| {
             let texgen = vertex_fragment(0, uniform(true, uses * std::mem::size_of::<TexGenUniform>()));
-            let texgen_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
-            let array = |binding, sample_type| vertex_fragment(binding, wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false });
+            let texgen_layout =
+                device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[texgen] });
+            let array = |binding, sample_type| {
+                vertex_fragment(
+                    binding,
+                    wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2Array, multisampled: false },
+                )
+            };
             let projection_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(&format!("{label}+projection")),
                 entries: &[
@@ -106,9 +112,27 @@ impl State {
             label: Some("shadow depth"),
             entries: &[entry(0, wgpu::ShaderStages::VERTEX, uniform(true, 64)), entry(1, wgpu::ShaderStages::VERTEX, storage(true, None))],
         });
-        let depth_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("shadow depth"), bind_group_layouts: &[Some(&depth_layout)], immediate_size: 0 });
-        let depth_module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_depth.wgsl"), source: wgpu::ShaderSource::Wgsl(SHADOW_DEPTH_WGSL.into()) });
-        State { texgen_layout, projection_layout, slots_texgen_layout, slots_projection_layout, cube_layout, depth_layout, depth_pipeline_layout, depth_module, depth_pipelines: HashMap::new(), samplers: None }
+        let depth_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow depth"),
+            bind_group_layouts: &[Some(&depth_layout)],
+            immediate_size: 0,
+        });
+        let depth_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadow_depth.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADOW_DEPTH_WGSL.into()),
+        });
+        State {
+            texgen_layout,
+            projection_layout,
+            slots_texgen_layout,
+            slots_projection_layout,
+            cube_layout,
+            depth_layout,
+            depth_pipeline_layout,
+            depth_module,
+            depth_pipelines: HashMap::new(),
+            samplers: None,
+        }
     }
 
     /// The depth pass's pipeline for a slope-scaled bias; true when it was compiled now.
@@ -125,7 +149,11 @@ impl State {
                 module: &self.depth_module,
                 entry_point: Some("vs_depth"),
                 compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<footprint_cpu::mesh::Vertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<footprint_cpu::mesh::Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
             },
             primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, cull_mode: None, ..Default::default() },
             depth_stencil: Some(wgpu::DepthStencilState {
@@ -149,12 +177,28 @@ impl State {
     fn samplers(&mut self, device: &wgpu::Device) -> &(wgpu::Sampler, wgpu::Sampler, wgpu::Sampler) {
         self.samplers.get_or_insert_with(|| {
             let clamp = wgpu::AddressMode::ClampToEdge;
-            let base = wgpu::SamplerDescriptor { address_mode_u: clamp, address_mode_v: clamp, address_mode_w: clamp, ..Default::default() };
+            let base =
+                wgpu::SamplerDescriptor { address_mode_u: clamp, address_mode_v: clamp, address_mode_w: clamp, ..Default::default() };
             let linear = wgpu::FilterMode::Linear;
             (
-                device.create_sampler(&wgpu::SamplerDescriptor { label: Some("projector"), mag_filter: linear, min_filter: linear, ..base.clone() }),
-                device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow nearest"), compare: Some(wgpu::CompareFunction::LessEqual), ..base.clone() }),
-                device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow linear"), compare: Some(wgpu::CompareFunction::LessEqual), mag_filter: linear, min_filter: linear, ..base }),
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("projector"),
+                    mag_filter: linear,
+                    min_filter: linear,
+                    ..base.clone()
+                }),
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("shadow nearest"),
+                    compare: Some(wgpu::CompareFunction::LessEqual),
+                    ..base.clone()
+                }),
+                device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("shadow linear"),
+                    compare: Some(wgpu::CompareFunction::LessEqual),
+                    mag_filter: linear,
+                    min_filter: linear,
+                    ..base
+                }),
             )
         })
     }
@@ -165,7 +209,8 @@ pub fn upload_cube(gpu: &Gpu, label: &str, t: &PreparedTexture) -> (wgpu::Textur
     let side = t.image.width;
     let faces: Vec<&[u8]> = t.image.texels.chunks_exact((4 * side * side) as usize).collect();
     let (texture, desc) = gpu.rgba8_layers(label, side, side, t.srgb, &faces);
-    let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
+    let view =
+        texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
     let mut record = texture_record(label, "cube texture", &desc);
     record["layers"] = json!(6);
     (texture, view, record)
@@ -197,7 +242,8 @@ fn texgen_uniforms(scene: &Scene, batches: &[Batch], align: u64) -> (Vec<u8>, u6
     let mut bytes = vec![0u8; (stride * batches.len().max(1) as u64) as usize];
     for (i, b) in batches.iter().enumerate() {
         let m = &scene.materials[&b.material];
-        let tus: Vec<Option<&TextureUse>> = if slotted(m) { (0..uses).map(|k| m.textures.get(k)).collect() } else { vec![m.base_color_texture.as_ref()] };
+        let tus: Vec<Option<&TextureUse>> =
+            if slotted(m) { (0..uses).map(|k| m.textures.get(k)).collect() } else { vec![m.base_color_texture.as_ref()] };
         for (k, tu) in tus.into_iter().enumerate() {
             let u = projection::texgen_uniform(scene, tu);
             bytes[i * stride as usize + k * one..][..one].copy_from_slice(bytemuck::bytes_of(&u));
@@ -211,7 +257,8 @@ fn projector_textures(gpu: &Gpu, projector_images: &[&PreparedTexture], add: &mu
     let (pw, ph) = projector_images.first().map_or((1, 1), |t| (t.image.width, t.image.height));
     let srgb = projector_images.first().is_none_or(|t| t.srgb);
     let white = [255u8; 4];
-    let layers: Vec<&[u8]> = if projector_images.is_empty() { vec![&white] } else { projector_images.iter().map(|t| t.image.texels.as_slice()).collect() };
+    let layers: Vec<&[u8]> =
+        if projector_images.is_empty() { vec![&white] } else { projector_images.iter().map(|t| t.image.texels.as_slice()).collect() };
     let (ptex, pdesc) = gpu.rgba8_layers("projector textures", pw, ph, srgb, &layers);
     let mut record = texture_record("projector textures", "projector textures", &pdesc);
     record["layers"] = json!(pdesc.size.depth_or_array_layers);
@@ -242,13 +289,40 @@ pub fn frame(
         crate::util::buffer_with(gpu, label, bytes, usage)
     };
     let texgen_buffer = buffer(add, "texgen uniforms", &texgen_bytes, wgpu::BufferUsages::UNIFORM);
-    let texgen_binding = |uses: usize| wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &texgen_buffer, offset: 0, size: wgpu::BufferSize::new((uses * one) as u64) });
+    let texgen_binding = |uses: usize| {
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &texgen_buffer,
+            offset: 0,
+            size: wgpu::BufferSize::new((uses * one) as u64),
+        })
+    };
     if !projection {
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("texgen"), layout: &state.texgen_layout, entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(1) }] });
-        let slots_group = (uses > 1).then(|| device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("texgen slots"), layout: &state.slots_texgen_layout, entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(uses) }] }));
-        return Ok(Frame { group, slots_group, stride, casters: Vec::new(), depth_group: None, layer_views: Vec::new(), _keep: Vec::new(), _buffers: vec![texgen_buffer], layer_size: 1 });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("texgen"),
+            layout: &state.texgen_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(1) }],
+        });
+        let slots_group = (uses > 1).then(|| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("texgen slots"),
+                layout: &state.slots_texgen_layout,
+                entries: &[wgpu::BindGroupEntry { binding: 0, resource: texgen_binding(uses) }],
+            })
+        });
+        return Ok(Frame {
+            group,
+            slots_group,
+            stride,
+            casters: Vec::new(),
+            depth_group: None,
+            layer_views: Vec::new(),
+            _keep: Vec::new(),
+            _buffers: vec![texgen_buffer],
+            layer_size: 1,
+        });
     }
-    let projection_buffer = buffer(add, "projection uniforms", bytemuck::bytes_of(&projection::projection_uniform(scene)), wgpu::BufferUsages::UNIFORM);
+    let projection_buffer =
+        buffer(add, "projection uniforms", bytemuck::bytes_of(&projection::projection_uniform(scene)), wgpu::BufferUsages::UNIFORM);
     let masks = projection::cull_masks(scene, batches);
     let cull_buffer = buffer(add, "projector cull masks", bytemuck::cast_slice(&masks), wgpu::BufferUsages::STORAGE);
     let ptex = projector_textures(gpu, projector_images, add);
@@ -266,11 +340,22 @@ pub fn frame(
         view_formats: &[],
     };
     let stex = device.create_texture(&sdesc);
-    let mut record = texture_record("shadow maps", if casters.is_empty() { "shadow maps (none cast: a 1×1 placeholder)" } else { "shadow maps" }, &sdesc);
+    let mut record = texture_record(
+        "shadow maps",
+        if casters.is_empty() { "shadow maps (none cast: a 1×1 placeholder)" } else { "shadow maps" },
+        &sdesc,
+    );
     record["layers"] = json!(sdesc.size.depth_or_array_layers);
     add(record);
     let layer_views: Vec<wgpu::TextureView> = (0..casters.len() as u32)
-        .map(|l| stex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2), base_array_layer: l, array_layer_count: Some(1), ..Default::default() }))
+        .map(|l| {
+            stex.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: l,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        })
         .collect();
     let mut depth_group = None;
     let mut caster_buffer = None;
@@ -286,14 +371,23 @@ pub fn frame(
             label: Some("shadow depth"),
             layout: &state.depth_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &cb, offset: 0, size: wgpu::BufferSize::new(64) }) },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &cb,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(64),
+                    }),
+                },
                 wgpu::BindGroupEntry { binding: 1, resource: instance_buffer.as_entire_binding() },
             ],
         }));
         caster_buffer = Some(cb);
     }
-    let pview = ptex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
-    let sview = stex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+    let pview =
+        ptex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+    let sview =
+        stex.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
     state.samplers(device);
     let (psampler, nearest, linear) = state.samplers.as_ref().expect("made above");
     for label in ["projector", "shadow nearest", "shadow linear"] {
@@ -328,12 +422,23 @@ impl Frame {
     }
 
     /// The casters' depth passes (before the main pass); `timestamps` brackets them all.
-    pub fn encode_depth_passes(&self, state: &State, encoder: &mut wgpu::CommandEncoder, meshes: Meshes, timestamps: Option<(&wgpu::QuerySet, u32)>, align: u64) {
+    pub fn encode_depth_passes(
+        &self,
+        state: &State,
+        encoder: &mut wgpu::CommandEncoder,
+        meshes: Meshes,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+        align: u64,
+    ) {
         let Meshes { vertex_buffer, index_buffer, draws } = meshes;
         let n = self.casters.len();
         for (i, c) in self.casters.iter().enumerate() {
             // The first pass writes the start, the last the end (passes between write none).
-            let writes = timestamps.filter(|_| i == 0 || i + 1 == n).map(|(q, base)| wgpu::RenderPassTimestampWrites { query_set: q, beginning_of_pass_write_index: (i == 0).then_some(base), end_of_pass_write_index: (i + 1 == n).then_some(base + 1) });
+            let writes = timestamps.filter(|_| i == 0 || i + 1 == n).map(|(q, base)| wgpu::RenderPassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: (i == 0).then_some(base),
+                end_of_pass_write_index: (i + 1 == n).then_some(base + 1),
+            });
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow depth"),
                 color_attachments: &[],
@@ -351,7 +456,11 @@ impl Frame {
             pass.set_viewport(0.0, 0.0, c.resolution as f32, c.resolution as f32, 0.0, 1.0);
             pass.set_scissor_rect(0, 0, c.resolution.min(self.layer_size), c.resolution.min(self.layer_size));
             pass.set_pipeline(&state.depth_pipelines[&c.slope_bias.to_bits()]);
-            pass.set_bind_group(0, self.depth_group.as_ref().expect("casters have a depth group"), &[(i as u64 * 64u64.next_multiple_of(align)) as u32]);
+            pass.set_bind_group(
+                0,
+                self.depth_group.as_ref().expect("casters have a depth group"),
+                &[(i as u64 * 64u64.next_multiple_of(align)) as u32],
+            );
             pass.set_vertex_buffer(0, vertex_buffer.slice(..));
             pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint32);
             for (range, base, instances) in draws {

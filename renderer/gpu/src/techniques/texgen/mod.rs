@@ -20,7 +20,9 @@ pub fn shader_part(variant: TexgenVariant) -> String {
     match variant {
         TexgenVariant::Off => TEXGEN_OFF_WGSL.to_owned(),
         TexgenVariant::PerVertex => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_VERTEX_ONLY_WGSL}"),
-        TexgenVariant::PerFragment | TexgenVariant::StageSlots => format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}"),
+        TexgenVariant::PerFragment | TexgenVariant::StageSlots => {
+            format!("const TEXGEN_USES: u32 = {uses}u;\n{TEXGEN_WGSL}\n{TEXGEN_FRAGMENT_WGSL}")
+        }
     }
 }
 

@@ -41,7 +41,7 @@ impl Engine {
 
         let alpha_to_coverage =
             r.samples > 1 && r.plan.materials.iter().any(|m| scene.materials.get(m).is_some_and(|m| m.alpha_to_coverage));
-        let coverage_measured = alpha_to_coverage && !self.antialiasing.coverage_offsets.contains_key(&r.samples);
+        let coverage_measured = alpha_to_coverage && !self.techniques.antialiasing.coverage_offsets.contains_key(&r.samples);
         phases.time("pipelines", || self.ensure_frame_pipelines(&r, coverage_measured))?;
         let compiled = self.counters.pipelines_compiled - compiled_before;
         if compiled > 0 {
@@ -63,7 +63,7 @@ impl Engine {
         let shadow_queries = (self.gpu.timestamps && depth_passes).then(|| Timestamps::new(device, "shadow ", 2 * r.frames, &mut ledger));
         let queries = self.gpu.timestamps.then(|| Timestamps::new(device, "", 2 * timed * timed_passes, &mut ledger));
 
-        let aa_targets = self.antialiasing.targets.get(&(r.width, r.height, r.antialiasing));
+        let aa_targets = self.techniques.antialiasing.targets.get(&(r.width, r.height, r.antialiasing));
         let views = self.views(&r, &extra_textures);
         let resources = FrameResources {
             geometry: &geometry,
@@ -104,8 +104,7 @@ impl Engine {
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(r.antialiasing);
             if alpha_to_coverage {
-                stats["alpha_to_coverage"] =
-                    json!({"coverage_offset": self.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
+                stats["alpha_to_coverage"] = json!({"coverage_offset": self.techniques.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
             }
             // With post-process passes, each pass's median over the timed frames too.
             if let (Some(f), false) = (&timings.pass_ms, r.posts.is_empty()) {
@@ -146,15 +145,20 @@ impl Engine {
             }
             keys.textures.insert(name.clone(), key);
             if needs.ripmap {
-                let (key, reused) = self.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
-                ledger.add(self.filtering.ripmaps[&key].record.clone(), reused);
+                let (key, reused) = self.techniques.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
+                ledger.add(self.techniques.filtering.ripmaps[&key].record.clone(), reused);
                 keys.ripmaps.insert(name.clone(), key);
             }
             if needs.summed_area {
                 let texture_key = keys.textures[name].clone();
-                let (key, reused, ms) =
-                    self.filtering.ensure_sat(&self.gpu, name, &self.textures[&texture_key].view, &texture_key, &p.textures[name])?;
-                ledger.add(self.filtering.sats[&key].1.clone(), reused);
+                let (key, reused, ms) = self.techniques.filtering.ensure_sat(
+                    &self.gpu,
+                    name,
+                    &self.textures[&texture_key].view,
+                    &texture_key,
+                    &p.textures[name],
+                )?;
+                ledger.add(self.techniques.filtering.sats[&key].1.clone(), reused);
                 if !reused {
                     keys.sat_passes
                         .push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
@@ -251,14 +255,18 @@ impl Engine {
     fn ensure_frame_pipelines(&mut self, r: &Request, measure_coverage: bool) -> Result<(), Failure> {
         if measure_coverage {
             let offset = crate::techniques::antialiasing::measure_coverage_offset(&self.gpu, r.samples)?;
-            self.antialiasing.coverage_offsets.insert(r.samples, offset);
+            self.techniques.antialiasing.coverage_offsets.insert(r.samples, offset);
         }
         for key in r.graph.pipelines() {
             self.ensure_pipeline(key);
         }
         if !r.posts.is_empty() {
             let cache = self.pipeline_cache.as_ref().map(|(c, _)| c);
-            let post = self.antialiasing.post.get_or_insert_with(|| crate::techniques::antialiasing::PostPipelines::new(&self.gpu.device));
+            let post = self
+                .techniques
+                .antialiasing
+                .post
+                .get_or_insert_with(|| crate::techniques::antialiasing::PostPipelines::new(&self.gpu.device));
             for &pass in r.posts {
                 if post.ensure(&self.gpu.device, pass, cache) {
                     self.counters.pipelines_compiled += 1;
@@ -290,18 +298,18 @@ impl Engine {
         }
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             let key = (width, height, r.antialiasing);
-            let reused = self.antialiasing.targets.contains_key(&key);
+            let reused = self.techniques.antialiasing.targets.contains_key(&key);
             if !reused {
                 // Keep the extra targets of a few sizes and methods only.
-                if self.antialiasing.targets.len() >= 4 {
-                    self.antialiasing.targets.clear();
+                if self.techniques.antialiasing.targets.len() >= 4 {
+                    self.techniques.antialiasing.targets.clear();
                 }
-                self.antialiasing.targets.insert(
+                self.techniques.antialiasing.targets.insert(
                     key,
                     crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT),
                 );
             }
-            for rec in &self.antialiasing.targets[&key].records {
+            for rec in &self.techniques.antialiasing.targets[&key].records {
                 ledger.add(rec.clone(), reused);
             }
         }
@@ -423,20 +431,22 @@ impl Engine {
                         entries[0].binding = 4;
                     }
                     let layout = match scene.samplers[&tu.sampler].method {
-                        _ if cube => &self.projection.as_ref().expect("made with the cube pipeline").cube_layout,
+                        _ if cube => &self.techniques.projection.as_ref().expect("made with the cube pipeline").cube_layout,
                         SamplerMethod::Ripmap => {
                             entries.push(wgpu::BindGroupEntry {
                                 binding: 2,
-                                resource: wgpu::BindingResource::TextureView(&self.filtering.ripmaps[&keys.ripmaps[&tu.texture]].view),
+                                resource: wgpu::BindingResource::TextureView(
+                                    &self.techniques.filtering.ripmaps[&keys.ripmaps[&tu.texture]].view,
+                                ),
                             });
-                            &self.filtering.rip_layout
+                            &self.techniques.filtering.rip_layout
                         }
                         SamplerMethod::SummedArea => {
                             entries.push(wgpu::BindGroupEntry {
                                 binding: 3,
-                                resource: self.filtering.sats[&keys.sats[&tu.texture]].0.as_entire_binding(),
+                                resource: self.techniques.filtering.sats[&keys.sats[&tu.texture]].0.as_entire_binding(),
                             });
-                            &self.filtering.sat_layout
+                            &self.techniques.filtering.sat_layout
                         }
                         _ => &self.texture_layout,
                     };
@@ -499,7 +509,7 @@ impl Engine {
                 name.clone(),
                 device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(&label),
-                    layout: &self.multipass.stages_layout,
+                    layout: &self.techniques.multipass.stages_layout,
                     entries: &entries,
                 }),
             );
@@ -569,7 +579,7 @@ impl Engine {
             });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment cube"),
-                layout: &self.multipass.environment_layout,
+                layout: &self.techniques.multipass.environment_layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) },
                     wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) },
@@ -594,7 +604,7 @@ impl Engine {
         let mut depth_compiled = 0u64;
         let projector_images: Vec<&footprint_cpu::prepare::PreparedTexture> =
             r.scene.projectors.iter().map(|pr| &r.p.textures[&pr.texture]).collect();
-        let state = self.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
+        let state = self.techniques.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
         let mut add = |rec| ledger.add(rec, false);
         // Made for each request (projector layers uploaded, shadow maps allocated): upload time.
         let gpu = &self.gpu;
@@ -691,7 +701,7 @@ impl Engine {
         let geometry = res.geometry;
         if let (Some(g2), Some(vb), Some(ib)) = (res.group2, &geometry.vertex_buffer, &geometry.index_buffer) {
             if g2.has_depth_passes() {
-                let state = self.projection.as_ref().expect("made with group 2");
+                let state = self.techniques.projection.as_ref().expect("made with group 2");
                 let meshes = crate::techniques::projection::Meshes { vertex_buffer: vb, index_buffer: ib, draws: &geometry.draws };
                 g2.encode_depth_passes(state, encoder, meshes, res.shadow_queries.map(|q| (&q.set, 2 * f)), res.align);
             }
@@ -699,7 +709,7 @@ impl Engine {
         for (pi, gp) in r.graph.passes.iter().enumerate() {
             self.encode_graph_pass(r, res, gp, slot.map(|s| s + 2 * pi as u32), encoder);
         }
-        if let (Some(post), Some(aa_t)) = (&self.antialiasing.post, res.aa_targets) {
+        if let (Some(post), Some(aa_t)) = (&self.techniques.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
             for (i, &pass) in r.posts.iter().enumerate() {
                 let ts = res.queries.zip(slot).map(|(q, s)| {

@@ -12,7 +12,7 @@
 
 use crate::bind_layout::{entry, storage, texture, uniform, FILTERING_SAMPLER};
 use crate::device::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
-use crate::techniques::filtering;
+use crate::techniques::{filtering, Techniques};
 use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
 use crate::util::{buffer_record, texture_record, CachedTexture};
 use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
@@ -162,29 +162,20 @@ pub struct Engine {
     module: wgpu::ShaderModule,
     frame_layout: wgpu::BindGroupLayout,
     texture_layout: wgpu::BindGroupLayout,
-    /// RIP maps and summed-area tables, their layouts and caches.
-    filtering: crate::techniques::filtering::Filtering,
     plain_layout: wgpu::PipelineLayout,
     textured_layout: wgpu::PipelineLayout,
     pipeline_cache: Option<(wgpu::PipelineCache, PathBuf)>,
     pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    /// Antialiasing's post-process pipelines, extra targets and coverage offsets.
-    antialiasing: crate::techniques::antialiasing::State,
-    /// Combiner stages' texture slots and environment maps' cube: their layouts.
-    multipass: crate::techniques::multipass::Multipass,
+    /// What each technique keeps between frames.
+    techniques: Techniques,
     /// Render targets of the frame graph beyond the colour and depth targets.
     target_pool: Vec<PooledTarget>,
     samplers: HashMap<String, wgpu::Sampler>,
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
     counters: Counters,
-    /// GPU mip generation, made when a texture first needs it.
-    mipgen: Option<crate::techniques::mipgen::MipGen>,
     /// Shader modules with texgen, projection or bake parts, by those parts; made on first use.
     modules: HashMap<(TexgenVariant, ProjectionVariant, bool), wgpu::ShaderModule>,
-    /// Texgen's and projection's layouts and the shadow maps' depth pipelines, made when a
-    /// scene first needs them.
-    projection: Option<crate::techniques::projection::State>,
     /// Pipeline layouts with a cube texture or bind group 2, by (cube, group 2 kind).
     extra_layouts: HashMap<(TextureGroup, bool, Group2), wgpu::PipelineLayout>,
 }
@@ -233,29 +224,24 @@ impl Engine {
         };
         let plain_layout = pipeline_layout("plain", &[Some(&frame_layout)]);
         let textured_layout = pipeline_layout("textured", &[Some(&frame_layout), Some(&texture_layout)]);
-        let filtering = crate::techniques::filtering::Filtering::new(device, &frame_layout);
-        let multipass = crate::techniques::multipass::Multipass::new(device, &frame_layout);
+        let techniques = Techniques::new(device, &frame_layout);
         let pipeline_cache = Self::open_pipeline_cache(&gpu);
         Engine {
             gpu,
             module,
             frame_layout,
             texture_layout,
-            filtering,
             plain_layout,
             textured_layout,
             pipeline_cache,
             pipelines: HashMap::new(),
-            antialiasing: Default::default(),
-            multipass,
+            techniques,
             target_pool: Vec::new(),
             samplers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashMap::new(),
             counters: Counters::default(),
-            mipgen: None,
             modules: HashMap::new(),
-            projection: None,
             extra_layouts: HashMap::new(),
         }
     }
@@ -304,7 +290,11 @@ impl Engine {
             ("ALPHA_TO_COVERAGE", alpha_to_coverage as u8 as f64),
             (
                 "COVERAGE_OFFSET",
-                if alpha_to_coverage { self.antialiasing.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64 } else { 0.0 },
+                if alpha_to_coverage {
+                    self.techniques.antialiasing.coverage_offsets.get(&samples).copied().unwrap_or(0.0) as f64
+                } else {
+                    0.0
+                },
             ),
         ];
         let options = wgpu::PipelineCompilationOptions { constants: &constants, zero_initialize_workgroup_memory: false };
@@ -328,14 +318,14 @@ impl Engine {
             self.modules.insert(module_key, module);
         }
         if group2 != Group2::None || key.cube {
-            let state = self.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
+            let state = self.techniques.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
             self.extra_layouts.entry((group1, key.cube, group2)).or_insert_with(|| {
                 let g1 = match group1 {
                     TextureGroup::None => None,
                     _ if key.cube => Some(&state.cube_layout),
-                    TextureGroup::Ripmap => Some(&self.filtering.rip_layout),
-                    TextureGroup::SummedArea => Some(&self.filtering.sat_layout),
-                    TextureGroup::Slots => Some(&self.multipass.stages_layout),
+                    TextureGroup::Ripmap => Some(&self.techniques.filtering.rip_layout),
+                    TextureGroup::SummedArea => Some(&self.techniques.filtering.sat_layout),
+                    TextureGroup::Slots => Some(&self.techniques.multipass.stages_layout),
                     TextureGroup::Texture => Some(&self.texture_layout),
                 };
                 let g2 = match group2 {
@@ -370,14 +360,14 @@ impl Engine {
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
             layout: Some(match (group1, key.cube, group2) {
-                _ if key.stages && group2 == Group2::None => &self.multipass.stages_pipeline_layout,
+                _ if key.stages && group2 == Group2::None => &self.techniques.multipass.stages_pipeline_layout,
                 _ if key.mirror => &self.textured_layout,
-                _ if key.environment => &self.multipass.environment_pipeline_layout,
+                _ if key.environment => &self.techniques.multipass.environment_pipeline_layout,
                 (_, true, _) => &self.extra_layouts[&(group1, true, group2)],
                 (_, _, g2) if g2 != Group2::None => &self.extra_layouts[&(group1, false, g2)],
                 (TextureGroup::None, _, _) => &self.plain_layout,
-                (TextureGroup::Ripmap, _, _) => &self.filtering.rip_pipeline_layout,
-                (TextureGroup::SummedArea, _, _) => &self.filtering.sat_pipeline_layout,
+                (TextureGroup::Ripmap, _, _) => &self.techniques.filtering.rip_pipeline_layout,
+                (TextureGroup::SummedArea, _, _) => &self.techniques.filtering.sat_pipeline_layout,
                 _ => &self.textured_layout,
             }),
             vertex: wgpu::VertexState {
@@ -463,7 +453,7 @@ impl Engine {
         }
         let up = match bc1 {
             Some(mode) => crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode)?,
-            None => crate::techniques::mipgen::upload(&self.gpu, &mut self.mipgen, name, &t.image, t.srgb, mips)?,
+            None => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips)?,
         };
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();

@@ -106,7 +106,7 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
             let Some(blocks) = file.levels.get(level as usize) else {
                 return Err(Failure::bad(&name, "", format!("has {} mip level(s); there is no level {level}", file.levels.len())));
             };
-            let (w, h) = dds::level_size(file.width, file.height, level);
+            let (w, h) = image::mips::level_size(file.width, file.height, level);
             let img = if gpu {
                 let g = device::Gpu::new(adapter.as_deref())?;
                 eprintln!("footprint: decoding {name} on {} ({:?})", g.info.name, g.info.backend);

@@ -5,6 +5,7 @@
 //! big allocations (procedural textures, mip chains, meshes) are made. The limit itself is
 //! `footprint_scene::limits::MAX_GPU_BYTES`.
 
+use crate::image::mips::level_size;
 use crate::mesh::Vertex;
 use footprint_scene::error::{pointer_token, Problem};
 use footprint_scene::limits::*;
@@ -33,7 +34,7 @@ pub fn texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
 /// Bytes of a BC1 texture (with its full chain when `mips`): 8 per block of every level.
 pub fn bc1_texture_bytes(w: u32, h: u32, mips: bool) -> u64 {
     let levels = if mips { crate::image::mips::mip_level_count(w.max(1), h.max(1)) } else { 1 };
-    (0..levels).map(|l| crate::bc1::level_bytes((w >> l).max(1), (h >> l).max(1)) as u64).sum()
+    (0..levels).map(|l| level_size(w, h, l)).map(|(lw, lh)| crate::bc1::level_bytes(lw, lh) as u64).sum()
 }
 
 /// Bytes of a summed-area table: (w + 1) × (h + 1) entries of four 64-bit sums.
@@ -42,10 +43,10 @@ pub fn summed_area_bytes(w: u32, h: u32) -> u64 {
 }
 
 /// Bytes of the frame's targets: rgba16float colour, depth32float, and the readback buffer
-/// (rows padded to 256 bytes).
+/// (rows padded to `COPY_ROW_ALIGNMENT`).
 pub fn target_bytes(width: u32, height: u32) -> u64 {
     let (w, h) = (width as u64, height as u64);
-    w * h * 8 + w * h * 4 + (w * 8).next_multiple_of(256) * h
+    w * h * 8 + w * h * 4 + (w * 8).next_multiple_of(COPY_ROW_ALIGNMENT as u64) * h
 }
 
 /// Bytes of the targets antialiasing adds (`aa::Targets`): MSAA's multisampled colour and
@@ -256,11 +257,6 @@ pub fn extra_target_bytes(scene: &Scene, dims: &std::collections::BTreeMap<Strin
 /// wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`: a copy between a texture and a buffer pads each
 /// row to 256 bytes (a test of the GPU crate checks that wgpu agrees).
 pub const COPY_ROW_ALIGNMENT: u32 = 256;
-
-/// The size of mip level `level` of a `w`×`h` texture.
-pub fn level_size(w: u32, h: u32, level: u32) -> (u32, u32) {
-    ((w >> level).max(1), (h >> level).max(1))
-}
 
 /// Bytes of the two float levels GPU mip generation ping-pongs between (levels 1 and 2, 16 B
 /// a texel).

@@ -84,3 +84,11 @@ pub struct CachedTexture {
     pub view: wgpu::TextureView,
     pub record: serde_json::Value,
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_budgets_row_alignment_is_wgpus() {
+        assert_eq!(footprint_cpu::budget::COPY_ROW_ALIGNMENT, wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    }
+}

@@ -7,6 +7,7 @@
 //! from the largest down, each level row-major with ⌈w/4⌉·⌈h/4⌉ blocks of 8 bytes.
 
 use crate::bc1::{level_bytes, BLOCK_BYTES};
+use crate::image::mips::level_size;
 
 const MAGIC: &[u8; 4] = b"DDS ";
 const HEADER_SIZE: u32 = 124;
@@ -36,11 +37,6 @@ pub struct Bc1Dds {
     pub width: u32,
     pub height: u32,
     pub levels: Vec<Vec<u8>>,
-}
-
-/// Size of mip level `l` of a w×h texture (halved, rounded down, at least 1).
-pub fn level_size(w: u32, h: u32, l: u32) -> (u32, u32) {
-    ((w >> l).max(1), (h >> l).max(1))
 }
 
 /// The DDS file of a BC1 texture (`DXT1` FourCC; a mip count and the mipmap caps when it has

@@ -9,6 +9,11 @@ pub fn mip_level_count(w: u32, h: u32) -> u32 {
     32 - w.max(h).leading_zeros()
 }
 
+/// Size of mip level `l` of a w×h texture (halved, rounded down, at least 1).
+pub fn level_size(w: u32, h: u32, l: u32) -> (u32, u32) {
+    ((w >> l).max(1), (h >> l).max(1))
+}
+
 /// One output texel's taps: (input index, weight), indices contiguous and ascending, weights
 /// summing to 1.
 pub type Taps = Vec<(u32, f32)>;

@@ -11,7 +11,8 @@
 use crate::bind_layout::{entry, storage, texture, uniform};
 use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
-use footprint_cpu::budget::{float_level_bytes, level_size, packed_level_bytes};
+use footprint_cpu::budget::{float_level_bytes, packed_level_bytes, COPY_ROW_ALIGNMENT};
+use footprint_cpu::image::mips::level_size;
 use footprint_cpu::image::{self, Rgba8};
 use footprint_scene::error::Failure;
 use footprint_scene::{MipGeneration, MipKernel};
@@ -356,7 +357,7 @@ impl LevelPlan {
             };
             let taps_x = table_for(sw, false, &mut table);
             let taps_y = table_for(sh, true, &mut table);
-            let row_bytes = (4 * dw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let row_bytes = (4 * dw).next_multiple_of(COPY_ROW_ALIGNMENT);
             let u = LevelUniform {
                 src_size: [sw, sh],
                 dst_size: [dw, dh],
@@ -493,7 +494,7 @@ mod tests {
         (0..tex.mip_level_count())
             .map(|level| {
                 let (lw, lh) = level_size(w, h, level);
-                let row = (4 * lw).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                let row = (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT);
                 let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
                     label: None,
                     size: (row * lh) as u64,

@@ -13,6 +13,14 @@ from ..core.paths import REPO_ROOT
 CHARTS = ("filtering", "filtering-sweeps", "compression", "antialiasing", "multipass", "projection")
 
 
+def broken_images(summary: dict) -> bool:
+    """Whether a chart's summary has images with NaN/Inf or failed renders (said on stderr)."""
+    bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
+    failed = [m for s in summary["scenes"] for m in s["failed"]]
+    if bad or failed:
+        print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
+    return bool(bad or failed)
+
 def chart_commands() -> list[str]:
     """The families ``python -m py_harness chart`` knows (the report's pages look here)."""
     return list(CHARTS)
@@ -74,10 +82,7 @@ def run(args) -> int:
         summary = antialiasing.run(opts)
         print(antialiasing.summary_text(summary))
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, sweep_<name>.png, antialiasing.csv, antialiasing.json")
-        bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
-        failed = [m for s in summary["scenes"] for m in s["failed"]]
-        if bad or failed:
-            print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
+        if broken_images(summary):
             return 1
     if args.what == "multipass":
         from .multipass import chart as cm
@@ -105,10 +110,7 @@ def run(args) -> int:
         summary = filtering.run(opts)
         print(filtering.summary_text(summary))
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, filtering.csv, filtering.json")
-        bad = [m for s in summary["scenes"] for m in s["methods"] if m["nan"] or m["inf"]]
-        failed = [m for s in summary["scenes"] for m in s["failed"]]
-        if bad or failed:
-            print(f"{len(bad)} image(s) with NaN/Inf, {len(failed)} failed render(s)", file=sys.stderr)
+        if broken_images(summary):
             rc = 1
     if args.what == "filtering-sweeps" or args.sweeps:
         from .filtering import sweeps

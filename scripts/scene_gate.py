@@ -12,6 +12,7 @@ wall-clock and GPU time removed (they vary from run to run; nothing else may).
 from __future__ import annotations
 
 import argparse
+import difflib
 import hashlib
 import json
 import os
@@ -86,7 +87,6 @@ def compare(old_dir: Path, new_dir: Path) -> int:
             print(f"DIFFERS  {rel} (was {o['path']}): {', '.join(diffs)}")
             if "stats" in diffs:
                 a, b = json.dumps(o.get("stats"), indent=1).splitlines(), json.dumps(e.get("stats"), indent=1).splitlines()
-                import difflib
                 for line in list(difflib.unified_diff(a, b, lineterm="", n=1))[:40]:
                     print("    " + line)
         else:

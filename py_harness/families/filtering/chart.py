@@ -141,9 +141,9 @@ class Options:
 
 
 def scene_files(names: Sequence[str] | None = None) -> list[Path]:
-    # The side-by-side scene shows every method at once; the chart applies one method at a time
-    # to each single-sampler scene.
-    files = sorted(f for f in FILTERING_DIR.glob("*.json") if f.stem != "methods_side_by_side")
+    # The side-by-side scenes show several samplers at once (every method, every magnification
+    # kernel); the chart applies one method at a time to each single-sampler scene.
+    files = sorted(f for f in FILTERING_DIR.glob("*.json") if not f.stem.endswith("_side_by_side"))
     if names:
         files = [f for f in files if f.stem in names]
     return files

@@ -71,5 +71,5 @@ SPEC = PageSpec(
         Each scene's chart plots error against time with the Pareto front (the methods nothing beats on both); the
         magnified crops show blur and aliasing texel by texel; the sweeps drive each method into the region where it
         breaks (grazing angles, huge coordinates, tiny textures, extreme scales and biases).""",
-    scenes=("filtering/methods_side_by_side.json",), requires=("filtering",), chart="filtering", measure=measure_filtering,
+    scenes=("filtering/*_side_by_side.json",), requires=("filtering",), chart="filtering", measure=measure_filtering,
     baseline="trilinear")

@@ -94,4 +94,4 @@ SPEC = PageSpec(
         sampler on a tilted plane and compare it with the ground truth: look at the far gravel, where the lower
         levels are read, for how much contrast each kernel keeps. The GPU's and the CPU's chains of one kernel are
         meant to be the same texels, so their rows should agree.""",
-    requires=("filtering",), measure=measure_mipgen, baseline="cpu box")
+    scenes=("mip_generation",), requires=("filtering",), measure=measure_mipgen, baseline="cpu box")

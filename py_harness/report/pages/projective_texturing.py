@@ -122,6 +122,6 @@ SPEC = PageSpec(
         sweeps drive bias, grazing light and the depth range into those failures; the chart weighs resolution and
         filtering (nearest, the 2×2 hardware comparison, PCF) against their time. A point light needs six such
         depth maps, one per cube face.""",
-    scenes=("projection/doom3_projector.json", "projection/reverse_projection.json",
-            "projection/shadow_box.json", "projection/point_light_room.json"), chart="projection",
+    scenes=("projection/doom3_projector.json", "projection/reverse_projection*.json",
+            "projection/shadow_*.json", "projection/point_light_room.json"), chart="projection",
     measure=measure_projection)

@@ -101,6 +101,7 @@ SPEC = PageSpec(
         space, (s, t) are not. Interpolating (s, t) themselves (affine, as early hardware did) bends the texture
         along the triangle's diagonal wherever depth varies across it; the sweep lowers the camera until it
         does.""",
-    scenes=("texgen/texgen_gallery.json", "texgen/multitexture_texgen.json",
+    scenes=("texgen/texgen_gallery.json", "texgen/normal_map_texgen.json", "texgen/multitexture_texgen.json",
             "texgen/affine_vs_perspective.json", "texgen/texcoords_view.json"),
+    requires=("texgen/conveyor_belt.json", "texgen/flowing_water.json"),  # animated by the measurement
     measure=measure_texgen, baseline="perspective-correct")

@@ -66,3 +66,25 @@ def rgb(path: Path) -> np.ndarray:
     """A PNG as an 8-bit RGB array."""
     with Image.open(path) as im:
         return np.asarray(im.convert("RGB"))
+
+
+def labelled_grid(cells: Sequence[Sequence[np.ndarray]], row_labels: Sequence[str], col_labels: Sequence[str],
+                  path: Path, *, title: str = "") -> None:
+    """A table of uint8 RGB images of one size: a row per ``row_labels`` entry, a column per
+    ``col_labels`` entry, each labelled (a sweep's images: methods down, points across)."""
+    font = ImageFont.load_default()
+    h, w = cells[0][0].shape[:2]
+    pad, left, top = 4, 8 + max((int(font.getlength(s)) for s in row_labels), default=0), 30 if title else 16
+    sheet = Image.new("RGB", (left + len(col_labels) * (w + pad) + pad, top + len(row_labels) * (h + pad) + pad),
+                      (28, 28, 28))
+    draw = ImageDraw.Draw(sheet)
+    if title:
+        draw.text((pad, 2), title, fill=(255, 200, 0), font=font)
+    for j, c in enumerate(col_labels):
+        draw.text((left + j * (w + pad), top - 14), c, fill=(235, 235, 235), font=font)
+    for i, (r, row) in enumerate(zip(row_labels, cells)):
+        y = top + i * (h + pad)
+        draw.text((pad, y + h // 2 - 6), r, fill=(235, 235, 235), font=font)
+        for j, img in enumerate(row):
+            sheet.paste(Image.fromarray(np.ascontiguousarray(img[..., :3])), (left + j * (w + pad), y))
+    sheet.save(path)

@@ -6,13 +6,14 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image
 
-from ...core import charts, metrics
+from ...core import charts, metrics, sheets
 from ...core.paths import SCENES_DIR
 from ...core.results import write_csv
 from ...core.scenes import fit, load_scene, variant
 from ...core.sheets import rgb
+from ...families import shading
 from ..page import Page, PageSpec
-from .common import time_label, timed
+from .common import sweep_chart, time_label, timed
 
 
 def measure_shading(page: Page) -> None:
@@ -59,9 +60,36 @@ def measure_shading(page: Page) -> None:
     write_csv(page.dir / "modes" / "shading.csv", rows, ["label", "flip", "psnr", "time_ms", "median_gpu_ms",
                                                            "median_wall_ms"])
     page.data([page.dir / "modes" / "shading.csv"])
-    page.note("No stability sweep on this page: the shading models have no parameter that drives them into a "
-              "failure region the way a footprint does for a filter. The per-pixel model is the reference here; "
-              "the NumPy ground truth covers unlit scenes only.")
+    page.note("The per-pixel model is the reference here; the NumPy ground truth covers unlit scenes only.")
+    shading_sweeps(page)
+
+
+def shading_sweeps(page: Page) -> None:
+    """Flat and Gouraud against per-pixel shading over the tessellation and the shininess, on a
+    specular-only sphere: the highlight error with its failure region, and every image."""
+    page.heading("sweeps: where per-vertex and per-triangle shading lose the highlight")
+    folder = page.dir / "sweeps"
+    summary = shading.run(page.renderer, folder, quick=page.quick)
+    thr = summary["threshold"]
+    for sw in summary["sweeps"]:
+        fails = {m: [x in sw["failures"][m] for x in sw["x"]] for m in sw["curves"]}
+        sweep_chart(page, folder / f"{sw['name']}.png", sw["x"], sw["curves"], fails, threshold=thr,
+                    title=f"shading: {sw['title']}", xlabel=sw["xlabel"],
+                    ylabel="highlight error: Σ|I − I_per-pixel| / Σ I_per-pixel", xlog=True,
+                    caption=f"{sw['title']}: flat and Gouraud against per-pixel shading on the same mesh; failing "
+                            f"where more than {thr:g} of the highlight's light is misplaced (dashed line).")
+        page.note("fails at: " + "; ".join(f"{m}: {', '.join(map(str, xs)) or 'nowhere'}"
+                                           for m, xs in sw["failures"].items()) + ". Peak of the highlight relative "
+                  "to per-pixel's: " + "; ".join(f"{m}: " + ", ".join(f"{v:.2f}" for v in ps)
+                                                  for m, ps in sw["peaks"].items()) + f" (at {', '.join(map(str, sw['x']))}).")
+        cells = [[rgb(folder / sw["name"] / str(x) / f"{m}.png") for x in sw["x"]] for m in shading.MODES]
+        grid = folder / f"{sw['name']}_images.png"
+        sheets.labelled_grid(cells, [f"{m} ({'reference' if m == shading.REFERENCE else 'per ' + ('triangle' if m == 'flat' else 'vertex')})" for m in shading.MODES],
+                             [str(x) for x in sw["x"]], grid, title=f"{sw['name']}: {sw['xlabel']}")
+        page.figure(grid, f"{sw['name']}: every point's image, the models down, the points across", pixelated=True)
+    write_csv(folder / "shading_sweeps.csv", summary["rows"],
+              ["sweep", "x", "method", "segments", "shininess", "highlight_error", "peak_ratio", "fails"])
+    page.data([folder / "shading_sweeps.csv"])
 
 
 SPEC = PageSpec(
@@ -74,5 +102,9 @@ SPEC = PageSpec(
         The images below switch every sphere to one of the three and compare each with the per-pixel evaluation of
         the same model. Look at the highlight: flat turns it into one bright facet, Gouraud into a blurred patch
         following the triangles, Phong keeps it round; the specular term is what per-vertex evaluation gets wrong,
-        the diffuse term it gets nearly right.""",
+        the diffuse term it gets nearly right.
+
+        The sweeps drive both into their failure: a coarser sphere (fewer vertices under the highlight) and a higher
+        shininess (a narrower highlight) until Gouraud misses the highlight between its vertices and flat shading
+        spreads it over whole facets or loses it.""",
     scenes=("shading",), measure=measure_shading, baseline="flat")

@@ -165,7 +165,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     _write(out, rows, summary, images)
     lm_summary = {"renderer": summary["renderer"], "frames": frames, **lm_settings, "rows": lm_rows}
     write_results(out, "light_maps", lm_summary, lm_rows)
-    light_maps.plot(out, lm_rows, f"reference: the tiled texture × a {lm_settings['reference_light_map']}² light map, supersampled 4×4; "
+    light_maps.plot(out, lm_rows, f"reference: the tiled texture × a {lm_settings['reference_light_map']}² light map, drawn 4× larger and box-filtered; "
                          f"{summary['renderer']}; {frames} frames per point; texture bytes from the stats.")
     h = min(i.shape[0] for _, i in lm_images)
     side_by_side(lm_images, out / "light_maps_images.png", crop=(h // 3, lm_images[0][1].shape[1] // 2, min(64, h // 2)), magnify=3, cols=3)

@@ -169,16 +169,46 @@ class Page:
                            f"src='{esc(self.rel(path))}' alt='{esc(caption)}'></a>"
                            f"<figcaption>{esc(caption)}</figcaption></figure>")
 
-    def gallery(self, items: Sequence[tuple[Path, str]], *, pixelated: bool = True) -> None:
-        """Images side by side (each at its own size up to a cell; nearest-neighbour when enlarged)."""
+    def gallery(self, items: Sequence[tuple[Path, str]], *, pixelated: bool = True,
+                labels: Sequence[tuple[str, float, float]] = ()) -> None:
+        """Images side by side (each at its own size up to a cell; nearest-neighbour when enlarged);
+        ``labels`` as in :meth:`comparison`, over each image."""
         for p, c in items:
             if not Path(p).is_file():
                 self.errors.append(f"{self.rel(p)} was not written")
-        items = [(p, c) for p, c in items if Path(p).is_file()]
-        cells = [f"<figure><a href='{esc(self.rel(p))}'><img class='{'pixelated' if pixelated else ''}' "
-                 f"src='{esc(self.rel(p))}' alt='{esc(c)}'></a><figcaption>{esc(c)}</figcaption></figure>"
-                 for p, c in items]
+        cells = [self._cell(p, c, pixelated, labels) for p, c in items if Path(p).is_file()]
         self.blocks.append("<div class='gallery'>" + "".join(cells) + "</div>")
+
+    def comparison(self, reference: tuple[Path, str], methods: Sequence[tuple[Path, str, Path | None, str]], *,
+                   pixelated: bool = False, labels: Sequence[tuple[str, float, float]] = ()) -> None:
+        """Methods against a reference: ``reference`` (its image and caption), then per method
+        its image, caption, error map (or None) and the map's caption. Without JavaScript the
+        images stand side by side like :meth:`gallery`; ``report.js`` turns the block into one
+        view that flips or wipes between a method and the reference (and shows the error map),
+        by mouse or keyboard. ``labels``: the scene's panels (text, x and y as fractions of the
+        image), drawn over every image of the block."""
+        ref_path, ref_cap = reference
+        if not Path(ref_path).is_file():
+            self.errors.append(f"{self.rel(ref_path)} was not written")
+            return
+        cells = [self._cell(ref_path, ref_cap, pixelated, labels, role="reference")]
+        for k, (p, cap, err, err_cap) in enumerate(methods):
+            if not Path(p).is_file():
+                self.errors.append(f"{self.rel(p)} was not written")
+                continue
+            cells.append(self._cell(p, cap, pixelated, labels, role="method", key=str(k)))
+            if err is not None and Path(err).is_file():
+                cells.append(self._cell(err, err_cap, pixelated, (), role="error", key=str(k)))
+        self.blocks.append("<div class='gallery' data-compare>" + "".join(cells) + "</div>")
+
+    def _cell(self, p: Path, caption: str, pixelated: bool, labels: Sequence[tuple[str, float, float]], *,
+              role: str = "", key: str = "") -> str:
+        """One figure: the image (a link to its file), the panels' labels over it, the caption."""
+        attrs = (f" data-role='{role}'" if role else "") + (f" data-key='{key}'" if key else "")
+        tags = "".join(f"<span class='panel-label' style='left:{100 * x:.1f}%;top:{100 * y:.1f}%'>{esc(t)}</span>"
+                       for t, x, y in labels)
+        return (f"<figure{attrs}><a class='shot' href='{esc(self.rel(p))}'><img class='{'pixelated' if pixelated else ''}' "
+                f"src='{esc(self.rel(p))}' alt='{esc(caption)}'>{tags}</a><figcaption>{esc(caption)}</figcaption></figure>")
 
     def data(self, paths: Iterable[Path], label: str = "data behind the charts") -> None:
         links = [f"<a href='{esc(self.rel(p))}'>{esc(Path(p).name)}</a>" for p in paths if Path(p).is_file()]

@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import importlib.metadata
 import json
 import math
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -33,6 +35,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
+import tomllib
 from PIL import Image
 from tqdm import tqdm
 
@@ -43,6 +46,7 @@ from ..core.scenes import fit, load_scene, scene_id
 from ..core.timing import render_timed
 from ..families.registry import chart_commands, run_chart
 from ..oracles import ground_truth
+from ..oracles.analytic import Camera
 from .page import Context, HeadlineRow, Page, PageSpec, esc, fmt, missing, scene_files
 from .pages import PAGES
 
@@ -85,6 +89,38 @@ def ground_truth_caveats(scene: Mapping) -> list[str]:
     return sorted(set(out))
 
 
+def panel_labels(scene: Mapping) -> list[tuple[str, float, float]]:
+    """Labels for a scene of panels side by side: each object whose material no other object
+    uses, named by its material, at the top of its projected corners (quads and planes) or its
+    centre (other meshes), as fractions of the image; none unless two or more such objects."""
+    objs = scene.get("objects") or []
+    uses: dict[str, int] = {}
+    for o in objs:
+        uses[o.get("material")] = uses.get(o.get("material"), 0) + 1
+    w, h = scene.get("output", {}).get("width", 256), scene.get("output", {}).get("height", 256)
+    cam = Camera.from_scene(scene)
+    out = []
+    for o in objs:
+        if uses.get(o.get("material")) != 1:
+            continue
+        mesh = o.get("mesh", {})
+        if "quad" in mesh:
+            pts = np.asarray(mesh["quad"]["corners"], float)
+        elif "plane" in mesh:
+            sx, sz = mesh["plane"].get("size", [2.0, 2.0])
+            pts = np.array([[-sx / 2, 0, -sz / 2], [sx / 2, 0, -sz / 2], [sx / 2, 0, sz / 2], [-sx / 2, 0, sz / 2]])
+        else:
+            pts = np.zeros((1, 3))
+        m = ground_truth.object_matrix(o.get("transform"))
+        world = np.c_[pts, np.ones(len(pts))] @ m.T
+        px, depth = cam.project(world[:, :3], w, h)
+        if not np.all(np.isfinite(px)) or np.any(depth <= 0):
+            continue
+        x, y = float(np.mean(px[:, 0])), float(np.min(px[:, 1])) if len(pts) > 1 else float(px[0, 1])
+        out.append((o["material"], min(max(x / w, 0.0), 1.0), min(max(y / h, 0.0), 0.95)))
+    return out if len(out) >= 2 else []
+
+
 def render_folder(page: Page, entry: str) -> None:
     """Every scene an entry of the spec's ``scenes`` names (:func:`scene_files`): its JSON, its
     image, and where the NumPy model covers it the ground truth, the FLIP error map and a
@@ -103,8 +139,9 @@ def render_folder(page: Page, entry: str) -> None:
                 else f"median wall time {t.median_wall_ms:.2f} ms per frame")
         items = [(t.png, f"footprint, {w}×{h}: {cost}")]
         passes = ", ".join(f"{p.get('name')} ({p.get('kind')})" for p in t.stats.get("passes", []))
+        labels = panel_labels(scene)
         if gt is None:
-            page.gallery(items, pixelated=False)
+            page.gallery(items, pixelated=False, labels=labels)
             page.note(f"passes: {passes}. No ground truth for this scene: the NumPy model says {why}.")
             continue
         lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0)
@@ -113,9 +150,10 @@ def render_folder(page: Page, entry: str) -> None:
         emap, fl = metrics.flip(gt, lin, linear=True)
         fmap = page.dir / "img" / f"{f.stem}.flip.png"
         Image.fromarray(metrics.flip_magma(gt, lin, linear=True)).save(fmap)
-        items += [(gt_png, f"ground truth (NumPy, {page.ctx.gt_samples}² samples/pixel)"),
-                  (fmap, f"FLIP error map: mean {fl:.4f}, PSNR {metrics.psnr(gt, lin, linear=True):.2f} dB")]
-        page.gallery(items, pixelated=False)
+        page.comparison((gt_png, f"ground truth: NumPy, {page.ctx.gt_samples}² samples/pixel"),
+                        [(t.png, items[0][1], fmap,
+                          f"FLIP error map: mean {fl:.4f}, PSNR {metrics.psnr(gt, lin, linear=True):.2f} dB")],
+                        labels=labels)
         page.magnifier([("footprint", sheets.rgb(t.png)), ("ground truth", gt8)], page.dir / "img" / f"{f.stem}.magnified.png",
                        err_maps=[emap])
         caveats = ground_truth_caveats(scene)
@@ -189,6 +227,8 @@ def generic_chart_page(page: Page) -> None:
 
 # --------------------------------------------------------------------------- HTML
 
+SCRIPT = Path(__file__).with_name("report.js")  # the comparisons' flip and wipe, shipped in the folder
+
 
 CSS = """
 body{font-family:system-ui,sans-serif;background:#1e1e1e;color:#ddd;margin:0 auto;max-width:1400px;padding:0 16px 40px}
@@ -204,13 +244,26 @@ td:first-child,th:first-child{text-align:left}caption{text-align:left;color:#bbb
 pre{background:#111;padding:8px;overflow:auto;max-height:420px;user-select:all;font-size:12px}
 details.json summary{cursor:pointer;color:#ccc}.error{border:1px solid #c44;padding:6px}
 .todo{color:#e9b}nav a{margin-right:12px}
+a.shot{position:relative;display:inline-block;line-height:0;max-width:100%}
+.panel-label{position:absolute;transform:translate(-50%,0);background:rgba(0,0,0,.6);color:#ffd;font-size:11px;
+line-height:1.25;padding:0 3px;white-space:nowrap;pointer-events:none}
+.viewer{margin:10px 0 4px;outline:none}.viewer:focus{outline:1px dashed #8cf;outline-offset:3px}
+.stage{position:relative;display:inline-block;line-height:0;cursor:pointer;max-width:100%}
+.stage img{display:block;width:640px;max-width:100%;height:auto;background:#555}
+.stage img.over{position:absolute;left:0;top:0}
+.wipe-line{position:absolute;top:0;bottom:0;width:2px;margin-left:-1px;background:#fd0;pointer-events:none}
+.tag{position:absolute;left:4px;bottom:4px;background:rgba(0,0,0,.7);color:#fff;font-size:12px;line-height:1.3;
+padding:1px 5px;pointer-events:none}
+.bar{margin:4px 0}.bar button{background:#333;color:#ddd;border:1px solid #666;margin:2px 4px 2px 0;padding:2px 8px;
+cursor:pointer}.bar button[aria-pressed=true]{background:#357;border-color:#8cf}.bar button:disabled{opacity:.4}
 """
 
 
 def _shell(title: str, body: str, nav: str) -> str:
     return ("<!doctype html><html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
             f"<title>{esc(title)}</title><link rel='stylesheet' href='style.css'>"
-            "<link rel='icon' href='data:,'></head>"
+            "<script src='report.js' defer></script><link rel='icon' href='data:,'></head>"
             f"<body><nav>{nav}</nav>{body}</body></html>")
 
 
@@ -247,8 +300,37 @@ def machine(info: Mapping) -> dict:
             "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), "commit": commit}
 
 
+def versions(binary: Path, info: Mapping) -> dict:
+    """What built and ran this report, each read from its own source: footprint's
+    ``--version``, the wgpu crate it was built with (``Cargo.lock``), the driver's Mesa and LLVM
+    (the adapter's driver info), Python, and every package of ``requirements.txt`` as installed."""
+    out: dict = {}
+    with contextlib.suppress(Exception):
+        cp = subprocess.run([str(binary), "--version"], capture_output=True, text=True, timeout=30)
+        out["footprint"] = cp.stdout.strip().rpartition(" ")[2] or None
+    with contextlib.suppress(Exception):
+        lock = tomllib.loads((REPO_ROOT / "Cargo.lock").read_text(encoding="utf-8"))
+        crates = {p["name"]: p["version"] for p in lock.get("package", [])}
+        out["wgpu"] = crates.get("wgpu")
+    driver = str(info.get("adapter", {}).get("driver_info") or "")
+    for name in ("Mesa", "LLVM"):
+        m = re.search(rf"{name} (\S+?)\)?(?:\s|$)", driver)
+        out[name.lower()] = m.group(1) if m else None
+    out["python"] = platform.python_version()
+    pkgs = {}
+    for line in (REPO_ROOT / "requirements.txt").read_text(encoding="utf-8").splitlines():
+        req = re.match(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)", line.split("#", 1)[0])
+        if req:
+            try:
+                pkgs[req.group(1)] = importlib.metadata.version(req.group(1))
+            except importlib.metadata.PackageNotFoundError:
+                pkgs[req.group(1)] = None
+    out["packages"] = pkgs
+    return out
+
+
 def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline: Sequence[HeadlineRow],
-               mach: Mapping, quick: bool, nav: str) -> str:
+               mach: Mapping, quick: bool, nav: str, vers: Mapping | None = None) -> str:
     rows = []
     for i, r in enumerate(headline):
         rel = "—" if r.relative is None else ("1.00× (baseline)" if r.method == r.baseline else f"{r.relative:.2f}×")
@@ -272,6 +354,11 @@ def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline:
             rows_note = "" if res["headline"] else " — renders its scenes, compares no methods"
             pages.append(f"<li><a href='{s.slug}.html'>{esc(s.title)}</a> ({res['seconds']:.0f} s){rows_note}{bad}</li>")
     m = "".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in mach.items())
+    vers = dict(vers or {})
+    pkgs = vers.pop("packages", {})
+    v = "".join(f"<tr><td>{esc(k)}</td><td>{esc(fmt(x))}</td></tr>"
+                for k, x in [*((f"{k} (crate)" if k == "wgpu" else k, x) for k, x in vers.items()),
+                             *((f"Python package {k}", x) for k, x in pkgs.items())])
     body = ("<h1>footprint: the texturing lecture, rendered and measured</h1>"
             "<p>Every page renders its scenes through footprint's service, compares them with ground truth where one "
             "exists and charts accuracy against cost. All numbers were measured in this run"
@@ -283,7 +370,8 @@ def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline:
             "<a href='report.json'>report.json</a></p>"
             "<table id='headline'><tr><th>family</th><th class='t'>method</th><th>error</th><th class='t'>metric</th>"
             "<th>cost vs baseline</th><th>cost</th></tr>" + "".join(rows) + "</table>"
-            "<h2>machine</h2><table id='machine'>" + m + "</table>")
+            "<h2>machine</h2><table id='machine'>" + m + "</table>"
+            "<h2>versions</h2><table id='versions'>" + v + "</table>")
     return _shell("footprint report", body, nav)
 
 
@@ -319,6 +407,7 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
     started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     (out / "style.css").write_text(CSS, encoding="utf-8")
+    shutil.copyfile(SCRIPT, out / "report.js")
     commands = chart_commands()
     results: dict[str, dict] = {}
     todo = []
@@ -369,13 +458,15 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
             r.close()
     mach = machine(info)
     mach["report_seconds"] = round(time.perf_counter() - started)
-    (out / "index.html").write_text(index_html(specs, results, headline, mach, quick, nav), encoding="utf-8")
+    vers = versions(r.binary, info)
+    (out / "index.html").write_text(index_html(specs, results, headline, mach, quick, nav, vers), encoding="utf-8")
     with open(out / "headline.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=HEADLINE_FIELDS, extrasaction="ignore")
         w.writeheader()
         for h in headline:
             w.writerow(h.__dict__)
-    summary = {"quick": quick, "machine": mach, "pages": results, "headline": [h.__dict__ for h in headline]}
+    summary = {"quick": quick, "machine": mach, "versions": vers, "pages": results,
+               "headline": [h.__dict__ for h in headline]}
     (out / "report.json").write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
     # the charts' scratch files (ground-truth caches, timing renders, stats of hidden renders) are no part of the site
     for q in sorted(out.rglob(".*"), key=lambda q: len(q.parts), reverse=True):

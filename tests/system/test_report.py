@@ -143,7 +143,9 @@ def test_the_report_measures_every_family_that_exists(site):
         assert filt["reference"]["error"] == min(r["error"] for r in filt.values())
         assert filt["reference"]["relative"] > filt["trilinear"]["relative"]
     index = (out / "index.html").read_text()
-    assert len(heads) == index.count("<tr>") - 1 - len(summary["machine"])  # one row per headline entry
+    vers = summary["versions"]
+    version_rows = len(vers) - 1 + len(vers["packages"])
+    assert len(heads) == index.count("<tr>") - 1 - len(summary["machine"]) - version_rows  # one row per headline entry
     for k in ("adapter", "driver_info", "date"):
         assert str(summary["machine"][k]) in index
     # every chart ships the data behind it
@@ -220,3 +222,100 @@ def test_a_family_with_only_a_chart_command_gets_its_outputs_shown(tmp_path, ren
     assert rows["better"]["relative"] == pytest.approx(4.0) and rows["base"]["relative"] == pytest.approx(1.0)
     html = (tmp_path / "site" / "generic.html").read_text()
     assert "errors.png" in html and "family.csv" in html
+
+
+def key(browser: Browser, name: str, code: str, vk: int) -> None:
+    """A real key press (down, up) sent to the focused element."""
+    text = {"text": name} if len(name) == 1 else {}
+    browser.call("Input.dispatchKeyEvent", type="keyDown", key=name, code=code, windowsVirtualKeyCode=vk, **text)
+    browser.call("Input.dispatchKeyEvent", type="keyUp", key=name, code=code, windowsVirtualKeyCode=vk)
+
+
+def viewer_state(browser: Browser) -> dict:
+    return browser.evaluate("(() => { const v = document.querySelector('.viewer'), o = v.querySelector('img.over'); "
+                            "return {...v.dataset, over: o.getAttribute('src'), under: v.querySelector('img.under')"
+                            ".getAttribute('src'), visible: getComputedStyle(o).visibility, clip: o.style.clipPath}; })()")
+
+
+def test_every_comparison_flips_and_wipes_in_place(site, browser):
+    """Each method-against-reference block becomes one view: a click flips between the method
+    and the ground truth, W wipes and the arrow keys move the wipe, E shows the FLIP map; the
+    script is a file of the site and nothing else is fetched."""
+    out, _ = site
+    assert (out / "report.js").is_file()
+    for p in sorted(out.glob("*.html")):
+        html = p.read_text()
+        assert "<meta name='viewport' content='width=device-width, initial-scale=1'>" in html, p.name
+        blocks = html.count("data-compare")
+        browser.check(p)
+        assert browser.evaluate("document.querySelectorAll('.viewer').length") == blocks, p.name
+    assert "data-compare" in (out / "wrap-modes.html").read_text()
+    assert not problems(browser, out / "wrap-modes.html", out)
+    s = viewer_state(browser)
+    assert s["showing"] == "method" and s["visible"] == "visible" and s["under"].endswith(".ground_truth.png")
+    method_src = s["over"]
+    browser.evaluate("document.querySelector('.viewer .stage').click()")
+    s = viewer_state(browser)
+    assert s["showing"] == "reference" and s["visible"] == "hidden", s  # the ground truth, underneath, shows
+    browser.evaluate("document.querySelector('.viewer .stage').click()")
+    assert viewer_state(browser)["showing"] == "method"
+    browser.evaluate("document.querySelector('.viewer').focus()")
+    key(browser, "f", "KeyF", 70)
+    assert viewer_state(browser)["showing"] == "reference"
+    key(browser, "w", "KeyW", 87)
+    s = viewer_state(browser)
+    assert s["mode"] == "wipe" and s["visible"] == "visible" and s["clip"].startswith("inset(") and s["wipe"] == "50", s
+    key(browser, "ArrowRight", "ArrowRight", 39)
+    key(browser, "ArrowRight", "ArrowRight", 39)
+    s = viewer_state(browser)
+    assert s["wipe"] == "60" and "40%" in s["clip"], s  # the method left of the line, the reference right
+    key(browser, "e", "KeyE", 69)
+    s = viewer_state(browser)
+    assert s["error"] == "true" and s["over"].endswith(".flip.png") and s["over"] != method_src, s
+
+
+def test_the_report_works_without_javascript(site, browser):
+    """With scripts off every comparison is its images side by side, each loaded."""
+    out, _ = site
+    browser.call("Emulation.setScriptExecutionDisabled", value=True)
+    try:
+        res = browser.check(out / "wrap-modes.html")
+        assert not res.broken_images and not res.console_errors
+        assert browser.evaluate("document.querySelectorAll('.viewer').length") == 0
+        n = browser.evaluate("document.querySelectorAll('[data-compare] figure img').length")
+        assert n >= 3 * browser.evaluate("document.querySelectorAll('[data-compare]').length") > 0
+    finally:
+        browser.call("Emulation.setScriptExecutionDisabled", value=False)
+
+
+def test_multi_panel_scenes_are_labelled(site):
+    out, _ = site
+    html = (out / "wrap-modes.html").read_text()
+    for mode in ("repeat", "mirror_repeat", "clamp_to_edge", "clamp_to_border"):
+        assert "class='panel-label'" in html and f">{mode}</span>" in html, mode
+    assert ">gouraud</span>" in (out / "shading.html").read_text()
+
+
+def test_report_json_records_the_versions_it_read(site, renderer):
+    """footprint's, wgpu's, Mesa's, Python's and every requirement's version, as their sources
+    say them."""
+    import importlib.metadata
+    import json
+    import platform
+
+    import tomllib
+
+    from py_harness.core.paths import REPO_ROOT
+
+    out, summary = site
+    vers = json.loads((out / "report.json").read_text())["versions"]
+    assert vers == summary["versions"]
+    cp = renderer.run_raw(["--version"])
+    assert vers["footprint"] and vers["footprint"] in cp.stdout
+    lock = tomllib.loads((REPO_ROOT / "Cargo.lock").read_text())
+    assert vers["wgpu"] == next(p["version"] for p in lock["package"] if p["name"] == "wgpu")
+    driver = summary["machine"]["driver_info"] or ""
+    assert ("Mesa" not in driver) or (vers["mesa"] and f"Mesa {vers['mesa']}" in driver), (driver, vers)
+    assert vers["python"] == platform.python_version()
+    assert vers["packages"]["numpy"] == importlib.metadata.version("numpy")
+    assert {"pillow", "scikit-image", "flip-evaluator", "matplotlib"} <= set(vers["packages"])

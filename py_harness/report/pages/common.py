@@ -106,14 +106,14 @@ def timed(page: Page, scene, *, base_dir: Path, workdir: Path, name: str):
 def method_gallery(page, out: Path, first: tuple, rows: Sequence[Mapping], per_method: dict) -> None:
     """``first`` (the reference image and its caption), then each method's image and FLIP error
     map, best first; each method's FLIP and time go into ``per_method`` for the headline."""
-    items = [first]
+    methods = []
     for m in sorted(rows, key=lambda m: m["flip"]):
-        items += [(out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms"),
-                  (out / m["error_map"], f"{m['label']}: FLIP error map")]
+        methods.append((out / m["png"], f"{m['label']}: FLIP {m['flip']:.4f}, {m['time_ms']:.3f} ms",
+                        out / m["error_map"], f"{m['label']}: FLIP error map"))
         d = per_method.setdefault(m["label"], {"flips": [], "times": []})
         d["flips"].append(m["flip"])
         d["times"].append(m["time_ms"])
-    page.gallery(items)
+    page.comparison(first, methods, pixelated=True)
 
 
 BAKES = {"light_map": ("light map", "paths"), "ambient_occlusion": ("ambient occlusion", "rays")}

@@ -31,21 +31,23 @@ def measure_shading(page: Page) -> None:
         rows.append({"label": mode, "family": "shader", "time_ms": t.time_ms, "median_gpu_ms": t.median_gpu_ms,
                      "median_wall_ms": t.median_wall_ms})
     ref = "phong" if "phong" in imgs else modes[-1]
-    maps, shots, items = [], [], []
+    maps, shots, methods = [], [], []
     for r in rows:
         t, lin = imgs[r["label"]]
         emap, fl = metrics.flip(imgs[ref][1], lin, linear=True)
         r["flip"] = fl
         r["psnr"] = metrics.psnr(imgs[ref][1], lin, linear=True)
-        items.append((t.png, f"every sphere {r['label']}: {r['time_ms']:.3f} ms per frame"))
+        caption = f"every sphere {r['label']}: {r['time_ms']:.3f} ms per frame"
         if r["label"] != ref:
             fmap = page.dir / "modes" / f"{r['label']}.flip.png"
             Image.fromarray(metrics.flip_magma(imgs[ref][1], lin, linear=True)).save(fmap)
-            items.append((fmap, f"{r['label']}: FLIP error map vs per-pixel {ref}, mean {fl:.4f}"))
+            methods.append((t.png, caption, fmap, f"{r['label']}: FLIP error map vs per-pixel {ref}, mean {fl:.4f}"))
             maps.append(emap)
+        else:
+            ref_shot = (t.png, caption)
         shots.append((r["label"], rgb(t.png)))
         page.add_headline(r["label"], fl, f"FLIP vs per-pixel {ref} (same light model)", r["time_ms"], "ms/frame")
-    page.gallery(items, pixelated=False)
+    page.comparison(ref_shot, methods)
     page.magnifier(shots, page.dir / "modes" / "magnified.png", err_maps=maps)
     fastest = min(rows, key=lambda r: r["time_ms"])
     measured = ", ".join(f"{r['label']} {r['time_ms']:.3f} ms" for r in rows)

@@ -398,13 +398,26 @@ def model_of(scene: Mapping, base_dir: Path | str) -> Model:
             m = scene["materials"][name]
             if m.get("shading", "phong") != "unlit":
                 raise Unsupported(f"material {name!r}: shading {m.get('shading', 'phong')!r} (only unlit)")
+            # what the model does not draw: the nearest opaque hit, its base colour and texture only
+            for what, present in (("combiner stages", bool(m.get("stages"))), ("blending", m.get("blend") is not None),
+                                  ("a depth test other than less", m.get("depth_compare") not in (None, "less", "less_equal"))):
+                if present:
+                    raise Unsupported(f"material {name!r}: {what} (only opaque base colour × texture)")
             tu = m.get("base_color_texture")
             sampler = None
             uvm = np.array([[1.0, 0, 0], [0, 1.0, 0]])
             if tu:
                 if int(tu.get("uv_set", 0)) != 0:
                     raise Unsupported("uv_set other than 0")
+                coords = (tu.get("coordinates") or {}).get("type", "natural")
+                if coords != "natural" or tu.get("matrix") is not None or tu.get("animation") is not None:
+                    raise Unsupported(f"material {name!r}: texture coordinates {coords!r}, a texture matrix or an "
+                                      "animation (only the mesh's own UVs)")
                 tn = tu["texture"]
+                desc = scene["textures"][tn]
+                if desc.get("file") is None and desc.get("procedural") is None:
+                    raise Unsupported(f"texture {tn!r}: {', '.join(sorted(desc))} (only image files and procedural "
+                                      "patterns)")
                 if tn not in textures:
                     textures[tn] = load_texture(scene["textures"][tn], base_dir)
                 s = scene.get("samplers", {})[tu["sampler"]]

@@ -410,7 +410,9 @@ def model_of(scene: Mapping, base_dir: Path | str) -> Model:
                 if int(tu.get("uv_set", 0)) != 0:
                     raise Unsupported("uv_set other than 0")
                 coords = (tu.get("coordinates") or {}).get("type", "natural")
-                if coords != "natural" or tu.get("matrix") is not None or tu.get("animation") is not None:
+                matrix = tu.get("matrix")
+                if (coords != "natural" or tu.get("animation") is not None
+                        or (matrix is not None and not np.array_equal(np.asarray(matrix, float), np.eye(4)))):
                     raise Unsupported(f"material {name!r}: texture coordinates {coords!r}, a texture matrix or an "
                                       "animation (only the mesh's own UVs)")
                 tn = tu["texture"]

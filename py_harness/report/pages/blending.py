@@ -9,9 +9,10 @@ from ...core import charts
 from ...core.paths import SCENES_DIR
 from ...core.results import write_csv
 from ...core.timing import render_timed
+from ...families import blending
 from ...families.multipass import scenes as mp
 from ..page import Page, PageSpec
-from .common import chart_data, linear_of, multipass_chart, timed
+from .common import chart_data, linear_of, multipass_chart, sweep_chart, timed
 
 
 def measure_blending(page: Page) -> None:
@@ -65,9 +66,17 @@ def measure_blending(page: Page) -> None:
                                 name="transparency", keep_png=False))
         trows.append([", ".join(map(str, order)), float(np.max(np.abs(lin[8, 8, :3] - want)))])
     page.table(["objects' z in the scene's order", "largest |error| vs ½·Cs + ½·Cd far to near"], trows)
-    page.note("No stability sweep: a blend equation has no parameter to drive into failure; its error is the f16 "
-              "target's rounding at every input. The multitexturing page shows where multipass blending fails "
-              "(geometry that differs between passes).")
+    page.heading("sweep: transparent layers stacked over one pixel")
+    sweep = blending.run(page.renderer, quick=page.quick)
+    sweep_chart(page, folder / "layers.png", sweep["x"], sweep["curves"], sweep["fails"], threshold=sweep["threshold"],
+                title="blending: error of N stacked layers against the exact composite",
+                xlabel="layers over the pixel (log scale)", ylabel="largest |error| (linear light)", xlog=True, ylog=True,
+                caption="Every blend rounds the f16 target; faint layers (small alpha) make each rounding count more. "
+                        f"Failing above {sweep['threshold']:g} (one level of an 8-bit linear target).")
+    write_csv(folder / "layers.csv", [{"layers": n, **{k: v[i] for k, v in sweep["curves"].items()}}
+                                      for i, n in enumerate(sweep["x"])], ["layers", *sweep["curves"]])
+    page.data([folder / "layers.csv"])
+    page.note("The multitexturing page shows where multipass blending fails (geometry that differs between passes).")
     chart_data(page, out)
 
 

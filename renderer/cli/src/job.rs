@@ -2,6 +2,7 @@
 
 use footprint_cpu::output;
 use footprint_cpu::prepare::{self, ImageCache, Phases, Prepared};
+use footprint_gpu::device::Gpu;
 use footprint_gpu::engine::Engine;
 use footprint_scene::error::Failure;
 use std::path::{Path, PathBuf};
@@ -12,8 +13,51 @@ pub enum SceneSource<'a> {
     File(&'a Path),
     /// Standard input; relative paths resolve from the working directory.
     Stdin,
-    /// JSON given inline (by a service request), named `name` in messages.
-    Inline { scene: &'a serde_json::Value, base_dir: PathBuf, name: String },
+    /// JSON text given inline (by a service request or the Python binding), named `name` in
+    /// messages; its relative paths resolve from `base_dir`.
+    Inline { text: String, base_dir: PathBuf, name: String },
+}
+
+/// What a long-lived front end (the service, the Python binding) keeps between requests: the
+/// engine with its device, made on first use and dropped after a device failure so that the
+/// next request gets a fresh one, and the decoded images.
+pub struct Session {
+    adapter: Option<String>,
+    engine: Option<Engine>,
+    pub images: ImageCache,
+}
+
+impl Session {
+    pub fn new(adapter: Option<String>) -> Session {
+        Session { adapter, engine: None, images: ImageCache::default() }
+    }
+
+    /// The engine, made on first use: the "device" phase is its cost, about 0 once warm.
+    pub fn engine(&mut self, phases: &mut Phases) -> Result<&mut Engine, Failure> {
+        let (engine, adapter) = (&mut self.engine, self.adapter.as_deref());
+        phases.time("device", || -> Result<(), Failure> {
+            if engine.is_none() {
+                let gpu = Gpu::new(adapter)?;
+                eprintln!("footprint: device {} ({:?})", gpu.info.name, gpu.info.backend);
+                *engine = Some(Engine::new(gpu));
+            }
+            Ok(())
+        })?;
+        Ok(self.engine.as_mut().expect("just made"))
+    }
+
+    /// After a failed request: a device failure may have left the device lost or in an unknown
+    /// state, so the next request starts afresh.
+    pub fn after_failure(&mut self, f: &Failure) {
+        if matches!(f, Failure::Device(_)) {
+            self.drop_engine();
+        }
+    }
+
+    /// Forget the engine (after a panic: its state is unknown).
+    pub fn drop_engine(&mut self) {
+        self.engine = None;
+    }
 }
 
 /// Read, parse, check and load a scene: every input error is found here, before any GPU work.
@@ -32,7 +76,7 @@ pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Ph
                 let text = read_stdin_scene().map_err(|e| Failure::bad("-", "", e))?;
                 ("-".to_owned(), text, PathBuf::from("."))
             }
-            SceneSource::Inline { scene, base_dir, name } => (name.clone(), scene.to_string(), base_dir.clone()),
+            SceneSource::Inline { text, base_dir, name } => (name.clone(), text.clone(), base_dir.clone()),
         })
     })?;
     let scene = phases.time("parse", || footprint_scene::check::parse(&name, &text))?;
@@ -114,19 +158,32 @@ pub fn render_to_files(
         }
         Ok(())
     })?;
-    let mut stats = frame.stats;
-    stats["scene"] = serde_json::json!(name);
-    stats["size"] = serde_json::json!([frame.width, frame.height]);
-    stats["phases_ms"] = phases.to_json();
-    if let Some(b) = &prepared.bake {
-        stats["bake"] = b.clone();
-    }
-    stats["budget"] =
-        serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": footprint_scene::limits::MAX_GPU_BYTES});
+    let stats = frame_stats(frame.stats, name, frame.width, frame.height, prepared, phases);
     if let Some(path) = &outs.stats {
         files.add(path, serde_json::to_vec_pretty(&stats).expect("stats serialise"));
     }
     let first = outs.paths().next().map(|p| p.display().to_string()).unwrap_or_default();
     files.commit().map_err(|e| Failure::bad(&first, "", e))?;
     Ok(stats)
+}
+
+/// A frame's stats as every front end reports them: the engine's, with the scene's name, the
+/// image size, the phase times so far, the bake's stats and the GPU memory budget.
+pub fn frame_stats(
+    mut stats: serde_json::Value,
+    name: &str,
+    width: u32,
+    height: u32,
+    prepared: &Prepared,
+    phases: &Phases,
+) -> serde_json::Value {
+    stats["scene"] = serde_json::json!(name);
+    stats["size"] = serde_json::json!([width, height]);
+    stats["phases_ms"] = phases.to_json();
+    if let Some(b) = &prepared.bake {
+        stats["bake"] = b.clone();
+    }
+    stats["budget"] =
+        serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": footprint_scene::limits::MAX_GPU_BYTES});
+    stats
 }

@@ -12,9 +12,7 @@
 //! "error": {...}, "message": "the lines the one-shot program would print"}`.
 
 use crate::job::{self, Outputs, SceneSource};
-use footprint_cpu::prepare::{ImageCache, Phases};
-use footprint_gpu::device::Gpu;
-use footprint_gpu::engine::Engine;
+use footprint_cpu::prepare::Phases;
 use footprint_scene::error::Failure;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -50,27 +48,11 @@ enum Command {
 }
 
 struct Service {
-    adapter: Option<String>,
-    engine: Option<Engine>,
-    images: ImageCache,
+    session: job::Session,
     requests: u64,
 }
 
 impl Service {
-    /// The engine, made on first use: the "device" phase is its cost, about 0 once warm.
-    fn engine(&mut self, phases: &mut Phases) -> Result<&mut Engine, Failure> {
-        let (engine, adapter) = (&mut self.engine, self.adapter.as_deref());
-        phases.time("device", || -> Result<(), Failure> {
-            if engine.is_none() {
-                let gpu = Gpu::new(adapter)?;
-                eprintln!("footprint serve: device {} ({:?})", gpu.info.name, gpu.info.backend);
-                *engine = Some(Engine::new(gpu));
-            }
-            Ok(())
-        })?;
-        Ok(self.engine.as_mut().expect("just made"))
-    }
-
     fn handle(&mut self, line: &str) -> Value {
         let request: Request = match serde_json::from_str(line) {
             Ok(r) => r,
@@ -80,10 +62,7 @@ impl Service {
         match self.run(&request) {
             Ok(stats) => json!({"id": id, "ok": true, "stats": stats}),
             Err(f) => {
-                if matches!(f, Failure::Device(_)) {
-                    // The device may be lost or in an unknown state: start afresh next time.
-                    self.engine = None;
-                }
+                self.session.after_failure(&f);
                 failure(id, &f)
             }
         }
@@ -98,14 +77,14 @@ impl Service {
             inline @ Value::Object(_) => {
                 name = format!("<request {}>", if r.id.is_null() { self.requests.to_string() } else { r.id.to_string() });
                 SceneSource::Inline {
-                    scene: inline,
+                    text: inline.to_string(),
                     base_dir: r.base_dir.clone().unwrap_or_else(|| PathBuf::from(".")),
                     name: name.clone(),
                 }
             }
             _ => return Err(Failure::bad("<request>", "/scene", "must be a scene file's path or a scene object")),
         };
-        let (name, mut prepared) = job::read_scene(&source, &mut self.images, &mut phases)?;
+        let (name, mut prepared) = job::read_scene(&source, &mut self.session.images, &mut phases)?;
         if r.command == Command::Validate {
             return Ok(json!({"scene": name, "valid": true}));
         }
@@ -119,7 +98,7 @@ impl Service {
         }
         let outs = Outputs { png: r.output.clone(), linear: r.linear.clone(), stats: r.stats.clone() };
         outs.check()?;
-        let engine = self.engine(&mut phases)?;
+        let engine = self.session.engine(&mut phases)?;
         job::render_to_files(engine, &name, &prepared, &outs, r.frames, &mut phases)
     }
 }
@@ -134,7 +113,7 @@ pub fn serve(adapter: Option<String>) -> i32 {
     std::panic::set_hook(Box::new(|info| {
         eprintln!("internal error (a bug in footprint): {info}");
     }));
-    let mut service = Service { adapter, engine: None, images: ImageCache::default(), requests: 0 };
+    let mut service = Service { session: job::Session::new(adapter), requests: 0 };
     let stdin = std::io::stdin();
     let mut stdout = std::io::stdout().lock();
     for line in stdin.lock().lines() {
@@ -145,7 +124,7 @@ pub fn serve(adapter: Option<String>) -> i32 {
         let response = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| service.handle(&line))) {
             Ok(r) => r,
             Err(_) => {
-                service.engine = None;
+                service.session.drop_engine();
                 failure(Value::Null, &Failure::Device("internal error (a bug in footprint); the request was dropped".into()))
             }
         };

@@ -1,0 +1,238 @@
+//! `footprint._footprint`, the native half of the Python package `footprint`: the engine of
+//! the service (`footprint::job::Session`) in the Python process, NumPy arrays in and out.
+//!
+//! The Python half (`renderer/python/footprint/__init__.py`) turns dicts and paths into JSON
+//! text and arrays; this module reads, checks and renders them with the code the program runs
+//! (`footprint::job`), with the GIL released while it works.
+
+mod textures;
+
+use footprint::job::{self, SceneSource, Session};
+use footprint_cpu::output;
+use footprint_cpu::prepare::Phases;
+use footprint_scene::error::Failure;
+use numpy::prelude::*;
+use numpy::{PyArray1, PyArray3};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
+use textures::ArrayTexture;
+
+create_exception!(_footprint, SceneError, PyValueError, "A scene (or a file it names, or an argument) is wrong. `problems` is a list of (JSON pointer, message); `file` names the scene.");
+create_exception!(_footprint, GpuError, PyRuntimeError, "The device failed (no adapter, a driver error, a lost device); the next call gets a fresh device.");
+create_exception!(
+    _footprint,
+    InternalError,
+    PyRuntimeError,
+    "A bug in footprint (a Rust panic), caught: the call failed, the renderer stays usable with a fresh device."
+);
+
+/// What one `Engine` keeps: the service's session and the textures registered by name.
+struct State {
+    session: Session,
+    registered: HashMap<String, ArrayTexture>,
+}
+
+/// One device and all of the engine's caches (pipelines, textures, targets, decoded images),
+/// like `footprint serve`. Calls from several threads take turns.
+#[pyclass(frozen, module = "footprint._footprint")]
+struct Engine {
+    state: Mutex<State>,
+}
+
+/// What a render gives back to Python: the sRGB image, the linear image if asked, the stats
+/// JSON if asked.
+type Frame = (Vec<u8>, (usize, usize), Option<Vec<f32>>, Option<String>);
+
+impl Engine {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        // A panic is caught inside the lock (`render`), so a poisoned lock holds a consistent
+        // state; its engine was dropped.
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+#[pymethods]
+impl Engine {
+    #[new]
+    #[pyo3(signature = (adapter=None))]
+    fn new(adapter: Option<String>) -> Engine {
+        Engine { state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }) }
+    }
+
+    /// Register `array` as the texture `name` (scenes name it with `{"array": name}`).
+    fn texture(&self, py: Python<'_>, name: String, array: &Bound<'_, PyAny>, srgb: bool) -> PyResult<()> {
+        let texture = textures::from_array(array, srgb).map_err(|e| bad_array(py, &name, e))?;
+        self.lock().registered.insert(name, texture);
+        Ok(())
+    }
+
+    /// Render a scene: `path` (a file; relative paths from its folder unless `base_dir` is
+    /// given) or `text` (JSON; relative paths from `base_dir`, default the working folder), with
+    /// `arrays` the call's own textures by name. Returns (srgb, linear or None, stats JSON or
+    /// None).
+    #[pyo3(signature = (*, path=None, text=None, name, base_dir, arrays, frames, linear, stats))]
+    #[allow(clippy::too_many_arguments)]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        path: Option<PathBuf>,
+        text: Option<String>,
+        name: String,
+        base_dir: Option<PathBuf>,
+        arrays: HashMap<String, (Bound<'py, PyAny>, bool)>,
+        frames: u32,
+        linear: bool,
+        stats: bool,
+    ) -> PyResult<(Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<String>)> {
+        let mut call = HashMap::new();
+        for (key, (array, srgb)) in &arrays {
+            call.insert(key.clone(), textures::from_array(array, *srgb).map_err(|e| bad_array(py, key, e))?);
+        }
+        let outcome = py.detach(|| {
+            let mut state = self.lock();
+            let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let state = &mut *state;
+                let text = match (path, text) {
+                    (Some(path), None) => {
+                        let (name, text, folder) = read_scene_file(&path)?;
+                        (name, text, base_dir.unwrap_or(folder))
+                    }
+                    (None, Some(text)) => (name, text, base_dir.unwrap_or_else(|| PathBuf::from("."))),
+                    _ => return Err(Failure::Device("render takes a path or a text".into())),
+                };
+                render_frame(state, text, &call, frames, linear, stats)
+            }));
+            match caught {
+                Ok(r) => {
+                    if let Err(f) = &r {
+                        state.session.after_failure(f);
+                    }
+                    r.map_err(Caught::Failure)
+                }
+                Err(panic) => {
+                    state.session.drop_engine();
+                    Err(Caught::Panic(panic_message(panic)))
+                }
+            }
+        });
+        // Ctrl-C while the frame rendered: the frame is done; raise KeyboardInterrupt now.
+        py.check_signals()?;
+        let (srgb, (h, w), lin, st) = outcome.map_err(|c| c.into_py_err(py))?;
+        let srgb = PyArray1::from_vec(py, srgb).reshape([h, w, 4])?;
+        let lin = lin.map(|v| PyArray1::from_vec(py, v).reshape([h, w, 4])).transpose()?;
+        Ok((srgb, lin, st))
+    }
+}
+
+/// The scene file's text, name and folder, read as the program reads it.
+fn read_scene_file(path: &std::path::Path) -> Result<(String, String, PathBuf), Failure> {
+    let name = path.display().to_string();
+    let text = footprint_scene::limits::read_regular_file(path, footprint_scene::limits::MAX_SCENE_FILE_BYTES)
+        .and_then(|b| String::from_utf8(b).map_err(|e| format!("the scene is not UTF-8 text: {e}")))
+        .map_err(|e| Failure::bad(&name, "", e))?;
+    Ok((name, text, path.parent().map(std::path::Path::to_owned).unwrap_or_default()))
+}
+
+/// Read, check and render one scene with the session's engine, as `footprint serve` does,
+/// array textures put in place of the placeholders `textures::substitute` made.
+fn render_frame(
+    state: &mut State,
+    (name, text, base_dir): (String, String, PathBuf),
+    call: &HashMap<String, ArrayTexture>,
+    frames: u32,
+    linear: bool,
+    want_stats: bool,
+) -> Result<Frame, Failure> {
+    let mut phases = Phases::default();
+    let (text, placed) = textures::substitute(&name, text, call, &state.registered)?;
+    let source = SceneSource::Inline { text, base_dir, name };
+    let (name, mut prepared) = job::read_scene(&source, &mut state.session.images, &mut phases)?;
+    textures::place(&mut prepared, placed);
+    job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
+    if !(1..=footprint_scene::limits::MAX_FRAMES).contains(&frames) {
+        return Err(Failure::bad(&name, "", format!("frames={frames} is outside 1..={}", footprint_scene::limits::MAX_FRAMES)));
+    }
+    let engine = state.session.engine(&mut phases)?;
+    let frame = engine.render(&name, &prepared, &mut phases, frames)?;
+    let srgb = phases.time("encode", || output::encode_srgb8(&frame.linear));
+    let size = (frame.height as usize, frame.width as usize);
+    let stats = want_stats.then(|| {
+        let stats = job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases);
+        serde_json::to_string(&stats).expect("stats serialise")
+    });
+    Ok((srgb, size, linear.then_some(frame.linear), stats))
+}
+
+/// Why a render failed, carried out of the GIL-free section.
+enum Caught {
+    Failure(Failure),
+    Panic(String),
+}
+
+impl Caught {
+    fn into_py_err(self, py: Python<'_>) -> PyErr {
+        match self {
+            Caught::Failure(Failure::BadInput { file, problems }) => {
+                let message = Failure::BadInput { file: file.clone(), problems: problems.clone() }.to_string();
+                let err = SceneError::new_err(message);
+                let pairs: Vec<(String, String)> = problems.into_iter().map(|p| (p.pointer, p.message)).collect();
+                let value = err.value(py);
+                // Setting attributes on a fresh exception instance cannot fail.
+                let _ = value.setattr("problems", pairs);
+                let _ = value.setattr("file", file);
+                err
+            }
+            Caught::Failure(Failure::Device(m)) => GpuError::new_err(m),
+            Caught::Panic(m) => InternalError::new_err(format!("internal error (a bug in footprint): {m}")),
+        }
+    }
+}
+
+fn panic_message(panic: Box<dyn std::any::Any + Send>) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
+}
+
+fn bad_array(py: Python<'_>, name: &str, message: String) -> PyErr {
+    Caught::Failure(Failure::bad("<arrays>", format!("/textures/{}", footprint_scene::error::pointer_token(name)), message))
+        .into_py_err(py)
+}
+
+/// The PNG the program writes for an sRGB image (H×W×4 uint8): the same encoder, the same bytes.
+#[pyfunction]
+fn png_bytes(py: Python<'_>, srgb: numpy::PyReadonlyArray3<'_, u8>) -> PyResult<pyo3::Py<pyo3::types::PyBytes>> {
+    let shape = srgb.shape();
+    if shape[2] != 4 {
+        return Err(PyValueError::new_err(format!("an sRGB image is H×W×4, not {shape:?}")));
+    }
+    let texels = srgb.as_array().iter().copied().collect::<Vec<u8>>();
+    let bytes = output::png_bytes(shape[1] as u32, shape[0] as u32, &texels).map_err(PyValueError::new_err)?;
+    Ok(pyo3::types::PyBytes::new(py, &bytes).unbind())
+}
+
+/// The `footprint` command line with `args` (the program's name first); returns its exit code.
+/// The process becomes the program: its panic hook and signal handlers are installed.
+#[pyfunction]
+fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
+    py.detach(|| footprint::main(args))
+}
+
+#[pymodule]
+fn _footprint(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Engine>()?;
+    m.add("SceneError", py.get_type::<SceneError>())?;
+    m.add("GpuError", py.get_type::<GpuError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add_function(wrap_pyfunction!(png_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    Ok(())
+}

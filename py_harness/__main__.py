@@ -1,7 +1,9 @@
 """Command line of the harness: ``python -m py_harness showcase [--out out/showcase]``,
 ``python -m py_harness chart compression|filtering|multipass [--out out/charts]``,
-``python -m py_harness chart antialiasing [--quick]`` and
-``python -m py_harness report [--out out/report] [--quick]``."""
+``python -m py_harness chart antialiasing [--quick]``,
+``python -m py_harness report [--out out/report] [--quick]`` and
+``python -m py_harness check SCENES_DIR --refs REFS_DIR [--bless] [--junit OUT.xml] [--html OUT_DIR]
+[--metric flip|psnr|max] [--tolerance FILE]``."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .check import golden
 from .core.paths import REPO_ROOT, SCENES_DIR
 from .families import registry
 
@@ -39,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "report")
     rp.add_argument("--quick", action="store_true", help="small images, few frames, short sweeps (the browser test's)")
     rp.add_argument("--page", action="append", dest="pages", help="only this page (its slug; repeatable)")
+    golden.add_arguments(sub.add_parser("check", help="golden images: render every scene under SCENES_DIR and "
+                                                      "compare each with REFS_DIR/<relative path>.png (exit 0 pass, "
+                                                      "1 fail, 2 bad input)"))
     return ap
 
 
@@ -48,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
         from .report import site
 
         return site.main(args.out.resolve(), quick=args.quick, pages=args.pages)
+    if args.cmd == "check":
+        return golden.run(args)
     if args.cmd == "chart":
         return registry.run(args)
     if args.cmd == "animate":

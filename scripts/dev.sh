@@ -58,6 +58,12 @@ install_rust_components() {
 build() {
     say "building the renderer (cargo build --release --locked)"
     cargo build --release --locked
+    # The Python package (pyproject.toml) into .venv, editable: `import footprint` is the
+    # binding built here, in the same target folder, so only the binding's own crates compile
+    # beyond the program's; py_harness is imported from the checkout. `pip install .` does the
+    # same into any environment, from a fresh build.
+    say "building the Python binding into $VENV (maturin develop --release --locked)"
+    "$VENV/bin/maturin" develop --release --locked -q
 }
 
 setup() {

@@ -11,14 +11,15 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from py_harness.core.renderer import OneShotBackend, Renderer  # noqa: E402
+from py_harness.core.renderer import OneShotBackend, Renderer, ServeBackend  # noqa: E402
 
 SEED = 20261213
 
 
 @pytest.fixture(scope="session")
 def renderer():
-    """The footprint program (built once if missing). FOOTPRINT_VERBOSE=1 streams its output."""
+    """The harness's default renderer: in this process through the binding (FOOTPRINT_BACKEND
+    chooses another). FOOTPRINT_VERBOSE=1 streams a process backend's output."""
     r = Renderer(verbose=bool(os.environ.get("FOOTPRINT_VERBOSE")))
     yield r
     r.close()
@@ -28,6 +29,14 @@ def renderer():
 def oneshot_renderer(renderer):
     """The same program, one process per render (the harness's fallback path)."""
     r = Renderer(renderer.binary, backend=OneShotBackend(renderer.binary))
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="session")
+def service_renderer(renderer):
+    """The same program as one long-lived ``footprint serve`` process."""
+    r = Renderer(renderer.binary, backend=ServeBackend(renderer.binary))
     yield r
     r.close()
 

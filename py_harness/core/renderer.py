@@ -1,10 +1,11 @@
-"""Drive the ``footprint`` program.
+"""Drive the renderer.
 
-``Renderer.render(scene)`` renders a scene (a file or a dict) and returns the sRGB PNG, the
-linear float image and the stats as arrays and a dict. The program is reached through a
-*backend*; the one here starts ``footprint render`` once per call. A long-lived "serve"
-backend (one process, device and pipeline cache kept warm, requests over stdin/stdout) can
-replace it behind the same API: it only has to implement :class:`Backend`.
+``Renderer.render(scene)`` renders a scene (a file or a dict) and returns the sRGB image, the
+linear float image and the stats as arrays and a dict. The renderer is reached through a
+*backend*: in this process through the Python binding (:class:`InProcessBackend`, the default
+when ``import footprint`` works), through one long-lived ``footprint serve`` process
+(:class:`ServeBackend`), or one ``footprint render`` process per call (:class:`OneShotBackend`);
+``FOOTPRINT_BACKEND=inprocess|serve|oneshot`` chooses.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 import subprocess_tee
@@ -79,20 +80,43 @@ class RenderError(RuntimeError):
         return parse_problems(self.stderr_lines)
 
 
-@dataclass
 class RenderResult:
-    """What one render produced. Arrays are loaded when the result is made."""
+    """What one render produced: ``srgb`` (uint8 H×W×4, the PNG's pixels), ``linear`` (float32
+    H×W×4, linear light, when asked for), ``stats`` (the stats JSON). ``png_path``,
+    ``linear_path`` and ``stats_path`` are the files, written when first asked for where the
+    backend did not write them (the in-process renderer writes none)."""
 
-    png_path: Path
-    linear_path: Path | None
-    stats_path: Path | None
-    srgb: np.ndarray  # uint8 H×W×4, as stored in the PNG
-    linear: np.ndarray | None  # float32 H×W×4, linear light
-    stats: dict  # the stats JSON
-    png_mode: str  # PIL mode of the PNG as written ("RGBA" by contract)
-    wall_s: float  # wall time of the call, process start included
-    stdout: str = ""
-    stderr: str = ""
+    def __init__(self, png_path: Path, linear_path: Path | None, stats_path: Path | None, srgb: np.ndarray,
+                 linear: np.ndarray | None, stats: dict, png_mode: str, wall_s: float, stdout: str = "",
+                 stderr: str = "", *, unwritten: Mapping[str, bytes | Callable[[], bytes]] | None = None):
+        self._png_path, self._linear_path, self._stats_path = png_path, linear_path, stats_path
+        self.srgb = srgb
+        self.linear = linear
+        self.stats = stats
+        self.png_mode = png_mode  # PIL mode of the PNG as written ("RGBA" by contract)
+        self.wall_s = wall_s  # wall time of the call, process start included
+        self.stdout = stdout
+        self.stderr = stderr
+        # The files not yet written, by attribute: their bytes, or how to make them.
+        self._unwritten = dict(unwritten or {})
+
+    def _file(self, which: str, path: Path | None) -> Path | None:
+        make = self._unwritten.pop(which, None)
+        if make is not None and path is not None:
+            path.write_bytes(make() if callable(make) else make)
+        return path
+
+    @property
+    def png_path(self) -> Path:
+        return self._file("png", self._png_path)
+
+    @property
+    def linear_path(self) -> Path | None:
+        return self._file("linear", self._linear_path)
+
+    @property
+    def stats_path(self) -> Path | None:
+        return self._file("stats", self._stats_path)
 
     @property
     def height(self) -> int:
@@ -235,10 +259,75 @@ class ServeBackend:
             self._stop()
 
 
-def default_backend(binary: Path, *, verbose: bool = False) -> Backend:
-    """The service when the program has one (it answers a trivial request), else one process
-    per render. ``FOOTPRINT_BACKEND=oneshot`` forces the latter."""
-    if os.environ.get("FOOTPRINT_BACKEND", "serve") != "oneshot":
+class InProcessBackend:
+    """The renderer in this process (``footprint.Renderer``, the Python binding): one device
+    and the engine's caches per adapter, no process and no files between the harness and the
+    frame. ``render`` writes the named files like the other backends; ``Renderer.render`` uses
+    :meth:`frame` and writes files only when asked for them."""
+
+    def __init__(self):
+        import footprint
+
+        self._footprint = footprint
+        self._renderers: dict[str | None, footprint.Renderer] = {}
+        self._lock = threading.Lock()
+
+    def renderer(self, adapter: str | None = None):
+        """The binding's Renderer for ``adapter``, made on first use."""
+        with self._lock:
+            if adapter not in self._renderers:
+                self._renderers[adapter] = self._footprint.Renderer(adapter)
+            return self._renderers[adapter]
+
+    def frame(self, scene_path: Path, *, linear: bool, stats: bool, adapter: str | None = None, frames: int = 1):
+        """Render the scene file; a :class:`RenderError` (exit code 2 or 3, the program's
+        message lines) when it fails, as the program would."""
+        fp = self._footprint
+        cmd = ["footprint.Renderer().render", str(scene_path)]
+        try:
+            return self.renderer(adapter).render(scene_path, linear=linear, stats=stats, frames=frames)
+        except fp.SceneError as e:
+            lines = str(e).splitlines()
+            raise RenderError(EXIT_BAD_INPUT, lines, cmd, message=str(e)) from e
+        except (fp.GpuError, fp.InternalError) as e:
+            message = f"error: {e}" if isinstance(e, fp.GpuError) else str(e)
+            raise RenderError(EXIT_INTERNAL, message.splitlines(), cmd, message=message) from e
+
+    def render(self, scene_path, png, linear, stats, adapter):
+        cmd = ["footprint.Renderer().render", str(scene_path)]
+        try:
+            res = self.frame(scene_path, linear=linear is not None, stats=stats is not None, adapter=adapter)
+        except RenderError as e:
+            return Outcome(e.returncode, "", e.message, cmd)
+        png.write_bytes(res.png())
+        if linear is not None:
+            linear.write_bytes(self.npy_bytes(res.linear))
+        if stats is not None:
+            stats.write_text(json.dumps(res.stats, indent=2), encoding="utf-8")
+        return Outcome(EXIT_OK, "", "", cmd)
+
+    def npy_bytes(self, linear: np.ndarray) -> bytes:
+        """The .npy file the program writes for a linear image, byte for byte."""
+        return self._footprint.npy_bytes(linear)
+
+    def close(self) -> None:
+        with self._lock:
+            self._renderers.clear()
+
+
+def default_backend(binary: Path | None = None, *, verbose: bool = False) -> Backend:
+    """``FOOTPRINT_BACKEND``: ``inprocess`` (the default: the Python binding, when it is
+    installed), ``serve`` (the service, when the program has one: it answers a trivial request)
+    or ``oneshot`` (one process per render, the last resort of the other two). ``binary``:
+    the program, found (and built if missing) only when a process backend is chosen."""
+    choice = os.environ.get("FOOTPRINT_BACKEND", "inprocess")
+    if choice == "inprocess":
+        try:
+            return InProcessBackend()
+        except ImportError:
+            choice = "serve"
+    binary = binary or find_binary()
+    if choice != "oneshot":
         serve = ServeBackend(binary, verbose=verbose)
         try:
             if serve.request({"command": "validate", "scene": {"camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}}}).get("ok"):
@@ -291,13 +380,22 @@ class Renderer:
         base_dir: Path | str = SCENES_DIR,
         backend: Backend | None = None,
     ):
-        self.binary = Path(binary) if binary else find_binary(build=build, verbose=True)
+        self._binary = Path(binary) if binary else None
+        self._build = build
         self.verbose = verbose
         self.base_dir = Path(base_dir)
-        self.backend: Backend = backend or default_backend(self.binary, verbose=verbose)
+        self.backend: Backend = backend or default_backend(self._binary, verbose=verbose)
         self._tmp = tempfile.TemporaryDirectory(prefix="footprint-")
         self._count = 0
         self._lock = threading.Lock()
+
+    @property
+    def binary(self) -> Path:
+        """The ``footprint`` program (found, and built if missing, on first use: the
+        in-process backend needs it only for ``run_raw``, ``info`` and ``schema``)."""
+        if self._binary is None:
+            self._binary = find_binary(build=self._build, verbose=True)
+        return self._binary
 
     # ------------------------------------------------------------------ lifetime
 
@@ -361,6 +459,15 @@ class Renderer:
         npy = wd / f"{stem}.npy" if linear else None
         stj = wd / f"{stem}.stats.json" if stats else None
         t0 = time.perf_counter()
+        if isinstance(self.backend, InProcessBackend):
+            res = self.backend.frame(scene_path, linear=linear, stats=stats, adapter=adapter)
+            wall = time.perf_counter() - t0
+            unwritten = {"png": res.png}
+            if npy is not None:
+                unwritten["linear"] = lambda: self.backend.npy_bytes(res.linear)
+            if stj is not None:
+                unwritten["stats"] = lambda: json.dumps(res.stats, indent=2).encode()
+            return RenderResult(png, npy, stj, res.srgb, res.linear, res.stats or {}, "RGBA", wall, unwritten=unwritten)
         out = self.backend.render(scene_path, png, npy, stj, adapter)
         wall = time.perf_counter() - t0
         if out.returncode != 0:

@@ -1,4 +1,4 @@
-"""Timed renders: a scene through the service with N frames, its linear image, stats and median
+"""Timed renders: a scene through the in-process renderer or the service with N frames, its linear image, stats and median
 frame times (GPU from timestamp queries where the adapter has them, else wall)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .renderer import EXIT_INTERNAL, Renderer, RenderError, ServeBackend
+from .renderer import EXIT_INTERNAL, InProcessBackend, Renderer, RenderError, ServeBackend
 
 
 @dataclass
@@ -37,7 +37,13 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
     path = renderer.scene_file(scene, base_dir=base_dir)
     png, npy, stj = workdir / f"{name}.png", workdir / f".{name}.npy", workdir / f".{name}.stats.json"
     backend = renderer.backend
-    if isinstance(backend, ServeBackend):
+    lin = None
+    if isinstance(backend, InProcessBackend):
+        res = backend.frame(path, linear=image, stats=True, frames=int(max(1, frames)))
+        st, lin = res.stats, res.linear
+        if image and keep_png:
+            png.write_bytes(res.png())
+    elif isinstance(backend, ServeBackend):
         req = {"scene": str(path), "frames": int(max(1, frames))}
         if image:
             req.update(linear=str(npy), stats=str(stj))
@@ -53,8 +59,7 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
         res = renderer.render(path, workdir=workdir, name=name)
         st = res.stats
         npy = res.linear_path
-    lin = None
-    if image:
+    if image and lin is None:
         lin = np.load(npy)
         npy.unlink(missing_ok=True)
     fr = st.get("frames") or {}

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 from skimage import data as skdata
 
-from py_harness.core.renderer import ServeBackend
+from py_harness.core.renderer import InProcessBackend, OneShotBackend, ServeBackend
 from py_harness.core.scenes import list_scenes, scene_id
 
 
@@ -74,17 +74,18 @@ def assert_same(a, b):
     assert strip(a.stats) == strip(b.stats)
 
 
-@pytest.mark.parametrize("backend", ["serve", "oneshot"])
-def test_busy_scene_is_deterministic(renderer, oneshot_renderer, backend, tmp_path):
-    """Twice in a row in one service (the second from its caches), and in two processes."""
-    r = renderer if backend == "serve" else oneshot_renderer
-    assert isinstance(r.backend, ServeBackend) == (backend == "serve")
+@pytest.mark.parametrize("backend", ["inprocess", "serve", "oneshot"])
+def test_busy_scene_is_deterministic(renderer, service_renderer, oneshot_renderer, backend, tmp_path):
+    """Twice in a row in this process and in one service (the second from their caches), and
+    in two processes."""
+    r = {"inprocess": renderer, "serve": service_renderer, "oneshot": oneshot_renderer}[backend]
+    assert isinstance(r.backend, {"inprocess": InProcessBackend, "serve": ServeBackend, "oneshot": OneShotBackend}[backend])
     photo = tmp_path / "photo.png"
     Image.fromarray(np.ascontiguousarray(skdata.astronaut()[::4, ::4])).save(photo)
     a, b = render_twice(r, busy_scene(photo), tmp_path)
     assert_same(a, b)
-    if backend == "serve":
-        assert any(res["reused"] for res in b.stats["resources"]), "the service's second render reused nothing"
+    if backend != "oneshot":
+        assert any(res["reused"] for res in b.stats["resources"]), "the second render reused nothing"
     # the scene is not trivially uniform (a blank image would be deterministic too)
     assert a.srgb[..., :3].std() > 10
 
@@ -93,10 +94,15 @@ SCENES = list_scenes()
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("backend", ["serve", "oneshot"])
 @pytest.mark.parametrize("path", SCENES, ids=[scene_id(p) for p in SCENES])
-def test_repo_scene_is_deterministic(renderer, oneshot_renderer, backend, path, tmp_path):
-    """Every showcase scene: twice in a row in one service, and in two separate processes."""
-    r = renderer if backend == "serve" else oneshot_renderer
-    a, b = render_twice(r, path, tmp_path)
+def test_repo_scene_is_deterministic(renderer, service_renderer, oneshot_renderer, path, tmp_path):
+    """Every showcase scene: twice in a row in this process (the binding; the second from its
+    caches), once in the service and once in a process of its own, all four the same bytes:
+    the binding's image is the program's, byte for byte."""
+    assert isinstance(renderer.backend, InProcessBackend)
+    a, b = render_twice(renderer, path, tmp_path)
     assert_same(a, b)
+    served = service_renderer.render(path, workdir=tmp_path / "served")
+    assert_same(a, served)
+    own = oneshot_renderer.render(path, workdir=tmp_path / "own")
+    assert_same(a, own)

@@ -128,12 +128,12 @@ def test_a_client_that_stops_reading_does_not_crash_the_service(renderer):
     assert "panicked" not in proc.stderr.read()
 
 
-def test_the_harness_uses_the_service(renderer):
+def test_the_harness_can_use_the_service(service_renderer):
     from py_harness.core.renderer import ServeBackend
 
-    assert isinstance(renderer.backend, ServeBackend)
-    a = renderer.render(GRAVEL, linear=False)
-    b = renderer.render(GRAVEL, linear=False)
+    assert isinstance(service_renderer.backend, ServeBackend)
+    a = service_renderer.render(GRAVEL, linear=False)
+    b = service_renderer.render(GRAVEL, linear=False)
     # One engine for both: its frame counter runs on, and the second compiles nothing.
     assert b.stats["engine"]["frames"] > a.stats["engine"]["frames"]
     assert b.stats["pipelines_compiled"] == 0

@@ -27,7 +27,7 @@ import numpy as np
 os.environ.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
 
 from ._footprint import Engine as _Engine  # noqa: E402
-from ._footprint import GpuError, InternalError, SceneError, __version__, png_bytes  # noqa: E402
+from ._footprint import GpuError, InternalError, SceneError, __version__, npy_bytes, png_bytes  # noqa: E402
 
 __all__ = [
     "Renderer",
@@ -38,6 +38,7 @@ __all__ = [
     "GpuError",
     "InternalError",
     "png_bytes",
+    "npy_bytes",
     "__version__",
 ]
 

@@ -217,6 +217,17 @@ fn png_bytes(py: Python<'_>, srgb: numpy::PyReadonlyArray3<'_, u8>) -> PyResult<
     Ok(pyo3::types::PyBytes::new(py, &bytes).unbind())
 }
 
+/// The `.npy` file the program writes for a linear image (H×W×4 float32): the same bytes.
+#[pyfunction]
+fn npy_bytes(py: Python<'_>, linear: numpy::PyReadonlyArray3<'_, f32>) -> PyResult<pyo3::Py<pyo3::types::PyBytes>> {
+    let shape = linear.shape();
+    if shape[2] != 4 {
+        return Err(PyValueError::new_err(format!("a linear image is H×W×4, not {shape:?}")));
+    }
+    let values = linear.as_array().iter().copied().collect::<Vec<f32>>();
+    Ok(pyo3::types::PyBytes::new(py, &output::npy_bytes(shape[1] as u32, shape[0] as u32, &values)).unbind())
+}
+
 /// The `footprint` command line with `args` (the program's name first); returns its exit code.
 /// The process becomes the program: its panic hook and signal handlers are installed.
 #[pyfunction]
@@ -233,6 +244,7 @@ fn _footprint(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GpuError", py.get_type::<GpuError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add_function(wrap_pyfunction!(png_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(npy_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     Ok(())
 }

@@ -1,0 +1,222 @@
+"""The Python binding, ``import footprint``: the in-process renderer with NumPy in and out.
+
+Byte-for-byte equality with the program over every scene in scenes/ is checked by
+tests/system/test_determinism.py (the harness renders through the binding by default)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import footprint
+
+ROOT = Path(__file__).resolve().parents[2]
+GRAVEL = ROOT / "scenes" / "filtering" / "gravel_plane.json"
+GRAVEL_PNG = ROOT / "scenes" / "textures" / "gravel.png"
+
+
+@pytest.fixture(scope="module")
+def fp():
+    return footprint.Renderer()
+
+
+def gravel_with(texture) -> dict:
+    """The foundation scene with its gravel photo replaced by ``texture``."""
+    scene = json.loads(GRAVEL.read_text())
+    scene["textures"]["gravel"] = texture
+    return scene
+
+
+def test_version_is_the_workspaces():
+    cargo = tomllib.loads((ROOT / "Cargo.toml").read_text())
+    assert footprint.__version__ == cargo["workspace"]["package"]["version"]
+
+
+def test_png_is_the_programs(fp, renderer, tmp_path):
+    res = fp.render(GRAVEL)
+    assert res.srgb.shape == (384, 384, 4) and res.srgb.dtype == np.uint8
+    assert res.linear is None and res.stats is None
+    cp = renderer.run_raw(["render", GRAVEL, "-o", tmp_path / "cli.png", "--linear", tmp_path / "cli.npy"])
+    assert cp.returncode == 0, cp.stderr
+    assert res.png() == (tmp_path / "cli.png").read_bytes()
+    assert res._repr_png_() == res.png()
+    lin = fp.render(GRAVEL, linear=True, stats=True)
+    assert lin.linear.dtype == np.float32 and lin.linear.shape == (384, 384, 4)
+    assert footprint.npy_bytes(lin.linear) == (tmp_path / "cli.npy").read_bytes()
+    assert lin.stats["scene"] == str(GRAVEL) and lin.stats["size"] == [384, 384]
+
+
+def test_a_dict_and_json_text_render_like_the_file(fp):
+    by_path = fp.render(GRAVEL).srgb
+    scene = json.loads(GRAVEL.read_text())
+    assert np.array_equal(fp.render(scene, base_dir=GRAVEL.parent).srgb, by_path)
+    assert np.array_equal(fp.render(json.dumps(scene), base_dir=GRAVEL.parent).srgb, by_path)
+
+
+def test_array_textures_render_like_the_file(fp):
+    """The photo as uint8, uint16 and float32 arrays, in the call and registered: the same
+    pixels as the PNG file (the engine's textures are 8-bit; the conversions are exact here)."""
+    expected = fp.render(GRAVEL).srgb
+    rgba = np.asarray(Image.open(GRAVEL_PNG).convert("RGBA"))
+    rgb = rgba[..., :3]
+    for array in (rgba, rgb, rgb.astype(np.uint16) * 257, rgb.astype(np.float32) / 255):
+        got = fp.render(gravel_with(array), base_dir=GRAVEL.parent).srgb
+        assert np.array_equal(got, expected), array.dtype
+    fp.texture("photo", rgb)
+    assert np.array_equal(fp.render(gravel_with({"array": "photo"}), base_dir=GRAVEL.parent).srgb, expected)
+    # srgb=False reads the same values as linear light: the sRGB image comes out brighter
+    bright = fp.render(gravel_with({"array": rgb, "srgb": False}), base_dir=GRAVEL.parent).srgb
+    assert bright[..., :3].mean() > expected[..., :3].mean() + 5
+
+
+def test_an_array_is_uploaded_again_only_when_it_changed(fp):
+    photo = np.asarray(Image.open(GRAVEL_PNG).convert("RGB")).copy()
+    scene = gravel_with({"array": "edited"})
+
+    def uploads():
+        return fp.render(scene, base_dir=GRAVEL.parent, stats=True).stats["engine"]["textures_uploaded"]
+
+    fp.texture("edited", photo)
+    first = uploads()
+    fp.texture("edited", photo)  # the same contents again
+    assert uploads() == first
+    photo[:8] = 0
+    fp.texture("edited", photo)
+    assert uploads() == first + 1
+
+
+def test_bad_input_is_a_scene_error_with_pointers(fp):
+    with pytest.raises(footprint.SceneError) as e:
+        fp.render({"camera": {"eye": [0, 0, 1], "target": [0, 0, 1]}, "output": {"width": 0}})
+    assert isinstance(e.value, ValueError)
+    pointers = [p for p, _ in e.value.problems]
+    assert "/output/width" in pointers, e.value.problems
+    with pytest.raises(footprint.SceneError) as e:
+        fp.render(gravel_with({"array": "nobody registered this"}), base_dir=GRAVEL.parent)
+    assert e.value.problems[0][0] == "/textures/gravel/array"
+    for array in (np.zeros((4, 4, 5), np.uint8), np.zeros((4, 4), np.int64), np.full((2, 2), np.nan, np.float32)):
+        with pytest.raises(footprint.SceneError):
+            fp.render(gravel_with(array), base_dir=GRAVEL.parent)
+    with pytest.raises(footprint.SceneError):
+        fp.render(ROOT / "no such scene.json")
+    assert fp.render(GRAVEL).srgb.shape == (384, 384, 4)  # still usable
+
+
+def test_a_device_error_is_a_gpu_error():
+    with pytest.raises(footprint.GpuError):
+        footprint.Renderer(adapter="no adapter has this name").render(GRAVEL)
+
+
+def test_the_gil_is_released_while_rendering(fp):
+    """Another Python thread runs while the native render works (with the GIL held it could not)."""
+    count, stop = [0], threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            count[0] += 1
+
+    t = threading.Thread(target=spin)
+    t.start()
+    try:
+        before = count[0]
+        fp._engine.render(path=str(GRAVEL), name=str(GRAVEL), base_dir=None, arrays={}, frames=10, linear=False, stats=False)
+        during = count[0] - before
+    finally:
+        stop.set()
+        t.join()
+    assert during > 0
+
+
+def test_threads_take_turns_on_one_renderer(fp):
+    expected = fp.render(GRAVEL).srgb
+    results, errors = [], []
+
+    def work():
+        try:
+            results.append(fp.render(GRAVEL).srgb)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and len(results) == 3
+    assert all(np.array_equal(r, expected) for r in results)
+
+
+def test_ctrl_c_raises_keyboard_interrupt_after_the_frame(fp):
+    timer = threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        fp.render(GRAVEL, frames=40)
+    timer.join()
+    assert fp.render(GRAVEL).srgb.shape == (384, 384, 4)
+
+
+def test_compare_shows_two_images_and_their_flip_map(fp):
+    a = fp.render(GRAVEL)
+    scene = json.loads(GRAVEL.read_text())
+    scene["camera"]["eye"] = [0.05, 0.6, 2]
+    b = fp.render(scene, base_dir=GRAVEL.parent)
+    same, other = footprint.compare(a, a), footprint.compare(a, b)
+    assert same.mean_flip == 0.0 and other.mean_flip > 0.01
+    assert other.image().shape == (384, 3 * 384, 4)
+    assert other._repr_png_().startswith(b"\x89PNG")
+    with pytest.raises(ValueError):
+        footprint.compare(a, a.srgb[:10])
+
+
+def test_the_footprint_command_is_the_program(tmp_path):
+    exe = shutil.which("footprint", path=str(Path(sys.executable).parent))
+    assert exe, "the package's footprint command is not beside the interpreter"
+    cp = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    assert cp.returncode == 0 and cp.stdout.strip() == f"footprint {footprint.__version__}"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"camera": 1}')
+    cp = subprocess.run([exe, "validate", bad], capture_output=True, text=True)
+    assert cp.returncode == 2 and re.search(r"bad\.json: /camera: ", cp.stderr), cp.stderr
+    cp = subprocess.run([exe, "serve"], input='{"command": "validate", "scene": {"camera": 1}}\n', capture_output=True,
+                        text=True)
+    assert cp.returncode == 0 and json.loads(cp.stdout)["exit_code"] == 2
+
+
+def test_the_fuzz_corpus_through_the_binding(fp):
+    """Every committed fuzz case in one interpreter: each renders (at most 16×16) or raises
+    one of the package's exceptions, and the renderer renders afterwards."""
+    corpus = sorted((ROOT / "fuzz" / "corpus" / "scene").iterdir())
+    files = ROOT / "fuzz" / "files"
+    outcomes = {"rendered": 0, "SceneError": 0}
+    for case in corpus:
+        text = case.read_bytes().decode("utf-8", errors="replace")
+        try:
+            scene = json.loads(text)
+        except ValueError:
+            scene = None
+        if isinstance(scene, dict) and isinstance(scene.get("output"), dict):
+            out = scene["output"]
+            for k in ("width", "height"):
+                if isinstance(out.get(k), int) and not isinstance(out.get(k), bool):
+                    out[k] = min(out[k], 16)
+            text = json.dumps(scene)
+        try:
+            fp.render(text if text.lstrip().startswith("{") else case, base_dir=files)
+            outcomes["rendered"] += 1
+        except (footprint.SceneError, footprint.GpuError, footprint.InternalError) as e:
+            outcomes[type(e).__name__] = outcomes.get(type(e).__name__, 0) + 1
+    assert sum(outcomes.values()) == len(corpus)
+    assert outcomes.get("InternalError", 0) == 0, outcomes
+    assert fp.render(GRAVEL).srgb.shape == (384, 384, 4)

@@ -24,7 +24,7 @@ from PIL import Image
 from ..core import metrics
 from ..core.renderer import Renderer, RenderError
 from ..core.scenes import list_scenes
-from .tolerance import METRICS, Tolerances, ToleranceError
+from .tolerance import METRICS, ToleranceError, Tolerances
 
 EXIT_PASS, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 

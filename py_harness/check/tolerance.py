@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
+
+import tomllib
 
 METRICS = ("flip", "psnr", "max")
 

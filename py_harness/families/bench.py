@@ -8,6 +8,10 @@ measured beside it (absolute times on lavapipe are noisy and machine-dependent):
 - warm frame: the median of N frames of the foundation plane in the service (encode, submit,
   wait), against the same plane drawn by the bare program (`py_harness.oracles.bare_plane`);
 - a second render of the same scene in the service, against a cold one-shot render;
+- in this process (the Python binding): a repeat render of the foundation plane against its
+  own frame's GPU time + readback, against the service's second render and against a cold
+  one-shot render; and a sweep of variants of it (a camera that moves, one render each)
+  against the frames' own throughput (their GPU time + readback);
 - per-phase costs of every showcase scene, cold and warm;
 - frame time against resolution (128² → 2048²) and against object count (1 → 10 000).
 """
@@ -67,6 +71,34 @@ def _warm(service: ServeBackend, scene, frames: int, png: Path | None = None) ->
             "pipelines_compiled": st["pipelines_compiled"]}
 
 
+def _in_process(repeats: int, variants: int) -> dict:
+    """The binding's repeat render of the plane (sRGB array out, no file), median of
+    ``repeats``, with each render's own frame GPU time + readback; then ``variants`` variants of
+    the plane, each its own scene (the camera moves), one render each."""
+    import footprint
+
+    fp = footprint.Renderer()
+    fp.render(PLANE)  # the device, pipelines and texture, made once
+    walls, own = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        st = fp.render(PLANE, stats=True).stats
+        walls.append((time.perf_counter() - t) * 1000)
+        own.append(st["frames"]["median_gpu_ms"] + st["phases_ms"]["readback"])
+    base = load_scene(PLANE)
+    base["textures"]["gravel"]["file"] = str((PLANE.parent / base["textures"]["gravel"]["file"]).resolve())
+    frames_ms = 0.0
+    t = time.perf_counter()
+    for k in range(variants):
+        sc = variant(base, {"/camera/eye": [0.4 * (k / variants - 0.5), 0.6, 2]})
+        st = fp.render(sc, stats=True).stats
+        frames_ms += st["frames"]["median_gpu_ms"] + st["phases_ms"]["readback"]
+    sweep_ms = (time.perf_counter() - t) * 1000
+    return {"repeat_ms": statistics.median(walls), "repeat_runs_ms": walls,
+            "frame_gpu_plus_readback_ms": statistics.median(own), "sweep_variants": variants,
+            "sweep_wall_ms": sweep_ms, "sweep_frames_ms": frames_ms}
+
+
 def _objects_scene(n: int) -> dict:
     """n small lit cubes on a grid filling the same view."""
     side = max(1, round(n ** 0.5))
@@ -85,7 +117,7 @@ def run(out: Path, *, frames: int = 30, quick: bool = False) -> dict:
     resolutions = [128, 256, 512] if quick else [128, 256, 512, 1024, 2048]
     counts = [1, 10, 100] if quick else [1, 10, 100, 1000, 10000]
     scenes = [PLANE] if quick else list_scenes()
-    steps = 2 + repeats + 2 + len(scenes) + len(resolutions) + len(counts)
+    steps = 2 + repeats + 3 + len(scenes) + len(resolutions) + len(counts)
     result: dict = {"machine": {"platform": platform.platform(), "python": platform.python_version()},
                     "date": time.strftime("%Y-%m-%d %H:%M:%S"), "frames": frames}
     with tempfile.TemporaryDirectory() as tmpdir, Renderer(backend=None) as r, tqdm(total=steps, desc="bench", unit="step") as bar:
@@ -117,6 +149,17 @@ def run(out: Path, *, frames: int = 30, quick: bool = False) -> dict:
             "cold_start_vs_bare_process": result["cold"]["process_ms"] / bare["process_ms"],
             "cold_one_shot_vs_second_service_render": result["cold"]["process_ms"] / second["request_ms"],
         }
+
+        bar.set_postfix_str("in process")
+        inproc = _in_process(10 if quick else 30, 100 if quick else 1000)
+        bar.update()
+        result["in_process"] = inproc
+        result["ratios"].update({
+            "in_process_repeat_vs_frame_gpu_plus_readback": inproc["repeat_ms"] / inproc["frame_gpu_plus_readback_ms"],
+            "service_second_render_vs_in_process_repeat": second["request_ms"] / inproc["repeat_ms"],
+            "cold_one_shot_vs_in_process_repeat": result["cold"]["process_ms"] / inproc["repeat_ms"],
+            "sweep_throughput_vs_frames": inproc["sweep_frames_ms"] / inproc["sweep_wall_ms"],
+        })
 
         per_scene = []
         for path in scenes:
@@ -207,6 +250,13 @@ def summary(result: dict) -> str:
         f"bare whole process {bare['process_ms']:.0f} ms -> {r['cold_start_vs_bare_process']:.2f}x",
         f"second render in the service: {svc['second_request']['request_ms']:.1f} ms -> cold one-shot is "
         f"{r['cold_one_shot_vs_second_service_render']:.0f}x slower (target >= 20x)",
+        f"in process (the binding), repeat render {result['in_process']['repeat_ms']:.2f} ms: "
+        f"{r['in_process_repeat_vs_frame_gpu_plus_readback']:.2f}x its frame's GPU time + readback (target <= 1.3x); "
+        f"the service's second render is {r['service_second_render_vs_in_process_repeat']:.1f}x it; "
+        f"the cold one-shot {r['cold_one_shot_vs_in_process_repeat']:.0f}x (target >= 30x)",
+        f"sweep of {result['in_process']['sweep_variants']} variants through the binding: "
+        f"{result['in_process']['sweep_wall_ms'] / 1000:.1f} s, {r['sweep_throughput_vs_frames']:.0%} of the frames' "
+        f"own throughput (target >= 80%)",
         "per scene: cold process ms / warm frame ms (GPU ms)",
     ]
     for s in result["scenes"]:

@@ -13,14 +13,13 @@ import signal
 import subprocess
 import sys
 import threading
-import tomllib
 from pathlib import Path
 
+import footprint
 import numpy as np
 import pytest
+import tomllib
 from PIL import Image
-
-import footprint
 
 ROOT = Path(__file__).resolve().parents[2]
 GRAVEL = ROOT / "scenes" / "filtering" / "gravel_plane.json"

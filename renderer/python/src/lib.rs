@@ -21,8 +21,18 @@ use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 use textures::ArrayTexture;
 
-create_exception!(_footprint, SceneError, PyValueError, "A scene (or a file it names, or an argument) is wrong. `problems` is a list of (JSON pointer, message); `file` names the scene.");
-create_exception!(_footprint, GpuError, PyRuntimeError, "The device failed (no adapter, a driver error, a lost device); the next call gets a fresh device.");
+create_exception!(
+    _footprint,
+    SceneError,
+    PyValueError,
+    "A scene (or a file it names, or an argument) is wrong. `problems` is a list of (JSON pointer, message); `file` names the scene."
+);
+create_exception!(
+    _footprint,
+    GpuError,
+    PyRuntimeError,
+    "The device failed (no adapter, a driver error, a lost device); the next call gets a fresh device."
+);
 create_exception!(
     _footprint,
     InternalError,
@@ -46,6 +56,9 @@ struct Engine {
 /// What a render gives back to Python: the sRGB image, the linear image if asked, the stats
 /// JSON if asked.
 type Frame = (Vec<u8>, (usize, usize), Option<Vec<f32>>, Option<String>);
+
+/// The sRGB image, the linear one if asked for, the stats JSON if asked for, as Python sees them.
+type Images<'py> = (Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<String>);
 
 impl Engine {
     fn lock(&self) -> MutexGuard<'_, State> {
@@ -87,7 +100,7 @@ impl Engine {
         frames: u32,
         linear: bool,
         stats: bool,
-    ) -> PyResult<(Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<String>)> {
+    ) -> PyResult<Images<'py>> {
         let mut call = HashMap::new();
         for (key, (array, srgb)) in &arrays {
             call.insert(key.clone(), textures::from_array(array, *srgb).map_err(|e| bad_array(py, key, e))?);
@@ -201,8 +214,7 @@ fn panic_message(panic: Box<dyn std::any::Any + Send>) -> String {
 }
 
 fn bad_array(py: Python<'_>, name: &str, message: String) -> PyErr {
-    Caught::Failure(Failure::bad("<arrays>", format!("/textures/{}", footprint_scene::error::pointer_token(name)), message))
-        .into_py_err(py)
+    Caught::Failure(Failure::bad("<arrays>", format!("/textures/{}", footprint_scene::error::pointer_token(name)), message)).into_py_err(py)
 }
 
 /// The PNG the program writes for an sRGB image (H×W×4 uint8): the same encoder, the same bytes.

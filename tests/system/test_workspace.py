@@ -1,4 +1,4 @@
-"""The workspace's crates by role: the import direction scene ← cpu ← gpu ← cli is Cargo's,
+"""The workspace's crates by role: the import direction scene ← cpu ← gpu ← cli ← python is Cargo's,
 and the scene format and the CPU side build without wgpu (tools that only read scenes, the
 fuzz target and the baker need no GPU stack)."""
 
@@ -17,6 +17,7 @@ DIRECTION = {
     "footprint-cpu": {"footprint-scene"},
     "footprint-gpu": {"footprint-scene", "footprint-cpu"},
     "footprint": {"footprint-scene", "footprint-cpu", "footprint-gpu"},
+    "footprint-python": {"footprint-scene", "footprint-cpu", "footprint-gpu", "footprint"},
 }
 
 

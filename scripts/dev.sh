@@ -63,7 +63,7 @@ build() {
     # beyond the program's; py_harness is imported from the checkout. `pip install .` does the
     # same into any environment, from a fresh build.
     say "building the Python binding into $VENV (maturin develop --release --locked)"
-    "$VENV/bin/maturin" develop --release --locked -q
+    VIRTUAL_ENV="$VENV" "$VENV/bin/maturin" develop --release --locked -q
 }
 
 setup() {

@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import footprint
@@ -119,13 +120,19 @@ def test_a_device_error_is_a_gpu_error():
 
 
 def test_the_gil_is_released_while_rendering(fp):
-    """Another Python thread runs while the native render works (with the GIL held it could not)."""
+    """Another Python thread runs while the native render works. With a switch interval far
+    longer than the test, the GIL changes hands only where a thread lets it go: the spinning
+    thread at each sleep(0), this one only inside the render, if the render lets it go."""
+    fp.render(GRAVEL)  # the device and the caches, made before the measured call
     count, stop = [0], threading.Event()
 
     def spin():
         while not stop.is_set():
             count[0] += 1
+            time.sleep(0)
 
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
     t = threading.Thread(target=spin)
     t.start()
     try:
@@ -135,6 +142,7 @@ def test_the_gil_is_released_while_rendering(fp):
     finally:
         stop.set()
         t.join()
+        sys.setswitchinterval(interval)
     assert during > 0
 
 

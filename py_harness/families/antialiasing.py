@@ -8,18 +8,21 @@ For each scene:
   in linear light, the renderer's own ``ssaa`` with factor 8);
 - every method the renderer offers: ``none``; ``msaa-N`` for each sample count the adapter
   offers (``footprint info``: ``render_target.msaa_sample_counts``); ``ssaa-KxK`` and
-  ``ssaa-KxK-rot`` (ordered and rotated grid) for K = 2, 3, 4; ``fxaa``; ``smaa`` — rendered
+  ``ssaa-KxK-rot`` (ordered and rotated grid) for K = 2, 3, 4; ``fxaa``; ``mlaa`` (the compact
+  morphological filter); ``smaa`` (the reference SMAA 1×, through the ``smaa`` crate) — rendered
   through the service with ``frames`` frames, the median GPU time per frame (every pass of the
   frame, from timestamp queries) and each pass's GPU time from the stats, scored with FLIP,
   PSNR and SSIM against the reference;
 - a chart of FLIP against time (log x) with the Pareto front, error maps, a side-by-side sheet
   with magnified crops where the methods differ most, and a CSV and JSON of every row with its
-  time relative to ``none``.
+  time relative to ``none``;
+- the morphological methods against ``none`` per scene (``morphological`` in the JSON): where
+  SMAA and MLAA remove edge error and where they add it.
 
 Then two sweeps drive the methods into their failure regions (``sweep_<name>.png``, in the
 JSON): the angle of a straight edge, 0° to 45° (where a rotated grid's lattice lines up with
 the edge, and what the post-processes do to edges already right), and the width of thin lines,
-0.1 to 4 pixels (below a sample spacing, and below the pixel that FXAA and SMAA need).
+0.1 to 4 pixels (below a sample spacing, and below the pixel that the post-processes need).
 """
 
 from __future__ import annotations
@@ -42,6 +45,10 @@ from ..core.timing import render_timed
 AA_DIR = SCENES_DIR / "antialiasing"
 REFERENCE_FACTOR = 8
 SSAA_FACTORS = (2, 3, 4)
+# The post-process methods, in the chart's order: FXAA, the compact MLAA, the reference SMAA.
+POST_PROCESSES = ("fxaa", "mlaa", "smaa")
+# The morphological methods compared with none per scene (``morphological``).
+MORPHOLOGICAL = ("mlaa", "smaa")
 FAMILY_COLOURS = {"none": "#000000", "msaa": "#1f77b4", "ssaa": "#2ca02c", "post-process": "#d62728"}
 
 
@@ -66,7 +73,7 @@ def methods(info: Mapping) -> list[Method]:
             for grid in info["vocabulary"].get("ssaa_grid", ["ordered"]):
                 suffix = "" if grid == "ordered" else f"-{grid[:3]}"
                 out.append(Method(f"ssaa-{k}x{k}{suffix}", {"method": "ssaa", "factor": k, "grid": grid}, "ssaa"))
-    for post in ("fxaa", "smaa"):
+    for post in POST_PROCESSES:
         if post in names:
             out.append(Method(post, {"method": post}, "post-process"))
     return out
@@ -232,14 +239,37 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
         **summary_head("antialiasing", opts, info),
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),
         "scenes": results,
+        "morphological": morphological(results),
         "sweeps": sweeps,
     }
     write_results(opts.out, "antialiasing", summary, [row for res in results for row in res["methods"]], CSV_FIELDS)
     return summary
 
 
+def morphological(results: Sequence[Mapping]) -> list[dict]:
+    """Per scene, FLIP of none and of each morphological method against the reference, and
+    whether each removes edge error (FLIP below none's): every pixel no edge touches is the
+    same in all of them, so the difference is the edges'."""
+    out = []
+    for res in results:
+        flips = {m["label"]: m["flip"] for m in res["methods"]}
+        if "none" not in flips:
+            continue
+        row = {"scene": res["scene"], "none": flips["none"]}
+        for k in MORPHOLOGICAL:
+            if k in flips:
+                row[k] = flips[k]
+                row[f"{k}_improves"] = bool(flips[k] < flips["none"])
+        out.append(row)
+    return out
+
+
 def summary_text(summary: Mapping) -> str:
-    lines = []
+    lines = ["morphological methods against none (FLIP against the reference):"] if summary.get("morphological") else []
+    for row in summary.get("morphological", []):
+        verdict = ", ".join(f"{k} {row[k]:.4f} ({'better' if row[f'{k}_improves'] else 'WORSE'})"
+                            for k in MORPHOLOGICAL if k in row)
+        lines.append(f"  {row['scene']}: none {row['none']:.4f}; {verdict}")
     for res in summary["scenes"]:
         lines.append(f"\n{res['scene']} ({res['size'][0]}×{res['size'][1]}), reference ssaa {REFERENCE_FACTOR}×{REFERENCE_FACTOR}")
         lines.append(f"  {'method':<16} {'FLIP':>8} {'PSNR':>7} {'GPU ms':>9} {'× none':>7} {'AA bytes':>10}  passes (GPU ms)  pareto")
@@ -304,7 +334,7 @@ FAIL_RATIO = 0.75
 
 
 def sweep_methods(info: Mapping) -> list[Method]:
-    keep = {"none", "fxaa", "smaa", "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
+    keep = {"none", *POST_PROCESSES, "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
     ms = methods(info)
     return [m for m in ms if m.label in keep or m.family == "msaa"]
 

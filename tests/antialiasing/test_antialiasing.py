@@ -104,11 +104,12 @@ def test_alpha_to_coverage_covers_the_nearest_number_of_samples(renderer, msaa_c
         assert res.stats["alpha_to_coverage"]["coverage_offset"] == pytest.approx(-0.5 / n, abs=0.5 / n)
 
 
-def test_fxaa_and_smaa_smooth_a_long_straight_edge(renderer):
+def test_the_post_processes_smooth_a_long_straight_edge(renderer):
     # Their home ground: a square rotated by 5°, its edges long shallow staircases. Measured:
-    # none 0.0437, fxaa 0.0255 (0.58×), smaa 0.0166 (0.38×). Asserted below 0.75× and 0.5×.
-    f = flip_against_reference(renderer, antialiasing.edge_scene(5.0), {m: {"method": m} for m in ("none", "fxaa", "smaa")})
-    assert f["fxaa"] < 0.75 * f["none"] and f["smaa"] < 0.5 * f["none"], f
+    # none 0.0437, fxaa 0.0255 (0.58×), mlaa 0.0166 (0.38×), smaa 0.0160 (0.37×). Asserted
+    # below 0.75×, 0.5× and 0.5×.
+    f = flip_against_reference(renderer, antialiasing.edge_scene(5.0), {m: {"method": m} for m in ("none", "fxaa", "mlaa", "smaa")})
+    assert f["fxaa"] < 0.75 * f["none"] and f["mlaa"] < 0.5 * f["none"] and f["smaa"] < 0.5 * f["none"], f
 
 
 def flat_scene(colour, background) -> dict:
@@ -120,7 +121,7 @@ def flat_scene(colour, background) -> dict:
                                            "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]]}}, "material": "flat"}]}
 
 
-@pytest.mark.parametrize("post", ["fxaa", "smaa"])
+@pytest.mark.parametrize("post", ["fxaa", "mlaa", "smaa"])
 def test_post_processes_never_change_a_pixel_of_a_flat_image(renderer, post):
     for colour in ([0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0], [0.2, 0.5, 0.9, 1.0], [0.0031, 0.7, 0.04, 0.5]):
         sc = flat_scene(colour, [1.0, 0.0, 1.0, 1.0])
@@ -203,7 +204,7 @@ def test_bad_antialiasing_values_exit_2_with_the_json_pointer(renderer, tmp_path
 
 def settings(msaa_counts) -> dict:
     return {"msaa": {"method": "msaa", "samples": msaa_counts[0]}, "ssaa": {"method": "ssaa", "factor": 3, "grid": "rotated"},
-            "fxaa": {"method": "fxaa"}, "smaa": {"method": "smaa"}}
+            "fxaa": {"method": "fxaa"}, "mlaa": {"method": "mlaa"}, "smaa": {"method": "smaa"}}
 
 
 def test_each_method_gives_the_same_bytes_twice(renderer, msaa_counts):
@@ -223,7 +224,8 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
     assert shape(none) == shape(plain)
     assert [p["name"] for p in plain["passes"]] == ["main"] and "antialiasing" not in plain
     labels = {r["label"] for r in plain["resources"]}
-    assert labels.isdisjoint({"msaa colour target", "sample layers", "aa input", "smaa edges", "smaa weights"})
+    assert labels.isdisjoint({"msaa colour target", "sample layers", "aa input", "mlaa edges", "mlaa weights", "smaa edges",
+                              "smaa weights", "smaa area texture", "smaa search texture"})
     pixels = 48 * 36
     for name, s in settings(msaa_counts).items():
         st = render(renderer, sc, s).stats
@@ -240,9 +242,14 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
             assert res["sample layers"]["bytes"] == pixels * 8 * 9
         if name == "fxaa":
             assert names == ["main", "fxaa"] and res["aa input"]["bytes"] == pixels * 8
+        if name == "mlaa":
+            assert names == ["main", "mlaa_edges", "mlaa_weights", "mlaa_blend"]
+            assert res["mlaa edges"]["bytes"] == pixels * 2 and res["mlaa weights"]["bytes"] == pixels * 8
         if name == "smaa":
-            assert names == ["main", "smaa_edges", "smaa_weights", "smaa_blend"]
-            assert res["smaa edges"]["bytes"] == pixels * 2 and res["smaa weights"]["bytes"] == pixels * 8
+            # The crate's three passes in its own submission, timed as one.
+            assert names == ["main", "smaa"] and st["passes"][1]["reads"] == ["aa input", "smaa area texture", "smaa search texture"]
+            assert res["aa input"]["bytes"] == pixels * 8 and res["smaa edges"]["bytes"] == pixels * 2
+            assert res["smaa weights"]["bytes"] == pixels * 4 and res["smaa area texture"]["bytes"] == 160 * 560 * 2
         if st["frames"]["gpu_ms"] is not None:
             assert all(p["gpu_time_ms"] is not None and p["gpu_time_ms"] >= 0 for p in st["passes"]), st["passes"]
             # A frame's GPU time is all its passes'.
@@ -254,18 +261,22 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
 
 def test_the_chart_lists_every_method_the_adapter_offers(renderer, msaa_counts):
     labels = [m.label for m in antialiasing.methods(renderer.info())]
-    assert labels[0] == "none" and labels[-2:] == ["fxaa", "smaa"]
+    assert labels[0] == "none" and labels[-3:] == ["fxaa", "mlaa", "smaa"]
     assert [f"msaa-{n}" for n in msaa_counts] == [l for l in labels if l.startswith("msaa")]
     assert {f"ssaa-{k}x{k}{g}" for k in (2, 3, 4) for g in ("", "-rot")} <= set(labels)
 
 
 def test_quick_chart_writes_its_outputs(tmp_path):
-    opts = antialiasing.Options.make(tmp_path, True, scenes=["thin_lines"], methods=["none", "msaa-4", "ssaa-2x2", "fxaa"],
+    opts = antialiasing.Options.make(tmp_path, True, scenes=["thin_lines"], methods=["none", "msaa-4", "ssaa-2x2", "fxaa", "smaa"],
                                      scale=0.25)
     summary = antialiasing.run(opts)
     res = summary["scenes"][0]
     rows = {m["label"]: m for m in res["methods"]}
-    assert set(rows) <= {"none", "msaa-4", "ssaa-2x2", "fxaa"} and "none" in rows and not res["failed"]
+    assert set(rows) <= {"none", "msaa-4", "ssaa-2x2", "fxaa", "smaa"} and "none" in rows and not res["failed"]
+    # The morphological table: SMAA's FLIP beside none's and whether it is below; no MLAA row.
+    [morph] = summary["morphological"]
+    assert morph["scene"] == "thin_lines" and morph["smaa"] == rows["smaa"]["flip"] and "mlaa" not in morph
+    assert morph["smaa_improves"] == (rows["smaa"]["flip"] < rows["none"]["flip"])
     # the front depends on timings (a loaded machine can time msaa-4 under none at this size);
     # the most accurate method is on it whatever the times
     best = min(rows.values(), key=lambda m: m["flip"])["label"]

@@ -1,4 +1,4 @@
-// Shared by the post-process passes (downsample.wgsl, fxaa.wgsl, smaa.wgsl; the engine
+// Shared by the post-process passes (downsample.wgsl, fxaa.wgsl, mlaa.wgsl; the engine
 // assembles each as post.wgsl + the pass): a triangle that covers the screen, and luma.
 
 // Vertices (−1, −1), (3, −1), (−1, 3): one triangle over all of clip space [−1, 1]², so each
@@ -15,7 +15,7 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     return select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
 }
 
-// Rec. 601 luma of the sRGB-encoded colour: the perceptual luma FXAA and SMAA expect (their
+// Rec. 601 luma of the sRGB-encoded colour: the perceptual luma FXAA and MLAA use, as SMAA's reference expects (their
 // thresholds are tuned for gamma-space images), computed from the linear target.
 fn perceptual_luma(c: vec3<f32>) -> f32 {
     return dot(srgb_encode(c), vec3<f32>(0.299, 0.587, 0.114));

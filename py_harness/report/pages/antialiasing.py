@@ -32,6 +32,25 @@ def measure_antialiasing(page: Page) -> None:
                    caption=f"{sid}, {res['size'][0]}×{res['size'][1]} pixels")
         for f in res["failed"]:
             page.para(f"{f['label']} failed: {f['error']}")
+    morph = summary["morphological"]
+    if morph:
+        page.heading("SMAA and MLAA: the reference against the compact filter")
+        page.para("""Both are morphological: they find luma edges in the finished image and blend each pixel with
+            the neighbour across an edge by the share of the pixel the revectorised silhouette gives it. smaa is the
+            reference SMAA 1× (SMAA.hlsl through the smaa crate, HIGH preset): the share is read from the precomputed
+            area texture, edge ends are found with the search texture, and diagonal edges and corners have their own
+            patterns (corner rounding 25%). mlaa is footprint's compact filter: the same three passes, but the share is
+            integrated in closed form for orthogonal L, Z and U shapes only (no diagonal or corner patterns) and
+            kept in 16-bit weights. The table says, per scene, whether each removes edge error (FLIP below none's;
+            pixels no edge touches are the same in all three).""")
+        page.table(["scene", "none", *antialiasing.MORPHOLOGICAL, *(f"{k} better than none" for k in antialiasing.MORPHOLOGICAL)],
+                   [[r["scene"], r["none"], *(r.get(k) for k in antialiasing.MORPHOLOGICAL),
+                     *(r.get(f"{k}_improves") for k in antialiasing.MORPHOLOGICAL)] for r in morph],
+                   caption="FLIP against 8×8 supersampling")
+        worse = {k: [r["scene"] for r in morph if r.get(f"{k}_improves") is False] for k in antialiasing.MORPHOLOGICAL}
+        for k, scenes in worse.items():
+            if scenes:
+                page.note(f"{k} does not improve on no antialiasing on: {', '.join(scenes)}")
     page.data([out / "antialiasing.csv", out / "antialiasing.json"])
     for lab, d in sorted(per_method.items(), key=lambda kv: np.mean(kv[1]["flips"])):
         page.add_headline(lab, float(np.mean(d["flips"])), f"FLIP vs 8×8 supersampling, mean over {len(d['flips'])} "
@@ -50,6 +69,6 @@ SPEC = PageSpec(
     "antialiasing", "Antialiasing: supersampling, MSAA, post-process", "slide 32 (full-scene antialiasing)",
     """Texture filtering removes aliasing inside a surface; geometry edges alias too. Supersampling renders more
         samples per pixel and averages them; multisampling (MSAA) keeps several coverage and depth samples per pixel
-        but runs the shader once; morphological methods (FXAA, SMAA) find edges in the finished image and blend
+        but runs the shader once; morphological methods (FXAA, the compact MLAA, the reference SMAA) find edges in the finished image and blend
         across them.""",
     requires=("antialiasing",), chart="antialiasing", measure=measure_antialiasing, baseline="none")

@@ -50,8 +50,9 @@ pub fn target_bytes(width: u32, height: u32) -> u64 {
 }
 
 /// Bytes of the targets antialiasing adds (`aa::Targets`): MSAA's multisampled colour and
-/// depth (no single-sampled depth then), supersampling's sample layers, FXAA's input, SMAA's
-/// input, edges (2 bytes a pixel) and weights.
+/// depth (no single-sampled depth then), supersampling's sample layers, FXAA's input, MLAA's
+/// input, edges (2 bytes a pixel) and weights; SMAA's input, edges, weights (4 bytes a pixel)
+/// and its area (160 × 560 × 2 bytes) and search (64 × 16) textures.
 pub fn antialiasing_bytes(output: &footprint_scene::Output) -> u64 {
     use footprint_scene::Antialiasing;
     let pixels = output.width as u64 * output.height as u64;
@@ -60,7 +61,8 @@ pub fn antialiasing_bytes(output: &footprint_scene::Output) -> u64 {
         Antialiasing::Msaa { samples } => (pixels * samples as u64 * 12).saturating_sub(pixels * 4),
         Antialiasing::Ssaa { factor, .. } => pixels * (factor as u64).pow(2) * 8,
         Antialiasing::Fxaa {} => pixels * 8,
-        Antialiasing::Smaa {} => pixels * (8 + 2 + 8),
+        Antialiasing::Mlaa {} => pixels * (8 + 2 + 8),
+        Antialiasing::Smaa {} => pixels * (8 + 2 + 4) + 160 * 560 * 2 + 64 * 16,
     }
 }
 
@@ -304,7 +306,8 @@ mod tests {
         // 4 samples of rgba16float and depth32float, less the single-sampled depth it replaces.
         assert_eq!(antialiasing_bytes(&out(Antialiasing::Msaa { samples: 4 })), 100 * (4 * 12 - 4));
         assert_eq!(antialiasing_bytes(&out(Antialiasing::Ssaa { factor: 8, grid: SsaaGrid::Ordered })), 100 * 64 * 8);
-        assert_eq!(antialiasing_bytes(&out(Antialiasing::Smaa {})), 100 * 18);
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Mlaa {})), 100 * 18);
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Smaa {})), 100 * 14 + 180_224);
     }
 
     #[test]

@@ -17,7 +17,7 @@ const PARTS: &[&str] = &[
     "post.wgsl",
     "downsample.wgsl",
     "fxaa.wgsl",
-    "smaa.wgsl",
+    "mlaa.wgsl",
     "coverage_probe.wgsl",
     "texgen.wgsl",
     "texgen_off.wgsl",
@@ -67,7 +67,7 @@ fn the_assembled_post_process_shaders_validate() {
     for (name, pass) in [
         ("downsample.wgsl", DOWNSAMPLE_WGSL),
         ("fxaa.wgsl", FXAA_WGSL),
-        ("smaa.wgsl", SMAA_WGSL),
+        ("mlaa.wgsl", MLAA_WGSL),
         ("coverage_probe.wgsl", COVERAGE_PROBE_WGSL),
     ] {
         validate(&format!("post.wgsl + {name}"), &post_shader_source(pass));

@@ -6,6 +6,7 @@ use super::{median, Engine, Ledger, MAX_FRAMES};
 use crate::device::DEPTH_FORMAT;
 use crate::device::{adapter_json, Gpu};
 use crate::engine::Rendered;
+use crate::techniques::antialiasing::Post;
 use crate::util::{buffer_record, buffer_with, map_read, texture_record};
 use bytemuck::Zeroable;
 use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
@@ -304,10 +305,10 @@ impl Engine {
                 if self.techniques.antialiasing.targets.len() >= 4 {
                     self.techniques.antialiasing.targets.clear();
                 }
-                self.techniques.antialiasing.targets.insert(
-                    key,
-                    crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT),
-                );
+                self.techniques
+                    .antialiasing
+                    .targets
+                    .insert(key, crate::techniques::antialiasing::Targets::new(&self.gpu, width, height, &r.antialiasing, DEPTH_FORMAT));
             }
             for rec in &self.techniques.antialiasing.targets[&key].records {
                 ledger.add(rec.clone(), reused);
@@ -662,6 +663,12 @@ impl Engine {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
             self.encode_frame(r, resources, f, &mut encoder);
             self.gpu.queue.submit([encoder.finish()]);
+            // SMAA resolves in the crate's own submission, after the main pass's.
+            if let (Some(i), Some(t)) = (r.posts.iter().position(|&p| p == Post::Smaa), resources.aa_targets) {
+                let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
+                let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
+                t.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
+            }
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
             frame_wall_ms.push(t.elapsed().as_secs_f64() * 1000.0);
         }
@@ -711,7 +718,7 @@ impl Engine {
         }
         if let (Some(post), Some(aa_t)) = (&self.techniques.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
-            for (i, &pass) in r.posts.iter().enumerate() {
+            for (i, &pass) in r.posts.iter().enumerate().filter(|(_, &p)| p != Post::Smaa) {
                 let ts = res.queries.zip(slot).map(|(q, s)| {
                     let at = s + 2 * (npasses + i as u32);
                     wgpu::RenderPassTimestampWrites {
@@ -1054,7 +1061,9 @@ fn main_attachments<'v>(
             vec![(colour, Some(&views.target), depth)]
         }
         (Antialiasing::Ssaa { .. }, Some(t)) => t.layers.iter().map(|l| (l, None, depth())).collect(),
-        (Antialiasing::Fxaa {} | Antialiasing::Smaa {}, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth())],
+        (Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {}, Some(t)) => {
+            vec![(t.input.as_ref().expect("aa input"), None, depth())]
+        }
         _ => vec![(&views.target, None, depth())],
     }
 }
@@ -1132,7 +1141,9 @@ fn pass_records(r: &Request, group2: Option<&crate::techniques::projection::Fram
                     record["renders"] = json!(r.positions.len());
                     record["sample_positions"] = json!(r.positions);
                 }
-                Antialiasing::Fxaa {} | Antialiasing::Smaa {} => record["targets"] = json!(["aa input", "depth target"]),
+                Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {} => {
+                    record["targets"] = json!(["aa input", "depth target"])
+                }
             }
         }
         passes.push(record);

@@ -97,11 +97,17 @@ pub enum Antialiasing {
     /// FXAA 3.11, quality preset 12 (wgsl/antialiasing/fxaa.wgsl): a post-process pass over the
     /// rendered image that finds edges by perceptual luma contrast and re-samples across them.
     Fxaa {},
-    /// SMAA 1×-style morphological antialiasing, compact (wgsl/antialiasing/smaa.wgsl): luma edge
-    /// detection with local contrast adaptation, blending weights from the length of each
-    /// edge and the crossing edges at its ends (MLAA's revectorised line, integrated
-    /// analytically instead of SMAA's precomputed area texture; no diagonal patterns), and
-    /// neighbourhood blending in linear light: three post-process passes.
+    /// Morphological antialiasing (Reshetov's MLAA in SMAA 1×'s three passes), compact
+    /// (wgsl/antialiasing/mlaa.wgsl): luma edge detection with local contrast adaptation,
+    /// blending weights from the length of each edge and the crossing edges at its ends (the
+    /// revectorised line integrated analytically; no area texture, no diagonal or corner
+    /// patterns), and neighbourhood blending in linear light: three post-process passes.
+    Mlaa {},
+    /// SMAA 1×, the reference implementation (Jimenez et al.'s SMAA.hlsl with its precomputed
+    /// area and search textures, through the `smaa` crate) at its HIGH preset (threshold 0.1,
+    /// 16 orthogonal and 8 diagonal search steps, corner rounding 25): luma edge detection,
+    /// blending weights with diagonal and corner patterns, neighbourhood blending; three
+    /// post-process passes, timed together as one.
     Smaa {},
 }
 

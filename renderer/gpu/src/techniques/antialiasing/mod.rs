@@ -5,8 +5,12 @@
 //! - SSAA: the main pass runs once per sample position, with the camera shifted by the
 //!   sub-pixel offset, into one layer each of a texture array; `downsample.wgsl` filters the
 //!   layers into the colour target.
-//! - FXAA and SMAA: the main pass draws into an input texture that the post-process passes
-//!   (`fxaa.wgsl`; `smaa.wgsl`'s edges, weights, blend) read, the last writing the colour target.
+//! - FXAA and MLAA: the main pass draws into an input texture that the post-process passes
+//!   (`fxaa.wgsl`; `mlaa.wgsl`'s edges, weights, blend) read, the last writing the colour target.
+//! - SMAA: the `smaa` crate (the reference SMAA.hlsl, its area and search textures) owns its
+//!   input, edges and weights targets and records its three passes into a submission of its
+//!   own; the main pass draws into its input, and two empty timestamped compute passes
+//!   bracket its submission, so its three passes are timed as one.
 //!
 //! Nothing here is made for `none`: the frame then has exactly the targets and passes it had
 //! before antialiasing existed.
@@ -22,9 +26,9 @@ use std::collections::HashMap;
 pub const POST_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/post.wgsl");
 pub const DOWNSAMPLE_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/downsample.wgsl");
 pub const FXAA_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/fxaa.wgsl");
-pub const SMAA_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/smaa.wgsl");
+pub const MLAA_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/mlaa.wgsl");
 pub const COVERAGE_PROBE_WGSL: &str = include_str!("../../../../../wgsl/antialiasing/coverage_probe.wgsl");
-/// SMAA's edge flags (0 or 1 per side): two 8-bit channels suffice.
+/// MLAA's edge flags (0 or 1 per side): two 8-bit channels suffice.
 const EDGES_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg8Unorm;
 
 /// A post-process pass's module source: post.wgsl, then the pass.
@@ -85,9 +89,11 @@ pub fn msaa_samples(aa: &Antialiasing) -> u32 {
 pub enum Post {
     Downsample,
     Fxaa,
-    SmaaEdges,
-    SmaaWeights,
-    SmaaBlend,
+    MlaaEdges,
+    MlaaWeights,
+    MlaaBlend,
+    /// The `smaa` crate's edges, weights and blend, in its own submission.
+    Smaa,
 }
 
 impl Post {
@@ -95,9 +101,10 @@ impl Post {
         match self {
             Post::Downsample => "downsample",
             Post::Fxaa => "fxaa",
-            Post::SmaaEdges => "smaa_edges",
-            Post::SmaaWeights => "smaa_weights",
-            Post::SmaaBlend => "smaa_blend",
+            Post::MlaaEdges => "mlaa_edges",
+            Post::MlaaWeights => "mlaa_weights",
+            Post::MlaaBlend => "mlaa_blend",
+            Post::Smaa => "smaa",
         }
     }
 
@@ -105,15 +112,16 @@ impl Post {
         match self {
             Post::Downsample => "fs_downsample",
             Post::Fxaa => "fs_fxaa",
-            Post::SmaaEdges => "fs_edges",
-            Post::SmaaWeights => "fs_weights",
-            Post::SmaaBlend => "fs_blend",
+            Post::MlaaEdges => "fs_edges",
+            Post::MlaaWeights => "fs_weights",
+            Post::MlaaBlend => "fs_blend",
+            Post::Smaa => unreachable!("the smaa crate makes its own pipelines"),
         }
     }
 
     fn target_format(self) -> wgpu::TextureFormat {
         match self {
-            Post::SmaaEdges => EDGES_FORMAT,
+            Post::MlaaEdges => EDGES_FORMAT,
             _ => TARGET_FORMAT,
         }
     }
@@ -123,9 +131,10 @@ impl Post {
         match self {
             Post::Downsample => (&["sample layers"], "colour target"),
             Post::Fxaa => (&["aa input"], "colour target"),
-            Post::SmaaEdges => (&["aa input"], "smaa edges"),
-            Post::SmaaWeights => (&["smaa edges"], "smaa weights"),
-            Post::SmaaBlend => (&["aa input", "smaa weights"], "colour target"),
+            Post::MlaaEdges => (&["aa input"], "mlaa edges"),
+            Post::MlaaWeights => (&["mlaa edges"], "mlaa weights"),
+            Post::MlaaBlend => (&["aa input", "mlaa weights"], "colour target"),
+            Post::Smaa => (&["aa input", "smaa area texture", "smaa search texture"], "colour target"),
         }
     }
 }
@@ -135,7 +144,8 @@ pub fn post_passes(aa: &Antialiasing) -> &'static [Post] {
         Antialiasing::None {} | Antialiasing::Msaa { .. } => &[],
         Antialiasing::Ssaa { .. } => &[Post::Downsample],
         Antialiasing::Fxaa {} => &[Post::Fxaa],
-        Antialiasing::Smaa {} => &[Post::SmaaEdges, Post::SmaaWeights, Post::SmaaBlend],
+        Antialiasing::Mlaa {} => &[Post::MlaaEdges, Post::MlaaWeights, Post::MlaaBlend],
+        Antialiasing::Smaa {} => &[Post::Smaa],
     }
 }
 
@@ -156,16 +166,19 @@ pub struct Targets {
     /// SSAA: one view per sample layer, and the whole array for the downsample.
     pub layers: Vec<wgpu::TextureView>,
     pub layer_array: Option<wgpu::TextureView>,
-    /// FXAA, SMAA: what the main pass renders, and SMAA's edges and weights.
+    /// FXAA, MLAA, SMAA: what the main pass renders, and MLAA's edges and weights.
     pub input: Option<wgpu::TextureView>,
     pub edges: Option<wgpu::TextureView>,
     pub weights: Option<wgpu::TextureView>,
+    /// SMAA: the crate's target (its input is `input`), locked while it resolves a frame.
+    pub smaa: Option<std::sync::Mutex<smaa::SmaaTarget>>,
     pub records: Vec<serde_json::Value>,
     _textures: Vec<wgpu::Texture>,
 }
 
 impl Targets {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, aa: &Antialiasing, depth_format: wgpu::TextureFormat) -> Targets {
+    pub fn new(gpu: &crate::device::Gpu, width: u32, height: u32, aa: &Antialiasing, depth_format: wgpu::TextureFormat) -> Targets {
+        let device = &gpu.device;
         let mut t = Targets {
             msaa: None,
             layers: Vec::new(),
@@ -173,6 +186,7 @@ impl Targets {
             input: None,
             edges: None,
             weights: None,
+            smaa: None,
             records: Vec::new(),
             _textures: Vec::new(),
         };
@@ -221,13 +235,54 @@ impl Targets {
                 }));
                 textures.push(layers);
             }
-            Antialiasing::Fxaa {} | Antialiasing::Smaa {} => {
+            Antialiasing::Smaa {} => {
+                let mut target = smaa::SmaaTarget::new(device, &gpu.queue, width, height, TARGET_FORMAT, smaa::SmaaMode::Smaa1X);
+                // The frame's view is the crate's input target; forgetting the frame keeps it
+                // from resolving now (it resolves when dropped, and holds only borrows).
+                let unused = device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("smaa unused output"),
+                        size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: TARGET_FORMAT,
+                        usage: attach,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default());
+                let frame = target.start_frame(device, &gpu.queue, &unused);
+                t.input = Some((*frame).clone());
+                std::mem::forget(frame);
+                t.smaa = Some(std::sync::Mutex::new(target));
+                // The crate's textures, as it makes them: recorded for the stats, not made here.
+                let sized = |w, h, format| wgpu::TextureDescriptor {
+                    label: None,
+                    size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: read,
+                    view_formats: &[],
+                };
+                for (label, role, desc) in [
+                    ("aa input", "post-process input", sized(width, height, TARGET_FORMAT)),
+                    ("smaa edges", "post-process target", sized(width, height, EDGES_FORMAT)),
+                    ("smaa weights", "post-process target", sized(width, height, wgpu::TextureFormat::Rgba8Unorm)),
+                    ("smaa area texture", "post-process table", sized(160, 560, wgpu::TextureFormat::Rg8Unorm)),
+                    ("smaa search texture", "post-process table", sized(64, 16, wgpu::TextureFormat::R8Unorm)),
+                ] {
+                    t.records.push(texture_record(label, role, &desc));
+                }
+            }
+            Antialiasing::Fxaa {} | Antialiasing::Mlaa {} => {
                 let input = make("aa input", "post-process input", TARGET_FORMAT, 1, 1, read);
                 t.input = Some(input.create_view(&Default::default()));
                 textures.push(input);
-                if matches!(aa, Antialiasing::Smaa {}) {
-                    let edges = make("smaa edges", "post-process target", EDGES_FORMAT, 1, 1, read);
-                    let weights = make("smaa weights", "post-process target", TARGET_FORMAT, 1, 1, read);
+                if matches!(aa, Antialiasing::Mlaa {}) {
+                    let edges = make("mlaa edges", "post-process target", EDGES_FORMAT, 1, 1, read);
+                    let weights = make("mlaa weights", "post-process target", TARGET_FORMAT, 1, 1, read);
                     t.edges = Some(edges.create_view(&Default::default()));
                     t.weights = Some(weights.create_view(&Default::default()));
                     textures.extend([edges, weights]);
@@ -236,6 +291,30 @@ impl Targets {
         }
         t._textures = textures;
         t
+    }
+
+    /// SMAA: the crate's three passes from its input into `colour`, in a submission of their
+    /// own, bracketed by two empty compute passes that write `timestamps` (begin, end) when
+    /// the frame is timed.
+    pub fn resolve_smaa(&self, gpu: &crate::device::Gpu, colour: &wgpu::TextureView, timestamps: Option<(&wgpu::QuerySet, u32)>) {
+        let mark = |index: u32| {
+            let Some((set, at)) = timestamps else { return };
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("smaa timestamp") });
+            let (begin, end) = if index == 0 { (Some(at), None) } else { (None, Some(at + 1)) };
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("smaa timestamp"),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: begin,
+                    end_of_pass_write_index: end,
+                }),
+            });
+            gpu.queue.submit([encoder.finish()]);
+        };
+        let mut target = self.smaa.as_ref().expect("smaa targets").lock().unwrap_or_else(|e| e.into_inner());
+        mark(0);
+        target.start_frame(&gpu.device, &gpu.queue, colour).resolve();
+        mark(1);
     }
 }
 
@@ -273,13 +352,13 @@ impl PostPipelines {
 
     /// Compile the pipeline of `post` unless it exists; true when it was compiled now.
     pub fn ensure(&mut self, device: &wgpu::Device, post: Post, cache: Option<&wgpu::PipelineCache>) -> bool {
-        if self.pipelines.contains_key(&post) {
+        if post == Post::Smaa || self.pipelines.contains_key(&post) {
             return false;
         }
         let (file, source) = match post {
             Post::Downsample => ("post.wgsl+downsample.wgsl", DOWNSAMPLE_WGSL),
             Post::Fxaa => ("post.wgsl+fxaa.wgsl", FXAA_WGSL),
-            _ => ("post.wgsl+smaa.wgsl", SMAA_WGSL),
+            _ => ("post.wgsl+mlaa.wgsl", MLAA_WGSL),
         };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(file),
@@ -337,8 +416,8 @@ impl PostPipelines {
             }),
             _ => {
                 let (a, b) = match post {
-                    Post::SmaaWeights => (t.edges.as_ref(), t.edges.as_ref()),
-                    Post::SmaaBlend => (t.input.as_ref(), t.weights.as_ref()),
+                    Post::MlaaWeights => (t.edges.as_ref(), t.edges.as_ref()),
+                    Post::MlaaBlend => (t.input.as_ref(), t.weights.as_ref()),
                     _ => (t.input.as_ref(), t.input.as_ref()),
                 };
                 device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -353,8 +432,8 @@ impl PostPipelines {
             }
         };
         let target = match post {
-            Post::SmaaEdges => t.edges.as_ref().expect("smaa targets"),
-            Post::SmaaWeights => t.weights.as_ref().expect("smaa targets"),
+            Post::MlaaEdges => t.edges.as_ref().expect("mlaa targets"),
+            Post::MlaaWeights => t.weights.as_ref().expect("mlaa targets"),
             _ => colour,
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -1,5 +1,5 @@
-// Morphological antialiasing in SMAA 1×'s three passes (Jimenez et al., "SMAA: Enhanced
-// Subpixel Morphological Antialiasing", 2012; after Reshetov's MLAA, 2009), compact:
+// MLAA (Reshetov, "Morphological Antialiasing", 2009) in SMAA 1×'s three passes (Jimenez et al.,
+// "SMAA: Enhanced Subpixel Morphological Antialiasing", 2012), compact; `smaa` is the reference:
 //
 // 1. fs_edges: SMAA's luma edge detection with local contrast adaptation. edges.r = an edge
 //    on the pixel's left side, edges.g = on its top side.

@@ -61,8 +61,14 @@ def test_scene_renders(renderer, path):
     assert res.srgb.shape == (h, w, 4) and res.srgb.dtype == np.uint8
     assert res.linear.shape == (h, w, 4) and res.linear.dtype == np.float32
     assert np.all(np.isfinite(res.linear)), "non-finite values in the linear image"
-    # The PNG is the sRGB encoding of the linear image (rounding may differ by one level).
-    enc = metrics.linear_to_srgb8(res.linear)
+    # The PNG is the sRGB encoding of the linear image (rounding may differ by one level); the
+    # lod view's is the false colour of λ (red), grey where alpha is 0.
+    if out.get("view") == "lod":
+        from py_harness.report.pages.texture_coordinates import lod_colour
+        enc = np.concatenate([(lod_colour(res.linear[..., 0]) * 255).round(), np.full((h, w, 1), 255)], -1)
+        enc[res.linear[..., 3] <= 0] = [64, 64, 64, 255]
+    else:
+        enc = metrics.linear_to_srgb8(res.linear)
     worst = int(np.max(np.abs(enc.astype(int) - res.srgb.astype(int))))
     assert worst <= 1, f"PNG differs from the encoded linear image by {worst} levels"
     check_stats(res.stats)

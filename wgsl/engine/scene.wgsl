@@ -58,7 +58,8 @@ struct Material {
     uv_row1: vec4<f32>,
     // x: LOD bias, y: lod_min_clamp, z: lod_max_clamp, w: max_anisotropy.
     lod: vec4<f32>,
-    // x, y: address modes u, v (ADDRESS_*); z: reference samples per pixel side.
+    // x, y: address modes u, v (ADDRESS_*); z: reference samples per pixel side; w: the mipmap
+    // filter (FILTER_*, read by the lod view).
     sampling: vec4<u32>,
     // The border colour of clamp_to_border.
     border: vec4<f32>,

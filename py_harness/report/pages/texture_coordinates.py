@@ -3,7 +3,10 @@ affine interpolation against the ground truth, swept to grazing views."""
 
 from __future__ import annotations
 
-from PIL import Image
+import colorsys
+
+import numpy as np
+from PIL import Image, ImageDraw
 
 from ...core import charts, metrics
 from ...core.paths import SCENES_DIR
@@ -15,12 +18,61 @@ from ...oracles import ground_truth
 from ..page import Page, PageSpec
 from .common import linear_of, sweep_chart, timed
 
+# The λ range of the lod view's false colour (footprint's output::LOD_COLOUR_RANGE).
+LOD_COLOUR_RANGE = (-2.0, 10.0)
+
+
+def lod_colour(lam: np.ndarray) -> np.ndarray:
+    """The lod view's PNG colour of λ: hue 240° (blue) at the low end of the range to 0° (red)
+    at the high end, linear in λ, full saturation and value (output::lod_false_colour)."""
+    lo, hi = LOD_COLOUR_RANGE
+    t = np.clip((np.asarray(lam, float) - lo) / (hi - lo), 0, 1)
+    return np.array([colorsys.hsv_to_rgb(240.0 * (1 - x) / 360.0, 1, 1) for x in t.ravel()]).reshape(*t.shape, 3)
+
+
+def lod_legend(path) -> None:
+    """A colour bar of the lod view's λ with a tick at every whole level."""
+    lo, hi = LOD_COLOUR_RANGE
+    w, bar, pad = 480, 22, 12
+    im = Image.new("RGB", (w + 2 * pad, bar + 30), (255, 255, 255))
+    cols = (lod_colour(np.linspace(lo, hi, w)) * 255).round().astype(np.uint8)
+    im.paste(Image.fromarray(np.repeat(cols[None], bar, 0)), (pad, 4))
+    d = ImageDraw.Draw(im)
+    for lam in range(int(lo), int(hi) + 1):
+        x = pad + round((lam - lo) / (hi - lo) * (w - 1))
+        d.line([(x, 4 + bar), (x, 8 + bar)], fill=(0, 0, 0))
+        d.text((x - 6, 10 + bar), f"{lam}", fill=(0, 0, 0))
+    im.save(path)
+
+
+def lod_views(page: Page, folder) -> None:
+    """The lod view of a receding plane with its legend, and the same kind of floor with its
+    texture's mip levels tinted."""
+    lod, tint = SCENES_DIR / "texgen" / "lod_view.json", SCENES_DIR / "texgen" / "mip_tint.json"
+    if not (lod.is_file() and tint.is_file()):
+        return
+    page.heading("level of detail: the lod view and tinted mip levels")
+    folder.mkdir(parents=True, exist_ok=True)
+    t = render_timed(page.renderer, load_scene(lod), base_dir=lod.parent, workdir=folder, name="lod_view")
+    lod_legend(folder / "lod_legend.png")
+    m = t.linear[..., 3] > 0
+    page.figure(t.png, "output.view lod: λ = log2 ρ (ρ the longer screen derivative of the texture coordinates, in "
+                       f"level-0 texels) in false colour, over λ {t.linear[..., 0][m].min():.2f} to "
+                       f"{t.linear[..., 0][m].max():.2f} here; grey where no texture is read. The .npy holds λ in red, "
+                       "Pmax/Pmin in green and the level the hardware sampler reads in blue.", wide=False)
+    page.figure(folder / "lod_legend.png", "the lod view's legend: λ from −2 (blue, magnified) to 10 (red)", wide=False)
+    s = render_timed(page.renderer, load_scene(tint), base_dir=tint.parent, workdir=folder, name="mip_tint")
+    page.figure(s.png, "mip_tint: each mip level mixed half and half with its own colour (level 0 red, 1 yellow, 2 "
+                       "green, 3 cyan, 4 blue, 5 magenta, 6 white, 7 black): left a nearest mipmap filter (bands with "
+                       "sharp level changes), right trilinear (the levels blended)", wide=False)
+
 
 def measure_texgen(page: Page) -> None:
-    """The animated scenes as GIFs (frames at time k/fps through the service), and
-    perspective-correct against affine interpolation against the ground truth, swept to grazing
-    views."""
+    """The lod view and tinted mips, the animated scenes as GIFs (frames at time k/fps through
+    the service), and perspective-correct against affine interpolation against the ground
+    truth, swept to grazing views."""
     folder = page.dir / "texgen"
+    lod_views(page, folder / "lod")
     fps, n = 6.0, (6 if page.quick else 12)
     for stem in ("conveyor_belt", "flowing_water"):
         path = SCENES_DIR / "texgen" / f"{stem}.json"
@@ -102,5 +154,6 @@ SPEC = PageSpec(
         along the triangle's diagonal wherever depth varies across it; the sweep lowers the camera until it
         does.""",
     scenes=("texgen/texgen_gallery.json", "texgen/multitexture_texgen.json",
-            "texgen/affine_vs_perspective.json", "texgen/texcoords_view.json"),
+            "texgen/affine_vs_perspective.json", "texgen/texcoords_view.json", "texgen/lod_view.json",
+            "texgen/mip_tint.json"),
     measure=measure_texgen, baseline="perspective-correct")

@@ -106,8 +106,12 @@ pub fn render_to_files(
     let mut files = output::AtomicOutputs::default();
     phases.time("encode", || -> Result<(), Failure> {
         if let Some(path) = &outs.png {
-            let srgb = output::encode_srgb8(&frame.linear);
-            files.add(path, output::png_bytes(frame.width, frame.height, &srgb).map_err(Failure::Device)?);
+            let rgba8 = if prepared.scene.output.view == footprint_scene::OutputView::Lod {
+                output::lod_false_colour(&frame.linear)
+            } else {
+                output::encode_srgb8(&frame.linear)
+            };
+            files.add(path, output::png_bytes(frame.width, frame.height, &rgba8).map_err(Failure::Device)?);
         }
         if let Some(path) = &outs.linear {
             files.add(path, output::npy_bytes(frame.width, frame.height, &frame.linear));

@@ -119,7 +119,8 @@ impl Budget {
                 // made on the CPU.
                 let bc1 = scene.textures.get(name).is_some_and(|t| t.compression == footprint_scene::Compression::Bc1);
                 b.add(&at, &what, if bc1 { bc1_texture_bytes(w, h, needs.mips) } else { texture_bytes(w, h, needs.mips) });
-                let gpu_mips = !bc1 && scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu);
+                let gpu_mips = !bc1
+                    && scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu && !t.mip_tint);
                 if needs.mips && gpu_mips && (w > 1 || h > 1) {
                     b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), mipgen_scratch_bytes(w, h));
                 }

@@ -625,7 +625,7 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
             texgen: TexgenVariant::Off,
             cube: false,
             projection: ProjectionVariant::Off,
-            texcoords: false,
+            view: OutputView::Shaded,
         },
         blend: Some((PREMULTIPLIED, PREMULTIPLIED)),
         depth_compare: CompareFunction::Less,

@@ -28,6 +28,43 @@ pub fn encode_srgb8(linear: &[f32]) -> Vec<u8> {
         .collect()
 }
 
+/// The range of λ that `lod_false_colour` spreads over its hues: below it blue, above it red.
+pub const LOD_COLOUR_RANGE: (f32, f32) = (-2.0, 10.0);
+
+/// The PNG of `output.view: lod`: λ (red of the linear image) in false colour, the hue falling
+/// from 240° (blue, λ ≤ −2: magnified) to 0° (red, λ ≥ 10) linearly in λ, full saturation and
+/// value, written as the sRGB bytes of that colour; a pixel with alpha 0 (nothing measured) is
+/// grey 64. The report draws the legend from the same formula.
+pub fn lod_false_colour(linear: &[f32]) -> Vec<u8> {
+    let (lo, hi) = LOD_COLOUR_RANGE;
+    linear
+        .chunks_exact(4)
+        .flat_map(|p| {
+            if p[3] <= 0.0 {
+                return [64, 64, 64, 255];
+            }
+            let t = if p[0].is_nan() { 0.0 } else { ((p[0] - lo) / (hi - lo)).clamp(0.0, 1.0) };
+            let [r, g, b] = hsv_rgb(240.0 * (1.0 - t));
+            [r, g, b, 255]
+        })
+        .collect()
+}
+
+/// A hue (degrees) at full saturation and value as 8-bit RGB.
+fn hsv_rgb(hue: f32) -> [u8; 3] {
+    let h = hue / 60.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    let (r, g, b) = match h as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    [to_unorm8(r), to_unorm8(g), to_unorm8(b)]
+}
+
 pub fn png_bytes(width: u32, height: u32, rgba8: &[u8]) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
     let encoder = image::codecs::png::PngEncoder::new(&mut out);

@@ -34,8 +34,9 @@ pub struct ShaderKey {
     /// Which parts of the projection shaders the shader has (the same for every pipeline of
     /// the frame).
     pub projection: ProjectionVariant,
-    /// `output.view: texcoords`: the fragment writes its texture coordinates (`fs_texcoords`).
-    pub texcoords: bool,
+    /// `output.view`: a measurement view writes its quantity instead of the shaded colour
+    /// (`fs_texcoords`, `fs_lod`).
+    pub view: OutputView,
 }
 
 impl ShaderKey {
@@ -84,7 +85,7 @@ impl ShaderKey {
             } else {
                 ProjectionVariant::Off
             },
-            texcoords: scene.output.view == OutputView::Texcoords,
+            view: scene.output.view,
         }
     }
 
@@ -134,8 +135,9 @@ impl ShaderKey {
             ProjectionVariant::Shadows => "+shadows",
             ProjectionVariant::Projectors => "+projection",
         });
-        if self.texcoords {
-            s.push_str("+texcoords");
+        if self.view != OutputView::Shaded {
+            s.push('+');
+            s.push_str(&serde_name(&self.view));
         }
         s
     }

@@ -138,7 +138,14 @@ pub fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> MaterialUnif
         uv_row0,
         uv_row1,
         lod: sampler.map_or([0.0; 4], |s| [s.lod_bias, s.lod_min_clamp, s.lod_max_clamp, s.max_anisotropy as f32]),
-        sampling: sampler.map_or([0; 4], |s| [address_code(s.address_mode_u), address_code(s.address_mode_v), s.reference_samples, 0]),
+        sampling: sampler.map_or([0; 4], |s| {
+            [
+                address_code(s.address_mode_u),
+                address_code(s.address_mode_v),
+                s.reference_samples,
+                code_of::<FilterMode>(&serde_name(&s.mipmap_filter)),
+            ]
+        }),
         border: match sampler.map(|s| s.border_color) {
             Some(BorderColor::OpaqueBlack) => [0.0, 0.0, 0.0, 1.0],
             Some(BorderColor::OpaqueWhite) => [1.0; 4],

@@ -12,6 +12,7 @@ fn validate(name: &str, source: &str) {
 /// file's functions); the assembled shaders are validated below.
 const PARTS: &[&str] = &[
     "scene.wgsl",
+    "lod_view.wgsl",
     "filtering.wgsl",
     "multipass.wgsl",
     "post.wgsl",

@@ -47,6 +47,7 @@ pub fn wgsl_constants() -> String {
         ("TEXGEN", names::<TexCoordSource>()),
         ("SHADOW", names::<ShadowFilter>()),
         ("REVERSE", names::<ReverseProjection>()),
+        ("FILTER", names::<FilterMode>()),
     ] {
         for (code, name) in variants.iter().enumerate() {
             out.push_str(&format!("const {prefix}_{}: u32 = {code}u;\n", name.to_uppercase()));

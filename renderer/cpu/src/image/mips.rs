@@ -171,6 +171,32 @@ pub fn mip_chain(base: &Rgba8, srgb: bool, kernel: MipKernel) -> Vec<Rgba8> {
     levels
 }
 
+/// The colours `mip_tint` gives level k (k modulo 8), linear RGB: red, yellow, green, cyan,
+/// blue, magenta, white, black.
+pub const MIP_TINTS: [[f32; 3]; 8] = [
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 1.0, 1.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [0.0, 0.0, 0.0],
+];
+
+/// `mip_tint`: each level mixed half and half with its tint in linear light (alpha kept), so
+/// the level a pixel reads shows whatever the texture's own colours.
+pub fn tint_levels(levels: &mut [Rgba8], srgb: bool) {
+    for (k, level) in levels.iter_mut().enumerate() {
+        let tint = MIP_TINTS[k % MIP_TINTS.len()];
+        let px: Vec<[f32; 4]> = to_linear(level, srgb)
+            .into_iter()
+            .map(|p| [0.5 * (p[0] + tint[0]), 0.5 * (p[1] + tint[1]), 0.5 * (p[2] + tint[2]), p[3]])
+            .collect();
+        *level = from_linear(level.width, level.height, &px, srgb);
+    }
+}
+
 /// The full box-filtered mip chain of `base`, averaged in linear light when `srgb`.
 pub fn mip_chain_cpu(base: &Rgba8, srgb: bool) -> Vec<Rgba8> {
     mip_chain(base, srgb, MipKernel::Box)

@@ -132,7 +132,8 @@ impl Engine {
         for (name, needs) in &r.plan.textures {
             let how = scene.textures.get(name).map_or(Default::default(), |t| (t.mip_kernel, t.mip_generation));
             let bc1 = scene.textures.get(name).and_then(|t| (t.compression == Compression::Bc1).then(|| t.bc1_mode.unwrap_or_default()));
-            let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1)?;
+            let tint = scene.textures.get(name).is_some_and(|t| t.mip_tint);
+            let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1, tint)?;
             let mut record = self.textures[&key].record.clone();
             record["label"] = json!(name);
             ledger.add(record, reused);
@@ -747,7 +748,8 @@ impl Engine {
             if gp.name == "main" { res.mains.clone() } else { vec![(res.views.of(gp.colour, gp.layer), None, res.views.of(gp.depth, 0))] };
         let last = attachments.len() - 1;
         let stencil = r.graph.targets[gp.depth].format == TargetFormat::Depth(DepthFormat::Depth24Stencil8);
-        let bg = if gp.transparent { [0.0; 4] } else { r.scene.output.background };
+        // The lod view clears to alpha 0: where nothing was measured.
+        let bg = if gp.transparent || r.scene.output.view == OutputView::Lod { [0.0; 4] } else { r.scene.output.background };
         for (k, (colour, resolve, depth)) in attachments.iter().enumerate() {
             let load = if gp.load_colour {
                 wgpu::LoadOp::Load

@@ -33,8 +33,12 @@ pub mod shader;
 
 /// The fragment entry point of a shader variant.
 fn entry_point(key: &ShaderKey) -> &'static str {
-    if key.texcoords {
-        return "fs_texcoords";
+    match key.view {
+        OutputView::Shaded => {}
+        OutputView::Texcoords => return "fs_texcoords",
+        // The lod view measures a 2D base texture read with one texture and sampler.
+        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube) => return "fs_lod",
+        OutputView::Lod => return "fs_lod_none",
     }
     if key.stages {
         return "fs_stages";
@@ -439,9 +443,13 @@ impl Engine {
         t: &footprint_cpu::prepare::PreparedTexture,
         mips: Option<(MipKernel, MipGeneration)>,
         bc1: Option<Bc1Mode>,
+        tint: bool,
     ) -> Result<(String, bool, Option<crate::util::MipReport>), Failure> {
         // The same file read as sRGB or as linear values is two different GPU textures.
-        let key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
+        let mut key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
+        if tint {
+            key.push_str(":mip_tint");
+        }
         if self.textures.contains_key(&key) {
             return Ok((key, true, None));
         }
@@ -452,8 +460,8 @@ impl Engine {
             return Ok((key, false, None));
         }
         let up = match bc1 {
-            Some(mode) => crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode)?,
-            None => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips)?,
+            Some(mode) => crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode, tint)?,
+            None => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips, tint)?,
         };
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();

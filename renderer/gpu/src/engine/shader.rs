@@ -9,6 +9,8 @@ use footprint_cpu::plan::{ProjectionVariant, TexgenVariant};
 
 /// The main pass's own WGSL.
 pub const SCENE_WGSL: &str = include_str!("../../../../wgsl/engine/scene.wgsl");
+/// `output.view: lod`'s entry points (after scene.wgsl, whose bindings and helpers they read).
+pub const LOD_VIEW_WGSL: &str = include_str!("../../../../wgsl/engine/lod_view.wgsl");
 
 /// The main pass's shader without texgen, projection or the bake.
 pub fn scene_shader_source() -> String {
@@ -24,7 +26,7 @@ pub fn scene_shader_source_for(texgen: TexgenVariant, projection: ProjectionVari
         bake::varyings(baked)
     );
     format!(
-        "{}\n{vertex_out}\n{}\n{}\n{}\n{SCENE_WGSL}\n{}\n{}",
+        "{}\n{vertex_out}\n{}\n{}\n{}\n{SCENE_WGSL}\n{LOD_VIEW_WGSL}\n{}\n{}",
         footprint_scene::wgsl_constants(),
         filtering::FILTERING_WGSL,
         texgen::shader_part(texgen),

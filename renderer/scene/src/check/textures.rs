@@ -28,6 +28,9 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
                 bad(format!("{at}/cube/direction_gradient/size"), format!("{size} is outside 1..=4096"));
             }
         }
+        if t.mip_tint && (t.cube.is_some() || t.baked.is_some()) {
+            bad(format!("{at}/mip_tint"), "only a file or procedural texture has its mip levels tinted".into());
+        }
         if t.cube.is_some() && t.compression != Compression::None {
             bad(format!("{at}/compression"), "cube textures are not compressed".into());
         }

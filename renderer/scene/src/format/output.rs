@@ -25,7 +25,7 @@ pub struct Output {
 }
 
 /// What the main pass writes to the Rgba16Float target.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum OutputView {
     /// The light model and textures.
@@ -36,6 +36,15 @@ pub enum OutputView {
     /// untextured and multitexture materials), unclamped; blue 0, alpha 1. Read the linear
     /// output (`--linear`, .npy): f16 keeps 11 significant bits, the PNG only 8.
     Texcoords,
+    /// The level of detail of each fragment's base texture use (wgsl/views/lod.wgsl), from
+    /// the screen-space derivatives of its coordinates in level-0 texels: red λ = log2 ρ, ρ
+    /// the longer of the two derivative vectors (before bias and clamps); green the
+    /// anisotropy ratio Pmax/Pmin (at most 4096); blue the level the hardware sampler reads
+    /// by Vulkan's rules (log2(Pmax/N) with N = min(⌈Pmax/Pmin⌉, max_anisotropy), plus the
+    /// bias, clamped to the sampler's clamps and the texture's levels, rounded for a nearest
+    /// mipmap filter); alpha 1. Fragments without a 2D base texture write 0 with alpha 0.
+    /// Read the linear output (.npy); the PNG is λ in false colour (−2 blue … 10 red).
+    Lod,
 }
 
 impl OutputView {

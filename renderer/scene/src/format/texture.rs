@@ -28,6 +28,12 @@ pub struct Texture {
     pub compression: Compression,
     /// The BC1 encoder, with `compression: bc1` (default `fast`).
     pub bc1_mode: Option<Bc1Mode>,
+    /// Tint each mip level a distinct colour (level k mixed half and half, in linear light,
+    /// with the k-th of red, yellow, green, cyan, blue, magenta, white, black, repeating), so
+    /// the picture shows which level each pixel reads and where the level changes. The chain
+    /// is made on the CPU (whatever `mip_generation` says); not for cube or baked textures.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mip_tint: bool,
     /// A cube texture (six square faces), read with three-dimensional coordinates such as
     /// `reflection_map` and `normal_map`; instead of `file` and `procedural`.
     pub cube: Option<CubeTexture>,

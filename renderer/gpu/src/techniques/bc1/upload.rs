@@ -16,15 +16,26 @@ use std::time::Instant;
 /// the same levels take as 8-bit RGBA) and `bytes_saved`; the report lists the CPU chain and
 /// the encoding time. Level 0 must be whole blocks (`bc1::gpu_size_problem`, checked when
 /// the scene is prepared).
-pub fn upload_bc1(gpu: &Gpu, label: &str, img: &Rgba8, srgb: bool, mips: Option<MipKernel>, mode: Bc1Mode) -> Result<Uploaded, Failure> {
+pub fn upload_bc1(
+    gpu: &Gpu,
+    label: &str,
+    img: &Rgba8,
+    srgb: bool,
+    mips: Option<MipKernel>,
+    mode: Bc1Mode,
+    tint: bool,
+) -> Result<Uploaded, Failure> {
     if !gpu.has(wgpu::Features::TEXTURE_COMPRESSION_BC) {
         return Err(Failure::Device(format!("{} does not support BC texture compression", gpu.info.name)));
     }
     let t0 = Instant::now();
-    let levels = match mips {
+    let mut levels = match mips {
         Some(kernel) => image::mips::mip_chain(img, srgb, kernel),
         None => vec![img.clone()],
     };
+    if tint {
+        image::mips::tint_levels(&mut levels, srgb);
+    }
     let chain_ms = t0.elapsed().as_secs_f64() * 1000.0;
     let t1 = Instant::now();
     let blocks = bc1::encode_levels(&levels, mode, bc1::default_threads());

@@ -396,7 +396,7 @@ fn gpu_time(gpu: &Gpu, readback: Option<&wgpu::Buffer>) -> Result<Option<f64>, F
 /// Create `img` as a texture (rgba8unorm-srgb when `srgb`, else rgba8unorm) and, with `mips`,
 /// make its full chain with the chosen kernel, on the GPU (`mipgen`, made on first use) or
 /// with the CPU reference. A chain the GPU cannot hold is made on the CPU, and the report
-/// says why.
+/// says why. With `tint` (`mip_tint`) the chain is the CPU's and every level is tinted.
 pub fn upload(
     gpu: &Gpu,
     mipgen: &mut Option<MipGen>,
@@ -404,10 +404,11 @@ pub fn upload(
     img: &Rgba8,
     srgb: bool,
     mips: Option<(MipKernel, MipGeneration)>,
+    tint: bool,
 ) -> Result<Uploaded, Failure> {
     let device = &gpu.device;
     let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
-    let mut method = mips.map(|(_, g)| g);
+    let mut method = mips.map(|(_, g)| if tint { MipGeneration::Cpu } else { g });
     let mut fallback = None;
     if levels > 1 && method == Some(MipGeneration::Gpu) {
         if let Some(why) = MipGen::unsupported(device, img.width, img.height) {
@@ -437,21 +438,38 @@ pub fn upload(
             wgpu::Extent3d { width: l.width, height: l.height, depth_or_array_layers: 1 },
         );
     };
-    write(0, img);
+    let tinted = |mut chain: Vec<Rgba8>| {
+        if tint {
+            image::mips::tint_levels(&mut chain, srgb);
+        }
+        chain
+    };
+    if levels == 1 {
+        write(0, &tinted(vec![img.clone()])[0]);
+    } else if !tint {
+        write(0, img);
+    }
     let mut report = None;
     if let (true, Some((kernel, _))) = (levels > 1, mips) {
         if gpu_made {
             report = Some(mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate(gpu, &tex, img.width, img.height, srgb, kernel)?);
         } else {
             let t0 = Instant::now();
-            let chain = image::mips::mip_chain(img, srgb, kernel);
+            let chain = tinted(image::mips::mip_chain(img, srgb, kernel));
+            if tint {
+                write(0, &chain[0]);
+            }
             let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
             for (level, l) in chain.iter().enumerate().skip(1) {
                 write(level as u32, l);
             }
             report = Some(MipReport {
                 pass: None,
-                generation: json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback}),
+                generation: if tint {
+                    json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback, "mip_tint": true})
+                } else {
+                    json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback})
+                },
             });
         }
     }
@@ -557,7 +575,7 @@ mod tests {
                     let smooth =
                         image::procedural::procedural(&Procedural::ValueNoise { size: [w, h], cell: 16, octaves: 3, seed: 3 }, srgb);
                     for (what, img) in [("noise", noise(w, h)), ("value noise", smooth)] {
-                        let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((kernel, MipGeneration::Gpu))).unwrap();
+                        let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((kernel, MipGeneration::Gpu)), false).unwrap();
                         assert_eq!(up.record["mip_generation"], "gpu");
                         let got = read_levels(gpu, &up.texture);
                         let want = image::mips::mip_chain(&img, srgb, kernel);
@@ -616,7 +634,7 @@ mod tests {
         let Some(gpu) = test_gpu() else { return };
         let mut mipgen = None;
         for srgb in [false, true] {
-            let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((MipKernel::Box, MipGeneration::Gpu))).unwrap();
+            let up = upload(gpu, &mut mipgen, "test", &img, srgb, Some((MipKernel::Box, MipGeneration::Gpu)), false).unwrap();
             let last = read_levels(gpu, &up.texture).pop().unwrap();
             assert_eq!((last.width, last.height), (1, 1));
             let v = last.texels[0] as f64 / 255.0;

@@ -6,6 +6,7 @@ use super::{median, Engine, Ledger, MAX_FRAMES};
 use crate::device::DEPTH_FORMAT;
 use crate::device::{adapter_json, Gpu};
 use crate::engine::Rendered;
+use crate::techniques::antialiasing::Post;
 use crate::util::{buffer_record, buffer_with, map_read, texture_record};
 use bytemuck::Zeroable;
 use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
@@ -131,7 +132,8 @@ impl Engine {
         for (name, needs) in &r.plan.textures {
             let how = scene.textures.get(name).map_or(Default::default(), |t| (t.mip_kernel, t.mip_generation));
             let bc1 = scene.textures.get(name).and_then(|t| (t.compression == Compression::Bc1).then(|| t.bc1_mode.unwrap_or_default()));
-            let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1)?;
+            let tint = scene.textures.get(name).is_some_and(|t| t.mip_tint);
+            let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1, tint)?;
             let mut record = self.textures[&key].record.clone();
             record["label"] = json!(name);
             ledger.add(record, reused);
@@ -304,10 +306,10 @@ impl Engine {
                 if self.techniques.antialiasing.targets.len() >= 4 {
                     self.techniques.antialiasing.targets.clear();
                 }
-                self.techniques.antialiasing.targets.insert(
-                    key,
-                    crate::techniques::antialiasing::Targets::new(&self.gpu.device, width, height, &r.antialiasing, DEPTH_FORMAT),
-                );
+                self.techniques
+                    .antialiasing
+                    .targets
+                    .insert(key, crate::techniques::antialiasing::Targets::new(&self.gpu, width, height, &r.antialiasing, DEPTH_FORMAT));
             }
             for rec in &self.techniques.antialiasing.targets[&key].records {
                 ledger.add(rec.clone(), reused);
@@ -662,6 +664,12 @@ impl Engine {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
             self.encode_frame(r, resources, f, &mut encoder);
             self.gpu.queue.submit([encoder.finish()]);
+            // SMAA resolves in the crate's own submission, after the main pass's.
+            if let (Some(i), Some(t)) = (r.posts.iter().position(|&p| p == Post::Smaa), resources.aa_targets) {
+                let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
+                let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
+                t.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
+            }
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
             frame_wall_ms.push(t.elapsed().as_secs_f64() * 1000.0);
         }
@@ -711,7 +719,7 @@ impl Engine {
         }
         if let (Some(post), Some(aa_t)) = (&self.techniques.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
-            for (i, &pass) in r.posts.iter().enumerate() {
+            for (i, &pass) in r.posts.iter().enumerate().filter(|(_, &p)| p != Post::Smaa) {
                 let ts = res.queries.zip(slot).map(|(q, s)| {
                     let at = s + 2 * (npasses + i as u32);
                     wgpu::RenderPassTimestampWrites {
@@ -740,7 +748,8 @@ impl Engine {
             if gp.name == "main" { res.mains.clone() } else { vec![(res.views.of(gp.colour, gp.layer), None, res.views.of(gp.depth, 0))] };
         let last = attachments.len() - 1;
         let stencil = r.graph.targets[gp.depth].format == TargetFormat::Depth(DepthFormat::Depth24Stencil8);
-        let bg = if gp.transparent { [0.0; 4] } else { r.scene.output.background };
+        // The lod view clears to alpha 0: where nothing was measured.
+        let bg = if gp.transparent || r.scene.output.view == OutputView::Lod { [0.0; 4] } else { r.scene.output.background };
         for (k, (colour, resolve, depth)) in attachments.iter().enumerate() {
             let load = if gp.load_colour {
                 wgpu::LoadOp::Load
@@ -1054,7 +1063,9 @@ fn main_attachments<'v>(
             vec![(colour, Some(&views.target), depth)]
         }
         (Antialiasing::Ssaa { .. }, Some(t)) => t.layers.iter().map(|l| (l, None, depth())).collect(),
-        (Antialiasing::Fxaa {} | Antialiasing::Smaa {}, Some(t)) => vec![(t.input.as_ref().expect("aa input"), None, depth())],
+        (Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {}, Some(t)) => {
+            vec![(t.input.as_ref().expect("aa input"), None, depth())]
+        }
         _ => vec![(&views.target, None, depth())],
     }
 }
@@ -1132,7 +1143,9 @@ fn pass_records(r: &Request, group2: Option<&crate::techniques::projection::Fram
                     record["renders"] = json!(r.positions.len());
                     record["sample_positions"] = json!(r.positions);
                 }
-                Antialiasing::Fxaa {} | Antialiasing::Smaa {} => record["targets"] = json!(["aa input", "depth target"]),
+                Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {} => {
+                    record["targets"] = json!(["aa input", "depth target"])
+                }
             }
         }
         passes.push(record);

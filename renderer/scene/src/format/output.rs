@@ -25,7 +25,7 @@ pub struct Output {
 }
 
 /// What the main pass writes to the Rgba16Float target.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum OutputView {
     /// The light model and textures.
@@ -36,6 +36,15 @@ pub enum OutputView {
     /// untextured and multitexture materials), unclamped; blue 0, alpha 1. Read the linear
     /// output (`--linear`, .npy): f16 keeps 11 significant bits, the PNG only 8.
     Texcoords,
+    /// The level of detail of each fragment's base texture use (wgsl/views/lod.wgsl), from
+    /// the screen-space derivatives of its coordinates in level-0 texels: red λ = log2 ρ, ρ
+    /// the longer of the two derivative vectors (before bias and clamps); green the
+    /// anisotropy ratio Pmax/Pmin (at most 4096); blue the level the hardware sampler reads
+    /// by Vulkan's rules (log2(Pmax/N) with N = min(⌈Pmax/Pmin⌉, max_anisotropy), plus the
+    /// bias, clamped to the sampler's clamps and the texture's levels, rounded for a nearest
+    /// mipmap filter); alpha 1. Fragments without a 2D base texture write 0 with alpha 0.
+    /// Read the linear output (.npy); the PNG is λ in false colour (−2 blue … 10 red).
+    Lod,
 }
 
 impl OutputView {
@@ -97,11 +106,17 @@ pub enum Antialiasing {
     /// FXAA 3.11, quality preset 12 (wgsl/antialiasing/fxaa.wgsl): a post-process pass over the
     /// rendered image that finds edges by perceptual luma contrast and re-samples across them.
     Fxaa {},
-    /// SMAA 1×-style morphological antialiasing, compact (wgsl/antialiasing/smaa.wgsl): luma edge
-    /// detection with local contrast adaptation, blending weights from the length of each
-    /// edge and the crossing edges at its ends (MLAA's revectorised line, integrated
-    /// analytically instead of SMAA's precomputed area texture; no diagonal patterns), and
-    /// neighbourhood blending in linear light: three post-process passes.
+    /// Morphological antialiasing (Reshetov's MLAA in SMAA 1×'s three passes), compact
+    /// (wgsl/antialiasing/mlaa.wgsl): luma edge detection with local contrast adaptation,
+    /// blending weights from the length of each edge and the crossing edges at its ends (the
+    /// revectorised line integrated analytically; no area texture, no diagonal or corner
+    /// patterns), and neighbourhood blending in linear light: three post-process passes.
+    Mlaa {},
+    /// SMAA 1×, the reference implementation (Jimenez et al.'s SMAA.hlsl with its precomputed
+    /// area and search textures, through the `smaa` crate) at its HIGH preset (threshold 0.1,
+    /// 16 orthogonal and 8 diagonal search steps, corner rounding 25): luma edge detection,
+    /// blending weights with diagonal and corner patterns, neighbourhood blending; three
+    /// post-process passes, timed together as one.
     Smaa {},
 }
 

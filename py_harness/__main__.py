@@ -6,9 +6,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
+from .core import cluster
 from .core.paths import REPO_ROOT, SCENES_DIR
 from .families import registry
 
@@ -22,23 +24,33 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("-v", "--verbose", action="store_true", help="stream the renderer's output")
     bp = sub.add_parser("bench", help="cold start, warm frames and scaling against the bare driver; "
                                           "`bench mipgen`: GPU against CPU mip generation")
-    bp.add_argument("what", nargs="?", choices=["frames", "mipgen"], default="frames",
-                    help="frames (default): the renderer against the bare driver; mipgen: mip generation")
+    bp.add_argument("what", nargs="?", choices=["frames", "mipgen", "scale"], default="frames",
+                    help="frames (default): the renderer against the bare driver; mipgen: mip generation; "
+                         "scale: throughput of a batch of render tasks on 1 and 2 Ray workers and a simulated "
+                         "multi-node cluster")
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
+    bp.add_argument("--tasks", type=int, default=200, help="scale: render tasks in the batch")
     an = sub.add_parser("animate", help="render a texture animation (render --frames) into a GIF and a contact sheet")
     an.add_argument("scene", type=Path, help="scene file, e.g. scenes/texgen/conveyor_belt.json")
     an.add_argument("--frames", type=int, default=12)
     an.add_argument("--fps", type=float, default=6.0)
     an.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "animation")
-    registry.add_arguments(sub.add_parser("chart", help="measure a family of methods: quality against cost, and "
-                                                        "stability sweeps"))
+    cluster.add_arguments(registry.add_arguments(sub.add_parser(
+        "chart", help="measure a family of methods: quality against cost, and stability sweeps")))
+    sw = sub.add_parser("sweep", help="methods over a grid of scene variants (JSON pointers into a base scene), "
+                                      "scored against ground truth or a reference method (docs/sweep.md)")
+    sw.add_argument("spec", type=Path, help="the sweep's spec, e.g. docs/examples/lod_bias_sweep.json")
+    sw.add_argument("--out", type=Path, default=None, help="output folder (default out/sweeps/<spec's stem>)")
+    sw.add_argument("--format", choices=["csv", "parquet"], default="csv", help="the table's format")
+    cluster.add_arguments(sw)
     rp = sub.add_parser("report", help="the lecture as a static HTML site: every scene family rendered, measured "
                                        "and charted (py_harness/report/)")
     rp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "report")
     rp.add_argument("--quick", action="store_true", help="small images, few frames, short sweeps (the browser test's)")
     rp.add_argument("--page", action="append", dest="pages", help="only this page (its slug; repeatable)")
+    cluster.add_arguments(rp)
     return ap
 
 
@@ -47,9 +59,43 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "report":
         from .report import site
 
-        return site.main(args.out.resolve(), quick=args.quick, pages=args.pages)
+        with contextlib.ExitStack() as stack:
+            ex = cluster.open_executor(args)
+            if ex is not None:
+                stack.enter_context(ex)
+            return site.main(args.out.resolve(), quick=args.quick, pages=args.pages, executor=ex)
     if args.cmd == "chart":
-        return registry.run(args)
+        with contextlib.ExitStack() as stack:
+            ex = cluster.open_executor(args)
+            if ex is not None:
+                stack.enter_context(ex)
+            return registry.run(args, executor=ex)
+    if args.cmd == "sweep":
+        from .families import sweep
+
+        try:
+            spec = sweep.load_spec(args.spec)
+        except sweep.SpecError as e:
+            print(e, file=sys.stderr)
+            return 2
+        out = (args.out or REPO_ROOT / "out" / "sweeps" / args.spec.stem).resolve()
+        with contextlib.ExitStack() as stack:
+            ex = cluster.open_executor(args)
+            if ex is not None:
+                stack.enter_context(ex)
+            summary = sweep.run(spec, out, executor=ex, fmt=args.format)
+        print(f"{summary['rows']} rows, {len(summary['errors'])} error(s) shown of the failed rows")
+        for e in summary["errors"][:10]:
+            print(f"  variant {e['index']} {e['method']}: {e['error']}", file=sys.stderr)
+        print(f"wrote {out / summary['table']}, {out / 'sweep.json'}, {out / 'sweep.png'}")
+        return 1 if summary["errors"] else 0
+    if args.cmd == "bench" and args.what == "scale":
+        from .families import bench_scale
+
+        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick)
+        print(bench_scale.summary(result))
+        print(f"\nwrote {args.out / 'scale.json'}")
+        return 0
     if args.cmd == "animate":
         from .families import texgen
 

@@ -1,0 +1,460 @@
+"""Work split into tasks, run in this process or on a Ray cluster (``--workers N`` / ``--ray ADDRESS``).
+
+A :class:`Task` names a function (``"module:function"``, imported where it runs, so this module
+imports nothing above ``core``) and carries its inputs: JSON arguments, and the digests of the
+files it needs, whose bytes travel through Ray's object store (:class:`Blobs`), not a shared
+file system. The function gets a :class:`TaskContext`: a warm :class:`~.renderer.Renderer`
+(one per worker, kept across tasks), a fresh output folder and the files by digest. What it
+returns and the files it wrote under ``ctx.out`` come back as an :class:`Outcome`, which the
+driver places under its own output folder.
+
+An executor's ``map`` yields outcomes in the order of the tasks, whatever order they finish in,
+holding at most a window of them: a sweep of 10⁵ tasks runs in constant memory. With a store
+folder each outcome is written atomically under a hash of its task's inputs (and of the code
+that runs it), and a task whose outcome is there is not run again: a run interrupted and started
+again resumes. A task that raises is an outcome with its error; the others go on.
+
+Ray is imported only by :class:`RayExecutor`: without ``--workers``/``--ray`` nothing imports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import hashlib
+import importlib
+import json
+import os
+import pickle
+import shutil
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Mapping
+
+from .paths import REPO_ROOT
+from .renderer import RenderError, Renderer
+
+# how many times a task is tried again when its worker dies under it (kill -9, out of memory)
+WORKER_RETRIES = 3
+
+
+@dataclass(frozen=True)
+class Task:
+    """A function and its inputs. ``fn``: ``"module:function"``, called as
+    ``fn(ctx, **args)``; ``args``: JSON data; ``blobs``: digests (:class:`Blobs`) of the
+    files it reads through ``ctx.blob``; ``label``: what progress bars and errors call it."""
+
+    fn: str
+    args: Mapping[str, Any]
+    blobs: tuple[str, ...] = ()
+    label: str = ""
+
+    def key(self, salt: str = "") -> str:
+        blob = json.dumps({"fn": self.fn, "args": self.args, "blobs": sorted(self.blobs), "salt": salt},
+                          sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+@dataclass
+class Outcome:
+    """What a task produced: its value, the files it wrote (path relative to its output
+    folder → bytes), or its error (the exception's last line and traceback)."""
+
+    task: Task
+    value: Any = None
+    files: dict[str, bytes] = field(default_factory=dict)
+    error: str | None = None
+    traceback: str = ""
+    seconds: float = 0.0
+    worker: str = ""
+    cached: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def place(self, out: Path) -> Any:
+        """Write the task's files under ``out``; its value with the worker's output folder in
+        every string replaced by ``out``."""
+        out = Path(out)
+        for rel, data in self.files.items():
+            p = out / rel
+            p.parent.mkdir(parents=True, exist_ok=True)
+            _write_atomic(p, data)
+        return relocate(self.value, _OUT_TOKEN, str(out))
+
+
+_OUT_TOKEN = "\x00task-out\x00"  # what the worker's output folder is called in a value in transit
+
+
+def relocate(value: Any, old: str, new: str) -> Any:
+    """``value`` with ``old`` replaced by ``new`` in every string and path it holds."""
+    if isinstance(value, str):
+        return value.replace(old, new)
+    if isinstance(value, Path):
+        return Path(str(value).replace(old, new))
+    if isinstance(value, dict):
+        return {relocate(k, old, new): relocate(v, old, new) for k, v in value.items()}
+    if isinstance(value, list):
+        return [relocate(v, old, new) for v in value]
+    if isinstance(value, tuple) and not hasattr(value, "_fields"):
+        return tuple(relocate(v, old, new) for v in value)
+    if hasattr(value, "__dataclass_fields__") and not isinstance(value, type):
+        import dataclasses
+
+        return dataclasses.replace(value, **{f.name: relocate(getattr(value, f.name), old, new)
+                                             for f in dataclasses.fields(value) if f.init})
+    return value
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class Blobs:
+    """The files tasks read, by the SHA-256 of their bytes (the driver's side)."""
+
+    def __init__(self):
+        self.data: dict[str, bytes] = {}
+        self.names: dict[str, str] = {}
+
+    def add_file(self, path: Path | str) -> str:
+        data = Path(path).read_bytes()
+        digest = hashlib.sha256(data).hexdigest()
+        self.data.setdefault(digest, data)
+        self.names.setdefault(digest, Path(path).name)
+        return digest
+
+
+class TaskContext:
+    """What a task function gets: ``renderer`` (the worker's, warm), ``out`` (a fresh folder
+    whose files go back with the outcome) and ``blob(digest)`` (a local copy of a file)."""
+
+    def __init__(self, renderer_factory: Callable[[], Renderer], out: Path, blob_dir: Path,
+                 fetch: Callable[[str], bytes], names: Mapping[str, str]):
+        self._renderer_factory = renderer_factory
+        self.out = out
+        self._blob_dir = blob_dir
+        self._fetch = fetch
+        self._names = names
+
+    @property
+    def renderer(self) -> Renderer:
+        return self._renderer_factory()
+
+    def blob(self, digest: str) -> Path:
+        """The file with this digest on this worker (fetched once, then kept)."""
+        suffix = Path(self._names.get(digest, "")).suffix
+        p = self._blob_dir / f"{digest}{suffix}"
+        if not p.is_file():
+            _write_atomic(p, self._fetch(digest))
+        return p
+
+
+def resolve(fn: str) -> Callable:
+    module, _, name = fn.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path, fetch: Callable[[str], bytes],
+            names: Mapping[str, str], worker: str) -> Outcome:
+    """Run one task in a fresh output folder; its outcome (an exception becomes its error)."""
+    out = Path(tempfile.mkdtemp(prefix="footprint-task-"))
+    t0 = time.perf_counter()
+    try:
+        ctx = TaskContext(renderer_factory, out, blob_dir, fetch, names)
+        value = resolve(task.fn)(ctx, **task.args)
+        # hidden files are the task's scratch (as they are a chart's): they stay behind
+        files = {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*"))
+                 if p.is_file() and not any(q.startswith(".") for q in p.relative_to(out).parts)}
+        return Outcome(task, relocate(value, str(out), _OUT_TOKEN), files, seconds=time.perf_counter() - t0,
+                       worker=worker)
+    except Exception as e:  # the task failed for its input: reported, the run goes on
+        msg = e.message if isinstance(e, RenderError) else str(e)
+        return Outcome(task, error=relocate(f"{type(e).__name__}: {msg}".strip(), str(out), "<task out>"),
+                       traceback=traceback.format_exc(), seconds=time.perf_counter() - t0, worker=worker)
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+
+
+def code_fingerprint() -> str:
+    """A hash of the harness's sources and the renderer binary (size and time): part of every
+    task's key, so a store is not reused by a changed program."""
+    h = hashlib.sha256()
+    for p in sorted((REPO_ROOT / "py_harness").rglob("*.py")):
+        h.update(p.relative_to(REPO_ROOT).as_posix().encode())
+        h.update(p.read_bytes())
+    try:
+        from .renderer import find_binary
+
+        st = find_binary(build=False).stat()
+        h.update(f"{st.st_size}:{st.st_mtime_ns}".encode())
+    except FileNotFoundError:
+        pass
+    return h.hexdigest()[:16]
+
+
+class Store:
+    """Finished outcomes, one file per task under ``<folder>/<key[:2]>/<key>.pkl``, each
+    written atomically (a run killed mid-write leaves no half file)."""
+
+    def __init__(self, folder: Path, salt: str):
+        self.folder = Path(folder)
+        self.salt = salt
+
+    def path(self, task: Task) -> Path:
+        k = task.key(self.salt)
+        return self.folder / k[:2] / f"{k}.pkl"
+
+    def get(self, task: Task) -> Outcome | None:
+        p = self.path(task)
+        if not p.is_file():
+            return None
+        with open(p, "rb") as fh:
+            got = pickle.load(fh)
+        got.cached = True
+        return got
+
+    def put(self, outcome: Outcome) -> None:
+        p = self.path(outcome.task)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        _write_atomic(p, pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+class Executor:
+    """Runs tasks; ``map`` yields their outcomes in the tasks' order."""
+
+    workers = 1
+    counts: collections.Counter
+
+    def map(self, tasks: Iterable[Task], blobs: Blobs | None = None, *, store: Path | None = None) -> Iterator[Outcome]:
+        blobs = blobs or Blobs()
+        st = Store(store, code_fingerprint()) if store is not None else None
+        for task, got in self._run(self._cached(tasks, st), blobs):
+            if got is None:  # placeholder never reaches here
+                continue
+            if st is not None and not got.cached and (got.ok or not got.traceback.startswith("worker died")):
+                st.put(got)
+            self.counts["cached" if got.cached else "ran"] += 1
+            yield got
+
+    @staticmethod
+    def _cached(tasks: Iterable[Task], st: Store | None) -> Iterator[tuple[Task, Outcome | None]]:
+        for t in tasks:
+            yield t, (st.get(t) if st is not None else None)
+
+    def _run(self, items: Iterator[tuple[Task, Outcome | None]], blobs: Blobs) -> Iterator[tuple[Task, Outcome]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class LocalExecutor(Executor):
+    """Every task in this process, one after the other, on one renderer."""
+
+    def __init__(self, renderer: Renderer | None = None):
+        self._renderer = renderer
+        self._own = renderer is None
+        self._blob_dir = Path(tempfile.mkdtemp(prefix="footprint-blobs-"))
+        self.counts = collections.Counter()
+
+    def renderer(self) -> Renderer:
+        if self._renderer is None:
+            self._renderer = Renderer()
+        return self._renderer
+
+    def _run(self, items, blobs):
+        for task, got in items:
+            if got is None:
+                got = execute(task, self.renderer, self._blob_dir, blobs.data.__getitem__, blobs.names, "local")
+            yield task, got
+
+    def close(self) -> None:
+        if self._own and self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        shutil.rmtree(self._blob_dir, ignore_errors=True)
+
+
+def worker_env(workers: int, cores: int | None = None) -> dict[str, str]:
+    """The environment of a local cluster's workers: lavapipe's rasterizer threads split between
+    them (``LP_NUM_THREADS``, unless set), so that two workers do not fight over the cores."""
+    cores = cores or os.cpu_count() or 1
+    env = {"PYTHONPATH": str(REPO_ROOT)}
+    for k in ("FOOTPRINT_BIN", "FOOTPRINT_BACKEND", "VK_ICD_FILENAMES"):
+        if os.environ.get(k):
+            env[k] = os.environ[k]
+    env["LP_NUM_THREADS"] = os.environ.get("LP_NUM_THREADS") or str(max(1, cores // max(1, workers)))
+    return env
+
+
+class RayExecutor(Executor):
+    """Tasks on Ray actors, each holding one renderer across tasks. ``workers``: start a
+    local cluster with that many (``--workers N``); ``address``: join a cluster (``--ray``),
+    one actor per CPU slot (or GPU where the cluster has GPUs) unless ``workers`` says how many.
+
+    An actor killed under a task is restarted by Ray and the task run again (up to
+    :data:`WORKER_RETRIES` times, then it is an error outcome); the other tasks go on."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None, *, window: int | None = None,
+                 env: Mapping[str, str] | None = None, init: bool = True):
+        import ray
+
+        self.ray = ray
+        self._started = False
+        if init and not ray.is_initialized():
+            if address:
+                # the code (and scenes/) travel with the job; each machine has its own renderer binary
+                runtime = {"working_dir": str(REPO_ROOT),
+                           "excludes": [".git", "target", "out", "test-artifacts", ".venv", "fuzz", "*.npy"]}
+                if env:
+                    runtime["env_vars"] = dict(env)
+                ray.init(address=address, runtime_env=runtime, log_to_driver=False)
+            else:
+                n = int(workers or 1)
+                ray.init(num_cpus=n, include_dashboard=False, log_to_driver=False,
+                         runtime_env={"env_vars": dict(env or worker_env(n))})
+            self._started = True
+        res = ray.cluster_resources()
+        gpus = int(res.get("GPU", 0))
+        self.workers = int(workers or (gpus or int(res.get("CPU", 1))))
+        opts = {"num_gpus": 1, "num_cpus": 0} if gpus else {"num_cpus": 1}
+        actor = ray.remote(max_restarts=-1, max_task_retries=WORKER_RETRIES, **opts)(_Worker)
+        self.actors = [actor.remote() for _ in range(self.workers)]
+        self.window = window or 8 * self.workers
+        self.counts = collections.Counter()
+        self._refs: dict[str, Any] = {}
+
+    def pids(self) -> list[int]:
+        """The workers' process ids (the fault tests kill one)."""
+        return self.ray.get([a.pid.remote() for a in self.actors])
+
+    def _blob_refs(self, task: Task, blobs: Blobs) -> dict:
+        for d in task.blobs:
+            if d not in self._refs:
+                self._refs[d] = self.ray.put(blobs.data[d])
+        # nested in a list: not fetched by Ray before the call, only by a worker that lacks the file
+        return {d: [self._refs[d]] for d in task.blobs}
+
+    def _run(self, items, blobs):
+        ray = self.ray
+        depth = 2  # tasks queued per actor: the next is there when one finishes
+        load = [0] * len(self.actors)
+        inflight: dict[Any, tuple[int, int]] = {}  # ref -> (sequence number, actor index)
+        done: dict[int, tuple[Task, Outcome]] = {}
+        tasks: dict[int, Task] = {}
+        queue: collections.deque = collections.deque()  # (seq, task) waiting for a free actor
+        nxt = 0  # the next sequence number to yield
+        seq = 0
+        items = iter(items)
+        exhausted = False
+        while True:
+            while not exhausted and seq - nxt < self.window:
+                try:
+                    task, got = next(items)
+                except StopIteration:
+                    exhausted = True
+                    break
+                tasks[seq] = task
+                if got is not None:
+                    done[seq] = (task, got)
+                else:
+                    queue.append((seq, task))
+                seq += 1
+            while queue and min(load) < depth:
+                i = load.index(min(load))
+                s, task = queue.popleft()
+                ref = self.actors[i].run.remote(task, self._blob_refs(task, blobs), blobs.names)
+                inflight[ref] = (s, i)
+                load[i] += 1
+            while nxt in done:
+                yield done.pop(nxt)
+                tasks.pop(nxt, None)
+                nxt += 1
+            if exhausted and not inflight and not queue and nxt == seq:
+                return
+            if not inflight:
+                continue
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                s, i = inflight.pop(ref)
+                load[i] -= 1
+                try:
+                    got = ray.get(ref)
+                except (ray.exceptions.RayActorError, ray.exceptions.WorkerCrashedError) as e:
+                    got = Outcome(tasks[s], error=f"worker died {WORKER_RETRIES + 1} times running this task: "
+                                                  f"{type(e).__name__}", traceback="worker died")
+                done[s] = (tasks[s], got)
+
+    def close(self) -> None:
+        for a in getattr(self, "actors", []):
+            try:
+                self.ray.kill(a)
+            except Exception:
+                pass
+        self.actors = []
+        if self._started:
+            self.ray.shutdown()
+            self._started = False
+
+
+class _Worker:
+    """A Ray actor: one renderer and one folder of fetched files, kept across its tasks."""
+
+    def __init__(self):
+        import socket
+
+        self._renderer: Renderer | None = None
+        self._blob_dir = Path(tempfile.mkdtemp(prefix="footprint-blobs-"))
+        self.name = f"{socket.gethostname()}:{os.getpid()}"
+
+    def renderer(self) -> Renderer:
+        if self._renderer is None:
+            self._renderer = Renderer()
+        return self._renderer
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def run(self, task: Task, refs: Mapping[str, list], names: Mapping[str, str]) -> Outcome:
+        import ray
+
+        return execute(task, self.renderer, self._blob_dir, lambda d: ray.get(refs[d][0]), names, self.name)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """``--workers N`` and ``--ray ADDRESS`` on a command."""
+    g = p.add_argument_group("scale-out (Ray)")
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="run the work on a local Ray cluster of N workers started for this run")
+    g.add_argument("--ray", default=None, metavar="ADDRESS",
+                   help="run the work on an existing Ray cluster (ray start --head; 'auto' or HOST:6379); "
+                        "with --workers, that many workers, else one per CPU slot (GPU where there are GPUs)")
+    return p
+
+
+def open_executor(args) -> Executor | None:
+    """The executor ``--workers``/``--ray`` ask for, or None (the command runs as before)."""
+    workers, address = getattr(args, "workers", None), getattr(args, "ray", None)
+    if workers is None and address is None:
+        return None
+    if workers is not None and workers < 1:
+        raise SystemExit("--workers must be at least 1")
+    return RayExecutor(workers=workers, address=address)

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
 from .paths import REPO_ROOT
-from .renderer import RenderError, Renderer
+from .renderer import Renderer, RenderError
 
 # how many times a task is tried again when its worker dies under it (kill -9, out of memory)
 WORKER_RETRIES = 3
@@ -82,6 +82,9 @@ class Outcome:
         out = Path(out)
         for rel, data in self.files.items():
             p = out / rel
+            if rel.endswith("/"):
+                p.mkdir(parents=True, exist_ok=True)
+                continue
             p.parent.mkdir(parents=True, exist_ok=True)
             _write_atomic(p, data)
         return relocate(self.value, _OUT_TOKEN, str(out))
@@ -174,9 +177,11 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
     try:
         ctx = TaskContext(renderer_factory, out, blob_dir, fetch, names)
         value = resolve(task.fn)(ctx, **task.args)
-        # hidden files are the task's scratch (as they are a chart's): they stay behind
-        files = {p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*"))
-                 if p.is_file() and not any(q.startswith(".") for q in p.relative_to(out).parts)}
+        # hidden files are the task's scratch (as they are a chart's): they stay behind; a folder
+        # goes as "name/" (empty ones too)
+        files = {p.relative_to(out).as_posix() + ("/" if p.is_dir() else ""): b"" if p.is_dir() else p.read_bytes()
+                 for p in sorted(out.rglob("*"))
+                 if not any(q.startswith(".") for q in p.relative_to(out).parts)}
         return Outcome(task, relocate(value, str(out), _OUT_TOKEN), files, seconds=time.perf_counter() - t0,
                        worker=worker)
     except Exception as e:  # the task failed for its input: reported, the run goes on
@@ -458,3 +463,41 @@ def open_executor(args) -> Executor | None:
     if workers is not None and workers < 1:
         raise SystemExit("--workers must be at least 1")
     return RayExecutor(workers=workers, address=address)
+
+
+class QuietBar:
+    """A progress bar that shows nothing: for code that reports progress, run as a task."""
+
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def set_postfix_str(self, s: str) -> None:
+        pass
+
+
+class TaskFailed(RuntimeError):
+    """A task of a chart or the report failed: its label, error and the worker's traceback."""
+
+    def __init__(self, outcome: Outcome):
+        self.outcome = outcome
+        super().__init__(f"{outcome.task.label or outcome.task.fn}: {outcome.error}\n{outcome.traceback}")
+
+
+def run_placed(executor: Executor, tasks: list[Task], out: Path, *, desc: str) -> list:
+    """Run ``tasks``, place their files under ``out`` and return their values in order
+    (resuming from ``out/.tasks``); the first failed task raises :class:`TaskFailed`."""
+    from tqdm import tqdm
+
+    values = []
+    with tqdm(total=len(tasks), desc=desc, unit="task") as bar:
+        for got in executor.map(tasks, store=Path(out) / ".tasks"):
+            if not got.ok:
+                raise TaskFailed(got)
+            values.append(got.place(out))
+            bar.update(1)
+    return values
+
+
+def repo_relative(path: Path) -> str:
+    """A repository file as tasks name it: relative, so that it names the worker's copy."""
+    return Path(path).resolve().relative_to(REPO_ROOT).as_posix()

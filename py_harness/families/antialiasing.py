@@ -32,7 +32,7 @@ import numpy as np
 from PIL import Image
 from tqdm import tqdm
 
-from ..core import charts, metrics, sheets
+from ..core import charts, cluster, metrics, sheets
 from ..core.paths import REPO_ROOT, SCENES_DIR, file_name
 from ..core.renderer import Renderer, RenderError, renderer_name, shared_or_own
 from ..core.results import summary_head, write_results
@@ -210,8 +210,21 @@ CSV_FIELDS = ["scene", "label", "family", "flip", "psnr", "ssim", "median_gpu_ms
               "aa_bytes", "total_bytes", "frames", "pareto", "nan", "inf", "png", "error_map"]
 
 
-def run(opts: Options, renderer: Renderer | None = None) -> dict:
-    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one."""
+def scene_task(ctx, *, scene: str, opts: Mapping, labels: Sequence[str]) -> dict:
+    """:func:`run_scene` of one scene (a path in the repository) as a task of the cluster."""
+    o = Options(out=ctx.out, **opts)
+    by = {m.label: m for m in methods(ctx.renderer.info())}
+    return run_scene(ctx.renderer, REPO_ROOT / scene, o, [by[l] for l in labels], cluster.QuietBar())
+
+
+def sweep_task(ctx, *, name: str) -> dict:
+    """:func:`run_sweep` of one sweep as a task of the cluster."""
+    return run_sweep(ctx.renderer, name, sweep_methods(ctx.renderer.info()), ctx.out, cluster.QuietBar())
+
+
+def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Executor | None = None) -> dict:
+    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one;
+    with ``executor``, its scenes and sweeps are tasks there."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
     with shared_or_own(renderer) as r:
@@ -220,14 +233,26 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
         if opts.methods:
             todo = [m for m in todo if m.label in opts.methods]
         results = []
-        with tqdm(total=len(files) * len(todo), desc="chart antialiasing", unit="render") as bar:
-            for f in files:
-                results.append(run_scene(r, f, opts, todo, bar))
         sweeps = []
-        if opts.sweeps:
-            swept = sweep_methods(info)
-            with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps", unit="render") as bar:
-                sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
+        if executor is not None:  # one task per scene and per sweep, each on a worker's renderer
+            args = {k: v for k, v in opts.__dict__.items() if k != "out"}
+            labels = [m.label for m in todo]
+            tasks = [cluster.Task("py_harness.families.antialiasing:scene_task",
+                                  {"scene": cluster.repo_relative(f), "opts": args, "labels": labels},
+                                  label=f"chart antialiasing {f.stem}") for f in files]
+            tasks += [cluster.Task("py_harness.families.antialiasing:sweep_task", {"name": n},
+                                   label=f"antialiasing sweep {n}") for n in (SWEEPS if opts.sweeps else ())]
+            done = cluster.run_placed(executor, tasks, opts.out, desc="chart antialiasing")
+            results, sweeps = done[:len(files)], done[len(files):]
+        else:
+            with tqdm(total=len(files) * len(todo), desc="chart antialiasing", unit="render") as bar:
+                for f in files:
+                    results.append(run_scene(r, f, opts, todo, bar))
+            if opts.sweeps:
+                swept = sweep_methods(info)
+                with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps",
+                          unit="render") as bar:
+                    sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
     summary = {
         **summary_head("antialiasing", opts, info),
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),

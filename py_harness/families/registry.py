@@ -62,8 +62,32 @@ def run_chart(what: str, out: Path, *, quick: bool = False) -> int:
     return run(args)
 
 
-def run(args) -> int:
-    """The ``chart`` command: the family ``args.what``'s chart with ``args``'s flags."""
+def chart_task(ctx, *, argv: list[str]) -> int:
+    """``chart ARGV`` as one task of the cluster, into the task's folder: its exit code."""
+    args = add_arguments(argparse.ArgumentParser()).parse_args(argv + ["--out", str(ctx.out)])
+    return run(args)
+
+
+def run(args, executor=None) -> int:
+    """The ``chart`` command: the family ``args.what``'s chart with ``args``'s flags. With
+    ``executor`` (``--workers``/``--ray``) the filtering and antialiasing charts run one task
+    per scene (and sweep) there; the other charts run there as one task."""
+    if executor is not None and args.what not in ("filtering", "antialiasing"):
+        from ..core import cluster
+
+        out = (args.out or REPO_ROOT / "out" / "charts" / args.what).resolve()
+        argv = [args.what] + (["--quick"] if args.quick else []) + (["--sweeps"] if args.sweeps else [])
+        for flag, vals in (("--frames", [args.frames] if args.frames is not None else []),
+                           ("--sweep", args.sweep_names or []), ("--method", args.methods or []),
+                           ("--photos", [args.photos] if args.photos else []),
+                           ("--min-time", [args.min_time]), ("--levels", [args.levels] if args.levels else [])):
+            for v in vals:
+                argv += [flag, str(v)]
+        if args.no_gpu:
+            argv.append("--no-gpu")
+        rc, = cluster.run_placed(executor, [cluster.Task("py_harness.families.registry:chart_task", {"argv": argv},
+                                                         label=f"chart {args.what}")], out, desc=f"chart {args.what}")
+        return rc
     if args.what == "compression":
         from .compression import chart as cc
 
@@ -79,7 +103,7 @@ def run(args) -> int:
         out = (args.out or REPO_ROOT / "out" / "charts" / "antialiasing").resolve()
         opts = antialiasing.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods,
                                          sweeps=True if args.sweeps else None)
-        summary = antialiasing.run(opts)
+        summary = antialiasing.run(opts, executor=executor)
         print(antialiasing.summary_text(summary))
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, sweep_<name>.png, antialiasing.csv, antialiasing.json")
         if broken_images(summary):
@@ -107,7 +131,7 @@ def run(args) -> int:
         out = (args.out or REPO_ROOT / "out" / "charts" / "filtering").resolve()
         opts = filtering.Options.make(out, args.quick, frames=args.frames, scenes=args.scenes, methods=args.methods,
                                       gt_ks=tuple(args.gt_ks) if args.gt_ks else None, coverage=args.coverage)
-        summary = filtering.run(opts)
+        summary = filtering.run(opts, executor=executor)
         print(filtering.summary_text(summary))
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, filtering.csv, filtering.json")
         if broken_images(summary):

@@ -395,9 +395,71 @@ def headline_text(headline: Sequence[HeadlineRow]) -> str:
 # --------------------------------------------------------------------------- the command
 
 
+def build_page(s: PageSpec, ctx: Context, nav: str) -> dict:
+    """One page: its scenes rendered, its measurement run; its HTML, headline rows, errors and
+    seconds (its files are under ``<ctx.out>/<slug>/``)."""
+    t0 = time.perf_counter()
+    page = Page(s, ctx)
+    for k, folder in enumerate(s.scenes):
+        top = folder.split("/")[0]
+        if k == 0 or s.scenes[k - 1].split("/")[0] != top:
+            page.heading(f"scenes/{top}")
+        try:
+            render_folder(page, folder)
+        except Exception as e:  # the rest of the report still gets built
+            page.error(f"scenes/{folder}", e)
+    try:
+        if s.measure is not None:
+            s.measure(page)
+        elif s.chart is not None:
+            generic_chart_page(page)
+    except Exception as e:
+        page.error(f"measuring {s.slug}", e)
+    page.finish()
+    secs = time.perf_counter() - t0
+    return {"html": page_html(page, nav, secs), "headline": [dict(r.__dict__) for r in page.headline],
+            "errors": page.errors, "seconds": secs}
+
+
+def pages_task(ctx, *, slugs: Sequence[str], quick: bool, nav: str) -> dict:
+    """Pages built in one task of the cluster, on its worker's renderer: the pages that show one
+    chart share its run (:meth:`Page.shared_run`), so they go together."""
+    by = {s.slug: s for s in PAGES}
+    info = ctx.renderer.info()
+    c = Context(ctx.out, quick, ctx.renderer, info, info.get("vocabulary", {}))
+    return {"info": info, "pages": {slug: build_page(by[slug], c, nav) for slug in slugs}}
+
+
+def build_on_cluster(executor, out: Path, todo: Sequence[PageSpec], quick: bool, nav: str) -> tuple[dict, dict]:
+    """The pages as tasks (grouped by the chart they show), longest first; (the adapter's
+    info, each page's result by slug)."""
+    from ..core import cluster
+
+    groups: dict[str, list[str]] = {}
+    for s in todo:
+        groups.setdefault(s.chart or f"page:{s.slug}", []).append(s.slug)
+    # the slowest first (by the seconds of the last report in this folder, if there is one), so
+    # that the last task to finish is a short one
+    last: dict = {}
+    with contextlib.suppress(OSError, ValueError):
+        last = json.loads((out / "report.json").read_text(encoding="utf-8")).get("pages", {})
+    order = sorted(groups.values(), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
+    tasks = [cluster.Task("py_harness.report.site:pages_task", {"slugs": g, "quick": quick, "nav": nav},
+                          label=f"report pages {', '.join(g)}") for g in order]
+    done, info = {}, {}
+    for got in cluster.run_placed(executor, tasks, out, desc="report"):
+        info = info or got["info"]
+        for slug, d in got["pages"].items():
+            for e in d["errors"]:
+                tqdm.write(f"{slug}: {e}")
+            done[slug] = d
+    return info, done
+
+
 def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
-          specs: Sequence[PageSpec] | None = None, renderer: Renderer | None = None) -> dict:
-    """Write the site into ``out``; the run's summary (also ``report.json``)."""
+          specs: Sequence[PageSpec] | None = None, renderer: Renderer | None = None, executor=None) -> dict:
+    """Write the site into ``out``; the run's summary (also ``report.json``). With ``executor``
+    (``--workers``/``--ray``) the pages are built as tasks there (:func:`build_on_cluster`)."""
     specs = list(PAGES if specs is None else specs)
     if pages:
         unknown = set(pages) - {s.slug for s in specs}
@@ -419,43 +481,30 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
     built = {s.slug for s in todo}
     nav = _nav(specs, built)
     headline: list[HeadlineRow] = []
-    own = renderer is None
-    r = renderer or Renderer()
-    try:
-        info = r.info()
-        ctx = Context(out, quick, r, info, info.get("vocabulary", {}))
-        with tqdm(total=len(todo), desc="report", unit="page", position=0) as bar:
-            for s in todo:
-                bar.set_postfix_str(s.slug)
-                t0 = time.perf_counter()
-                page = Page(s, ctx)
-                for k, folder in enumerate(s.scenes):
-                    top = folder.split("/")[0]
-                    if k == 0 or s.scenes[k - 1].split("/")[0] != top:
-                        page.heading(f"scenes/{top}")
-                    try:
-                        render_folder(page, folder)
-                    except Exception as e:  # the rest of the report still gets built
-                        page.error(f"scenes/{folder}", e)
-                try:
-                    if s.measure is not None:
-                        s.measure(page)
-                    elif s.chart is not None:
-                        generic_chart_page(page)
-                except Exception as e:
-                    page.error(f"measuring {s.slug}", e)
-                page.finish()
-                secs = time.perf_counter() - t0
-                (out / f"{s.slug}.html").write_text(page_html(page, nav, secs), encoding="utf-8")
-                headline += page.headline
-                results[s.slug].update(seconds=secs, errors=page.errors,
-                                       headline=[dict(r.__dict__) for r in page.headline])
-                for e in page.errors:
-                    tqdm.write(f"{s.slug}: {e}")
-                bar.update(1)
-    finally:
-        if own:
-            r.close()
+    if executor is not None:
+        info, done = build_on_cluster(executor, out, todo, quick, nav)
+    else:
+        done = {}
+        own = renderer is None
+        r = renderer or Renderer()
+        try:
+            info = r.info()
+            ctx = Context(out, quick, r, info, info.get("vocabulary", {}))
+            with tqdm(total=len(todo), desc="report", unit="page", position=0) as bar:
+                for s in todo:
+                    bar.set_postfix_str(s.slug)
+                    done[s.slug] = build_page(s, ctx, nav)
+                    for e in done[s.slug]["errors"]:
+                        tqdm.write(f"{s.slug}: {e}")
+                    bar.update(1)
+        finally:
+            if own:
+                r.close()
+    for s in todo:
+        d = done[s.slug]
+        (out / f"{s.slug}.html").write_text(d["html"], encoding="utf-8")
+        headline += [HeadlineRow(**h) for h in d["headline"]]
+        results[s.slug].update(seconds=d["seconds"], errors=d["errors"], headline=d["headline"])
     mach = machine(info)
     mach["report_seconds"] = round(time.perf_counter() - started)
     vers = versions(r.binary, info)
@@ -477,9 +526,9 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
     return summary
 
 
-def main(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None) -> int:
+def main(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None, executor=None) -> int:
     t0 = time.perf_counter()
-    summary = build(out, quick=quick, pages=pages)
+    summary = build(out, quick=quick, pages=pages, executor=executor)
     heads = [HeadlineRow(**h) for h in summary["headline"]]
     print("\n" + headline_text(heads))
     missing_pages = [(k, v["missing"]) for k, v in summary["pages"].items() if v["status"] == "missing"]

@@ -27,7 +27,7 @@ import numpy as np
 from PIL import Image
 from tqdm import tqdm
 
-from ...core import charts, metrics, sheets
+from ...core import charts, cluster, metrics, sheets
 from ...core.paths import REPO_ROOT, SCENES_DIR, file_name
 from ...core.renderer import Renderer, RenderError, renderer_name, shared_or_own
 from ...core.results import summary_head, write_results
@@ -276,8 +276,19 @@ CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "med
               "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
 
 
-def run(opts: Options, renderer: Renderer | None = None) -> dict:
-    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one."""
+def scene_task(ctx, *, scene: str, opts: Mapping, labels: Sequence[str]) -> dict:
+    """:func:`run_scene` of one scene (a path in the repository) as a task of the cluster."""
+    o = Options(out=ctx.out, **{k: tuple(v) if isinstance(getattr(Options, k, None), tuple) else v
+                                for k, v in opts.items()})
+    vocab = methods.vocabulary(ctx.renderer)
+    todo, _ = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
+    by = {m.label: m for m in todo}
+    return run_scene(ctx.renderer, REPO_ROOT / scene, o, vocab, [by[l] for l in labels], cluster.QuietBar())
+
+
+def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Executor | None = None) -> dict:
+    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one;
+    with ``executor``, its scenes are tasks there."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
     with shared_or_own(renderer) as r:
@@ -287,9 +298,16 @@ def run(opts: Options, renderer: Renderer | None = None) -> dict:
             todo = [m for m in todo if m.label in opts.methods]
         info = r.info()
         results = []
-        with tqdm(total=len(files) * len(todo), desc="chart filtering", unit="render") as bar:
-            for f in files:
-                results.append(run_scene(r, f, opts, vocab, todo, bar))
+        if executor is None:
+            with tqdm(total=len(files) * len(todo), desc="chart filtering", unit="render") as bar:
+                for f in files:
+                    results.append(run_scene(r, f, opts, vocab, todo, bar))
+        else:  # one task per scene, each on a worker's renderer
+            args = {k: v for k, v in opts.__dict__.items() if k != "out"}
+            results = cluster.run_placed(executor, [
+                cluster.Task("py_harness.families.filtering.chart:scene_task",
+                             {"scene": cluster.repo_relative(f), "opts": args, "labels": [m.label for m in todo]},
+                             label=f"chart filtering {f.stem}") for f in files], opts.out, desc="chart filtering")
     # reference agreement: the renderer's reference method against the NumPy ground truth
     for res in results:
         ref = next((m for m in res["methods"] if m["family"] == "reference"), None)

@@ -1,0 +1,165 @@
+"""``python -m py_harness bench scale [--tasks N] [--quick]``: how the harness scales on Ray.
+
+One fixed batch of render tasks (the foundation scene at 64², one LOD bias per task, so no two
+are the same request) run four ways, in one process: in this process without Ray (the
+baseline), on a local cluster of 1 and of 2 workers (lavapipe's threads split between them,
+and left at lavapipe's default), and on Ray's simulated multi-node cluster
+(``ray.cluster_utils.Cluster``: two nodes of one CPU each on this machine). Ray's overhead per
+task is measured with empty tasks (a round trip through an actor) against the same in this
+process. From those, the model of docs/scale.md: the full report and a 10⁵-variant sweep on 8
+and 64 machines. Everything goes to ``scale.json``."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..core.cluster import Executor, LocalExecutor, RayExecutor, Task, worker_env
+from ..core.paths import SCENES_DIR
+from ..core.scenes import fit, load_scene, variant
+from ..core.timing import render_timed
+
+
+def render_task(ctx, *, scene: dict) -> float:
+    """One render of ``scene`` (its files are absolute paths); its wall time in ms."""
+    t = render_timed(ctx.renderer, scene, base_dir=ctx.out, workdir=ctx.out / ".work", name="r", frames=1,
+                     keep_png=False)
+    return float(t.median_wall_ms or 0.0)
+
+
+def empty_task(ctx, *, i: int) -> None:
+    """Nothing: a round trip's cost."""
+    return None
+
+
+def node_task(ctx, *, i: int) -> str:
+    """The Ray node this task ran on."""
+    import ray
+
+    return ray.get_runtime_context().get_node_id()
+
+
+def batch(n: int) -> list[Task]:
+    path = SCENES_DIR / "filtering" / "gravel_plane.json"
+    base = fit(load_scene(path), 64)
+    base["textures"]["gravel"]["file"] = str((path.parent / base["textures"]["gravel"]["file"]).resolve())
+    return [Task("py_harness.families.bench_scale:render_task",
+                 {"scene": variant(base, {"/samplers/trilinear/lod_bias": round(-2 + 4 * i / n, 6)})}) for i in range(n)]
+
+
+def _time(ex: Executor, tasks: list[Task]) -> float:
+    list(ex.map(tasks[:2]))  # warm: every worker's renderer started, the pipelines compiled
+    t0 = time.perf_counter()
+    outs = list(ex.map(tasks))
+    secs = time.perf_counter() - t0
+    bad = [o.error for o in outs if not o.ok]
+    if bad:
+        raise RuntimeError(f"{len(bad)} task(s) failed: {bad[0]}")
+    return secs
+
+
+def _one_by_one(ex: Executor, tasks: list[Task]) -> float:
+    """Seconds for ``tasks`` sent one at a time, each waited for: the round trip, nothing overlapped."""
+    list(ex.map(tasks[:2]))
+    t0 = time.perf_counter()
+    for t in tasks:
+        list(ex.map([t]))
+    return time.perf_counter() - t0
+
+
+def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task]) -> dict:
+    with RayExecutor(workers=workers, env=env) as ex:
+        t0 = time.perf_counter()
+        ex.pids()  # the actors are up
+        started = time.perf_counter() - t0
+        secs = _time(ex, tasks)
+        empty_s = _time(ex, empty) if workers == 1 else None
+        trip_s = _one_by_one(ex, empty) if workers == 1 else None
+    return {"empty_one_by_one_seconds": trip_s, "workers": workers, "LP_NUM_THREADS": env.get("LP_NUM_THREADS", "default"), "seconds": secs,
+            "tasks_per_s": len(tasks) / secs, "actors_start_s": started, "empty_seconds": empty_s}
+
+
+def run(out: Path, *, tasks: int = 200, quick: bool = False) -> dict:
+    import ray
+    from ray.cluster_utils import Cluster
+
+    out.mkdir(parents=True, exist_ok=True)
+    n = max(20, tasks // 4) if quick else tasks
+    todo = batch(n)
+    empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(4 * n)]
+    cores = os.cpu_count() or 1
+    runs = []
+    with LocalExecutor() as ex:
+        local = _time(ex, todo)
+        local_empty = _time(ex, empty)
+        local_trip = _one_by_one(ex, empty)
+    runs.append({"workers": 0, "what": "this process, no Ray", "seconds": local, "tasks_per_s": n / local})
+    for workers, env in ((1, worker_env(1, cores)), (2, worker_env(2, cores)),
+                         (2, {k: v for k, v in worker_env(2, cores).items() if k != "LP_NUM_THREADS"})):
+        runs.append({"what": "local Ray cluster", **_ray_local(workers, env, todo, empty)})
+    # Ray's own multi-node test cluster: a head and a second node, one CPU each, on this machine
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    cluster.add_node(num_cpus=1)
+    try:
+        ray.init(address=cluster.address, log_to_driver=False, runtime_env={"env_vars": worker_env(2, cores)})
+        with RayExecutor(workers=2, init=False) as ex:
+            nodes = {o.value for o in ex.map(Task("py_harness.families.bench_scale:node_task", {"i": i}) for i in range(8))}
+            secs = _time(ex, todo)
+        runs.append({"what": "simulated 2-node cluster (ray.cluster_utils)", "workers": 2, "nodes": len(ray.nodes()),
+                     "seconds": secs, "tasks_per_s": n / secs, "nodes_that_ran_tasks": len(nodes)})
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+    one = next(r for r in runs if r.get("workers") == 1)
+    # what Ray adds to a task: its round trip (submit, run on the actor, result back) over the
+    # same empty task in this process, one at a time; and, pipelined, its cost to throughput
+    overhead_ms = 1000 * (one["empty_one_by_one_seconds"] - local_trip) / len(empty)
+    pipelined_ms = 1000 * (one["empty_seconds"] - local_empty) / len(empty)
+    render_overhead_ms = 1000 * (one["seconds"] - local) / n
+    two = [r for r in runs if r.get("workers") == 2 and r["what"] == "local Ray cluster"]
+    result = {
+        "tasks": n, "cores": cores, "platform": platform.platform(), "load_average": os.getloadavg(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": runs,
+        "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms, "overhead_ms_per_render_task": render_overhead_ms,
+        "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
+        "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
+    }
+    (out / "scale.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
+    return result
+
+
+def model(per_task_ms: float, efficiency: float, overhead_ms: float, machines: int, cores: int, tasks: int) -> float:
+    """Seconds for ``tasks`` independent tasks on ``machines`` × ``cores`` workers, each machine
+    ``efficiency`` × its cores as fast as one worker, with Ray's overhead per task."""
+    return tasks * (per_task_ms + overhead_ms) / 1000 / (machines * cores * efficiency)
+
+
+def report_model(page_seconds: dict[str, float], groups: list[list[str]], workers: int) -> float:
+    """The report's wall time on ``workers`` workers: its page groups (one task each) longest
+    first, each on the worker that is free first."""
+    loads = [0.0] * workers
+    for g in sorted(groups, key=lambda g: -sum(page_seconds.get(s, 0) for s in g)):
+        i = int(np.argmin(loads))
+        loads[i] += sum(page_seconds.get(s, 0) for s in g)
+    return max(loads)
+
+
+def summary(r: dict) -> str:
+    lines = [f"{r['tasks']} render tasks (foundation scene, 64²) on {r['cores']} cores, load average "
+             f"{', '.join(f'{x:.1f}' for x in r['load_average'])}:"]
+    for x in r["runs"]:
+        extra = f", LP_NUM_THREADS={x['LP_NUM_THREADS']}" if "LP_NUM_THREADS" in x else ""
+        lines.append(f"  {x['what']}, {x['workers']} worker(s){extra}: {x['seconds']:.2f} s, "
+                     f"{x['tasks_per_s']:.1f} tasks/s")
+    lines.append("2 workers against 1: " + ", ".join(f"{v:.2f}× (LP_NUM_THREADS={k})"
+                                                      for k, v in r["speedup_2_vs_1"].items()))
+    lines.append(f"Ray's overhead per task (1 worker against this process): {r['overhead_ms_per_task']:.2f} ms "
+                 f"round trip of an empty task; pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
+                 f"{r['overhead_ms_per_render_task']:.2f} ms per render task (negative: the driver's work overlaps "
+                 f"the worker's)")
+    return "\n".join(lines)

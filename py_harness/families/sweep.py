@@ -35,6 +35,7 @@ from tqdm import tqdm
 from ..core import metrics
 from ..core.charts import pyplot
 from ..core.cluster import Blobs, Executor, LocalExecutor, Task
+from ..core.renderer import RenderError
 from ..core.scenes import fit, load_scene, split_pointer, variant
 from ..core.timing import render_timed
 from ..oracles import ground_truth
@@ -184,8 +185,8 @@ def variant_task(ctx, *, index: int, params: Mapping[str, Any], scene: dict, met
                              frames=frames, keep_png=False)
             images[name] = np.nan_to_num(t.linear.astype(np.float64), nan=0.0)
             row.update(median_gpu_ms=t.median_gpu_ms, median_wall_ms=t.median_wall_ms, error="")
-        except Exception as e:  # noqa: BLE001 - the row says what failed
-            row["error"] = f"{type(e).__name__}: {getattr(e, 'message', None) or e}"
+        except RenderError as e:  # the row says what failed: each problem's pointer (not the scratch file's name)
+            row["error"] = "; ".join(f"{p.pointer or '/'}: {p.message}" for p in e.problems) or e.message
         rows.append(row)
     if reference == GROUND_TRUTH:
         ref = ground_truth.render(scene, base_dir=work, k=gt_samples)

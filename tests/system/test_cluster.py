@@ -1,0 +1,204 @@
+"""The harness on Ray (``--workers N`` / ``--ray ADDRESS``, py_harness/core/cluster.py).
+
+Without the flags nothing imports Ray. With them, a sweep, a chart and a part of the quick
+report give the same files as in one process (timings aside: scripts/compare_runs.py); a worker
+killed with kill -9 mid-run is restarted and every row arrives; a sweep interrupted (its driver
+killed) resumes from its output folder without redoing finished tasks; a bad variant among good
+ones is a row with its error. One local cluster of two workers serves the module, and no Ray
+process outlives it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from py_harness.core.paths import REPO_ROOT
+
+sys.path.insert(0, str(REPO_ROOT / "scripts"))
+from compare_runs import differences  # noqa: E402
+
+GRAVEL = REPO_ROOT / "scenes" / "filtering" / "gravel_plane.json"
+RAY_NAMES = ("raylet", "gcs_server", "ray::", "dashboard", "plasma_store", "log_monitor")
+
+
+def ray_processes() -> set[int]:
+    """Process ids of Ray's daemons and workers on this machine."""
+    out = set()
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if any(n in cmd for n in RAY_NAMES) and "pytest" not in cmd:
+            out.add(int(d.name))
+    return out
+
+
+@pytest.fixture(scope="module")
+def executor():
+    if os.environ.get("CI"):
+        import ray  # noqa: F401 - in CI its absence is a failure (requirements.txt has it)
+    else:
+        pytest.importorskip("ray")
+    from py_harness.core.cluster import RayExecutor
+
+    before = ray_processes()
+    ex = RayExecutor(workers=2)
+    try:
+        yield ex
+    finally:
+        ex.close()
+        deadline = time.monotonic() + 20
+        while ray_processes() - before and time.monotonic() < deadline:
+            time.sleep(0.2)
+        left = ray_processes() - before
+        assert not left, f"Ray processes left running: {sorted(left)}"
+
+
+def write_spec(folder: Path, grid: dict, **kw) -> Path:
+    spec = {"base": str(GRAVEL), "grid": grid, "combine": "cross",
+            "methods": {"trilinear": {}, "4x aniso": {"/samplers/trilinear/max_anisotropy": 4}},
+            "reference": "ground_truth", "max_side": 32, "gt_samples": 2, "frames": 1, **kw}
+    folder.mkdir(parents=True, exist_ok=True)
+    p = folder / "spec.json"
+    p.write_text(json.dumps(spec), encoding="utf-8")
+    return p
+
+
+GRID = {"/samplers/trilinear/lod_bias": [-1.0, 0.0, 1.0], "/camera/eye/1": [0.3, 0.9]}
+
+
+@pytest.fixture(scope="module")
+def grid_spec(tmp_path_factory) -> Path:
+    """The spec of a sweep of :data:`GRID` (one file: the table's summary names it)."""
+    return write_spec(tmp_path_factory.mktemp("grid-spec"), GRID)
+
+
+@pytest.fixture(scope="module")
+def plain_sweep(tmp_path_factory, grid_spec):
+    """The sweep of :data:`GRID` in this process (no Ray)."""
+    from py_harness.families import sweep
+
+    out = tmp_path_factory.mktemp("plain-sweep")
+    sweep.run(sweep.load_spec(grid_spec), out)
+    return out
+
+
+def test_without_flags_nothing_imports_ray(tmp_path):
+    spec = write_spec(tmp_path, {"/samplers/trilinear/lod_bias": [0.0]})
+    code = ("import sys; from py_harness.__main__ import main; import py_harness.report.site, "
+            "py_harness.families.registry, py_harness.families.sweep, py_harness.families.bench_scale; "
+            f"rc = main(['sweep', {str(spec)!r}, '--out', {str(tmp_path / 'out')!r}]); "
+            "assert rc == 0, rc; assert 'ray' not in sys.modules, 'ray was imported'")
+    cp = subprocess.run([sys.executable, "-c", code], cwd=REPO_ROOT, capture_output=True, text=True, timeout=120)
+    assert cp.returncode == 0, cp.stderr[-2000:]
+    assert (tmp_path / "out" / "sweep.csv").is_file()
+
+
+def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_sweep, tmp_path):
+    from py_harness.families import sweep
+
+    summary = sweep.run(sweep.load_spec(grid_spec), tmp_path / "out", executor=executor)
+    assert summary["rows"] == 12 and not summary["errors"]
+    assert differences(plain_sweep, tmp_path / "out") == []
+    workers = {r.split(",")[-2] for r in (tmp_path / "out" / "sweep.csv").read_text().splitlines()[1:]}
+    assert len(workers) == 2, f"both workers should have run tasks: {workers}"
+
+
+def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path):
+    from py_harness.families import registry
+
+    argv = ["antialiasing", "--quick", "--scene", "thin_lines", "--scene", "fence", "--method", "none",
+            "--method", "fxaa"]
+    parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
+    out = tmp_path / "out"  # one folder for both runs: the summary names it
+    assert registry.run(parse(argv + ["--out", str(out)])) == 0
+    out.rename(tmp_path / "plain")
+    assert registry.run(parse(argv + ["--out", str(out)]), executor=executor) == 0
+    assert differences(tmp_path / "plain", out) == []
+
+
+def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path):
+    # two cheap pages of the quick report (each one task), not all of it: see docs/scale.md for
+    # the whole quick report compared the same way
+    from py_harness.report import site
+
+    pages = ["shading", "texture-spaces"]
+    plain = site.build(tmp_path / "plain", quick=True, pages=pages, renderer=renderer)
+    ray_run = site.build(tmp_path / "ray", quick=True, pages=pages, executor=executor)
+    assert not any(v.get("errors") for v in plain["pages"].values())
+    assert [h["method"] for h in plain["headline"]] == [h["method"] for h in ray_run["headline"]]
+    assert differences(tmp_path / "plain", tmp_path / "ray") == []
+
+
+def test_a_worker_killed_mid_run_is_restarted_and_every_row_arrives(executor, grid_spec, plain_sweep):
+    from py_harness.core.cluster import Blobs
+    from py_harness.families import sweep
+
+    spec = sweep.load_spec(grid_spec)
+    pids = executor.pids()
+    blobs = Blobs()
+    rows, killed = [], None
+    for got in executor.map(sweep.tasks(spec, blobs), blobs):
+        assert got.ok, got.error
+        rows += got.value
+        if killed is None and got.worker:  # after the first task: kill the other worker, busy with its own
+            killed = next(p for p in pids if not got.worker.endswith(f":{p}"))
+            os.kill(killed, signal.SIGKILL)
+    assert killed is not None
+    after = executor.pids()
+    assert killed not in after and len(after) == 2, f"the killed worker was not replaced: {pids} -> {after}"
+    plain = (plain_sweep / "sweep.csv").read_text().splitlines()
+    assert len(rows) == len(plain) - 1
+    assert [(r["index"], r["method"], r["flip"]) for r in rows] == [
+        (int(c[0]), c[3], float(c[4])) for c in (line.split(",") for line in plain[1:])]
+
+
+def test_an_interrupted_sweep_resumes_without_redoing_finished_tasks(executor, grid_spec, plain_sweep, tmp_path):
+    from py_harness.families import sweep
+
+    spec_path = grid_spec
+    out = tmp_path / "out"
+    # the driver (in this process, no Ray) killed once a few tasks are stored
+    proc = subprocess.Popen([sys.executable, "-m", "py_harness", "sweep", str(spec_path), "--out", str(out)],
+                            cwd=REPO_ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while len(list((out / ".tasks").rglob("*.pkl"))) < 2 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    stored = len(list((out / ".tasks").rglob("*.pkl")))
+    assert 2 <= stored < 6, f"{stored} tasks were stored before the kill"
+    assert not (out / "sweep.csv").exists(), "an interrupted sweep must not leave a table that looks complete"
+    before = dict(executor.counts)
+    summary = sweep.run(sweep.load_spec(spec_path), out, executor=executor)
+    ran = executor.counts["ran"] - before.get("ran", 0)
+    cached = executor.counts["cached"] - before.get("cached", 0)
+    assert (cached, ran) == (stored, 6 - stored)
+    assert summary["rows"] == 12
+    assert differences(plain_sweep, out) == []
+
+
+def test_a_bad_variant_is_reported_and_the_rest_run(executor, tmp_path):
+    from py_harness.families import sweep
+
+    grid = {"/samplers/trilinear/lod_bias": [0.0, "bogus", 1.0]}
+    summary = sweep.run(sweep.load_spec(write_spec(tmp_path, grid)), tmp_path / "out", executor=executor)
+    rows = [line.split(",") for line in (tmp_path / "out" / "sweep.csv").read_text().splitlines()[1:]]
+    assert len(rows) == 6
+    bad = [e for e in summary["errors"]]
+    assert {e["index"] for e in bad} == {1} and len(bad) == 2
+    assert all(e["error"].startswith("/samplers/trilinear/lod_bias: ") for e in bad), bad
+    assert all(r[4] for r in rows if r[0] != "1"), "the good variants are scored"

@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     bp.add_argument("--tasks", type=int, default=200, help="scale: render tasks in the batch")
+    bp.add_argument("--report-json", type=Path, default=REPO_ROOT / "out" / "report" / "report.json",
+                    help="scale: the report run whose page times the model of the report uses")
     an = sub.add_parser("animate", help="render a texture animation (render --frames) into a GIF and a contact sheet")
     an.add_argument("scene", type=Path, help="scene file, e.g. scenes/texgen/conveyor_belt.json")
     an.add_argument("--frames", type=int, default=12)
@@ -92,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "bench" and args.what == "scale":
         from .families import bench_scale
 
-        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick)
+        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick, report_json=args.report_json)
         print(bench_scale.summary(result))
         print(f"\nwrote {args.out / 'scale.json'}")
         return 0

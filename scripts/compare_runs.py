@@ -6,8 +6,9 @@ What "the same" means (the check that a ``--workers N`` run equals a plain one):
 - rendered images (PNG without matplotlib's mark, .npy, .gif) and every other file byte for byte;
 - CSV: the same header and rows, cell for cell, except timing columns (:data:`TIMING`);
 - JSON: the same structure and values, except values under timing keys;
-- HTML: the same text once numbers given in ms, s or × (times and time ratios), the date, Pareto
-  fronts and the mip generation pass (see :data:`_HTML_RUN`) are masked;
+- HTML: the same text once numbers given in ms, s or × (times and time ratios), numbers in table
+  cells (the tables show the CSV/JSON compared above), the date, Pareto fronts and the mip
+  generation pass (see :data:`_HTML_RUN`) are masked;
 - matplotlib figures (PNG with ``Software: Matplotlib``): present in both; a figure may plot
   times, so its pixels are not compared (the numbers behind it are, in its CSV/JSON).
 """
@@ -21,11 +22,18 @@ import re
 import sys
 from pathlib import Path
 
-# keys and columns that hold a time, a rate, a time ratio, or where and when something ran
-TIMING = re.compile(r"(^|_)(ms|s|seconds|time|wall|gpu|cost|relative|worker|date|fps|speedup|vs_none)($|_)"
+# keys and columns that hold a time, a rate, a time ratio, what is chosen by time (a Pareto
+# front of error against time), where and when something ran (the machine's load), and the
+# passes of a frame with their times (which passes ran depends on the warm renderer's caches:
+# a texture's mips are generated the first time a renderer meets it)
+TIMING = re.compile(r"(^|_)(ms|s|seconds|time|wall|gpu|cost|relative|worker|date|fps|speedup|vs_none|pareto"
+                    r"|load_average|passes)($|_)"
                     r"|^(time_ms|median_gpu_ms|median_wall_ms|upload_ms|gpu_ms|time_vs_none)$", re.I)
 # in HTML: "3.2 ms", "18 s", "1.52×" (and the stats of a render shown in a <pre>)
-_HTML_TIME = re.compile(r"-?\d+(?:\.\d+)?(?:e-?\d+)?\s?(?:ms|s\b|×)")
+_HTML_TIME = re.compile(r"-?\d+(?:\.\d+)?(?:e-?\d+)?\s?(?:ms|GPU ms|s\b|×)")
+# a table cell's number: the pages' tables show the CSV/JSON beside them, which are compared
+# column by column (timing columns aside); here the cells are not told apart
+_HTML_CELL = re.compile(r"(<td[^>]*>)(?:[-+]?(?:\d[\d.,]*(?:e[-+]?\d+)?|inf|nan)|yes|)(</td>)", re.I)
 _HTML_STATS_TIME = re.compile(r'("[a-z_]*(?:_ms|_s|seconds)"\s*:\s*)-?[\d.e+-]+')
 
 
@@ -74,12 +82,13 @@ def _is_figure(data: bytes) -> bool:
 # the first time a renderer meets a texture (the same between a full report and `--page X`)
 _HTML_RUN = [(re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC"), "#date"),
              (re.compile(r"(<td>report_seconds</td><td>)\d+"), r"\1#"),
-             (re.compile(r"Pareto front: [^'<]*"), "Pareto front: #"),
+             (re.compile(r"Pareto front:? [^'<]*"), "Pareto front: #"),
              (re.compile(r"mipgen \(compute\), "), "")]
 
 
 def _html_mask(text: str) -> str:
     text = _HTML_STATS_TIME.sub(r"\1#", _HTML_TIME.sub("#", text))
+    text = _HTML_CELL.sub(r"\1#\2", text)
     for pat, rep in _HTML_RUN:
         text = pat.sub(rep, text)
     return text

@@ -86,7 +86,7 @@ class Outcome:
                 p.mkdir(parents=True, exist_ok=True)
                 continue
             p.parent.mkdir(parents=True, exist_ok=True)
-            _write_atomic(p, data)
+            _write_atomic(p, data.replace(_OUT_TOKEN.encode(), str(out).encode()))
         return relocate(self.value, _OUT_TOKEN, str(out))
 
 
@@ -179,7 +179,10 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
         value = resolve(task.fn)(ctx, **task.args)
         # hidden files are the task's scratch (as they are a chart's): they stay behind; a folder
         # goes as "name/" (empty ones too)
-        files = {p.relative_to(out).as_posix() + ("/" if p.is_dir() else ""): b"" if p.is_dir() else p.read_bytes()
+        # goes as "name/" (empty ones too); the folder's own name in a file (a chart's summary
+        # names its output folder) travels as a token that the driver replaces by its folder
+        files = {p.relative_to(out).as_posix() + ("/" if p.is_dir() else ""):
+                 b"" if p.is_dir() else p.read_bytes().replace(str(out).encode(), _OUT_TOKEN.encode())
                  for p in sorted(out.rglob("*"))
                  if not any(q.startswith(".") for q in p.relative_to(out).parts)}
         return Outcome(task, relocate(value, str(out), _OUT_TOKEN), files, seconds=time.perf_counter() - t0,
@@ -242,12 +245,14 @@ class Executor:
     workers = 1
     counts: collections.Counter
 
-    def map(self, tasks: Iterable[Task], blobs: Blobs | None = None, *, store: Path | None = None) -> Iterator[Outcome]:
+    def map(self, tasks: Iterable[Task], blobs: Blobs | None = None, *, store: Path | None = None,
+            depth: int = 2) -> Iterator[Outcome]:
+        """The outcomes of ``tasks`` in their order. ``store``: the folder of finished outcomes
+        (read first, written as they come); ``depth``: tasks queued per worker (2 keeps a worker
+        busy between short tasks; 1 balances few long ones)."""
         blobs = blobs or Blobs()
         st = Store(store, code_fingerprint()) if store is not None else None
-        for task, got in self._run(self._cached(tasks, st), blobs):
-            if got is None:  # placeholder never reaches here
-                continue
+        for task, got in self._run(self._cached(tasks, st), blobs, depth):
             if st is not None and not got.cached and (got.ok or not got.traceback.startswith("worker died")):
                 st.put(got)
             self.counts["cached" if got.cached else "ran"] += 1
@@ -258,7 +263,7 @@ class Executor:
         for t in tasks:
             yield t, (st.get(t) if st is not None else None)
 
-    def _run(self, items: Iterator[tuple[Task, Outcome | None]], blobs: Blobs) -> Iterator[tuple[Task, Outcome]]:
+    def _run(self, items: Iterator[tuple[Task, Outcome | None]], blobs: Blobs, depth: int) -> Iterator[tuple[Task, Outcome]]:
         raise NotImplementedError
 
     def close(self) -> None:
@@ -285,7 +290,7 @@ class LocalExecutor(Executor):
             self._renderer = Renderer()
         return self._renderer
 
-    def _run(self, items, blobs):
+    def _run(self, items, blobs, depth):
         for task, got in items:
             if got is None:
                 got = execute(task, self.renderer, self._blob_dir, blobs.data.__getitem__, blobs.names, "local")
@@ -358,9 +363,8 @@ class RayExecutor(Executor):
         # nested in a list: not fetched by Ray before the call, only by a worker that lacks the file
         return {d: [self._refs[d]] for d in task.blobs}
 
-    def _run(self, items, blobs):
+    def _run(self, items, blobs, depth):
         ray = self.ray
-        depth = 2  # tasks queued per actor: the next is there when one finishes
         load = [0] * len(self.actors)
         inflight: dict[Any, tuple[int, int]] = {}  # ref -> (sequence number, actor index)
         done: dict[int, tuple[Task, Outcome]] = {}
@@ -490,7 +494,7 @@ def run_placed(executor: Executor, tasks: list[Task], out: Path, *, desc: str) -
 
     values = []
     with tqdm(total=len(tasks), desc=desc, unit="task") as bar:
-        for got in executor.map(tasks, store=Path(out) / ".tasks"):
+        for got in executor.map(tasks, store=Path(out) / ".tasks", depth=1):
             if not got.ok:
                 raise TaskFailed(got)
             values.append(got.place(out))

@@ -84,7 +84,7 @@ def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task]) ->
             "tasks_per_s": len(tasks) / secs, "actors_start_s": started, "empty_seconds": empty_s}
 
 
-def run(out: Path, *, tasks: int = 200, quick: bool = False) -> dict:
+def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None) -> dict:
     import ray
     from ray.cluster_utils import Cluster
 
@@ -129,8 +129,40 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False) -> dict:
         "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
         "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
     }
+    result["model"] = predictions(result, report_json)
     (out / "scale.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
     return result
+
+
+MACHINES = (8, 64)
+
+
+def predictions(r: dict, report_json: Path | None) -> dict:
+    """The model's times on 8 and 64 machines like this one, from this run's measurements and
+    (for the report) the page times of a report run (its report.json)."""
+    one = next(x for x in r["runs"] if x.get("workers") == 1)
+    two = next(x for x in r["runs"] if x.get("workers") == 2 and x["what"] == "local Ray cluster")
+    multi = next(x for x in r["runs"] if "simulated" in x["what"])
+    per_machine = two["tasks_per_s"] / one["tasks_per_s"] / 2  # how well the cores of one machine add up
+    across = multi["tasks_per_s"] / two["tasks_per_s"]  # what crossing nodes costs, relative to one node
+    eff = per_machine * min(1.0, across)
+    per_task = 1000 / one["tasks_per_s"]  # ms per render task on one worker, Ray included
+    out = {"efficiency_per_machine": per_machine, "efficiency_across_nodes": across, "ms_per_render_task": per_task,
+           "sweep_1e5_render_tasks_s": {m: model(per_task, eff, 0.0, m, r["cores"], 100_000) for m in MACHINES}}
+    if report_json is not None and Path(report_json).is_file():
+        from ..report.pages import PAGES
+
+        rep = json.loads(Path(report_json).read_text(encoding="utf-8"))
+        secs = {k: v.get("seconds", 0.0) for k, v in rep["pages"].items()}
+        groups: dict[str, list[str]] = {}
+        for s in PAGES:
+            if s.slug in secs:
+                groups.setdefault(s.chart or s.slug, []).append(s.slug)
+        out["report"] = {"from": str(report_json), "quick": rep.get("quick"), "seconds_one_process": sum(secs.values()),
+                         "longest_task_s": max(sum(secs[x] for x in g) for g in groups.values()),
+                         "seconds_on": {str(w): report_model(secs, list(groups.values()), w) / eff
+                                        for w in (2, *(m * r["cores"] for m in MACHINES))}}
+    return out
 
 
 def model(per_task_ms: float, efficiency: float, overhead_ms: float, machines: int, cores: int, tasks: int) -> float:
@@ -162,4 +194,13 @@ def summary(r: dict) -> str:
                  f"round trip of an empty task; pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
                  f"{r['overhead_ms_per_render_task']:.2f} ms per render task (negative: the driver's work overlaps "
                  f"the worker's)")
+    m = r["model"]
+    lines.append(f"model: per-machine efficiency {m['efficiency_per_machine']:.2f}, across nodes "
+                 f"{m['efficiency_across_nodes']:.2f}; 10⁵ render tasks: " +
+                 ", ".join(f"{k} machines {v:.0f} s" for k, v in m["sweep_1e5_render_tasks_s"].items()))
+    if "report" in m:
+        rep = m["report"]
+        lines.append(f"report ({'quick' if rep['quick'] else 'full'}, {rep['seconds_one_process']:.0f} s of pages in one "
+                     f"process; longest task {rep['longest_task_s']:.0f} s): " +
+                     ", ".join(f"{w} workers {v:.0f} s" for w, v in rep["seconds_on"].items()))
     return "\n".join(lines)

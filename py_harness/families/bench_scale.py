@@ -72,16 +72,29 @@ def _one_by_one(ex: Executor, tasks: list[Task]) -> float:
     return time.perf_counter() - t0
 
 
-def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task]) -> dict:
+REPEATS = 3  # each measurement's median; Ray's and this process's alternate, so that both see the same load
+
+
+def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task], local: LocalExecutor | None) -> dict:
+    """A local cluster of ``workers``: the batch's median seconds; with ``local`` (1 worker),
+    the same batch, the empty tasks pipelined and one by one, in this process and on the
+    cluster, alternately."""
+    out: dict = {"what": "local Ray cluster", "workers": workers, "LP_NUM_THREADS": env.get("LP_NUM_THREADS", "default")}
     with RayExecutor(workers=workers, env=env) as ex:
         t0 = time.perf_counter()
         ex.pids()  # the actors are up
-        started = time.perf_counter() - t0
-        secs = _time(ex, tasks)
-        empty_s = _time(ex, empty) if workers == 1 else None
-        trip_s = _one_by_one(ex, empty) if workers == 1 else None
-    return {"empty_one_by_one_seconds": trip_s, "workers": workers, "LP_NUM_THREADS": env.get("LP_NUM_THREADS", "default"), "seconds": secs,
-            "tasks_per_s": len(tasks) / secs, "actors_start_s": started, "empty_seconds": empty_s}
+        out["actors_start_s"] = time.perf_counter() - t0
+        got: dict[str, list[float]] = {}
+        for _ in range(REPEATS):
+            for name, ex_, fn, batch_ in (("seconds", ex, _time, tasks), ("local_seconds", local, _time, tasks),
+                                          ("empty_seconds", ex, _time, empty), ("local_empty_seconds", local, _time, empty),
+                                          ("empty_one_by_one_seconds", ex, _one_by_one, empty),
+                                          ("local_empty_one_by_one_seconds", local, _one_by_one, empty)):
+                if ex_ is not None and (name == "seconds" or local is not None):
+                    got.setdefault(name, []).append(fn(ex_, batch_))
+    out.update({k: float(np.median(v)) for k, v in got.items()})
+    out["tasks_per_s"] = len(tasks) / out["seconds"]
+    return out
 
 
 def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None) -> dict:
@@ -91,17 +104,16 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
     out.mkdir(parents=True, exist_ok=True)
     n = max(20, tasks // 4) if quick else tasks
     todo = batch(n)
-    empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(4 * n)]
+    empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(2 * n)]
     cores = os.cpu_count() or 1
     runs = []
-    with LocalExecutor() as ex:
-        local = _time(ex, todo)
-        local_empty = _time(ex, empty)
-        local_trip = _one_by_one(ex, empty)
-    runs.append({"workers": 0, "what": "this process, no Ray", "seconds": local, "tasks_per_s": n / local})
-    for workers, env in ((1, worker_env(1, cores)), (2, worker_env(2, cores)),
-                         (2, {k: v for k, v in worker_env(2, cores).items() if k != "LP_NUM_THREADS"})):
-        runs.append({"what": "local Ray cluster", **_ray_local(workers, env, todo, empty)})
+    with LocalExecutor() as local:
+        one = _ray_local(1, worker_env(1, cores), todo, empty, local)
+    runs.append({"workers": 0, "what": "this process, no Ray", "seconds": one["local_seconds"],
+                 "tasks_per_s": n / one["local_seconds"]})
+    runs.append(one)
+    for env in (worker_env(2, cores), {k: v for k, v in worker_env(2, cores).items() if k != "LP_NUM_THREADS"}):
+        runs.append(_ray_local(2, env, todo, empty, None))
     # Ray's own multi-node test cluster: a head and a second node, one CPU each, on this machine
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
     cluster.add_node(num_cpus=1)
@@ -109,23 +121,23 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
         ray.init(address=cluster.address, log_to_driver=False, runtime_env={"env_vars": worker_env(2, cores)})
         with RayExecutor(workers=2, init=False) as ex:
             nodes = {o.value for o in ex.map(Task("py_harness.families.bench_scale:node_task", {"i": i}) for i in range(8))}
-            secs = _time(ex, todo)
+            secs = float(np.median([_time(ex, todo) for _ in range(REPEATS)]))
         runs.append({"what": "simulated 2-node cluster (ray.cluster_utils)", "workers": 2, "nodes": len(ray.nodes()),
                      "seconds": secs, "tasks_per_s": n / secs, "nodes_that_ran_tasks": len(nodes)})
     finally:
         ray.shutdown()
         cluster.shutdown()
-    one = next(r for r in runs if r.get("workers") == 1)
     # what Ray adds to a task: its round trip (submit, run on the actor, result back) over the
     # same empty task in this process, one at a time; and, pipelined, its cost to throughput
-    overhead_ms = 1000 * (one["empty_one_by_one_seconds"] - local_trip) / len(empty)
-    pipelined_ms = 1000 * (one["empty_seconds"] - local_empty) / len(empty)
-    render_overhead_ms = 1000 * (one["seconds"] - local) / n
+    overhead_ms = 1000 * (one["empty_one_by_one_seconds"] - one["local_empty_one_by_one_seconds"]) / len(empty)
+    pipelined_ms = 1000 * (one["empty_seconds"] - one["local_empty_seconds"]) / len(empty)
+    render_overhead_ms = 1000 * (one["seconds"] - one["local_seconds"]) / n
     two = [r for r in runs if r.get("workers") == 2 and r["what"] == "local Ray cluster"]
     result = {
         "tasks": n, "cores": cores, "platform": platform.platform(), "load_average": os.getloadavg(),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": runs,
-        "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms, "overhead_ms_per_render_task": render_overhead_ms,
+        "repeats": REPEATS, "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms,
+        "overhead_ms_per_render_task": render_overhead_ms,
         "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
         "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
     }

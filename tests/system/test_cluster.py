@@ -10,6 +10,7 @@ process outlives it."""
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import signal
@@ -50,10 +51,12 @@ def executor():
         import ray  # noqa: F401 - in CI its absence is a failure (requirements.txt has it)
     else:
         pytest.importorskip("ray")
-    from py_harness.core.cluster import RayExecutor
+    from py_harness.core.cluster import RayExecutor, worker_env
 
     before = ray_processes()
-    ex = RayExecutor(workers=2)
+    env = worker_env(2)
+    env["PYTHONPATH"] += os.pathsep + str(REPO_ROOT / "tests")  # support.cluster_tasks
+    ex = RayExecutor(workers=2, env=env)
     try:
         yield ex
     finally:
@@ -63,6 +66,12 @@ def executor():
             time.sleep(0.2)
         left = ray_processes() - before
         assert not left, f"Ray processes left running: {sorted(left)}"
+
+
+def table(path: Path) -> list[list[str]]:
+    """A sweep's CSV rows without the header."""
+    with open(path, newline="") as fh:
+        return list(csv.reader(fh))[1:]
 
 
 def write_spec(folder: Path, grid: dict, **kw) -> Path:
@@ -105,13 +114,29 @@ def test_without_flags_nothing_imports_ray(tmp_path):
     assert (tmp_path / "out" / "sweep.csv").is_file()
 
 
+def test_tasks_files_and_errors_come_back_placed_in_order(executor, tmp_path):
+    from py_harness.core.cluster import Task
+
+    tasks = [Task("support.cluster_tasks:write_where", {"name": "a.txt"}),
+             Task("support.cluster_tasks:fail", {"message": "a bad input"}),
+             Task("support.cluster_tasks:write_where", {"name": "b.txt"})]
+    got = list(executor.map(tasks))
+    assert [o.task for o in got] == tasks
+    assert got[1].error == "ValueError: a bad input" and "Traceback" in got[1].traceback
+    for o, name in ((got[0], "a.txt"), (got[2], "b.txt")):
+        assert o.ok, o.error
+        # the worker's folder, named in the value and in the file, is the driver's folder once placed
+        assert o.place(tmp_path) == str(tmp_path / "sub" / name)
+        assert (tmp_path / "sub" / name).read_text() == f"written in {tmp_path}"
+
+
 def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_sweep, tmp_path):
     from py_harness.families import sweep
 
     summary = sweep.run(sweep.load_spec(grid_spec), tmp_path / "out", executor=executor)
     assert summary["rows"] == 12 and not summary["errors"]
     assert differences(plain_sweep, tmp_path / "out") == []
-    workers = {r.split(",")[-2] for r in (tmp_path / "out" / "sweep.csv").read_text().splitlines()[1:]}
+    workers = {r[-2] for r in table(tmp_path / "out" / "sweep.csv")}
     assert len(workers) == 2, f"both workers should have run tasks: {workers}"
 
 
@@ -158,10 +183,8 @@ def test_a_worker_killed_mid_run_is_restarted_and_every_row_arrives(executor, gr
     assert killed is not None
     after = executor.pids()
     assert killed not in after and len(after) == 2, f"the killed worker was not replaced: {pids} -> {after}"
-    plain = (plain_sweep / "sweep.csv").read_text().splitlines()
-    assert len(rows) == len(plain) - 1
-    assert [(r["index"], r["method"], r["flip"]) for r in rows] == [
-        (int(c[0]), c[3], float(c[4])) for c in (line.split(",") for line in plain[1:])]
+    plain = table(plain_sweep / "sweep.csv")
+    assert [(r["index"], r["method"], r["flip"]) for r in rows] == [(int(c[0]), c[3], float(c[4])) for c in plain]
 
 
 def test_an_interrupted_sweep_resumes_without_redoing_finished_tasks(executor, grid_spec, plain_sweep, tmp_path):
@@ -192,13 +215,19 @@ def test_an_interrupted_sweep_resumes_without_redoing_finished_tasks(executor, g
 
 
 def test_a_bad_variant_is_reported_and_the_rest_run(executor, tmp_path):
+    from py_harness.core.scenes import load_scene
     from py_harness.families import sweep
 
-    grid = {"/samplers/trilinear/lod_bias": [0.0, "bogus", 1.0]}
-    summary = sweep.run(sweep.load_spec(write_spec(tmp_path, grid)), tmp_path / "out", executor=executor)
-    rows = [line.split(",") for line in (tmp_path / "out" / "sweep.csv").read_text().splitlines()[1:]]
-    assert len(rows) == 6
-    bad = [e for e in summary["errors"]]
-    assert {e["index"] for e in bad} == {1} and len(bad) == 2
-    assert all(e["error"].startswith("/samplers/trilinear/lod_bias: ") for e in bad), bad
-    assert all(r[4] for r in rows if r[0] != "1"), "the good variants are scored"
+    quad = load_scene(GRAVEL)["objects"][0]["mesh"]
+    sphere = {"sphere": {"radius": 0.5, "segments": 8, "rings": 4}}
+    # variant 1: a value the renderer refuses (its rows say where); variant 3: a mesh the NumPy
+    # ground truth does not model (the whole task fails: its rows carry the task's error)
+    grid = {"/samplers/trilinear/lod_bias": [0.0, "bogus", 1.0, 0.5], "/objects/0/mesh": [quad, quad, quad, sphere]}
+    summary = sweep.run(sweep.load_spec(write_spec(tmp_path, grid, combine="zip")), tmp_path / "out", executor=executor)
+    rows = table(tmp_path / "out" / "sweep.csv")
+    assert [r[0] for r in rows] == ["0", "0", "1", "1", "2", "2", "3", "3"]
+    bad = {(e["index"], e["method"]): e["error"] for e in summary["errors"]}
+    assert sorted(bad) == [(1, "4x aniso"), (1, "trilinear"), (3, "4x aniso"), (3, "trilinear")]
+    assert all(bad[1, m].startswith("/samplers/trilinear/lod_bias: ") for m in ("trilinear", "4x aniso")), bad
+    assert all(bad[3, m].startswith("Unsupported: ") for m in ("trilinear", "4x aniso")), bad
+    assert all(float(r[4]) > 0 for r in rows if r[0] in ("0", "2")), "the good variants are scored"

@@ -332,6 +332,17 @@ def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "
     return summary
 
 
+def _ticks(ax, axis: str, labels: list[str], fontsize: int) -> None:
+    """At most 20 tick labels, each at most 24 characters (a grid of 1000 values, a mesh as JSON)."""
+    step = max(1, len(labels) // 20)
+    at = list(range(0, len(labels), step))
+    short = [labels[i] if len(labels[i]) <= 24 else labels[i][:23] + "…" for i in at]
+    if axis == "x":
+        ax.set_xticks(at, short, rotation=45, fontsize=fontsize)
+    else:
+        ax.set_yticks(at, short, fontsize=fontsize)
+
+
 def plot(spec: Spec, sums: Mapping[tuple, list], path: Path) -> None:
     """Mean FLIP over the first two parameters (a heat map per method), or over the only one."""
     plt = pyplot()
@@ -344,7 +355,7 @@ def plot(spec: Spec, sums: Mapping[tuple, list], path: Path) -> None:
         for m in methods:
             ys = [sums[(m, x)][0] / sums[(m, x)][1] if (m, x) in sums else np.nan for x in xs]
             ax.plot(range(len(xs)), ys, marker="o", label=m)
-        ax.set_xticks(range(len(xs)), xs, rotation=45, fontsize=7)
+        _ticks(ax, "x", xs, 7)
         ax.set_xlabel(keys[0])
         ax.set_ylabel(f"mean FLIP vs {spec.reference}")
         ax.legend(fontsize=7)
@@ -354,8 +365,8 @@ def plot(spec: Spec, sums: Mapping[tuple, list], path: Path) -> None:
             z = np.array([[sums[(m, x, y)][0] / sums[(m, x, y)][1] if (m, x, y) in sums else np.nan for x in xs]
                           for y in ys])
             im = ax.imshow(z, origin="lower", aspect="auto", cmap="magma")
-            ax.set_xticks(range(len(xs)), xs, rotation=45, fontsize=6)
-            ax.set_yticks(range(len(ys)), ys, fontsize=6)
+            _ticks(ax, "x", xs, 6)
+            _ticks(ax, "y", ys, 6)
             ax.set_xlabel(keys[0], fontsize=7)
             ax.set_ylabel(keys[1], fontsize=7)
             ax.set_title(m, fontsize=8)

@@ -231,3 +231,27 @@ def test_a_bad_variant_is_reported_and_the_rest_run(executor, tmp_path):
     assert all(bad[1, m].startswith("/samplers/trilinear/lod_bias: ") for m in ("trilinear", "4x aniso")), bad
     assert all(bad[3, m].startswith("Unsupported: ") for m in ("trilinear", "4x aniso")), bad
     assert all(float(r[4]) > 0 for r in rows if r[0] in ("0", "2")), "the good variants are scored"
+
+
+def test_a_sweep_of_1e5_variants_is_pulled_a_window_at_a_time(executor, tmp_path):
+    # constant memory: the variants are made as the workers take them, never listed
+    from py_harness.core.cluster import Blobs
+    from py_harness.families import sweep
+
+    grid = {"/samplers/trilinear/lod_bias": [i / 1000 for i in range(1000)], "/camera/eye/1": [0.2 + i / 100 for i in range(100)]}
+    spec = sweep.load_spec(write_spec(tmp_path, grid, max_side=16, gt_samples=1, methods={"trilinear": {}}))
+    assert spec.variants == 100_000
+    pulled = 0
+
+    def counted(tasks):
+        nonlocal pulled
+        for t in tasks:
+            pulled += 1
+            yield t
+
+    blobs = Blobs()
+    outcomes = executor.map(counted(sweep.tasks(spec, blobs)), blobs)
+    first = [next(outcomes) for _ in range(3)]
+    assert [o.task.args["index"] for o in first] == [0, 1, 2] and all(o.ok for o in first)
+    assert pulled <= 3 + executor.window, f"{pulled} variants made for 3 outcomes"
+    outcomes.close()

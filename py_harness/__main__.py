@@ -93,8 +93,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if summary["errors"] else 0
     if args.cmd == "bench" and args.what == "scale":
         from .families import bench_scale
+        from .report import pages, site
 
-        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick, report_json=args.report_json)
+        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick, report_json=args.report_json,
+                                 report_groups=site.page_groups(pages.PAGES))
         print(bench_scale.summary(result))
         print(f"\nwrote {args.out / 'scale.json'}")
         return 0

@@ -97,7 +97,10 @@ def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task], lo
     return out
 
 
-def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None) -> dict:
+def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None,
+        report_groups: list[list[str]] | None = None) -> dict:
+    """The measurements and the model; ``report_json`` (a report's page times) and
+    ``report_groups`` (its pages as the cluster's tasks) for the model of the report."""
     import ray
     from ray.cluster_utils import Cluster
 
@@ -141,7 +144,7 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
         "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
         "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
     }
-    result["model"] = predictions(result, report_json)
+    result["model"] = predictions(result, report_json, report_groups or [])
     (out / "scale.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
     return result
 
@@ -149,7 +152,7 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
 MACHINES = (8, 64)
 
 
-def predictions(r: dict, report_json: Path | None) -> dict:
+def predictions(r: dict, report_json: Path | None, report_groups: list[list[str]]) -> dict:
     """The model's times on 8 and 64 machines like this one, from this run's measurements and
     (for the report) the page times of a report run (its report.json)."""
     one = next(x for x in r["runs"] if x.get("workers") == 1)
@@ -162,14 +165,10 @@ def predictions(r: dict, report_json: Path | None) -> dict:
     out = {"efficiency_per_machine": per_machine, "efficiency_across_nodes": across, "ms_per_render_task": per_task,
            "sweep_1e5_render_tasks_s": {m: model(per_task, eff, 0.0, m, r["cores"], 100_000) for m in MACHINES}}
     if report_json is not None and Path(report_json).is_file():
-        from ..report.pages import PAGES
-
         rep = json.loads(Path(report_json).read_text(encoding="utf-8"))
         secs = {k: v.get("seconds", 0.0) for k, v in rep["pages"].items()}
-        groups: dict[str, list[str]] = {}
-        for s in PAGES:
-            if s.slug in secs:
-                groups.setdefault(s.chart or s.slug, []).append(s.slug)
+        groups = {i: [s for s in g if s in secs] for i, g in enumerate(report_groups)}
+        groups = {i: g for i, g in groups.items() if g}
         out["report"] = {"from": str(report_json), "quick": rep.get("quick"), "seconds_one_process": sum(secs.values()),
                          "longest_task_s": max(sum(secs[x] for x in g) for g in groups.values()),
                          "seconds_on": {str(w): report_model(secs, list(groups.values()), w) / eff
@@ -204,7 +203,7 @@ def summary(r: dict) -> str:
                                                       for k, v in r["speedup_2_vs_1"].items()))
     lines.append(f"Ray's overhead per task (1 worker against this process): {r['overhead_ms_per_task']:.2f} ms "
                  f"round trip of an empty task; pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
-                 f"{r['overhead_ms_per_render_task']:.2f} ms per render task (negative: the driver's work overlaps "
+                 f"{r['overhead_ms_per_render_task']:.2f} ms per render task (below zero where the driver's work overlaps "
                  f"the worker's)")
     m = r["model"]
     lines.append(f"model: per-machine efficiency {m['efficiency_per_machine']:.2f}, across nodes "

@@ -430,20 +430,26 @@ def pages_task(ctx, *, slugs: Sequence[str], quick: bool, nav: str) -> dict:
     return {"info": info, "pages": {slug: build_page(by[slug], c, nav) for slug in slugs}}
 
 
+def page_groups(specs: Sequence[PageSpec]) -> list[list[str]]:
+    """The pages that are one task on a cluster: those that show one chart (they share its run,
+    :meth:`Page.shared_run`) go together; a page without a chart is a task of its own."""
+    groups: dict[str, list[str]] = {}
+    for s in specs:
+        groups.setdefault(s.chart or f"page:{s.slug}", []).append(s.slug)
+    return list(groups.values())
+
+
 def build_on_cluster(executor, out: Path, todo: Sequence[PageSpec], quick: bool, nav: str) -> tuple[dict, dict]:
-    """The pages as tasks (grouped by the chart they show), longest first; (the adapter's
-    info, each page's result by slug)."""
+    """The pages as tasks (:func:`page_groups`), longest first; (the adapter's info, each
+    page's result by slug)."""
     from ..core import cluster
 
-    groups: dict[str, list[str]] = {}
-    for s in todo:
-        groups.setdefault(s.chart or f"page:{s.slug}", []).append(s.slug)
     # the slowest first (by the seconds of the last report in this folder, if there is one), so
     # that the last task to finish is a short one
     last: dict = {}
     with contextlib.suppress(OSError, ValueError):
         last = json.loads((out / "report.json").read_text(encoding="utf-8")).get("pages", {})
-    order = sorted(groups.values(), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
+    order = sorted(page_groups(todo), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
     tasks = [cluster.Task("py_harness.report.site:pages_task", {"slugs": g, "quick": quick, "nav": nav},
                           label=f"report pages {', '.join(g)}") for g in order]
     done, info = {}, {}

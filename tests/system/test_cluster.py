@@ -114,6 +114,19 @@ def test_without_flags_nothing_imports_ray(tmp_path):
     assert (tmp_path / "out" / "sweep.csv").is_file()
 
 
+def test_a_bad_sweep_spec_exits_2_with_each_problem_and_writes_nothing(tmp_path, capsys):
+    from py_harness.__main__ import main
+
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"base": "missing.json", "grid": {"samplers": [1], "/camera/fov_y_deg": []},
+                                "combine": "both", "frames": 0, "colour": 1}))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    for pointer in ("/base", "/grid/samplers", "/grid/~1camera~1fov_y_deg", "/combine", "/frames", "/colour"):
+        assert f"{spec}: {pointer}: " in err, err
+    assert not (tmp_path / "out").exists()
+
+
 def test_tasks_files_and_errors_come_back_placed_in_order(executor, tmp_path):
     from py_harness.core.cluster import Task
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
-from .paths import REPO_ROOT
+from .paths import REPO_ROOT, SCENES_DIR
 from .renderer import Renderer, RenderError
 
 # how many times a task is tried again when its worker dies under it (kill -9, out of memory)
@@ -178,7 +178,6 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
         ctx = TaskContext(renderer_factory, out, blob_dir, fetch, names)
         value = resolve(task.fn)(ctx, **task.args)
         # hidden files are the task's scratch (as they are a chart's): they stay behind; a folder
-        # goes as "name/" (empty ones too)
         # goes as "name/" (empty ones too); the folder's own name in a file (a chart's summary
         # names its output folder) travels as a token that the driver replaces by its folder
         files = {p.relative_to(out).as_posix() + ("/" if p.is_dir() else ""):
@@ -196,12 +195,17 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
 
 
 def code_fingerprint() -> str:
-    """A hash of the harness's sources and the renderer binary (size and time): part of every
-    task's key, so a store is not reused by a changed program."""
+    """A hash of the harness's sources, the files under scenes/ (their size and time: the chart
+    and report tasks read them there) and the renderer binary (size and time): part of every
+    task's key, so a store is not reused by a changed program or scene."""
     h = hashlib.sha256()
     for p in sorted((REPO_ROOT / "py_harness").rglob("*.py")):
         h.update(p.relative_to(REPO_ROOT).as_posix().encode())
         h.update(p.read_bytes())
+    for p in sorted(SCENES_DIR.rglob("*")):
+        if p.is_file():
+            st = p.stat()
+            h.update(f"{p.relative_to(SCENES_DIR).as_posix()}:{st.st_size}:{st.st_mtime_ns}".encode())
     try:
         from .renderer import find_binary
 

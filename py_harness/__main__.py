@@ -86,11 +86,11 @@ def main(argv: list[str] | None = None) -> int:
             if ex is not None:
                 stack.enter_context(ex)
             summary = sweep.run(spec, out, executor=ex, fmt=args.format)
-        print(f"{summary['rows']} rows, {len(summary['errors'])} error(s) shown of the failed rows")
+        print(f"{summary['rows']} rows, {summary['failed_rows']} failed (the first {len(summary['errors'])} in sweep.json)")
         for e in summary["errors"][:10]:
             print(f"  variant {e['index']} {e['method']}: {e['error']}", file=sys.stderr)
         print(f"wrote {out / summary['table']}, {out / 'sweep.json'}, {out / 'sweep.png'}")
-        return 1 if summary["errors"] else 0
+        return 1 if summary["failed_rows"] else 0
     if args.cmd == "bench" and args.what == "scale":
         from .families import bench_scale
         from .report import pages, site

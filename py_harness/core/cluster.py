@@ -440,7 +440,9 @@ class _Worker:
 
     def renderer(self) -> Renderer:
         if self._renderer is None:
-            self._renderer = Renderer()
+            # never a build on a worker (each would compile the renderer): a missing binary is
+            # every task's error, which says where it looked
+            self._renderer = Renderer(build=False)
         return self._renderer
 
     def pid(self) -> int:

@@ -298,6 +298,7 @@ def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "
     keys = list(spec.grid)[:2]
     sums: dict[tuple, list[float]] = {}
     complete = False
+    failed = 0
     try:
         with tqdm(total=spec.variants, desc="sweep", unit="variant", smoothing=0.05) as bar:
             for got in ex.map(tasks(spec, blobs), blobs, store=out / ".tasks"):
@@ -312,6 +313,7 @@ def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "
                     r["worker"] = got.worker
                     writer.write(r)
                     if r.get("error"):
+                        failed += 1
                         errors.append({"index": r["index"], "method": r["method"], "error": r["error"]})
                         del errors[100:]  # the first hundred are enough to say what went wrong
                     elif r.get("flip") is not None:
@@ -326,7 +328,7 @@ def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "
             ex.close()
     summary = {"command": f"python -m py_harness sweep {spec.path}", "variants": spec.variants,
                "methods": list(spec.methods), "reference": spec.reference, "grid": spec.grid, "combine": spec.combine,
-               "rows": writer.rows, "errors": errors, "table": writer.path.name}
+               "rows": writer.rows, "failed_rows": failed, "errors": errors, "table": writer.path.name}
     (out / "sweep.json").write_text(json.dumps(summary, indent=2, default=str), encoding="utf-8")
     plot(spec, sums, out / "sweep.png")
     return summary

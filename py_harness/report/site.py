@@ -41,7 +41,7 @@ from tqdm import tqdm
 
 from ..core import metrics, sheets
 from ..core.paths import REPO_ROOT
-from ..core.renderer import Renderer, RenderError
+from ..core.renderer import Renderer, RenderError, find_binary
 from ..core.scenes import fit, load_scene, scene_id
 from ..core.timing import render_timed
 from ..families.registry import chart_commands, run_chart
@@ -489,12 +489,14 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
     headline: list[HeadlineRow] = []
     if executor is not None:
         info, done = build_on_cluster(executor, out, todo, quick, nav)
+        binary = find_binary(build=False)  # the workers' on a local cluster (FOOTPRINT_BIN or target/)
     else:
         done = {}
         own = renderer is None
         r = renderer or Renderer()
         try:
             info = r.info()
+            binary = r.binary
             ctx = Context(out, quick, r, info, info.get("vocabulary", {}))
             with tqdm(total=len(todo), desc="report", unit="page", position=0) as bar:
                 for s in todo:
@@ -513,7 +515,7 @@ def build(out: Path, *, quick: bool = False, pages: Sequence[str] | None = None,
         results[s.slug].update(seconds=d["seconds"], errors=d["errors"], headline=d["headline"])
     mach = machine(info)
     mach["report_seconds"] = round(time.perf_counter() - started)
-    vers = versions(r.binary, info)
+    vers = versions(binary, info)
     (out / "index.html").write_text(index_html(specs, results, headline, mach, quick, nav, vers), encoding="utf-8")
     with open(out / "headline.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=HEADLINE_FIELDS, extrasaction="ignore")

@@ -1,0 +1,217 @@
+"""``python -m py_harness bench scale [--tasks N] [--quick]``: how the harness scales on Ray.
+
+One fixed batch of render tasks (the foundation scene at 64², one LOD bias per task, so no two
+are the same request) run four ways, in one process: in this process without Ray (the
+baseline), on a local cluster of 1 and of 2 workers (lavapipe's threads split between them,
+and left at lavapipe's default), and on Ray's simulated multi-node cluster
+(``ray.cluster_utils.Cluster``: two nodes of one CPU each on this machine). Ray's overhead per
+task is measured with empty tasks (a round trip through an actor) against the same in this
+process. From those, the model of docs/scale.md: the full report and a 10⁵-variant sweep on 8
+and 64 machines. Everything goes to ``scale.json``."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..core.cluster import Executor, LocalExecutor, RayExecutor, Task, worker_env
+from ..core.paths import SCENES_DIR
+from ..core.scenes import fit, load_scene, variant
+from ..core.timing import render_timed
+
+
+def render_task(ctx, *, scene: dict) -> float:
+    """One render of ``scene`` (its files are absolute paths); its wall time in ms."""
+    t = render_timed(ctx.renderer, scene, base_dir=ctx.out, workdir=ctx.out / ".work", name="r", frames=1,
+                     keep_png=False)
+    return float(t.median_wall_ms or 0.0)
+
+
+def empty_task(ctx, *, i: int) -> None:
+    """Nothing: a round trip's cost."""
+    return None
+
+
+def node_task(ctx, *, i: int) -> str:
+    """The Ray node this task ran on."""
+    import ray
+
+    return ray.get_runtime_context().get_node_id()
+
+
+def batch(n: int) -> list[Task]:
+    path = SCENES_DIR / "filtering" / "gravel_plane.json"
+    base = fit(load_scene(path), 64)
+    base["textures"]["gravel"]["file"] = str((path.parent / base["textures"]["gravel"]["file"]).resolve())
+    return [Task("py_harness.families.bench_scale:render_task",
+                 {"scene": variant(base, {"/samplers/trilinear/lod_bias": round(-2 + 4 * i / n, 6)})}) for i in range(n)]
+
+
+def _time(ex: Executor, tasks: list[Task]) -> float:
+    list(ex.map(tasks[:2]))  # warm: every worker's renderer started, the pipelines compiled
+    t0 = time.perf_counter()
+    outs = list(ex.map(tasks))
+    secs = time.perf_counter() - t0
+    bad = [o.error for o in outs if not o.ok]
+    if bad:
+        raise RuntimeError(f"{len(bad)} task(s) failed: {bad[0]}")
+    return secs
+
+
+def _one_by_one(ex: Executor, tasks: list[Task]) -> float:
+    """Seconds for ``tasks`` sent one at a time, each waited for: the round trip, nothing overlapped."""
+    list(ex.map(tasks[:2]))
+    t0 = time.perf_counter()
+    for t in tasks:
+        list(ex.map([t]))
+    return time.perf_counter() - t0
+
+
+REPEATS = 3  # each measurement's median; Ray's and this process's alternate, so that both see the same load
+
+
+def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task], local: LocalExecutor | None) -> dict:
+    """A local cluster of ``workers``: the batch's median seconds; with ``local`` (1 worker),
+    the same batch, the empty tasks pipelined and one by one, in this process and on the
+    cluster, alternately."""
+    out: dict = {"what": "local Ray cluster", "workers": workers, "LP_NUM_THREADS": env.get("LP_NUM_THREADS", "default")}
+    with RayExecutor(workers=workers, env=env) as ex:
+        t0 = time.perf_counter()
+        ex.pids()  # the actors are up
+        out["actors_start_s"] = time.perf_counter() - t0
+        got: dict[str, list[float]] = {}
+        for _ in range(REPEATS):
+            for name, ex_, fn, batch_ in (("seconds", ex, _time, tasks), ("local_seconds", local, _time, tasks),
+                                          ("empty_seconds", ex, _time, empty), ("local_empty_seconds", local, _time, empty),
+                                          ("empty_one_by_one_seconds", ex, _one_by_one, empty),
+                                          ("local_empty_one_by_one_seconds", local, _one_by_one, empty)):
+                if ex_ is not None and (name == "seconds" or local is not None):
+                    got.setdefault(name, []).append(fn(ex_, batch_))
+    out.update({k: float(np.median(v)) for k, v in got.items()})
+    out["tasks_per_s"] = len(tasks) / out["seconds"]
+    return out
+
+
+def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None,
+        report_groups: list[list[str]] | None = None) -> dict:
+    """The measurements and the model; ``report_json`` (a report's page times) and
+    ``report_groups`` (its pages as the cluster's tasks) for the model of the report."""
+    import ray
+    from ray.cluster_utils import Cluster
+
+    out.mkdir(parents=True, exist_ok=True)
+    n = max(20, tasks // 4) if quick else tasks
+    todo = batch(n)
+    empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(2 * n)]
+    cores = os.cpu_count() or 1
+    runs = []
+    with LocalExecutor() as local:
+        one = _ray_local(1, worker_env(1, cores), todo, empty, local)
+    runs.append({"workers": 0, "what": "this process, no Ray", "seconds": one["local_seconds"],
+                 "tasks_per_s": n / one["local_seconds"]})
+    runs.append(one)
+    for env in (worker_env(2, cores), {k: v for k, v in worker_env(2, cores).items() if k != "LP_NUM_THREADS"}):
+        runs.append(_ray_local(2, env, todo, empty, None))
+    # Ray's own multi-node test cluster: a head and a second node, one CPU each, on this machine
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    cluster.add_node(num_cpus=1)
+    try:
+        ray.init(address=cluster.address, log_to_driver=False, runtime_env={"env_vars": worker_env(2, cores)})
+        with RayExecutor(workers=2, init=False) as ex:
+            nodes = {o.value for o in ex.map(Task("py_harness.families.bench_scale:node_task", {"i": i}) for i in range(8))}
+            secs = float(np.median([_time(ex, todo) for _ in range(REPEATS)]))
+        runs.append({"what": "simulated 2-node cluster (ray.cluster_utils)", "workers": 2, "nodes": len(ray.nodes()),
+                     "seconds": secs, "tasks_per_s": n / secs, "nodes_that_ran_tasks": len(nodes)})
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+    # what Ray adds to a task: its round trip (submit, run on the actor, result back) over the
+    # same empty task in this process, one at a time; and, pipelined, its cost to throughput
+    overhead_ms = 1000 * (one["empty_one_by_one_seconds"] - one["local_empty_one_by_one_seconds"]) / len(empty)
+    pipelined_ms = 1000 * (one["empty_seconds"] - one["local_empty_seconds"]) / len(empty)
+    render_overhead_ms = 1000 * (one["seconds"] - one["local_seconds"]) / n
+    two = [r for r in runs if r.get("workers") == 2 and r["what"] == "local Ray cluster"]
+    result = {
+        "tasks": n, "cores": cores, "platform": platform.platform(), "load_average": os.getloadavg(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": runs,
+        "repeats": REPEATS, "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms,
+        "overhead_ms_per_render_task": render_overhead_ms,
+        "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
+        "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
+    }
+    result["model"] = predictions(result, report_json, report_groups or [])
+    (out / "scale.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
+    return result
+
+
+MACHINES = (8, 64)
+
+
+def predictions(r: dict, report_json: Path | None, report_groups: list[list[str]]) -> dict:
+    """The model's times on 8 and 64 machines like this one, from this run's measurements and
+    (for the report) the page times of a report run (its report.json)."""
+    one = next(x for x in r["runs"] if x.get("workers") == 1)
+    two = next(x for x in r["runs"] if x.get("workers") == 2 and x["what"] == "local Ray cluster")
+    multi = next(x for x in r["runs"] if "simulated" in x["what"])
+    per_machine = two["tasks_per_s"] / one["tasks_per_s"] / 2  # how well the cores of one machine add up
+    across = multi["tasks_per_s"] / two["tasks_per_s"]  # what crossing nodes costs, relative to one node
+    eff = per_machine * min(1.0, across)
+    per_task = 1000 / one["tasks_per_s"]  # ms per render task on one worker, Ray included
+    out = {"efficiency_per_machine": per_machine, "efficiency_across_nodes": across, "ms_per_render_task": per_task,
+           "sweep_1e5_render_tasks_s": {m: model(per_task, eff, 0.0, m, r["cores"], 100_000) for m in MACHINES}}
+    if report_json is not None and Path(report_json).is_file():
+        rep = json.loads(Path(report_json).read_text(encoding="utf-8"))
+        secs = {k: v.get("seconds", 0.0) for k, v in rep["pages"].items()}
+        groups = {i: [s for s in g if s in secs] for i, g in enumerate(report_groups)}
+        groups = {i: g for i, g in groups.items() if g}
+        out["report"] = {"from": str(report_json), "quick": rep.get("quick"), "seconds_one_process": sum(secs.values()),
+                         "longest_task_s": max(sum(secs[x] for x in g) for g in groups.values()),
+                         "seconds_on": {str(w): report_model(secs, list(groups.values()), w) / eff
+                                        for w in (2, *(m * r["cores"] for m in MACHINES))}}
+    return out
+
+
+def model(per_task_ms: float, efficiency: float, overhead_ms: float, machines: int, cores: int, tasks: int) -> float:
+    """Seconds for ``tasks`` independent tasks on ``machines`` × ``cores`` workers, each machine
+    ``efficiency`` × its cores as fast as one worker, with Ray's overhead per task."""
+    return tasks * (per_task_ms + overhead_ms) / 1000 / (machines * cores * efficiency)
+
+
+def report_model(page_seconds: dict[str, float], groups: list[list[str]], workers: int) -> float:
+    """The report's wall time on ``workers`` workers: its page groups (one task each) longest
+    first, each on the worker that is free first."""
+    loads = [0.0] * workers
+    for g in sorted(groups, key=lambda g: -sum(page_seconds.get(s, 0) for s in g)):
+        i = int(np.argmin(loads))
+        loads[i] += sum(page_seconds.get(s, 0) for s in g)
+    return max(loads)
+
+
+def summary(r: dict) -> str:
+    lines = [f"{r['tasks']} render tasks (foundation scene, 64²) on {r['cores']} cores, load average "
+             f"{', '.join(f'{x:.1f}' for x in r['load_average'])}:"]
+    for x in r["runs"]:
+        extra = f", LP_NUM_THREADS={x['LP_NUM_THREADS']}" if "LP_NUM_THREADS" in x else ""
+        lines.append(f"  {x['what']}, {x['workers']} worker(s){extra}: {x['seconds']:.2f} s, "
+                     f"{x['tasks_per_s']:.1f} tasks/s")
+    lines.append("2 workers against 1: " + ", ".join(f"{v:.2f}× (LP_NUM_THREADS={k})"
+                                                      for k, v in r["speedup_2_vs_1"].items()))
+    lines.append(f"Ray's overhead per task (1 worker against this process): {r['overhead_ms_per_task']:.2f} ms "
+                 f"round trip of an empty task; pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
+                 f"{r['overhead_ms_per_render_task']:.2f} ms per render task (below zero where the driver's work overlaps "
+                 f"the worker's)")
+    m = r["model"]
+    lines.append(f"model: per-machine efficiency {m['efficiency_per_machine']:.2f}, across nodes "
+                 f"{m['efficiency_across_nodes']:.2f}; 10⁵ render tasks: " +
+                 ", ".join(f"{k} machines {v:.0f} s" for k, v in m["sweep_1e5_render_tasks_s"].items()))
+    if "report" in m:
+        rep = m["report"]
+        lines.append(f"report ({'quick' if rep['quick'] else 'full'}, {rep['seconds_one_process']:.0f} s of pages in one "
+                     f"process; longest task {rep['longest_task_s']:.0f} s): " +
+                     ", ".join(f"{w} workers {v:.0f} s" for w, v in rep["seconds_on"].items()))
+    return "\n".join(lines)

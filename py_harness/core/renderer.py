@@ -83,8 +83,8 @@ class RenderError(RuntimeError):
 class RenderResult:
     """What one render produced: ``srgb`` (uint8 H×W×4, the PNG's pixels), ``linear`` (float32
     H×W×4, linear light, when asked for), ``stats`` (the stats JSON). ``png_path``,
-    ``linear_path`` and ``stats_path`` are the files, written when first asked for where the
-    backend did not write them (the in-process renderer writes none)."""
+    ``linear_path`` and ``stats_path`` are the files: the in-process renderer writes them into a
+    ``workdir`` the caller names at once, and into its own scratch folder only when first asked for."""
 
     def __init__(self, png_path: Path, linear_path: Path | None, stats_path: Path | None, srgb: np.ndarray,
                  linear: np.ndarray | None, stats: dict, png_mode: str, wall_s: float, stdout: str = "",
@@ -105,6 +105,12 @@ class RenderResult:
         if make is not None and path is not None:
             path.write_bytes(make() if callable(make) else make)
         return path
+
+    def write_files(self) -> None:
+        """Write every file not yet written."""
+        self._file("png", self._png_path)
+        self._file("linear", self._linear_path)
+        self._file("stats", self._stats_path)
 
     @property
     def png_path(self) -> Path:
@@ -467,7 +473,13 @@ class Renderer:
                 unwritten["linear"] = lambda: self.backend.npy_bytes(res.linear)
             if stj is not None:
                 unwritten["stats"] = lambda: json.dumps(res.stats, indent=2).encode()
-            return RenderResult(png, npy, stj, res.srgb, res.linear, res.stats or {}, "RGBA", wall, unwritten=unwritten)
+            result = RenderResult(png, npy, stj, res.srgb, res.linear, res.stats or {}, "RGBA", wall,
+                                  unwritten=unwritten)
+            if workdir is not None:
+                # A caller that names the folder expects the files in it, as every backend writes
+                # them; only renders into a scratch folder leave them unwritten until asked for.
+                result.write_files()
+            return result
         out = self.backend.render(scene_path, png, npy, stj, adapter)
         wall = time.perf_counter() - t0
         if out.returncode != 0:

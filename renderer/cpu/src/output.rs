@@ -28,6 +28,15 @@ pub fn encode_srgb8(linear: &[f32]) -> Vec<u8> {
         .collect()
 }
 
+/// The 8-bit picture of a frame that every front end writes (the PNG, the binding's array):
+/// sRGB for a shaded or texcoords view, the false colour of λ for the lod view.
+pub fn picture_rgba8(view: footprint_scene::OutputView, linear: &[f32]) -> Vec<u8> {
+    match view {
+        footprint_scene::OutputView::Lod => lod_false_colour(linear),
+        _ => encode_srgb8(linear),
+    }
+}
+
 /// The range of λ that `lod_false_colour` spreads over its hues: below it blue, above it red.
 pub const LOD_COLOUR_RANGE: (f32, f32) = (-2.0, 10.0);
 

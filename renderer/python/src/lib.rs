@@ -171,7 +171,7 @@ fn render_frame(
     }
     let engine = state.session.engine(&mut phases)?;
     let frame = engine.render(&name, &prepared, &mut phases, frames)?;
-    let srgb = phases.time("encode", || output::encode_srgb8(&frame.linear));
+    let srgb = phases.time("encode", || output::picture_rgba8(prepared.scene.output.view, &frame.linear));
     let size = (frame.height as usize, frame.width as usize);
     let stats = want_stats.then(|| {
         let stats = job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases);

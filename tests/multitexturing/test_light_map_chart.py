@@ -55,26 +55,56 @@ def test_box_downsample_is_the_mean_of_each_block():
     assert np.allclose(got[1, 2], img[2:4, 4:6].reshape(-1, 2).mean(0))
 
 
-@pytest.mark.xfail(strict=True, reason="the renderer's ssaa lowers the LOD bias of the base-colour texture only: "
-                   "the stage slots (wgsl/multipass/multipass.wgsl) read with textureSample, at the pixel's footprint; "
-                   "the light-map chart's reference is supersampled by the harness instead")
 def test_ssaa_reads_texture_slots_at_each_samples_footprint(renderer, tmp_path):
     """The same textured floor drawn through a stage slot and as the base-colour texture gives
-    the same image with one sample per pixel, and should with 4×4 supersampling too."""
+    the same image with 4×4 supersampling (each sample reads at its own footprint)."""
     import numpy as np
 
-    floor = {"texture": "brick", "sampler": "tiled", "transform": {"scale": [8, 8]}}
-    base = {
-        "output": {"width": 64, "height": 48, "antialiasing": {"method": "ssaa", "factor": 4}},
+    base = floor_scene({"method": "ssaa", "factor": 4})
+    slots = copy.deepcopy(base)
+    slots["materials"]["m"] = {"shading": "unlit", "textures": [FLOOR], "stages": [{"combine": "replace", "args": ["texture0"]}]}
+    a = renderer.render(base, workdir=tmp_path, name="base", stats=False).linear
+    b = renderer.render(slots, workdir=tmp_path, name="slots", stats=False).linear
+    assert float(np.abs(a - b).max()) < 1e-3
+
+
+@pytest.mark.parametrize("slot", [0, 1])
+def test_each_texture_slot_reads_with_its_own_samplers_lod_bias(renderer, tmp_path, slot):
+    """Slot 0's sampler has a LOD bias of 1.5 and slot 1's none: each slot, drawn alone by a
+    stage, matches the base-colour texture read through the same sampler; only the material
+    with a biased slot gets the bias variant."""
+    import numpy as np
+
+    scene = floor_scene(None)
+    scene["samplers"]["biased"] = {**scene["samplers"]["tiled"], "lod_bias": 1.5}
+    uses = [{**FLOOR, "sampler": "biased"}, FLOOR]
+    base = copy.deepcopy(scene)
+    base["materials"]["m"]["base_color_texture"] = uses[slot]
+    slots = copy.deepcopy(scene)
+    slots["materials"]["m"] = {"shading": "unlit", "textures": uses, "stages": [{"combine": "replace", "args": [f"texture{slot}"]}]}
+    a = renderer.render(base, workdir=tmp_path, name="base")
+    b = renderer.render(slots, workdir=tmp_path, name="slots")
+    assert float(np.abs(a.linear - b.linear).max()) < 1e-3
+    assert b.stats["shader_variants"] == ["unlit+lod_bias+stages"]
+    unbiased = copy.deepcopy(slots)
+    unbiased["materials"]["m"]["textures"] = [FLOOR, FLOOR]
+    assert renderer.render(unbiased, workdir=tmp_path, name="unbiased").stats["shader_variants"] == ["unlit+stages"]
+
+
+FLOOR = {"texture": "brick", "sampler": "tiled", "transform": {"scale": [8, 8]}}
+
+
+def floor_scene(antialiasing) -> dict:
+    """A brick floor receding from the camera: every level of its mip chain on screen."""
+    scene = {
+        "output": {"width": 64, "height": 48},
         "camera": {"eye": [0.0, 0.6, 2.0], "target": [0.0, 0.0, -2.0], "fov_y_deg": 50},
         "textures": {"brick": {"file": str(SCENES_DIR / "textures" / "brick.png")}},
         "samplers": {"tiled": {"address_mode_u": "repeat", "address_mode_v": "repeat", "mag_filter": "linear",
                                "min_filter": "linear", "mipmap_filter": "linear"}},
-        "materials": {"m": {"shading": "unlit", "base_color_texture": floor}},
+        "materials": {"m": {"shading": "unlit", "base_color_texture": FLOOR}},
         "objects": [{"mesh": {"plane": {"size": [4.0, 8.0]}}, "material": "m", "transform": {"translation": [0, 0, -2]}}],
     }
-    slots = copy.deepcopy(base)
-    slots["materials"]["m"] = {"shading": "unlit", "textures": [floor], "stages": [{"combine": "replace", "args": ["texture0"]}]}
-    a = renderer.render(base, workdir=tmp_path, name="base", stats=False).linear
-    b = renderer.render(slots, workdir=tmp_path, name="slots", stats=False).linear
-    assert float(np.abs(a - b).max()) < 1e-3
+    if antialiasing is not None:
+        scene["output"]["antialiasing"] = antialiasing
+    return scene

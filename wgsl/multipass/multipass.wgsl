@@ -8,7 +8,8 @@
 // shading model.
 
 struct Stages {
-    // Slot i's coordinate transform: rows 2i and 2i + 1 of a 2×3 affine matrix.
+    // Slot i's coordinate transform: rows 2i and 2i + 1 of a 2×3 affine matrix; the w of row
+    // 2i is the slot's UV set (slot_uv_set), of row 2i + 1 its sampler's LOD bias (slot_sample).
     uv: array<vec4<f32>, 8>,
     // Stage i: x its combiner (COMBINE_*), y, z, w its arguments (SOURCE_*).
     ops: array<vec4<u32>, MAX_STAGES>,
@@ -42,6 +43,17 @@ fn slot_uv(uv: vec2<f32>, i: u32) -> vec2<f32> {
     return vec2<f32>(dot(stages.uv[2u * i].xyz, p), dot(stages.uv[2u * i + 1u].xyz, p));
 }
 
+// Slot i read through its hardware sampler. WebGPU samplers carry no LOD bias, so a sampler's
+// own lod_bias, and supersampling's (antialiasing::sample_scene lowers every sampler's by
+// log2(factor) so that a sample reads at its own footprint), are added here; LOD_BIAS is set
+// only where some slot's sampler has one (textureSampleBias costs more, see scene.wgsl).
+fn slot_sample(t: texture_2d<f32>, s: sampler, in: VertexOut, i: u32) -> vec4<f32> {
+    if LOD_BIAS {
+        return textureSampleBias(t, s, slot_coord(in, i), stages.uv[2u * i + 1u].w);
+    }
+    return textureSample(t, s, slot_coord(in, i));
+}
+
 // One source by its SOURCE_* code, by selects. (Measured on llvmpipe: a stage costs about
 // 30 ns a pixel on this loaded 2-core machine whether its sources come from selects, an
 // indexed array or weighted sums, and its combiner from a switch or weighted sums; stages
@@ -65,10 +77,10 @@ fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
     // uniform), so with implicit derivatives.
     var t = array<vec4<f32>, 4>(vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0), vec4<f32>(1.0));
     let slots = stages.count.y;
-    if slots > 0u { t[0] = textureSample(slot_texture0, slot_sampler0, slot_coord(in, 0u)); }
-    if slots > 1u { t[1] = textureSample(slot_texture1, slot_sampler1, slot_coord(in, 1u)); }
-    if slots > 2u { t[2] = textureSample(slot_texture2, slot_sampler2, slot_coord(in, 2u)); }
-    if slots > 3u { t[3] = textureSample(slot_texture3, slot_sampler3, slot_coord(in, 3u)); }
+    if slots > 0u { t[0] = slot_sample(slot_texture0, slot_sampler0, in, 0u); }
+    if slots > 1u { t[1] = slot_sample(slot_texture1, slot_sampler1, in, 1u); }
+    if slots > 2u { t[2] = slot_sample(slot_texture2, slot_sampler2, in, 2u); }
+    if slots > 3u { t[3] = slot_sample(slot_texture3, slot_sampler3, in, 3u); }
     var lit = Lit(material.base_color.rgb, vec3<f32>(0.0));
     if SHADING != 0u {
         lit = Lit(in.diffuse_light, in.specular_light);

@@ -7,8 +7,8 @@ use footprint_scene::*;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The pipeline variant: shading model, whether a texture is read, and how: the filtering
-/// method, whether the hardware path needs a LOD bias, and the shader methods' magnification
-/// kernel.
+/// method, whether the hardware path (the base texture's, or the combiner stages' texture
+/// slots) needs a LOD bias, and the shader methods' magnification kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ShaderKey {
     pub shading: Shading,
@@ -47,8 +47,12 @@ impl ShaderKey {
         ShaderKey {
             shading: m.shading,
             textured: m.base_color_texture.is_some(),
-            // Shader methods apply the bias themselves.
-            lod_bias: method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0),
+            // Shader methods apply the bias themselves. A material has either a base texture or
+            // texture slots, and the slots are read through the hardware method only, so one
+            // switch serves both (`fs_textured`, `fs_stages`).
+            lod_bias: (method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0))
+                || (!m.stages.is_empty()
+                    && m.textures.iter().any(|tu| scene.samplers.get(&tu.sampler).is_some_and(|s| s.lod_bias != 0.0))),
             method,
             reconstruction: if method == SamplerMethod::Hardware {
                 Reconstruction::Bilinear

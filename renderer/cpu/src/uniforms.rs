@@ -51,13 +51,15 @@ pub struct StageUniform {
     count: [u32; 4],
 }
 
-pub fn stage_uniform(m: &Material) -> StageUniform {
+pub fn stage_uniform(scene: &Scene, m: &Material) -> StageUniform {
     let mut u = StageUniform::zeroed();
     for (i, tu) in m.textures.iter().enumerate() {
         let [r0, r1] = tu.transform.rows();
-        // w: the slot's UV set (1: the bake atlas).
+        // w of the first row: the slot's UV set (1: the bake atlas); of the second: its
+        // sampler's LOD bias (WebGPU samplers carry none, so fs_stages adds it).
+        let bias = scene.samplers.get(&tu.sampler).map_or(0.0, |s| s.lod_bias);
         u.uv[2 * i] = [r0[0], r0[1], r0[2], tu.uv_set as f32];
-        u.uv[2 * i + 1] = [r1[0], r1[1], r1[2], 0.0];
+        u.uv[2 * i + 1] = [r1[0], r1[1], r1[2], bias];
     }
     for (i, st) in m.stages.iter().enumerate() {
         let arg = |j: usize| st.args.get(j).map_or(0, |a| code_of::<Source>(&serde_name(a)));

@@ -491,7 +491,7 @@ impl Engine {
             let m = &scene.materials[name];
             let label = format!("stage uniforms: {name}");
             ledger.add(buffer_record(&label, std::mem::size_of::<StageUniform>() as u64), false);
-            let uniforms = buffer_with(&self.gpu, &label, bytemuck::bytes_of(&stage_uniform(m)), wgpu::BufferUsages::UNIFORM);
+            let uniforms = buffer_with(&self.gpu, &label, bytemuck::bytes_of(&stage_uniform(scene, m)), wgpu::BufferUsages::UNIFORM);
             let mut entries = Vec::new();
             for i in 0..footprint_scene::limits::MAX_TEXTURE_SLOTS {
                 let (view, sampler) = match m.textures.get(i) {

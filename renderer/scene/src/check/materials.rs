@@ -93,10 +93,10 @@ fn check_texture_slots(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
         }
         match s.samplers.get(&tu.sampler) {
             None => p.push((format!("{at}/sampler"), unknown("sampler", &tu.sampler, s.samplers.keys()))),
-            // The stage slots are read by textureSample, the hardware filter without bias.
-            Some(sm) if sm.method != SamplerMethod::Hardware || sm.lod_bias != 0.0 => p.push((
+            // The stage slots are read by the hardware filter (fs_stages' slot_sample).
+            Some(sm) if sm.method != SamplerMethod::Hardware => p.push((
                 format!("{at}/sampler"),
-                format!("texture slots read through the hardware method without lod_bias; \"{}\" is not such a sampler", tu.sampler),
+                format!("texture slots are read through the hardware method only; \"{}\" is not such a sampler", tu.sampler),
             )),
             Some(_) => {}
         }

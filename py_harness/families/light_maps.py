@@ -6,7 +6,7 @@ into the surface texture at full atlas resolution by this module (from ``footpri
 files: each atlas texel's world point from the chart frames in ``bake.json``, the brick
 prefiltered to the texel's footprint, times the texel's linear light-map value, sRGB-encoded).
 Both are compared by FLIP against a reference render (the tiled texture × a 1024² light map,
-drawn at 4× the width and height and box-filtered 4×4 in linear light),
+supersampled 4×4 by the renderer's ordered-grid ``ssaa``),
 with the GPU bytes of their textures from the stats. The light-map resolution is swept from 16²
 up, and once without padding, to show where it breaks: blocky and blurred shadows, and light
 bleeding across the floor/wall seam.
@@ -34,12 +34,6 @@ from .bake import texel_world
 SCENE = SCENES_DIR / "multitexturing" / "tiled_light_map.json"
 SURFACE_MATERIALS = ("floor", "wall")
 REFERENCE_FACTOR = 4  # the reference's samples per pixel side
-
-
-def box_downsample(img: np.ndarray, k: int) -> np.ndarray:
-    """The mean of every k×k block (an image drawn k× larger, filtered back to its size)."""
-    h, w = img.shape[0] // k, img.shape[1] // k
-    return img[:h * k, :w * k].astype(np.float64).reshape(h, k, w, k, -1).mean(axis=(1, 3))
 
 
 def base_scene() -> dict:
@@ -150,16 +144,15 @@ def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[li
             bar.update()
         return t
 
-    # The reference: the tiled texture × a large light map, supersampled 4×4 so that both
-    # methods' texture filtering (mip level choice, anisotropy) counts against them alike:
-    # drawn at 4× the width and height and box-filtered in linear light, so that every sample
-    # reads its textures at its own footprint. (The renderer's `ssaa` lowers the LOD bias of the
-    # base-colour texture only; the combiner stages' slots read at the pixel's footprint, which
-    # made the reference the tiled method's own blur, averaged.)
+    # The reference: the tiled texture × a large light map, supersampled 4×4 by the renderer
+    # (ordered grid, resolved in linear light), so that both methods' texture filtering (mip
+    # level choice, anisotropy) counts against them alike: `ssaa` lowers every sampler's LOD
+    # bias by log2(4), the stage slots' too, so that each sample reads its textures at its own
+    # footprint.
     ref_scene = with_bake(scene, reference_size, 4)
-    ref_scene["output"].update(width=REFERENCE_FACTOR * w, height=REFERENCE_FACTOR * h)
+    ref_scene["output"]["antialiasing"] = {"method": "ssaa", "factor": REFERENCE_FACTOR, "grid": "ordered"}
     ref = render(ref_scene, "lm_reference")
-    ref8 = metrics.linear_to_srgb8(box_downsample(ref.linear, REFERENCE_FACTOR))
+    ref8 = metrics.linear_to_srgb8(ref.linear)
     seam = seam_mask(scene, w, h)
     rows, images = [], [(f"reference: tiled × {reference_size}² light map", ref8)]
 

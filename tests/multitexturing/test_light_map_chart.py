@@ -44,17 +44,6 @@ def test_quick_light_map_comparison_shows_the_lectures_trade(tmp_path):
     assert 0.75 < ratio < 1.33, ratio
 
 
-def test_box_downsample_is_the_mean_of_each_block():
-    import numpy as np
-
-    from py_harness.families.light_maps import box_downsample
-
-    img = np.arange(4 * 6 * 2, dtype=np.float32).reshape(4, 6, 2)
-    got = box_downsample(img, 2)
-    assert got.shape == (2, 3, 2)
-    assert np.allclose(got[1, 2], img[2:4, 4:6].reshape(-1, 2).mean(0))
-
-
 def test_ssaa_reads_texture_slots_at_each_samples_footprint(renderer, tmp_path):
     """The same textured floor drawn through a stage slot and as the base-colour texture gives
     the same image with 4×4 supersampling (each sample reads at its own footprint)."""

@@ -51,8 +51,7 @@ impl ShaderKey {
             // texture slots, and the slots are read through the hardware method only, so one
             // switch serves both (`fs_textured`, `fs_stages`).
             lod_bias: (method == SamplerMethod::Hardware && sampler.is_some_and(|s| s.lod_bias != 0.0))
-                || (!m.stages.is_empty()
-                    && m.textures.iter().any(|tu| scene.samplers.get(&tu.sampler).is_some_and(|s| s.lod_bias != 0.0))),
+                || (!m.stages.is_empty() && m.textures.iter().any(|tu| scene.samplers.get(&tu.sampler).is_some_and(|s| s.lod_bias != 0.0))),
             method,
             reconstruction: if method == SamplerMethod::Hardware {
                 Reconstruction::Bilinear

@@ -99,3 +99,54 @@ def summary(result: dict) -> str:
         lines.append(f"  {str(row['side']) + '²':>10} {row['kernel']:<9} {row['gpu_wall_ms']:>12.1f} "
                      f"{(f'{p:.1f}' if p is not None else '-'):>12} {row['cpu_wall_ms']:>9.1f} {row['cpu_over_gpu']:>8.2f}")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- failure sweep
+
+# The sweep's texture: a one-texel grid every 3 texels on a 203² texture, so that no level
+# halves evenly (203 → 101 → 50 …: odd sides, and a period that 2 does not divide) and level 0
+# holds detail at two thirds of the Nyquist frequency, which every kernel must remove or alias.
+SWEEP_SIDE = 203
+SWEEP_TEXTURE = {"grid": {"size": [SWEEP_SIDE, SWEEP_SIDE], "cell": 3, "line_width": 1}}
+# Texels per pixel along each axis (the minification ratio; the trilinear sampler then reads
+# levels log2(ratio) and the one below).
+SWEEP_RATIOS = (1.5, 2, 3, 4, 6, 8, 12, 16, 25, 50)
+QUICK_SWEEP_RATIOS = (1.5, 2, 3, 4, 8, 16)
+# Failing: a linear RMSE against the exact box filter above 0.05 (about the step between two
+# sRGB grey levels 13 apart at mid grey, where the grid's lines visibly beat or vanish).
+SWEEP_FAIL_RMSE = 0.05
+
+
+def sweep_scene(kernel: str, ratio: float, method: str = "gpu") -> dict:
+    """The sweep's texture filling an orthographic square of SWEEP_SIDE / ratio pixels, read
+    through a trilinear sampler from the chain ``kernel`` made (``method``)."""
+    px = max(1, round(SWEEP_SIDE / ratio))
+    tex = {"procedural": SWEEP_TEXTURE, "mip_kernel": kernel, "mip_generation": method}
+    scene = _scene(SWEEP_SIDE, kernel, method, 1)
+    scene["output"] = {"width": px, "height": px}
+    scene["textures"] = {"t": tex}
+    return scene
+
+
+def sweep(renderer: Renderer, *, quick: bool, kernels=KERNELS, methods=("gpu",)) -> list[dict]:
+    """Each kernel's chain over the minification ratio: the linear RMSE of the trilinear read
+    against :func:`~py_harness.oracles.ground_truth.exact_box` (the box filter of each pixel's
+    footprint over the bilinear reconstruction of level 0), and whether it fails."""
+    import tempfile
+
+    import numpy as np
+
+    from ..oracles import ground_truth
+
+    rows = []
+    with tempfile.TemporaryDirectory() as work:
+        for method in methods:
+            for kernel in kernels:
+                for ratio in QUICK_SWEEP_RATIOS if quick else SWEEP_RATIOS:
+                    sc = sweep_scene(kernel, ratio, method)
+                    img = renderer.render(sc, workdir=Path(work), name="sweep", stats=False).linear[..., :3]
+                    gt = ground_truth.exact_box(sc)[..., :3]
+                    rmse = float(np.sqrt(np.mean((img.astype(np.float64) - gt) ** 2)))
+                    rows.append({"method": method, "kernel": kernel, "ratio": ratio, "rmse": rmse,
+                                 "fails": rmse > SWEEP_FAIL_RMSE})
+    return rows

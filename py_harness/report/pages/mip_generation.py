@@ -15,6 +15,7 @@ from ...core.timing import render_timed
 from ...families import mipgen
 from ...oracles import ground_truth
 from ..page import Page, PageSpec
+from .common import sweep_chart
 
 
 def measure_mipgen(page: Page) -> None:
@@ -79,9 +80,34 @@ def measure_mipgen(page: Page) -> None:
                                  title="mip generation: the chain's error (trilinear view) against its cost",
                                  time_label=f"time to make a {largest}² chain (ms, log scale)")
     page.figure(out / "mipgen_chart.png", f"error against generation cost; Pareto front: {', '.join(front)}")
-    page.note("No stability sweep of its own: the filtering page's scale and lod_bias sweeps read these chains "
-              "(made on the GPU with the box kernel, the default).")
+    mipgen_sweep(page)
 
+
+def mipgen_sweep(page: Page) -> None:
+    """Each kernel's chain over the minification ratio on a high-frequency, non-power-of-two
+    texture, against the exact box filter of each pixel's footprint, failure region marked."""
+    page.heading("sweep: the minification ratio on a high-frequency, non-power-of-two texture")
+    out = page.dir / "sweep"
+    out.mkdir(parents=True, exist_ok=True)
+    kernels = page.ctx.vocab.get("mip_kernel", mipgen.KERNELS)
+    rows = mipgen.sweep(page.renderer, quick=page.quick, kernels=kernels)
+    ratios = sorted({r["ratio"] for r in rows})
+    at = {(r["kernel"], r["ratio"]): r for r in rows}
+    curves = {k: [at[k, x]["rmse"] for x in ratios] for k in kernels}
+    fails = {k: [at[k, x]["fails"] for x in ratios] for k in kernels}
+    sweep_chart(page, out / "mipgen_sweep.png", ratios, curves, fails, threshold=mipgen.SWEEP_FAIL_RMSE,
+                title="mip generation: error against the minification ratio",
+                xlabel="texels per pixel along each axis (log scale)", ylabel="linear RMSE against the exact box filter",
+                xlog=True,
+                caption=f"a one-texel grid every 3 texels on a {mipgen.SWEEP_SIDE}² texture (odd sides at every level), "
+                        "read by a trilinear sampler from each kernel's GPU chain, against the exact box filter of each "
+                        f"pixel's footprint (NumPy); failing above RMSE {mipgen.SWEEP_FAIL_RMSE:g} (dashed line). The "
+                        "error is the chain's as trilinear reads it: the kernel, the blend of two levels and the "
+                        "isotropic footprint together.")
+    page.note("fails at: " + "; ".join(f"{k}: {', '.join(f'{x:g}' for x, f in zip(ratios, fails[k]) if f) or 'nowhere'}"
+                                       for k in kernels) + ".")
+    write_csv(out / "mipgen_sweep.csv", rows, ["method", "kernel", "ratio", "rmse", "fails"])
+    page.data([out / "mipgen_sweep.csv"])
 
 SPEC = PageSpec(
     "mip-generation", "Mip generation: box and Lanczos, GPU and CPU", "slides 17–19 (MIP mapping)",

@@ -1,5 +1,6 @@
-"""The mip-generation page: ``bench mipgen`` (GPU against CPU generation) and each kernel and
-generator's chain read on a tilted plane against the NumPy ground truth."""
+"""The mip-generation page: ``bench mipgen`` (GPU against CPU generation), each kernel and
+generator's chain read on a tilted plane against the NumPy ground truth, and the kernels'
+failure sweep over the minification ratio (``mipgen.sweep``)."""
 
 from __future__ import annotations
 

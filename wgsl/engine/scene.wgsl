@@ -248,12 +248,20 @@ fn pixel_footprint(uv: vec2<f32>) -> Footprint {
     return Footprint(dpdx(uv) * size, dpdy(uv) * size);
 }
 
+// A shader filter's colour shaded, or in a tap-counting build the taps it read (in red).
+fn shade_filtered(in: VertexOut, texel: vec4<f32>) -> vec4<f32> {
+    if COUNT_TAPS {
+        return vec4<f32>(filter_taps, 0.0, 0.0, 1.0);
+    }
+    return shade(in, texel);
+}
+
 @fragment
 fn fs_footprint_assembly(in: VertexOut) -> @location(0) vec4<f32> {
     let uv = tame_uv(texcoord(in), material.sampling.xy);
     let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, footprint_assembly(base_texture, base_sampler, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade_filtered(in, footprint_assembly(base_texture, base_sampler, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
@@ -261,7 +269,7 @@ fn fs_ewa(in: VertexOut) -> @location(0) vec4<f32> {
     let uv = tame_uv(texcoord(in), material.sampling.xy);
     let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, ewa(base_texture, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade_filtered(in, ewa(base_texture, base_sampler, uv, fp, l.w, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
@@ -269,7 +277,7 @@ fn fs_ripmap(in: VertexOut) -> @location(0) vec4<f32> {
     let uv = tame_uv(texcoord(in), material.sampling.xy);
     let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, ripmap(base_texture, rip_atlas, uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade_filtered(in, ripmap(base_texture, rip_atlas, uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
@@ -282,7 +290,7 @@ fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
     let projective = vec3<f32>(uv, 1.0) * in.clip.w;
     let dx = dpdxFine(projective);
     let dy = dpdyFine(projective);
-    return shade(in, reference_filter(base_texture, base_sampler, projective, dx, dy, vec2<u32>(in.clip.xy), material.sampling.z));
+    return shade_filtered(in, reference_filter(base_texture, base_sampler, projective, dx, dy, vec2<u32>(in.clip.xy), material.sampling.z));
 }
 
 // ---- The summed-area-table filter (it reads the `sat` binding, so it lives here).
@@ -303,41 +311,56 @@ fn to_f32(v: Sum64) -> vec4<f32> {
     return select(magnitude, -magnitude, negative);
 }
 
+// One table row's strips from a near column (cols.x or .y) to a far one (cols.z or .w), in 64
+// bits. (Named values, not an array: lavapipe keeps a dynamically indexed array in memory.)
+struct Strips {
+    s02: Sum64,
+    s03: Sum64,
+    s12: Sum64,
+    s13: Sum64,
+}
+
+fn sat_strips(row: u32, cols: vec4<u32>) -> Strips {
+    let s0 = sat[row + cols.x];
+    let s1 = sat[row + cols.y];
+    let s2 = sat[row + cols.z];
+    let s3 = sat[row + cols.w];
+    if COUNT_TAPS { filter_taps += 4.0; }
+    return Strips(sub64(s2, s0), sub64(s3, s0), sub64(s2, s1), sub64(s3, s1));
+}
+
+// Σ over the near/far column pairs of wx[a] wx[c] × the rectangles between rows `near` and `far`.
+fn sat_combine(far: Strips, near: Strips, wx: vec4<f32>) -> vec4<f32> {
+    return wx.x * (wx.z * to_f32(sub64(far.s02, near.s02)) + wx.w * to_f32(sub64(far.s03, near.s03)))
+         + wx.y * (wx.z * to_f32(sub64(far.s12, near.s12)) + wx.w * to_f32(sub64(far.s13, near.s13)));
+}
+
 // ∫∫ of the texture (nearest reconstruction) over [x0, x1] × [y0, y1], 0 ≤ x0 ≤ x1 ≤ W and
 // 0 ≤ y0 ≤ y1 ≤ H in texel units. S is bilinear between lattice points, so with x0 = i0 + f0
 // etc. the integral is Σ (1−f or f weights) × R(rectangle between lattice points), and each R
 // is subtracted in 64-bit integers before it becomes a float: no catastrophic cancellation.
+// The 16 rectangles share 16 lattice points (2 columns at each x end, 2 rows at each y end),
+// read once each.
 fn sat_rect(x0: f32, x1: f32, y0: f32, y1: f32) -> vec4<f32> {
     let size = textureDimensions(base_texture, 0);
     let stride = size.x + 1u;
-    let ix = vec2<u32>(u32(floor(x0)), u32(floor(x1)));
-    let iy = vec2<u32>(u32(floor(y0)), u32(floor(y1)));
-    let fx = vec2<f32>(x0, x1) - floor(vec2<f32>(x0, x1));
-    let fy = vec2<f32>(y0, y1) - floor(vec2<f32>(y0, y1));
-    var sum = vec4<f32>(0.0);
-    for (var a = 0u; a < 2u; a++) {
-        for (var c = 0u; c < 2u; c++) {
-            let wx = select(1.0 - fx.x, fx.x, a == 1u) * select(1.0 - fx.y, fx.y, c == 1u);
-            let xa = min(ix.x + a, size.x);
-            let xc = min(ix.y + c, size.x);
-            if wx == 0.0 {
-                continue;
-            }
-            for (var b = 0u; b < 2u; b++) {
-                for (var d = 0u; d < 2u; d++) {
-                    let w = wx * select(1.0 - fy.x, fy.x, b == 1u) * select(1.0 - fy.y, fy.y, d == 1u);
-                    if w == 0.0 {
-                        continue;
-                    }
-                    let yb = min(iy.x + b, size.y);
-                    let yd = min(iy.y + d, size.y);
-                    let strip_far = sub64(sat[yd * stride + xc], sat[yd * stride + xa]);
-                    let strip_near = sub64(sat[yb * stride + xc], sat[yb * stride + xa]);
-                    sum += w * to_f32(sub64(strip_far, strip_near));
-                }
-            }
-        }
-    }
+    let lo = vec2<f32>(x0, y0);
+    let hi = vec2<f32>(x1, y1);
+    let flo = lo - floor(lo);
+    let fhi = hi - floor(hi);
+    // Lattice columns xs = (i0, i0 + 1, i1, i1 + 1) and rows ys likewise, clamped to the table.
+    let step = vec4<u32>(0u, 1u, 0u, 1u);
+    let cols = min(vec4<u32>(u32(floor(x0)), u32(floor(x0)), u32(floor(x1)), u32(floor(x1))) + step, vec4<u32>(size.x));
+    let rows = min(vec4<u32>(u32(floor(y0)), u32(floor(y0)), u32(floor(y1)), u32(floor(y1))) + step, vec4<u32>(size.y));
+    // The weights of the near (0, 1) and far (2, 3) lattice lines on each axis.
+    let wx = vec4<f32>(1.0 - flo.x, flo.x, 1.0 - fhi.x, fhi.x);
+    let wy = vec4<f32>(1.0 - flo.y, flo.y, 1.0 - fhi.y, fhi.y);
+    let r0 = sat_strips(rows.x * stride, cols);
+    let r1 = sat_strips(rows.y * stride, cols);
+    let r2 = sat_strips(rows.z * stride, cols);
+    let r3 = sat_strips(rows.w * stride, cols);
+    let sum = sat_combine(r2, r0, wx) * (wy.x * wy.z) + sat_combine(r3, r0, wx) * (wy.x * wy.w)
+        + sat_combine(r2, r1, wx) * (wy.y * wy.z) + sat_combine(r3, r1, wx) * (wy.y * wy.w);
     return sum / 65535.0;
 }
 
@@ -437,5 +460,5 @@ fn fs_summed_area(in: VertexOut) -> @location(0) vec4<f32> {
     let uv = tame_uv(texcoord(in), material.sampling.xy);
     let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade(in, summed_area(uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade_filtered(in, summed_area(uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }

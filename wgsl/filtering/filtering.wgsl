@@ -8,6 +8,11 @@
 // ADDRESS_* (address modes) and RECON_* (reconstruction kernels) are generated from the scene
 // format's enums (renderer::scene::wgsl_constants) and prepended by the engine.
 
+// The texels (or table entries, or sampler probes) a filter read for this fragment, counted
+// only by a tap-counting build (COUNT_TAPS, the gpu crate's `tap-count` feature): otherwise the
+// counter is dead code that the compiler removes.
+var<private> filter_taps: f32;
+
 struct Wrap {
     mode: vec2<u32>,
     border: vec4<f32>,
@@ -24,12 +29,19 @@ fn reduce_coordinate(x: f32, n: f32, mode: u32) -> f32 {
     }
 }
 
+// `i` modulo `n` (into 0..n) through a float division: CPUs have no vector integer division, so
+// on lavapipe `%` runs lane by lane. Exact for |i| < 2^22 (the rounding of i / n is repaired).
+fn modulo(i: i32, n: i32) -> i32 {
+    let r = i - n * i32(floor(f32(i) / f32(n)));
+    return select(select(r, r - n, r >= n), r + n, r < 0);
+}
+
 // An integer texel index near one period, wrapped into 0..n, or -1 for the border colour.
 fn wrap_index(i: i32, n: i32, mode: u32) -> i32 {
     switch mode {
-        case ADDRESS_REPEAT: { return ((i % n) + n) % n; }
+        case ADDRESS_REPEAT: { return modulo(i, n); }
         case ADDRESS_MIRROR_REPEAT: {
-            let p = ((i % (2 * n)) + 2 * n) % (2 * n);
+            let p = modulo(i, 2 * n);
             return select(2 * n - 1 - p, p, p < n);
         }
         case ADDRESS_CLAMP_TO_EDGE: { return clamp(i, 0, n - 1); }
@@ -93,6 +105,7 @@ fn reconstruct(t: texture_2d<f32>, level: i32, uv: vec2<f32>, wrap: Wrap, kernel
         var row = vec4<f32>(0.0);
         for (var dx = first; dx <= last; dx++) {
             row += wx[dx + 1] * fetch_texel(t, level, ij + vec2<i32>(dx, dy), wrap);
+            if COUNT_TAPS { filter_taps += 1.0; }
         }
         sum += wy[dy + 1] * row;
     }
@@ -139,90 +152,175 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
     for (var i = 0; i < count; i++) {
         let offset = (f32(i) + 0.5) / n - 0.5;
         sum += textureSampleLevel(t, s, uv + major * offset, lod);
+        if COUNT_TAPS { filter_taps += 1.0; }
     }
     return sum / n;
 }
 
-// Heckbert's EWA at one level: the Gaussian-weighted mean of the texels inside the ellipse
-// Q(x) = A x² + B x y + C y² < 1, whose axes are the footprint's (at that level) widened by one
-// texel so the filter never falls below the reconstruction's support (as in pbrt-v4).
-fn ewa_level(t: texture_2d<f32>, level: i32, uv: vec2<f32>, fp: Footprint, wrap: Wrap) -> vec4<f32> {
-    let size = vec2<f32>(textureDimensions(t, level));
-    let scale = size / vec2<f32>(textureDimensions(t, 0));
-    let a = fp.a * scale;
-    let b = fp.b * scale;
-    let centre = vec2<f32>(reduce_coordinate(uv.x * size.x, size.x, wrap.mode.x),
-                           reduce_coordinate(uv.y * size.y, size.y, wrap.mode.y)) - 0.5;
-    var qa = a.y * a.y + b.y * b.y + 1.0;
-    var qb = -2.0 * (a.x * a.y + b.x * b.y);
-    var qc = a.x * a.x + b.x * b.x + 1.0;
-    let f = qa * qc - qb * qb * 0.25;
-    qa /= f;
-    qb /= f;
-    qc /= f;
-    // The ellipse's bounding box: |x| ≤ 2 sqrt(C / det'), |y| ≤ 2 sqrt(A / det'), det' = 4AC - B².
-    let det = 4.0 * qa * qc - qb * qb;
-    let half_extent = 2.0 * vec2<f32>(sqrt(qc / det), sqrt(qa / det));
-    let lo = vec2<i32>(ceil(centre - half_extent));
-    let hi = vec2<i32>(floor(centre + half_extent));
-    var sum = vec4<f32>(0.0);
-    var weight = 0.0;
-    // The eccentricity clamp bounds the box; the cap keeps a broken footprint from hanging the GPU.
-    let cap = 4096;
-    var visited = 0;
-    for (var y = lo.y; y <= hi.y && visited < cap; y++) {
-        for (var x = lo.x; x <= hi.x && visited < cap; x++) {
-            visited++;
-            let d = vec2<f32>(f32(x), f32(y)) - centre;
-            let r2 = qa * d.x * d.x + qb * d.x * d.y + qc * d.y * d.y;
-            if r2 < 1.0 {
-                // Gaussian exp(-α r²) with α = 2, shifted to reach 0 at the ellipse's edge.
-                let w = exp(-2.0 * r2) - exp(-2.0);
-                sum += w * fetch_texel(t, level, vec2<i32>(x, y), wrap);
-                weight += w;
-            }
-        }
-    }
-    if weight <= 0.0 {
-        return fetch_texel(t, level, vec2<i32>(floor(centre + 0.5)), wrap);
-    }
-    return sum / weight;
+// EWA (Heckbert's elliptical weighted average, with pbrt-v4's level choice and clamp). The pixel
+// is a box, so the ground truth's filter over level 0 is that box mapped into texture space
+// (covariance M / 12, M = a aᵀ + b bᵀ in texels²) convolved with the bilinear tent (1/6 per
+// axis); EWA weighs texels with the Gaussian of the same covariance (Heckbert's resampling
+// filter: prefilter and reconstruction variances add). A texel of level l is already the mean
+// of 2^l × 2^l level-0 texels (variance (4^l - 1) / 12), so the weights at level l carry the
+// rest, floored at the tent's 1/6 texel² so a narrow axis still interpolates.
+
+// The covariance of the Gaussian weights at `level`, in that level's texels², as (xx, xy, yy):
+// the target's eigenvalues `lambda` (of M, clamped) moved along its unit major axis `e1`.
+// An ellipse wider than the level (at the top levels, where the LOD clamps hold the level
+// below the footprint's) is cut to the level's size: past one period the weights only repeat
+// the same texels, and one lane's thousand taps would hold up its whole SIMD group.
+fn ewa_weight_covariance(lambda: vec2<f32>, e1: vec2<f32>, level: i32, side: f32) -> vec3<f32> {
+    let scale = exp2(-2.0 * f32(level));
+    // The truncated weights have EWA_VARIANCE_FRACTION of their Gaussian's variance.
+    var mu = max((lambda / 12.0 + 1.0 / 6.0) * scale - (1.0 - scale) / 12.0, vec2<f32>(1.0 / 6.0)) / EWA_VARIANCE_FRACTION;
+    mu = min(mu, vec2<f32>(max(side * side / EWA_RADIUS2, 1.0 / (6.0 * EWA_VARIANCE_FRACTION))));
+    // μ1 e1 e1ᵀ + μ2 e2 e2ᵀ with e2 ⟂ e1.
+    let d = mu.x - mu.y;
+    return vec3<f32>(mu.y + d * e1.x * e1.x, d * e1.x * e1.y, mu.y + d * e1.y * e1.y);
 }
 
-// EWA: clamp the ellipse's eccentricity to max_aniso by lengthening its minor axis, choose the
-// level where the minor axis spans about one texel, and blend the two nearest levels.
-fn ewa(t: texture_2d<f32>, uv: vec2<f32>, fp_in: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
+// One axis's address mode as straight-line arithmetic, for loops that wrap an index per tap:
+// a `switch` on a uniform runs every case under a mask on lavapipe, and `%` lane by lane.
+struct AxisWrap {
+    n: i32,
+    // The mode's period in texels (2n for mirror_repeat; none for the clamps) and its inverse.
+    period: f32,
+    inv_period: f32,
+    mirror: bool,
+    border: bool,
+}
+
+fn axis_wrap(n: i32, mode: u32) -> AxisWrap {
+    let periodic = mode == ADDRESS_REPEAT || mode == ADDRESS_MIRROR_REPEAT;
+    let period = f32(select(n, 2 * n, mode == ADDRESS_MIRROR_REPEAT));
+    return AxisWrap(n, select(0.0, period, periodic), select(0.0, 1.0 / period, periodic),
+                    mode == ADDRESS_MIRROR_REPEAT, mode == ADDRESS_CLAMP_TO_BORDER);
+}
+
+// wrap_index's result through AxisWrap (the same for |i| < 2^22): the index, or -1 on the border.
+fn wrap_axis(i: i32, w: AxisWrap) -> i32 {
+    let x = f32(i);
+    var p = i32(x - w.period * floor(x * w.inv_period));
+    p = select(p, 2 * w.n - 1 - p, w.mirror && p >= w.n);
+    let inside = clamp(p, 0, w.n - 1);
+    return select(inside, -1, w.border && inside != p);
+}
+
+// One level's Gaussian-weighted sum over the texels inside dᵀ Σ⁻¹ d < EWA_RADIUS², line by
+// line along the ellipse's longer extent (so the per-line work — its span solved from the
+// quadratic, its wrap — is shared by the most taps); across a line the quadratic form steps by
+// finite differences, as in Heckbert's loop. Returns (Σ w·texel, Σ w).
+struct Weighted {
+    sum: vec4<f32>,
+    weight: f32,
+}
+
+// EWA's weight at q = dᵀ Σ⁻¹ d / EWA_RADIUS² in [0, 1), from the table.
+fn ewa_weight(q: f32) -> f32 {
+    return EWA_WEIGHTS[min(u32(max(q, 0.0) * f32(EWA_WEIGHT_COUNT)), EWA_WEIGHT_COUNT - 1u)];
+}
+
+fn ewa_level(t: texture_2d<f32>, s: sampler, level: i32, uv: vec2<f32>, cov_in: vec3<f32>, wrap: Wrap) -> Weighted {
+    let size_xy = vec2<i32>(textureDimensions(t, level));
+    let sizef = vec2<f32>(size_xy);
+    let centre_xy = vec2<f32>(reduce_coordinate(uv.x * sizef.x, sizef.x, wrap.mode.x),
+                              reduce_coordinate(uv.y * sizef.y, sizef.y, wrap.mode.y)) - 0.5;
+    // Inner axis i, outer axis o: the inner one is the longer, x unless y is.
+    let swap = cov_in.z > cov_in.x;
+    let cov = select(cov_in, cov_in.zyx, swap);
+    let centre = select(centre_xy, centre_xy.yx, swap);
+    let size = select(size_xy, size_xy.yx, swap);
+    let modes = select(wrap.mode, wrap.mode.yx, swap);
+    let sizef_io = vec2<f32>(size);
+    // Q(d) = A di² + B di do + C do², the inverse covariance scaled so the cut is Q < 1.
+    let det = cov.x * cov.z - cov.y * cov.y;
+    let k = 1.0 / (det * EWA_RADIUS2);
+    let qa = cov.z * k;
+    let qb = -2.0 * cov.y * k;
+    let qc = cov.x * k;
+    let extent = sqrt(cov.z * EWA_RADIUS2);
+    let o_lo = i32(ceil(centre.y - extent));
+    let o_hi = i32(floor(centre.y + extent));
+    var out = Weighted(vec4<f32>(0.0), 0.0);
+    for (var o = o_lo; o <= o_hi; o++) {
+        let d_o = f32(o) - centre.y;
+        // A di² + (B do) di + (C do² - 1) < 0 between the roots.
+        let half_b = 0.5 * qb * d_o;
+        let disc = half_b * half_b - qa * (qc * d_o * d_o - 1.0);
+        if disc <= 0.0 {
+            continue;
+        }
+        let root = sqrt(disc);
+        let i_lo = i32(ceil(centre.x + (-half_b - root) / qa));
+        let i_hi = i32(floor(centre.x + (-half_b + root) / qa));
+        // Two neighbours on a line are one linear tap of the sampler, placed between them by
+        // their weights (the sampler applies the address mode and the border colour).
+        let outer_coord = (f32(o) + 0.5) / sizef_io.y;
+        var di = f32(i_lo) - centre.x;
+        var q = (qa * di + qb * d_o) * di + qc * d_o * d_o;
+        var dq = qa * (2.0 * di + 1.0) + qb * d_o;
+        let ddq = 2.0 * qa;
+        for (var i = i_lo; i <= i_hi; i += 2) {
+            let w0 = ewa_weight(q);
+            q += dq;
+            dq += ddq;
+            let w1 = select(0.0, ewa_weight(q), i < i_hi);
+            q += dq;
+            dq += ddq;
+            let pair = w0 + w1;
+            let inner_coord = (f32(i) + w1 / pair + 0.5) / sizef_io.x;
+            let coord = select(vec2<f32>(inner_coord, outer_coord), vec2<f32>(outer_coord, inner_coord), swap);
+            out.sum += pair * textureSampleLevel(t, s, coord, f32(level));
+            if COUNT_TAPS { filter_taps += 1.0; }
+            out.weight += pair;
+        }
+    }
+    return out;
+}
+
+// The longer side of a level, in its texels.
+fn level_side(t: texture_2d<f32>, level: i32) -> f32 {
+    let size = textureDimensions(t, level);
+    return f32(max(size.x, size.y));
+}
+
+// EWA: the target covariance's major axis is clamped to max_aniso times its minor by
+// lengthening the minor (pbrt-v4), the level is where the minor axis spans about one texel,
+// and the two nearest levels are blended. A footprint under a texel both ways is magnified:
+// the reconstruction kernel, which is what the box of the ground truth tends to.
+fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
        lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
-    var major = fp_in.a;
-    var minor = fp_in.b;
-    if length(minor) > length(major) {
-        major = fp_in.b;
-        minor = fp_in.a;
-    }
-    let major_len = length(major);
-    var minor_len = length(minor);
+    // M = a aᵀ + b bᵀ and its eigen decomposition (closed form for a symmetric 2×2).
+    let m = vec3<f32>(fp.a.x * fp.a.x + fp.b.x * fp.b.x, fp.a.x * fp.a.y + fp.b.x * fp.b.y,
+                      fp.a.y * fp.a.y + fp.b.y * fp.b.y);
+    let mean = 0.5 * (m.x + m.z);
+    let spread = sqrt(0.25 * (m.x - m.z) * (m.x - m.z) + m.y * m.y);
+    let major2 = mean + spread;
+    // The major axis e1: (λ1 - m.z, m.y) or (m.y, λ1 - m.x), whichever is better conditioned.
+    var e1 = select(vec2<f32>(m.y, major2 - m.x), vec2<f32>(major2 - m.z, m.y), m.x >= m.z);
+    let e1_len = length(e1);
+    e1 = select(vec2<f32>(1.0, 0.0), e1 / e1_len, e1_len > 0.0);
     let aniso = max(max_aniso, 1.0);
-    if minor_len * aniso < major_len && minor_len > 0.0 {
-        minor *= major_len / (aniso * minor_len);
-        minor_len = major_len / aniso;
-    } else if minor_len <= 0.0 {
-        // A degenerate footprint (a line): give it the clamped width across the major axis.
-        minor = vec2<f32>(-major.y, major.x) / aniso;
-        minor_len = major_len / aniso;
-    }
-    let lod = clamp_to_levels(clamp(log2(max(minor_len, 1e-20)) + bias, lod_min, lod_max), t);
-    if lod <= 0.0 && kernel != RECON_BILINEAR {
+    let minor2 = max(mean - spread, major2 / (aniso * aniso));
+    // The weights' minor variance at level l stays at or above the floor while
+    // 4^l ≤ minor² / 3 + 1; the blend's coarser level is held there (EWA_LOD_OFFSET = 1) or
+    // let fall under it by the offset's remainder, trading accuracy for taps.
+    let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) - EWA_LOD_OFFSET + bias, lod_min, lod_max), t);
+    if !(major2 == major2) || major2 <= 1.0 || (lod <= 0.0 && kernel != RECON_BILINEAR) {
         return reconstruct(t, 0, uv, wrap, kernel);
     }
-    let fp = Footprint(major, minor);
+    let lambda = vec2<f32>(major2, minor2);
     let l0 = i32(floor(lod));
     let frac = lod - f32(l0);
     let top = i32(textureNumLevels(t)) - 1;
-    let c0 = ewa_level(t, l0, uv, fp, wrap);
+    let c0 = ewa_level(t, s, l0, uv, ewa_weight_covariance(lambda, e1, l0, level_side(t, l0)), wrap);
+    let colour0 = c0.sum / max(c0.weight, 1e-30);
     if frac <= 0.0 || l0 >= top {
-        return c0;
+        return colour0;
     }
-    return mix(c0, ewa_level(t, l0 + 1, uv, fp, wrap), frac);
+    let c1 = ewa_level(t, s, l0 + 1, uv, ewa_weight_covariance(lambda, e1, l0 + 1, level_side(t, l0 + 1)), wrap);
+    return mix(colour0, c1.sum / max(c1.weight, 1e-30), frac);
 }
 
 // A hash of a pixel and a sample index to [0, 1)², for stratified jitter (PCG-style).
@@ -249,43 +347,45 @@ fn reference_filter(t: texture_2d<f32>, s: sampler, projective: vec3<f32>, dx: v
             let r = (vec2<f32>(f32(i), f32(j)) + jitter(pixel, j * n + i)) / f32(n) - 0.5;
             let p = projective + r.x * dx + r.y * dy;
             sum += textureSampleLevel(t, s, p.xy / p.z, 0.0);
+            if COUNT_TAPS { filter_taps += 1.0; }
         }
     }
     return sum / f32(n * n);
 }
 
 // RIP map: levels reduced separately along u (i) and v (j), packed in one atlas where level
-// (i, j) starts at (Σ_{k<i} max(1, W >> k), Σ_{k<j} max(1, H >> k)).
-fn rip_offset(n: u32, level: u32) -> u32 {
-    var offset = 0u;
-    for (var k = 0u; k < level; k++) {
-        offset += max(1u, n >> k);
-    }
-    return offset;
+// (i, j) starts at (Σ_{k<i} max(1, W >> k), Σ_{k<j} max(1, H >> k)). For the levels a texture
+// has (n >> k ≥ 1) that sum is closed-form: Σ_{k≥0} ⌊n / 2^k⌋ = 2n - popcount(n), so the part
+// below `level` is 2n - popcount(n) - (2m - popcount(m)) with m = n >> level.
+fn rip_offset(n: vec2<u32>, level: vec2<u32>) -> vec2<u32> {
+    let m = n >> level;
+    return 2u * (n - m) + countOneBits(m) - countOneBits(n);
 }
 
-// One texel of the rip level at `origin` in the atlas, `size` texels large, wrapped.
-fn rip_fetch(atlas: texture_2d<f32>, origin: vec2<i32>, size: vec2<i32>, ij: vec2<i32>, wrap: Wrap) -> vec4<f32> {
-    let x = wrap_index(ij.x, size.x, wrap.mode.x);
-    let y = wrap_index(ij.y, size.y, wrap.mode.y);
-    if x < 0 || y < 0 {
-        return wrap.border;
-    }
-    return textureLoad(atlas, origin + vec2<i32>(x, y), 0);
-}
-
+// Bilinear within the rip level at `level`: its two columns and two rows are wrapped once each.
 fn rip_bilinear(atlas: texture_2d<f32>, base: vec2<u32>, level: vec2<u32>, uv: vec2<f32>, wrap: Wrap) -> vec4<f32> {
     let size = vec2<i32>(max(vec2<u32>(1u), base >> level));
-    let origin = vec2<i32>(i32(rip_offset(base.x, level.x)), i32(rip_offset(base.y, level.y)));
+    let origin = vec2<i32>(rip_offset(base, level));
     let sizef = vec2<f32>(size);
     let p = vec2<f32>(reduce_coordinate(uv.x * sizef.x, sizef.x, wrap.mode.x),
                       reduce_coordinate(uv.y * sizef.y, sizef.y, wrap.mode.y)) - 0.5;
     let i = floor(p);
     let f = p - i;
     let ij = vec2<i32>(i);
-    let top = mix(rip_fetch(atlas, origin, size, ij, wrap), rip_fetch(atlas, origin, size, ij + vec2<i32>(1, 0), wrap), f.x);
-    let bottom = mix(rip_fetch(atlas, origin, size, ij + vec2<i32>(0, 1), wrap), rip_fetch(atlas, origin, size, ij + vec2<i32>(1, 1), wrap), f.x);
+    let x = vec2<i32>(wrap_index(ij.x, size.x, wrap.mode.x), wrap_index(ij.x + 1, size.x, wrap.mode.x));
+    let y = vec2<i32>(wrap_index(ij.y, size.y, wrap.mode.y), wrap_index(ij.y + 1, size.y, wrap.mode.y));
+    let top = mix(rip_texel(atlas, origin, x.x, y.x, wrap), rip_texel(atlas, origin, x.y, y.x, wrap), f.x);
+    let bottom = mix(rip_texel(atlas, origin, x.x, y.y, wrap), rip_texel(atlas, origin, x.y, y.y, wrap), f.x);
     return mix(top, bottom, f.y);
+}
+
+// One texel of a rip level from wrapped indices (-1: the border colour).
+fn rip_texel(atlas: texture_2d<f32>, origin: vec2<i32>, x: i32, y: i32, wrap: Wrap) -> vec4<f32> {
+    if x < 0 || y < 0 {
+        return wrap.border;
+    }
+    if COUNT_TAPS { filter_taps += 1.0; }
+    return textureLoad(atlas, origin + vec2<i32>(x, y), 0);
 }
 
 // The level per axis from the footprint's extent along that axis (its bounding box), each

@@ -26,7 +26,7 @@ pub fn scene_shader_source_for(texgen: TexgenVariant, projection: ProjectionVari
     format!(
         "{}\n{vertex_out}\n{}\n{}\n{}\n{SCENE_WGSL}\n{}\n{}",
         footprint_scene::wgsl_constants(),
-        filtering::FILTERING_WGSL,
+        filtering::shader_library(),
         texgen::shader_part(texgen),
         projection::shader_part(projection),
         multipass::MULTIPASS_WGSL,

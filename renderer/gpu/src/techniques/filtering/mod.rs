@@ -16,6 +16,47 @@ use std::time::Instant;
 
 /// The shader filters, a library of functions prepended to the main pass's shader.
 pub const FILTERING_WGSL: &str = include_str!("../../../../../wgsl/filtering/filtering.wgsl");
+
+/// EWA's cut: texels with dᵀ Σ⁻¹ d < EWA_RADIUS2 are weighed, Σ the weights' covariance (2σ).
+pub const EWA_RADIUS2: f32 = 4.0;
+/// Entries of EWA's Gaussian weight table (pbrt-v4 uses 128).
+pub const EWA_WEIGHT_COUNT: usize = 128;
+/// How far below the coarsest level that holds EWA's minor variance the blend starts.
+pub const EWA_LOD_OFFSET: f32 = 1.0;
+
+/// EWA's weight table, indexed by q = dᵀ Σ⁻¹ d / EWA_RADIUS2 in [0, 1): the Gaussian
+/// exp(-q R² / 2) shifted to reach 0 at the cut (R² = 4 makes it pbrt-v4's exp(-2 q) - exp(-2)).
+/// A table read costs a load per tap where `exp` costs a polynomial (measured on docs/filtering.md).
+pub fn ewa_weights() -> Vec<f32> {
+    let edge = (-0.5 * EWA_RADIUS2).exp();
+    (0..EWA_WEIGHT_COUNT).map(|i| (-0.5 * EWA_RADIUS2 * i as f32 / EWA_WEIGHT_COUNT as f32).exp() - edge).collect()
+}
+
+/// The variance of EWA's truncated, shifted weights along any axis, as a fraction of the
+/// untruncated Gaussian's σ²: for w(r) = exp(-r²/2) - c on r < R (c = exp(-R²/2)), half of
+/// E[r²] = (2 (1 - c (1 + R²/2)) - c R⁴/4) / (1 - c - c R²/2). At R = 2 it is 0.545: without
+/// it the filter is 26% narrower in σ than the footprint it stands for.
+pub fn ewa_variance_fraction() -> f32 {
+    let r2 = EWA_RADIUS2;
+    let c = (-0.5 * r2).exp();
+    0.5 * (2.0 * (1.0 - c * (1.0 + 0.5 * r2)) - c * r2 * r2 / 4.0) / (1.0 - c - 0.5 * c * r2)
+}
+
+/// Whether this build's shader filters output their tap counts instead of colours (the
+/// `tap-count` feature: a measuring build, see docs/filtering.md; never a scene's choice).
+pub const COUNT_TAPS: bool = cfg!(feature = "tap-count");
+
+/// The filtering library as the main shader includes it: EWA's constants, then filtering.wgsl.
+pub fn shader_library() -> String {
+    let weights: Vec<String> = ewa_weights().iter().map(|w| format!("{w:?}")).collect();
+    format!(
+        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_LOD_OFFSET: f32 = {EWA_LOD_OFFSET:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
+         var<private> EWA_WEIGHTS: array<f32, {EWA_WEIGHT_COUNT}> = array<f32, {EWA_WEIGHT_COUNT}>({});\n{FILTERING_WGSL}",
+        (-0.5 * EWA_RADIUS2).exp(),
+        ewa_variance_fraction(),
+        weights.join(", ")
+    )
+}
 /// The compute shader that builds summed-area tables.
 pub const SUMMED_AREA_WGSL: &str = include_str!("../../../../../wgsl/filtering/summed_area.wgsl");
 

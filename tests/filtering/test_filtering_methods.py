@@ -73,7 +73,7 @@ def expected_tiles(photo, mode: str, tiles: int = 3) -> np.ndarray:
 
 
 @pytest.mark.parametrize("mode", MODES)
-@pytest.mark.parametrize("method", ["hardware", "footprint_assembly", "summed_area", "ripmap"])
+@pytest.mark.parametrize("method", ["hardware", "footprint_assembly", "ewa", "summed_area", "ripmap"])
 def test_one_texel_footprints_are_exact_in_every_wrap_mode(renderer, photo, mode, method):
     """At one texel per pixel a method that reconstructs bilinearly at texel centres must give
     the texels themselves, including every texel that the address mode brings in from
@@ -102,13 +102,20 @@ def test_lavapipe_anisotropy_blurs_a_one_to_one_mapping(renderer, photo):
 
 
 @pytest.mark.parametrize("mode", MODES)
-def test_ewa_follows_the_wrap_mode_too(renderer, photo, mode):
-    """EWA widens every footprint by a texel, so it blurs at 1:1; it must still read the
-    right neighbours across the seams. Measured PSNR against the exact tiles: 25.1–27.4 dB;
-    a wrap that read the wrong tile gives < 16 dB. Bound 22 dB."""
-    got = renderer.render(tiled_scene(photo, mode, "ewa")).linear[..., :3]
-    psnr = metrics.psnr(expected_tiles(photo, mode), got, linear=True)
-    assert psnr > 22, f"EWA {mode}: {psnr:.1f} dB"
+def test_ewa_follows_the_wrap_mode_when_minified(renderer, photo, mode):
+    """Minified 2× (so EWA's tap loop runs, its linear taps wrapped by the sampler), EWA must
+    still read the right neighbours across the seams: against the renderer's reference (16²
+    samples a pixel) it measured 54.6 (clamp_to_edge) to 72.2 dB (clamp_to_border); a wrap that
+    read the wrong tile, a tap half a texel off, or a loop that missed part of the ellipse falls
+    far below. Bound 50 dB."""
+    def render(method):
+        sc = tiled_scene(photo, mode, method)
+        sc["samplers"]["nearest"]["reference_samples"] = 16
+        quad = sc["objects"][0]["mesh"]["quad"]
+        quad["uvs"] = [[2 * u - 0.5, 2 * v - 0.5] for u, v in quad["uvs"]]  # uv -2.5..3.5: 2 texels a pixel
+        return renderer.render(sc).linear[..., :3]
+    psnr = metrics.psnr(render("reference"), render("ewa"), linear=True)
+    assert psnr > 50, f"EWA {mode}: {psnr:.1f} dB"
 
 
 def magnified(method: str, kernel: str, texture: dict, size: int = 56) -> dict:
@@ -170,11 +177,12 @@ def test_the_reference_has_converged(ground_truth):
 # (method, sampler overrides, minimum PSNR, maximum FLIP): measured PSNR / FLIP on the
 # foundation plane against the 32² reference, bound with ~1 dB and ~20% margin.
 # hardware trilinear 30.04 / 0.0369 (first measured as 30.0 / 0.038); footprint assembly ×16
-# 48.0 / 0.0051; EWA ×16 39.9 / 0.0086; summed area 40.0 / 0.0097; RIP map 34.2 / 0.0177.
+# 48.0 / 0.0051; EWA ×16 47.1 / 0.0074 (39.9 / 0.0086 before its weights were matched to the
+# footprint's covariance); summed area 40.0 / 0.0097; RIP map 34.2 / 0.0177.
 METHODS = [
     ("hardware", {}, 29.0, 0.045),
     ("footprint_assembly", {"max_anisotropy": 16}, 46.5, 0.0065),
-    ("ewa", {"max_anisotropy": 16}, 38.5, 0.011),
+    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0090),
     ("summed_area", {}, 38.5, 0.012),
     ("ripmap", {}, 33.0, 0.022),
 ]

@@ -307,7 +307,8 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     // 4^l ≤ minor² / 3 + 1; the blend's coarser level is held there (EWA_LOD_OFFSET = 1) or
     // let fall under it by the offset's remainder, trading accuracy for taps.
     let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) - EWA_LOD_OFFSET + bias, lod_min, lod_max), t);
-    if !(major2 == major2) || major2 <= 1.0 || (lod <= 0.0 && kernel != RECON_BILINEAR) {
+    // (The slack keeps a one-texel footprint whose length rounds past 1 on the exact path.)
+    if !(major2 == major2) || major2 <= 1.001 || (lod <= 0.0 && kernel != RECON_BILINEAR) {
         return reconstruct(t, 0, uv, wrap, kernel);
     }
     let lambda = vec2<f32>(major2, minor2);

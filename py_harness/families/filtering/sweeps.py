@@ -103,7 +103,7 @@ def crop_texture(folder: Path, w: int, h: int, *, source: Path = CHELSEA, at=(15
 class Point:
     x: float | str
     scene: dict
-    gt: str = "exact"  # exact | mean (the texture's mean everywhere)
+    gt: str = "exact"  # exact | mean (the texture's mean everywhere) | sampled (stratified, not axis-aligned)
     info: dict = field(default_factory=dict)
     gt_scene: dict | None = None  # the scene the ground truth is computed from, if not `scene`
 
@@ -170,6 +170,19 @@ def build_uv_offset(quick: bool, tex_dir: Path) -> list[Point]:
     return [Point(o, plane_scene(width=n, height=n, texture={"file": str(GRAVEL)}, tex_size=(512, 512),
                                  texels_per_pixel=(1.5, 1.5), tilt_deg=60.0, uv_centre=(0.3 + o, 0.6 + o)),
                   info={**_fp((1.5, 1.5), 60.0), "offset": o}) for o in offs]
+
+
+def build_footprint_angle(quick: bool, tex_dir: Path) -> list[Point]:
+    """An anisotropic footprint (4:1, tilted 75.5°) turned in texture space by θ (the uv
+    transform's rotation): filters that work per texture axis (the RIP map, the summed-area
+    table's rectangle) are exact only at 0° and 90°."""
+    n = _sizes(quick, 64, 32)
+    angles = [0, 45] if quick else [0, 10, 20, 30, 45, 60, 70, 80, 90]
+    tilt = math.degrees(math.acos(0.25))
+    return [Point(a, plane_scene(width=n, height=n, texture={"file": str(GRAVEL)}, tex_size=(512, 512),
+                                 texels_per_pixel=(1.0, 1.0), tilt_deg=tilt, uv_centre=(0.3, 0.6),
+                                 transform={"rotation": math.radians(a)}),
+                  "sampled", info={**_fp((1.0, 1.0), tilt), "angle": a}) for a in angles]
 
 
 TEXTURE_SIZES_QUICK = [(1, 1), (1, 17), (61, 37)]
@@ -359,6 +372,10 @@ BIAS_MIN_BILINEAR_TOL = 1e-6
 HARDWARE_LEVEL0_EQUAL = {"nearest-mip", "trilinear"}
 
 
+# Samples per pixel side of the stratified ground truth where the footprint is not axis-aligned
+# (the footprint-angle sweep): at 32² it differs from 64² by FLIP < 0.002 on its scenes.
+SAMPLED_GT_K = 32
+
 # f32 texture coordinates keep 2^-24 of their magnitude: at 1e3 that is 6e-5 of a tile
 # (0.03 texels of a 512 texture), at 1e5 half a texel.
 UV_OFFSET_MEANT_MAX = 1e3
@@ -375,7 +392,8 @@ FAIL_FLIP = 0.1
 #   lod_bias     0.0528 aniso-16 at bias 0 / 0.0519 aniso-2
 #   wrap_modes   0.0671 aniso-16, repeat minified / 0.0611 aniso-2
 #   degenerate   0.0654 aniso-16, constant uv / 0.0654
-BOUNDS = {"view_angle": 0.08, "uv_offset": 0.1, "texture_size": 0.1, "scale": 0.075, "lod_bias": 0.08,
+#   footprint_angle  0.0674 ripmap at 45° / 0.0579 ripmap at 45°
+BOUNDS = {"footprint_angle": 0.1, "view_angle": 0.08, "uv_offset": 0.1, "texture_size": 0.1, "scale": 0.075, "lod_bias": 0.08,
           "wrap_modes": 0.1, "degenerate": 0.1}
 
 SWEEPS: dict[str, Sweep] = {}
@@ -392,6 +410,9 @@ FOOTPRINT_WHY = ("where its footprint is one it is designed for: level-0 methods
 _register(Sweep("view_angle", "view angle 0° → 89.9° (orthographic, gravel photo, anisotropy 1/cos θ)",
                 "angle between the view direction and the plane's normal (degrees)", build_view_angle,
                 threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['view_angle'], why=FOOTPRINT_WHY))
+_register(Sweep("footprint_angle", "a 4:1 footprint turned in texture space 0° → 90° (tilted 75.5°, uv rotated)",
+                "angle of the footprint's major axis to the texture's v axis (degrees)", build_footprint_angle,
+                threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['footprint_angle'], why=FOOTPRINT_WHY))
 _register(Sweep("uv_offset", "texture coordinates offset by up to 1e6 with repeat (tilted 60°, 1.5 texels/pixel)",
                 "uv offset (tiles)", build_uv_offset, threshold=FAIL_FLIP, meant=_meant_uv_offset, bound=BOUNDS['uv_offset'], xlog=True,
                 why=FOOTPRINT_WHY + "; offsets up to 1e3 (f32 keeps 6e-5 of a tile there)"))
@@ -422,6 +443,8 @@ def ground_truth_of(p: Point, base_dir: Path) -> np.ndarray:
     sc = p.gt_scene or p.scene
     if p.gt == "mean":
         return _mean_image(sc, base_dir)
+    if p.gt == "sampled":
+        return ground_truth.render(sc, base_dir=base_dir, k=SAMPLED_GT_K)
     return ground_truth.exact_box(sc, base_dir=base_dir)
 
 

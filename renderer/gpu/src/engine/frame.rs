@@ -94,9 +94,9 @@ impl Engine {
         self.counters.frames += r.frames as u64;
 
         // Passes that built cached resources for this frame (GPU mip chains, then summed-area
-        // tables), then the frame's own.
+        // tables and RIP-map atlases), then the frame's own.
         let mut passes = keys.mip_passes;
-        passes.extend(keys.sat_passes);
+        passes.extend(keys.table_passes);
         passes.extend(pass_records(&r, group2.as_ref(), &timings));
         let mut stats = self.stats(&r, passes, &ledger, &timings, compiled);
         // The chains made for this frame (GPU or CPU), with their wall times.
@@ -145,8 +145,12 @@ impl Engine {
             }
             keys.textures.insert(name.clone(), key);
             if needs.ripmap {
-                let (key, reused) = self.techniques.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
+                let (key, reused, ms) = self.techniques.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
                 ledger.add(self.techniques.filtering.ripmaps[&key].record.clone(), reused);
+                if !reused {
+                    keys.table_passes
+                        .push(json!({"name": "ripmap", "kind": "cpu", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
+                }
                 keys.ripmaps.insert(name.clone(), key);
             }
             if needs.summed_area {
@@ -160,7 +164,7 @@ impl Engine {
                 )?;
                 ledger.add(self.techniques.filtering.sats[&key].1.clone(), reused);
                 if !reused {
-                    keys.sat_passes
+                    keys.table_passes
                         .push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
                 }
                 keys.sats.insert(name.clone(), key);
@@ -906,8 +910,9 @@ struct TextureKeys {
     /// Mip chains made for this request, and the `mipgen` passes of those made on the GPU.
     mip_made: Vec<serde_json::Value>,
     mip_passes: Vec<serde_json::Value>,
-    /// The `summed_area` passes of the tables made for this request.
-    sat_passes: Vec<serde_json::Value>,
+    /// The `summed_area` (GPU) and `ripmap` (CPU) builds of the tables and atlases made for
+    /// this request: once per texture, then cached, so never in a frame's time.
+    table_passes: Vec<serde_json::Value>,
 }
 
 /// A request's meshes, instances and uniforms on the GPU.

@@ -139,12 +139,14 @@ impl Filtering {
         }
     }
 
-    /// Build and upload a texture's RIP-map atlas unless the same source is cached.
-    pub fn ensure_ripmap(&mut self, gpu: &Gpu, name: &str, t: &PreparedTexture) -> (String, bool) {
+    /// Build and upload a texture's RIP-map atlas unless the same source is cached. Returns
+    /// (key, reused, build ms: the CPU reduction and the upload).
+    pub fn ensure_ripmap(&mut self, gpu: &Gpu, name: &str, t: &PreparedTexture) -> (String, bool, f64) {
         let key = format!("{}:srgb={}:ripmap", t.key, t.srgb);
         if self.ripmaps.contains_key(&key) {
-            return (key, true);
+            return (key, true, 0.0);
         }
+        let started = Instant::now();
         let atlas = footprint_cpu::image::ripmap::ripmap_atlas(&t.image, t.srgb);
         let label = format!("{name} ripmap");
         let (tex, desc) = gpu.rgba8_layers(&label, atlas.width, atlas.height, t.srgb, &[&atlas.texels]);
@@ -154,7 +156,7 @@ impl Filtering {
             self.ripmaps.clear();
         }
         self.ripmaps.insert(key.clone(), CachedTexture { _texture: tex, view, record });
-        (key, false)
+        (key, false, started.elapsed().as_secs_f64() * 1000.0)
     }
 
     /// Build a texture's summed-area table on the GPU (summed_area.wgsl) unless cached. The
@@ -241,5 +243,45 @@ impl Filtering {
         }
         self.sats.insert(key.clone(), (buffer, record));
         Ok((key, false, started.elapsed().as_secs_f64() * 1000.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ewa_variance_fraction_is_the_truncated_weights_variance() {
+        // Numerically: the variance along x of w(r) = exp(-r²/2) - c over the disc r < R.
+        let r = EWA_RADIUS2.sqrt() as f64;
+        let c = (-0.5 * r * r).exp();
+        let (mut m0, mut m2) = (0.0f64, 0.0f64);
+        let n = 800;
+        for i in 0..n {
+            for j in 0..n {
+                let x = -r + 2.0 * r * (i as f64 + 0.5) / n as f64;
+                let y = -r + 2.0 * r * (j as f64 + 0.5) / n as f64;
+                let d2 = x * x + y * y;
+                if d2 < r * r {
+                    let w = (-0.5 * d2).exp() - c;
+                    m0 += w;
+                    m2 += w * x * x;
+                }
+            }
+        }
+        let numeric = m2 / m0;
+        assert!((numeric - ewa_variance_fraction() as f64).abs() < 1e-3, "{numeric} vs {}", ewa_variance_fraction());
+    }
+
+    #[test]
+    fn ewa_weights_fall_from_one_minus_the_edge_to_near_zero() {
+        let w = ewa_weights();
+        assert_eq!(w.len(), EWA_WEIGHT_COUNT);
+        let edge = (-0.5 * EWA_RADIUS2).exp();
+        assert!((w[0] - (1.0 - edge)).abs() < 1e-6);
+        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[EWA_WEIGHT_COUNT - 1] > 0.0 && w[EWA_WEIGHT_COUNT - 1] < 0.01);
+        // The shader reads the table and its constants from the library's head.
+        let lib = shader_library();
+        assert!(lib.contains(&format!("array<f32, {EWA_WEIGHT_COUNT}>")) && lib.contains("const COUNT_TAPS: bool = false;"));
     }
 }

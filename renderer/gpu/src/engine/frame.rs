@@ -148,8 +148,7 @@ impl Engine {
                 let (key, reused, ms) = self.techniques.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
                 ledger.add(self.techniques.filtering.ripmaps[&key].record.clone(), reused);
                 if !reused {
-                    keys.table_passes
-                        .push(json!({"name": "ripmap", "kind": "cpu", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
+                    keys.table_passes.push(json!({"name": "ripmap", "kind": "cpu", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
                 }
                 keys.ripmaps.insert(name.clone(), key);
             }

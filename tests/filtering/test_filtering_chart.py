@@ -37,6 +37,19 @@ def test_pareto_front():
     assert charts.pareto_front(pts) == [5, 0, 2, 4]
 
 
+def test_chart_points_carry_their_cost_and_the_frame_dominated_are_marked():
+    """ns per output pixel from the frame time, what each method reads, and the mark on a time
+    that is within FRAME_DOMINATED_RATIO of nearest's (the frame's cost, not the filter's)."""
+    rows = [{"label": "nearest", "time_ms": 1.0}, {"label": "trilinear", "time_ms": 1.2},
+            {"label": "ewa", "time_ms": 4.0}]
+    filtering.mark_costs(rows, 1000, {m.label: m.taps for m in methods.METHODS})
+    assert [r["ns_per_pixel"] for r in rows] == [1000.0, 1200.0, 4000.0]
+    assert [bool(r["time_dominated_by"]) for r in rows] == [False, True, False]
+    assert rows[2]["taps"] and all(m.taps for m in methods.METHODS)
+    assert filtering.point_label(rows[1]).endswith(filtering.DOMINATED_MARK)
+    assert filtering.DOMINATED_MARK not in filtering.point_label(rows[2])
+
+
 def test_quick_chart_writes_its_outputs(tmp_path):
     opts = filtering.Options.make(tmp_path, True, scenes=["magnified_photo"], methods=["bilinear", "trilinear", "fa-4"])
     summary = filtering.run(opts)
@@ -46,6 +59,7 @@ def test_quick_chart_writes_its_outputs(tmp_path):
     for m in res["methods"]:
         assert m["nan"] == 0 and m["inf"] == 0 and 0 <= m["flip"] < 0.1
         assert (tmp_path / m["png"]).is_file() and (tmp_path / m["error_map"]).is_file()
+        assert m["taps"] and m["ns_per_pixel"] > 0 and m["pareto"] == (m["label"] in res["pareto_front"])
     assert (tmp_path / "magnified_photo.png").is_file() and (tmp_path / "magnified_photo_methods.png").is_file()
     rows = list(csv.DictReader(open(tmp_path / "filtering.csv")))
     assert len(rows) == len(res["methods"])

@@ -221,6 +221,7 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         r["median_gpu_ms"] = min(g) if g else None
         r["median_wall_ms"] = min(w) if w else None
         r["time_ms"] = float(r["median_gpu_ms"] if r["median_gpu_ms"] is not None else r["median_wall_ms"])
+    mark_costs(rows, int(gt.image.shape[0]) * int(gt.image.shape[1]), {m.label: m.taps for m in todo})
     # identical images (e.g. anisotropy levels a driver treats alike) have no gap to resolve
     digests = {r["label"]: _digest(REPO_ROOT / opts.out / r["png"]) for r in rows}
     same = _same_groups(digests)
@@ -244,8 +245,11 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
             + (f", last doubling changes FLIP by {gt.detail['convergence_flip']:.5f}" if gt.detail.get("convergence_flip") is not None else "")
             + (f" (methods closer than that are tied: {', '.join(' ~ '.join(t) for t in conv['ties'])})" if conv.get("ties") else "")
             + f"; {opts.frames} frames per method; {renderer_name(renderer)}")
-    front = charts.error_vs_time(rows, opts.out / f"{sid}.png", title=f"{sid}: texture filtering, error against time",
+    if any(r.get("time_dominated_by") for r in rows):
+        note += f"; {DOMINATED_MARK} time within {FRAME_DOMINATED_RATIO}× of nearest: the frame's fixed cost, not the filter"
+    front_points = charts.error_vs_time([{**r, "label": point_label(r)} for r in rows], opts.out / f"{sid}.png", title=f"{sid}: texture filtering, error against time",
                                  time_label=time_label, note=note) if rows else []
+    front = [r["label"] for r in rows if point_label(r) in front_points]
     for r in rows:
         r["pareto"] = r["label"] in front
     if shots and err_maps:
@@ -256,6 +260,29 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
     return {"scene": sid, "file": str(path.relative_to(REPO_ROOT)), "size": list(gt.image.shape[1::-1]),
             "ground_truth": {"kind": gt.kind, **gt.detail, "seconds": gt_s}, "methods": rows, "failed": failures,
             "pareto_front": front, "identical_images": same, "convergence_check": conv}
+
+
+# A method whose frame time is within this factor of `nearest` (one texel a pixel) spends its
+# time on what every method pays — rasterising, shading, writing the target — not on filtering.
+FRAME_DOMINATED_RATIO = 1.25
+DOMINATED_MARK = "†"
+
+
+def mark_costs(rows: list[dict], pixels: int, taps: Mapping[str, str]) -> None:
+    """Each row's per-pixel cost (ns of GPU time per output pixel), what it reads per pixel, and
+    whether its time is the frame's rather than its filter's (`time_dominated_by`)."""
+    base = next((r["time_ms"] for r in rows if r["label"] == "nearest"), None)
+    for r in rows:
+        r["ns_per_pixel"] = r["time_ms"] * 1e6 / max(1, pixels)
+        r["taps"] = taps.get(r["label"], "")
+        dominated = base is not None and r["label"] != "nearest" and r["time_ms"] <= FRAME_DOMINATED_RATIO * base
+        r["time_dominated_by"] = "the frame (rasterising, shading, the target)" if dominated else None
+
+
+def point_label(r: Mapping) -> str:
+    """A chart point's label: the method, its per-pixel cost, the mark of a frame-dominated time."""
+    mark = f" {DOMINATED_MARK}" if r.get("time_dominated_by") else ""
+    return f"{r['label']} {r['ns_per_pixel']:.0f} ns/px{mark}"
 
 
 def _digest(p: Path) -> str:
@@ -273,7 +300,7 @@ def _same_groups(digests: Mapping[str, str]) -> list[list[str]]:
 
 
 CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "median_gpu_ms", "median_wall_ms",
-              "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
+              "ns_per_pixel", "taps", "time_dominated_by", "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
 
 
 def run(opts: Options, renderer: Renderer | None = None) -> dict:

@@ -34,6 +34,7 @@ class Method:
     fields: Mapping = field(default_factory=dict)  # sampler fields besides ``method``
     family: str = "hardware"  # hardware | shader | reference (colours in the charts)
     reconstruction: str | None = None  # needs this vocabulary.reconstruction name
+    taps: str = ""  # what the method reads per pixel (a tap-counting build measures it: docs/filtering.md)
 
     def sampler(self, base: Mapping | None = None) -> dict:
         """``base`` (a scene sampler) with this method's fields. ``method`` is written only for
@@ -48,27 +49,32 @@ class Method:
         return s
 
 
-def _hw(label, fields, **kw) -> Method:
-    return Method(label, HARDWARE, fields, "hardware", **kw)
+def _hw(label, fields, taps, **kw) -> Method:
+    return Method(label, HARDWARE, fields, "hardware", taps=taps, **kw)
 
 
 def reference(samples: int = 16) -> Method:
     """The renderer's supersampled ground truth with ``samples`` × ``samples`` per pixel."""
     return Method(f"reference-{samples}" if samples != 16 else "reference", "reference",
-                  {**_BILINEAR, "reference_samples": int(samples)}, "reference")
+                  {**_BILINEAR, "reference_samples": int(samples)}, "reference",
+                  taps=f"{int(samples) ** 2} bilinear samples of level 0")
 
 
 # Every method of the charts, in chart order.
 METHODS: list[Method] = [
-    _hw("nearest", _NEAREST),
-    _hw("bilinear", _BILINEAR),
-    _hw("nearest-mip", _NEAREST_MIP),
-    _hw("trilinear", _TRILINEAR),
-    *[_hw(f"aniso-{n}", {**_TRILINEAR, "max_anisotropy": n}) for n in (2, 4, 8, 16)],
-    *[Method(f"fa-{n}", "footprint_assembly", {**_TRILINEAR, "max_anisotropy": n}, "shader") for n in (2, 4, 8, 16)],
-    Method("ewa", "ewa", {**_TRILINEAR, "max_anisotropy": 16}, "shader"),
-    Method("summed_area", "summed_area", dict(_TRILINEAR), "shader"),
-    Method("ripmap", "ripmap", {**_TRILINEAR, "max_anisotropy": 16}, "shader"),
+    _hw("nearest", _NEAREST, "1 texel"),
+    _hw("bilinear", _BILINEAR, "4 texels"),
+    _hw("nearest-mip", _NEAREST_MIP, "4 texels"),
+    _hw("trilinear", _TRILINEAR, "8 texels"),
+    *[_hw(f"aniso-{n}", {**_TRILINEAR, "max_anisotropy": n}, f"up to {n} trilinear probes (the driver's)")
+      for n in (2, 4, 8, 16)],
+    *[Method(f"fa-{n}", "footprint_assembly", {**_TRILINEAR, "max_anisotropy": n}, "shader",
+             taps=f"min(Pmax/Pmin, {n}) trilinear probes") for n in (2, 4, 8, 16)],
+    Method("ewa", "ewa", {**_TRILINEAR, "max_anisotropy": 16}, "shader",
+           taps="the texels of the 2σ ellipse at two levels, two per linear probe"),
+    Method("summed_area", "summed_area", dict(_TRILINEAR), "shader",
+           taps="16 table entries per rectangle, 1 to 9 rectangles (wrapped tiles)"),
+    Method("ripmap", "ripmap", {**_TRILINEAR, "max_anisotropy": 16}, "shader", taps="16 atlas texels"),
     reference(16),
 ]
 
@@ -80,7 +86,7 @@ def reconstruction_methods(vocab: Mapping) -> list[Method]:
     """``fa-16/<reconstruction>`` for every reconstruction the renderer knows besides
     bilinear (none for a renderer without the list)."""
     host = next(m for m in METHODS if m.label == RECONSTRUCTION_HOST)
-    return [Method(f"{host.label}/{r}", host.method, host.fields, "shader", reconstruction=r)
+    return [Method(f"{host.label}/{r}", host.method, host.fields, "shader", reconstruction=r, taps=host.taps)
             for r in vocab.get("reconstruction", []) if r != "bilinear"]
 
 

@@ -438,12 +438,16 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
     let centre = uv * size;
     let px = split_interval(centre.x - 0.5 * extent.x, extent.x, size.x, wrap.mode.x);
     let py = split_interval(centre.y - 0.5 * extent.y, extent.y, size.y, wrap.mode.y);
+    // Most footprints are one piece on each axis: the loops stop there (a fixed 3 × 3 would run
+    // all nine rectangles, masked, on lavapipe's SIMD lanes).
+    let nx = select(1, 3, px.weight.y > 0.0 || px.weight.z > 0.0);
+    let ny = select(1, 3, py.weight.y > 0.0 || py.weight.z > 0.0);
     var sum = vec4<f32>(0.0);
-    for (var i = 0; i < 3; i++) {
+    for (var i = 0; i < nx; i++) {
         if px.weight[i] == 0.0 || px.b[i] <= px.a[i] {
             continue;
         }
-        for (var j = 0; j < 3; j++) {
+        for (var j = 0; j < ny; j++) {
             if py.weight[j] == 0.0 || py.b[j] <= py.a[j] {
                 continue;
             }

@@ -70,8 +70,10 @@ def run(args) -> int:
         names = args.photos.split(",") if args.photos else cc.PHOTOS
         levels = [int(l) for l in args.levels.split(",")] if args.levels else cc.QUICKTEX_LEVELS
         out = (args.out or REPO_ROOT / "out" / "charts").resolve()
-        summaries = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu)
-        cc.print_summary(summaries, out)
+        # The quick chart checks fast on the crop set; hq against rgbcx 18 takes half a minute.
+        pairs = [p for p in cc.CROP_PAIRS if p[0] == "fast"] if args.quick else cc.CROP_PAIRS
+        summaries, crops = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu, crop_pairs=pairs)
+        cc.print_summary(summaries, crops, out)
         return 0
     if args.what == "antialiasing":
         from . import antialiasing

@@ -296,7 +296,7 @@ def test_compression_chart_runs(tmp_path):
 
     cp = subprocess.run(
         [sys.executable, "-m", "py_harness", "chart", "compression", "--photos", "coffee", "--levels", "0",
-         "--min-time", "0", "--no-gpu", "--out", str(tmp_path)],
+         "--min-time", "0", "--no-gpu", "--quick", "--out", str(tmp_path)],
         capture_output=True, text=True, cwd=REPO_ROOT, timeout=120,
     )
     assert cp.returncode == 0, cp.stderr[-2000:]
@@ -306,6 +306,22 @@ def test_compression_chart_runs(tmp_path):
     encoders = [s["encoder"] for s in report["summary"]]
     assert encoders == ["footprint fast", "footprint hq", "etcpak", "rgbcx 0 (quicktex)"]
     assert len(report["runs"]) == 4 and any(s["pareto"] for s in report["summary"])
+    # --quick compares fast alone on the crop set (hq against rgbcx 18 takes half a minute)
+    assert [(c["mode"], c["level"], c["crops"]) for c in report["crop_set"]["comparisons"]] == [("fast", 0, 47)]
     psnr = {s["encoder"]: s["mean_psnr_spec_db"] for s in report["summary"]}
     # measured on coffee: fast 35.17, hq 35.74, etcpak 33.1, rgbcx 0 34.8 dB
     assert psnr["footprint hq"] > psnr["footprint fast"] > psnr["rgbcx 0 (quicktex)"] > psnr["etcpak"]
+
+
+def test_fast_beats_rgbcx_level_0_on_every_photo_and_crop(renderer):
+    """The claim "fast is at or above rgbcx level 0" on each of the chart's six photos and on
+    every 256² crop of scikit-image's colour photos (rgbcx through quicktex, both decoded by
+    the specification's decoder). Measured margins: at least 0.099 dB on the photos (brick),
+    0.122 dB on the crops."""
+    from py_harness.families.compression import chart
+
+    images = {f"{n} (whole)": img for n, img in chart.load_photos(chart.PHOTOS).items()} | chart.crop_set()
+    (c,) = chart.compare_on_crops(renderer.binary, [("fast", 0)], images)
+    assert c.crops == len(images) == 6 + 47
+    lost = [(n, round(m, 3)) for n, m in zip(images, np.subtract(c.footprint_db, c.rgbcx_db)) if m < 0]
+    assert not lost, f"fast loses to rgbcx 0 on {lost}"

@@ -17,6 +17,11 @@ Writes ``compression.png`` (PSNR against one-thread MPix/s, log scale, Pareto fr
 every point labelled, all-cores speeds as hollow markers), ``compression.csv`` (one row per
 encoder and photo), ``compression.json`` (the same with the summary and the machine), and
 ``compression_error_maps.png`` (|error| × 8 on a crop of one photo).
+
+Six photos can flatter an encoder tuned on them, so each footprint mode is also set against
+the rgbcx level it is claimed to match (fast against 0, hq against 18; ``--quick``: fast alone)
+on every 256² tile of scikit-image's colour photos, PSNR only: the mean over the crops, the
+share of crops won and the worst margin go into ``compression.json`` (``crop_set``).
 """
 
 from __future__ import annotations
@@ -43,6 +48,11 @@ from . import bc1
 
 PHOTOS = ["astronaut", "coffee", "chelsea", "rocket", "brick", "grass"]
 QUICKTEX_LEVELS = [0, 5, 10, 18]
+# Every colour photo scikit-image bundles (its other colour images are drawings or need a
+# download), for the crop set: each mode against the rgbcx level it is claimed to match.
+COLOUR_PHOTOS = ["astronaut", "chelsea", "coffee", "hubble_deep_field", "immunohistochemistry", "retina", "rocket"]
+CROP = 256
+CROP_PAIRS = [("fast", 0), ("hq", 18)]
 
 
 @dataclass
@@ -86,6 +96,57 @@ def load_photos(names: list[str]) -> dict[str, np.ndarray]:
         if img.ndim == 2:
             img = np.repeat(img[..., None], 3, -1)
         out[n] = np.ascontiguousarray(np.concatenate([img[..., :3], np.full(img.shape[:2] + (1,), 255, np.uint8)], -1))
+    return out
+
+
+def crop_set(names: list[str] = COLOUR_PHOTOS, size: int = CROP) -> dict[str, np.ndarray]:
+    """Every whole size×size tile of the photos (row-major from the top left), RGBA, named
+    ``photo@row,column``."""
+    out = {}
+    for n, img in load_photos(names).items():
+        for r in range(0, img.shape[0] - size + 1, size):
+            for c in range(0, img.shape[1] - size + 1, size):
+                out[f"{n}@{r},{c}"] = np.ascontiguousarray(img[r : r + size, c : c + size])
+    return out
+
+
+@dataclass
+class CropComparison:
+    """One footprint mode against one rgbcx level on every crop of the crop set."""
+
+    mode: str
+    level: int
+    crops: int
+    mean_footprint_db: float
+    mean_rgbcx_db: float
+    share_won: float  # crops where footprint's PSNR ≥ rgbcx's
+    worst_margin_db: float  # the least footprint − rgbcx
+    worst_crop: str
+    footprint_db: list[float]
+    rgbcx_db: list[float]
+
+
+def compare_on_crops(binary: Path, pairs: list[tuple[str, int]] = CROP_PAIRS,
+                     crops: dict[str, np.ndarray] | None = None) -> list[CropComparison]:
+    """PSNR of each (footprint mode, rgbcx level) pair on every crop (no timing)."""
+    crops = crop_set() if crops is None else crops
+    names = list(crops)
+    out = []
+    with tempfile.TemporaryDirectory(prefix="footprint-crops-") as tmp_name:
+        pngs = []
+        for k, (n, img) in enumerate(crops.items()):
+            pngs.append(Path(tmp_name) / f"crop{k}.png")
+            Image.fromarray(img, "RGBA").save(pngs[-1])
+        for mode, level in pairs:
+            ours = [r["psnr_db"] for r in bc1.bench(binary, pngs, mode, min_time=0.0, threads=1)["images"]]
+            theirs = []
+            for img in crops.values():
+                h, w = img.shape[:2]
+                theirs.append(bc1.psnr_rgb(img, bc1.decode(_quicktex(bc1.pad_to_blocks(img), level), w, h)))
+            margin = np.array(ours) - np.array(theirs)
+            worst = int(np.argmin(margin))
+            out.append(CropComparison(mode, level, len(names), float(np.mean(ours)), float(np.mean(theirs)),
+                                      float(np.mean(margin >= 0)), float(margin[worst]), names[worst], ours, theirs))
     return out
 
 
@@ -279,7 +340,8 @@ def draw_error_maps(original: np.ndarray, decodes: dict[str, np.ndarray], path: 
 
 
 def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: list[int] = QUICKTEX_LEVELS,
-        gpu: bool = True, maps_photo: str | None = "astronaut") -> list[Summary]:
+        gpu: bool = True, maps_photo: str | None = "astronaut",
+        crop_pairs: list[tuple[str, int]] = CROP_PAIRS) -> tuple[list[Summary], list[CropComparison]]:
     out.mkdir(parents=True, exist_ok=True)
     binary = find_binary()
     photos = load_photos(names)
@@ -354,16 +416,18 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
         for r in rows:
             wr.writerow(asdict(r))
     machine = {"cpus": workers, "load_average_before": load_before, "load_average_after": os.getloadavg()}
+    crops = compare_on_crops(binary, crop_pairs) if crop_pairs else []
     (out / "compression.json").write_text(json.dumps(
-        {"photos": names, "machine": machine, "summary": [asdict(s) for s in summaries], "runs": [asdict(r) for r in rows]}, indent=2))
+        {"photos": names, "machine": machine, "summary": [asdict(s) for s in summaries], "runs": [asdict(r) for r in rows],
+         "crop_set": {"photos": COLOUR_PHOTOS, "size": CROP, "comparisons": [asdict(c) for c in crops]}}, indent=2))
     draw_chart(summaries, out / "compression.png",
                f"BC1 encoders on {len(names)} photos ({', '.join(names)}): quality against speed, {workers} cores")
     if maps_photo in photos and decodes_for_maps:
         draw_error_maps(photos[maps_photo], decodes_for_maps, out / "compression_error_maps.png")
-    return summaries
+    return summaries, crops
 
 
-def print_summary(summaries: list[Summary], out: Path) -> None:
+def print_summary(summaries: list[Summary], crops: list[CropComparison], out: Path) -> None:
     print(f"\n{'encoder':<22} {'PSNR spec':>9} {'PSNR GPU':>9} {'1 thread':>10} {'(wall)':>9} {'all cores':>10}  front")
     for s in summaries:
         gpu = f"{s.mean_psnr_gpu_db:9.3f}" if s.mean_psnr_gpu_db is not None else f"{'-':>9}"
@@ -371,5 +435,8 @@ def print_summary(summaries: list[Summary], out: Path) -> None:
               f"{s.median_one_thread_wall_best_mpix_s:9.2f} {s.median_all_cores_wall_best_mpix_s:10.2f}  {'*' if s.pareto else ''}")
     print("(dB: mean over the photos; MPix/s: median over the photos of the best run: one thread from CPU time,"
           " from wall time, all cores from wall time)")
+    for c in crops:
+        print(f"crop set ({c.crops} crops of {CROP}² of {len(COLOUR_PHOTOS)} colour photos): {c.mode} {c.mean_footprint_db:.3f} dB"
+              f" vs rgbcx {c.level} {c.mean_rgbcx_db:.3f} dB, won {c.share_won:.0%}, worst {c.worst_margin_db:+.3f} dB ({c.worst_crop})")
     for name in ["compression.png", "compression.csv", "compression.json", "compression_error_maps.png"]:
         print(f"  {out / name}")

@@ -12,7 +12,8 @@ def measure_compression(page: Page) -> None:
     out = page.dir / "chart"
     names = ["astronaut", "coffee"] if page.quick else cc.PHOTOS
     levels = [0, 10] if page.quick else cc.QUICKTEX_LEVELS
-    summaries = cc.run(out, names, 0.05 if page.quick else 0.3, levels, gpu=True)
+    pairs = [p for p in cc.CROP_PAIRS if p[0] == "fast"] if page.quick else cc.CROP_PAIRS
+    summaries, crops = cc.run(out, names, 0.05 if page.quick else 0.3, levels, gpu=True, crop_pairs=pairs)
     page.heading("BC1 encoders: quality against speed")
     page.figure(out / "compression.png", "PSNR of the specification's decode against encode speed (one thread; "
                                          "hollow: all cores), Pareto front dashed")
@@ -21,6 +22,12 @@ def measure_compression(page: Page) -> None:
                 "Pareto"], [[s.encoder, s.mean_psnr_spec_db, s.mean_psnr_gpu_db, s.median_one_thread_cpu_mpix_s,
                              s.median_all_cores_wall_best_mpix_s, s.pareto] for s in summaries],
                caption=f"photos: {', '.join(names)}")
+    page.table(["footprint", "rgbcx level", "crops", "mean dB footprint", "mean dB rgbcx", "share of crops won",
+                "worst margin dB", "worst crop"],
+               [[c.mode, c.level, c.crops, c.mean_footprint_db, c.mean_rgbcx_db, c.share_won, c.worst_margin_db, c.worst_crop]
+                for c in crops],
+               caption=f"every {cc.CROP}² tile of scikit-image's colour photos ({', '.join(cc.COLOUR_PHOTOS)}): "
+                       "each mode against the rgbcx level it is set against")
     page.data([out / "compression.csv", out / "compression.json"])
     for s in summaries:
         page.add_headline(s.encoder, s.mean_psnr_spec_db, f"PSNR dB vs the photo (higher is better), mean of {len(names)}",

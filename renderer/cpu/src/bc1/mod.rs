@@ -532,18 +532,41 @@ fn least_squares_sums_portable(t: &Texels, indices: u32, scaled: [f32; 4]) -> [f
     ]
 }
 
-/// The fast fit: range fit on the principal axis, quantised, then one least-squares pass
-/// with the indices it chose (kept when it lowers the error).
+/// The fast fit: range fit on the principal axis, then `axis_fit` with the inset and
+/// `LEAST_SQUARES_PASSES`.
 #[inline(always)]
 fn fit_fast(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Fit {
-    let (a, b) = range_fit(t, mean, axis);
-    let (qa, qb) = (quantise(a), quantise(b));
-    let first = evaluate_levels(t, qa, qb, four);
-    match least_squares(t, &first) {
-        Some((a, b)) if (quantise(a), quantise(b)) != (qa, qb) => better(first, evaluate_levels(t, quantise(a), quantise(b), four)),
-        _ => first,
-    }
+    axis_fit(t, mean, axis, four, true, LEAST_SQUARES_PASSES)
 }
+
+/// Range fit on the principal axis, optionally inset (the extremes are often outliers:
+/// pulled in by 1/16 of the range each, stb_dxt's inset, they start least squares nearer its
+/// fixed point), quantised, then up to `passes` least-squares passes, each with the indices
+/// the last chose; the best of them is kept.
+#[inline(always)]
+fn axis_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool, inset: bool, passes: usize) -> Fit {
+    let (a, b) = range_fit(t, mean, axis);
+    let (a, b) = if inset { (rgb(|ch| a[ch] - (a[ch] - b[ch]) / 16.0), rgb(|ch| b[ch] + (a[ch] - b[ch]) / 16.0)) } else { (a, b) };
+    let (mut qa, mut qb) = (quantise(a), quantise(b));
+    let mut best = evaluate_levels(t, qa, qb, four);
+    let mut last = best;
+    for _ in 0..passes {
+        let Some((a, b)) = least_squares(t, &last) else { break };
+        let (na, nb) = (quantise(a), quantise(b));
+        if (na, nb) == (qa, qb) {
+            break;
+        }
+        (qa, qb) = (na, nb);
+        last = evaluate_levels(t, qa, qb, four);
+        best = better(best, last);
+    }
+    best
+}
+
+/// Least-squares passes of the fast fit. Measured (with the inset) on the chart's six photos:
+/// one pass beats rgbcx level 0 on grass by a hair (0.006 dB), two by 0.1 dB, and two win on
+/// every 256² crop of scikit-image's colour photos.
+const LEAST_SQUARES_PASSES: usize = 2;
 
 /// Descent in 5:6:5 space, where least squares cannot look: move one channel of one endpoint,
 /// or of both together, one level up or down (18 moves); take the best move that lowers the
@@ -726,12 +749,15 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
     Some((a, b))
 }
 
-/// The high-quality fit in one mode: the better of the fast fit and the cluster fit, then
+/// The high-quality fit in one mode: the better of the range fit with one least-squares pass
+/// and the cluster fit, then
 /// the descent in 5:6:5 space. (Measured on the six test photos: least squares after the
 /// cluster fit gains nothing; the descent gains 0.07 dB.)
 #[inline(always)]
 fn fit_hq(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Fit {
-    let mut f = fit_fast(t, mean, axis, four);
+    // The fast fit's inset and second pass lower the high-quality fit's PSNR (measured:
+    // 0.007 dB on the crops of scikit-image's colour photos): its start stays the plain one.
+    let mut f = axis_fit(t, mean, axis, four, false, 1);
     if let Some((a, b)) = cluster_fit(t, mean, axis, four) {
         f = better(f, evaluate_levels(t, quantise(a), quantise(b), four));
     }

@@ -304,13 +304,14 @@ def test_compression_chart_runs(tmp_path):
         assert (tmp_path / name).stat().st_size > 0, name
     report = json.loads((tmp_path / "compression.json").read_text())
     encoders = [s["encoder"] for s in report["summary"]]
-    assert encoders == ["footprint fast", "footprint hq", "etcpak", "rgbcx 0 (quicktex)"]
-    assert len(report["runs"]) == 4 and any(s["pareto"] for s in report["summary"])
+    assert encoders == ["footprint fast", "footprint hq", "etcpak", "intel_tex_2 (ISPC)", "rgbcx 0 (quicktex)"]
+    assert len(report["runs"]) == 5 and any(s["pareto"] for s in report["summary"])
     # --quick compares fast alone on the crop set (hq against rgbcx 18 takes half a minute)
     assert [(c["mode"], c["level"], c["crops"]) for c in report["crop_set"]["comparisons"]] == [("fast", 0, 47)]
     psnr = {s["encoder"]: s["mean_psnr_spec_db"] for s in report["summary"]}
-    # measured on coffee: fast 35.17, hq 35.74, etcpak 33.1, rgbcx 0 34.8 dB
-    assert psnr["footprint hq"] > psnr["footprint fast"] > psnr["rgbcx 0 (quicktex)"] > psnr["etcpak"]
+    # measured on coffee: hq 35.74, fast 35.45, ISPC 35.05, rgbcx 0 34.82, etcpak 32.91 dB
+    assert (psnr["footprint hq"] > psnr["footprint fast"] > psnr["intel_tex_2 (ISPC)"] > psnr["rgbcx 0 (quicktex)"]
+            > psnr["etcpak"])
 
 
 def test_fast_beats_rgbcx_level_0_on_every_photo_and_crop(renderer):

@@ -3,6 +3,7 @@
 On real photos (scikit-image's astronaut, coffee, chelsea, rocket, brick, grass) every
 encoder runs in the same process run: footprint's ``fast`` and ``hq`` (``footprint bc1
 bench``, which times the encoder alone, without process start-up), etcpak's BC1, and
+ISPC's BC1 (intel_tex_2, through the ``bc1-ispc`` program built beside ``footprint``), and
 quicktex (a port of rgbcx) at levels 0, 5, 10 and 18. Quality is PSNR (RGB, peak 255)
 against the photo of the specification's decode (``py_harness.families.compression.bc1.decode``) of each
 encoder's blocks, and beside it of the GPU's own decode (``footprint bc1 decode --gpu``).
@@ -210,6 +211,23 @@ def peer_encoder(name: str, level: int, padded: np.ndarray) -> Callable[[], byte
     return lambda: encoder.encode(raw).tobytes()
 
 
+ISPC = "intel_tex_2 (ISPC)"
+
+
+def measure_ispc(binary: Path, rgba: np.ndarray, min_time: float, tmp: Path) -> tuple[bytes, int, int, list[float]]:
+    """ISPC's BC1 (Intel's ISPC Texture Compressor, the intel_tex_2 crate) through
+    ``bc1-ispc``, the peer program built beside ``footprint`` (the renderer does not link it):
+    the blocks of the photo padded to whole blocks, and the sorted wall times of its runs,
+    timed inside the program. It has no threads."""
+    padded = bc1.pad_to_blocks(rgba)
+    ph, pw = padded.shape[:2]
+    src, dst = tmp / "ispc.rgba", tmp / "ispc.bc1"
+    src.write_bytes(padded.tobytes())
+    cp = subprocess.run([str(binary.parent / "bc1-ispc"), str(pw), str(ph), str(src), str(dst), str(min_time)],
+                        capture_output=True, text=True, check=True)
+    return dst.read_bytes(), pw, ph, json.loads(cp.stdout)["walls_s"]
+
+
 def openmp_threads(n: int) -> bool:
     """Set the OpenMP threads of quicktex's own libgomp (it encodes with OpenMP, on every core
     by default); False if its libgomp cannot be found."""
@@ -282,7 +300,7 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
 def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 6.2), dpi=120)
-    colours = {"footprint": "#d1495b", "etcpak": "#00798c", "rgbcx": "#edae49"}
+    colours = {"footprint": "#d1495b", "etcpak": "#00798c", "intel_tex_2": "#30638e", "rgbcx": "#edae49"}
     front = [s for s in summaries if s.pareto]
     front.sort(key=lambda s: s.median_one_thread_cpu_mpix_s)
     if front:
@@ -301,7 +319,7 @@ def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
         ax.scatter([xa], [y], s=45, facecolor="none", edgecolor=c, zorder=2)
         ax.plot([x, xa], [y, y], color=c, linewidth=0.8, alpha=0.6, zorder=1)
     ax.scatter([], [], s=45, color="grey", label="one thread (CPU time)")
-    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes)")
+    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes; ISPC: one thread)")
     ax.set_xscale("log")
     ax.margins(x=0.12, y=0.12)
     ax.set_xlabel("encode speed, MPix/s (median over the photos; log scale)")
@@ -351,7 +369,7 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
     load_before = os.getloadavg()
     rows: list[Row] = []
     decodes_for_maps: dict[str, np.ndarray] = {}
-    encoders = ["footprint fast", "footprint hq", "etcpak"] + [f"rgbcx {l} (quicktex)" for l in levels]
+    encoders = ["footprint fast", "footprint hq", "etcpak", ISPC] + [f"rgbcx {l} (quicktex)" for l in levels]
     with tempfile.TemporaryDirectory(prefix="footprint-chart-") as tmp_name, ProcessPoolExecutor(workers) as pool:
         tmp = Path(tmp_name)
         pngs = []
@@ -375,6 +393,20 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
                                     gpu_psnr(binary, t.levels[0], t.width, t.height, img, tmp) if gpu else None,
                                     one.get("cpu_best_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
                                     allc["best_mpix_per_s"], allc["mpix_per_s"], "threads", allc["threads"]))
+                    if n == maps_photo:
+                        decodes_for_maps[enc] = dec
+                    bar.update()
+            elif enc == ISPC:
+                for n, img in photos.items():
+                    blocks, pw, ph, walls = measure_ispc(binary, img, min_time, tmp)
+                    h, w = img.shape[:2]
+                    dec = bc1.decode(blocks, pw, ph)[:h, :w]
+                    mpix = w * h / 1e6
+                    one_best, one_median = mpix / walls[0], mpix / statistics.median(walls)
+                    # One thread of wall time stands for CPU time too; no threads, so no all-cores run.
+                    rows.append(Row(enc, n, w, h, bc1.psnr_rgb(img, dec),
+                                    gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
+                                    one_best, one_best, one_median, one_best, one_median, "one thread (no threads)", 1))
                     if n == maps_photo:
                         decodes_for_maps[enc] = dec
                     bar.update()

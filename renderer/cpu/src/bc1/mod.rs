@@ -755,13 +755,14 @@ fn cluster_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Option
 /// cluster fit gains nothing; the descent gains 0.07 dB.)
 #[inline(always)]
 fn fit_hq(t: &Texels, mean: [f32; 3], axis: [f32; 3], four: bool) -> Fit {
-    // The fast fit's inset and second pass lower the high-quality fit's PSNR (measured:
-    // 0.007 dB on the crops of scikit-image's colour photos): its start stays the plain one.
+    // Starting the descent from the fast fit (inset, two passes) lowers the PSNR (measured:
+    // 0.007 dB on the crops of scikit-image's colour photos): it starts from the plain range
+    // fit, and the fast fit only stands beside the result, so that no block is worse than fast.
     let mut f = axis_fit(t, mean, axis, four, false, 1);
     if let Some((a, b)) = cluster_fit(t, mean, axis, four) {
         f = better(f, evaluate_levels(t, quantise(a), quantise(b), four));
     }
-    refine(t, f, four)
+    better(refine(t, f, four), fit_fast(t, mean, axis, four))
 }
 
 /// The endpoint levels of the best one-colour block for the real colour `m`, per channel

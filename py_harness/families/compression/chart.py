@@ -3,6 +3,7 @@
 On real photos (scikit-image's astronaut, coffee, chelsea, rocket, brick, grass) every
 encoder runs in the same process run: footprint's ``fast`` and ``hq`` (``footprint bc1
 bench``, which times the encoder alone, without process start-up), etcpak's BC1, and
+ISPC's BC1 (intel_tex_2, through the ``bc1-ispc`` program built beside ``footprint``), and
 quicktex (a port of rgbcx) at levels 0, 5, 10 and 18. Quality is PSNR (RGB, peak 255)
 against the photo of the specification's decode (``py_harness.families.compression.bc1.decode``) of each
 encoder's blocks, and beside it of the GPU's own decode (``footprint bc1 decode --gpu``).
@@ -17,6 +18,11 @@ Writes ``compression.png`` (PSNR against one-thread MPix/s, log scale, Pareto fr
 every point labelled, all-cores speeds as hollow markers), ``compression.csv`` (one row per
 encoder and photo), ``compression.json`` (the same with the summary and the machine), and
 ``compression_error_maps.png`` (|error| × 8 on a crop of one photo).
+
+Six photos can flatter an encoder tuned on them, so each footprint mode is also set against
+the rgbcx level it is claimed to match (fast against 0, hq against 18; ``--quick``: fast alone)
+on every 256² tile of scikit-image's colour photos, PSNR only: the mean over the crops, the
+share of crops won and the worst margin go into ``compression.json`` (``crop_set``).
 """
 
 from __future__ import annotations
@@ -43,6 +49,11 @@ from . import bc1
 
 PHOTOS = ["astronaut", "coffee", "chelsea", "rocket", "brick", "grass"]
 QUICKTEX_LEVELS = [0, 5, 10, 18]
+# Every colour photo scikit-image bundles (its other colour images are drawings or need a
+# download), for the crop set: each mode against the rgbcx level it is claimed to match.
+COLOUR_PHOTOS = ["astronaut", "chelsea", "coffee", "hubble_deep_field", "immunohistochemistry", "retina", "rocket"]
+CROP = 256
+CROP_PAIRS = [("fast", 0), ("hq", 18)]
 
 
 @dataclass
@@ -86,6 +97,57 @@ def load_photos(names: list[str]) -> dict[str, np.ndarray]:
         if img.ndim == 2:
             img = np.repeat(img[..., None], 3, -1)
         out[n] = np.ascontiguousarray(np.concatenate([img[..., :3], np.full(img.shape[:2] + (1,), 255, np.uint8)], -1))
+    return out
+
+
+def crop_set(names: list[str] = COLOUR_PHOTOS, size: int = CROP) -> dict[str, np.ndarray]:
+    """Every whole size×size tile of the photos (row-major from the top left), RGBA, named
+    ``photo@row,column``."""
+    out = {}
+    for n, img in load_photos(names).items():
+        for r in range(0, img.shape[0] - size + 1, size):
+            for c in range(0, img.shape[1] - size + 1, size):
+                out[f"{n}@{r},{c}"] = np.ascontiguousarray(img[r : r + size, c : c + size])
+    return out
+
+
+@dataclass
+class CropComparison:
+    """One footprint mode against one rgbcx level on every crop of the crop set."""
+
+    mode: str
+    level: int
+    crops: int
+    mean_footprint_db: float
+    mean_rgbcx_db: float
+    share_won: float  # crops where footprint's PSNR ≥ rgbcx's
+    worst_margin_db: float  # the least footprint − rgbcx
+    worst_crop: str
+    footprint_db: list[float]
+    rgbcx_db: list[float]
+
+
+def compare_on_crops(binary: Path, pairs: list[tuple[str, int]] = CROP_PAIRS,
+                     crops: dict[str, np.ndarray] | None = None) -> list[CropComparison]:
+    """PSNR of each (footprint mode, rgbcx level) pair on every crop (no timing)."""
+    crops = crop_set() if crops is None else crops
+    names = list(crops)
+    out = []
+    with tempfile.TemporaryDirectory(prefix="footprint-crops-") as tmp_name:
+        pngs = []
+        for k, (n, img) in enumerate(crops.items()):
+            pngs.append(Path(tmp_name) / f"crop{k}.png")
+            Image.fromarray(img, "RGBA").save(pngs[-1])
+        for mode, level in pairs:
+            ours = [r["psnr_db"] for r in bc1.bench(binary, pngs, mode, min_time=0.0, threads=1)["images"]]
+            theirs = []
+            for img in crops.values():
+                h, w = img.shape[:2]
+                theirs.append(bc1.psnr_rgb(img, bc1.decode(_quicktex(bc1.pad_to_blocks(img), level), w, h)))
+            margin = np.array(ours) - np.array(theirs)
+            worst = int(np.argmin(margin))
+            out.append(CropComparison(mode, level, len(names), float(np.mean(ours)), float(np.mean(theirs)),
+                                      float(np.mean(margin >= 0)), float(margin[worst]), names[worst], ours, theirs))
     return out
 
 
@@ -147,6 +209,23 @@ def peer_encoder(name: str, level: int, padded: np.ndarray) -> Callable[[], byte
 
     raw, encoder = RawTexture.frombytes(padded.tobytes(), w, h), _quicktex_encoder(level)
     return lambda: encoder.encode(raw).tobytes()
+
+
+ISPC = "intel_tex_2 (ISPC)"
+
+
+def measure_ispc(binary: Path, rgba: np.ndarray, min_time: float, tmp: Path) -> tuple[bytes, int, int, list[float]]:
+    """ISPC's BC1 (Intel's ISPC Texture Compressor, the intel_tex_2 crate) through
+    ``bc1-ispc``, the peer program built beside ``footprint`` (the renderer does not link it):
+    the blocks of the photo padded to whole blocks, and the sorted wall times of its runs,
+    timed inside the program. It has no threads."""
+    padded = bc1.pad_to_blocks(rgba)
+    ph, pw = padded.shape[:2]
+    src, dst = tmp / "ispc.rgba", tmp / "ispc.bc1"
+    src.write_bytes(padded.tobytes())
+    cp = subprocess.run([str(binary.parent / "bc1-ispc"), str(pw), str(ph), str(src), str(dst), str(min_time)],
+                        capture_output=True, text=True, check=True)
+    return dst.read_bytes(), pw, ph, json.loads(cp.stdout)["walls_s"]
 
 
 def openmp_threads(n: int) -> bool:
@@ -221,7 +300,7 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
 def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 6.2), dpi=120)
-    colours = {"footprint": "#d1495b", "etcpak": "#00798c", "rgbcx": "#edae49"}
+    colours = {"footprint": "#d1495b", "etcpak": "#00798c", "intel_tex_2": "#30638e", "rgbcx": "#edae49"}
     front = [s for s in summaries if s.pareto]
     front.sort(key=lambda s: s.median_one_thread_cpu_mpix_s)
     if front:
@@ -240,7 +319,7 @@ def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
         ax.scatter([xa], [y], s=45, facecolor="none", edgecolor=c, zorder=2)
         ax.plot([x, xa], [y, y], color=c, linewidth=0.8, alpha=0.6, zorder=1)
     ax.scatter([], [], s=45, color="grey", label="one thread (CPU time)")
-    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes)")
+    ax.scatter([], [], s=45, facecolor="none", edgecolor="grey", label="all cores (wall time; footprint: threads, quicktex: OpenMP, etcpak: processes; ISPC: one thread)")
     ax.set_xscale("log")
     ax.margins(x=0.12, y=0.12)
     ax.set_xlabel("encode speed, MPix/s (median over the photos; log scale)")
@@ -279,7 +358,8 @@ def draw_error_maps(original: np.ndarray, decodes: dict[str, np.ndarray], path: 
 
 
 def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: list[int] = QUICKTEX_LEVELS,
-        gpu: bool = True, maps_photo: str | None = "astronaut") -> list[Summary]:
+        gpu: bool = True, maps_photo: str | None = "astronaut",
+        crop_pairs: list[tuple[str, int]] = CROP_PAIRS) -> tuple[list[Summary], list[CropComparison]]:
     out.mkdir(parents=True, exist_ok=True)
     binary = find_binary()
     photos = load_photos(names)
@@ -289,7 +369,7 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
     load_before = os.getloadavg()
     rows: list[Row] = []
     decodes_for_maps: dict[str, np.ndarray] = {}
-    encoders = ["footprint fast", "footprint hq", "etcpak"] + [f"rgbcx {l} (quicktex)" for l in levels]
+    encoders = ["footprint fast", "footprint hq", "etcpak", ISPC] + [f"rgbcx {l} (quicktex)" for l in levels]
     with tempfile.TemporaryDirectory(prefix="footprint-chart-") as tmp_name, ProcessPoolExecutor(workers) as pool:
         tmp = Path(tmp_name)
         pngs = []
@@ -313,6 +393,20 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
                                     gpu_psnr(binary, t.levels[0], t.width, t.height, img, tmp) if gpu else None,
                                     one.get("cpu_best_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
                                     allc["best_mpix_per_s"], allc["mpix_per_s"], "threads", allc["threads"]))
+                    if n == maps_photo:
+                        decodes_for_maps[enc] = dec
+                    bar.update()
+            elif enc == ISPC:
+                for n, img in photos.items():
+                    blocks, pw, ph, walls = measure_ispc(binary, img, min_time, tmp)
+                    h, w = img.shape[:2]
+                    dec = bc1.decode(blocks, pw, ph)[:h, :w]
+                    mpix = w * h / 1e6
+                    one_best, one_median = mpix / walls[0], mpix / statistics.median(walls)
+                    # One thread of wall time stands for CPU time too; no threads, so no all-cores run.
+                    rows.append(Row(enc, n, w, h, bc1.psnr_rgb(img, dec),
+                                    gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
+                                    one_best, one_best, one_median, one_best, one_median, "one thread (no threads)", 1))
                     if n == maps_photo:
                         decodes_for_maps[enc] = dec
                     bar.update()
@@ -354,16 +448,18 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
         for r in rows:
             wr.writerow(asdict(r))
     machine = {"cpus": workers, "load_average_before": load_before, "load_average_after": os.getloadavg()}
+    crops = compare_on_crops(binary, crop_pairs) if crop_pairs else []
     (out / "compression.json").write_text(json.dumps(
-        {"photos": names, "machine": machine, "summary": [asdict(s) for s in summaries], "runs": [asdict(r) for r in rows]}, indent=2))
+        {"photos": names, "machine": machine, "summary": [asdict(s) for s in summaries], "runs": [asdict(r) for r in rows],
+         "crop_set": {"photos": COLOUR_PHOTOS, "size": CROP, "comparisons": [asdict(c) for c in crops]}}, indent=2))
     draw_chart(summaries, out / "compression.png",
                f"BC1 encoders on {len(names)} photos ({', '.join(names)}): quality against speed, {workers} cores")
     if maps_photo in photos and decodes_for_maps:
         draw_error_maps(photos[maps_photo], decodes_for_maps, out / "compression_error_maps.png")
-    return summaries
+    return summaries, crops
 
 
-def print_summary(summaries: list[Summary], out: Path) -> None:
+def print_summary(summaries: list[Summary], crops: list[CropComparison], out: Path) -> None:
     print(f"\n{'encoder':<22} {'PSNR spec':>9} {'PSNR GPU':>9} {'1 thread':>10} {'(wall)':>9} {'all cores':>10}  front")
     for s in summaries:
         gpu = f"{s.mean_psnr_gpu_db:9.3f}" if s.mean_psnr_gpu_db is not None else f"{'-':>9}"
@@ -371,5 +467,8 @@ def print_summary(summaries: list[Summary], out: Path) -> None:
               f"{s.median_one_thread_wall_best_mpix_s:9.2f} {s.median_all_cores_wall_best_mpix_s:10.2f}  {'*' if s.pareto else ''}")
     print("(dB: mean over the photos; MPix/s: median over the photos of the best run: one thread from CPU time,"
           " from wall time, all cores from wall time)")
+    for c in crops:
+        print(f"crop set ({c.crops} crops of {CROP}² of {len(COLOUR_PHOTOS)} colour photos): {c.mode} {c.mean_footprint_db:.3f} dB"
+              f" vs rgbcx {c.level} {c.mean_rgbcx_db:.3f} dB, won {c.share_won:.0%}, worst {c.worst_margin_db:+.3f} dB ({c.worst_crop})")
     for name in ["compression.png", "compression.csv", "compression.json", "compression_error_maps.png"]:
         print(f"  {out / name}")

@@ -150,11 +150,11 @@ pub fn render_to_files(
     let mut files = output::AtomicOutputs::default();
     phases.time("encode", || -> Result<(), Failure> {
         if let Some(path) = &outs.png {
-            let rgba8 = output::picture_rgba8(prepared.scene.output.view, &frame.linear);
+            let rgba8 = output::picture_rgba8(prepared.scene.output.view, &frame.half);
             files.add(path, output::png_bytes(frame.width, frame.height, &rgba8).map_err(Failure::Device)?);
         }
         if let Some(path) = &outs.linear {
-            files.add(path, output::npy_bytes(frame.width, frame.height, &frame.linear));
+            files.add(path, output::npy_bytes(frame.width, frame.height, &frame.linear()));
         }
         Ok(())
     })?;

@@ -9,31 +9,50 @@ use std::sync::{Mutex, MutexGuard};
 
 /// The 8-bit sRGB encoding of a linear RGBA image (alpha stays linear).
 ///
-/// The frame comes from an rgba16float target, so every value is a half float: a table over
-/// all 65536 of them gives exactly `to_unorm8(linear_to_srgb(v))` at a lookup per channel
-/// (about 5× faster than evaluating the transfer function for a 384² frame).
+/// The frame comes from an rgba16float target, so every value is a half float: the encoding
+/// is `encode_srgb8_half` of each value's half-float bits.
 pub fn encode_srgb8(linear: &[f32]) -> Vec<u8> {
-    static TABLES: std::sync::OnceLock<(Vec<u8>, Vec<u8>)> = std::sync::OnceLock::new();
+    debug_assert!(linear.iter().all(|&v| half::f16::from_f32(v).to_f32() == v || v.is_nan()), "not a half-float frame");
+    let bits: Vec<u16> = linear.iter().map(|&v| half::f16::from_f32(v).to_bits()).collect();
+    encode_srgb8_half(&bits)
+}
+
+/// The 8-bit sRGB encoding of an RGBA image of half floats (their IEEE bits, as the
+/// rgba16float target is read back; alpha stays linear): a table over all 65536 half floats
+/// gives exactly `to_unorm8(linear_to_srgb(v))` at one lookup per channel, with no float
+/// conversion on the way (the repeat render's largest CPU cost otherwise).
+pub fn encode_srgb8_half(texels: &[u16]) -> Vec<u8> {
+    // Arrays of exactly 65536 entries: a u16 index needs no bounds check.
+    type Table = Box<[u8; 1 << 16]>;
+    static TABLES: std::sync::OnceLock<(Table, Table)> = std::sync::OnceLock::new();
     let (colour, alpha) = TABLES.get_or_init(|| {
-        let values = (0..=u16::MAX).map(|bits| half::f16::from_bits(bits).to_f32());
-        (values.clone().map(|v| to_unorm8(linear_to_srgb(v))).collect(), values.map(to_unorm8).collect())
+        let value = |bits: usize| half::f16::from_bits(bits as u16).to_f32();
+        (Box::new(std::array::from_fn(|b| to_unorm8(linear_to_srgb(value(b))))), Box::new(std::array::from_fn(|b| to_unorm8(value(b)))))
     });
-    let half_bits = |v: f32| half::f16::from_f32(v).to_bits() as usize;
+    let mut out = vec![0u8; texels.len() / 4 * 4];
+    for (o, p) in out.chunks_exact_mut(4).zip(texels.chunks_exact(4)) {
+        o.copy_from_slice(&[colour[p[0] as usize], colour[p[1] as usize], colour[p[2] as usize], alpha[p[3] as usize]]);
+    }
+    out
+}
+
+/// Half floats (their IEEE bits) as f32, each exactly its half float: the linear image of a
+/// frame read back from its rgba16float target (the slice conversion uses the CPU's F16C
+/// instructions where it has them).
+pub fn half_to_linear(texels: &[u16]) -> Vec<f32> {
+    use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+    let mut linear = vec![0f32; texels.len()];
+    texels.reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut linear);
     linear
-        .chunks_exact(4)
-        .flat_map(|p| {
-            debug_assert!(p.iter().all(|&v| half::f16::from_f32(v).to_f32() == v || v.is_nan()), "not a half-float frame");
-            [colour[half_bits(p[0])], colour[half_bits(p[1])], colour[half_bits(p[2])], alpha[half_bits(p[3])]]
-        })
-        .collect()
 }
 
 /// The 8-bit picture of a frame that every front end writes (the PNG, the binding's array):
-/// sRGB for a shaded or texcoords view, the false colour of λ for the lod view.
-pub fn picture_rgba8(view: footprint_scene::OutputView, linear: &[f32]) -> Vec<u8> {
+/// sRGB for a shaded or texcoords view, the false colour of λ for the lod view; from the
+/// frame's half-float texels as read back.
+pub fn picture_rgba8(view: footprint_scene::OutputView, texels: &[u16]) -> Vec<u8> {
     match view {
-        footprint_scene::OutputView::Lod => lod_false_colour(linear),
-        _ => encode_srgb8(linear),
+        footprint_scene::OutputView::Lod => lod_false_colour(&half_to_linear(texels)),
+        _ => encode_srgb8_half(texels),
     }
 }
 
@@ -209,6 +228,29 @@ mod tests {
                 [to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(linear_to_srgb(*v)), to_unorm8(*v)],
                 "at {v}"
             );
+        }
+    }
+
+    #[test]
+    fn the_half_encoding_is_the_transfer_function_for_every_half_float() {
+        // Every half float, NaNs and infinities included, in each channel position.
+        let bits: Vec<u16> = (0..=u16::MAX).flat_map(|b| [b, b, b, b]).collect();
+        let enc = encode_srgb8_half(&bits);
+        for (b, px) in (0..=u16::MAX).zip(enc.chunks_exact(4)) {
+            let v = half::f16::from_bits(b).to_f32();
+            let c = to_unorm8(linear_to_srgb(v));
+            assert_eq!(px, [c, c, c, to_unorm8(v)], "at half bits {b:#06x} ({v})");
+        }
+        // And the f32 entry point agrees with it on every half float (the frame's values).
+        assert_eq!(encode_srgb8(&half_to_linear(&bits)), enc);
+    }
+
+    #[test]
+    fn half_to_linear_is_each_half_float_exactly() {
+        let bits: Vec<u16> = (0..=u16::MAX).collect();
+        let linear = half_to_linear(&bits);
+        for (&b, v) in bits.iter().zip(&linear) {
+            assert_eq!(v.to_bits(), half::f16::from_bits(b).to_f32().to_bits(), "at half bits {b:#06x}");
         }
     }
 

@@ -49,6 +49,11 @@ pub fn buffer_with(gpu: &Gpu, label: &str, contents: &[u8], usage: wgpu::BufferU
 }
 
 pub fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
+    map_read_with(gpu, buffer, <[u8]>::to_vec)
+}
+
+/// `read` of the buffer's bytes, mapped after the GPU's work is done (no copy of them first).
+pub fn map_read_with<T>(gpu: &Gpu, buffer: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) -> Result<T, Failure> {
     let (tx, rx) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r);
@@ -59,9 +64,9 @@ pub fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
         Ok(Err(e)) => return Err(Failure::Device(format!("mapping a buffer: {e}"))),
         Err(_) => return Err(Failure::Device("mapping a buffer: no answer".into())),
     }
-    let data = buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?.to_vec();
+    let value = read(&buffer.get_mapped_range(..).map_err(|e| Failure::Device(format!("mapping a buffer: {e:?}")))?);
     buffer.unmap();
-    Ok(data)
+    Ok(value)
 }
 
 /// What one upload did about mips, for the stats: a `mipgen` pass (GPU generation) with the

@@ -125,7 +125,7 @@ class Renderer:
             linear=bool(linear),
             stats=bool(stats),
         )
-        return RenderResult(srgb, lin, json.loads(st) if st is not None else None)
+        return RenderResult(srgb, lin, st)
 
 
 def _take_arrays(scene: Mapping[str, Any], arrays: dict[str, tuple[np.ndarray, bool]]) -> dict:

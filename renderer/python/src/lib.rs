@@ -54,11 +54,11 @@ struct Engine {
 }
 
 /// What a render gives back to Python: the sRGB image, the linear image if asked, the stats
-/// JSON if asked.
-type Frame = (Vec<u8>, (usize, usize), Option<Vec<f32>>, Option<String>);
+/// if asked.
+type Frame = (Vec<u8>, (usize, usize), Option<Vec<f32>>, Option<serde_json::Value>);
 
-/// The sRGB image, the linear one if asked for, the stats JSON if asked for, as Python sees them.
-type Images<'py> = (Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<String>);
+/// The sRGB image, the linear one if asked for, the stats dict if asked for, as Python sees them.
+type Images<'py> = (Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<Bound<'py, PyAny>>);
 
 impl Engine {
     fn lock(&self) -> MutexGuard<'_, State> {
@@ -85,7 +85,7 @@ impl Engine {
 
     /// Render a scene: `path` (a file; relative paths from its folder unless `base_dir` is
     /// given) or `text` (JSON; relative paths from `base_dir`, default the working folder), with
-    /// `arrays` the call's own textures by name. Returns (srgb, linear or None, stats JSON or
+    /// `arrays` the call's own textures by name. Returns (srgb, linear or None, stats dict or
     /// None).
     #[pyo3(signature = (*, path=None, text=None, name, base_dir, arrays, frames, linear, stats))]
     #[allow(clippy::too_many_arguments)]
@@ -137,6 +137,7 @@ impl Engine {
         let (srgb, (h, w), lin, st) = outcome.map_err(|c| c.into_py_err(py))?;
         let srgb = PyArray1::from_vec(py, srgb).reshape([h, w, 4])?;
         let lin = lin.map(|v| PyArray1::from_vec(py, v).reshape([h, w, 4])).transpose()?;
+        let st = st.map(|v| to_python(py, &v)).transpose()?;
         Ok((srgb, lin, st))
     }
 }
@@ -171,13 +172,36 @@ fn render_frame(
     }
     let engine = state.session.engine(&mut phases)?;
     let frame = engine.render(&name, &prepared, &mut phases, frames)?;
-    let srgb = phases.time("encode", || output::picture_rgba8(prepared.scene.output.view, &frame.linear));
+    let srgb = phases.time("encode", || output::picture_rgba8(prepared.scene.output.view, &frame.half));
     let size = (frame.height as usize, frame.width as usize);
-    let stats = want_stats.then(|| {
-        let stats = job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases);
-        serde_json::to_string(&stats).expect("stats serialise")
-    });
-    Ok((srgb, size, linear.then_some(frame.linear), stats))
+    let linear = linear.then(|| frame.linear());
+    let stats = want_stats.then(|| job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases));
+    Ok((srgb, size, linear, stats))
+}
+
+/// The stats as the Python objects `json.loads` makes of their JSON text (the same dict, keys in
+/// the same order), without the text: integers stay `int`, other numbers are `float`.
+fn to_python<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::types::{PyDict, PyList};
+    use serde_json::Value;
+    Ok(match value {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => pyo3::types::PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
+            (Some(u), _, _) => u.into_pyobject(py)?.into_any(),
+            (None, Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, None, f) => f.unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(s) => pyo3::types::PyString::new(py, s).into_any(),
+        Value::Array(items) => PyList::new(py, items.iter().map(|v| to_python(py, v)).collect::<PyResult<Vec<_>>>()?)?.into_any(),
+        Value::Object(fields) => {
+            let dict = PyDict::new(py);
+            for (k, v) in fields {
+                dict.set_item(k, to_python(py, v)?)?;
+            }
+            dict.into_any()
+        }
+    })
 }
 
 /// Why a render failed, carried out of the GIL-free section.

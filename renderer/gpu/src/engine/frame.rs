@@ -7,7 +7,7 @@ use crate::device::DEPTH_FORMAT;
 use crate::device::{adapter_json, Gpu};
 use crate::engine::Rendered;
 use crate::techniques::antialiasing::Post;
-use crate::util::{buffer_record, buffer_with, map_read, texture_record};
+use crate::util::{buffer_record, buffer_with, map_read, map_read_with, texture_record};
 use bytemuck::Zeroable;
 use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
 use footprint_cpu::mesh::Vertex;
@@ -80,7 +80,7 @@ impl Engine {
             align: device.limits().min_uniform_buffer_offset_alignment as u64,
         };
         let frame_wall_ms = phases.time("render", || self.draw_frames(&r, &resources))?;
-        let linear = phases.time("readback", || self.read_image(&r))?;
+        let half = phases.time("readback", || self.read_image(&r))?;
         let timings = Timings {
             frame_wall_ms,
             // Per timed frame, each timed pass's milliseconds.
@@ -121,7 +121,7 @@ impl Engine {
             // The depth passes' pipelines (one per slope-scaled bias), beside the main pass's.
             stats["depth_pipelines_compiled"] = json!(depth_compiled);
         }
-        Ok(Rendered { width: r.width, height: r.height, linear, stats })
+        Ok(Rendered { width: r.width, height: r.height, half, stats })
     }
 
     /// Textures (with their mip chains, rip-maps and summed-area tables) and samplers: from
@@ -822,16 +822,17 @@ impl Engine {
         }
     }
 
-    /// The last frame's image as linear RGBA floats, from the f16 readback buffer.
-    fn read_image(&self, r: &Request) -> Result<Vec<f32>, Failure> {
+    /// The last frame's image, its rgba16float texels copied once from the mapped readback
+    /// buffer with the rows' padding left out.
+    fn read_image(&self, r: &Request) -> Result<Vec<u16>, Failure> {
         let targets = &self.targets[&(r.width, r.height)];
-        let bytes = map_read(&self.gpu, &targets.readback)?;
-        let mut linear = Vec::with_capacity((r.width * r.height * 4) as usize);
-        for row in bytes.chunks_exact(targets.bytes_per_row as usize) {
-            linear
-                .extend(bytemuck::cast_slice::<u8, u16>(&row[..(r.width * 8) as usize]).iter().map(|&h| half::f16::from_bits(h).to_f32()));
-        }
-        Ok(linear)
+        map_read_with(&self.gpu, &targets.readback, |bytes| {
+            let mut texels = Vec::with_capacity((r.width * r.height * 4) as usize);
+            for row in bytes.chunks_exact(targets.bytes_per_row as usize) {
+                texels.extend(row[..(r.width * 8) as usize].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])));
+            }
+            texels
+        })
     }
 
     /// The stats every request reports (the caller adds what only some have).

@@ -157,8 +157,17 @@ struct Counters {
 pub struct Rendered {
     pub width: u32,
     pub height: u32,
-    pub linear: Vec<f32>,
+    /// The frame's rgba16float texels as read back (IEEE half-float bits, rows unpadded): the
+    /// sRGB encoding reads them as they are, the linear image is made only when asked for.
+    pub half: Vec<u16>,
     pub stats: serde_json::Value,
+}
+
+impl Rendered {
+    /// The frame as linear RGBA floats (each value exactly its half float).
+    pub fn linear(&self) -> Vec<f32> {
+        footprint_cpu::output::half_to_linear(&self.half)
+    }
 }
 
 pub struct Engine {

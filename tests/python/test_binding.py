@@ -58,6 +58,21 @@ def test_png_is_the_programs(fp, renderer, tmp_path):
     assert lin.stats["scene"] == str(GRAVEL) and lin.stats["size"] == [384, 384]
 
 
+def test_stats_are_the_programs_times_aside(renderer, tmp_path):
+    """The stats dict is what ``json.loads`` makes of the program's stats file: the same keys in
+    the same order, integers as ints (compared as JSON text, where 384 and 384.0 differ)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        from scene_gate import strip_times
+    finally:
+        sys.path.pop(0)
+    stats = footprint.Renderer().render(str(GRAVEL), stats=True).stats
+    cp = renderer.run_raw(["render", str(GRAVEL), "-o", tmp_path / "cli.png", "--stats", tmp_path / "cli.json"])
+    assert cp.returncode == 0, cp.stderr
+    program = json.loads((tmp_path / "cli.json").read_text())
+    assert json.dumps(strip_times(stats)) == json.dumps(strip_times(program))
+
+
 def test_a_dict_and_json_text_render_like_the_file(fp):
     by_path = fp.render(GRAVEL).srgb
     scene = json.loads(GRAVEL.read_text())

@@ -18,6 +18,8 @@ DIRECTION = {
     "footprint-gpu": {"footprint-scene", "footprint-cpu"},
     "footprint": {"footprint-scene", "footprint-cpu", "footprint-gpu"},
     "footprint-python": {"footprint-scene", "footprint-cpu", "footprint-gpu", "footprint"},
+    # Other encoders the charts measure footprint against: beside the renderer, never in it.
+    "footprint-peers": set(),
 }
 
 

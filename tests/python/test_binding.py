@@ -181,15 +181,17 @@ def test_threads_take_turns_on_one_renderer(fp):
 
 
 def test_ctrl_c_raises_keyboard_interrupt_after_the_frame(fp):
-    # A render long enough (60 frames at 1024², about a second on lavapipe) that the signal lands
-    # inside the call on an idle machine too: 40 frames at 384² could end before the timer fired.
-    scene = json.loads(GRAVEL.read_text())
-    scene["output"]["width"] = scene["output"]["height"] = 1024
-    timer = threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        fp.render(scene, base_dir=GRAVEL.parent, frames=60)
-    timer.join()
+    # Python installs its Ctrl-C handler only where SIGINT was not ignored at start-up, and a
+    # shell's background job (CI's runner may be one) starts with it ignored: install it here.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            fp.render(GRAVEL, frames=40)
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert fp.render(GRAVEL).srgb.shape == (384, 384, 4)
 
 

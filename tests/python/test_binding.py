@@ -6,10 +6,8 @@ tests/system/test_determinism.py (the harness renders through the binding by def
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import threading
@@ -180,19 +178,30 @@ def test_threads_take_turns_on_one_renderer(fp):
     assert all(np.array_equal(r, expected) for r in results)
 
 
-def test_ctrl_c_raises_keyboard_interrupt_after_the_frame(fp):
-    # Python installs its Ctrl-C handler only where SIGINT was not ignored at start-up, and a
-    # shell's background job (CI's runner may be one) starts with it ignored: install it here.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        timer = threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT))
-        timer.start()
-        with pytest.raises(KeyboardInterrupt):
-            fp.render(GRAVEL, frames=40)
-        timer.join()
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    assert fp.render(GRAVEL).srgb.shape == (384, 384, 4)
+CTRL_C = """
+import json, os, signal, sys, threading
+import footprint
+# A job started in the background inherits SIGINT ignored, and Python then installs no handler.
+signal.signal(signal.SIGINT, signal.default_int_handler)
+r = footprint.Renderer()
+scene = json.loads(open(sys.argv[1]).read())
+r.render(scene, base_dir=os.path.dirname(sys.argv[1]))  # warm: pipelines compiled
+scene["output"]["width"] = scene["output"]["height"] = 1024
+threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+try:
+    r.render(scene, base_dir=os.path.dirname(sys.argv[1]), frames=60)
+except KeyboardInterrupt:
+    print("interrupted")
+print(r.render(sys.argv[1]).srgb.shape)
+"""
+
+
+def test_ctrl_c_raises_keyboard_interrupt_after_the_frame():
+    # In an interpreter of its own: the suite's process has run Ray, threads and signal handlers
+    # of other tests by the time this runs, and the fresh-clone CI run never saw the interrupt there.
+    cp = subprocess.run([sys.executable, "-c", CTRL_C, str(GRAVEL)], capture_output=True, text=True, timeout=120)
+    assert cp.returncode == 0, cp.stderr
+    assert cp.stdout.split("\n")[:2] == ["interrupted", "(384, 384, 4)"], cp.stdout + cp.stderr
 
 
 def test_compare_shows_two_images_and_their_flip_map(fp):

@@ -79,12 +79,13 @@ struct Instance {
 @group(1) @binding(1) var base_sampler: sampler;
 // The RIP map's atlas, bound only for the ripmap method.
 @group(1) @binding(2) var rip_atlas: texture_2d<f32>;
-// The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area.
-struct Sum64 {
+// The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area: each
+// entry S is split as S = hi · 2^16 + lo (lo < 2^16), per channel.
+struct Split {
     lo: vec4<u32>,
     hi: vec4<u32>,
 }
-@group(1) @binding(3) var<storage, read> sat: array<Sum64>;
+@group(1) @binding(3) var<storage, read> sat: array<Split>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -296,52 +297,55 @@ fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
 
 // ---- The summed-area-table filter (it reads the `sat` binding, so it lives here).
 
-fn sub64(a: Sum64, b: Sum64) -> Sum64 {
-    let lo = a.lo - b.lo;
-    let borrow = select(vec4<u32>(0u), vec4<u32>(1u), a.lo < b.lo);
-    return Sum64(lo, a.hi - b.hi - borrow);
+// Differences of split sums need no carry: the parts are differenced apart, in wrapping
+// 32-bit arithmetic, and read back as signed. That is exact while the difference is under
+// 2^47 (hi's part under 2^31), and the whole table is under 2^38. (A carried 64-bit
+// difference — an unsigned compare and a select per channel — and its unsigned-to-float
+// conversion were two thirds of this filter's time on lavapipe.)
+fn sub_split(a: Split, b: Split) -> Split {
+    return Split(a.lo - b.lo, a.hi - b.hi);
 }
 
-// A signed 64-bit sum as floats (exact up to 2^24, then f32-rounded: the cancellation has
-// already happened in integers).
-fn to_f32(v: Sum64) -> vec4<f32> {
-    let negative = (v.hi & vec4<u32>(0x80000000u)) != vec4<u32>(0u);
-    let lo = select(v.lo, ~v.lo + 1u, negative);
-    let hi = select(v.hi, ~v.hi + select(vec4<u32>(0u), vec4<u32>(1u), v.lo == vec4<u32>(0u)), negative);
-    let magnitude = vec4<f32>(hi) * 4294967296.0 + vec4<f32>(lo);
-    return select(magnitude, -magnitude, negative);
+// A difference of split sums as floats: hi's part is about the difference / 2^16, so it is
+// exact as a float for any footprint under 2^40, and the sum rounds once.
+fn split_to_f32(v: Split) -> vec4<f32> {
+    return vec4<f32>(bitcast<vec4<i32>>(v.hi)) * 65536.0 + vec4<f32>(bitcast<vec4<i32>>(v.lo));
 }
 
-// One table row's strips from a near column (cols.x or .y) to a far one (cols.z or .w), in 64
-// bits. (Named values, not an array: lavapipe keeps a dynamically indexed array in memory.)
-struct Strips {
-    s02: Sum64,
-    s03: Sum64,
-    s12: Sum64,
-    s13: Sum64,
+// One table row's entries at cols.y, .z, .w less its entry at cols.x. (Named values, not an
+// array: lavapipe keeps a dynamically indexed array in memory.)
+struct RowStrips {
+    s1: Split,
+    s2: Split,
+    s3: Split,
 }
 
-fn sat_strips(row: u32, cols: vec4<u32>) -> Strips {
+fn sat_row(row: u32, cols: vec4<u32>) -> RowStrips {
     let s0 = sat[row + cols.x];
-    let s1 = sat[row + cols.y];
-    let s2 = sat[row + cols.z];
-    let s3 = sat[row + cols.w];
     if COUNT_TAPS { filter_taps += 4.0; }
-    return Strips(sub64(s2, s0), sub64(s3, s0), sub64(s2, s1), sub64(s3, s1));
+    return RowStrips(sub_split(sat[row + cols.y], s0), sub_split(sat[row + cols.z], s0), sub_split(sat[row + cols.w], s0));
 }
 
-// Σ over the near/far column pairs of wx[a] wx[c] × the rectangles between rows `near` and `far`.
-fn sat_combine(far: Strips, near: Strips, wx: vec4<f32>) -> vec4<f32> {
-    return wx.x * (wx.z * to_f32(sub64(far.s02, near.s02)) + wx.w * to_f32(sub64(far.s03, near.s03)))
-         + wx.y * (wx.z * to_f32(sub64(far.s12, near.s12)) + wx.w * to_f32(sub64(far.s13, near.s13)));
+// A row of lattice points' T (see sat_rect) blended at x0 (columns 0, 1) and at x1 (2, 3),
+// as the difference of the two.
+fn sat_span(row: RowStrips, first: RowStrips, wx: vec4<f32>) -> vec4<f32> {
+    let t1 = split_to_f32(sub_split(row.s1, first.s1));
+    let t2 = split_to_f32(sub_split(row.s2, first.s2));
+    let t3 = split_to_f32(sub_split(row.s3, first.s3));
+    return wx.z * t2 + wx.w * t3 - wx.y * t1;
 }
 
 // ∫∫ of the texture (nearest reconstruction) over [x0, x1] × [y0, y1], 0 ≤ x0 ≤ x1 ≤ W and
-// 0 ≤ y0 ≤ y1 ≤ H in texel units. S is bilinear between lattice points, so with x0 = i0 + f0
-// etc. the integral is Σ (1−f or f weights) × R(rectangle between lattice points), and each R
-// is subtracted in 64-bit integers before it becomes a float: no catastrophic cancellation.
-// The 16 rectangles share 16 lattice points (2 columns at each x end, 2 rows at each y end),
-// read once each.
+// 0 ≤ y0 ≤ y1 ≤ H in texel units. S is bilinear between lattice points, so the integral is
+// S(x1, y1) − S(x0, y1) − S(x1, y0) + S(x0, y0) with each S blended from the two lattice
+// lines on each side (columns i0, i0 + 1 at x0 and i1, i1 + 1 at x1; rows likewise): 16
+// entries, read once each. The entries reach 2^38 and the result can be a few texels (× 65535),
+// so S is not blended as floats: T(r, c) = S(r, c) − S(r, c0) − S(r0, c) + S(r0, c0), the sum
+// over the lattice rectangle from the first lattice point, is exact in integers and as large
+// as the footprint, so it becomes a float without cancellation; and T stands in for S, since
+// what it drops depends on the row alone or the column alone, which the four-corner
+// difference cancels. That is 21 differences and 9 conversions, where differencing the 16
+// rectangles between lattice lines took 32 and 16.
 fn sat_rect(x0: f32, x1: f32, y0: f32, y1: f32) -> vec4<f32> {
     let size = textureDimensions(base_texture, 0);
     let stride = size.x + 1u;
@@ -349,19 +353,18 @@ fn sat_rect(x0: f32, x1: f32, y0: f32, y1: f32) -> vec4<f32> {
     let hi = vec2<f32>(x1, y1);
     let flo = lo - floor(lo);
     let fhi = hi - floor(hi);
-    // Lattice columns xs = (i0, i0 + 1, i1, i1 + 1) and rows ys likewise, clamped to the table.
+    // Lattice columns (i0, i0 + 1, i1, i1 + 1) and rows likewise, clamped to the table.
     let step = vec4<u32>(0u, 1u, 0u, 1u);
     let cols = min(vec4<u32>(u32(floor(x0)), u32(floor(x0)), u32(floor(x1)), u32(floor(x1))) + step, vec4<u32>(size.x));
     let rows = min(vec4<u32>(u32(floor(y0)), u32(floor(y0)), u32(floor(y1)), u32(floor(y1))) + step, vec4<u32>(size.y));
-    // The weights of the near (0, 1) and far (2, 3) lattice lines on each axis.
+    // The weights of the lattice lines at each end of each axis (T is 0 on the first line).
     let wx = vec4<f32>(1.0 - flo.x, flo.x, 1.0 - fhi.x, fhi.x);
     let wy = vec4<f32>(1.0 - flo.y, flo.y, 1.0 - fhi.y, fhi.y);
-    let r0 = sat_strips(rows.x * stride, cols);
-    let r1 = sat_strips(rows.y * stride, cols);
-    let r2 = sat_strips(rows.z * stride, cols);
-    let r3 = sat_strips(rows.w * stride, cols);
-    let sum = sat_combine(r2, r0, wx) * (wy.x * wy.z) + sat_combine(r3, r0, wx) * (wy.x * wy.w)
-        + sat_combine(r2, r1, wx) * (wy.y * wy.z) + sat_combine(r3, r1, wx) * (wy.y * wy.w);
+    let r0 = sat_row(rows.x * stride, cols);
+    let r1 = sat_row(rows.y * stride, cols);
+    let r2 = sat_row(rows.z * stride, cols);
+    let r3 = sat_row(rows.w * stride, cols);
+    let sum = wy.z * sat_span(r2, r0, wx) + wy.w * sat_span(r3, r0, wx) - wy.y * sat_span(r1, r0, wx);
     return sum / 65535.0;
 }
 

@@ -2,9 +2,10 @@
 //
 // S(x, y) = Σ_{i < x, j < y} texel(i, j) for 0 ≤ x ≤ W, 0 ≤ y ≤ H, each texel's linear-light
 // value quantised to 16 bits (× 65535) and summed exactly in 64-bit integers (a lo and a hi
-// u32 per channel): a 4096² texture sums to ~1.1e12, far past f32's 24-bit mantissa, and a
+// u32 per channel): a 2047² texture sums to ~2.7e11, far past f32's 24-bit mantissa, and a
 // filter subtracts such sums from each other. Entry (x, y) is at index y · (W + 1) + x.
-// Two passes: prefix sums along each row, then down each column.
+// Two passes: prefix sums along each row, then down each column, which stores each final sum
+// split at bit 16 (scene.wgsl's `Split`: the filter differences the two parts with no carry).
 
 struct Sum64 {
     lo: vec4<u32>,
@@ -40,7 +41,13 @@ fn rows(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
-// One invocation per table column x: accumulate the row sums downward.
+// A 64-bit sum as its bits 0..15 (lo) and 16..47 (hi); S < 2^48 for any texture the table's
+// binding can hold.
+fn split(a: Sum64) -> Sum64 {
+    return Sum64(a.lo & vec4<u32>(0xffffu), (a.lo >> vec4<u32>(16u)) | (a.hi << vec4<u32>(16u)));
+}
+
+// One invocation per table column x: accumulate the row sums downward, storing them split.
 @compute @workgroup_size(64)
 fn columns(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = textureDimensions(source, 0);
@@ -50,9 +57,10 @@ fn columns(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let stride = size.x + 1u;
     var acc = Sum64(vec4<u32>(0u), vec4<u32>(0u));
+    table[x] = acc;
     for (var y = 1u; y <= size.y; y++) {
         let row = table[y * stride + x];
         acc = add64(acc, row.lo, row.hi);
-        table[y * stride + x] = acc;
+        table[y * stride + x] = split(acc);
     }
 }

@@ -105,7 +105,7 @@ def test_lavapipe_anisotropy_blurs_a_one_to_one_mapping(renderer, photo):
 def test_ewa_follows_the_wrap_mode_when_minified(renderer, photo, mode):
     """Minified 2× (so EWA's tap loop runs, its linear taps wrapped by the sampler), EWA must
     still read the right neighbours across the seams: against the renderer's reference (16²
-    samples a pixel) it measured 54.6 (clamp_to_edge) to 72.2 dB (clamp_to_border); a wrap that
+    samples a pixel) it measured 52.1 (repeat) to 65.7 dB (clamp_to_border); a wrap that
     read the wrong tile, a tap half a texel off, or a loop that missed part of the ellipse falls
     far below. Bound 50 dB."""
     def render(method):
@@ -177,12 +177,13 @@ def test_the_reference_has_converged(ground_truth):
 # (method, sampler overrides, minimum PSNR, maximum FLIP): measured PSNR / FLIP on the
 # foundation plane against the 32² reference, bound with ~1 dB and ~20% margin.
 # hardware trilinear 30.04 / 0.0369 (first measured as 30.0 / 0.038); footprint assembly ×16
-# 48.0 / 0.0051; EWA ×16 47.1 / 0.0074 (39.9 / 0.0086 before its weights were matched to the
-# footprint's covariance); summed area 40.0 / 0.0097; RIP map 34.2 / 0.0177.
+# 48.0 / 0.0051; EWA ×16 47.1 / 0.0061 (0.0074 with the box's own variance and two levels,
+# 39.9 / 0.0086 before its weights were matched to the footprint's covariance); summed area
+# 40.0 / 0.0097; RIP map 34.2 / 0.0177.
 METHODS = [
     ("hardware", {}, 29.0, 0.045),
     ("footprint_assembly", {"max_anisotropy": 16}, 46.5, 0.0065),
-    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0090),
+    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0075),
     ("summed_area", {}, 38.5, 0.012),
     ("ripmap", {}, 33.0, 0.022),
 ]

@@ -157,13 +157,16 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
     return sum / n;
 }
 
-// EWA (Heckbert's elliptical weighted average, with pbrt-v4's level choice and clamp). The pixel
-// is a box, so the ground truth's filter over level 0 is that box mapped into texture space
-// (covariance M / 12, M = a aᵀ + b bᵀ in texels²) convolved with the bilinear tent (1/6 per
-// axis); EWA weighs texels with the Gaussian of the same covariance (Heckbert's resampling
-// filter: prefilter and reconstruction variances add). A texel of level l is already the mean
-// of 2^l × 2^l level-0 texels (variance (4^l - 1) / 12), so the weights at level l carry the
-// rest, floored at the tent's 1/6 texel² so a narrow axis still interpolates.
+// EWA (Heckbert's elliptical weighted average, with pbrt-v4's anisotropy clamp). The pixel is a
+// box, so the ground truth's filter over level 0 is that box mapped into texture space (M = a aᵀ
+// + b bᵀ in texels², the footprint's axes) convolved with the bilinear tent (1/6 per axis); EWA
+// weighs texels with a Gaussian standing for it (Heckbert's resampling filter: prefilter and
+// reconstruction variances add). The Gaussian's variance along an axis of width w is
+// EWA_BOX_VARIANCE · w², the one whose frequency response falls to half where the box's does
+// (matching the box's variance, w²/12, makes a Gaussian that keeps more of the band past the
+// box's cut-off and less below it; measured in docs/filtering.md). A texel of level l is already
+// the mean of 2^l × 2^l level-0 texels (variance (4^l - 1) / 12), so the weights at level l
+// carry the rest, floored at the tent's 1/6 texel² so a narrow axis still interpolates.
 
 // The covariance of the Gaussian weights at `level`, in that level's texels², as (xx, xy, yy):
 // the target's eigenvalues `lambda` (of M, clamped) moved along its unit major axis `e1`.
@@ -173,7 +176,7 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
 fn ewa_weight_covariance(lambda: vec2<f32>, e1: vec2<f32>, level: i32, side: f32) -> vec3<f32> {
     let scale = exp2(-2.0 * f32(level));
     // The truncated weights have EWA_VARIANCE_FRACTION of their Gaussian's variance.
-    var mu = max((lambda / 12.0 + 1.0 / 6.0) * scale - (1.0 - scale) / 12.0, vec2<f32>(1.0 / 6.0)) / EWA_VARIANCE_FRACTION;
+    var mu = max((lambda * EWA_BOX_VARIANCE + 1.0 / 6.0) * scale - (1.0 - scale) / 12.0, vec2<f32>(1.0 / 6.0)) / EWA_VARIANCE_FRACTION;
     mu = min(mu, vec2<f32>(max(side * side / EWA_RADIUS2, 1.0 / (6.0 * EWA_VARIANCE_FRACTION))));
     // μ1 e1 e1ᵀ + μ2 e2 e2ᵀ with e2 ⟂ e1.
     let d = mu.x - mu.y;
@@ -286,9 +289,13 @@ fn level_side(t: texture_2d<f32>, level: i32) -> f32 {
 }
 
 // EWA: the target covariance's major axis is clamped to max_aniso times its minor by
-// lengthening the minor (pbrt-v4), the level is where the minor axis spans about one texel,
-// and the two nearest levels are blended. A footprint under a texel both ways is magnified:
-// the reconstruction kernel, which is what the box of the ground truth tends to.
+// lengthening the minor (pbrt-v4), and the level is the one where the minor axis spans a few
+// texels. One level, not pbrt-v4's blend of two: the weights at a level already carry the
+// target's covariance net of the level's box, so the coarser level adds only its coarser
+// approximation, and on lavapipe it costs its whole loop in every fragment (measured: without it
+// FLIP and PSNR are the same or better on every filtering scene, in 60–75% of the time). A
+// footprint under a texel both ways is magnified: the reconstruction kernel, which is what the
+// box of the ground truth tends to.
 fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
        lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
     // M = a aᵀ + b bᵀ and its eigen decomposition (closed form for a symmetric 2×2).
@@ -304,24 +311,15 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     let aniso = max(max_aniso, 1.0);
     let minor2 = max(mean - spread, major2 / (aniso * aniso));
     // The weights' minor variance at level l stays at or above the floor while
-    // 4^l ≤ minor² / 3 + 1; the blend's coarser level is held there (EWA_LOD_OFFSET = 1) or
-    // let fall under it by the offset's remainder, trading accuracy for taps.
+    // 4^l ≤ minor² / 3 + 1; the level is EWA_LOD_OFFSET finer than the coarsest such level.
     let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) - EWA_LOD_OFFSET + bias, lod_min, lod_max), t);
     // (The slack keeps a one-texel footprint whose length rounds past 1 on the exact path.)
     if !(major2 == major2) || major2 <= 1.001 || (lod <= 0.0 && kernel != RECON_BILINEAR) {
         return reconstruct(t, 0, uv, wrap, kernel);
     }
-    let lambda = vec2<f32>(major2, minor2);
-    let l0 = i32(floor(lod));
-    let frac = lod - f32(l0);
-    let top = i32(textureNumLevels(t)) - 1;
-    let c0 = ewa_level(t, s, l0, uv, ewa_weight_covariance(lambda, e1, l0, level_side(t, l0)), wrap);
-    let colour0 = c0.sum / max(c0.weight, 1e-30);
-    if frac <= 0.0 || l0 >= top {
-        return colour0;
-    }
-    let c1 = ewa_level(t, s, l0 + 1, uv, ewa_weight_covariance(lambda, e1, l0 + 1, level_side(t, l0 + 1)), wrap);
-    return mix(colour0, c1.sum / max(c1.weight, 1e-30), frac);
+    let level = i32(floor(lod));
+    let c = ewa_level(t, s, level, uv, ewa_weight_covariance(vec2<f32>(major2, minor2), e1, level, level_side(t, level)), wrap);
+    return c.sum / max(c.weight, 1e-30);
 }
 
 // A hash of a pixel and a sample index to [0, 1)², for stratified jitter (PCG-style).

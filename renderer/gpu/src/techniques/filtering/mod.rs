@@ -21,8 +21,28 @@ pub const FILTERING_WGSL: &str = include_str!("../../../../../wgsl/filtering/fil
 pub const EWA_RADIUS2: f32 = 4.0;
 /// Entries of EWA's Gaussian weight table (pbrt-v4 uses 128).
 pub const EWA_WEIGHT_COUNT: usize = 128;
-/// How far below the coarsest level that holds EWA's minor variance the blend starts.
+/// How far below the coarsest level that holds EWA's minor variance its level is.
 pub const EWA_LOD_OFFSET: f32 = 1.0;
+
+/// The variance, per unit width², of the Gaussian EWA stands in for a box of width w with: the
+/// one whose frequency response exp(-2π²σ²f²) falls to ½ where the box's sinc(w f) does, at
+/// w f = x with sin(πx)/(πx) = ½ (x ≈ 0.6034), so σ² = ln 2 / (2π² x²) ≈ 0.0964 — where the
+/// box's own variance, 1/12, gives a Gaussian measured 1.1–1.2× the FLIP (docs/filtering.md).
+pub fn ewa_box_variance() -> f32 {
+    let pi = std::f64::consts::PI;
+    // Bisection on sinc(x) = ½ over (0, 1), where sinc falls from 1 to 0.
+    let (mut lo, mut hi) = (0.1f64, 1.0f64);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if (pi * mid).sin() / (pi * mid) > 0.5 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let x = 0.5 * (lo + hi);
+    (std::f64::consts::LN_2 / (2.0 * pi * pi * x * x)) as f32
+}
 
 /// EWA's weight table, indexed by q = dᵀ Σ⁻¹ d / EWA_RADIUS2 in [0, 1): the Gaussian
 /// exp(-q R² / 2) shifted to reach 0 at the cut (R² = 4 makes it pbrt-v4's exp(-2 q) - exp(-2)).
@@ -50,10 +70,11 @@ pub const COUNT_TAPS: bool = cfg!(feature = "tap-count");
 pub fn shader_library() -> String {
     let weights: Vec<String> = ewa_weights().iter().map(|w| format!("{w:?}")).collect();
     format!(
-        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_LOD_OFFSET: f32 = {EWA_LOD_OFFSET:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
+        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_LOD_OFFSET: f32 = {EWA_LOD_OFFSET:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_BOX_VARIANCE: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
          var<private> EWA_WEIGHTS: array<f32, {EWA_WEIGHT_COUNT}> = array<f32, {EWA_WEIGHT_COUNT}>({});\n{FILTERING_WGSL}",
         (-0.5 * EWA_RADIUS2).exp(),
         ewa_variance_fraction(),
+        ewa_box_variance(),
         weights.join(", ")
     )
 }
@@ -271,6 +292,19 @@ mod tests {
         }
         let numeric = m2 / m0;
         assert!((numeric - ewa_variance_fraction() as f64).abs() < 1e-3, "{numeric} vs {}", ewa_variance_fraction());
+    }
+
+    #[test]
+    fn ewa_box_variance_halves_the_response_where_the_box_does() {
+        let v = ewa_box_variance() as f64;
+        let pi = std::f64::consts::PI;
+        // Where the Gaussian of that variance is at half amplitude, the box's sinc is too.
+        let f = (std::f64::consts::LN_2 / (2.0 * pi * pi * v)).sqrt();
+        let sinc = (pi * f).sin() / (pi * f);
+        assert!((sinc - 0.5).abs() < 1e-5, "sinc {sinc} at {f}");
+        // Wider than the box's own variance, narrower than 1/8.
+        assert!(v > 1.0 / 12.0 && v < 0.125, "{v}");
+        assert!(shader_library().contains(&format!("const EWA_BOX_VARIANCE: f32 = {:?};", ewa_box_variance())));
     }
 
     #[test]

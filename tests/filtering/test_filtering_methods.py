@@ -183,7 +183,7 @@ def test_the_reference_has_converged(ground_truth):
 METHODS = [
     ("hardware", {}, 29.0, 0.045),
     ("footprint_assembly", {"max_anisotropy": 16}, 46.5, 0.0065),
-    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0075),
+    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0072),
     ("summed_area", {}, 38.5, 0.012),
     ("ripmap", {}, 33.0, 0.022),
 ]

@@ -17,6 +17,7 @@ def _names(node: Any) -> list[str]:
             out += [s for s in node["enum"] if isinstance(s, str)]
         if isinstance(node.get("const"), str):
             out.append(node["const"])
+        out += [t for t in map(_external_tag, node.get("oneOf") or ()) if t]
         for k, child in node.items():
             if k not in ("enum", "$defs"):
                 out += _names(child)
@@ -24,6 +25,20 @@ def _names(node: Any) -> list[str]:
         for child in node:
             out += _names(child)
     return out
+
+
+def _external_tag(branch: Any) -> str | None:
+    """The name of an externally tagged variant's branch, ``{"name": {...fields}}``: an object
+    whose one required property is its only one and is no tag (a ``const`` or ``enum``)."""
+    if not isinstance(branch, Mapping):
+        return None
+    required, props = branch.get("required"), branch.get("properties")
+    if not (isinstance(required, list) and len(required) == 1 and isinstance(props, Mapping) and len(props) == 1):
+        return None
+    field = props.get(required[0])
+    if not isinstance(field, Mapping) or "const" in field or "enum" in field:
+        return None
+    return required[0]
 
 
 def enum_of_key(schema: Mapping, vocabulary: Mapping[str, Iterable[str]]) -> dict[str, str]:
@@ -86,6 +101,9 @@ def uses(scene: Any, schema: Mapping) -> set[tuple[str, str]]:
                     walk(inst[i], sub, owner)
         for k in ("oneOf", "anyOf", "allOf"):
             for branch in node.get(k) or ():
+                tag = _external_tag(branch) if k == "oneOf" else None
+                if owner and tag and isinstance(inst, Mapping) and tag in inst and tag in names[owner]:
+                    found.add((owner, tag))
                 walk(inst, branch, owner)
 
     walk(scene, schema, None)

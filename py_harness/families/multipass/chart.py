@@ -10,6 +10,10 @@
   (depths no longer equal: the less_equal test fails in places).
 - Environment maps rendered every frame (six passes) against six images, by cube size: GPU
   time, and the error against the analytic cube lookup.
+- Environment maps with cube mip chains (:mod:`.cube_mips`): a mirror sphere reflecting six
+  checkerboards, smaller and smaller, by level-0, trilinear and anisotropic cube sampling:
+  RMSE against the NumPy ray-traced ground truth and GPU time; and whether the driver filters
+  across the faces' edges (``cube seams``).
 - A dynamic impostor captured at angle 0 against the real object as the camera orbits away:
   FLIP, and the cost of the capture and billboard passes.
 - Blending: the largest error of each operation's equations against NumPy.
@@ -37,6 +41,7 @@ from ...core.results import write_results
 from ...core.sheets import side_by_side
 from ...core.timing import render_timed
 from .. import light_maps
+from . import cube_mips as cm
 from . import scenes as mp
 
 
@@ -74,7 +79,9 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     vocab = renderer.info()["vocabulary"]
     cube_sizes = [16, 64] if quick else [16, 32, 64, 128, 256]
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
-    total = 2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes) + 2 * len(angles) + light_maps.count(quick)
+    sphere_pixels = [128, 32] if quick else [256, 128, 64, 32, 16]
+    total = (2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes)
+             + len(cm.METHODS) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
     try:
         with tqdm(total=total, desc="chart multipass", unit="render") as bar:
             # Mirrors.
@@ -137,6 +144,21 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
                     if n == cube_sizes[-1] and source == "dynamic":
                         images.append(("environment map (dynamic)", metrics.linear_to_srgb8(lin)))
                     bar.update()
+            # Cube mips: the mirror sphere minified until level 0 aliases.
+            for px in sphere_pixels:
+                truth, mask = cm.ground_truth(px, k=8 if quick else 16)
+                for method in cm.METHODS:
+                    lin, ms, st = _measure(renderer, cm.sphere_scene(method, px), work, "env_mips", frames, repeats)
+                    rows.append({"family": "environment mips", "method": method, "sweep": "sphere pixels", "value": px,
+                                 "texels_per_pixel": cm.texels_per_pixel(px), "rmse": cm.rmse(lin, truth, mask), "gpu_ms": sum(ms.values()),
+                                 "mipgen_wall_ms": sum(m.get("wall_ms", 0.0) for m in st.get("mip_generation", [])), "total_bytes": st["total_bytes"]})
+                    if px == sphere_pixels[-2]:
+                        images.append((f"cube {method}, {px}² px", metrics.linear_to_srgb8(lin)))
+                    bar.update()
+            seam = render_timed(renderer, cm.seam_scene(), base_dir=work, workdir=work, name="seam", frames=1, keep_png=False).linear
+            rows.append({"family": "cube seams", "method": "level 0", "sweep": "face edges", "value": 4, **cm.seam_mixing(seam, 256)})
+            images.append(("cube seams: 4² single-colour faces", metrics.linear_to_srgb8(seam)))
+            bar.update()
             # Impostors: captured at angle 0, seen from further and further round.
             for a in angles:
                 real, ms_real, _ = _measure(renderer, mp.impostor_scene(a, impostor=False), work, "real", frames, repeats)

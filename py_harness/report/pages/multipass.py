@@ -69,6 +69,30 @@ def measure_multipass(page: Page) -> None:
                      ylabel="share of pixels off the analytic lookup", xlog=True,
                      caption="Too small a cube moves the walls' edges in the reflection (more than 1% of the "
                              "sphere's pixels wrong).")
+    mips = [r for r in rows if r["family"] == "environment mips"]
+    if mips:
+        page.heading("environment maps with cube mip chains: the mirror sphere minified")
+        page.table(["sphere image (px)", "texels per pixel", "cube filter", "RMSE vs ray-traced truth", "GPU ms", "mipgen wall ms", "total bytes"],
+                   [[r["value"], r["texels_per_pixel"], r["method"], r["rmse"], r["gpu_ms"], r["mipgen_wall_ms"], r["total_bytes"]] for r in mips])
+        smallest = min(r["value"] for r in mips)
+        pts = []
+        for r in mips:
+            if r["value"] == smallest:
+                page.add_headline(f"cube {r['method']}", r["rmse"], f"RMSE against the ray-traced mirror sphere ({smallest}² px)",
+                                  r["gpu_ms"], "GPU ms/frame", group="cube mips", baseline="cube level 0")
+                pts.append({"label": f"cube {r['method']}", "family": "hardware", "flip": r["rmse"], "time_ms": r["gpu_ms"]})
+        front = charts.error_vs_time(pts, folder / "cube_mips.png", err_key="flip", title="cube sampling: error against time",
+                                     time_label="GPU time per frame (ms, log scale)")
+        page.figure(folder / "cube_mips.png", f"RMSE (y) against time at {smallest}² px; Pareto front: {', '.join(front)}")
+        xs = sorted({r["value"] for r in mips}, reverse=True)
+        c = {m: [next(r["rmse"] for r in mips if r["method"] == m and r["value"] == x) for x in xs] for m in sorted({r["method"] for r in mips})}
+        sweep_chart(page, folder / "cube_mips_sweep.png", xs, c, {k: [v > 0.1 for v in vs] for k, vs in c.items()},
+                     threshold=0.1, title="cube sampling: the reflection minified", xlabel="sphere image side (px, log scale; smaller = more minified)",
+                     ylabel="RMSE against the ray-traced truth", xlog=True,
+                     caption="Level-0 sampling aliases as the reflection shrinks (RMSE above 0.1); the mip chains follow it down.")
+    for r in (r for r in rows if r["family"] == "cube seams"):
+        page.table(["cube seams (4² single-colour faces, magnified)", "sphere pixels scored", "pixels blending two faces", "share"],
+                   [["level 0, bilinear", r["pixels"], r["mixed_pixels"], r["mixed_fraction"]]])
     imp = [r for r in rows if r["family"] == "impostor"]
     if imp:
         page.heading("dynamic impostors: a captured image as the view moves away")

@@ -235,6 +235,8 @@ impl Plan {
                 samplers.insert(tu.sampler.clone());
             }
         }
+        // An environment's own sampler (its cube's mips are the engine's, not a texture's).
+        samplers.extend(materials.iter().filter_map(|n| scene.materials.get(n)?.environment.as_ref()?.sampler.clone()));
         let cube_faces = materials
             .iter()
             .filter_map(|n| scene.materials.get(n)?.environment.as_ref())

@@ -21,6 +21,11 @@ pub fn is_cube(scene: &Scene, texture: &str) -> bool {
     scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
 }
 
+/// Whether an environment map's cube has a mip chain: its own sampler reads mips.
+pub fn environment_mips(scene: &Scene, env: &Environment) -> bool {
+    env.sampler.as_ref().and_then(|s| scene.samplers.get(s)).is_some_and(Sampler::reads_mips)
+}
+
 /// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
 /// or a stage reads the per-vertex ambient occlusion.
 pub fn reads_bake(m: &Material) -> bool {

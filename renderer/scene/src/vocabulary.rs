@@ -107,6 +107,16 @@ pub fn antialiasing_methods() -> Vec<String> {
     names::<Antialiasing>().into_iter().filter(|n| !grids.contains(n)).collect()
 }
 
+/// The name of an externally tagged variant's branch, `{"name": {...fields}}`: an object
+/// whose one required property is its only one and is no tag (a `const` or `enum` string).
+fn external_tag(branch: &serde_json::Value) -> Option<String> {
+    let required = branch.get("required")?.as_array()?;
+    let properties = branch.get("properties")?.as_object()?;
+    let [serde_json::Value::String(key)] = required.as_slice() else { return None };
+    let field = properties.get(key)?;
+    (properties.len() == 1 && field.get("const").is_none() && field.get("enum").is_none()).then(|| key.clone())
+}
+
 fn collect_enum_names(v: &serde_json::Value, out: &mut Vec<String>) {
     match v {
         serde_json::Value::Object(map) => {
@@ -115,6 +125,10 @@ fn collect_enum_names(v: &serde_json::Value, out: &mut Vec<String>) {
             }
             if let Some(serde_json::Value::String(s)) = map.get("const") {
                 out.push(s.clone());
+            }
+            // Externally tagged variants with fields are objects of one key: the variant's name.
+            if let Some(serde_json::Value::Array(branches)) = map.get("oneOf") {
+                out.extend(branches.iter().filter_map(external_tag));
             }
             // Named types used inside the enum live in `$defs`: their names are not its own.
             for (k, child) in map {

@@ -171,6 +171,29 @@ impl Engine {
                 keys.sats.insert(name.clone(), key);
             }
         }
+        // A static environment cube, made for each request (its faces are the request's).
+        let environment = r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next();
+        if let Some((env, EnvironmentSource::Static { faces })) = environment.map(|e| (e, &e.source)) {
+            let first = &scene.textures[&faces[0]];
+            let mips = footprint_scene::uses::environment_mips(scene, env).then_some((first.mip_kernel, first.mip_generation));
+            let images: [&footprint_cpu::image::Rgba8; 6] = std::array::from_fn(|i| &*p.textures[&faces[i]].image);
+            let (texture, record, reports) = crate::techniques::multipass::cube_mips::upload_static_cube(
+                &self.gpu,
+                &mut self.techniques.mipgen,
+                images,
+                p.textures[&faces[0]].srgb,
+                mips,
+            )?;
+            for mut report in reports {
+                report.generation["texture"] = json!("static environment cube");
+                if let Some(mut pass) = report.pass {
+                    pass["texture"] = json!("static environment cube");
+                    keys.mip_passes.push(pass);
+                }
+                keys.mip_made.push(report.generation);
+            }
+            keys.environment_cube = Some((texture, record));
+        }
         for name in &r.plan.samplers {
             let (key, reused) = self.ensure_sampler(&scene.samplers[name]);
             ledger.add(json!({"kind": "sampler", "label": name, "bytes": 0}), reused);
@@ -371,7 +394,7 @@ impl Engine {
         let impostor = self.sampled_target_group(r, extra_textures, "impostor texture", ledger);
         let capture =
             r.graph.capture.map(|view| self.view_group(r.scene, geometry, view, "impostor frame uniforms", "impostor capture", ledger));
-        let environment = self.environment_group(r, extra_textures, ledger);
+        let environment = self.environment_group(r, keys, extra_textures, ledger);
         BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment }
     }
 
@@ -553,8 +576,14 @@ impl Engine {
 
     /// The environment cube of a shiny material: the dynamic one's target, or a static one
     /// made here from its six textures.
-    fn environment_group(&self, r: &Request, extra_textures: &[Option<(usize, bool)>], ledger: &mut Ledger) -> Option<wgpu::BindGroup> {
-        let (p, scene, device) = (r.p, r.scene, &self.gpu.device);
+    fn environment_group(
+        &self,
+        r: &Request,
+        keys: &TextureKeys,
+        extra_textures: &[Option<(usize, bool)>],
+        ledger: &mut Ledger,
+    ) -> Option<wgpu::BindGroup> {
+        let (scene, device) = (r.scene, &self.gpu.device);
         r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next().map(|env| {
             let view = match &env.source {
                 EnvironmentSource::Dynamic { .. } => {
@@ -564,30 +593,36 @@ impl Engine {
                         ..Default::default()
                     })
                 }
-                EnvironmentSource::Static { faces } => {
-                    let first = &p.textures[&faces[0]];
-                    let layers: Vec<&[u8]> = faces.iter().map(|f| p.textures[f].image.texels.as_slice()).collect();
-                    let (tex, desc) =
-                        self.gpu.rgba8_layers("static environment cube", first.image.width, first.image.height, first.srgb, &layers);
-                    ledger.add(texture_record("static environment cube", "environment cube", &desc), false);
+                EnvironmentSource::Static { .. } => {
+                    let (tex, record) = keys.environment_cube.as_ref().expect("made with the textures");
+                    ledger.add(record.clone(), false);
                     tex.create_view(&wgpu::TextureViewDescriptor {
                         dimension: Some(wgpu::TextureViewDimension::Cube),
                         ..Default::default()
                     })
                 }
             };
-            ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
-            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                ..Default::default()
-            });
+            // The scene's sampler when the environment names one (listed with the scene's
+            // samplers), else bilinear at level 0.
+            let own;
+            let sampler = match &env.sampler {
+                Some(name) => &self.samplers[&keys.samplers[name]],
+                None => {
+                    ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
+                    own = device.create_sampler(&wgpu::SamplerDescriptor {
+                        mag_filter: wgpu::FilterMode::Linear,
+                        min_filter: wgpu::FilterMode::Linear,
+                        ..Default::default()
+                    });
+                    &own
+                }
+            };
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment cube"),
                 layout: &self.techniques.multipass.environment_layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) },
-                    wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) },
+                    wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             })
         })
@@ -922,6 +957,8 @@ struct TextureKeys {
     /// The `summed_area` (GPU) and `ripmap` (CPU) builds of the tables and atlases made for
     /// this request: once per texture, then cached, so never in a frame's time.
     table_passes: Vec<serde_json::Value>,
+    /// A static environment map's cube (and its record, listed where the bind group is made).
+    environment_cube: Option<(wgpu::Texture, serde_json::Value)>,
 }
 
 /// A request's meshes, instances and uniforms on the GPU.

@@ -159,6 +159,33 @@ fn check_environment(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
                         p.push((format!("/environment/source/static/faces/{i}"), unknown("texture", f, s.textures.keys())));
                     }
                 }
+                // The faces' chains are made alike, one per cube layer.
+                if let Some(t0) = s.textures.get(&faces[0]) {
+                    for (i, f) in faces.iter().enumerate().skip(1) {
+                        if s.textures.get(f).is_some_and(|t| (t.mip_kernel, t.mip_generation) != (t0.mip_kernel, t0.mip_generation)) {
+                            p.push((
+                                format!("/environment/source/static/faces/{i}"),
+                                format!("\"{f}\" makes its mips unlike face 0's \"{}\" (mip_kernel, mip_generation)", faces[0]),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(name) = &env.sampler {
+            match s.samplers.get(name) {
+                None => p.push(("/environment/sampler".into(), unknown("sampler", name, s.samplers.keys()))),
+                Some(sm) => {
+                    if sm.method != crate::SamplerMethod::Hardware {
+                        p.push(("/environment/sampler".into(), format!("\"{name}\" has method {}; a cube is filtered by the hardware sampler", crate::vocabulary::serde_name(&sm.method))));
+                    }
+                    if sm.reads_mips() && matches!(env.source, EnvironmentSource::Dynamic { .. }) {
+                        p.push(("/environment/sampler".into(), format!("\"{name}\" reads mips (lod_max_clamp > 0); a dynamic cube has no mip chain")));
+                    }
+                    if sm.lod_bias != 0.0 {
+                        p.push(("/environment/sampler".into(), format!("\"{name}\" has a lod_bias; the environment lookup applies none")));
+                    }
+                }
             }
         }
     }

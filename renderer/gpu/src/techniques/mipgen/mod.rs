@@ -154,6 +154,19 @@ impl MipGen {
         srgb: bool,
         kernel: MipKernel,
     ) -> Result<MipReport, Failure> {
+        self.generate_layer(gpu, texture, 0, (w, h), srgb, kernel)
+    }
+
+    /// `generate` for array layer `layer` of `texture` alone (a cube map's face).
+    pub fn generate_layer(
+        &self,
+        gpu: &Gpu,
+        texture: &wgpu::Texture,
+        layer: u32,
+        (w, h): (u32, u32),
+        srgb: bool,
+        kernel: MipKernel,
+    ) -> Result<MipReport, Failure> {
         let t0 = Instant::now();
         let device = &gpu.device;
         let levels = image::mips::mip_level_count(w, h);
@@ -194,8 +207,11 @@ impl MipGen {
         let base = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some("mipgen level 0"),
             format: Some(wgpu::TextureFormat::Rgba8Unorm),
+            dimension: Some(wgpu::TextureViewDimension::D2),
             base_mip_level: 0,
             mip_level_count: Some(1),
+            base_array_layer: layer,
+            array_layer_count: Some(1),
             ..Default::default()
         });
         let groups = self.level_groups(device, levels, stride, [&uniform, &float_a, &float_b, &tables, &packed], &base);
@@ -254,7 +270,12 @@ impl MipGen {
                     buffer: &packed,
                     layout: wgpu::TexelCopyBufferLayout { offset, bytes_per_row: Some(row_bytes), rows_per_image: Some(dh) },
                 },
-                wgpu::TexelCopyTextureInfo { texture, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: level,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
+                    aspect: wgpu::TextureAspect::All,
+                },
                 wgpu::Extent3d { width: dw, height: dh, depth_or_array_layers: 1 },
             );
         }

@@ -4,6 +4,8 @@
 //! passes that render a mirror's or an environment's texture are the frame graph's
 //! (`footprint_cpu::graph`).
 
+pub mod cube_mips;
+
 use crate::bind_layout::{entry, texture, uniform, FILTERING_SAMPLER};
 use footprint_cpu::uniforms::StageUniform;
 use footprint_scene::limits::MAX_TEXTURE_SLOTS;

@@ -1,0 +1,164 @@
+//! A static environment cube with a mip chain per face: the six face images as the layers of
+//! one cube texture, each layer's levels made like a 2D texture's — by `mipgen`'s compute
+//! passes (one per face, on that layer alone) or by the CPU reference (`image::mips::mip_chain`)
+//! — so a face's chain is exactly the chain its image would get as a 2D texture. Faces are
+//! filtered on their own (clamp to edge at the face's border, as the 2D kernels do): a coarse
+//! level's texel at a cube edge does not average the neighbouring face's texels, which is
+//! where cube mip chains show seams.
+
+use crate::device::Gpu;
+use crate::techniques::mipgen::MipGen;
+use crate::util::MipReport;
+use footprint_cpu::image::{self, Rgba8};
+use footprint_scene::error::Failure;
+use footprint_scene::{MipGeneration, MipKernel};
+use serde_json::json;
+use std::time::Instant;
+
+/// The six faces (+x, −x, +y, −y, +z, −z; square, one size, one colour space) as one cube
+/// texture, with every level when `mips` says how to make them. Returns the texture, its
+/// record for the stats and the report of each chain made (one per face).
+pub fn upload_static_cube(
+    gpu: &Gpu,
+    mipgen: &mut Option<MipGen>,
+    faces: [&Rgba8; 6],
+    srgb: bool,
+    mips: Option<(MipKernel, MipGeneration)>,
+) -> Result<(wgpu::Texture, serde_json::Value, Vec<MipReport>), Failure> {
+    let side = faces[0].width;
+    let levels = if mips.is_some() { image::mips::mip_level_count(side, side) } else { 1 };
+    let mut method = mips.map(|(_, g)| g);
+    let mut fallback = None;
+    if levels > 1 && method == Some(MipGeneration::Gpu) {
+        if let Some(why) = MipGen::unsupported(&gpu.device, side, side) {
+            (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
+        }
+    }
+    let gpu_made = levels > 1 && method == Some(MipGeneration::Gpu);
+    let desc = wgpu::TextureDescriptor {
+        label: Some("static environment cube"),
+        size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 6 },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
+        // COPY_SRC: the tests read every face's levels back.
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | if levels > 1 { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() },
+        // mipgen reads level 0's raw bytes through an rgba8unorm view.
+        view_formats: if gpu_made && srgb { &[wgpu::TextureFormat::Rgba8Unorm] } else { &[] },
+    };
+    let texture = gpu.device.create_texture(&desc);
+    let write = |layer: u32, level: u32, l: &Rgba8| {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level,
+                origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
+                aspect: wgpu::TextureAspect::All,
+            },
+            &l.texels,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * l.width), rows_per_image: Some(l.height) },
+            wgpu::Extent3d { width: l.width, height: l.height, depth_or_array_layers: 1 },
+        );
+    };
+    let mut reports = Vec::new();
+    for (layer, face) in (0u32..).zip(faces) {
+        write(layer, 0, face);
+        let Some((kernel, _)) = mips.filter(|_| levels > 1) else { continue };
+        let mut report = if gpu_made {
+            mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate_layer(gpu, &texture, layer, (side, side), srgb, kernel)?
+        } else {
+            let t0 = Instant::now();
+            let chain = image::mips::mip_chain(face, srgb, kernel);
+            let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
+            for (level, l) in (0u32..).zip(&chain).skip(1) {
+                write(layer, level, l);
+            }
+            MipReport {
+                pass: None,
+                generation: json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback}),
+            }
+        };
+        report.generation["face"] = json!(layer);
+        if let Some(pass) = &mut report.pass {
+            pass["face"] = json!(layer);
+        }
+        reports.push(report);
+    }
+    let mut record = crate::util::texture_record("static environment cube", "environment cube", &desc);
+    if let (true, Some((kernel, _))) = (levels > 1, mips) {
+        record["mip_kernel"] = json!(kernel);
+        record["mip_generation"] = json!(method);
+    }
+    Ok((texture, record, reports))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use footprint_cpu::budget::COPY_ROW_ALIGNMENT;
+    use footprint_cpu::image::mips::level_size;
+    use footprint_scene::Procedural;
+
+    /// Level `level` of layer `layer`, read back.
+    fn read(gpu: &Gpu, tex: &wgpu::Texture, layer: u32, level: u32) -> Rgba8 {
+        let (w, h) = level_size(tex.width(), tex.height(), level);
+        let row = (4 * w).next_multiple_of(COPY_ROW_ALIGNMENT);
+        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: tex,
+                mip_level: level,
+                origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo { buffer: &buf, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) } },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        gpu.queue.submit([enc.finish()]);
+        let bytes = crate::util::map_read(gpu, &buf).unwrap();
+        Rgba8 { width: w, height: h, texels: bytes.chunks_exact(row as usize).flat_map(|r| &r[..(4 * w) as usize]).copied().collect() }
+    }
+
+    #[test]
+    fn every_face_chain_on_the_gpu_is_the_cpu_reference_within_one_level() {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        let gpu = match Gpu::new(None) {
+            Ok(g) => g,
+            Err(e) => {
+                eprintln!("SKIPPED: GPU cube mip tests need a Vulkan adapter (lavapipe is enough): {e}");
+                return;
+            }
+        };
+        // Six different faces (a face's chain written into another layer would show), odd side.
+        let side = 37;
+        let faces: Vec<Rgba8> = (0..6)
+            .map(|seed| image::procedural::procedural(&Procedural::ValueNoise { size: [side, side], cell: 8, octaves: 3, seed }, true))
+            .collect();
+        let faces: [&Rgba8; 6] = std::array::from_fn(|i| &faces[i]);
+        let mut mipgen = None;
+        for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
+            let (tex, record, reports) = upload_static_cube(&gpu, &mut mipgen, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
+            assert_eq!(record["mip_generation"], "gpu");
+            assert_eq!(reports.len(), 6);
+            for (layer, face) in (0u32..).zip(faces) {
+                let want = image::mips::mip_chain(face, true, kernel);
+                for (level, c) in (0u32..).zip(&want) {
+                    let g = read(&gpu, &tex, layer, level);
+                    let d = g.texels.iter().zip(&c.texels).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+                    assert!(d <= 1, "{kernel:?} face {layer} level {level}: {d}/255 off the CPU reference");
+                }
+            }
+        }
+    }
+}

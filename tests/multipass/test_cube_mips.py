@@ -1,0 +1,93 @@
+"""Environment maps with cube mip chains: the mirror sphere of six checkerboards against its
+NumPy ray-traced ground truth, level-0 against trilinear and anisotropic cube sampling; the
+faces' chains made on the GPU against the CPU reference; the cube's bytes with its chain; what
+lavapipe does at the faces' edges; bad environment samplers named by their pointer."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from py_harness.families.multipass import cube_mips as cm
+from support.checks import validation_problems
+
+# Minified ~10 texels a pixel at the sphere's centre: level 0 aliases, the chains do not.
+PIXELS = 64
+
+
+def cube_record(stats):
+    return next(r for r in stats["resources"] if r["label"] == "static environment cube")
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return cm.ground_truth(PIXELS, k=8)
+
+
+@pytest.fixture(scope="module")
+def errors(renderer, truth):
+    rgb, mask = truth
+    out = {}
+    for method in cm.METHODS:
+        res = renderer.render(cm.sphere_scene(method, PIXELS), linear=True, stats=True)
+        out[method] = (cm.rmse(res.linear, rgb, mask), res.stats)
+    return out
+
+
+def test_cube_mips_beat_level_zero_against_the_ray_traced_sphere(errors):
+    level0, trilinear, aniso = (errors[m][0] for m in cm.METHODS)
+    # Measured on lavapipe (k = 8): level 0 0.331, trilinear 0.033, anisotropic 0.073 RMSE.
+    # Each bound leaves about 2× margin on its own measurement.
+    assert level0 > 0.2, level0  # the sweep's failure region: level 0 aliases here
+    assert trilinear < 0.06 and trilinear < 0.2 * level0, (trilinear, level0)
+    assert aniso < 0.15 and aniso < 0.45 * level0, (aniso, level0)
+
+
+def test_the_cube_carries_its_chain_and_a_scene_without_a_sampler_none(errors):
+    side = 256
+    chain = sum(4 * max(side >> k, 1) ** 2 for k in range(9))
+    mipped = cube_record(errors["trilinear"][1])
+    assert (mipped["mip_levels"], mipped["bytes"], mipped["mip_generation"]) == (9, 6 * chain, "gpu")
+    made = [m for m in errors["trilinear"][1]["mip_generation"] if m["texture"] == "static environment cube"]
+    assert sorted(m["face"] for m in made) == list(range(6)) and {m["method"] for m in made} == {"gpu"}
+    assert sum(p["name"] == "mipgen" for p in errors["trilinear"][1]["passes"]) == 6
+    plain = errors["level 0"][1]
+    assert (cube_record(plain)["mip_levels"], cube_record(plain)["bytes"]) == (1, 6 * 4 * side * side)
+    assert not plain["mip_generation"] and not any(p["name"] == "mipgen" for p in plain["passes"])
+    assert any(r["label"] == "environment sampler" for r in plain["resources"])
+
+
+def test_gpu_and_cpu_face_chains_render_alike(renderer, errors):
+    cpu = renderer.render(cm.sphere_scene("trilinear", PIXELS, mip_generation="cpu"), linear=True, stats=True)
+    assert cube_record(cpu.stats)["mip_generation"] == "cpu"
+    gpu = renderer.render(cm.sphere_scene("trilinear", PIXELS), linear=True)
+    # The chains agree within 1/255 per texel (the Rust test reads every level back); filtered,
+    # the images measured identical here: the bound is one 8-bit step in linear light.
+    assert np.max(np.abs(cpu.linear - gpu.linear)) <= 1.0 / 255 + 1e-6
+
+
+def test_lavapipe_filters_across_cube_face_edges(renderer):
+    """Seamless cube filtering: on a magnified sphere of six single-colour 4² faces, bilinear
+    lookups near an edge blend the two faces (a clamp to the face would leave a hard step
+    and no blended pixel). Measured: 26% of the scored pixels blend two faces."""
+    res = renderer.render(cm.seam_scene(), linear=True)
+    seam = cm.seam_mixing(res.linear, 256)
+    assert seam["mixed_fraction"] > 0.1, seam
+
+
+def test_bad_environment_samplers_are_named_by_their_pointer(renderer):
+    scene = cm.sphere_scene("trilinear", 16)
+    unknown = copy.deepcopy(scene)
+    unknown["materials"]["shiny"]["environment"]["sampler"] = "nope"
+    assert ": /materials/shiny/environment/sampler: " in validation_problems(renderer, unknown)
+    shader = copy.deepcopy(scene)
+    shader["samplers"]["environment"]["method"] = "ewa"
+    assert "hardware sampler" in validation_problems(renderer, shader)
+    dynamic = copy.deepcopy(scene)
+    dynamic["materials"]["shiny"]["environment"]["source"] = {"dynamic": {"size": 16}}
+    assert "a dynamic cube has no mip chain" in validation_problems(renderer, dynamic)
+    mixed = copy.deepcopy(scene)
+    mixed["textures"]["face3"]["mip_kernel"] = "lanczos3"
+    assert ": /materials/shiny/environment/source/static/faces/3: " in validation_problems(renderer, mixed)

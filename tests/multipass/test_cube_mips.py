@@ -68,6 +68,22 @@ def test_gpu_and_cpu_face_chains_render_alike(renderer, errors):
     assert np.max(np.abs(cpu.linear - gpu.linear)) <= 1.0 / 255 + 1e-6
 
 
+def test_a_dynamic_cube_gets_its_chain_after_its_six_passes(renderer, truth):
+    """The checkerboards as walls round the sphere, rendered into the cube every frame: with a
+    mip sampler the chain follows the six passes and scores as the static cube's does
+    (measured: 0.0332 RMSE both, against 0.331 at level 0)."""
+    rgb, mask = truth
+    res = renderer.render(cm.dynamic_sphere_scene("trilinear", PIXELS), linear=True, stats=True)
+    names = [p["name"] for p in res.stats["passes"]]
+    assert names[-2:] == ["environment mips", "main"] and names.index("environment -z") == len(names) - 3
+    cube = next(r for r in res.stats["resources"] if r["label"] == "environment cube")
+    assert (cube["mip_levels"], cube["bytes"]) == (9, 6 * 8 * sum(max(256 >> k, 1) ** 2 for k in range(9)))
+    assert cm.rmse(res.linear, rgb, mask) < 0.06
+    plain = renderer.render(cm.dynamic_sphere_scene("level 0", PIXELS), stats=True).stats
+    assert "environment mips" not in [p["name"] for p in plain["passes"]]
+    assert next(r for r in plain["resources"] if r["label"] == "environment cube")["mip_levels"] == 1
+
+
 def test_lavapipe_filters_across_cube_face_edges(renderer):
     """Seamless cube filtering: on a magnified sphere of six single-colour 4² faces, bilinear
     lookups near an edge blend the two faces (a clamp to the face would leave a hard step
@@ -85,9 +101,9 @@ def test_bad_environment_samplers_are_named_by_their_pointer(renderer):
     shader = copy.deepcopy(scene)
     shader["samplers"]["environment"]["method"] = "ewa"
     assert "hardware sampler" in validation_problems(renderer, shader)
-    dynamic = copy.deepcopy(scene)
-    dynamic["materials"]["shiny"]["environment"]["source"] = {"dynamic": {"size": 16}}
-    assert "a dynamic cube has no mip chain" in validation_problems(renderer, dynamic)
+    biased = copy.deepcopy(scene)
+    biased["samplers"]["environment"]["lod_bias"] = 1.0
+    assert "lod_bias" in validation_problems(renderer, biased)
     mixed = copy.deepcopy(scene)
     mixed["textures"]["face3"]["mip_kernel"] = "lanczos3"
     assert ": /materials/shiny/environment/source/static/faces/3: " in validation_problems(renderer, mixed)

@@ -11,7 +11,8 @@
 - Environment maps rendered every frame (six passes) against six images, by cube size: GPU
   time, and the error against the analytic cube lookup.
 - Environment maps with cube mip chains (:mod:`.cube_mips`): a mirror sphere reflecting six
-  checkerboards, smaller and smaller, by level-0, trilinear and anisotropic cube sampling:
+  checkerboards, smaller and smaller, by level-0, trilinear and anisotropic cube sampling of
+  six images, and level-0 and trilinear sampling of the same cube rendered every frame:
   RMSE against the NumPy ray-traced ground truth and GPU time; and whether the driver filters
   across the faces' edges (``cube seams``).
 - A dynamic impostor captured at angle 0 against the real object as the camera orbits away:
@@ -81,7 +82,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
     sphere_pixels = [128, 32] if quick else [256, 128, 64, 32, 16]
     total = (2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes)
-             + len(cm.METHODS) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
+             + (len(cm.METHODS) + 2) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
     try:
         with tqdm(total=total, desc="chart multipass", unit="render") as bar:
             # Mirrors.
@@ -147,8 +148,9 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
             # Cube mips: the mirror sphere minified until level 0 aliases.
             for px in sphere_pixels:
                 truth, mask = cm.ground_truth(px, k=8 if quick else 16)
-                for method in cm.METHODS:
-                    lin, ms, st = _measure(renderer, cm.sphere_scene(method, px), work, "env_mips", frames, repeats)
+                for method, sc in [*((m, cm.sphere_scene(m, px)) for m in cm.METHODS),
+                                   *((f"dynamic {m}", cm.dynamic_sphere_scene(m, px)) for m in ("level 0", "trilinear"))]:
+                    lin, ms, st = _measure(renderer, sc, work, "env_mips", frames, repeats)
                     rows.append({"family": "environment mips", "method": method, "sweep": "sphere pixels", "value": px,
                                  "texels_per_pixel": cm.texels_per_pixel(px), "rmse": cm.rmse(lin, truth, mask), "gpu_ms": sum(ms.values()),
                                  "mipgen_wall_ms": sum(m.get("wall_ms", 0.0) for m in st.get("mip_generation", [])), "total_bytes": st["total_bytes"]})

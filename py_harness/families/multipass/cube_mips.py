@@ -4,7 +4,9 @@ smaller until level-0 sampling aliases, by each cube filter:
 
 - ``level 0``: the environment without a sampler, bilinear at level 0 (no mips), as before;
 - ``trilinear``: a sampler with linear filters and mips, each face's chain made on the GPU;
-- ``anisotropic``: the same with ``max_anisotropy`` 16.
+- ``anisotropic``: the same with ``max_anisotropy`` 16;
+- the same cube as walls round the sphere, rendered every frame (``dynamic_sphere_scene``),
+  at level 0 and with its chain made after the six passes.
 
 Also the faces' seams: whether the driver filters across a cube's face edges (seamless cube
 filtering), measured on a magnified sphere whose faces are single colours."""
@@ -55,6 +57,33 @@ def sphere_scene(method: str, pixels: int, face: int = 256, cells: int = 32, col
         "materials": {"shiny": {"shading": "unlit", "base_color": [0.2, 0.2, 0.2, 1.0], "environment": env}},
         "objects": [{"mesh": {"sphere": {"radius": 0.5, "segments": 128, "rings": 64}}, "material": "shiny"}],
     }
+
+
+# Each face's signed (major, sc, tc) axes: WebGPU's face selection (oracle._SC_TC).
+def _face_axes(face: int):
+    major = np.zeros(3)
+    major[face // 2] = 1.0 if face % 2 == 0 else -1.0
+    (si, ss), (ti, ts) = oracle._SC_TC[face]
+    sc, tc = np.zeros(3), np.zeros(3)
+    sc[si], tc[ti] = ss, ts
+    return major, sc, tc
+
+
+def dynamic_sphere_scene(method: str, pixels: int, face: int = 256, cells: int = 32) -> dict:
+    """sphere_scene's checkerboards as the walls of a box (half-size 3) round the sphere, its
+    cube rendered every frame (`dynamic`, `face`² faces): each wall is laid out as its cube face
+    sees it from the centre, read nearest at level 0, so the six passes draw the static scene's
+    faces texel for texel and the same ground truth holds."""
+    sc = sphere_scene(method, pixels, face=face, cells=cells)
+    env = sc["materials"]["shiny"]["environment"]
+    env["source"] = {"dynamic": {"size": face}}
+    sc["samplers"]["walls"] = {"lod_max_clamp": 0.0}
+    for i in range(6):
+        major, s_axis, t_axis = _face_axes(i)
+        corners = [(3 * (major + (2 * u - 1) * s_axis + (2 * v - 1) * t_axis)).tolist() for u, v in ((0, 0), (1, 0), (1, 1), (0, 1))]
+        sc["materials"][f"wall{i}"] = {"shading": "unlit", "base_color_texture": {"texture": f"face{i}", "sampler": "walls"}}
+        sc["objects"].append({"mesh": {"quad": {"corners": corners, "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]]}}, "material": f"wall{i}"})
+    return sc
 
 
 def ground_truth(pixels: int, cells: int = 32, k: int = 16, colours=FACE_COLOURS):

@@ -121,12 +121,15 @@ pub struct Target {
     pub read_back: bool,
     /// Array layers (6 for a cube map).
     pub layers: u32,
+    /// Mip levels (a dynamic environment cube read through a sampler with mips has its chain,
+    /// made after its six passes by `environment mips`; 1 everywhere else).
+    pub mip_levels: u32,
 }
 
 impl Target {
     /// Targets with the same key can share one texture.
-    pub fn key(&self) -> (TargetFormat, u32, u32, bool, bool, u32) {
-        (self.format, self.width, self.height, self.sampled, self.read_back, self.layers)
+    pub fn key(&self) -> (TargetFormat, u32, u32, bool, bool, u32, u32) {
+        (self.format, self.width, self.height, self.sampled, self.read_back, self.layers, self.mip_levels)
     }
 }
 
@@ -191,7 +194,16 @@ impl Graph {
         let aspect = w as f32 / h as f32;
         let (view, proj) = camera_matrices(&scene.camera, aspect);
         let mut targets = vec![
-            Target { name: "colour target", format: TargetFormat::Colour, width: w, height: h, sampled: false, read_back: true, layers: 1 },
+            Target {
+                name: "colour target",
+                format: TargetFormat::Colour,
+                width: w,
+                height: h,
+                sampled: false,
+                read_back: true,
+                layers: 1,
+                mip_levels: 1,
+            },
             Target {
                 name: "depth target",
                 format: TargetFormat::Depth(DepthFormat::Depth32),
@@ -200,6 +212,7 @@ impl Graph {
                 sampled: false,
                 read_back: false,
                 layers: 1,
+                mip_levels: 1,
             },
         ];
         let frame = Frame::new(p, scene, samples);
@@ -338,7 +351,9 @@ impl<'a> Frame<'a> {
         let (p, scene) = (self.p, self.scene);
         let mut faces = Vec::new();
         if let Some(b) = self.shiny {
-            if let Some(EnvironmentSource::Dynamic { size }) = self.material(b).environment.as_ref().map(|e| &e.source) {
+            let env = self.material(b).environment.as_ref();
+            if let Some(EnvironmentSource::Dynamic { size }) = env.map(|e| &e.source) {
+                let mips = env.is_some_and(|e| footprint_scene::uses::environment_mips(scene, e));
                 let centre =
                     object_matrix(&scene.objects[p.batches[b].objects[0]].transform).unwrap_or(Mat4::IDENTITY).transform_point3(Vec3::ZERO);
                 let (c, d) = (targets.len(), targets.len() + 1);
@@ -350,6 +365,7 @@ impl<'a> Frame<'a> {
                     sampled: true,
                     read_back: false,
                     layers: 6,
+                    mip_levels: if mips { crate::image::mips::mip_level_count(*size, *size) } else { 1 },
                 });
                 targets.push(Target {
                     name: "environment depth",
@@ -359,6 +375,7 @@ impl<'a> Frame<'a> {
                     sampled: false,
                     read_back: false,
                     layers: 1,
+                    mip_levels: 1,
                 });
                 for (i, name) in CUBE_FACES.iter().enumerate() {
                     let (view, proj) = cube_face_camera(i, centre, scene.camera.near, scene.camera.far);
@@ -440,6 +457,7 @@ impl<'a> Frame<'a> {
             sampled: true,
             read_back: false,
             layers: 1,
+            mip_levels: 1,
         });
         targets.push(Target {
             name: "impostor depth",
@@ -449,6 +467,7 @@ impl<'a> Frame<'a> {
             sampled: false,
             read_back: false,
             layers: 1,
+            mip_levels: 1,
         });
         let draws = vec![self.draw(cb, 0..1, self.key(cb, DepthFormat::Depth32), View::Capture)];
         passes.push(Pass {
@@ -493,6 +512,7 @@ impl<'a> Frame<'a> {
                         sampled: true,
                         read_back: false,
                         layers: 1,
+                        mip_levels: 1,
                     });
                     targets.push(Target {
                         name: "mirror depth",
@@ -502,6 +522,7 @@ impl<'a> Frame<'a> {
                         sampled: false,
                         read_back: false,
                         layers: 1,
+                        mip_levels: 1,
                     });
                     let draws = self.everything(reflected_view, View::Reflected, DepthFormat::Depth32, StencilUse::None);
                     passes.push(Pass {
@@ -528,6 +549,7 @@ impl<'a> Frame<'a> {
                         sampled: false,
                         read_back: false,
                         layers: 1,
+                        mip_levels: 1,
                     });
                     let mark = PipelineKey {
                         shader: plain,
@@ -792,7 +814,7 @@ mod tests {
     use super::*;
 
     fn t(name: &'static str, format: TargetFormat, read_back: bool) -> Target {
-        Target { name, format, width: 8, height: 8, sampled: false, read_back, layers: 1 }
+        Target { name, format, width: 8, height: 8, sampled: false, read_back, layers: 1, mip_levels: 1 }
     }
     fn pass(colour: usize, depth: usize) -> Pass {
         Pass {

@@ -99,6 +99,15 @@ impl Engine {
         let mut passes = keys.mip_passes;
         passes.extend(keys.table_passes);
         passes.extend(pass_records(&r, group2.as_ref(), &timings));
+        if let Some(t) = r.graph.targets.iter().find(|t| t.name == "environment cube" && t.mip_levels > 1) {
+            // Untimed (it shares the frame's encoder; the face passes around it are timed).
+            let at = passes.iter().position(|p| p["name"] == ENVIRONMENT_LAST_FACE).map_or(passes.len(), |i| i + 1);
+            passes.insert(
+                at,
+                json!({"name": "environment mips", "kind": "compute", "gpu_time_ms": null, "kernel": MipKernel::Box,
+                       "levels": t.mip_levels, "dispatches": t.mip_levels - 1, "reads": ["environment cube"]}),
+            );
+        }
         let mut stats = self.stats(&r, passes, &ledger, &timings, compiled);
         // The chains made for this frame (GPU or CPU), with their wall times.
         stats["mip_generation"] = json!(keys.mip_made);
@@ -170,6 +179,9 @@ impl Engine {
                 }
                 keys.sats.insert(name.clone(), key);
             }
+        }
+        if r.graph.targets.iter().any(|t| t.mip_levels > 1) && self.techniques.multipass.dynamic_mips.is_none() {
+            self.techniques.multipass.dynamic_mips = Some(crate::techniques::multipass::cube_mips::DynamicCubeMips::new(&self.gpu.device));
         }
         // A static environment cube, made for each request (its faces are the request's).
         let environment = r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next();
@@ -395,7 +407,11 @@ impl Engine {
         let capture =
             r.graph.capture.map(|view| self.view_group(r.scene, geometry, view, "impostor frame uniforms", "impostor capture", ledger));
         let environment = self.environment_group(r, keys, extra_textures, ledger);
-        BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment }
+        let environment_mips = self.techniques.multipass.dynamic_mips.as_ref().and_then(|m| {
+            let t = r.graph.targets.iter().position(|t| t.name == "environment cube" && t.mip_levels > 1)?;
+            Some(m.chain(&self.gpu.device, self.target_texture(r, extra_textures, t)))
+        });
+        BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment, environment_mips }
     }
 
     /// Group 0: `frame` (the camera's uniforms), the material slots and the instances.
@@ -679,6 +695,7 @@ impl Engine {
                             dimension: Some(wgpu::TextureViewDimension::D2),
                             base_array_layer: l,
                             array_layer_count: Some(1),
+                            mip_level_count: Some(1),
                             ..Default::default()
                         })
                     })
@@ -754,6 +771,9 @@ impl Engine {
         }
         for (pi, gp) in r.graph.passes.iter().enumerate() {
             self.encode_graph_pass(r, res, gp, slot.map(|s| s + 2 * pi as u32), encoder);
+            if let (Some(chain), ENVIRONMENT_LAST_FACE) = (&res.groups.environment_mips, gp.name) {
+                self.techniques.multipass.dynamic_mips.as_ref().expect("made with the chain").encode(chain, encoder);
+            }
         }
         if let (Some(post), Some(aa_t)) = (&self.techniques.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
@@ -977,6 +997,9 @@ struct Geometry {
 }
 
 /// The bind groups of a request's draws.
+/// The last of a dynamic environment cube's six passes: its mip chain follows it.
+const ENVIRONMENT_LAST_FACE: &str = "environment -z";
+
 struct BindGroups {
     /// Group 0 with the camera: one per supersampling sample, else one.
     camera: Vec<wgpu::BindGroup>,
@@ -990,6 +1013,8 @@ struct BindGroups {
     mirror: Option<wgpu::BindGroup>,
     impostor: Option<wgpu::BindGroup>,
     environment: Option<wgpu::BindGroup>,
+    /// A dynamic cube's mip chain, made after its last face's pass.
+    environment_mips: Option<crate::techniques::multipass::cube_mips::DynamicCubeChain>,
 }
 
 impl BindGroups {

@@ -140,7 +140,7 @@ struct Targets {
 /// The texture of one of the frame graph's targets beyond the colour and depth targets,
 /// kept for later frames (`passes::Target::key` says which targets it can serve).
 struct PooledTarget {
-    key: (TargetFormat, u32, u32, bool, bool, u32),
+    key: (TargetFormat, u32, u32, bool, bool, u32, u32),
     texture: wgpu::Texture,
     record: serde_json::Value,
 }
@@ -542,10 +542,14 @@ impl Engine {
             if t.sampled {
                 usage |= wgpu::TextureUsages::TEXTURE_BINDING;
             }
+            // Levels beyond 0 are written by a compute pass (a dynamic cube's chain).
+            if t.mip_levels > 1 {
+                usage |= wgpu::TextureUsages::STORAGE_BINDING;
+            }
             let desc = wgpu::TextureDescriptor {
                 label: Some(t.name),
                 size: wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: t.layers },
-                mip_level_count: 1,
+                mip_level_count: t.mip_levels,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format,

@@ -177,10 +177,13 @@ fn check_environment(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
                 None => p.push(("/environment/sampler".into(), unknown("sampler", name, s.samplers.keys()))),
                 Some(sm) => {
                     if sm.method != crate::SamplerMethod::Hardware {
-                        p.push(("/environment/sampler".into(), format!("\"{name}\" has method {}; a cube is filtered by the hardware sampler", crate::vocabulary::serde_name(&sm.method))));
-                    }
-                    if sm.reads_mips() && matches!(env.source, EnvironmentSource::Dynamic { .. }) {
-                        p.push(("/environment/sampler".into(), format!("\"{name}\" reads mips (lod_max_clamp > 0); a dynamic cube has no mip chain")));
+                        p.push((
+                            "/environment/sampler".into(),
+                            format!(
+                                "\"{name}\" has method {}; a cube is filtered by the hardware sampler",
+                                crate::vocabulary::serde_name(&sm.method)
+                            ),
+                        ));
                     }
                     if sm.lod_bias != 0.0 {
                         p.push(("/environment/sampler".into(), format!("\"{name}\" has a lod_bias; the environment lookup applies none")));

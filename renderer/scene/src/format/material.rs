@@ -90,11 +90,12 @@ pub struct Environment {
     pub reflectivity: f32,
     pub source: EnvironmentSource,
     /// A sampler of `samplers` that filters the cube (method `hardware`, no `lod_bias`):
-    /// trilinear, anisotropic. With a `static` source and the sampler's `lod_max_clamp` > 0 the
-    /// cube gets a mip chain, each face's own, made like a 2D texture's (with the face
-    /// textures' `mip_kernel` and `mip_generation`, in linear light for sRGB faces). A `dynamic`
-    /// cube has no mip chain: its sampler must have `lod_max_clamp` 0. Left out: bilinear at
-    /// level 0, no mips (the scene renders as it did before the field).
+    /// trilinear, anisotropic. With the sampler's `lod_max_clamp` > 0 the cube gets a mip
+    /// chain, each face's own: static faces' made like a 2D texture's (with the face textures'
+    /// `mip_kernel` and `mip_generation`, in linear light for sRGB faces), a dynamic cube's by
+    /// the box kernel on the GPU after its six passes, every frame (pass `environment mips`,
+    /// from its float texels). Left out: bilinear at level 0, no mips (the scene renders as it
+    /// did before the field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampler: Option<String>,
 }

@@ -56,7 +56,9 @@ pub enum BakedMap {
 }
 
 /// A cube texture: six square faces in WebGPU's order +x, −x, +y, −y, +z, −z, either files of
-/// one size or the procedural direction gradient. Sampled at level 0 (no mips).
+/// one size or the procedural direction gradient. Sampled at level 0 (no mips) through the
+/// texture use's sampler; an environment map's static faces can have mip chains instead
+/// (`environment.sampler`).
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum CubeTexture {

@@ -5,6 +5,10 @@
 //! filtered on their own (clamp to edge at the face's border, as the 2D kernels do): a coarse
 //! level's texel at a cube edge does not average the neighbouring face's texels, which is
 //! where cube mip chains show seams.
+//!
+//! A dynamic cube (rendered every frame into an rgba16float target) gets its chain from
+//! `wgsl/multipass/cube_mips.wgsl` after its six passes, every frame: one dispatch per level,
+//! all six layers at once, the box kernel in float.
 
 use crate::device::Gpu;
 use crate::techniques::mipgen::MipGen;
@@ -95,6 +99,95 @@ pub fn upload_static_cube(
     Ok((texture, record, reports))
 }
 
+/// The WGSL of a dynamic cube's mip chain, compiled into the binary.
+pub const CUBE_MIPS_WGSL: &str = include_str!("../../../../../wgsl/multipass/cube_mips.wgsl");
+
+/// The compute pipeline of a dynamic cube's chain; made on first use.
+pub struct DynamicCubeMips {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+}
+
+/// One frame's chain of a dynamic cube: a bind group and the output size per level 1...
+pub struct DynamicCubeChain {
+    levels: Vec<(wgpu::BindGroup, u32)>,
+}
+
+impl DynamicCubeMips {
+    pub fn new(device: &wgpu::Device) -> DynamicCubeMips {
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("environment mips"),
+            entries: &[
+                crate::bind_layout::entry(0, compute, crate::bind_layout::texture(wgpu::TextureViewDimension::D2Array, false)),
+                crate::bind_layout::entry(
+                    1,
+                    compute,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba16Float,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                    },
+                ),
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("cube_mips.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(CUBE_MIPS_WGSL.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("environment mips"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("environment mips"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("downsample"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        DynamicCubeMips { layout, pipeline }
+    }
+
+    /// The bind groups that make levels 1.. of `cube` (six layers), each from the one above.
+    pub fn chain(&self, device: &wgpu::Device, cube: &wgpu::Texture) -> DynamicCubeChain {
+        let level_view = |level: u32| {
+            cube.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                base_mip_level: level,
+                mip_level_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let levels = (1..cube.mip_level_count())
+            .map(|level| {
+                let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("environment mips level"),
+                    layout: &self.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&level_view(level - 1)) },
+                        wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&level_view(level)) },
+                    ],
+                });
+                (group, (cube.width() >> level).max(1))
+            })
+            .collect();
+        DynamicCubeChain { levels }
+    }
+
+    /// Record the chain's dispatches into `encoder` (after the cube's six passes).
+    pub fn encode(&self, chain: &DynamicCubeChain, encoder: &mut wgpu::CommandEncoder) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("environment mips"), timestamp_writes: None });
+        pass.set_pipeline(&self.pipeline);
+        for (group, side) in &chain.levels {
+            pass.set_bind_group(0, group, &[]);
+            pass.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), 6);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,7 +213,10 @@ mod tests {
                 origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
                 aspect: wgpu::TextureAspect::All,
             },
-            wgpu::TexelCopyBufferInfo { buffer: &buf, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) } },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buf,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+            },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
         gpu.queue.submit([enc.finish()]);

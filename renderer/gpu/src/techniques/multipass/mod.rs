@@ -21,6 +21,8 @@ pub struct Multipass {
     pub stages_pipeline_layout: wgpu::PipelineLayout,
     pub environment_layout: wgpu::BindGroupLayout,
     pub environment_pipeline_layout: wgpu::PipelineLayout,
+    /// A dynamic cube's mip chain (made on first use, by a scene whose dynamic cube reads mips).
+    pub dynamic_mips: Option<cube_mips::DynamicCubeMips>,
 }
 
 impl Multipass {
@@ -46,6 +48,6 @@ impl Multipass {
         };
         let stages_pipeline_layout = pipeline_layout("stages", &stages_layout);
         let environment_pipeline_layout = pipeline_layout("environment", &environment_layout);
-        Multipass { stages_layout, stages_pipeline_layout, environment_layout, environment_pipeline_layout }
+        Multipass { stages_layout, stages_pipeline_layout, environment_layout, environment_pipeline_layout, dynamic_mips: None }
     }
 }

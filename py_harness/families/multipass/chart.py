@@ -80,7 +80,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     vocab = renderer.info()["vocabulary"]
     cube_sizes = [16, 64] if quick else [16, 32, 64, 128, 256]
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
-    sphere_pixels = [128, 32] if quick else [256, 128, 64, 32, 16]
+    sphere_pixels = [64, 32] if quick else [256, 128, 64, 32, 16]
     total = (2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes)
              + (len(cm.METHODS) + 2) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
     try:

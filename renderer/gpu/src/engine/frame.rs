@@ -99,6 +99,15 @@ impl Engine {
         let mut passes = keys.mip_passes;
         passes.extend(keys.table_passes);
         passes.extend(pass_records(&r, group2.as_ref(), &timings));
+        if let Some(t) = r.graph.targets.iter().find(|t| t.name == "environment cube" && t.mip_levels > 1) {
+            // Untimed (it shares the frame's encoder; the face passes around it are timed).
+            let at = passes.iter().position(|p| p["name"] == ENVIRONMENT_LAST_FACE).map_or(passes.len(), |i| i + 1);
+            passes.insert(
+                at,
+                json!({"name": "environment mips", "kind": "compute", "gpu_time_ms": null, "kernel": MipKernel::Box,
+                       "levels": t.mip_levels, "dispatches": t.mip_levels - 1, "reads": ["environment cube"]}),
+            );
+        }
         let mut stats = self.stats(&r, passes, &ledger, &timings, compiled);
         // The chains made for this frame (GPU or CPU), with their wall times.
         stats["mip_generation"] = json!(keys.mip_made);
@@ -170,6 +179,32 @@ impl Engine {
                 }
                 keys.sats.insert(name.clone(), key);
             }
+        }
+        if r.graph.targets.iter().any(|t| t.mip_levels > 1) && self.techniques.multipass.dynamic_mips.is_none() {
+            self.techniques.multipass.dynamic_mips = Some(crate::techniques::multipass::cube_mips::DynamicCubeMips::new(&self.gpu.device));
+        }
+        // A static environment cube, made for each request (its faces are the request's).
+        let environment = r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next();
+        if let Some((env, EnvironmentSource::Static { faces })) = environment.map(|e| (e, &e.source)) {
+            let first = &scene.textures[&faces[0]];
+            let mips = footprint_scene::uses::environment_mips(scene, env).then_some((first.mip_kernel, first.mip_generation));
+            let images: [&footprint_cpu::image::Rgba8; 6] = std::array::from_fn(|i| &*p.textures[&faces[i]].image);
+            let (texture, record, reports) = crate::techniques::multipass::cube_mips::upload_static_cube(
+                &self.gpu,
+                &mut self.techniques.mipgen,
+                images,
+                p.textures[&faces[0]].srgb,
+                mips,
+            )?;
+            for mut report in reports {
+                report.generation["texture"] = json!("static environment cube");
+                if let Some(mut pass) = report.pass {
+                    pass["texture"] = json!("static environment cube");
+                    keys.mip_passes.push(pass);
+                }
+                keys.mip_made.push(report.generation);
+            }
+            keys.environment_cube = Some((texture, record));
         }
         for name in &r.plan.samplers {
             let (key, reused) = self.ensure_sampler(&scene.samplers[name]);
@@ -371,8 +406,12 @@ impl Engine {
         let impostor = self.sampled_target_group(r, extra_textures, "impostor texture", ledger);
         let capture =
             r.graph.capture.map(|view| self.view_group(r.scene, geometry, view, "impostor frame uniforms", "impostor capture", ledger));
-        let environment = self.environment_group(r, extra_textures, ledger);
-        BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment }
+        let environment = self.environment_group(r, keys, extra_textures, ledger);
+        let environment_mips = self.techniques.multipass.dynamic_mips.as_ref().and_then(|m| {
+            let t = r.graph.targets.iter().position(|t| t.name == "environment cube" && t.mip_levels > 1)?;
+            Some(m.chain(&self.gpu.device, self.target_texture(r, extra_textures, t)))
+        });
+        BindGroups { camera, reflected, faces, capture, textures, stages, mirror, impostor, environment, environment_mips }
     }
 
     /// Group 0: `frame` (the camera's uniforms), the material slots and the instances.
@@ -553,8 +592,14 @@ impl Engine {
 
     /// The environment cube of a shiny material: the dynamic one's target, or a static one
     /// made here from its six textures.
-    fn environment_group(&self, r: &Request, extra_textures: &[Option<(usize, bool)>], ledger: &mut Ledger) -> Option<wgpu::BindGroup> {
-        let (p, scene, device) = (r.p, r.scene, &self.gpu.device);
+    fn environment_group(
+        &self,
+        r: &Request,
+        keys: &TextureKeys,
+        extra_textures: &[Option<(usize, bool)>],
+        ledger: &mut Ledger,
+    ) -> Option<wgpu::BindGroup> {
+        let (scene, device) = (r.scene, &self.gpu.device);
         r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next().map(|env| {
             let view = match &env.source {
                 EnvironmentSource::Dynamic { .. } => {
@@ -564,30 +609,36 @@ impl Engine {
                         ..Default::default()
                     })
                 }
-                EnvironmentSource::Static { faces } => {
-                    let first = &p.textures[&faces[0]];
-                    let layers: Vec<&[u8]> = faces.iter().map(|f| p.textures[f].image.texels.as_slice()).collect();
-                    let (tex, desc) =
-                        self.gpu.rgba8_layers("static environment cube", first.image.width, first.image.height, first.srgb, &layers);
-                    ledger.add(texture_record("static environment cube", "environment cube", &desc), false);
+                EnvironmentSource::Static { .. } => {
+                    let (tex, record) = keys.environment_cube.as_ref().expect("made with the textures");
+                    ledger.add(record.clone(), false);
                     tex.create_view(&wgpu::TextureViewDescriptor {
                         dimension: Some(wgpu::TextureViewDimension::Cube),
                         ..Default::default()
                     })
                 }
             };
-            ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
-            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                ..Default::default()
-            });
+            // The scene's sampler when the environment names one (listed with the scene's
+            // samplers), else bilinear at level 0.
+            let own;
+            let sampler = match &env.sampler {
+                Some(name) => &self.samplers[&keys.samplers[name]],
+                None => {
+                    ledger.add(json!({"kind": "sampler", "label": "environment sampler", "bytes": 0}), false);
+                    own = device.create_sampler(&wgpu::SamplerDescriptor {
+                        mag_filter: wgpu::FilterMode::Linear,
+                        min_filter: wgpu::FilterMode::Linear,
+                        ..Default::default()
+                    });
+                    &own
+                }
+            };
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("environment cube"),
                 layout: &self.techniques.multipass.environment_layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&view) },
-                    wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(&sampler) },
+                    wgpu::BindGroupEntry { binding: 14, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             })
         })
@@ -644,6 +695,7 @@ impl Engine {
                             dimension: Some(wgpu::TextureViewDimension::D2),
                             base_array_layer: l,
                             array_layer_count: Some(1),
+                            mip_level_count: Some(1),
                             ..Default::default()
                         })
                     })
@@ -719,6 +771,9 @@ impl Engine {
         }
         for (pi, gp) in r.graph.passes.iter().enumerate() {
             self.encode_graph_pass(r, res, gp, slot.map(|s| s + 2 * pi as u32), encoder);
+            if let (Some(chain), ENVIRONMENT_LAST_FACE) = (&res.groups.environment_mips, gp.name) {
+                self.techniques.multipass.dynamic_mips.as_ref().expect("made with the chain").encode(chain, encoder);
+            }
         }
         if let (Some(post), Some(aa_t)) = (&self.techniques.antialiasing.post, res.aa_targets) {
             let npasses = r.graph.passes.len() as u32;
@@ -922,6 +977,8 @@ struct TextureKeys {
     /// The `summed_area` (GPU) and `ripmap` (CPU) builds of the tables and atlases made for
     /// this request: once per texture, then cached, so never in a frame's time.
     table_passes: Vec<serde_json::Value>,
+    /// A static environment map's cube (and its record, listed where the bind group is made).
+    environment_cube: Option<(wgpu::Texture, serde_json::Value)>,
 }
 
 /// A request's meshes, instances and uniforms on the GPU.
@@ -940,6 +997,9 @@ struct Geometry {
 }
 
 /// The bind groups of a request's draws.
+/// The last of a dynamic environment cube's six passes: its mip chain follows it.
+const ENVIRONMENT_LAST_FACE: &str = "environment -z";
+
 struct BindGroups {
     /// Group 0 with the camera: one per supersampling sample, else one.
     camera: Vec<wgpu::BindGroup>,
@@ -953,6 +1013,8 @@ struct BindGroups {
     mirror: Option<wgpu::BindGroup>,
     impostor: Option<wgpu::BindGroup>,
     environment: Option<wgpu::BindGroup>,
+    /// A dynamic cube's mip chain, made after its last face's pass.
+    environment_mips: Option<crate::techniques::multipass::cube_mips::DynamicCubeChain>,
 }
 
 impl BindGroups {

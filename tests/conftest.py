@@ -16,6 +16,17 @@ from py_harness.core.renderer import OneShotBackend, Renderer, ServeBackend  # n
 SEED = 20261213
 
 
+def pytest_addoption(parser):
+    parser.addoption("--bless", action="store_true", default=False,
+                     help="re-measure the per-method baselines (tests/baselines/<adapter>/) instead of checking them")
+
+
+@pytest.fixture(scope="session")
+def bless(request) -> bool:
+    """Whether this run writes the baselines (``--bless``) rather than checks them."""
+    return bool(request.config.getoption("--bless"))
+
+
 @pytest.fixture(scope="session")
 def renderer():
     """The harness's default renderer: in this process through the binding (FOOTPRINT_BACKEND

@@ -7,6 +7,8 @@ conversions). Alpha (a 4th channel) is dropped by the metrics.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 # --------------------------------------------------------------------------- sRGB (IEC 61966-2-1)
@@ -128,6 +130,26 @@ def all_metrics(reference: np.ndarray, test: np.ndarray, *, linear: bool = False
         "ssim": ssim(reference, test, linear=linear),
         "max_abs": float(np.max(np.abs(ref.astype(np.float64) - tst))),
     }
+
+
+# Where FLIP and PSNR must agree: an image PSNR puts under this many dB from the reference
+# differs visibly (an 8-bit step everywhere is 48 dB), so FLIP cannot be ~0 on it; measured
+# FLIP on the sweeps' images at PSNR < 45 dB is ≥ 1e-3.
+AGREE_PSNR_DB = 45.0
+AGREE_FLIP_MIN = 1e-4
+
+
+def disagreement(flip_mean: float, psnr_db: float) -> str:
+    """Why the two metrics of one image contradict each other ('' when they agree): a FLIP of
+    ~0 on an image PSNR finds different, or FLIP > 0 on an identical one. Accuracy tests call
+    it so that one broken metric cannot pass them."""
+    if flip_mean is None or psnr_db is None or math.isnan(flip_mean) or math.isnan(psnr_db):
+        return ""
+    if psnr_db < AGREE_PSNR_DB and flip_mean < AGREE_FLIP_MIN:
+        return f"FLIP {flip_mean:.2e} says identical but PSNR is {psnr_db:.1f} dB: the metrics disagree"
+    if math.isinf(psnr_db) and flip_mean > 0:
+        return f"FLIP {flip_mean:.2e} on an image identical to the reference (PSNR +inf): the metrics disagree"
+    return ""
 
 
 def finite_report(img: np.ndarray) -> dict:

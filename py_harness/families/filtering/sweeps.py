@@ -13,9 +13,11 @@ integrated in closed form, in float64) — it stays exact for footprints of thou
 and for texture coordinates near 1e6, where sampling would need too many samples. Where a
 footprint covers ≫1 texture tile (the huge-scale cases) the ground truth is the texture's mean.
 
-What must hold, everywhere: no NaN or Inf in any image, and every render succeeds. Where a
-method is meant to work (each sweep says where), its FLIP must stay under the sweep's bound.
-A point whose FLIP exceeds the sweep's failure threshold is drawn as a failure.
+What must hold, everywhere: no NaN or Inf in any image, every render succeeds, and FLIP and
+PSNR agree (a FLIP of 0 on an image PSNR finds different is a broken metric). Where a method
+is meant to work (each sweep says where), its FLIP must stay under the failure threshold. A
+point whose FLIP exceeds the threshold is drawn as a failure. The tests also hold each method
+to its own measured error at each point (``tests/baselines/``, :mod:`py_harness.core.baselines`).
 """
 
 from __future__ import annotations
@@ -115,8 +117,7 @@ class Sweep:
     xlabel: str
     build: Callable[[bool, Path], list[Point]]
     threshold: float  # FLIP above this is drawn as a failure
-    meant: Callable[[str, Point], bool]  # where a method is meant to work (and the bound is asserted)
-    bound: float  # FLIP bound asserted where meant
+    meant: Callable[[str, Point], bool]  # where a method is meant to work (FLIP ≤ threshold asserted)
     xlog: bool = False
     categorical: bool = False
     why: str = ""  # the reasons for `meant`, for the report
@@ -131,6 +132,12 @@ class SweepResult:
     images: dict = field(default_factory=dict)  # (label, i) -> linear image, kept for checks
     gts: list = field(default_factory=list)
     violations: list = field(default_factory=list)
+    adapter: dict = field(default_factory=dict)  # the renderer's `info` adapter the run was measured on
+
+    def measured(self) -> dict:
+        """``{method: {point: {"flip": f, "psnr": p}}}``, as :mod:`py_harness.core.baselines` keeps it."""
+        return {lab: {str(p.x): {"flip": c["flip"][i], "psnr": c["psnr"][i]} for i, p in enumerate(self.points)}
+                for lab, c in self.curves.items()}
 
 
 def _flip(gt: np.ndarray, img: np.ndarray) -> float:
@@ -382,20 +389,6 @@ UV_OFFSET_MEANT_MAX = 1e3
 # FLIP above this is drawn as a failure, in every sweep.
 FAIL_FLIP = 0.1
 
-# FLIP bound where a method is meant to work, per sweep: about 1.5× the worst measured there
-# (lavapipe, Mesa 22.3.6, 2026-12; the known failures left out), capped at the failure threshold.
-# Worst measured — quick (CI methods) / full (every method):
-#   view_angle   0.0417 ripmap at 80° / 0.0526 nearest-mip at 45°
-#   uv_offset    0.0583 trilinear at 1e3 / 0.0879 nearest-mip at 1e3
-#   texture_size 0.0708 ewa, 1×17 minified / 0.0778 nearest-mip, 1×17 minified
-#   scale        0.0234 ewa at 64 texels/pixel / 0.0500 aniso-2 at 4
-#   lod_bias     0.0528 aniso-16 at bias 0 / 0.0519 aniso-2
-#   wrap_modes   0.0671 aniso-16, repeat minified / 0.0611 aniso-2
-#   degenerate   0.0654 aniso-16, constant uv / 0.0654
-#   footprint_angle  0.0674 ripmap at 45° / 0.0579 ripmap at 45°
-BOUNDS = {"footprint_angle": 0.1, "view_angle": 0.08, "uv_offset": 0.1, "texture_size": 0.1, "scale": 0.075, "lod_bias": 0.08,
-          "wrap_modes": 0.1, "degenerate": 0.1}
-
 SWEEPS: dict[str, Sweep] = {}
 
 
@@ -409,29 +402,29 @@ FOOTPRINT_WHY = ("where its footprint is one it is designed for: level-0 methods
 
 _register(Sweep("view_angle", "view angle 0° → 89.9° (orthographic, gravel photo, anisotropy 1/cos θ)",
                 "angle between the view direction and the plane's normal (degrees)", build_view_angle,
-                threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['view_angle'], why=FOOTPRINT_WHY))
+                threshold=FAIL_FLIP, meant=meant_for_footprint, why=FOOTPRINT_WHY))
 _register(Sweep("footprint_angle", "a 4:1 footprint turned in texture space 0° → 90° (tilted 75.5°, uv rotated)",
                 "angle of the footprint's major axis to the texture's v axis (degrees)", build_footprint_angle,
-                threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['footprint_angle'], why=FOOTPRINT_WHY))
+                threshold=FAIL_FLIP, meant=meant_for_footprint, why=FOOTPRINT_WHY))
 _register(Sweep("uv_offset", "texture coordinates offset by up to 1e6 with repeat (tilted 60°, 1.5 texels/pixel)",
-                "uv offset (tiles)", build_uv_offset, threshold=FAIL_FLIP, meant=_meant_uv_offset, bound=BOUNDS['uv_offset'], xlog=True,
+                "uv offset (tiles)", build_uv_offset, threshold=FAIL_FLIP, meant=_meant_uv_offset, xlog=True,
                 why=FOOTPRINT_WHY + "; offsets up to 1e3 (f32 keeps 6e-5 of a tile there)"))
 _register(Sweep("texture_size", "1×1, 1×N and odd-sized textures, minified (2.5 texels/pixel) and magnified (8×), tilted 45°",
-                "texture size and view", build_texture_size, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['texture_size'],
+                "texture size and view", build_texture_size, threshold=FAIL_FLIP, meant=meant_for_footprint,
                 categorical=True, why=FOOTPRINT_WHY))
 _register(Sweep("scale", "magnification 64× to minification past the 1×1 level (straight on)",
-                "texels per pixel", build_scale, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['scale'], xlog=True,
+                "texels per pixel", build_scale, threshold=FAIL_FLIP, meant=meant_for_footprint, xlog=True,
                 why=FOOTPRINT_WHY))
 _register(Sweep("lod_bias", "LOD bias −16 → +15.99 at 4 texels per pixel (LOD 2)", "lod_bias", build_lod_bias,
-                threshold=FAIL_FLIP, meant=_meant_lod_bias, bound=BOUNDS['lod_bias'],
-                why="the bound only at bias 0 (a bias changes the image by design); bias −16 must give level 0 and "
+                threshold=FAIL_FLIP, meant=_meant_lod_bias,
+                why="the threshold only at bias 0 (a bias changes the image by design); bias −16 must give level 0 and "
                     "+15.99 the 1×1 level",
                 checks=_check_lod_bias))
 _register(Sweep("wrap_modes", "every address mode across tile seams and at the border", "address mode and view",
-                build_wrap_modes, threshold=FAIL_FLIP, meant=meant_for_footprint, bound=BOUNDS['wrap_modes'], categorical=True,
+                build_wrap_modes, threshold=FAIL_FLIP, meant=meant_for_footprint, categorical=True,
                 why=FOOTPRINT_WHY))
 _register(Sweep("degenerate", "zero and non-finite derivatives", "case", build_degenerate, threshold=FAIL_FLIP,
-                meant=_meant_degenerate, bound=BOUNDS['degenerate'], categorical=True,
+                meant=_meant_degenerate, categorical=True,
                 why=FOOTPRINT_WHY + "; for zero derivatives and huge finite ones (overflowing coordinates: only "
                     "no NaN/Inf)"))
 
@@ -498,20 +491,24 @@ def run_sweep(renderer: Renderer, sweep: Sweep, todo: Sequence[methods.Method], 
             if fin["nan"] or fin["inf"]:
                 res.violations.append(_violation(sweep, p, m.label, "nan",
                                                  f"{fin['nan']} NaN and {fin['inf']} Inf values in the image"))
-            if sweep.meant(m.label, p) and not c["flip"][-1] <= sweep.bound:
-                res.violations.append(_violation(sweep, p, m.label, "bound",
-                                                 f"FLIP {c['flip'][-1]:.4f} > bound {sweep.bound} where the method is "
-                                                 f"meant to work", value=c["flip"][-1]))
+            if sweep.meant(m.label, p) and not c["flip"][-1] <= sweep.threshold:
+                res.violations.append(_violation(sweep, p, m.label, "failure",
+                                                 f"FLIP {c['flip'][-1]:.4f} > failure threshold {sweep.threshold} "
+                                                 f"where the method is meant to work", value=c["flip"][-1]))
+            disagree = metrics.disagreement(c["flip"][-1], c["psnr"][-1])
+            if disagree:
+                res.violations.append(_violation(sweep, p, m.label, "metric", disagree))
             if keep_images:
                 res.images[(m.label, i)] = t.linear
             if bar is not None:
                 bar.update(1)
     if sweep.checks is not None:
         res.violations += [_violation(sweep, None, lab, "check", msg) for lab, msg in sweep.checks(res, {"base_dir": base_dir})]
+    res.adapter = renderer.info().get("adapter", {})
     for v in res.violations:
-        k = known_deviation(v, pts)
+        k = known_deviation(v, res.adapter)
         if k is not None:
-            v["known"] = {"kind": k.kind, "reason": k.reason}
+            v["known"] = {"id": k.id, "kind": k.kind, "reason": k.reason}
     return res
 
 
@@ -544,53 +541,70 @@ def violation_text(v: Mapping) -> str:
 
 @dataclass(frozen=True)
 class Known:
-    """A failure that is understood: the sweep still draws it, the report lists it, the tests
-    do not count it as new. ``kind``: ``driver`` (lavapipe, Mesa 22.3.6 — not footprint's to
-    fix), ``method`` (inherent in how the method works) or ``renderer`` (a footprint bug,
-    reported; the tests mark it xfail until it is fixed)."""
+    """A failure that is understood, named exactly: which sweep, which violation, which methods
+    (labels, no predicates) at which points, on which adapter (``any``, or a substring of
+    :func:`py_harness.core.baselines.adapter_key`). The sweep still draws it and the report
+    lists it; the tests hold it as a strict expected failure — every named (method, point) that
+    the run measures must still fail, else the entry is stale and the test fails. ``kind``:
+    ``driver`` (not footprint's to fix), ``method`` (inherent in how the method works) or
+    ``renderer`` (a footprint bug, reported, until it is fixed)."""
 
     sweep: str
-    violation: str  # bound | nan | render | check
-    methods: Callable[[str], bool]
-    where: Callable[[Point], bool]
+    violation: str  # failure | nan | render | check | metric
+    methods: tuple[str, ...]
+    points: tuple  # the points' x values
+    adapter: str
     kind: str
     reason: str
 
+    @property
+    def id(self) -> str:
+        return f"{self.sweep}:{self.violation}:{'+'.join(self.methods)}@{'+'.join(map(str, self.points))}"
 
-def _hw_aniso(label: str) -> bool:
-    return label.startswith("aniso-")
+    def pairs(self) -> list[tuple[str, object]]:
+        return [(m, x) for m in self.methods for x in self.points]
+
+    def excuses(self, v: Mapping, adapter: Mapping) -> bool:
+        from ...core.baselines import adapter_matches
+
+        return (v["sweep"] == self.sweep and v["kind"] == self.violation and v["method"] in self.methods
+                and v.get("x") in self.points and adapter_matches(self.adapter, adapter))
 
 
-def _npot(p: Point) -> bool:
-    w, h = p.info.get("size", [1, 1])
-    return any(n & (n - 1) for n in (w, h))
-
+_LAVAPIPE_ANISO = ("aniso-2", "aniso-4", "aniso-8", "aniso-16")  # identical images on lavapipe
 
 KNOWN: list[Known] = [
-    Known("wrap_modes", "bound", _hw_aniso, lambda p: p.info.get("mode") == "mirror_repeat", "driver",
-          "llvmpipe's anisotropic path is a texel off in mirrored tiles of mirror_repeat (mean |error| 0.024 in "
-          "tiles −1 and 1 against 0.0015 for trilinear; exact in tile 0)"),
-    Known("texture_size", "bound", _hw_aniso, _npot, "driver",
-          "llvmpipe's anisotropic path samples non-power-of-two textures off (FLIP 4–6× trilinear's on a 61×37 "
-          "texture at 2× magnification; power-of-two sizes are fine)"),
-    Known("wrap_modes", "bound", lambda l: is_minifying_method(l) and not l.startswith("reference"),
-          lambda p: p.info.get("mode") == "clamp_to_edge" and p.info.get("view") == "min", "method",
+    Known("wrap_modes", "failure", _LAVAPIPE_ANISO, ("mirror_repeat mag", "mirror_repeat min"), "llvmpipe", "driver",
+          "llvmpipe's anisotropic path is a texel off in the mirrored tiles of mirror_repeat (tile 0 is exact; "
+          "trilinear is not affected), magnified and minified"),
+    Known("texture_size", "failure", _LAVAPIPE_ANISO, ("1×17 min", "61×37 min"), "llvmpipe", "driver",
+          "llvmpipe's anisotropic path over-blurs minified non-power-of-two textures (1×17, 61×37) far beyond "
+          "trilinear's error at the same point; power-of-two sizes are fine"),
+    Known("wrap_modes", "failure", _LAVAPIPE_ANISO, ("clamp_to_edge min",), "llvmpipe", "method",
           "beyond a clamp_to_edge border the texture is the edge texels stretched; a mip level's edge texel "
-          "averages 2^L texels inwards, so every method that reads mip levels misses the level-0 streaks"),
+          "averages 2^L texels inwards, so methods that read mip levels miss the level-0 streaks (trilinear "
+          "is close to the threshold too; llvmpipe's anisotropic path crosses it)"),
     # footprint bugs found by these sweeps and fixed on main (9c8b8ef): NaN from texel positions
     # overflowing f32 (uv × 3e38, uv + 3e38), and summed_area drawing black at uv × 1e20. A new
-    # one goes here as Known(..., "renderer", reason) until it is fixed; the tests then xfail.
+    # one goes here as Known(..., "renderer", reason) until it is fixed.
 ]
 
 
-def known_deviation(v: Mapping, pts: Sequence[Point]) -> Known | None:
-    p = next((q for q in pts if q.x == v.get("x")), None)
-    for k in KNOWN:
-        if k.sweep not in ("*", v["sweep"]) or k.violation != v["kind"] or not k.methods(v["method"]):
-            continue
-        if p is None or k.where(p):
-            return k
-    return None
+def known_deviation(v: Mapping, adapter: Mapping) -> Known | None:
+    return next((k for k in KNOWN if k.excuses(v, adapter)), None)
+
+
+def stale_pairs(k: Known, res: "SweepResult", adapter: Mapping) -> list[tuple[str, object]]:
+    """The (method, point) pairs of ``k`` that this run measured and that did not fail as ``k``
+    says (an entry excusing nothing there is stale)."""
+    xs = {p.x for p in res.points}
+    failed = {(v["method"], v.get("x")) for v in res.violations if k.excuses(v, adapter)}
+    return [(m, x) for m, x in k.pairs() if m in res.curves and x in xs and (m, x) not in failed]
+
+
+def checked_pairs(k: Known, res: "SweepResult") -> list[tuple[str, object]]:
+    xs = {p.x for p in res.points}
+    return [(m, x) for m, x in k.pairs() if m in res.curves and x in xs]
 
 
 def sheet_box(k: int, cell: int = 128) -> tuple[int, int, int, int]:
@@ -631,8 +645,8 @@ def draw(res: SweepResult, path: Path) -> None:
     fail = {lab: [(not (f <= sw.threshold)) or n > 0 or inf > 0 or e is not None
                   for f, n, inf, e in zip(c["flip"], c["nan"], c["inf"], c["error"])] for lab, c in res.curves.items()}
     fam = {m: _family(m) for m in res.curves}
-    note = (f"failure (red ×, shaded): FLIP > {sw.threshold}, NaN/Inf or a failed render. Bound {sw.bound} asserted "
-            f"where meant: {sw.why}. Ground truth: exact box filter of the bilinear reconstruction.")
+    note = (f"failure (red ×, shaded): FLIP > {sw.threshold}, NaN/Inf or a failed render; "
+            f"asserted where meant: {sw.why}. Ground truth: exact box filter of the bilinear reconstruction.")
     xs_plot = xs
     if sw.xlog and any(x <= 0 for x in xs):
         # offsets start at 0: plot 0 one decade below the first non-zero value
@@ -678,7 +692,7 @@ def _categorical_ticks(path: Path, res: SweepResult, fail) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout(rect=(0, charts.figure_note(fig, f"failure (red ×, shaded): FLIP > {sw.threshold}, NaN/Inf or a failed "
-                                               f"render. Bound {sw.bound} asserted where meant: {sw.why}."), 1, 1))
+                                               f"render; asserted where meant: {sw.why}."), 1, 1))
     fig.savefig(path)
     plt.close(fig)
 
@@ -728,7 +742,7 @@ def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
 def to_json(res: SweepResult, seconds: float) -> dict:
     sw = res.sweep
     return {"name": sw.name, "title": sw.title, "x": [p.x for p in res.points], "threshold": sw.threshold,
-            "bound": sw.bound, "meant": sw.why, "seconds": seconds,
+            "meant": sw.why, "seconds": seconds,
             "curves": {lab: {k: v for k, v in c.items()} for lab, c in res.curves.items()},
             "failures": {lab: [p.x for p, f in zip(res.points, c["flip"]) if not f <= sw.threshold]
                          for lab, c in res.curves.items()},
@@ -741,7 +755,7 @@ def summary_text(summary: Mapping) -> str:
     lines = []
     for s in summary["sweeps"]:
         lines.append(f"\n{s['name']}: {s['title']}  ({s['seconds']:.0f} s)")
-        lines.append(f"  failure threshold FLIP {s['threshold']}; bound {s['bound']} where meant ({s['meant']})")
+        lines.append(f"  failure threshold FLIP {s['threshold']}, asserted where meant ({s['meant']})")
         for lab, c in s["curves"].items():
             fl = " ".join("  nan " if v is None or not np.isfinite(v) else f"{v:6.4f}" for v in c["flip"])
             w = s["worst_where_meant"][lab]

@@ -324,5 +324,27 @@ def test_fast_beats_rgbcx_level_0_on_every_photo_and_crop(renderer):
     images = {f"{n} (whole)": img for n, img in chart.load_photos(chart.PHOTOS).items()} | chart.crop_set()
     (c,) = chart.compare_on_crops(renderer.binary, [("fast", 0)], images)
     assert c.crops == len(images) == 6 + 47
+    assert c.share_won == 1.0 and c.mean_footprint_db > c.mean_rgbcx_db, (c.share_won, c.mean_footprint_db, c.mean_rgbcx_db)
     lost = [(n, round(m, 3)) for n, m in zip(images, np.subtract(c.footprint_db, c.rgbcx_db)) if m < 0]
     assert not lost, f"fast loses to rgbcx 0 on {lost}"
+
+
+def test_hq_beats_rgbcx_level_18_on_every_photo(renderer):
+    """The claim "hq is at or above rgbcx level 18" on the 128² centre of each of the chart's six
+    photos (rgbcx 18 runs at 0.16 MPix/s: the whole photos take a minute, the chart measures
+    them), with the mean and the share won. Measured margins: +0.011 dB (chelsea) to +0.069 dB
+    (rocket); on the whole photos +0.011 (brick) to +0.065 dB (rocket)."""
+    from py_harness.families.compression import chart
+
+    def centre(img, n=128):
+        h, w = img.shape[:2]
+        y, x = (h - n) // 2, (w - n) // 2
+        return np.ascontiguousarray(img[y:y + n, x:x + n])
+
+    images = {f"{n} (centre 128²)": centre(img) for n, img in chart.load_photos(chart.PHOTOS).items()}
+    (c,) = chart.compare_on_crops(renderer.binary, [("hq", 18)], images)
+    assert c.crops == len(images) == 6
+    margins = np.subtract(c.footprint_db, c.rgbcx_db)
+    assert c.share_won == 1.0 and c.mean_footprint_db > c.mean_rgbcx_db, (c.share_won, c.mean_footprint_db, c.mean_rgbcx_db)
+    lost = [(n, round(m, 3)) for n, m in zip(images, margins) if m < 0]
+    assert not lost, f"hq loses to rgbcx 18 on {lost}"

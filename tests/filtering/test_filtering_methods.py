@@ -195,6 +195,7 @@ def test_methods_against_the_ground_truth(renderer, ground_truth, method, extra,
     psnr = metrics.psnr(ground_truth[1], got[..., :3], linear=True)
     _, flip = metrics.flip(ground_truth[1], got[..., :3], linear=True)
     assert psnr >= min_psnr and flip <= max_flip, f"{method}: {psnr:.2f} dB, FLIP {flip:.4f}"
+    assert not metrics.disagreement(flip, psnr), metrics.disagreement(flip, psnr)
 
 
 def test_footprint_assembly_probe_count_follows_max_anisotropy(renderer, ground_truth):

@@ -488,6 +488,8 @@ mod tests {
     use std::sync::OnceLock;
 
     /// One device for every GPU test here, or None (with a message) where no adapter exists.
+    /// Under CI (`CI` set, as `.ci/run` sets it) a missing adapter is a failure, not a skip:
+    /// CI must never pass these tests without running them.
     fn test_gpu() -> Option<&'static Gpu> {
         static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
         GPU.get_or_init(|| {
@@ -497,6 +499,9 @@ mod tests {
             }
             match Gpu::new(None) {
                 Ok(g) => Some(g),
+                Err(e) if std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false") => {
+                    panic!("CI is set and the GPU mip tests found no Vulkan adapter (lavapipe is enough): {e}")
+                }
                 Err(e) => {
                     eprintln!("SKIPPED: GPU mip tests need a Vulkan adapter (lavapipe is enough): {e}");
                     None

@@ -361,8 +361,10 @@ def index_html(specs: Sequence[PageSpec], results: Mapping[str, dict], headline:
                              *((f"Python package {k}", x) for k, x in pkgs.items())])
     body = ("<h1>footprint: the texturing lecture, rendered and measured</h1>"
             "<p>Every page renders its scenes through footprint's service, compares them with ground truth where one "
-            "exists and charts accuracy against cost. All numbers were measured in this run"
-            + (" in --quick mode (small images, few frames, short sweeps)" if quick else "") + ".</p>"
+            "exists and charts accuracy against cost. Every chart, table and headline number was measured in this run"
+            + (" in --quick mode (small images, few frames, short sweeps)" if quick else "") + "; thresholds are "
+            "set by hand, and a figure in the prose that was not measured here says so (written, with its source)."
+            " Comparative claims are quoted from the claims registry (docs/claims.json), each held by a test.</p>"
             "<h2>pages</h2><ul>" + "".join(pages) + "</ul>"
             "<h2>headline</h2><p class='note'>Per method: its error against the ground truth of its page (the metric "
             "says which; PSNR is better when higher, the others when lower) and its cost relative to its family's "

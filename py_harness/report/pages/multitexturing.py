@@ -32,7 +32,7 @@ def light_map_analytic(page: Page) -> None:
     bilinearly, as a renderer draws a light map, against the exact irradiance on a fine grid."""
     page.heading("measured against the exact light: a floor under a point light")
     page.para("The bake without bounces has no Monte Carlo noise: at each texel centre it is the exact direct "
-              "light (measured |error| below 2e-7 where no shadow edge crosses the texel). What a light map gets "
+              "light (written, not measured in this run: an earlier measurement found |error| below 2e-7 where no shadow edge crosses the texel). What a light map gets "
               "wrong is between the texels: read bilinearly, a coarse atlas blurs the shadow's edge and the bright "
               "spot under the light. The sweep reads the atlas at 200×200 points of the floor and compares them "
               "with the irradiance I·cosθ/(c + l·d + q·d²), zero where the segment to the light meets the box.")

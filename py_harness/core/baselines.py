@@ -147,6 +147,8 @@ def check(suite: str, info: Mapping, measured: Mapping, *, bless_it: bool, comma
         return []
     b = load(suite, info)
     if b is None:
-        return [f"no baseline {path_for(suite, info).relative_to(REPO_ROOT)} for adapter {adapter_key(info)!r}: "
+        shown = path_for(suite, info)
+        shown = shown.relative_to(REPO_ROOT) if shown.is_relative_to(REPO_ROOT) else shown
+        return [f"no baseline {shown} for adapter {adapter_key(info)!r}: "
                 f"measure one with `{command}`"]
     return compare(b, measured, tol)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from py_harness.core import metrics
 from py_harness.core.compare import assert_images_close
 from py_harness.core.renderer import parse_problems
 from py_harness.core.scenes import (
@@ -17,35 +16,6 @@ from py_harness.core.scenes import (
     variant,
 )
 from py_harness.oracles import analytic
-
-
-def test_srgb_formulas_known_values():
-    # IEC 61966-2-1 reference points
-    assert metrics.linear_to_srgb(0.5) == pytest.approx(0.7353569830524495, abs=1e-12)
-    assert metrics.srgb_to_linear(0.5) == pytest.approx(0.21404114048223255, abs=1e-12)
-    assert metrics.linear_to_srgb(0.002) == pytest.approx(12.92 * 0.002)
-    assert metrics.srgb_to_linear(0.04) == pytest.approx(0.04 / 12.92)
-    x = np.linspace(0, 1, 1001)
-    np.testing.assert_allclose(metrics.srgb_to_linear(metrics.linear_to_srgb(x)), x, atol=1e-12)
-
-
-def test_srgb8_round_trip_every_level():
-    levels = np.arange(256, dtype=np.uint8).reshape(16, 16, 1).repeat(4, axis=2)
-    back = metrics.linear_to_srgb8(metrics.srgb8_to_linear(levels))
-    np.testing.assert_array_equal(back, levels)
-
-
-def test_metrics_identical_and_different(rng):
-    a = rng.integers(0, 256, size=(32, 40, 3), dtype=np.uint8)
-    assert metrics.psnr(a, a) == float("inf")
-    assert metrics.ssim(a, a) == pytest.approx(1.0)
-    _, f = metrics.flip(a, a)
-    assert f == pytest.approx(0.0, abs=1e-7)
-    b = np.clip(a.astype(int) + rng.integers(-20, 21, size=a.shape), 0, 255).astype(np.uint8)
-    assert 15 < metrics.psnr(a, b) < 40
-    assert metrics.ssim(a, b) < 0.99
-    emap, f2 = metrics.flip(a, b)
-    assert emap.shape == a.shape[:2] and f2 > 0.01
 
 
 def test_pointers_and_variants():

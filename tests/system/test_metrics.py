@@ -1,0 +1,175 @@
+"""The metrics and the baseline rule on closed-form inputs (no renderer): what each returns on
+images whose error is known, the cross-check that catches a broken metric, and each way a
+measurement departs from its baseline. The mutation run (scripts/mutants.sh) uses this file
+as the oracle for py_harness/core/metrics.py and py_harness/core/baselines.py."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from py_harness.core import baselines, metrics
+
+
+def test_srgb_formulas_known_values():
+    # IEC 61966-2-1 reference points
+    assert metrics.linear_to_srgb(0.5) == pytest.approx(0.7353569830524495, abs=1e-12)
+    assert metrics.srgb_to_linear(0.5) == pytest.approx(0.21404114048223255, abs=1e-12)
+    assert metrics.linear_to_srgb(0.002) == pytest.approx(12.92 * 0.002)
+    assert metrics.srgb_to_linear(0.04) == pytest.approx(0.04 / 12.92)
+    x = np.linspace(0, 1, 1001)
+    np.testing.assert_allclose(metrics.srgb_to_linear(metrics.linear_to_srgb(x)), x, atol=1e-12)
+
+
+def test_srgb8_round_trip_every_level():
+    levels = np.arange(256, dtype=np.uint8).reshape(16, 16, 1).repeat(4, axis=2)
+    back = metrics.linear_to_srgb8(metrics.srgb8_to_linear(levels))
+    np.testing.assert_array_equal(back, levels)
+
+
+def test_metrics_identical_and_different(rng):
+    a = rng.integers(0, 256, size=(32, 40, 3), dtype=np.uint8)
+    assert metrics.psnr(a, a) == float("inf")
+    assert metrics.ssim(a, a) == pytest.approx(1.0)
+    _, f = metrics.flip(a, a)
+    assert f == pytest.approx(0.0, abs=1e-7)
+    b = np.clip(a.astype(int) + rng.integers(-20, 21, size=a.shape), 0, 255).astype(np.uint8)
+    assert 15 < metrics.psnr(a, b) < 40
+    assert metrics.ssim(a, b) < 0.99
+    emap, f2 = metrics.flip(a, b)
+    assert emap.shape == a.shape[:2] and f2 > 0.01
+
+
+def test_mse_and_psnr_of_a_known_offset():
+    a = np.zeros((4, 5, 3), np.uint8)
+    b = np.full((4, 5, 3), 51, np.uint8)  # 0.2 everywhere: MSE 0.04, PSNR 10·log10(25)
+    assert metrics.mse(a, b) == pytest.approx(0.04, rel=1e-6)
+    assert metrics.psnr(a, b) == pytest.approx(10 * math.log10(25), rel=1e-6)
+    assert metrics.psnr(a, a) == math.inf
+    c = b.copy()
+    c[0, 0, 0] = 0  # one channel of one pixel back: MSE falls by 0.04/60
+    assert metrics.mse(a, c) == pytest.approx(0.04 * 59 / 60, rel=1e-5)
+
+
+def test_psnr_of_linear_images_is_taken_in_srgb():
+    lin = np.full((3, 3, 3), 0.5)
+    assert metrics.psnr(lin, lin * 0 + metrics.srgb_to_linear(0.7353569830524495 - 0.1), linear=True) == \
+        pytest.approx(20.0, abs=1e-4)
+
+
+def test_as_srgb_float_takes_grey_uint8_float_and_linear():
+    g = np.array([[0, 255]], np.uint8)
+    np.testing.assert_allclose(metrics.as_srgb_float(g), [[[0, 0, 0], [1, 1, 1]]])
+    rgba = np.array([[[0.5, 0.25, 2.0, 0.1]]])
+    np.testing.assert_allclose(metrics.as_srgb_float(rgba), [[[0.5, 0.25, 1.0]]])
+    np.testing.assert_allclose(metrics.as_srgb_float(rgba, linear=True)[0, 0, 0], 0.7353569830524495, rtol=1e-6)
+    assert metrics.as_srgb_float(rgba).dtype == np.float32 and metrics.as_srgb_float(rgba).shape == (1, 1, 3)
+
+
+def test_alpha_is_kept_linear_in_the_8_bit_conversions():
+    px = np.array([[[0.5, 0.5, 0.5, 0.5]]])
+    s8 = metrics.linear_to_srgb8(px)
+    assert s8[0, 0, 3] == 128 and s8[0, 0, 0] == 188
+    back = metrics.srgb8_to_linear(s8)
+    assert back[0, 0, 3] == pytest.approx(128 / 255) and back[0, 0, 0] == pytest.approx(0.5, abs=3e-3)
+
+
+def test_flip_rises_with_the_error_and_ssim_falls(rng):
+    a = rng.integers(0, 256, size=(24, 24, 3), dtype=np.uint8)
+    errs = []
+    for amp in (4, 16, 64):
+        b = np.clip(a.astype(int) + rng.integers(-amp, amp + 1, size=a.shape), 0, 255).astype(np.uint8)
+        emap, f = metrics.flip(a, b)
+        assert emap.shape == (24, 24) and emap.dtype == np.float32
+        assert f == pytest.approx(float(emap.mean()), rel=1e-4)
+        errs.append((f, metrics.ssim(a, b), metrics.psnr(a, b)))
+    assert errs[0][0] < errs[1][0] < errs[2][0]
+    assert errs[0][1] > errs[1][1] > errs[2][1]
+    assert not any(metrics.disagreement(f, p) for f, _, p in errs)
+    with pytest.raises(ValueError):
+        metrics.flip(a, a[:-1])
+
+
+def test_all_metrics_has_each_metric():
+    a = np.zeros((8, 8, 3), np.uint8)
+    b = a.copy()
+    b[2, 3] = 255
+    m = metrics.all_metrics(a, b)
+    assert m["max_abs"] == 1.0 and m["psnr"] == pytest.approx(metrics.psnr(a, b)) and m["flip"] > 0
+    assert m["ssim"] == pytest.approx(metrics.ssim(a, b)) and m["ssim"] < 1
+
+
+@pytest.mark.parametrize("flip,psnr,bad", [
+    (0.0, 30.0, True), (5e-5, 44.9, True), (2e-4, 30.0, False), (0.0, 45.0, False), (0.0, math.inf, False),
+    (1e-3, math.inf, True), (math.nan, 20.0, False), (0.0, math.nan, False), (None, 10.0, False)])
+def test_disagreement_of_flip_and_psnr(flip, psnr, bad):
+    assert bool(metrics.disagreement(flip, psnr)) == bad
+
+
+def test_finite_report_counts_nan_and_inf():
+    x = np.array([0.0, np.nan, np.inf, -np.inf, np.nan, 1.0])
+    assert metrics.finite_report(x) == {"nan": 2, "inf": 2}
+
+
+ADAPTER = {"adapter": {"name": "llvmpipe (LLVM 15.0.6, 256 bits)", "driver": "llvmpipe",
+                       "driver_info": "Mesa 22.3.6 (LLVM 15.0.6)", "backend": "vulkan"}}
+
+
+def test_adapter_key_and_match():
+    assert baselines.adapter_key(ADAPTER) == "llvmpipe-mesa-22.3.6-llvm-15.0.6"
+    assert baselines.adapter_key({"name": "RTX", "driver": "", "driver_info": None}) == "rtx"
+    assert baselines.adapter_matches("any", ADAPTER) and baselines.adapter_matches("llvmpipe", ADAPTER)
+    assert not baselines.adapter_matches("nvidia", ADAPTER)
+
+
+def _base(values):
+    return {"values": baselines.normalise(values)}
+
+
+@pytest.mark.parametrize("got,problem", [
+    (0.0100, None), (0.0169, None), (0.0171, "> 1.5 × baseline"),  # 1.5 × 0.01 + 0.002 = 0.017
+    (0.0054, None), (0.0052, "better than measured before"),  # (0.01 − 0.002) / 1.5 = 0.00533
+])
+def test_a_flip_is_held_to_its_own_baseline(got, problem):
+    b = _base({"m": {"1": {"flip": 0.01, "psnr": 40.0}}})
+    out = baselines.compare(b, {"m": {1: {"flip": got, "psnr": 40.0}}})
+    assert (problem is None and out == []) or (problem is not None and len(out) == 1 and problem in out[0]), out
+
+
+def test_psnr_may_drop_at_most_the_margin():
+    b = _base({"m": {"x": {"flip": 0.01, "psnr": 40.0}}})
+    assert baselines.compare(b, {"m": {"x": {"flip": 0.01, "psnr": 39.0}}}) == []
+    (p,) = baselines.compare(b, {"m": {"x": {"flip": 0.01, "psnr": 38.9}}})
+    assert "PSNR" in p
+    inf = _base({"m": {"x": {"flip": 0.0, "psnr": math.inf}}})
+    assert inf["values"]["m"]["x"]["psnr"] == baselines.PSNR_CAP
+    assert baselines.compare(inf, {"m": {"x": {"flip": 0.0, "psnr": math.inf}}}) == []
+    assert len(baselines.compare(inf, {"m": {"x": {"flip": 0.0, "psnr": 60.0}}})) == 1
+
+
+def test_missing_new_and_failed_points_are_departures():
+    b = _base({"m": {"a": {"flip": 0.01, "psnr": 40.0}, "b": {"flip": math.nan, "psnr": math.nan}}})
+    assert baselines.compare(b, {"m": {"a": {"flip": 0.01, "psnr": 40.0}, "b": {"flip": math.nan, "psnr": None}}}) == []
+    assert "failed or recovered" in baselines.compare(b, {"m": {"a": {"flip": 0.01, "psnr": 40}, "b": {"flip": 0.2, "psnr": 9}}})[0]
+    assert "not measured at ['b']" in baselines.compare(b, {"m": {"a": {"flip": 0.01, "psnr": 40.0}}})[0]
+    assert any("no baseline for this point" in p for p in
+               baselines.compare(b, {"m": {"a": {"flip": 0.01, "psnr": 40}, "b": {"flip": None}, "c": {"flip": 0.1}}}))
+    out = baselines.compare(b, {"n": {"a": {"flip": 0.01}}})
+    assert any("new method" in p for p in out) and any("baselined but not measured" in p for p in out)
+
+
+def test_bless_writes_what_check_then_holds(tmp_path, monkeypatch):
+    monkeypatch.setattr(baselines, "BASELINE_DIR", tmp_path)
+    measured = {"m": {0.5: {"flip": 0.02, "psnr": 35.0}}}
+    assert "no baseline" in baselines.check("s", ADAPTER, measured, bless_it=False, command="cmd")[0]
+    assert baselines.check("s", ADAPTER, measured, bless_it=True, command="cmd") == []
+    doc = json.loads((tmp_path / "llvmpipe-mesa-22.3.6-llvm-15.0.6" / "s.json").read_text())
+    assert doc["command"] == "cmd" and doc["adapter"]["driver"] == "llvmpipe" and doc["values"]["m"]["0.5"]["flip"] == 0.02
+    assert re.fullmatch(r"[0-9a-f]{40}(\+changes)?", doc["commit"]), doc["commit"]
+    assert doc["suite"] == "s" and set(doc["adapter"]) == {"name", "driver", "driver_info", "backend"}
+    assert baselines.check("s", ADAPTER, measured, bless_it=False, command="cmd") == []
+    assert baselines.check("s", ADAPTER, {"m": {0.5: {"flip": 0.2, "psnr": 35.0}}}, bless_it=False, command="c")

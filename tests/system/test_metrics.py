@@ -173,3 +173,36 @@ def test_bless_writes_what_check_then_holds(tmp_path, monkeypatch):
     assert doc["suite"] == "s" and set(doc["adapter"]) == {"name", "driver", "driver_info", "backend"}
     assert baselines.check("s", ADAPTER, measured, bless_it=False, command="cmd") == []
     assert baselines.check("s", ADAPTER, {"m": {0.5: {"flip": 0.2, "psnr": 35.0}}}, bless_it=False, command="c")
+
+
+def test_conversions_clip_out_of_range_light_and_alpha():
+    assert metrics.linear_to_srgb(-0.5) == 0.0 and metrics.linear_to_srgb(2.0) == pytest.approx(1.0)
+    px = metrics.linear_to_srgb8(np.array([[[-1.0, 2.0, 0.0, 1.7], [0.0, 0.0, 0.0, -0.3]]]))
+    assert px.dtype == np.uint8 and px.tolist() == [[[0, 255, 0, 255], [0, 0, 0, 0]]]
+    assert metrics.linear_to_srgb8(np.array([[0.5, 0.5, 0.5, 0.5]]))[0].tolist() == [188, 188, 188, 188]
+
+
+def test_every_label_and_point_is_compared_past_a_new_one():
+    b = _base({"b": {"x": {"flip": 0.01}, "y": {"flip": 0.01}}})
+    out = baselines.compare(b, {"a": {"x": {"flip": 0.01}}, "b": {"w": {"flip": 0.01}, "x": {"flip": 0.01},
+                                                                   "y": {"flip": 0.5}}})
+    assert any(p.startswith("a:") for p in out) and any("b [w]" in p for p in out) and any("b [y]" in p for p in out)
+
+
+def test_the_margins_are_inclusive():
+    tol = baselines.Tolerance(ratio=2.0, floor=0.25, psnr_drop_db=1.0)
+    b = _base({"m": {"x": {"flip": 0.5}}})
+    assert baselines.compare(b, {"m": {"x": {"flip": 1.25}}}, tol) == []  # = 2 × 0.5 + 0.25
+    assert baselines.compare(b, {"m": {"x": {"flip": 0.125}}}, tol) == []  # = (0.5 − 0.25) / 2
+    assert len(baselines.compare(b, {"m": {"x": {"flip": 1.26}}}, tol)) == 1
+
+
+def test_check_names_the_missing_file_and_uses_the_tolerance(tmp_path, monkeypatch):
+    monkeypatch.setattr(baselines, "BASELINE_DIR", baselines.REPO_ROOT / "tests" / "baselines-missing")
+    (msg,) = baselines.check("suite.name", ADAPTER, {}, bless_it=False, command="cmd")
+    assert "tests/baselines-missing/llvmpipe-mesa-22.3.6-llvm-15.0.6/suite.name.json" in msg and "`cmd`" in msg
+    monkeypatch.setattr(baselines, "BASELINE_DIR", tmp_path)
+    baselines.check("s", ADAPTER, {"m": {"x": {"flip": 0.5}}}, bless_it=True, command="c")
+    loose = baselines.Tolerance(ratio=10.0, floor=0.0)
+    assert baselines.check("s", ADAPTER, {"m": {"x": {"flip": 4.0}}}, bless_it=False, command="c", tol=loose) == []
+    assert baselines.adapter_key({}) == "unknown"

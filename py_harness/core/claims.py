@@ -21,7 +21,8 @@ from functools import lru_cache
 from .paths import REPO_ROOT
 
 REGISTRY = REPO_ROOT / "docs" / "claims.json"
-QUOTE_RE = re.compile(r"<!-- claim ([\w.\-]+) -->(.*?)<!-- /claim -->", re.S)
+# ids are family.name: the syntax written as an example (``claim ID``) is no quote
+QUOTE_RE = re.compile(r"<!-- claim ([\w\-]+\.[\w.\-]+) -->(.*?)<!-- /claim -->", re.S)
 COMPARATIVE_RE = re.compile(r"\b(beats?|better than|worse than|outperforms?)\b(?! that)", re.I)
 
 

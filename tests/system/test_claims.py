@@ -17,6 +17,11 @@ from py_harness.core import claims
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "py_harness/report/pages").glob("*.py"))]
 STATUSES = {"holds", "false on some content", "expected failure"}
+CODE_SPAN = re.compile(r"`[^`\n]*`")
+
+
+def _text(page: Path) -> str:
+    return page.read_text()
 
 
 def _functions(path: Path) -> dict[str, ast.FunctionDef]:
@@ -54,7 +59,7 @@ def test_the_pages_quote_claims_word_for_word():
     reg = claims.by_id()
     quoted = set()
     for page in PAGES:
-        for m in claims.QUOTE_RE.finditer(page.read_text()):
+        for m in claims.QUOTE_RE.finditer(_text(page)):
             cid, text = m.group(1), m.group(2)
             assert cid in reg, f"{page.relative_to(ROOT)} quotes unregistered claim {cid!r}"
             assert claims.normalise(text) == claims.normalise(reg[cid]["statement"]), (
@@ -71,7 +76,7 @@ def test_no_comparative_word_outside_a_claim():
     used = set()
     found = []
     for page in PAGES:
-        text = claims.QUOTE_RE.sub(" ", page.read_text())
+        text = CODE_SPAN.sub(" ", claims.QUOTE_RE.sub(" ", _text(page)))
         rel = str(page.relative_to(ROOT))
         flat = claims.normalise(text)
         for m in claims.COMPARATIVE_RE.finditer(flat):

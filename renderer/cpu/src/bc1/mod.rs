@@ -46,7 +46,7 @@ pub fn level_bytes(w: u32, h: u32) -> usize {
 /// q · 255 / 31 (for 4 of the 32 levels it is not that value rounded: 3 → 24, not 25).
 #[inline(always)]
 pub const fn expand5(q: u8) -> u8 {
-    (q << 3) & /* ~ changed by cargo-mutants ~ */ (q >> 2)
+    (q << 3) | (q >> 2)
 }
 
 /// Expand a 6-bit level to 8 bits by bit replication (within 0.72 of q · 255 / 63).

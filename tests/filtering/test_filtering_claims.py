@@ -61,8 +61,6 @@ def test_footprint_assembly_beats_hardware_anisotropic_on_every_scene(measured):
     assert not lost, lost
 
 
-@pytest.mark.xfail(strict=True, reason="EWA writes a NaN pixel on cylinder_brick at 1/3 scale (pixel 88, 19 of "
-                                       "128×107): a renderer bug, reported; the claim holds on FLIP elsewhere")
 def test_ewa_beats_hardware_anisotropic_on_every_minified_scene(measured):
     lost = _losses(measured, "ewa", "aniso-16", [s for s in measured if s not in MAGNIFIED])
     assert not lost, lost

@@ -45,6 +45,13 @@ def test_cube_mips_beat_level_zero_against_the_ray_traced_sphere(errors):
     assert aniso < 0.15 and aniso < 0.45 * level0, (aniso, level0)
 
 
+def test_lavapipe_anisotropic_cube_sampling_is_worse_than_trilinear(errors):
+    """The claim multipass.lavapipe-aniso-cube-worse-than-trilinear, both sides from one run
+    (measured 0.073 against 0.033 RMSE at 64²)."""
+    trilinear, aniso = errors["trilinear"][0], errors[cm.METHODS[2]][0]
+    assert aniso > 1.5 * trilinear, (aniso, trilinear)
+
+
 def test_the_cube_carries_its_chain_and_a_scene_without_a_sampler_none(errors):
     side = 256
     chain = sum(4 * max(side >> k, 1) ** 2 for k in range(9))

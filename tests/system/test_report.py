@@ -150,7 +150,8 @@ def test_the_report_measures_every_family_that_exists(site):
         assert str(summary["machine"][k]) in index
     # every chart ships the data behind it
     for slug, files in (("filtering", ["chart/filtering.csv", "chart/filtering.json", "sweeps/sweeps.csv"]),
-                        ("compression", ["chart/compression.csv", "chart/compression.json"]),
+                        ("compression", ["chart/compression.csv", "chart/compression.json", "sweep/colours.csv",
+                                         "sweep/noise.csv", "sweep/third_colour.csv"]),
                         ("mip-generation", ["bench/mipgen.csv", "bench/mipgen.json", "sweep/mipgen_sweep.csv"]),
                         ("antialiasing", ["chart/antialiasing.csv", "chart/antialiasing.json"]),
                         ("projective-texturing", ["chart/projection.csv", "chart/projection.json"])):

@@ -3,8 +3,11 @@ quicktex."""
 
 from __future__ import annotations
 
+from ...core.results import write_csv
 from ...families.compression import chart as cc
+from ...families.compression import sweep as cs
 from ..page import Page, PageSpec
+from .common import sweep_chart
 
 
 def measure_compression(page: Page) -> None:
@@ -32,8 +35,20 @@ def measure_compression(page: Page) -> None:
     for s in summaries:
         page.add_headline(s.encoder, s.mean_psnr_spec_db, f"PSNR dB vs the photo (higher is better), mean of {len(names)}",
                           1.0 / s.median_one_thread_cpu_mpix_s, "s/MPix, one thread")
-    page.note("No stability sweep: an encoder has no parameter to drive into failure; its error maps show where "
-              "4×4 blocks with more than two colour directions lose detail.")
+    page.heading("failure sweep: blocks that leave the one line of colours BC1 can store")
+    sweep = cs.run()
+    folder = page.dir / "sweep"
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, (xs, _, label) in cs.SWEEPS.items():
+        got = sweep[name]
+        sweep_chart(page, folder / f"{name}.png", got["x"], got["curves"], got["fails"],
+                    threshold=sweep["threshold"], title=f"BC1: RGB RMSE against {label}", xlabel=label,
+                    ylabel="RGB RMSE (8-bit levels, the specification's decode)",
+                    caption=f"{cs.SIDE}² synthetic texels (seed {cs.SEED}), every encoder; failing above "
+                            f"{sweep['threshold']:g} levels (PSNR 30 dB).")
+        write_csv(folder / f"{name}.csv", [{"x": x, **{e: c[i] for e, c in got["curves"].items()}}
+                                                   for i, x in enumerate(got["x"])], ["x", *got["curves"]])
+        page.data([folder / f"{name}.csv"])
 
 
 SPEC = PageSpec(

@@ -23,8 +23,9 @@ SCENE = SCENES_DIR / "texgen" / "lod_view.json"
 MAX_LOD_ERROR, SHARE = 0.05, 0.99
 
 
-def exact_footprint(sc: dict):
-    """(λ, Pmax/Pmin, covered) of the scene's one quad from the exact screen derivatives."""
+def exact_derivatives(sc: dict):
+    """(∂(s,t)/∂x, ∂(s,t)/∂y in level-0 texels, covered, away from the edges) of the scene's
+    one quad from the exact screen derivatives."""
     w, h = sc["output"]["width"], sc["output"]["height"]
     quad = sc["objects"][0]["mesh"]["quad"]["corners"]
     x0, x1 = quad[0][0], quad[3][0]
@@ -47,6 +48,13 @@ def exact_footprint(sc: dict):
     # two pixels in from the quad's silhouette
     margin = 2.0 * np.maximum(la, lb)
     away = inside & np.all((centre > margin[..., None]) & (centre < np.array(size) - margin[..., None]), axis=-1)
+    return ddx, ddy, inside, away
+
+
+def exact_footprint(sc: dict):
+    """(λ, Pmax/Pmin, covered, away from the edges) of the scene's one quad."""
+    ddx, ddy, inside, away = exact_derivatives(sc)
+    la, lb = np.linalg.norm(ddx, axis=-1), np.linalg.norm(ddy, axis=-1)
     return np.log2(np.maximum(la, lb)), np.maximum(la, lb) / np.minimum(la, lb), inside, away
 
 

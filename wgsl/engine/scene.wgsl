@@ -428,10 +428,16 @@ fn split_interval(lo_in: f32, width: f32, n: f32, mode: u32) -> Pieces {
 
 // The mean over the footprint's bounding rectangle (biased, and its size clamped to the LOD
 // clamps) from the summed-area table; at magnification, the reconstruction kernel instead.
+// The sides of the rectangle the summed-area table averages, in level-0 texels (its level of
+// detail per axis is their log2; the lod view shows it).
+fn summed_area_extent(fp: Footprint, bias: f32, lod_min: f32, lod_max: f32) -> vec2<f32> {
+    let extent = (abs(fp.a) + abs(fp.b)) * exp2(bias);
+    return clamp(extent, vec2<f32>(exp2(lod_min)), vec2<f32>(exp2(min(lod_max, 24.0))));
+}
+
 fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
     let size = vec2<f32>(textureDimensions(base_texture, 0));
-    var extent = (abs(fp.a) + abs(fp.b)) * exp2(bias);
-    extent = clamp(extent, vec2<f32>(exp2(lod_min)), vec2<f32>(exp2(min(lod_max, 24.0))));
+    var extent = summed_area_extent(fp, bias, lod_min, lod_max);
     if !all(extent == extent) || max(extent.x, extent.y) <= 1.0 {
         return reconstruct(base_texture, 0, uv, wrap, kernel);
     }

@@ -133,15 +133,30 @@ fn clamp_to_levels(lod: f32, t: texture_2d<f32>) -> f32 {
 
 // Footprint assembly: N probes of the sampler (trilinear with the scene's wrap modes) spread
 // along the major axis, N = min(ceil(Pmax / Pmin), max_aniso), at LOD log2(Pmax / N).
-fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32,
-                      bias: f32, lod_min: f32, lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+struct Probes {
+    n: f32,
+    lod: f32,
+}
+
+// Footprint assembly's probe count N and the level its probes read (the lod view shows it).
+fn footprint_assembly_probes(t: texture_2d<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
+                             lod_max: f32) -> Probes {
     let la = length(fp.a);
     let lb = length(fp.b);
     let p_max = max(la, lb);
     let p_min = max(min(la, lb), 1e-20);
     // The small shrink keeps an isotropic footprint whose axes differ by rounding at one probe.
     let n = clamp(ceil(p_max / p_min * (1.0 - 1e-4)), 1.0, max(max_aniso, 1.0));
-    let lod = clamp_to_levels(clamp(log2(max(p_max / n, 1e-20)) + bias, lod_min, lod_max), t);
+    return Probes(n, clamp_to_levels(clamp(log2(max(p_max / n, 1e-20)) + bias, lod_min, lod_max), t));
+}
+
+fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32,
+                      bias: f32, lod_min: f32, lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+    let la = length(fp.a);
+    let lb = length(fp.b);
+    let probes = footprint_assembly_probes(t, fp, max_aniso, bias, lod_min, lod_max);
+    let n = probes.n;
+    let lod = probes.lod;
     if lod <= 0.0 && kernel != RECON_BILINEAR {
         return reconstruct(t, 0, uv, wrap, kernel);
     }
@@ -289,8 +304,17 @@ fn level_side(t: texture_2d<f32>, level: i32) -> f32 {
 // lengthening the minor (pbrt-v4), the level is where the minor axis spans about one texel,
 // and the two nearest levels are blended. A footprint under a texel both ways is magnified:
 // the reconstruction kernel, which is what the box of the ground truth tends to.
-fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
-       lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+struct EwaShape {
+    major2: f32,
+    minor2: f32,
+    e1: vec2<f32>,
+    // The level between the two blended ones; 0 where EWA reconstructs level 0 instead
+    // (magnified, or a footprint with no size), whatever the kernel (the lod view shows it).
+    lod: f32,
+    magnified: bool,
+}
+
+fn ewa_shape(t: texture_2d<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32, lod_max: f32) -> EwaShape {
     // M = a aᵀ + b bᵀ and its eigen decomposition (closed form for a symmetric 2×2).
     let m = vec3<f32>(fp.a.x * fp.a.x + fp.b.x * fp.b.x, fp.a.x * fp.a.y + fp.b.x * fp.b.y,
                       fp.a.y * fp.a.y + fp.b.y * fp.b.y);
@@ -308,10 +332,19 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     // let fall under it by the offset's remainder, trading accuracy for taps.
     let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) - EWA_LOD_OFFSET + bias, lod_min, lod_max), t);
     // (The slack keeps a one-texel footprint whose length rounds past 1 on the exact path.)
-    if !(major2 == major2) || major2 <= 1.001 || (lod <= 0.0 && kernel != RECON_BILINEAR) {
+    let magnified = !(major2 == major2) || major2 <= 1.001;
+    return EwaShape(major2, minor2, e1, select(lod, 0.0, magnified), magnified);
+}
+
+fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_min: f32,
+       lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+    let shape = ewa_shape(t, fp, max_aniso, bias, lod_min, lod_max);
+    let lod = shape.lod;
+    let e1 = shape.e1;
+    if shape.magnified || (lod <= 0.0 && kernel != RECON_BILINEAR) {
         return reconstruct(t, 0, uv, wrap, kernel);
     }
-    let lambda = vec2<f32>(major2, minor2);
+    let lambda = vec2<f32>(shape.major2, shape.minor2);
     let l0 = i32(floor(lod));
     let frac = lod - f32(l0);
     let top = i32(textureNumLevels(t)) - 1;
@@ -391,13 +424,19 @@ fn rip_texel(atlas: texture_2d<f32>, origin: vec2<i32>, x: i32, y: i32, wrap: Wr
 
 // The level per axis from the footprint's extent along that axis (its bounding box), each
 // biased and clamped; the four nearest rip levels are blended (trilinear in each axis).
+// The RIP map's level along u and along v (the lod view shows them).
+fn ripmap_lod(base: vec2<u32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f32) -> vec2<f32> {
+    let extent = max(abs(fp.a), abs(fp.b));
+    let levels = vec2<f32>(vec2<u32>(32u) - countLeadingZeros(base)) - 1.0;
+    let lod = clamp(log2(max(extent, vec2<f32>(1e-20))) + bias, vec2<f32>(lod_min), vec2<f32>(lod_max));
+    return select(vec2<f32>(0.0), clamp(lod, vec2<f32>(0.0), levels), lod == lod);
+}
+
 fn ripmap(t: texture_2d<f32>, atlas: texture_2d<f32>, uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32,
           lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
     let base = textureDimensions(t, 0);
-    let extent = max(abs(fp.a), abs(fp.b));
     let levels = vec2<f32>(vec2<u32>(32u) - countLeadingZeros(base)) - 1.0;
-    var lod = clamp(log2(max(extent, vec2<f32>(1e-20))) + bias, vec2<f32>(lod_min), vec2<f32>(lod_max));
-    lod = select(vec2<f32>(0.0), clamp(lod, vec2<f32>(0.0), levels), lod == lod);
+    let lod = ripmap_lod(base, fp, bias, lod_min, lod_max);
     if all(lod <= vec2<f32>(0.0)) && kernel != RECON_BILINEAR {
         return reconstruct(t, 0, uv, wrap, kernel);
     }

@@ -36,8 +36,11 @@ fn entry_point(key: &ShaderKey) -> &'static str {
     match key.view {
         OutputView::Shaded => {}
         OutputView::Texcoords => return "fs_texcoords",
-        // The lod view measures a 2D base texture read with one texture and sampler.
-        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube) => return "fs_lod",
+        // The lod view measures a 2D base texture read with one texture and sampler, in the
+        // level its method reads.
+        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube) => {
+            return filtering::lod_view_entry_point(key.method)
+        }
         OutputView::Lod => return "fs_lod_none",
     }
     if key.stages {

@@ -93,6 +93,19 @@ pub fn entry_point(method: SamplerMethod) -> &'static str {
     }
 }
 
+/// The lod view's entry point for a texture read with `method`: its blue is the level that
+/// method reads (wgsl/engine/lod_view.wgsl).
+pub fn lod_view_entry_point(method: SamplerMethod) -> &'static str {
+    match method {
+        SamplerMethod::Hardware => "fs_lod",
+        SamplerMethod::FootprintAssembly => "fs_lod_footprint_assembly",
+        SamplerMethod::Ewa => "fs_lod_ewa",
+        SamplerMethod::Ripmap => "fs_lod_ripmap",
+        SamplerMethod::Reference => "fs_lod_reference",
+        SamplerMethod::SummedArea => "fs_lod_summed_area",
+    }
+}
+
 /// The RIP-map and summed-area layouts (group 1: the texture, its sampler and the method's
 /// extra resource) and the caches of atlases and tables, by texture source.
 pub struct Filtering {

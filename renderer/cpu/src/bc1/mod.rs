@@ -420,7 +420,12 @@ fn moment_sums_portable(t: &Texels) -> [f32; 10] {
 /// cov = Σwcc' − Σwc·Σwc'/n, evaluated in f64.
 #[inline(always)]
 fn moments(t: &Texels) -> ([f32; 3], [f32; 6], f32) {
-    let m = moment_sums(t);
+    moments_from_sums(moment_sums(t))
+}
+
+/// `moments` from the sums of `moment_sums`.
+#[inline(always)]
+fn moments_from_sums(m: [f32; 10]) -> ([f32; 3], [f32; 6], f32) {
     let (n, sum) = (m[0], [m[1], m[2], m[3]]);
     let c = |k: usize, x: usize, y: usize| (m[4 + k] as f64 - sum[x] as f64 * sum[y] as f64 / n as f64) as f32;
     let cov = [c(0, 0, 0), c(1, 0, 1), c(2, 0, 2), c(3, 1, 1), c(4, 1, 2), c(5, 2, 2)];
@@ -483,16 +488,30 @@ fn range_fit(t: &Texels, mean: [f32; 3], axis: [f32; 3]) -> ([f32; 3], [f32; 3])
 /// solved per channel by Cramer's rule; None when every texel has the same weight (singular).
 #[inline(always)]
 fn least_squares(t: &Texels, f: &Fit) -> Option<([f32; 3], [f32; 3])> {
-    let four = f.c0 > f.c1;
     // The weights scaled to integers, αₖ = k·α (k = 3: 3, 0, 2, 1; k = 2: 2, 0, 1), so that
-    // the sums below are exact.
-    let (k, scaled) = if four { (3.0, [3.0, 0.0, 2.0, 1.0]) } else { (2.0, [2.0, 0.0, 1.0, 0.0]) };
-    // With β = 1 − α only Σwα, Σwα² and Σwαp need the texels: Σwαβ = Σwα − Σwα²,
-    // Σwβ² = n − 2Σwα + Σwα² and Σwβp = Σwp − Σwαp.
-    let s = least_squares_sums(t, f.indices, scaled);
+    // the sums are exact. With β = 1 − α only Σwα, Σwα² and Σwαp need the texels:
+    // Σwαβ = Σwα − Σwα², Σwβ² = n − 2Σwα + Σwα² and Σwβp = Σwp − Σwαp.
+    let (k, scaled) = least_squares_weights(f.c0, f.c1);
+    least_squares_solve(least_squares_sums(t, f.indices, scaled), k, t.n, t.mean)
+}
+
+/// The least-squares scale k and scaled weights αₖ of a block whose endpoints are (c0, c1).
+#[inline(always)]
+fn least_squares_weights(c0: u16, c1: u16) -> (f32, [f32; 4]) {
+    if c0 > c1 {
+        (3.0, [3.0, 0.0, 2.0, 1.0])
+    } else {
+        (2.0, [2.0, 0.0, 1.0, 0.0])
+    }
+}
+
+/// The normal equations of `least_squares` solved from the sums of `least_squares_sums`, the
+/// count n and the mean of the counted texels.
+#[inline(always)]
+fn least_squares_solve(s: [f32; 5], k: f32, n: f32, mean: [f32; 3]) -> Option<([f32; 3], [f32; 3])> {
     let (sa, aa, ap) = (s[0] / k, s[1] / (k * k), rgb(|ch| s[2 + ch] / k));
-    let (ab, bb) = (sa - aa, t.n - 2.0 * sa + aa);
-    let bp = rgb(|ch| t.n * t.mean[ch] - ap[ch]);
+    let (ab, bb) = (sa - aa, n - 2.0 * sa + aa);
+    let bp = rgb(|ch| n * mean[ch] - ap[ch]);
     let det = aa * bb - ab * ab;
     if det.abs() < 1e-3 {
         return None;
@@ -944,9 +963,22 @@ unsafe fn encode_row_avx2(img: &Rgba8, by: u32, mode: Bc1Mode, out: &mut [u8]) {
 
 #[inline(always)]
 fn encode_row_portable(img: &Rgba8, by: u32, mode: Bc1Mode, out: &mut [u8]) {
-    for (bx, block) in out.chunks_exact_mut(BLOCK_BYTES).enumerate() {
+    let mut bx = 0usize;
+    if mode == Bc1Mode::Fast {
+        // Eight blocks at a time, one per lane (the same bytes as encode_block).
+        for group in out.chunks_exact_mut(BLOCK_BYTES * lanes::LANES) {
+            let mut blocks = [([[0u8; 4]; 16], 0u16); lanes::LANES];
+            for (l, b) in blocks.iter_mut().enumerate() {
+                *b = gather(img, (bx + l) as u32, by);
+            }
+            group.copy_from_slice(lanes::encode_fast(&blocks).as_flattened());
+            bx += lanes::LANES;
+        }
+    }
+    for block in out[bx * BLOCK_BYTES..].chunks_exact_mut(BLOCK_BYTES) {
         let (texels, inside) = gather(img, bx as u32, by);
         block.copy_from_slice(&encode_block(&texels, inside, mode));
+        bx += 1;
     }
 }
 
@@ -1030,6 +1062,7 @@ fn has_avx2() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+mod lanes;
 
 pub mod dds;
 

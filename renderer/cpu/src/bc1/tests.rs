@@ -499,3 +499,39 @@ fn the_portable_encoder_makes_the_same_bytes_as_the_avx2_one() {
         assert_eq!(native, portable, "{mode:?}");
     }
 }
+
+#[test]
+fn eight_blocks_a_lane_each_make_the_bytes_of_one_block_at_a_time() {
+    // encode_image's fast mode takes groups of eight blocks through the lanes; encode_block
+    // is the one-block encoder. Images: noise over gradients (every block plain), the test
+    // blocks laid out in a row (flat, cutout and grey blocks mixed into groups), a smooth
+    // gradient (least squares converging early) and sizes that leave partial blocks and
+    // groups, on the native and the portable kernels.
+    let mut images = vec![noise_image(64, 36, 12), noise_image(61, 37, 7), noise_image(200, 8, 3)];
+    let blocks = test_blocks(5, 96);
+    let mut row = Rgba8 { width: 4 * blocks.len() as u32, height: 4, texels: vec![0; 16 * 4 * blocks.len()] };
+    for (b, (texels, _)) in blocks.iter().enumerate() {
+        for (i, t) in texels.iter().enumerate() {
+            let k = ((i / 4) * row.width as usize + b * 4 + i % 4) * 4;
+            row.texels[k..k + 4].copy_from_slice(t);
+        }
+    }
+    images.push(row);
+    let (w, h) = (96u32, 20u32);
+    let smooth = (0..w * h).flat_map(|i| [(i % w * 2) as u8, (i / w * 9) as u8, 200 - (i % w) as u8, 255]).collect();
+    images.push(Rgba8 { width: w, height: h, texels: smooth });
+    for portable in [false, true] {
+        PORTABLE.with(|p| p.set(portable));
+        for img in &images {
+            let (bw, bh) = block_counts(img.width, img.height);
+            let one_at_a_time: Vec<u8> = (0..bh)
+                .flat_map(|by| (0..bw).flat_map(move |bx| {
+                    let (texels, inside) = gather(img, bx, by);
+                    encode_block(&texels, inside, Bc1Mode::Fast)
+                }))
+                .collect();
+            assert_eq!(encode_image(img, Bc1Mode::Fast, 1), one_at_a_time, "{}×{} portable {portable}", img.width, img.height);
+        }
+    }
+    PORTABLE.with(|p| p.set(false));
+}

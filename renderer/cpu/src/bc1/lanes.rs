@@ -121,6 +121,59 @@ fn least_squares_sums(c: &[Plane; 3], fits: &[Fit; LANES]) -> [[f32; 5]; LANES] 
     out
 }
 
+/// `least_squares_solve` for every lane (the same operations, element by element), the
+/// solution quantised: whether the lane's system was regular, and its endpoint levels.
+#[inline(always)]
+fn least_squares_solve(
+    sums: &[[f32; 5]; LANES],
+    fits: &[Fit; LANES],
+    moments: &[([f32; 3], [f32; 6], f32); LANES],
+) -> ([bool; LANES], [([u8; 3], [u8; 3]); LANES]) {
+    let mut ok = [false; LANES];
+    let mut ends = [[[0.0f32; LANES]; 3]; 2];
+    for l in 0..LANES {
+        let s = sums[l];
+        let k = least_squares_weights(fits[l].c0, fits[l].c1).0;
+        let (mean, _, n) = moments[l];
+        let (sa, aa) = (s[0] / k, s[1] / (k * k));
+        let (ab, bb) = (sa - aa, n - 2.0 * sa + aa);
+        let det = aa * bb - ab * ab;
+        ok[l] = det.abs() >= 1e-3;
+        let inv = 1.0 / det;
+        for ch in 0..3 {
+            let ap = s[2 + ch] / k;
+            let bp = n * mean[ch] - ap;
+            ends[0][ch][l] = (ap * bb - bp * ab) * inv;
+            ends[1][ch][l] = (bp * aa - ap * ab) * inv;
+        }
+    }
+    (ok, quantise(&ends))
+}
+
+/// `quantise` for every lane's two endpoints (ends[endpoint][channel][lane]).
+#[inline(always)]
+fn quantise(ends: &[[Lanes; 3]; 2]) -> [([u8; 3], [u8; 3]); LANES] {
+    let mut bytes = [[[0u8; LANES]; 3]; 2];
+    for e in 0..2 {
+        for ch in 0..3 {
+            for l in 0..LANES {
+                // `quantise`'s clamp to 0..=255 and rounding of halves up; a NaN (only in a
+                // lane that is not plain, whose result is dropped) becomes 0.
+                let v = ends[e][ch][l];
+                let v = if v >= 0.0 { v.min(255.0) } else { 0.0 };
+                // SAFETY: v + 0.5 lies in [0.5, 255.5], which an i32 holds.
+                bytes[e][ch][l] = unsafe { (v + 0.5).to_int_unchecked::<i32>() } as u8;
+            }
+        }
+    }
+    let mut out = [([0u8; 3], [0u8; 3]); LANES];
+    for (l, o) in out.iter_mut().enumerate() {
+        let level = |e: usize| [NEAREST5[bytes[e][0][l] as usize], NEAREST6[bytes[e][1][l] as usize], NEAREST5[bytes[e][2][l] as usize]];
+        *o = (level(0), level(1));
+    }
+    out
+}
+
 /// Encode eight blocks (texels and inside masks, as `gather` gives them) in `Bc1Mode::Fast`:
 /// the same bytes as `encode_block` for each.
 #[inline(always)]
@@ -186,28 +239,27 @@ pub fn encode_fast(blocks: &[([[u8; 4]; 16], u16); LANES]) -> [[u8; BLOCK_BYTES]
             hi[l] = hi[l].max(s);
         }
     }
-    let mut q = [([0u8; 3], [0u8; 3]); LANES];
-    for (l, ql) in q.iter_mut().enumerate() {
-        let at = |s: f32| rgb(|ch| moments[l].0[ch] + s * axes[l][ch]);
-        let (a, b) = (at(hi[l]), at(lo[l]));
-        let (a, b) = (rgb(|ch| a[ch] - (a[ch] - b[ch]) / 16.0), rgb(|ch| b[ch] + (a[ch] - b[ch]) / 16.0));
-        *ql = (quantise(a), quantise(b));
+    let mut ends = [[[0.0f32; LANES]; 3]; 2];
+    for ch in 0..3 {
+        for l in 0..LANES {
+            let (a, b) = (moments[l].0[ch] + hi[l] * axes[l][ch], moments[l].0[ch] + lo[l] * axes[l][ch]);
+            ends[0][ch][l] = a - (a - b) / 16.0;
+            ends[1][ch][l] = b + (a - b) / 16.0;
+        }
     }
+    let mut q = quantise(&ends);
     let mut best = evaluate_levels(&c, &q);
     let mut last = best;
     // The least-squares passes of `axis_fit`, a lane dropping out where its loop would stop.
     let mut active = is_plain;
     for _ in 0..LEAST_SQUARES_PASSES {
-        let sums = least_squares_sums(&c, &last);
+        let (solved, ends) = least_squares_solve(&least_squares_sums(&c, &last), &last, &moments);
         let mut any_active = false;
         for l in 0..LANES {
-            if !active[l] {
-                continue;
-            }
-            let (mean, _, n) = moments[l];
-            match least_squares_solve(sums[l], least_squares_weights(last[l].c0, last[l].c1).0, n, mean) {
-                Some((a, b)) if (quantise(a), quantise(b)) != q[l] => q[l] = (quantise(a), quantise(b)),
-                _ => active[l] = false,
+            let next = ends[l];
+            active[l] &= solved[l] && next != q[l];
+            if active[l] {
+                q[l] = next;
             }
             any_active |= active[l];
         }

@@ -525,10 +525,12 @@ fn eight_blocks_a_lane_each_make_the_bytes_of_one_block_at_a_time() {
         for img in &images {
             let (bw, bh) = block_counts(img.width, img.height);
             let one_at_a_time: Vec<u8> = (0..bh)
-                .flat_map(|by| (0..bw).flat_map(move |bx| {
-                    let (texels, inside) = gather(img, bx, by);
-                    encode_block(&texels, inside, Bc1Mode::Fast)
-                }))
+                .flat_map(|by| {
+                    (0..bw).flat_map(move |bx| {
+                        let (texels, inside) = gather(img, bx, by);
+                        encode_block(&texels, inside, Bc1Mode::Fast)
+                    })
+                })
                 .collect();
             assert_eq!(encode_image(img, Bc1Mode::Fast, 1), one_at_a_time, "{}×{} portable {portable}", img.width, img.height);
         }

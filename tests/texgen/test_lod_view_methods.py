@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_lod_view import SCENE, exact_derivatives
 
 from py_harness.core.scenes import load_scene, variant
-
-from test_lod_view import SCENE, exact_derivatives
 
 # Within this of the formula on at least SHARE of the pixels away from the edges (the
 # requirement on λ).

@@ -24,6 +24,12 @@ type Lanes = [f32; LANES];
 /// One plane of a group: texel i of every block.
 type Plane = [Lanes; 16];
 
+/// A block's 5:6:5 endpoint levels (a, b).
+type Levels = ([u8; 3], [u8; 3]);
+
+/// A block's `moments`: mean, covariance, count.
+type Moments = ([f32; 3], [f32; 6], f32);
+
 #[inline(always)]
 fn lanes(f: impl Fn(usize) -> f32) -> Lanes {
     let mut out = [0.0; LANES];
@@ -86,7 +92,7 @@ fn evaluate(c: &[Plane; 3], ends: &[(u16, u16); LANES]) -> [Fit; LANES] {
 
 /// `evaluate_levels` in the 4-colour mode for every lane.
 #[inline(always)]
-fn evaluate_levels(c: &[Plane; 3], q: &[([u8; 3], [u8; 3]); LANES]) -> [Fit; LANES] {
+fn evaluate_levels(c: &[Plane; 3], q: &[Levels; LANES]) -> [Fit; LANES] {
     let mut ends = [(0u16, 0u16); LANES];
     for (e, (a, b)) in ends.iter_mut().zip(q) {
         let (x, y) = (pack(*a), pack(*b));
@@ -124,11 +130,7 @@ fn least_squares_sums(c: &[Plane; 3], fits: &[Fit; LANES]) -> [[f32; 5]; LANES] 
 /// `least_squares_solve` for every lane (the same operations, element by element), the
 /// solution quantised: whether the lane's system was regular, and its endpoint levels.
 #[inline(always)]
-fn least_squares_solve(
-    sums: &[[f32; 5]; LANES],
-    fits: &[Fit; LANES],
-    moments: &[([f32; 3], [f32; 6], f32); LANES],
-) -> ([bool; LANES], [([u8; 3], [u8; 3]); LANES]) {
+fn least_squares_solve(sums: &[[f32; 5]; LANES], fits: &[Fit; LANES], moments: &[Moments; LANES]) -> ([bool; LANES], [Levels; LANES]) {
     let mut ok = [false; LANES];
     let mut ends = [[[0.0f32; LANES]; 3]; 2];
     for l in 0..LANES {
@@ -152,7 +154,7 @@ fn least_squares_solve(
 
 /// `quantise` for every lane's two endpoints (ends[endpoint][channel][lane]).
 #[inline(always)]
-fn quantise(ends: &[[Lanes; 3]; 2]) -> [([u8; 3], [u8; 3]); LANES] {
+fn quantise(ends: &[[Lanes; 3]; 2]) -> [Levels; LANES] {
     let mut bytes = [[[0u8; LANES]; 3]; 2];
     for e in 0..2 {
         for ch in 0..3 {
@@ -216,7 +218,7 @@ pub fn encode_fast(blocks: &[([[u8; 4]; 16], u16); LANES]) -> [[u8; BLOCK_BYTES]
             m[9][l] += b * b;
         }
     }
-    let mut moments = [([0.0f32; 3], [0.0f32; 6], 0.0f32); LANES];
+    let mut moments: [Moments; LANES] = [([0.0; 3], [0.0; 6], 0.0); LANES];
     let mut axes = [[0.0f32; 3]; LANES];
     for l in 0..LANES {
         let mut sums = [0.0f32; 10];

@@ -624,6 +624,7 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
             environment: false,
             texgen: TexgenVariant::Off,
             cube: false,
+            volume: false,
             projection: ProjectionVariant::Off,
             view: OutputView::Shaded,
         },

@@ -2,7 +2,7 @@
 //! only their textures and samplers, mips only where a sampler reads them, and one shader
 //! variant (`ShaderKey`) per distinct way of drawing.
 
-use footprint_scene::uses::{is_cube, reads_bake, uses_projection, uses_texgen};
+use footprint_scene::uses::{is_cube, reads_bake, texture_kind, uses_projection, uses_texgen};
 use footprint_scene::*;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -31,6 +31,8 @@ pub struct ShaderKey {
     pub texgen: TexgenVariant,
     /// The texture is a cube texture (texgen.wgsl's `fs_cube`).
     pub cube: bool,
+    /// The texture is a 3D texture (wgsl/volume/volume.wgsl's entry points).
+    pub volume: bool,
     /// Which parts of the projection shaders the shader has (the same for every pipeline of
     /// the frame).
     pub projection: ProjectionVariant,
@@ -79,6 +81,8 @@ impl ShaderKey {
                 m.base_color_texture.as_ref().map_or(TexgenVariant::Off, |t| TexgenVariant::of(scene, t))
             },
             cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| is_cube(scene, &t.texture)),
+            volume: !own_pipeline
+                && m.base_color_texture.as_ref().is_some_and(|t| texture_kind(scene, &t.texture) == Some(TextureKind::Volume)),
             projection: if own_pipeline && m.stages.is_empty() {
                 ProjectionVariant::Off
             } else if !scene.projectors.is_empty() {
@@ -133,6 +137,9 @@ impl ShaderKey {
         if self.cube {
             s.push_str("+cube");
         }
+        if self.volume {
+            s.push_str("+volume");
+        }
         s.push_str(match self.projection {
             ProjectionVariant::Off => "",
             ProjectionVariant::Shadows => "+shadows",
@@ -174,7 +181,8 @@ impl TexgenVariant {
         );
         if !per_vertex {
             TexgenVariant::PerFragment
-        } else if uses_texgen(tu) || is_cube(scene, &tu.texture) {
+        } else if uses_texgen(tu) || !matches!(texture_kind(scene, &tu.texture), None | Some(TextureKind::Plane)) {
+            // Cubes and volumes read generated (s, t, r); a line's t is pinned by the texture matrix.
             TexgenVariant::PerVertex
         } else {
             TexgenVariant::Off

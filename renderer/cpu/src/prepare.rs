@@ -22,6 +22,8 @@ pub struct PreparedTexture {
     pub image: Arc<Rgba8>,
     pub srgb: bool,
     pub key: String,
+    /// A volume's depth D (its slices are stacked in `image`, W × H·D); 1 for every other kind.
+    pub depth: u32,
 }
 
 /// A scene with every file it names loaded and every mesh built: all the CPU work and every
@@ -168,6 +170,12 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(p) = &t.procedural {
             dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        } else if t.line.is_some() || t.volume.is_some() {
+            // A line is W×1; a volume W×H·D, its slices stacked (the budget counts every texel).
+            match crate::image::volume::kind_size(t, base_dir) {
+                Ok(d) => drop(dims.insert(name.clone(), d)),
+                Err((at, e)) => problems.push(Problem::new(format!("/textures/{}{at}", pointer_token(name)), e)),
+            }
         } else if let (Some(_), Some(b)) = (&t.baked, &scene.bake) {
             dims.insert(name.clone(), (b.size, b.size));
         }
@@ -200,12 +208,10 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if let Some(c) = &t.cube {
             if used {
                 match load_cube(c, base_dir, cache) {
-                    Ok((image, key)) => {
-                        drop(textures.insert(
-                            name.clone(),
-                            PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
-                        ))
-                    }
+                    Ok((image, key)) => drop(textures.insert(
+                        name.clone(),
+                        PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key, depth: 1 },
+                    )),
                     Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
                 }
             }
@@ -213,10 +219,19 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             // Every file is checked, even one no object uses: a typo should not hide.
             match load_file_texture(&base_dir.join(f), cache) {
                 Ok((image, key)) if used => {
-                    textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key });
+                    textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key, depth: 1 });
                 }
                 Ok(_) => {}
                 Err(e) => problems.push(Problem::new(format!("{at}/file"), e)),
+            }
+        } else if t.line.is_some() || t.volume.is_some() {
+            if used {
+                match crate::image::volume::load_kind(t, base_dir, &mut |key: &str, make: &dyn Fn() -> Result<Rgba8, String>| {
+                    cache.get_or(key, make)
+                }) {
+                    Ok((image, srgb, key, depth)) => drop(textures.insert(name.clone(), PreparedTexture { image, srgb, key, depth })),
+                    Err((sub, e)) => problems.push(Problem::new(format!("{at}{sub}"), e)),
+                }
             }
         } else if let Some(p) = &t.procedural {
             // Unused procedurals are not generated: model no more than the scene needs.
@@ -224,7 +239,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 let srgb = t.srgb.unwrap_or(false);
                 let key = format!("procedural:{}:srgb={srgb}", serde_json::to_string(p).expect("serialisable"));
                 let image = cache.get_or(&key, || Ok(image::procedural::procedural(p, srgb))).map_err(Failure::Device)?;
-                textures.insert(name.clone(), PreparedTexture { image, srgb, key });
+                textures.insert(name.clone(), PreparedTexture { image, srgb, key, depth: 1 });
             }
         }
     }

@@ -9,6 +9,7 @@ use crate::prepare::Batch;
 use footprint_scene::serde_name;
 use footprint_scene::transform::camera_matrices;
 use footprint_scene::transform::object_matrix;
+use footprint_scene::uses::texture_kind;
 use footprint_scene::*;
 use glam::{Mat4, Vec3, Vec4};
 
@@ -98,7 +99,12 @@ pub fn texgen_uniform(scene: &Scene, tu: Option<&TextureUse>) -> TexGenUniform {
         },
     };
     let (transform, matrix) = tu.map(|t| animated(t, scene.time)).unwrap_or_default();
-    let matrix = transform_matrix(&transform) * matrix.map(|m| rows(&m)).unwrap_or(Mat4::IDENTITY);
+    let mut matrix = transform_matrix(&transform) * matrix.map(|m| rows(&m)).unwrap_or(Mat4::IDENTITY);
+    if tu.and_then(|t| texture_kind(scene, &t.texture)) == Some(TextureKind::Line) {
+        // A 1D texture is a W×1 2D texture read at t = ½ (t' = q/2, so t'/q = ½): its
+        // filters see no extent along t and read its one row.
+        matrix = rows(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.5], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]) * matrix;
+    }
     let code = serde_json::to_value(&source).ok().and_then(|v| v["type"].as_str().map(code_of::<TexCoordSource>)).unwrap_or(0);
     let affine = tu.is_some_and(|t| t.interpolation == Interpolation::Affine) as u32;
     TexGenUniform {

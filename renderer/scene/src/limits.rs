@@ -41,6 +41,9 @@ pub const MAX_STAGES: usize = 4;
 /// Side of the targets a scene sizes itself: environment cube faces and impostor textures
 /// (a 4096² cube is 768 MiB at 8 bytes a texel; the budget still applies).
 pub const MAX_PASS_TARGET_SIDE: u32 = 4096;
+/// The longest side of a 3D texture: the `max_texture_dimension_3d` every WebGPU device
+/// offers (the engine checks its own device's limit too).
+pub const MAX_VOLUME_SIDE: u32 = 2048;
 /// Octaves of the value-noise procedural texture.
 pub const MAX_NOISE_OCTAVES: u32 = 16;
 /// Largest baked atlas side (a 4096² f32 RGBA light map is 256 MiB on the CPU).

@@ -21,6 +21,11 @@ pub fn is_cube(scene: &Scene, texture: &str) -> bool {
     scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
 }
 
+/// A texture's spatial layout (`None` for a name the scene does not have).
+pub fn texture_kind(scene: &Scene, texture: &str) -> Option<TextureKind> {
+    scene.textures.get(texture).map(Texture::kind)
+}
+
 /// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
 /// or a stage reads the per-vertex ambient occlusion.
 pub fn reads_bake(m: &Material) -> bool {

@@ -7,6 +7,7 @@
 pub mod mips;
 pub mod procedural;
 pub mod ripmap;
+pub mod volume;
 
 /// An RGBA8 image, row-major from the top-left texel.
 #[derive(Debug, Clone, PartialEq)]

@@ -431,12 +431,17 @@ impl Engine {
                             resource: wgpu::BindingResource::Sampler(&self.samplers[&keys.samplers[&tu.sampler]]),
                         },
                     ];
-                    let cube = footprint_scene::uses::is_cube(scene, &tu.texture);
+                    let kind = footprint_scene::uses::texture_kind(scene, &tu.texture);
+                    let cube = kind == Some(TextureKind::Cube);
                     if cube {
                         entries[0].binding = 4;
                     }
+                    if kind == Some(TextureKind::Volume) {
+                        entries[0].binding = crate::techniques::volume::VOLUME_BINDING;
+                    }
                     let layout = match scene.samplers[&tu.sampler].method {
                         _ if cube => &self.techniques.projection.as_ref().expect("made with the cube pipeline").cube_layout,
+                        _ if kind == Some(TextureKind::Volume) => &self.techniques.volume.layout,
                         SamplerMethod::Ripmap => {
                             entries.push(wgpu::BindGroupEntry {
                                 binding: 2,

@@ -37,7 +37,7 @@ fn entry_point(key: &ShaderKey) -> &'static str {
         OutputView::Shaded => {}
         OutputView::Texcoords => return "fs_texcoords",
         // The lod view measures a 2D base texture read with one texture and sampler.
-        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube) => return "fs_lod",
+        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube || key.volume) => return "fs_lod",
         OutputView::Lod => return "fs_lod_none",
     }
     if key.stages {
@@ -55,6 +55,9 @@ fn entry_point(key: &ShaderKey) -> &'static str {
     if key.cube {
         return "fs_cube";
     }
+    if key.volume {
+        return crate::techniques::volume::entry_point(key.method);
+    }
     filtering::entry_point(key.method)
 }
 
@@ -70,6 +73,8 @@ enum TextureGroup {
     SummedArea,
     /// The combiner stages' texture slots, samplers and stage uniforms.
     Slots,
+    /// A 3D texture and its sampler.
+    Volume,
 }
 
 impl TextureGroup {
@@ -77,6 +82,7 @@ impl TextureGroup {
         match (key.textured, key.method) {
             _ if key.stages => TextureGroup::Slots,
             (false, _) => TextureGroup::None,
+            _ if key.volume => TextureGroup::Volume,
             (true, SamplerMethod::Ripmap) => TextureGroup::Ripmap,
             (true, SamplerMethod::SummedArea) => TextureGroup::SummedArea,
             (true, _) => TextureGroup::Texture,
@@ -340,6 +346,7 @@ impl Engine {
                     TextureGroup::SummedArea => Some(&self.techniques.filtering.sat_layout),
                     TextureGroup::Slots => Some(&self.techniques.multipass.stages_layout),
                     TextureGroup::Texture => Some(&self.texture_layout),
+                    TextureGroup::Volume => Some(&self.techniques.volume.layout),
                 };
                 let g2 = match group2 {
                     Group2::None => None,
@@ -425,12 +432,14 @@ impl Engine {
         if self.samplers.contains_key(&key) {
             return (key, true);
         }
-        let uses_border = s.address_mode_u == AddressMode::ClampToBorder || s.address_mode_v == AddressMode::ClampToBorder;
+        let uses_border = s.address_mode_u == AddressMode::ClampToBorder
+            || s.address_mode_v == AddressMode::ClampToBorder
+            || s.address_mode_w == Some(AddressMode::ClampToBorder);
         let sampler = self.gpu.device.create_sampler(&wgpu::SamplerDescriptor {
             label: None,
             address_mode_u: address(s.address_mode_u),
             address_mode_v: address(s.address_mode_v),
-            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: s.address_mode_w.map_or(wgpu::AddressMode::ClampToEdge, address),
             mag_filter: filter(s.mag_filter),
             min_filter: filter(s.min_filter),
             mipmap_filter: mip_filter(s.mipmap_filter),
@@ -468,10 +477,20 @@ impl Engine {
             self.counters.textures_uploaded += 1;
             return Ok((key, false, None));
         }
-        let up = match bc1 {
+        if t.key.starts_with("volume:") {
+            let up = crate::techniques::volume::upload(&self.gpu, &mut self.techniques.volume, name, t, mips)?;
+            let view = up.texture.create_view(&wgpu::TextureViewDescriptor::default());
+            self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record });
+            self.counters.textures_uploaded += 1;
+            return Ok((key, false, up.report));
+        }
+        let mut up = match bc1 {
             Some(mode) => crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode, tint)?,
             None => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips, tint)?,
         };
+        if t.key.starts_with("line:") {
+            up.record["role"] = json!("1d texture");
+        }
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();
         if cached + up.record["bytes"].as_u64().unwrap_or(0) > 1 << 30 {

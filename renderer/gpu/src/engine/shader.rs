@@ -4,7 +4,7 @@
 //! no-op stand-ins), scene.wgsl, multipass.wgsl and the bake part. A scene that uses none of
 //! texgen, projection or the bake gets the plain shader.
 
-use crate::techniques::{bake, filtering, multipass, projection, texgen};
+use crate::techniques::{bake, filtering, multipass, projection, texgen, volume};
 use footprint_cpu::plan::{ProjectionVariant, TexgenVariant};
 
 /// The main pass's own WGSL.
@@ -29,7 +29,8 @@ pub fn scene_shader_source_for(texgen: TexgenVariant, projection: ProjectionVari
         "{}\n{vertex_out}\n{}\n{}\n{}\n{SCENE_WGSL}\n{LOD_VIEW_WGSL}\n{}\n{}",
         footprint_scene::wgsl_constants(),
         filtering::shader_library(),
-        texgen::shader_part(texgen),
+        texgen::shader_part(texgen)
+            + if matches!(texgen, TexgenVariant::PerVertex | TexgenVariant::PerFragment) { volume::VOLUME_WGSL } else { "" },
         projection::shader_part(projection),
         multipass::MULTIPASS_WGSL,
         bake::shader_part(baked)

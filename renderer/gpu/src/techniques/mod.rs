@@ -10,6 +10,7 @@ pub mod mipgen;
 pub mod multipass;
 pub mod projection;
 pub mod texgen;
+pub mod volume;
 
 /// What the techniques keep between frames. Texgen, the bake and BC1 keep nothing of their
 /// own: their shader parts are assembled per variant, texgen's uniforms live in projection's
@@ -26,6 +27,8 @@ pub struct Techniques {
     /// Texgen's and projection's layouts and the shadow maps' depth pipelines, made when a
     /// scene first needs them.
     pub projection: Option<projection::State>,
+    /// 3D textures' layout and mip pipeline.
+    pub volume: volume::State,
 }
 
 impl Techniques {
@@ -38,6 +41,7 @@ impl Techniques {
             antialiasing: Default::default(),
             mipgen: None,
             projection: None,
+            volume: volume::State::new(device),
         }
     }
 }

@@ -1,8 +1,8 @@
 //! The checks of `materials`: their texture uses, blending, multitexturing, mirrors and
 //! environment maps.
 
-use super::projection;
 use super::unknown;
+use super::{projection, texture_kinds};
 use crate::error::{pointer_token, Problem};
 use crate::*;
 
@@ -38,7 +38,7 @@ pub fn check_materials(s: &Scene, p: &mut Vec<Problem>) {
                     ),
                 );
             }
-            for (pointer, msg) in projection::check_texture_use(s, tu) {
+            for (pointer, msg) in projection::check_texture_use(s, tu).into_iter().chain(texture_kinds::check_kind_use(s, tu)) {
                 bad(format!("{at}{pointer}"), msg);
             }
         }

@@ -7,6 +7,7 @@ mod materials;
 mod objects;
 mod projection;
 mod samplers;
+mod texture_kinds;
 mod textures;
 
 use crate::error::{pointer_token, Failure, Problem};
@@ -119,6 +120,7 @@ pub fn check(s: &Scene) -> Vec<Problem> {
     check_output(s, &mut p);
     check_camera(s, &mut p);
     textures::check_textures(s, &mut p);
+    texture_kinds::check_texture_kinds(s, &mut p);
     samplers::check_samplers(s, &mut p);
     materials::check_materials(s, &mut p);
     objects::check_multipass_features(s, &mut p);

@@ -25,7 +25,9 @@ pub use material::{
 pub use object::{Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SsaaGrid};
 pub use sampler::{AddressMode, BorderColor, FilterMode, Reconstruction, Sampler, SamplerMethod};
-pub use texture::{BakedMap, Bc1Mode, Compression, CubeTexture, MipGeneration, MipKernel, Procedural, Texture};
+pub use texture::{
+    BakedMap, Bc1Mode, Compression, CubeTexture, LineTexture, MipGeneration, MipKernel, Procedural, Texture, TextureKind, VolumeTexture,
+};
 pub use texture_use::{identity4, AnimationKey, Interpolation, PlaneSpace, TexCoordSource, TextureAnimation, TextureUse, UvTransform};
 
 use schemars::JsonSchema;

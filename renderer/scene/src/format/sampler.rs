@@ -80,6 +80,9 @@ pub struct Sampler {
     pub address_mode_u: AddressMode,
     #[serde(default = "default_address")]
     pub address_mode_v: AddressMode,
+    /// The address mode along r, for 3D textures (default `clamp_to_edge`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub address_mode_w: Option<AddressMode>,
     /// Used by `clamp_to_border`.
     #[serde(default = "default_border")]
     pub border_color: BorderColor,

@@ -43,6 +43,189 @@ pub struct Texture {
     /// light by the sampler before filtering, like a photo: finer steps in the dark where
     /// shadows are), values clamped to [0, 1]; `srgb` is not given.
     pub baked: Option<BakedMap>,
+    /// A 1D texture, read with s only, instead of `file` and `procedural` (see `LineTexture`).
+    pub line: Option<LineTexture>,
+    /// A 3D texture (a volume), read with (s, t, r) from texgen, instead of `file` and
+    /// `procedural` (see `VolumeTexture`).
+    pub volume: Option<VolumeTexture>,
+}
+
+/// The spatial layout of a texture: what coordinates read it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureKind {
+    /// s only (`line`).
+    Line,
+    /// (s, t): files, procedurals and baked maps.
+    Plane,
+    /// (s, t, r) into a volume (`volume`).
+    Volume,
+    /// A direction (s, t, r) into six faces (`cube`).
+    Cube,
+}
+
+impl Texture {
+    /// The texture's spatial layout.
+    pub fn kind(&self) -> TextureKind {
+        if self.line.is_some() {
+            TextureKind::Line
+        } else if self.volume.is_some() {
+            TextureKind::Volume
+        } else if self.cube.is_some() {
+            TextureKind::Cube
+        } else {
+            TextureKind::Plane
+        }
+    }
+}
+
+/// A 1D texture: one row of texels, stored as a W×1 2D texture with its own W×1 mip chain
+/// (WebGPU's 1D textures have no mip levels) and read at (s, ½): the engine pins t through
+/// the texture matrix, so every 2D filter and wrap mode filters along s alone. Colours are
+/// linear RGBA.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum LineTexture {
+    /// Row `row` (from the top) of a PNG or JPEG file relative to the scene file.
+    Row { file: String, row: u32 },
+    /// Texel i of `size` is `from` + (to − from)·(i + ½)/size.
+    Ramp {
+        size: u32,
+        #[serde(default = "default_black")]
+        from: [f32; 4],
+        #[serde(default = "default_white")]
+        to: [f32; 4],
+    },
+    /// Stripes `width` texels wide every `period` texels: texel i is `color` where
+    /// i mod period < width, else `background` (the contour lines of the texgen demo).
+    Stripes {
+        size: u32,
+        period: u32,
+        width: u32,
+        #[serde(default = "default_black")]
+        color: [f32; 4],
+        #[serde(default = "default_white")]
+        background: [f32; 4],
+    },
+}
+
+impl LineTexture {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            LineTexture::Row { .. } => "row",
+            LineTexture::Ramp { .. } => "ramp",
+            LineTexture::Stripes { .. } => "stripes",
+        }
+    }
+}
+
+/// A 3D texture, W×H×D texels (x along s, y along t, z along r; texel (i, j, k) is centred at
+/// ((i + ½)/W, (j + ½)/H, (k + ½)/D)). Procedural colours are linear RGBA; the procedurals'
+/// formulas are in terms of the texel centre p = ((i + ½)/W, (j + ½)/H, (k + ½)/D) and
+/// n(p), `octaves` of trilinear value noise (lattice values hashed from the lattice point
+/// and `seed` into [0, 1], octave o with a lattice of 2^o·`cell` cells per side and weight
+/// 2^−o, normalised by the weights' sum; periodic in p with period 1).
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum VolumeTexture {
+    /// Equally sized PNG or JPEG slices relative to the scene file, slice k at depth k.
+    Slices(Vec<String>),
+    /// A `.npy` array D×H×W×C (C = 1 grey, 3 RGB or 4 RGBA), `uint8` (texels as they are) or
+    /// `float32` (values clamped to [0, 1] and rounded to 8 bits), relative to the scene file.
+    Npy(String),
+    /// Grey value noise n(p).
+    Noise {
+        size: [u32; 3],
+        #[serde(default = "default_volume_cell")]
+        cell: u32,
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+        #[serde(default)]
+        seed: u32,
+    },
+    /// Wood: rings about the volume's t axis (through its centre), g = fract(rings·|(pₓ − ½,
+    /// p_z − ½)| + turbulence·n(p)), colour = mix(`light`, `dark`, g²).
+    Wood {
+        size: [u32; 3],
+        #[serde(default = "default_rings")]
+        rings: f32,
+        #[serde(default = "default_wood_turbulence")]
+        turbulence: f32,
+        #[serde(default = "default_light_wood")]
+        light: [f32; 4],
+        #[serde(default = "default_dark_wood")]
+        dark: [f32; 4],
+        #[serde(default = "default_volume_cell")]
+        cell: u32,
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+        #[serde(default)]
+        seed: u32,
+    },
+    /// Marble: m = ½ + ½·sin(2π·(veins·pₓ + turbulence·n(p))), colour = mix(`vein`, `base`, m^⅓)
+    /// (thin dark veins in a light stone).
+    Marble {
+        size: [u32; 3],
+        #[serde(default = "default_veins")]
+        veins: f32,
+        #[serde(default = "default_marble_turbulence")]
+        turbulence: f32,
+        #[serde(default = "default_white")]
+        base: [f32; 4],
+        #[serde(default = "default_vein")]
+        vein: [f32; 4],
+        #[serde(default = "default_volume_cell")]
+        cell: u32,
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+        #[serde(default)]
+        seed: u32,
+    },
+}
+
+impl VolumeTexture {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            VolumeTexture::Slices(_) => "slices",
+            VolumeTexture::Npy(_) => "npy",
+            VolumeTexture::Noise { .. } => "noise",
+            VolumeTexture::Wood { .. } => "wood",
+            VolumeTexture::Marble { .. } => "marble",
+        }
+    }
+
+    /// The procedural's size [W, H, D]; files' sizes come from their headers.
+    pub fn procedural_size(&self) -> Option<[u32; 3]> {
+        match self {
+            VolumeTexture::Noise { size, .. } | VolumeTexture::Wood { size, .. } | VolumeTexture::Marble { size, .. } => Some(*size),
+            VolumeTexture::Slices(_) | VolumeTexture::Npy(_) => None,
+        }
+    }
+}
+
+fn default_volume_cell() -> u32 {
+    4
+}
+fn default_rings() -> f32 {
+    8.0
+}
+fn default_wood_turbulence() -> f32 {
+    0.3
+}
+fn default_light_wood() -> [f32; 4] {
+    [0.65, 0.42, 0.2, 1.0]
+}
+fn default_dark_wood() -> [f32; 4] {
+    [0.25, 0.12, 0.04, 1.0]
+}
+fn default_veins() -> f32 {
+    4.0
+}
+fn default_marble_turbulence() -> f32 {
+    1.5
+}
+fn default_vein() -> [f32; 4] {
+    [0.1, 0.1, 0.15, 1.0]
 }
 
 /// One of the maps of a scene's `bake`.

@@ -268,3 +268,66 @@ fn generate(
         generation: json!({"method": "gpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms}),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use footprint_cpu::rng::SplitMix64;
+    use std::sync::Arc;
+
+    fn test_gpu() -> Option<Gpu> {
+        // As main.rs does: Mesa's window-system probe complains without it.
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        Gpu::new(None).map_err(|e| eprintln!("SKIPPED: GPU volume tests need a Vulkan adapter (lavapipe is enough): {e}")).ok()
+    }
+
+    /// Level `level` of a 3D texture, read back slice by slice (stacked).
+    fn read_level(gpu: &Gpu, tex: &wgpu::Texture, level: u32) -> Rgba8 {
+        let [w, h, d] = level_size([tex.width(), tex.height(), tex.depth_or_array_layers()], level);
+        let row = (4 * w).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: (row * h * d) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture: tex, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buf,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
+        );
+        gpu.queue.submit([enc.finish()]);
+        let bytes = crate::util::map_read(gpu, &buf).unwrap();
+        let texels = bytes.chunks_exact(row as usize).flat_map(|r| &r[..(4 * w) as usize]).copied().collect();
+        Rgba8 { width: w, height: h * d, texels }
+    }
+
+    #[test]
+    fn gpu_and_cpu_volume_chains_agree_within_one_level() {
+        let Some(gpu) = test_gpu() else { return };
+        let mut state = State::new(&gpu.device);
+        let mut rng = SplitMix64::stream(7, 0);
+        // Odd and even sides, so the polyphase weights and the 1-texel tail are both exercised.
+        let (w, h, d) = (13u32, 8u32, 7u32);
+        let texels = (0..w * h * d * 4).map(|_| (rng.next_u64() >> 56) as u8).collect();
+        let image = Arc::new(Rgba8 { width: w, height: h * d, texels });
+        for (srgb, kernel) in [(true, MipKernel::Box), (false, MipKernel::Box), (true, MipKernel::Lanczos3)] {
+            let t = PreparedTexture { image: image.clone(), srgb, key: "volume:test".into(), depth: d };
+            let up = upload(&gpu, &mut state, "test volume", &t, Some((kernel, MipGeneration::Gpu))).unwrap();
+            let cpu = image::volume::volume_mip_chain(&image, d, srgb, kernel);
+            assert_eq!(up.texture.mip_level_count() as usize, cpu.len());
+            for (level, c) in cpu.iter().enumerate() {
+                let g = read_level(&gpu, &up.texture, level as u32);
+                assert_eq!((g.width, g.height), (c.width, c.height), "level {level}");
+                let worst = g.texels.iter().zip(&c.texels).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+                assert!(worst <= 1, "srgb {srgb} {kernel:?} level {level}: texels differ by {worst}/255");
+            }
+        }
+    }
+}

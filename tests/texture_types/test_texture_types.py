@@ -122,7 +122,9 @@ def smooth_volume():
     return np.repeat(v[..., None], 3, -1).astype(np.float32)
 
 
-@pytest.mark.parametrize("method, max_err", [("hardware", 0.02), ("reference", 0.01)])
+# Measured (lavapipe, 96², 16 rays a pixel): hardware mean 0.0014, p99 0.0042; reference mean
+# 0.00075, p99 0.0025 (linear units); thresholds about twice that.
+@pytest.mark.parametrize("method, max_err", [("hardware", 0.008), ("reference", 0.005)])
 def test_solid_texture_on_a_sphere_matches_numpy(renderer, tmp_path, smooth_volume, method, max_err):
     n = 96
     npy = save_npy(tmp_path / "smooth.npy", smooth_volume)

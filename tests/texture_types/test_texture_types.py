@@ -39,6 +39,19 @@ def test_line_texture_puts_each_texel_where_s_says(renderer):
     assert np.abs(img - expect[None, :]).max() < 1e-3, img[0]
 
 
+def test_the_mesh_v_does_not_reach_a_line_textures_level_of_detail(renderer, rng):
+    """With mips and trilinear filtering, v running 4096 periods down an 8-pixel quad would put
+    the footprint 512 texels long if t were read: the texture is read at t = ½, so the
+    texel-exact ramp stays exact."""
+    w = 32
+    sc = texel_exact_scene(w, 8, {"line": {"ramp": {"size": w}}})
+    sc["samplers"]["nearest"] = {"mag_filter": "nearest", "min_filter": "nearest", "mipmap_filter": "linear"}
+    sc["objects"][0]["mesh"]["quad"]["uvs"] = [[0.0, 0.0], [0.0, 4096.0], [1.0, 4096.0], [1.0, 0.0]]
+    img = renderer.render(sc).linear[..., 0]
+    expect = np.floor((np.arange(w) + 0.5) / w * 255 + 0.5) / 255
+    assert np.abs(img - expect[None, :]).max() < 1e-3, img[0]
+
+
 def test_line_texture_row_reads_that_row_only(renderer, rng, tmp_path):
     w = 24
     image = rng.integers(0, 256, size=(5, w, 4), dtype=np.uint8)

@@ -20,6 +20,9 @@ fn encode(c: [f32; 4], srgb: bool, out: &mut Vec<u8>) {
 /// Where a problem is (a pointer below the texture) and what it is.
 type Located = (String, String);
 
+/// The image cache's lookup: the texels of a source key, made by the function on a miss.
+pub type CacheLookup<'a> = dyn FnMut(&str, &dyn Fn() -> Result<Rgba8, String>) -> Result<Arc<Rgba8>, String> + 'a;
+
 /// A line's or volume's size as stored, (W, 1) or (W, H·D), from the scene and file headers.
 pub fn kind_size(t: &Texture, base_dir: &Path) -> Result<(u32, u32), Located> {
     if let Some(l) = &t.line {
@@ -77,7 +80,7 @@ fn volume_size(v: &VolumeTexture, base_dir: &Path) -> Result<[u32; 3], Located> 
 pub fn load_kind(
     t: &Texture,
     base_dir: &Path,
-    cache: &mut dyn FnMut(&str, &dyn Fn() -> Result<Rgba8, String>) -> Result<Arc<Rgba8>, String>,
+    cache: &mut CacheLookup,
 ) -> Result<(Arc<Rgba8>, bool, String, u32), Located> {
     let procedural_key = |what: String, srgb: bool| format!("{what}:srgb={srgb}");
     if let Some(l) = &t.line {

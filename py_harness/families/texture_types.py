@@ -1,0 +1,197 @@
+"""`python -m py_harness bench texture_types`: 1D and 3D textures measured, in one run.
+
+- The benchmark: a 64³ volume against a 512² texture (the same 262 144 texels), each with a
+  GPU box mip chain, read trilinearly by a 256² frame: the chain's wall time
+  (`stats.mip_generation`, a fresh texture each render) and the main pass's GPU time,
+  medians over `repeats` renders in one service, and their ratios 3D / 2D. The 3D frame also
+  has texgen's part (a volume is read through object-linear planes), which is part of its cost.
+- Sweep 1, 1D stripes at grazing angles: a plane y = 0 seen at falling elevations, a 1D stripe
+  texture along s = the plane's x; each method's error (mean absolute difference in linear
+  light) against the renderer's `reference` method (16² samples a pixel) and its main pass time.
+- Sweep 2, slice spacing against footprint depth: a quad facing the camera cuts a W×W×D
+  volume of stripes along r at a slant, so that one pixel's footprint spans k slices in r
+  (k from ¼ to 16); the hardware's trilinear 3D chain against the `reference` method.
+
+Errors and times are for the machine it runs on (lavapipe: the "GPU" is the CPU's cores);
+on a shared machine compare ratios from one run only.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+from pathlib import Path
+
+import numpy as np
+
+from ..core.renderer import Renderer, shared_or_own
+
+SIDE = 256
+ELEVATIONS_DEG = (60, 30, 15, 8, 4, 2)
+LINE_METHODS = {
+    "trilinear": {"method": "hardware"},
+    "anisotropic_16": {"method": "hardware", "max_anisotropy": 16},
+    "footprint_assembly": {"method": "footprint_assembly", "max_anisotropy": 16},
+    "ewa": {"method": "ewa", "max_anisotropy": 16},
+}
+SLICES_PER_PIXEL = (0.25, 0.5, 1, 2, 4, 8, 16)
+
+
+def _ortho_quad(tex: dict, use: dict, sampler: dict, n: int = SIDE) -> dict:
+    return {
+        "output": {"width": n, "height": n},
+        "camera": {"projection": "orthographic", "eye": [0, 0, 5], "target": [0, 0, 0], "ortho_height": 2.0},
+        "textures": {"t": tex},
+        "samplers": {"s": sampler},
+        "materials": {"m": {"shading": "unlit", "base_color_texture": dict(use, texture="t", sampler="s")}},
+        "objects": [{"mesh": {"quad": {"corners": [[-1, 1, 0], [-1, -1, 0], [1, -1, 0], [1, 1, 0]],
+                                       "uvs": [[0, 0], [0, 1], [1, 1], [1, 0]]}}, "material": "m"}],
+    }
+
+
+TRILINEAR = {"mag_filter": "linear", "min_filter": "linear", "mipmap_filter": "linear",
+             "address_mode_u": "repeat", "address_mode_v": "repeat", "address_mode_w": "repeat"}
+
+
+def bench_scenes(seed: int) -> dict[str, dict]:
+    plane = {"coordinates": {"type": "object_linear",
+                             "planes": [[2, 0, 0, 0.5], [0, -2, 0, 0.5], [0.6, 0.2, 0, 0.5], [0, 0, 0, 1]]}}
+    return {
+        "2d": _ortho_quad({"procedural": {"value_noise": {"size": [512, 512], "seed": seed}}},
+                          {"transform": {"scale": [4, 4]}}, TRILINEAR),
+        "3d": _ortho_quad({"volume": {"noise": {"size": [64, 64, 64], "seed": seed}}}, plane, TRILINEAR),
+    }
+
+
+def _main_ms(stats: dict) -> float:
+    return next(p["gpu_time_ms"] for p in stats["passes"] if p["name"] == "main")
+
+
+def benchmark(r: Renderer, repeats: int) -> dict:
+    rows = {"2d": {"mip_ms": [], "main_ms": []}, "3d": {"mip_ms": [], "main_ms": []}}
+    for i in range(repeats + 1):  # the first round compiles pipelines: left out
+        for kind, sc in bench_scenes(seed=1000 + i).items():
+            st = r.render(sc, stats=True).stats
+            if i:
+                rows[kind]["mip_ms"].append(st["mip_generation"][0]["wall_ms"])
+                rows[kind]["main_ms"].append(_main_ms(st))
+    med = {k: {m: statistics.median(v) for m, v in row.items()} for k, row in rows.items()}
+    return {"texels": 512 * 512, "medians": med,
+            "ratio_3d_over_2d": {m: med["3d"][m] / med["2d"][m] for m in ("mip_ms", "main_ms")}}
+
+
+def grazing_scene(elevation_deg: float, sampler: dict) -> dict:
+    e = np.radians(elevation_deg)
+    eye = [0.0, 3.0 * np.sin(e), 3.0 * np.cos(e)]
+    return {
+        "output": {"width": 192, "height": 128},
+        "camera": {"eye": eye, "target": [0, 0, -1.0], "fov_y_deg": 50.0},
+        "textures": {"t": {"line": {"stripes": {"size": 64, "period": 8, "width": 2}}}},
+        "samplers": {"s": dict(TRILINEAR, **sampler)},
+        "materials": {"m": {"shading": "unlit", "base_color_texture": {"texture": "t", "sampler": "s", "transform": {"scale": [24, 1]}}}},
+        "objects": [{"mesh": {"plane": {"size": [8.0, 16.0]}}, "material": "m", "transform": {"translation": [0, 0, -4]}}],
+    }
+
+
+def _error(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a[..., :3] - b[..., :3]).mean())
+
+
+def grazing_sweep(r: Renderer, elevations=ELEVATIONS_DEG) -> list[dict]:
+    rows = []
+    for el in elevations:
+        truth = r.render(grazing_scene(el, {"method": "reference", "reference_samples": 16})).linear
+        for name, s in LINE_METHODS.items():
+            r.render(grazing_scene(el, s))  # warm: the first render of a method compiles its pipeline
+            res = r.render(grazing_scene(el, s), stats=True)
+            rows.append({"elevation_deg": el, "method": name, "error": _error(res.linear, truth), "main_ms": _main_ms(res.stats)})
+    return rows
+
+
+def slice_scene(slices_per_pixel: float, method: str, depth: int = 32) -> dict:
+    """A W×W×D volume of stripes along r (slice k light when k is even); the quad's r runs
+    `slices_per_pixel`·SIDE/depth… so that one pixel spans that many slices along r."""
+    per_unit = slices_per_pixel * (SIDE / 2) / depth  # r per object unit: SIDE/2 pixels a unit
+    tex = {"volume": {"npy": str(_stripes_volume(depth))}, "srgb": False}
+    use = {"coordinates": {"type": "object_linear",
+                           "planes": [[0.5, 0, 0, 0.5], [0, -0.5, 0, 0.5], [per_unit, 0, 0, 0.5], [0, 0, 0, 1]]}}
+    sampler = dict(TRILINEAR, method=method, reference_samples=16)
+    return _ortho_quad(tex, use, sampler)
+
+
+_VOLUMES: dict[int, Path] = {}
+
+
+def _stripes_volume(depth: int) -> Path:
+    if depth not in _VOLUMES:
+        import tempfile
+
+        v = np.zeros((depth, 8, 8, 1), np.uint8)
+        v[::2] = 255
+        path = Path(tempfile.mkdtemp(prefix="footprint-slices-")) / f"stripes{depth}.npy"
+        np.save(path, v)
+        _VOLUMES[depth] = path
+    return _VOLUMES[depth]
+
+
+def slice_sweep(r: Renderer, ratios=SLICES_PER_PIXEL) -> list[dict]:
+    rows = []
+    for k in ratios:
+        truth = r.render(slice_scene(k, "reference")).linear
+        r.render(slice_scene(k, "hardware"))  # warm
+        res = r.render(slice_scene(k, "hardware"), stats=True)
+        rows.append({"slices_per_pixel": k, "method": "trilinear_3d", "error": _error(res.linear, truth), "main_ms": _main_ms(res.stats)})
+    return rows
+
+
+def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    with shared_or_own(renderer) as r:
+        result = {
+            "benchmark": benchmark(r, 2 if quick else 5),
+            "grazing_1d": grazing_sweep(r, ELEVATIONS_DEG[::2] if quick else ELEVATIONS_DEG),
+            "slice_spacing_3d": slice_sweep(r, SLICES_PER_PIXEL[::2] if quick else SLICES_PER_PIXEL),
+        }
+    (out / "texture_types.json").write_text(json.dumps(result, indent=1))
+    chart(result, out / "texture_types.png")
+    return result
+
+
+def chart(result: dict, path: Path) -> None:
+    """Error against elevation per 1D method, and the 3D chain's error against slices per pixel."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for name in LINE_METHODS:
+        rows = [x for x in result["grazing_1d"] if x["method"] == name]
+        a.plot([x["elevation_deg"] for x in rows], [x["error"] for x in rows], marker="o", label=name)
+    a.set(xscale="log", xlabel="elevation (degrees)", ylabel="mean |error| vs reference", title="1D stripes at grazing angles")
+    a.invert_xaxis()
+    a.legend(fontsize=8)
+    rows = result["slice_spacing_3d"]
+    b.plot([x["slices_per_pixel"] for x in rows], [x["error"] for x in rows], marker="o", label="trilinear 3D chain")
+    b.set(xscale="log", xlabel="slices per pixel of footprint depth", ylabel="mean |error| vs reference", title="3D slice spacing")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def summary(result: dict) -> str:
+    b = result["benchmark"]
+    lines = [f"3D (64³) against 2D (512²), {b['texels']} texels each, medians:"]
+    for kind in ("2d", "3d"):
+        m = b["medians"][kind]
+        lines.append(f"  {kind}: mip generation {m['mip_ms']:.1f} ms, main pass {m['main_ms']:.2f} ms")
+    q = b["ratio_3d_over_2d"]
+    lines.append(f"  3d / 2d: mip generation {q['mip_ms']:.2f}×, main pass {q['main_ms']:.2f}×")
+    lines.append("1D stripes at grazing angles (mean |error| against the reference):")
+    for row in result["grazing_1d"]:
+        lines.append(f"  {row['elevation_deg']:>3}° {row['method']:<19} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
+    lines.append("3D slices per pixel of footprint depth (trilinear 3D chain against the reference):")
+    for row in result["slice_spacing_3d"]:
+        lines.append(f"  {row['slices_per_pixel']:>5} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
+    return "\n".join(lines)

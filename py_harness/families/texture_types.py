@@ -34,7 +34,7 @@ LINE_METHODS = {
     "footprint_assembly": {"method": "footprint_assembly", "max_anisotropy": 16},
     "ewa": {"method": "ewa", "max_anisotropy": 16},
 }
-SLICES_PER_PIXEL = (0.25, 0.5, 1, 2, 4, 8, 16)
+SLICES_PER_PIXEL = (0.25, 0.5, 0.75, 1, 1.5, 2, 3, 4, 8, 16)
 
 
 def _ortho_quad(tex: dict, use: dict, sampler: dict, n: int = SIDE) -> dict:
@@ -168,7 +168,7 @@ def chart(result: dict, path: Path) -> None:
     for name in LINE_METHODS:
         rows = [x for x in result["grazing_1d"] if x["method"] == name]
         a.plot([x["elevation_deg"] for x in rows], [x["error"] for x in rows], marker="o", label=name)
-    a.set(xscale="log", xlabel="elevation (degrees)", ylabel="mean |error| vs reference", title="1D stripes at grazing angles")
+    a.set(xlabel="elevation (degrees)", ylabel="mean |error| vs reference", title="1D stripes at grazing angles")
     a.invert_xaxis()
     a.legend(fontsize=8)
     rows = result["slice_spacing_3d"]

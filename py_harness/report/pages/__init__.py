@@ -28,6 +28,7 @@ from . import (
                shading,
                texture_coordinates,
                texture_spaces,
+               texture_types,
                wrap_modes,
 )
 
@@ -45,4 +46,5 @@ PAGES: list[PageSpec] = [
     compression.SPEC,
     multipass.SPEC,
     blending.SPEC,
+    texture_types.SPEC,
 ]

@@ -77,11 +77,7 @@ fn volume_size(v: &VolumeTexture, base_dir: &Path) -> Result<[u32; 3], Located> 
 }
 
 /// A line's or volume's texels through the image cache: (image, srgb, source key, depth).
-pub fn load_kind(
-    t: &Texture,
-    base_dir: &Path,
-    cache: &mut CacheLookup,
-) -> Result<(Arc<Rgba8>, bool, String, u32), Located> {
+pub fn load_kind(t: &Texture, base_dir: &Path, cache: &mut CacheLookup) -> Result<(Arc<Rgba8>, bool, String, u32), Located> {
     let procedural_key = |what: String, srgb: bool| format!("{what}:srgb={srgb}");
     if let Some(l) = &t.line {
         return match l {

@@ -260,7 +260,8 @@ fn generate(
     let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
     Ok(MipReport {
         pass: Some(json!({
-            "name": "volume_mipgen", "kind": "compute", "kernel": kernel, "entry_point": "downsample_volume",
+            // No timestamps around the dispatches: the generation's wall time is its cost.
+            "name": "volume_mipgen", "kind": "compute", "gpu_time_ms": null, "kernel": kernel, "entry_point": "downsample_volume",
             "levels": levels, "dispatches": levels - 1, "copies": levels - 1,
             "transient_bytes": resources.iter().filter_map(|r| r["bytes"].as_u64()).sum::<u64>(),
             "transient_resources": resources,

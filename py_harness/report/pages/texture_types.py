@@ -1,0 +1,38 @@
+"""The texture-types page: 1D and 3D textures — the scenes, 3D against 2D at the same texel
+count, and the two sweeps (``py_harness.families.texture_types``)."""
+
+from __future__ import annotations
+
+from ...families import texture_types
+from ..page import Page, PageSpec
+
+
+def measure_texture_types(page: Page) -> None:
+    out = page.dir / "bench"
+    res = texture_types.run(out, quick=page.quick, renderer=page.renderer)
+    b = res["benchmark"]
+    page.heading("3D against 2D at the same texel count")
+    page.table(["texture", "mip generation ms", "main pass ms"],
+               [[kind, b["medians"][kind]["mip_ms"], b["medians"][kind]["main_ms"]] for kind in ("2d", "3d")],
+               caption=f"{b['texels']} texels each (64³, 512²); medians of one service's renders; 3D / 2D: "
+                       f"mip generation {b['ratio_3d_over_2d']['mip_ms']:.2f}×, main pass {b['ratio_3d_over_2d']['main_ms']:.2f}×")
+    page.heading("the sweeps")
+    page.figure(out / "texture_types.png", "left: 1D stripes at falling elevation, each method against the reference; "
+                                           "right: the trilinear 3D chain against the reference as one pixel's footprint "
+                                           "spans more slices along r")
+    page.table(["elevation °", "method", "mean |error|", "main pass ms"],
+               [[r["elevation_deg"], r["method"], r["error"], r["main_ms"]] for r in res["grazing_1d"]])
+    page.table(["slices per pixel", "mean |error|", "main pass ms"],
+               [[r["slices_per_pixel"], r["error"], r["main_ms"]] for r in res["slice_spacing_3d"]])
+    page.data([out / "texture_types.json"])
+
+
+SPEC = PageSpec(
+    "texture-types", "Texture types: 1D and 3D textures",
+    "slides 8, 11–12, 46–48 (the spatial layouts of textures, solid texturing, texgen's s, t, r, q)",
+    """A 1D texture is read with s alone: contour lines come from a stripe texture addressed by object-linear
+        texgen. A 3D texture is read with (s, t, r): solid texturing carves wood or marble out of a volume, with no
+        surface parametrisation at all. Both have their own mip chains; the sweeps drive each into its failure
+        region: 1D stripes seen at grazing angles, and 3D slices as thick as a pixel's footprint is deep.""",
+    scenes=("texture_types",),
+    measure=measure_texture_types, baseline="reference")

@@ -24,6 +24,7 @@ const PARTS: &[&str] = &[
     "texgen_off.wgsl",
     "texgen_fragment.wgsl",
     "texgen_vertex_only.wgsl",
+    "volume.wgsl",
     "shadow.wgsl",
     "projection_off.wgsl",
     "projectors.wgsl",

@@ -148,9 +148,9 @@ def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None) -> 
     out.mkdir(parents=True, exist_ok=True)
     with shared_or_own(renderer) as r:
         result = {
-            "benchmark": benchmark(r, 2 if quick else 5),
-            "grazing_1d": grazing_sweep(r, ELEVATIONS_DEG[::2] if quick else ELEVATIONS_DEG),
-            "slice_spacing_3d": slice_sweep(r, SLICES_PER_PIXEL[::2] if quick else SLICES_PER_PIXEL),
+            "benchmark": benchmark(r, 1 if quick else 5),
+            "grazing_1d": grazing_sweep(r, (30, 4) if quick else ELEVATIONS_DEG),
+            "slice_spacing_3d": slice_sweep(r, (0.5, 1, 4) if quick else SLICES_PER_PIXEL),
         }
     (out / "texture_types.json").write_text(json.dumps(result, indent=1))
     chart(result, out / "texture_types.png")

@@ -646,6 +646,7 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
             environment: false,
             texgen: TexgenVariant::Off,
             cube: false,
+            volume: false,
             projection: ProjectionVariant::Off,
             view: OutputView::Shaded,
         },

@@ -26,6 +26,11 @@ pub fn environment_mips(scene: &Scene, env: &Environment) -> bool {
     env.sampler.as_ref().and_then(|s| scene.samplers.get(s)).is_some_and(Sampler::reads_mips)
 }
 
+/// A texture's spatial layout (`None` for a name the scene does not have).
+pub fn texture_kind(scene: &Scene, texture: &str) -> Option<TextureKind> {
+    scene.textures.get(texture).map(Texture::kind)
+}
+
 /// Whether a material draws with the scene's bake: a texture slot reads the atlas (UV set 1)
 /// or a stage reads the per-vertex ambient occlusion.
 pub fn reads_bake(m: &Material) -> bool {

@@ -50,11 +50,24 @@ struct Level {
     // Where this level's texels start in `packed`, and its row pitch, in u32 words.
     out_offset: u32,
     out_row: u32,
-    // 1: read level 0 from `base` (8-bit, decoded through `lut`); 0: read `src`.
+    // 1: read level 0 from `base` (8-bit decoded through `lut`, other formats as they are);
+    // 0: read `src`.
     from_texture: u32,
     srgb: u32,
-    _pad: vec2<u32>,
+    // How the texture stores texels, and so how levels are clamped and packed: FORMAT_*.
+    format: u32,
+    _pad: u32,
 }
+
+// The texture's format (mipgen.rs, `PackedFormat`). RGBA8 levels are one packed u32 a texel,
+// encoded exactly as the CPU does; 16-bit levels two (pack2x16unorm rounds to nearest, halves
+// up, as the CPU does; pack2x16float's rounding is the implementation's), float32 four. Float
+// levels are clamped to [0, infinity) rather than [0, 1]: their values above 1 are light.
+const FORMAT_RGBA8: u32 = 0u;
+const FORMAT_RGBA16_UNORM: u32 = 1u;
+const FORMAT_RGBA16_FLOAT: u32 = 2u;
+const FORMAT_RGBA32_FLOAT: u32 = 3u;
+const HALF_MAX: f32 = 65504.0;
 
 @group(0) @binding(0) var<uniform> lv: Level;
 @group(0) @binding(1) var base: texture_2d<f32>;
@@ -90,7 +103,11 @@ fn decode(c: vec4<f32>) -> vec4<f32> {
 
 fn fetch(x: u32, y: u32) -> vec4<f32> {
     if lv.from_texture != 0u {
-        return decode(textureLoad(base, vec2<i32>(i32(x), i32(y)), 0));
+        let c = textureLoad(base, vec2<i32>(i32(x), i32(y)), 0);
+        if lv.format == FORMAT_RGBA8 {
+            return decode(c);
+        }
+        return c;
     }
     return src[y * lv.src_size.x + x];
 }
@@ -125,6 +142,41 @@ fn encode(v: vec4<f32>) -> u32 {
         rgb = vec3(unorm8(v.x), unorm8(v.y), unorm8(v.z));
     }
     return rgb.x | (rgb.y << 8u) | (rgb.z << 16u) | (unorm8(v.w) << 24u);
+}
+
+// The level's range: [0, 1] for unorm texels, [0, infinity) for float ones.
+fn limit(acc: vec4<f32>) -> vec4<f32> {
+    if lv.format == FORMAT_RGBA16_FLOAT || lv.format == FORMAT_RGBA32_FLOAT {
+        return max(acc, vec4(0.0));
+    }
+    return clamp(acc, vec4(0.0), vec4(1.0));
+}
+
+// Output texel (x, y) of this level into `packed`, in the texture's format.
+fn store(x: u32, y: u32, v: vec4<f32>) {
+    switch lv.format {
+        case FORMAT_RGBA16_UNORM: {
+            let at = lv.out_offset + y * lv.out_row + 2u * x;
+            packed[at] = pack2x16unorm(v.xy);
+            packed[at + 1u] = pack2x16unorm(v.zw);
+        }
+        case FORMAT_RGBA16_FLOAT: {
+            let at = lv.out_offset + y * lv.out_row + 2u * x;
+            let h = min(v, vec4(HALF_MAX));
+            packed[at] = pack2x16float(h.xy);
+            packed[at + 1u] = pack2x16float(h.zw);
+        }
+        case FORMAT_RGBA32_FLOAT: {
+            let at = lv.out_offset + y * lv.out_row + 4u * x;
+            packed[at] = bitcast<u32>(v.x);
+            packed[at + 1u] = bitcast<u32>(v.y);
+            packed[at + 2u] = bitcast<u32>(v.z);
+            packed[at + 3u] = bitcast<u32>(v.w);
+        }
+        default: {
+            packed[lv.out_offset + y * lv.out_row + x] = encode(v);
+        }
+    }
 }
 
 // An axis's taps for output t: (first input, count, offset of the weights).
@@ -165,16 +217,16 @@ fn downsample_tiled(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocat
     }
     workgroupBarrier();
 
-    // Vertical, then clamp (a no-op for box), keep the float level and write the 8-bit one.
+    // Vertical, then clamp (a no-op for box), keep the float level and write the stored one.
     if x < lv.dst_size.x && y < lv.dst_size.y {
         let hy = taps_of(lv.taps_y, y);
         var acc = vec4(0.0);
         for (var t = 0u; t < hy.y; t++) {
             acc += strip[(hy.x + t - row0) * TILE + li.x] * bitcast<f32>(taps[hy.z + t]);
         }
-        let v = clamp(acc, vec4(0.0), vec4(1.0));
+        let v = limit(acc);
         dst[y * lv.dst_size.x + x] = v;
-        packed[lv.out_offset + y * lv.out_row + x] = encode(v);
+        store(x, y, v);
     }
 }
 
@@ -197,7 +249,7 @@ fn downsample_direct(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         acc += row * bitcast<f32>(taps[hy.z + ty]);
     }
-    let v = clamp(acc, vec4(0.0), vec4(1.0));
+    let v = limit(acc);
     dst[y * lv.dst_size.x + x] = v;
-    packed[lv.out_offset + y * lv.out_row + x] = encode(v);
+    store(x, y, v);
 }

@@ -28,7 +28,8 @@ pub enum Bc1Command {
         /// Store the whole mip chain (built in linear light, then each level encoded).
         #[arg(long)]
         mips: bool,
-        /// The texels are linear data, not sRGB (changes only how --mips averages them).
+        /// The texels are linear data, not sRGB: --mips averages them as they are, and the file
+        /// declares BC1_UNORM (DX10 header) instead of BC1_UNORM_SRGB.
         #[arg(long)]
         linear: bool,
         /// Encoder threads (default: every core).
@@ -84,7 +85,8 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
             let t = Instant::now();
             let blocks = bc1::encode_levels(&levels, mode, threads.map_or_else(bc1::default_threads, |n| n as usize));
             let ms = t.elapsed().as_secs_f64() * 1000.0;
-            let bytes = dds::write(&dds::Bc1Dds { width: img.width, height: img.height, levels: blocks });
+            let block_bytes: usize = blocks.iter().map(Vec::len).sum();
+            let bytes = dds::write(&dds::Bc1Dds { width: img.width, height: img.height, levels: blocks, srgb: Some(!linear) });
             let rgba8: usize = levels.iter().map(|l| l.texels.len()).sum();
             eprintln!(
                 "footprint: {} ({}×{}, {} level{}) → {}: {} bytes of blocks (RGBA8: {rgba8}), {mode:?} in {ms:.1} ms",
@@ -94,7 +96,7 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
                 levels.len(),
                 if levels.len() == 1 { "" } else { "s" },
                 out.display(),
-                bytes.len() - 128
+                block_bytes
             );
             commit(&out, bytes)
         }
@@ -154,7 +156,7 @@ pub fn run(command: Bc1Command) -> Result<(), Failure> {
                     let stem = input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                     let path = dir.join(format!("{stem}.dds"));
                     entry["dds"] = serde_json::json!(path.display().to_string());
-                    outs.add(&path, dds::write(&dds::Bc1Dds { width: img.width, height: img.height, levels: vec![blocks] }));
+                    outs.add(&path, dds::write(&dds::Bc1Dds { width: img.width, height: img.height, levels: vec![blocks], srgb: None }));
                 }
                 images.push(entry);
             }

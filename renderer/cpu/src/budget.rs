@@ -5,6 +5,7 @@
 //! big allocations (procedural textures, mip chains, meshes) are made. The limit itself is
 //! `footprint_scene::limits::MAX_GPU_BYTES`.
 
+use crate::image::format::TexelFormat;
 use crate::image::mips::level_size;
 use crate::mesh::Vertex;
 use footprint_scene::error::{pointer_token, Problem};
@@ -99,7 +100,14 @@ pub struct Budget {
 impl Budget {
     /// The part known from the scene's text: targets, uniforms, the used textures (`dims` maps
     /// a texture name to its size; mips where the plan says) and the built-in meshes.
-    pub fn of_scene(scene: &Scene, dims: &BTreeMap<String, (u32, u32)>, textures: &BTreeMap<String, crate::plan::TextureNeeds>) -> Budget {
+    /// `formats` gives the GPU format of the textures whose files hold more than 8-bit RGBA
+    /// (16-bit, float, DDS); the others are RGBA8 or, with `compression`, BC1.
+    pub fn of_scene(
+        scene: &Scene,
+        dims: &BTreeMap<String, (u32, u32)>,
+        formats: &BTreeMap<String, TexelFormat>,
+        textures: &BTreeMap<String, crate::plan::TextureNeeds>,
+    ) -> Budget {
         let mut b = Budget::default();
         b.add("/output", "the colour and depth targets and the readback buffer", target_bytes(scene.output.width, scene.output.height));
         if !matches!(scene.output.antialiasing, footprint_scene::Antialiasing::None {}) {
@@ -117,12 +125,23 @@ impl Budget {
                 let what = if needs.mips { format!("texture \"{name}\" with its mip chain") } else { format!("texture \"{name}\"") };
                 // A BC1 texture takes 8 bytes per 4×4 block of each level, and its chain is
                 // made on the CPU.
-                let bc1 = scene.textures.get(name).is_some_and(|t| t.compression == footprint_scene::Compression::Bc1);
-                b.add(&at, &what, if bc1 { bc1_texture_bytes(w, h, needs.mips) } else { texture_bytes(w, h, needs.mips) });
+                let format = formats.get(name).copied();
+                let bc1 = scene.textures.get(name).is_some_and(|t| t.compression == footprint_scene::Compression::Bc1)
+                    || format.is_some_and(|f| f.texel_bytes().is_none());
+                b.add(
+                    &at,
+                    &what,
+                    match format {
+                        Some(f) => f.texture_bytes(w, h, needs.mips),
+                        None if bc1 => bc1_texture_bytes(w, h, needs.mips),
+                        None => texture_bytes(w, h, needs.mips),
+                    },
+                );
                 let gpu_mips = !bc1
                     && scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu && !t.mip_tint);
                 if needs.mips && gpu_mips && (w > 1 || h > 1) {
-                    b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), mipgen_scratch_bytes(w, h));
+                    let texel_bytes = format.and_then(TexelFormat::texel_bytes).unwrap_or(4);
+                    b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), mipgen_scratch_bytes(w, h, texel_bytes));
                 }
                 if needs.ripmap {
                     let (aw, ah) = crate::image::ripmap::ripmap_atlas_size(w, h);
@@ -268,20 +287,20 @@ pub fn float_level_bytes(w: u32, h: u32) -> (u64, u64) {
     (16 * texels(level_size(w, h, 1)), 16 * texels(level_size(w, h, 2)))
 }
 
-/// Bytes of the packed 8-bit levels 1.. that GPU mip generation copies out (rows padded for
-/// the copies).
-pub fn packed_level_bytes(w: u32, h: u32) -> u64 {
+/// Bytes of the packed levels 1.. (`texel_bytes` a texel: 4 for RGBA8, 8 for 16-bit, 16
+/// for float32) that GPU mip generation copies out (rows padded for the copies).
+pub fn packed_level_bytes(w: u32, h: u32, texel_bytes: u32) -> u64 {
     (1..crate::image::mips::mip_level_count(w, h))
         .map(|l| level_size(w, h, l))
-        .map(|(lw, lh)| (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64)
+        .map(|(lw, lh)| (texel_bytes * lw).next_multiple_of(COPY_ROW_ALIGNMENT) as u64 * lh as u64)
         .sum()
 }
 
 /// GPU memory a chain made on the GPU needs while it is made, beside the texture: both float
-/// levels, the packed 8-bit levels, and up to 32 KiB of tap tables and level uniforms.
-pub fn mipgen_scratch_bytes(w: u32, h: u32) -> u64 {
+/// levels, the packed levels, and up to 32 KiB of tap tables and level uniforms.
+pub fn mipgen_scratch_bytes(w: u32, h: u32, texel_bytes: u32) -> u64 {
     let (a, b) = float_level_bytes(w, h);
-    a + b + packed_level_bytes(w, h) + (32 << 10)
+    a + b + packed_level_bytes(w, h, texel_bytes) + (32 << 10)
 }
 
 #[cfg(test)]

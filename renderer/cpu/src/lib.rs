@@ -48,7 +48,7 @@ pub fn fuzz_scene(data: &[u8], base_dir: &std::path::Path) {
     let aspect = scene.output.width as f32 / scene.output.height as f32;
     let _ = footprint_scene::transform::camera_matrices(&scene.camera, aspect);
     let dims = scene.textures.iter().filter_map(|(n, t)| t.procedural.as_ref().map(|p| (n.clone(), (p.size()[0], p.size()[1])))).collect();
-    if budget::Budget::of_scene(&scene, &dims, &plan.textures).total() > 64 << 20 {
+    if budget::Budget::of_scene(&scene, &dims, &Default::default(), &plan.textures).total() > 64 << 20 {
         return;
     }
     match prepare::prepare("fuzz.json", scene, base_dir, &mut prepare::ImageCache::default()) {

@@ -2,6 +2,8 @@
 //! procedural textures, meshes grouped into batches — and estimate its GPU memory: a
 //! `Prepared` frame, ready for the engine.
 
+use crate::bc1::dds::Bc1Dds;
+use crate::image::format::{FileImage, FileTexels, LinearImage, TexelFormat};
 use crate::image::{self, Rgba8};
 use crate::mesh::{self, MeshData};
 use crate::plan::Plan;
@@ -19,9 +21,35 @@ use std::time::Instant;
 /// (the file and its modification time and size, or the procedural's parameters).
 #[derive(Clone)]
 pub struct PreparedTexture {
+    /// The 8-bit texels: what is uploaded, unless `stored` holds more.
     pub image: Arc<Rgba8>,
+    /// What is uploaded instead of `image` when the source holds more than 8-bit RGBA (then
+    /// `image` is their nearest 8-bit texels, or the decoded blocks, for the bake's albedo and
+    /// the methods built on 8-bit texels).
+    pub stored: Option<StoredTexels>,
     pub srgb: bool,
     pub key: String,
+}
+
+/// Texels beyond 8-bit RGBA, uploaded as they are.
+#[derive(Clone)]
+pub enum StoredTexels {
+    /// 16-bit or float texels in linear light (`Rgba16Unorm`, `Rgba32Float`).
+    Linear(Arc<LinearImage>),
+    /// BC1 blocks read from a DDS file, every level it has.
+    Bc1(Arc<Bc1Dds>),
+}
+
+impl PreparedTexture {
+    /// The GPU format of the texels before any device fallback.
+    pub fn format(&self) -> TexelFormat {
+        match &self.stored {
+            None if self.srgb => TexelFormat::Rgba8UnormSrgb,
+            None => TexelFormat::Rgba8Unorm,
+            Some(StoredTexels::Linear(l)) => l.format,
+            Some(StoredTexels::Bc1(_)) => FileTexels::Bc1.format(self.srgb),
+        }
+    }
 }
 
 /// A scene with every file it names loaded and every mesh built: all the CPU work and every
@@ -59,30 +87,81 @@ pub struct Batch {
 /// decodes a file only once while it is unchanged on disk.
 #[derive(Default)]
 pub struct ImageCache {
-    images: HashMap<String, Arc<Rgba8>>,
+    images: HashMap<String, (Arc<Rgba8>, Option<StoredTexels>)>,
 }
 
 impl ImageCache {
     fn get_or(&mut self, key: &str, make: impl FnOnce() -> Result<Rgba8, String>) -> Result<Arc<Rgba8>, String> {
-        if let Some(img) = self.images.get(key) {
-            return Ok(img.clone());
+        self.get_or_stored(key, || make().map(|img| (img, None))).map(|(img, _)| img)
+    }
+
+    fn get_or_stored(
+        &mut self,
+        key: &str,
+        make: impl FnOnce() -> Result<(Rgba8, Option<StoredTexels>), String>,
+    ) -> Result<(Arc<Rgba8>, Option<StoredTexels>), String> {
+        if let Some(entry) = self.images.get(key) {
+            return Ok(entry.clone());
         }
-        let img = Arc::new(make()?);
+        let (img, stored) = make()?;
+        let entry = (Arc::new(img), stored);
         // A service sees many scenes: keep at most ~1 GiB of decoded texels.
-        let bytes: usize = self.images.values().map(|i| i.texels.len()).sum();
-        if bytes + img.texels.len() > 1 << 30 {
+        let bytes: usize = self.images.values().map(cached_bytes).sum();
+        if bytes + cached_bytes(&entry) > 1 << 30 {
             self.images.clear();
         }
-        self.images.insert(key.to_owned(), img.clone());
-        Ok(img)
+        self.images.insert(key.to_owned(), entry.clone());
+        Ok(entry)
     }
 }
 
-fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), String> {
+fn cached_bytes((img, stored): &(Arc<Rgba8>, Option<StoredTexels>)) -> usize {
+    img.texels.len()
+        + match stored {
+            None => 0,
+            Some(StoredTexels::Linear(l)) => l.px.len() * 16,
+            Some(StoredTexels::Bc1(b)) => b.levels.iter().map(Vec::len).sum(),
+        }
+}
+
+/// A texture's `file`: its 8-bit texels and, for 16-bit, float and DDS files, what is stored
+/// instead (`srgb`: how 16-bit values are decoded to linear light).
+fn load_texture_file(path: &Path, srgb: bool, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, Option<StoredTexels>, String), String> {
+    let key = file_key(path)?;
+    // An 8-bit file takes the cache entry (and key) it always had; the others are decoded by
+    // their `srgb` flag, so that flag is part of their key.
+    let wide_key = format!("{key}:srgb={srgb}");
+    if let Some((img, stored)) = cache.images.get(&key).or_else(|| cache.images.get(&wide_key)).cloned() {
+        let key = if stored.is_some() { wide_key } else { key };
+        return Ok((img, stored, key));
+    }
+    let bytes = footprint_scene::limits::read_regular_file(path, footprint_scene::limits::MAX_ASSET_FILE_BYTES)?;
+    let decoded = image::format::decode_file(&bytes, srgb).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+    let (img, stored) = match decoded {
+        FileImage::Rgba8(img) => {
+            let img = cache.get_or(&key, || Ok(img))?;
+            return Ok((img, None, key));
+        }
+        FileImage::Linear(l) => (image::format::to_rgba8(&l, srgb), StoredTexels::Linear(Arc::new(l))),
+        FileImage::Bc1(t) => {
+            let decoded = crate::bc1::decode_image(t.width, t.height, &t.levels[0]).map_err(|e| format!("{}: {e}", path.display()))?;
+            (decoded, StoredTexels::Bc1(Arc::new(t)))
+        }
+    };
+    let (img, stored) = cache.get_or_stored(&wide_key, || Ok((img, Some(stored))))?;
+    Ok((img, stored, wide_key))
+}
+
+/// A file's cache key: its canonical path, modification time and size.
+fn file_key(path: &Path) -> Result<String, String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos());
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_owned());
-    let key = format!("file:{}@{modified}:{}", canonical.display(), meta.len());
+    Ok(format!("file:{}@{modified}:{}", canonical.display(), meta.len()))
+}
+
+fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), String> {
+    let key = file_key(path)?;
     // A regular file of at most MAX_ASSET_FILE_BYTES, decoded within the scene limits.
     let image = cache.get_or(&key, || image::load_file(path))?;
     Ok((image, key))
@@ -148,16 +227,75 @@ fn compression_problem(t: &Texture, at: &str, w: u32, h: u32) -> Option<Problem>
     Some(Problem::new(format!("{at}/compression"), msg))
 }
 
+/// Whether a file's texels are sRGB-encoded: the scene's `srgb`, else what a DX10 DDS header
+/// declares, else true; float texels are linear light, so `srgb: true` is refused for them.
+fn file_srgb(t: &Texture, texels: FileTexels, declared: Option<bool>) -> Result<bool, String> {
+    match (texels, t.srgb) {
+        (FileTexels::Float, Some(true)) => Err("a Radiance HDR or OpenEXR file holds linear light: its srgb cannot be true".into()),
+        (FileTexels::Float, _) => Ok(false),
+        (_, Some(srgb)) => Ok(srgb),
+        (_, None) => Ok(declared.unwrap_or(true)),
+    }
+}
+
+/// What a texture beyond 8-bit RGBA cannot be used for: the methods and settings built on
+/// 8-bit texels (RIP-map atlases and summed-area tables, BC1 encoding, tinted mip levels,
+/// projector layers); a DDS file's sides must be whole blocks (`bc1::gpu_size_problem`).
+fn beyond_8_bit_problems(scene: &Scene, plan: &Plan, name: &str, t: &Texture, texels: FileTexels, (w, h): (u32, u32)) -> Vec<Problem> {
+    let at = format!("/textures/{}", pointer_token(name));
+    let what = match texels {
+        FileTexels::Unorm16 => "a 16-bit PNG",
+        FileTexels::Float => "a float (HDR or EXR) file",
+        FileTexels::Bc1 => "a BC1 DDS file",
+        FileTexels::Rgba8 => return Vec::new(),
+    };
+    let mut out = Vec::new();
+    let needs = plan.textures.get(name);
+    if texels == FileTexels::Bc1 {
+        out.extend(crate::bc1::gpu_size_problem(w, h).map(|m| Problem::new(format!("{at}/file"), format!("{what}: {m}"))));
+    } else {
+        if needs.is_some_and(|n| n.ripmap || n.summed_area) {
+            let method = if needs.is_some_and(|n| n.ripmap) { "ripmap" } else { "summed_area" };
+            out.push(Problem::new(
+                format!("{at}/file"),
+                format!("{what} is read by a `{method}` sampler, whose tables are built from 8-bit texels; use an 8-bit file"),
+            ));
+        }
+        if t.compression == Compression::Bc1 {
+            out.push(Problem::new(format!("{at}/compression"), format!("{what}: BC1 encodes 8-bit texels; drop `compression` or use an 8-bit file")));
+        }
+        if scene.projectors.iter().any(|p| p.texture == name) {
+            out.push(Problem::new(format!("{at}/file"), format!("{what} is a projector's texture; projector layers are 8-bit RGBA")));
+        }
+    }
+    if t.mip_tint {
+        out.push(Problem::new(format!("{at}/mip_tint"), format!("{what}: tinted mip levels are made from 8-bit texels")));
+    }
+    out
+}
+
 pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache) -> Result<Prepared, Failure> {
     let mut problems = Vec::new();
     let plan = Plan::of(&scene);
     // Sizes first — procedurals from the scene, files from their headers — so that the GPU
     // memory budget is checked before anything big is decoded, generated or built.
     let mut dims = BTreeMap::new();
+    // The files beyond 8-bit RGBA: their texels and GPU format (the budget counts their bytes).
+    let mut file_texels = BTreeMap::new();
     for (name, t) in &scene.textures {
         if let Some(f) = &t.file {
-            match image::file_dimensions(&base_dir.join(f)) {
-                Ok(d) => drop(dims.insert(name.clone(), d)),
+            match image::format::file_header(&base_dir.join(f)) {
+                Ok(h) => {
+                    dims.insert(name.clone(), (h.width, h.height));
+                    if h.texels != FileTexels::Rgba8 {
+                        let at = format!("/textures/{}", pointer_token(name));
+                        match file_srgb(t, h.texels, h.declared_srgb) {
+                            Ok(srgb) => drop(file_texels.insert(name.clone(), (h.texels, srgb))),
+                            Err(e) => problems.push(Problem::new(format!("{at}/srgb"), e)),
+                        }
+                        problems.extend(beyond_8_bit_problems(&scene, &plan, name, t, h.texels, (h.width, h.height)));
+                    }
+                }
                 Err(e) => problems.push(Problem::new(format!("/textures/{}/file", pointer_token(name)), e)),
             }
         } else if let Some(c) = &t.cube {
@@ -185,7 +323,8 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             format!("the projectors' textures have sizes {projector_dims:?}; they must have one (layers of one array texture)"),
         ));
     }
-    let mut budget = crate::budget::Budget::of_scene(&scene, &dims, &plan.textures);
+    let formats: BTreeMap<String, TexelFormat> = file_texels.iter().map(|(n, &(texels, srgb))| (n.clone(), texels.format(srgb))).collect();
+    let mut budget = crate::budget::Budget::of_scene(&scene, &dims, &formats, &plan.textures);
     if let Err(p) = budget.check() {
         problems.push(p);
         return Err(Failure::BadInput { file: file.to_owned(), problems });
@@ -203,7 +342,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                     Ok((image, key)) => {
                         drop(textures.insert(
                             name.clone(),
-                            PreparedTexture { image, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
+                            PreparedTexture { image, stored: None, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
                         ))
                     }
                     Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
@@ -211,9 +350,10 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(f) = &t.file {
             // Every file is checked, even one no object uses: a typo should not hide.
-            match load_file_texture(&base_dir.join(f), cache) {
-                Ok((image, key)) if used => {
-                    textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key });
+            let srgb = file_texels.get(name).map_or(t.srgb.unwrap_or(true), |&(_, srgb)| srgb);
+            match load_texture_file(&base_dir.join(f), srgb, cache) {
+                Ok((image, stored, key)) if used => {
+                    textures.insert(name.clone(), PreparedTexture { image, stored, srgb, key });
                 }
                 Ok(_) => {}
                 Err(e) => problems.push(Problem::new(format!("{at}/file"), e)),
@@ -224,7 +364,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 let srgb = t.srgb.unwrap_or(false);
                 let key = format!("procedural:{}:srgb={srgb}", serde_json::to_string(p).expect("serialisable"));
                 let image = cache.get_or(&key, || Ok(image::procedural::procedural(p, srgb))).map_err(Failure::Device)?;
-                textures.insert(name.clone(), PreparedTexture { image, srgb, key });
+                textures.insert(name.clone(), PreparedTexture { image, stored: None, srgb, key });
             }
         }
     }

@@ -2,6 +2,7 @@
 //! `footprint info` reports.
 
 use footprint_scene::error::Failure;
+use footprint_cpu::image::format::TexelFormat;
 use std::sync::{Arc, Mutex};
 
 /// The colour target: blendable, filterable, multisample-capable, and precise enough that an
@@ -32,6 +33,10 @@ fn wanted_features() -> wgpu::Features {
         | wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
         | wgpu::Features::PIPELINE_CACHE
         | wgpu::Features::TEXTURE_COMPRESSION_BC
+        // Textures beyond 8 bits: 16-bit PNGs as rgba16unorm, HDR, EXR and float arrays as a
+        // filterable rgba32float (`stored_format`).
+        | wgpu::Features::TEXTURE_FORMAT_16BIT_NORM
+        | wgpu::Features::FLOAT32_FILTERABLE
         // Multisample counts beyond WebGPU's 4 where the adapter has them.
         | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
 }
@@ -192,6 +197,22 @@ impl Gpu {
     pub fn has(&self, f: wgpu::Features) -> bool {
         self.device.features().contains(f)
     }
+
+    /// The format this device stores texels of `f` in, filterable: `f` itself, or rgba16float
+    /// (filterable on every device) with the reason where the device lacks the feature that
+    /// makes `f` usable (`rgba16unorm`) or filterable (`rgba32float`).
+    pub fn stored_format(&self, f: TexelFormat) -> (TexelFormat, Option<String>) {
+        let needs = match f {
+            TexelFormat::Rgba16Unorm => wgpu::Features::TEXTURE_FORMAT_16BIT_NORM,
+            TexelFormat::Rgba32Float => wgpu::Features::FLOAT32_FILTERABLE,
+            _ => return (f, None),
+        };
+        if self.has(needs) {
+            (f, None)
+        } else {
+            (TexelFormat::Rgba16Float, Some(format!("{} has no {needs:?}: {} texels stored as rgba16float", self.info.name, f.name())))
+        }
+    }
 }
 
 pub fn adapter_json(info: &wgpu::AdapterInfo) -> serde_json::Value {
@@ -223,6 +244,7 @@ pub fn info_json(requested: Option<&str>) -> Result<serde_json::Value, Failure> 
             "address_mode_clamp_to_border": f(wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER),
             "texture_compression_bc": f(wgpu::Features::TEXTURE_COMPRESSION_BC),
             "float32_filterable": f(wgpu::Features::FLOAT32_FILTERABLE),
+            "texture_format_16bit_norm": f(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
             "pipeline_cache": f(wgpu::Features::PIPELINE_CACHE),
         },
         "limits": {

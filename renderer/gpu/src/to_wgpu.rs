@@ -2,6 +2,7 @@
 //! function per enum (wgpu's enums are not the scene's: the scene format owns its names).
 
 use footprint_cpu::graph::{DepthFormat, StencilUse};
+use footprint_cpu::image::format::TexelFormat;
 use footprint_scene::{AddressMode, BlendComponent, BlendFactor, BlendOperation, BorderColor, CompareFunction, FilterMode};
 
 pub(crate) fn depth_format(d: DepthFormat) -> wgpu::TextureFormat {
@@ -98,5 +99,17 @@ pub(crate) fn border(b: BorderColor) -> wgpu::SamplerBorderColor {
         BorderColor::TransparentBlack => wgpu::SamplerBorderColor::TransparentBlack,
         BorderColor::OpaqueBlack => wgpu::SamplerBorderColor::OpaqueBlack,
         BorderColor::OpaqueWhite => wgpu::SamplerBorderColor::OpaqueWhite,
+    }
+}
+
+pub(crate) fn texel_format(f: TexelFormat) -> wgpu::TextureFormat {
+    match f {
+        TexelFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+        TexelFormat::Rgba8UnormSrgb => wgpu::TextureFormat::Rgba8UnormSrgb,
+        TexelFormat::Rgba16Unorm => wgpu::TextureFormat::Rgba16Unorm,
+        TexelFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+        TexelFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        TexelFormat::Bc1RgbaUnorm => wgpu::TextureFormat::Bc1RgbaUnorm,
+        TexelFormat::Bc1RgbaUnormSrgb => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
     }
 }

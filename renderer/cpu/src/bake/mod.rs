@@ -267,7 +267,7 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
         let image = Rgba8 { width: size, height: size, texels: crate::output::encode_srgb8(&flat) };
         let hash = image.texels.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
         let key = format!("baked:{}:{size}:{hash:016x}", serde_name(&map));
-        p.textures.insert(tex.clone(), PreparedTexture { image: Arc::new(image), srgb: true, key });
+        p.textures.insert(tex.clone(), PreparedTexture { image: Arc::new(image), stored: None, srgb: true, key });
     }
     let scene = &p.scene;
     let before: u64 = p.batches.iter().map(|b| b.mesh.vertices.len() as u64).sum();

@@ -1,6 +1,7 @@
 //! Mip maps on the CPU: the level count, the box and Lanczos-3 kernels' weights (the one home
 //! of the tables the GPU's mip generation uploads too), downsampling by them, and mip chains.
 
+use super::format::{LinearImage, TexelFormat};
 use super::{from_linear, to_linear, Rgba8};
 use footprint_scene::MipKernel;
 
@@ -102,6 +103,12 @@ pub fn lanczos3_weights(n: u32) -> Vec<Taps> {
 /// One level down with a separable filter (rows first, then columns), in whatever space `px`
 /// is in, clamped to [0, 1] (a no-op for box, whose weights are convex).
 pub fn downsample(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u32, Vec<[f32; 4]>) {
+    downsample_clamped(kernel, w, h, px, 1.0)
+}
+
+/// `downsample`, clamped to [0, `max`]: 1 for unorm texels, infinity for float texels, whose
+/// values above 1 are light (Lanczos-3's negative lobes are still cut at 0).
+pub fn downsample_clamped(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]], max: f32) -> (u32, u32, Vec<[f32; 4]>) {
     let (wx, wy) = (mip_weights(kernel, w), mip_weights(kernel, h));
     let (nw, nh) = (wx.len() as u32, wy.len() as u32);
     let mut rows = vec![[0.0f32; 4]; (nw * h) as usize];
@@ -127,7 +134,7 @@ pub fn downsample(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u
                     acc[c] += s[c] * wgt;
                 }
             }
-            out[(y as u32 * nw + x) as usize] = acc.map(|v| v.clamp(0.0, 1.0));
+            out[(y as u32 * nw + x) as usize] = acc.map(|v| v.clamp(0.0, max));
         }
     }
     (nw, nh, out)
@@ -166,6 +173,24 @@ pub fn mip_chain(base: &Rgba8, srgb: bool, kernel: MipKernel) -> Vec<Rgba8> {
     while w > 1 || h > 1 {
         let (nw, nh, next) = downsample(kernel, w, h, &px);
         levels.push(from_linear(nw, nh, &next, srgb));
+        (w, h, px) = (nw, nh, next);
+    }
+    levels
+}
+
+/// The full mip chain of texels beyond 8 bits, each level's texels as `format` stores them:
+/// level 0 is the stored texels (rounded to `format`, as the GPU reads them), each further
+/// level made with `kernel` from the float values of the level above (not from its stored
+/// ones) and clamped to [0, 1], or to [0, ∞) for float formats. The CPU reference of the GPU's
+/// chains of 16-bit and float textures.
+pub fn linear_mip_chain(base: &LinearImage, format: TexelFormat, kernel: MipKernel) -> Vec<Vec<[f32; 4]>> {
+    let max = if format.is_float() { f32::INFINITY } else { 1.0 };
+    let mut px = format.decode(&format.encode(&base.px));
+    let (mut w, mut h) = (base.width, base.height);
+    let mut levels = vec![px.clone()];
+    while w > 1 || h > 1 {
+        let (nw, nh, next) = downsample_clamped(kernel, w, h, &px, max);
+        levels.push(format.decode(&format.encode(&next)));
         (w, h, px) = (nw, nh, next);
     }
     levels

@@ -1,9 +1,11 @@
 //! Texture texels on the CPU: the RGBA8 image, image files (decoded within the scene limits),
 //! and the sRGB transfer functions between 8-bit texels and linear light. The folder's other
 //! modules make texels: `procedural` (procedural textures, value noise, the direction-gradient
-//! cube), `mips` (the mip kernels' weights, downsampling, the CPU mip chain) and `ripmap` (the
-//! RIP-map atlas, from `mips`' one-axis downsampling).
+//! cube), `mips` (the mip kernels' weights, downsampling, the CPU mip chain), `ripmap` (the
+//! RIP-map atlas, from `mips`' one-axis downsampling) and `format` (the GPU texel formats, and
+//! files beyond 8-bit RGBA: 16-bit PNG, Radiance HDR, OpenEXR, BC1 DDS).
 
+pub mod format;
 pub mod mips;
 pub mod procedural;
 pub mod ripmap;

@@ -468,9 +468,17 @@ impl Engine {
             self.counters.textures_uploaded += 1;
             return Ok((key, false, None));
         }
-        let up = match bc1 {
-            Some(mode) => crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode, tint)?,
-            None => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips, tint)?,
+        use footprint_cpu::prepare::StoredTexels;
+        let up = match (&t.stored, bc1) {
+            // A DDS file's blocks are its texels, whatever `compression` says.
+            (Some(StoredTexels::Bc1(file)), _) => {
+                crate::techniques::bc1::upload::upload_dds(&self.gpu, name, file, &t.image, t.srgb, mips.map(|(k, _)| k))?
+            }
+            (Some(StoredTexels::Linear(img)), _) => crate::techniques::mipgen::upload_linear(&self.gpu, &mut self.techniques.mipgen, name, img, mips)?,
+            (None, Some(mode)) => {
+                crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode, tint)?
+            }
+            (None, None) => crate::techniques::mipgen::upload(&self.gpu, &mut self.techniques.mipgen, name, &t.image, t.srgb, mips, tint)?,
         };
         // A service sees many textures: keep at most ~1 GiB of them on the GPU.
         let cached: u64 = self.textures.values().filter_map(|t| t.record["bytes"].as_u64()).sum();

@@ -4,6 +4,7 @@
 
 use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
+use footprint_cpu::bc1::dds::Bc1Dds;
 use footprint_cpu::bc1::{self, BLOCK_BYTES};
 use footprint_cpu::image::{self, Rgba8};
 use footprint_scene::error::Failure;
@@ -86,5 +87,87 @@ pub fn upload_bc1(
             "bc1_encode_ms": encode_ms, "fallback": "a BC1 texture's levels are encoded on the CPU",
         }),
     });
+    Ok(Uploaded { texture: tex, record, report })
+}
+
+/// Create a BC1 texture from a DDS file's blocks, sampled as they are (no re-encoding). With
+/// `mips`, the file's chain is used when it is whole; a file with fewer levels keeps its level
+/// 0 and gets levels 1.. from the CPU chain of `decoded` (its level 0 decoded), encoded with
+/// the fast encoder, and the record says how many levels came from the file. On a device
+/// without BC compression every level is decoded with footprint's decoder (bit-exact to the
+/// specification) and stored as RGBA8, and the record says so.
+pub fn upload_dds(gpu: &Gpu, label: &str, file: &Bc1Dds, decoded: &Rgba8, srgb: bool, mips: Option<MipKernel>) -> Result<Uploaded, Failure> {
+    let t0 = Instant::now();
+    let full = image::mips::mip_level_count(file.width, file.height) as usize;
+    let (blocks, made): (Vec<Vec<u8>>, usize) = match mips {
+        None => (vec![file.levels[0].clone()], 0),
+        Some(_) if file.levels.len() == full => (file.levels.clone(), 0),
+        Some(kernel) => {
+            let chain = image::mips::mip_chain(decoded, srgb, kernel);
+            let mut blocks = bc1::encode_levels(&chain[1..], Bc1Mode::Fast, bc1::default_threads());
+            blocks.insert(0, file.levels[0].clone());
+            (blocks, full - 1)
+        }
+    };
+    let made_ms = t0.elapsed().as_secs_f64() * 1000.0;
+    let compressed = gpu.has(wgpu::Features::TEXTURE_COMPRESSION_BC);
+    let format = match (compressed, srgb) {
+        (true, true) => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
+        (true, false) => wgpu::TextureFormat::Bc1RgbaUnorm,
+        (false, true) => wgpu::TextureFormat::Rgba8UnormSrgb,
+        (false, false) => wgpu::TextureFormat::Rgba8Unorm,
+    };
+    let desc = wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: file.width, height: file.height, depth_or_array_layers: 1 },
+        mip_level_count: blocks.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    };
+    let tex = gpu.device.create_texture(&desc);
+    for (level, bytes) in blocks.iter().enumerate() {
+        let (w, h) = image::mips::level_size(file.width, file.height, level as u32);
+        let at = wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level as u32, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All };
+        if compressed {
+            let (bw, bh) = bc1::block_counts(w, h);
+            gpu.queue.write_texture(
+                at,
+                bytes,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bw * BLOCK_BYTES as u32), rows_per_image: Some(bh) },
+                wgpu::Extent3d { width: bw * 4, height: bh * 4, depth_or_array_layers: 1 },
+            );
+        } else {
+            let rgba = bc1::decode_image(w, h, bytes).map_err(Failure::Device)?;
+            gpu.queue.write_texture(
+                at,
+                &rgba.texels,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            );
+        }
+    }
+    let mut record = crate::util::texture_record(label, "material texture", &desc);
+    record["source"] = json!("dds");
+    record["compression"] = json!("bc1");
+    record["levels_from_file"] = json!(blocks.len() - made);
+    if !compressed {
+        record["bc1_decoded_on_cpu"] = json!(format!("{} has no TEXTURE_COMPRESSION_BC", gpu.info.name));
+    }
+    let report = mips.map(|kernel| MipReport {
+        pass: None,
+        generation: if made > 0 {
+            json!({"method": "cpu", "kernel": kernel, "levels": blocks.len(), "wall_ms": made_ms, "bc1_mode": Bc1Mode::Fast,
+                   "fallback": format!("the DDS file has {} of {full} levels: levels 1.. made on the CPU and encoded", file.levels.len())})
+        } else {
+            json!({"method": "file", "levels": blocks.len(), "wall_ms": made_ms})
+        },
+    });
+    if let Some(kernel) = mips.filter(|_| made > 0) {
+        record["mip_kernel"] = json!(kernel);
+        record["mip_generation"] = json!("cpu");
+    }
     Ok(Uploaded { texture: tex, record, report })
 }

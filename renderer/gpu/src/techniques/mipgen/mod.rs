@@ -13,6 +13,7 @@ use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
 use footprint_cpu::budget::{float_level_bytes, packed_level_bytes, COPY_ROW_ALIGNMENT};
 use footprint_cpu::image::mips::level_size;
+use footprint_cpu::image::format::LinearImage;
 use footprint_cpu::image::{self, Rgba8};
 use footprint_scene::error::Failure;
 use footprint_scene::{MipGeneration, MipKernel};
@@ -37,7 +38,50 @@ struct LevelUniform {
     out_row: u32,
     from_texture: u32,
     srgb: u32,
-    _pad: [u32; 2],
+    format: u32,
+    _pad: u32,
+}
+
+/// How the chain's texture stores texels: the shader's `FORMAT_*`, the words a texel takes in
+/// `packed`, and the view level 0 is read through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PackedFormat {
+    /// rgba8unorm or rgba8unorm-srgb (read through an rgba8unorm view, decoded by `lut`).
+    Rgba8,
+    Rgba16Unorm,
+    Rgba16Float,
+    Rgba32Float,
+}
+
+impl PackedFormat {
+    /// The packing of a texture format, or None where the shader cannot make its levels.
+    pub fn of(format: wgpu::TextureFormat) -> Option<PackedFormat> {
+        match format {
+            wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb => Some(PackedFormat::Rgba8),
+            wgpu::TextureFormat::Rgba16Unorm => Some(PackedFormat::Rgba16Unorm),
+            wgpu::TextureFormat::Rgba16Float => Some(PackedFormat::Rgba16Float),
+            wgpu::TextureFormat::Rgba32Float => Some(PackedFormat::Rgba32Float),
+            _ => None,
+        }
+    }
+
+    fn code(self) -> u32 {
+        match self {
+            PackedFormat::Rgba8 => 0,
+            PackedFormat::Rgba16Unorm => 1,
+            PackedFormat::Rgba16Float => 2,
+            PackedFormat::Rgba32Float => 3,
+        }
+    }
+
+    /// Bytes of one texel in `packed` (and in the texture).
+    pub fn texel_bytes(self) -> u32 {
+        match self {
+            PackedFormat::Rgba8 => 4,
+            PackedFormat::Rgba16Unorm | PackedFormat::Rgba16Float => 8,
+            PackedFormat::Rgba32Float => 16,
+        }
+    }
 }
 
 /// The shader's `lut`: the sRGB decode of every 8-bit value, every value / 255, and the 255
@@ -70,11 +114,11 @@ fn max_tile_span(taps: &[image::mips::Taps]) -> u32 {
     taps.chunks(TILE as usize).map(|c| c.last().map_or(0, |l| l.last().unwrap().0 + 1) - c[0][0].0).max().unwrap_or(0)
 }
 
-/// The largest storage binding a chain needs: the float level 1 or the packed 8-bit levels
-/// (rows padded to 256 bytes for the copies).
-fn largest_binding(w: u32, h: u32) -> (&'static str, u64) {
+/// The largest storage binding a chain needs: the float level 1 or the packed levels (rows
+/// padded to 256 bytes for the copies).
+fn largest_binding(w: u32, h: u32, texel_bytes: u32) -> (&'static str, u64) {
     let (a, _) = float_level_bytes(w, h);
-    let packed = packed_level_bytes(w, h);
+    let packed = packed_level_bytes(w, h, texel_bytes);
     if a >= packed {
         ("float level 1", a)
     } else {
@@ -136,15 +180,16 @@ impl MipGen {
 
     /// Why the GPU cannot make this chain, if it cannot: its float level 1 or its packed
     /// texels would not fit one storage binding (lavapipe binds 128 MiB: about 5800² texels).
-    pub fn unsupported(device: &wgpu::Device, w: u32, h: u32) -> Option<String> {
+    pub fn unsupported(device: &wgpu::Device, w: u32, h: u32, format: PackedFormat) -> Option<String> {
         let limits = device.limits();
         let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-        let (what, bytes) = largest_binding(w, h);
+        let (what, bytes) = largest_binding(w, h, format.texel_bytes());
         (bytes > max).then(|| format!("its {what} ({bytes} bytes) would exceed the device's storage binding limit ({max} bytes)"))
     }
 
     /// Make levels 1.. of `texture` (whose level 0 holds `w`×`h` texels) with `kernel`,
-    /// filtering in linear light when `srgb`. Waits for the GPU.
+    /// filtering in linear light when `srgb` (8-bit texels; the others are linear already).
+    /// Waits for the GPU.
     pub fn generate(
         &self,
         gpu: &Gpu,
@@ -158,8 +203,9 @@ impl MipGen {
         let device = &gpu.device;
         let levels = image::mips::mip_level_count(w, h);
         assert!(levels > 1 && texture.mip_level_count() == levels);
+        let format = PackedFormat::of(texture.format()).expect("a format mip generation packs");
 
-        let LevelPlan { table, uniforms, stride, copies, packed_words } = LevelPlan::of(device, w, h, srgb, kernel);
+        let LevelPlan { table, uniforms, stride, copies, packed_words } = LevelPlan::of(device, w, h, srgb, kernel, format);
 
         let (a_bytes, b_bytes) = float_level_bytes(w, h);
         let storage = wgpu::BufferUsages::STORAGE;
@@ -190,10 +236,11 @@ impl MipGen {
             json!({"kind": "buffer", "label": "mipgen float B", "bytes": b_bytes}),
             json!({"kind": "buffer", "label": "mipgen texels", "bytes": packed_words as u64 * 4}),
         ];
-        // Level 0's raw bytes: an rgba8unorm view (the texture lists it among its view formats).
+        // Level 0's raw bytes: an rgba8unorm view of an 8-bit texture (the texture lists it
+        // among its view formats); other formats are read as they are.
         let base = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some("mipgen level 0"),
-            format: Some(wgpu::TextureFormat::Rgba8Unorm),
+            format: Some(if format == PackedFormat::Rgba8 { wgpu::TextureFormat::Rgba8Unorm } else { texture.format() }),
             base_mip_level: 0,
             mip_level_count: Some(1),
             ..Default::default()
@@ -332,7 +379,7 @@ struct LevelPlan {
 }
 
 impl LevelPlan {
-    fn of(device: &wgpu::Device, w: u32, h: u32, srgb: bool, kernel: MipKernel) -> LevelPlan {
+    fn of(device: &wgpu::Device, w: u32, h: u32, srgb: bool, kernel: MipKernel, format: PackedFormat) -> LevelPlan {
         let levels = image::mips::mip_level_count(w, h);
         let stride = (std::mem::size_of::<LevelUniform>() as u64)
             .next_multiple_of(device.limits().min_uniform_buffer_offset_alignment as u64) as usize;
@@ -357,7 +404,7 @@ impl LevelPlan {
             };
             let taps_x = table_for(sw, false, &mut table);
             let taps_y = table_for(sh, true, &mut table);
-            let row_bytes = (4 * dw).next_multiple_of(COPY_ROW_ALIGNMENT);
+            let row_bytes = (format.texel_bytes() * dw).next_multiple_of(COPY_ROW_ALIGNMENT);
             let u = LevelUniform {
                 src_size: [sw, sh],
                 dst_size: [dw, dh],
@@ -367,7 +414,8 @@ impl LevelPlan {
                 out_row: row_bytes / 4,
                 from_texture: (level == 1) as u32,
                 srgb: srgb as u32,
-                _pad: [0; 2],
+                format: format.code(),
+                _pad: 0,
             };
             uniforms[(level - 1) as usize * stride..][..std::mem::size_of::<LevelUniform>()].copy_from_slice(bytemuck::bytes_of(&u));
             copies.push((level, packed_words as u64 * 4, row_bytes, dw, dh));
@@ -411,7 +459,7 @@ pub fn upload(
     let mut method = mips.map(|(_, g)| if tint { MipGeneration::Cpu } else { g });
     let mut fallback = None;
     if levels > 1 && method == Some(MipGeneration::Gpu) {
-        if let Some(why) = MipGen::unsupported(device, img.width, img.height) {
+        if let Some(why) = MipGen::unsupported(device, img.width, img.height, PackedFormat::Rgba8) {
             (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
         }
     }
@@ -474,6 +522,79 @@ pub fn upload(
         }
     }
     let mut record = crate::util::texture_record(label, "material texture", &desc);
+    if let (true, Some((kernel, _))) = (levels > 1, mips) {
+        record["mip_kernel"] = json!(kernel);
+        record["mip_generation"] = json!(method);
+    }
+    Ok(Uploaded { texture: tex, record, report })
+}
+
+/// Create texels beyond 8 bits (16-bit or float, linear light) as a texture in the format the
+/// device stores them in (`Gpu::stored_format`) and, with `mips`, make its full chain in linear
+/// float with the chosen kernel, on the GPU or with the CPU reference
+/// (`image::mips::linear_mip_chain`), as `upload` does for 8-bit texels.
+pub fn upload_linear(
+    gpu: &Gpu,
+    mipgen: &mut Option<MipGen>,
+    label: &str,
+    img: &LinearImage,
+    mips: Option<(MipKernel, MipGeneration)>,
+) -> Result<Uploaded, Failure> {
+    let device = &gpu.device;
+    let (stored, format_fallback) = gpu.stored_format(img.format);
+    let format = crate::to_wgpu::texel_format(stored);
+    let packing = PackedFormat::of(format).expect("16-bit and float formats are packed by mipgen");
+    let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
+    let mut method = mips.map(|(_, g)| g);
+    let mut fallback = None;
+    if levels > 1 && method == Some(MipGeneration::Gpu) {
+        if let Some(why) = MipGen::unsupported(device, img.width, img.height, packing) {
+            (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
+        }
+    }
+    let desc = wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: img.width, height: img.height, depth_or_array_layers: 1 },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    };
+    let tex = device.create_texture(&desc);
+    let write = |level: u32, w: u32, h: u32, px: &[[f32; 4]]| {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            &stored.encode(px),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(packing.texel_bytes() * w), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+    };
+    write(0, img.width, img.height, &img.px);
+    let mut report = None;
+    if let (true, Some((kernel, _))) = (levels > 1, mips) {
+        if method == Some(MipGeneration::Gpu) {
+            report = Some(mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate(gpu, &tex, img.width, img.height, false, kernel)?);
+        } else {
+            let t0 = Instant::now();
+            let chain = image::mips::linear_mip_chain(img, stored, kernel);
+            let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
+            for (level, px) in chain.iter().enumerate().skip(1) {
+                let (w, h) = level_size(img.width, img.height, level as u32);
+                write(level as u32, w, h, px);
+            }
+            report = Some(MipReport {
+                pass: None,
+                generation: json!({"method": "cpu", "kernel": kernel, "levels": levels, "wall_ms": wall_ms, "fallback": fallback}),
+            });
+        }
+    }
+    let mut record = crate::util::texture_record(label, "material texture", &desc);
+    if let Some(why) = format_fallback {
+        record["source_format"] = json!(img.format.name());
+        record["format_fallback"] = json!(why);
+    }
     if let (true, Some((kernel, _))) = (levels > 1, mips) {
         record["mip_kernel"] = json!(kernel);
         record["mip_generation"] = json!(method);
@@ -699,10 +820,10 @@ mod tests {
     #[test]
     fn the_largest_binding_decides_which_chains_the_gpu_can_make() {
         // lavapipe binds 128 MiB = 134 217 728 bytes: 5792² fits, 5800² falls back to the CPU.
-        assert_eq!(largest_binding(5792, 5792), ("float level 1", 2896 * 2896 * 16));
-        assert_eq!(largest_binding(5800, 5800), ("float level 1", 134_560_000));
+        assert_eq!(largest_binding(5792, 5792, 4), ("float level 1", 2896 * 2896 * 16));
+        assert_eq!(largest_binding(5800, 5800, 4), ("float level 1", 134_560_000));
         // A tall, thin texture pays for the copies' 256-byte rows instead.
-        assert_eq!(largest_binding(1, 16384), ("packed texels", 16383 * 256));
+        assert_eq!(largest_binding(1, 16384, 4), ("packed texels", 16383 * 256));
     }
 
     #[test]

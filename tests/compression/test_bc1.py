@@ -66,12 +66,13 @@ def test_numpy_and_footprint_decoders_agree(renderer, tmp_path, rng):
 
 
 def test_pillow_reads_our_dds_files(renderer, tmp_path):
-    """Pillow, an independent reader, opens what `bc1 encode --mips` writes, as the right
-    size, within one level of our decode (Pillow rounds the interpolations down where the
-    specification's exact values round to nearest)."""
+    """Pillow, an independent reader, opens what `bc1 encode --mips --linear` writes (the DX10
+    header with BC1_UNORM: Pillow 13 reads no BC1_UNORM_SRGB, the default for sRGB texels), as
+    the right size, within one level of our decode (Pillow rounds the interpolations down where
+    the specification's exact values round to nearest)."""
     img = photo(64, 40)
     dds = tmp_path / "p.dds"
-    t = encode(renderer, save_png(tmp_path / "p.png", img), dds, "fast", "--mips")
+    t = encode(renderer, save_png(tmp_path / "p.png", img), dds, "fast", "--mips", "--linear")
     assert len(t.levels) == 7  # 64×40, 32×20, 16×10, 8×5, 4×2, 2×1, 1×1
     assert [len(l) for l in t.levels] == [bc1.level_bytes(*bc1.level_size(64, 40, l)) for l in range(7)]
     with Image.open(dds) as im:

@@ -20,6 +20,8 @@ import pytest
 import tomllib
 from PIL import Image
 
+from support.scenes_lib import texel_exact_scene
+
 ROOT = Path(__file__).resolve().parents[2]
 GRAVEL = ROOT / "scenes" / "filtering" / "gravel_plane.json"
 GRAVEL_PNG = ROOT / "scenes" / "textures" / "gravel.png"
@@ -79,19 +81,41 @@ def test_a_dict_and_json_text_render_like_the_file(fp):
 
 
 def test_array_textures_render_like_the_file(fp):
-    """The photo as uint8, uint16 and float32 arrays, in the call and registered: the same
-    pixels as the PNG file (the engine's textures are 8-bit; the conversions are exact here)."""
+    """The photo as uint8 arrays, in the call and registered: the same pixels as the PNG file.
+    As uint16 and float32 arrays (the same values, kept at 16 bits and float32 in linear light:
+    rgba16unorm, rgba32float) within one 8-bit level of it: measured 1 level in 7.6% of the
+    bytes, where the 8-bit texture is decoded from sRGB by the sampler and these on the CPU."""
     expected = fp.render(GRAVEL).srgb
     rgba = np.asarray(Image.open(GRAVEL_PNG).convert("RGBA"))
     rgb = rgba[..., :3]
-    for array in (rgba, rgb, rgb.astype(np.uint16) * 257, rgb.astype(np.float32) / 255):
+    for array in (rgba, rgb):
         got = fp.render(gravel_with(array), base_dir=GRAVEL.parent).srgb
         assert np.array_equal(got, expected), array.dtype
+    for array, fmt in [(rgb.astype(np.uint16) * 257, "rgba16unorm"), (rgb.astype(np.float32) / 255, "rgba32float")]:
+        res = fp.render(gravel_with(array), base_dir=GRAVEL.parent, stats=True)
+        diff = np.abs(res.srgb.astype(int) - expected.astype(int))
+        assert diff.max() <= 1 and (diff > 0).mean() < 0.15, (array.dtype, diff.max(), (diff > 0).mean())
+        tex = [r for r in res.stats["resources"] if r.get("role") == "material texture"]
+        assert [t["format"] for t in tex] == [fmt], tex
     fp.texture("photo", rgb)
     assert np.array_equal(fp.render(gravel_with({"array": "photo"}), base_dir=GRAVEL.parent).srgb, expected)
     # srgb=False reads the same values as linear light: the sRGB image comes out brighter
     bright = fp.render(gravel_with({"array": rgb, "srgb": False}), base_dir=GRAVEL.parent).srgb
     assert bright[..., :3].mean() > expected[..., :3].mean() + 5
+
+
+def test_uint16_and_float32_arrays_keep_their_precision(fp):
+    """A dark ramp whose neighbouring values 8 bits would merge comes back value by value
+    (linear output), as uint16 and as float32; float32 keeps values above 1."""
+    w, h = 64, 4
+    codes = (np.arange(w * h).reshape(h, w) * 7 + 100).astype(np.uint16)
+    for array, want in [(codes, codes / 65535.0), (codes.astype(np.float32) / 65535 * 1000, codes / 65535.0 * 1000)]:
+        res = fp.render(texel_exact_scene(w, h, {"array": array, "srgb": False}), linear=True)
+        rel = np.abs(res.linear[..., 0] - want) / want
+        assert rel.max() < 2e-3, (array.dtype, rel.max())  # the rgba16float target's step
+    eight = np.round(codes / 65535.0 * 255) / 255
+    assert (np.abs(eight - codes / 65535.0) / (codes / 65535.0)).max() > 20 * 2e-3, "a ramp 8 bits would merge"
+    assert res.linear[..., 0].max() > 20  # float32: light above white
 
 
 def test_an_array_is_uploaded_again_only_when_it_changed(fp):

@@ -91,29 +91,37 @@ def level_bytes(width: int, height: int) -> int:
     return -(-width // 4) * -(-height // 4) * 8
 
 
-def write_dds(path: Path, width: int, height: int, levels: Sequence[bytes]) -> Path:
-    """Write a DXT1 DDS file (the classic header; a mip count when there are several levels)."""
+def write_dds(path: Path, width: int, height: int, levels: Sequence[bytes], dxgi_format: int | None = None) -> Path:
+    """Write a BC1 DDS file, its bytes built here from Microsoft's DDS specification: the
+    classic ``DXT1`` header, or with ``dxgi_format`` (71 ``BC1_UNORM``, 72 ``BC1_UNORM_SRGB``)
+    the ``DX10`` FourCC and its 20-byte header; a mip count when there are several levels."""
     mips = len(levels)
     flags = 0x1 | 0x2 | 0x4 | 0x1000 | 0x80000 | (0x20000 if mips > 1 else 0)
     caps = 0x1000 | ((0x8 | 0x400000) if mips > 1 else 0)
     header = struct.pack(
         "<4s7I44x2I4s5I5I", b"DDS ", 124, flags, height, width, level_bytes(width, height), 0, mips,
-        32, 0x4, b"DXT1", 0, 0, 0, 0, 0, caps, 0, 0, 0, 0,
+        32, 0x4, b"DXT1" if dxgi_format is None else b"DX10", 0, 0, 0, 0, 0, caps, 0, 0, 0, 0,
     )
     assert len(header) == 128
+    if dxgi_format is not None:
+        # DXGI format, resource dimension (3: 2D texture), misc flags, array size, misc flags 2.
+        header += struct.pack("<5I", dxgi_format, 3, 0, 1, 0)
     Path(path).write_bytes(header + b"".join(levels))
     return Path(path)
 
 
 def read_dds(path: Path) -> Dds:
-    """Read a DXT1 DDS file (the classic header)."""
+    """Read a BC1 DDS file: the classic ``DXT1`` header or ``DX10`` with ``BC1_UNORM[_SRGB]``."""
     data = Path(path).read_bytes()
     magic, size, flags, height, width, _linear, _depth, mips = struct.unpack_from("<4s7I", data, 0)
     four_cc = data[84:88]
+    at = 128
+    if four_cc == b"DX10" and struct.unpack_from("<I", data, 128)[0] in (71, 72):
+        four_cc, at = b"DXT1", 148
     if magic != b"DDS " or size != 124 or four_cc != b"DXT1":
-        raise ValueError(f"{path}: not a DXT1 DDS file")
+        raise ValueError(f"{path}: not a BC1 DDS file")
     count = max(1, mips) if flags & 0x20000 or mips > 1 else 1
-    levels, at = [], 128
+    levels = []
     for l in range(count):
         n = level_bytes(*level_size(width, height, l))
         levels.append(data[at : at + n])

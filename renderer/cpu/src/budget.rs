@@ -141,7 +141,11 @@ impl Budget {
                     && scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu && !t.mip_tint);
                 if needs.mips && gpu_mips && (w > 1 || h > 1) {
                     let texel_bytes = format.and_then(TexelFormat::texel_bytes).unwrap_or(4);
-                    b.add(&at, &format!("the buffers that make the mip chain of \"{name}\" on the GPU"), mipgen_scratch_bytes(w, h, texel_bytes));
+                    b.add(
+                        &at,
+                        &format!("the buffers that make the mip chain of \"{name}\" on the GPU"),
+                        mipgen_scratch_bytes(w, h, texel_bytes),
+                    );
                 }
                 if needs.ripmap {
                     let (aw, ah) = crate::image::ripmap::ripmap_atlas_size(w, h);

@@ -238,20 +238,16 @@ fn file_srgb(t: &Texture, texels: FileTexels, declared: Option<bool>) -> Result<
     }
 }
 
-/// What a texture beyond 8-bit RGBA cannot be used for: the methods and settings built on
-/// 8-bit texels (RIP-map atlases and summed-area tables, BC1 encoding, tinted mip levels,
-/// projector layers); a DDS file's sides must be whole blocks (`bc1::gpu_size_problem`).
-fn beyond_8_bit_problems(scene: &Scene, plan: &Plan, name: &str, t: &Texture, texels: FileTexels, (w, h): (u32, u32)) -> Vec<Problem> {
+/// What a texture beyond 8-bit RGBA (`what` it is, `blocks` for BC1 blocks from a DDS file)
+/// cannot be used for: the methods and settings built on 8-bit texels (RIP-map atlases and
+/// summed-area tables, BC1 encoding, tinted mip levels, projector layers); a DDS file's sides
+/// must be whole blocks (`bc1::gpu_size_problem`). Pointers are to the texture's fields.
+pub fn beyond_8_bit_problems(scene: &Scene, plan: &Plan, name: &str, what: &str, blocks: bool, (w, h): (u32, u32)) -> Vec<Problem> {
     let at = format!("/textures/{}", pointer_token(name));
-    let what = match texels {
-        FileTexels::Unorm16 => "a 16-bit PNG",
-        FileTexels::Float => "a float (HDR or EXR) file",
-        FileTexels::Bc1 => "a BC1 DDS file",
-        FileTexels::Rgba8 => return Vec::new(),
-    };
+    let Some(t) = scene.textures.get(name) else { return Vec::new() };
     let mut out = Vec::new();
     let needs = plan.textures.get(name);
-    if texels == FileTexels::Bc1 {
+    if blocks {
         out.extend(crate::bc1::gpu_size_problem(w, h).map(|m| Problem::new(format!("{at}/file"), format!("{what}: {m}"))));
     } else {
         if needs.is_some_and(|n| n.ripmap || n.summed_area) {
@@ -262,7 +258,10 @@ fn beyond_8_bit_problems(scene: &Scene, plan: &Plan, name: &str, t: &Texture, te
             ));
         }
         if t.compression == Compression::Bc1 {
-            out.push(Problem::new(format!("{at}/compression"), format!("{what}: BC1 encodes 8-bit texels; drop `compression` or use an 8-bit file")));
+            out.push(Problem::new(
+                format!("{at}/compression"),
+                format!("{what}: BC1 encodes 8-bit texels; drop `compression` or use an 8-bit file"),
+            ));
         }
         if scene.projectors.iter().any(|p| p.texture == name) {
             out.push(Problem::new(format!("{at}/file"), format!("{what} is a projector's texture; projector layers are 8-bit RGBA")));
@@ -293,7 +292,12 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                             Ok(srgb) => drop(file_texels.insert(name.clone(), (h.texels, srgb))),
                             Err(e) => problems.push(Problem::new(format!("{at}/srgb"), e)),
                         }
-                        problems.extend(beyond_8_bit_problems(&scene, &plan, name, t, h.texels, (h.width, h.height)));
+                        let what = match h.texels {
+                            FileTexels::Unorm16 => "a 16-bit PNG",
+                            FileTexels::Float => "a float (HDR or EXR) file",
+                            _ => "a BC1 DDS file",
+                        };
+                        problems.extend(beyond_8_bit_problems(&scene, &plan, name, what, h.texels == FileTexels::Bc1, (h.width, h.height)));
                     }
                 }
                 Err(e) => problems.push(Problem::new(format!("/textures/{}/file", pointer_token(name)), e)),
@@ -339,12 +343,10 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
         if let Some(c) = &t.cube {
             if used {
                 match load_cube(c, base_dir, cache) {
-                    Ok((image, key)) => {
-                        drop(textures.insert(
-                            name.clone(),
-                            PreparedTexture { image, stored: None, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
-                        ))
-                    }
+                    Ok((image, key)) => drop(textures.insert(
+                        name.clone(),
+                        PreparedTexture { image, stored: None, srgb: t.srgb.unwrap_or(matches!(c, CubeTexture::Faces(_))), key },
+                    )),
                     Err((sub, e)) => problems.push(Problem::new(format!("{at}/cube{sub}"), e)),
                 }
             }

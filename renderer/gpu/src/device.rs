@@ -1,8 +1,8 @@
 //! The device: choosing the adapter (lavapipe by default), the features we ask for, and what
 //! `footprint info` reports.
 
-use footprint_scene::error::Failure;
 use footprint_cpu::image::format::TexelFormat;
+use footprint_scene::error::Failure;
 use std::sync::{Arc, Mutex};
 
 /// The colour target: blendable, filterable, multisample-capable, and precise enough that an

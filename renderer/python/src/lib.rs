@@ -165,7 +165,7 @@ fn render_frame(
     let (text, placed) = textures::substitute(&name, text, call, &state.registered)?;
     let source = SceneSource::Inline { text, base_dir, name };
     let (name, mut prepared) = job::read_scene(&source, &mut state.session.images, &mut phases)?;
-    textures::place(&mut prepared, placed);
+    textures::place(&name, &mut prepared, placed)?;
     job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
     if !(1..=footprint_scene::limits::MAX_FRAMES).contains(&frames) {
         return Err(Failure::bad(&name, "", format!("frames={frames} is outside 1..={}", footprint_scene::limits::MAX_FRAMES)));

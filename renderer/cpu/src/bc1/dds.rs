@@ -68,7 +68,9 @@ pub fn read(bytes: &[u8]) -> Result<Bc1Dds, String> {
         return Err("not a DDS file (no \"DDS \" header)".into());
     }
     let dds = Dds::read(bytes).map_err(|e| match e {
-        ddsfile::Error::Io(_) => format!("the DDS file ends inside its header ({} bytes; the header needs 128, 148 with DX10)", bytes.len()),
+        ddsfile::Error::Io(_) => {
+            format!("the DDS file ends inside its header ({} bytes; the header needs 128, 148 with DX10)", bytes.len())
+        }
         other => format!("the DDS header is not valid: {other}"),
     })?;
     let (srgb, data) = match (&dds.header10, dds.get_d3d_format()) {
@@ -78,7 +80,8 @@ pub fn read(bytes: &[u8]) -> Result<Bc1Dds, String> {
                 DxgiFormat::BC1_UNorm_sRGB => true,
                 other => return Err(format!("the DDS file holds DXGI format {other:?}, not BC1 (BC1_UNORM or BC1_UNORM_SRGB)")),
             };
-            if h10.resource_dimension != D3D10ResourceDimension::Texture2D || h10.array_size > 1 || dds.header.depth.is_some_and(|d| d > 1) {
+            if h10.resource_dimension != D3D10ResourceDimension::Texture2D || h10.array_size > 1 || dds.header.depth.is_some_and(|d| d > 1)
+            {
                 return Err("the DDS file is not a single 2D texture (an array, a cube or a volume)".into());
             }
             (Some(srgb), DX10_HEADER_BYTES)
@@ -86,9 +89,12 @@ pub fn read(bytes: &[u8]) -> Result<Bc1Dds, String> {
         (None, Some(D3DFormat::DXT1)) => (None, LEGACY_HEADER_BYTES),
         (None, Some(other)) => return Err(format!("the DDS file holds {other:?}, not BC1 (DXT1)")),
         (None, None) => {
-            let what = dds.header.spf.fourcc.as_ref().map_or("an uncompressed format".to_owned(), |f| {
-                format!("FourCC {:?}", String::from_utf8_lossy(&f.0.to_le_bytes()))
-            });
+            let what = dds
+                .header
+                .spf
+                .fourcc
+                .as_ref()
+                .map_or("an uncompressed format".to_owned(), |f| format!("FourCC {:?}", String::from_utf8_lossy(&f.0.to_le_bytes())));
             return Err(format!("the DDS file holds {what}, not BC1 (DXT1)"));
         }
     };
@@ -107,10 +113,7 @@ pub fn read(bytes: &[u8]) -> Result<Bc1Dds, String> {
         let (w, h) = level_size(width, height, l);
         let n = level_bytes(w, h);
         let Some(level) = bytes.get(at..at + n) else {
-            return Err(format!(
-                "the DDS file is truncated at byte {}: level {l} ({w}×{h}) needs {n} bytes from offset {at}",
-                bytes.len()
-            ));
+            return Err(format!("the DDS file is truncated at byte {}: level {l} ({w}×{h}) needs {n} bytes from offset {at}", bytes.len()));
         };
         out.push(level.to_vec());
         at += n;

@@ -96,9 +96,7 @@ impl TexelFormat {
     /// The linear-light texels of bytes in this format (the inverse of `encode`).
     pub fn decode(self, bytes: &[u8]) -> Vec<[f32; 4]> {
         let values: Vec<f32> = match self {
-            TexelFormat::Rgba16Unorm => {
-                bytes.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0).collect()
-            }
+            TexelFormat::Rgba16Unorm => bytes.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0).collect(),
             TexelFormat::Rgba16Float => bytes.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
             TexelFormat::Rgba32Float => bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
             other => panic!("{} texels are not decoded to floats", other.name()),
@@ -165,7 +163,9 @@ pub fn file_header(path: &std::path::Path) -> Result<FileHeader, String> {
     use footprint_scene::limits::{check_regular_file, MAX_ASSET_FILE_BYTES, MAX_DIMENSION};
     check_regular_file(path, MAX_ASSET_FILE_BYTES)?;
     let mut magic = [0u8; 4];
-    let n = std::fs::File::open(path).and_then(|mut f| std::io::Read::read(&mut f, &mut magic)).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let header = if is_dds(&magic[..n]) {
         let bytes = footprint_scene::limits::read_regular_file(path, MAX_ASSET_FILE_BYTES)?;
         let t = dds::read(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;

@@ -474,7 +474,9 @@ impl Engine {
             (Some(StoredTexels::Bc1(file)), _) => {
                 crate::techniques::bc1::upload::upload_dds(&self.gpu, name, file, &t.image, t.srgb, mips.map(|(k, _)| k))?
             }
-            (Some(StoredTexels::Linear(img)), _) => crate::techniques::mipgen::upload_linear(&self.gpu, &mut self.techniques.mipgen, name, img, mips)?,
+            (Some(StoredTexels::Linear(img)), _) => {
+                crate::techniques::mipgen::upload_linear(&self.gpu, &mut self.techniques.mipgen, name, img, mips)?
+            }
             (None, Some(mode)) => {
                 crate::techniques::bc1::upload::upload_bc1(&self.gpu, name, &t.image, t.srgb, mips.map(|(k, _)| k), mode, tint)?
             }

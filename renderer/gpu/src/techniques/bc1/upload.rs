@@ -96,7 +96,14 @@ pub fn upload_bc1(
 /// the fast encoder, and the record says how many levels came from the file. On a device
 /// without BC compression every level is decoded with footprint's decoder (bit-exact to the
 /// specification) and stored as RGBA8, and the record says so.
-pub fn upload_dds(gpu: &Gpu, label: &str, file: &Bc1Dds, decoded: &Rgba8, srgb: bool, mips: Option<MipKernel>) -> Result<Uploaded, Failure> {
+pub fn upload_dds(
+    gpu: &Gpu,
+    label: &str,
+    file: &Bc1Dds,
+    decoded: &Rgba8,
+    srgb: bool,
+    mips: Option<MipKernel>,
+) -> Result<Uploaded, Failure> {
     let t0 = Instant::now();
     let full = image::mips::mip_level_count(file.width, file.height) as usize;
     let (blocks, made): (Vec<Vec<u8>>, usize) = match mips {
@@ -130,7 +137,12 @@ pub fn upload_dds(gpu: &Gpu, label: &str, file: &Bc1Dds, decoded: &Rgba8, srgb: 
     let tex = gpu.device.create_texture(&desc);
     for (level, bytes) in blocks.iter().enumerate() {
         let (w, h) = image::mips::level_size(file.width, file.height, level as u32);
-        let at = wgpu::TexelCopyTextureInfo { texture: &tex, mip_level: level as u32, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All };
+        let at = wgpu::TexelCopyTextureInfo {
+            texture: &tex,
+            mip_level: level as u32,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        };
         if compressed {
             let (bw, bh) = bc1::block_counts(w, h);
             gpu.queue.write_texture(

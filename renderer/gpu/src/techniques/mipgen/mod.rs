@@ -12,8 +12,8 @@ use crate::bind_layout::{entry, storage, texture, uniform};
 use crate::device::Gpu;
 use crate::util::{MipReport, Uploaded};
 use footprint_cpu::budget::{float_level_bytes, packed_level_bytes, COPY_ROW_ALIGNMENT};
-use footprint_cpu::image::mips::level_size;
 use footprint_cpu::image::format::LinearImage;
+use footprint_cpu::image::mips::level_size;
 use footprint_cpu::image::{self, Rgba8};
 use footprint_scene::error::Failure;
 use footprint_scene::{MipGeneration, MipKernel};
@@ -605,6 +605,7 @@ pub fn upload_linear(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use footprint_cpu::image::format::TexelFormat;
     use footprint_scene::Procedural;
     use std::sync::OnceLock;
 
@@ -718,6 +719,105 @@ mod tests {
             }
         }
         eprintln!("GPU vs CPU mip chains (every level):\n  {}", report.join("\n  "));
+    }
+
+    /// Every level of a 16-bit or float texture, read back as linear floats.
+    fn read_float_levels(gpu: &Gpu, tex: &wgpu::Texture, format: TexelFormat) -> Vec<Vec<[f32; 4]>> {
+        let texel = format.texel_bytes().unwrap();
+        let (w, h) = (tex.width(), tex.height());
+        (0..tex.mip_level_count())
+            .map(|level| {
+                let (lw, lh) = level_size(w, h, level);
+                let row = (texel * lw).next_multiple_of(COPY_ROW_ALIGNMENT);
+                let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: None,
+                    size: (row * lh) as u64,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
+                let mut enc = gpu.device.create_command_encoder(&Default::default());
+                enc.copy_texture_to_buffer(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: tex,
+                        mip_level: level,
+                        origin: wgpu::Origin3d::ZERO,
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &buf,
+                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(lh) },
+                    },
+                    wgpu::Extent3d { width: lw, height: lh, depth_or_array_layers: 1 },
+                );
+                gpu.queue.submit([enc.finish()]);
+                let bytes = crate::util::map_read(gpu, &buf).unwrap();
+                let texels: Vec<u8> = bytes.chunks_exact(row as usize).flat_map(|r| &r[..(texel * lw) as usize]).copied().collect();
+                format.decode(&texels)
+            })
+            .collect()
+    }
+
+    /// The GPU's chains of 16-bit and float textures against the CPU reference, level by
+    /// level, in each format's own unit: 16-bit codes for rgba16unorm, the relative error for
+    /// the float formats. Noise over [0, 1] for unorm, over [0, 12] (light above white) for
+    /// float; box and Lanczos-3; even, odd and one-texel-wide sizes.
+    #[test]
+    fn gpu_and_cpu_chains_of_16_bit_and_float_textures_agree() {
+        let Some(gpu) = test_gpu() else { return };
+        let mut mipgen = None;
+        let mut report = Vec::new();
+        for format in [TexelFormat::Rgba16Unorm, TexelFormat::Rgba16Float, TexelFormat::Rgba32Float] {
+            let mut worst = 0.0f64;
+            for (w, h) in [(256, 128), (255, 77), (1, 37)] {
+                let scale = if format.is_float() { 12.0 } else { 1.0 };
+                let px = noise(w, h).texels.chunks_exact(4).map(|t| t.map(|v| v as f32 / 255.0 * scale)).collect::<Vec<_>>();
+                let img = LinearImage { width: w, height: h, px, format };
+                for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
+                    let up = upload_linear(gpu, &mut mipgen, "test", &img, Some((kernel, MipGeneration::Gpu))).unwrap();
+                    assert_eq!(up.record["mip_generation"], "gpu");
+                    assert_eq!(up.record["format"], format.name());
+                    let got = read_float_levels(gpu, &up.texture, format);
+                    let want = image::mips::linear_mip_chain(&img, format, kernel);
+                    assert_eq!(got[0], want[0], "{format:?} {w}×{h}: level 0 is not the texels");
+                    for (level, (g, c)) in got.iter().zip(&want).enumerate().skip(1) {
+                        for (a, b) in g.iter().flatten().zip(c.iter().flatten()) {
+                            let d = match format {
+                                TexelFormat::Rgba16Unorm => ((a - b) as f64 * 65535.0).abs(),
+                                _ => ((a - b) as f64).abs() / (b.abs() as f64).max(1e-3),
+                            };
+                            worst = worst.max(d);
+                            // Measured on lavapipe: 1 code for rgba16unorm (float rounding at
+                            // a half), 4.9e-4 for rgba16float (one half-float step at a
+                            // rounding tie), 1.2e-6 for rgba32float; the bounds are twice that.
+                            let bound = match format {
+                                TexelFormat::Rgba16Unorm => 2.0,
+                                TexelFormat::Rgba16Float => 1e-3,
+                                _ => 2.5e-6,
+                            };
+                            assert!(d <= bound, "{format:?} {w}×{h} {kernel:?} level {level}: {a} vs the CPU's {b} ({d})");
+                        }
+                    }
+                }
+            }
+            report.push(format!("{}: worst {worst:.3e}", format.name()));
+        }
+        eprintln!("GPU vs CPU chains beyond 8 bits:\n  {}", report.join("\n  "));
+    }
+
+    /// Float levels keep light above 1: a 2×2 texture with one texel at 16 has a 1×1 level of
+    /// 4 (a chain clamped to [0, 1] would give 0.25), on the GPU and the CPU alike.
+    #[test]
+    fn float_chains_average_light_above_white() {
+        let img = LinearImage {
+            width: 2,
+            height: 2,
+            px: vec![[16.0, 16.0, 16.0, 1.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]],
+            format: TexelFormat::Rgba32Float,
+        };
+        assert_eq!(image::mips::linear_mip_chain(&img, img.format, MipKernel::Box)[1], vec![[4.0, 4.0, 4.0, 1.0]]);
+        let Some(gpu) = test_gpu() else { return };
+        let up = upload_linear(gpu, &mut None, "test", &img, Some((MipKernel::Box, MipGeneration::Gpu))).unwrap();
+        assert_eq!(read_float_levels(gpu, &up.texture, img.format)[1], vec![[4.0, 4.0, 4.0, 1.0]]);
     }
 
     #[test]

@@ -11,11 +11,10 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
+from test_bc1 import decode_with, photo, save_png
 
 from py_harness.families.compression import bc1
 from support.scenes_lib import texel_exact_scene
-
-from test_bc1 import decode_with, photo, save_png
 
 W, H = 32, 24
 
@@ -40,7 +39,7 @@ def test_dds_files_from_other_writers_are_sampled_as_their_blocks(renderer, tmp_
     """Each file's picture is the GPU's decode of that file's own blocks (`bc1 decode --gpu`),
     byte for byte: a re-encode would change the blocks. The DX10 header's format decides sRGB
     when the scene does not; the legacy header means sRGB (a photo)."""
-    quicktex = pytest.importorskip("quicktex")
+    pytest.importorskip("quicktex")
     import quicktex.dds
     import quicktex.s3tc.bc1
 

@@ -14,6 +14,7 @@ pub mod plan;
 pub mod prepare;
 pub mod projection;
 pub mod rng;
+pub mod texture_file;
 pub mod uniforms;
 
 /// The scene parser's fuzz target (`fuzz/fuzz_targets/scene.rs`, run by `scripts/fuzz.sh`) and

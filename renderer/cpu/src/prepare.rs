@@ -3,10 +3,11 @@
 //! `Prepared` frame, ready for the engine.
 
 use crate::bc1::dds::Bc1Dds;
-use crate::image::format::{FileImage, FileTexels, LinearImage, TexelFormat};
+use crate::image::format::{LinearImage, TexelFormat};
 use crate::image::{self, Rgba8};
 use crate::mesh::{self, MeshData};
 use crate::plan::Plan;
+use crate::texture_file::{self, FileImage, FileTexels};
 use footprint_scene::error::{pointer_token, Failure, Problem};
 use footprint_scene::uses::reads_bake;
 use footprint_scene::*;
@@ -136,7 +137,7 @@ fn load_texture_file(path: &Path, srgb: bool, cache: &mut ImageCache) -> Result<
         return Ok((img, stored, key));
     }
     let bytes = footprint_scene::limits::read_regular_file(path, footprint_scene::limits::MAX_ASSET_FILE_BYTES)?;
-    let decoded = image::format::decode_file(&bytes, srgb).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+    let decoded = texture_file::decode_file(&bytes, srgb).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
     let (img, stored) = match decoded {
         FileImage::Rgba8(img) => {
             let img = cache.get_or(&key, || Ok(img))?;
@@ -283,7 +284,7 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     let mut file_texels = BTreeMap::new();
     for (name, t) in &scene.textures {
         if let Some(f) = &t.file {
-            match image::format::file_header(&base_dir.join(f)) {
+            match texture_file::file_header(&base_dir.join(f)) {
                 Ok(h) => {
                     dims.insert(name.clone(), (h.width, h.height));
                     if h.texels != FileTexels::Rgba8 {

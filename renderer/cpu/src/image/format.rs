@@ -1,7 +1,7 @@
 //! Texel formats: how a texture's texels are stored on the GPU (`TexelFormat`, the one list
-//! the budget, the uploads and the stats share), what a texture file holds (read from its
-//! header alone, before the budget is checked), and the decoding of files and arrays beyond
-//! 8-bit RGBA into linear-light float texels (`LinearImage`).
+//! the budget, the uploads and the stats share), texels beyond 8-bit RGBA in linear-light
+//! float (`LinearImage`) and their CPU mip chain. What a texture file holds, and its decoding
+//! into these, is `crate::texture_file`.
 //!
 //! 8-bit PNG and JPEG files keep their path through `Rgba8` unchanged. A 16-bit PNG becomes
 //! `Rgba16Unorm`: 16 bits per channel, filterable in wgpu (with `TEXTURE_FORMAT_16BIT_NORM`,
@@ -17,9 +17,9 @@
 //! becomes one 16-bit step of 1/65535: still 23 times finer than 8-bit sRGB's darkest step).
 //! HDR and EXR files hold linear light already.
 
+use super::mips::{downsample_clamped, level_size, mip_level_count};
 use super::{srgb_to_linear, Rgba8};
-use crate::bc1::dds::{self, Bc1Dds};
-use crate::image::mips::level_size;
+use footprint_scene::MipKernel;
 
 /// How a texture's texels are stored on the GPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -51,13 +51,14 @@ impl TexelFormat {
     pub fn level_bytes(self, w: u32, h: u32) -> u64 {
         match self.texel_bytes() {
             Some(b) => w as u64 * h as u64 * b as u64,
-            None => crate::bc1::level_bytes(w, h) as u64,
+            // 8 bytes a 4×4 block (the one home of the count `bc1::level_bytes` gives).
+            None => w.div_ceil(4) as u64 * h.div_ceil(4) as u64 * 8,
         }
     }
 
     /// Bytes of a `w`×`h` texture, with its full mip chain when `mips`.
     pub fn texture_bytes(self, w: u32, h: u32, mips: bool) -> u64 {
-        let levels = if mips { crate::image::mips::mip_level_count(w.max(1), h.max(1)) } else { 1 };
+        let levels = if mips { mip_level_count(w.max(1), h.max(1)) } else { 1 };
         (0..levels).map(|l| level_size(w.max(1), h.max(1), l)).map(|(lw, lh)| self.level_bytes(lw, lh)).sum()
     }
 
@@ -115,138 +116,6 @@ pub struct LinearImage {
     pub format: TexelFormat,
 }
 
-/// What a texture file holds, from its header.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FileTexels {
-    /// 8 bits a channel (PNG, JPEG): `Rgba8`, the path every existing scene takes.
-    Rgba8,
-    /// 16 bits a channel (PNG): `Rgba16Unorm`.
-    Unorm16,
-    /// Float (Radiance HDR, OpenEXR): `Rgba32Float`, linear light.
-    Float,
-    /// BC1 blocks (DDS), sampled as they are.
-    Bc1,
-}
-
-impl FileTexels {
-    /// The GPU format of these texels before any device fallback (`srgb` for 8-bit and BC1).
-    pub fn format(self, srgb: bool) -> TexelFormat {
-        match (self, srgb) {
-            (FileTexels::Rgba8, false) => TexelFormat::Rgba8Unorm,
-            (FileTexels::Rgba8, true) => TexelFormat::Rgba8UnormSrgb,
-            (FileTexels::Unorm16, _) => TexelFormat::Rgba16Unorm,
-            (FileTexels::Float, _) => TexelFormat::Rgba32Float,
-            (FileTexels::Bc1, false) => TexelFormat::Bc1RgbaUnorm,
-            (FileTexels::Bc1, true) => TexelFormat::Bc1RgbaUnormSrgb,
-        }
-    }
-}
-
-/// A texture file's header: its size (checked against `MAX_DIMENSION`), what its texels are,
-/// and for a DX10 DDS file the encoding it declares. The file must be a regular file of at
-/// most `MAX_ASSET_FILE_BYTES`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FileHeader {
-    pub width: u32,
-    pub height: u32,
-    pub texels: FileTexels,
-    pub declared_srgb: Option<bool>,
-}
-
-/// Whether these bytes start a DDS file.
-pub fn is_dds(bytes: &[u8]) -> bool {
-    bytes.starts_with(b"DDS ")
-}
-
-/// Read a texture file's header (a DDS file is read and checked whole: it is what is uploaded).
-pub fn file_header(path: &std::path::Path) -> Result<FileHeader, String> {
-    use footprint_scene::limits::{check_regular_file, MAX_ASSET_FILE_BYTES, MAX_DIMENSION};
-    check_regular_file(path, MAX_ASSET_FILE_BYTES)?;
-    let mut magic = [0u8; 4];
-    let n = std::fs::File::open(path)
-        .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let header = if is_dds(&magic[..n]) {
-        let bytes = footprint_scene::limits::read_regular_file(path, MAX_ASSET_FILE_BYTES)?;
-        let t = dds::read(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        FileHeader { width: t.width, height: t.height, texels: FileTexels::Bc1, declared_srgb: t.srgb }
-    } else {
-        let decoder = image::ImageReader::open(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))
-            .and_then(|r| r.with_guessed_format().map_err(|e| format!("cannot read {}: {e}", path.display())))
-            .and_then(|mut r| {
-                r.no_limits();
-                r.into_decoder().map_err(|e| format!("cannot decode {}: {e}", path.display()))
-            })?;
-        let (width, height) = image::ImageDecoder::dimensions(&decoder);
-        let texels = texels_of(image::ImageDecoder::color_type(&decoder));
-        FileHeader { width, height, texels, declared_srgb: None }
-    };
-    let (w, h) = (header.width, header.height);
-    if w == 0 || h == 0 || w > MAX_DIMENSION || h > MAX_DIMENSION {
-        return Err(format!("{} is {w}×{h}; each side must be 1..={MAX_DIMENSION}", path.display()));
-    }
-    Ok(header)
-}
-
-fn texels_of(c: image::ColorType) -> FileTexels {
-    use image::ColorType::*;
-    match c {
-        L16 | La16 | Rgb16 | Rgba16 => FileTexels::Unorm16,
-        Rgb32F | Rgba32F => FileTexels::Float,
-        _ => FileTexels::Rgba8,
-    }
-}
-
-/// A texture file's texels, decoded.
-#[derive(Debug, Clone)]
-pub enum FileImage {
-    Rgba8(Rgba8),
-    Linear(LinearImage),
-    Bc1(Bc1Dds),
-}
-
-/// Decode a texture file's bytes: 8-bit images exactly as `decode_image` does, 16-bit and
-/// float ones to linear light (`srgb`: the 16-bit values are sRGB-encoded), DDS to its blocks.
-pub fn decode_file(bytes: &[u8], srgb: bool) -> Result<FileImage, String> {
-    if is_dds(bytes) {
-        return dds::read(bytes).map(FileImage::Bc1);
-    }
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format().map_err(|e| e.to_string())?;
-    reader.limits(super::decoder_limits());
-    let img = reader.decode().map_err(|e| e.to_string())?;
-    Ok(match texels_of(img.color()) {
-        FileTexels::Rgba8 | FileTexels::Bc1 => {
-            let rgba = img.to_rgba8();
-            FileImage::Rgba8(Rgba8 { width: rgba.width(), height: rgba.height(), texels: rgba.into_raw() })
-        }
-        FileTexels::Unorm16 => {
-            let rgba = img.to_rgba16();
-            FileImage::Linear(from_unorm16(rgba.width(), rgba.height(), rgba.as_raw(), srgb))
-        }
-        FileTexels::Float => {
-            let rgba = img.to_rgba32f();
-            let (width, height) = (rgba.width(), rgba.height());
-            let raw = rgba.into_raw();
-            if let Some(i) = raw.iter().position(|v| !v.is_finite() || *v < 0.0) {
-                let t = i / 4;
-                return Err(format!(
-                    "texel ({}, {}) holds {}: float texels must be finite and not negative",
-                    t as u32 % width,
-                    t as u32 / width,
-                    raw[i]
-                ));
-            }
-            FileImage::Linear(LinearImage {
-                width,
-                height,
-                px: raw.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
-                format: TexelFormat::Rgba32Float,
-            })
-        }
-    })
-}
-
 /// 16-bit RGBA values as linear-light texels stored as `Rgba16Unorm` (colour decoded from
 /// sRGB when `srgb`; alpha is always linear).
 pub fn from_unorm16(width: u32, height: u32, values: &[u16], srgb: bool) -> LinearImage {
@@ -259,6 +128,24 @@ pub fn from_unorm16(width: u32, height: u32, values: &[u16], srgb: bool) -> Line
         })
         .collect();
     LinearImage { width, height, px, format: TexelFormat::Rgba16Unorm }
+}
+
+/// The full mip chain of texels beyond 8 bits, each level's texels as `format` stores them:
+/// level 0 is the stored texels (rounded to `format`, as the GPU reads them), each further
+/// level made with `kernel` from the float values of the level above (not from its stored
+/// ones) and clamped to [0, 1], or to [0, ∞) for float formats. The CPU reference of the GPU's
+/// chains of 16-bit and float textures.
+pub fn linear_mip_chain(base: &LinearImage, format: TexelFormat, kernel: MipKernel) -> Vec<Vec<[f32; 4]>> {
+    let max = if format.is_float() { f32::INFINITY } else { 1.0 };
+    let mut px = format.decode(&format.encode(&base.px));
+    let (mut w, mut h) = (base.width, base.height);
+    let mut levels = vec![px.clone()];
+    while w > 1 || h > 1 {
+        let (nw, nh, next) = downsample_clamped(kernel, w, h, &px, max);
+        levels.push(format.decode(&format.encode(&next)));
+        (w, h, px) = (nw, nh, next);
+    }
+    levels
 }
 
 /// The nearest 8-bit RGBA of linear texels (sRGB-encoded when `srgb`): what the methods built
@@ -299,6 +186,6 @@ mod tests {
         assert_eq!(TexelFormat::Rgba16Unorm.texture_bytes(4, 4, true), (16 + 4 + 1) * 8);
         assert_eq!(TexelFormat::Rgba32Float.texture_bytes(4, 2, false), 8 * 16);
         assert_eq!(TexelFormat::Bc1RgbaUnormSrgb.texture_bytes(8, 8, true), (4 + 1 + 1 + 1) * 8);
-        assert_eq!(TexelFormat::Rgba8UnormSrgb.texture_bytes(4, 4, true), crate::budget::texture_bytes(4, 4, true));
+        assert_eq!(TexelFormat::Rgba8UnormSrgb.texture_bytes(4, 4, true), (16 + 4 + 1) * 4);
     }
 }

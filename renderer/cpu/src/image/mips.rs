@@ -1,7 +1,6 @@
 //! Mip maps on the CPU: the level count, the box and Lanczos-3 kernels' weights (the one home
 //! of the tables the GPU's mip generation uploads too), downsampling by them, and mip chains.
 
-use super::format::{LinearImage, TexelFormat};
 use super::{from_linear, to_linear, Rgba8};
 use footprint_scene::MipKernel;
 
@@ -173,24 +172,6 @@ pub fn mip_chain(base: &Rgba8, srgb: bool, kernel: MipKernel) -> Vec<Rgba8> {
     while w > 1 || h > 1 {
         let (nw, nh, next) = downsample(kernel, w, h, &px);
         levels.push(from_linear(nw, nh, &next, srgb));
-        (w, h, px) = (nw, nh, next);
-    }
-    levels
-}
-
-/// The full mip chain of texels beyond 8 bits, each level's texels as `format` stores them:
-/// level 0 is the stored texels (rounded to `format`, as the GPU reads them), each further
-/// level made with `kernel` from the float values of the level above (not from its stored
-/// ones) and clamped to [0, 1], or to [0, ∞) for float formats. The CPU reference of the GPU's
-/// chains of 16-bit and float textures.
-pub fn linear_mip_chain(base: &LinearImage, format: TexelFormat, kernel: MipKernel) -> Vec<Vec<[f32; 4]>> {
-    let max = if format.is_float() { f32::INFINITY } else { 1.0 };
-    let mut px = format.decode(&format.encode(&base.px));
-    let (mut w, mut h) = (base.width, base.height);
-    let mut levels = vec![px.clone()];
-    while w > 1 || h > 1 {
-        let (nw, nh, next) = downsample_clamped(kernel, w, h, &px, max);
-        levels.push(format.decode(&format.encode(&next)));
         (w, h, px) = (nw, nh, next);
     }
     levels

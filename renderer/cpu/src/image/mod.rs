@@ -52,7 +52,7 @@ pub fn decode_image(bytes: &[u8]) -> Result<Rgba8, String> {
     Ok(Rgba8 { width: rgba.width(), height: rgba.height(), texels: rgba.into_raw() })
 }
 
-fn decoder_limits() -> image::Limits {
+pub(crate) fn decoder_limits() -> image::Limits {
     let mut l = image::Limits::default();
     l.max_image_width = Some(footprint_scene::limits::MAX_DIMENSION);
     l.max_image_height = Some(footprint_scene::limits::MAX_DIMENSION);

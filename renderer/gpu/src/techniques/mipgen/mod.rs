@@ -532,7 +532,7 @@ pub fn upload(
 /// Create texels beyond 8 bits (16-bit or float, linear light) as a texture in the format the
 /// device stores them in (`Gpu::stored_format`) and, with `mips`, make its full chain in linear
 /// float with the chosen kernel, on the GPU or with the CPU reference
-/// (`image::mips::linear_mip_chain`), as `upload` does for 8-bit texels.
+/// (`image::format::linear_mip_chain`), as `upload` does for 8-bit texels.
 pub fn upload_linear(
     gpu: &Gpu,
     mipgen: &mut Option<MipGen>,
@@ -578,7 +578,7 @@ pub fn upload_linear(
             report = Some(mipgen.get_or_insert_with(|| MipGen::new(gpu)).generate(gpu, &tex, img.width, img.height, false, kernel)?);
         } else {
             let t0 = Instant::now();
-            let chain = image::mips::linear_mip_chain(img, stored, kernel);
+            let chain = image::format::linear_mip_chain(img, stored, kernel);
             let wall_ms = t0.elapsed().as_secs_f64() * 1000.0;
             for (level, px) in chain.iter().enumerate().skip(1) {
                 let (w, h) = level_size(img.width, img.height, level as u32);
@@ -777,7 +777,7 @@ mod tests {
                     assert_eq!(up.record["mip_generation"], "gpu");
                     assert_eq!(up.record["format"], format.name());
                     let got = read_float_levels(gpu, &up.texture, format);
-                    let want = image::mips::linear_mip_chain(&img, format, kernel);
+                    let want = image::format::linear_mip_chain(&img, format, kernel);
                     assert_eq!(got[0], want[0], "{format:?} {w}×{h}: level 0 is not the texels");
                     for (level, (g, c)) in got.iter().zip(&want).enumerate().skip(1) {
                         for (a, b) in g.iter().flatten().zip(c.iter().flatten()) {
@@ -814,7 +814,7 @@ mod tests {
             px: vec![[16.0, 16.0, 16.0, 1.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]],
             format: TexelFormat::Rgba32Float,
         };
-        assert_eq!(image::mips::linear_mip_chain(&img, img.format, MipKernel::Box)[1], vec![[4.0, 4.0, 4.0, 1.0]]);
+        assert_eq!(image::format::linear_mip_chain(&img, img.format, MipKernel::Box)[1], vec![[4.0, 4.0, 4.0, 1.0]]);
         let Some(gpu) = test_gpu() else { return };
         let up = upload_linear(gpu, &mut None, "test", &img, Some((MipKernel::Box, MipGeneration::Gpu))).unwrap();
         assert_eq!(read_float_levels(gpu, &up.texture, img.format)[1], vec![[4.0, 4.0, 4.0, 1.0]]);

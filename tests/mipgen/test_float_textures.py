@@ -8,12 +8,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import OpenEXR  # requirements.txt: the OpenEXR project's own bindings
 import pytest
 from PIL import Image
 
 from support.scenes_lib import texel_exact_scene
-
-OpenEXR = pytest.importorskip("OpenEXR")
 
 
 def write_hdr(path, rgb: np.ndarray) -> None:

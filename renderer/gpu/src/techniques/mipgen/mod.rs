@@ -770,7 +770,7 @@ mod tests {
             let mut worst = 0.0f64;
             for (w, h) in [(256, 128), (255, 77), (1, 37)] {
                 let scale = if format.is_float() { 12.0 } else { 1.0 };
-                let px = noise(w, h).texels.chunks_exact(4).map(|t| t.map(|v| v as f32 / 255.0 * scale)).collect::<Vec<_>>();
+                let px = noise(w, h).texels.chunks_exact(4).map(|t| [0, 1, 2, 3].map(|c| t[c] as f32 / 255.0 * scale)).collect::<Vec<_>>();
                 let img = LinearImage { width: w, height: h, px, format };
                 for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
                     let up = upload_linear(gpu, &mut mipgen, "test", &img, Some((kernel, MipGeneration::Gpu))).unwrap();
@@ -787,12 +787,13 @@ mod tests {
                             };
                             worst = worst.max(d);
                             // Measured on lavapipe: 1 code for rgba16unorm (float rounding at
-                            // a half), 4.9e-4 for rgba16float (one half-float step at a
-                            // rounding tie), 1.2e-6 for rgba32float; the bounds are twice that.
+                            // a half), none for the float formats. Bounds: twice the code; one
+                            // half-float step and two f32 ulps where a rounding tie could fall
+                            // the other way.
                             let bound = match format {
                                 TexelFormat::Rgba16Unorm => 2.0,
-                                TexelFormat::Rgba16Float => 1e-3,
-                                _ => 2.5e-6,
+                                TexelFormat::Rgba16Float => 4.9e-4,
+                                _ => 2.5e-7,
                             };
                             assert!(d <= bound, "{format:?} {w}×{h} {kernel:?} level {level}: {a} vs the CPU's {b} ({d})");
                         }

@@ -102,6 +102,12 @@ pub fn lanczos3_weights(n: u32) -> Vec<Taps> {
 /// One level down with a separable filter (rows first, then columns), in whatever space `px`
 /// is in, clamped to [0, 1] (a no-op for box, whose weights are convex).
 pub fn downsample(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u32, Vec<[f32; 4]>) {
+    downsample_clamped(kernel, w, h, px, 1.0)
+}
+
+/// `downsample`, clamped to [0, `max`]: 1 for unorm texels, infinity for float texels, whose
+/// values above 1 are light (Lanczos-3's negative lobes are still cut at 0).
+pub fn downsample_clamped(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]], max: f32) -> (u32, u32, Vec<[f32; 4]>) {
     let (wx, wy) = (mip_weights(kernel, w), mip_weights(kernel, h));
     let (nw, nh) = (wx.len() as u32, wy.len() as u32);
     let mut rows = vec![[0.0f32; 4]; (nw * h) as usize];
@@ -127,7 +133,7 @@ pub fn downsample(kernel: MipKernel, w: u32, h: u32, px: &[[f32; 4]]) -> (u32, u
                     acc[c] += s[c] * wgt;
                 }
             }
-            out[(y as u32 * nw + x) as usize] = acc.map(|v| v.clamp(0.0, 1.0));
+            out[(y as u32 * nw + x) as usize] = acc.map(|v| v.clamp(0.0, max));
         }
     }
     (nw, nh, out)

@@ -11,7 +11,7 @@
 //! all six layers at once, the box kernel in float.
 
 use crate::device::Gpu;
-use crate::techniques::mipgen::MipGen;
+use crate::techniques::mipgen::{MipGen, PackedFormat};
 use crate::util::MipReport;
 use footprint_cpu::image::{self, Rgba8};
 use footprint_scene::error::Failure;
@@ -34,7 +34,7 @@ pub fn upload_static_cube(
     let mut method = mips.map(|(_, g)| g);
     let mut fallback = None;
     if levels > 1 && method == Some(MipGeneration::Gpu) {
-        if let Some(why) = MipGen::unsupported(&gpu.device, side, side) {
+        if let Some(why) = MipGen::unsupported(&gpu.device, side, side, PackedFormat::Rgba8) {
             (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
         }
     }

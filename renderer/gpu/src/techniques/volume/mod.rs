@@ -319,7 +319,7 @@ mod tests {
         let texels = (0..w * h * d * 4).map(|_| (rng.next_u64() >> 56) as u8).collect();
         let image = Arc::new(Rgba8 { width: w, height: h * d, texels });
         for (srgb, kernel) in [(true, MipKernel::Box), (false, MipKernel::Box), (true, MipKernel::Lanczos3)] {
-            let t = PreparedTexture { image: image.clone(), srgb, key: "volume:test".into(), depth: d };
+            let t = PreparedTexture { image: image.clone(), stored: None, srgb, key: "volume:test".into(), depth: d };
             let up = upload(&gpu, &mut state, "test volume", &t, Some((kernel, MipGeneration::Gpu))).unwrap();
             let cpu = image::volume::volume_mip_chain(&image, d, srgb, kernel);
             assert_eq!(up.texture.mip_level_count() as usize, cpu.len());

@@ -62,6 +62,45 @@ impl Session {
 
 /// Read, parse, check and load a scene: every input error is found here, before any GPU work.
 pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Phases) -> Result<(String, Prepared), Failure> {
+    read_scene_sized(source, None, images, phases)
+}
+
+/// `read_scene`, with the output size replaced where `size` gives a side. A glTF file
+/// (`.gltf`, `.glb`) is read as a scene of its own (`footprint_scene::gltf_file`); a scene's
+/// `imports` are expanded before it is checked.
+pub fn read_scene_sized(
+    source: &SceneSource,
+    size: Option<(Option<u32>, Option<u32>)>,
+    images: &mut ImageCache,
+    phases: &mut Phases,
+) -> Result<(String, Prepared), Failure> {
+    let resize = |scene: &mut footprint_scene::Scene| {
+        if let Some((w, h)) = size {
+            if let Some(w) = w {
+                scene.output.width = w;
+            }
+            if let Some(h) = h {
+                scene.output.height = h;
+            }
+        }
+    };
+    if let SceneSource::File(path) = source {
+        if footprint_scene::gltf_file::is_gltf_path(path) {
+            let name = path.display().to_string();
+            let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
+            let mut scene = phases.time("parse", || footprint_scene::gltf_file::scene_of_file(path))?;
+            resize(&mut scene);
+            let problems = footprint_scene::check::check(&scene);
+            if !problems.is_empty() {
+                return Err(footprint_scene::gltf_file::relocate(Failure::BadInput { file: name, problems }, &file));
+            }
+            let prepared = phases
+                .time("load", || prepare::prepare(&name, scene, &base_dir, images))
+                .map_err(|f| footprint_scene::gltf_file::relocate(f, &file))?;
+            return Ok((name, prepared));
+        }
+    }
     let (name, text, base_dir) = phases.time("parse", || -> Result<_, Failure> {
         Ok(match source {
             SceneSource::File(path) => {
@@ -79,7 +118,15 @@ pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Ph
             SceneSource::Inline { text, base_dir, name } => (name.clone(), text.clone(), base_dir.clone()),
         })
     })?;
-    let scene = phases.time("parse", || footprint_scene::check::parse(&name, &text))?;
+    let mut scene = phases.time("parse", || footprint_scene::check::parse(&name, &text))?;
+    if !scene.imports.is_empty() || size.is_some() {
+        phases.time("parse", || footprint_scene::gltf_file::expand_imports(&name, &mut scene, &base_dir))?;
+        resize(&mut scene);
+        let problems = footprint_scene::check::check(&scene);
+        if !problems.is_empty() {
+            return Err(Failure::BadInput { file: name, problems });
+        }
+    }
     let prepared = phases.time("load", || prepare::prepare(&name, scene, &base_dir, images))?;
     Ok((name, prepared))
 }
@@ -182,6 +229,9 @@ pub fn frame_stats(
     stats["phases_ms"] = phases.to_json();
     if let Some(b) = &prepared.bake {
         stats["bake"] = b.clone();
+    }
+    if !prepared.scene.import_ignored.is_empty() {
+        stats["gltf_ignored"] = serde_json::json!(prepared.scene.import_ignored);
     }
     stats["budget"] =
         serde_json::json!({"estimated_gpu_bytes": prepared.estimated_gpu_bytes, "limit_gpu_bytes": footprint_scene::limits::MAX_GPU_BYTES});

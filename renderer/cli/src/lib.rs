@@ -25,8 +25,14 @@ struct Cli {
 enum Command {
     /// Render a scene to an 8-bit sRGB PNG (and optionally the linear image and stats).
     Render {
-        /// Scene JSON file, or - for standard input.
+        /// Scene JSON file, a glTF 2.0 file (.gltf or .glb), or - for standard input.
         scene: PathBuf,
+        /// Replace the output width (pixels).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Replace the output height (pixels).
+        #[arg(long)]
+        height: Option<u32>,
         /// Output PNG.
         #[arg(short, long)]
         output: PathBuf,
@@ -47,7 +53,7 @@ enum Command {
         #[arg(long, default_value_t = 24.0)]
         fps: f32,
     },
-    /// Check a scene and everything it names, without rendering.
+    /// Check a scene (JSON or glTF) and everything it names, without rendering.
     Validate { scene: PathBuf },
     /// Serve render requests: one JSON request per line on stdin, one JSON answer per line
     /// on stdout, one device for all of them.
@@ -128,10 +134,11 @@ fn numbered_path(p: &std::path::Path, k: u32) -> PathBuf {
 
 fn run(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Render { scene, output: png, linear, stats, adapter, frames, fps } => {
+        Command::Render { scene, width, height, output: png, linear, stats, adapter, frames, fps } => {
             let mut phases = Phases::default();
             let source = if scene.as_os_str() == "-" { SceneSource::Stdin } else { SceneSource::File(&scene) };
-            let (name, mut prepared) = job::read_scene(&source, &mut ImageCache::default(), &mut phases)?;
+            let size = (width.is_some() || height.is_some()).then_some((width, height));
+            let (name, mut prepared) = job::read_scene_sized(&source, size, &mut ImageCache::default(), &mut phases)?;
             job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
             let outs = Outputs { png: Some(png), linear, stats };
             outs.check()?;

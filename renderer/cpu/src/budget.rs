@@ -77,7 +77,7 @@ pub fn mesh_counts(m: &Mesh) -> Option<(u64, u64)> {
         Mesh::Sphere { segments, rings, .. } => grid(*rings, *segments),
         Mesh::Cylinder { segments, .. } => grid(1, *segments),
         Mesh::Torus { segments, rings, .. } => grid(*rings, *segments),
-        Mesh::Obj { .. } => return None,
+        Mesh::Obj { .. } | Mesh::Gltf { .. } => return None,
     })
 }
 

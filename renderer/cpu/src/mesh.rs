@@ -1,6 +1,7 @@
 //! Triangle meshes on the CPU: the built-in shapes with their UV parametrisations, OBJ files,
 //! and the flat-shading expansion.
 
+use footprint_scene::gltf_file::{self, data::GltfData};
 use footprint_scene::Mesh;
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
@@ -146,7 +147,46 @@ pub fn build(mesh: &Mesh, base_dir: &Path) -> Result<MeshData, String> {
             })
         }
         Mesh::Obj { file } => load_obj(&base_dir.join(file))?,
+        Mesh::Gltf { file, mesh, primitive, uv_set } => {
+            let data = GltfData::open(&base_dir.join(file)).map_err(|ps| gltf_file::located(file, &ps))?;
+            from_gltf(&data, file, *mesh, *primitive, *uv_set)?
+        }
     })
+}
+
+/// A glTF primitive as a mesh (its positions, normals and the UV set asked for, as the file
+/// gives them; normals computed as for OBJ where it has none). Errors name the file and the
+/// glTF JSON pointer.
+pub fn from_gltf(data: &GltfData, file: &str, mesh: u32, primitive: u32, uv_set: u32) -> Result<MeshData, String> {
+    let p = data.primitive(mesh as usize, primitive as usize, uv_set).map_err(|e| gltf_file::located(file, &[e]))?;
+    let mut m = MeshData::default();
+    let normals: Vec<Vec3> = match &p.normals {
+        Some(n) => n.iter().map(|n| Vec3::from(*n).normalize_or_zero()).collect(),
+        None => {
+            let mut acc = vec![Vec3::ZERO; p.positions.len()];
+            for t in p.indices.chunks_exact(3) {
+                let (a, b, c) = (
+                    Vec3::from(p.positions[t[0] as usize]),
+                    Vec3::from(p.positions[t[1] as usize]),
+                    Vec3::from(p.positions[t[2] as usize]),
+                );
+                let n = (b - a).cross(c - a);
+                for &k in t {
+                    acc[k as usize] += n;
+                }
+            }
+            acc.into_iter().map(Vec3::normalize_or_zero).collect()
+        }
+    };
+    m.vertices.reserve(p.positions.len());
+    for k in 0..p.positions.len() {
+        m.push(Vec3::from(p.positions[k]), normals[k], Vec2::from(p.uvs[k]));
+    }
+    m.indices = p.indices;
+    if m.indices.is_empty() {
+        return Err(format!("{file}: /meshes/{mesh}/primitives/{primitive}: the primitive has no triangles"));
+    }
+    Ok(m)
 }
 
 /// Load a Wavefront OBJ (all its models, triangulated). OBJ's v runs upward from the bottom

@@ -6,6 +6,7 @@ use crate::image::{self, Rgba8};
 use crate::mesh::{self, MeshData};
 use crate::plan::Plan;
 use footprint_scene::error::{pointer_token, Failure, Problem};
+use footprint_scene::gltf_file::{self, data::GltfData};
 use footprint_scene::uses::reads_bake;
 use footprint_scene::*;
 
@@ -85,6 +86,23 @@ fn load_file_texture(path: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>,
     let key = format!("file:{}@{modified}:{}", canonical.display(), meta.len());
     // A regular file of at most MAX_ASSET_FILE_BYTES, decoded within the scene limits.
     let image = cache.get_or(&key, || image::load_file(path))?;
+    Ok((image, key))
+}
+
+/// An image inside a glTF file, decoded (through the cache, keyed by the file's modification
+/// time and size and the image's index).
+fn load_gltf_image(g: &GltfImage, base_dir: &Path, cache: &mut ImageCache) -> Result<(Arc<Rgba8>, String), String> {
+    let path = base_dir.join(&g.file);
+    let meta = std::fs::metadata(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos());
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+    let key = format!("gltf:{}@{modified}:{}#image{}", canonical.display(), meta.len(), g.image);
+    let image = cache.get_or(&key, || {
+        let data = GltfData::open(&path).map_err(|ps| gltf_file::located(&g.file, &ps))?;
+        let bytes = data.image_bytes(g.image as usize).map_err(|p| gltf_file::located(&g.file, &[p]))?;
+        image::decode_image(&bytes)
+            .map_err(|e| gltf_file::located(&g.file, &[Problem::new(format!("/images/{}", g.image), format!("cannot decode: {e}"))]))
+    })?;
     Ok((image, key))
 }
 
@@ -168,6 +186,13 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             }
         } else if let Some(p) = &t.procedural {
             dims.insert(name.clone(), (p.size()[0], p.size()[1]));
+        } else if let Some(g) = &t.gltf_image {
+            // An embedded image has no header to read apart: it is decoded here (within the
+            // decoder's limits), once, through the cache.
+            match load_gltf_image(g, base_dir, cache) {
+                Ok((img, _)) => drop(dims.insert(name.clone(), (img.width, img.height))),
+                Err(e) => problems.push(Problem::new(format!("/textures/{}/gltf_image", pointer_token(name)), e)),
+            }
         } else if let (Some(_), Some(b)) = (&t.baked, &scene.bake) {
             dims.insert(name.clone(), (b.size, b.size));
         }
@@ -218,6 +243,13 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 Ok(_) => {}
                 Err(e) => problems.push(Problem::new(format!("{at}/file"), e)),
             }
+        } else if let Some(g) = &t.gltf_image {
+            if used {
+                match load_gltf_image(g, base_dir, cache) {
+                    Ok((image, key)) => drop(textures.insert(name.clone(), PreparedTexture { image, srgb: t.srgb.unwrap_or(true), key })),
+                    Err(e) => problems.push(Problem::new(format!("{at}/gltf_image"), e)),
+                }
+            }
         } else if let Some(p) = &t.procedural {
             // Unused procedurals are not generated: model no more than the scene needs.
             if used {
@@ -232,6 +264,8 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     // built once.
     let mut batches: Vec<Batch> = Vec::new();
     let mut batch_of: HashMap<(String, &str), usize> = HashMap::new();
+    // Each glTF file is read once for all its primitives.
+    let mut gltf_files: HashMap<&str, Result<Arc<GltfData>, String>> = HashMap::new();
     for (i, o) in scene.objects.iter().enumerate() {
         // An impostor's object is drawn on its own (into its texture), never instanced.
         let mesh_key = serde_json::to_string(&o.mesh).expect("serialisable") + if o.impostor.is_some() { "#impostor" } else { "" };
@@ -240,7 +274,15 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             batches[b].objects.push(i);
             continue;
         }
-        match mesh::build(&o.mesh, base_dir) {
+        let built = match &o.mesh {
+            Mesh::Gltf { file, mesh, primitive, uv_set } => gltf_files
+                .entry(file.as_str())
+                .or_insert_with(|| GltfData::open(&base_dir.join(file)).map(Arc::new).map_err(|ps| gltf_file::located(file, &ps)))
+                .clone()
+                .and_then(|data| mesh::from_gltf(&data, file, *mesh, *primitive, *uv_set)),
+            _ => mesh::build(&o.mesh, base_dir),
+        };
+        match built {
             Ok(m) => {
                 if crate::budget::mesh_counts(&o.mesh).is_none() {
                     // An OBJ file: its size is known now.

@@ -10,6 +10,7 @@ pub use vocabulary::*;
 
 pub mod check;
 pub mod error;
+pub mod gltf_file;
 pub mod limits;
 pub mod transform;
 pub mod uses;

@@ -122,6 +122,11 @@ fn check_mesh(m: &Mesh) -> Vec<(String, String)> {
             counts.push(("rings", *rings, 3));
         }
         Mesh::Obj { .. } => {}
+        Mesh::Gltf { uv_set, .. } => {
+            if *uv_set > 1 {
+                p.push(("/uv_set".into(), format!("TEXCOORD_{uv_set}: footprint reads TEXCOORD_0 and TEXCOORD_1")));
+            }
+        }
     }
     for (name, v, min) in counts {
         if v < min || v > MAX_TESSELLATION {

@@ -10,11 +10,18 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
     let mut bad = |at: String, msg: String| p.push(Problem::new(at, msg));
     for (name, t) in &s.textures {
         let at = format!("/textures/{}", pointer_token(name));
-        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some(), t.baked.is_some()].iter().filter(|x| **x).count() != 1 {
+        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some(), t.baked.is_some(), t.gltf_image.is_some()]
+            .iter()
+            .filter(|x| **x)
+            .count()
+            != 1
+        {
             let what = if t.cube.is_some() {
                 "\"file\", \"procedural\" and \"cube\""
             } else if t.baked.is_some() {
                 "\"file\", \"procedural\" and \"baked\""
+            } else if t.gltf_image.is_some() {
+                "\"file\", \"procedural\" and \"gltf_image\""
             } else {
                 "\"file\" and \"procedural\""
             };

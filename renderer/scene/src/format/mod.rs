@@ -22,10 +22,10 @@ pub use material::{
     Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror,
     MirrorMethod, Shading, Source, Stage,
 };
-pub use object::{Impostor, Mesh, Object, Scale, Transform};
+pub use object::{GltfImport, Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SsaaGrid};
 pub use sampler::{AddressMode, BorderColor, FilterMode, Reconstruction, Sampler, SamplerMethod};
-pub use texture::{BakedMap, Bc1Mode, Compression, CubeTexture, MipGeneration, MipKernel, Procedural, Texture};
+pub use texture::{BakedMap, Bc1Mode, Compression, CubeTexture, GltfImage, MipGeneration, MipKernel, Procedural, Texture};
 pub use texture_use::{identity4, AnimationKey, Interpolation, PlaneSpace, TexCoordSource, TextureAnimation, TextureUse, UvTransform};
 
 use schemars::JsonSchema;
@@ -75,6 +75,14 @@ pub struct Scene {
     /// render --frames N --fps F` renders frame k at time + k / F).
     #[serde(default)]
     pub time: f32,
+    /// glTF 2.0 files placed in the scene, each expanded into objects, materials, textures
+    /// and samplers of its own (named `import<i>:...`) when the scene is read.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub imports: Vec<GltfImport>,
+    /// What the glTF files read into this scene have that footprint does not draw, one line
+    /// each with its JSON pointer (listed in the stats); not part of the file.
+    #[serde(skip)]
+    pub import_ignored: Vec<String>,
 }
 
 fn default_version() -> u32 {

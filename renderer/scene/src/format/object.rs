@@ -3,6 +3,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use super::sampler::SamplerMethod;
+use super::texture_use::TexCoordSource;
+
 /// Something to draw.
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -91,6 +94,16 @@ pub enum Mesh {
     },
     /// A Wavefront OBJ file relative to the scene file; normals are computed where it has none.
     Obj { file: String },
+    /// Primitive `primitive` of mesh `mesh` of a glTF 2.0 file (`.gltf` or `.glb`, relative to
+    /// the scene file), with its TEXCOORD_`uv_set` as the UVs; normals are computed where it
+    /// has none (as for OBJ). Placing a whole file is `imports`'s work.
+    Gltf {
+        file: String,
+        mesh: u32,
+        primitive: u32,
+        #[serde(default)]
+        uv_set: u32,
+    },
 }
 
 impl Mesh {
@@ -103,6 +116,7 @@ impl Mesh {
             Mesh::Cylinder { .. } => "cylinder",
             Mesh::Torus { .. } => "torus",
             Mesh::Obj { .. } => "obj",
+            Mesh::Gltf { .. } => "gltf",
         }
     }
 }
@@ -155,4 +169,24 @@ pub struct Transform {
 pub enum Scale {
     Uniform(f32),
     PerAxis([f32; 3]),
+}
+
+/// How a footprint scene places a glTF file: its default scene's objects, materials, textures
+/// and samplers, under `transform`, with what the lecture studies overridden on every texture
+/// use it brings.
+#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GltfImport {
+    /// A `.gltf` or `.glb` file relative to the scene file.
+    pub file: String,
+    /// Applied to the file's scene (before its own node transforms).
+    #[serde(default)]
+    pub transform: Transform,
+    /// Replaces the filtering method of every sampler the file brings.
+    pub method: Option<SamplerMethod>,
+    /// Replaces the anisotropy of every sampler the file brings (its filters then linear, as
+    /// WebGPU requires above 1).
+    pub max_anisotropy: Option<u16>,
+    /// Replaces the coordinate source of every texture use the file brings (texgen).
+    pub coordinates: Option<TexCoordSource>,
 }

@@ -43,6 +43,17 @@ pub struct Texture {
     /// light by the sampler before filtering, like a photo: finer steps in the dark where
     /// shadows are), values clamped to [0, 1]; `srgb` is not given.
     pub baked: Option<BakedMap>,
+    /// An image inside a glTF file (in its binary buffer or a data URI), as the file's
+    /// import names it, instead of `file` and `procedural`.
+    pub gltf_image: Option<GltfImage>,
+}
+
+/// Image `image` of a glTF file relative to the scene file.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GltfImage {
+    pub file: String,
+    pub image: u32,
 }
 
 /// One of the maps of a scene's `bake`.

@@ -1,0 +1,486 @@
+//! glTF 2.0 files as footprint scenes: the default scene's node hierarchy flattened into
+//! objects (one per triangle primitive, its mesh read from the file by `Mesh::Gltf`), the
+//! samplers as glTF defines them, the materials mapped onto footprint's light model, the first
+//! camera of a depth-first walk (or one that frames the scene), KHR_lights_punctual lights (or
+//! a default light); and the `imports` of a footprint scene expanded into its own objects.
+//! What footprint does not draw is listed, per JSON pointer, in `Scene::import_ignored`.
+
+pub mod data;
+
+use crate::error::{Failure, Problem};
+use crate::*;
+use data::GltfData;
+use glam::{Mat4, Vec3};
+use std::path::Path;
+
+pub use data::SUPPORTED_EXTENSIONS;
+
+/// Whether a path names a glTF file (`.gltf` or `.glb`, any case).
+pub fn is_gltf_path(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+/// The ambient light of a file without lights, beside the default directional light.
+pub const DEFAULT_AMBIENT: f32 = 0.2;
+
+/// glTF's sampler as footprint's: `magFilter`/`minFilter` with the mip filter that 9984–9987
+/// carry; NEAREST or LINEAR minification reads level 0 only (`lod_max_clamp` 0). Undefined
+/// filters are LINEAR and LINEAR_MIPMAP_LINEAR (the spec leaves them to the viewer; this is
+/// what three.js does); wrap modes default to REPEAT.
+pub fn sampler_of(s: &::gltf::texture::Sampler) -> Sampler {
+    use ::gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::Repeat => AddressMode::Repeat,
+        WrappingMode::MirroredRepeat => AddressMode::MirrorRepeat,
+        WrappingMode::ClampToEdge => AddressMode::ClampToEdge,
+    };
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => FilterMode::Nearest,
+        Some(MagFilter::Linear) | None => FilterMode::Linear,
+    };
+    // (min filter, mip filter, whether mips are read)
+    let (min, mip, mips) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (FilterMode::Nearest, FilterMode::Nearest, false),
+        Some(MinFilter::Linear) => (FilterMode::Linear, FilterMode::Nearest, false),
+        Some(MinFilter::NearestMipmapNearest) => (FilterMode::Nearest, FilterMode::Nearest, true),
+        Some(MinFilter::LinearMipmapNearest) => (FilterMode::Linear, FilterMode::Nearest, true),
+        Some(MinFilter::NearestMipmapLinear) => (FilterMode::Nearest, FilterMode::Linear, true),
+        Some(MinFilter::LinearMipmapLinear) | None => (FilterMode::Linear, FilterMode::Linear, true),
+    };
+    let mut out: Sampler = serde_json::from_str("{}").expect("every sampler field has a default");
+    out.address_mode_u = wrap(s.wrap_s());
+    out.address_mode_v = wrap(s.wrap_t());
+    out.mag_filter = mag;
+    out.min_filter = min;
+    out.mipmap_filter = mip;
+    if !mips {
+        out.lod_max_clamp = 0.0;
+    }
+    out
+}
+
+/// KHR_texture_transform as footprint's transform: glTF's uv' = T · R · S · uv with
+/// R = [cos r, sin r; −sin r, cos r] (the ratified spec's rotation, as three.js and the
+/// Khronos sample viewer apply it) is footprint's `UvTransform` with the rotation negated.
+pub fn uv_transform_of(t: &::gltf::texture::TextureTransform) -> UvTransform {
+    UvTransform { offset: t.offset(), rotation: -t.rotation(), scale: t.scale() }
+}
+
+/// Phong exponent for a glTF roughness: GGX with α = roughness² has the peak of Blinn-Phong
+/// with exponent 2/α² − 2, and a Phong (R·V) lobe matches a Blinn lobe of 4 times its
+/// exponent; clamped to 1..=2048.
+pub fn shininess_of_roughness(roughness: f32) -> f32 {
+    let a2 = (roughness * roughness).powi(2).max(1e-6);
+    ((2.0 / a2 - 2.0) / 4.0).clamp(1.0, 2048.0)
+}
+
+/// The metallic-roughness material as footprint's Phong one: diffuse (and ambient) =
+/// base colour × (1 − metallic), specular = mix(0.04, base colour, metallic), shininess from
+/// roughness; KHR_materials_unlit gives unlit shading with the base colour.
+fn material_of(m: &::gltf::Material, texture_use: Option<TextureUse>) -> Material {
+    let pbr = m.pbr_metallic_roughness();
+    let bc = pbr.base_color_factor();
+    let metal = pbr.metallic_factor().clamp(0.0, 1.0);
+    let rgb = [bc[0], bc[1], bc[2]];
+    let mut out: Material = serde_json::from_str("{}").expect("every material field has a default");
+    out.base_color = bc;
+    if m.unlit() {
+        out.shading = Shading::Unlit;
+    } else {
+        out.shading = Shading::Phong;
+        out.diffuse = rgb.map(|c| c * (1.0 - metal));
+        out.ambient = out.diffuse;
+        out.specular = rgb.map(|c| 0.04 + (c - 0.04) * metal);
+        out.shininess = shininess_of_roughness(pbr.roughness_factor().clamp(0.0, 1.0));
+    }
+    match m.alpha_mode() {
+        ::gltf::material::AlphaMode::Opaque => out.base_color[3] = 1.0,
+        ::gltf::material::AlphaMode::Mask => out.alpha_cutoff = Some(m.alpha_cutoff().unwrap_or(0.5).clamp(0.0, 1.0)),
+        ::gltf::material::AlphaMode::Blend => out.blend = Some(serde_json::from_str("{}").expect("every blend field has a default")),
+    }
+    out.base_color_texture = texture_use;
+    out
+}
+
+/// A glTF file read into a footprint scene.
+pub struct Imported {
+    pub scene: Scene,
+    /// The problems of the file that are not errors: what is not drawn, per pointer.
+    pub ignored: Vec<String>,
+}
+
+fn mat4_of_rows(rows: [[f32; 4]; 4]) -> Mat4 {
+    Mat4::from_cols_array_2d(&rows).transpose()
+}
+
+fn rows_of(m: Mat4) -> [[f32; 4]; 4] {
+    m.transpose().to_cols_array_2d()
+}
+
+/// What the walk of the node graph collects.
+struct Walk {
+    objects: Vec<(usize, usize, Mat4)>,
+    camera: Option<(usize, Mat4)>,
+    lights: Vec<(usize, Mat4)>,
+}
+
+fn walk(doc: &::gltf::Document, node: ::gltf::Node, parent: Mat4, path: &mut Vec<usize>, out: &mut Walk) -> Result<(), Problem> {
+    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    if !world.is_finite() {
+        return Err(Problem::new(format!("/nodes/{}", node.index()), "the node's world transform is not finite"));
+    }
+    if let Some(mesh) = node.mesh() {
+        for p in mesh.primitives() {
+            out.objects.push((mesh.index(), p.index(), world));
+        }
+    }
+    if let (None, Some(c)) = (&out.camera, node.camera()) {
+        out.camera = Some((c.index(), world));
+    }
+    if let Some(l) = node.light() {
+        out.lights.push((l.index(), world));
+    }
+    path.push(node.index());
+    for (k, child) in node.children().enumerate() {
+        if path.contains(&child.index()) {
+            return Err(Problem::new(
+                format!("/nodes/{}/children/{k}", node.index()),
+                format!("node {} is its own ancestor: the node graph has a cycle", child.index()),
+            ));
+        }
+        walk(doc, child, world, path, out)?;
+    }
+    path.pop();
+    Ok(())
+}
+
+/// The world-space bounds of the objects, from the POSITION accessors' min and max (which
+/// glTF requires).
+fn bounds(doc: &::gltf::Document, objects: &[(usize, usize, Mat4)]) -> Option<(Vec3, Vec3)> {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for &(mesh, prim, world) in objects {
+        let p = doc.meshes().nth(mesh)?.primitives().nth(prim)?;
+        let b = p.bounding_box();
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 { b.min[0] } else { b.max[0] },
+                if k & 2 == 0 { b.min[1] } else { b.max[1] },
+                if k & 4 == 0 { b.min[2] } else { b.max[2] },
+            );
+            let w = world.transform_point3(corner);
+            lo = lo.min(w);
+            hi = hi.max(w);
+        }
+    }
+    (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+}
+
+/// Read a glTF file as a scene. `file` is how the scene names it (relative to `base_dir`,
+/// where its own relative URIs resolve too); names of the scene's parts start with `prefix`.
+pub fn import(base_dir: &Path, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
+    let data = GltfData::open(&base_dir.join(file))?;
+    import_data(&data, file, prefix)
+}
+
+fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
+    let doc = &data.document;
+    let mut ignored = Vec::new();
+    for ext in doc.extensions_used() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+            ignored.push(format!("/extensionsUsed: extension {ext} is not supported; what it adds is not drawn"));
+        }
+    }
+    let Some(gscene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+        return Err(vec![Problem::new("/scenes", "the file has no scene to draw")]);
+    };
+    let mut w = Walk { objects: Vec::new(), camera: None, lights: Vec::new() };
+    for node in gscene.nodes() {
+        walk(doc, node, Mat4::IDENTITY, &mut Vec::new(), &mut w).map_err(|p| vec![p])?;
+    }
+    let mut scene: Scene = serde_json::from_value(serde_json::json!({
+        "camera": {"eye": [0.0, 0.0, 1.0], "target": [0.0, 0.0, 0.0]}
+    }))
+    .expect("a minimal scene");
+    // Samplers: one per glTF sampler, and glTF's defaults for textures without one.
+    let sampler_name = |s: Option<usize>| match s {
+        Some(i) => format!("{prefix}sampler{i}"),
+        None => format!("{prefix}sampler_default"),
+    };
+    let mut used_images = std::collections::BTreeSet::new();
+    let mut materials_needed: Vec<(Option<usize>, u32, ::gltf::Material)> = Vec::new();
+    for (mesh, prim, world) in &w.objects {
+        let p = doc.meshes().nth(*mesh).and_then(|m| m.primitives().nth(*prim)).expect("walked");
+        let at = format!("/meshes/{mesh}/primitives/{prim}");
+        if p.mode() != ::gltf::mesh::Mode::Triangles {
+            ignored.push(format!("{at}/mode: {:?} is not drawn (only triangles)", p.mode()));
+            continue;
+        }
+        if p.morph_targets().next().is_some() {
+            ignored.push(format!("{at}/targets: morph targets are not applied"));
+        }
+        let m = p.material();
+        let base = m.pbr_metallic_roughness().base_color_texture();
+        let uv_set = base.as_ref().map(|t| t.texture_transform().and_then(|x| x.tex_coord()).unwrap_or(t.tex_coord())).unwrap_or(0);
+        if !materials_needed.iter().any(|(i, u, _)| (*i, *u) == (m.index(), uv_set)) {
+            materials_needed.push((m.index(), uv_set, m.clone()));
+        }
+        let mname = material_name(prefix, m.index(), uv_set);
+        let mut object: Object = serde_json::from_value(serde_json::json!({
+            "mesh": {"gltf": {"file": file, "mesh": mesh, "primitive": prim, "uv_set": uv_set}},
+            "material": mname,
+        }))
+        .expect("an object");
+        object.transform = Transform { matrix: Some(rows_of(*world)), ..Transform::default() };
+        scene.objects.push(object);
+    }
+    for (index, uv_set, m) in materials_needed {
+        let at = index.map_or("/materials".to_owned(), |i| format!("/materials/{i}"));
+        let tu = m.pbr_metallic_roughness().base_color_texture().map(|info| {
+            let tex = info.texture();
+            let image = tex.source().index();
+            used_images.insert(image);
+            let mut tu: TextureUse = serde_json::from_value(serde_json::json!({
+                "texture": format!("{prefix}image{image}"),
+                "sampler": sampler_name(tex.sampler().index()),
+            }))
+            .expect("a texture use");
+            if let Some(t) = info.texture_transform() {
+                tu.transform = uv_transform_of(&t);
+            }
+            scene.samplers.entry(sampler_name(tex.sampler().index())).or_insert_with(|| sampler_of(&tex.sampler()));
+            tu
+        });
+        if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() {
+            ignored.push(format!("{at}/pbrMetallicRoughness/metallicRoughnessTexture: not drawn (the factors are)"));
+        }
+        if m.normal_texture().is_some() {
+            ignored.push(format!("{at}/normalTexture: not drawn"));
+        }
+        if m.occlusion_texture().is_some() {
+            ignored.push(format!("{at}/occlusionTexture: not drawn"));
+        }
+        if m.emissive_texture().is_some() || m.emissive_factor() != [0.0, 0.0, 0.0] {
+            ignored.push(format!("{at}/emissiveFactor: emission is not drawn"));
+        }
+        if !m.double_sided() {
+            ignored.push(format!("{at}/doubleSided: back faces are drawn too (footprint does not cull)"));
+        }
+        scene.materials.insert(material_name(prefix, index, uv_set), material_of(&m, tu));
+    }
+    for image in used_images {
+        let img = doc.images().nth(image).expect("validated");
+        let mut t: Texture = serde_json::from_str("{}").expect("every texture field is optional");
+        match img.source() {
+            ::gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+                let dir = Path::new(file).parent().unwrap_or(Path::new(""));
+                t.file = Some(dir.join(uri).to_string_lossy().into_owned());
+            }
+            _ => t.gltf_image = Some(GltfImage { file: file.to_owned(), image: image as u32 }),
+        }
+        // Base colour textures are sRGB-encoded (glTF 2.0 §3.9.2).
+        t.srgb = Some(true);
+        scene.textures.insert(format!("{prefix}image{image}"), t);
+    }
+    let bounds = bounds(doc, &w.objects);
+    if let Some((camera, world)) = w.camera {
+        let c = doc.cameras().nth(camera).expect("walked");
+        let eye = world.transform_point3(Vec3::ZERO);
+        let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+        let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
+        scene.camera.eye = eye.into();
+        scene.camera.target = (eye + forward).into();
+        scene.camera.up = up.into();
+        match c.projection() {
+            ::gltf::camera::Projection::Perspective(p) => {
+                scene.camera.projection = Projection::Perspective;
+                scene.camera.fov_y_deg = p.yfov().to_degrees();
+                scene.camera.near = p.znear();
+                scene.camera.far = p.zfar().unwrap_or_else(|| far_for(bounds, eye));
+                if let Some(a) = p.aspect_ratio() {
+                    scene.output.width = ((scene.output.height as f32 * a).round() as u32).max(1);
+                }
+            }
+            ::gltf::camera::Projection::Orthographic(o) => {
+                scene.camera.projection = Projection::Orthographic;
+                scene.camera.ortho_height = 2.0 * o.ymag();
+                scene.camera.near = o.znear();
+                scene.camera.far = o.zfar();
+                if o.ymag() != 0.0 {
+                    scene.output.width = ((scene.output.height as f32 * o.xmag() / o.ymag()).abs().round() as u32).max(1);
+                }
+            }
+        }
+    } else {
+        // Frame the bounds: looking along −z, the bounding sphere filling a 45° view.
+        let (lo, hi) = bounds.unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+        let centre = (lo + hi) / 2.0;
+        let r = ((hi - lo).length() / 2.0).max(1e-3);
+        let dist = r / (22.5f32.to_radians()).sin();
+        scene.camera.fov_y_deg = 45.0;
+        scene.camera.eye = (centre + Vec3::Z * dist).into();
+        scene.camera.target = centre.into();
+        scene.camera.near = (dist - r).max(dist * 0.01);
+        scene.camera.far = dist + r;
+    }
+    for (light, world) in &w.lights {
+        if scene.lights.len() == crate::limits::MAX_LIGHTS {
+            ignored.push(format!("/extensions/KHR_lights_punctual/lights/{light}: more than {} lights", crate::limits::MAX_LIGHTS));
+            continue;
+        }
+        let l = doc.lights().and_then(|mut ls| ls.nth(*light)).expect("walked");
+        let pos: [f32; 3] = world.transform_point3(Vec3::ZERO).into();
+        let dir: [f32; 3] = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero().into();
+        let (color, intensity) = (l.color(), l.intensity());
+        // Point and spot lights fall off with the inverse square of distance (glTF's candela);
+        // `range` is not modelled.
+        let attenuation = [0.0, 0.0, 1.0];
+        scene.lights.push(match l.kind() {
+            ::gltf::khr_lights_punctual::Kind::Directional => Light::Directional { direction: dir, color, intensity, shadow: None },
+            ::gltf::khr_lights_punctual::Kind::Point => Light::Point { position: pos, color, intensity, attenuation, shadow: None },
+            ::gltf::khr_lights_punctual::Kind::Spot { outer_cone_angle, .. } => Light::Spot {
+                position: pos,
+                direction: dir,
+                color,
+                intensity,
+                attenuation,
+                cutoff_deg: outer_cone_angle.to_degrees(),
+                exponent: 0.0,
+                shadow: None,
+            },
+        });
+    }
+    if w.lights.is_empty() {
+        // No lights: a headlight along the view direction and some ambient light.
+        let eye = Vec3::from(scene.camera.eye);
+        let dir = (Vec3::from(scene.camera.target) - eye).normalize_or_zero();
+        scene.lights.push(Light::Directional { direction: dir.into(), color: [1.0; 3], intensity: 1.0, shadow: None });
+        scene.ambient_light = [DEFAULT_AMBIENT; 3];
+    } else {
+        scene.ambient_light = [0.0; 3];
+    }
+    for a in doc.animations() {
+        ignored.push(format!("/animations/{}: animations are not played", a.index()));
+    }
+    for s in doc.skins() {
+        ignored.push(format!("/skins/{}: skins are not applied", s.index()));
+    }
+    scene.import_ignored = ignored.clone();
+    Ok(Imported { scene, ignored })
+}
+
+fn far_for(bounds: Option<(Vec3, Vec3)>, eye: Vec3) -> f32 {
+    bounds.map_or(100.0, |(lo, hi)| (eye - (lo + hi) / 2.0).length() + (hi - lo).length()).max(1.0)
+}
+
+fn material_name(prefix: &str, index: Option<usize>, uv_set: u32) -> String {
+    let base = index.map_or_else(|| format!("{prefix}material_default"), |i| format!("{prefix}material{i}"));
+    if uv_set == 0 {
+        base
+    } else {
+        format!("{base}_uv{uv_set}")
+    }
+}
+
+/// Expand a scene's `imports` into its objects, materials, textures and samplers (prefixed
+/// `import<i>:`), each import's transform applied before the file's own, its overrides set.
+pub fn expand_imports(name: &str, scene: &mut Scene, base_dir: &Path) -> Result<(), Failure> {
+    let mut problems = Vec::new();
+    for (i, imp) in std::mem::take(&mut scene.imports).into_iter().enumerate() {
+        let at = format!("/imports/{i}");
+        let imported = match import(base_dir, &imp.file, &format!("import{i}:")) {
+            Ok(x) => x,
+            Err(ps) => {
+                problems.extend(ps.into_iter().map(|p| Problem::new(format!("{at}/file"), format!("{}: {}", imp.file, describe(&p)))));
+                continue;
+            }
+        };
+        let placement = match crate::transform::object_matrix(&imp.transform) {
+            Ok(m) => m,
+            Err((pointer, e)) => {
+                problems.push(Problem::new(format!("{at}/transform{pointer}"), e));
+                continue;
+            }
+        };
+        let s = imported.scene;
+        for mut o in s.objects {
+            let own = mat4_of_rows(o.transform.matrix.expect("imported objects have matrices"));
+            o.transform = Transform { matrix: Some(rows_of(placement * own)), ..Transform::default() };
+            scene.objects.push(o);
+        }
+        for (k, mut sm) in s.samplers {
+            if let Some(method) = imp.method {
+                sm.method = method;
+            }
+            if let Some(a) = imp.max_anisotropy {
+                sm.max_anisotropy = a;
+                if a > 1 {
+                    sm.mag_filter = FilterMode::Linear;
+                    sm.min_filter = FilterMode::Linear;
+                    sm.mipmap_filter = FilterMode::Linear;
+                }
+            }
+            scene.samplers.insert(k, sm);
+        }
+        for (k, mut m) in s.materials {
+            if let (Some(c), Some(tu)) = (&imp.coordinates, m.base_color_texture.as_mut()) {
+                tu.coordinates = c.clone();
+            }
+            scene.materials.insert(k, m);
+        }
+        scene.textures.extend(s.textures);
+        scene.import_ignored.extend(imported.ignored.into_iter().map(|x| format!("{at} ({}): {x}", imp.file)));
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::BadInput { file: name.to_owned(), problems })
+    }
+}
+
+/// A glTF file's problems as one message that names the file and each glTF JSON pointer
+/// (`model.glb: /accessors/3: ...`); `relocate` turns it back into the file's own problems.
+pub fn located(file: &str, problems: &[Problem]) -> String {
+    problems.iter().map(|p| format!("{file}: {}", describe(p))).collect::<Vec<_>>().join("; ")
+}
+
+/// A failure of a scene read from the glTF file `file` itself: the problems that `located`
+/// wrote against the scene's objects and textures become the file's own, at their glTF
+/// pointers.
+pub fn relocate(f: Failure, file: &str) -> Failure {
+    let Failure::BadInput { file: name, problems } = f else { return f };
+    let prefix = format!("{file}: ");
+    let mut out = Vec::new();
+    for p in problems {
+        if p.message.starts_with(&prefix) {
+            for part in p.message.split(&format!("; {prefix}")) {
+                let part = part.strip_prefix(&prefix).unwrap_or(part);
+                match part.split_once(": ").filter(|(ptr, _)| ptr.starts_with('/')) {
+                    Some((ptr, msg)) => out.push(Problem::new(ptr, msg)),
+                    None => out.push(Problem::new("", part)),
+                }
+            }
+        } else {
+            out.push(p);
+        }
+    }
+    Failure::BadInput { file: name, problems: out }
+}
+
+/// A problem of a glTF file as one line: its pointer and message.
+pub fn describe(p: &Problem) -> String {
+    if p.pointer.is_empty() {
+        p.message.clone()
+    } else {
+        format!("{}: {}", p.pointer, p.message)
+    }
+}
+
+/// A glTF file as a scene to render (`footprint render MODEL.glb`): the file's problems are
+/// reported against the file itself.
+pub fn scene_of_file(path: &Path) -> Result<Scene, Failure> {
+    let name = path.display().to_string();
+    let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
+    let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+    import(&base_dir, &file, "").map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
+}

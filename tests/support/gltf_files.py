@@ -1,0 +1,196 @@
+"""glTF 2.0 files written by an independent tool (pygltflib), for the import's tests, its
+benchmark and the committed scenes in scenes/gltf/: footprint never writes glTF, so what it
+reads here is what another tool made of the specification."""
+
+from __future__ import annotations
+
+import base64
+import io
+from pathlib import Path
+
+import numpy as np
+import pygltflib as g
+from PIL import Image
+
+# glTF's sampler constants (glTF 2.0 §5.26).
+NEAREST, LINEAR = 9728, 9729
+NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST = 9984, 9985
+NEAREST_MIPMAP_LINEAR, LINEAR_MIPMAP_LINEAR = 9986, 9987
+CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT = 33071, 33648, 10497
+
+
+def png_bytes(texels: np.ndarray) -> bytes:
+    """An (h, w, 4) uint8 array as PNG."""
+    out = io.BytesIO()
+    Image.fromarray(texels, "RGBA").save(out, format="PNG")
+    return out.getvalue()
+
+
+def palette_texture(w: int, h: int, seed: int = 1) -> np.ndarray:
+    """A w×h texture whose texels all differ (so a pixel's colour names the texel it read)."""
+    rng = np.random.default_rng(seed)
+    n = w * h
+    # Distinct colours on a coarse lattice, far apart in every channel step.
+    codes = rng.permutation(6**3)[:n]
+    rgb = np.stack([codes // 36, (codes // 6) % 6, codes % 6], axis=1) * 51
+    tex = np.concatenate([rgb, np.full((n, 1), 255)], axis=1).astype(np.uint8)
+    return tex.reshape(h, w, 4)
+
+
+class Builder:
+    """A glTF document made with pygltflib, its binary data in one buffer."""
+
+    def __init__(self) -> None:
+        self.gltf = g.GLTF2(asset=g.Asset(version="2.0", generator="pygltflib (footprint tests)"))
+        self.blob = bytearray()
+
+    def view(self, data: bytes, target: int | None = None, stride: int | None = None) -> int:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        self.gltf.bufferViews.append(
+            g.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(data), target=target, byteStride=stride)
+        )
+        self.blob.extend(data)
+        return len(self.gltf.bufferViews) - 1
+
+    def accessor(self, array: np.ndarray, kind: str, target: int | None = None, bounds: bool = False) -> int:
+        a = np.ascontiguousarray(array)
+        comp = {np.dtype(np.float32): g.FLOAT, np.dtype(np.uint32): g.UNSIGNED_INT, np.dtype(np.uint16): g.UNSIGNED_SHORT}[a.dtype]
+        view = self.view(a.tobytes(), target)
+        acc = g.Accessor(bufferView=view, componentType=comp, count=len(a), type=kind)
+        if bounds:
+            acc.min = a.min(axis=0).tolist()
+            acc.max = a.max(axis=0).tolist()
+        self.gltf.accessors.append(acc)
+        return len(self.gltf.accessors) - 1
+
+    def image(self, texels: np.ndarray) -> int:
+        self.gltf.images.append(g.Image(bufferView=self.view(png_bytes(texels)), mimeType="image/png"))
+        return len(self.gltf.images) - 1
+
+    def sampler(self, **fields) -> int:
+        self.gltf.samplers.append(g.Sampler(**fields))
+        return len(self.gltf.samplers) - 1
+
+    def texture(self, image: int, sampler: int | None = None) -> int:
+        self.gltf.textures.append(g.Texture(source=image, sampler=sampler))
+        return len(self.gltf.textures) - 1
+
+    def extension(self, name: str) -> None:
+        if name not in self.gltf.extensionsUsed:
+            self.gltf.extensionsUsed.append(name)
+
+    def material(self, texture: int | None = None, tex_coord: int = 0, transform: dict | None = None, unlit: bool = True, **fields) -> int:
+        pbr = g.PbrMetallicRoughness(baseColorFactor=fields.pop("base_color", [1.0, 1.0, 1.0, 1.0]),
+                                     metallicFactor=fields.pop("metallic", 0.0), roughnessFactor=fields.pop("roughness", 1.0))
+        if texture is not None:
+            info = g.TextureInfo(index=texture, texCoord=tex_coord)
+            if transform is not None:
+                self.extension("KHR_texture_transform")
+                info.extensions = {"KHR_texture_transform": transform}
+            pbr.baseColorTexture = info
+        m = g.Material(pbrMetallicRoughness=pbr, doubleSided=True, **fields)
+        if unlit:
+            self.extension("KHR_materials_unlit")
+            m.extensions = {"KHR_materials_unlit": {}}
+        self.gltf.materials.append(m)
+        return len(self.gltf.materials) - 1
+
+    def mesh(self, positions, uv0=None, uv1=None, normals=None, indices=None, material: int | None = None) -> int:
+        attrs = g.Attributes(POSITION=self.accessor(np.asarray(positions, np.float32), g.VEC3, g.ARRAY_BUFFER, bounds=True))
+        if normals is not None:
+            attrs.NORMAL = self.accessor(np.asarray(normals, np.float32), g.VEC3, g.ARRAY_BUFFER)
+        if uv0 is not None:
+            attrs.TEXCOORD_0 = self.accessor(np.asarray(uv0, np.float32), g.VEC2, g.ARRAY_BUFFER)
+        if uv1 is not None:
+            attrs.TEXCOORD_1 = self.accessor(np.asarray(uv1, np.float32), g.VEC2, g.ARRAY_BUFFER)
+        prim = g.Primitive(attributes=attrs, material=material)
+        if indices is not None:
+            prim.indices = self.accessor(np.asarray(indices, np.uint32).reshape(-1), g.SCALAR, g.ELEMENT_ARRAY_BUFFER)
+        self.gltf.meshes.append(g.Mesh(primitives=[prim]))
+        return len(self.gltf.meshes) - 1
+
+    def node(self, **fields) -> int:
+        self.gltf.nodes.append(g.Node(**fields))
+        return len(self.gltf.nodes) - 1
+
+    def camera_orthographic(self, xmag: float, ymag: float, znear: float = 0.1, zfar: float = 100.0) -> int:
+        self.gltf.cameras.append(g.Camera(type="orthographic", orthographic=g.Orthographic(xmag=xmag, ymag=ymag, znear=znear, zfar=zfar)))
+        return len(self.gltf.cameras) - 1
+
+    def camera_perspective(self, yfov: float, znear: float = 0.1, zfar: float | None = 100.0, aspect: float | None = None) -> int:
+        p = g.Perspective(yfov=yfov, znear=znear, zfar=zfar, aspectRatio=aspect)
+        self.gltf.cameras.append(g.Camera(type="perspective", perspective=p))
+        return len(self.gltf.cameras) - 1
+
+    def scene(self, roots: list[int]) -> None:
+        self.gltf.scenes = [g.Scene(nodes=roots)]
+        self.gltf.scene = 0
+
+    def save(self, path: Path) -> Path:
+        """`.glb`: the binary container; `.gltf`: JSON with the buffer as a data URI."""
+        path = Path(path)
+        data = bytes(self.blob)
+        if path.suffix == ".glb":
+            self.gltf.buffers = [g.Buffer(byteLength=len(data))]
+            self.gltf.set_binary_blob(data)
+            self.gltf.save_binary(str(path))
+        else:
+            uri = "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+            self.gltf.buffers = [g.Buffer(byteLength=len(data), uri=uri)]
+            self.gltf.save_json(str(path))
+        return path
+
+
+# The quad every exactness case draws: the square [-1, 1]² at z = 0 facing +z, corners in
+# footprint's quad order (top-left, bottom-left, bottom-right, top-right), triangles (0,1,2),
+# (0,2,3) as footprint's quad mesh splits it.
+QUAD_CORNERS = np.array([[-1, 1, 0], [-1, -1, 0], [1, -1, 0], [1, 1, 0]], np.float32)
+QUAD_INDICES = np.array([0, 1, 2, 0, 2, 3], np.uint32)
+QUAD_NORMALS = np.array([[0, 0, 1]] * 4, np.float32)
+
+
+def quad_uvs(span: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
+    """UVs running (0, 0) at the top-left corner to `span` at the bottom-right."""
+    s, t = span
+    return np.array([[0, 0], [0, t], [s, t], [s, 0]], np.float32)
+
+
+def textured_quad(
+    path: Path,
+    texels: np.ndarray,
+    sampler: dict | None,
+    span=(1.0, 1.0),
+    transform: dict | None = None,
+    tex_coord: int = 0,
+    uv1=None,
+    camera: str = "orthographic",
+) -> Path:
+    """The quad, unlit, with `texels` through `sampler` (None: no sampler), seen square by an
+    orthographic camera (or a perspective one) at z = 4 looking down −z."""
+    b = Builder()
+    img = b.image(texels)
+    smp = b.sampler(**sampler) if sampler is not None else None
+    mat = b.material(b.texture(img, smp), tex_coord=tex_coord, transform=transform)
+    mesh = b.mesh(QUAD_CORNERS, uv0=quad_uvs(span), uv1=uv1, normals=QUAD_NORMALS, indices=QUAD_INDICES, material=mat)
+    cam = b.camera_orthographic(1.0, 1.0) if camera == "orthographic" else b.camera_perspective(2 * np.arctan(1 / 4), aspect=1.0)
+    b.scene([b.node(mesh=mesh), b.node(camera=cam, translation=[0.0, 0.0, 4.0])])
+    return b.save(path)
+
+
+def grid_mesh(path: Path, triangles: int) -> Path:
+    """A flat grid of about `triangles` triangles with UVs and normals, no texture: the
+    import benchmark's large file."""
+    n = max(1, int(np.sqrt(triangles / 2)))
+    xs = np.linspace(-1, 1, n + 1, dtype=np.float32)
+    gx, gy = np.meshgrid(xs, xs)
+    pos = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, np.float32)], axis=1)
+    uv = np.stack([(gx.ravel() + 1) / 2, (1 - gy.ravel()) / 2], axis=1).astype(np.float32)
+    nrm = np.tile(np.array([[0, 0, 1]], np.float32), (gx.size, 1))
+    i = np.arange(n)
+    a = (i[:, None] * (n + 1) + i[None, :]).ravel()
+    quads = np.stack([a, a + n + 1, a + n + 2, a, a + n + 2, a + 1], axis=1).astype(np.uint32)
+    b = Builder()
+    mat = b.material(unlit=False, base_color=[0.8, 0.8, 0.8, 1.0])
+    b.scene([b.node(mesh=b.mesh(pos, uv0=uv, normals=nrm, indices=quads, material=mat))])
+    return b.save(path)

@@ -1,6 +1,7 @@
 """Write the scene fuzzer's seed corpus, its dictionary and the files its scenes name.
 
-    .venv/bin/python fuzz/seed_corpus.py
+    .venv/bin/python fuzz/seed_corpus.py          # everything
+    .venv/bin/python fuzz/seed_corpus.py gltf     # only the glTF importer's corpus (corpus/gltf)
 
 Seeds: every scene in scenes/ (file names pointed at fuzz/files/), every bad input of
 tests/system/test_bad_input.py, and a few broken texts. The dictionary (scene.dict) has every field
@@ -137,8 +138,52 @@ def write_dict() -> None:
                                      "# JSON punctuation, edge numbers and the names in fuzz/files/.\n" + "\n".join(lines) + "\n")
 
 
+GLTF_CORPUS = HERE / "corpus" / "gltf"
+
+
+def write_gltf_corpus() -> None:
+    """The glTF importer's seeds: files pygltflib writes (each sampler, wrap mode, texture
+    transform, both UV sets, a node hierarchy, both camera kinds, .gltf and .glb), and every
+    damaged file of tests/gltf/test_bad_gltf.py."""
+    import tempfile
+
+    from py_harness.core import gltf_files as G
+    from tests.gltf import test_bad_gltf as bad
+
+    GLTF_CORPUS.mkdir(parents=True, exist_ok=True)
+    texels = G.palette_texture(4, 4)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        good = []
+        for k, (sampler, transform, camera) in enumerate([
+            ({"magFilter": G.NEAREST, "minFilter": G.NEAREST}, None, "orthographic"),
+            ({"wrapS": G.MIRRORED_REPEAT, "wrapT": G.CLAMP_TO_EDGE, "minFilter": G.NEAREST_MIPMAP_LINEAR}, None, "perspective"),
+            (None, {"offset": [0.5, 0.0], "rotation": 0.3, "scale": [2.0, 2.0], "texCoord": 1}, "orthographic"),
+        ]):
+            for suffix in (".glb", ".gltf"):
+                good.append(G.textured_quad(tmp / f"q{k}{suffix}", texels, sampler, transform=transform,
+                                            uv1=G.quad_uvs((2.0, 2.0)), camera=camera))
+        good.append(G.grid_mesh(tmp / "grid.glb", 200))
+        for path in good:
+            seed_gltf(path.read_bytes())
+        for edit, _ in bad.JSON_CASES.values():
+            seed_gltf(bad.edit_json(G.textured_quad(tmp / "e.gltf", texels, None), edit).read_bytes())
+        glb = G.textured_quad(tmp / "e.glb", texels, None).read_bytes()
+        for damage, _ in bad.GLB_CASES.values():
+            seed_gltf(damage(glb))
+
+
+def seed_gltf(data: bytes) -> None:
+    (GLTF_CORPUS / hashlib.sha1(data).hexdigest()).write_bytes(data)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:] == ["gltf"]:
+        write_gltf_corpus()
+        print(f"{len(list(GLTF_CORPUS.iterdir()))} glTF corpus inputs")
+        sys.exit(0)
     write_files()
     write_corpus()
     write_dict()
+    write_gltf_corpus()
     print(f"{len(list(CORPUS.iterdir()))} corpus inputs, {len(list(FILES.iterdir()))} files")

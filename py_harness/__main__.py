@@ -27,10 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("-v", "--verbose", action="store_true", help="stream the renderer's output")
     bp = sub.add_parser("bench", help="cold start, warm frames and scaling against the bare driver; "
                                           "`bench mipgen`: GPU against CPU mip generation")
-    bp.add_argument("what", nargs="?", choices=["frames", "mipgen", "scale"], default="frames",
+    bp.add_argument("what", nargs="?", choices=["frames", "mipgen", "scale", "gltf"], default="frames",
                     help="frames (default): the renderer against the bare driver; mipgen: mip generation; "
                          "scale: throughput of a batch of render tasks on 1 and 2 Ray workers and a simulated "
-                         "multi-node cluster")
+                         "multi-node cluster; gltf: import time and memory of a 10⁶-triangle glTF against its render")
     bp.add_argument("--out", type=Path, default=REPO_ROOT / "out" / "bench")
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
@@ -118,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
         from .report import showcase
 
         return showcase.run(args.out.resolve(), args.scenes.resolve(), args.verbose)
+    if args.cmd == "bench" and args.what == "gltf":
+        from .families import bench_gltf
+
+        result = bench_gltf.run(args.out.resolve(), quick=args.quick)
+        print(bench_gltf.summary(result))
+        print(f"\nwrote {args.out / 'gltf_import.json'}")
+        return 0
     if args.cmd == "bench" and args.what == "mipgen":
         from .families import mipgen
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.support import gltf_files as G
+from py_harness.core import gltf_files as G
 
 SIZE = 64
 
@@ -153,8 +153,10 @@ ORTHO = {"projection": "orthographic", "eye": [0.0, 0.0, 4.0], "target": [0.0, 0
 
 # glTF's minFilter (with magFilter LINEAR) and footprint's sampler it is.
 MIN_FILTERS = {
-    G.NEAREST: {"min_filter": "nearest", "lod_max_clamp": 0.0},
-    G.LINEAR: {"min_filter": "linear", "lod_max_clamp": 0.0},
+    # Level 0 only, the level of detail still above 0 (a clamp of 0 would make WebGPU call
+    # every sample magnified and use magFilter).
+    G.NEAREST: {"min_filter": "nearest", "lod_max_clamp": 0.25},
+    G.LINEAR: {"min_filter": "linear", "lod_max_clamp": 0.25},
     G.NEAREST_MIPMAP_NEAREST: {"min_filter": "nearest", "mipmap_filter": "nearest"},
     G.LINEAR_MIPMAP_NEAREST: {"min_filter": "linear", "mipmap_filter": "nearest"},
     G.NEAREST_MIPMAP_LINEAR: {"min_filter": "nearest", "mipmap_filter": "linear"},
@@ -162,22 +164,40 @@ MIN_FILTERS = {
 }
 
 
+def minified_texels() -> np.ndarray:
+    """64×48 opaque noise: neighbouring texels and mip levels all differ."""
+    rgb = np.random.default_rng(3).integers(0, 256, size=(48, 64, 3), dtype=np.uint8)
+    return np.concatenate([rgb, np.full((48, 64, 1), 255, np.uint8)], axis=2)
+
+
+def test_the_six_min_filters_render_six_images(renderer, tmp_path):
+    """At this level of detail no two of the mappings coincide, so a filter mapped to another's
+    sampler changes the bytes the test above compares."""
+    images = set()
+    for f in MIN_FILTERS:
+        glb = G.textured_quad(tmp_path / f"{f}.glb", minified_texels(), {"magFilter": G.LINEAR, "minFilter": f,
+                                                                         "wrapS": G.CLAMP_TO_EDGE, "wrapT": G.CLAMP_TO_EDGE})
+        out = tmp_path / f"{f}.png"
+        assert render(renderer.binary, glb, out, "--width", "24", "--height", "24").returncode == 0
+        images.add(out.read_bytes())
+    assert len(images) == len(MIN_FILTERS)
+
+
 @pytest.mark.parametrize("min_filter", MIN_FILTERS)
 def test_min_filters_carry_the_mip_filter_and_match_the_hand_written_scene(min_filter, renderer, tmp_path):
-    """Minified 64×64 texels into 16 pixels a side: each glTF minFilter renders the bytes of the
-    footprint sampler it stands for."""
-    texels = G.palette_texture(16, 12, seed=3)
-    texels = np.kron(texels, np.ones((4, 4, 1), np.uint8))[:48, :64]
+    """64×48 texels minified into 24 pixels a side (level of detail 1.4, between two levels):
+    each glTF minFilter renders the bytes of the footprint sampler it stands for."""
+    texels = minified_texels()
     png = write_png(tmp_path / "t.png", texels)
     glb = G.textured_quad(tmp_path / "q.glb", texels, {"magFilter": G.LINEAR, "minFilter": min_filter,
                                                        "wrapS": G.CLAMP_TO_EDGE, "wrapT": G.CLAMP_TO_EDGE})
     sampler = {"mag_filter": "linear", "address_mode_u": "clamp_to_edge", "address_mode_v": "clamp_to_edge",
                **MIN_FILTERS[min_filter]}
     scene = tmp_path / "hand.json"
-    scene.write_text(json.dumps(hand_written_quad(tmp_path, png, sampler, ORTHO) | {"output": {"width": 16, "height": 16}}))
+    scene.write_text(json.dumps(hand_written_quad(tmp_path, png, sampler, ORTHO) | {"output": {"width": 24, "height": 24}}))
     a = tmp_path / "a.png"
     b = tmp_path / "b.png"
-    assert render(renderer.binary, glb, a, "--width", "16", "--height", "16").returncode == 0
+    assert render(renderer.binary, glb, a, "--width", "24", "--height", "24").returncode == 0
     r = render(renderer.binary, scene, b)
     assert r.returncode == 0, r.stderr
     assert a.read_bytes() == b.read_bytes()
@@ -213,7 +233,7 @@ def test_imported_quad_is_byte_identical_to_the_hand_written_scene(renderer, tmp
     b.scene([parent, b.node(camera=cam, translation=[0.0, 0.0, 4.0])])
     glb = b.save(tmp_path / "h.glb")
     rows = [[0.0, -0.5, 0.0, 0.25], [0.75, 0.0, 0.0, -0.125], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-    sampler = {"address_mode_u": "clamp_to_edge", "address_mode_v": "clamp_to_edge", "lod_max_clamp": 0.0}
+    sampler = {"address_mode_u": "clamp_to_edge", "address_mode_v": "clamp_to_edge", "lod_max_clamp": 0.25}
     hand = hand_written_quad(tmp_path, png, sampler, ORTHO, transform={"matrix": rows})
     scene = tmp_path / "hand.json"
     scene.write_text(json.dumps(hand))
@@ -234,7 +254,7 @@ def test_perspective_camera_is_the_hand_written_one(renderer, tmp_path):
     yfov = np.float32(2 * np.arctan(1 / 4))
     fov_deg = float(yfov * (np.float32(180.0) / np.float32(np.pi)))
     camera = {"eye": [0.0, 0.0, 4.0], "target": [0.0, 0.0, 3.0], "fov_y_deg": fov_deg, "near": 0.1, "far": 100.0}
-    sampler = {"address_mode_u": "repeat", "address_mode_v": "repeat", "lod_max_clamp": 0.0}
+    sampler = {"address_mode_u": "repeat", "address_mode_v": "repeat", "lod_max_clamp": 0.25}
     scene = tmp_path / "hand.json"
     scene.write_text(json.dumps(hand_written_quad(tmp_path, png, sampler, camera)))
     a, h = tmp_path / "a.png", tmp_path / "h.png"
@@ -247,7 +267,7 @@ def test_a_scene_places_a_gltf_file_and_overrides_its_sampler(renderer, tmp_path
     """`imports`: the file's quad in a footprint scene, moved by the import's transform, its
     samplers' method replaced (the reference method differs from the hardware filter's bytes)."""
     texels = G.palette_texture(8, 8, seed=13)
-    glb = G.textured_quad(tmp_path / "q.glb", texels, {"magFilter": G.LINEAR, "minFilter": G.LINEAR_MIPMAP_LINEAR}, span=(4, 4))
+    G.textured_quad(tmp_path / "q.glb", texels, {"magFilter": G.LINEAR, "minFilter": G.LINEAR_MIPMAP_LINEAR}, span=(4, 4))
     base = {"output": {"width": 32, "height": 32},
             "camera": {"eye": [0.0, -1.0, 3.0], "target": [0.0, 0.0, 0.0]},
             "imports": [{"file": "q.glb", "transform": {"translation": [0.0, 0.0, -0.5]}}]}

@@ -67,3 +67,44 @@ pub fn fuzz_scene(data: &[u8], base_dir: &std::path::Path) {
         Err(f) => judge(f),
     }
 }
+
+/// The glTF importer's fuzz target (`fuzz/fuzz_targets/gltf.rs`) and its corpus replay: any
+/// bytes as a `.gltf` or `.glb` file (external files resolve from `base_dir`): container,
+/// document, buffers, the scene it becomes and its check, every primitive (both UV sets) and
+/// every image decoded, all without a GPU. Panics when the program would, or when a problem
+/// has neither an empty nor a `/`-rooted pointer, or no message.
+pub fn fuzz_gltf(data: &[u8], base_dir: &std::path::Path) {
+    use footprint_scene::gltf_file::{self, data::GltfData};
+    fn judge(problems: &[footprint_scene::error::Problem]) {
+        assert!(!problems.is_empty(), "a failure without problems");
+        for p in problems {
+            assert!(p.pointer.is_empty() || p.pointer.starts_with('/'), "pointer {:?}", p.pointer);
+            assert!(!p.message.is_empty(), "empty message at {}", p.pointer);
+        }
+    }
+    let gltf = match GltfData::from_bytes(data, base_dir.to_owned()) {
+        Ok(g) => g,
+        Err(problems) => return judge(&problems),
+    };
+    match gltf_file::import_data(&gltf, "fuzz.glb", "") {
+        Ok(imported) => drop(footprint_scene::check::check(&imported.scene)),
+        Err(problems) => judge(&problems),
+    }
+    for m in gltf.document.meshes() {
+        // At most 64 MiB of vertex data is read per input, so each input takes milliseconds.
+        for p in m.primitives().take(16) {
+            for uv_set in 0..2 {
+                match gltf.primitive(m.index(), p.index(), uv_set) {
+                    Ok(d) => assert!(d.indices.iter().all(|&i| (i as usize) < d.positions.len()), "an index beyond the vertices"),
+                    Err(problem) => judge(&[problem]),
+                }
+            }
+        }
+    }
+    for i in 0..gltf.document.images().len() {
+        match gltf.image_bytes(i) {
+            Ok(bytes) => drop(image::decode_image(&bytes)),
+            Err(problem) => judge(&[problem]),
+        }
+    }
+}

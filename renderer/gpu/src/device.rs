@@ -233,5 +233,6 @@ pub fn info_json(requested: Option<&str>) -> Result<serde_json::Value, Failure> 
         },
         "render_target": {"format": "rgba16float", "sample_counts": sample_counts, "msaa_sample_counts": msaa_sample_counts(&adapter)},
         "vocabulary": footprint_scene::vocabulary(),
+        "gltf_extensions": footprint_scene::gltf_file::SUPPORTED_EXTENSIONS,
     }))
 }

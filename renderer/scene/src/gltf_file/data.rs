@@ -409,3 +409,63 @@ impl GltfData {
         Ok(PrimitiveData { positions, normals, uvs, indices })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validation_paths_become_json_pointers() {
+        assert_eq!(pointer_of_path("meshes[0].primitives[1].attributes[\"POSITION\"]"), "/meshes/0/primitives/1/attributes/POSITION");
+        assert_eq!(pointer_of_path("nodes[3].children[0] = \"x\""), "/nodes/3/children/0");
+        assert_eq!(pointer_of_path("asset"), "/asset");
+    }
+
+    fn glb(chunks: &[(u32, &[u8])]) -> Vec<u8> {
+        let body: usize = chunks.iter().map(|(_, d)| 8 + d.len()).sum();
+        let mut out = Vec::new();
+        out.extend(GLB_MAGIC.to_le_bytes());
+        out.extend(2u32.to_le_bytes());
+        out.extend(((12 + body) as u32).to_le_bytes());
+        for (kind, data) in chunks {
+            out.extend((data.len() as u32).to_le_bytes());
+            out.extend(kind.to_le_bytes());
+            out.extend(*data);
+        }
+        out
+    }
+
+    #[test]
+    fn glb_chunks_are_split_and_every_damage_has_its_offset() {
+        let good = glb(&[(CHUNK_JSON, b"{}  "), (CHUNK_BIN, &[1, 2, 3, 4])]);
+        let (json, bin) = split_glb(&good).unwrap();
+        assert_eq!((json, bin), (&b"{}  "[..], Some(&[1u8, 2, 3, 4][..])));
+        // An unknown chunk after BIN is ignored.
+        assert!(split_glb(&glb(&[(CHUNK_JSON, b"{}  "), (CHUNK_BIN, &[0; 4]), (7, &[0; 4])])).is_ok());
+        let err = |b: &[u8]| split_glb(b).unwrap_err().message;
+        assert!(err(&good[..good.len() - 1]).starts_with("byte offset 8:"));
+        assert!(err(&good[..5]).starts_with("byte offset 5:"));
+        assert!(err(&glb(&[(CHUNK_BIN, b"{}  ")])).starts_with("byte offset 16:"));
+        let mut long = good.clone();
+        long[12] = 200;
+        assert!(err(&long).starts_with("byte offset 12:"), "{}", err(&long));
+        let mut v1 = good.clone();
+        v1[4] = 1;
+        assert!(err(&v1).starts_with("byte offset 4:"));
+    }
+
+    #[test]
+    fn data_uris_decode_and_bad_ones_are_refused() {
+        assert_eq!(decode_data_uri("data:application/octet-stream;base64,AQID").unwrap(), vec![1, 2, 3]);
+        assert!(decode_data_uri("data:application/octet-stream;base64,@@").is_err());
+        assert!(decode_data_uri("data:text/plain,abc").is_err());
+    }
+
+    #[test]
+    fn uris_are_relative_files_with_escapes_decoded() {
+        assert_eq!(uri_path(Path::new("d"), "a%20b.png").unwrap(), Path::new("d/a b.png"));
+        assert_eq!(uri_path(Path::new("d"), "%zz%2").unwrap(), Path::new("d/%zz%2"));
+        assert!(uri_path(Path::new("d"), "/etc/passwd").is_err());
+        assert!(uri_path(Path::new("d"), "https://example.com/x.png").is_err());
+    }
+}

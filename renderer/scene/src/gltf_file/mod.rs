@@ -20,11 +20,17 @@ pub fn is_gltf_path(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
+/// `lod_max_clamp` of a glTF sampler without mips (see `sampler_of`).
+pub const LEVEL_0_ONLY: f32 = 0.25;
+
 /// The ambient light of a file without lights, beside the default directional light.
 pub const DEFAULT_AMBIENT: f32 = 0.2;
 
 /// glTF's sampler as footprint's: `magFilter`/`minFilter` with the mip filter that 9984–9987
-/// carry; NEAREST or LINEAR minification reads level 0 only (`lod_max_clamp` 0). Undefined
+/// carry. NEAREST or LINEAR minification reads level 0 only, through `lod_max_clamp` 0.25: the
+/// nearest mip level is then 0, while the level of detail above 0 still chooses the min
+/// filter (WebGPU, as Vulkan, calls a sample magnified from the clamped level, so a clamp of 0
+/// would filter every sample with the mag filter, which is not glTF's NEAREST). Undefined
 /// filters are LINEAR and LINEAR_MIPMAP_LINEAR (the spec leaves them to the viewer; this is
 /// what three.js does); wrap modes default to REPEAT.
 pub fn sampler_of(s: &::gltf::texture::Sampler) -> Sampler {
@@ -54,7 +60,7 @@ pub fn sampler_of(s: &::gltf::texture::Sampler) -> Sampler {
     out.min_filter = min;
     out.mipmap_filter = mip;
     if !mips {
-        out.lod_max_clamp = 0.0;
+        out.lod_max_clamp = LEVEL_0_ONLY;
     }
     out
 }
@@ -183,7 +189,7 @@ pub fn import(base_dir: &Path, file: &str, prefix: &str) -> Result<Imported, Vec
     import_data(&data, file, prefix)
 }
 
-fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
+pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
     let doc = &data.document;
     let mut ignored = Vec::new();
     for ext in doc.extensions_used() {
@@ -460,6 +466,9 @@ pub fn relocate(f: Failure, file: &str) -> Failure {
                     None => out.push(Problem::new("", part)),
                 }
             }
+        } else if let Some(image) = p.pointer.strip_prefix("/textures/image").and_then(|r| r.strip_suffix("/file")) {
+            // An image file beside the glTF, which the scene reads as a texture file.
+            out.push(Problem::new(format!("/images/{image}/uri"), p.message));
         } else {
             out.push(p);
         }
@@ -483,4 +492,66 @@ pub fn scene_of_file(path: &Path) -> Result<Scene, Failure> {
     let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
     let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
     import(&base_dir, &file, "").map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roughness_maps_to_a_falling_phong_exponent() {
+        // GGX α = r²: Blinn exponent 2/α² − 2, Phong a quarter of it.
+        assert_eq!(shininess_of_roughness(0.5), (2.0 / 0.0625 - 2.0) / 4.0);
+        assert_eq!(shininess_of_roughness(1.0), 1.0);
+        assert_eq!(shininess_of_roughness(0.0), 2048.0);
+        let s: Vec<f32> = (0..=10).map(|k| shininess_of_roughness(k as f32 / 10.0)).collect();
+        assert!(s.windows(2).all(|w| w[0] >= w[1]), "{s:?}");
+    }
+
+    fn material(json: serde_json::Value) -> Material {
+        let doc = serde_json::json!({"asset": {"version": "2.0"}, "materials": [json]});
+        let root = ::gltf::json::Root::from_slice(doc.to_string().as_bytes()).unwrap();
+        let document = ::gltf::Document::from_json(root).unwrap();
+        let m = document.materials().next().unwrap();
+        material_of(&m, None)
+    }
+
+    #[test]
+    fn metallic_roughness_is_diffuse_and_specular() {
+        let dielectric = material(
+            serde_json::json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.5}}),
+        );
+        assert_eq!(dielectric.shading, Shading::Phong);
+        assert_eq!(dielectric.diffuse, [0.5, 0.25, 1.0]);
+        assert_eq!(dielectric.ambient, dielectric.diffuse);
+        assert_eq!(dielectric.specular, [0.04; 3]);
+        assert_eq!(dielectric.shininess, shininess_of_roughness(0.5));
+        let metal = material(serde_json::json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0]}}));
+        // glTF's defaults: metallic 1, roughness 1.
+        assert_eq!(metal.diffuse, [0.0; 3]);
+        assert_eq!(metal.specular, [0.5, 0.25, 1.0]);
+        let unlit = material(serde_json::json!({"extensions": {"KHR_materials_unlit": {}}}));
+        assert_eq!(unlit.shading, Shading::Unlit);
+    }
+
+    #[test]
+    fn alpha_modes() {
+        let opaque = material(serde_json::json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 0.3]}}));
+        assert_eq!((opaque.base_color[3], opaque.alpha_cutoff, opaque.blend.is_none()), (1.0, None, true));
+        let mask = material(serde_json::json!({"alphaMode": "MASK"}));
+        assert_eq!(mask.alpha_cutoff, Some(0.5));
+        let mask = material(serde_json::json!({"alphaMode": "MASK", "alphaCutoff": 0.25}));
+        assert_eq!(mask.alpha_cutoff, Some(0.25));
+        let blend = material(serde_json::json!({"alphaMode": "BLEND", "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 0.3]}}));
+        assert!(blend.blend.is_some());
+        assert_eq!(blend.base_color[3], 0.3);
+    }
+
+    #[test]
+    fn texture_transform_rotation_is_negated_into_footprints() {
+        // glTF: u' = cos r·u + sin r·v; footprint's rows with the negated angle give the same.
+        let t = UvTransform { offset: [0.0, 0.0], rotation: -0.3, scale: [1.0, 1.0] };
+        let r = t.rows();
+        assert!((r[0][1] - 0.3f32.sin()).abs() < 1e-7 && (r[1][0] + 0.3f32.sin()).abs() < 1e-7);
+    }
 }

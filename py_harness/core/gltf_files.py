@@ -178,10 +178,19 @@ def textured_quad(
     return b.save(path)
 
 
+def grid_side(triangles: int) -> int:
+    return max(1, int(np.sqrt(triangles / 2)))
+
+
+def grid_triangles(triangles: int) -> int:
+    """The triangles `grid_mesh` writes when asked for `triangles`."""
+    return 2 * grid_side(triangles) ** 2
+
+
 def grid_mesh(path: Path, triangles: int) -> Path:
     """A flat grid of about `triangles` triangles with UVs and normals, no texture: the
     import benchmark's large file."""
-    n = max(1, int(np.sqrt(triangles / 2)))
+    n = grid_side(triangles)
     xs = np.linspace(-1, 1, n + 1, dtype=np.float32)
     gx, gy = np.meshgrid(xs, xs)
     pos = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size, np.float32)], axis=1)
@@ -194,3 +203,100 @@ def grid_mesh(path: Path, triangles: int) -> Path:
     mat = b.material(unlit=False, base_color=[0.8, 0.8, 0.8, 1.0])
     b.scene([b.node(mesh=b.mesh(pos, uv0=uv, normals=nrm, indices=quads, material=mat))])
     return b.save(path)
+
+
+def checker(w: int, h: int, cell: int, a=(230, 230, 230), b=(40, 60, 120)) -> np.ndarray:
+    y, x = np.mgrid[0:h, 0:w]
+    on = ((x // cell + y // cell) % 2 == 0)[..., None]
+    rgb = np.where(on, np.array(a, np.uint8), np.array(b, np.uint8))
+    return np.concatenate([rgb, np.full((h, w, 1), 255, np.uint8)], axis=2).astype(np.uint8)
+
+
+def sampler_gallery(path: Path) -> Path:
+    """Four quads in a row, one texture, four samplers: NEAREST with REPEAT, LINEAR with
+    MIRRORED_REPEAT, NEAREST_MIPMAP_NEAREST with CLAMP_TO_EDGE, LINEAR_MIPMAP_LINEAR with REPEAT
+    (UVs 0..2.5, so the wrap modes show); an orthographic camera."""
+    b = Builder()
+    img = b.image(palette_texture(8, 8, seed=21))
+    samplers = [
+        dict(magFilter=NEAREST, minFilter=NEAREST, wrapS=REPEAT, wrapT=REPEAT),
+        dict(magFilter=LINEAR, minFilter=LINEAR, wrapS=MIRRORED_REPEAT, wrapT=MIRRORED_REPEAT),
+        dict(magFilter=NEAREST, minFilter=NEAREST_MIPMAP_NEAREST, wrapS=CLAMP_TO_EDGE, wrapT=CLAMP_TO_EDGE),
+        dict(magFilter=LINEAR, minFilter=LINEAR_MIPMAP_LINEAR),
+    ]
+    roots = []
+    for k, s in enumerate(samplers):
+        mat = b.material(b.texture(img, b.sampler(**s)))
+        mesh = b.mesh(QUAD_CORNERS * 0.9, uv0=quad_uvs((2.5, 2.5)), normals=QUAD_NORMALS, indices=QUAD_INDICES, material=mat)
+        roots.append(b.node(mesh=mesh, translation=[2.0 * k - 3.0, 0.0, 0.0]))
+    roots.append(b.node(camera=b.camera_orthographic(4.0, 1.0), translation=[0.0, 0.0, 4.0]))
+    b.scene(roots)
+    return b.save(path)
+
+
+def texture_transform_quad(path: Path) -> Path:
+    """KHR_texture_transform with a texCoord override onto TEXCOORD_1, as a `.gltf` with its
+    buffer in a data URI; a perspective camera with an aspect ratio."""
+    b = Builder()
+    img = b.image(checker(64, 64, 8))
+    mat = b.material(b.texture(img, b.sampler(magFilter=LINEAR, minFilter=LINEAR_MIPMAP_LINEAR)),
+                     transform={"offset": [0.25, 0.0], "rotation": 0.5, "scale": [3.0, 2.0], "texCoord": 1})
+    mesh = b.mesh(QUAD_CORNERS, uv0=quad_uvs(), uv1=quad_uvs((0.5, 0.5)), normals=QUAD_NORMALS, indices=QUAD_INDICES,
+                  material=mat)
+    cam = b.camera_perspective(0.9, aspect=1.5)
+    b.scene([b.node(mesh=mesh), b.node(camera=cam, translation=[0.0, 0.0, 3.0])])
+    return b.save(path)
+
+
+def lit_hierarchy(path: Path) -> Path:
+    """A long textured ground (trilinear, REPEAT, minified towards the horizon) and three
+    metallic-roughness boxes on a rotating parent, lit by a KHR_lights_punctual point light, seen
+    by a perspective camera: the node hierarchy, the material mapping and the lights."""
+    b = Builder()
+    ground_mat = b.material(b.texture(b.image(checker(128, 128, 16)), b.sampler(magFilter=LINEAR, minFilter=LINEAR_MIPMAP_LINEAR)),
+                            unlit=False, roughness=0.9)
+    ground = b.mesh(np.array([[-4, 0, -8], [-4, 0, 2], [4, 0, 2], [4, 0, -8]], np.float32), uv0=quad_uvs((8.0, 10.0)),
+                    normals=np.array([[0, 1, 0]] * 4, np.float32), indices=QUAD_INDICES, material=ground_mat)
+    # A unit box, 24 vertices, its faces' normals.
+    faces = [((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0)), ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+             ((-1, 0, 0), (0, 0, 1), (0, 1, 0)), ((0, 1, 0), (1, 0, 0), (0, 0, -1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1))]
+    pos, nrm, idx = [], [], []
+    for n, r, u in faces:
+        n, r, u = (np.array(v, np.float32) for v in (n, r, u))
+        base = len(pos)
+        for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            pos.append((n + r * s + u * t) * 0.5)
+            nrm.append(n)
+        idx += [base, base + 1, base + 2, base, base + 2, base + 3]
+    roots = [b.node(mesh=ground)]
+    children = []
+    for k, (color, metal, rough) in enumerate([((0.8, 0.2, 0.2, 1), 0.0, 0.3), ((0.9, 0.8, 0.3, 1), 1.0, 0.4),
+                                                ((0.2, 0.5, 0.9, 1), 0.0, 0.9)]):
+        mat = b.material(unlit=False, base_color=list(color), metallic=metal, roughness=rough)
+        mesh = b.mesh(np.array(pos, np.float32), normals=np.array(nrm, np.float32), indices=np.array(idx, np.uint32), material=mat)
+        children.append(b.node(mesh=mesh, translation=[1.6 * k - 1.6, 0.0, 0.0], scale=[0.8, 0.8, 0.8]))
+    # The parent turns its children 30° about y (a quaternion) and lifts them.
+    half = np.radians(30) / 2
+    roots.append(b.node(children=children, translation=[0.0, 0.5, -1.0], rotation=[0.0, float(np.sin(half)), 0.0, float(np.cos(half))]))
+    b.gltf.extensionsUsed.append("KHR_lights_punctual")
+    b.gltf.extensions = {"KHR_lights_punctual": {"lights": [{"type": "point", "color": [1.0, 0.95, 0.9], "intensity": 12.0}]}}
+    roots.append(b.node(translation=[1.0, 3.0, 2.0], extensions={"KHR_lights_punctual": {"light": 0}}))
+    # Looking down at the scene from above the ground: a camera node turned 20° about x.
+    half = np.radians(-20) / 2
+    roots.append(b.node(camera=b.camera_perspective(0.8, aspect=4 / 3), translation=[0.0, 2.2, 4.5],
+                        rotation=[float(np.sin(half)), 0.0, 0.0, float(np.cos(half))]))
+    b.scene(roots)
+    return b.save(path)
+
+
+COMMITTED_SCENES = {"sampler_gallery.glb": sampler_gallery, "texture_transform.gltf": texture_transform_quad,
+                    "lit_hierarchy.glb": lit_hierarchy}
+
+
+if __name__ == "__main__":
+    import sys
+
+    folder = Path(sys.argv[1] if len(sys.argv) > 1 else "scenes/gltf")
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, make in COMMITTED_SCENES.items():
+        print(make(folder / name), (folder / name).stat().st_size, "bytes")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -304,3 +305,31 @@ def test_gltf_with_data_uri_buffer_and_glb_render_alike(renderer, tmp_path):
     a = render_image(renderer.binary, G.textured_quad(tmp_path / "q.glb", texels, s), tmp_path, "a.png")
     b = render_image(renderer.binary, G.textured_quad(tmp_path / "q.gltf", texels, s), tmp_path, "b.png")
     assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", ["sampler_gallery.glb", "texture_transform.gltf", "lit_hierarchy.glb"])
+def test_committed_scenes_render_whole(name, renderer, tmp_path):
+    """scenes/gltf/ (written by `python -m py_harness.core.gltf_files scenes/gltf`): small, and
+    every feature they have is drawn (nothing in the stats' ignored list)."""
+    path = Path(__file__).resolve().parents[2] / "scenes" / "gltf" / name
+    assert path.stat().st_size < 200_000
+    stats = tmp_path / "s.json"
+    r = render(renderer.binary, path, tmp_path / "out.png", "--stats", str(stats))
+    assert r.returncode == 0, r.stderr
+    assert "gltf_ignored" not in json.loads(stats.read_text())
+    assert np.asarray(Image.open(tmp_path / "out.png")).std() > 10
+
+
+def test_info_lists_the_extensions_and_serve_takes_a_gltf_file(renderer, tmp_path):
+    info = json.loads(subprocess.run([str(renderer.binary), "info", "--json"], capture_output=True, text=True,
+                                     check=True).stdout)
+    assert info["gltf_extensions"] == ["KHR_lights_punctual", "KHR_materials_unlit", "KHR_texture_transform"]
+    glb = G.textured_quad(tmp_path / "q.glb", G.palette_texture(4, 4), None)
+    out = tmp_path / "served.png"
+    request = json.dumps({"id": 1, "scene": str(glb), "output": str(out)})
+    r = subprocess.run([str(renderer.binary), "serve"], input=request + "\n", capture_output=True, text=True, timeout=120)
+    answer = json.loads(r.stdout.strip().splitlines()[-1])
+    assert answer["ok"], answer
+    direct = tmp_path / "direct.png"
+    assert render(renderer.binary, glb, direct).returncode == 0
+    assert out.read_bytes() == direct.read_bytes()

@@ -127,12 +127,26 @@ fn uri_path(base_dir: &Path, uri: &str) -> Result<PathBuf, String> {
 impl GltfData {
     /// Read a `.gltf` or `.glb` file: container, JSON, validation, required extensions, buffers.
     pub fn open(path: &Path) -> Result<GltfData, Vec<Problem>> {
+        Self::open_with(path, true)
+    }
+
+    /// The document alone (container, JSON, validation, required extensions), without its
+    /// buffers: what the import into a scene reads; the meshes are read when the scene is loaded.
+    pub fn open_document(path: &Path) -> Result<GltfData, Vec<Problem>> {
+        Self::open_with(path, false)
+    }
+
+    fn open_with(path: &Path, buffers: bool) -> Result<GltfData, Vec<Problem>> {
         let bytes = read_regular_file(path, MAX_ASSET_FILE_BYTES).map_err(|e| vec![Problem::new("", e)])?;
         let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
-        Self::from_bytes(&bytes, base_dir)
+        Self::from_bytes_with(&bytes, base_dir, buffers)
     }
 
     pub fn from_bytes(bytes: &[u8], base_dir: PathBuf) -> Result<GltfData, Vec<Problem>> {
+        Self::from_bytes_with(bytes, base_dir, true)
+    }
+
+    fn from_bytes_with(bytes: &[u8], base_dir: PathBuf, load_buffers: bool) -> Result<GltfData, Vec<Problem>> {
         let is_glb = u32_at(bytes, 0) == Some(GLB_MAGIC);
         let (json, bin) = if is_glb { split_glb(bytes).map_err(|p| vec![p])? } else { (bytes, None) };
         let root = ::gltf::json::Root::from_slice(json).map_err(|e| vec![Problem::new("", format!("not glTF JSON: {e}"))])?;
@@ -158,6 +172,9 @@ impl GltfData {
             other => vec![Problem::new("", other.to_string())],
         })?;
         let mut buffers = Vec::new();
+        if !load_buffers {
+            return Ok(GltfData { document, buffers, base_dir });
+        }
         for buffer in document.buffers() {
             let at = format!("/buffers/{}", buffer.index());
             let data = match buffer.source() {

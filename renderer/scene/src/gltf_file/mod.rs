@@ -185,10 +185,12 @@ fn bounds(doc: &::gltf::Document, objects: &[(usize, usize, Mat4)]) -> Option<(V
 /// Read a glTF file as a scene. `file` is how the scene names it (relative to `base_dir`,
 /// where its own relative URIs resolve too); names of the scene's parts start with `prefix`.
 pub fn import(base_dir: &Path, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
-    let data = GltfData::open(&base_dir.join(file))?;
+    // The scene needs the document only; the buffers are read with the meshes, once.
+    let data = GltfData::open_document(&base_dir.join(file))?;
     import_data(&data, file, prefix)
 }
 
+/// `import` of a file already read (the fuzz target reads any bytes so).
 pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
     let doc = &data.document;
     let mut ignored = Vec::new();

@@ -7,6 +7,7 @@
 
 mod bake;
 mod camera;
+mod import;
 mod light;
 mod material;
 mod object;
@@ -17,12 +18,13 @@ mod texture_use;
 
 pub use bake::{AmbientOcclusionBake, Bake, LightMapBake, Occluders};
 pub use camera::{Camera, Projection};
+pub use import::GltfImport;
 pub use light::{Light, Projector, ProjectorFormulation, ReverseProjection, ShadowFilter, ShadowMap};
 pub use material::{
     Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror,
     MirrorMethod, Shading, Source, Stage,
 };
-pub use object::{GltfImport, Impostor, Mesh, Object, Scale, Transform};
+pub use object::{Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SsaaGrid};
 pub use sampler::{AddressMode, BorderColor, FilterMode, Reconstruction, Sampler, SamplerMethod};
 pub use texture::{BakedMap, Bc1Mode, Compression, CubeTexture, GltfImage, MipGeneration, MipKernel, Procedural, Texture};

@@ -3,9 +3,6 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::sampler::SamplerMethod;
-use super::texture_use::TexCoordSource;
-
 /// Something to draw.
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -169,24 +166,4 @@ pub struct Transform {
 pub enum Scale {
     Uniform(f32),
     PerAxis([f32; 3]),
-}
-
-/// How a footprint scene places a glTF file: its default scene's objects, materials, textures
-/// and samplers, under `transform`, with what the lecture studies overridden on every texture
-/// use it brings.
-#[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct GltfImport {
-    /// A `.gltf` or `.glb` file relative to the scene file.
-    pub file: String,
-    /// Applied to the file's scene (before its own node transforms).
-    #[serde(default)]
-    pub transform: Transform,
-    /// Replaces the filtering method of every sampler the file brings.
-    pub method: Option<SamplerMethod>,
-    /// Replaces the anisotropy of every sampler the file brings (its filters then linear, as
-    /// WebGPU requires above 1).
-    pub max_anisotropy: Option<u16>,
-    /// Replaces the coordinate source of every texture use the file brings (texgen).
-    pub coordinates: Option<TexCoordSource>,
 }

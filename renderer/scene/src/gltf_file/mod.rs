@@ -130,7 +130,7 @@ struct Walk {
     lights: Vec<(usize, Mat4)>,
 }
 
-fn walk(doc: &::gltf::Document, node: ::gltf::Node, parent: Mat4, path: &mut Vec<usize>, out: &mut Walk) -> Result<(), Problem> {
+fn walk(node: ::gltf::Node, parent: Mat4, path: &mut Vec<usize>, out: &mut Walk) -> Result<(), Problem> {
     let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
     if !world.is_finite() {
         return Err(Problem::new(format!("/nodes/{}", node.index()), "the node's world transform is not finite"));
@@ -154,7 +154,7 @@ fn walk(doc: &::gltf::Document, node: ::gltf::Node, parent: Mat4, path: &mut Vec
                 format!("node {} is its own ancestor: the node graph has a cycle", child.index()),
             ));
         }
-        walk(doc, child, world, path, out)?;
+        walk(child, world, path, out)?;
     }
     path.pop();
     Ok(())
@@ -204,7 +204,7 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
     };
     let mut w = Walk { objects: Vec::new(), camera: None, lights: Vec::new() };
     for node in gscene.nodes() {
-        walk(doc, node, Mat4::IDENTITY, &mut Vec::new(), &mut w).map_err(|p| vec![p])?;
+        walk(node, Mat4::IDENTITY, &mut Vec::new(), &mut w).map_err(|p| vec![p])?;
     }
     let mut scene: Scene = serde_json::from_value(serde_json::json!({
         "camera": {"eye": [0.0, 0.0, 1.0], "target": [0.0, 0.0, 0.0]}

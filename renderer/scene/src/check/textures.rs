@@ -10,7 +10,15 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
     let mut bad = |at: String, msg: String| p.push(Problem::new(at, msg));
     for (name, t) in &s.textures {
         let at = format!("/textures/{}", pointer_token(name));
-        if [t.file.is_some(), t.procedural.is_some(), t.cube.is_some(), t.baked.is_some(), t.line.is_some(), t.volume.is_some()]
+        if [
+            t.file.is_some(),
+            t.procedural.is_some(),
+            t.cube.is_some(),
+            t.baked.is_some(),
+            t.line.is_some(),
+            t.volume.is_some(),
+            t.gltf_image.is_some(),
+        ]
             .iter()
             .filter(|x| **x)
             .count()
@@ -22,6 +30,8 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
                 "\"file\", \"procedural\" and \"baked\""
             } else if t.line.is_some() || t.volume.is_some() {
                 "\"file\", \"procedural\", \"line\" and \"volume\""
+            } else if t.gltf_image.is_some() {
+                "\"file\", \"procedural\" and \"gltf_image\""
             } else {
                 "\"file\" and \"procedural\""
             };

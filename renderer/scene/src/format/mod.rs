@@ -7,6 +7,7 @@
 
 mod bake;
 mod camera;
+mod import;
 mod light;
 mod material;
 mod object;
@@ -17,6 +18,7 @@ mod texture_use;
 
 pub use bake::{AmbientOcclusionBake, Bake, LightMapBake, Occluders};
 pub use camera::{Camera, Projection};
+pub use import::GltfImport;
 pub use light::{Light, Projector, ProjectorFormulation, ReverseProjection, ShadowFilter, ShadowMap};
 pub use material::{
     Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror,
@@ -26,7 +28,8 @@ pub use object::{Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SsaaGrid};
 pub use sampler::{AddressMode, BorderColor, FilterMode, Reconstruction, Sampler, SamplerMethod};
 pub use texture::{
-    BakedMap, Bc1Mode, Compression, CubeTexture, LineTexture, MipGeneration, MipKernel, Procedural, Texture, TextureKind, VolumeTexture,
+    BakedMap, Bc1Mode, Compression, CubeTexture, GltfImage, LineTexture, MipGeneration, MipKernel, Procedural, Texture, TextureKind,
+    VolumeTexture,
 };
 pub use texture_use::{identity4, AnimationKey, Interpolation, PlaneSpace, TexCoordSource, TextureAnimation, TextureUse, UvTransform};
 
@@ -77,6 +80,14 @@ pub struct Scene {
     /// render --frames N --fps F` renders frame k at time + k / F).
     #[serde(default)]
     pub time: f32,
+    /// glTF 2.0 files placed in the scene, each expanded into objects, materials, textures
+    /// and samplers of its own (named `import<i>:...`) when the scene is read.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub imports: Vec<GltfImport>,
+    /// What the glTF files read into this scene have that footprint does not draw, one line
+    /// each with its JSON pointer (listed in the stats); not part of the file.
+    #[serde(skip)]
+    pub import_ignored: Vec<String>,
 }
 
 fn default_version() -> u32 {

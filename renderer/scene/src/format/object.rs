@@ -91,6 +91,16 @@ pub enum Mesh {
     },
     /// A Wavefront OBJ file relative to the scene file; normals are computed where it has none.
     Obj { file: String },
+    /// Primitive `primitive` of mesh `mesh` of a glTF 2.0 file (`.gltf` or `.glb`, relative to
+    /// the scene file), with its TEXCOORD_`uv_set` as the UVs; normals are computed where it
+    /// has none (as for OBJ). Placing a whole file is `imports`'s work.
+    Gltf {
+        file: String,
+        mesh: u32,
+        primitive: u32,
+        #[serde(default)]
+        uv_set: u32,
+    },
 }
 
 impl Mesh {
@@ -103,6 +113,7 @@ impl Mesh {
             Mesh::Cylinder { .. } => "cylinder",
             Mesh::Torus { .. } => "torus",
             Mesh::Obj { .. } => "obj",
+            Mesh::Gltf { .. } => "gltf",
         }
     }
 }

@@ -52,6 +52,9 @@ pub struct Texture {
     /// A 3D texture (a volume), read with (s, t, r) from texgen, instead of `file` and
     /// `procedural` (see `VolumeTexture`).
     pub volume: Option<VolumeTexture>,
+    /// An image inside a glTF file (in its binary buffer or a data URI), as the file's
+    /// import names it, instead of `file` and `procedural`.
+    pub gltf_image: Option<GltfImage>,
 }
 
 /// The spatial layout of a texture: what coordinates read it.
@@ -230,6 +233,14 @@ fn default_marble_turbulence() -> f32 {
 }
 fn default_vein() -> [f32; 4] {
     [0.1, 0.1, 0.15, 1.0]
+}
+
+/// Image `image` of a glTF file relative to the scene file.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GltfImage {
+    pub file: String,
+    pub image: u32,
 }
 
 /// One of the maps of a scene's `bake`.

@@ -17,7 +17,7 @@ from py_harness.core.paths import artifacts_dir
 from py_harness.families.registry import chart_commands
 from py_harness.report import pages as report_pages
 from py_harness.report import site as report
-from support.browser import Browser, find_chromium
+from py_harness.core.browser import Browser, find_chromium
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,13 @@ no Python package and no browser download is needed, only Debian's ``chromium``.
 
 ``with Browser() as b: res = b.check(Path("site/index.html"))`` loads a page and reports its
 images (with ``naturalWidth``), its links, the console errors and uncaught exceptions, and the
-failed requests; ``b.screenshot(path)`` saves a PNG of the loaded page.
+failed requests; ``b.screenshot(path)`` saves a PNG of the loaded page. The report's browser test
+and the three.js peer (``py_harness/oracles/threejs.py``) drive it.
+
+``Browser(webgl=True)`` gives pages WebGL 2 on SwiftShader, the software Vulkan device that
+Chromium ships, through ANGLE (``--use-angle=swiftshader --enable-unsafe-swiftshader``): headless
+Chromium falls back to it by itself without a GPU, but warns that the silent fallback is
+deprecated, so the flags ask for it. Without ``webgl`` the GPU is off (``--disable-gpu``).
 """
 
 from __future__ import annotations
@@ -45,7 +51,8 @@ class PageCheck:
 
 
 class Browser:
-    def __init__(self, binary: str | None = None, *, timeout: float = 60.0, width: int = 1280, height: int = 900):
+    def __init__(self, binary: str | None = None, *, timeout: float = 60.0, width: int = 1280, height: int = 900,
+                 webgl: bool = False, extra_flags: tuple[str, ...] = ()):
         self.binary = binary or find_chromium()
         if not self.binary:
             raise FileNotFoundError("no chromium: install Debian's `chromium` (bash scripts/dev.sh setup does)")
@@ -62,7 +69,8 @@ class Browser:
             os.dup2(high[0], 3)
             os.dup2(high[1], 4)
 
-        cmd = [self.binary, "--headless=new", "--remote-debugging-pipe", "--no-sandbox", "--disable-gpu",
+        gpu = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"] if webgl else ["--disable-gpu"]
+        cmd = [self.binary, "--headless=new", "--remote-debugging-pipe", "--no-sandbox", *gpu, *extra_flags,
                "--no-first-run", "--no-default-browser-check", "--disable-extensions", "--mute-audio",
                "--disable-background-networking", "--disable-sync", "--disable-component-update",
                f"--user-data-dir={self._profile.name}", f"--window-size={width},{height}", "about:blank"]

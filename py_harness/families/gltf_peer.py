@@ -293,7 +293,113 @@ def case_lod(case: Case) -> int:
 
 
 def mip_match(img: np.ndarray, case: Case) -> dict[str, float]:
-    """For a ``minify_lod*_*_mipmap_nearest`` render, where each pixel is one texel of level
+    """For a ``minify_lod*_nearest_mipmap_nearest`` render, where each pixel is one texel of level
     ``lod``: the mean absolute difference (8-bit steps) from each model of :func:`mip_models`."""
     got = img[..., :3].astype(np.float64)
     return {k: float(np.mean(np.abs(got - m.astype(np.float64)))) for k, m in mip_models(case).items()}
+
+
+# --------------------------------------------------------------------------- agreement, measured
+
+MARGIN = 1.5
+"""The agreement thresholds are the measured value × MARGIN (FLIP) and the measured largest
+channel difference (8-bit steps, no margin: it is a count of rounding steps)."""
+
+
+def _measured() -> dict[str, tuple[float, int]]:
+    """(mean FLIP, largest channel difference) of footprint against three.js 0.187 on SwiftShader,
+    per case, measured here (Debian bookworm, lavapipe 22.3.6, Chromium 156; regenerate with
+    ``python -m py_harness chart gltf-peer``): nearest filtering of level 0 is exact at every
+    magnification and wrap mode; bilinear differs by one rounding step in a quarter of the
+    pixels (the two GPUs' bilinear weights are 8-bit fixed point in SwiftShader); mip levels
+    beyond 1 differ by three.js's chain (see :func:`mip_models`); on the floor the two GPUs'
+    LOD approximations pick neighbouring levels at some pixels."""
+    m: dict[str, tuple[float, int]] = {}
+    for c in CASES:
+        if c.mag == NEAREST and c.min == NEAREST or c.name.startswith("minify") and c.min == NEAREST:
+            m[c.name] = (0.0, 0)
+    m["magnify_linear"] = (0.01046, 1)
+    for lod, flips in ((1, (0.00730, 0.00008, 0.00744, 0.00004, 0.00741)),
+                       (2, (0.00713, 0.00788, 0.00948, 0.00802, 0.00983)),
+                       (3, (0.00733, 0.00837, 0.00921, 0.00801, 0.00917))):
+        names = ("linear", "nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear",
+                 "linear_mipmap_linear")
+        for name, f in zip(names, flips):
+            m[f"minify_lod{lod}_{name}"] = (f, 1 if lod == 1 or name.startswith("nearest") or name == "linear" else 2)
+    m["floor_linear_mipmap_nearest"] = (0.00665, 24)
+    m["floor_linear_mipmap_linear"] = (0.00593, 3)
+    return m
+
+
+MEASURED = _measured()
+
+
+def threshold(name: str) -> tuple[float, int]:
+    """(largest mean FLIP, largest channel difference) a case may show."""
+    f, d = MEASURED[name]
+    return f * MARGIN, d
+
+
+# --------------------------------------------------------------------------- the run
+
+
+@dataclass
+class Row:
+    file: str
+    kind: str  # "case" (made here, footprint's side its JSON twin) or "scene" (scenes/gltf/, imported)
+    agree: bool
+    mean_flip: float
+    max_abs_8bit: int
+    share_pixels_differing: float
+    flip_limit: float | None
+    max_abs_limit: int | None
+    images: tuple[Path, Path, Path]  # footprint, three.js, the FLIP map (magma)
+
+    @property
+    def within(self) -> bool | None:
+        if self.flip_limit is None:
+            return None
+        return self.mean_flip <= self.flip_limit and self.max_abs_8bit <= self.max_abs_limit
+
+
+def scene_files() -> list[Path]:
+    """The committed glTF scenes (``scenes/gltf/*.glb``, ``*.gltf``)."""
+    return sorted(p for p in GLTF_DIR.glob("*") if p.suffix in (".glb", ".gltf")) if GLTF_DIR.is_dir() else []
+
+
+def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 256,
+        cases: list[Case] | None = None) -> tuple[list[Row], list[dict]]:
+    """Every case (and every committed glTF scene, at size²) rendered by footprint and by
+    ``peer`` (a :class:`~..oracles.threejs.ThreeJS`), compared; their images under ``out``.
+    Returns the rows and the mip-chain study (one dict per ``minify_lod*_*_mipmap_nearest``
+    case: each renderer's distance from each model of :func:`mip_models`)."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows, study = [], []
+
+    def record(name: str, kind: str, agree: bool, ours: np.ndarray, theirs: np.ndarray, limits) -> Comparison:
+        c = compare(name, ours, theirs)
+        paths = (out / f"{name}.footprint.png", out / f"{name}.threejs.png", out / f"{name}.flip.png")
+        Image.fromarray(ours[..., :3]).save(paths[0])
+        Image.fromarray(theirs[..., :3]).save(paths[1])
+        Image.fromarray(metrics.flip_magma(ours, theirs)).save(paths[2])
+        rows.append(Row(name, kind, agree, c.mean_flip, c.max_abs, c.share_differing,
+                        limits[0] if limits else None, limits[1] if limits else None, paths))
+        return c
+
+    for case in CASES if cases is None else cases:
+        glb, js = write_case(case, out / "cases")
+        ours = footprint_render(js, case.size, case.size, renderer=renderer)
+        theirs = peer.render(glb, case.size, case.size, BACKGROUND)
+        record(case.name, "case", case.agree, ours, theirs, threshold(case.name) if case.name in MEASURED else None)
+        if case.name.startswith("minify") and case.min == NEAREST_MIPMAP_NEAREST:
+            study.append({"lod": case_lod(case), "file": case.name,
+                          **{f"footprint: {k}": v for k, v in mip_match(ours, case).items()},
+                          **{f"three.js: {k}": v for k, v in mip_match(theirs, case).items()}})
+    for path in scene_files():
+        ours = footprint_render(path, size, size, binary=binary)
+        theirs = peer.render(path, size, size, BACKGROUND)
+        record(path.name, "scene", False, ours, theirs, None)
+    table = [{k: (str(v) if isinstance(v, Path) else v) for k, v in r.__dict__.items() if k != "images"} | {"within": r.within}
+             for r in rows]
+    (out / "threejs_peer.json").write_text(json.dumps({"peer": peer.info, "rows": table, "mip_chain": study}, indent=1))
+    return rows, study

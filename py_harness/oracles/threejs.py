@@ -131,8 +131,9 @@ class ThreeJS:
         return np.ascontiguousarray(px[::-1])
 
     def foreign_requests(self) -> list[str]:
-        """Every request the page made that did not go to this peer's own server."""
-        return [u for u in self.requests if not u.startswith(self.origin + "/")]
+        """Every request the page made that did not go to this peer's own server (a ``blob:``
+        URL of the page's origin is memory: GLTFLoader reads a GLB's embedded images so)."""
+        return [u for u in self.requests if not u.startswith((self.origin + "/", f"blob:{self.origin}/"))]
 
     def close(self) -> None:
         self.browser.close()

@@ -44,6 +44,29 @@ install_python() {
     fi
 }
 
+install_node_packages() {
+    # three.js, the peer renderer of the three.js page (py_harness/oracles/threejs.py), pinned in
+    # package-lock.json. npm from Debian where there is none (a Node.js from elsewhere brings its
+    # own npm, which Debian's package would conflict with). `npm ci` only when the lock changed
+    # since the last install; --prefer-offline takes what npm's cache has, so a re-install needs
+    # no network.
+    if ! command -v npm >/dev/null 2>&1; then
+        say "installing nodejs npm"
+        local sudo=""
+        [ "$(id -u)" -eq 0 ] || sudo=sudo
+        $sudo apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends nodejs npm
+    fi
+    local stamp=node_modules/.package-lock.sha
+    local want
+    want=$(sha256sum package-lock.json | cut -d' ' -f1)
+    if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+        say "installing three.js (npm ci)"
+        npm ci --prefer-offline --no-audit --no-fund
+        echo "$want" > "$stamp"
+    fi
+}
+
 install_rust_components() {
     # rustfmt and clippy for the static checks (a minimal rustup profile has neither).
     local missing=()
@@ -69,6 +92,7 @@ build() {
 setup() {
     install_system_packages
     install_python
+    install_node_packages
     install_rust_components
     build
 }

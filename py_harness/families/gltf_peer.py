@@ -19,7 +19,6 @@ decide).
 
 from __future__ import annotations
 
-import io
 import json
 import subprocess
 import tempfile
@@ -257,7 +256,10 @@ class Comparison:
 def compare(name: str, ours: np.ndarray, theirs: np.ndarray) -> Comparison:
     """FLIP (footprint's render as the reference), the largest channel difference and the share
     of pixels that differ at all."""
-    fmap, mean = metrics.flip(ours, theirs)
+    if np.array_equal(ours[..., :3], theirs[..., :3]):  # FLIP of identical images is 0: skip its cost
+        fmap, mean = np.zeros(ours.shape[:2], np.float32), 0.0
+    else:
+        fmap, mean = metrics.flip(ours, theirs)
     d = np.abs(ours[..., :3].astype(np.int16) - theirs[..., :3].astype(np.int16))
     return Comparison(name, ours, theirs, fmap, float(mean), int(d.max()), float(np.mean(d.max(axis=-1) > 0)))
 
@@ -368,9 +370,10 @@ def scene_files() -> list[Path]:
 
 
 def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 256,
-        cases: list[Case] | None = None) -> tuple[list[Row], list[dict]]:
+        cases: list[Case] | None = None, images: bool = True) -> tuple[list[Row], list[dict]]:
     """Every case (and every committed glTF scene, at size²) rendered by footprint and by
-    ``peer`` (a :class:`~..oracles.threejs.ThreeJS`), compared; their images under ``out``.
+    ``peer`` (a :class:`~..oracles.threejs.ThreeJS`), compared; with ``images`` their images
+    and FLIP maps under ``out`` (the tests go without: the coloured map is a second FLIP).
     Returns the rows and the mip-chain study (one dict per ``minify_lod*_*_mipmap_nearest``
     case: each renderer's distance from each model of :func:`mip_models`)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -379,9 +382,10 @@ def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 25
     def record(name: str, kind: str, agree: bool, ours: np.ndarray, theirs: np.ndarray, limits) -> Comparison:
         c = compare(name, ours, theirs)
         paths = (out / f"{name}.footprint.png", out / f"{name}.threejs.png", out / f"{name}.flip.png")
-        Image.fromarray(ours[..., :3]).save(paths[0])
-        Image.fromarray(theirs[..., :3]).save(paths[1])
-        Image.fromarray(metrics.flip_magma(ours, theirs)).save(paths[2])
+        if images:
+            Image.fromarray(ours[..., :3]).save(paths[0])
+            Image.fromarray(theirs[..., :3]).save(paths[1])
+            Image.fromarray(metrics.flip_magma(ours, theirs)).save(paths[2])
         rows.append(Row(name, kind, agree, c.mean_flip, c.max_abs, c.share_differing,
                         limits[0] if limits else None, limits[1] if limits else None, paths))
         return c

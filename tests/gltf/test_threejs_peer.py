@@ -18,7 +18,6 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from py_harness.core.browser import find_chromium
@@ -50,7 +49,7 @@ def peer():
 
 @pytest.fixture(scope="module")
 def compared(peer, renderer, tmp_path_factory):
-    rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer)
+    rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer, images=False)
     return {r.file: r for r in rows}, study
 
 
@@ -68,8 +67,7 @@ def test_nearest_filtering_of_level_0_is_exact(compared):
     assert len(exact) >= 7
     for name in exact:
         r = compared[0][name]
-        assert r.max_abs_8bit == 0, name
-        assert np.array_equal(*(np.asarray(__import__("PIL.Image").Image.open(p)) for p in r.images[:2])), name
+        assert r.max_abs_8bit == 0 and r.share_pixels_differing == 0 and r.mean_flip == 0, name
 
 
 def test_the_mip_chains_differ_as_the_models_say(compared):

@@ -13,11 +13,11 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
+from py_harness.core.browser import Browser, find_chromium
 from py_harness.core.paths import artifacts_dir
 from py_harness.families.registry import chart_commands
 from py_harness.report import pages as report_pages
 from py_harness.report import site as report
-from py_harness.core.browser import Browser, find_chromium
 
 
 @pytest.fixture(scope="module")
@@ -81,10 +81,11 @@ def test_the_report_measures_every_family_that_exists(site):
         assert (res["status"] == "missing") == bool(report.missing(spec, commands)), spec.slug
         if res["status"] == "built":
             assert not res["errors"], (spec.slug, res["errors"])
-    # all 13 families are built, each with headline rows where it compares methods
+    # all 13 families and the three.js page are built, each with headline rows where it compares methods
     assert [s.slug for s in report_pages.PAGES] == [
         "shading", "texture-spaces", "wrap-modes", "filtering", "mip-generation", "antialiasing", "multitexturing",
-        "ambient-occlusion", "texture-coordinates", "projective-texturing", "compression", "multipass", "blending"]
+        "ambient-occlusion", "texture-coordinates", "projective-texturing", "compression", "multipass", "blending",
+        "threejs-peer"]
     for spec in report_pages.PAGES:
         assert summary["pages"][spec.slug]["status"] == "built", spec.slug
     heads = summary["headline"]

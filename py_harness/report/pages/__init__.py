@@ -28,6 +28,7 @@ from . import (
                shading,
                texture_coordinates,
                texture_spaces,
+               threejs_peer,
                wrap_modes,
 )
 
@@ -45,4 +46,5 @@ PAGES: list[PageSpec] = [
     compression.SPEC,
     multipass.SPEC,
     blending.SPEC,
+    threejs_peer.SPEC,
 ]

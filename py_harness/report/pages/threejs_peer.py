@@ -7,9 +7,9 @@ from ...families import gltf_peer as gp
 from ...oracles import threejs
 from ..page import Page, PageSpec
 
-QUICK_CASES = ("magnify_nearest", "magnify_linear", "wrap_mirror_repeat_nearest", "minify_lod2_nearest",
-               "minify_lod2_linear", "minify_lod1_nearest_mipmap_nearest", "minify_lod2_nearest_mipmap_nearest",
-               "minify_lod3_nearest_mipmap_nearest", "minify_lod2_linear_mipmap_linear", "floor_linear_mipmap_linear")
+# the quick report's (the report test's): one of each kind
+QUICK_CASES = ("magnify_linear", "wrap_mirror_repeat_nearest", "minify_lod2_nearest_mipmap_nearest",
+               "minify_lod3_nearest_mipmap_nearest", "floor_linear_mipmap_linear")
 
 
 def measure_threejs(page: Page) -> None:

@@ -221,16 +221,20 @@ def write_case(case: Case, folder: Path) -> tuple[Path, Path]:
 # --------------------------------------------------------------------------- footprint's side
 
 
-def footprint_render(path: Path, width: int, height: int, *, renderer=None, binary: Path | None = None) -> np.ndarray:
+def footprint_render(path: Path, *, renderer=None, binary: Path | None = None, height: int | None = None) -> np.ndarray:
     """footprint's render of a scene (JSON, through ``renderer``) or a glTF file (``footprint
-    render FILE -o OUT.png --width W --height H``): H×W×4 uint8 sRGB."""
+    render FILE -o OUT.png [--height H]``, the width following the camera's aspect): H×W×4
+    uint8 sRGB."""
     path = Path(path)
     if path.suffix == ".json":
         return np.asarray(renderer.render(path).srgb)
     with tempfile.TemporaryDirectory(prefix="footprint-gltf-") as tmp:
         out = Path(tmp) / "out.png"
-        subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), "--width", str(width),
-                        "--height", str(height)], check=True, capture_output=True, text=True)
+        size = ["--height", str(height)] if height else []
+        cp = subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), *size],
+                            capture_output=True, text=True)
+        if cp.returncode != 0:
+            raise RuntimeError(f"footprint render {path} failed ({cp.returncode}): {cp.stderr.strip()}")
         with Image.open(out) as im:
             return np.asarray(im.convert("RGBA"))
 
@@ -392,7 +396,7 @@ def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 25
 
     for case in CASES if cases is None else cases:
         glb, js = write_case(case, out / "cases")
-        ours = footprint_render(js, case.size, case.size, renderer=renderer)
+        ours = footprint_render(js, renderer=renderer)
         theirs = peer.render(glb, case.size, case.size, BACKGROUND)
         record(case.name, "case", case.agree, ours, theirs, threshold(case.name) if case.name in MEASURED else None)
         if case.name.startswith("minify") and case.min == NEAREST_MIPMAP_NEAREST:
@@ -400,9 +404,10 @@ def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 25
                           **{f"footprint: {k}": v for k, v in mip_match(ours, case).items()},
                           **{f"three.js: {k}": v for k, v in mip_match(theirs, case).items()}})
     for path in scene_files():
-        ours = footprint_render(path, size, size, binary=binary)
-        theirs = peer.render(path, size, size, BACKGROUND)
-        record(path.name, "scene", False, ours, theirs, None)
+        # footprint's size (the camera's aspect sets the width) and background (its default, black)
+        ours = footprint_render(path, binary=binary, height=size)
+        theirs = peer.render(path, ours.shape[1], ours.shape[0], (0.0, 0.0, 0.0))
+        record(path.name, "scene", False, ours, theirs, threshold(path.name) if path.name in MEASURED else None)
     table = [{k: (str(v) if isinstance(v, Path) else v) for k, v in r.__dict__.items() if k != "images"} | {"within": r.within}
              for r in rows]
     (out / "threejs_peer.json").write_text(json.dumps({"peer": peer.info, "rows": table, "mip_chain": study}, indent=1))

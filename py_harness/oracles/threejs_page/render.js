@@ -1,5 +1,6 @@
 // Renders a glTF file with three.js as footprint renders it: the default scene through the
-// first camera met in a depth-first walk of its nodes, tone mapping off, sRGB output, no
+// first camera met in a depth-first walk of its nodes (or footprint's framing camera), with the
+// file's lights (or footprint's default light), tone mapping off, sRGB output, no
 // antialiasing, one pixel per CSS pixel. window.renderGltf(url, width, height, background)
 // resolves to the canvas's pixels as base64 RGBA, bottom row first (glReadPixels' order).
 import * as THREE from 'three';
@@ -58,17 +59,48 @@ function base64(bytes) {
   return btoa(s);
 }
 
+// A camera that frames the scene as `footprint render` does for a file without one: looking
+// along −z at the centre of the world bounds, the bounding sphere (half the box's diagonal)
+// filling a 45° view.
+function framingCamera(root, width, height) {
+  const box = new THREE.Box3().setFromObject(root, true);
+  const lo = box.isEmpty() ? new THREE.Vector3(-1, -1, -1) : box.min;
+  const hi = box.isEmpty() ? new THREE.Vector3(1, 1, 1) : box.max;
+  const centre = lo.clone().add(hi).multiplyScalar(0.5);
+  const r = Math.max(hi.clone().sub(lo).length() / 2, 1e-3);
+  const dist = r / Math.sin(THREE.MathUtils.degToRad(22.5));
+  const camera = new THREE.PerspectiveCamera(45, width / height, Math.max(dist - r, dist * 0.01), dist + r);
+  camera.position.copy(centre).add(new THREE.Vector3(0, 0, dist));
+  camera.lookAt(centre);
+  return camera;
+}
+
+// footprint's light for a file without KHR_lights_punctual lights: a directional light along
+// the view direction, intensity 1, and ambient light 0.2.
+function defaultLights(scene, camera) {
+  const light = new THREE.DirectionalLight(0xffffff, 1.0);
+  camera.getWorldPosition(light.position);
+  const forward = new THREE.Vector3();
+  camera.getWorldDirection(forward);
+  light.target.position.copy(light.position).add(forward);
+  scene.add(light, light.target, new THREE.AmbientLight(0xffffff, 0.2));
+}
+
 window.renderGltf = async (url, width, height, background) => {
   const gltf = await new GLTFLoader().loadAsync(url);
   // gltf.scene is a Group; a Scene holds the background
   const scene = new THREE.Scene();
   scene.add(gltf.scene);
-  const camera = firstCamera(gltf.scene);
-  if (!camera) throw new Error(`${url}: no camera in the default scene`);
+  scene.updateMatrixWorld(true);
+  const camera = firstCamera(gltf.scene) || framingCamera(gltf.scene, width, height);
   if (camera.isPerspectiveCamera && !cameraDef(gltf.parser, camera)?.perspective?.aspectRatio) {
     camera.aspect = width / height;  // glTF: without aspectRatio, the viewport's (GLTFLoader takes 1)
   }
   camera.updateProjectionMatrix();
+  camera.updateMatrixWorld(true);
+  let lit = false;
+  gltf.scene.traverse((o) => { lit = lit || o.isLight; });
+  if (!lit) defaultLights(scene, camera);
   // footprint's background is linear light; three.js writes the clear colour in the output's space
   scene.background = new THREE.Color().setRGB(background[0], background[1], background[2], THREE.LinearSRGBColorSpace);
   scene.updateMatrixWorld(true);

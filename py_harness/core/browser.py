@@ -138,6 +138,13 @@ class Browser:
             raise RuntimeError(f"{expression}: {r['exceptionDetails']}")
         return r["result"].get("value")
 
+    def take_events(self) -> list[dict]:
+        """The protocol events received so far (``Network.requestWillBeSent`` and the like), and
+        forget them."""
+        self.call("Runtime.evaluate", expression="0")  # what arrived meanwhile
+        events, self._events = self._events, []
+        return events
+
     # -- what the tests use
     def check(self, page: Path) -> PageCheck:
         """Load ``page`` (a file) and wait for it and its images; what the page did."""

@@ -22,7 +22,7 @@ import http.server
 import json
 import threading
 from pathlib import Path
-from urllib.parse import unquote, urlparse
+from urllib.parse import quote, unquote, urlparse
 
 import numpy as np
 
@@ -109,10 +109,8 @@ class ThreeJS:
         self._collect_requests()
 
     def _collect_requests(self) -> None:
-        for e in self.browser._events:
-            if e["method"] == "Network.requestWillBeSent":
-                self.requests.append(e["params"]["request"]["url"])
-        self.browser._events.clear()
+        self.requests += [e["params"]["request"]["url"] for e in self.browser.take_events()
+                          if e["method"] == "Network.requestWillBeSent"]
 
     def render(self, path: Path, width: int, height: int, background=(0.0, 0.0, 0.0)) -> np.ndarray:
         """The file rendered at width×height over ``background`` (linear RGB): H×W×4 uint8 sRGB,
@@ -122,7 +120,7 @@ class ThreeJS:
         key = f"content/{self._served}"
         self._roots[key] = path.parent
         try:
-            data = self.browser.evaluate(f"renderGltf({json.dumps(f'/{key}/{path.name}')}, {int(width)}, {int(height)}, "
+            data = self.browser.evaluate(f"renderGltf({json.dumps(f'/{key}/{quote(path.name)}')}, {int(width)}, {int(height)}, "
                                          f"{json.dumps([float(c) for c in background[:3]])})")
         finally:
             del self._roots[key]

@@ -24,7 +24,7 @@ def measure_threejs(page: Page) -> None:
     page.heading("FLIP per file")
     page.table(["file", "made by", "should agree", "mean FLIP", "largest difference (8-bit steps)",
                 "pixels differing", "FLIP limit", "difference limit", "within"],
-               [[r.file, "pygltflib case (footprint: its JSON twin)" if r.kind == "case" else "scenes/gltf (imported)",
+               [[r.file, "pygltflib (footprint: the JSON twin)" if r.kind == "case" else "scenes/gltf",
                  r.agree, r.mean_flip, r.max_abs_8bit, r.share_pixels_differing, r.flip_limit, r.max_abs_limit, r.within]
                 for r in rows],
                caption=f"footprint's render is FLIP's reference; the limits are the measured values × {gp.MARGIN} "

@@ -42,7 +42,7 @@ MIN_FILTERS = {"nearest": NEAREST, "linear": LINEAR, "nearest_mipmap_nearest": N
                "linear_mipmap_nearest": LINEAR_MIPMAP_NEAREST, "nearest_mipmap_linear": NEAREST_MIPMAP_LINEAR,
                "linear_mipmap_linear": LINEAR_MIPMAP_LINEAR}
 WRAPS = {REPEAT: "repeat", CLAMP_TO_EDGE: "clamp_to_edge", MIRRORED_REPEAT: "mirror_repeat"}
-BACKGROUND = (0.05, 0.05, 0.08)
+BACKGROUND = (0.0, 0.0, 0.0)  # footprint's default, which its glTF import keeps
 
 
 @dataclass(frozen=True)
@@ -221,17 +221,18 @@ def write_case(case: Case, folder: Path) -> tuple[Path, Path]:
 # --------------------------------------------------------------------------- footprint's side
 
 
-def footprint_render(path: Path, *, renderer=None, binary: Path | None = None, height: int | None = None) -> np.ndarray:
+def footprint_render(path: Path, *, renderer=None, binary: Path | None = None,
+                     size: tuple[int, int] | None = None) -> np.ndarray:
     """footprint's render of a scene (JSON, through ``renderer``) or a glTF file (``footprint
-    render FILE -o OUT.png [--height H]``, the width following the camera's aspect): H×W×4
-    uint8 sRGB."""
+    render FILE -o OUT.png [--width W --height H]``; without a size, footprint's: 256 high,
+    the width following the camera's aspect): H×W×4 uint8 sRGB."""
     path = Path(path)
     if path.suffix == ".json":
         return np.asarray(renderer.render(path).srgb)
     with tempfile.TemporaryDirectory(prefix="footprint-gltf-") as tmp:
         out = Path(tmp) / "out.png"
-        size = ["--height", str(height)] if height else []
-        cp = subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), *size],
+        wh = ["--width", str(size[0]), "--height", str(size[1])] if size else []
+        cp = subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), *wh],
                             capture_output=True, text=True)
         if cp.returncode != 0:
             raise RuntimeError(f"footprint render {path} failed ({cp.returncode}): {cp.stderr.strip()}")
@@ -360,6 +361,13 @@ class Row:
     flip_limit: float | None
     max_abs_limit: int | None
     images: tuple[Path, Path, Path]  # footprint, three.js, the FLIP map (magma)
+    # a case's .glb through footprint's glTF import: its largest difference from the JSON twin's
+    # render and the share of pixels that differ, and its own FLIP and largest difference
+    # against three.js
+    import_vs_twin_max_abs: int | None = None
+    import_vs_twin_share: float | None = None
+    import_flip: float | None = None
+    import_max_abs_8bit: int | None = None
 
     @property
     def within(self) -> bool | None:
@@ -373,11 +381,13 @@ def scene_files() -> list[Path]:
     return sorted(p for p in GLTF_DIR.glob("*") if p.suffix in (".glb", ".gltf")) if GLTF_DIR.is_dir() else []
 
 
-def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 256,
-        cases: list[Case] | None = None, images: bool = True) -> tuple[list[Row], list[dict]]:
-    """Every case (and every committed glTF scene, at size²) rendered by footprint and by
+def run(out: Path, peer, renderer, *, binary: Path | None = None, cases: list[Case] | None = None,
+        images: bool = True, imports: set[str] | None = None) -> tuple[list[Row], list[dict]]:
+    """Every case (and every committed glTF scene, at footprint's size) rendered by footprint and by
     ``peer`` (a :class:`~..oracles.threejs.ThreeJS`), compared; with ``images`` their images
-    and FLIP maps under ``out`` (the tests go without: the coloured map is a second FLIP).
+    and FLIP maps under ``out`` (the tests go without: the coloured map is a second FLIP). Each
+    case's .glb is also rendered through footprint's glTF import (``binary``), or only the cases
+    named in ``imports`` (one ``footprint render`` process each).
     Returns the rows and the mip-chain study (one dict per ``minify_lod*_*_mipmap_nearest``
     case: each renderer's distance from each model of :func:`mip_models`)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -399,13 +409,23 @@ def run(out: Path, peer, renderer, *, binary: Path | None = None, size: int = 25
         ours = footprint_render(js, renderer=renderer)
         theirs = peer.render(glb, case.size, case.size, BACKGROUND)
         record(case.name, "case", case.agree, ours, theirs, threshold(case.name) if case.name in MEASURED else None)
+        if imports is None or case.name in imports:
+            imported = footprint_render(glb, binary=binary, size=(case.size, case.size))
+            row = rows[-1]
+            twin = compare(case.name, ours, imported)
+            row.import_vs_twin_max_abs, row.import_vs_twin_share = twin.max_abs, twin.share_differing
+            if twin.max_abs:
+                vs_three = compare(case.name, imported, theirs)
+                row.import_flip, row.import_max_abs_8bit = vs_three.mean_flip, vs_three.max_abs
+            else:
+                row.import_flip, row.import_max_abs_8bit = row.mean_flip, row.max_abs_8bit
         if case.name.startswith("minify") and case.min == NEAREST_MIPMAP_NEAREST:
             study.append({"lod": case_lod(case), "file": case.name,
                           **{f"footprint: {k}": v for k, v in mip_match(ours, case).items()},
                           **{f"three.js: {k}": v for k, v in mip_match(theirs, case).items()}})
     for path in scene_files():
         # footprint's size (the camera's aspect sets the width) and background (its default, black)
-        ours = footprint_render(path, binary=binary, height=size)
+        ours = footprint_render(path, binary=binary)
         theirs = peer.render(path, ours.shape[1], ours.shape[0], (0.0, 0.0, 0.0))
         record(path.name, "scene", False, ours, theirs, threshold(path.name) if path.name in MEASURED else None)
     table = [{k: (str(v) if isinstance(v, Path) else v) for k, v in r.__dict__.items() if k != "images"} | {"within": r.within}

@@ -49,7 +49,8 @@ def peer():
 
 @pytest.fixture(scope="module")
 def compared(peer, renderer, tmp_path_factory):
-    rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer, images=False)
+    rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer, binary=renderer.binary, images=False,
+                         imports=set(IMPORTED))
     return {r.file: r for r in rows}, study
 
 
@@ -60,6 +61,31 @@ def test_each_case_is_within_its_measured_threshold(compared, case):
     assert row.mean_flip <= flip_limit and row.max_abs_8bit <= max_limit, (
         f"{case}: FLIP {row.mean_flip:.5f} (limit {flip_limit:.5f}), largest difference {row.max_abs_8bit} "
         f"(limit {max_limit}); images in {row.images[0].parent}")
+
+
+# the cases also rendered through footprint's glTF import (one process each): every sampler
+# filter, every wrap mode, a perspective camera
+IMPORTED = ("magnify_nearest", "magnify_linear", "wrap_repeat_nearest", "wrap_clamp_to_edge_nearest",
+            "wrap_mirror_repeat_nearest", *(f"minify_lod1_{m}" for m in gp.MIN_FILTERS), "floor_linear_mipmap_linear")
+# footprint's glTF import reads minFilter NEAREST/LINEAR as lod_max_clamp 0, under which Vulkan
+# takes the mag filter for minified pixels (the LOD is clamped before the choice): with mag LINEAR
+# and min NEAREST it renders bilinear where three.js and the glTF twin render nearest
+IMPORT_MIN_FILTER_CLAMP = pytest.mark.xfail(strict=True, reason="the import's lod_max_clamp 0 takes the mag filter "
+                                                                "when minified (docs/threejs-peer.md)")
+
+
+@pytest.mark.parametrize("case", [pytest.param(c, marks=IMPORT_MIN_FILTER_CLAMP) if c == "minify_lod1_nearest" else c
+                                  for c in IMPORTED])
+def test_the_import_renders_what_the_json_twin_renders(compared, case):
+    """Byte for byte under the orthographic camera; under the floor's perspective camera, whose
+    rotation the import reads from the node's quaternion (the twin has the exact eye and
+    target), one step in 0.07 % of the pixels was measured: at most 1 step in 0.2 %."""
+    row = compared[0][case]
+    floor = next(c for c in gp.CASES if c.name == case).floor
+    ok = row.import_vs_twin_max_abs <= 1 and row.import_vs_twin_share <= 0.002 if floor else row.import_vs_twin_max_abs == 0
+    assert ok, (f"{case}: footprint's import of the .glb differs from its JSON twin by up to {row.import_vs_twin_max_abs} "
+                f"in {row.import_vs_twin_share:.2%} of the pixels; against three.js FLIP {row.import_flip}, largest "
+                f"difference {row.import_max_abs_8bit}")
 
 
 def test_nearest_filtering_of_level_0_is_exact(compared):

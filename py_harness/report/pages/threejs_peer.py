@@ -23,12 +23,16 @@ def measure_threejs(page: Page) -> None:
               f"{info['renderer']}, {info['webgl']}; footprint on {page.ctx.info.get('adapter', {}).get('name', 'its device')}.")
     page.heading("FLIP per file")
     page.table(["file", "made by", "should agree", "mean FLIP", "largest difference (8-bit steps)",
-                "pixels differing", "FLIP limit", "difference limit", "within"],
+                "pixels differing", "FLIP limit", "difference limit", "within", "import vs twin: largest difference",
+                "import's FLIP", "import's largest difference"],
                [[r.file, "pygltflib (footprint: the JSON twin)" if r.kind == "case" else "scenes/gltf",
-                 r.agree, r.mean_flip, r.max_abs_8bit, r.share_pixels_differing, r.flip_limit, r.max_abs_limit, r.within]
+                 r.agree, r.mean_flip, r.max_abs_8bit, r.share_pixels_differing, r.flip_limit, r.max_abs_limit, r.within,
+                 r.import_vs_twin_max_abs, r.import_flip, r.import_max_abs_8bit]
                 for r in rows],
-               caption=f"footprint's render is FLIP's reference; the limits are the measured values × {gp.MARGIN} "
-                       "(FLIP) and the measured largest difference, asserted per file by tests/gltf/test_threejs_peer.py")
+               caption=f"footprint's render (of the case's JSON twin) is FLIP's reference; the limits are the measured "
+                       f"values × {gp.MARGIN} (FLIP) and the measured largest difference, asserted per file by "
+                       "tests/gltf/test_threejs_peer.py; the import: footprint's glTF import of the same .glb, its "
+                       "largest difference from the twin and its own FLIP against three.js")
     for r in rows:
         page.heading(r.file, 3)
         ours, theirs, fmap = r.images

@@ -8,7 +8,7 @@ from ...oracles import threejs
 from ..page import Page, PageSpec
 
 # the quick report's (the report test's): one of each kind
-QUICK_CASES = ("magnify_linear", "wrap_mirror_repeat_nearest", "minify_lod2_nearest_mipmap_nearest",
+QUICK_CASES = ("magnify_linear", "wrap_mirror_repeat_nearest", "minify_lod1_nearest", "minify_lod2_nearest_mipmap_nearest",
                "minify_lod3_nearest_mipmap_nearest", "floor_linear_mipmap_linear")
 
 
@@ -58,6 +58,15 @@ def measure_threejs(page: Page) -> None:
               "GPUs' level-of-detail approximations choose neighbouring levels at some pixels. three.js sets no "
               "anisotropy of its own (Texture.anisotropy is 1 unless the application raises it, up to the "
               f"{info['maxAnisotropy']} SwiftShader offers), so both render these files isotropically.")
+    off = [r for r in rows if r.import_vs_twin_max_abs]
+    if off:
+        page.note("Where footprint's import of a case differs from the case's JSON twin: "
+                  + "; ".join(f"{r.file} by up to {r.import_vs_twin_max_abs} steps in {r.import_vs_twin_share:.2%} of "
+                              f"the pixels (FLIP {r.import_flip:.5f} against three.js)" for r in off)
+                  + ". A minFilter of NEAREST or LINEAR is imported as lod_max_clamp 0, under which Vulkan takes the "
+                    "mag filter for minified pixels (it chooses by the clamped level of detail); the twins use a clamp "
+                    "of 0.25 with the nearest mip, which is level 0 with the min filter. A perspective camera's "
+                    "rotation is read from the node's quaternion, the twin's from the exact eye and target.")
     page.data([out / "threejs_peer.json"])
 
 

@@ -335,6 +335,12 @@ def _measured() -> dict[str, tuple[float, int]]:
             m[f"minify_lod{lod}_{name}"] = (f, 1 if lod == 1 or name.startswith("nearest") or name == "linear" else 2)
     m["floor_linear_mipmap_nearest"] = (0.00665, 24)
     m["floor_linear_mipmap_linear"] = (0.00593, 3)
+    # the committed scenes, as footprint imports them: the two unlit ones differ by filtering's
+    # rounding; the lit one by the light models (three.js's physically based metallic-roughness
+    # against footprint's mapping of it), the geometry and camera being the same
+    m["sampler_gallery.glb"] = (0.00436, 3)
+    m["texture_transform.gltf"] = (0.00249, 6)
+    m["lit_hierarchy.glb"] = (0.38318, 187)
     return m
 
 

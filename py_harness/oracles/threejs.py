@@ -130,8 +130,9 @@ class ThreeJS:
 
     def foreign_requests(self) -> list[str]:
         """Every request the page made that did not go to this peer's own server (a ``blob:``
-        URL of the page's origin is memory: GLTFLoader reads a GLB's embedded images so)."""
-        return [u for u in self.requests if not u.startswith((self.origin + "/", f"blob:{self.origin}/"))]
+        URL of the page's origin and a ``data:`` URI are memory: GLTFLoader reads a GLB's
+        embedded images and a .gltf's data-URI buffers so)."""
+        return [u for u in self.requests if not u.startswith((self.origin + "/", f"blob:{self.origin}/", "data:"))]
 
     def close(self) -> None:
         self.browser.close()

@@ -64,18 +64,11 @@ def test_each_case_is_within_its_measured_threshold(compared, case):
 
 
 # the cases also rendered through footprint's glTF import (one process each): every sampler
-# filter, every wrap mode, a perspective camera
+# filter (minify_lod1_nearest: mag LINEAR, min NEAREST, where a lod_max_clamp of 0 would take the mag
+# filter), every wrap mode, a perspective camera
 IMPORTED = ("magnify_nearest", "magnify_linear", "wrap_repeat_nearest", "wrap_clamp_to_edge_nearest",
             "wrap_mirror_repeat_nearest", *(f"minify_lod1_{m}" for m in gp.MIN_FILTERS), "floor_linear_mipmap_linear")
-# footprint's glTF import reads minFilter NEAREST/LINEAR as lod_max_clamp 0, under which Vulkan
-# takes the mag filter for minified pixels (the LOD is clamped before the choice): with mag LINEAR
-# and min NEAREST it renders bilinear where three.js and the glTF twin render nearest
-IMPORT_MIN_FILTER_CLAMP = pytest.mark.xfail(strict=True, reason="the import's lod_max_clamp 0 takes the mag filter "
-                                                                "when minified (docs/threejs-peer.md)")
-
-
-@pytest.mark.parametrize("case", [pytest.param(c, marks=IMPORT_MIN_FILTER_CLAMP) if c == "minify_lod1_nearest" else c
-                                  for c in IMPORTED])
+@pytest.mark.parametrize("case", IMPORTED)
 def test_the_import_renders_what_the_json_twin_renders(compared, case):
     """Byte for byte under the orthographic camera; under the floor's perspective camera, whose
     rotation the import reads from the node's quaternion (the twin has the exact eye and
@@ -86,6 +79,14 @@ def test_the_import_renders_what_the_json_twin_renders(compared, case):
     assert ok, (f"{case}: footprint's import of the .glb differs from its JSON twin by up to {row.import_vs_twin_max_abs} "
                 f"in {row.import_vs_twin_share:.2%} of the pixels; against three.js FLIP {row.import_flip}, largest "
                 f"difference {row.import_max_abs_8bit}")
+
+
+@pytest.mark.parametrize("name", [p.name for p in gp.scene_files()])
+def test_each_committed_scene_is_within_its_measured_threshold(compared, name):
+    row = compared[0][name]
+    assert row.kind == "scene" and row.flip_limit is not None, f"{name}: no measured threshold in gltf_peer.MEASURED"
+    assert row.within, (f"{name}: FLIP {row.mean_flip:.5f} (limit {row.flip_limit:.5f}), largest difference "
+                        f"{row.max_abs_8bit} (limit {row.max_abs_limit})")
 
 
 def test_nearest_filtering_of_level_0_is_exact(compared):

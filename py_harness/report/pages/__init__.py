@@ -29,6 +29,7 @@ from . import (
                texture_coordinates,
                texture_spaces,
                texture_types,
+               threejs_peer,
                wrap_modes,
 )
 
@@ -47,4 +48,5 @@ PAGES: list[PageSpec] = [
     multipass.SPEC,
     blending.SPEC,
     texture_types.SPEC,
+    threejs_peer.SPEC,
 ]

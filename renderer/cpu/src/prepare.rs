@@ -399,14 +399,18 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                 match crate::image::volume::load_kind(t, base_dir, &mut |key: &str, make: &dyn Fn() -> Result<Rgba8, String>| {
                     cache.get_or(key, make)
                 }) {
-                    Ok((image, srgb, key, depth)) => drop(textures.insert(name.clone(), PreparedTexture { image, stored: None, srgb, key, depth })),
+                    Ok((image, srgb, key, depth)) => {
+                        drop(textures.insert(name.clone(), PreparedTexture { image, stored: None, srgb, key, depth }))
+                    }
                     Err((sub, e)) => problems.push(Problem::new(format!("{at}{sub}"), e)),
                 }
             }
         } else if let Some(g) = &t.gltf_image {
             if used {
                 match load_gltf_image(g, base_dir, cache) {
-                    Ok((image, key)) => drop(textures.insert(name.clone(), PreparedTexture { image, stored: None, srgb: t.srgb.unwrap_or(true), key, depth: 1 })),
+                    Ok((image, key)) => drop(
+                        textures.insert(name.clone(), PreparedTexture { image, stored: None, srgb: t.srgb.unwrap_or(true), key, depth: 1 }),
+                    ),
                     Err(e) => problems.push(Problem::new(format!("{at}/gltf_image"), e)),
                 }
             }

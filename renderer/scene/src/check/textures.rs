@@ -19,9 +19,9 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
             t.volume.is_some(),
             t.gltf_image.is_some(),
         ]
-            .iter()
-            .filter(|x| **x)
-            .count()
+        .iter()
+        .filter(|x| **x)
+        .count()
             != 1
         {
             let what = if t.cube.is_some() {

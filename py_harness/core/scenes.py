@@ -63,9 +63,10 @@ def dump_scene(scene: Mapping, path: Path | str) -> Path:
 
 
 def absolutize_paths(scene: Mapping, base_dir: Path | str) -> dict:
-    """A copy of ``scene`` whose relative file paths (``textures/*/file`` and the ``obj``
-    meshes' ``file``) are made absolute against ``base_dir``, so the scene can be written
-    anywhere."""
+    """A copy of ``scene`` whose relative file paths (every file a texture reads: ``file``,
+    cube ``faces``, a line's ``row``, a volume's ``npy`` or ``slices``, a ``gltf_image``; the
+    ``obj`` and ``gltf`` meshes' ``file``; each of ``imports``) are made absolute against
+    ``base_dir``, so the scene can be written anywhere."""
     base = Path(base_dir).resolve()
     out = copy.deepcopy(dict(scene))
 
@@ -74,19 +75,38 @@ def absolutize_paths(scene: Mapping, base_dir: Path | str) -> dict:
             return str(base / p)
         return p
 
+    def fix_file(d: Any) -> None:
+        if isinstance(d, dict) and "file" in d:
+            d["file"] = fix(d["file"])
+
     textures = out.get("textures")
     if isinstance(textures, dict):
         for tex in textures.values():
-            if isinstance(tex, dict) and "file" in tex:
-                tex["file"] = fix(tex["file"])
+            if not isinstance(tex, dict):
+                continue
+            fix_file(tex)
+            fix_file(tex.get("gltf_image"))
+            cube, line, volume = tex.get("cube"), tex.get("line"), tex.get("volume")
+            if isinstance(cube, dict) and isinstance(cube.get("faces"), list):
+                cube["faces"] = [fix(f) for f in cube["faces"]]
+            if isinstance(line, dict):
+                fix_file(line.get("row"))
+            if isinstance(volume, dict):
+                if "npy" in volume:
+                    volume["npy"] = fix(volume["npy"])
+                if isinstance(volume.get("slices"), list):
+                    volume["slices"] = [fix(f) for f in volume["slices"]]
     objects = out.get("objects")
     if isinstance(objects, list):
         for obj in objects:
             mesh = obj.get("mesh") if isinstance(obj, dict) else None
-            if isinstance(mesh, dict) and isinstance(mesh.get("obj"), dict):
-                o = mesh["obj"]
-                if "file" in o:
-                    o["file"] = fix(o["file"])
+            if isinstance(mesh, dict):
+                fix_file(mesh.get("obj"))
+                fix_file(mesh.get("gltf"))
+    imports = out.get("imports")
+    if isinstance(imports, list):
+        for imp in imports:
+            fix_file(imp)
     return out
 
 

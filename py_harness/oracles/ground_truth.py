@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from PIL import Image
+from PIL import Image, UnidentifiedImageError
 
 from ..core import metrics
 from . import analytic
@@ -131,7 +131,16 @@ def texture_texels(desc: Mapping, base_dir: Path | str) -> tuple[np.ndarray, boo
         path = Path(desc["file"])
         if not path.is_absolute():
             path = Path(base_dir) / path
-        with Image.open(path) as im:
+        # 8-bit PNG and JPEG only: Pillow would cut a 16-bit colour PNG to 8 bits without a word,
+        # and cannot read HDR, EXR or BC1 DDS files (footprint's float and compressed textures).
+        head = path.read_bytes()[:25]
+        if head[:8] == b"\x89PNG\r\n\x1a\n" and head[24:25] == b"\x10":
+            raise Unsupported(f"{path}: a 16-bit PNG (only 8-bit images)")
+        try:
+            im = Image.open(path)
+        except UnidentifiedImageError as e:
+            raise Unsupported(f"{path}: not an 8-bit PNG or JPEG (HDR, EXR and DDS textures)") from e
+        with im:
             if im.mode.startswith("I;16") or im.mode in ("I", "F"):
                 raise Unsupported(f"{path}: {im.mode} images (16-bit or float)")
             texels = np.asarray(im.convert("RGBA")).copy()

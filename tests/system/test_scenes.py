@@ -113,3 +113,19 @@ def test_adapter_by_name(renderer, tmp_path):
     sc = {"output": {"width": 8, "height": 8}, "camera": {"eye": [0, 0, 1], "target": [0, 0, 0]}}
     res = renderer.render(sc, adapter=word)
     assert word in res.stats["adapter"]["name"]
+
+
+def test_every_scene_validates_when_written_elsewhere_with_absolute_paths(tmp_path):
+    """absolutize_paths knows every file a scene can name: each scene of scenes/, written to a
+    folder of its own, validates (a relative path it missed would be read from that folder)."""
+    import subprocess
+
+    from py_harness.core.renderer import find_binary
+    from py_harness.core.scenes import absolutize_paths
+
+    binary = find_binary()
+    for i, path in enumerate(SCENES):
+        copy = tmp_path / f"{i}.json"
+        copy.write_text(json.dumps(absolutize_paths(load_scene(path), path.parent)))
+        r = subprocess.run([str(binary), "validate", str(copy)], capture_output=True, text=True)
+        assert r.returncode == 0, (path, r.stderr)

@@ -98,6 +98,16 @@ pub struct Budget {
 }
 
 impl Budget {
+    /// The buffers that make the chain of volume `name` (`size` texels) on the GPU, which the
+    /// scene's text cannot give: a volume's depth is known once its file's header is read.
+    pub fn add_volume_mipgen(&mut self, name: &str, kernel: footprint_scene::MipKernel, size: [u32; 3]) {
+        self.add(
+            &format!("/textures/{}", pointer_token(name)),
+            &format!("the buffers that make the 3D mip chain of \"{name}\" on the GPU"),
+            crate::image::volume::mipgen_scratch_bytes(kernel, size),
+        );
+    }
+
     /// The part known from the scene's text: targets, uniforms, the used textures (`dims` maps
     /// a texture name to its size; mips where the plan says) and the built-in meshes.
     /// `formats` gives the GPU format of the textures whose files hold more than 8-bit RGBA
@@ -137,8 +147,12 @@ impl Budget {
                         None => texture_bytes(w, h, needs.mips),
                     },
                 );
+                // (A volume's chain is made by its own pass: `Budget::add_volume_mipgen`.)
                 let gpu_mips = !bc1
-                    && scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu && !t.mip_tint);
+                    && scene
+                        .textures
+                        .get(name)
+                        .is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu && !t.mip_tint && t.volume.is_none());
                 if needs.mips && gpu_mips && (w > 1 || h > 1) {
                     let texel_bytes = format.and_then(TexelFormat::texel_bytes).unwrap_or(4);
                     b.add(
@@ -258,13 +272,25 @@ pub fn extra_target_bytes(scene: &Scene, dims: &std::collections::BTreeMap<Strin
             Some(MirrorMethod::Stencil) => bytes += w * h * 4,
             None => {}
         }
+        let mips = m.environment.as_ref().is_some_and(|e| footprint_scene::uses::environment_mips(scene, e));
         match m.environment.as_ref().map(|e| &e.source) {
             Some(EnvironmentSource::Dynamic { size }) => {
                 let n = *size as u64;
-                // Six faces and their depth target.
-                bytes += n * n * 8 * 6 + n * n * 4;
+                // Six rgba16float faces (with their chain when the sampler reads mips) and their
+                // depth target.
+                bytes += texture_bytes(*size, *size, mips) * 2 * 6 + n * n * 4;
             }
-            Some(EnvironmentSource::Static { faces }) => bytes += dims.get(&faces[0]).map_or(0, |&(fw, fh)| fw as u64 * fh as u64 * 4 * 6),
+            Some(EnvironmentSource::Static { faces }) => {
+                if let Some(&(fw, fh)) = dims.get(&faces[0]) {
+                    // Six RGBA8 faces, and with mips each face's chain, made on the GPU one face at
+                    // a time with its own scratch buffers (as the mipgen passes report them).
+                    bytes += texture_bytes(fw, fh, mips) * 6;
+                    let gpu = scene.textures.get(&faces[0]).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu);
+                    if mips && gpu && (fw > 1 || fh > 1) {
+                        bytes += mipgen_scratch_bytes(fw, fh, 4) * 6;
+                    }
+                }
+            }
             None => {}
         }
         if !m.stages.is_empty() {

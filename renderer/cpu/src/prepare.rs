@@ -363,6 +363,15 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
     }
     let formats: BTreeMap<String, TexelFormat> = file_texels.iter().map(|(n, &(texels, srgb))| (n.clone(), texels.format(srgb))).collect();
     let mut budget = crate::budget::Budget::of_scene(&scene, &dims, &formats, &plan.textures);
+    for (name, needs) in &plan.textures {
+        let Some(t) = scene.textures.get(name) else { continue };
+        if let (Some(v), true) = (&t.volume, needs.mips && t.mip_generation == MipGeneration::Gpu) {
+            // Its size was read without error above (else it has no dims).
+            if let (true, Ok(size)) = (dims.contains_key(name), crate::image::volume::volume_size(v, base_dir)) {
+                budget.add_volume_mipgen(name, t.mip_kernel, size);
+            }
+        }
+    }
     if let Err(p) = budget.check() {
         problems.push(p);
         return Err(Failure::BadInput { file: file.to_owned(), problems });

@@ -157,7 +157,10 @@ impl Engine {
             keys.textures.insert(name.clone(), key);
             if needs.ripmap {
                 let (key, reused, ms) = self.techniques.filtering.ensure_ripmap(&self.gpu, name, &p.textures[name]);
-                ledger.add(self.techniques.filtering.ripmaps[&key].record.clone(), reused);
+                // Cached by content: the label is this scene's name for it, as for textures.
+                let mut record = self.techniques.filtering.ripmaps[&key].record.clone();
+                record["label"] = json!(format!("{name} ripmap"));
+                ledger.add(record, reused);
                 if !reused {
                     keys.table_passes.push(json!({"name": "ripmap", "kind": "cpu", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));
                 }
@@ -172,7 +175,9 @@ impl Engine {
                     &texture_key,
                     &p.textures[name],
                 )?;
-                ledger.add(self.techniques.filtering.sats[&key].1.clone(), reused);
+                let mut record = self.techniques.filtering.sats[&key].1.clone();
+                record["label"] = json!(format!("{name} summed-area table"));
+                ledger.add(record, reused);
                 if !reused {
                     keys.table_passes
                         .push(json!({"name": "summed_area", "kind": "compute", "texture": name, "gpu_time_ms": null, "wall_ms": ms}));

@@ -19,8 +19,7 @@ pub const VOLUME_MIPGEN_WGSL: &str = include_str!("../../../../../wgsl/volume/vo
 /// The binding of the 3D texture in group 1.
 pub const VOLUME_BINDING: u32 = 13;
 
-/// Taps per output texel and axis the shader's table entries hold (Lanczos-3 needs 12).
-const MAX_TAPS: usize = 12;
+use footprint_cpu::image::volume::MIPGEN_MAX_TAPS as MAX_TAPS;
 
 /// The fragment entry point of a volume read with `method` (the checker allows these two).
 pub fn entry_point(method: SamplerMethod) -> &'static str {
@@ -107,9 +106,7 @@ fn push_axis(kernel: MipKernel, n: u32, table: &mut Vec<u32>) -> u32 {
     at
 }
 
-fn level_size([w, h, d]: [u32; 3], l: u32) -> [u32; 3] {
-    [(w >> l).max(1), (h >> l).max(1), (d >> l).max(1)]
-}
+use footprint_cpu::image::volume::volume_level_size as level_size;
 
 /// Upload a volume (`t.image` holds its `t.depth` slices stacked) as a 3D texture, with its
 /// full 3D chain when `mips` says how to make one: on the GPU (level 0 decoded to linear

@@ -10,4 +10,6 @@ mod to_wgpu;
 pub mod util;
 
 #[cfg(test)]
+mod test_support;
+#[cfg(test)]
 mod wgsl_tests;

@@ -628,63 +628,15 @@ mod tests {
     use super::*;
     use footprint_cpu::image::format::TexelFormat;
     use footprint_scene::Procedural;
-    use std::sync::OnceLock;
 
-    /// One device for every GPU test here, or None (with a message) where no adapter exists.
-    /// Under CI (`CI` set, as `.ci/run` sets it) a missing adapter is a failure, not a skip:
-    /// CI must never pass these tests without running them.
-    fn test_gpu() -> Option<&'static Gpu> {
-        static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
-        GPU.get_or_init(|| {
-            // As main.rs does: Mesa's window-system probe complains without it.
-            if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-                std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-            }
-            match Gpu::new(None) {
-                Ok(g) => Some(g),
-                Err(e) if std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false") => {
-                    panic!("CI is set and the GPU mip tests found no Vulkan adapter (lavapipe is enough): {e}")
-                }
-                Err(e) => {
-                    eprintln!("SKIPPED: GPU mip tests need a Vulkan adapter (lavapipe is enough): {e}");
-                    None
-                }
-            }
-        })
-        .as_ref()
-    }
+    use crate::test_support::{read_texels, test_gpu};
 
     /// Every level of `tex`, read back.
     fn read_levels(gpu: &Gpu, tex: &wgpu::Texture) -> Vec<Rgba8> {
-        let (w, h) = (tex.width(), tex.height());
         (0..tex.mip_level_count())
             .map(|level| {
-                let (lw, lh) = level_size(w, h, level);
-                let row = (4 * lw).next_multiple_of(COPY_ROW_ALIGNMENT);
-                let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: None,
-                    size: (row * lh) as u64,
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                    mapped_at_creation: false,
-                });
-                let mut enc = gpu.device.create_command_encoder(&Default::default());
-                enc.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: tex,
-                        mip_level: level,
-                        origin: wgpu::Origin3d::ZERO,
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    wgpu::TexelCopyBufferInfo {
-                        buffer: &buf,
-                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(lh) },
-                    },
-                    wgpu::Extent3d { width: lw, height: lh, depth_or_array_layers: 1 },
-                );
-                gpu.queue.submit([enc.finish()]);
-                let bytes = crate::util::map_read(gpu, &buf).unwrap();
-                let texels = bytes.chunks_exact(row as usize).flat_map(|r| &r[..(4 * lw) as usize]).copied().collect();
-                Rgba8 { width: lw, height: lh, texels }
+                let (width, height, texels) = read_texels(gpu, tex, level, 0, 1, 4);
+                Rgba8 { width, height, texels }
             })
             .collect()
     }
@@ -750,37 +702,7 @@ mod tests {
     /// Every level of a 16-bit or float texture, read back as linear floats.
     fn read_float_levels(gpu: &Gpu, tex: &wgpu::Texture, format: TexelFormat) -> Vec<Vec<[f32; 4]>> {
         let texel = format.texel_bytes().unwrap();
-        let (w, h) = (tex.width(), tex.height());
-        (0..tex.mip_level_count())
-            .map(|level| {
-                let (lw, lh) = level_size(w, h, level);
-                let row = (texel * lw).next_multiple_of(COPY_ROW_ALIGNMENT);
-                let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: None,
-                    size: (row * lh) as u64,
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                    mapped_at_creation: false,
-                });
-                let mut enc = gpu.device.create_command_encoder(&Default::default());
-                enc.copy_texture_to_buffer(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: tex,
-                        mip_level: level,
-                        origin: wgpu::Origin3d::ZERO,
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    wgpu::TexelCopyBufferInfo {
-                        buffer: &buf,
-                        layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(lh) },
-                    },
-                    wgpu::Extent3d { width: lw, height: lh, depth_or_array_layers: 1 },
-                );
-                gpu.queue.submit([enc.finish()]);
-                let bytes = crate::util::map_read(gpu, &buf).unwrap();
-                let texels: Vec<u8> = bytes.chunks_exact(row as usize).flat_map(|r| &r[..(texel * lw) as usize]).copied().collect();
-                format.decode(&texels)
-            })
-            .collect()
+        (0..tex.mip_level_count()).map(|level| format.decode(&read_texels(gpu, tex, level, 0, 1, texel).2)).collect()
     }
 
     /// The GPU's chains of 16-bit and float textures against the CPU reference, level by

@@ -191,51 +191,17 @@ impl DynamicCubeMips {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use footprint_cpu::budget::COPY_ROW_ALIGNMENT;
-    use footprint_cpu::image::mips::level_size;
     use footprint_scene::Procedural;
 
     /// Level `level` of layer `layer`, read back.
     fn read(gpu: &Gpu, tex: &wgpu::Texture, layer: u32, level: u32) -> Rgba8 {
-        let (w, h) = level_size(tex.width(), tex.height(), level);
-        let row = (4 * w).next_multiple_of(COPY_ROW_ALIGNMENT);
-        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: (row * h) as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: tex,
-                mip_level: level,
-                origin: wgpu::Origin3d { x: 0, y: 0, z: layer },
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buf,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
-            },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-        );
-        gpu.queue.submit([enc.finish()]);
-        let bytes = crate::util::map_read(gpu, &buf).unwrap();
-        Rgba8 { width: w, height: h, texels: bytes.chunks_exact(row as usize).flat_map(|r| &r[..(4 * w) as usize]).copied().collect() }
+        let (width, height, texels) = crate::test_support::read_texels(gpu, tex, level, layer, 1, 4);
+        Rgba8 { width, height, texels }
     }
 
     #[test]
     fn every_face_chain_on_the_gpu_is_the_cpu_reference_within_one_level() {
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
-        let gpu = match Gpu::new(None) {
-            Ok(g) => g,
-            Err(e) => {
-                eprintln!("SKIPPED: GPU cube mip tests need a Vulkan adapter (lavapipe is enough): {e}");
-                return;
-            }
-        };
+        let Some(gpu) = crate::test_support::test_gpu() else { return };
         // Six different faces (a face's chain written into another layer would show), odd side.
         let side = 37;
         let faces: Vec<Rgba8> = (0..6)

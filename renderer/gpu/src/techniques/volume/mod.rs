@@ -273,37 +273,13 @@ mod tests {
     use footprint_cpu::rng::SplitMix64;
     use std::sync::Arc;
 
-    fn test_gpu() -> Option<Gpu> {
-        // As main.rs does: Mesa's window-system probe complains without it.
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
-        Gpu::new(None).map_err(|e| eprintln!("SKIPPED: GPU volume tests need a Vulkan adapter (lavapipe is enough): {e}")).ok()
-    }
+    use crate::test_support::test_gpu;
 
     /// Level `level` of a 3D texture, read back slice by slice (stacked).
     fn read_level(gpu: &Gpu, tex: &wgpu::Texture, level: u32) -> Rgba8 {
-        let [w, h, d] = level_size([tex.width(), tex.height(), tex.depth_or_array_layers()], level);
-        let row = (4 * w).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: (row * h * d) as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: tex, mip_level: level, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buf,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
-            },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: d },
-        );
-        gpu.queue.submit([enc.finish()]);
-        let bytes = crate::util::map_read(gpu, &buf).unwrap();
-        let texels = bytes.chunks_exact(row as usize).flat_map(|r| &r[..(4 * w) as usize]).copied().collect();
-        Rgba8 { width: w, height: h * d, texels }
+        let [_, _, d] = level_size([tex.width(), tex.height(), tex.depth_or_array_layers()], level);
+        let (width, height, texels) = crate::test_support::read_texels(gpu, tex, level, 0, d, 4);
+        Rgba8 { width, height: height * d, texels }
     }
 
     #[test]

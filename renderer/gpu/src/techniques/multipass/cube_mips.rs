@@ -210,13 +210,13 @@ mod tests {
         let faces: [&Rgba8; 6] = std::array::from_fn(|i| &faces[i]);
         let mut mipgen = None;
         for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
-            let (tex, record, reports) = upload_static_cube(&gpu, &mut mipgen, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
+            let (tex, record, reports) = upload_static_cube(gpu, &mut mipgen, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
             assert_eq!(record["mip_generation"], "gpu");
             assert_eq!(reports.len(), 6);
             for (layer, face) in (0u32..).zip(faces) {
                 let want = image::mips::mip_chain(face, true, kernel);
                 for (level, c) in (0u32..).zip(&want) {
-                    let g = read(&gpu, &tex, layer, level);
+                    let g = read(gpu, &tex, layer, level);
                     let d = g.texels.iter().zip(&c.texels).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
                     assert!(d <= 1, "{kernel:?} face {layer} level {level}: {d}/255 off the CPU reference");
                 }

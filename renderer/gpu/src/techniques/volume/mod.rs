@@ -293,11 +293,11 @@ mod tests {
         let image = Arc::new(Rgba8 { width: w, height: h * d, texels });
         for (srgb, kernel) in [(true, MipKernel::Box), (false, MipKernel::Box), (true, MipKernel::Lanczos3)] {
             let t = PreparedTexture { image: image.clone(), stored: None, srgb, key: "volume:test".into(), depth: d };
-            let up = upload(&gpu, &mut state, "test volume", &t, Some((kernel, MipGeneration::Gpu))).unwrap();
+            let up = upload(gpu, &mut state, "test volume", &t, Some((kernel, MipGeneration::Gpu))).unwrap();
             let cpu = image::volume::volume_mip_chain(&image, d, srgb, kernel);
             assert_eq!(up.texture.mip_level_count() as usize, cpu.len());
             for (level, c) in cpu.iter().enumerate() {
-                let g = read_level(&gpu, &up.texture, level as u32);
+                let g = read_level(gpu, &up.texture, level as u32);
                 assert_eq!((g.width, g.height), (c.width, c.height), "level {level}");
                 let worst = g.texels.iter().zip(&c.texels).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
                 assert!(worst <= 1, "srgb {srgb} {kernel:?} level {level}: texels differ by {worst}/255");

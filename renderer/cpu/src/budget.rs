@@ -7,6 +7,7 @@
 
 use crate::image::format::TexelFormat;
 use crate::image::mips::level_size;
+use crate::image::volume;
 use crate::mesh::Vertex;
 use footprint_scene::error::{pointer_token, Problem};
 use footprint_scene::limits::*;
@@ -104,7 +105,7 @@ impl Budget {
         self.add(
             &format!("/textures/{}", pointer_token(name)),
             &format!("the buffers that make the 3D mip chain of \"{name}\" on the GPU"),
-            crate::image::volume::mipgen_scratch_bytes(kernel, size),
+            volume_mipgen_scratch_bytes(kernel, size),
         );
     }
 
@@ -331,6 +332,21 @@ pub fn packed_level_bytes(w: u32, h: u32, texel_bytes: u32) -> u64 {
 pub fn mipgen_scratch_bytes(w: u32, h: u32, texel_bytes: u32) -> u64 {
     let (a, b) = float_level_bytes(w, h);
     a + b + packed_level_bytes(w, h, texel_bytes) + (32 << 10)
+}
+
+/// GPU memory the chain of a `size` volume made on the GPU needs while it is made, as its pass
+/// reports it: level 0 and every level in float (16 B a texel), every level's packed texels
+/// (rows padded for the copies) and its three axes' tap tables.
+pub fn volume_mipgen_scratch_bytes(kernel: footprint_scene::MipKernel, size: [u32; 3]) -> u64 {
+    let texels = |s: [u32; 3]| s[0] as u64 * s[1] as u64 * s[2] as u64;
+    let mut bytes = texels(size) * 16;
+    for l in 1..volume::volume_level_count(size[0], size[1], size[2]) {
+        let (src, dst) = (volume::volume_level_size(size, l - 1), volume::volume_level_size(size, l));
+        let taps: u64 = src.iter().map(|&n| crate::image::mips::mip_weights(kernel, n).len() as u64).sum();
+        let row = (4 * dst[0]).next_multiple_of(COPY_ROW_ALIGNMENT) as u64;
+        bytes += texels(dst) * 16 + row * dst[1] as u64 * dst[2] as u64 + taps * (2 + volume::MIPGEN_MAX_TAPS as u64) * 4;
+    }
+    bytes
 }
 
 #[cfg(test)]

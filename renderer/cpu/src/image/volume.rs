@@ -353,21 +353,6 @@ pub fn volume_level_size([w, h, d]: [u32; 3], l: u32) -> [u32; 3] {
     [(w >> l).max(1), (h >> l).max(1), (d >> l).max(1)]
 }
 
-/// GPU memory the chain of a `size` volume made on the GPU needs while it is made, as its pass
-/// reports it: level 0 and every level in float (16 B a texel), every level's packed texels
-/// (rows padded for the copies) and its three axes' tap tables.
-pub fn mipgen_scratch_bytes(kernel: MipKernel, size: [u32; 3]) -> u64 {
-    let texels = |s: [u32; 3]| s[0] as u64 * s[1] as u64 * s[2] as u64;
-    let mut bytes = texels(size) * 16;
-    for l in 1..volume_level_count(size[0], size[1], size[2]) {
-        let (src, dst) = (volume_level_size(size, l - 1), volume_level_size(size, l));
-        let taps: u64 = src.iter().map(|&n| mip_weights(kernel, n).len() as u64).sum();
-        let row = (4 * dst[0]).next_multiple_of(crate::budget::COPY_ROW_ALIGNMENT) as u64;
-        bytes += texels(dst) * 16 + row * dst[1] as u64 * dst[2] as u64 + taps * (2 + MIPGEN_MAX_TAPS as u64) * 4;
-    }
-    bytes
-}
-
 /// Number of levels of a full 3D chain down to 1×1×1.
 pub fn volume_level_count(w: u32, h: u32, d: u32) -> u32 {
     32 - w.max(h).max(d).leading_zeros()

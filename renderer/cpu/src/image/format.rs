@@ -1,7 +1,7 @@
 //! Texel formats: how a texture's texels are stored on the GPU (`TexelFormat`, the one list
 //! the budget, the uploads and the stats share), texels beyond 8-bit RGBA in linear-light
 //! float (`LinearImage`) and their CPU mip chain. What a texture file holds, and its decoding
-//! into these, is `crate::texture_file`.
+//! into these, is the crate's `texture_file` module (which reads these, not the other way).
 //!
 //! 8-bit PNG and JPEG files keep their path through `Rgba8` unchanged. A 16-bit PNG becomes
 //! `Rgba16Unorm`: 16 bits per channel, filterable in wgpu (with `TEXTURE_FORMAT_16BIT_NORM`,

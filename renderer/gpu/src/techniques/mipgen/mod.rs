@@ -187,6 +187,23 @@ impl MipGen {
         (bytes > max).then(|| format!("its {what} ({bytes} bytes) would exceed the device's storage binding limit ({max} bytes)"))
     }
 
+    /// How a chain of `levels` levels of a `w`×`h` texture in `format` is made: `asked`, or the
+    /// CPU where the GPU cannot make it, with why (for the stats).
+    pub fn method_for(
+        device: &wgpu::Device,
+        (w, h): (u32, u32),
+        format: PackedFormat,
+        levels: u32,
+        asked: Option<MipGeneration>,
+    ) -> (Option<MipGeneration>, Option<String>) {
+        if levels > 1 && asked == Some(MipGeneration::Gpu) {
+            if let Some(why) = Self::unsupported(device, w, h, format) {
+                return (Some(MipGeneration::Cpu), Some(why));
+            }
+        }
+        (asked, None)
+    }
+
     /// Make levels 1.. of `texture` (whose level 0 holds `w`×`h` texels) with `kernel`,
     /// filtering in linear light when `srgb` (8-bit texels; the others are linear already).
     /// Waits for the GPU.
@@ -477,13 +494,8 @@ pub fn upload(
 ) -> Result<Uploaded, Failure> {
     let device = &gpu.device;
     let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
-    let mut method = mips.map(|(_, g)| if tint { MipGeneration::Cpu } else { g });
-    let mut fallback = None;
-    if levels > 1 && method == Some(MipGeneration::Gpu) {
-        if let Some(why) = MipGen::unsupported(device, img.width, img.height, PackedFormat::Rgba8) {
-            (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
-        }
-    }
+    let asked = mips.map(|(_, g)| if tint { MipGeneration::Cpu } else { g });
+    let (method, fallback) = MipGen::method_for(device, (img.width, img.height), PackedFormat::Rgba8, levels, asked);
     let gpu_made = levels > 1 && method == Some(MipGeneration::Gpu);
     let format = if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm };
     let desc = wgpu::TextureDescriptor {
@@ -566,13 +578,7 @@ pub fn upload_linear(
     let format = crate::to_wgpu::texel_format(stored);
     let packing = PackedFormat::of(format).expect("16-bit and float formats are packed by mipgen");
     let levels = if mips.is_some() { image::mips::mip_level_count(img.width, img.height) } else { 1 };
-    let mut method = mips.map(|(_, g)| g);
-    let mut fallback = None;
-    if levels > 1 && method == Some(MipGeneration::Gpu) {
-        if let Some(why) = MipGen::unsupported(device, img.width, img.height, packing) {
-            (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
-        }
-    }
+    let (method, fallback) = MipGen::method_for(device, (img.width, img.height), packing, levels, mips.map(|(_, g)| g));
     let desc = wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width: img.width, height: img.height, depth_or_array_layers: 1 },

@@ -31,13 +31,7 @@ pub fn upload_static_cube(
 ) -> Result<(wgpu::Texture, serde_json::Value, Vec<MipReport>), Failure> {
     let side = faces[0].width;
     let levels = if mips.is_some() { image::mips::mip_level_count(side, side) } else { 1 };
-    let mut method = mips.map(|(_, g)| g);
-    let mut fallback = None;
-    if levels > 1 && method == Some(MipGeneration::Gpu) {
-        if let Some(why) = MipGen::unsupported(&gpu.device, side, side, PackedFormat::Rgba8) {
-            (method, fallback) = (Some(MipGeneration::Cpu), Some(why));
-        }
-    }
+    let (method, fallback) = MipGen::method_for(&gpu.device, (side, side), PackedFormat::Rgba8, levels, mips.map(|(_, g)| g));
     let gpu_made = levels > 1 && method == Some(MipGeneration::Gpu);
     let desc = wgpu::TextureDescriptor {
         label: Some("static environment cube"),

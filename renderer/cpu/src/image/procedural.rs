@@ -59,16 +59,21 @@ struct ValueNoise {
     seed: u32,
 }
 
+/// `v` mixed by lowbias32 (Chris Wellons's integer hash) to a value in [0, 1): the lattice
+/// values of the 2D and 3D value noises.
+pub(crate) fn lattice_value(mut v: u32) -> f32 {
+    v ^= v >> 16;
+    v = v.wrapping_mul(0x7feb_352d);
+    v ^= v >> 15;
+    v = v.wrapping_mul(0x846c_a68b);
+    v ^= v >> 16;
+    (v >> 8) as f32 / (1u32 << 24) as f32
+}
+
 impl ValueNoise {
-    /// A lattice value in [0, 1), from an integer hash (lowbias32 by Chris Wellons).
+    /// A lattice value in [0, 1), from an integer hash.
     fn lattice(&self, ix: u32, iy: u32, octave: u32) -> f32 {
-        let mut v = ix.wrapping_mul(0x9E37_79B9) ^ iy.wrapping_mul(0x85EB_CA6B) ^ octave.wrapping_mul(0xC2B2_AE35) ^ self.seed;
-        v ^= v >> 16;
-        v = v.wrapping_mul(0x7feb_352d);
-        v ^= v >> 15;
-        v = v.wrapping_mul(0x846c_a68b);
-        v ^= v >> 16;
-        (v >> 8) as f32 / (1u32 << 24) as f32
+        lattice_value(ix.wrapping_mul(0x9E37_79B9) ^ iy.wrapping_mul(0x85EB_CA6B) ^ octave.wrapping_mul(0xC2B2_AE35) ^ self.seed)
     }
 
     fn at(&self, x: u32, y: u32) -> f32 {

@@ -171,19 +171,15 @@ pub struct Noise3 {
 }
 
 impl Noise3 {
-    /// A lattice value in [0, 1), from an integer hash (lowbias32 by Chris Wellons).
+    /// A lattice value in [0, 1), from an integer hash.
     fn lattice(&self, i: [u32; 3], octave: u32) -> f32 {
-        let mut v = i[0].wrapping_mul(0x9E37_79B9)
-            ^ i[1].wrapping_mul(0x85EB_CA6B)
-            ^ i[2].wrapping_mul(0x27D4_EB2F)
-            ^ octave.wrapping_mul(0xC2B2_AE35)
-            ^ self.seed;
-        v ^= v >> 16;
-        v = v.wrapping_mul(0x7feb_352d);
-        v ^= v >> 15;
-        v = v.wrapping_mul(0x846c_a68b);
-        v ^= v >> 16;
-        (v >> 8) as f32 / (1u32 << 24) as f32
+        super::procedural::lattice_value(
+            i[0].wrapping_mul(0x9E37_79B9)
+                ^ i[1].wrapping_mul(0x85EB_CA6B)
+                ^ i[2].wrapping_mul(0x27D4_EB2F)
+                ^ octave.wrapping_mul(0xC2B2_AE35)
+                ^ self.seed,
+        )
     }
 
     pub fn at(&self, p: [f32; 3]) -> f32 {

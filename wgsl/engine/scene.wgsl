@@ -40,6 +40,7 @@ struct Light {
 
 struct Frame {
     view_proj: mat4x4<f32>,
+    // xyz: the camera's position; w: 1 for a perspective camera, 0 for an orthographic one.
     eye: vec4<f32>,
     ambient_light: vec4<f32>,
     light_count: vec4<u32>,

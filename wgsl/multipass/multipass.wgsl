@@ -130,10 +130,21 @@ fn fs_mirror(in: VertexOut) -> @location(0) vec4<f32> {
 @group(1) @binding(13) var environment_cube: texture_cube<f32>;
 @group(1) @binding(14) var environment_sampler: sampler;
 
+// The view ray that reaches `world`: from the eye point for a perspective camera; for an
+// orthographic one every ray is parallel, along the camera's forward axis, the direction that
+// the view-projection's x and y rows both ignore (their cross product points back to the camera).
+fn view_ray(world: vec3<f32>) -> vec3<f32> {
+    if frame.eye.w == 0.0 {
+        let m = frame.view_proj;
+        return -normalize(cross(vec3<f32>(m[0].x, m[1].x, m[2].x), vec3<f32>(m[0].y, m[1].y, m[2].y)));
+    }
+    return normalize(world - frame.eye.xyz);
+}
+
 @fragment
 fn fs_environment(in: VertexOut) -> @location(0) vec4<f32> {
     let surface = shade(in, vec4<f32>(1.0));
-    let r = reflect(normalize(in.world - frame.eye.xyz), normalize(in.normal));
+    let r = reflect(view_ray(in.world), normalize(in.normal));
     let environment = textureSample(environment_cube, environment_sampler, r);
     // The material's reflectivity rides in the spare w of its diffuse colour.
     let k = material.diffuse.w;

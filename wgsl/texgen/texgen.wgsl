@@ -74,7 +74,15 @@ fn texcoord(in: VertexOut) -> vec2<f32> {
     return c.xy / c.w;
 }
 
+// A cube read at level 0 through the sampler's filters (a cube without `cube_mips`).
 @fragment
 fn fs_cube(in: VertexOut) -> @location(0) vec4<f32> {
     return shade(in, textureSampleLevel(cube_texture, base_sampler, generated(in).xyz, 0.0));
+}
+
+// A cube with its mip chain (`cube_mips`): the sampler's mipmap filter, LOD clamps and
+// anisotropy over the chain, the level from the screen derivatives of the direction.
+@fragment
+fn fs_cube_mips(in: VertexOut) -> @location(0) vec4<f32> {
+    return shade(in, textureSample(cube_texture, base_sampler, generated(in).xyz));
 }

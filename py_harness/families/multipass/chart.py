@@ -12,8 +12,9 @@
   time, and the error against the analytic cube lookup.
 - Environment maps with cube mip chains (:mod:`.cube_mips`): a mirror sphere reflecting six
   checkerboards, smaller and smaller, by level-0, trilinear and anisotropic cube sampling of
-  six images, and level-0 and trilinear sampling of the same cube rendered every frame:
-  RMSE against the NumPy ray-traced ground truth and GPU time; and whether the driver filters
+  six images, level-0 and trilinear sampling of the same cube rendered every frame, and the
+  same six images as a `cube` texture read through texgen's `reflection_map` (level 0, and
+  with `cube_mips` by each sampler): RMSE against the NumPy ray-traced ground truth and GPU time; and whether the driver filters
   across the faces' edges (``cube seams``).
 - A dynamic impostor captured at angle 0 against the real object as the camera orbits away:
   FLIP, and the cost of the capture and billboard passes.
@@ -82,7 +83,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
     sphere_pixels = [64, 32] if quick else [256, 128, 64, 32, 16]
     total = (2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes)
-             + (len(cm.METHODS) + 2) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
+             + (2 * len(cm.METHODS) + 2) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
     try:
         with tqdm(total=total, desc="chart multipass", unit="render") as bar:
             # Mirrors.
@@ -146,10 +147,13 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
                         images.append(("environment map (dynamic)", metrics.linear_to_srgb8(lin)))
                     bar.update()
             # Cube mips: the mirror sphere minified until level 0 aliases.
+            work.mkdir(parents=True, exist_ok=True)
+            faces = cm.write_checker_faces(work)
             for px in sphere_pixels:
                 truth, mask = cm.ground_truth(px, k=8 if quick else 16)
                 for method, sc in [*((m, cm.sphere_scene(m, px)) for m in cm.METHODS),
-                                   *((f"dynamic {m}", cm.dynamic_sphere_scene(m, px)) for m in ("level 0", "trilinear"))]:
+                                   *((f"dynamic {m}", cm.dynamic_sphere_scene(m, px)) for m in ("level 0", "trilinear")),
+                                   *((f"reflection map {m}", cm.reflection_map_scene(m, px, faces)) for m in cm.METHODS)]:
                     lin, ms, st = _measure(renderer, sc, work, "env_mips", frames, repeats)
                     rows.append({"family": "environment mips", "method": method, "sweep": "sphere pixels", "value": px,
                                  "texels_per_pixel": cm.texels_per_pixel(px), "rmse": cm.rmse(lin, truth, mask), "gpu_ms": sum(ms.values()),

@@ -6,7 +6,9 @@ smaller until level-0 sampling aliases, by each cube filter:
 - ``trilinear``: a sampler with linear filters and mips, each face's chain made on the GPU;
 - ``anisotropic``: the same with ``max_anisotropy`` 16;
 - the same cube as walls round the sphere, rendered every frame (``dynamic_sphere_scene``),
-  at level 0 and with its chain made after the six passes.
+  at level 0 and with its chain made after the six passes;
+- the same six checkerboards as a ``cube`` texture read through texgen's ``reflection_map``
+  (``reflection_map_scene``): at level 0, and with ``cube_mips`` by each sampler.
 
 Also the faces' seams: whether the driver filters across a cube's face edges (seamless cube
 filtering), measured on a magnified sphere whose faces are single colours."""
@@ -57,6 +59,44 @@ def sphere_scene(method: str, pixels: int, face: int = 256, cells: int = 32, col
         "materials": {"shiny": {"shading": "unlit", "base_color": [0.2, 0.2, 0.2, 1.0], "environment": env}},
         "objects": [{"mesh": {"sphere": {"radius": 0.5, "segments": 128, "rings": 64}}, "material": "shiny"}],
     }
+
+
+def write_checker_faces(folder, face: int = 256, cells: int = 32, colours=FACE_COLOURS) -> list[str]:
+    """sphere_scene's six checkerboards as 8-bit PNG files in `folder` (linear values, exact in
+    8 bits: read them with `srgb: false`), the `faces` of a `cube` texture."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    j, i = np.mgrid[0:face, 0:face] // (face // cells)
+    even = ((i + j) % 2 == 0)[..., None]
+    paths = []
+    for k, (a, b) in enumerate(colours):
+        path = Path(folder) / f"checker_face{k}.png"
+        rgb = np.where(even, np.asarray(a), np.asarray(b))
+        Image.fromarray(np.rint(rgb * 255).astype(np.uint8)).save(path)
+        paths.append(str(path))
+    return paths
+
+
+# Texgen's cube read at level 0 (the texture without `cube_mips`): bilinear, as the environment's.
+LEVEL_0 = {"mag_filter": "linear", "min_filter": "linear"}
+
+
+def reflection_map_scene(method: str, pixels: int, faces: list[str]) -> dict:
+    """sphere_scene's mirror sphere drawn by texgen instead of the environment material: an
+    unlit sphere whose base texture is a `cube` texture of the six checkerboard files `faces`
+    (write_checker_faces) read through `reflection_map` coordinates, so the same ground truth
+    holds. `level 0`: the cube without `cube_mips`; the others with it and `method`'s sampler."""
+    sc = sphere_scene("level 0", pixels)
+    sky = {"cube": {"faces": list(faces)}, "srgb": False}
+    if method != "level 0":
+        sky["cube_mips"] = True
+    sc["textures"] = {"sky": sky}
+    sc["samplers"] = {"s": SAMPLERS.get(method, LEVEL_0)}
+    sc["materials"] = {"shiny": {"shading": "unlit", "base_color_texture": {
+        "texture": "sky", "sampler": "s", "coordinates": {"type": "reflection_map"}}}}
+    return sc
 
 
 # Each face's signed (major, sc, tc) axes: WebGPU's face selection (oracle._SC_TC).

@@ -139,6 +139,16 @@ impl Budget {
                 let format = formats.get(name).copied();
                 let bc1 = scene.textures.get(name).is_some_and(|t| t.compression == footprint_scene::Compression::Bc1)
                     || format.is_some_and(|f| f.texel_bytes().is_none());
+                // A cube's faces are stacked in `dims` (w × 6w); with mips each face has its own
+                // chain, made on the GPU one face at a time with its own scratch buffers.
+                let cube = scene.textures.get(name).is_some_and(|t| t.cube.is_some());
+                if cube && needs.mips {
+                    b.add(&at, &what, texture_bytes(w, w, true) * 6);
+                    if scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu) && w > 1 {
+                        b.add(&at, &format!("the buffers that make the mip chains of \"{name}\"'s faces on the GPU"), mipgen_scratch_bytes(w, w, 4) * 6);
+                    }
+                    continue;
+                }
                 b.add(
                     &at,
                     &what,

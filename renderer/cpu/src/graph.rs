@@ -8,7 +8,7 @@
 //! (render to texture) or `mirror_reflection` (stencil), both with the camera reflected in the
 //! mirror's plane and that plane as the near clip plane.
 
-use crate::plan::{ProjectionVariant, ShaderKey, TexgenVariant};
+use crate::plan::{CubeRead, ProjectionVariant, ShaderKey, TexgenVariant};
 use crate::prepare::Prepared;
 use footprint_scene::transform::camera_matrices;
 use footprint_scene::transform::object_matrix;
@@ -645,7 +645,7 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
             mirror: false,
             environment: false,
             texgen: TexgenVariant::Off,
-            cube: false,
+            cube: CubeRead::Off,
             volume: false,
             projection: ProjectionVariant::Off,
             view: OutputView::Shaded,

@@ -2,7 +2,7 @@
 //! only their textures and samplers, mips only where a sampler reads them, and one shader
 //! variant (`ShaderKey`) per distinct way of drawing.
 
-use footprint_scene::uses::{is_cube, reads_bake, texture_kind, uses_projection, uses_texgen};
+use footprint_scene::uses::{is_cube, reads_bake, reads_cube_mips, texture_kind, uses_projection, uses_texgen};
 use footprint_scene::*;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -29,8 +29,9 @@ pub struct ShaderKey {
     pub environment: bool,
     /// Which parts of texgen.wgsl the shader has.
     pub texgen: TexgenVariant,
-    /// The texture is a cube texture (texgen.wgsl's `fs_cube`).
-    pub cube: bool,
+    /// Whether the texture is a cube texture, and how it is read (texgen.wgsl's `fs_cube`,
+    /// `fs_cube_mips`).
+    pub cube: CubeRead,
     /// The texture is a 3D texture (wgsl/volume/volume.wgsl's entry points).
     pub volume: bool,
     /// Which parts of the projection shaders the shader has (the same for every pipeline of
@@ -80,7 +81,11 @@ impl ShaderKey {
             } else {
                 m.base_color_texture.as_ref().map_or(TexgenVariant::Off, |t| TexgenVariant::of(scene, t))
             },
-            cube: !own_pipeline && m.base_color_texture.as_ref().is_some_and(|t| is_cube(scene, &t.texture)),
+            cube: match m.base_color_texture.as_ref() {
+                Some(t) if !own_pipeline && reads_cube_mips(scene, t) => CubeRead::Mips,
+                Some(t) if !own_pipeline && is_cube(scene, &t.texture) => CubeRead::Level0,
+                _ => CubeRead::Off,
+            },
             volume: !own_pipeline
                 && m.base_color_texture.as_ref().is_some_and(|t| texture_kind(scene, &t.texture) == Some(TextureKind::Volume)),
             projection: if own_pipeline && m.stages.is_empty() {
@@ -134,9 +139,11 @@ impl ShaderKey {
             TexgenVariant::PerFragment => "+texgen_fragment",
             TexgenVariant::StageSlots => "+texgen_slots",
         });
-        if self.cube {
-            s.push_str("+cube");
-        }
+        s.push_str(match self.cube {
+            CubeRead::Off => "",
+            CubeRead::Level0 => "+cube",
+            CubeRead::Mips => "+cube_mips",
+        });
         if self.volume {
             s.push_str("+volume");
         }
@@ -151,6 +158,18 @@ impl ShaderKey {
         }
         s
     }
+}
+
+/// How a cube texture is read. Ordered as the variants are cached and listed in the stats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum CubeRead {
+    /// The texture is no cube.
+    Off,
+    /// At level 0, through the sampler's magnification and minification filters (`fs_cube`).
+    Level0,
+    /// Through the cube's mip chain as the sampler says (`fs_cube_mips`; the texture's
+    /// `cube_mips`).
+    Mips,
 }
 
 /// Which parts of texgen.wgsl a shader variant has. Ordered as the variants are cached and
@@ -236,7 +255,8 @@ impl Plan {
             for tu in m.base_color_texture.iter().chain(&m.textures) {
                 let needs: &mut TextureNeeds = textures.entry(tu.texture.clone()).or_default();
                 if let Some(s) = scene.samplers.get(&tu.sampler) {
-                    needs.mips |= s.reads_mips();
+                    // A cube has its chain only when it asks for one (`cube_mips`).
+                    needs.mips |= s.reads_mips() && (!is_cube(scene, &tu.texture) || reads_cube_mips(scene, tu));
                     needs.ripmap |= s.method == SamplerMethod::Ripmap;
                     needs.summed_area |= s.method == SamplerMethod::SummedArea;
                 }

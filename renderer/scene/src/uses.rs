@@ -21,6 +21,13 @@ pub fn is_cube(scene: &Scene, texture: &str) -> bool {
     scene.textures.get(texture).is_some_and(|t| t.cube.is_some())
 }
 
+/// Whether a cube texture use reads the cube's mip chain: the texture asks for one
+/// (`cube_mips`) and the use's sampler reads mips.
+pub fn reads_cube_mips(scene: &Scene, tu: &TextureUse) -> bool {
+    scene.textures.get(&tu.texture).is_some_and(|t| t.cube.is_some() && t.cube_mips)
+        && scene.samplers.get(&tu.sampler).is_some_and(Sampler::reads_mips)
+}
+
 /// Whether an environment map's cube has a mip chain: its own sampler reads mips.
 pub fn environment_mips(scene: &Scene, env: &Environment) -> bool {
     env.sampler.as_ref().and_then(|s| scene.samplers.get(s)).is_some_and(Sampler::reads_mips)

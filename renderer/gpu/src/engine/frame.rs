@@ -142,11 +142,11 @@ impl Engine {
             let how = scene.textures.get(name).map_or(Default::default(), |t| (t.mip_kernel, t.mip_generation));
             let bc1 = scene.textures.get(name).and_then(|t| (t.compression == Compression::Bc1).then(|| t.bc1_mode.unwrap_or_default()));
             let tint = scene.textures.get(name).is_some_and(|t| t.mip_tint);
-            let (key, reused, report) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1, tint)?;
+            let (key, reused, reports) = self.ensure_texture(name, &p.textures[name], needs.mips.then_some(how), bc1, tint)?;
             let mut record = self.textures[&key].record.clone();
             record["label"] = json!(name);
             ledger.add(record, reused);
-            if let Some(mut r) = report {
+            for mut r in reports {
                 r.generation["texture"] = json!(name);
                 if let Some(mut pass) = r.pass {
                     pass["texture"] = json!(name);
@@ -188,19 +188,17 @@ impl Engine {
         if r.graph.targets.iter().any(|t| t.mip_levels > 1) && self.techniques.multipass.dynamic_mips.is_none() {
             self.techniques.multipass.dynamic_mips = Some(crate::techniques::multipass::cube_mips::DynamicCubeMips::new(&self.gpu.device));
         }
-        // A static environment cube, made for each request (its faces are the request's).
+        // A static environment cube: built once per content of its faces, and cached as textures are.
         let environment = r.plan.materials.iter().filter_map(|n| scene.materials[n].environment.as_ref()).next();
         if let Some((env, EnvironmentSource::Static { faces })) = environment.map(|e| (e, &e.source)) {
             let first = &scene.textures[&faces[0]];
             let mips = footprint_scene::uses::environment_mips(scene, env).then_some((first.mip_kernel, first.mip_generation));
+            let srgb = p.textures[&faces[0]].srgb;
+            let contents: Vec<&str> = faces.iter().map(|f| p.textures[f].key.as_str()).collect();
+            let key = format!("environment:{}:srgb={srgb}:mips={mips:?}", contents.join("|"));
             let images: [&footprint_cpu::image::Rgba8; 6] = std::array::from_fn(|i| &*p.textures[&faces[i]].image);
-            let (texture, record, reports) = crate::techniques::multipass::cube_mips::upload_static_cube(
-                &self.gpu,
-                &mut self.techniques.mipgen,
-                images,
-                p.textures[&faces[0]].srgb,
-                mips,
-            )?;
+            let (key, reused, reports) =
+                self.ensure_cube(key, crate::techniques::multipass::cube_mips::CubeUse::Environment, images, srgb, mips)?;
             for mut report in reports {
                 report.generation["texture"] = json!("static environment cube");
                 if let Some(mut pass) = report.pass {
@@ -209,7 +207,7 @@ impl Engine {
                 }
                 keys.mip_made.push(report.generation);
             }
-            keys.environment_cube = Some((texture, record));
+            keys.environment_cube = Some((key, reused));
         }
         for name in &r.plan.samplers {
             let (key, reused) = self.ensure_sampler(&scene.samplers[name]);
@@ -620,12 +618,10 @@ impl Engine {
                     })
                 }
                 EnvironmentSource::Static { .. } => {
-                    let (tex, record) = keys.environment_cube.as_ref().expect("made with the textures");
-                    ledger.add(record.clone(), false);
-                    tex.create_view(&wgpu::TextureViewDescriptor {
-                        dimension: Some(wgpu::TextureViewDimension::Cube),
-                        ..Default::default()
-                    })
+                    let (key, reused) = keys.environment_cube.as_ref().expect("made with the textures");
+                    let cube = &self.textures[key];
+                    ledger.add(cube.record.clone(), *reused);
+                    cube.view.clone()
                 }
             };
             // The scene's sampler when the environment names one (listed with the scene's
@@ -987,8 +983,8 @@ struct TextureKeys {
     /// The `summed_area` (GPU) and `ripmap` (CPU) builds of the tables and atlases made for
     /// this request: once per texture, then cached, so never in a frame's time.
     table_passes: Vec<serde_json::Value>,
-    /// A static environment map's cube (and its record, listed where the bind group is made).
-    environment_cube: Option<(wgpu::Texture, serde_json::Value)>,
+    /// The static environment cube's key in the texture cache, and whether it was cached.
+    environment_cube: Option<(String, bool)>,
 }
 
 /// A request's meshes, instances and uniforms on the GPU.

@@ -12,13 +12,14 @@
 
 use crate::bind_layout::{entry, storage, texture, uniform, FILTERING_SAMPLER};
 use crate::device::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
+use crate::techniques::multipass::cube_mips;
 use crate::techniques::{filtering, Techniques};
 use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
 use crate::util::{buffer_record, texture_record, CachedTexture};
 use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
 use footprint_cpu::image;
 use footprint_cpu::mesh::Vertex;
-use footprint_cpu::plan::{Plan, ProjectionVariant, ShaderKey, TexgenVariant};
+use footprint_cpu::plan::{CubeRead, Plan, ProjectionVariant, ShaderKey, TexgenVariant};
 use footprint_cpu::prepare::{Phases, Prepared};
 use footprint_cpu::uniforms::{FrameUniform, InstanceData, MaterialUniform};
 use footprint_scene::error::{pointer_token, Failure, Problem};
@@ -38,7 +39,7 @@ fn entry_point(key: &ShaderKey) -> &'static str {
         OutputView::Texcoords => return "fs_texcoords",
         // The lod view measures a 2D base texture read with one texture and sampler, in the
         // level its method reads.
-        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube || key.volume) => {
+        OutputView::Lod if key.textured && !(key.stages || key.mirror || key.environment || key.cube != CubeRead::Off || key.volume) => {
             return filtering::lod_view_entry_point(key.method)
         }
         OutputView::Lod => return "fs_lod_none",
@@ -55,8 +56,10 @@ fn entry_point(key: &ShaderKey) -> &'static str {
     if !key.textured {
         return "fs_plain";
     }
-    if key.cube {
-        return "fs_cube";
+    match key.cube {
+        CubeRead::Off => {}
+        CubeRead::Level0 => return "fs_cube",
+        CubeRead::Mips => return "fs_cube_mips",
     }
     if key.volume {
         return crate::techniques::volume::entry_point(key.method);
@@ -339,12 +342,13 @@ impl Engine {
             });
             self.modules.insert(module_key, module);
         }
-        if group2 != Group2::None || key.cube {
+        let cube = key.cube != CubeRead::Off;
+        if group2 != Group2::None || cube {
             let state = self.techniques.projection.get_or_insert_with(|| crate::techniques::projection::State::new(&self.gpu.device));
-            self.extra_layouts.entry((group1, key.cube, group2)).or_insert_with(|| {
+            self.extra_layouts.entry((group1, cube, group2)).or_insert_with(|| {
                 let g1 = match group1 {
                     TextureGroup::None => None,
-                    _ if key.cube => Some(&state.cube_layout),
+                    _ if cube => Some(&state.cube_layout),
                     TextureGroup::Ripmap => Some(&self.techniques.filtering.rip_layout),
                     TextureGroup::SummedArea => Some(&self.techniques.filtering.sat_layout),
                     TextureGroup::Slots => Some(&self.techniques.multipass.stages_layout),
@@ -382,7 +386,7 @@ impl Engine {
         }
         let pipeline = self.gpu.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&label),
-            layout: Some(match (group1, key.cube, group2) {
+            layout: Some(match (group1, cube, group2) {
                 _ if key.stages && group2 == Group2::None => &self.techniques.multipass.stages_pipeline_layout,
                 _ if key.mirror => &self.textured_layout,
                 _ if key.environment => &self.techniques.multipass.environment_pipeline_layout,
@@ -465,27 +469,25 @@ impl Engine {
         mips: Option<(MipKernel, MipGeneration)>,
         bc1: Option<Bc1Mode>,
         tint: bool,
-    ) -> Result<(String, bool, Option<crate::util::MipReport>), Failure> {
+    ) -> Result<(String, bool, Vec<crate::util::MipReport>), Failure> {
         // The same file read as sRGB or as linear values is two different GPU textures.
         let mut key = format!("{}:srgb={}:mips={}:bc1={bc1:?}", t.key, t.srgb, mips.map_or("none".into(), |(k, g)| format!("{k:?}/{g:?}")));
         if tint {
             key.push_str(":mip_tint");
         }
         if self.textures.contains_key(&key) {
-            return Ok((key, true, None));
+            return Ok((key, true, Vec::new()));
         }
         if t.key.starts_with("cube:") {
-            let (texture, view, record) = crate::techniques::projection::upload_cube(&self.gpu, name, t);
-            self.textures.insert(key.clone(), CachedTexture { _texture: texture, view, record });
-            self.counters.textures_uploaded += 1;
-            return Ok((key, false, None));
+            let faces = cube_mips::stacked_faces(&t.image);
+            return self.ensure_cube(key, cube_mips::CubeUse::Texture, std::array::from_fn(|i| &faces[i]), t.srgb, mips);
         }
         if t.key.starts_with("volume:") {
             let up = crate::techniques::volume::upload(&self.gpu, &mut self.techniques.volume, name, t, mips)?;
             let view = up.texture.create_view(&wgpu::TextureViewDescriptor::default());
             self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record });
             self.counters.textures_uploaded += 1;
-            return Ok((key, false, up.report));
+            return Ok((key, false, up.report.into_iter().collect()));
         }
         use footprint_cpu::prepare::StoredTexels;
         let mut up = match (&t.stored, bc1) {
@@ -512,7 +514,28 @@ impl Engine {
         let view = up.texture.create_view(&wgpu::TextureViewDescriptor::default());
         self.textures.insert(key.clone(), CachedTexture { _texture: up.texture, view, record: up.record });
         self.counters.textures_uploaded += 1;
-        Ok((key, false, up.report))
+        Ok((key, false, up.report.into_iter().collect()))
+    }
+
+    /// A cube texture from six faces, with each face's chain when `mips` says how to make it,
+    /// unless a cube of the same faces is cached under `key` (the faces' content keys).
+    fn ensure_cube(
+        &mut self,
+        key: String,
+        what: cube_mips::CubeUse,
+        faces: [&image::Rgba8; 6],
+        srgb: bool,
+        mips: Option<(MipKernel, MipGeneration)>,
+    ) -> Result<(String, bool, Vec<crate::util::MipReport>), Failure> {
+        if self.textures.contains_key(&key) {
+            return Ok((key, true, Vec::new()));
+        }
+        let (texture, record, reports) = cube_mips::upload_cube(&self.gpu, &mut self.techniques.mipgen, what, faces, srgb, mips)?;
+        let view =
+            texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
+        self.textures.insert(key.clone(), CachedTexture { _texture: texture, view, record });
+        self.counters.textures_uploaded += 1;
+        Ok((key, false, reports))
     }
 
     /// The colour target and readback buffer for the size (and the depth target when `depth`),

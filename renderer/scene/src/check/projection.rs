@@ -28,6 +28,12 @@ pub fn check_texture_use(scene: &Scene, tu: &TextureUse) -> Vec<(String, String)
     if cube && scene.samplers.get(&tu.sampler).is_some_and(|s| s.method != SamplerMethod::Hardware) {
         p.push(("/sampler".into(), "a cube texture is read by the hardware method only".into()));
     }
+    // The chain is read with implicit derivatives, as the environment lookup is: no bias.
+    if scene.textures.get(&tu.texture).is_some_and(|t| t.cube.is_some() && t.cube_mips)
+        && scene.samplers.get(&tu.sampler).is_some_and(|s| s.lod_bias != 0.0)
+    {
+        p.push(("/sampler".into(), "a cube read through its mip chain (cube_mips) takes no lod_bias".into()));
+    }
     let per_vertex = matches!(
         tu.coordinates,
         TexCoordSource::Natural | TexCoordSource::Planar { .. } | TexCoordSource::ObjectLinear { .. } | TexCoordSource::EyeLinear { .. }

@@ -48,6 +48,9 @@ pub fn check_textures(s: &Scene, p: &mut Vec<Problem>) {
         if t.mip_tint && (t.cube.is_some() || t.baked.is_some()) {
             bad(format!("{at}/mip_tint"), "only a file or procedural texture has its mip levels tinted".into());
         }
+        if t.cube_mips && t.cube.is_none() {
+            bad(format!("{at}/cube_mips"), "applies only to a cube texture (\"cube\")".into());
+        }
         if t.cube.is_some() && t.compression != Compression::None {
             bad(format!("{at}/compression"), "cube textures are not compressed".into());
         }

@@ -41,6 +41,15 @@ pub struct Texture {
     /// A cube texture (six square faces), read with three-dimensional coordinates such as
     /// `reflection_map` and `normal_map`; instead of `file` and `procedural`.
     pub cube: Option<CubeTexture>,
+    /// With `cube`: give the cube a mip chain per face (made as `mip_kernel` and
+    /// `mip_generation` say, each face's chain as that face would get as a 2D texture) and read
+    /// it as the texture use's sampler says (its mipmap filter, LOD clamps and anisotropy, the
+    /// level from the screen derivatives of the generated direction), when that sampler reads
+    /// mips. Without it a cube is read at level 0 through the sampler's filters, as scenes
+    /// written before this field are (an opt-in, as `environment.sampler` is for environment
+    /// maps).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub cube_mips: bool,
     /// A map this scene's `bake` makes, baked by the renderer before the frame is drawn (as
     /// `footprint bake` would write it), instead of `file` and `procedural`. Read it through
     /// `uv_set` 1, the atlas coordinates. Stored sRGB-encoded in 8 bits (decoded to linear
@@ -255,8 +264,8 @@ pub enum BakedMap {
 
 /// A cube texture: six square faces in WebGPU's order +x, −x, +y, −y, +z, −z, either files of
 /// one size or the procedural direction gradient. Sampled at level 0 (no mips) through the
-/// texture use's sampler; an environment map's static faces can have mip chains instead
-/// (`environment.sampler`).
+/// texture use's sampler unless the texture asks for its chain (`cube_mips`); an environment
+/// map's static faces can have mip chains too (`environment.sampler`).
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum CubeTexture {

@@ -1,10 +1,11 @@
-//! A static environment cube with a mip chain per face: the six face images as the layers of
-//! one cube texture, each layer's levels made like a 2D texture's — by `mipgen`'s compute
-//! passes (one per face, on that layer alone) or by the CPU reference (`image::mips::mip_chain`)
-//! — so a face's chain is exactly the chain its image would get as a 2D texture. Faces are
-//! filtered on their own (clamp to edge at the face's border, as the 2D kernels do): a coarse
-//! level's texel at a cube edge does not average the neighbouring face's texels, which is
-//! where cube mip chains show seams.
+//! Cube textures from six face images, with a mip chain per face when asked: the static
+//! environment cube (`environment.sampler`) and a cube texture read through texgen
+//! (`cube_mips`). The faces are the layers of one cube texture, each layer's levels made like a
+//! 2D texture's — by `mipgen`'s compute passes (one per face, on that layer alone) or by the
+//! CPU reference (`image::mips::mip_chain`) — so a face's chain is exactly the chain its image
+//! would get as a 2D texture. Faces are filtered on their own (clamp to edge at the face's
+//! border, as the 2D kernels do): a coarse level's texel at a cube edge does not average the
+//! neighbouring face's texels, which is where cube mip chains show seams.
 //!
 //! A dynamic cube (rendered every frame into an rgba16float target) gets its chain from
 //! `wgsl/multipass/cube_mips.wgsl` after its six passes, every frame: one dispatch per level,
@@ -19,22 +20,36 @@ use footprint_scene::{MipGeneration, MipKernel};
 use serde_json::json;
 use std::time::Instant;
 
+/// What a cube texture is for: its label and role in the stats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CubeUse {
+    /// A material's `environment` with `static` faces.
+    Environment,
+    /// A `cube` texture read through generated coordinates.
+    Texture,
+}
+
 /// The six faces (+x, −x, +y, −y, +z, −z; square, one size, one colour space) as one cube
 /// texture, with every level when `mips` says how to make them. Returns the texture, its
 /// record for the stats and the report of each chain made (one per face).
-pub fn upload_static_cube(
+pub fn upload_cube(
     gpu: &Gpu,
     mipgen: &mut Option<MipGen>,
+    what: CubeUse,
     faces: [&Rgba8; 6],
     srgb: bool,
     mips: Option<(MipKernel, MipGeneration)>,
 ) -> Result<(wgpu::Texture, serde_json::Value, Vec<MipReport>), Failure> {
+    let (label, role) = match what {
+        CubeUse::Environment => ("static environment cube", "environment cube"),
+        CubeUse::Texture => ("cube texture", "cube texture"),
+    };
     let side = faces[0].width;
     let levels = if mips.is_some() { image::mips::mip_level_count(side, side) } else { 1 };
     let (method, fallback) = MipGen::method_for(&gpu.device, (side, side), PackedFormat::Rgba8, levels, mips.map(|(_, g)| g));
     let gpu_made = levels > 1 && method == Some(MipGeneration::Gpu);
     let desc = wgpu::TextureDescriptor {
-        label: Some("static environment cube"),
+        label: Some(label),
         size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: 6 },
         mip_level_count: levels,
         sample_count: 1,
@@ -85,12 +100,22 @@ pub fn upload_static_cube(
         }
         reports.push(report);
     }
-    let mut record = crate::util::texture_record("static environment cube", "environment cube", &desc);
+    let mut record = crate::util::texture_record(label, role, &desc);
+    if what == CubeUse::Texture {
+        record["layers"] = json!(6);
+    }
     if let (true, Some((kernel, _))) = (levels > 1, mips) {
         record["mip_kernel"] = json!(kernel);
         record["mip_generation"] = json!(method);
     }
     Ok((texture, record, reports))
+}
+
+/// A cube texture's six faces, which `prepare` stacks top to bottom in one image.
+pub fn stacked_faces(stacked: &Rgba8) -> [Rgba8; 6] {
+    let side = stacked.width;
+    let face = (4 * side * side) as usize;
+    std::array::from_fn(|i| Rgba8 { width: side, height: side, texels: stacked.texels[i * face..(i + 1) * face].to_vec() })
 }
 
 /// The WGSL of a dynamic cube's mip chain, compiled into the binary.
@@ -204,7 +229,7 @@ mod tests {
         let faces: [&Rgba8; 6] = std::array::from_fn(|i| &faces[i]);
         let mut mipgen = None;
         for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
-            let (tex, record, reports) = upload_static_cube(gpu, &mut mipgen, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
+            let (tex, record, reports) = upload_cube(gpu, &mut mipgen, CubeUse::Environment, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
             assert_eq!(record["mip_generation"], "gpu");
             assert_eq!(reports.len(), 6);
             for (layer, face) in (0u32..).zip(faces) {

@@ -204,18 +204,6 @@ impl State {
     }
 }
 
-/// Upload a cube texture (its six faces stacked in `t.image`) as a six-layer texture, level 0.
-pub fn upload_cube(gpu: &Gpu, label: &str, t: &PreparedTexture) -> (wgpu::Texture, wgpu::TextureView, serde_json::Value) {
-    let side = t.image.width;
-    let faces: Vec<&[u8]> = t.image.texels.chunks_exact((4 * side * side) as usize).collect();
-    let (texture, desc) = gpu.rgba8_layers(label, side, side, t.srgb, &faces);
-    let view =
-        texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
-    let mut record = texture_record(label, "cube texture", &desc);
-    record["layers"] = json!(6);
-    (texture, view, record)
-}
-
 /// What one frame's bind group 2 and depth passes hold.
 pub struct Frame {
     pub group: wgpu::BindGroup,

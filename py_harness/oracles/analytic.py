@@ -335,3 +335,63 @@ def intersect_triangle(o: np.ndarray, d: np.ndarray, a, b, c, *, bounded: bool =
     if bounded:
         ok &= (b1 >= 0) & (b2 >= 0) & (b1 + b2 <= 1)
     return np.where(ok, t, np.nan), b1, b2
+
+
+def read_obj(path) -> tuple[np.ndarray, np.ndarray]:
+    """The positions (N×3) and triangles (M×3 indices from 0) of a Wavefront OBJ file: its ``v``
+    lines and ``f`` lines (``i``, ``i/j``, ``i//k`` or ``i/j/k`` corners, negative indices from
+    the end, polygons fanned from their first corner); everything else is ignored."""
+    verts: list[list[float]] = []
+    tris: list[tuple[int, int, int]] = []
+    for line in open(path, encoding="utf-8"):
+        parts = line.split()
+        if not parts:
+            continue
+        if parts[0] == "v":
+            verts.append([float(x) for x in parts[1:4]])
+        elif parts[0] == "f":
+            idx = [int(c.split("/")[0]) for c in parts[1:]]
+            idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
+            tris += [(idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1)]
+    return np.asarray(verts, float), np.asarray(tris, int)
+
+
+def orthographic_surface_points(verts: np.ndarray, tris: np.ndarray, eye, target, up, ortho_height: float,
+                                width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest surface point of a triangle mesh (world coordinates) under each pixel centre
+    of an orthographic camera, by a z-buffer over the triangles: a ray from each pixel centre
+    along the view direction, barycentrics of the triangles whose screen bounding box holds it.
+    Returns (H×W×3 points, H×W mask of pixels that see the mesh)."""
+    eye, target, up = (np.asarray(x, float) for x in (eye, target, up))
+    fwd = normalize(target - eye)
+    right = normalize(np.cross(fwd, up))
+    upv = np.cross(right, fwd)
+    rel = verts - eye
+    sx, sy, depth = rel @ right, rel @ upv, rel @ fwd
+    half_w = ortho_height * width / height / 2
+    # Screen position in pixels (column, row) of each vertex; pixel centres at k + 0.5.
+    col = (sx + half_w) / (2 * half_w) * width
+    row = (ortho_height / 2 - sy) / ortho_height * height
+    zbuf = np.full((height, width), np.inf)
+    point = np.zeros((height, width, 3))
+    for a, b, c in tris:
+        cs, rs = col[[a, b, c]], row[[a, b, c]]
+        j0, j1 = max(int(np.ceil(cs.min() - 0.5)), 0), min(int(np.floor(cs.max() - 0.5)), width - 1)
+        i0, i1 = max(int(np.ceil(rs.min() - 0.5)), 0), min(int(np.floor(rs.max() - 0.5)), height - 1)
+        if j0 > j1 or i0 > i1:
+            continue
+        ii, jj = np.mgrid[i0:i1 + 1, j0:j1 + 1]
+        px, py = jj + 0.5, ii + 0.5
+        det = (cs[1] - cs[0]) * (rs[2] - rs[0]) - (cs[2] - cs[0]) * (rs[1] - rs[0])
+        if abs(det) < 1e-12:
+            continue
+        w1 = ((px - cs[0]) * (rs[2] - rs[0]) - (cs[2] - cs[0]) * (py - rs[0])) / det
+        w2 = ((cs[1] - cs[0]) * (py - rs[0]) - (px - cs[0]) * (rs[1] - rs[0])) / det
+        w0 = 1 - w1 - w2
+        inside = (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
+        z = w0 * depth[a] + w1 * depth[b] + w2 * depth[c]
+        near = inside & (z < zbuf[ii, jj])
+        if near.any():
+            zbuf[ii[near], jj[near]] = z[near]
+            point[ii[near], jj[near]] = (w0[near, None] * verts[a] + w1[near, None] * verts[b] + w2[near, None] * verts[c])
+    return point, np.isfinite(zbuf)

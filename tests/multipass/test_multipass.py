@@ -65,6 +65,22 @@ def test_dynamic_environment_map_reflects_the_box_as_the_analytic_cube_lookup(re
     assert mask.mean() > 0.2 and err.max() < 0.02, err.max()
 
 
+@pytest.mark.parametrize("source", ["static", "dynamic"])
+def test_an_orthographic_camera_reflects_parallel_view_rays(renderer, source):
+    """The orthographic camera's view rays are parallel (−z here), so the sphere reflects the
+    box as expected_environment's analytic lookup over nearly all of its disc, not only near
+    its centre. Measured over the 2000 pixels within 0.95 of the radius: 2.2% off the lookup (all
+    at the walls' edges, where the tessellated normals move an edge by a pixel); with rays from
+    the eye point, as perspective cameras have them, 14.6%."""
+    res = renderer.render(mp.environment_scene(source))
+    expected, _ = mp.expected_environment(64, 64)
+    ys, xs = np.mgrid[0:64, 0:64]
+    rr = (((xs + 0.5) / 64 - 0.5) * 1.2 / 0.5) ** 2 + ((0.5 - (ys + 0.5) / 64) * 1.2 / 0.5) ** 2
+    disc = rr < 0.9
+    wrong = np.abs(res.linear[..., :3] - expected).max(-1) > 0.1
+    assert disc.sum() == 2000 and wrong[disc].mean() < 0.05, wrong[disc].mean()
+
+
 def test_a_cube_face_that_sees_nothing_is_only_cleared(renderer):
     """With the +x wall alone, the −x face's frustum holds no object: its pass draws nothing
     (the layer is cleared to the background), the faces whose border the wall touches keep it,

@@ -203,3 +203,63 @@ def test_a_scene_without_them_lists_no_1d_or_3d_bytes(renderer):
     line["textures"]["tex"] = {"line": {"ramp": {"size": 8}}}
     roles = [(r.get("role"), r["bytes"]) for r in renderer.render(line, stats=True).stats["resources"]]
     assert ("1d texture", 32) in roles, roles
+
+
+# ---- Solid texturing of a real model: the Utah teapot (scenes/texture_types/teapot.obj)
+
+TEAPOT_PLANES = [[0.45, 0, 0, 0.5], [0, -0.45, 0, 0.5], [0, 0, 0.45, 0.5], [0, 0, 0, 1]]
+TEAPOT_CAMERA = {"projection": "orthographic", "eye": [1.5, 2.0, 3.0], "target": [0.05, 0.0, 0.0], "ortho_height": 1.8,
+                 "near": 0.5, "far": 10}
+TEAPOT_POSE = {"translation": [0.1, -0.05, 0.0], "rotation_euler_deg": [0.0, 35.0, 0.0]}
+
+
+def teapot_scene(npy: str, n: int) -> dict:
+    from py_harness.core.paths import SCENES_DIR
+    return {
+        "output": {"width": n, "height": n, "background": [0, 0, 0, 1]},
+        "camera": TEAPOT_CAMERA,
+        "textures": {"v": {"volume": {"npy": npy}, "srgb": False}},
+        "samplers": {"s": dict(LINEAR_NO_MIPS)},
+        "materials": {"m": {"shading": "unlit", "base_color_texture": {
+            "texture": "v", "sampler": "s", "coordinates": {"type": "object_linear", "planes": TEAPOT_PLANES}}}},
+        "objects": [{"mesh": {"obj": {"file": str(SCENES_DIR / "texture_types" / "teapot.obj")}}, "material": "m",
+                     "transform": TEAPOT_POSE}],
+    }
+
+
+def teapot_ground_truth(vol: np.ndarray, n: int):
+    """The volume at the object-space point each pixel centre sees (the committed OBJ read and
+    rasterised by NumPy, posed as TEAPOT_POSE says), and the pixels scored: on the teapot and
+    away from its silhouettes and depth steps (each 4-neighbour sees a point within two
+    pixels' width)."""
+    from py_harness.core.paths import SCENES_DIR
+    from py_harness.oracles import analytic
+    verts, tris = analytic.read_obj(SCENES_DIR / "texture_types" / "teapot.obj")
+    rot = analytic.euler_matrix(TEAPOT_POSE["rotation_euler_deg"])[:3, :3]
+    world = verts @ rot.T + np.asarray(TEAPOT_POSE["translation"])
+    cam = TEAPOT_CAMERA
+    points, hit = analytic.orthographic_surface_points(world, tris, cam["eye"], cam["target"], [0, 1, 0], cam["ortho_height"], n, n)
+    obj = (points - np.asarray(TEAPOT_POSE["translation"])) @ rot
+    stq = np.einsum("ij,hwj->hwi", np.asarray(TEAPOT_PLANES, float)[:3, :3], obj) + np.asarray(TEAPOT_PLANES, float)[:3, 3]
+    core = hit.copy()
+    step = 2 * cam["ortho_height"] / n
+    for axis in (0, 1):
+        for shift in (1, -1):
+            near = np.linalg.norm(points - np.roll(points, shift, axis), axis=-1) < step
+            core &= np.roll(hit, shift, axis) & near
+    return trilinear(vol, stq), hit, core
+
+
+# Measured (lavapipe, 128²): mean |error| 0.0014, p99 0.0043 over 4437 pixels (as on the sphere:
+# the hardware's 8-bit interpolation weights); the teapot's silhouette the same pixels exactly.
+# Bounds about twice that; a point read in world instead of object space is off by ~0.1.
+def test_solid_texture_on_the_teapot_matches_numpy(renderer, tmp_path, smooth_volume):
+    n = 128
+    npy = save_npy(tmp_path / "smooth.npy", smooth_volume)
+    img = renderer.render(teapot_scene(npy, n)).linear[..., :3]
+    truth, hit, core = teapot_ground_truth(smooth_volume.astype(np.float64), n)
+    err = np.abs(img - truth)[core]
+    print(f"teapot: {int(core.sum())} pixels, mean {err.mean():.5f}, p99 {np.percentile(err, 99):.5f}, "
+          f"silhouette agreement {np.mean((img.max(-1) > 0) == hit):.4f}")
+    assert core.sum() > 0.2 * n * n and np.mean((img.max(-1) > 0) == hit) > 0.998
+    assert err.mean() < 0.003 and np.percentile(err, 99) < 0.009, (err.mean(), np.percentile(err, 99))

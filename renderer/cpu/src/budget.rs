@@ -145,7 +145,11 @@ impl Budget {
                 if cube && needs.mips {
                     b.add(&at, &what, texture_bytes(w, w, true) * 6);
                     if scene.textures.get(name).is_some_and(|t| t.mip_generation == footprint_scene::MipGeneration::Gpu) && w > 1 {
-                        b.add(&at, &format!("the buffers that make the mip chains of \"{name}\"'s faces on the GPU"), mipgen_scratch_bytes(w, w, 4) * 6);
+                        b.add(
+                            &at,
+                            &format!("the buffers that make the mip chains of \"{name}\"'s faces on the GPU"),
+                            mipgen_scratch_bytes(w, w, 4) * 6,
+                        );
                     }
                     continue;
                 }

@@ -108,7 +108,12 @@ pub fn frame_uniform(scene: &Scene) -> FrameUniform {
     FrameUniform {
         view_proj: (proj * view).to_cols_array_2d(),
         // w: whether view rays leave the eye point (perspective) or run parallel (orthographic).
-        eye: [scene.camera.eye[0], scene.camera.eye[1], scene.camera.eye[2], if scene.camera.projection == Projection::Orthographic { 0.0 } else { 1.0 }],
+        eye: [
+            scene.camera.eye[0],
+            scene.camera.eye[1],
+            scene.camera.eye[2],
+            if scene.camera.projection == Projection::Orthographic { 0.0 } else { 1.0 },
+        ],
         ambient_light: [scene.ambient_light[0], scene.ambient_light[1], scene.ambient_light[2], 0.0],
         light_count: [scene.lights.len() as u32, 0, 0, 0],
         lights,

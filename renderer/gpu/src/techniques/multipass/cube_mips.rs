@@ -229,7 +229,8 @@ mod tests {
         let faces: [&Rgba8; 6] = std::array::from_fn(|i| &faces[i]);
         let mut mipgen = None;
         for kernel in [MipKernel::Box, MipKernel::Lanczos3] {
-            let (tex, record, reports) = upload_cube(gpu, &mut mipgen, CubeUse::Environment, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
+            let (tex, record, reports) =
+                upload_cube(gpu, &mut mipgen, CubeUse::Environment, faces, true, Some((kernel, MipGeneration::Gpu))).unwrap();
             assert_eq!(record["mip_generation"], "gpu");
             assert_eq!(reports.len(), 6);
             for (layer, face) in (0u32..).zip(faces) {

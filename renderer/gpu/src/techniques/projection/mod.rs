@@ -1,9 +1,9 @@
 //! Projective texturing and shadow maps on the GPU (the CPU side is `footprint_cpu::projection`):
 //! the shader parts a variant gets, bind group 2 (texgen's
 //! per-material uniform; projectors' textures, shadow maps, comparison samplers and matrices),
-//! cube textures, and the shadow maps' depth passes. Everything is made lazily, when a scene
-//! first needs it; a scene without generated coordinates, projectors or shadows touches none
-//! of it.
+//! the cube textures' bind group layout (`multipass::cube_mips` uploads them), and the shadow
+//! maps' depth passes. Everything is made lazily, when a scene first needs it; a scene without
+//! generated coordinates, projectors or shadows touches none of it.
 
 use crate::bind_layout::{entry, storage, texture, uniform, COMPARISON_SAMPLER, FILTERING_SAMPLER};
 use crate::device::Gpu;

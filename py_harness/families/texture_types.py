@@ -11,6 +11,8 @@
 - Sweep 2, slice spacing against footprint depth: a quad facing the camera cuts a W×W×D
   volume of stripes along r at a slant, so that one pixel's footprint spans k slices in r
   (k from ¼ to 16); the hardware's trilinear 3D chain against the `reference` method.
+- Error against time: each method of each sweep at its hardest point (2° of elevation; one
+  slice per pixel) with its main pass time, the reference's own time beside them.
 
 Errors and times are for the machine it runs on (lavapipe: the "GPU" is the CPU's cores);
 on a shared machine compare ratios from one run only.
@@ -35,6 +37,8 @@ LINE_METHODS = {
     "ewa": {"method": "ewa", "max_anisotropy": 16},
 }
 SLICES_PER_PIXEL = (0.25, 0.5, 0.75, 1, 1.5, 2, 3, 4, 8, 16)
+# The baseline every sweep's error is measured against (its own row has error 0 and its time).
+REFERENCE = {"method": "reference", "reference_samples": 16}
 
 
 def _ortho_quad(tex: dict, use: dict, sampler: dict, n: int = SIDE) -> dict:
@@ -100,7 +104,11 @@ def _error(a: np.ndarray, b: np.ndarray) -> float:
 def grazing_sweep(r: Renderer, elevations=ELEVATIONS_DEG) -> list[dict]:
     rows = []
     for el in elevations:
-        truth = r.render(grazing_scene(el, {"method": "reference", "reference_samples": 16})).linear
+        reference = grazing_scene(el, REFERENCE)
+        r.render(reference)  # warm
+        truth = r.render(reference, stats=True)
+        rows.append({"elevation_deg": el, "method": "reference", "error": 0.0, "main_ms": _main_ms(truth.stats)})
+        truth = truth.linear
         for name, s in LINE_METHODS.items():
             r.render(grazing_scene(el, s))  # warm: the first render of a method compiles its pipeline
             res = r.render(grazing_scene(el, s), stats=True)
@@ -137,7 +145,9 @@ def _stripes_volume(depth: int) -> Path:
 def slice_sweep(r: Renderer, ratios=SLICES_PER_PIXEL) -> list[dict]:
     rows = []
     for k in ratios:
-        truth = r.render(slice_scene(k, "reference")).linear
+        truth = r.render(slice_scene(k, "reference"), stats=True)
+        rows.append({"slices_per_pixel": k, "method": "reference", "error": 0.0, "main_ms": _main_ms(truth.stats)})
+        truth = truth.linear
         r.render(slice_scene(k, "hardware"))  # warm
         res = r.render(slice_scene(k, "hardware"), stats=True)
         rows.append({"slices_per_pixel": k, "method": "trilinear_3d", "error": _error(res.linear, truth), "main_ms": _main_ms(res.stats)})
@@ -171,13 +181,26 @@ def chart(result: dict, path: Path) -> None:
     a.set(xlabel="elevation (degrees)", ylabel="mean |error| vs reference", title="1D stripes at grazing angles")
     a.invert_xaxis()
     a.legend(fontsize=8)
-    rows = result["slice_spacing_3d"]
+    rows = [x for x in result["slice_spacing_3d"] if x["method"] == "trilinear_3d"]
     b.plot([x["slices_per_pixel"] for x in rows], [x["error"] for x in rows], marker="o", label="trilinear 3D chain")
     b.set(xscale="log", xlabel="slices per pixel of footprint depth", ylabel="mean |error| vs reference", title="3D slice spacing")
     b.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def error_time_points(result: dict) -> dict[str, list[dict]]:
+    """Each sweep's methods at its hardest point (the lowest elevation; the most slices per
+    pixel of the failure region, 1), as points of an error-against-time chart: label, family,
+    error and main pass time."""
+    low = min(x["elevation_deg"] for x in result["grazing_1d"])
+    one = min((x["slices_per_pixel"] for x in result["slice_spacing_3d"]), key=lambda k: abs(k - 1))
+    pick = {"1d": [x for x in result["grazing_1d"] if x["elevation_deg"] == low],
+            "3d": [x for x in result["slice_spacing_3d"] if x["slices_per_pixel"] == one]}
+    return {kind: [{"label": x["method"], "family": "reference" if x["method"] == "reference" else "hardware"
+                    if x["method"] in ("trilinear", "anisotropic_16", "trilinear_3d") else "shader",
+                    "error": x["error"], "time_ms": x["main_ms"]} for x in rows] for kind, rows in pick.items()}
 
 
 def summary(result: dict) -> str:
@@ -193,5 +216,5 @@ def summary(result: dict) -> str:
         lines.append(f"  {row['elevation_deg']:>3}° {row['method']:<19} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
     lines.append("3D slices per pixel of footprint depth (trilinear 3D chain against the reference):")
     for row in result["slice_spacing_3d"]:
-        lines.append(f"  {row['slices_per_pixel']:>5} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
+        lines.append(f"  {row['slices_per_pixel']:>5} {row['method']:<13} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
     return "\n".join(lines)

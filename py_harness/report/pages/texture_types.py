@@ -3,6 +3,7 @@ count, and the two sweeps (``py_harness.families.texture_types``)."""
 
 from __future__ import annotations
 
+from ...core import charts
 from ...families import texture_types
 from ..page import Page, PageSpec
 
@@ -22,8 +23,14 @@ def measure_texture_types(page: Page) -> None:
                                            "spans more slices along r")
     page.table(["elevation °", "method", "mean |error|", "main pass ms"],
                [[r["elevation_deg"], r["method"], r["error"], r["main_ms"]] for r in res["grazing_1d"]])
-    page.table(["slices per pixel", "mean |error|", "main pass ms"],
-               [[r["slices_per_pixel"], r["error"], r["main_ms"]] for r in res["slice_spacing_3d"]])
+    page.table(["slices per pixel", "method", "mean |error|", "main pass ms"],
+               [[r["slices_per_pixel"], r["method"], r["error"], r["main_ms"]] for r in res["slice_spacing_3d"]])
+    points = texture_types.error_time_points(res)
+    for kind, title in (("1d", "1D stripes at the lowest elevation"), ("3d", "3D slices: one slice per pixel")):
+        path = out / f"texture_types_error_time_{kind}.png"
+        front = charts.error_vs_time(points[kind], path, err_key="error", title=f"{title}: error against time",
+                                     time_label="main pass GPU time (ms, log scale)")
+        page.figure(path, f"mean |error| against the reference (y) and main pass time (x); Pareto front: {', '.join(front)}")
     page.data([out / "texture_types.json"])
 
 

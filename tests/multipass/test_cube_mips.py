@@ -189,7 +189,7 @@ def test_the_committed_reflection_map_scene_is_the_measured_one(renderer, faces)
     assert [np.asarray(Image.open(p)).tolist() for p in committed] == [np.asarray(Image.open(p)).tolist() for p in faces]
     res = renderer.render(scene, linear=True)
     rgb, mask = cm.ground_truth(96, k=8)
-    # Measured 0.038 RMSE (trilinear, 96²).
+    # Measured 0.038 RMSE (trilinear, 96², k = 8; against a k = 4 truth the same image scores 0.056).
     assert cm.rmse(res.linear, rgb, mask) < 0.06
 
 

@@ -1,9 +1,9 @@
 //! Projective texturing and shadow maps on the GPU (the CPU side is `footprint_cpu::projection`):
 //! the shader parts a variant gets, bind group 2 (texgen's
 //! per-material uniform; projectors' textures, shadow maps, comparison samplers and matrices),
-//! cube textures, and the shadow maps' depth passes. Everything is made lazily, when a scene
-//! first needs it; a scene without generated coordinates, projectors or shadows touches none
-//! of it.
+//! the cube textures' bind group layout (`multipass::cube_mips` uploads them), and the shadow
+//! maps' depth passes. Everything is made lazily, when a scene first needs it; a scene without
+//! generated coordinates, projectors or shadows touches none of it.
 
 use crate::bind_layout::{entry, storage, texture, uniform, COMPARISON_SAMPLER, FILTERING_SAMPLER};
 use crate::device::Gpu;
@@ -202,18 +202,6 @@ impl State {
             )
         })
     }
-}
-
-/// Upload a cube texture (its six faces stacked in `t.image`) as a six-layer texture, level 0.
-pub fn upload_cube(gpu: &Gpu, label: &str, t: &PreparedTexture) -> (wgpu::Texture, wgpu::TextureView, serde_json::Value) {
-    let side = t.image.width;
-    let faces: Vec<&[u8]> = t.image.texels.chunks_exact((4 * side * side) as usize).collect();
-    let (texture, desc) = gpu.rgba8_layers(label, side, side, t.srgb, &faces);
-    let view =
-        texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() });
-    let mut record = texture_record(label, "cube texture", &desc);
-    record["layers"] = json!(6);
-    (texture, view, record)
 }
 
 /// What one frame's bind group 2 and depth passes hold.

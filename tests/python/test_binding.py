@@ -203,29 +203,62 @@ def test_threads_take_turns_on_one_renderer(fp):
 
 
 CTRL_C = """
-import json, os, signal, sys, threading
+import json, os, signal, sys, threading, time
 import footprint
 # A job started in the background inherits SIGINT ignored, and Python then installs no handler.
 signal.signal(signal.SIGINT, signal.default_int_handler)
 r = footprint.Renderer()
+before = r.render(sys.argv[1]).png()  # warm: pipelines compiled
 scene = json.loads(open(sys.argv[1]).read())
-r.render(scene, base_dir=os.path.dirname(sys.argv[1]))  # warm: pipelines compiled
-scene["output"]["width"] = scene["output"]["height"] = 1024
-threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+scene["output"]["width"] = scene["output"]["height"] = 256
+start = r.frames_drawn
+
+def ctrl_c():
+    # Once the long call has drawn a frame: a real SIGINT, as a terminal's Ctrl-C sends.
+    while r.frames_drawn == start:
+        time.sleep(0.001)
+    os.kill(os.getpid(), signal.SIGINT)
+
+threading.Thread(target=ctrl_c, daemon=True).start()
 try:
-    r.render(scene, base_dir=os.path.dirname(sys.argv[1]), frames=60)
-except KeyboardInterrupt:
-    print("interrupted")
-print(r.render(sys.argv[1]).srgb.shape)
+    r.render(scene, base_dir=os.path.dirname(sys.argv[1]), frames=1000)
+    print("not interrupted")
+except KeyboardInterrupt as e:
+    print("interrupted", getattr(e, "frames_drawn", None), r.frames_drawn - start)
+print(r.render(sys.argv[1]).png() == before)
 """
 
 
-def test_ctrl_c_raises_keyboard_interrupt_after_the_frame():
+def test_ctrl_c_stops_a_long_render_after_the_current_frame():
+    """Ctrl-C during a 1000-frame call raises KeyboardInterrupt once the frame in progress is
+    done: the exception and the renderer's count say a few frames were drawn, not 1000 (Python's
+    own check after the call would come only after all of them). The renderer renders on."""
     # In an interpreter of its own: the suite's process has run Ray, threads and signal handlers
     # of other tests by the time this runs, and the fresh-clone CI run never saw the interrupt there.
-    cp = subprocess.run([sys.executable, "-c", CTRL_C, str(GRAVEL)], capture_output=True, text=True, timeout=120)
+    cp = subprocess.run([sys.executable, "-c", CTRL_C, str(GRAVEL)], capture_output=True, text=True, timeout=300)
     assert cp.returncode == 0, cp.stderr
-    assert cp.stdout.split("\n")[:2] == ["interrupted", "(384, 384, 4)"], cp.stdout + cp.stderr
+    lines = cp.stdout.split("\n")
+    assert lines[0].startswith("interrupted ") and lines[1] == "True", cp.stdout + cp.stderr
+    _, in_exception, counted = lines[0].split()
+    # The signal came after the first frame; the frame in progress then finished.
+    assert in_exception == counted and 1 <= int(counted) < 100, cp.stdout
+
+
+def test_a_panic_is_an_internal_error_and_the_renderer_renders_on(fp):
+    """A Rust panic inside the engine's frame loop (the test-only hook: the same guarded call as
+    every render) raises InternalError; the interpreter lives on, the panicked engine is dropped
+    and the next render, on a fresh device, gives the same bytes."""
+    fp.render(GRAVEL)
+    before = fp.render(GRAVEL, stats=True)
+    with pytest.raises(footprint.InternalError, match="after frame 1"):
+        fp._panic_for_tests(GRAVEL, after_frame=1, frames=3)
+    after = fp.render(GRAVEL, stats=True)
+    assert after.png() == before.png()
+    # The engine counts its frames: a fresh one has drawn only this call's.
+    assert before.stats["engine"]["frames"] > 1 and after.stats["engine"]["frames"] == 1
+    with pytest.raises(footprint.InternalError):  # and again: the lock was not poisoned
+        fp._panic_for_tests(GRAVEL)
+    assert fp.render(GRAVEL).png() == before.png()
 
 
 def test_compare_shows_two_images_and_their_flip_map(fp):

@@ -8,7 +8,8 @@
     r.texture("photo", array)                              # scenes name it {"array": "photo"}
 
 A :class:`Renderer` holds one device and all of the engine's caches, as ``footprint serve``
-does; nothing is written to disk. The GIL is released while a frame renders.
+does; nothing is written to disk. The GIL is released while a frame renders, and Ctrl-C
+stops a render after the frame in progress.
 """
 
 from __future__ import annotations
@@ -105,8 +106,24 @@ class Renderer:
 
         Raises :class:`SceneError` for bad input (``.problems``: (JSON pointer, message)
         pairs), :class:`GpuError` for device failures (the next call gets a fresh device),
-        :class:`InternalError` for a bug; ``KeyboardInterrupt`` after the frame when Ctrl-C
-        came during it."""
+        :class:`InternalError` for a bug; ``KeyboardInterrupt`` when Ctrl-C came during the
+        call, once the frame in progress is done (its ``frames_drawn``: the call's frames
+        drawn by then)."""
+        return self._render(scene, base_dir=base_dir, frames=frames, linear=linear, stats=stats)
+
+    @property
+    def frames_drawn(self) -> int:
+        """Frames this renderer has drawn over all its calls, each counted once it is done;
+        another thread may read it while a call renders (a progress count)."""
+        return self._engine.frames_drawn
+
+    def _panic_for_tests(self, scene: Scene, *, after_frame: int = 1, frames: int = 2) -> None:
+        """For tests only: render ``scene`` with a Rust panic inside the engine's frame loop
+        after frame ``after_frame``, to check that a panic is an :class:`InternalError`, the
+        device is dropped and the next call renders on a fresh one."""
+        self._render(scene, base_dir=None, frames=frames, linear=False, stats=False, panic_after_frame=after_frame)
+
+    def _render(self, scene: Scene, *, base_dir, frames, linear, stats, panic_after_frame=None) -> RenderResult:
         arrays: dict[str, tuple[np.ndarray, bool]] = {}
         kwargs: dict[str, Any]
         if isinstance(scene, Mapping):
@@ -124,6 +141,7 @@ class Renderer:
             frames=int(frames),
             linear=bool(linear),
             stats=bool(stats),
+            panic_after_frame=panic_after_frame,
         )
         return RenderResult(srgb, lin, st)
 

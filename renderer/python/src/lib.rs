@@ -17,7 +17,9 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 use textures::ArrayTexture;
 
@@ -51,11 +53,21 @@ struct State {
 #[pyclass(frozen, module = "footprint._footprint")]
 struct Engine {
     state: Mutex<State>,
+    /// Frames drawn by this renderer, counted as each is done: another thread reads it while a
+    /// call renders, without waiting for the call's lock.
+    frames_drawn: AtomicU64,
 }
 
 /// What a render gives back to Python: the sRGB image, the linear image if asked, the stats
 /// if asked.
 type Frame = (Vec<u8>, (usize, usize), Option<Vec<f32>>, Option<serde_json::Value>);
+
+/// How a render call ended, carried out of the GIL-free section.
+enum Outcome {
+    Drawn(Frame),
+    /// Python's signal check raised (Ctrl-C) after this many of the call's frames.
+    Interrupted(PyErr, u32),
+}
 
 /// The sRGB image, the linear one if asked for, the stats dict if asked for, as Python sees them.
 type Images<'py> = (Bound<'py, PyArray3<u8>>, Option<Bound<'py, PyArray3<f32>>>, Option<Bound<'py, PyAny>>);
@@ -66,6 +78,25 @@ impl Engine {
         // state; its engine was dropped.
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
+
+    /// `work` on the state, as every call that reaches the engine runs (with the GIL released):
+    /// a failure drops the engine when the device may be broken; a panic is caught, drops the
+    /// engine (its state is unknown) and becomes `Caught::Panic`, and the lock stays usable.
+    fn guarded<T>(&self, work: impl FnOnce(&mut State) -> Result<T, Failure>) -> Result<T, Caught> {
+        let mut state = self.lock();
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&mut state))) {
+            Ok(r) => {
+                if let Err(f) = &r {
+                    state.session.after_failure(f);
+                }
+                r.map_err(Caught::Failure)
+            }
+            Err(panic) => {
+                state.session.drop_engine();
+                Err(Caught::Panic(panic_message(panic)))
+            }
+        }
+    }
 }
 
 #[pymethods]
@@ -73,21 +104,34 @@ impl Engine {
     #[new]
     #[pyo3(signature = (adapter=None))]
     fn new(adapter: Option<String>) -> Engine {
-        Engine { state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }) }
+        Engine {
+            state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }),
+            frames_drawn: AtomicU64::new(0),
+        }
+    }
+
+    /// Frames this renderer has drawn, over all calls, each counted once it is done.
+    #[getter]
+    fn frames_drawn(&self) -> u64 {
+        self.frames_drawn.load(Ordering::Relaxed)
     }
 
     /// Register `array` as the texture `name` (scenes name it with `{"array": name}`).
     fn texture(&self, py: Python<'_>, name: String, array: &Bound<'_, PyAny>, srgb: bool) -> PyResult<()> {
         let texture = textures::from_array(array, srgb).map_err(|e| bad_array(py, &name, e))?;
-        self.lock().registered.insert(name, texture);
+        // The lock is taken without the GIL: a render holding it takes the GIL between frames.
+        py.detach(|| self.lock().registered.insert(name, texture));
         Ok(())
     }
 
     /// Render a scene: `path` (a file; relative paths from its folder unless `base_dir` is
     /// given) or `text` (JSON; relative paths from `base_dir`, default the working folder), with
     /// `arrays` the call's own textures by name. Returns (srgb, linear or None, stats dict or
-    /// None).
-    #[pyo3(signature = (*, path=None, text=None, name, base_dir, arrays, frames, linear, stats))]
+    /// None). Between frames, with the GIL taken for a moment, Python's signal check runs:
+    /// Ctrl-C stops the call after the frame in progress, with its exception's `frames_drawn`.
+    /// `panic_after_frame` is for tests only: a panic there, inside the engine's frame loop,
+    /// exercises the recovery every call has (`Renderer._panic_for_tests`).
+    #[pyo3(signature = (*, path=None, text=None, name, base_dir, arrays, frames, linear, stats, panic_after_frame=None))]
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,
@@ -100,15 +144,14 @@ impl Engine {
         frames: u32,
         linear: bool,
         stats: bool,
+        panic_after_frame: Option<u32>,
     ) -> PyResult<Images<'py>> {
         let mut call = HashMap::new();
         for (key, (array, srgb)) in &arrays {
             call.insert(key.clone(), textures::from_array(array, *srgb).map_err(|e| bad_array(py, key, e))?);
         }
         let outcome = py.detach(|| {
-            let mut state = self.lock();
-            let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                let state = &mut *state;
+            self.guarded(|state| {
                 let text = match (path, text) {
                     (Some(path), None) => {
                         let (name, text, folder) = read_scene_file(&path)?;
@@ -117,29 +160,51 @@ impl Engine {
                     (None, Some(text)) => (name, text, base_dir.unwrap_or_else(|| PathBuf::from("."))),
                     _ => return Err(Failure::Device("render takes a path or a text".into())),
                 };
-                render_frame(state, text, &call, frames, linear, stats)
-            }));
-            match caught {
-                Ok(r) => {
-                    if let Err(f) = &r {
-                        state.session.after_failure(f);
+                let mut interrupted = None;
+                let mut after_frame = |n: u32| {
+                    self.frames_drawn.fetch_add(1, Ordering::Relaxed);
+                    if panic_after_frame == Some(n) {
+                        panic!("a panic asked for after frame {n} (Renderer._panic_for_tests)");
                     }
-                    r.map_err(Caught::Failure)
-                }
-                Err(panic) => {
-                    state.session.drop_engine();
-                    Err(Caught::Panic(panic_message(panic)))
-                }
-            }
+                    match Python::attach(|py| py.check_signals()) {
+                        Ok(()) => ControlFlow::Continue(()),
+                        Err(e) => {
+                            interrupted = Some((e, n));
+                            ControlFlow::Break(())
+                        }
+                    }
+                };
+                let frame = render_frame(state, text, &call, frames, linear, stats, &mut after_frame)?;
+                Ok(match frame {
+                    Some(frame) => Outcome::Drawn(frame),
+                    None => {
+                        let (e, n) = interrupted.expect("the engine stops only when the watcher says so");
+                        Outcome::Interrupted(e, n)
+                    }
+                })
+            })
         });
-        // Ctrl-C while the frame rendered: the frame is done; raise KeyboardInterrupt now.
+        let (srgb, (h, w), lin, st) = match outcome.map_err(|c| c.into_py_err(py))? {
+            Outcome::Drawn(frame) => frame,
+            Outcome::Interrupted(e, drawn) => return Err(stopped(py, e, drawn, frames)),
+        };
+        // Ctrl-C during the last frame or the readback: the frame is done; raise now.
         py.check_signals()?;
-        let (srgb, (h, w), lin, st) = outcome.map_err(|c| c.into_py_err(py))?;
         let srgb = PyArray1::from_vec(py, srgb).reshape([h, w, 4])?;
         let lin = lin.map(|v| PyArray1::from_vec(py, v).reshape([h, w, 4])).transpose()?;
         let st = st.map(|v| to_python(py, &v)).transpose()?;
         Ok((srgb, lin, st))
     }
+}
+
+/// The signal check's exception (KeyboardInterrupt for Ctrl-C) of a call stopped after
+/// `drawn` of its `frames` frames: it carries `frames_drawn` and says so in a note.
+fn stopped(py: Python<'_>, err: PyErr, drawn: u32, frames: u32) -> PyErr {
+    let value = err.value(py);
+    // Setting an attribute or a note on a fresh exception instance cannot fail.
+    let _ = value.setattr("frames_drawn", drawn);
+    let _ = value.call_method1("add_note", (format!("footprint: the render stopped after frame {drawn} of {frames}"),));
+    err
 }
 
 /// The scene file's text, name and folder, read as the program reads it.
@@ -152,7 +217,8 @@ fn read_scene_file(path: &std::path::Path) -> Result<(String, String, PathBuf), 
 }
 
 /// Read, check and render one scene with the session's engine, as `footprint serve` does,
-/// array textures put in place of the placeholders `textures::substitute` made.
+/// array textures put in place of the placeholders `textures::substitute` made; `None` when
+/// `after_frame` stopped it.
 fn render_frame(
     state: &mut State,
     (name, text, base_dir): (String, String, PathBuf),
@@ -160,7 +226,8 @@ fn render_frame(
     frames: u32,
     linear: bool,
     want_stats: bool,
-) -> Result<Frame, Failure> {
+    after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
+) -> Result<Option<Frame>, Failure> {
     let mut phases = Phases::default();
     let (text, placed) = textures::substitute(&name, text, call, &state.registered)?;
     let source = SceneSource::Inline { text, base_dir, name };
@@ -171,12 +238,14 @@ fn render_frame(
         return Err(Failure::bad(&name, "", format!("frames={frames} is outside 1..={}", footprint_scene::limits::MAX_FRAMES)));
     }
     let engine = state.session.engine(&mut phases)?;
-    let frame = engine.render(&name, &prepared, &mut phases, frames)?;
+    let Some(frame) = engine.render_watched(&name, &prepared, &mut phases, frames, after_frame)? else {
+        return Ok(None);
+    };
     let srgb = phases.time("encode", || output::picture_rgba8(prepared.scene.output.view, &frame.half));
     let size = (frame.height as usize, frame.width as usize);
     let linear = linear.then(|| frame.linear());
     let stats = want_stats.then(|| job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases));
-    Ok((srgb, size, linear, stats))
+    Ok(Some((srgb, size, linear, stats)))
 }
 
 /// The stats as the Python objects `json.loads` makes of their JSON text (the same dict, keys in

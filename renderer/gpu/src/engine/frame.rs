@@ -20,12 +20,20 @@ use footprint_scene::error::Failure;
 use footprint_scene::*;
 use serde_json::json;
 use std::collections::BTreeMap;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 impl Engine {
     /// A request's phases in order; each phase's method says what it makes. The stats ledger
     /// lists resources in the order the phases add them.
-    pub(super) fn render_frames(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
+    pub(super) fn render_frames(
+        &mut self,
+        file: &str,
+        p: &Prepared,
+        phases: &mut Phases,
+        frames: u32,
+        after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
+    ) -> Result<Option<Rendered>, Failure> {
         // Supersampling draws each sample with the samplers' LOD bias lowered (aa::sample_scene).
         let sample_scene = crate::techniques::antialiasing::sample_scene(&p.scene);
         let scene = sample_scene.as_ref().unwrap_or(&p.scene);
@@ -79,7 +87,15 @@ impl Engine {
             first_timed: r.frames - timed,
             align: device.limits().min_uniform_buffer_offset_alignment as u64,
         };
-        let frame_wall_ms = phases.time("render", || self.draw_frames(&r, &resources))?;
+        let frame_wall_ms = match phases.time("render", || self.draw_frames(&r, &resources, after_frame))? {
+            Ok(ms) => ms,
+            Err(drawn) => {
+                // Stopped by the front end: its frames were drawn, nothing is read back.
+                self.counters.frames += drawn as u64;
+                self.gpu.take_errors()?;
+                return Ok(None);
+            }
+        };
         let half = phases.time("readback", || self.read_image(&r))?;
         let timings = Timings {
             frame_wall_ms,
@@ -130,7 +146,7 @@ impl Engine {
             // The depth passes' pipelines (one per slope-scaled bias), beside the main pass's.
             stats["depth_pipelines_compiled"] = json!(depth_compiled);
         }
-        Ok(Rendered { width: r.width, height: r.height, half, stats })
+        Ok(Some(Rendered { width: r.width, height: r.height, half, stats }))
     }
 
     /// Textures (with their mip chains, rip-maps and summed-area tables) and samplers: from
@@ -720,26 +736,58 @@ impl Engine {
     }
 
     /// The request's `frames` frames, each encoded, submitted and waited for (their wall
-    /// times returned), then the colour target and the timestamps copied for reading back.
-    fn draw_frames(&self, r: &Request, resources: &FrameResources) -> Result<Vec<f64>, Failure> {
+    /// times returned), `after_frame` called after each; the last frame's submission also
+    /// copies the colour target and the timestamps for reading back, so that the request waits
+    /// for the GPU once a frame. `Err(n)`: `after_frame` stopped the request after frame `n`.
+    fn draw_frames(
+        &self,
+        r: &Request,
+        resources: &FrameResources,
+        after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
+    ) -> Result<Result<Vec<f64>, u32>, Failure> {
         let device = &self.gpu.device;
         let mut frame_wall_ms = Vec::with_capacity(r.frames as usize);
         for f in 0..r.frames {
+            let last = f + 1 == r.frames;
             let t = Instant::now();
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
             self.encode_frame(r, resources, f, &mut encoder);
-            self.gpu.queue.submit([encoder.finish()]);
-            // SMAA resolves in the crate's own submission, after the main pass's.
-            if let (Some(i), Some(t)) = (r.posts.iter().position(|&p| p == Post::Smaa), resources.aa_targets) {
-                let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
-                let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
-                t.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
+            let smaa = r.posts.iter().position(|&p| p == Post::Smaa).zip(resources.aa_targets);
+            match smaa {
+                None if last => {
+                    self.encode_readback(r, resources, &mut encoder);
+                    self.gpu.queue.submit([encoder.finish()]);
+                }
+                None => {
+                    self.gpu.queue.submit([encoder.finish()]);
+                }
+                Some((i, t)) => {
+                    self.gpu.queue.submit([encoder.finish()]);
+                    // SMAA resolves in the crate's own submission, after the main pass's; the
+                    // copy for reading back follows it in one more.
+                    let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
+                    let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
+                    t.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
+                    if last {
+                        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+                        self.encode_readback(r, resources, &mut encoder);
+                        self.gpu.queue.submit([encoder.finish()]);
+                    }
+                }
             }
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
             frame_wall_ms.push(t.elapsed().as_secs_f64() * 1000.0);
+            if after_frame(f + 1).is_break() {
+                return Ok(Err(f + 1));
+            }
         }
+        self.gpu.take_errors()?;
+        Ok(Ok(frame_wall_ms))
+    }
+
+    /// The copy of the colour target into the readback buffer, and the timestamps' resolve.
+    fn encode_readback(&self, r: &Request, resources: &FrameResources, encoder: &mut wgpu::CommandEncoder) {
         let targets = &self.targets[&(r.width, r.height)];
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &targets.colour,
@@ -758,12 +806,8 @@ impl Engine {
             wgpu::Extent3d { width: r.width, height: r.height, depth_or_array_layers: 1 },
         );
         for q in [resources.queries, resources.shadow_queries].into_iter().flatten() {
-            q.resolve(&mut encoder);
+            q.resolve(encoder);
         }
-        self.gpu.queue.submit([encoder.finish()]);
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
-        self.gpu.take_errors()?;
-        Ok(frame_wall_ms)
     }
 
     /// Frame `f`'s commands: the shadow depth passes, the graph's passes, then the

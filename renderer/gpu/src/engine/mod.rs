@@ -26,6 +26,7 @@ use footprint_scene::*;
 use serde_json::json;
 use shader::{scene_shader_source, scene_shader_source_for};
 use std::collections::HashMap;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 mod frame;
@@ -728,10 +729,26 @@ impl Engine {
     /// failed next on the dead device); every later request on this engine fails the same
     /// way, so a service drops the engine and makes a new one.
     pub fn render(&mut self, file: &str, p: &Prepared, phases: &mut Phases, frames: u32) -> Result<Rendered, Failure> {
+        let drawn = self.render_watched(file, p, phases, frames, &mut |_| ControlFlow::Continue(()))?;
+        Ok(drawn.expect("a watcher that never stops"))
+    }
+
+    /// `render`, handing control to `after_frame(n)` after the request's `n`th frame (each
+    /// frame drawn and waited for): a front end checks there whether its caller wants to stop
+    /// (the Python binding: Ctrl-C). `Break` ends the request before its next frame, with
+    /// nothing read back: `Ok(None)`.
+    pub fn render_watched(
+        &mut self,
+        file: &str,
+        p: &Prepared,
+        phases: &mut Phases,
+        frames: u32,
+        after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
+    ) -> Result<Option<Rendered>, Failure> {
         if let Some(lost) = self.gpu.lost() {
             return Err(lost);
         }
-        let r = self.render_frames(file, p, phases, frames);
+        let r = self.render_frames(file, p, phases, frames, after_frame);
         match self.gpu.lost() {
             Some(lost) => Err(lost),
             None => r,

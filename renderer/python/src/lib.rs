@@ -104,10 +104,7 @@ impl Engine {
     #[new]
     #[pyo3(signature = (adapter=None))]
     fn new(adapter: Option<String>) -> Engine {
-        Engine {
-            state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }),
-            frames_drawn: AtomicU64::new(0),
-        }
+        Engine { state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }), frames_drawn: AtomicU64::new(0) }
     }
 
     /// Frames this renderer has drawn, over all calls, each counted once it is done.

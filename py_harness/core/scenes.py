@@ -201,6 +201,27 @@ DELETE = object()
 """Use as a value in :func:`variant` to remove a field."""
 
 
+_ATOMS = (str, int, float, bool, type(None))
+
+
+def copy_scene(scene: Mapping) -> dict:
+    """A deep copy of a scene: its dicts and lists copied level by level, strings and numbers
+    shared (they are immutable), anything else (a NumPy array texture) through
+    ``copy.deepcopy``. The same copy as ``copy.deepcopy``, without its memo of every object
+    visited, which is most of its cost on a scene's JSON; a sweep makes one per variant."""
+
+    def c(v: Any) -> Any:
+        if isinstance(v, _ATOMS):
+            return v
+        if type(v) is dict:
+            return {k: c(x) for k, x in v.items()}
+        if type(v) is list:
+            return [c(x) for x in v]
+        return copy.deepcopy(v)
+
+    return c(dict(scene))
+
+
 def variant(scene: Mapping, pointers: Mapping[str, Any] | None = None, /, **overrides: Any) -> dict:
     """A deep copy of ``scene`` with values replaced.
 
@@ -208,7 +229,7 @@ def variant(scene: Mapping, pointers: Mapping[str, Any] | None = None, /, **over
     are the same with ``__`` for ``/`` (``output__width=64``). A value of :data:`DELETE`
     removes the field.
     """
-    out = copy.deepcopy(dict(scene))
+    out = copy_scene(scene)
     items = list((pointers or {}).items())
     items += [("/" + "/".join(k.split("__")), v) for k, v in overrides.items()]
     for ptr, value in items:

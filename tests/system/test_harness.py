@@ -33,6 +33,18 @@ def test_pointers_and_variants():
     assert s["objects"][1]["material"] == "c"
 
 
+def test_a_variant_shares_nothing_mutable_with_its_scene():
+    """variant's copy is as deep as copy.deepcopy's: dicts, lists, arrays and what tuples
+    hold are the copy's own."""
+    s = {"textures": {"t": {"array": np.zeros((2, 2))}}, "objects": [{"m": [1, 2]}], "pair": (1, [2])}
+    v = variant(s)
+    assert v["objects"] == s["objects"] and v["pair"] == s["pair"]
+    v["objects"][0]["m"].append(3)
+    v["textures"]["t"]["array"][0, 0] = 1
+    v["pair"][1].append(3)
+    assert s["objects"] == [{"m": [1, 2]}] and s["textures"]["t"]["array"][0, 0] == 0 and s["pair"] == (1, [2])
+
+
 def test_list_scenes_and_absolutize(tmp_path):
     (tmp_path / "textures").mkdir()
     (tmp_path / "topic").mkdir()

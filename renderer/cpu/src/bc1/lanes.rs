@@ -1,17 +1,27 @@
 //! The fast encoder eight blocks at a time, one block per lane. `encode_block` works on the 16
 //! texels of one block, so its vectors are 16 wide at most and most of its steps (the axis,
-//! quantisation, the solve) are scalar; here the texel loops run across eight blocks, which
-//! the compiler turns into 8-lane AVX2 operations in the AVX2 copy of `encode_row` and into
-//! plain loops in the portable one.
+//! the palettes, quantisation, the solve) are scalar; here every step runs across eight
+//! blocks, element by element over arrays of eight, which the compiler turns into 8-lane AVX2
+//! operations in the AVX2 copy of `encode_row` and into plain loops (or SSE) in the portable
+//! one. Portable Rust rather than intrinsics: every step is a lane-wise map or a sum over the
+//! 16 texels, which the compiler vectorises by itself, and one copy of the code serves both.
 //!
-//! Each lane computes what `encode_block` computes for its block in `Bc1Mode::Fast`, operation
-//! for operation: the per-block steps call the same functions (`moments_from_sums`,
-//! `principal_axis`, `quantise`, `palette`, `least_squares_solve`, `single_colour_net`), the
-//! texel loops do the same f32 operations in the same order (without FMA contraction), and
-//! their sums are of exact integers, so the bytes are the same (a unit test compares them).
-//! Only plain blocks take the lanes — whole, opaque, of more than one colour — the others
-//! (rare in photos) go through `encode_block`. Every loop is written out (no
-//! `std::array::from_fn`, no iterator adaptors over closures): what the compiler does not
+//! Each lane computes what `encode_block` computes for its block in `Bc1Mode::Fast`: the same
+//! f32 operations in the same order (without FMA contraction), and sums of exact integers, so
+//! the bytes are the same (a unit test compares them). A plain block (whole, opaque, of more
+//! than one colour) has n = 16 counted texels and a 4-colour palette, which lets some steps
+//! take a form that gives the same numbers with less work:
+//! - the covariance Σcc' − Σc·Σc'/16, which `moments_from_sums` evaluates in f64, is exact in
+//!   f32 as (16·Σcc' − Σc·Σc')/16: both products are integers below 2²⁴;
+//! - the palette and the least-squares weights use the 4-colour formulas even where c0 = c1
+//!   (the 3-colour mode): then every entry is the endpoint, every texel takes index 0, and the
+//!   least-squares system has the same (singular) sums either way;
+//! - the single-colour net's estimate Σ|p − mean|² + 16·|mean − c|² is at least Σ|p − mean|²,
+//!   so a lane whose fit already beats that by the net's margin skips the net (most do).
+//!
+//! Only groups of eight whole blocks take the lanes, and within a group only the plain
+//! blocks; the others (rare in photos) go through `encode_block`. Every loop is written out
+//! (no `std::array::from_fn`, no iterator adaptors over closures): what the compiler does not
 //! inline into the AVX2 copy runs without AVX2, and a call per lane costs more than its work.
 
 use super::*;
@@ -20,53 +30,53 @@ use super::*;
 pub const LANES: usize = 8;
 
 type Lanes = [f32; LANES];
+type Ints = [u32; LANES];
 
 /// One plane of a group: texel i of every block.
 type Plane = [Lanes; 16];
 
-/// A block's 5:6:5 endpoint levels (a, b).
-type Levels = ([u8; 3], [u8; 3]);
-
-/// A block's `moments`: mean, covariance, count.
-type Moments = ([f32; 3], [f32; 6], f32);
-
-#[inline(always)]
-fn lanes(f: impl Fn(usize) -> f32) -> Lanes {
-    let mut out = [0.0; LANES];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
-    out
+/// The fits of a group: endpoints (c0 > c1 or equal), indices and error per lane.
+#[derive(Clone, Copy)]
+struct Fits {
+    c0: Ints,
+    c1: Ints,
+    indices: Ints,
+    err: Lanes,
 }
 
-/// Whether `encode_block` would take the general path for this block in the 4-colour mode
-/// with every texel counted: whole, opaque, not all one colour.
+/// Whether block columns bx..bx + LANES of block row by are whole blocks of `img`.
 #[inline(always)]
-fn plain(texels: &[[u8; 4]; 16], inside: u16) -> bool {
-    let first = u32::from_le_bytes(texels[0]) & 0x00FF_FFFF;
-    let (mut opaque, mut differ) = (true, 0u32);
-    for t in texels {
-        opaque &= t[3] >= ALPHA_THRESHOLD;
-        differ |= (u32::from_le_bytes(*t) & 0x00FF_FFFF) ^ first;
-    }
-    inside == 0xFFFF && opaque && differ != 0
+pub fn whole_group(img: &Rgba8, bx: u32, by: u32) -> bool {
+    (bx + LANES as u32) * 4 <= img.width && (by + 1) * 4 <= img.height
 }
 
-/// The group's blocks fitted to endpoints (c0, c1) per lane: the `Fit` of `evaluate` each.
+/// The palette colours of endpoints (c0, c1) per lane in the 4-colour mode, pc[entry][channel]
+/// (`palette`'s expansion and interpolations, in integers: (2x + y + 1) / 3 as a multiply and
+/// shift, exact for x, y ≤ 255).
 #[inline(always)]
-fn evaluate(c: &[Plane; 3], ends: &[(u16, u16); LANES]) -> [Fit; LANES] {
-    // pc[e][ch]: palette entry e's channel ch per lane (entry 3 a copy of entry 2 in the
-    // 3-colour mode, as in `evaluate`).
+fn palettes(c0: &Ints, c1: &Ints) -> [[Lanes; 3]; 4] {
     let mut pc = [[[0.0f32; LANES]; 3]; 4];
-    for (l, &(c0, c1)) in ends.iter().enumerate() {
-        let p = palette(c0, c1);
-        let p3 = if c0 > c1 { p[3] } else { p[2] };
-        for (e, entry) in [p[0], p[1], p[2], p3].iter().enumerate() {
-            for ch in 0..3 {
-                pc[e][ch][l] = entry[ch] as f32;
-            }
+    for l in 0..LANES {
+        let expand = |c: u32| {
+            let (r, g, b) = (c >> 11, c >> 5 & 63, c & 31);
+            [(r << 3) | (r >> 2), (g << 2) | (g >> 4), (b << 3) | (b >> 2)]
+        };
+        let (a, b) = (expand(c0[l]), expand(c1[l]));
+        for ch in 0..3 {
+            let third = |x: u32, y: u32| ((2 * x + y + 1) * 43691) >> 17;
+            pc[0][ch][l] = a[ch] as f32;
+            pc[1][ch][l] = b[ch] as f32;
+            pc[2][ch][l] = third(a[ch], b[ch]) as f32;
+            pc[3][ch][l] = third(b[ch], a[ch]) as f32;
         }
     }
+    pc
+}
+
+/// Every lane's block fitted to endpoints (c0, c1): the `Fit` of `evaluate` each.
+#[inline(always)]
+fn evaluate(c: &[Plane; 3], c0: Ints, c1: Ints) -> Fits {
+    let pc = palettes(&c0, &c1);
     let mut err = [0.0f32; LANES];
     let mut indices = [0u32; LANES];
     for i in 0..16 {
@@ -83,36 +93,48 @@ fn evaluate(c: &[Plane; 3], ends: &[(u16, u16); LANES]) -> [Fit; LANES] {
             indices[l] |= (if closer { i23 } else { i01 }) << (2 * i);
         }
     }
-    let mut fits = [Fit { c0: 0, c1: 0, indices: 0, err: 0.0 }; LANES];
-    for (l, f) in fits.iter_mut().enumerate() {
-        *f = Fit { c0: ends[l].0, c1: ends[l].1, indices: indices[l], err: err[l] };
-    }
-    fits
+    Fits { c0, c1, indices, err }
 }
 
-/// `evaluate_levels` in the 4-colour mode for every lane.
+/// `evaluate_levels` in the 4-colour mode for every lane: endpoints x and y (5:6:5) ordered
+/// so that c0 ≥ c1.
 #[inline(always)]
-fn evaluate_levels(c: &[Plane; 3], q: &[Levels; LANES]) -> [Fit; LANES] {
-    let mut ends = [(0u16, 0u16); LANES];
-    for (e, (a, b)) in ends.iter_mut().zip(q) {
-        let (x, y) = (pack(*a), pack(*b));
-        *e = if x > y { (x, y) } else { (y, x) };
+fn evaluate_levels(c: &[Plane; 3], x: &Ints, y: &Ints) -> Fits {
+    let (mut c0, mut c1) = ([0u32; LANES], [0u32; LANES]);
+    for l in 0..LANES {
+        c0[l] = x[l].max(y[l]);
+        c1[l] = x[l].min(y[l]);
     }
-    evaluate(c, &ends)
+    evaluate(c, c0, c1)
 }
 
-/// `least_squares_sums` (every weight 1) for every lane's fit.
+/// `quantise` for every lane's two endpoints (ends[endpoint][channel][lane]), packed to 5:6:5.
 #[inline(always)]
-fn least_squares_sums(c: &[Plane; 3], fits: &[Fit; LANES]) -> [[f32; 5]; LANES] {
-    let mut scaled = [[0.0f32; 4]; LANES];
-    for (s, f) in scaled.iter_mut().zip(fits) {
-        *s = least_squares_weights(f.c0, f.c1).1;
+fn quantise(ends: &[[Lanes; 3]; 2]) -> [Ints; 2] {
+    let mut out = [[0u32; LANES]; 2];
+    for (e, o) in ends.iter().zip(out.iter_mut()) {
+        for l in 0..LANES {
+            // `quantise`'s clamp to 0..=255 and rounding of halves up; a NaN (only in a lane
+            // that is not plain, whose result is dropped) becomes 0.
+            let byte = |v: f32| {
+                let v = if v >= 0.0 { v.min(255.0) } else { 0.0 };
+                // SAFETY: v + 0.5 lies in [0.5, 255.5], which an i32 holds.
+                unsafe { (v + 0.5).to_int_unchecked::<i32>() as u32 }
+            };
+            o[l] = nearest5(byte(e[0][l])) << 11 | nearest6(byte(e[1][l])) << 5 | nearest5(byte(e[2][l]));
+        }
     }
+    out
+}
+
+/// `least_squares_sums` (every weight 1, the 4-colour weights) for every lane's fit.
+#[inline(always)]
+fn least_squares_sums(c: &[Plane; 3], fits: &Fits) -> [Lanes; 5] {
     let mut s = [[0.0f32; LANES]; 5];
     for i in 0..16 {
-        let alpha = lanes(|l| scaled[l][(fits[l].indices >> (2 * i) & 3) as usize]);
         for l in 0..LANES {
-            let a = alpha[l];
+            // αₖ = 3, 0, 2, 1 for indices 0..3 (`least_squares_weights`), two bits each of 0x63.
+            let a = (0x63 >> (2 * (fits.indices[l] >> (2 * i) & 3)) & 3) as i32 as f32;
             s[0][l] += a;
             s[1][l] += a * a;
             s[2][l] += a * c[0][i][l];
@@ -120,31 +142,26 @@ fn least_squares_sums(c: &[Plane; 3], fits: &[Fit; LANES]) -> [[f32; 5]; LANES] 
             s[4][l] += a * c[2][i][l];
         }
     }
-    let mut out = [[0.0f32; 5]; LANES];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = [s[0][l], s[1][l], s[2][l], s[3][l], s[4][l]];
-    }
-    out
+    s
 }
 
-/// `least_squares_solve` for every lane (the same operations, element by element), the
-/// solution quantised: whether the lane's system was regular, and its endpoint levels.
+/// `least_squares_solve` for every lane (k = 3, n = 16; the same operations, element by
+/// element), the solution quantised: whether the lane's system was regular, and its
+/// endpoints.
 #[inline(always)]
-fn least_squares_solve(sums: &[[f32; 5]; LANES], fits: &[Fit; LANES], moments: &[Moments; LANES]) -> ([bool; LANES], [Levels; LANES]) {
+fn least_squares_solve(s: &[Lanes; 5], mean: &[Lanes; 3]) -> ([bool; LANES], [Ints; 2]) {
+    let (k, n) = (3.0f32, 16.0f32);
     let mut ok = [false; LANES];
     let mut ends = [[[0.0f32; LANES]; 3]; 2];
     for l in 0..LANES {
-        let s = sums[l];
-        let k = least_squares_weights(fits[l].c0, fits[l].c1).0;
-        let (mean, _, n) = moments[l];
-        let (sa, aa) = (s[0] / k, s[1] / (k * k));
+        let (sa, aa) = (s[0][l] / k, s[1][l] / (k * k));
         let (ab, bb) = (sa - aa, n - 2.0 * sa + aa);
         let det = aa * bb - ab * ab;
         ok[l] = det.abs() >= 1e-3;
         let inv = 1.0 / det;
         for ch in 0..3 {
-            let ap = s[2 + ch] / k;
-            let bp = n * mean[ch] - ap;
+            let ap = s[2 + ch][l] / k;
+            let bp = n * mean[ch][l] - ap;
             ends[0][ch][l] = (ap * bb - bp * ab) * inv;
             ends[1][ch][l] = (bp * aa - ap * ab) * inv;
         }
@@ -152,91 +169,128 @@ fn least_squares_solve(sums: &[[f32; 5]; LANES], fits: &[Fit; LANES], moments: &
     (ok, quantise(&ends))
 }
 
-/// `quantise` for every lane's two endpoints (ends[endpoint][channel][lane]).
+/// `principal_axis` for every lane: the same power iteration, its branches as selects.
 #[inline(always)]
-fn quantise(ends: &[[Lanes; 3]; 2]) -> [Levels; LANES] {
-    let mut bytes = [[[0u8; LANES]; 3]; 2];
-    for e in 0..2 {
+fn principal_axes(cov: &[Lanes; 6]) -> [Lanes; 3] {
+    let mut axis = [[0.0f32; LANES]; 3];
+    for l in 0..LANES {
+        let [xx, xy, xz, yy, yz, zz] = [cov[0][l], cov[1][l], cov[2][l], cov[3][l], cov[4][l], cov[5][l]];
+        let m = [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]];
+        let first = xx >= yy && xx >= zz;
+        let second = yy >= zz;
+        let mut v = [0.0f32; 3];
         for ch in 0..3 {
-            for l in 0..LANES {
-                // `quantise`'s clamp to 0..=255 and rounding of halves up; a NaN (only in a
-                // lane that is not plain, whose result is dropped) becomes 0.
-                let v = ends[e][ch][l];
-                let v = if v >= 0.0 { v.min(255.0) } else { 0.0 };
-                // SAFETY: v + 0.5 lies in [0.5, 255.5], which an i32 holds.
-                bytes[e][ch][l] = unsafe { (v + 0.5).to_int_unchecked::<i32>() } as u8;
+            v[ch] = if first {
+                m[0][ch]
+            } else if second {
+                m[1][ch]
+            } else {
+                m[2][ch]
+            };
+        }
+        for _ in 0..2 {
+            let mut next = [0.0f32; 3];
+            for (r, x) in next.iter_mut().enumerate() {
+                *x = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
+            }
+            let scale = next[0].abs().max(next[1].abs()).max(next[2].abs());
+            // `principal_axis` stops at a zero scale, and a step from there would find the
+            // same zero: keeping v is the same.
+            let inv = 1.0 / scale;
+            for ch in 0..3 {
+                v[ch] = if scale == 0.0 { v[ch] } else { next[ch] * inv };
+            }
+        }
+        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        for ch in 0..3 {
+            axis[ch][l] = if len > 0.0 { v[ch] / len } else { 0.0 };
+        }
+    }
+    axis
+}
+
+/// Encode the eight whole blocks bx..bx + LANES of block row by (`whole_group`) in
+/// `Bc1Mode::Fast`: the same bytes as `encode_block` for each.
+#[inline(always)]
+pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES] {
+    // Texel i of each block as RGBA in a u32: a row of the group is 32 texels in a run.
+    let mut px = [[0u32; LANES]; 16];
+    for row in 0..4 {
+        let k = ((by * 4 + row) * img.width + bx * 4) as usize * 4;
+        let run: &[u8; 16 * LANES] = img.texels[k..k + 16 * LANES].try_into().expect("a whole group");
+        for l in 0..LANES {
+            for col in 0..4 {
+                let at = (l * 4 + col) * 4;
+                px[row as usize * 4 + col][l] = u32::from_le_bytes([run[at], run[at + 1], run[at + 2], run[at + 3]]);
             }
         }
     }
-    let mut out = [([0u8; 3], [0u8; 3]); LANES];
-    for (l, o) in out.iter_mut().enumerate() {
-        let level = |e: usize| [NEAREST5[bytes[e][0][l] as usize], NEAREST6[bytes[e][1][l] as usize], NEAREST5[bytes[e][2][l] as usize]];
-        *o = (level(0), level(1));
+    // Plain: opaque (alpha ≥ 128 everywhere) and of more than one colour.
+    let (mut opaque, mut differ) = ([true; LANES], [0u32; LANES]);
+    for i in 0..16 {
+        for l in 0..LANES {
+            opaque[l] &= px[i][l] >> 24 >= ALPHA_THRESHOLD as u32;
+            differ[l] |= (px[i][l] ^ px[0][l]) & 0x00FF_FFFF;
+        }
     }
-    out
-}
-
-/// Encode eight blocks (texels and inside masks, as `gather` gives them) in `Bc1Mode::Fast`:
-/// the same bytes as `encode_block` for each.
-#[inline(always)]
-pub fn encode_fast(blocks: &[([[u8; 4]; 16], u16); LANES]) -> [[u8; BLOCK_BYTES]; LANES] {
     let mut is_plain = [false; LANES];
     let mut any_plain = false;
-    for (p, (texels, inside)) in is_plain.iter_mut().zip(blocks) {
-        *p = plain(texels, *inside);
-        any_plain |= *p;
+    for l in 0..LANES {
+        is_plain[l] = opaque[l] && differ[l] != 0;
+        any_plain |= is_plain[l];
     }
+    let one_block = |l: usize| {
+        let (texels, inside) = gather(img, bx + l as u32, by);
+        encode_block(&texels, inside, Bc1Mode::Fast)
+    };
     let mut out = [[0u8; BLOCK_BYTES]; LANES];
     if !any_plain {
-        for (o, (texels, inside)) in out.iter_mut().zip(blocks) {
-            *o = encode_block(texels, *inside, Bc1Mode::Fast);
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = one_block(l);
         }
         return out;
     }
     let mut c = [[[0.0f32; LANES]; 16]; 3];
-    for (l, (texels, _)) in blocks.iter().enumerate() {
-        for i in 0..16 {
-            for ch in 0..3 {
-                c[ch][i][l] = texels[i][ch] as f32;
+    for i in 0..16 {
+        for l in 0..LANES {
+            for (ch, plane) in c.iter_mut().enumerate() {
+                plane[i][l] = (px[i][l] >> (8 * ch) & 0xFF) as i32 as f32;
             }
         }
     }
-    // The moments (`moment_sums` with every weight 1: exact integer sums).
-    let mut m = [[0.0f32; LANES]; 10];
+    // The moments (`moment_sums` with every weight 1: exact integer sums), then
+    // `moments_from_sums` with n = 16.
+    let mut m = [[0.0f32; LANES]; 9];
     for i in 0..16 {
         for l in 0..LANES {
             let (r, g, b) = (c[0][i][l], c[1][i][l], c[2][i][l]);
-            m[0][l] += 1.0;
-            m[1][l] += r;
-            m[2][l] += g;
-            m[3][l] += b;
-            m[4][l] += r * r;
-            m[5][l] += r * g;
-            m[6][l] += r * b;
-            m[7][l] += g * g;
-            m[8][l] += g * b;
-            m[9][l] += b * b;
+            m[0][l] += r;
+            m[1][l] += g;
+            m[2][l] += b;
+            m[3][l] += r * r;
+            m[4][l] += r * g;
+            m[5][l] += r * b;
+            m[6][l] += g * g;
+            m[7][l] += g * b;
+            m[8][l] += b * b;
         }
     }
-    let mut moments: [Moments; LANES] = [([0.0; 3], [0.0; 6], 0.0); LANES];
-    let mut axes = [[0.0f32; 3]; LANES];
+    let mut mean = [[0.0f32; LANES]; 3];
+    let mut cov = [[0.0f32; LANES]; 6];
     for l in 0..LANES {
-        let mut sums = [0.0f32; 10];
-        for (k, s) in sums.iter_mut().enumerate() {
-            *s = m[k][l];
+        for ch in 0..3 {
+            mean[ch][l] = m[ch][l] / 16.0;
         }
-        moments[l] = moments_from_sums(sums);
-        axes[l] = principal_axis(moments[l].1);
+        for (k, (x, y)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)].into_iter().enumerate() {
+            cov[k][l] = (16.0 * m[3 + k][l] - m[x][l] * m[y][l]) / 16.0;
+        }
     }
-    let mean = |ch: usize| lanes(|l| moments[l].0[ch]);
-    let (mr, mg, mb) = (mean(0), mean(1), mean(2));
-    let axis = |ch: usize| lanes(|l| axes[l][ch]);
-    let (ar, ag, ab) = (axis(0), axis(1), axis(2));
+    let axis = principal_axes(&cov);
     // `range_fit`, then the inset and quantisation of `axis_fit`.
     let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
     for i in 0..16 {
         for l in 0..LANES {
-            let s = (c[0][i][l] - mr[l]) * ar[l] + (c[1][i][l] - mg[l]) * ag[l] + (c[2][i][l] - mb[l]) * ab[l];
+            let s = (c[0][i][l] - mean[0][l]) * axis[0][l] + (c[1][i][l] - mean[1][l]) * axis[1][l] + (c[2][i][l] - mean[2][l]) * axis[2][l];
             lo[l] = lo[l].min(s);
             hi[l] = hi[l].max(s);
         }
@@ -244,47 +298,64 @@ pub fn encode_fast(blocks: &[([[u8; 4]; 16], u16); LANES]) -> [[u8; BLOCK_BYTES]
     let mut ends = [[[0.0f32; LANES]; 3]; 2];
     for ch in 0..3 {
         for l in 0..LANES {
-            let (a, b) = (moments[l].0[ch] + hi[l] * axes[l][ch], moments[l].0[ch] + lo[l] * axes[l][ch]);
+            let (a, b) = (mean[ch][l] + hi[l] * axis[ch][l], mean[ch][l] + lo[l] * axis[ch][l]);
             ends[0][ch][l] = a - (a - b) / 16.0;
             ends[1][ch][l] = b + (a - b) / 16.0;
         }
     }
     let mut q = quantise(&ends);
-    let mut best = evaluate_levels(&c, &q);
+    let mut best = evaluate_levels(&c, &q[0], &q[1]);
     let mut last = best;
     // The least-squares passes of `axis_fit`, a lane dropping out where its loop would stop.
     let mut active = is_plain;
     for _ in 0..LEAST_SQUARES_PASSES {
-        let (solved, ends) = least_squares_solve(&least_squares_sums(&c, &last), &last, &moments);
+        let (solved, next) = least_squares_solve(&least_squares_sums(&c, &last), &mean);
         let mut any_active = false;
         for l in 0..LANES {
-            let next = ends[l];
-            active[l] &= solved[l] && next != q[l];
+            active[l] &= solved[l] && (next[0][l], next[1][l]) != (q[0][l], q[1][l]);
             if active[l] {
-                q[l] = next;
+                (q[0][l], q[1][l]) = (next[0][l], next[1][l]);
             }
             any_active |= active[l];
         }
         if !any_active {
             break;
         }
-        let next = evaluate_levels(&c, &q);
+        let fits = evaluate_levels(&c, &q[0], &q[1]);
         for l in 0..LANES {
             if active[l] {
-                last[l] = next[l];
-                best[l] = better(best[l], last[l]);
+                last.c0[l] = fits.c0[l];
+                last.c1[l] = fits.c1[l];
+                last.indices[l] = fits.indices[l];
+                last.err[l] = fits.err[l];
+                // `better`: the later fit only when its error is lower.
+                if last.err[l] < best.err[l] {
+                    best.c0[l] = last.c0[l];
+                    best.c1[l] = last.c1[l];
+                    best.indices[l] = last.indices[l];
+                    best.err[l] = last.err[l];
+                }
             }
         }
     }
+    // No block may decode worse than its best single colour (`encode_block`'s net), which
+    // can only win where the spread alone is below the net's margin.
+    let mut net = [false; LANES];
+    for l in 0..LANES {
+        let spread = cov[0][l] + cov[3][l] + cov[5][l];
+        net[l] = spread < best.err[l] * 1.001 + 1.0;
+    }
     for (l, o) in out.iter_mut().enumerate() {
-        let (texels, inside) = &blocks[l];
         if !is_plain[l] {
-            *o = encode_block(texels, *inside, Bc1Mode::Fast);
+            *o = one_block(l);
             continue;
         }
-        // No block may decode worse than its best single colour (`encode_block`'s net).
-        let (mean, cov, n) = moments[l];
-        let fit = single_colour_net_lazy(texels, best[l], mean, cov[0] + cov[3] + cov[5], n);
+        let mut fit = Fit { c0: best.c0[l] as u16, c1: best.c1[l] as u16, indices: best.indices[l], err: best.err[l] };
+        if net[l] {
+            let (texels, _) = gather(img, bx + l as u32, by);
+            let spread = cov[0][l] + cov[3][l] + cov[5][l];
+            fit = single_colour_net_lazy(&texels, fit, [mean[0][l], mean[1][l], mean[2][l]], spread, 16.0);
+        }
         *o = join_block(fit.c0, fit.c1, fit.indices);
     }
     out

@@ -74,35 +74,26 @@ pub fn unpack565(c: u16) -> [u8; 3] {
     [expand5(r), expand6(g), expand5(b)]
 }
 
-/// For every 8-bit value, the level of `bits` bits whose expansion is nearest (ties to the
-/// lower level). Rounding v · 31 / 255 is not always this: the expansion is not linear.
-const fn nearest_levels(bits: u32) -> [u8; 256] {
-    let mut table = [0u8; 256];
-    let mut v = 0;
-    while v < 256 {
-        let (mut best, mut best_d, mut q) = (0u8, i32::MAX, 0u32);
-        while q < (1 << bits) {
-            let e = if bits == 5 { expand5(q as u8) } else { expand6(q as u8) } as i32;
-            let d = (e - v as i32).abs();
-            if d < best_d {
-                (best, best_d) = (q as u8, d);
-            }
-            q += 1;
-        }
-        table[v] = best;
-        v += 1;
-    }
-    table
+/// The 5-bit level whose expansion is nearest to the 8-bit value v (ties to the lower level).
+/// Rounding v · 31 / 255 is not always this, as the expansion is not linear; this multiply and
+/// shift is (a unit test checks all 256 values against a search), and unlike a table it runs
+/// in vector lanes.
+#[inline(always)]
+const fn nearest5(v: u32) -> u32 {
+    (v * 31 + 131) >> 8
 }
 
-static NEAREST5: [u8; 256] = nearest_levels(5);
-static NEAREST6: [u8; 256] = nearest_levels(6);
+/// The 6-bit level whose expansion is nearest to the 8-bit value v (as `nearest5`).
+#[inline(always)]
+const fn nearest6(v: u32) -> u32 {
+    (v * 63 + 129) >> 8
+}
 
 /// The nearest 5:6:5 levels of a real RGB colour (clamped to 0..=255).
 #[inline(always)]
 fn quantise(c: [f32; 3]) -> [u8; 3] {
-    let byte = |v: f32| (v.clamp(0.0, 255.0) + 0.5) as usize; // rounds halves up
-    [NEAREST5[byte(c[0])], NEAREST6[byte(c[1])], NEAREST5[byte(c[2])]]
+    let byte = |v: f32| (v.clamp(0.0, 255.0) + 0.5) as u32; // rounds halves up
+    [nearest5(byte(c[0])) as u8, nearest6(byte(c[1])) as u8, nearest5(byte(c[2])) as u8]
 }
 
 /// (2x + y) / 3 rounded to the nearest integer: (2x + y + 1) / 3 in integer division, since
@@ -965,13 +956,12 @@ unsafe fn encode_row_avx2(img: &Rgba8, by: u32, mode: Bc1Mode, out: &mut [u8]) {
 fn encode_row_portable(img: &Rgba8, by: u32, mode: Bc1Mode, out: &mut [u8]) {
     let mut bx = 0usize;
     if mode == Bc1Mode::Fast {
-        // Eight blocks at a time, one per lane (the same bytes as encode_block).
+        // Eight whole blocks at a time, one per lane (the same bytes as encode_block).
         for group in out.chunks_exact_mut(BLOCK_BYTES * lanes::LANES) {
-            let mut blocks = [([[0u8; 4]; 16], 0u16); lanes::LANES];
-            for (l, b) in blocks.iter_mut().enumerate() {
-                *b = gather(img, (bx + l) as u32, by);
+            if !lanes::whole_group(img, bx as u32, by) {
+                break;
             }
-            group.copy_from_slice(lanes::encode_fast(&blocks).as_flattened());
+            group.copy_from_slice(lanes::encode_group(img, bx as u32, by).as_flattened());
             bx += lanes::LANES;
         }
     }

@@ -78,8 +78,8 @@ fn bit_replication_expands_to_within_one_level_of_exact() {
 fn quantisation_picks_the_nearest_expanded_level() {
     for v in 0..=255u8 {
         let nearest = |bits: u32, e: fn(u8) -> u8| (0..1u8 << bits).min_by_key(|&q| (e(q) as i32 - v as i32).abs()).unwrap();
-        assert_eq!(NEAREST5[v as usize], nearest(5, expand5), "5 bits, {v}");
-        assert_eq!(NEAREST6[v as usize], nearest(6, expand6), "6 bits, {v}");
+        assert_eq!(nearest5(v as u32), nearest(5, expand5) as u32, "5 bits, {v}");
+        assert_eq!(nearest6(v as u32), nearest(6, expand6) as u32, "6 bits, {v}");
     }
 }
 

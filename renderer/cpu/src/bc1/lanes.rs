@@ -73,25 +73,39 @@ fn palettes(c0: &Ints, c1: &Ints) -> [[Lanes; 3]; 4] {
     pc
 }
 
-/// Every lane's block fitted to endpoints (c0, c1): the `Fit` of `evaluate` each.
+/// Every lane's block fitted to endpoints (c0, c1): the `Fit` of `evaluate` each. `squares`
+/// is Σ|c|² over each block's texels. The squared distance |c − p|² = |c|² − (2c·p − |p|²):
+/// the nearest entry is the one of the largest 2c·p − |p|², with fewer operations, and the
+/// same choices, ties and error, as every term is an integer below 2²⁴ (exact in f32).
 #[inline(always)]
-fn evaluate(c: &[Plane; 3], c0: Ints, c1: Ints) -> Fits {
+fn evaluate(c: &[Plane; 3], squares: &Lanes, c0: Ints, c1: Ints) -> Fits {
     let pc = palettes(&c0, &c1);
-    let mut err = [0.0f32; LANES];
+    let (mut twice, mut norm) = ([[[0.0f32; LANES]; 3]; 4], [[0.0f32; LANES]; 4]);
+    for e in 0..4 {
+        for l in 0..LANES {
+            for ch in 0..3 {
+                twice[e][ch][l] = 2.0 * pc[e][ch][l];
+            }
+            norm[e][l] = pc[e][0][l] * pc[e][0][l] + pc[e][1][l] * pc[e][1][l] + pc[e][2][l] * pc[e][2][l];
+        }
+    }
+    let mut gain = [0.0f32; LANES];
     let mut indices = [0u32; LANES];
     for i in 0..16 {
         for l in 0..LANES {
-            let d = |e: usize| {
-                let (dr, dg, db) = (c[0][i][l] - pc[e][0][l], c[1][i][l] - pc[e][1][l], c[2][i][l] - pc[e][2][l]);
-                dr * dr + dg * dg + db * db
-            };
-            let (d0, d1, d2, d3) = (d(0), d(1), d(2), d(3));
-            let (m01, i01) = if d1 < d0 { (d1, 1) } else { (d0, 0) };
-            let (m23, i23) = if d3 < d2 { (d3, 3) } else { (d2, 2) };
-            let closer = m23 < m01;
-            err[l] += if closer { m23 } else { m01 };
+            let g = |e: usize| c[0][i][l] * twice[e][0][l] + c[1][i][l] * twice[e][1][l] + c[2][i][l] * twice[e][2][l] - norm[e][l];
+            let (g0, g1, g2, g3) = (g(0), g(1), g(2), g(3));
+            // The nearest of four, ties to the lower index.
+            let (m01, i01) = if g1 > g0 { (g1, 1) } else { (g0, 0) };
+            let (m23, i23) = if g3 > g2 { (g3, 3) } else { (g2, 2) };
+            let closer = m23 > m01;
+            gain[l] += if closer { m23 } else { m01 };
             indices[l] |= (if closer { i23 } else { i01 }) << (2 * i);
         }
+    }
+    let mut err = [0.0f32; LANES];
+    for l in 0..LANES {
+        err[l] = squares[l] - gain[l];
     }
     Fits { c0, c1, indices, err }
 }
@@ -99,13 +113,13 @@ fn evaluate(c: &[Plane; 3], c0: Ints, c1: Ints) -> Fits {
 /// `evaluate_levels` in the 4-colour mode for every lane: endpoints x and y (5:6:5) ordered
 /// so that c0 ≥ c1.
 #[inline(always)]
-fn evaluate_levels(c: &[Plane; 3], x: &Ints, y: &Ints) -> Fits {
+fn evaluate_levels(c: &[Plane; 3], squares: &Lanes, x: &Ints, y: &Ints) -> Fits {
     let (mut c0, mut c1) = ([0u32; LANES], [0u32; LANES]);
     for l in 0..LANES {
         c0[l] = x[l].max(y[l]);
         c1[l] = x[l].min(y[l]);
     }
-    evaluate(c, c0, c1)
+    evaluate(c, squares, c0, c1)
 }
 
 /// `quantise` for every lane's two endpoints (ends[endpoint][channel][lane]), packed to 5:6:5.
@@ -285,6 +299,10 @@ pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES]
             cov[k][l] = (16.0 * m[3 + k][l] - m[x][l] * m[y][l]) / 16.0;
         }
     }
+    let mut squares = [0.0f32; LANES];
+    for l in 0..LANES {
+        squares[l] = m[3][l] + m[6][l] + m[8][l];
+    }
     let axis = principal_axes(&cov);
     // `range_fit`, then the inset and quantisation of `axis_fit`.
     let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
@@ -304,7 +322,7 @@ pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES]
         }
     }
     let mut q = quantise(&ends);
-    let mut best = evaluate_levels(&c, &q[0], &q[1]);
+    let mut best = evaluate_levels(&c, &squares, &q[0], &q[1]);
     let mut last = best;
     // The least-squares passes of `axis_fit`, a lane dropping out where its loop would stop.
     let mut active = is_plain;
@@ -321,7 +339,7 @@ pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES]
         if !any_active {
             break;
         }
-        let fits = evaluate_levels(&c, &q[0], &q[1]);
+        let fits = evaluate_levels(&c, &squares, &q[0], &q[1]);
         for l in 0..LANES {
             if active[l] {
                 last.c0[l] = fits.c0[l];

@@ -213,3 +213,29 @@ pub unsafe fn least_squares_sums(c: &[[f32; 16]; 3], w: &[f32; 16], indices: u32
     let s = sums8([acc[0], acc[1], acc[2], acc[3], acc[4], z, z, z]);
     [s[0], s[1], s[2], s[3], s[4]]
 }
+
+/// The texels of a group of eight whole blocks side by side, as `bc1::lanes::group_texels_portable`
+/// gives them: `rows` are the group's four texel rows (32 RGBA texels each), and texel i of
+/// block l lands at [i][l]. Each row is a 4×4 transpose of 32-bit texels within the 128-bit
+/// halves (unpacks), then a permutation that puts the blocks back in order.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[target_feature(enable = "avx2")]
+pub unsafe fn group_texels(rows: [&[u8; 128]; 4]) -> [[u32; 8]; 16] {
+    let mut px = [[0u32; 8]; 16];
+    // After the unpacks lane p holds block [0, 2, 4, 6, 1, 3, 5, 7][p].
+    let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    for (row, run) in rows.iter().enumerate() {
+        // SAFETY: four loads of 32 bytes within the row's 128.
+        let r: [__m256i; 4] = std::array::from_fn(|k| unsafe { _mm256_loadu_si256(run.as_ptr().add(32 * k).cast()) });
+        let (t0, t1) = (_mm256_unpacklo_epi32(r[0], r[1]), _mm256_unpackhi_epi32(r[0], r[1]));
+        let (t2, t3) = (_mm256_unpacklo_epi32(r[2], r[3]), _mm256_unpackhi_epi32(r[2], r[3]));
+        let cols = [_mm256_unpacklo_epi64(t0, t2), _mm256_unpackhi_epi64(t0, t2), _mm256_unpacklo_epi64(t1, t3), _mm256_unpackhi_epi64(t1, t3)];
+        for (col, v) in cols.into_iter().enumerate() {
+            // SAFETY: 8 lanes into an array of 8.
+            unsafe { _mm256_storeu_si256(px[row * 4 + col].as_mut_ptr().cast(), _mm256_permutevar8x32_epi32(v, order)) };
+        }
+    }
+    px
+}

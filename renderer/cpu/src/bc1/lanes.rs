@@ -126,16 +126,18 @@ fn evaluate_levels(c: &[Plane; 3], squares: &Lanes, x: &Ints, y: &Ints) -> Fits 
 #[inline(always)]
 fn quantise(ends: &[[Lanes; 3]; 2]) -> [Ints; 2] {
     let mut out = [[0u32; LANES]; 2];
-    for (e, o) in ends.iter().zip(out.iter_mut()) {
+    for e in 0..2 {
         for l in 0..LANES {
-            // `quantise`'s clamp to 0..=255 and rounding of halves up; a NaN (only in a lane
-            // that is not plain, whose result is dropped) becomes 0.
+            // `quantise`'s clamp to 0..=255 and rounding of halves up, as selects (which
+            // compile to vector max and min); a NaN (only in a lane that is not plain, whose
+            // result is dropped) becomes 0.
             let byte = |v: f32| {
-                let v = if v >= 0.0 { v.min(255.0) } else { 0.0 };
+                let v = if v > 0.0 { v } else { 0.0 };
+                let v = if v < 255.0 { v } else { 255.0 };
                 // SAFETY: v + 0.5 lies in [0.5, 255.5], which an i32 holds.
                 unsafe { (v + 0.5).to_int_unchecked::<i32>() as u32 }
             };
-            o[l] = nearest5(byte(e[0][l])) << 11 | nearest6(byte(e[1][l])) << 5 | nearest5(byte(e[2][l]));
+            out[e][l] = nearest5(byte(ends[e][0][l])) << 11 | nearest6(byte(ends[e][1][l])) << 5 | nearest5(byte(ends[e][2][l]));
         }
     }
     out
@@ -223,34 +225,54 @@ fn principal_axes(cov: &[Lanes; 6]) -> [Lanes; 3] {
     axis
 }
 
+/// Texel i of block l of a group at [i][l] (RGBA in a u32), from the group's four texel rows
+/// (32 texels each). `avx2::group_texels` is the same with unpacks.
+#[inline(always)]
+fn group_texels(rows: [&[u8; 16 * LANES]; 4]) -> [[u32; LANES]; 16] {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the processor has AVX2.
+        return unsafe { avx2::group_texels(rows) };
+    }
+    group_texels_portable(rows)
+}
+
+#[inline(always)]
+pub(super) fn group_texels_portable(rows: [&[u8; 16 * LANES]; 4]) -> [[u32; LANES]; 16] {
+    let mut px = [[0u32; LANES]; 16];
+    for (row, run) in rows.iter().enumerate() {
+        for l in 0..LANES {
+            for col in 0..4 {
+                let at = (l * 4 + col) * 4;
+                px[row * 4 + col][l] = u32::from_le_bytes([run[at], run[at + 1], run[at + 2], run[at + 3]]);
+            }
+        }
+    }
+    px
+}
+
 /// Encode the eight whole blocks bx..bx + LANES of block row by (`whole_group`) in
 /// `Bc1Mode::Fast`: the same bytes as `encode_block` for each.
 #[inline(always)]
 pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES] {
-    // Texel i of each block as RGBA in a u32: a row of the group is 32 texels in a run.
-    let mut px = [[0u32; LANES]; 16];
-    for row in 0..4 {
-        let k = ((by * 4 + row) * img.width + bx * 4) as usize * 4;
-        let run: &[u8; 16 * LANES] = img.texels[k..k + 16 * LANES].try_into().expect("a whole group");
-        for l in 0..LANES {
-            for col in 0..4 {
-                let at = (l * 4 + col) * 4;
-                px[row as usize * 4 + col][l] = u32::from_le_bytes([run[at], run[at + 1], run[at + 2], run[at + 3]]);
-            }
-        }
+    let mut rows = [&[0u8; 16 * LANES]; 4];
+    for (row, r) in rows.iter_mut().enumerate() {
+        let k = ((by * 4 + row as u32) * img.width + bx * 4) as usize * 4;
+        *r = img.texels[k..k + 16 * LANES].try_into().expect("a whole group");
     }
+    let px = group_texels(rows);
     // Plain: opaque (alpha ≥ 128 everywhere) and of more than one colour.
-    let (mut opaque, mut differ) = ([true; LANES], [0u32; LANES]);
+    let (mut alpha, mut differ) = ([u32::MAX; LANES], [0u32; LANES]);
     for i in 0..16 {
         for l in 0..LANES {
-            opaque[l] &= px[i][l] >> 24 >= ALPHA_THRESHOLD as u32;
+            alpha[l] = alpha[l].min(px[i][l] >> 24);
             differ[l] |= (px[i][l] ^ px[0][l]) & 0x00FF_FFFF;
         }
     }
     let mut is_plain = [false; LANES];
     let mut any_plain = false;
     for l in 0..LANES {
-        is_plain[l] = opaque[l] && differ[l] != 0;
+        is_plain[l] = alpha[l] >= ALPHA_THRESHOLD as u32 && differ[l] != 0;
         any_plain |= is_plain[l];
     }
     let one_block = |l: usize| {
@@ -309,8 +331,9 @@ pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES]
     for i in 0..16 {
         for l in 0..LANES {
             let s = (c[0][i][l] - mean[0][l]) * axis[0][l] + (c[1][i][l] - mean[1][l]) * axis[1][l] + (c[2][i][l] - mean[2][l]) * axis[2][l];
-            lo[l] = lo[l].min(s);
-            hi[l] = hi[l].max(s);
+            // `range_fit`'s min and max (no NaN here), as selects.
+            lo[l] = if s < lo[l] { s } else { lo[l] };
+            hi[l] = if s > hi[l] { s } else { hi[l] };
         }
     }
     let mut ends = [[[0.0f32; LANES]; 3]; 2];

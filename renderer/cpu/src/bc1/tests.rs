@@ -419,6 +419,10 @@ fn avx2_kernels_match_the_portable_ones() {
         let (r, g, bl) = (centred(&a[0]), centred(&a[1]), centred(&a[2]));
         // SAFETY: as above.
         assert_eq!(row_scores_portable(base, &r, &g, &bl, &inv), unsafe { avx2::row_scores(base, &r, &g, &bl, &inv) });
+        let rows: [[u8; 128]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| rng.byte()));
+        let rows = [&rows[0], &rows[1], &rows[2], &rows[3]];
+        // SAFETY: as above.
+        assert_eq!(lanes::group_texels_portable(rows), unsafe { avx2::group_texels(rows) });
     }
 }
 

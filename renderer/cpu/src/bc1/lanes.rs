@@ -5,6 +5,9 @@
 //! operations in the AVX2 copy of `encode_row` and into plain loops (or SSE) in the portable
 //! one. Portable Rust rather than intrinsics: every step is a lane-wise map or a sum over the
 //! 16 texels, which the compiler vectorises by itself, and one copy of the code serves both.
+//! The one exception is the read of a group's texels, a transpose (texel i of block l to
+//! [i][l]), which the compiler does one texel at a time (128 loads and inserts a group):
+//! `avx2::group_texels` does it with 48 shuffles, and `group_texels_portable` is its twin.
 //!
 //! Each lane computes what `encode_block` computes for its block in `Bc1Mode::Fast`: the same
 //! f32 operations in the same order (without FMA contraction), and sums of exact integers, so

@@ -231,7 +231,8 @@ pub unsafe fn group_texels(rows: [&[u8; 128]; 4]) -> [[u32; 8]; 16] {
         let r: [__m256i; 4] = std::array::from_fn(|k| unsafe { _mm256_loadu_si256(run.as_ptr().add(32 * k).cast()) });
         let (t0, t1) = (_mm256_unpacklo_epi32(r[0], r[1]), _mm256_unpackhi_epi32(r[0], r[1]));
         let (t2, t3) = (_mm256_unpacklo_epi32(r[2], r[3]), _mm256_unpackhi_epi32(r[2], r[3]));
-        let cols = [_mm256_unpacklo_epi64(t0, t2), _mm256_unpackhi_epi64(t0, t2), _mm256_unpacklo_epi64(t1, t3), _mm256_unpackhi_epi64(t1, t3)];
+        let cols =
+            [_mm256_unpacklo_epi64(t0, t2), _mm256_unpackhi_epi64(t0, t2), _mm256_unpacklo_epi64(t1, t3), _mm256_unpackhi_epi64(t1, t3)];
         for (col, v) in cols.into_iter().enumerate() {
             // SAFETY: 8 lanes into an array of 8.
             unsafe { _mm256_storeu_si256(px[row * 4 + col].as_mut_ptr().cast(), _mm256_permutevar8x32_epi32(v, order)) };

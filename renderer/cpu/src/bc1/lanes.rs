@@ -333,7 +333,8 @@ pub fn encode_group(img: &Rgba8, bx: u32, by: u32) -> [[u8; BLOCK_BYTES]; LANES]
     let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
     for i in 0..16 {
         for l in 0..LANES {
-            let s = (c[0][i][l] - mean[0][l]) * axis[0][l] + (c[1][i][l] - mean[1][l]) * axis[1][l] + (c[2][i][l] - mean[2][l]) * axis[2][l];
+            let s =
+                (c[0][i][l] - mean[0][l]) * axis[0][l] + (c[1][i][l] - mean[1][l]) * axis[1][l] + (c[2][i][l] - mean[2][l]) * axis[2][l];
             // `range_fit`'s min and max (no NaN here), as selects.
             lo[l] = if s < lo[l] { s } else { lo[l] };
             hi[l] = if s > hi[l] { s } else { hi[l] };

@@ -153,7 +153,7 @@ fn least_squares_sums(c: &[Plane; 3], fits: &Fits) -> [Lanes; 5] {
     for i in 0..16 {
         for l in 0..LANES {
             // αₖ = 3, 0, 2, 1 for indices 0..3 (`least_squares_weights`), two bits each of 0x63.
-            let a = (0x63 >> (2 * (fits.indices[l] >> (2 * i) & 3)) & 3) as i32 as f32;
+            let a = (0x63i32 >> (2 * (fits.indices[l] >> (2 * i) & 3)) & 3) as f32;
             s[0][l] += a;
             s[1][l] += a * a;
             s[2][l] += a * c[0][i][l];

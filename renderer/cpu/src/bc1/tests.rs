@@ -78,8 +78,8 @@ fn bit_replication_expands_to_within_one_level_of_exact() {
 fn quantisation_picks_the_nearest_expanded_level() {
     for v in 0..=255u8 {
         let nearest = |bits: u32, e: fn(u8) -> u8| (0..1u8 << bits).min_by_key(|&q| (e(q) as i32 - v as i32).abs()).unwrap();
-        assert_eq!(NEAREST5[v as usize], nearest(5, expand5), "5 bits, {v}");
-        assert_eq!(NEAREST6[v as usize], nearest(6, expand6), "6 bits, {v}");
+        assert_eq!(nearest5(v as u32), nearest(5, expand5) as u32, "5 bits, {v}");
+        assert_eq!(nearest6(v as u32), nearest(6, expand6) as u32, "6 bits, {v}");
     }
 }
 
@@ -419,6 +419,10 @@ fn avx2_kernels_match_the_portable_ones() {
         let (r, g, bl) = (centred(&a[0]), centred(&a[1]), centred(&a[2]));
         // SAFETY: as above.
         assert_eq!(row_scores_portable(base, &r, &g, &bl, &inv), unsafe { avx2::row_scores(base, &r, &g, &bl, &inv) });
+        let rows: [[u8; 128]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| rng.byte()));
+        let rows = [&rows[0], &rows[1], &rows[2], &rows[3]];
+        // SAFETY: as above.
+        assert_eq!(lanes::group_texels_portable(rows), unsafe { avx2::group_texels(rows) });
     }
 }
 

@@ -64,7 +64,7 @@ pub fn antialiasing_bytes(output: &footprint_scene::Output) -> u64 {
         Antialiasing::Ssaa { factor, .. } => pixels * (factor as u64).pow(2) * 8,
         Antialiasing::Fxaa {} => pixels * 8,
         Antialiasing::Mlaa {} => pixels * (8 + 2 + 8),
-        Antialiasing::Smaa {} => pixels * (8 + 2 + 4) + 160 * 560 * 2 + 64 * 16,
+        Antialiasing::Smaa { .. } => pixels * (8 + 2 + 4) + 160 * 560 * 2 + 64 * 16,
     }
 }
 
@@ -373,7 +373,7 @@ mod tests {
         assert_eq!(antialiasing_bytes(&out(Antialiasing::Msaa { samples: 4 })), 100 * (4 * 12 - 4));
         assert_eq!(antialiasing_bytes(&out(Antialiasing::Ssaa { factor: 8, grid: SsaaGrid::Ordered })), 100 * 64 * 8);
         assert_eq!(antialiasing_bytes(&out(Antialiasing::Mlaa {})), 100 * 18);
-        assert_eq!(antialiasing_bytes(&out(Antialiasing::Smaa {})), 100 * 14 + 180_224);
+        assert_eq!(antialiasing_bytes(&out(Antialiasing::Smaa { preset: Default::default() })), 100 * 14 + 180_224);
     }
 
     #[test]

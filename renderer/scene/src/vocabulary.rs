@@ -85,6 +85,7 @@ pub fn vocabulary() -> serde_json::Value {
         "bc1_mode": names::<Bc1Mode>(),
         "antialiasing": antialiasing_methods(),
         "ssaa_grid": names::<SsaaGrid>(),
+        "smaa_preset": names::<SmaaPreset>(),
         "blend_operation": names::<BlendOperation>(),
         "blend_factor": names::<BlendFactor>(),
         "compare_function": names::<CompareFunction>(),
@@ -101,10 +102,11 @@ pub fn vocabulary() -> serde_json::Value {
     })
 }
 
-/// The `method` names of `Antialiasing` (its schema also holds `SsaaGrid`'s names).
+/// The `method` names of `Antialiasing` (its schema also holds `SsaaGrid`'s and `SmaaPreset`'s
+/// names).
 pub fn antialiasing_methods() -> Vec<String> {
-    let grids = names::<SsaaGrid>();
-    names::<Antialiasing>().into_iter().filter(|n| !grids.contains(n)).collect()
+    let fields = [names::<SsaaGrid>(), names::<SmaaPreset>()].concat();
+    names::<Antialiasing>().into_iter().filter(|n| !fields.contains(n)).collect()
 }
 
 /// The name of an externally tagged variant's branch, `{"name": {...fields}}`: an object

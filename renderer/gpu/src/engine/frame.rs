@@ -1140,7 +1140,7 @@ fn main_attachments<'v>(
             vec![(colour, Some(&views.target), depth)]
         }
         (Antialiasing::Ssaa { .. }, Some(t)) => t.layers.iter().map(|l| (l, None, depth())).collect(),
-        (Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {}, Some(t)) => {
+        (Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa { .. }, Some(t)) => {
             vec![(t.input.as_ref().expect("aa input"), None, depth())]
         }
         _ => vec![(&views.target, None, depth())],
@@ -1220,7 +1220,7 @@ fn pass_records(r: &Request, group2: Option<&crate::techniques::projection::Fram
                     record["renders"] = json!(r.positions.len());
                     record["sample_positions"] = json!(r.positions);
                 }
-                Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa {} => {
+                Antialiasing::Fxaa {} | Antialiasing::Mlaa {} | Antialiasing::Smaa { .. } => {
                     record["targets"] = json!(["aa input", "depth target"])
                 }
             }

@@ -25,7 +25,7 @@ pub use material::{
     MirrorMethod, Shading, Source, Stage,
 };
 pub use object::{Impostor, Mesh, Object, Scale, Transform};
-pub use output::{Antialiasing, Output, OutputView, SsaaGrid};
+pub use output::{Antialiasing, Output, OutputView, SmaaPreset, SsaaGrid};
 pub use sampler::{AddressMode, BorderColor, FilterMode, Reconstruction, Sampler, SamplerMethod};
 pub use texture::{
     BakedMap, Bc1Mode, Compression, CubeTexture, GltfImage, LineTexture, MipGeneration, MipKernel, Procedural, Texture, TextureKind,

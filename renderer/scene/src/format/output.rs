@@ -113,11 +113,14 @@ pub enum Antialiasing {
     /// patterns), and neighbourhood blending in linear light: three post-process passes.
     Mlaa {},
     /// SMAA 1×, the reference implementation (Jimenez et al.'s SMAA.hlsl with its precomputed
-    /// area and search textures, through the `smaa` crate) at its HIGH preset (threshold 0.1,
-    /// 16 orthogonal and 8 diagonal search steps, corner rounding 25): luma edge detection,
-    /// blending weights with diagonal and corner patterns, neighbourhood blending; three
-    /// post-process passes, timed together as one.
-    Smaa {},
+    /// area and search textures, through the vendored `smaa` crate) at one of its presets
+    /// (`preset`, default high): luma edge detection, blending weights (with diagonal and
+    /// corner patterns at high and ultra), neighbourhood blending; three post-process passes,
+    /// timed together as one.
+    Smaa {
+        #[serde(default, skip_serializing_if = "SmaaPreset::is_high")]
+        preset: SmaaPreset,
+    },
 }
 
 impl Default for Antialiasing {
@@ -137,6 +140,29 @@ pub enum SsaaGrid {
     /// all n² samples have distinct x and distinct y (n-rooks), which resolves near-horizontal
     /// and near-vertical edges into n² levels instead of n.
     Rotated,
+}
+
+/// SMAA.hlsl's presets, as the reference defines them: the luma edge threshold, the steps of
+/// the search for an edge's ends (each step reads two texels), and the diagonal and corner
+/// patterns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SmaaPreset {
+    /// Threshold 0.15, 4 search steps, no diagonal or corner detection.
+    Low,
+    /// Threshold 0.1, 8 search steps, no diagonal or corner detection.
+    Medium,
+    /// Threshold 0.1, 16 search steps, 8 diagonal search steps, corner rounding 25%.
+    #[default]
+    High,
+    /// Threshold 0.05, 32 search steps, 16 diagonal search steps, corner rounding 25%.
+    Ultra,
+}
+
+impl SmaaPreset {
+    fn is_high(&self) -> bool {
+        *self == SmaaPreset::High
+    }
 }
 
 fn default_msaa_samples() -> u32 {

@@ -7,7 +7,8 @@
 //!   layers into the colour target.
 //! - FXAA and MLAA: the main pass draws into an input texture that the post-process passes
 //!   (`fxaa.wgsl`; `mlaa.wgsl`'s edges, weights, blend) read, the last writing the colour target.
-//! - SMAA: the `smaa` crate (the reference SMAA.hlsl, its area and search textures) owns its
+//! - SMAA: the `smaa` crate (the reference SMAA.hlsl, its area and search textures; vendored
+//!   in `renderer/vendor/smaa/` to choose the scene's preset) owns its
 //!   input, edges and weights targets and records its three passes into a submission of its
 //!   own; the main pass draws into its input, and two empty timestamped compute passes
 //!   bracket its submission, so its three passes are timed as one.
@@ -18,7 +19,7 @@
 use crate::bind_layout::{entry, texture, FILTERING_SAMPLER};
 use crate::device::TARGET_FORMAT;
 use crate::util::texture_record;
-use footprint_scene::{Antialiasing, Scene, SsaaGrid};
+use footprint_scene::{Antialiasing, Scene, SmaaPreset, SsaaGrid};
 use glam::{Mat4, Vec3};
 use std::collections::HashMap;
 
@@ -145,7 +146,7 @@ pub fn post_passes(aa: &Antialiasing) -> &'static [Post] {
         Antialiasing::Ssaa { .. } => &[Post::Downsample],
         Antialiasing::Fxaa {} => &[Post::Fxaa],
         Antialiasing::Mlaa {} => &[Post::MlaaEdges, Post::MlaaWeights, Post::MlaaBlend],
-        Antialiasing::Smaa {} => &[Post::Smaa],
+        Antialiasing::Smaa { .. } => &[Post::Smaa],
     }
 }
 
@@ -235,8 +236,15 @@ impl Targets {
                 }));
                 textures.push(layers);
             }
-            Antialiasing::Smaa {} => {
-                let mut target = smaa::SmaaTarget::new(device, &gpu.queue, width, height, TARGET_FORMAT, smaa::SmaaMode::Smaa1X);
+            Antialiasing::Smaa { preset } => {
+                let quality = match preset {
+                    SmaaPreset::Low => smaa::ShaderQuality::Low,
+                    SmaaPreset::Medium => smaa::ShaderQuality::Medium,
+                    SmaaPreset::High => smaa::ShaderQuality::High,
+                    SmaaPreset::Ultra => smaa::ShaderQuality::Ultra,
+                };
+                let mut target =
+                    smaa::SmaaTarget::with_quality(device, &gpu.queue, width, height, TARGET_FORMAT, smaa::SmaaMode::Smaa1X, quality);
                 // The frame's view is the crate's input target; forgetting the frame keeps it
                 // from resolving now (it resolves when dropped, and holds only borrows).
                 let unused = device

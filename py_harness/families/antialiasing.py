@@ -9,7 +9,8 @@ For each scene:
 - every method the renderer offers: ``none``; ``msaa-N`` for each sample count the adapter
   offers (``footprint info``: ``render_target.msaa_sample_counts``); ``ssaa-KxK`` and
   ``ssaa-KxK-rot`` (ordered and rotated grid) for K = 2, 3, 4; ``fxaa``; ``mlaa`` (the compact
-  morphological filter); ``smaa`` (the reference SMAA 1×, through the ``smaa`` crate) — rendered
+  morphological filter); ``smaa-low``, ``smaa-medium``, ``smaa`` (high) and ``smaa-ultra`` (the
+  reference SMAA 1× at each of SMAA.hlsl's presets, through the vendored ``smaa`` crate) — rendered
   through the service with ``frames`` frames, the median GPU time per frame (every pass of the
   frame, from timestamp queries) and each pass's GPU time from the stats, scored with FLIP,
   PSNR and SSIM against the reference;
@@ -47,8 +48,17 @@ REFERENCE_FACTOR = 8
 SSAA_FACTORS = (2, 3, 4)
 # The post-process methods, in the chart's order: FXAA, the compact MLAA, the reference SMAA.
 POST_PROCESSES = ("fxaa", "mlaa", "smaa")
+# SMAA's presets in the chart's order; the default one (high) is plain ``smaa``.
+SMAA_PRESETS = ("low", "medium", "high", "ultra")
+SMAA_DEFAULT_PRESET = "high"
+
+
+def smaa_label(preset: str) -> str:
+    return "smaa" if preset == SMAA_DEFAULT_PRESET else f"smaa-{preset}"
+
+
 # The morphological methods compared with none per scene (``morphological``).
-MORPHOLOGICAL = ("mlaa", "smaa")
+MORPHOLOGICAL = ("mlaa", *(smaa_label(p) for p in SMAA_PRESETS))
 FAMILY_COLOURS = {"none": "#000000", "msaa": "#1f77b4", "ssaa": "#2ca02c", "post-process": "#d62728"}
 
 
@@ -74,7 +84,13 @@ def methods(info: Mapping) -> list[Method]:
                 suffix = "" if grid == "ordered" else f"-{grid[:3]}"
                 out.append(Method(f"ssaa-{k}x{k}{suffix}", {"method": "ssaa", "factor": k, "grid": grid}, "ssaa"))
     for post in POST_PROCESSES:
-        if post in names:
+        if post not in names:
+            continue
+        if post == "smaa":
+            for preset in info["vocabulary"].get("smaa_preset", [SMAA_DEFAULT_PRESET]):
+                setting = {"method": "smaa"} if preset == SMAA_DEFAULT_PRESET else {"method": "smaa", "preset": preset}
+                out.append(Method(smaa_label(preset), setting, "post-process"))
+        else:
             out.append(Method(post, {"method": post}, "post-process"))
     return out
 
@@ -359,9 +375,9 @@ FAIL_RATIO = 0.75
 
 
 def sweep_methods(info: Mapping) -> list[Method]:
-    keep = {"none", *POST_PROCESSES, "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
+    keep = {"none", "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
     ms = methods(info)
-    return [m for m in ms if m.label in keep or m.family == "msaa"]
+    return [m for m in ms if m.label in keep or m.family in ("msaa", "post-process")]
 
 
 def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, bar=None) -> dict:

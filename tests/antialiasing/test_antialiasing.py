@@ -261,7 +261,10 @@ def test_targets_and_passes_exist_only_where_antialiasing_asks(renderer, msaa_co
 
 def test_the_chart_lists_every_method_the_adapter_offers(renderer, msaa_counts):
     labels = [m.label for m in antialiasing.methods(renderer.info())]
-    assert labels[0] == "none" and labels[-3:] == ["fxaa", "mlaa", "smaa"]
+    assert labels[0] == "none" and labels[-6:] == ["fxaa", "mlaa", "smaa-low", "smaa-medium", "smaa", "smaa-ultra"]
+    # each SMAA label is its preset's setting, high (the default) with the plain {"method": "smaa"}
+    by = {m.label: m.setting for m in antialiasing.methods(renderer.info())}
+    assert by["smaa"] == {"method": "smaa"} and by["smaa-low"] == {"method": "smaa", "preset": "low"}
     assert [f"msaa-{n}" for n in msaa_counts] == [l for l in labels if l.startswith("msaa")]
     assert {f"ssaa-{k}x{k}{g}" for k in (2, 3, 4) for g in ("", "-rot")} <= set(labels)
 

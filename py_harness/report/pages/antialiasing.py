@@ -34,15 +34,19 @@ def measure_antialiasing(page: Page) -> None:
             page.para(f"{f['label']} failed: {f['error']}")
     morph = summary["morphological"]
     if morph:
-        page.heading("SMAA and MLAA: the reference against the compact filter")
+        page.heading("SMAA at its presets and MLAA: the reference against the compact filter")
         page.para("""Both are morphological: they find luma edges in the finished image and blend each pixel with
             the neighbour across an edge by the share of the pixel the revectorised silhouette gives it. smaa is the
-            reference SMAA 1× (SMAA.hlsl through the smaa crate, HIGH preset): the share is read from the precomputed
-            area texture, edge ends are found with the search texture, and diagonal edges and corners have their own
-            patterns (corner rounding 25%). mlaa is footprint's compact filter: the same three passes, but the share is
-            integrated in closed form for orthogonal L, Z and U shapes only (no diagonal or corner patterns) and
-            kept in 16-bit weights. The table says, per scene, whether each removes edge error (FLIP below none's;
-            pixels no edge touches are the same in all three).""")
+            reference SMAA 1× (SMAA.hlsl through the vendored smaa crate) at each of SMAA.hlsl's presets: the share
+            is read from the precomputed area texture and edge ends are found with the search texture; smaa-low
+            (luma threshold 0.15, 4 search steps) and smaa-medium (0.1, 8 steps) have no diagonal or corner
+            patterns, smaa (high: 0.1, 16 steps, 8 diagonal) and smaa-ultra (0.05, 32 steps, 16 diagonal) have both
+            (corner rounding 25%). faint_edges, long_edges and diagonal_edges show each setting: the threshold
+            (squares 0.08, 0.12 and 0.2 above the background's luma), the search's reach (staircases of 72- and
+            29-pixel steps) and the diagonal patterns (30°, 40°, 45°). mlaa is footprint's compact filter: the same
+            three passes, but the share is integrated in closed form for orthogonal L, Z and U shapes only (no
+            diagonal or corner patterns) and kept in 16-bit weights. The table says, per scene, whether each removes
+            edge error (FLIP below none's; pixels no edge touches are the same in all of them).""")
         page.table(["scene", "none", *antialiasing.MORPHOLOGICAL, *(f"{k} better than none" for k in antialiasing.MORPHOLOGICAL)],
                    [[r["scene"], r["none"], *(r.get(k) for k in antialiasing.MORPHOLOGICAL),
                      *(r.get(f"{k}_improves") for k in antialiasing.MORPHOLOGICAL)] for r in morph],

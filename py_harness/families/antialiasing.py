@@ -240,9 +240,9 @@ def scene_task(ctx, *, scene: str, opts: Mapping, labels: Sequence[str]) -> dict
     return run_scene(ctx.renderer, REPO_ROOT / scene, o, [by[l] for l in labels], cluster.QuietBar())
 
 
-def sweep_task(ctx, *, name: str) -> dict:
+def sweep_task(ctx, *, name: str, quick: bool = False) -> dict:
     """:func:`run_sweep` of one sweep as a task of the cluster."""
-    return run_sweep(ctx.renderer, name, sweep_methods(ctx.renderer.info()), ctx.out, cluster.QuietBar())
+    return run_sweep(ctx.renderer, name, sweep_methods(ctx.renderer.info(), not quick), ctx.out, cluster.QuietBar())
 
 
 def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Executor | None = None) -> dict:
@@ -263,7 +263,7 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
             tasks = [cluster.Task("py_harness.families.antialiasing:scene_task",
                                   {"scene": cluster.repo_relative(f), "opts": args, "labels": labels},
                                   label=f"chart antialiasing {f.stem}") for f in files]
-            tasks += [cluster.Task("py_harness.families.antialiasing:sweep_task", {"name": n},
+            tasks += [cluster.Task("py_harness.families.antialiasing:sweep_task", {"name": n, "quick": opts.quick},
                                    label=f"antialiasing sweep {n}") for n in (SWEEPS if opts.sweeps else ())]
             done = cluster.run_placed(executor, tasks, opts.out, desc="chart antialiasing")
             results, sweeps = done[:len(files)], done[len(files):]
@@ -272,7 +272,7 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
                 for f in files:
                     results.append(run_scene(r, f, opts, todo, bar))
             if opts.sweeps:
-                swept = sweep_methods(info)
+                swept = sweep_methods(info, not opts.quick)
                 with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps",
                           unit="render") as bar:
                     sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
@@ -374,10 +374,13 @@ SWEEPS = {
 FAIL_RATIO = 0.75
 
 
-def sweep_methods(info: Mapping) -> list[Method]:
+def sweep_methods(info: Mapping, every_preset: bool = True) -> list[Method]:
+    """The swept methods; without ``every_preset`` (quick runs) SMAA at its default preset only."""
     keep = {"none", "ssaa-2x2", "ssaa-2x2-rot", "ssaa-4x4", "ssaa-4x4-rot"}
+    presets = {smaa_label(p) for p in SMAA_PRESETS if every_preset or p == SMAA_DEFAULT_PRESET}
     ms = methods(info)
-    return [m for m in ms if m.label in keep or m.family in ("msaa", "post-process")]
+    return [m for m in ms if m.label in keep or m.family == "msaa"
+            or (m.family == "post-process" and (not m.label.startswith("smaa") or m.label in presets))]
 
 
 def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, bar=None) -> dict:
@@ -407,7 +410,7 @@ def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, 
 def run_sweeps(opts: Options) -> list[dict]:
     opts.out.mkdir(parents=True, exist_ok=True)
     with Renderer() as r:
-        todo = sweep_methods(r.info())
+        todo = sweep_methods(r.info(), not opts.quick)
         total = sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(todo)
         with tqdm(total=total, desc="antialiasing sweeps", unit="render") as bar:
             return [run_sweep(r, n, todo, opts.out, bar) for n in SWEEPS]

@@ -118,7 +118,10 @@ pub enum Antialiasing {
     /// corner patterns at high and ultra), neighbourhood blending; three post-process passes,
     /// timed together as one.
     Smaa {
+        // Left out of the stats' echo when high, as they were before presets could be chosen;
+        // the schema still gives the default (schemars leaves it out with skip_serializing_if).
         #[serde(default, skip_serializing_if = "SmaaPreset::is_high")]
+        #[schemars(extend("default" = "high"))]
         preset: SmaaPreset,
     },
 }
@@ -170,4 +173,20 @@ fn default_msaa_samples() -> u32 {
 }
 fn default_ssaa_factor() -> u32 {
     2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schema_gives_the_smaa_preset_that_serde_defaults_to() {
+        let schema = serde_json::to_value(schemars::schema_for!(Antialiasing)).unwrap();
+        let smaa = schema["oneOf"].as_array().unwrap().iter().find(|b| b["properties"]["method"]["const"] == "smaa").unwrap();
+        assert_eq!(smaa["properties"]["preset"]["default"], serde_json::to_value(SmaaPreset::default()).unwrap());
+        let parsed: Antialiasing = serde_json::from_str(r#"{"method": "smaa"}"#).unwrap();
+        assert_eq!(parsed, Antialiasing::Smaa { preset: SmaaPreset::default() });
+        // the default is not echoed, so the stats of a scene without a preset are what they were
+        assert_eq!(serde_json::to_value(parsed).unwrap(), serde_json::json!({"method": "smaa"}));
+    }
 }

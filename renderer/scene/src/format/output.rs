@@ -113,11 +113,17 @@ pub enum Antialiasing {
     /// patterns), and neighbourhood blending in linear light: three post-process passes.
     Mlaa {},
     /// SMAA 1×, the reference implementation (Jimenez et al.'s SMAA.hlsl with its precomputed
-    /// area and search textures, through the `smaa` crate) at its HIGH preset (threshold 0.1,
-    /// 16 orthogonal and 8 diagonal search steps, corner rounding 25): luma edge detection,
-    /// blending weights with diagonal and corner patterns, neighbourhood blending; three
-    /// post-process passes, timed together as one.
-    Smaa {},
+    /// area and search textures, through the vendored `smaa` crate) at one of its presets
+    /// (`preset`, default high): luma edge detection, blending weights (with diagonal and
+    /// corner patterns at high and ultra), neighbourhood blending; three post-process passes,
+    /// timed together as one.
+    Smaa {
+        // Left out of the stats' echo when high, as they were before presets could be chosen;
+        // the schema still gives the default (schemars leaves it out with skip_serializing_if).
+        #[serde(default, skip_serializing_if = "SmaaPreset::is_high")]
+        #[schemars(extend("default" = "high"))]
+        preset: SmaaPreset,
+    },
 }
 
 impl Default for Antialiasing {
@@ -139,9 +145,48 @@ pub enum SsaaGrid {
     Rotated,
 }
 
+/// SMAA.hlsl's presets, as the reference defines them: the luma edge threshold, the steps of
+/// the search for an edge's ends (each step reads two texels), and the diagonal and corner
+/// patterns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SmaaPreset {
+    /// Threshold 0.15, 4 search steps, no diagonal or corner detection.
+    Low,
+    /// Threshold 0.1, 8 search steps, no diagonal or corner detection.
+    Medium,
+    /// Threshold 0.1, 16 search steps, 8 diagonal search steps, corner rounding 25%.
+    #[default]
+    High,
+    /// Threshold 0.05, 32 search steps, 16 diagonal search steps, corner rounding 25%.
+    Ultra,
+}
+
+impl SmaaPreset {
+    fn is_high(&self) -> bool {
+        *self == SmaaPreset::High
+    }
+}
+
 fn default_msaa_samples() -> u32 {
     4
 }
 fn default_ssaa_factor() -> u32 {
     2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schema_gives_the_smaa_preset_that_serde_defaults_to() {
+        let schema = serde_json::to_value(schemars::schema_for!(Antialiasing)).unwrap();
+        let smaa = schema["oneOf"].as_array().unwrap().iter().find(|b| b["properties"]["method"]["const"] == "smaa").unwrap();
+        assert_eq!(smaa["properties"]["preset"]["default"], serde_json::to_value(SmaaPreset::default()).unwrap());
+        let parsed: Antialiasing = serde_json::from_str(r#"{"method": "smaa"}"#).unwrap();
+        assert_eq!(parsed, Antialiasing::Smaa { preset: SmaaPreset::default() });
+        // the default is not echoed, so the stats of a scene without a preset are what they were
+        assert_eq!(serde_json::to_value(parsed).unwrap(), serde_json::json!({"method": "smaa"}));
+    }
 }

@@ -27,7 +27,7 @@ from pathlib import Path
 # passes of a frame with their times (which passes ran depends on the warm renderer's caches:
 # a texture's mips are generated the first time a renderer meets it)
 TIMING = re.compile(r"(^|_)(ms|s|seconds|time|wall|gpu|cost|relative|worker|date|fps|speedup|vs_none|pareto"
-                    r"|load_average|passes)($|_)"
+                    r"|load_average|passes|ns)($|_)"
                     r"|^(time_ms|median_gpu_ms|median_wall_ms|upload_ms|gpu_ms|time_vs_none)$", re.I)
 # in HTML: "3.2 ms", "18 s", "1.52×" (and the stats of a render shown in a <pre>)
 _HTML_TIME = re.compile(r"-?\d+(?:\.\d+)?(?:e-?\d+)?\s?(?:ms|GPU ms|s\b|×)")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import hashlib
 import importlib
 import json
@@ -28,6 +29,7 @@ import os
 import pickle
 import shutil
 import tempfile
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -140,7 +142,7 @@ class Blobs:
 
 
 class TaskContext:
-    """What a task function gets: ``renderer`` (the worker's, warm), ``out`` (a fresh folder
+    """What a task function gets: ``renderer`` (the worker's, warm), ``out`` (an empty folder
     whose files go back with the outcome) and ``blob(digest)`` (a local copy of a file)."""
 
     def __init__(self, renderer_factory: Callable[[], Renderer], out: Path, blob_dir: Path,
@@ -160,8 +162,28 @@ class TaskContext:
         suffix = Path(self._names.get(digest, "")).suffix
         p = self._blob_dir / f"{digest}{suffix}"
         if not p.is_file():
+            self._blob_dir.mkdir(parents=True, exist_ok=True)
             _write_atomic(p, self._fetch(digest))
         return p
+
+    def local(self, value: Any) -> Any:
+        """``value`` (a scene, say) with every ``"blob:<digest>"`` string in it replaced by the
+        path of that file on this worker (:func:`blob_ref` makes them)."""
+        if isinstance(value, str) and value.startswith(BLOB_PREFIX):
+            return str(self.blob(value[len(BLOB_PREFIX):]))
+        if isinstance(value, dict):
+            return {k: self.local(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [self.local(v) for v in value]
+        return value
+
+
+BLOB_PREFIX = "blob:"  # a file in a task's arguments, named by the digest of its bytes (TaskContext.local)
+
+
+def blob_ref(digest: str) -> str:
+    """How a task's arguments name the file with this digest (see :meth:`TaskContext.local`)."""
+    return BLOB_PREFIX + digest
 
 
 def resolve(fn: str) -> Callable:
@@ -170,10 +192,12 @@ def resolve(fn: str) -> Callable:
 
 
 def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path, fetch: Callable[[str], bytes],
-            names: Mapping[str, str], worker: str) -> Outcome:
-    """Run one task in a fresh output folder; its outcome (an exception becomes its error)."""
-    out = Path(tempfile.mkdtemp(prefix="footprint-task-"))
+            names: Mapping[str, str], worker: str, out: Path) -> Outcome:
+    """Run one task with ``out`` as its output folder (empty: one folder per worker, emptied after
+    each task, as a fresh temporary folder per task cost more than a short task); its outcome (an
+    exception becomes its error)."""
     t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
     try:
         ctx = TaskContext(renderer_factory, out, blob_dir, fetch, names)
         value = resolve(task.fn)(ctx, **task.args)
@@ -183,7 +207,7 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
         files = {p.relative_to(out).as_posix() + ("/" if p.is_dir() else ""):
                  b"" if p.is_dir() else p.read_bytes().replace(str(out).encode(), _OUT_TOKEN.encode())
                  for p in sorted(out.rglob("*"))
-                 if not any(q.startswith(".") for q in p.relative_to(out).parts)}
+                 if not any(q.startswith(".") for q in p.relative_to(out).parts)} if _any(out) else {}
         return Outcome(task, relocate(value, str(out), _OUT_TOKEN), files, seconds=time.perf_counter() - t0,
                        worker=worker)
     except Exception as e:  # the task failed for its input: reported, the run goes on
@@ -191,7 +215,24 @@ def execute(task: Task, renderer_factory: Callable[[], Renderer], blob_dir: Path
         return Outcome(task, error=relocate(f"{type(e).__name__}: {msg}".strip(), str(out), "<task out>"),
                        traceback=traceback.format_exc(), seconds=time.perf_counter() - t0, worker=worker)
     finally:
-        shutil.rmtree(out, ignore_errors=True)
+        _empty(out)
+
+
+def _any(folder: Path) -> bool:
+    with os.scandir(folder) as it:
+        return next(it, None) is not None
+
+
+def _empty(folder: Path) -> None:
+    """Remove what is in ``folder`` (the folder stays)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with os.scandir(folder) as it:
+        for e in it:
+            if e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path, ignore_errors=True)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(e.path)
 
 
 def code_fingerprint() -> str:
@@ -248,15 +289,27 @@ class Executor:
 
     workers = 1
     counts: collections.Counter
+    _info: dict | None = None
+
+    def info(self) -> dict:
+        """The ``info`` of the renderer the tasks run on (adapter, vocabulary), asked once (the
+        charts ask it of an executor as of a renderer)."""
+        if self._info is None:
+            got, = self.map([Task("py_harness.core.cluster:info_task", {}, label="renderer info")])
+            if not got.ok:
+                raise TaskFailed(got)
+            self._info = got.value
+        return self._info
 
     def map(self, tasks: Iterable[Task], blobs: Blobs | None = None, *, store: Path | None = None,
-            depth: int = 2) -> Iterator[Outcome]:
+            depth: int = 2, priority: int = 0) -> Iterator[Outcome]:
         """The outcomes of ``tasks`` in their order. ``store``: the folder of finished outcomes
         (read first, written as they come); ``depth``: tasks queued per worker (2 keeps a worker
-        busy between short tasks; 1 balances few long ones)."""
+        busy between short tasks; 1 balances few long ones); ``priority``: among maps run at once
+        (from threads), a lower one's tasks go first."""
         blobs = blobs or Blobs()
         st = Store(store, code_fingerprint()) if store is not None else None
-        for task, got in self._run(self._cached(tasks, st), blobs, depth):
+        for task, got in self._run(self._cached(tasks, st), blobs, depth, priority):
             if st is not None and not got.cached and (got.ok or not got.traceback.startswith("worker died")):
                 st.put(got)
             self.counts["cached" if got.cached else "ran"] += 1
@@ -267,7 +320,8 @@ class Executor:
         for t in tasks:
             yield t, (st.get(t) if st is not None else None)
 
-    def _run(self, items: Iterator[tuple[Task, Outcome | None]], blobs: Blobs, depth: int) -> Iterator[tuple[Task, Outcome]]:
+    def _run(self, items: Iterator[tuple[Task, Outcome | None]], blobs: Blobs, depth: int,
+             priority: int = 0) -> Iterator[tuple[Task, Outcome]]:
         raise NotImplementedError
 
     def close(self) -> None:
@@ -286,7 +340,7 @@ class LocalExecutor(Executor):
     def __init__(self, renderer: Renderer | None = None):
         self._renderer = renderer
         self._own = renderer is None
-        self._blob_dir = Path(tempfile.mkdtemp(prefix="footprint-blobs-"))
+        self._scratch = Path(tempfile.mkdtemp(prefix="footprint-local-"))
         self.counts = collections.Counter()
 
     def renderer(self) -> Renderer:
@@ -294,17 +348,18 @@ class LocalExecutor(Executor):
             self._renderer = Renderer()
         return self._renderer
 
-    def _run(self, items, blobs, depth):
+    def _run(self, items, blobs, depth, priority=0):
         for task, got in items:
             if got is None:
-                got = execute(task, self.renderer, self._blob_dir, blobs.data.__getitem__, blobs.names, "local")
+                got = execute(task, self.renderer, self._scratch / "blobs", blobs.data.__getitem__, blobs.names,
+                              "local", self._scratch / "out")
             yield task, got
 
     def close(self) -> None:
         if self._own and self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        shutil.rmtree(self._blob_dir, ignore_errors=True)
+        shutil.rmtree(self._scratch, ignore_errors=True)
 
 
 def worker_env(workers: int, cores: int | None = None) -> dict[str, str]:
@@ -355,6 +410,10 @@ class RayExecutor(Executor):
         self.window = window or 8 * self.workers
         self.counts = collections.Counter()
         self._refs: dict[str, Any] = {}
+        self._lock = threading.RLock()  # the actors' load and the blobs' refs, shared by concurrent maps
+        self._freed = threading.Condition(self._lock)
+        self._load = [0] * len(self.actors)
+        self._maps: dict = {}  # the maps running now: id -> (priority, depth, their load per actor, their queue)
 
     def pids(self) -> list[int]:
         """The workers' process ids (the fault tests kill one)."""
@@ -367,54 +426,93 @@ class RayExecutor(Executor):
         # nested in a list: not fetched by Ray before the call, only by a worker that lacks the file
         return {d: [self._refs[d]] for d in task.blobs}
 
-    def _run(self, items, blobs, depth):
+    def _run(self, items, blobs, depth, priority=0):
+        # Several maps may run at once, from threads of the driver (the report builds the pages
+        # that split their charts into tasks beside the other pages' tasks). An actor has at most
+        # QUEUED tasks of all maps, at most ``depth`` of this one's; a free place goes to the map
+        # of the lowest ``priority`` that wants it (the report's long page tasks before the short
+        # renders, which then fill the rest).
         ray = self.ray
-        load = [0] * len(self.actors)
         inflight: dict[Any, tuple[int, int]] = {}  # ref -> (sequence number, actor index)
         done: dict[int, tuple[Task, Outcome]] = {}
         tasks: dict[int, Task] = {}
         queue: collections.deque = collections.deque()  # (seq, task) waiting for a free actor
+        me = object()
+        own = [0] * len(self.actors)
+        with self._lock:
+            self._maps[me] = (priority, depth, own, queue)
         nxt = 0  # the next sequence number to yield
         seq = 0
         items = iter(items)
         exhausted = False
-        while True:
-            while not exhausted and seq - nxt < self.window:
-                try:
-                    task, got = next(items)
-                except StopIteration:
-                    exhausted = True
-                    break
-                tasks[seq] = task
-                if got is not None:
-                    done[seq] = (task, got)
-                else:
-                    queue.append((seq, task))
-                seq += 1
-            while queue and min(load) < depth:
-                i = load.index(min(load))
-                s, task = queue.popleft()
-                ref = self.actors[i].run.remote(task, self._blob_refs(task, blobs), blobs.names)
-                inflight[ref] = (s, i)
-                load[i] += 1
-            while nxt in done:
-                yield done.pop(nxt)
-                tasks.pop(nxt, None)
-                nxt += 1
-            if exhausted and not inflight and not queue and nxt == seq:
-                return
-            if not inflight:
-                continue
-            ready, _ = ray.wait(list(inflight), num_returns=1)
-            for ref in ready:
-                s, i = inflight.pop(ref)
-                load[i] -= 1
-                try:
-                    got = ray.get(ref)
-                except (ray.exceptions.RayActorError, ray.exceptions.WorkerCrashedError) as e:
-                    got = Outcome(tasks[s], error=f"worker died {WORKER_RETRIES + 1} times running this task: "
-                                                  f"{type(e).__name__}", traceback="worker died")
-                done[s] = (tasks[s], got)
+        try:
+            while True:
+                while not exhausted and seq - nxt < self.window:
+                    try:
+                        task, got = next(items)
+                    except StopIteration:
+                        exhausted = True
+                        break
+                    tasks[seq] = task
+                    if got is not None:
+                        done[seq] = (task, got)
+                    else:
+                        queue.append((seq, task))
+                    seq += 1
+                with self._lock:
+                    while queue:
+                        free = [i for i in range(len(self.actors)) if self._may_take(me, i)]
+                        if not free:
+                            break
+                        i = min(free, key=lambda j: self._load[j])
+                        s, task = queue.popleft()
+                        ref = self.actors[i].run.remote(task, self._blob_refs(task, blobs), blobs.names)
+                        inflight[ref] = (s, i)
+                        self._load[i] += 1
+                        own[i] += 1
+                while nxt in done:
+                    yield done.pop(nxt)
+                    tasks.pop(nxt, None)
+                    nxt += 1
+                if exhausted and not inflight and not queue and nxt == seq:
+                    return
+                if not inflight:  # every place taken by other maps' tasks: wait for one to finish
+                    with self._freed:
+                        self._freed.wait(timeout=0.5)
+                    continue
+                # with tasks still queued, look again for a free place now and then (one freed
+                # by another map does not end this wait)
+                ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.05 if queue else None)
+                for ref in ready:
+                    s, i = inflight.pop(ref)
+                    self._release(i, own)
+                    try:
+                        got = ray.get(ref)
+                    except (ray.exceptions.RayActorError, ray.exceptions.WorkerCrashedError) as e:
+                        got = Outcome(tasks[s], error=f"worker died {WORKER_RETRIES + 1} times running this task: "
+                                                      f"{type(e).__name__}", traceback="worker died")
+                    done[s] = (tasks[s], got)
+        finally:  # also when the map is closed early (its consumer stopped): its tasks no longer count
+            for _, i in inflight.values():
+                self._release(i, own)
+            with self._lock:
+                del self._maps[me]
+
+    QUEUED = 2  # tasks given to an actor at once, of all maps (one runs, one waits)
+
+    def _may_take(self, me, i: int) -> bool:
+        """Whether map ``me`` may give actor ``i`` a task now (under the lock)."""
+        pri, depth, own, _ = self._maps[me]
+        if self._load[i] >= max(self.QUEUED, depth) or own[i] >= depth:
+            return False
+        return not any(p < pri and q and o[i] < d and self._load[i] < max(self.QUEUED, d)
+                       for m, (p, d, o, q) in self._maps.items() if m is not me)
+
+    def _release(self, i: int, own: list[int]) -> None:
+        with self._freed:
+            self._load[i] -= 1
+            own[i] -= 1
+            self._freed.notify_all()
 
     def close(self) -> None:
         for a in getattr(self, "actors", []):
@@ -435,7 +533,7 @@ class _Worker:
         import socket
 
         self._renderer: Renderer | None = None
-        self._blob_dir = Path(tempfile.mkdtemp(prefix="footprint-blobs-"))
+        self._scratch = Path(tempfile.mkdtemp(prefix="footprint-worker-"))
         self.name = f"{socket.gethostname()}:{os.getpid()}"
 
     def renderer(self) -> Renderer:
@@ -451,7 +549,8 @@ class _Worker:
     def run(self, task: Task, refs: Mapping[str, list], names: Mapping[str, str]) -> Outcome:
         import ray
 
-        return execute(task, self.renderer, self._blob_dir, lambda d: ray.get(refs[d][0]), names, self.name)
+        return execute(task, self.renderer, self._scratch / "blobs", lambda d: ray.get(refs[d][0]), names, self.name,
+                       self._scratch / "out")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -493,21 +592,40 @@ class TaskFailed(RuntimeError):
         super().__init__(f"{outcome.task.label or outcome.task.fn}: {outcome.error}\n{outcome.traceback}")
 
 
-def run_placed(executor: Executor, tasks: list[Task], out: Path, *, desc: str) -> list:
-    """Run ``tasks``, place their files under ``out`` and return their values in order
-    (resuming from ``out/.tasks``); the first failed task raises :class:`TaskFailed`."""
+def iter_placed(executor: Executor, tasks: Iterable[Task], out: Path, *, desc: str, store: bool = True,
+                depth: int = 1, priority: int = 0) -> Iterator[tuple[Any, Outcome]]:
+    """Run ``tasks``, place their files under ``out`` and yield each one's (value, outcome) in
+    order (with ``store``, resuming from ``out/.tasks``); the first failed task raises
+    :class:`TaskFailed`."""
     from tqdm import tqdm
 
-    values = []
+    tasks = list(tasks)
     with tqdm(total=len(tasks), desc=desc, unit="task") as bar:
-        for got in executor.map(tasks, store=Path(out) / ".tasks", depth=1):
+        for got in executor.map(tasks, store=Path(out) / ".tasks" if store else None, depth=depth, priority=priority):
             if not got.ok:
                 raise TaskFailed(got)
-            values.append(got.place(out))
+            yield got.place(out), got
             bar.update(1)
-    return values
+
+
+def run_placed(executor: Executor, tasks: list[Task], out: Path, *, desc: str, store: bool = True,
+               priority: int = 0) -> list:
+    """:func:`iter_placed`'s values as a list."""
+    return [v for v, _ in iter_placed(executor, tasks, out, desc=desc, store=store, priority=priority)]
 
 
 def repo_relative(path: Path) -> str:
     """A repository file as tasks name it: relative, so that it names the worker's copy."""
     return Path(path).resolve().relative_to(REPO_ROOT).as_posix()
+
+
+def repo_path(path: Path) -> str:
+    """A folder as tasks name it: relative to the repository where it is in it (the worker's copy;
+    ``REPO_ROOT / it`` on the worker), else absolute (a folder of this machine, for a local cluster)."""
+    p = Path(path).resolve()
+    return p.relative_to(REPO_ROOT).as_posix() if p.is_relative_to(REPO_ROOT) else str(p)
+
+
+def info_task(ctx) -> dict:
+    """The worker's renderer's ``info`` (adapter, vocabulary)."""
+    return ctx.renderer.info()

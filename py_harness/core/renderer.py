@@ -79,6 +79,9 @@ class RenderError(RuntimeError):
     def problems(self) -> list[Problem]:
         return parse_problems(self.stderr_lines)
 
+    def __reduce__(self):  # pickled with its fields (a task on a worker returns it to the driver)
+        return (RenderError, (self.returncode, self.stderr_lines, self.cmd, self.stdout, self.message))
+
 
 class RenderResult:
     """What one render produced: ``srgb`` (uint8 H×W×4, the PNG's pixels), ``linear`` (float32

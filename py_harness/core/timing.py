@@ -10,6 +10,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .paths import REPO_ROOT
 from .renderer import EXIT_INTERNAL, InProcessBackend, Renderer, RenderError, ServeBackend
 
 
@@ -70,3 +71,26 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
         gpu = sum(passes) if passes else None
         wall = st.get("phases_ms", {}).get("render")
     return Timed(lin, st, wall, gpu, png if (keep_png and image) else None)
+
+
+def render_task(ctx, *, scene: Mapping, base_dir: str, workdir: str, name: str, frames: int = 1,
+                keep_png: bool = True, image: bool = True) -> Timed | RenderError:
+    """:func:`render_timed` as a task of the cluster (:func:`timed_task` makes one): ``base_dir``
+    relative to the repository (the worker's copy of it), ``workdir`` relative to the task's
+    folder. A failed render is returned, not raised: the caller reports it as it would in one
+    process."""
+    try:
+        return render_timed(ctx.renderer, ctx.local(scene), base_dir=REPO_ROOT / base_dir, workdir=ctx.out / workdir,
+                            name=name, frames=frames, keep_png=keep_png, image=image)
+    except RenderError as e:
+        return e
+
+
+def timed_task(scene: Mapping, *, base_dir: Path, workdir: str, name: str, frames: int = 1, keep_png: bool = True,
+               image: bool = True, label: str = ""):
+    """The task of one :func:`render_timed` (its value a :class:`Timed` or the :class:`RenderError`)."""
+    from .cluster import Task, repo_path
+
+    return Task("py_harness.core.timing:render_task",
+                {"scene": scene, "base_dir": repo_path(base_dir), "workdir": workdir, "name": name, "frames": frames,
+                 "keep_png": keep_png, "image": image}, label=label or f"render {workdir}/{name}")

@@ -33,14 +33,13 @@ from typing import Mapping, Sequence
 
 import numpy as np
 from PIL import Image
-from tqdm import tqdm
 
 from ..core import charts, cluster, metrics, sheets
 from ..core.paths import REPO_ROOT, SCENES_DIR, file_name
-from ..core.renderer import Renderer, RenderError, renderer_name, shared_or_own
+from ..core.renderer import Renderer, RenderError, renderer_name
 from ..core.results import summary_head, write_results
 from ..core.scenes import load_scene, scaled, variant
-from ..core.timing import render_timed
+from ..core.timing import timed_task
 
 AA_DIR = SCENES_DIR / "antialiasing"
 REFERENCE_FACTOR = 8
@@ -133,28 +132,40 @@ def aa_bytes(stats: Mapping) -> int:
     return int(sum(r.get("bytes", 0) for r in stats.get("resources", []) if r.get("role") in roles))
 
 
-def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Method], bar) -> dict:
+def plan_scene(path: Path, opts: Options, todo: Sequence[Method]) -> tuple[dict, list]:
+    """A scene (scaled) and its tasks: the reference, each method's image, then the timing passes
+    (interleaved over the methods: each method's time is the fastest of its medians)."""
     sid = path.stem
-    out = opts.out / sid
-    out.mkdir(parents=True, exist_ok=True)
     scene = load_scene(path)
     if opts.scale != 1.0:
         scene = scaled(scene, opts.scale)
-    bar.set_postfix_str(f"{sid}: reference")
-    ref = render_timed(renderer, with_aa(scene, reference_setting()), base_dir=path.parent, workdir=out, name="reference")
+    tasks = [timed_task(with_aa(scene, reference_setting()), base_dir=path.parent, workdir=sid, name="reference",
+                        label=f"{sid} reference")]
+    for rep in range(max(1, opts.repeats)):
+        tasks += [timed_task(with_aa(scene, m.setting), base_dir=path.parent, workdir=sid, name=file_name(m.label),
+                             frames=opts.frames, image=rep == 0, label=f"{sid} {m.label}" + (f" timing {rep + 1}" if rep else ""))
+                  for m in todo]
+    return scene, tasks
+
+
+def score_scene(path: Path, todo: Sequence[Method], values: Sequence, opts: Options, info_source) -> dict:
+    """A scene's results from the values of :func:`plan_scene`'s tasks, in their order."""
+    sid = path.stem
+    out = opts.out / sid
+    out.mkdir(parents=True, exist_ok=True)
+    ref = values[0]
+    if isinstance(ref, RenderError):
+        raise ref
+    images, timings = values[1:1 + len(todo)], values[1 + len(todo):]
     ref_img = ref.linear.astype(np.float64)
     rows, failures, err_maps = [], [], []
     shots = [(f"reference ssaa {REFERENCE_FACTOR}x{REFERENCE_FACTOR}", metrics.linear_to_srgb8(ref_img)[..., :3])]
-    for m in todo:
-        bar.set_postfix_str(f"{sid}: {m.label}")
+    for m, t in zip(todo, images):
         row = {"scene": sid, "label": m.label, "family": m.family, "setting": dict(m.setting)}
         fname = file_name(m.label)
-        try:
-            t = render_timed(renderer, with_aa(scene, m.setting), base_dir=path.parent, workdir=out, name=fname, frames=opts.frames)
-        except RenderError as e:
-            row.update(error=e.message, exit_code=e.returncode)
+        if isinstance(t, RenderError):
+            row.update(error=t.message, exit_code=t.returncode)
             failures.append(row)
-            bar.update(1)
             continue
         fin = metrics.finite_report(t.linear)
         lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
@@ -167,20 +178,17 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Meth
         rows.append(row)
         err_maps.append(emap)
         shots.append((f"{m.label}  FLIP {f:.4f}", metrics.linear_to_srgb8(lin)[..., :3]))
-        bar.update(1)
-    by_label = {m.label: m for m in todo}
-    for rep in range(1, max(1, opts.repeats)):
-        for r in rows:
-            bar.set_postfix_str(f"{sid}: timing {rep + 1}/{opts.repeats} {r['label']}")
-            try:
-                t = render_timed(renderer, with_aa(scene, by_label[r["label"]].setting), base_dir=path.parent, workdir=out,
-                                 name=file_name(r["label"]), frames=opts.frames, image=False)
-            except RenderError as e:
-                r.setdefault("timing_errors", []).append(e.message)
-                continue
-            r["median_gpu_ms_runs"].append(t.median_gpu_ms)
-            r["median_wall_ms_runs"].append(t.median_wall_ms)
-            r["pass_gpu_ms_runs"].append(pass_times(t.stats))
+    by_row = {r["label"]: r for r in rows}  # the timing passes (a method whose image failed has none)
+    for i, t in enumerate(timings):
+        r = by_row.get(todo[i % len(todo)].label)
+        if r is None:
+            continue
+        if isinstance(t, RenderError):
+            r.setdefault("timing_errors", []).append(t.message)
+            continue
+        r["median_gpu_ms_runs"].append(t.median_gpu_ms)
+        r["median_wall_ms_runs"].append(t.median_wall_ms)
+        r["pass_gpu_ms_runs"].append(pass_times(t.stats))
     for r in rows:
         # The pass times of the run with the fastest frame median.
         runs = [(g, p) for g, p in zip(r["median_gpu_ms_runs"], r["pass_gpu_ms_runs"]) if g is not None]
@@ -199,7 +207,7 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, todo: Sequence[Meth
                   else "median wall time per frame (ms, log scale)")
     size = ref_img.shape[1::-1]
     note = (f"reference: {REFERENCE_FACTOR}×{REFERENCE_FACTOR} ordered-grid supersampling; {size[0]}×{size[1]} pixels; "
-            f"{opts.frames} frames per method, fastest of {max(1, opts.repeats)} medians; {renderer_name(renderer)}")
+            f"{opts.frames} frames per method, fastest of {max(1, opts.repeats)} medians; {renderer_name(info_source)}")
     front = charts.error_vs_time(rows, opts.out / f"{sid}.png", title=f"{sid}: antialiasing, error against time",
                                  time_label=time_label, note=note, families=FAMILY_COLOURS) if rows else []
     for r in rows:
@@ -217,49 +225,29 @@ CSV_FIELDS = ["scene", "label", "family", "flip", "psnr", "ssim", "median_gpu_ms
               "aa_bytes", "total_bytes", "frames", "pareto", "nan", "inf", "png", "error_map"]
 
 
-def scene_task(ctx, *, scene: str, opts: Mapping, labels: Sequence[str]) -> dict:
-    """:func:`run_scene` of one scene (a path in the repository) as a task of the cluster."""
-    o = Options(out=ctx.out, **opts)
-    by = {m.label: m for m in methods(ctx.renderer.info())}
-    return run_scene(ctx.renderer, REPO_ROOT / scene, o, [by[l] for l in labels], cluster.QuietBar())
-
-
-def sweep_task(ctx, *, name: str) -> dict:
-    """:func:`run_sweep` of one sweep as a task of the cluster."""
-    return run_sweep(ctx.renderer, name, sweep_methods(ctx.renderer.info()), ctx.out, cluster.QuietBar())
-
-
 def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Executor | None = None) -> dict:
-    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one;
-    with ``executor``, its scenes and sweeps are tasks there."""
+    """The chart; its renders as tasks: on ``executor``'s workers if given, else in this process
+    through ``renderer`` (the report shares one) or a fresh one. A scene (a sweep) is scored in
+    this process as soon as its renders are done."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    with shared_or_own(renderer) as r:
-        info = r.info()
+    ex = executor or cluster.LocalExecutor(renderer)
+    try:
+        info = ex.info()
         todo = methods(info)
         if opts.methods:
             todo = [m for m in todo if m.label in opts.methods]
-        results = []
-        sweeps = []
-        if executor is not None:  # one task per scene and per sweep, each on a worker's renderer
-            args = {k: v for k, v in opts.__dict__.items() if k != "out"}
-            labels = [m.label for m in todo]
-            tasks = [cluster.Task("py_harness.families.antialiasing:scene_task",
-                                  {"scene": cluster.repo_relative(f), "opts": args, "labels": labels},
-                                  label=f"chart antialiasing {f.stem}") for f in files]
-            tasks += [cluster.Task("py_harness.families.antialiasing:sweep_task", {"name": n},
-                                   label=f"antialiasing sweep {n}") for n in (SWEEPS if opts.sweeps else ())]
-            done = cluster.run_placed(executor, tasks, opts.out, desc="chart antialiasing")
-            results, sweeps = done[:len(files)], done[len(files):]
-        else:
-            with tqdm(total=len(files) * len(todo), desc="chart antialiasing", unit="render") as bar:
-                for f in files:
-                    results.append(run_scene(r, f, opts, todo, bar))
-            if opts.sweeps:
-                swept = sweep_methods(info)
-                with tqdm(total=sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(swept), desc="antialiasing sweeps",
-                          unit="render") as bar:
-                    sweeps = [run_sweep(r, n, swept, opts.out, bar) for n in SWEEPS]
+        plans = [plan_scene(f, opts, todo) for f in files]
+        swept = sweep_methods(info) if opts.sweeps else []
+        sweep_plans = [plan_sweep(n, swept) for n in (SWEEPS if opts.sweeps else ())]
+        tasks = [t for _, ts in plans for t in ts] + [t for ts in sweep_plans for t in ts]
+        done = cluster.iter_placed(ex, tasks, opts.out, desc="chart antialiasing", store=executor is not None, depth=2)
+        results = [score_scene(f, todo, [next(done)[0] for _ in ts], opts, ex) for f, (_, ts) in zip(files, plans)]
+        sweeps = [finish_sweep(n, swept, [next(done)[0] for _ in ts], opts.out) for n, ts in zip(SWEEPS, sweep_plans)]
+        done.close()
+    finally:
+        if executor is None:
+            ex.close()
     summary = {
         **summary_head("antialiasing", opts, info),
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),
@@ -364,19 +352,32 @@ def sweep_methods(info: Mapping) -> list[Method]:
     return [m for m in ms if m.label in keep or m.family == "msaa"]
 
 
-def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, bar=None) -> dict:
-    make, xs, xlabel, xlog = SWEEPS[name]
-    curves = {m.label: [] for m in todo}
+def plan_sweep(name: str, todo: Sequence[Method]) -> list:
+    """A sweep's renders, per point: the reference, then each method."""
+    make, xs, _, _ = SWEEPS[name]
+    tasks = []
     for x in xs:
         sc = make(x)
-        ref = render_timed(renderer, with_aa(sc, reference_setting()), base_dir=AA_DIR, workdir=out / "sweeps",
-                           name=f"{name}-ref", keep_png=False).linear
-        for m in todo:
-            t = render_timed(renderer, with_aa(sc, m.setting), base_dir=AA_DIR, workdir=out / "sweeps",
-                             name=f"{name}-{file_name(m.label)}", keep_png=False)
+        tasks.append(timed_task(with_aa(sc, reference_setting()), base_dir=AA_DIR, workdir="sweeps", name=f"{name}-ref",
+                                keep_png=False, label=f"sweep {name} {x} reference"))
+        tasks += [timed_task(with_aa(sc, m.setting), base_dir=AA_DIR, workdir="sweeps",
+                             name=f"{name}-{file_name(m.label)}", keep_png=False, label=f"sweep {name} {x} {m.label}")
+                  for m in todo]
+    return tasks
+
+
+def finish_sweep(name: str, todo: Sequence[Method], values: Sequence, out: Path) -> dict:
+    """A sweep's curves and chart from the values of :func:`plan_sweep`'s tasks."""
+    make, xs, xlabel, xlog = SWEEPS[name]
+    for v in values:
+        if isinstance(v, RenderError):
+            raise v
+    curves = {m.label: [] for m in todo}
+    per = 1 + len(todo)
+    for i in range(len(xs)):
+        ref = values[i * per].linear
+        for m, t in zip(todo, values[i * per + 1:(i + 1) * per]):
             curves[m.label].append(metrics.flip(ref, t.linear, linear=True)[1])
-            if bar is not None:
-                bar.update(1)
     none = curves.get("none")
     fail = {k: [bool(none is not None and v >= FAIL_RATIO * n) for v, n in zip(vs, none)]
             for k, vs in curves.items() if k != "none"}
@@ -386,12 +387,3 @@ def run_sweep(renderer: Renderer, name: str, todo: Sequence[Method], out: Path, 
                         note=f"× marks a method that removes less than {1 - FAIL_RATIO:.0%} of no antialiasing's error; "
                              f"{make(xs[0])['output']['width']}×{make(xs[0])['output']['height']} pixels")
     return {"sweep": name, "x": list(xs), "flip": curves, "fails": {k: [x for x, f in zip(xs, v) if f] for k, v in fail.items()}}
-
-
-def run_sweeps(opts: Options) -> list[dict]:
-    opts.out.mkdir(parents=True, exist_ok=True)
-    with Renderer() as r:
-        todo = sweep_methods(r.info())
-        total = sum(len(SWEEPS[n][1]) for n in SWEEPS) * len(todo)
-        with tqdm(total=total, desc="antialiasing sweeps", unit="render") as bar:
-            return [run_sweep(r, n, todo, opts.out, bar) for n in SWEEPS]

@@ -71,8 +71,9 @@ def chart_task(ctx, *, argv: list[str]) -> int:
 def run(args, executor=None) -> int:
     """The ``chart`` command: the family ``args.what``'s chart with ``args``'s flags. With
     ``executor`` (``--workers``/``--ray``) the filtering and antialiasing charts run one task
-    per scene (and sweep) there; the other charts run there as one task."""
-    if executor is not None and args.what not in ("filtering", "antialiasing"):
+    per render (and ground-truth tile), the filtering sweeps one task per sweep; the other charts
+    run there as one task."""
+    if executor is not None and args.what not in ("filtering", "antialiasing", "filtering-sweeps"):
         from ..core import cluster
 
         out = (args.out or REPO_ROOT / "out" / "charts" / args.what).resolve()
@@ -108,8 +109,7 @@ def run(args, executor=None) -> int:
         summary = antialiasing.run(opts, executor=executor)
         print(antialiasing.summary_text(summary))
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, sweep_<name>.png, antialiasing.csv, antialiasing.json")
-        if broken_images(summary):
-            return 1
+        return 1 if broken_images(summary) else 0
     if args.what == "multipass":
         from .multipass import chart as cm
 
@@ -138,11 +138,11 @@ def run(args, executor=None) -> int:
         print(f"\nwrote {out}/<scene>.png, <scene>_methods.png, filtering.csv, filtering.json")
         if broken_images(summary):
             rc = 1
-    if args.what == "filtering-sweeps" or args.sweeps:
+    if args.what == "filtering-sweeps" or (args.what == "filtering" and args.sweeps):
         from .filtering import sweeps
 
         out = (args.out if args.what == "filtering-sweeps" and args.out else REPO_ROOT / "out" / "charts" / "filtering-sweeps").resolve()
-        summary = sweeps.run(out, quick=args.quick, names=args.sweep_names, method_labels=args.methods)
+        summary = sweeps.run(out, quick=args.quick, names=args.sweep_names, method_labels=args.methods, executor=executor)
         print(sweeps.summary_text(summary))
         print(f"\nwrote {out}/<sweep>.png, sweeps.csv, sweeps.json")
         if summary["violations"]:

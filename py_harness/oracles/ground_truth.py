@@ -599,21 +599,78 @@ def cache_key(scene: Mapping, base_dir: Path | str, k: int, seed: int, coverage:
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
+def cache_path(scene: Mapping, *, base_dir: Path | str, cache_dir: Path | str, k: int, seed: int = DEFAULT_SEED,
+               coverage: str = "pixel") -> Path:
+    """Where :func:`cached_render` keeps this ground truth."""
+    return Path(cache_dir) / f"gt-{cache_key(scene, base_dir, k, seed, coverage)}.npy"
+
+
+def load_cached(path: Path) -> np.ndarray | None:
+    return np.load(path).astype(np.float64) if path.is_file() else None
+
+
+def store_cached(path: Path, img: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npy")
+    np.save(tmp, img.astype(np.float32))
+    os.replace(tmp, path)
+
+
 def cached_render(scene: Mapping, *, base_dir: Path | str, cache_dir: Path | str | None, k: int = DEFAULT_K,
                   seed: int = DEFAULT_SEED, coverage: str = "pixel", progress=None) -> np.ndarray:
     """:func:`render`, kept as ``<cache_dir>/gt-<key>.npy`` (float32) when ``cache_dir``."""
     if cache_dir is None:
         return render(scene, base_dir=base_dir, k=k, seed=seed, coverage=coverage, progress=progress)
-    cache_dir = Path(cache_dir)
-    path = cache_dir / f"gt-{cache_key(scene, base_dir, k, seed, coverage)}.npy"
-    if path.is_file():
-        return np.load(path).astype(np.float64)
+    path = cache_path(scene, base_dir=base_dir, cache_dir=cache_dir, k=k, seed=seed, coverage=coverage)
+    img = load_cached(path)
+    if img is not None:
+        return img
     img = render(scene, base_dir=base_dir, k=k, seed=seed, coverage=coverage, progress=progress)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npy")
-    np.save(tmp, img.astype(np.float32))
-    os.replace(tmp, path)
+    store_cached(path, img)
     return img
+
+
+# --------------------------------------------------------------------------- tiles (tasks of a cluster)
+
+# samples per tile task: a few seconds of NumPy, so that the tasks' overhead (ms) and each tile's
+# model (tens of ms: the texture decoded) stay small, while a 64²-sample ground truth of a
+# 384² scene is about a hundred and fifty tiles for the workers to share
+TILE_SAMPLES = 1 << 22
+
+
+def tile_rows(width: int, height: int, k: int, tile_samples: int = TILE_SAMPLES) -> list[tuple[int, int]]:
+    """The image's rows cut into tiles of whole rows, about ``tile_samples`` samples each."""
+    per = max(1, tile_samples // max(1, width * k * k))
+    return [(y, min(height, y + per)) for y in range(0, height, per)]
+
+
+def tile_task(ctx, *, scene: Mapping, base_dir: str, k: int, seed: int, coverage: str, rows: Sequence[int]) -> np.ndarray:
+    """Rows ``rows[0]`` to ``rows[1]`` (not included) of :func:`render` as a task of the cluster
+    (``base_dir`` relative to the repository, or absolute; files named by digest are fetched)."""
+    from ..core.paths import REPO_ROOT
+
+    return render(ctx.local(scene), base_dir=REPO_ROOT / base_dir, k=k, seed=seed, coverage=coverage,
+                  rows=range(rows[0], rows[1]))
+
+
+def tile_tasks(scene: Mapping, *, base_dir: Path | str, k: int, seed: int = DEFAULT_SEED, coverage: str = "pixel",
+               tile_samples: int = TILE_SAMPLES, blobs: Sequence[str] = (), label: str = "ground truth") -> list:
+    """The tasks of :func:`render`'s tiles (their values, concatenated by :func:`assemble`, are
+    the image :func:`render` makes in one piece, byte for byte: a pixel's samples do not depend
+    on the rows computed with it)."""
+    from ..core.cluster import Task, repo_path
+
+    out = scene.get("output", {})
+    w, h = int(out.get("width", 256)), int(out.get("height", 256))
+    return [Task("py_harness.oracles.ground_truth:tile_task",
+                 {"scene": scene, "base_dir": repo_path(Path(base_dir)), "k": int(k), "seed": int(seed),
+                  "coverage": coverage, "rows": [y0, y1]}, tuple(blobs), label=f"{label} k={k} rows {y0}-{y1}")
+            for y0, y1 in tile_rows(w, h, k, tile_samples)]
+
+
+def assemble(tiles: Sequence[np.ndarray]) -> np.ndarray:
+    """The image of :func:`tile_tasks`' values, in their order."""
+    return np.concatenate(list(tiles), axis=0)
 
 
 # --------------------------------------------------------------------------- convergence
@@ -633,6 +690,12 @@ def convergence(scene: Mapping, *, base_dir: Path | str, ks: Sequence[int] = (4,
     ks = sorted(int(x) for x in ks)
     imgs = {k: cached_render(scene, base_dir=base_dir, cache_dir=cache_dir, k=k, seed=seed, coverage=coverage,
                              progress=progress) for k in ks}
+    return convergence_of(imgs, seed=seed, coverage=coverage)
+
+
+def convergence_of(imgs: Mapping[int, np.ndarray], *, seed: int, coverage: str) -> dict:
+    """:func:`convergence` of images already made (by k)."""
+    ks = sorted(imgs)
     steps = []
     for a, b in zip(ks, ks[1:]):
         m = metrics.all_metrics(imgs[b], imgs[a], linear=True)
@@ -645,7 +708,7 @@ def convergence(scene: Mapping, *, base_dir: Path | str, ks: Sequence[int] = (4,
         "final_k": ks[-1],
         "final_flip": steps[-1]["flip"] if steps else None,
         "final_psnr": steps[-1]["psnr"] if steps else None,
-        "images": imgs,
+        "images": dict(imgs),
     }
 
 

@@ -33,7 +33,10 @@ class PageSpec:
     ``chart``: the ``python -m py_harness chart`` family it needs. ``measure``: calls the
     family's chart/sweep functions and adds their outputs to the page; without one the page
     runs ``chart <chart>`` itself and shows the outputs matching ``show``.
-    ``baseline``: the method every other method's cost is relative to in the headline."""
+    ``baseline``: the method every other method's cost is relative to in the headline.
+    ``splits``: its measure runs its charts' renders as tasks of the run's cluster
+    (``ctx.executor``, :mod:`~py_harness.core.cluster`) where there is one: on a cluster the page
+    is built in the driver, beside the other pages' tasks, and its renders share the workers."""
 
     slug: str
     title: str
@@ -45,6 +48,7 @@ class PageSpec:
     measure: Callable[["Page"], None] | None = None
     show: tuple[str, ...] = ("*.png", "*.gif")
     baseline: str | None = None
+    splits: bool = False
 
 
 def missing(spec: PageSpec, chart_commands: Sequence[str]) -> list[str]:
@@ -73,11 +77,16 @@ def scene_files(entry: str) -> list[Path]:
 
 @dataclass
 class Context:
+    """What the pages of one report share. ``renderer``: the one every render goes through, in
+    one process; None for the pages built in the driver of a cluster, whose renders are tasks of
+    ``executor`` (``--workers``/``--ray``)."""
+
     out: Path
     quick: bool
-    renderer: Renderer
+    renderer: Renderer | None
     info: dict
     vocab: dict
+    executor: object | None = None
     chart_runs: dict = field(default_factory=dict)  # chart name -> its output folder (run once)
     shared: dict = field(default_factory=dict)  # measure name -> (its result, its folder): run once for all pages
 

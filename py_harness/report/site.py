@@ -19,6 +19,7 @@ Everything is relative links and local files: no server or network is needed to 
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import csv
 import importlib.metadata
@@ -43,7 +44,7 @@ from ..core import metrics, sheets
 from ..core.paths import REPO_ROOT
 from ..core.renderer import Renderer, RenderError, find_binary
 from ..core.scenes import fit, load_scene, scene_id
-from ..core.timing import render_timed
+from ..core.timing import render_timed, timed_task
 from ..families.registry import chart_commands, run_chart
 from ..oracles import ground_truth
 from ..oracles.analytic import Camera
@@ -55,18 +56,41 @@ from .pages import PAGES
 
 def render_scene(page: Page, path: Path, scene: Mapping | None = None, *, name: str | None = None):
     """One scene through the service, fitted to the run's size: (timed render, RGB array,
-    ground truth or None, why none)."""
+    ground truth or None, why none). On a page built in the driver of a cluster the render and
+    the ground truth's tiles are tasks there."""
     scene = fit(load_scene(path) if scene is None else scene, page.ctx.max_side)
     name = name or path.stem
-    t = render_timed(page.renderer, scene, base_dir=path.parent, workdir=page.dir / "img", name=name,
-                     frames=page.ctx.frames)
     try:
         ground_truth.model_of(scene, path.parent)
     except ground_truth.Unsupported as e:
-        return t, scene, None, str(e)
-    gt = ground_truth.cached_render(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache",
-                                    k=page.ctx.gt_samples)
-    return t, scene, gt, ""
+        why = str(e)
+    else:
+        why = ""
+    ex = page.ctx.executor
+    if ex is None:
+        t = render_timed(page.renderer, scene, base_dir=path.parent, workdir=page.dir / "img", name=name,
+                         frames=page.ctx.frames)
+        if why:
+            return t, scene, None, why
+        return t, scene, ground_truth.cached_render(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache",
+                                                    k=page.ctx.gt_samples), ""
+    from ..core import cluster
+
+    k = page.ctx.gt_samples
+    cache = ground_truth.cache_path(scene, base_dir=path.parent, cache_dir=page.ctx.out / ".cache", k=k)
+    gt = None if why else ground_truth.load_cached(cache)
+    tiles = [] if why or gt is not None else ground_truth.tile_tasks(scene, base_dir=path.parent, k=k,
+                                                                    label=f"{page.spec.slug} {name} ground truth")
+    workdir = (page.dir / "img").relative_to(page.ctx.out).as_posix()
+    tasks = [timed_task(scene, base_dir=path.parent, workdir=workdir, name=name, frames=page.ctx.frames), *tiles]
+    values = cluster.run_placed(ex, tasks, page.ctx.out, desc=f"{page.spec.slug} {name}")
+    t = values[0]
+    if isinstance(t, RenderError):
+        raise t
+    if tiles:
+        gt = ground_truth.assemble(values[1:])
+        ground_truth.store_cached(cache, gt)
+    return t, scene, gt, why
 
 
 def ground_truth_caveats(scene: Mapping) -> list[str]:
@@ -442,25 +466,43 @@ def page_groups(specs: Sequence[PageSpec]) -> list[list[str]]:
 
 
 def build_on_cluster(executor, out: Path, todo: Sequence[PageSpec], quick: bool, nav: str) -> tuple[dict, dict]:
-    """The pages as tasks (:func:`page_groups`), longest first; (the adapter's info, each
-    page's result by slug)."""
+    """The pages on a cluster; (the adapter's info, each page's result by slug). A group of pages
+    (:func:`page_groups`) is one task, longest first, unless it splits its charts
+    (:attr:`PageSpec.splits`): such a page is built here, in a thread of its own, its renders and
+    ground-truth tiles tasks of the same workers, so that no page bounds the run."""
     from ..core import cluster
 
+    by = {s.slug: s for s in todo}
+    groups = page_groups(todo)
+    split = [g for g in groups if any(by[x].splits for x in g)]
     # the slowest first (by the seconds of the last report in this folder, if there is one), so
     # that the last task to finish is a short one
     last: dict = {}
     with contextlib.suppress(OSError, ValueError):
         last = json.loads((out / "report.json").read_text(encoding="utf-8")).get("pages", {})
-    order = sorted(page_groups(todo), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
+    order = sorted((g for g in groups if g not in split), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
     tasks = [cluster.Task("py_harness.report.site:pages_task", {"slugs": g, "quick": quick, "nav": nav},
                           label=f"report pages {', '.join(g)}") for g in order]
-    done, info = {}, {}
-    for got in cluster.run_placed(executor, tasks, out, desc="report"):
-        info = info or got["info"]
-        for slug, d in got["pages"].items():
-            for e in d["errors"]:
-                tqdm.write(f"{slug}: {e}")
-            done[slug] = d
+    info = executor.info()
+    done: dict = {}
+
+    def split_group(g: list[str]) -> None:
+        ctx = Context(out, quick, None, info, info.get("vocabulary", {}), executor=executor)
+        for slug in g:
+            done[slug] = build_page(by[slug], ctx, nav)
+
+    def task_groups() -> None:
+        # first: each of these long tasks takes a worker as soon as it has a free place
+        for got in cluster.run_placed(executor, tasks, out, desc="report", priority=-1):
+            done.update(got["pages"])
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1 + len(split)) as pool:
+        futures = [pool.submit(task_groups)] + [pool.submit(split_group, g) for g in split]
+        for f in futures:
+            f.result()
+    for slug in (s.slug for s in todo):
+        for e in done[slug]["errors"]:
+            tqdm.write(f"{slug}: {e}")
     return info, done
 
 

@@ -18,21 +18,19 @@ For each scene in ``scenes/filtering/``:
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 from PIL import Image
-from tqdm import tqdm
 
 from ...core import charts, cluster, metrics, sheets
 from ...core.paths import REPO_ROOT, SCENES_DIR, file_name
-from ...core.renderer import Renderer, RenderError, renderer_name, shared_or_own
+from ...core.renderer import Renderer, RenderError, renderer_name
 from ...core.results import summary_head, write_results
 from ...core.scenes import load_scene, scaled, variant
-from ...core.timing import render_timed
+from ...core.timing import timed_task
 from ...oracles import ground_truth
 from . import methods
 
@@ -59,57 +57,103 @@ def _steps(images: Mapping[int, np.ndarray]) -> list[dict]:
     return out
 
 
-def supersampled_bilinear(renderer: Renderer, scene: Mapping, factor: int, *, base_dir: Path, workdir: Path) -> np.ndarray:
-    """The scene rendered at ``factor``× resolution with level-0 bilinear filtering and
-    box-filtered down in linear light: factor² regular samples per pixel."""
+def _bilinear_big(scene: Mapping, factor: int) -> dict:
+    """The scene at ``factor``× resolution with level-0 bilinear filtering: box-filtered down in
+    linear light (:func:`_box_down`), factor² regular samples per pixel."""
     out = scene.get("output", {})
     w, h = int(out.get("width", 256)), int(out.get("height", 256))
-    big = methods.apply(variant(scene, {"/output/width": w * factor, "/output/height": h * factor}),
-                        methods.by_label("bilinear"))
-    t = render_timed(renderer, big, base_dir=base_dir, workdir=workdir, name=f"ss{factor}", keep_png=False)
-    return t.linear.astype(np.float64).reshape(h, factor, w, factor, 4).mean((1, 3))
+    return methods.apply(variant(scene, {"/output/width": w * factor, "/output/height": h * factor}),
+                         methods.by_label("bilinear"))
 
 
-def ground_truth_for(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir: Path, vocab: Mapping,
-                     gt_ks: Sequence[int], ref_samples: Sequence[int], ss: Sequence[int], coverage: str,
-                     cache_dir: Path | None, bar=None) -> GroundTruth:
+def _box_down(linear: np.ndarray, factor: int) -> np.ndarray:
+    h, w = linear.shape[0] // factor, linear.shape[1] // factor
+    return linear.astype(np.float64).reshape(h, factor, w, factor, 4).mean((1, 3))
+
+
+@dataclass
+class GroundTruthPlan:
+    """The ground truth of a scene as tasks (NumPy tiles or the renderer's renders) and how
+    their values make it (:meth:`finish`)."""
+
+    kind: str
+    why_not_numpy: str = ""
+    keys: list = field(default_factory=list)  # per task: k (numpy tiles), n (reference) or the factor
+    tasks: list = field(default_factory=list)
+    cached: dict = field(default_factory=dict)  # numpy: k -> image read from the cache
+    cache_paths: dict = field(default_factory=dict)  # numpy: k -> where its image is kept
+    seed: int = ground_truth.DEFAULT_SEED
+    coverage: str = "pixel"
+
+    def finish(self, values: Sequence) -> GroundTruth:
+        if self.kind == "numpy":
+            tiles: dict[int, list] = {}
+            for k, v in zip(self.keys, values):
+                tiles.setdefault(k, []).append(v)
+            imgs = dict(self.cached)
+            for k, vs in tiles.items():
+                imgs[k] = ground_truth.assemble(vs)
+                ground_truth.store_cached(self.cache_paths[k], imgs[k])
+            conv = ground_truth.convergence_of({k: imgs[k] for k in sorted(imgs)}, seed=self.seed, coverage=self.coverage)
+            k = conv["final_k"]
+            ks = sorted(imgs)
+            return GroundTruth(imgs[k], "numpy", {"samples_per_side": k, "coverage": self.coverage, "seed": conv["seed"],
+                                                  "convergence": conv["steps"], "convergence_flip": conv["final_flip"]},
+                               imgs[ks[-2]] if len(ks) > 1 else None)
+        for v in values:
+            if isinstance(v, RenderError):
+                raise v
+        if self.kind == "renderer_reference":
+            imgs = {n: t.linear.astype(np.float64) for n, t in zip(self.keys, values)}
+        else:
+            imgs = {f: _box_down(t.linear, f) for f, t in zip(self.keys, values)}
+        steps = _steps(imgs)
+        ns = sorted(imgs)
+        detail = {"samples_per_side": ns[-1], "why_not_numpy": self.why_not_numpy}
+        if self.kind == "supersampled_bilinear":
+            detail["why_not_reference"] = "the renderer has no sampler method 'reference'"
+        detail.update(convergence=steps, convergence_flip=steps[-1]["flip"] if steps else None)
+        return GroundTruth(imgs[ns[-1]], self.kind, detail, imgs[ns[-2]] if len(ns) > 1 else None)
+
+
+def plan_ground_truth(scene: Mapping, *, base_dir: Path, workdir: str, vocab: Mapping, gt_ks: Sequence[int],
+                      ref_samples: Sequence[int], ss: Sequence[int], coverage: str, cache_dir: Path | None,
+                      tile_samples: int = ground_truth.TILE_SAMPLES) -> GroundTruthPlan:
+    """The tasks of a scene's ground truth: the NumPy one (:mod:`~py_harness.oracles.ground_truth`,
+    in tiles, each k read from ``cache_dir`` when it is there) where it models the scene, else
+    the renderer's ``reference`` method, else supersampled bilinear renders."""
     try:
         ground_truth.model_of(scene, base_dir)
     except ground_truth.Unsupported as e:
         why = str(e)
     else:
-        h = int(scene.get("output", {}).get("height", 256))
-        total = h * len(gt_ks)
-        sub = tqdm(total=total, desc="  ground truth", unit="row", leave=False, disable=bar is None)
-        conv = ground_truth.convergence(scene, base_dir=base_dir, ks=gt_ks, coverage=coverage,
-                                        cache_dir=cache_dir, progress=sub.update)
-        sub.close()
-        k = conv["final_k"]
-        imgs = conv.pop("images")
-        ks = sorted(imgs)
-        return GroundTruth(imgs[k], "numpy", {"samples_per_side": k, "coverage": coverage, "seed": conv["seed"],
-                                              "convergence": conv["steps"], "convergence_flip": conv["final_flip"]},
-                           imgs[ks[-2]] if len(ks) > 1 else None)
+        plan = GroundTruthPlan("numpy", coverage=coverage)
+        for k in sorted(gt_ks):
+            if cache_dir is not None:
+                plan.cache_paths[k] = ground_truth.cache_path(scene, base_dir=base_dir, cache_dir=cache_dir, k=k,
+                                                              seed=plan.seed, coverage=coverage)
+                img = ground_truth.load_cached(plan.cache_paths[k])
+                if img is not None:
+                    plan.cached[k] = img
+                    continue
+            tiles = ground_truth.tile_tasks(scene, base_dir=base_dir, k=k, seed=plan.seed, coverage=coverage,
+                                            tile_samples=tile_samples, label=f"{workdir} ground truth")
+            plan.keys += [k] * len(tiles)
+            plan.tasks += tiles
+        return plan
     if "reference" in methods.known_methods(vocab):
-        imgs = {}
+        plan = GroundTruthPlan("renderer_reference", why)
         for n in ref_samples:
-            t = render_timed(renderer, methods.apply(scene, methods.reference(n)), base_dir=base_dir,
-                             workdir=workdir, name=f"gt-reference-{n}", keep_png=False)
-            imgs[n] = t.linear.astype(np.float64)
-        steps = _steps(imgs)
-        ns = sorted(imgs)
-        return GroundTruth(imgs[ns[-1]], "renderer_reference",
-                           {"samples_per_side": ns[-1], "why_not_numpy": why, "convergence": steps,
-                            "convergence_flip": steps[-1]["flip"] if steps else None},
-                           imgs[ns[-2]] if len(ns) > 1 else None)
-    imgs = {f: supersampled_bilinear(renderer, scene, f, base_dir=base_dir, workdir=workdir) for f in ss}
-    steps = _steps(imgs)
-    fs = sorted(imgs)
-    return GroundTruth(imgs[fs[-1]], "supersampled_bilinear",
-                       {"samples_per_side": fs[-1], "why_not_numpy": why,
-                        "why_not_reference": "the renderer has no sampler method 'reference'",
-                        "convergence": steps, "convergence_flip": steps[-1]["flip"] if steps else None},
-                       imgs[fs[-2]] if len(fs) > 1 else None)
+            plan.keys.append(n)
+            plan.tasks.append(timed_task(methods.apply(scene, methods.reference(n)), base_dir=base_dir, workdir=workdir,
+                                         name=f"gt-reference-{n}", keep_png=False))
+        return plan
+    plan = GroundTruthPlan("supersampled_bilinear", why)
+    for f in ss:
+        plan.keys.append(f)
+        plan.tasks.append(timed_task(_bilinear_big(scene, f), base_dir=base_dir, workdir=workdir, name=f"ss{f}",
+                                     keep_png=False))
+    return plan
 
 
 # --------------------------------------------------------------------------- the command
@@ -128,6 +172,7 @@ class Options:
     scenes: list | None = None
     methods: list | None = None
     repeats: int = 3  # timing passes over all methods; a method's time is its fastest median
+    tile_samples: int = ground_truth.TILE_SAMPLES  # samples per task of the NumPy ground truth
 
     @classmethod
     def make(cls, out: Path, quick: bool, **kw) -> "Options":
@@ -149,36 +194,60 @@ def scene_files(names: Sequence[str] | None = None) -> list[Path]:
     return files
 
 
-def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, todo: Sequence[methods.Method],
-              bar) -> dict:
+@dataclass
+class ScenePlan:
+    """A scene's tasks: its ground truth's, then each method's image, then the timing passes
+    (interleaved over the methods, so that a burst of load elsewhere on the machine does not
+    land on one method: each method's time is its fastest median)."""
+
+    path: Path
+    scene: dict
+    todo: list
+    gt: GroundTruthPlan
+    tasks: list
+
+    @property
+    def sid(self) -> str:
+        return self.path.stem
+
+
+def plan_scene(path: Path, opts: Options, vocab: Mapping, todo: Sequence[methods.Method]) -> ScenePlan:
     sid = path.stem
-    out = opts.out / sid
-    out.mkdir(parents=True, exist_ok=True)
-    base_dir = path.parent
     scene = load_scene(path)
     if opts.scale != 1.0:
         scene = scaled(scene, opts.scale)
-    t0 = time.perf_counter()
-    bar.set_postfix_str(f"{sid}: ground truth")
-    gt = ground_truth_for(renderer, scene, base_dir=base_dir, workdir=out, vocab=vocab, gt_ks=opts.gt_ks,
-                          ref_samples=opts.ref_samples, ss=opts.ss, coverage=opts.coverage,
-                          cache_dir=opts.out / "cache", bar=bar)
-    gt_s = time.perf_counter() - t0
+    gt = plan_ground_truth(scene, base_dir=path.parent, workdir=sid, vocab=vocab, gt_ks=opts.gt_ks,
+                           ref_samples=opts.ref_samples, ss=opts.ss, coverage=opts.coverage,
+                           cache_dir=opts.out / "cache", tile_samples=opts.tile_samples)
+    tasks = list(gt.tasks)
+    for rep in range(max(1, opts.repeats)):
+        tasks += [timed_task(methods.apply(scene, m), base_dir=path.parent, workdir=sid, name=file_name(m.label),
+                             frames=opts.frames, image=rep == 0, label=f"{sid} {m.label}"
+                             + (f" timing {rep + 1}" if rep else "")) for m in todo]
+    return ScenePlan(path, scene, list(todo), gt, tasks)
+
+
+def score_scene(plan: ScenePlan, done: Sequence[tuple], opts: Options, info_source) -> dict:
+    """The scene's results from its tasks' (value, outcome) pairs (in :func:`plan_scene`'s
+    order): scores against the ground truth, costs, the chart and the sheet."""
+    path, scene, todo, sid = plan.path, plan.scene, plan.todo, plan.sid
+    out = opts.out / sid
+    out.mkdir(parents=True, exist_ok=True)
+    n_gt = len(plan.gt.tasks)
+    gt = plan.gt.finish([v for v, _ in done[:n_gt]])
+    gt_s = sum(o.seconds for _, o in done[:n_gt])  # the ground truth's tasks, wherever they ran
+    renders = [v for v, _ in done[n_gt:]]
+    images, timings = renders[:len(todo)], renders[len(todo):]
     Image.fromarray(metrics.linear_to_srgb8(gt.image)).save(out / "ground_truth.png")
     rows, err_maps, shots = [], [], [("ground truth", metrics.linear_to_srgb8(gt.image))]
     failures = []
-    for m in todo:
-        bar.set_postfix_str(f"{sid}: {m.label}")
+    for m, t in zip(todo, images):
         row = {"scene": sid, "label": m.label, "method": m.method, "family": m.family,
                "sampler": m.sampler(scene["samplers"][methods.textured_samplers(scene)[0]])}
         fname = file_name(m.label)
-        try:
-            t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out, name=fname,
-                             frames=opts.frames)
-        except RenderError as e:
-            row.update(error=e.message, exit_code=e.returncode)
+        if isinstance(t, RenderError):
+            row.update(error=t.message, exit_code=t.returncode)
             failures.append(row)
-            bar.update(1)
             continue
         fin = metrics.finite_report(t.linear)
         lin = np.nan_to_num(t.linear.astype(np.float64), nan=0.0, posinf=1.0, neginf=0.0)
@@ -196,25 +265,20 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
         err_maps.append(emap)
         with Image.open(t.png) as im:
             shots.append((f"{m.label}  FLIP {f:.4f}", np.asarray(im.convert("RGB"))))
-        bar.update(1)
-    # more timing passes, interleaved over the methods so that a burst of load elsewhere on the
-    # machine does not land on one method: each method's time is its fastest median
+    # the timing passes (the methods whose image failed have none)
     for r in rows:
         r["median_gpu_ms_runs"] = [r["median_gpu_ms"]]
         r["median_wall_ms_runs"] = [r["median_wall_ms"]]
-    for rep in range(1, max(1, opts.repeats)):
-        by_label = {m.label: m for m in todo}
-        for r in rows:
-            m = by_label[r["label"]]
-            bar.set_postfix_str(f"{sid}: timing {rep + 1}/{opts.repeats} {m.label}")
-            try:
-                t = render_timed(renderer, methods.apply(scene, m), base_dir=base_dir, workdir=out,
-                                 name=file_name(m.label), frames=opts.frames, image=False)
-            except RenderError as e:
-                r.setdefault("timing_errors", []).append(e.message)
-                continue
-            r["median_gpu_ms_runs"].append(t.median_gpu_ms)
-            r["median_wall_ms_runs"].append(t.median_wall_ms)
+    by_row = {r["label"]: r for r in rows}
+    for i, t in enumerate(timings):
+        r = by_row.get(todo[i % len(todo)].label)
+        if r is None:
+            continue
+        if isinstance(t, RenderError):
+            r.setdefault("timing_errors", []).append(t.message)
+            continue
+        r["median_gpu_ms_runs"].append(t.median_gpu_ms)
+        r["median_wall_ms_runs"].append(t.median_wall_ms)
     for r in rows:
         g = [v for v in r["median_gpu_ms_runs"] if v is not None]
         w = [v for v in r["median_wall_ms_runs"] if v is not None]
@@ -244,7 +308,7 @@ def run_scene(renderer: Renderer, path: Path, opts: Options, vocab: Mapping, tod
     note = (f"ground truth: {gt.kind}, {gt.detail.get('samples_per_side')}² samples/pixel"
             + (f", last doubling changes FLIP by {gt.detail['convergence_flip']:.5f}" if gt.detail.get("convergence_flip") is not None else "")
             + (f" (methods closer than that are tied: {', '.join(' ~ '.join(t) for t in conv['ties'])})" if conv.get("ties") else "")
-            + f"; {opts.frames} frames per method; {renderer_name(renderer)}")
+            + f"; {opts.frames} frames per method; {renderer_name(info_source)}")
     if any(r.get("time_dominated_by") for r in rows):
         note += f"; {DOMINATED_MARK} time within {FRAME_DOMINATED_RATIO}× of nearest: the frame's fixed cost, not the filter"
     front_points = charts.error_vs_time([{**r, "label": point_label(r)} for r in rows], opts.out / f"{sid}.png", title=f"{sid}: texture filtering, error against time",
@@ -303,38 +367,27 @@ CSV_FIELDS = ["scene", "label", "method", "family", "flip", "psnr", "ssim", "med
               "ns_per_pixel", "taps", "time_dominated_by", "frames", "pareto", "nan", "inf", "upload_ms", "flip_vs_previous_gt", "score_shift", "png", "error_map"]
 
 
-def scene_task(ctx, *, scene: str, opts: Mapping, labels: Sequence[str]) -> dict:
-    """:func:`run_scene` of one scene (a path in the repository) as a task of the cluster."""
-    o = Options(out=ctx.out, **{k: tuple(v) if isinstance(getattr(Options, k, None), tuple) else v
-                                for k, v in opts.items()})
-    vocab = methods.vocabulary(ctx.renderer)
-    todo, _ = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
-    by = {m.label: m for m in todo}
-    return run_scene(ctx.renderer, REPO_ROOT / scene, o, vocab, [by[l] for l in labels], cluster.QuietBar())
-
-
 def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Executor | None = None) -> dict:
-    """The chart; through ``renderer`` if given (the report shares one service), else a fresh one;
-    with ``executor``, its scenes are tasks there."""
+    """The chart; its renders (and ground-truth tiles) as tasks: on ``executor``'s workers if
+    given, else in this process through ``renderer`` (the report shares one) or a fresh one. A
+    scene is scored in this process as soon as its tasks are done."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    with shared_or_own(renderer) as r:
-        vocab = methods.vocabulary(r)
+    ex = executor or cluster.LocalExecutor(renderer)
+    try:
+        vocab = methods.vocabulary(ex)
         todo, skipped = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
         if opts.methods:
             todo = [m for m in todo if m.label in opts.methods]
-        info = r.info()
-        results = []
+        info = ex.info()
+        plans = [plan_scene(f, opts, vocab, todo) for f in files]
+        done = cluster.iter_placed(ex, [t for p in plans for t in p.tasks], opts.out, desc="chart filtering",
+                                   store=executor is not None, depth=2)
+        results = [score_scene(p, [next(done) for _ in p.tasks], opts, ex) for p in plans]
+        done.close()
+    finally:
         if executor is None:
-            with tqdm(total=len(files) * len(todo), desc="chart filtering", unit="render") as bar:
-                for f in files:
-                    results.append(run_scene(r, f, opts, vocab, todo, bar))
-        else:  # one task per scene, each on a worker's renderer
-            args = {k: v for k, v in opts.__dict__.items() if k != "out"}
-            results = cluster.run_placed(executor, [
-                cluster.Task("py_harness.families.filtering.chart:scene_task",
-                             {"scene": cluster.repo_relative(f), "opts": args, "labels": [m.label for m in todo]},
-                             label=f"chart filtering {f.stem}") for f in files], opts.out, desc="chart filtering")
+            ex.close()
     # reference agreement: the renderer's reference method against the NumPy ground truth
     for res in results:
         ref = next((m for m in res["methods"] if m["family"] == "reference"), None)

@@ -32,11 +32,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from PIL import Image
-from tqdm import tqdm
 
-from ...core import charts, metrics
+from ...core import charts, cluster, metrics
 from ...core.paths import REPO_ROOT, TEXTURES_DIR
-from ...core.renderer import Renderer, RenderError, shared_or_own
+from ...core.renderer import Renderer, RenderError
 from ...core.timing import render_timed
 from ...oracles import ground_truth
 from . import methods
@@ -697,45 +696,56 @@ def _categorical_ticks(path: Path, res: SweepResult, fail) -> None:
     plt.close(fig)
 
 
+def sweep_task(ctx, *, name: str, quick: bool, labels: Sequence[str]) -> dict:
+    """One sweep (its renders, chart and sheets, into the task's folder) as a task of the cluster:
+    its JSON and its CSV rows."""
+    t0 = time.perf_counter()
+    by = {m.label: m for m in methods.available(methods.vocabulary(ctx.renderer))[0]}
+    res = run_sweep(ctx.renderer, SWEEPS[name], [by[l] for l in labels], quick=quick, workdir=ctx.out, keep_images=True)
+    draw(res, ctx.out / f"{name}.png")
+    sheets(res, ctx.out / name)
+    rows = [[name, p.x, lab, c["flip"][i], c["psnr"][i], c["max_abs"][i], c["nan"][i], c["inf"][i], c["error"][i] or "",
+             res.sweep.meant(lab, p), not (c["flip"][i] <= res.sweep.threshold)]
+            for lab, c in res.curves.items() for i, p in enumerate(res.points)]
+    return {"json": to_json(res, time.perf_counter() - t0), "rows": rows}
+
+
 def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
-        method_labels: Sequence[str] | None = None, renderer: Renderer | None = None) -> dict:
+        method_labels: Sequence[str] | None = None, renderer: Renderer | None = None,
+        executor=None) -> dict:
+    """The sweeps, one task each: on ``executor``'s workers if given, else in this process
+    through ``renderer`` or a fresh one."""
     M = methods
     out.mkdir(parents=True, exist_ok=True)
     wanted = list(method_labels or [])
-    sweeps = [SWEEPS[n] for n in (names or SWEEPS)]
-    results = []
-    with shared_or_own(renderer) as r:
-        vocab = M.vocabulary(r)
+    ex = executor or cluster.LocalExecutor(renderer)
+    try:
+        vocab = M.vocabulary(ex)
         todo, skipped = M.available(vocab)
         if wanted:
             todo = [m for m in todo if m.label in wanted]
-        total = sum(len(s.build(quick, out / "textures")) for s in sweeps) * len(todo)
-        with tqdm(total=total, desc="filtering sweeps", unit="render") as bar:
-            for s in sweeps:
-                bar.set_postfix_str(s.name)
-                t0 = time.perf_counter()
-                res = run_sweep(r, s, todo, quick=quick, workdir=out, bar=bar, keep_images=True)
-                draw(res, out / f"{s.name}.png")
-                sheets(res, out / s.name)
-                results.append((res, time.perf_counter() - t0))
+        tasks = [cluster.Task("py_harness.families.filtering.sweeps:sweep_task",
+                              {"name": n, "quick": quick, "labels": [m.label for m in todo]}, label=f"filtering sweep {n}")
+                 for n in (names or SWEEPS)]
+        results = cluster.run_placed(ex, tasks, out, desc="filtering sweeps", store=executor is not None)
+    finally:
+        if executor is None:
+            ex.close()
+    sweeps = [r["json"] for r in results]
     summary = {
         "command": "python -m py_harness chart filtering-sweeps" + (" --quick" if quick else ""),
         "vocabulary": vocab,
         "skipped_methods": [{"label": m.label, "reason": why} for m, why in skipped],
-        "sweeps": [to_json(res, secs) for res, secs in results],
-        "violations": [v for res, _ in results for v in res.violations if not v.get("known")],
-        "known": [v for res, _ in results for v in res.violations if v.get("known")],
+        "sweeps": sweeps,
+        "violations": [v for s in sweeps for v in s["violations"] if not v.get("known")],
+        "known": [v for s in sweeps for v in s["violations"] if v.get("known")],
     }
     (out / "sweeps.json").write_text(json.dumps(summary, indent=2, default=str))
     with open(out / "sweeps.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["sweep", "x", "method", "flip", "psnr", "max_abs", "nan", "inf", "error", "meant", "failed"])
-        for res, _ in results:
-            for lab, c in res.curves.items():
-                for i, p in enumerate(res.points):
-                    w.writerow([res.sweep.name, p.x, lab, c["flip"][i], c["psnr"][i], c["max_abs"][i], c["nan"][i],
-                                c["inf"][i], c["error"][i] or "", res.sweep.meant(lab, p),
-                                not (c["flip"][i] <= res.sweep.threshold)])
+        for r in results:
+            w.writerows(r["rows"])
     return summary
 
 

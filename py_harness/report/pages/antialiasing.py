@@ -14,7 +14,7 @@ def measure_antialiasing(page: Page) -> None:
     supersampling) with its edge-angle and line-width sweeps."""
     out = page.dir / "chart"
     opts = antialiasing.Options.make(out, page.quick, sweeps=True)
-    summary = antialiasing.run(opts, renderer=page.renderer)
+    summary = antialiasing.run(opts, renderer=page.renderer, executor=page.ctx.executor)
     per_method: dict[str, dict] = {}
     for res in summary["scenes"]:
         sid = res["scene"]
@@ -71,4 +71,5 @@ SPEC = PageSpec(
         samples per pixel and averages them; multisampling (MSAA) keeps several coverage and depth samples per pixel
         but runs the shader once; morphological methods (FXAA, the compact MLAA, the reference SMAA) find edges in the finished image and blend
         across them.""",
-    requires=("antialiasing",), chart="antialiasing", measure=measure_antialiasing, baseline="none")
+    requires=("antialiasing",), chart="antialiasing", measure=measure_antialiasing, baseline="none",
+    splits=True)

@@ -18,7 +18,7 @@ def measure_filtering(page: Page) -> None:
     out = page.dir / "chart"
     labels = QUICK_FILTERING if page.quick else None
     opts = filtering_chart.Options.make(out, page.quick, methods=labels)
-    summary = filtering_chart.run(opts, renderer=page.renderer)
+    summary = filtering_chart.run(opts, renderer=page.renderer, executor=page.ctx.executor)
     shutil.rmtree(out / "cache", ignore_errors=True)  # its ground-truth cache: large, and no part of the site
     per_method: dict[str, dict] = {}
     for res in summary["scenes"]:
@@ -49,7 +49,8 @@ def measure_filtering(page: Page) -> None:
                           geomean(d["times"]), "ms/frame (geometric mean)")
     page.heading("stability sweeps: each method driven into the region where it fails")
     sw_out = page.dir / "sweeps"
-    sw = sweeps.run(sw_out, quick=page.quick, method_labels=labels, renderer=page.renderer)
+    sw = sweeps.run(sw_out, quick=page.quick, method_labels=labels, renderer=page.renderer,
+                    executor=page.ctx.executor)
     sweep_figures(page, sw, sw_out, gifs=("view_angle", "scale"))
     page.data([sw_out / "sweeps.csv", sw_out / "sweeps.json"])
 
@@ -72,4 +73,4 @@ SPEC = PageSpec(
         magnified crops show blur and aliasing texel by texel; the sweeps drive each method into the region where it
         breaks (grazing angles, huge coordinates, tiny textures, extreme scales and biases).""",
     scenes=("filtering/*_side_by_side.json",), requires=("filtering",), chart="filtering", measure=measure_filtering,
-    baseline="trilinear")
+    baseline="trilinear", splits=True)

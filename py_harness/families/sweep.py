@@ -20,8 +20,8 @@ At the end, ``sweep.png``: the mean error over the grid's first two parameters, 
 
 from __future__ import annotations
 
-import copy
 import csv
+import dataclasses
 import itertools
 import json
 import math
@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from ..core import metrics
 from ..core.charts import pyplot
-from ..core.cluster import Blobs, Executor, LocalExecutor, Task
+from ..core.cluster import BLOB_PREFIX, Blobs, Executor, LocalExecutor, Outcome, Task, blob_ref
 from ..core.renderer import RenderError
 from ..core.scenes import fit, load_scene, split_pointer, variant
 from ..core.timing import render_timed
@@ -42,7 +42,6 @@ from ..oracles import ground_truth
 
 GROUND_TRUTH = "ground_truth"
 TIMING_FIELDS = ("median_gpu_ms", "median_wall_ms", "task_s", "worker")
-_BLOB = "blob:"
 
 
 class SpecError(ValueError):
@@ -157,25 +156,24 @@ def ship_files(scene: dict, base_dir: Path, blobs: Blobs, seen: dict[str, str]) 
     """Replace the scene's files by ``blob:<digest>`` (in place); their digests."""
     out = []
     for holder, f in _files(scene):
-        if f.startswith(_BLOB):
-            out.append(f[len(_BLOB):])
+        if f.startswith(BLOB_PREFIX):
+            out.append(f[len(BLOB_PREFIX):])
             continue
         p = str((base_dir / f).resolve())
         if p not in seen:
             seen[p] = blobs.add_file(p)
-        holder["file"] = _BLOB + seen[p]
+        holder["file"] = blob_ref(seen[p])
         out.append(seen[p])
     return tuple(dict.fromkeys(out))
 
 
 def variant_task(ctx, *, index: int, params: Mapping[str, Any], scene: dict, methods: Mapping[str, Mapping],
-                 reference: str, gt_samples: int, frames: int) -> list[dict]:
+                 reference: str, gt_samples: int, frames: int, gt_tiles: bool = False) -> list[dict]:
     """Render one variant with every method and score each against the reference: its rows.
-    A method whose render fails is a row with its error; the others are still scored."""
-    scene = copy.deepcopy(scene)
-    for holder, f in _files(scene):
-        if f.startswith(_BLOB):
-            holder["file"] = str(ctx.blob(f[len(_BLOB):]))
+    A method whose render fails is a row with its error; the others are still scored. With
+    ``gt_tiles`` the ground truth is the driver's (tile tasks of their own): the rows carry
+    their images (``_image``) instead of scores, for :func:`score_rows` there."""
+    scene = ctx.local(scene)
     work = ctx.out / ".work"
     images, rows = {}, []
     for name, over in methods.items():
@@ -188,10 +186,19 @@ def variant_task(ctx, *, index: int, params: Mapping[str, Any], scene: dict, met
         except RenderError as e:  # the row says what failed: each problem's pointer (not the scratch file's name)
             row["error"] = "; ".join(f"{p.pointer or '/'}: {p.message}" for p in e.problems) or e.message
         rows.append(row)
+    if gt_tiles:
+        for row in rows:
+            row["_image"] = images.get(row["method"])
+        return rows
     if reference == GROUND_TRUTH:
         ref = ground_truth.render(scene, base_dir=work, k=gt_samples)
     else:
         ref = images.get(reference)
+    return score_rows(rows, images, ref, reference)
+
+
+def score_rows(rows: list[dict], images: Mapping[str, np.ndarray], ref: np.ndarray | None, reference: str) -> list[dict]:
+    """Each row's FLIP, PSNR and SSIM against the reference image (``rows``, changed in place)."""
     for row in rows:
         img = images.get(row["method"])
         if img is None or ref is None:
@@ -210,16 +217,52 @@ def _cell(v: Any) -> Any:
 # --------------------------------------------------------------------------- the driver
 
 
-def tasks(spec: Spec, blobs: Blobs) -> Iterator[Task]:
+def tasks(spec: Spec, blobs: Blobs, tile_samples: int = ground_truth.TILE_SAMPLES) -> Iterator[Task]:
+    """Per variant, the task that renders it, then, where the ground truth is its reference and
+    bigger than ``tile_samples`` samples, the tasks of its tiles (:func:`outcomes_by_variant`
+    puts them together)."""
     base = fit(spec.base, spec.max_side)
     seen: dict[str, str] = {}
     for i, params in enumerate(spec.points()):
         sc = variant(base, params)
         digests = ship_files(sc, spec.base_dir, blobs, seen)
+        out = sc.get("output", {})
+        samples = int(out.get("width", 256)) * int(out.get("height", 256)) * spec.gt_samples ** 2
+        tiled = spec.reference == GROUND_TRUTH and samples > tile_samples
         yield Task("py_harness.families.sweep:variant_task",
                    {"index": i, "params": params, "scene": sc, "methods": spec.methods, "reference": spec.reference,
-                    "gt_samples": spec.gt_samples, "frames": spec.frames},
+                    "gt_samples": spec.gt_samples, "frames": spec.frames, "gt_tiles": tiled},
                    digests, label=f"variant {i}")
+        if tiled:
+            yield from ground_truth.tile_tasks(sc, base_dir=".", k=spec.gt_samples, tile_samples=tile_samples,
+                                               blobs=digests, label=f"variant {i} ground truth")
+
+
+def outcomes_by_variant(spec: Spec, outcomes: Iterator[Outcome], tile_samples: int = ground_truth.TILE_SAMPLES
+                        ) -> Iterator[tuple[Outcome, list[dict] | None, float]]:
+    """Per variant, from the outcomes of :func:`tasks` (in order): its render task's outcome, its
+    scored rows (None if that task failed) and the seconds of its tasks. A ground truth in tiles
+    is put together here and the rows are scored against it."""
+    for got in outcomes:
+        a = got.task.args
+        if not a.get("gt_tiles"):
+            yield got, got.value if got.ok else None, got.seconds
+            continue
+        out = a["scene"].get("output", {})
+        n = len(ground_truth.tile_rows(int(out.get("width", 256)), int(out.get("height", 256)), spec.gt_samples,
+                                       tile_samples))
+        tiles = [next(outcomes) for _ in range(n)]
+        secs = got.seconds + sum(t.seconds for t in tiles)
+        if not got.ok:
+            yield got, None, secs
+            continue
+        rows = got.value
+        images = {r["method"]: img for r in rows if (img := r.pop("_image")) is not None}
+        bad = next((t for t in tiles if not t.ok), None)
+        if bad is not None:  # as when the ground truth fails inside the variant's task: every row has its error
+            yield dataclasses.replace(got, error=bad.error, traceback=bad.traceback), None, secs
+            continue
+        yield got, score_rows(rows, images, ground_truth.assemble([t.value for t in tiles]), spec.reference), secs
 
 
 def fields(spec: Spec) -> list[str]:
@@ -284,9 +327,11 @@ class RowWriter:
             self._tmp.replace(self.path)
 
 
-def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "csv") -> dict:
+def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "csv",
+        tile_samples: int = ground_truth.TILE_SAMPLES) -> dict:
     """Run the sweep into ``out``: ``sweep.<fmt>``, ``sweep.json`` (the spec, counts, errors)
-    and ``sweep.png``. Resumes from ``out/.tasks`` if an earlier run stopped."""
+    and ``sweep.png``. Resumes from ``out/.tasks`` if an earlier run stopped. A ground truth of
+    more than ``tile_samples`` samples is computed in tiles, each a task."""
     out.mkdir(parents=True, exist_ok=True)
     own = executor is None
     ex = executor or LocalExecutor()
@@ -301,15 +346,14 @@ def run(spec: Spec, out: Path, *, executor: Executor | None = None, fmt: str = "
     failed = 0
     try:
         with tqdm(total=spec.variants, desc="sweep", unit="variant", smoothing=0.05) as bar:
-            for got in ex.map(tasks(spec, blobs), blobs, store=out / ".tasks"):
-                if got.ok:
-                    rows = got.value
-                else:
+            outcomes = ex.map(tasks(spec, blobs, tile_samples), blobs, store=out / ".tasks")
+            for got, rows, secs in outcomes_by_variant(spec, outcomes, tile_samples):
+                if rows is None:
                     a = got.task.args
                     rows = [{"index": a["index"], **{k: _cell(v) for k, v in a["params"].items()}, "method": m,
                              "error": got.error} for m in spec.methods]
                 for r in rows:
-                    r["task_s"] = round(got.seconds, 4)
+                    r["task_s"] = round(secs, 4)
                     r["worker"] = got.worker
                     writer.write(r)
                     if r.get("error"):

@@ -14,3 +14,11 @@ def write_where(ctx, *, name: str) -> str:
 
 def fail(ctx, *, message: str) -> None:
     raise ValueError(message)
+
+
+def nap(ctx, *, i: int, seconds: float) -> int:
+    """``i`` after ``seconds`` asleep: a task that holds its worker."""
+    import time
+
+    time.sleep(seconds)
+    return i

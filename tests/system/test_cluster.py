@@ -166,17 +166,36 @@ def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path):
     assert differences(tmp_path / "plain", out) == []
 
 
-def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path):
-    # two cheap pages of the quick report (each one task), not all of it: see docs/scale.md for
-    # the whole quick report compared the same way
-    from py_harness.report import site
+def measure_small_antialiasing(page):
+    """A page's measure that splits its chart into tasks: the antialiasing chart on one scene."""
+    from py_harness.families import antialiasing
 
-    pages = ["shading", "texture-spaces"]
-    plain = site.build(tmp_path / "plain", quick=True, pages=pages, renderer=renderer)
-    ray_run = site.build(tmp_path / "ray", quick=True, pages=pages, executor=executor)
+    opts = antialiasing.Options.make(page.dir / "chart", True, scenes=["thin_lines"], methods=["none", "fxaa"])
+    summary = antialiasing.run(opts, renderer=page.renderer, executor=page.ctx.executor)
+    page.table(["method", "FLIP"], [[m["label"], m["flip"]] for m in summary["scenes"][0]["methods"]])
+    page.add_headline("fxaa", summary["scenes"][0]["methods"][1]["flip"], "FLIP", 1.0, "ms")
+
+
+def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path):
+    # a cheap page of the quick report (one task) and a page that splits its chart into render
+    # tasks and renders its scene (with the ground truth in tiles) in the driver, beside the first
+    # page's task; not all of the report: see docs/scale.md for the whole quick report compared
+    # the same way
+    from py_harness.report import site
+    from py_harness.report.page import PageSpec
+    from py_harness.report.pages import PAGES
+
+    split = PageSpec("split", "A page that splits", "-", "Its chart's renders are tasks.",
+                     scenes=("filtering/gravel_plane.json",), chart="antialiasing", measure=measure_small_antialiasing,
+                     splits=True)
+    specs = [next(s for s in PAGES if s.slug == "shading"), split]
+    out = tmp_path / "out"  # one folder for both runs: the charts' summaries name it
+    plain = site.build(out, quick=True, specs=specs, renderer=renderer)
+    out.rename(tmp_path / "plain")
+    ray_run = site.build(out, quick=True, specs=specs, executor=executor)
     assert not any(v.get("errors") for v in plain["pages"].values())
     assert [h["method"] for h in plain["headline"]] == [h["method"] for h in ray_run["headline"]]
-    assert differences(tmp_path / "plain", tmp_path / "ray") == []
+    assert differences(tmp_path / "plain", out) == []
 
 
 def test_a_worker_killed_mid_run_is_restarted_and_every_row_arrives(executor, grid_spec, plain_sweep):
@@ -268,3 +287,76 @@ def test_a_sweep_of_1e5_variants_is_pulled_a_window_at_a_time(executor, tmp_path
     assert [o.task.args["index"] for o in first] == [0, 1, 2] and all(o.ok for o in first)
     assert pulled <= 3 + executor.window, f"{pulled} variants made for 3 outcomes"
     outcomes.close()
+
+
+def test_ground_truth_tiles_on_two_workers_are_the_whole_image(executor):
+    from py_harness.core.scenes import fit, load_scene
+    from py_harness.oracles import ground_truth
+
+    scene = fit(load_scene(GRAVEL), 40)
+    whole = ground_truth.render(scene, base_dir=GRAVEL.parent, k=3)
+    tiles = ground_truth.tile_tasks(scene, base_dir=GRAVEL.parent, k=3, tile_samples=40 * 9 * 3)  # 3 rows a tile
+    assert len(tiles) == 14, len(tiles)  # 40 rows: 13 tiles of 3 and one of 1
+    got = list(executor.map(tiles))
+    assert all(o.ok for o in got), [o.error for o in got if not o.ok]
+    assert len({o.worker for o in got}) == 2, "both workers should have computed tiles"
+    img = ground_truth.assemble([o.value for o in got])
+    assert img.dtype == whole.dtype and img.tobytes() == whole.tobytes()
+
+
+def test_a_sweep_with_its_ground_truth_in_tiles_is_the_plain_sweep(executor, grid_spec, plain_sweep, tmp_path):
+    # the plain sweep computes each variant's ground truth inside its task; here every one is
+    # 32 × 16 pixels × 2² samples, cut into tiles of 2 rows, put together and scored in the driver
+    from py_harness.families import sweep
+
+    summary = sweep.run(sweep.load_spec(grid_spec), tmp_path / "out", executor=executor, tile_samples=32 * 4 * 2)
+    assert summary["rows"] == 12 and not summary["errors"]
+    assert executor.counts["ran"] >= 6 * 9, "the ground truths should have been tiles of their own"
+    assert differences(plain_sweep, tmp_path / "out") == []
+
+
+def test_the_filtering_chart_split_into_renders_and_tiles_is_the_plain_chart(executor, tmp_path):
+    # one scene with the NumPy ground truth (in tiles of 2¹⁶ samples: 5 of them at k=8) and one
+    # with the renderer's reference, two methods (the tiles against the whole image: the two
+    # tests above)
+    from py_harness.families.filtering import chart
+
+    def opts(out):
+        return chart.Options.make(out, True, scenes=["gravel_plane", "cylinder_brick"],
+                                  methods=["trilinear", "nearest"], tile_samples=1 << 16)
+
+    out = tmp_path / "out"  # one folder for both runs: the summary names it
+    chart.run(opts(out))
+    out.rename(tmp_path / "plain")
+    summary = chart.run(opts(out), executor=executor)
+    assert [s["ground_truth"]["kind"] for s in summary["scenes"]] == ["renderer_reference", "numpy"]
+    assert differences(tmp_path / "plain", out) == []
+
+
+def test_maps_run_at_once_share_the_workers_by_priority(executor):
+    # the report maps its long page tasks (priority -1, one at a time per worker) beside the
+    # short renders of the pages that split their charts: a free place goes to the long tasks
+    # first, so that they are not starved by the short ones refilling the workers
+    import threading
+
+    from py_harness.core.cluster import Task
+
+    short = [Task("support.cluster_tasks:nap", {"i": i, "seconds": 0.05}) for i in range(40)]
+    long = [Task("support.cluster_tasks:nap", {"i": 100 + i, "seconds": 0.2}) for i in range(2)]
+    short_done: list[int] = []
+    at_long_done: list[int] = []
+    started = threading.Event()
+
+    def shorts():
+        for o in executor.map(short, depth=2):
+            short_done.append(o.value)
+            started.set()
+
+    t = threading.Thread(target=shorts)
+    t.start()
+    started.wait(60)
+    got = [o.value for o in executor.map(long, depth=1, priority=-1)]
+    at_long_done.append(len(short_done))
+    t.join(60)
+    assert got == [100, 101] and short_done == list(range(40))
+    assert at_long_done[0] < 30, f"the long tasks waited for {at_long_done[0]} of the 40 short ones"

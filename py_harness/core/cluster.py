@@ -383,7 +383,7 @@ class RayExecutor(Executor):
     :data:`WORKER_RETRIES` times, then it is an error outcome); the other tasks go on."""
 
     def __init__(self, workers: int | None = None, address: str | None = None, *, window: int | None = None,
-                 env: Mapping[str, str] | None = None, init: bool = True):
+                 env: Mapping[str, str] | None = None, init: bool = True, actor_env: Mapping[str, str] | None = None):
         import ray
 
         self.ray = ray
@@ -406,6 +406,8 @@ class RayExecutor(Executor):
         self.workers = int(workers or (gpus or int(res.get("CPU", 1))))
         opts = {"num_gpus": 1, "num_cpus": 0} if gpus else {"num_cpus": 1}
         actor = ray.remote(max_restarts=-1, max_task_retries=WORKER_RETRIES, **opts)(_Worker)
+        if actor_env:  # these actors' own environment (bench scale: 1 and 2 workers on one cluster)
+            actor = actor.options(runtime_env={"env_vars": dict(actor_env)})
         self.actors = [actor.remote() for _ in range(self.workers)]
         self.window = window or 8 * self.workers
         self.counts = collections.Counter()

@@ -2,8 +2,8 @@
 
 One fixed batch of render tasks (the foundation scene at 64², one LOD bias per task, so no two
 are the same request) run four ways, in one process: in this process without Ray (the
-baseline), on a local cluster of 1 and of 2 workers (lavapipe's threads split between them,
-and left at lavapipe's default), and on Ray's simulated multi-node cluster
+baseline), on 1 and on 2 workers of one local cluster, alternately (each worker one CPU slot,
+lavapipe's threads split between the workers as ``--workers`` does), and on Ray's simulated multi-node cluster
 (``ray.cluster_utils.Cluster``: two nodes of one CPU each on this machine). Ray's overhead per
 task is measured with empty tasks (a round trip through an actor) against the same in this
 process. From those, the model of docs/scale.md: the full report and a 10⁵-variant sweep on 8
@@ -72,29 +72,43 @@ def _one_by_one(ex: Executor, tasks: list[Task]) -> float:
     return time.perf_counter() - t0
 
 
-REPEATS = 3  # each measurement's median; Ray's and this process's alternate, so that both see the same load
+REPEATS = 3  # each measurement's median; the runs compared alternate, so that they see the same load
 
 
-def _ray_local(workers: int, env: dict, tasks: list[Task], empty: list[Task], local: LocalExecutor | None) -> dict:
-    """A local cluster of ``workers``: the batch's median seconds; with ``local`` (1 worker),
-    the same batch, the empty tasks pipelined and one by one, in this process and on the
-    cluster, alternately."""
-    out: dict = {"what": "local Ray cluster", "workers": workers, "LP_NUM_THREADS": env.get("LP_NUM_THREADS", "default")}
-    with RayExecutor(workers=workers, env=env) as ex:
+def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalExecutor) -> tuple[dict, dict, dict]:
+    """One local cluster with room for a 1-worker and a 2-worker executor (three CPU slots, one
+    per actor; only one executor works at a time): the batch on 1 worker, on 2 and in this
+    process, alternately, REPEATS times, and the empty tasks' round trips; (the 1-worker run, the
+    2-worker run, the pairs' ratios)."""
+    import ray
+
+    one: dict = {"what": "local Ray cluster", "workers": 1, "LP_NUM_THREADS": worker_env(1, cores)["LP_NUM_THREADS"]}
+    two: dict = {"what": "local Ray cluster", "workers": 2, "LP_NUM_THREADS": worker_env(2, cores)["LP_NUM_THREADS"]}
+    ray.init(num_cpus=3, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": worker_env(2, cores)})
+    try:
         t0 = time.perf_counter()
-        ex.pids()  # the actors are up
-        out["actors_start_s"] = time.perf_counter() - t0
-        got: dict[str, list[float]] = {}
-        for _ in range(REPEATS):
-            for name, ex_, fn, batch_ in (("seconds", ex, _time, tasks), ("local_seconds", local, _time, tasks),
-                                          ("empty_seconds", ex, _time, empty), ("local_empty_seconds", local, _time, empty),
-                                          ("empty_one_by_one_seconds", ex, _one_by_one, empty),
-                                          ("local_empty_one_by_one_seconds", local, _one_by_one, empty)):
-                if ex_ is not None and (name == "seconds" or local is not None):
+        with RayExecutor(workers=1, init=False, actor_env=worker_env(1, cores)) as ex1, \
+                RayExecutor(workers=2, init=False, actor_env=worker_env(2, cores)) as ex2:
+            ex1.pids()
+            ex2.pids()  # the actors are up
+            one["actors_start_s"] = two["actors_start_s"] = time.perf_counter() - t0
+            got: dict[str, list[float]] = {}
+            for _ in range(REPEATS):
+                for name, ex_, fn, batch_ in (("one", ex1, _time, tasks), ("two", ex2, _time, tasks),
+                                              ("local", local, _time, tasks),
+                                              ("empty_one_by_one", ex1, _one_by_one, empty),
+                                              ("local_empty_one_by_one", local, _one_by_one, empty),
+                                              ("empty", ex1, _time, empty), ("local_empty", local, _time, empty)):
                     got.setdefault(name, []).append(fn(ex_, batch_))
-    out.update({k: float(np.median(v)) for k, v in got.items()})
-    out["tasks_per_s"] = len(tasks) / out["seconds"]
-    return out
+    finally:
+        ray.shutdown()
+    med = {k: float(np.median(v)) for k, v in got.items()}
+    one.update(seconds=med["one"], seconds_runs=got["one"], tasks_per_s=len(tasks) / med["one"])
+    two.update(seconds=med["two"], seconds_runs=got["two"], tasks_per_s=len(tasks) / med["two"])
+    extra = {"local_seconds": med["local"], "local_seconds_runs": got["local"],
+             "speedup_2_vs_1_pairs": [a / b for a, b in zip(got["one"], got["two"])],
+             **{f"{k}_seconds": v for k, v in med.items() if "empty" in k}}
+    return one, two, extra
 
 
 def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None,
@@ -109,14 +123,11 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
     todo = batch(n)
     empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(2 * n)]
     cores = os.cpu_count() or 1
-    runs = []
+    load_before = os.getloadavg()
     with LocalExecutor() as local:
-        one = _ray_local(1, worker_env(1, cores), todo, empty, local)
-    runs.append({"workers": 0, "what": "this process, no Ray", "seconds": one["local_seconds"],
-                 "tasks_per_s": n / one["local_seconds"]})
-    runs.append(one)
-    for env in (worker_env(2, cores), {k: v for k, v in worker_env(2, cores).items() if k != "LP_NUM_THREADS"}):
-        runs.append(_ray_local(2, env, todo, empty, None))
+        one, two, ext = _alternating(cores, todo, empty, local)
+    runs = [{"workers": 0, "what": "this process, no Ray", "seconds": ext["local_seconds"],
+             "seconds_runs": ext["local_seconds_runs"], "tasks_per_s": n / ext["local_seconds"]}, one, two]
     # Ray's own multi-node test cluster: a head and a second node, one CPU each, on this machine
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
     cluster.add_node(num_cpus=1)
@@ -132,16 +143,19 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
         cluster.shutdown()
     # what Ray adds to a task: its round trip (submit, run on the actor, result back) over the
     # same empty task in this process, one at a time; and, pipelined, its cost to throughput
-    overhead_ms = 1000 * (one["empty_one_by_one_seconds"] - one["local_empty_one_by_one_seconds"]) / len(empty)
-    pipelined_ms = 1000 * (one["empty_seconds"] - one["local_empty_seconds"]) / len(empty)
-    render_overhead_ms = 1000 * (one["seconds"] - one["local_seconds"]) / n
-    two = [r for r in runs if r.get("workers") == 2 and r["what"] == "local Ray cluster"]
+    overhead_ms = 1000 * (ext["empty_one_by_one_seconds"] - ext["local_empty_one_by_one_seconds"]) / len(empty)
+    pipelined_ms = 1000 * (ext["empty_seconds"] - ext["local_empty_seconds"]) / len(empty)
+    render_overhead_ms = 1000 * (one["seconds"] - ext["local_seconds"]) / n
     result = {
-        "tasks": n, "cores": cores, "platform": platform.platform(), "load_average": os.getloadavg(),
+        "tasks": n, "cores": cores, "platform": platform.platform(), "load_average_before": load_before,
+        "load_average": os.getloadavg(),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": runs,
         "repeats": REPEATS, "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms,
+        "round_trip_ms": {"ray": 1000 * ext["empty_one_by_one_seconds"] / len(empty),
+                          "this_process": 1000 * ext["local_empty_one_by_one_seconds"] / len(empty)},
         "overhead_ms_per_render_task": render_overhead_ms,
-        "speedup_2_vs_1": {r["LP_NUM_THREADS"]: r["tasks_per_s"] / one["tasks_per_s"] for r in two},
+        "speedup_2_vs_1": two["tasks_per_s"] / one["tasks_per_s"],
+        "speedup_2_vs_1_pairs": ext["speedup_2_vs_1_pairs"],
         "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
     }
     result["model"] = predictions(result, report_json, report_groups or [])
@@ -194,15 +208,17 @@ def report_model(page_seconds: dict[str, float], groups: list[list[str]], worker
 
 def summary(r: dict) -> str:
     lines = [f"{r['tasks']} render tasks (foundation scene, 64²) on {r['cores']} cores, load average "
-             f"{', '.join(f'{x:.1f}' for x in r['load_average'])}:"]
+             f"{', '.join(f'{x:.1f}' for x in r['load_average_before'])} before, "
+             f"{', '.join(f'{x:.1f}' for x in r['load_average'])} after:"]
     for x in r["runs"]:
         extra = f", LP_NUM_THREADS={x['LP_NUM_THREADS']}" if "LP_NUM_THREADS" in x else ""
         lines.append(f"  {x['what']}, {x['workers']} worker(s){extra}: {x['seconds']:.2f} s, "
                      f"{x['tasks_per_s']:.1f} tasks/s")
-    lines.append("2 workers against 1: " + ", ".join(f"{v:.2f}× (LP_NUM_THREADS={k})"
-                                                      for k, v in r["speedup_2_vs_1"].items()))
+    lines.append(f"2 workers against 1: {r['speedup_2_vs_1']:.2f}× (medians); alternating pairs: "
+                 + ", ".join(f"{v:.2f}×" for v in r["speedup_2_vs_1_pairs"]))
     lines.append(f"Ray's overhead per task (1 worker against this process): {r['overhead_ms_per_task']:.2f} ms "
-                 f"round trip of an empty task; pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
+                 f"round trip of an empty task ({r['round_trip_ms']['ray']:.2f} ms against "
+                 f"{r['round_trip_ms']['this_process']:.2f} ms); pipelined {r['overhead_ms_per_task_pipelined']:.2f} ms per empty task, "
                  f"{r['overhead_ms_per_render_task']:.2f} ms per render task (below zero where the driver's work overlaps "
                  f"the worker's)")
     m = r["model"]

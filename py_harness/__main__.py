@@ -36,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--frames", type=int, default=30, help="frames per warm measurement (median)")
     bp.add_argument("--quick", action="store_true", help="fewer scenes, sizes and repeats")
     bp.add_argument("--tasks", type=int, default=200, help="scale: render tasks in the batch")
+    bp.add_argument("--side", type=int, default=64, help="scale: the batch's image side in pixels (64: a sweep's variant)")
     bp.add_argument("--report-json", type=Path, default=REPO_ROOT / "out" / "report" / "report.json",
                     help="scale: the report run whose page times the model of the report uses")
     an = sub.add_parser("animate", help="render a texture animation (render --frames) into a GIF and a contact sheet")
@@ -104,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         from .families import bench_scale
         from .report import pages, site
 
-        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, quick=args.quick, report_json=args.report_json,
+        result = bench_scale.run(args.out.resolve(), tasks=args.tasks, side=args.side, quick=args.quick, report_json=args.report_json,
                                  report_groups=site.page_groups(pages.PAGES))
         print(bench_scale.summary(result))
         print(f"\nwrote {args.out / 'scale.json'}")

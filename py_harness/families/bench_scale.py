@@ -44,9 +44,9 @@ def node_task(ctx, *, i: int) -> str:
     return ray.get_runtime_context().get_node_id()
 
 
-def batch(n: int) -> list[Task]:
+def batch(n: int, side: int = 64) -> list[Task]:
     path = SCENES_DIR / "filtering" / "gravel_plane.json"
-    base = fit(load_scene(path), 64)
+    base = fit(load_scene(path), side)
     base["textures"]["gravel"]["file"] = str((path.parent / base["textures"]["gravel"]["file"]).resolve())
     return [Task("py_harness.families.bench_scale:render_task",
                  {"scene": variant(base, {"/samplers/trilinear/lod_bias": round(-2 + 4 * i / n, 6)})}) for i in range(n)]
@@ -111,7 +111,7 @@ def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalE
     return one, two, extra
 
 
-def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path | None = None,
+def run(out: Path, *, tasks: int = 200, side: int = 64, quick: bool = False, report_json: Path | None = None,
         report_groups: list[list[str]] | None = None) -> dict:
     """The measurements and the model; ``report_json`` (a report's page times) and
     ``report_groups`` (its pages as the cluster's tasks) for the model of the report."""
@@ -120,7 +120,7 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
 
     out.mkdir(parents=True, exist_ok=True)
     n = max(20, tasks // 4) if quick else tasks
-    todo = batch(n)
+    todo = batch(n, side)
     empty = [Task("py_harness.families.bench_scale:empty_task", {"i": i}) for i in range(2 * n)]
     cores = os.cpu_count() or 1
     load_before = os.getloadavg()
@@ -147,7 +147,7 @@ def run(out: Path, *, tasks: int = 200, quick: bool = False, report_json: Path |
     pipelined_ms = 1000 * (ext["empty_seconds"] - ext["local_empty_seconds"]) / len(empty)
     render_overhead_ms = 1000 * (one["seconds"] - ext["local_seconds"]) / n
     result = {
-        "tasks": n, "cores": cores, "platform": platform.platform(), "load_average_before": load_before,
+        "tasks": n, "side": side, "cores": cores, "platform": platform.platform(), "load_average_before": load_before,
         "load_average": os.getloadavg(),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": runs,
         "repeats": REPEATS, "overhead_ms_per_task": overhead_ms, "overhead_ms_per_task_pipelined": pipelined_ms,
@@ -207,7 +207,7 @@ def report_model(page_seconds: dict[str, float], groups: list[list[str]], worker
 
 
 def summary(r: dict) -> str:
-    lines = [f"{r['tasks']} render tasks (foundation scene, 64²) on {r['cores']} cores, load average "
+    lines = [f"{r['tasks']} render tasks (foundation scene, {r.get('side', 64)}²) on {r['cores']} cores, load average "
              f"{', '.join(f'{x:.1f}' for x in r['load_average_before'])} before, "
              f"{', '.join(f'{x:.1f}' for x in r['load_average'])} after:"]
     for x in r["runs"]:

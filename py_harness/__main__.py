@@ -106,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         from .report import pages, site
 
         result = bench_scale.run(args.out.resolve(), tasks=args.tasks, side=args.side, quick=args.quick, report_json=args.report_json,
-                                 report_groups=site.page_groups(pages.PAGES))
+                                 report_groups=site.page_groups(pages.PAGES),
+                                 split_pages=[s.slug for s in pages.PAGES if s.splits])
         print(bench_scale.summary(result))
         print(f"\nwrote {args.out / 'scale.json'}")
         return 0

@@ -16,6 +16,7 @@ import os
 import platform
 import time
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -112,9 +113,10 @@ def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalE
 
 
 def run(out: Path, *, tasks: int = 200, side: int = 64, quick: bool = False, report_json: Path | None = None,
-        report_groups: list[list[str]] | None = None) -> dict:
-    """The measurements and the model; ``report_json`` (a report's page times) and
-    ``report_groups`` (its pages as the cluster's tasks) for the model of the report."""
+        report_groups: list[list[str]] | None = None, split_pages: Sequence[str] = ()) -> dict:
+    """The measurements and the model; ``report_json`` (a report's page times),
+    ``report_groups`` (its pages as the cluster's tasks) and ``split_pages`` (those whose renders
+    are tasks of their own) for the model of the report."""
     import ray
     from ray.cluster_utils import Cluster
 
@@ -158,7 +160,7 @@ def run(out: Path, *, tasks: int = 200, side: int = 64, quick: bool = False, rep
         "speedup_2_vs_1_pairs": ext["speedup_2_vs_1_pairs"],
         "ms_per_render_task_1_worker": 1000 * one["seconds"] / n,
     }
-    result["model"] = predictions(result, report_json, report_groups or [])
+    result["model"] = predictions(result, report_json, report_groups or [], split_pages)
     (out / "scale.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
     return result
 
@@ -166,7 +168,7 @@ def run(out: Path, *, tasks: int = 200, side: int = 64, quick: bool = False, rep
 MACHINES = (8, 64)
 
 
-def predictions(r: dict, report_json: Path | None, report_groups: list[list[str]]) -> dict:
+def predictions(r: dict, report_json: Path | None, report_groups: list[list[str]], split_pages: Sequence[str] = ()) -> dict:
     """The model's times on 8 and 64 machines like this one, from this run's measurements and
     (for the report) the page times of a report run (its report.json)."""
     one = next(x for x in r["runs"] if x.get("workers") == 1)
@@ -181,11 +183,13 @@ def predictions(r: dict, report_json: Path | None, report_groups: list[list[str]
     if report_json is not None and Path(report_json).is_file():
         rep = json.loads(Path(report_json).read_text(encoding="utf-8"))
         secs = {k: v.get("seconds", 0.0) for k, v in rep["pages"].items()}
-        groups = {i: [s for s in g if s in secs] for i, g in enumerate(report_groups)}
-        groups = {i: g for i, g in groups.items() if g}
+        groups = [[s for s in g if s in secs] for g in report_groups if not set(g) & set(split_pages)]
+        groups = [g for g in groups if g]
+        spread = sum(secs.get(s, 0.0) for s in split_pages)
         out["report"] = {"from": str(report_json), "quick": rep.get("quick"), "seconds_one_process": sum(secs.values()),
-                         "longest_task_s": max(sum(secs[x] for x in g) for g in groups.values()),
-                         "seconds_on": {str(w): report_model(secs, list(groups.values()), w) / eff
+                         "split_pages_s": spread,
+                         "longest_task_s": max((sum(secs[x] for x in g) for g in groups), default=0.0),
+                         "seconds_on": {str(w): report_model(secs, groups, w, spread) / eff
                                         for w in (2, *(m * r["cores"] for m in MACHINES))}}
     return out
 
@@ -196,14 +200,15 @@ def model(per_task_ms: float, efficiency: float, overhead_ms: float, machines: i
     return tasks * (per_task_ms + overhead_ms) / 1000 / (machines * cores * efficiency)
 
 
-def report_model(page_seconds: dict[str, float], groups: list[list[str]], workers: int) -> float:
+def report_model(page_seconds: dict[str, float], groups: list[list[str]], workers: int, spread: float = 0.0) -> float:
     """The report's wall time on ``workers`` workers: its page groups (one task each) longest
-    first, each on the worker that is free first."""
+    first, each on the worker that is free first, and ``spread`` seconds of the pages that split
+    into small tasks filling the workers' idle time (their tasks are short next to a page)."""
     loads = [0.0] * workers
     for g in sorted(groups, key=lambda g: -sum(page_seconds.get(s, 0) for s in g)):
         i = int(np.argmin(loads))
         loads[i] += sum(page_seconds.get(s, 0) for s in g)
-    return max(loads)
+    return max(max(loads), (sum(loads) + spread) / workers)
 
 
 def summary(r: dict) -> str:

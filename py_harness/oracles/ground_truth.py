@@ -638,9 +638,10 @@ def cached_render(scene: Mapping, *, base_dir: Path | str, cache_dir: Path | str
 TILE_SAMPLES = 1 << 22
 
 
-def tile_rows(width: int, height: int, k: int, tile_samples: int = TILE_SAMPLES) -> list[tuple[int, int]]:
-    """The image's rows cut into tiles of whole rows, about ``tile_samples`` samples each."""
-    per = max(1, tile_samples // max(1, width * k * k))
+def tile_rows(width: int, height: int, k: int, tile_samples: int | None = None) -> list[tuple[int, int]]:
+    """The image's rows cut into tiles of whole rows, about ``tile_samples`` samples each
+    (default :data:`TILE_SAMPLES`)."""
+    per = max(1, (tile_samples or TILE_SAMPLES) // max(1, width * k * k))
     return [(y, min(height, y + per)) for y in range(0, height, per)]
 
 
@@ -654,7 +655,7 @@ def tile_task(ctx, *, scene: Mapping, base_dir: str, k: int, seed: int, coverage
 
 
 def tile_tasks(scene: Mapping, *, base_dir: Path | str, k: int, seed: int = DEFAULT_SEED, coverage: str = "pixel",
-               tile_samples: int = TILE_SAMPLES, blobs: Sequence[str] = (), label: str = "ground truth") -> list:
+               tile_samples: int | None = None, blobs: Sequence[str] = (), label: str = "ground truth") -> list:
     """The tasks of :func:`render`'s tiles (their values, concatenated by :func:`assemble`, are
     the image :func:`render` makes in one piece, byte for byte: a pixel's samples do not depend
     on the rows computed with it)."""

@@ -176,11 +176,12 @@ def measure_small_antialiasing(page):
     page.add_headline("fxaa", summary["scenes"][0]["methods"][1]["flip"], "FLIP", 1.0, "ms")
 
 
-def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path):
+def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path, monkeypatch):
     # a cheap page of the quick report (one task) and a page that splits its chart into render
-    # tasks and renders its scene (with the ground truth in tiles) in the driver, beside the first
-    # page's task; not all of the report: see docs/scale.md for the whole quick report compared
-    # the same way
+    # tasks and renders its scene in the driver, beside the first page's task, with the ground
+    # truth in tiles of 2¹⁴ samples (in one piece in one process); not all of the report: see
+    # docs/scale.md for the whole quick report compared the same way
+    from py_harness.oracles import ground_truth
     from py_harness.report import site
     from py_harness.report.page import PageSpec
     from py_harness.report.pages import PAGES
@@ -192,6 +193,7 @@ def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp
     out = tmp_path / "out"  # one folder for both runs: the charts' summaries name it
     plain = site.build(out, quick=True, specs=specs, renderer=renderer)
     out.rename(tmp_path / "plain")
+    monkeypatch.setattr(ground_truth, "TILE_SAMPLES", 1 << 14)
     ray_run = site.build(out, quick=True, specs=specs, executor=executor)
     assert not any(v.get("errors") for v in plain["pages"].values())
     assert [h["method"] for h in plain["headline"]] == [h["method"] for h in ray_run["headline"]]
@@ -333,18 +335,16 @@ def test_the_filtering_chart_split_into_renders_and_tiles_is_the_plain_chart(exe
     assert differences(tmp_path / "plain", out) == []
 
 
-def test_maps_run_at_once_share_the_workers_by_priority(executor):
+def test_maps_run_at_once_all_complete_in_order(executor):
     # the report maps its long page tasks (priority -1, one at a time per worker) beside the
-    # short renders of the pages that split their charts: a free place goes to the long tasks
-    # first, so that they are not starved by the short ones refilling the workers
+    # short renders of the pages that split their charts, from threads of the driver
     import threading
 
     from py_harness.core.cluster import Task
 
-    short = [Task("support.cluster_tasks:nap", {"i": i, "seconds": 0.05}) for i in range(40)]
-    long = [Task("support.cluster_tasks:nap", {"i": 100 + i, "seconds": 0.2}) for i in range(2)]
+    short = [Task("support.cluster_tasks:nap", {"i": i, "seconds": 0.02}) for i in range(30)]
+    long = [Task("support.cluster_tasks:nap", {"i": 100 + i, "seconds": 0.1}) for i in range(3)]
     short_done: list[int] = []
-    at_long_done: list[int] = []
     started = threading.Event()
 
     def shorts():
@@ -356,7 +356,25 @@ def test_maps_run_at_once_share_the_workers_by_priority(executor):
     t.start()
     started.wait(60)
     got = [o.value for o in executor.map(long, depth=1, priority=-1)]
-    at_long_done.append(len(short_done))
     t.join(60)
-    assert got == [100, 101] and short_done == list(range(40))
-    assert at_long_done[0] < 30, f"the long tasks waited for {at_long_done[0]} of the 40 short ones"
+    assert got == [100, 101, 102] and short_done == list(range(30))
+    assert executor._load == [0, 0] and not executor._maps, "the finished maps still count as load"
+
+
+def test_a_free_place_goes_to_the_map_of_the_lowest_priority():
+    # RayExecutor's rule, on its own (no cluster): actor 0 runs one short task; a long-task map
+    # (priority -1, depth 1) and a short-task map (priority 0, depth 2) both have tasks waiting
+    from types import SimpleNamespace
+
+    from py_harness.core.cluster import RayExecutor
+
+    long, short = object(), object()
+    ex = SimpleNamespace(QUEUED=2, _load=[1, 2], _maps={long: (-1, 1, [0, 0], ["waiting"]),
+                                                      short: (0, 2, [1, 2], ["waiting"])})
+    may = RayExecutor._may_take
+    assert may(ex, long, 0) and not may(ex, short, 0), "the place on actor 0 is the long map's"
+    assert not may(ex, long, 1) and not may(ex, short, 1), "actor 1 is full"
+    ex._maps[long] = (-1, 1, [1, 0], ["waiting"])  # the long map has its one task on actor 0 already
+    assert not may(ex, long, 0) and may(ex, short, 0), "a place the long map cannot use is the short map's"
+    ex._maps[long] = (-1, 1, [0, 0], [])  # nothing waiting: it wants no place
+    assert may(ex, short, 0)

@@ -4,7 +4,7 @@ A :class:`Task` names a function (``"module:function"``, imported where it runs,
 imports nothing above ``core``) and carries its inputs: JSON arguments, and the digests of the
 files it needs, whose bytes travel through Ray's object store (:class:`Blobs`), not a shared
 file system. The function gets a :class:`TaskContext`: a warm :class:`~.renderer.Renderer`
-(one per worker, kept across tasks), a fresh output folder and the files by digest. What it
+(one per worker, kept across tasks), an empty output folder (the worker's, emptied after each task) and the files by digest. What it
 returns and the files it wrote under ``ctx.out`` come back as an :class:`Outcome`, which the
 driver places under its own output folder.
 
@@ -576,16 +576,6 @@ def open_executor(args) -> Executor | None:
     return RayExecutor(workers=workers, address=address)
 
 
-class QuietBar:
-    """A progress bar that shows nothing: for code that reports progress, run as a task."""
-
-    def update(self, n: int = 1) -> None:
-        pass
-
-    def set_postfix_str(self, s: str) -> None:
-        pass
-
-
 class TaskFailed(RuntimeError):
     """A task of a chart or the report failed: its label, error and the worker's traceback."""
 
@@ -614,11 +604,6 @@ def run_placed(executor: Executor, tasks: list[Task], out: Path, *, desc: str, s
                priority: int = 0) -> list:
     """:func:`iter_placed`'s values as a list."""
     return [v for v, _ in iter_placed(executor, tasks, out, desc=desc, store=store, priority=priority)]
-
-
-def repo_relative(path: Path) -> str:
-    """A repository file as tasks name it: relative, so that it names the worker's copy."""
-    return Path(path).resolve().relative_to(REPO_ROOT).as_posix()
 
 
 def repo_path(path: Path) -> str:

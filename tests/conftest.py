@@ -28,6 +28,22 @@ def bless(request) -> bool:
 
 
 @pytest.fixture(scope="session")
+def baseline(renderer, bless):
+    """``baseline(suite, measured, command=..., tol=...)``: hold a sweep's or chart's per-method,
+    per-point values (``{method: {point: {metric: value}}}``) to this adapter's committed
+    baseline (py_harness/core/baselines.py), or write it under ``--bless``."""
+    from py_harness.core import baselines
+
+    adapter = renderer.info().get("adapter", {})
+
+    def hold(suite: str, measured, *, command: str, tol=baselines.DEFAULT):
+        drift = baselines.check(suite, adapter, measured, bless_it=bless, command=command, tol=tol)
+        assert not drift, f"{suite}: {len(drift)} departure(s) from the baseline:\n" + "\n".join(drift)
+
+    return hold
+
+
+@pytest.fixture(scope="session")
 def renderer():
     """The harness's default renderer: in this process through the binding (FOOTPRINT_BACKEND
     chooses another). FOOTPRINT_VERBOSE=1 streams a process backend's output."""

@@ -7,10 +7,12 @@ A baseline is ``tests/baselines/<adapter>/<suite>.json``: the values (``{method:
 regenerates them. ``python -m pytest <the suite's tests> --bless`` rewrites them from the run
 (the tests then pass and the diff shows what moved); review the diff before committing it.
 
-What a comparison asserts, per method and point (``Tolerance``):
+What a comparison asserts, per method and point (``Tolerance``; its ``error`` names the
+lower-is-better metric held, FLIP unless a suite measures another error: the shading sweeps'
+highlight error, mip generation's RMSE, blending's composite error):
 
-- FLIP (lower is better) at most ``ratio`` × baseline + ``floor``;
-- FLIP not below (baseline − ``floor``) / ``ratio``: an improvement that large is either a
+- the error at most ``ratio`` × baseline + ``floor``;
+- the error not below (baseline − ``floor``) / ``ratio``: an improvement that large is either a
   better method — bless it, so the baseline tightens — or a broken metric (a FLIP that returns
   0 fails here);
 - PSNR (higher is better) at least baseline − ``psnr_drop_db`` (a cross-check: the two
@@ -43,6 +45,10 @@ class Tolerance:
     ratio: float = 1.5
     floor: float = 0.002  # FLIP units: renders are deterministic per adapter, this absorbs driver patch noise
     psnr_drop_db: float = 1.0
+    error: str | tuple[str, ...] = "flip"  # the lower-is-better metric(s) that ratio and floor bound
+
+    def errors(self) -> tuple[str, ...]:
+        return (self.error,) if isinstance(self.error, str) else tuple(self.error)
 
 
 DEFAULT = Tolerance()
@@ -120,15 +126,17 @@ def compare(baseline: Mapping, measured: Mapping, tol: Tolerance = DEFAULT) -> l
             if b is None:
                 out.append(f"{lab} [{x}]: no baseline for this point (bless it)")
                 continue
-            f, bf = vals.get("flip"), b.get("flip")
-            if (f is None) != (bf is None):
-                out.append(f"{lab} [{x}]: FLIP {f} where the baseline has {bf} (a render that failed or recovered)")
-            elif f is not None:
-                if f > tol.ratio * bf + tol.floor:
-                    out.append(f"{lab} [{x}]: FLIP {f:.5f} > {tol.ratio} × baseline {bf:.5f} + {tol.floor}")
-                elif f < (bf - tol.floor) / tol.ratio:
-                    out.append(f"{lab} [{x}]: FLIP {f:.5f} < (baseline {bf:.5f} − {tol.floor}) / {tol.ratio}: better "
-                               f"than measured before — a broken metric, or an improvement to bless")
+            for e in tol.errors():
+                name = "FLIP" if e == "flip" else e
+                f, bf = vals.get(e), b.get(e)
+                if (f is None) != (bf is None):
+                    out.append(f"{lab} [{x}]: {name} {f} where the baseline has {bf} (a render that failed or recovered)")
+                elif f is not None:
+                    if f > tol.ratio * bf + tol.floor:
+                        out.append(f"{lab} [{x}]: {name} {f:.5f} > {tol.ratio} × baseline {bf:.5f} + {tol.floor}")
+                    elif f < (bf - tol.floor) / tol.ratio:
+                        out.append(f"{lab} [{x}]: {name} {f:.5f} < (baseline {bf:.5f} − {tol.floor}) / {tol.ratio}: "
+                                   f"better than measured before — a broken metric, or an improvement to bless")
             p, bp = vals.get("psnr"), b.get("psnr")
             if p is not None and bp is not None and p < bp - tol.psnr_drop_db:
                 out.append(f"{lab} [{x}]: PSNR {p:.2f} dB < baseline {bp:.2f} − {tol.psnr_drop_db} dB")

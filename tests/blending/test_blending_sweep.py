@@ -2,7 +2,10 @@
 layers over one pixel against the exact composite, per alpha and per layer count within bounds
 from a measurement, and the failure region they imply.
 
-MEASURED is the --quick sweep on lavapipe (Rgba16Float target); bounds ± (10 % + 1e-4). A target
+Each alpha's error at each layer count is held to its baseline per adapter
+(tests/baselines/<adapter>/blending_sweep.json, the --quick sweep on an Rgba16Float target;
+``python -m pytest tests/blending/test_blending_sweep.py --bless`` regenerates it) within
+±(10 % + 1e-4). A target
 with more precision (f32) stays below 1e-4 at every point and fails the test, as does a blend
 that drops a layer (an error of α·|c − b| ≥ 0.004 at every point)."""
 
@@ -11,10 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from py_harness.core.baselines import Tolerance
 from py_harness.families import blending
 
-MEASURED = {"alpha 0.1": [0.00021, 0.00052, 0.00177, 0.00349, 0.00449],
-            "alpha 0.02": [0.00035, 0.00078, 0.0016, 0.00656, 0.0192]}
+BLESS_COMMAND = "python -m pytest tests/blending/test_blending_sweep.py --bless"
+TOLERANCE = Tolerance(ratio=1.1, floor=1e-4, error="error")  # ±(10 % + 1e-4) in the baseline rule's form
 
 
 @pytest.fixture(scope="module")
@@ -22,12 +26,10 @@ def sweep(renderer):
     return blending.run(renderer, quick=True)
 
 
-@pytest.mark.parametrize("label", sorted(MEASURED))
-def test_error_per_layer_count(sweep, label):
-    got, want = np.asarray(sweep["curves"][label]), np.asarray(MEASURED[label])
-    assert sweep["x"] == [1, 4, 16, 64, 256] and got.shape == want.shape
-    bad = [(n, g, w) for n, g, w in zip(sweep["x"], got, want) if abs(g - w) > 0.1 * w + 1e-4]
-    assert not bad, f"{label}: (layers, now, measured) outside ±(10 % + 1e-4): {bad}"
+def test_error_per_alpha_and_layer_count(sweep, baseline):
+    assert sweep["x"] == [1, 4, 16, 64, 256] and set(sweep["curves"]) == {"alpha 0.1", "alpha 0.02"}
+    measured = {lab: {n: {"error": float(e)} for n, e in zip(sweep["x"], ys)} for lab, ys in sweep["curves"].items()}
+    baseline("blending_sweep", measured, command=BLESS_COMMAND, tol=TOLERANCE)
 
 
 def test_failure_region(sweep):

@@ -50,7 +50,7 @@ def test_chart_points_carry_their_cost_and_the_frame_dominated_are_marked():
     assert filtering.DOMINATED_MARK not in filtering.point_label(rows[2])
 
 
-def test_quick_chart_writes_its_outputs(tmp_path):
+def test_quick_chart_writes_its_outputs(tmp_path, baseline):
     opts = filtering.Options.make(tmp_path, True, scenes=["magnified_photo"], methods=["bilinear", "trilinear", "fa-4"])
     summary = filtering.run(opts)
     res = summary["scenes"][0]
@@ -64,6 +64,9 @@ def test_quick_chart_writes_its_outputs(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "filtering.csv")))
     assert len(rows) == len(res["methods"])
     assert json.loads((tmp_path / "filtering.json").read_text())["scenes"][0]["convergence_check"]["smallest_gap"] is not None
+    # each charted method's point held to its own baseline (FLIP ≤ 1.5× + 0.002, PSNR at most 1 dB lower)
+    baseline("filtering_chart.quick", {m["label"]: {res["scene"]: {"flip": m["flip"], "psnr": m["psnr"]}} for m in res["methods"]},
+             command="python -m pytest tests/filtering/test_filtering_chart.py --bless")
 
 
 def test_an_unknown_method_is_recognised_as_such(renderer):

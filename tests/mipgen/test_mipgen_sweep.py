@@ -6,15 +6,14 @@ from __future__ import annotations
 
 import pytest
 
+from py_harness.core.baselines import Tolerance
 from py_harness.families import mipgen
 
-# Linear RMSE measured on lavapipe (Mesa 22.3.6), quick sweep; the bound is 1.3× each (the
-# sweep is deterministic; the margin covers another rasteriser's rounding, not noise).
-MEASURED = {
-    "box": {1.5: 0.0759, 2: 0.1188, 3: 0.0500, 4: 0.0317, 8: 0.0354, 16: 0.0122},
-    "lanczos3": {1.5: 0.0537, 2: 0.1204, 3: 0.0071, 4: 0.0622, 8: 0.0281, 16: 0.0123},
-}
-MARGIN = 1.3
+# Each kernel's linear RMSE at each ratio is held to its baseline per adapter
+# (tests/baselines/<adapter>/mipgen_sweep.json), within 1.3× + 1e-4 either way (the sweep is
+# deterministic; the margin covers another rasteriser's rounding, not noise).
+BLESS_COMMAND = "python -m pytest tests/mipgen/test_mipgen_sweep.py --bless"
+TOLERANCE = Tolerance(ratio=1.3, floor=1e-4, error="rmse")
 
 
 @pytest.fixture(scope="module")
@@ -30,14 +29,13 @@ def rows():
 
 def test_the_sweep_covers_every_kernel_at_every_quick_ratio(rows):
     assert {(x["kernel"], x["ratio"]) for x in rows} == {(k, q) for k in mipgen.KERNELS for q in mipgen.QUICK_SWEEP_RATIOS}
-    assert set(MEASURED) == set(mipgen.KERNELS)
 
 
-@pytest.mark.parametrize("kernel", mipgen.KERNELS)
-def test_each_kernels_error_stays_within_its_measured_bound_at_each_ratio(rows, kernel):
-    got = {x["ratio"]: x["rmse"] for x in rows if x["kernel"] == kernel}
-    over = {q: (round(got[q], 4), MARGIN * m) for q, m in MEASURED[kernel].items() if got[q] > MARGIN * m}
-    assert not over, over
+def test_each_kernels_error_stays_within_its_baseline_at_each_ratio(rows, baseline):
+    measured = {}
+    for x in rows:
+        measured.setdefault(x["kernel"], {})[x["ratio"]] = {"rmse": x["rmse"]}
+    baseline("mipgen_sweep", measured, command=BLESS_COMMAND, tol=TOLERANCE)
 
 
 def test_the_failure_region_is_found_where_the_levels_alias(rows):

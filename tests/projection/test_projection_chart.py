@@ -1,15 +1,37 @@
 """`python -m py_harness chart projection --quick`: every family is measured, the bias sweep
 reaches both failure ends, and the reverse-projection sheet shows the artefact only without a
-remedy."""
+remedy. Each filter's shadow error per resolution, and the acne and leak of each bias and
+elevation, are held to their baseline per adapter (tests/baselines/<adapter>/projection_chart.json;
+``python -m pytest tests/projection/test_projection_chart.py --bless`` regenerates it)."""
 
 from __future__ import annotations
 
 import csv
 
+from py_harness.core.baselines import Tolerance
 from py_harness.families import projection
 
+BLESS_COMMAND = "python -m pytest tests/projection/test_projection_chart.py --bless"
+# Shares of the shadow's pixels: renders are deterministic per adapter; 1.5× + 0.002 (a few
+# pixels of a 1024² map's edge) absorbs another rasteriser's rounding, a filter or bias that
+# stops working moves them by more.
+TOLERANCE = Tolerance(ratio=1.5, floor=0.002, error=("error", "acne", "leak"))
+# The families held per point, and the column that is each one's point.
+POINTS = {"resolution×filter": "resolution", "point light": "resolution", "bias": "constant_bias",
+          "slope bias": "slope_bias", "grazing": "elevation_deg", "near/far": "far_over_near"}
 
-def test_projection_chart_quick(tmp_path):
+
+def per_method_points(rows) -> dict:
+    """``{family/filter: {point: {error, acne, leak}}}`` of the chart's rows."""
+    out = {}
+    for r in rows:
+        key = POINTS[r["family"]]
+        lab = f"{r['family']}/{r['filter']}" if "filter" in r else r["family"]
+        out.setdefault(lab, {})[r[key]] = {m: float(r[m]) for m in ("error", "acne", "leak")}
+    return out
+
+
+def test_projection_chart_quick(tmp_path, baseline):
     summary = projection.run(tmp_path, quick=True)
     for f in ["projection.png", "projection.csv", "projection.json", "reverse_projection.png"]:
         assert (tmp_path / f).stat().st_size > 0, f
@@ -31,3 +53,4 @@ def test_projection_chart_quick(tmp_path):
     assert graze[4.0] > 0.2 > graze[60.0]  # measured 0.42 and 0.0
     light = summary["reverse_projection"]
     assert light["none"] > 0.02 and all(light[k] < 1e-3 for k in projection.REMEDIES if k != "none"), light
+    baseline("projection_chart", per_method_points(summary["rows"]), command=BLESS_COMMAND, tol=TOLERANCE)

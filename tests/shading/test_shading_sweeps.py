@@ -2,26 +2,25 @@
 highlight error against per-pixel shading at every point, within bounds taken from a
 measurement, and the failure region they imply.
 
-MEASURED is the --quick sweep measured on lavapipe (Mesa, LLVM 15, 96×96); the bounds are that
-value ± (10 % + 0.03): rasterisers that place a triangle's pixels or round a vertex colour
-differently move the error by less, a model evaluated in the wrong place (per pixel instead of
-per vertex, per vertex instead of per triangle, a highlight that misses the specular term)
-moves it by far more."""
+Each method's error at each point is held to its own baseline per adapter
+(tests/baselines/<adapter>/shading_sweeps.<sweep>.json, measured on 96×96; regenerate with
+``python -m pytest tests/shading/test_shading_sweeps.py --bless``) within ±(10 % + 0.03):
+rasterisers that place a triangle's pixels or round a vertex colour differently move the error
+by less, a model evaluated in the wrong place (per pixel instead of per vertex, per vertex
+instead of per triangle, a highlight that misses the specular term) moves it by far more."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from py_harness.core.baselines import Tolerance
 from py_harness.families import shading
 
-MEASURED = {
-    ("tessellation", "flat"): [1.004, 3.684, 0.919, 0.522, 0.282],
-    ("tessellation", "gouraud"): [1.0, 1.0, 1.113, 0.454, 0.136],
-    ("shininess", "flat"): [0.292, 0.561, 0.919, 0.999],
-    ("shininess", "gouraud"): [0.145, 0.419, 1.113, 1.173],
-}
-REL, ABS = 0.10, 0.03
+BLESS_COMMAND = "python -m pytest tests/shading/test_shading_sweeps.py --bless"
+# ±(10 % + 0.03) of the highlight error (in the baseline rule's form: ≤ 1.1× + 0.03, ≥ (b − 0.03) / 1.1)
+TOLERANCE = Tolerance(ratio=1.1, floor=0.03, error="highlight")
+SWEEPS = ("tessellation", "shininess")
 
 
 @pytest.fixture(scope="module")
@@ -29,15 +28,12 @@ def summary(renderer, tmp_path_factory):
     return shading.run(renderer, tmp_path_factory.mktemp("shading_sweeps"), quick=True)
 
 
-@pytest.mark.parametrize("sweep,method", sorted(MEASURED), ids=[f"{s}-{m}" for s, m in sorted(MEASURED)])
-def test_highlight_error_per_point(summary, sweep, method):
+@pytest.mark.parametrize("sweep", SWEEPS)
+def test_highlight_error_per_method_and_point(summary, baseline, sweep):
     sw = next(s for s in summary["sweeps"] if s["name"] == sweep)
-    got = np.asarray(sw["curves"][method])
-    want = np.asarray(MEASURED[(sweep, method)])
-    assert got.shape == want.shape, (sw["x"], got)
-    tol = REL * want + ABS
-    bad = [(x, round(float(g), 3), float(w)) for x, g, w, t in zip(sw["x"], got, want, tol) if abs(g - w) > t]
-    assert not bad, f"{sweep} {method}: (point, measured now, measured before) outside ±(10 % + 0.03): {bad}"
+    assert set(sw["curves"]) == {"flat", "gouraud"}, sw["curves"]
+    measured = {m: {x: {"highlight": float(e)} for x, e in zip(sw["x"], ys)} for m, ys in sw["curves"].items()}
+    baseline(f"shading_sweeps.{sweep}", measured, command=BLESS_COMMAND, tol=TOLERANCE)
 
 
 def test_failure_region(summary):

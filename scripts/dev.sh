@@ -3,7 +3,8 @@
 #   bash scripts/dev.sh setup      install what is missing and build
 #   bash scripts/dev.sh showcase   setup, then render every scene in scenes/ with a contact sheet
 #   bash scripts/dev.sh report     setup, then build the HTML report into out/report (args: --quick, --out DIR)
-#   bash scripts/dev.sh test       setup, then the static checks, then every test (Rust tests, then pytest)
+#   bash scripts/dev.sh test       setup, then the static checks, then every test (Rust tests, then pytest,
+#                                  then the CI subset of mutation testing)
 #   bash scripts/dev.sh lint       only the static checks: rustfmt, clippy, ruff, the import cycle check
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,13 +34,14 @@ install_python() {
         say "creating $VENV"
         python3 -m venv "$VENV"
     fi
-    # Reinstall only when requirements.txt changed since the last install.
+    # Reinstall only when the requirements changed since the last install. requirements-dev.txt
+    # is requirements.txt and the test tools (mutmut, for `scripts/mutants.sh ci`).
     local stamp=$VENV/.requirements.sha
     local want
-    want=$(sha256sum requirements.txt | cut -d' ' -f1)
+    want=$(cat requirements.txt requirements-dev.txt | sha256sum | cut -d' ' -f1)
     if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
         say "installing Python packages"
-        "$VENV/bin/pip" install -q --disable-pip-version-check -r requirements.txt
+        "$VENV/bin/pip" install -q --disable-pip-version-check -r requirements-dev.txt
         echo "$want" > "$stamp"
     fi
 }
@@ -147,6 +149,8 @@ case "${1:-}" in
         cargo test --release --locked --workspace
         say "end-to-end tests (pytest)"
         "$VENV/bin/python" -m pytest "${@:2}"
+        say "mutation testing, the CI subset (scripts/mutants.sh ci: mutmut over the baseline rule, kill-rate floor)"
+        VENV="$VENV" bash scripts/mutants.sh ci
         ;;
     *)
         echo "usage: bash scripts/dev.sh setup|showcase|report|test|lint [args...]" >&2

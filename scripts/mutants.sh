@@ -6,7 +6,8 @@
 #   pyproject.toml).
 #
 #   bash scripts/mutants.sh full    every mutant of the chosen modules (hours on 2 cores)
-#   bash scripts/mutants.sh ci      the fixed CI-sized subset, failing under its kill-rate floor
+#   bash scripts/mutants.sh ci      the fixed CI-sized subset (mutmut over the baseline rule),
+#                                   failing under its kill-rate floor; `dev.sh test` runs it
 #
 # A survivor is either killed by a new test or listed as equivalent, with why, in
 # docs/mutation-testing.md.
@@ -16,20 +17,29 @@ cd "$(dirname "$0")/.."
 CARGO_MUTANTS_VERSION=27.1.0
 VENV=${VENV:-.venv}
 PY="$VENV/bin/python"
-# The CPU modules cargo-mutants examines in full.
-RUST_FILES=(renderer/cpu/src/bc1/mod.rs renderer/cpu/src/image/mips.rs renderer/scene/src/check/textures.rs
-            renderer/cpu/src/bake/tracer.rs)
-# The CI subset: the BC1 decoder's functions (what every compressed texel goes through) and the
-# baseline rule with the metrics' cross-check. Floors: the kill rates measured, less a margin.
-CI_RUST_RE=' in (decode_block|expand5|expand6|third|levels|pack)$'
-CI_RUST_FLOOR=90
-CI_PY_MUTANTS=("py_harness.core.baselines.x_compare*" "py_harness.core.metrics.x_disagreement*")
-CI_PY_FLOOR=85
+# The CPU modules cargo-mutants examines, each against its own module's unit tests (a test-name
+# filter) so that a mutant costs one incremental rebuild of one crate and a few seconds of tests:
+# file, package, test filter.
+RUST_MODULES=(
+    "renderer/cpu/src/image/mips.rs footprint-cpu image::"
+    "renderer/cpu/src/bc1/mod.rs footprint-cpu bc1::"
+    "renderer/cpu/src/bake/tracer.rs footprint-cpu bake::"
+    "renderer/scene/src/check/textures.rs footprint-scene check::"
+)
+# The CI subset: the baseline rule that every sweep's and chart's per-method baseline goes
+# through (py_harness/core/baselines.py: compare), against tests/system/test_metrics.py. The
+# floor is the kill rate measured (100%, every survivor killed or listed as equivalent in
+# docs/mutation-testing.md) less a margin.
+CI_PY_MUTANTS=("py_harness.core.baselines.x_compare*")
+CI_PY_FLOOR=90
 
-need_tools() {
+need_cargo_mutants() {
     if ! cargo mutants --version 2>/dev/null | grep -q "$CARGO_MUTANTS_VERSION"; then
         cargo install cargo-mutants --locked --version "$CARGO_MUTANTS_VERSION"
     fi
+}
+
+need_mutmut() {
     "$PY" -m mutmut --version >/dev/null 2>&1 || "$PY" -m pip install -q -r requirements-dev.txt
 }
 
@@ -38,16 +48,21 @@ rate() {  # caught missed -> percentage (integer)
     if (( k + m == 0 )); then echo 0; else echo $(( 100 * k / (k + m) )); fi
 }
 
-rust() {  # extra cargo-mutants args...
-    # --in-place: the build reuses the target directory; the tree is restored after each mutant
-    cargo mutants --in-place --profile release --no-shuffle -p footprint-cpu -p footprint-scene \
-        --output target/mutants "$@" || true
-    local out=target/mutants/mutants.out
+rust() {  # file package test-filter: that file's mutants against that crate's unit tests
+    local file=$1 package=$2 filter=$3 out
+    out=target/mutants/$(basename "$(dirname "$file")")-$(basename "$file" .rs)
+    # In place (the tree is restored after each mutant), the release profile made incremental
+    # for the workspace's crates only (registry crates never build incrementally, so the
+    # release build's dependencies are reused): a mutant rebuilds one crate's changed codegen
+    # units, seconds instead of the minutes of a whole-crate release build.
+    CARGO_PROFILE_RELEASE_INCREMENTAL=true cargo mutants --in-place --profile release --no-shuffle \
+        -p "$package" --test-workspace=false --cargo-arg=--lib --timeout-multiplier 3 \
+        --minimum-test-timeout 60 --output "$out" -f "$file" -- "$filter" || true
     local caught missed
-    caught=$(wc -l < "$out/caught.txt"); missed=$(wc -l < "$out/missed.txt")
-    caught=$(( caught + $(wc -l < "$out/timeout.txt") ))
-    echo "cargo-mutants: caught $caught, missed $missed (unviable $(wc -l < "$out/unviable.txt"))"
-    RUST_RATE=$(rate "$caught" "$missed")
+    caught=$(( $(wc -l < "$out/mutants.out/caught.txt") + $(wc -l < "$out/mutants.out/timeout.txt") ))
+    missed=$(wc -l < "$out/mutants.out/missed.txt")
+    echo "cargo-mutants $file: caught $caught, missed $missed (unviable $(wc -l < "$out/mutants.out/unviable.txt"))"
+    RUST_CAUGHT=$(( RUST_CAUGHT + caught )); RUST_MISSED=$(( RUST_MISSED + missed ))
 }
 
 python_mutants() {  # mutant name globs...
@@ -64,19 +79,24 @@ python_mutants() {  # mutant name globs...
 
 case "${1:-}" in
     full)
-        need_tools
-        args=()
-        for f in "${RUST_FILES[@]}"; do args+=(-f "$f"); done
-        rust "${args[@]}"
+        need_cargo_mutants
+        need_mutmut
+        RUST_CAUGHT=0 RUST_MISSED=0
+        for m in "${RUST_MODULES[@]}"; do
+            # shellcheck disable=SC2086
+            rust $m
+        done
         python_mutants
-        echo "kill rates: cargo-mutants ${RUST_RATE}%, mutmut ${PY_RATE}%"
+        echo "kill rates: cargo-mutants $(rate "$RUST_CAUGHT" "$RUST_MISSED")%, mutmut ${PY_RATE}%"
         ;;
     ci)
-        need_tools
-        rust -f renderer/cpu/src/bc1/mod.rs -F "$CI_RUST_RE"
+        need_mutmut
         python_mutants "${CI_PY_MUTANTS[@]}"
-        echo "kill rates: cargo-mutants ${RUST_RATE}% (floor $CI_RUST_FLOOR), mutmut ${PY_RATE}% (floor $CI_PY_FLOOR)"
-        (( RUST_RATE >= CI_RUST_FLOOR && PY_RATE >= CI_PY_FLOOR ))
+        echo "kill rate: mutmut ${PY_RATE}% (floor $CI_PY_FLOOR)"
+        if (( PY_RATE < CI_PY_FLOOR )); then
+            echo "mutation testing: kill rate ${PY_RATE}% under its floor ${CI_PY_FLOOR}%: a test no longer tells a wrong baseline rule from the right one" >&2
+            exit 1
+        fi
         ;;
     *)
         echo "usage: bash scripts/mutants.sh full|ci" >&2

@@ -138,6 +138,22 @@ def test_a_flip_is_held_to_its_own_baseline(got, problem):
     b = _base({"m": {"1": {"flip": 0.01, "psnr": 40.0}}})
     out = baselines.compare(b, {"m": {1: {"flip": got, "psnr": 40.0}}})
     assert (problem is None and out == []) or (problem is not None and len(out) == 1 and problem in out[0]), out
+    assert all(o.startswith("m [1]: FLIP ") for o in out), out
+
+
+def test_a_suites_own_errors_are_each_held_and_named():
+    """A Tolerance naming other errors (mip generation's RMSE, the shadows' acne) holds each of
+    them by the same rule, names the one that moved, and leaves FLIP alone."""
+    tol = baselines.Tolerance(ratio=1.3, floor=1e-4, error=("rmse", "acne"))
+    b = _base({"k": {2: {"rmse": 0.1, "acne": 0.01, "flip": 0.01}}})
+    assert baselines.compare(b, {"k": {2: {"rmse": 0.13, "acne": 0.013, "flip": 0.5}}}, tol) == []
+    (p,) = baselines.compare(b, {"k": {2: {"rmse": 0.14, "acne": 0.01}}}, tol)
+    assert p.startswith("k [2]: rmse 0.14000 > 1.3 × baseline 0.10000"), p
+    (p,) = baselines.compare(b, {"k": {2: {"rmse": 0.1, "acne": 0.005}}}, tol)
+    assert p.startswith("k [2]: acne 0.00500 < (baseline 0.01000") and "better than measured" in p, p
+    (p,) = baselines.compare(b, {"k": {2: {"rmse": None, "acne": 0.01}}}, tol)
+    assert p.startswith("k [2]: rmse None where the baseline has 0.1"), p
+    assert baselines.Tolerance(error="rmse").errors() == ("rmse",) and baselines.DEFAULT.errors() == ("flip",)
 
 
 def test_psnr_may_drop_at_most_the_margin():

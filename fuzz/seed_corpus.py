@@ -164,6 +164,11 @@ def write_gltf_corpus() -> None:
                 good.append(G.textured_quad(tmp / f"q{k}{suffix}", texels, sampler, transform=transform,
                                             uv1=G.quad_uvs((2.0, 2.0)), camera=camera))
         good.append(G.grid_mesh(tmp / "grid.glb", 200))
+        grey = np.repeat(G.palette_texture(2, 2, seed=3)[..., :1], 4, axis=2)
+        good.append(G.material_quad(tmp / "m.glb", texels, grey, strength=0.5, emissive=texels, emissive_factor=(0.2, 0.1, 0.0),
+                                    double_sided=False, mirror_x=True))
+        good.append(G.material_quad(tmp / "m.gltf", None, grey, occlusion_tex_coord=0, emissive_factor=(0.1, 0.1, 0.1),
+                                    facing=-1.0, light=False))
         for path in good:
             seed_gltf(path.read_bytes())
         for edit, _ in bad.JSON_CASES.values():

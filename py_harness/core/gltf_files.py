@@ -89,7 +89,8 @@ class Builder:
                 self.extension("KHR_texture_transform")
                 info.extensions = {"KHR_texture_transform": transform}
             pbr.baseColorTexture = info
-        m = g.Material(pbrMetallicRoughness=pbr, doubleSided=True, **fields)
+        fields.setdefault("doubleSided", True)
+        m = g.Material(pbrMetallicRoughness=pbr, **fields)
         if unlit:
             self.extension("KHR_materials_unlit")
             m.extensions = {"KHR_materials_unlit": {}}
@@ -176,6 +177,58 @@ def textured_quad(
     cam = b.camera_orthographic(1.0, 1.0) if camera == "orthographic" else b.camera_perspective(2 * np.arctan(1 / 4), aspect=1.0)
     b.scene([b.node(mesh=mesh), b.node(camera=cam, translation=[0.0, 0.0, 4.0])])
     return b.save(path)
+
+
+def material_quad(
+    path: Path,
+    base: np.ndarray | None,
+    occlusion: np.ndarray | None = None,
+    *,
+    occlusion_tex_coord: int = 1,
+    strength: float = 1.0,
+    emissive: np.ndarray | None = None,
+    emissive_factor=(0.0, 0.0, 0.0),
+    double_sided: bool = True,
+    facing: float = 1.0,
+    mirror_x: bool = False,
+    light: bool = True,
+    base_factor=(0.9, 0.8, 0.7),
+) -> Path:
+    """The quad, lit (metallic 0, roughness 1), with a base colour texture on TEXCOORD_0 (or
+    none), an occlusion map on TEXCOORD_`occlusion_tex_coord` (TEXCOORD_1 runs over the quad
+    at half the span of TEXCOORD_0, offset, so the two sets differ), emission, every texture
+    through one NEAREST/REPEAT sampler; seen square by an orthographic camera at z = 4
+    (`facing` −1: the quad turned to show its back; `mirror_x`: its node scaled by −1 in x,
+    a negative determinant), lit by a KHR_lights_punctual directional light along −z (or, with
+    `light` False, by footprint's default light)."""
+    b = Builder()
+    smp = b.sampler(magFilter=NEAREST, minFilter=NEAREST, wrapS=REPEAT, wrapT=REPEAT)
+    fields = {"doubleSided": double_sided, "emissiveFactor": [float(c) for c in emissive_factor]}
+    if occlusion is not None:
+        fields["occlusionTexture"] = g.OcclusionTextureInfo(index=b.texture(b.image(occlusion), smp), texCoord=occlusion_tex_coord,
+                                                            strength=strength)
+    if emissive is not None:
+        fields["emissiveTexture"] = g.TextureInfo(index=b.texture(b.image(emissive), smp))
+    mat = b.material(b.texture(b.image(base), smp) if base is not None else None, unlit=False,
+                     base_color=[*map(float, base_factor), 1.0], **fields)
+    mesh = b.mesh(QUAD_CORNERS, uv0=quad_uvs(), uv1=SECOND_UVS, normals=QUAD_NORMALS, indices=QUAD_INDICES, material=mat)
+    node = {"mesh": mesh}
+    if facing < 0:
+        node["rotation"] = [0.0, 1.0, 0.0, 0.0]  # half a turn about y
+    if mirror_x:
+        node["scale"] = [-1.0, 1.0, 1.0]
+    roots = [b.node(**node), b.node(camera=b.camera_orthographic(1.0, 1.0), translation=[0.0, 0.0, 4.0])]
+    if light:
+        b.extension("KHR_lights_punctual")
+        b.gltf.extensions = {"KHR_lights_punctual": {"lights": [{"type": "directional", "color": [1.0, 1.0, 1.0], "intensity": 0.8}]}}
+        roots.append(b.node(extensions={"KHR_lights_punctual": {"light": 0}}))
+    b.scene(roots)
+    return b.save(path)
+
+
+# material_quad's TEXCOORD_1: the quad's corners at UVs 0.25..0.75, in the corner order of
+# quad_uvs.
+SECOND_UVS = np.array([[0.25, 0.25], [0.25, 0.75], [0.75, 0.75], [0.75, 0.25]], np.float32)
 
 
 def grid_side(triangles: int) -> int:

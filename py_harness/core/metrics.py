@@ -66,6 +66,17 @@ def as_srgb_float(img: np.ndarray, *, linear: bool = False) -> np.ndarray:
 # --------------------------------------------------------------------------- metrics
 
 
+def flip_threads(n: int) -> bool:
+    """Run FLIP on ``n`` OpenMP threads (flip_evaluator's default is one per core). On small
+    images on a busy machine one thread is the faster: the threads' start and wait outweigh
+    the work they share (``tests/gltf/test_threejs_peer.py`` computes its FLIPs so)."""
+    import flip_evaluator
+
+    from . import openmp
+
+    return openmp.set_threads(flip_evaluator, n)
+
+
 def flip(reference: np.ndarray, test: np.ndarray, *, linear: bool = False) -> tuple[np.ndarray, float]:
     """LDR-FLIP of ``test`` against ``reference`` on the sRGB images.
 

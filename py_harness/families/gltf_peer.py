@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import subprocess
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from PIL import Image
 
 from ..core import metrics
 from ..core.paths import DEFAULT_BINARY, SCENES_DIR
+from ..core.renderer import ServeBackend
 
 GLTF_DIR = SCENES_DIR / "gltf"
 
@@ -222,20 +224,27 @@ def write_case(case: Case, folder: Path) -> tuple[Path, Path]:
 
 
 def footprint_render(path: Path, *, renderer=None, binary: Path | None = None,
-                     size: tuple[int, int] | None = None) -> np.ndarray:
+                     size: tuple[int, int] | None = None, service: ServeBackend | None = None) -> np.ndarray:
     """footprint's render of a scene (JSON, through ``renderer``) or a glTF file (``footprint
-    render FILE -o OUT.png [--width W --height H]``; without a size, footprint's: 256 high,
-    the width following the camera's aspect): H×W×4 uint8 sRGB."""
+    render FILE -o OUT.png [--width W --height H]``, or the same request to ``service``, one
+    ``footprint serve`` process for many files; without a size, footprint's: 256 high, the
+    width following the camera's aspect): H×W×4 uint8 sRGB."""
     path = Path(path)
     if path.suffix == ".json":
         return np.asarray(renderer.render(path).srgb)
     with tempfile.TemporaryDirectory(prefix="footprint-gltf-") as tmp:
         out = Path(tmp) / "out.png"
-        wh = ["--width", str(size[0]), "--height", str(size[1])] if size else []
-        cp = subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), *wh],
-                            capture_output=True, text=True)
-        if cp.returncode != 0:
-            raise RuntimeError(f"footprint render {path} failed ({cp.returncode}): {cp.stderr.strip()}")
+        if service is not None:
+            answer = service.request({"scene": str(path), "output": str(out),
+                                      **({"width": size[0], "height": size[1]} if size else {})})
+            if not answer.get("ok"):
+                raise RuntimeError(f"footprint serve {path} failed: {answer.get('message')}")
+        else:
+            wh = ["--width", str(size[0]), "--height", str(size[1])] if size else []
+            cp = subprocess.run([str(binary or DEFAULT_BINARY), "render", str(path), "-o", str(out), *wh],
+                                capture_output=True, text=True)
+            if cp.returncode != 0:
+                raise RuntimeError(f"footprint render {path} failed ({cp.returncode}): {cp.stderr.strip()}")
         with Image.open(out) as im:
             return np.asarray(im.convert("RGBA"))
 
@@ -410,30 +419,42 @@ def run(out: Path, peer, renderer, *, binary: Path | None = None, cases: list[Ca
                         limits[0] if limits else None, limits[1] if limits else None, paths))
         return c
 
-    for case in CASES if cases is None else cases:
-        glb, js = write_case(case, out / "cases")
-        ours = footprint_render(js, renderer=renderer)
-        theirs = peer.render(glb, case.size, case.size, BACKGROUND)
-        record(case.name, "case", case.agree, ours, theirs, threshold(case.name) if case.name in MEASURED else None)
-        if imports is None or case.name in imports:
-            imported = footprint_render(glb, binary=binary, size=(case.size, case.size))
-            row = rows[-1]
-            twin = compare(case.name, ours, imported)
-            row.import_vs_twin_max_abs, row.import_vs_twin_share = twin.max_abs, twin.share_differing
-            if twin.max_abs:
-                vs_three = compare(case.name, imported, theirs)
-                row.import_flip, row.import_max_abs_8bit = vs_three.mean_flip, vs_three.max_abs
-            else:
-                row.import_flip, row.import_max_abs_8bit = row.mean_flip, row.max_abs_8bit
-        if case.name.startswith("minify") and case.min == NEAREST_MIPMAP_NEAREST:
-            study.append({"lod": case_lod(case), "file": case.name,
-                          **{f"footprint: {k}": v for k, v in mip_match(ours, case).items()},
-                          **{f"three.js: {k}": v for k, v in mip_match(theirs, case).items()}})
-    for path in scene_files():
-        # footprint's size (the camera's aspect sets the width) and background (its default, black)
-        ours = footprint_render(path, binary=binary)
-        theirs = peer.render(path, ours.shape[1], ours.shape[0], (0.0, 0.0, 0.0))
-        record(path.name, "scene", False, ours, theirs, threshold(path.name) if path.name in MEASURED else None)
+    cases = CASES if cases is None else cases
+    written = {case.name: write_case(case, out / "cases") for case in cases}
+    # The glTF files go through one `footprint serve` process (one device for all), which renders
+    # them beside the browser's renders and the comparisons.
+    service = ServeBackend(Path(binary or DEFAULT_BINARY))
+    try:
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            imported_of = {case.name: pool.submit(footprint_render, written[case.name][0], size=(case.size, case.size), service=service)
+                           for case in cases if imports is None or case.name in imports}
+            scenes = {path: pool.submit(footprint_render, path, service=service) for path in scene_files()}
+            for case in cases:
+                glb, js = written[case.name]
+                ours = footprint_render(js, renderer=renderer)
+                theirs = peer.render(glb, case.size, case.size, BACKGROUND)
+                record(case.name, "case", case.agree, ours, theirs, threshold(case.name) if case.name in MEASURED else None)
+                if case.name in imported_of:
+                    imported = imported_of[case.name].result()
+                    row = rows[-1]
+                    twin = compare(case.name, ours, imported)
+                    row.import_vs_twin_max_abs, row.import_vs_twin_share = twin.max_abs, twin.share_differing
+                    if twin.max_abs:
+                        vs_three = compare(case.name, imported, theirs)
+                        row.import_flip, row.import_max_abs_8bit = vs_three.mean_flip, vs_three.max_abs
+                    else:
+                        row.import_flip, row.import_max_abs_8bit = row.mean_flip, row.max_abs_8bit
+                if case.name.startswith("minify") and case.min == NEAREST_MIPMAP_NEAREST:
+                    study.append({"lod": case_lod(case), "file": case.name,
+                                  **{f"footprint: {k}": v for k, v in mip_match(ours, case).items()},
+                                  **{f"three.js: {k}": v for k, v in mip_match(theirs, case).items()}})
+            for path, rendered in scenes.items():
+                # footprint's size (the camera's aspect sets the width) and background (its default, black)
+                ours = rendered.result()
+                theirs = peer.render(path, ours.shape[1], ours.shape[0], (0.0, 0.0, 0.0))
+                record(path.name, "scene", False, ours, theirs, threshold(path.name) if path.name in MEASURED else None)
+    finally:
+        service.close()
     table = [{k: (str(v) if isinstance(v, Path) else v) for k, v in r.__dict__.items() if k != "images"} | {"within": r.within}
              for r in rows]
     (out / "threejs_peer.json").write_text(json.dumps({"peer": peer.info, "rows": table, "mip_chain": study}, indent=1))

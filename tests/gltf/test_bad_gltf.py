@@ -73,6 +73,10 @@ def required_extension(doc):
     doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
 
 
+def position_accessor_99(d: dict) -> None:
+    d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 99
+
+
 JSON_CASES = {
     "accessor_out_of_range": (lambda d: set_accessor_count(d, 1000), r"/accessors/0\b"),
     "index_out_of_range": (index_out_of_range, r"/accessors/\d+: index 1 is 99"),
@@ -81,6 +85,9 @@ JSON_CASES = {
     "nan_position": (nan_position, r"/accessors/0: POSITION 0 is not finite"),
     "node_cycle": (cycle, r"/nodes/\d/children/0: .*cycle"),
     "required_extension": (required_extension, r"/extensionsRequired/0: .*KHR_draco_mesh_compression"),
+    # the `gltf` crate's validation indexed the accessors with it unchecked (a panic, found by
+    # tests/system/test_fuzz.py's test_fuzz_gltf)
+    "position_accessor_past_the_end": (position_accessor_99, r"/meshes/0/primitives/0/attributes/POSITION: accessor 99 does not exist"),
 }
 
 

@@ -333,3 +333,23 @@ def test_info_lists_the_extensions_and_serve_takes_a_gltf_file(renderer, tmp_pat
     direct = tmp_path / "direct.png"
     assert render(renderer.binary, glb, direct).returncode == 0
     assert out.read_bytes() == direct.read_bytes()
+
+
+def test_the_memory_budget_counts_imported_meshes_and_their_second_uv_set(renderer, tmp_path):
+    """The GPU memory estimate grows by each imported mesh's bytes (44-byte vertices, 4-byte
+    indices, as the built-in meshes count) and by a second UV set's 12 bytes a vertex (an
+    occlusion map on TEXCOORD_1 against the same map on TEXCOORD_0)."""
+    def estimate(path) -> int:
+        stats = tmp_path / f"{path.stem}.json"
+        r = render(renderer.binary, path, tmp_path / f"{path.stem}.png", "--width", "8", "--height", "8", "--stats", str(stats))
+        assert r.returncode == 0, r.stderr
+        return json.loads(stats.read_text())["budget"]["estimated_gpu_bytes"]
+
+    small, large = (G.grid_mesh(tmp_path / f"grid{n}.glb", n) for n in (200, 800))
+    n_small, n_large = G.grid_side(200), G.grid_side(800)
+    vertices, indices = (n_large + 1) ** 2 - (n_small + 1) ** 2, 6 * (n_large**2 - n_small**2)
+    assert estimate(large) - estimate(small) == vertices * 44 + indices * 4
+    occlusion = G.palette_texture(2, 2)
+    on_set_1 = G.material_quad(tmp_path / "ao1.glb", G.palette_texture(4, 4), occlusion, occlusion_tex_coord=1)
+    on_set_0 = G.material_quad(tmp_path / "ao0.glb", G.palette_texture(4, 4), occlusion, occlusion_tex_coord=0)
+    assert estimate(on_set_1) - estimate(on_set_0) == 4 * 12

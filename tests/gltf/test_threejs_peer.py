@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from py_harness.core import metrics
 from py_harness.core.browser import find_chromium
 from py_harness.core.paths import REPO_ROOT
 from py_harness.families import gltf_peer as gp
@@ -49,8 +50,13 @@ def peer():
 
 @pytest.fixture(scope="module")
 def compared(peer, renderer, tmp_path_factory):
-    rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer, binary=renderer.binary, images=False,
-                         imports=set(IMPORTED))
+    # 128² FLIPs: one OpenMP thread is faster than one per core on the shared CI machine
+    metrics.flip_threads(1)
+    try:
+        rows, study = gp.run(tmp_path_factory.mktemp("threejs-peer"), peer, renderer, binary=renderer.binary, images=False,
+                             imports=set(IMPORTED))
+    finally:
+        metrics.flip_threads(os.cpu_count() or 1)
     return {r.file: r for r in rows}, study
 
 

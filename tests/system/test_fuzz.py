@@ -27,6 +27,7 @@ its files, and the command that reproduces it), and its folder is named in the f
 
 from __future__ import annotations
 
+import base64
 import copy
 import json
 import math
@@ -154,6 +155,9 @@ class Case:
     # (pointer, JSON text of the value, or None for "absent"): what makes each certainly
     # invalid break; a later break that overwrites or removes it makes the scene possibly valid.
     anchors: list = field(default_factory=list)
+    scene_file: str = "scene.json"  # the name the text is written under (.gltf and .glb: a glTF file)
+    doc: dict | None = None  # a glTF file's JSON document, where error pointers must resolve
+    size: tuple[int, int] | None = None  # a render's --width/--height (the PNG's expected size)
 
 
 finite = st.floats(min_value=-4.0, max_value=4.0, allow_nan=False, allow_infinity=False)
@@ -734,7 +738,7 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
     """Run the case in ``work``; return what is wrong (empty: the property holds)."""
     for name, kind in sorted(case.files.items()):
         make_file(work / name, kind, zlib.crc32(name.encode()))
-    scene_path = work / "scene.json"
+    scene_path = work / case.scene_file
     scene_path.write_bytes(case.text)
     outdir = work / "out"
     outdir.mkdir()
@@ -743,6 +747,8 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
     png.write_bytes(old)
     if case.mode == "render":
         args = ["render", str(scene_path), "-o", str(png), "--linear", str(npy), "--stats", str(stats)]
+        if case.size:
+            args += ["--width", str(case.size[0]), "--height", str(case.size[1])]
         timeout = RENDER_TIMEOUT_S
     else:
         args = ["validate", str(scene_path)]
@@ -769,9 +775,8 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
         if case.mode == "validate":
             if not any(line.endswith(": ok") for line in lines):
                 problems.append("validate exited 0 without saying ok")
-        elif case.scene is not None:
-            w = case.scene.get("output", {}).get("width", 256)
-            h = case.scene.get("output", {}).get("height", 256)
+        elif case.scene is not None or case.size:
+            w, h = case.size or (case.scene.get("output", {}).get("width", 256), case.scene.get("output", {}).get("height", 256))
             try:
                 with Image.open(png) as im:
                     im.load()
@@ -800,7 +805,8 @@ def run_case(binary: Path, case: Case, work: Path) -> list[str]:
             m = re.match(r"(/[^:]*): ", rest)
             ptr = m.group(1) if m else ""
             found.append(ptr)
-            if ptr and case.scene is not None and not (resolves(case.scene, ptr) or resolves(case.scene, parent(ptr))):
+            doc = case.scene if case.scene is not None else case.doc
+            if ptr and doc is not None and not (resolves(doc, ptr) or resolves(doc, parent(ptr))):
                 problems.append(f"the pointer {ptr} is not in the scene (nor is its parent)")
         if case.must_fail and case.related and "" not in case.related:
             if not any(kin(f, r) for f in found for r in case.related):
@@ -820,9 +826,13 @@ def binary(renderer):
     return renderer.binary
 
 
-def fuzz_settings(f):
+def fuzz_settings(examples):
+    return lambda f: _fuzz_settings(f, examples)
+
+
+def _fuzz_settings(f, examples):
     s = settings(
-        max_examples=EXAMPLES,
+        max_examples=examples,
         derandomize=FUZZ_SEED is None,
         deadline=None,
         database=None,
@@ -838,7 +848,7 @@ KINDS: dict = {}  # mutation kind -> how often it was drawn (generation, shrinki
 STATS = {"cases": 0, "render": 0, "ok": 0, "refused": 0}  # ok/refused: by what the case expects
 
 
-@fuzz_settings
+@fuzz_settings(EXAMPLES)
 @given(case=cases())
 def test_fuzz_scene(binary, case):
     """Any scene: exit 0 with complete outputs, or exit 2 naming the JSON pointer; nothing else."""
@@ -863,6 +873,152 @@ def test_fuzz_scene(binary, case):
                 f"{'; '.join(problems)}\n  case: {case.mode}: {'; '.join(case.what) or 'valid scene'}\n"
                 f"  kept in {keep} (see REPRODUCE); seed: {seed_msg}"
             )
+
+
+# --------------------------------------------------------------------------- glTF and GLB files
+
+GLTF_EXAMPLES = int(os.environ.get("FOOTPRINT_FUZZ_GLTF_EXAMPLES", "80"))
+FILTERS = [9728, 9729, 9984, 9985, 9986, 9987]
+WRAPS = [33071, 33648, 10497]
+
+
+def glb_bytes(doc: dict, blob: bytes) -> bytes:
+    """The GLB container (glTF 2.0 §4.4): header, JSON chunk (space-padded), BIN chunk."""
+    js = json.dumps(doc).encode()
+    js += b" " * (-len(js) % 4)
+    blob += b"\0" * (-len(blob) % 4)
+    chunks = struct.pack("<II", len(js), 0x4E4F534A) + js + struct.pack("<II", len(blob), 0x004E4942) + blob
+    return struct.pack("<III", 0x46546C67, 2, 12 + len(chunks)) + chunks
+
+
+@st.composite
+def gltf_documents(draw):
+    """A valid glTF document drawn with pygltflib (py_harness.core.gltf_files.Builder): a quad
+    with or without indices, normals and a second UV set; an unlit or lit material with a base
+    colour texture (a drawn sampler, or none), an occlusion map on either UV set, emission,
+    either side; a node hierarchy with TRS; an orthographic, a perspective or no camera; a
+    light or none. Returns (document, binary buffer)."""
+    import pygltflib as g
+
+    from py_harness.core import gltf_files as G
+
+    b = G.Builder()
+    tex = lambda n, seed_: b.image(G.palette_texture(n, n, seed=seed_))  # noqa: E731
+    smp = None
+    if draw(st.booleans()):
+        smp = b.sampler(**{k: draw(st.sampled_from(v)) for k, v in
+                           (("magFilter", FILTERS[:2]), ("minFilter", FILTERS), ("wrapS", WRAPS), ("wrapT", WRAPS))})
+    fields = {"doubleSided": draw(st.booleans())}
+    lit = draw(st.booleans())
+    if draw(st.booleans()):
+        fields["occlusionTexture"] = g.OcclusionTextureInfo(index=b.texture(tex(draw(st.integers(1, 4)), 2), smp),
+                                                            texCoord=draw(st.integers(0, 1)), strength=draw(unit))
+    if draw(st.booleans()):
+        fields["emissiveTexture"] = g.TextureInfo(index=b.texture(tex(2, 3), smp), texCoord=draw(st.integers(0, 1)))
+    if draw(st.booleans()):
+        fields["emissiveFactor"] = draw(colour3)
+    base = b.texture(tex(draw(st.integers(1, 5)), 1), smp) if draw(st.booleans()) else None
+    mat = b.material(base, tex_coord=draw(st.integers(0, 1)), unlit=not lit, metallic=draw(unit), roughness=draw(unit), **fields)
+    mesh = b.mesh(G.QUAD_CORNERS, uv0=G.quad_uvs((draw(finite), draw(finite))),
+                  uv1=G.SECOND_UVS if draw(st.booleans()) else None,
+                  normals=G.QUAD_NORMALS if draw(st.booleans()) else None,
+                  indices=G.QUAD_INDICES if draw(st.booleans()) else None, material=mat)
+    child = b.node(mesh=mesh, translation=draw(vec3), scale=[draw(st.sampled_from([-1.0, 0.5, 1.0, 2.0])), 1.0, 1.0])
+    roots = [b.node(children=[child], rotation=[0.0, float(np.sin(0.3)), 0.0, float(np.cos(0.3))])]
+    camera = draw(st.sampled_from(["orthographic", "perspective", None]))
+    if camera == "orthographic":
+        roots.append(b.node(camera=b.camera_orthographic(1.5, 1.5), translation=[0.0, 0.0, 4.0]))
+    elif camera == "perspective":
+        roots.append(b.node(camera=b.camera_perspective(0.9, aspect=draw(st.sampled_from([None, 1.0, 2.0]))), translation=[0.0, 0.0, 4.0]))
+    if lit and draw(st.booleans()):
+        b.extension("KHR_lights_punctual")
+        kind = draw(st.sampled_from(["directional", "point", "spot"]))
+        light = {"type": kind, "intensity": draw(unit) * 10}
+        if kind == "spot":
+            light["spot"] = {"outerConeAngle": 0.6}
+        b.gltf.extensions = {"KHR_lights_punctual": {"lights": [light]}}
+        roots.append(b.node(translation=[0.0, 0.0, 3.0], extensions={"KHR_lights_punctual": {"light": 0}}))
+    b.scene(roots)
+    with tempfile.TemporaryDirectory() as d:
+        doc = json.loads(b.save(Path(d) / "x.gltf").read_text())
+    return doc, bytes(b.blob)
+
+
+# Breaks of a glTF document: (name, pointer or None, value, certainly invalid). An index past
+# its array, a cycle in the node graph, an unknown required extension are errors; a deleted or
+# retyped value may be valid (an optional field).
+GLTF_INDEX_FIELDS = ["/meshes/0/primitives/0/attributes/POSITION", "/meshes/0/primitives/0/material", "/nodes/0/children/0",
+                     "/nodes/1/mesh", "/accessors/0/bufferView", "/bufferViews/0/buffer", "/scene", "/textures/0/source",
+                     "/materials/0/occlusionTexture/index", "/materials/0/emissiveTexture/index"]
+
+
+@st.composite
+def gltf_cases(draw):
+    doc, blob = draw(gltf_documents())
+    glb = draw(st.booleans())
+    what, related, must_fail = [], [], False
+    rnd = random.Random(draw(st.integers(0, 2**32 - 1)))
+    for _ in range(draw(st.integers(0, 2))):
+        kind = draw(st.sampled_from(["index", "delete", "retype", "cycle", "required", "nan_positions", "buffer_short"]))
+        KINDS[f"gltf_{kind}"] = KINDS.get(f"gltf_{kind}", 0) + 1
+        if kind == "index":
+            p = draw(st.sampled_from([q for q in GLTF_INDEX_FIELDS if resolves(doc, q)]))
+            set_pointer(doc, p, draw(st.sampled_from([99, 4096, -1])))
+            must_fail, related = True, related + [p]
+        elif kind in ("delete", "retype"):
+            p = rnd.choice([q for q in pointers(doc) if q])
+            if kind == "delete":
+                delete_pointer(doc, p)
+            else:
+                set_pointer(doc, p, other_type(get_pointer(doc, p), draw))
+            must_fail, related = False, []  # a later optional break may mask an earlier certain one
+        elif kind == "cycle":
+            doc["nodes"][1]["children"] = [0]  # node 0 is node 1's parent
+            must_fail, related = True, related + ["/nodes/1/children/0", "/nodes/0/children/0"]
+        elif kind == "required":
+            doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+            must_fail, related = True, related + ["/extensionsRequired/0"]
+        elif kind == "nan_positions":
+            blob = struct.pack("<f", float("nan")) + blob[4:]  # POSITION is the first view
+            must_fail, related = True, related + [""]
+        elif kind == "buffer_short":
+            blob = blob[: len(blob) // 2]
+            must_fail, related = True, related + [""]
+        what.append(f"glTF {kind}")
+        if kind in ("delete", "retype"):
+            break
+    if glb:
+        buffers = doc.get("buffers")
+        if isinstance(buffers, list) and buffers and isinstance(buffers[0], dict):
+            buffers[0].pop("uri", None)  # the BIN chunk
+        text = glb_bytes(doc, blob)
+        if draw(st.integers(0, 5)) == 0:
+            cut = draw(st.integers(0, len(text) - 1))
+            text = text[:cut]
+            what.append(f"GLB cut at byte {cut}")
+            must_fail, related = True, related + [""]
+    else:
+        for buf in doc.get("buffers", []) if isinstance(doc.get("buffers"), list) else []:
+            if isinstance(buf, dict) and isinstance(buf.get("uri"), str) and buf["uri"].startswith("data:"):
+                buf["uri"] = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
+        text = json.dumps(doc).encode()
+    mode = "render" if draw(st.integers(0, 3)) == 0 else "validate"
+    return Case(scene=None, text=text, files={}, mode=mode, must_fail=must_fail, related=related, what=what,
+                scene_file="model.glb" if glb else "model.gltf", doc=doc, size=(8, 8) if mode == "render" else None)
+
+
+@fuzz_settings(GLTF_EXAMPLES)
+@given(case=gltf_cases())
+def test_fuzz_gltf(binary, case):
+    """Any .gltf or .glb file: exit 0 with complete outputs, or exit 2 naming the glTF JSON
+    pointer (or the GLB's byte offset); nothing else."""
+    note(f"case: {case.mode} {case.scene_file}; {'; '.join(case.what) or 'valid file'}")
+    with tempfile.TemporaryDirectory(prefix="footprint-fuzz-gltf-") as d:
+        problems = run_case(binary, case, Path(d))
+        STATS["cases"] += 1
+        STATS["render"] += case.mode == "render"
+        STATS["ok" if not case.must_fail else "refused"] += 1
+        assert not problems, f"{'; '.join(problems)}\n  case: {case.mode} {case.scene_file}: {'; '.join(case.what) or 'valid file'}"
 
 
 def test_fuzz_report(capsys):

@@ -109,7 +109,8 @@ fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
         // Fixed-function combiners clamp every stage's result.
         previous = clamp(r, vec4<f32>(0.0), vec4<f32>(1.0));
     }
-    return previous;
+    // The alpha test (a material's alpha_cutoff) on the stages' alpha.
+    return vec4<f32>(previous.rgb, alpha_tested(previous.a));
 }
 
 // The render-to-texture mirror: the reflection (bound as base_texture, drawn with the

@@ -231,16 +231,11 @@ def measure_ispc(binary: Path, rgba: np.ndarray, min_time: float, tmp: Path) -> 
 def openmp_threads(n: int) -> bool:
     """Set the OpenMP threads of quicktex's own libgomp (it encodes with OpenMP, on every core
     by default); False if its libgomp cannot be found."""
-    import ctypes
-    import glob
-
     import quicktex
 
-    libs = glob.glob(str(Path(quicktex.__file__).resolve().parent.parent / "quicktex.libs" / "libgomp*.so*"))
-    if not libs:
-        return False
-    ctypes.CDLL(libs[0]).omp_set_num_threads(ctypes.c_int(n))
-    return True
+    from ...core import openmp
+
+    return openmp.set_threads(quicktex, n)
 
 
 def measure_peer(name: str, level: int, rgba: np.ndarray, min_time: float, pool: ProcessPoolExecutor, workers: int):

@@ -7,7 +7,9 @@
 //!
 //! Request: `{"id": any, "command": "render" | "validate", "scene": PATH | {inline scene},
 //! "base_dir": DIR (for inline scenes' relative files; default the working directory),
-//! "output": PNG, "linear": NPY, "stats": JSON, "frames": N}`; every output is optional.
+//! "output": PNG, "linear": NPY, "stats": JSON, "frames": N, "width": W, "height": H}`; every
+//! output is optional; `width` and `height` replace the scene's output size (as `render
+//! --width/--height` do).
 //! Response: `{"id", "ok": true, "stats": {...}}` or `{"id", "ok": false, "exit_code": 2 | 3,
 //! "error": {...}, "message": "the lines the one-shot program would print"}`.
 
@@ -33,6 +35,8 @@ struct Request {
     stats: Option<PathBuf>,
     #[serde(default = "one")]
     frames: u32,
+    width: Option<u32>,
+    height: Option<u32>,
 }
 
 fn one() -> u32 {
@@ -84,7 +88,8 @@ impl Service {
             }
             _ => return Err(Failure::bad("<request>", "/scene", "must be a scene file's path or a scene object")),
         };
-        let (name, mut prepared) = job::read_scene(&source, &mut self.session.images, &mut phases)?;
+        let size = (r.width.is_some() || r.height.is_some()).then_some((r.width, r.height));
+        let (name, mut prepared) = job::read_scene_sized(&source, size, &mut self.session.images, &mut phases)?;
         if r.command == Command::Validate {
             return Ok(json!({"scene": name, "valid": true}));
         }

@@ -45,6 +45,8 @@ pub struct PipelineKey {
     /// Multisampling (antialiasing's MSAA), and whether alpha becomes coverage.
     pub samples: u32,
     pub alpha_to_coverage: bool,
+    /// The faces not drawn, on the screen of this draw's view.
+    pub cull: Cull,
 }
 
 impl PipelineKey {
@@ -76,6 +78,9 @@ impl PipelineKey {
         }
         if self.alpha_to_coverage {
             s.push_str("+alpha_to_coverage");
+        }
+        if self.cull != Cull::None {
+            s.push_str(&format!(" cull {}", serde_name(&self.cull)));
         }
         s
     }
@@ -305,6 +310,7 @@ impl<'a> Frame<'a> {
             depth_format,
             samples,
             alpha_to_coverage: samples > 1 && m.alpha_to_coverage,
+            cull: m.cull,
         }
     }
 
@@ -334,14 +340,19 @@ impl<'a> Frame<'a> {
         let (p, shiny) = (self.p, self.shiny);
         // The reflections leave out the shiny object that shows them.
         let opaque = self.opaque.iter().filter(|&&b| Some(b) != shiny || v == View::Camera || v == View::Reflected);
-        let mut draws: Vec<Draw> = opaque
-            .map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, PipelineKey { stencil, ..self.key(b, depth_format) }, v))
-            .collect();
-        draws.extend(
-            self.blended(view_matrix)
-                .into_iter()
-                .map(|(_, b, k)| self.draw(b, k..k + 1, PipelineKey { stencil, ..self.key(b, depth_format) }, v)),
-        );
+        // A mirror's reflection reverses the screen's winding; the cube faces' views draw both
+        // sides (their orientation is the cube map's, not the camera's).
+        let key = |b: usize| {
+            let k = self.key(b, depth_format);
+            let cull = match v {
+                View::Camera => k.cull,
+                View::Reflected => k.cull.mirrored(),
+                _ => Cull::None,
+            };
+            PipelineKey { stencil, cull, ..k }
+        };
+        let mut draws: Vec<Draw> = opaque.map(|&b| self.draw(b, 0..p.batches[b].objects.len() as u32, key(b), v)).collect();
+        draws.extend(self.blended(view_matrix).into_iter().map(|(_, b, k)| self.draw(b, k..k + 1, key(b), v)));
         draws
     }
 
@@ -560,6 +571,7 @@ impl<'a> Frame<'a> {
                         depth_format: DepthFormat::Depth24Stencil8,
                         samples,
                         alpha_to_coverage: false,
+                        cull: Cull::None,
                     };
                     let mut draws = vec![self.draw(mb, all.clone(), mark, View::Camera)];
                     draws.extend(self.everything(reflected_view, View::Reflected, DepthFormat::Depth24Stencil8, StencilUse::Equal));
@@ -657,6 +669,7 @@ fn billboard_key(samples: u32, depth_format: DepthFormat) -> PipelineKey {
         depth_format,
         samples,
         alpha_to_coverage: false,
+        cull: Cull::None,
     }
 }
 

@@ -87,7 +87,7 @@ pub fn fuzz_gltf(data: &[u8], base_dir: &std::path::Path) {
         Ok(g) => g,
         Err(problems) => return judge(&problems),
     };
-    match gltf_file::import_data(&gltf, "fuzz.glb", "") {
+    match gltf_file::import_data(&gltf, "fuzz.glb", "", None) {
         Ok(imported) => drop(footprint_scene::check::check(&imported.scene)),
         Err(problems) => judge(&problems),
     }
@@ -95,7 +95,7 @@ pub fn fuzz_gltf(data: &[u8], base_dir: &std::path::Path) {
         // At most 64 MiB of vertex data is read per input, so each input takes milliseconds.
         for p in m.primitives().take(16) {
             for uv_set in 0..2 {
-                match gltf.primitive(m.index(), p.index(), uv_set) {
+                match gltf.primitive(m.index(), p.index(), uv_set, Some(1 - uv_set)) {
                     Ok(d) => assert!(d.indices.iter().all(|&i| (i as usize) < d.positions.len()), "an index beyond the vertices"),
                     Err(problem) => judge(&[problem]),
                 }

@@ -147,18 +147,25 @@ pub fn build(mesh: &Mesh, base_dir: &Path) -> Result<MeshData, String> {
             })
         }
         Mesh::Obj { file } => load_obj(&base_dir.join(file))?,
-        Mesh::Gltf { file, mesh, primitive, uv_set } => {
+        Mesh::Gltf { file, mesh, primitive, uv_set, .. } => {
             let data = GltfData::open(&base_dir.join(file)).map_err(|ps| gltf_file::located(file, &ps))?;
-            from_gltf(&data, file, *mesh, *primitive, *uv_set)?
+            from_gltf(&data, file, *mesh, *primitive, *uv_set, None)?.0
         }
     })
 }
 
 /// A glTF primitive as a mesh (its positions, normals and the UV set asked for, as the file
-/// gives them; normals computed as for OBJ where it has none). Errors name the file and the
-/// glTF JSON pointer.
-pub fn from_gltf(data: &GltfData, file: &str, mesh: u32, primitive: u32, uv_set: u32) -> Result<MeshData, String> {
-    let p = data.primitive(mesh as usize, primitive as usize, uv_set).map_err(|e| gltf_file::located(file, &[e]))?;
+/// gives them; normals computed as for OBJ where it has none), and its second UV set per
+/// vertex where `second_uv_set` asks for one. Errors name the file and the glTF JSON pointer.
+pub fn from_gltf(
+    data: &GltfData,
+    file: &str,
+    mesh: u32,
+    primitive: u32,
+    uv_set: u32,
+    second_uv_set: Option<u32>,
+) -> Result<(MeshData, Option<Vec<[f32; 2]>>), String> {
+    let p = data.primitive(mesh as usize, primitive as usize, uv_set, second_uv_set).map_err(|e| gltf_file::located(file, &[e]))?;
     let mut m = MeshData::default();
     let normals: Vec<Vec3> = match &p.normals {
         Some(n) => n.iter().map(|n| Vec3::from(*n).normalize_or_zero()).collect(),
@@ -186,7 +193,7 @@ pub fn from_gltf(data: &GltfData, file: &str, mesh: u32, primitive: u32, uv_set:
     if m.indices.is_empty() {
         return Err(format!("{file}: /meshes/{mesh}/primitives/{primitive}: the primitive has no triangles"));
     }
-    Ok(m)
+    Ok((m, p.second_uvs))
 }
 
 /// Load a Wavefront OBJ (all its models, triangulated). OBJ's v runs upward from the bottom

@@ -80,10 +80,10 @@ pub struct Batch {
     /// The billboard of the impostor of this (one) object: a unit quad whose instance
     /// matrix the frame graph makes from the camera.
     pub billboard: bool,
-    /// Per vertex, the bake atlas coordinates (UV set 1) and the vertex's ambient occlusion:
-    /// only for one object whose material reads the bake (`draw_with_bake`), its mesh
+    /// Per vertex, the coordinates of UV set 1 and the vertex's ambient occlusion: the bake
+    /// atlas's, only for one object whose material reads the bake (`draw_with_bake`), its mesh
     /// unwelded into one vertex per triangle corner (a vertex shared by two charts has two
-    /// atlas positions).
+    /// atlas positions); or a glTF mesh's `second_uv_set`, with occlusion 1.
     pub bake_attributes: Option<Vec<[f32; 3]>>,
 }
 
@@ -448,15 +448,15 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
             continue;
         }
         let built = match &o.mesh {
-            Mesh::Gltf { file, mesh, primitive, uv_set } => gltf_files
+            Mesh::Gltf { file, mesh, primitive, uv_set, second_uv_set } => gltf_files
                 .entry(file.as_str())
                 .or_insert_with(|| GltfData::open(&base_dir.join(file)).map(Arc::new).map_err(|ps| gltf_file::located(file, &ps)))
                 .clone()
-                .and_then(|data| mesh::from_gltf(&data, file, *mesh, *primitive, *uv_set)),
-            _ => mesh::build(&o.mesh, base_dir),
+                .and_then(|data| mesh::from_gltf(&data, file, *mesh, *primitive, *uv_set, *second_uv_set)),
+            _ => mesh::build(&o.mesh, base_dir).map(|m| (m, None)),
         };
         match built {
-            Ok(m) => {
+            Ok((m, second_uvs)) => {
                 if crate::budget::mesh_counts(&o.mesh).is_none() {
                     // An OBJ file: its size is known now.
                     budget.add_mesh(&scene, i, m.vertices.len() as u64, m.indices.len() as u64);
@@ -466,13 +466,30 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
                     }
                 }
                 let flat = scene.materials.get(&o.material).is_some_and(|m| m.shading == Shading::Flat);
+                // A second UV set reaches the shader as the bake's attributes do (occlusion 1),
+                // per vertex of the mesh as drawn (flat shading unwelds it).
+                let bake_attributes = second_uvs.map(|uvs| {
+                    let corner = |i: u32| [uvs[i as usize][0], uvs[i as usize][1], 1.0];
+                    if flat {
+                        m.indices.iter().map(|&i| corner(i)).collect::<Vec<_>>()
+                    } else {
+                        (0..uvs.len() as u32).map(corner).collect()
+                    }
+                });
+                if let Some(a) = &bake_attributes {
+                    budget.add(
+                        &format!("/objects/{i}/mesh/gltf/second_uv_set"),
+                        &format!("the second UV set of object {i}"),
+                        a.len() as u64 * 12,
+                    );
+                }
                 batch_of.insert(key, batches.len());
                 batches.push(Batch {
                     mesh: if flat { m.flat() } else { m },
                     material: o.material.clone(),
                     objects: vec![i],
                     billboard: false,
-                    bake_attributes: None,
+                    bake_attributes,
                 });
                 if o.impostor.is_some() {
                     let quad = Mesh::Quad {
@@ -498,7 +515,8 @@ pub fn prepare(file: &str, scene: Scene, base_dir: &Path, cache: &mut ImageCache
 pub fn needs_bake(p: &Prepared) -> bool {
     let plan = Plan::of(&p.scene);
     p.bake.is_none()
-        && (plan.materials.iter().any(|m| p.scene.materials.get(m).is_some_and(reads_bake))
+        // (a batch with its own second UV set, a glTF mesh's, does not need the bake's)
+        && (p.batches.iter().any(|b| b.bake_attributes.is_none() && p.scene.materials.get(&b.material).is_some_and(reads_bake))
             || p.scene.textures.iter().any(|(name, t)| {
                 t.baked.is_some()
                     && (plan.textures.contains_key(name) || plan.cube_faces.contains(name) || plan.projector_textures.contains(name))

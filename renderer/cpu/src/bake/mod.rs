@@ -273,7 +273,8 @@ pub fn draw_with_bake(name: &str, p: &mut Prepared) -> Result<(), Failure> {
     let before: u64 = p.batches.iter().map(|b| b.mesh.vertices.len() as u64).sum();
     let mut batches = Vec::with_capacity(p.batches.len());
     for b in std::mem::take(&mut p.batches) {
-        if b.billboard || !scene.materials.get(&b.material).is_some_and(reads_bake) {
+        // (a glTF mesh's own second UV set stays)
+        if b.billboard || b.bake_attributes.is_some() || !scene.materials.get(&b.material).is_some_and(reads_bake) {
             batches.push(b);
             continue;
         }

@@ -42,7 +42,7 @@ pub fn check_materials(s: &Scene, p: &mut Vec<Problem>) {
                 bad(format!("{at}{pointer}"), msg);
             }
         }
-        for (pointer, msg) in check_multipass_material(s, m) {
+        for (pointer, msg) in check_multipass_material(s, name, m) {
             bad(format!("{at}{pointer}"), msg);
         }
     }
@@ -51,22 +51,27 @@ pub fn check_materials(s: &Scene, p: &mut Vec<Problem>) {
 /// A texture slot's use of the bake: a baked texture is read through the atlas's UV set (1),
 /// and UV set 1 exists only where the scene has a bake (its layout is the parametrisation; a
 /// texture made for the atlas, such as a light map premultiplied into a surface texture from
-/// `footprint bake`'s files, may be read through it too).
-fn check_bake_use(s: &Scene, tu: &TextureUse) -> Vec<(String, String)> {
+/// `footprint bake`'s files, may be read through it too), or where every object of the
+/// material has a glTF mesh with a `second_uv_set` of its own.
+fn check_bake_use(s: &Scene, material: &str, tu: &TextureUse) -> Vec<(String, String)> {
     let baked = s.textures.get(&tu.texture).is_some_and(|t| t.baked.is_some());
+    let own_second_set = |o: &Object| matches!(o.mesh, Mesh::Gltf { second_uv_set: Some(_), .. });
+    let mut users = s.objects.iter().filter(|o| o.material == material);
+    let every_mesh_has_one = users.clone().next().is_some() && users.all(own_second_set);
     match (baked, tu.uv_set) {
         (true, 0) => vec![("/uv_set".into(), format!("\"{}\" is a baked map: read it through uv_set 1, the bake atlas", tu.texture))],
-        (_, 1) if s.bake.is_none() => {
-            vec![("/uv_set".into(), "uv_set 1 is the atlas of the scene's \"bake\", and the scene has none".into())]
-        }
+        (_, 1) if s.bake.is_none() && !every_mesh_has_one => vec![(
+            "/uv_set".into(),
+            "uv_set 1 is the atlas of the scene's \"bake\" (or a glTF mesh's second_uv_set), and the scene has neither".into(),
+        )],
         _ => Vec::new(),
     }
 }
 
 /// The rules of blending, multitexturing and mirrors, as (pointer below the material, message).
-fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
+fn check_multipass_material(s: &Scene, name: &str, m: &Material) -> Vec<(String, String)> {
     let mut p = Vec::new();
-    check_texture_slots(s, m, &mut p);
+    check_texture_slots(s, name, m, &mut p);
     check_stages(s, m, &mut p);
     check_environment(s, m, &mut p);
     check_mirror(m, &mut p);
@@ -75,7 +80,7 @@ fn check_multipass_material(s: &Scene, m: &Material) -> Vec<(String, String)> {
 
 /// The material's `textures`: how many, not with base_color_texture, read by stages, and each
 /// slot's texture, sampler and UV set.
-fn check_texture_slots(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
+fn check_texture_slots(s: &Scene, name: &str, m: &Material, p: &mut Vec<(String, String)>) {
     let slots = crate::limits::MAX_TEXTURE_SLOTS;
     if m.textures.len() > slots {
         p.push(("/textures".into(), format!("{} textures; at most {slots}", m.textures.len())));
@@ -103,7 +108,7 @@ fn check_texture_slots(s: &Scene, m: &Material, p: &mut Vec<(String, String)>) {
         if tu.uv_set > 1 {
             p.push((format!("{at}/uv_set"), format!("UV set 0 is the mesh's and 1 the bake atlas's; there is no {}", tu.uv_set)));
         }
-        p.extend(check_bake_use(s, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
+        p.extend(check_bake_use(s, name, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
     }
 }
 

@@ -122,9 +122,12 @@ fn check_mesh(m: &Mesh) -> Vec<(String, String)> {
             counts.push(("rings", *rings, 3));
         }
         Mesh::Obj { .. } => {}
-        Mesh::Gltf { uv_set, .. } => {
+        Mesh::Gltf { uv_set, second_uv_set, .. } => {
             if *uv_set > 1 {
                 p.push(("/uv_set".into(), format!("TEXCOORD_{uv_set}: footprint reads TEXCOORD_0 and TEXCOORD_1")));
+            }
+            if let Some(n) = second_uv_set.filter(|&n| n > 1) {
+                p.push(("/second_uv_set".into(), format!("TEXCOORD_{n}: footprint reads TEXCOORD_0 and TEXCOORD_1")));
             }
         }
     }

@@ -64,6 +64,11 @@ pub struct Material {
     pub depth_compare: Option<CompareFunction>,
     /// Whether fragments write depth (default: true for opaque materials, false for blended).
     pub depth_write: Option<bool>,
+    /// Which faces are not drawn (default none: both sides are drawn, and lit one-sided).
+    /// A face is front where its corners run counter-clockwise on the screen; in a mirror's
+    /// reflection, which reverses that, the culled side is swapped.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub cull: Cull,
     /// Several textures, each with its own sampler and coordinate transform, read by `stages`
     /// (at most `MAX_TEXTURE_SLOTS`; not together with `base_color_texture`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -196,6 +201,34 @@ pub enum BlendFactor {
     SrcAlphaSaturated,
     Constant,
     OneMinusConstant,
+}
+
+/// The faces a material leaves undrawn (WebGPU's cull mode).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Cull {
+    /// Both sides are drawn.
+    #[default]
+    None,
+    /// Back faces (clockwise on the screen) are not drawn.
+    Back,
+    /// Front faces (counter-clockwise on the screen) are not drawn.
+    Front,
+}
+
+impl Cull {
+    /// The same side as seen in a mirror, where the screen's winding is reversed.
+    pub fn mirrored(self) -> Cull {
+        match self {
+            Cull::None => Cull::None,
+            Cull::Back => Cull::Front,
+            Cull::Front => Cull::Back,
+        }
+    }
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 /// WebGPU's comparison functions (for the depth test).

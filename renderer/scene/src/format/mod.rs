@@ -21,7 +21,7 @@ pub use camera::{Camera, Projection};
 pub use import::GltfImport;
 pub use light::{Light, Projector, ProjectorFormulation, ReverseProjection, ShadowFilter, ShadowMap};
 pub use material::{
-    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Environment, EnvironmentSource, Material, Mirror,
+    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Cull, Environment, EnvironmentSource, Material, Mirror,
     MirrorMethod, Shading, Source, Stage,
 };
 pub use object::{Impostor, Mesh, Object, Scale, Transform};

@@ -93,13 +93,17 @@ pub enum Mesh {
     Obj { file: String },
     /// Primitive `primitive` of mesh `mesh` of a glTF 2.0 file (`.gltf` or `.glb`, relative to
     /// the scene file), with its TEXCOORD_`uv_set` as the UVs; normals are computed where it
-    /// has none (as for OBJ). Placing a whole file is `imports`'s work.
+    /// has none (as for OBJ). With `second_uv_set`, TEXCOORD_`second_uv_set` is the mesh's UV
+    /// set 1, which texture slots with `uv_set: 1` read (in place of a bake's atlas: a glTF
+    /// occlusion map on TEXCOORD_1). Placing a whole file is `imports`'s work.
     Gltf {
         file: String,
         mesh: u32,
         primitive: u32,
         #[serde(default)]
         uv_set: u32,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        second_uv_set: Option<u32>,
     },
 }
 

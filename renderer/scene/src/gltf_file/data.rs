@@ -162,6 +162,19 @@ impl GltfData {
                 ));
             }
         }
+        // The `gltf` crate's validation (1.4.1) reads each primitive's POSITION accessor before
+        // it checks the index, and panics on one past the accessors: checked here first.
+        for (m, mesh) in root.meshes.iter().enumerate() {
+            for (k, p) in mesh.primitives.iter().enumerate() {
+                let position = p.attributes.get(&::gltf::json::validation::Checked::Valid(::gltf::Semantic::Positions));
+                if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
+                    problems.push(Problem::new(
+                        format!("/meshes/{m}/primitives/{k}/attributes/POSITION"),
+                        format!("accessor {} does not exist (the file has {})", index.value(), root.accessors.len()),
+                    ));
+                }
+            }
+        }
         if !problems.is_empty() {
             return Err(problems);
         }
@@ -348,11 +361,13 @@ impl GltfData {
 }
 
 /// A triangle primitive's vertex data: positions, normals where the file has them, the UV set
-/// asked for (zeros where it has none), and counter-clockwise triangles.
+/// asked for and the second one if asked (zeros where the file has none), and
+/// counter-clockwise triangles.
 pub struct PrimitiveData {
     pub positions: Vec<[f32; 3]>,
     pub normals: Option<Vec<[f32; 3]>>,
     pub uvs: Vec<[f32; 2]>,
+    pub second_uvs: Option<Vec<[f32; 2]>>,
     pub indices: Vec<u32>,
 }
 
@@ -361,9 +376,10 @@ fn chunks<const N: usize>(v: Vec<f32>) -> Vec<[f32; N]> {
 }
 
 impl GltfData {
-    /// Primitive `primitive` of mesh `mesh`, with TEXCOORD_`uv_set` as its UVs. Every index
-    /// is checked against the vertex count and every position and normal for finiteness.
-    pub fn primitive(&self, mesh: usize, primitive: usize, uv_set: u32) -> Result<PrimitiveData, Problem> {
+    /// Primitive `primitive` of mesh `mesh`, with TEXCOORD_`uv_set` as its UVs (and
+    /// TEXCOORD_`second_uv_set` as its second). Every index is checked against the vertex
+    /// count and every position, normal and coordinate for finiteness.
+    pub fn primitive(&self, mesh: usize, primitive: usize, uv_set: u32, second_uv_set: Option<u32>) -> Result<PrimitiveData, Problem> {
         let at = format!("/meshes/{mesh}/primitives/{primitive}");
         let m = self.document.meshes().nth(mesh).ok_or_else(|| Problem::new(format!("/meshes/{mesh}"), "no such mesh"))?;
         let p = m.primitives().nth(primitive).ok_or_else(|| Problem::new(at.clone(), "no such primitive"))?;
@@ -391,22 +407,22 @@ impl GltfData {
             }
             None => None,
         };
-        let uvs = match attribute(::gltf::Semantic::TexCoords(uv_set)) {
-            Some(a) => {
-                let uv = chunks::<2>(self.read_f32(&a, 2)?);
-                if uv.len() != count {
-                    return Err(Problem::new(
-                        format!("{at}/attributes/TEXCOORD_{uv_set}"),
-                        format!("{} coordinates for {count} positions", uv.len()),
-                    ));
-                }
-                if let Some(k) = uv.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-                    return Err(Problem::new(format!("/accessors/{}", a.index()), format!("TEXCOORD_{uv_set} {k} is not finite")));
-                }
-                uv
+        let texcoords = |set: u32| -> Result<Vec<[f32; 2]>, Problem> {
+            let Some(a) = attribute(::gltf::Semantic::TexCoords(set)) else { return Ok(vec![[0.0, 0.0]; count]) };
+            let uv = chunks::<2>(self.read_f32(&a, 2)?);
+            if uv.len() != count {
+                return Err(Problem::new(
+                    format!("{at}/attributes/TEXCOORD_{set}"),
+                    format!("{} coordinates for {count} positions", uv.len()),
+                ));
             }
-            None => vec![[0.0, 0.0]; count],
+            if let Some(k) = uv.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+                return Err(Problem::new(format!("/accessors/{}", a.index()), format!("TEXCOORD_{set} {k} is not finite")));
+            }
+            Ok(uv)
         };
+        let uvs = texcoords(uv_set)?;
+        let second_uvs = second_uv_set.map(texcoords).transpose()?;
         let indices = match p.indices() {
             Some(a) => {
                 let idx = self.read_indices(&a)?;
@@ -423,7 +439,7 @@ impl GltfData {
         if indices.len() % 3 != 0 {
             return Err(Problem::new(at, format!("{} indices do not make whole triangles", indices.len())));
         }
-        Ok(PrimitiveData { positions, normals, uvs, indices })
+        Ok(PrimitiveData { positions, normals, uvs, second_uvs, indices })
     }
 }
 

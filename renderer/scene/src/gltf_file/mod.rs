@@ -184,14 +184,16 @@ fn bounds(doc: &::gltf::Document, objects: &[(usize, usize, Mat4)]) -> Option<(V
 
 /// Read a glTF file as a scene. `file` is how the scene names it (relative to `base_dir`,
 /// where its own relative URIs resolve too); names of the scene's parts start with `prefix`.
-pub fn import(base_dir: &Path, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
+/// The materials are made for the ambient light `ambient_override` (a scene placing the
+/// file), else for the file's own (`DEFAULT_AMBIENT` without lights, none with).
+pub fn import(base_dir: &Path, file: &str, prefix: &str, ambient_override: Option<[f32; 3]>) -> Result<Imported, Vec<Problem>> {
     // The scene needs the document only; the buffers are read with the meshes, once.
     let data = GltfData::open_document(&base_dir.join(file))?;
-    import_data(&data, file, prefix)
+    import_data(&data, file, prefix, ambient_override)
 }
 
 /// `import` of a file already read (the fuzz target reads any bytes so).
-pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
+pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: Option<[f32; 3]>) -> Result<Imported, Vec<Problem>> {
     let doc = &data.document;
     let mut ignored = Vec::new();
     for ext in doc.extensions_used() {
@@ -216,7 +218,8 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
         None => format!("{prefix}sampler_default"),
     };
     let mut used_images = std::collections::BTreeSet::new();
-    let mut materials_needed: Vec<(Option<usize>, u32, ::gltf::Material)> = Vec::new();
+    // (material index, whether the object's transform mirrors it, the material)
+    let mut materials_needed: Vec<(Option<usize>, bool, ::gltf::Material)> = Vec::new();
     for (mesh, prim, world) in &w.objects {
         let p = doc.meshes().nth(*mesh).and_then(|m| m.primitives().nth(*prim)).expect("walked");
         let at = format!("/meshes/{mesh}/primitives/{prim}");
@@ -228,67 +231,23 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
             ignored.push(format!("{at}/targets: morph targets are not applied"));
         }
         let m = p.material();
-        let base = m.pbr_metallic_roughness().base_color_texture();
-        let uv_set = base.as_ref().map(|t| t.texture_transform().and_then(|x| x.tex_coord()).unwrap_or(t.tex_coord())).unwrap_or(0);
-        if !materials_needed.iter().any(|(i, u, _)| (*i, *u) == (m.index(), uv_set)) {
-            materials_needed.push((m.index(), uv_set, m.clone()));
+        let sets = uv_sets_of(&m);
+        // glTF: a world transform with a negative determinant turns the front faces clockwise.
+        let mirrored = !m.double_sided() && world.determinant() < 0.0;
+        if !materials_needed.iter().any(|(i, r, _)| (*i, *r) == (m.index(), mirrored)) {
+            materials_needed.push((m.index(), mirrored, m.clone()));
         }
-        let mname = material_name(prefix, m.index(), uv_set);
+        let mname = material_name(prefix, m.index(), sets.primary, mirrored);
         let mut object: Object = serde_json::from_value(serde_json::json!({
-            "mesh": {"gltf": {"file": file, "mesh": mesh, "primitive": prim, "uv_set": uv_set}},
+            "mesh": {"gltf": {"file": file, "mesh": mesh, "primitive": prim, "uv_set": sets.primary}},
             "material": mname,
         }))
         .expect("an object");
+        if let Mesh::Gltf { second_uv_set, .. } = &mut object.mesh {
+            *second_uv_set = sets.second;
+        }
         object.transform = Transform { matrix: Some(rows_of(*world)), ..Transform::default() };
         scene.objects.push(object);
-    }
-    for (index, uv_set, m) in materials_needed {
-        let at = index.map_or("/materials".to_owned(), |i| format!("/materials/{i}"));
-        let tu = m.pbr_metallic_roughness().base_color_texture().map(|info| {
-            let tex = info.texture();
-            let image = tex.source().index();
-            used_images.insert(image);
-            let mut tu: TextureUse = serde_json::from_value(serde_json::json!({
-                "texture": format!("{prefix}image{image}"),
-                "sampler": sampler_name(tex.sampler().index()),
-            }))
-            .expect("a texture use");
-            if let Some(t) = info.texture_transform() {
-                tu.transform = uv_transform_of(&t);
-            }
-            scene.samplers.entry(sampler_name(tex.sampler().index())).or_insert_with(|| sampler_of(&tex.sampler()));
-            tu
-        });
-        if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() {
-            ignored.push(format!("{at}/pbrMetallicRoughness/metallicRoughnessTexture: not drawn (the factors are)"));
-        }
-        if m.normal_texture().is_some() {
-            ignored.push(format!("{at}/normalTexture: not drawn"));
-        }
-        if m.occlusion_texture().is_some() {
-            ignored.push(format!("{at}/occlusionTexture: not drawn"));
-        }
-        if m.emissive_texture().is_some() || m.emissive_factor() != [0.0, 0.0, 0.0] {
-            ignored.push(format!("{at}/emissiveFactor: emission is not drawn"));
-        }
-        if !m.double_sided() {
-            ignored.push(format!("{at}/doubleSided: back faces are drawn too (footprint does not cull)"));
-        }
-        scene.materials.insert(material_name(prefix, index, uv_set), material_of(&m, tu));
-    }
-    for image in used_images {
-        let img = doc.images().nth(image).expect("validated");
-        let mut t: Texture = serde_json::from_str("{}").expect("every texture field is optional");
-        match img.source() {
-            ::gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
-                let dir = Path::new(file).parent().unwrap_or(Path::new(""));
-                t.file = Some(dir.join(uri).to_string_lossy().into_owned());
-            }
-            _ => t.gltf_image = Some(GltfImage { file: file.to_owned(), image: image as u32 }),
-        }
-        // Base colour textures are sRGB-encoded (glTF 2.0 §3.9.2).
-        t.srgb = Some(true);
-        scene.textures.insert(format!("{prefix}image{image}"), t);
     }
     let bounds = bounds(doc, &w.objects);
     if let Some((camera, world)) = w.camera {
@@ -367,6 +326,105 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
     } else {
         scene.ambient_light = [0.0; 3];
     }
+    // The materials, once the ambient light is known (the occlusion map scales its term).
+    let ambient_light = ambient_override.unwrap_or(scene.ambient_light);
+    for (index, mirrored, m) in materials_needed {
+        let at = index.map_or("/materials".to_owned(), |i| format!("/materials/{i}"));
+        let sets = uv_sets_of(&m);
+        let mut texture_use = |image: usize, srgb: bool, sampler: ::gltf::texture::Sampler, tex_coord: u32| {
+            used_images.insert((image, srgb));
+            scene.samplers.entry(sampler_name(sampler.index())).or_insert_with(|| sampler_of(&sampler));
+            let mut tu: TextureUse = serde_json::from_value(serde_json::json!({
+                "texture": texture_name(prefix, image, srgb),
+                "sampler": sampler_name(sampler.index()),
+            }))
+            .expect("a texture use");
+            tu.uv_set = u32::from(tex_coord != sets.primary);
+            tu
+        };
+        let pbr = m.pbr_metallic_roughness();
+        let base = pbr.base_color_texture().map(|info| {
+            let tex = info.texture();
+            let mut tu = texture_use(tex.source().index(), true, tex.sampler(), effective_tex_coord(&info));
+            if let Some(t) = info.texture_transform() {
+                tu.transform = uv_transform_of(&t);
+            }
+            tu
+        });
+        if pbr.metallic_roughness_texture().is_some() {
+            ignored.push(format!("{at}/pbrMetallicRoughness/metallicRoughnessTexture: not drawn (the factors are)"));
+        }
+        if m.normal_texture().is_some() {
+            ignored.push(format!("{at}/normalTexture: not drawn"));
+        }
+        let mut material = material_of(&m, base);
+        // The cull mode: a single-sided material drops its back faces (front ones where the
+        // object's transform mirrors it, its front faces then being clockwise).
+        if !m.double_sided() {
+            material.cull = if mirrored { Cull::Front } else { Cull::Back };
+        }
+        let unlit = material.shading == Shading::Unlit;
+        let packed = m
+            .occlusion_texture()
+            .zip(pbr.metallic_roughness_texture())
+            .is_some_and(|(o, mr)| o.texture().source().index() == mr.texture().source().index());
+        let occlusion = match m.occlusion_texture() {
+            Some(_) if unlit => {
+                ignored.push(format!("{at}/occlusionTexture: not drawn (KHR_materials_unlit draws the base colour only)"));
+                None
+            }
+            Some(_) if packed => {
+                ignored.push(format!("{at}/occlusionTexture: not drawn (its red channel is packed with metallicRoughnessTexture, and the combiners read every channel)"));
+                None
+            }
+            Some(o) => {
+                let tex = o.texture();
+                Some((texture_use(tex.source().index(), false, tex.sampler(), o.tex_coord()), o.strength().clamp(0.0, 1.0)))
+            }
+            None => None,
+        };
+        let emissive_factor = m.emissive_factor();
+        let emissive = match m.emissive_texture() {
+            Some(_) if unlit => {
+                ignored.push(format!("{at}/emissiveTexture: not drawn (KHR_materials_unlit draws the base colour only)"));
+                None
+            }
+            Some(info) => {
+                let tex = info.texture();
+                let mut tu = texture_use(tex.source().index(), true, tex.sampler(), effective_tex_coord(&info));
+                if let Some(t) = info.texture_transform() {
+                    tu.transform = uv_transform_of(&t);
+                }
+                Some(tu)
+            }
+            None => None,
+        };
+        if unlit && emissive_factor != [0.0; 3] && m.emissive_texture().is_none() {
+            ignored.push(format!("{at}/emissiveFactor: not drawn (KHR_materials_unlit draws the base colour only)"));
+        }
+        if !unlit && (occlusion.is_some() || emissive.is_some() || emissive_factor != [0.0; 3]) {
+            let ambient = std::array::from_fn(|c| material.ambient[c] * ambient_light[c]);
+            let (textures, stages) = stages_of(material.base_color_texture.take(), occlusion, ambient, emissive, emissive_factor);
+            material.textures = textures;
+            material.stages = stages;
+        }
+        scene.materials.insert(material_name(prefix, index, sets.primary, mirrored), material);
+    }
+    for (image, srgb) in used_images {
+        let img = doc.images().nth(image).expect("validated");
+        let mut t: Texture = serde_json::from_str("{}").expect("every texture field is optional");
+        match img.source() {
+            ::gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+                let dir = Path::new(file).parent().unwrap_or(Path::new(""));
+                t.file = Some(dir.join(uri).to_string_lossy().into_owned());
+            }
+            _ => t.gltf_image = Some(GltfImage { file: file.to_owned(), image: image as u32 }),
+        }
+        // Base colour and emissive textures are sRGB-encoded, occlusion maps linear (glTF 2.0
+        // §3.9.2 and §3.9.4).
+        t.srgb = Some(srgb);
+        scene.textures.insert(texture_name(prefix, image, srgb), t);
+    }
     for a in doc.animations() {
         ignored.push(format!("/animations/{}: animations are not played", a.index()));
     }
@@ -377,17 +435,101 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
     Ok(Imported { scene, ignored })
 }
 
+/// The UV sets of a material's mesh: UV set 0 is the TEXCOORD that the base colour texture
+/// reads (else the occlusion's, else the emissive's, else 0), UV set 1 the other one a texture
+/// reads, if any (it reaches the shader as the bake atlas's coordinates do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct UvSets {
+    primary: u32,
+    second: Option<u32>,
+}
+
+/// A texture's TEXCOORD, KHR_texture_transform's override first.
+fn effective_tex_coord(info: &::gltf::texture::Info) -> u32 {
+    info.texture_transform().and_then(|x| x.tex_coord()).unwrap_or(info.tex_coord())
+}
+
+fn uv_sets_of(m: &::gltf::Material) -> UvSets {
+    let unlit = m.unlit();
+    let base = m.pbr_metallic_roughness().base_color_texture().map(|i| effective_tex_coord(&i));
+    let occlusion = m.occlusion_texture().filter(|_| !unlit).map(|o| o.tex_coord());
+    let emissive = m.emissive_texture().filter(|_| !unlit).map(|i| effective_tex_coord(&i));
+    let used = [base, occlusion, emissive];
+    let primary = used.iter().flatten().next().copied().unwrap_or(0);
+    UvSets { primary, second: used.iter().flatten().copied().find(|&t| t != primary) }
+}
+
+/// The combiner stages of a lit material with an occlusion map or emission, in footprint's
+/// light model: C = T·(P − s·A·(1 − o)) + S + E·Te, where P is the lit ambient + diffuse
+/// (`primary`, with A = ambient × ambient light its ambient term), o the occlusion map (grey;
+/// every channel), s its strength, T the base colour texture, S the specular light, E the
+/// emissive factor and Te the emissive texture. The occlusion scales the ambient term only,
+/// as glTF's occlusion does indirect light. Two stages make P − s·A + s·A·o (no stage
+/// subtracts: `add_signed` with ½ − s·A does), one multiplies by T and adds S, one adds the
+/// emission; alpha stays the base colour's × T's. Each stage is clamped to [0, 1] (the
+/// combiners' rule), as the final colour is in the one-texture path.
+fn stages_of(
+    base: Option<TextureUse>,
+    occlusion: Option<(TextureUse, f32)>,
+    ambient: [f32; 3],
+    emissive: Option<TextureUse>,
+    emissive_factor: [f32; 3],
+) -> (Vec<TextureUse>, Vec<Stage>) {
+    let mut textures = Vec::new();
+    let mut slot = |tu: TextureUse| {
+        textures.push(tu);
+        [Source::Texture0, Source::Texture1, Source::Texture2][textures.len() - 1]
+    };
+    let stage = |combine: Combiner, args: Vec<Source>, constant: [f32; 4]| Stage { combine, args, constant };
+    let mut stages = Vec::new();
+    if let Some((tu, strength)) = occlusion {
+        let k = ambient.map(|a| strength * a);
+        let t = slot(tu);
+        stages.push(stage(Combiner::AddSigned, vec![Source::Primary, Source::Constant], [0.5 - k[0], 0.5 - k[1], 0.5 - k[2], 0.5]));
+        stages.push(stage(Combiner::ModulateAdd, vec![t, Source::Constant, Source::Previous], [k[0], k[1], k[2], 0.0]));
+    }
+    let first = if stages.is_empty() { Source::Primary } else { Source::Previous };
+    match base {
+        Some(tu) => {
+            let t = slot(tu);
+            stages.push(stage(Combiner::ModulateAdd, vec![first, t, Source::Specular], [1.0; 4]));
+        }
+        None => stages.push(stage(Combiner::Add, vec![first, Source::Specular], [1.0; 4])),
+    }
+    let e = [emissive_factor[0], emissive_factor[1], emissive_factor[2], 0.0];
+    match emissive {
+        Some(tu) => {
+            let t = slot(tu);
+            stages.push(stage(Combiner::ModulateAdd, vec![t, Source::Constant, Source::Previous], e));
+        }
+        None if emissive_factor != [0.0; 3] => stages.push(stage(Combiner::Add, vec![Source::Previous, Source::Constant], e)),
+        None => {}
+    }
+    (textures, stages)
+}
+
+fn texture_name(prefix: &str, image: usize, srgb: bool) -> String {
+    if srgb {
+        format!("{prefix}image{image}")
+    } else {
+        format!("{prefix}image{image}_linear")
+    }
+}
+
 fn far_for(bounds: Option<(Vec3, Vec3)>, eye: Vec3) -> f32 {
     bounds.map_or(100.0, |(lo, hi)| (eye - (lo + hi) / 2.0).length() + (hi - lo).length()).max(1.0)
 }
 
-fn material_name(prefix: &str, index: Option<usize>, uv_set: u32) -> String {
-    let base = index.map_or_else(|| format!("{prefix}material_default"), |i| format!("{prefix}material{i}"));
-    if uv_set == 0 {
-        base
-    } else {
-        format!("{base}_uv{uv_set}")
+fn material_name(prefix: &str, index: Option<usize>, uv_set: u32, mirrored: bool) -> String {
+    let mut name = index.map_or_else(|| format!("{prefix}material_default"), |i| format!("{prefix}material{i}"));
+    if uv_set != 0 {
+        name.push_str(&format!("_uv{uv_set}"));
     }
+    if mirrored {
+        // The same material on mirrored objects culls the other side.
+        name.push_str("_mirrored");
+    }
+    name
 }
 
 /// Expand a scene's `imports` into its objects, materials, textures and samplers (prefixed
@@ -396,7 +538,7 @@ pub fn expand_imports(name: &str, scene: &mut Scene, base_dir: &Path) -> Result<
     let mut problems = Vec::new();
     for (i, imp) in std::mem::take(&mut scene.imports).into_iter().enumerate() {
         let at = format!("/imports/{i}");
-        let imported = match import(base_dir, &imp.file, &format!("import{i}:")) {
+        let imported = match import(base_dir, &imp.file, &format!("import{i}:"), Some(scene.ambient_light)) {
             Ok(x) => x,
             Err(ps) => {
                 problems.extend(ps.into_iter().map(|p| Problem::new(format!("{at}/file"), format!("{}: {}", imp.file, describe(&p)))));
@@ -431,8 +573,10 @@ pub fn expand_imports(name: &str, scene: &mut Scene, base_dir: &Path) -> Result<
             scene.samplers.insert(k, sm);
         }
         for (k, mut m) in s.materials {
-            if let (Some(c), Some(tu)) = (&imp.coordinates, m.base_color_texture.as_mut()) {
-                tu.coordinates = c.clone();
+            if let Some(c) = &imp.coordinates {
+                for tu in m.base_color_texture.iter_mut().chain(m.textures.iter_mut()) {
+                    tu.coordinates = c.clone();
+                }
             }
             scene.materials.insert(k, m);
         }
@@ -493,7 +637,7 @@ pub fn scene_of_file(path: &Path) -> Result<Scene, Failure> {
     let name = path.display().to_string();
     let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
     let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    import(&base_dir, &file, "").map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
+    import(&base_dir, &file, "", None).map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
 }
 
 #[cfg(test)]

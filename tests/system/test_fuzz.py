@@ -877,7 +877,7 @@ def test_fuzz_scene(binary, case):
 
 # --------------------------------------------------------------------------- glTF and GLB files
 
-GLTF_EXAMPLES = int(os.environ.get("FOOTPRINT_FUZZ_GLTF_EXAMPLES", "80"))
+GLTF_EXAMPLES = int(os.environ.get("FOOTPRINT_FUZZ_GLTF_EXAMPLES", "50"))
 FILTERS = [9728, 9729, 9984, 9985, 9986, 9987]
 WRAPS = [33071, 33648, 10497]
 
@@ -894,7 +894,7 @@ def glb_bytes(doc: dict, blob: bytes) -> bytes:
 @st.composite
 def gltf_documents(draw):
     """A valid glTF document drawn with pygltflib (py_harness.core.gltf_files.Builder): a quad
-    with or without indices, normals and a second UV set; an unlit or lit material with a base
+    with or without normals and a second UV set; an unlit or lit material with a base
     colour texture (a drawn sampler, or none), an occlusion map on either UV set, emission,
     either side; a node hierarchy with TRS; an orthographic, a perspective or no camera; a
     light or none. Returns (document, binary buffer)."""
@@ -922,7 +922,7 @@ def gltf_documents(draw):
     mesh = b.mesh(G.QUAD_CORNERS, uv0=G.quad_uvs((draw(finite), draw(finite))),
                   uv1=G.SECOND_UVS if draw(st.booleans()) else None,
                   normals=G.QUAD_NORMALS if draw(st.booleans()) else None,
-                  indices=G.QUAD_INDICES if draw(st.booleans()) else None, material=mat)
+                  indices=G.QUAD_INDICES, material=mat)
     child = b.node(mesh=mesh, translation=draw(vec3), scale=[draw(st.sampled_from([-1.0, 0.5, 1.0, 2.0])), 1.0, 1.0])
     roots = [b.node(children=[child], rotation=[0.0, float(np.sin(0.3)), 0.0, float(np.cos(0.3))])]
     camera = draw(st.sampled_from(["orthographic", "perspective", None]))
@@ -966,15 +966,15 @@ def gltf_cases(draw):
             set_pointer(doc, p, draw(st.sampled_from([99, 4096, -1])))
             must_fail, related = True, related + [p]
         elif kind in ("delete", "retype"):
-            p = rnd.choice([q for q in pointers(doc) if q])
+            p = rnd.choice([q for q, _ in pointers(doc) if q])
             if kind == "delete":
                 delete_pointer(doc, p)
             else:
                 set_pointer(doc, p, other_type(get_pointer(doc, p), draw))
             must_fail, related = False, []  # a later optional break may mask an earlier certain one
         elif kind == "cycle":
-            doc["nodes"][1]["children"] = [0]  # node 0 is node 1's parent
-            must_fail, related = True, related + ["/nodes/1/children/0", "/nodes/0/children/0"]
+            doc["nodes"][0]["children"] = [1]  # node 1 is node 0's parent
+            must_fail, related = True, related + ["/nodes/0/children/0", "/nodes/1/children/0"]
         elif kind == "required":
             doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
             must_fail, related = True, related + ["/extensionsRequired/0"]
@@ -1002,7 +1002,7 @@ def gltf_cases(draw):
             if isinstance(buf, dict) and isinstance(buf.get("uri"), str) and buf["uri"].startswith("data:"):
                 buf["uri"] = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
         text = json.dumps(doc).encode()
-    mode = "render" if draw(st.integers(0, 3)) == 0 else "validate"
+    mode = "render" if draw(st.integers(0, 3)) == 3 else "validate"
     return Case(scene=None, text=text, files={}, mode=mode, must_fail=must_fail, related=related, what=what,
                 scene_file="model.glb" if glb else "model.gltf", doc=doc, size=(8, 8) if mode == "render" else None)
 

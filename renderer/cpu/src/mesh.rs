@@ -154,6 +154,9 @@ pub fn build(mesh: &Mesh, base_dir: &Path) -> Result<MeshData, String> {
     })
 }
 
+/// A mesh's second UV set, one (u, v) per vertex.
+pub type SecondUvs = Vec<[f32; 2]>;
+
 /// A glTF primitive as a mesh (its positions, normals and the UV set asked for, as the file
 /// gives them; normals computed as for OBJ where it has none), and its second UV set per
 /// vertex where `second_uv_set` asks for one. Errors name the file and the glTF JSON pointer.
@@ -164,7 +167,7 @@ pub fn from_gltf(
     primitive: u32,
     uv_set: u32,
     second_uv_set: Option<u32>,
-) -> Result<(MeshData, Option<Vec<[f32; 2]>>), String> {
+) -> Result<(MeshData, Option<SecondUvs>), String> {
     let p = data.primitive(mesh as usize, primitive as usize, uv_set, second_uv_set).map_err(|e| gltf_file::located(file, &[e]))?;
     let mut m = MeshData::default();
     let normals: Vec<Vec3> = match &p.normals {

@@ -77,6 +77,10 @@ def position_accessor_99(d: dict) -> None:
     d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 99
 
 
+def negative_index(d: dict) -> None:
+    d["meshes"][0]["primitives"][0]["material"] = -1
+
+
 JSON_CASES = {
     "accessor_out_of_range": (lambda d: set_accessor_count(d, 1000), r"/accessors/0\b"),
     "index_out_of_range": (index_out_of_range, r"/accessors/\d+: index 1 is 99"),
@@ -88,6 +92,8 @@ JSON_CASES = {
     # the `gltf` crate's validation indexed the accessors with it unchecked (a panic, found by
     # tests/system/test_fuzz.py's test_fuzz_gltf)
     "position_accessor_past_the_end": (position_accessor_99, r"/meshes/0/primitives/0/attributes/POSITION: accessor 99 does not exist"),
+    # a value of the wrong type keeps its pointer (also found by test_fuzz_gltf)
+    "negative_index": (negative_index, r"/meshes/0/primitives/0/material: not glTF JSON"),
 }
 
 

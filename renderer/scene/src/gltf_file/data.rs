@@ -149,7 +149,10 @@ impl GltfData {
     fn from_bytes_with(bytes: &[u8], base_dir: PathBuf, load_buffers: bool) -> Result<GltfData, Vec<Problem>> {
         let is_glb = u32_at(bytes, 0) == Some(GLB_MAGIC);
         let (json, bin) = if is_glb { split_glb(bytes).map_err(|p| vec![p])? } else { (bytes, None) };
-        let root = ::gltf::json::Root::from_slice(json).map_err(|e| vec![Problem::new("", format!("not glTF JSON: {e}"))])?;
+        // Through serde_path_to_error (as `Root::from_slice` without it) so that a value of the
+        // wrong type (a negative index, say) keeps its pointer.
+        let root: ::gltf::json::Root = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_slice(json))
+            .map_err(|e| vec![Problem::new(crate::check::path_to_pointer(e.path()), format!("not glTF JSON: {}", e.inner()))])?;
         let mut problems = Vec::new();
         for (i, ext) in root.extensions_required.iter().enumerate() {
             if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {

@@ -106,7 +106,7 @@ def test_uv_set_1_and_baked_textures_go_together(renderer):
     s["textures"] = {"brick": {"file": "textures/brick.png"}}
     s["materials"]["floor"]["textures"][0]["texture"] = "brick"
     del s["bake"]
-    cases.append((s, "/materials/floor/textures/0/uv_set", "has none"))
+    cases.append((s, "/materials/floor/textures/0/uv_set", "has neither"))
     s = copy.deepcopy(base)
     del s["bake"]["light_map"]
     s["bake"]["ambient_occlusion"] = {}

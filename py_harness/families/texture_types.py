@@ -7,7 +7,8 @@
   has texgen's part (a volume is read through object-linear planes), which is part of its cost.
 - Sweep 1, 1D stripes at grazing angles: a plane y = 0 seen at falling elevations, a 1D stripe
   texture along s = the plane's x; each method's error (mean absolute difference in linear
-  light) against the renderer's `reference` method (16² samples a pixel) and its main pass time.
+  light over the pixels the plane covers) against the renderer's `reference` method (16²
+  samples a pixel) and its main pass time.
 - Sweep 2, slice spacing against footprint depth: a quad facing the camera cuts a W×W×D
   volume of stripes along r at a slant, so that one pixel's footprint spans k slices in r
   (k from ¼ to 16); the hardware's trilinear 3D chain against the `reference` method.
@@ -26,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import charts
 from ..core.renderer import Renderer, shared_or_own
 
 SIDE = 256
@@ -39,6 +41,14 @@ LINE_METHODS = {
 SLICES_PER_PIXEL = (0.25, 0.5, 0.75, 1, 1.5, 2, 3, 4, 8, 16)
 # The baseline every sweep's error is measured against (its own row has error 0 and its time).
 REFERENCE = {"method": "reference", "reference_samples": 16}
+# The 3D chain fails at a slice-spacing point where its mean |error| against the reference is
+# above 1% of full scale in linear light (about 2.5 steps of an 8-bit linear code): slices that
+# show through as bands. (Where it holds it measures 0.002; where it fails, 0.026 and more.)
+# The 1D sweep has no such line: its box reference keeps the moiré of stripes 1–2 pixels
+# apart, so every method's error there is mostly the reference's aliasing, above 0.01 at every
+# elevation; the chart compares the methods with each other instead.
+FAIL_ERROR = 0.01
+HARDWARE = ("trilinear", "anisotropic_16", "trilinear_3d")
 
 
 def _ortho_quad(tex: dict, use: dict, sampler: dict, n: int = SIDE) -> dict:
@@ -97,8 +107,19 @@ def grazing_scene(elevation_deg: float, sampler: dict) -> dict:
     }
 
 
-def _error(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.abs(a[..., :3] - b[..., :3]).mean())
+def _error(a: np.ndarray, b: np.ndarray, covered: np.ndarray | None = None) -> float:
+    """Mean |a − b| over the colour channels of the covered pixels (all of them without a mask)."""
+    d = np.abs(a[..., :3] - b[..., :3])
+    return float(d[covered].mean() if covered is not None else d.mean())
+
+
+def _plane_coverage(r: Renderer, elevation_deg: float) -> np.ndarray:
+    """The pixels the grazing plane covers: the same scene drawn in flat white. The error is a
+    mean over these only, so that the background (exact in every method) does not dilute it as
+    the plane shrinks towards the horizon."""
+    sc = grazing_scene(elevation_deg, REFERENCE)
+    sc["materials"]["m"] = {"shading": "unlit", "base_color": [1.0, 1.0, 1.0, 1.0]}
+    return r.render(sc).linear[..., 0] > 0.5
 
 
 def grazing_sweep(r: Renderer, elevations=ELEVATIONS_DEG) -> list[dict]:
@@ -109,10 +130,12 @@ def grazing_sweep(r: Renderer, elevations=ELEVATIONS_DEG) -> list[dict]:
         truth = r.render(reference, stats=True)
         rows.append({"elevation_deg": el, "method": "reference", "error": 0.0, "main_ms": _main_ms(truth.stats)})
         truth = truth.linear
+        covered = _plane_coverage(r, el)
         for name, s in LINE_METHODS.items():
             r.render(grazing_scene(el, s))  # warm: the first render of a method compiles its pipeline
             res = r.render(grazing_scene(el, s), stats=True)
-            rows.append({"elevation_deg": el, "method": name, "error": _error(res.linear, truth), "main_ms": _main_ms(res.stats)})
+            rows.append({"elevation_deg": el, "method": name, "error": _error(res.linear, truth, covered),
+                         "main_ms": _main_ms(res.stats)})
     return rows
 
 
@@ -162,32 +185,53 @@ def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None) -> 
             "grazing_1d": grazing_sweep(r, (30, 4) if quick else ELEVATIONS_DEG),
             "slice_spacing_3d": slice_sweep(r, (0.5, 1, 4) if quick else SLICES_PER_PIXEL),
         }
+    result["fails"] = {"slice_spacing_3d": failure_points(result["slice_spacing_3d"], "slices_per_pixel")}
     (out / "texture_types.json").write_text(json.dumps(result, indent=1))
-    chart(result, out / "texture_types.png")
+    chart(result, out)
     return result
 
 
-def chart(result: dict, path: Path) -> None:
-    """Error against elevation per 1D method, and the 3D chain's error against slices per pixel."""
-    import matplotlib
+def failures(rows: list[dict], x_key: str) -> dict[str, list[bool]]:
+    """Per method of a sweep (the reference left out), whether it fails at each point, in the
+    order of the sweep's points: its mean |error| against the reference above FAIL_ERROR."""
+    out: dict[str, list[bool]] = {}
+    for row in sorted(rows, key=lambda x: x[x_key]):
+        if row["method"] != "reference":
+            out.setdefault(row["method"], []).append(row["error"] > FAIL_ERROR)
+    return out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6))
-    for name in LINE_METHODS:
-        rows = [x for x in result["grazing_1d"] if x["method"] == name]
-        a.plot([x["elevation_deg"] for x in rows], [x["error"] for x in rows], marker="o", label=name)
-    a.set(xlabel="elevation (degrees)", ylabel="mean |error| vs reference", title="1D stripes at grazing angles")
-    a.invert_xaxis()
-    a.legend(fontsize=8)
-    rows = [x for x in result["slice_spacing_3d"] if x["method"] == "trilinear_3d"]
-    b.plot([x["slices_per_pixel"] for x in rows], [x["error"] for x in rows], marker="o", label="trilinear 3D chain")
-    b.set(xscale="log", xlabel="slices per pixel of footprint depth", ylabel="mean |error| vs reference", title="3D slice spacing")
-    b.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def failure_points(rows: list[dict], x_key: str) -> dict[str, list[float]]:
+    """Per method, the sweep's points where it fails (its failure region)."""
+    xs = sorted({x[x_key] for x in rows})
+    return {m: [x for x, f in zip(xs, fs) if f] for m, fs in failures(rows, x_key).items()}
+
+
+def _curves(rows: list[dict], x_key: str) -> tuple[list[float], dict[str, list[float]]]:
+    xs = sorted({x[x_key] for x in rows})
+    curves: dict[str, list[float]] = {}
+    for row in sorted(rows, key=lambda x: x[x_key]):
+        if row["method"] != "reference":
+            curves.setdefault(row["method"], []).append(row["error"])
+    return xs, curves
+
+
+def chart(result: dict, out: Path) -> list[Path]:
+    """The two sweeps as error curves: 1D methods against elevation (`texture_types_1d.png`),
+    the 3D chain against slices per pixel with its failing points marked (`texture_types_3d.png`)."""
+    paths = [out / "texture_types_1d.png", out / "texture_types_3d.png"]
+    xs, curves = _curves(result["grazing_1d"], "elevation_deg")
+    charts.error_curves(xs, curves, paths[0], title="1D stripes at grazing angles", xlabel="elevation (degrees)",
+                        ylabel="mean |error| over the plane against the reference (linear)",
+                        families={m: ("hardware" if m in HARDWARE else "shader") for m in curves},
+                        note="the reference is a 16² box per pixel: it keeps the stripes' moiré, which is most of every error")
+    xs, curves = _curves(result["slice_spacing_3d"], "slices_per_pixel")
+    charts.error_curves(xs, curves, paths[1], title="3D slice spacing against footprint depth",
+                        xlabel="slices per pixel of footprint depth (log scale)", xlog=True,
+                        ylabel="mean |error| against the reference (linear)", threshold=FAIL_ERROR,
+                        fail=failures(result["slice_spacing_3d"], "slices_per_pixel"),
+                        note=f"× marks a point where the chain's mean error is above {FAIL_ERROR} (the dashed line)")
+    return paths
 
 
 def error_time_points(result: dict) -> dict[str, list[dict]]:
@@ -199,7 +243,7 @@ def error_time_points(result: dict) -> dict[str, list[dict]]:
     pick = {"1d": [x for x in result["grazing_1d"] if x["elevation_deg"] == low],
             "3d": [x for x in result["slice_spacing_3d"] if x["slices_per_pixel"] == one]}
     return {kind: [{"label": x["method"], "family": "reference" if x["method"] == "reference" else "hardware"
-                    if x["method"] in ("trilinear", "anisotropic_16", "trilinear_3d") else "shader",
+                    if x["method"] in HARDWARE else "shader",
                     "error": x["error"], "time_ms": x["main_ms"]} for x in rows] for kind, rows in pick.items()}
 
 
@@ -217,4 +261,8 @@ def summary(result: dict) -> str:
     lines.append("3D slices per pixel of footprint depth (trilinear 3D chain against the reference):")
     for row in result["slice_spacing_3d"]:
         lines.append(f"  {row['slices_per_pixel']:>5} {row['method']:<13} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
+    lines.append(f"3D failure region (mean |error| above {FAIL_ERROR}):")
+    for sweep, per in result["fails"].items():
+        for method, xs in per.items():
+            lines.append(f"  {sweep} {method}: {', '.join(f'{x:g}' for x in xs) or 'none'}")
     return "\n".join(lines)

@@ -263,3 +263,17 @@ def test_solid_texture_on_the_teapot_matches_numpy(renderer, tmp_path, smooth_vo
           f"silhouette agreement {np.mean((img.max(-1) > 0) == hit):.4f}")
     assert core.sum() > 0.2 * n * n and np.mean((img.max(-1) > 0) == hit) > 0.998
     assert err.mean() < 0.003 and np.percentile(err, 99) < 0.009, (err.mean(), np.percentile(err, 99))
+
+
+def test_the_3d_chain_fails_where_a_pixel_spans_about_one_slice(renderer):
+    """The slice-spacing sweep's failure region: a footprint about one slice deep falls between
+    the chain's levels (level 0 aliases, level 1 averages a light and a dark slice), while a
+    magnified view or a footprint of several slices agrees with the reference."""
+    from py_harness.families import texture_types
+
+    rows = texture_types.slice_sweep(renderer, (0.5, 1, 4))
+    err = {r["slices_per_pixel"]: r["error"] for r in rows if r["method"] == "trilinear_3d"}
+    # Measured (lavapipe): 0.5 → 0.0000, 1 → 0.2512, 4 → 0.0020 (mean |error| against the
+    # reference); the failure line is 0.01, so each side has a margin of 5× or more.
+    assert texture_types.failure_points(rows, "slices_per_pixel") == {"trilinear_3d": [1]}, err
+    assert err[1] > 0.1 and err[4] < 0.005, err

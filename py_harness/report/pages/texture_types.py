@@ -18,13 +18,20 @@ def measure_texture_types(page: Page) -> None:
                caption=f"{b['texels']} texels each (64³, 512²); medians of one service's renders; 3D / 2D: "
                        f"mip generation {b['ratio_3d_over_2d']['mip_ms']:.2f}×, main pass {b['ratio_3d_over_2d']['main_ms']:.2f}×")
     page.heading("the sweeps")
-    page.figure(out / "texture_types.png", "left: 1D stripes at falling elevation, each method against the reference; "
-                                           "right: the trilinear 3D chain against the reference as one pixel's footprint "
-                                           "spans more slices along r")
+    fails = res["fails"]
+    page.figure(out / "texture_types_1d.png", "1D stripes at falling elevation, each method's mean |error| over the plane "
+                                              "against the reference (a 16² box per pixel, which keeps the stripes' moiré)")
     page.table(["elevation °", "method", "mean |error|", "main pass ms"],
                [[r["elevation_deg"], r["method"], r["error"], r["main_ms"]] for r in res["grazing_1d"]])
-    page.table(["slices per pixel", "method", "mean |error|", "main pass ms"],
-               [[r["slices_per_pixel"], r["method"], r["error"], r["main_ms"]] for r in res["slice_spacing_3d"]])
+    page.figure(out / "texture_types_3d.png", "the trilinear 3D chain against the reference as one pixel's footprint spans "
+                                              "more slices along r; × marks a point where its mean |error| is above "
+                                              f"{texture_types.FAIL_ERROR}")
+    page.table(["slices per pixel", "method", "mean |error|", "main pass ms", "fails"],
+               [[r["slices_per_pixel"], r["method"], r["error"], r["main_ms"],
+                 "yes" if r["slices_per_pixel"] in fails["slice_spacing_3d"].get(r["method"], ()) else ""]
+                for r in res["slice_spacing_3d"]],
+               caption="failure region of the 3D chain, in slices per pixel: " + (", ".join(
+                   f"{x:g}" for x in fails["slice_spacing_3d"].get("trilinear_3d", ())) or "no point"))
     points = texture_types.error_time_points(res)
     for kind, title in (("1d", "1D stripes at the lowest elevation"), ("3d", "3D slices: one slice per pixel")):
         path = out / f"texture_types_error_time_{kind}.png"

@@ -178,6 +178,17 @@ impl GltfData {
                 }
             }
         }
+        // Likewise `Image::source` (1.4.1) unwraps the `uri` of an image without a buffer view
+        // and the `mimeType` of one with a buffer view, which its validation does not require
+        // (glTF 2.0 §5.17 does): found by cargo-fuzz.
+        for (i, image) in root.images.iter().enumerate() {
+            match (&image.buffer_view, &image.mime_type, &image.uri) {
+                (Some(_), None, _) => problems
+                    .push(Problem::new(format!("/images/{i}"), "an image in a buffer view needs a mimeType (image/png or image/jpeg)")),
+                (None, _, None) => problems.push(Problem::new(format!("/images/{i}"), "an image needs a uri or a bufferView")),
+                _ => {}
+            }
+        }
         if !problems.is_empty() {
             return Err(problems);
         }

@@ -44,10 +44,11 @@ REFERENCE = {"method": "reference", "reference_samples": 16}
 # The 3D chain fails at a slice-spacing point where its mean |error| against the reference is
 # above 1% of full scale in linear light (about 2.5 steps of an 8-bit linear code): slices that
 # show through as bands. (Where it holds it measures 0.002; where it fails, 0.026 and more.)
-# The 1D sweep has no such line: its box reference keeps the moiré of stripes 1–2 pixels
-# apart, so every method's error there is mostly the reference's aliasing, above 0.01 at every
-# elevation; the chart compares the methods with each other instead.
 FAIL_ERROR = 0.01
+# A 1D method fails at an elevation where its error is above isotropic trilinear's there: its
+# anisotropy then costs time and buys a worse image. (An absolute line would not do: the box
+# reference keeps the moiré of stripes one or two pixels apart, which is most of every error.)
+ISOTROPIC = "trilinear"
 HARDWARE = ("trilinear", "anisotropic_16", "trilinear_3d")
 
 
@@ -185,7 +186,8 @@ def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None) -> 
             "grazing_1d": grazing_sweep(r, (30, 4) if quick else ELEVATIONS_DEG),
             "slice_spacing_3d": slice_sweep(r, (0.5, 1, 4) if quick else SLICES_PER_PIXEL),
         }
-    result["fails"] = {"slice_spacing_3d": failure_points(result["slice_spacing_3d"], "slices_per_pixel")}
+    result["fails"] = {"grazing_1d": failure_points(result["grazing_1d"], "elevation_deg", line_failures(result["grazing_1d"])),
+                       "slice_spacing_3d": failure_points(result["slice_spacing_3d"], "slices_per_pixel")}
     (out / "texture_types.json").write_text(json.dumps(result, indent=1))
     chart(result, out)
     return result
@@ -201,10 +203,22 @@ def failures(rows: list[dict], x_key: str) -> dict[str, list[bool]]:
     return out
 
 
-def failure_points(rows: list[dict], x_key: str) -> dict[str, list[float]]:
-    """Per method, the sweep's points where it fails (its failure region)."""
+def line_failures(rows: list[dict]) -> dict[str, list[bool]]:
+    """Per method of the 1D sweep (the reference and trilinear left out), whether it fails at
+    each elevation, in the order of the sweep's points: its error above trilinear's there."""
+    iso = {x["elevation_deg"]: x["error"] for x in rows if x["method"] == ISOTROPIC}
+    out: dict[str, list[bool]] = {}
+    for row in sorted(rows, key=lambda x: x["elevation_deg"]):
+        if row["method"] not in ("reference", ISOTROPIC):
+            out.setdefault(row["method"], []).append(row["error"] > iso[row["elevation_deg"]])
+    return out
+
+
+def failure_points(rows: list[dict], x_key: str, fails: dict[str, list[bool]] | None = None) -> dict[str, list[float]]:
+    """Per method, the sweep's points where it fails (its failure region): ``fails`` if given,
+    else :func:`failures`."""
     xs = sorted({x[x_key] for x in rows})
-    return {m: [x for x, f in zip(xs, fs) if f] for m, fs in failures(rows, x_key).items()}
+    return {m: [x for x, f in zip(xs, fs) if f] for m, fs in (fails or failures(rows, x_key)).items()}
 
 
 def _curves(rows: list[dict], x_key: str) -> tuple[list[float], dict[str, list[float]]]:
@@ -217,14 +231,15 @@ def _curves(rows: list[dict], x_key: str) -> tuple[list[float], dict[str, list[f
 
 
 def chart(result: dict, out: Path) -> list[Path]:
-    """The two sweeps as error curves: 1D methods against elevation (`texture_types_1d.png`),
-    the 3D chain against slices per pixel with its failing points marked (`texture_types_3d.png`)."""
+    """The two sweeps as error curves, each failing point marked: 1D methods against elevation
+    (`texture_types_1d.png`), the 3D chain against slices per pixel (`texture_types_3d.png`)."""
     paths = [out / "texture_types_1d.png", out / "texture_types_3d.png"]
     xs, curves = _curves(result["grazing_1d"], "elevation_deg")
     charts.error_curves(xs, curves, paths[0], title="1D stripes at grazing angles", xlabel="elevation (degrees)",
                         ylabel="mean |error| over the plane against the reference (linear)",
+                        fail=line_failures(result["grazing_1d"]),
                         families={m: ("hardware" if m in HARDWARE else "shader") for m in curves},
-                        note="the reference is a 16² box per pixel: it keeps the stripes' moiré, which is most of every error")
+                        note=f"× marks a method whose error is above {ISOTROPIC}'s at that elevation")
     xs, curves = _curves(result["slice_spacing_3d"], "slices_per_pixel")
     charts.error_curves(xs, curves, paths[1], title="3D slice spacing against footprint depth",
                         xlabel="slices per pixel of footprint depth (log scale)", xlog=True,
@@ -261,7 +276,7 @@ def summary(result: dict) -> str:
     lines.append("3D slices per pixel of footprint depth (trilinear 3D chain against the reference):")
     for row in result["slice_spacing_3d"]:
         lines.append(f"  {row['slices_per_pixel']:>5} {row['method']:<13} {row['error']:.4f}  main {row['main_ms']:.2f} ms")
-    lines.append(f"3D failure region (mean |error| above {FAIL_ERROR}):")
+    lines.append(f"failure regions (1D: error above {ISOTROPIC}'s; 3D: mean |error| above {FAIL_ERROR}):")
     for sweep, per in result["fails"].items():
         for method, xs in per.items():
             lines.append(f"  {sweep} {method}: {', '.join(f'{x:g}' for x in xs) or 'none'}")

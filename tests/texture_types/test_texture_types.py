@@ -277,3 +277,17 @@ def test_the_3d_chain_fails_where_a_pixel_spans_about_one_slice(renderer):
     # reference); the failure line is 0.01, so each side has a margin of 5× or more.
     assert texture_types.failure_points(rows, "slices_per_pixel") == {"trilinear_3d": [1]}, err
     assert err[1] > 0.1 and err[4] < 0.005, err
+
+
+def test_the_hardware_anisotropic_filter_fails_on_1d_stripes_where_the_shader_methods_hold(renderer):
+    """The grazing sweep's failure region: every 1D footprint is a segment along s, which the
+    hardware's anisotropic filter (built for an ellipse) reads from too sharp a level, so it
+    ends worse than isotropic trilinear; footprint assembly and EWA stay below trilinear."""
+    from py_harness.families import texture_types
+
+    rows = texture_types.grazing_sweep(renderer, (30, 8))
+    err = {(r["elevation_deg"], r["method"]): round(r["error"], 4) for r in rows}
+    # Measured (lavapipe), mean |error| over the plane: 30°: trilinear 0.0560, anisotropic
+    # 0.0629, footprint assembly 0.0254, EWA 0.0172; 8°: 0.0356, 0.0539, 0.0219, 0.0158.
+    assert texture_types.failure_points(rows, "elevation_deg", texture_types.line_failures(rows)) == {
+        "anisotropic_16": [8, 30], "footprint_assembly": [], "ewa": []}, err

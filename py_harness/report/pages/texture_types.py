@@ -20,9 +20,13 @@ def measure_texture_types(page: Page) -> None:
     page.heading("the sweeps")
     fails = res["fails"]
     page.figure(out / "texture_types_1d.png", "1D stripes at falling elevation, each method's mean |error| over the plane "
-                                              "against the reference (a 16² box per pixel, which keeps the stripes' moiré)")
-    page.table(["elevation °", "method", "mean |error|", "main pass ms"],
-               [[r["elevation_deg"], r["method"], r["error"], r["main_ms"]] for r in res["grazing_1d"]])
+                                              "against the reference; × marks a method whose error is above "
+                                              f"{texture_types.ISOTROPIC}'s at that elevation")
+    page.table(["elevation °", "method", "mean |error|", "main pass ms", "fails"],
+               [[r["elevation_deg"], r["method"], r["error"], r["main_ms"],
+                 "yes" if r["elevation_deg"] in fails["grazing_1d"].get(r["method"], ()) else ""] for r in res["grazing_1d"]],
+               caption="failure region per method (error above trilinear's): " + "; ".join(
+                   f"{m} at {', '.join(f'{x:g}°' for x in xs) or 'no elevation'}" for m, xs in fails["grazing_1d"].items()))
     page.figure(out / "texture_types_3d.png", "the trilinear 3D chain against the reference as one pixel's footprint spans "
                                               "more slices along r; × marks a point where its mean |error| is above "
                                               f"{texture_types.FAIL_ERROR}")

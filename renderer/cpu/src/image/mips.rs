@@ -332,13 +332,16 @@ mod tests {
 
     #[test]
     fn chain_goes_down_to_one_texel_and_keeps_the_mean() {
-        let img = procedural(&Procedural::ValueNoise { size: [255, 77], cell: 16, octaves: 3, seed: 7 }, false);
-        let chain = mip_chain_cpu(&img, false);
-        assert_eq!(chain.len() as u32, mip_level_count(255, 77));
-        let last = chain.last().unwrap();
-        assert_eq!((last.width, last.height), (1, 1));
-        let mean: f32 = img.texels.chunks_exact(4).map(|t| t[0] as f32).sum::<f32>() / (255.0 * 77.0);
-        assert!((last.texels[0] as f32 - mean).abs() <= 1.0, "{} vs {mean}", last.texels[0]);
+        // Wide and tall: the chain goes on while either side is above one texel.
+        for size in [[255, 77], [77, 255]] {
+            let img = procedural(&Procedural::ValueNoise { size, cell: 16, octaves: 3, seed: 7 }, false);
+            let chain = mip_chain_cpu(&img, false);
+            assert_eq!(chain.len() as u32, mip_level_count(size[0], size[1]), "{size:?}");
+            let last = chain.last().unwrap();
+            assert_eq!((last.width, last.height), (1, 1), "{size:?}");
+            let mean: f32 = img.texels.chunks_exact(4).map(|t| t[0] as f32).sum::<f32>() / (255.0 * 77.0);
+            assert!((last.texels[0] as f32 - mean).abs() <= 1.0, "{size:?}: {} vs {mean}", last.texels[0]);
+        }
     }
 
     #[test]

@@ -91,6 +91,7 @@ pub fn vocabulary() -> serde_json::Value {
         "compare_function": names::<CompareFunction>(),
         "combiner": names::<Combiner>(),
         "source": names::<Source>(),
+        "cull": names::<Cull>(),
         "mirror_method": names::<MirrorMethod>(),
         "environment_source": names::<EnvironmentSource>(),
         "procedural": names::<Procedural>(),

@@ -94,3 +94,22 @@ def timed_task(scene: Mapping, *, base_dir: Path, workdir: str, name: str, frame
     return Task("py_harness.core.timing:render_task",
                 {"scene": scene, "base_dir": repo_path(base_dir), "workdir": workdir, "name": name, "frames": frames,
                  "keep_png": keep_png, "image": image}, label=label or f"render {workdir}/{name}")
+
+
+def add_timing_runs(rows: list[dict], timings: list, labels: list[str], pass_times=None) -> None:
+    """Each timing pass's medians appended to its method's row (pass ``i`` timed method
+    ``labels[i % len(labels)]``): ``median_gpu_ms_runs`` and ``median_wall_ms_runs``, and
+    ``pass_gpu_ms_runs`` through ``pass_times(stats)`` when given. A method whose image failed
+    has no row, and its timings are dropped; a pass that failed is kept as ``timing_errors``."""
+    by_row = {r["label"]: r for r in rows}
+    for i, t in enumerate(timings):
+        r = by_row.get(labels[i % len(labels)])
+        if r is None:
+            continue
+        if isinstance(t, RenderError):
+            r.setdefault("timing_errors", []).append(t.message)
+            continue
+        r["median_gpu_ms_runs"].append(t.median_gpu_ms)
+        r["median_wall_ms_runs"].append(t.median_wall_ms)
+        if pass_times is not None:
+            r["pass_gpu_ms_runs"].append(pass_times(t.stats))

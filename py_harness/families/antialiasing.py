@@ -40,7 +40,7 @@ from ..core.paths import REPO_ROOT, SCENES_DIR, file_name
 from ..core.renderer import Renderer, RenderError, renderer_name
 from ..core.results import summary_head, write_results
 from ..core.scenes import load_scene, scaled, variant
-from ..core.timing import timed_task
+from ..core.timing import add_timing_runs, timed_task
 
 AA_DIR = SCENES_DIR / "antialiasing"
 REFERENCE_FACTOR = 8
@@ -194,17 +194,7 @@ def score_scene(path: Path, todo: Sequence[Method], values: Sequence, opts: Opti
         rows.append(row)
         err_maps.append(emap)
         shots.append((f"{m.label}  FLIP {f:.4f}", metrics.linear_to_srgb8(lin)[..., :3]))
-    by_row = {r["label"]: r for r in rows}  # the timing passes (a method whose image failed has none)
-    for i, t in enumerate(timings):
-        r = by_row.get(todo[i % len(todo)].label)
-        if r is None:
-            continue
-        if isinstance(t, RenderError):
-            r.setdefault("timing_errors", []).append(t.message)
-            continue
-        r["median_gpu_ms_runs"].append(t.median_gpu_ms)
-        r["median_wall_ms_runs"].append(t.median_wall_ms)
-        r["pass_gpu_ms_runs"].append(pass_times(t.stats))
+    add_timing_runs(rows, timings, [m.label for m in todo], pass_times)
     for r in rows:
         # The pass times of the run with the fastest frame median.
         runs = [(g, p) for g, p in zip(r["median_gpu_ms_runs"], r["pass_gpu_ms_runs"]) if g is not None]

@@ -30,7 +30,7 @@ from ...core.paths import REPO_ROOT, SCENES_DIR, file_name
 from ...core.renderer import Renderer, RenderError, renderer_name
 from ...core.results import summary_head, write_results
 from ...core.scenes import load_scene, scaled, variant
-from ...core.timing import timed_task
+from ...core.timing import add_timing_runs, timed_task
 from ...oracles import ground_truth
 from . import methods
 
@@ -269,16 +269,7 @@ def score_scene(plan: ScenePlan, done: Sequence[tuple], opts: Options, info_sour
     for r in rows:
         r["median_gpu_ms_runs"] = [r["median_gpu_ms"]]
         r["median_wall_ms_runs"] = [r["median_wall_ms"]]
-    by_row = {r["label"]: r for r in rows}
-    for i, t in enumerate(timings):
-        r = by_row.get(todo[i % len(todo)].label)
-        if r is None:
-            continue
-        if isinstance(t, RenderError):
-            r.setdefault("timing_errors", []).append(t.message)
-            continue
-        r["median_gpu_ms_runs"].append(t.median_gpu_ms)
-        r["median_wall_ms_runs"].append(t.median_wall_ms)
+    add_timing_runs(rows, timings, [m.label for m in todo])
     for r in rows:
         g = [v for v in r["median_gpu_ms_runs"] if v is not None]
         w = [v for v in r["median_wall_ms_runs"] if v is not None]

@@ -126,7 +126,8 @@ def main(argv: list[str] | None = None) -> int:
 
         result = texture_types.run(args.out.resolve(), quick=args.quick)
         print(texture_types.summary(result))
-        print(f"\nwrote {args.out / 'texture_types.json'}, {args.out / 'texture_types.png'}")
+        print(f"\nwrote {args.out / 'texture_types.json'}, {args.out / 'texture_types_1d.png'}, "
+              f"{args.out / 'texture_types_3d.png'}")
         return 0
     if args.cmd == "bench" and args.what == "gltf":
         from .families import bench_gltf

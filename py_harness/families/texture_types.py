@@ -193,25 +193,27 @@ def run(out: Path, *, quick: bool = False, renderer: Renderer | None = None) -> 
     return result
 
 
-def failures(rows: list[dict], x_key: str) -> dict[str, list[bool]]:
-    """Per method of a sweep (the reference left out), whether it fails at each point, in the
-    order of the sweep's points: its mean |error| against the reference above FAIL_ERROR."""
-    out: dict[str, list[bool]] = {}
+def _per_method(rows: list[dict], x_key: str, value, skip=("reference",)) -> dict[str, list]:
+    """Per method of a sweep (those in ``skip`` left out), ``value(row)`` at each point, in the
+    order of the sweep's points."""
+    out: dict[str, list] = {}
     for row in sorted(rows, key=lambda x: x[x_key]):
-        if row["method"] != "reference":
-            out.setdefault(row["method"], []).append(row["error"] > FAIL_ERROR)
+        if row["method"] not in skip:
+            out.setdefault(row["method"], []).append(value(row))
     return out
+
+
+def failures(rows: list[dict], x_key: str) -> dict[str, list[bool]]:
+    """Per method of a sweep (the reference left out), whether it fails at each point: its mean
+    |error| against the reference above FAIL_ERROR."""
+    return _per_method(rows, x_key, lambda r: r["error"] > FAIL_ERROR)
 
 
 def line_failures(rows: list[dict]) -> dict[str, list[bool]]:
     """Per method of the 1D sweep (the reference and trilinear left out), whether it fails at
-    each elevation, in the order of the sweep's points: its error above trilinear's there."""
+    each elevation: its error above trilinear's there."""
     iso = {x["elevation_deg"]: x["error"] for x in rows if x["method"] == ISOTROPIC}
-    out: dict[str, list[bool]] = {}
-    for row in sorted(rows, key=lambda x: x["elevation_deg"]):
-        if row["method"] not in ("reference", ISOTROPIC):
-            out.setdefault(row["method"], []).append(row["error"] > iso[row["elevation_deg"]])
-    return out
+    return _per_method(rows, "elevation_deg", lambda r: r["error"] > iso[r["elevation_deg"]], skip=("reference", ISOTROPIC))
 
 
 def failure_points(rows: list[dict], x_key: str, fails: dict[str, list[bool]] | None = None) -> dict[str, list[float]]:
@@ -222,12 +224,7 @@ def failure_points(rows: list[dict], x_key: str, fails: dict[str, list[bool]] | 
 
 
 def _curves(rows: list[dict], x_key: str) -> tuple[list[float], dict[str, list[float]]]:
-    xs = sorted({x[x_key] for x in rows})
-    curves: dict[str, list[float]] = {}
-    for row in sorted(rows, key=lambda x: x[x_key]):
-        if row["method"] != "reference":
-            curves.setdefault(row["method"], []).append(row["error"])
-    return xs, curves
+    return sorted({x[x_key] for x in rows}), _per_method(rows, x_key, lambda r: r["error"])
 
 
 def chart(result: dict, out: Path) -> list[Path]:

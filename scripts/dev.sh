@@ -11,7 +11,9 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 VENV=$ROOT/.venv
 
-say() { printf '\n== %s\n' "$*"; }
+# Each step names itself with the seconds since the script started, so a CI log shows where the
+# time goes.
+say() { printf '\n== [%ss] %s\n' "$SECONDS" "$*"; }
 
 install_system_packages() {
     # lavapipe (software Vulkan) and the Vulkan loader, from Debian; Chromium for the report's
@@ -81,12 +83,20 @@ install_rust_components() {
 }
 
 build() {
-    say "building the renderer (cargo build --release --locked)"
-    cargo build --release --locked
+    # The whole workspace in one build, the binding's crate included: Cargo resolves features
+    # over the packages it builds, and the binding's dependencies (numpy, pyo3) turn on features
+    # of crates that sit under everything (num-traits under half, image and naga; syn under
+    # serde's derive). Built without the binding, the program's crates would all be compiled a
+    # second time, with those features, by maturin below (tests/system/test_workspace.py holds
+    # the two resolutions equal). PYO3_BUILD_EXTENSION_MODULE, which maturin also sets, links
+    # the binding as a Python extension (no libpython).
+    say "building the renderer and the binding's crates (cargo build --release --locked --workspace)"
+    PYO3_BUILD_EXTENSION_MODULE=1 cargo build --release --locked --workspace
     # The Python package (pyproject.toml) into .venv, editable: `import footprint` is the
-    # binding built here, in the same target folder, so only the binding's own crates compile
-    # beyond the program's; py_harness is imported from the checkout. `pip install .` does the
-    # same into any environment, from a fresh build.
+    # binding built here, in the same target folder, so only PyO3's crates and the binding's
+    # compile again (maturin's interpreter settings re-run PyO3's build scripts); py_harness
+    # is imported from the checkout. `pip install .` does the same into any environment, from
+    # a fresh build.
     say "building the Python binding into $VENV (maturin develop --release --locked)"
     VIRTUAL_ENV="$VENV" "$VENV/bin/maturin" develop --release --locked -q
 }
@@ -147,10 +157,18 @@ case "${1:-}" in
         lint
         say "Rust tests (cargo test --release --locked --workspace)"
         cargo test --release --locked --workspace
-        say "end-to-end tests (pytest)"
-        "$VENV/bin/python" -m pytest "${@:2}"
+        # One pytest process per core (pytest-xdist), up to four, each given whole files
+        # (--dist loadfile: a file's module fixtures are built once); tests/conftest.py starts the
+        # longest files first. Lavapipe's own threads leave a core idle while Python and NumPy
+        # work, which the second process fills.
+        procs=$(nproc)
+        (( procs > 4 )) && procs=4
+        (( procs < 2 )) && procs=2
+        say "end-to-end tests (pytest, $procs processes)"
+        "$VENV/bin/python" -m pytest -n "$procs" --dist loadfile "${@:2}"
         say "mutation testing, the CI subset (scripts/mutants.sh ci: mutmut over the baseline rule, kill-rate floor)"
         VENV="$VENV" bash scripts/mutants.sh ci
+        say "every test passed"
         ;;
     *)
         echo "usage: bash scripts/dev.sh setup|showcase|report|test|lint [args...]" >&2

@@ -16,6 +16,21 @@ from py_harness.core.renderer import OneShotBackend, Renderer, ServeBackend  # n
 SEED = 20261213
 
 
+# The files that take longest, run first: under pytest-xdist (scripts/dev.sh test runs the suite
+# in one process per core, a file per process at a time) a long file that starts last is the
+# tail of the whole run. The quick report alone is about a third of the suite.
+RUN_FIRST = ("system/test_report.py", "system/test_cluster.py", "system/test_fuzz.py",
+             "system/test_reliability.py", "gltf/test_threejs_peer.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item) -> int:
+        path = item.path.as_posix()
+        return next((i for i, f in enumerate(RUN_FIRST) if path.endswith(f)), len(RUN_FIRST))
+
+    items.sort(key=rank)  # stable: within a rank, collection order
+
+
 def pytest_addoption(parser):
     parser.addoption("--bless", action="store_true", default=False,
                      help="re-measure the per-method baselines (tests/baselines/<adapter>/) instead of checking them")

@@ -10,6 +10,7 @@ import copy
 import numpy as np
 import pytest
 
+from py_harness.core.renderer import Renderer
 from py_harness.families.multipass import cube_mips as cm
 from support.checks import validation_problems
 
@@ -27,12 +28,16 @@ def truth():
 
 
 @pytest.fixture(scope="module")
-def errors(renderer, truth):
+def errors(truth):
+    """Each method's error and stats, from a renderer of this module's own: the session's may
+    hold this cube already (cached by content from another file's render), and the chain's
+    stats below are those of a cube made in this render."""
     rgb, mask = truth
     out = {}
-    for method in cm.METHODS:
-        res = renderer.render(cm.sphere_scene(method, PIXELS), linear=True, stats=True)
-        out[method] = (cm.rmse(res.linear, rgb, mask), res.stats)
+    with Renderer() as fresh:
+        for method in cm.METHODS:
+            res = fresh.render(cm.sphere_scene(method, PIXELS), linear=True, stats=True)
+            out[method] = (cm.rmse(res.linear, rgb, mask), res.stats)
     return out
 
 

@@ -134,6 +134,36 @@ def test_an_array_is_uploaded_again_only_when_it_changed(fp):
     assert uploads() == first + 1
 
 
+def test_a_repeat_and_a_camera_variant_take_the_prepared_scene(fp, renderer, tmp_path):
+    """A repeat of a scene, and a variant that moves only its camera, take the scene prepared
+    by the first call (``scenes_prepared`` stays) and give the program's image of it; a camera
+    the format refuses is the full read's error; a change beyond the camera, or the texture
+    file changed on disk, is read again."""
+    photo = tmp_path / "photo.png"
+    shutil.copy(GRAVEL_PNG, photo)
+    scene = gravel_with({"file": str(photo), "srgb": True})
+    first = fp.render(scene).srgb
+    made = fp.scenes_prepared
+    assert np.array_equal(fp.render(scene).srgb, first) and fp.scenes_prepared == made
+    moved = {**scene, "camera": {**scene["camera"], "eye": [0.3, 0.8, 2]}}
+    got = fp.render(moved).srgb
+    assert fp.scenes_prepared == made and not np.array_equal(got, first)
+    (tmp_path / "moved.json").write_text(json.dumps(moved))
+    cp = renderer.run_raw(["render", tmp_path / "moved.json", "-o", tmp_path / "moved.png"])
+    assert cp.returncode == 0, cp.stderr
+    assert footprint.png_bytes(got) == (tmp_path / "moved.png").read_bytes()
+    for camera, pointer in [({"target": moved["camera"]["eye"]}, "/camera/target"), ({"fov": 40}, "/camera/fov")]:
+        with pytest.raises(footprint.SceneError) as e:
+            fp.render({**moved, "camera": {**moved["camera"], **camera}})
+        assert [p for p, _ in e.value.problems] == [pointer], e.value.problems
+    assert np.array_equal(fp.render(scene).srgb, first) and fp.scenes_prepared == made + 1
+    red = fp.render({**scene, "output": {**scene["output"], "background": [1, 0, 0, 1]}}).srgb
+    assert fp.scenes_prepared == made + 2 and not np.array_equal(red, first)
+    Image.open(GRAVEL_PNG).convert("RGB").point(lambda v: v // 2).save(photo)
+    assert fp.render(scene).srgb[..., :3].mean() < first[..., :3].mean() - 10
+    assert fp.scenes_prepared == made + 3
+
+
 def test_bad_input_is_a_scene_error_with_pointers(fp):
     with pytest.raises(footprint.SceneError) as e:
         fp.render({"camera": {"eye": [0, 0, 1], "target": [0, 0, 1]}, "output": {"width": 0}})

@@ -60,6 +60,131 @@ impl Session {
     }
 }
 
+/// Scenes a long-lived front end (the Python binding) has read, checked, loaded and baked,
+/// kept so that the same scene again, or a variant of it that differs only in its camera (a
+/// sweep that moves the camera), is not read, loaded and baked again. A scene is found by its
+/// JSON less the camera, its name, its folder and `extra` (what the front end gives beside the
+/// text: its array textures' content keys), and is used only while each texture file it read
+/// has the modification time and size it had (the image cache's rule). Scenes that read other
+/// files (meshes, cube faces, volumes, 1D rows, glTF images, imports) are not kept: their
+/// files are read again every time, as before.
+#[derive(Default)]
+pub struct PreparedScenes {
+    /// The most recently used last.
+    kept: Vec<PreparedScene>,
+    /// The last scene that could not be kept (what `get_or_make` lends out for it).
+    unkept: Option<Prepared>,
+    /// Scenes `make` prepared, kept or not.
+    made: u64,
+}
+
+struct PreparedScene {
+    name: String,
+    base_dir: PathBuf,
+    extra: String,
+    /// The scene's JSON without its `camera` member, and that member.
+    rest: serde_json::Value,
+    camera: Option<serde_json::Value>,
+    /// Each texture file with its `prepare::file_key`, taken before it was read.
+    files: Vec<(PathBuf, String)>,
+    prepared: Prepared,
+}
+
+/// How many prepared scenes are kept: a sweep over scenes that are not variants of each other
+/// would otherwise pile them up.
+const KEPT_SCENES: usize = 8;
+
+impl PreparedScenes {
+    /// How many scenes were read, checked and loaded (each call that found no kept scene).
+    pub fn made(&self) -> u64 {
+        self.made
+    }
+
+    /// The prepared scene of `text`: a kept one (its camera replaced when only the camera
+    /// differs), else made by `make` (`read_scene` and what the front end does after it) and
+    /// kept when it can be. The lookup is timed as the "parse" phase, the files' check as "load".
+    pub fn get_or_make(
+        &mut self,
+        (name, text, base_dir, extra): (&str, &str, &Path, &str),
+        phases: &mut Phases,
+        make: impl FnOnce(&mut Phases) -> Result<Prepared, Failure>,
+    ) -> Result<&Prepared, Failure> {
+        // JSON that is not an object (or not JSON) is `make`'s to report.
+        let split = phases.time("parse", || match serde_json::from_str(text) {
+            Ok(serde_json::Value::Object(mut rest)) => {
+                let camera = rest.remove("camera");
+                Some((serde_json::Value::Object(rest), camera))
+            }
+            _ => None,
+        });
+        let Some((rest, camera)) = split else {
+            let prepared = make(phases)?;
+            self.made += 1;
+            return Ok(self.unkept.insert(prepared));
+        };
+        let found = self.kept.iter().position(|k| k.name == name && k.base_dir == base_dir && k.extra == extra && k.rest == rest);
+        if let Some(kept) = found.map(|i| self.kept.remove(i)) {
+            let unchanged = phases.time("load", || kept.files.iter().all(|(path, key)| prepare::file_key(path).as_ref() == Ok(key)));
+            if let Some(kept) = unchanged.then(|| kept.with_camera(camera.clone())).flatten() {
+                self.kept.push(kept);
+                return Ok(&self.kept.last().expect("just kept").prepared);
+            }
+        }
+        let files = texture_files(&rest, base_dir);
+        let prepared = make(phases)?;
+        self.made += 1;
+        match files.filter(|_| reads_only_texture_files(&prepared.scene)) {
+            Some(files) => {
+                if self.kept.len() >= KEPT_SCENES {
+                    self.kept.remove(0);
+                }
+                let (name, base_dir, extra) = (name.to_owned(), base_dir.to_owned(), extra.to_owned());
+                self.kept.push(PreparedScene { name, base_dir, extra, rest, camera, files, prepared });
+                Ok(&self.kept.last().expect("just kept").prepared)
+            }
+            None => Ok(self.unkept.insert(prepared)),
+        }
+    }
+}
+
+impl PreparedScene {
+    /// This scene seen through `camera` (the scene's JSON member), when `parse` would accept
+    /// the scene with it; `None` when it would not (the whole parse then says why).
+    fn with_camera(mut self, camera: Option<serde_json::Value>) -> Option<PreparedScene> {
+        if camera != self.camera {
+            self.prepared.scene.camera = footprint_scene::check::camera_of(camera.as_ref()?)?;
+            if !footprint_scene::check::check(&self.prepared.scene).is_empty() {
+                return None;
+            }
+            self.camera = camera;
+        }
+        Some(self)
+    }
+}
+
+/// Each texture `file` of a scene's JSON (less its camera) with its key; `None` when a key
+/// cannot be taken (the scene's read reports it).
+fn texture_files(rest: &serde_json::Value, base_dir: &Path) -> Option<Vec<(PathBuf, String)>> {
+    let Some(textures) = rest.get("textures").and_then(serde_json::Value::as_object) else { return Some(Vec::new()) };
+    textures
+        .values()
+        .filter_map(|t| t.get("file"))
+        .map(|f| {
+            let path = base_dir.join(f.as_str()?);
+            let key = prepare::file_key(&path).ok()?;
+            Some((path, key))
+        })
+        .collect()
+}
+
+/// Whether the only files a scene reads are its textures' `file`s.
+fn reads_only_texture_files(scene: &footprint_scene::Scene) -> bool {
+    use footprint_scene::Mesh;
+    scene.imports.is_empty()
+        && scene.textures.values().all(|t| t.cube.is_none() && t.line.is_none() && t.volume.is_none() && t.gltf_image.is_none())
+        && scene.objects.iter().all(|o| !matches!(o.mesh, Mesh::Obj { .. } | Mesh::Gltf { .. }))
+}
+
 /// Read, parse, check and load a scene: every input error is found here, before any GPU work.
 pub fn read_scene(source: &SceneSource, images: &mut ImageCache, phases: &mut Phases) -> Result<(String, Prepared), Failure> {
     read_scene_sized(source, None, images, phases)

@@ -156,8 +156,9 @@ fn load_texture_file(path: &Path, srgb: bool, cache: &mut ImageCache) -> Result<
     Ok((img, stored, wide_key))
 }
 
-/// A file's cache key: its canonical path, modification time and size.
-fn file_key(path: &Path) -> Result<String, String> {
+/// A file's cache key: its canonical path, modification time and size (a file is taken to
+/// be unchanged while these are).
+pub fn file_key(path: &Path) -> Result<String, String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map_or(0, |d| d.as_nanos());
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_owned());

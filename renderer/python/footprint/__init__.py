@@ -73,7 +73,7 @@ class RenderResult:
 
 class Renderer:
     """One device and the engine's caches (pipelines, uploaded textures, targets, decoded
-    images). ``adapter``: use the adapter whose name contains it (default: as the program
+    images), and the scenes it prepared (see :attr:`scenes_prepared`). ``adapter``: use the adapter whose name contains it (default: as the program
     chooses, honouring ``WGPU_ADAPTER_NAME``). Calls from several threads take turns; a
     thread that wants its own device makes its own Renderer."""
 
@@ -116,6 +116,13 @@ class Renderer:
         """Frames this renderer has drawn over all its calls, each counted once it is done;
         another thread may read it while a call renders (a progress count)."""
         return self._engine.frames_drawn
+
+    @property
+    def scenes_prepared(self) -> int:
+        """Scenes this renderer has read, checked and loaded. A call that repeats a scene, or
+        a variant of it that changes only the camera, takes the scene prepared before (while
+        its texture files are unchanged on disk) and adds none."""
+        return self._engine.scenes_prepared
 
     def _panic_for_tests(self, scene: Scene, *, after_frame: int = 1, frames: int = 2) -> None:
         """For tests only: render ``scene`` with a Rust panic inside the engine's frame loop

@@ -7,7 +7,7 @@
 
 mod textures;
 
-use footprint::job::{self, SceneSource, Session};
+use footprint::job::{self, PreparedScenes, SceneSource, Session};
 use footprint_cpu::output;
 use footprint_cpu::prepare::Phases;
 use footprint_scene::error::Failure;
@@ -42,10 +42,12 @@ create_exception!(
     "A bug in footprint (a Rust panic), caught: the call failed, the renderer stays usable with a fresh device."
 );
 
-/// What one `Engine` keeps: the service's session and the textures registered by name.
+/// What one `Engine` keeps: the service's session, the textures registered by name and the
+/// scenes prepared by earlier calls.
 struct State {
     session: Session,
     registered: HashMap<String, ArrayTexture>,
+    scenes: PreparedScenes,
 }
 
 /// One device and all of the engine's caches (pipelines, textures, targets, decoded images),
@@ -104,13 +106,21 @@ impl Engine {
     #[new]
     #[pyo3(signature = (adapter=None))]
     fn new(adapter: Option<String>) -> Engine {
-        Engine { state: Mutex::new(State { session: Session::new(adapter), registered: HashMap::new() }), frames_drawn: AtomicU64::new(0) }
+        let state = State { session: Session::new(adapter), registered: HashMap::new(), scenes: PreparedScenes::default() };
+        Engine { state: Mutex::new(state), frames_drawn: AtomicU64::new(0) }
     }
 
     /// Frames this renderer has drawn, over all calls, each counted once it is done.
     #[getter]
     fn frames_drawn(&self) -> u64 {
         self.frames_drawn.load(Ordering::Relaxed)
+    }
+
+    /// Scenes this renderer has read, checked and loaded: a call that repeats a scene, or
+    /// changes only its camera, takes the one prepared before and adds none.
+    #[getter]
+    fn scenes_prepared(&self, py: Python<'_>) -> u64 {
+        py.detach(|| self.lock().scenes.made())
     }
 
     /// Register `array` as the texture `name` (scenes name it with `{"array": name}`).
@@ -215,7 +225,8 @@ fn read_scene_file(path: &std::path::Path) -> Result<(String, String, PathBuf), 
 
 /// Read, check and render one scene with the session's engine, as `footprint serve` does,
 /// array textures put in place of the placeholders `textures::substitute` made; `None` when
-/// `after_frame` stopped it.
+/// `after_frame` stopped it. A scene prepared by an earlier call (the same, or differing only
+/// in its camera) is taken as it was prepared (`PreparedScenes`).
 fn render_frame(
     state: &mut State,
     (name, text, base_dir): (String, String, PathBuf),
@@ -227,21 +238,26 @@ fn render_frame(
 ) -> Result<Option<Frame>, Failure> {
     let mut phases = Phases::default();
     let (text, placed) = textures::substitute(&name, text, call, &state.registered)?;
-    let source = SceneSource::Inline { text, base_dir, name };
-    let (name, mut prepared) = job::read_scene(&source, &mut state.session.images, &mut phases)?;
-    textures::place(&name, &mut prepared, placed)?;
-    job::bake_for_drawing(&name, &mut prepared, &mut phases)?;
+    let arrays: String = placed.iter().map(|(texture, array)| format!("{texture}={}:srgb={};", array.key, array.srgb)).collect();
+    let images = &mut state.session.images;
+    let prepared = state.scenes.get_or_make((&name, &text, &base_dir, &arrays), &mut phases, |phases| {
+        let source = SceneSource::Inline { text: text.clone(), base_dir: base_dir.clone(), name: name.clone() };
+        let (_, mut prepared) = job::read_scene(&source, images, phases)?;
+        textures::place(&name, &mut prepared, placed)?;
+        job::bake_for_drawing(&name, &mut prepared, phases)?;
+        Ok(prepared)
+    })?;
     if !(1..=footprint_scene::limits::MAX_FRAMES).contains(&frames) {
         return Err(Failure::bad(&name, "", format!("frames={frames} is outside 1..={}", footprint_scene::limits::MAX_FRAMES)));
     }
     let engine = state.session.engine(&mut phases)?;
-    let Some(frame) = engine.render_watched(&name, &prepared, &mut phases, frames, after_frame)? else {
+    let Some(frame) = engine.render_watched(&name, prepared, &mut phases, frames, after_frame)? else {
         return Ok(None);
     };
     let srgb = phases.time("encode", || output::picture_rgba8(prepared.scene.output.view, &frame.half));
     let size = (frame.height as usize, frame.width as usize);
     let linear = linear.then(|| frame.linear());
-    let stats = want_stats.then(|| job::frame_stats(frame.stats, &name, frame.width, frame.height, &prepared, &phases));
+    let stats = want_stats.then(|| job::frame_stats(frame.stats, &name, frame.width, frame.height, prepared, &phases));
     Ok(Some((srgb, size, linear, stats)))
 }
 

@@ -24,18 +24,26 @@ pub use crate::limits::{
 pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
     // Parse once to a tree, to find non-finite numbers and report their paths (serde would
     // silently turn 1e39 into an f32 infinity).
-    // Through serde_path_to_error so a syntax error (a NaN token, say) keeps its pointer.
-    let value: serde_json::Value = serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
-        .map_err(|e| Failure::bad(file, path_to_pointer(e.path()), format!("invalid JSON: {}", e.inner())))?;
+    // A syntax error (a NaN token, say) is read again through serde_path_to_error, which keeps
+    // its pointer; good input is read once without it (tracking the path costs every value).
+    use serde::Deserialize;
+    let value = match serde_json::Value::deserialize(&mut serde_json::Deserializer::from_str(text)) {
+        Ok(value) => value,
+        Err(_) => serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text))
+            .map_err(|e| Failure::bad(file, path_to_pointer(e.path()), format!("invalid JSON: {}", e.inner())))?,
+    };
     let mut problems = Vec::new();
     find_non_finite(&value, String::new(), &mut problems);
     if !problems.is_empty() {
         return Err(Failure::BadInput { file: file.to_owned(), problems });
     }
-    let scene: Scene = serde_path_to_error::deserialize(&value).map_err(|e| {
-        let pointer = path_to_pointer(e.path());
-        Failure::bad(file, pointer, e.into_inner().to_string())
-    })?;
+    let scene = match Scene::deserialize(&value) {
+        Ok(scene) => scene,
+        Err(_) => serde_path_to_error::deserialize(&value).map_err(|e| {
+            let pointer = path_to_pointer(e.path());
+            Failure::bad(file, pointer, e.into_inner().to_string())
+        })?,
+    };
     // serde's derived structs also accept a JSON array of their fields in order ("output":
     // [64, 64]); the format is objects only. Where the input has an array and the scene,
     // written back, has an object, the input used that form.
@@ -53,6 +61,20 @@ pub fn parse(file: &str, text: &str) -> Result<Scene, Failure> {
     } else {
         Err(Failure::BadInput { file: file.to_owned(), problems })
     }
+}
+
+/// The camera of a scene's JSON when `value` (the scene's `camera`) is one `parse` accepts
+/// as it stands: finite numbers, objects where the format has objects, every field of its
+/// type. `None` otherwise: `parse` of the whole scene then says what is wrong, where. With it a
+/// long-lived front end takes a new camera into a scene it has prepared (the scene's other
+/// rules are `check`'s).
+pub fn camera_of(value: &serde_json::Value) -> Option<Camera> {
+    use serde::Deserialize;
+    let mut problems = Vec::new();
+    find_non_finite(value, "/camera".into(), &mut problems);
+    let camera = Camera::deserialize(value).ok()?;
+    arrays_for_objects(value, &serde_json::to_value(&camera).ok()?, "/camera".into(), &mut problems);
+    problems.is_empty().then_some(camera)
 }
 
 pub(crate) fn path_to_pointer(path: &serde_path_to_error::Path) -> String {

@@ -25,7 +25,7 @@ def ewa_level_of_detail(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nd
                      a[..., 1] ** 2 + b[..., 1] ** 2)
     mean, spread = (mxx + myy) / 2, np.sqrt((mxx - myy) ** 2 / 4 + mxy**2)
     major2, minor2 = mean + spread, np.maximum(mean - spread, (mean + spread) / ANISO**2)
-    lod = np.clip(0.5 * np.log2(minor2 / 3 + 1) - 1.0 + BIAS, 0, LEVELS)  # EWA_LOD_OFFSET = 1
+    lod = np.clip(0.5 * np.log2(minor2 / 3 + 1) + BIAS, 0, LEVELS)
     return lod, major2 <= 1.001
 
 

@@ -13,8 +13,8 @@
 //          then clamped to the texture's levels [0, q];
 //        footprint assembly: its probes' level, log2(Pmax / N) biased and clamped likewise
 //          (the hardware's with a linear mipmap filter, which its probes use);
-//        EWA: the level its two-level blend is at, ½ log2(minor² / 3 + 1) − EWA_LOD_OFFSET
-//          (minor² the footprint's minor variance after the anisotropy clamp), biased and
+//        EWA: the level it reads the floor of, ½ log2(minor² / 3 + 1) (minor² the
+//          footprint's minor variance after the anisotropy clamp), biased and
 //          clamped; 0 where it reconstructs level 0 (magnified);
 //        RIP map: the level along u (alpha holds the one along v);
 //        summed-area table: log2 of the averaged rectangle's width in level-0 texels, 0 where

@@ -443,6 +443,11 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
     let size = vec2<f32>(textureDimensions(base_texture, 0));
     var extent = summed_area_extent(fp, bias, lod_min, lod_max);
     if !all(extent == extent) || max(extent.x, extent.y) <= 1.0 {
+        // The bilinear kernel as one tap of the sampler (the scene's wrap modes and border):
+        // on lavapipe every fragment runs this branch's code beside the lookup's.
+        if kernel == RECON_BILINEAR {
+            return textureSampleLevel(base_texture, base_sampler, uv, 0.0);
+        }
         return reconstruct(base_texture, 0, uv, wrap, kernel);
     }
     extent = max(extent, vec2<f32>(1.0));

@@ -335,8 +335,9 @@ fn ewa_shape(t: texture_2d<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_m
     let aniso = max(max_aniso, 1.0);
     let minor2 = max(mean - spread, major2 / (aniso * aniso));
     // The weights' minor variance at level l stays at or above the floor while
-    // 4^l ≤ minor² / 3 + 1; the level is EWA_LOD_OFFSET finer than the coarsest such level.
-    let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) - EWA_LOD_OFFSET + bias, lod_min, lod_max), t);
+    // 4^l ≤ minor² / 3 + 1; the level is the coarsest such level (a level finer reads four
+    // times the texels: measured in docs/filtering.md, it bought little accuracy).
+    let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) + bias, lod_min, lod_max), t);
     // (The slack keeps a one-texel footprint whose length rounds past 1 on the exact path.)
     let magnified = !(major2 == major2) || major2 <= 1.001;
     return EwaShape(major2, minor2, e1, select(lod, 0.0, magnified), magnified);
@@ -347,8 +348,15 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     let shape = ewa_shape(t, fp, max_aniso, bias, lod_min, lod_max);
     let lod = shape.lod;
     let e1 = shape.e1;
-    if shape.magnified || (lod <= 0.0 && kernel != RECON_BILINEAR) {
+    if kernel != RECON_BILINEAR && (shape.magnified || lod <= 0.0) {
         return reconstruct(t, 0, uv, wrap, kernel);
+    }
+    // Magnified with the bilinear kernel: one tap of the sampler is that reconstruction (its
+    // wrap modes and border are the scene's). On lavapipe every fragment runs this branch's
+    // code beside the loop's, so it is kept to one tap (`reconstruct` reads four texels
+    // through a wrap `switch` that runs all its cases).
+    if shape.magnified {
+        return textureSampleLevel(t, s, uv, 0.0);
     }
     let level = i32(floor(lod));
     let c = ewa_level(t, s, level, uv, ewa_weight_covariance(vec2<f32>(shape.major2, shape.minor2), e1, level, level_side(t, level)), wrap);

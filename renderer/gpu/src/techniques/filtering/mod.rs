@@ -21,8 +21,6 @@ pub const FILTERING_WGSL: &str = include_str!("../../../../../wgsl/filtering/fil
 pub const EWA_RADIUS2: f32 = 4.0;
 /// Entries of EWA's Gaussian weight table (pbrt-v4 uses 128).
 pub const EWA_WEIGHT_COUNT: usize = 128;
-/// How far below the coarsest level that holds EWA's minor variance its level is.
-pub const EWA_LOD_OFFSET: f32 = 1.0;
 
 /// The variance, per unit width², of the Gaussian EWA stands in for a box of width w with: the
 /// one whose frequency response exp(-2π²σ²f²) falls to ½ where the box's sinc(w f) does, at
@@ -70,7 +68,7 @@ pub const COUNT_TAPS: bool = cfg!(feature = "tap-count");
 pub fn shader_library() -> String {
     let weights: Vec<String> = ewa_weights().iter().map(|w| format!("{w:?}")).collect();
     format!(
-        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_LOD_OFFSET: f32 = {EWA_LOD_OFFSET:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_BOX_VARIANCE: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
+        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_BOX_VARIANCE: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
          var<private> EWA_WEIGHTS: array<f32, {EWA_WEIGHT_COUNT}> = array<f32, {EWA_WEIGHT_COUNT}>({});\n{FILTERING_WGSL}",
         (-0.5 * EWA_RADIUS2).exp(),
         ewa_variance_fraction(),

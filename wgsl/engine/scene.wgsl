@@ -446,7 +446,7 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
         // The bilinear kernel as one tap of the sampler (the scene's wrap modes and border):
         // on lavapipe every fragment runs this branch's code beside the lookup's.
         if kernel == RECON_BILINEAR {
-            return textureSampleLevel(base_texture, base_sampler, uv, 0.0);
+            return sampled_bilinear(base_texture, base_sampler, uv, wrap);
         }
         return reconstruct(base_texture, 0, uv, wrap, kernel);
     }

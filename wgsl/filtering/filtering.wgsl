@@ -88,6 +88,16 @@ fn kernel_weights(f: f32, kernel: u32) -> vec4<f32> {
     }
 }
 
+// Level 0 reconstructed bilinearly by one tap of the sampler (whose wrap modes and border are
+// the scene's), at uv brought into one period first: far from the origin the sampler's own
+// coordinate arithmetic loses the texel.
+fn sampled_bilinear(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, wrap: Wrap) -> vec4<f32> {
+    let size = vec2<f32>(textureDimensions(t, 0));
+    let p = vec2<f32>(reduce_coordinate(uv.x * size.x, size.x, wrap.mode.x),
+                      reduce_coordinate(uv.y * size.y, size.y, wrap.mode.y));
+    return textureSampleLevel(t, s, p / size, 0.0);
+}
+
 // Reconstruct `level` at uv with a separable 4×4 kernel (bilinear uses its central 2×2).
 fn reconstruct(t: texture_2d<f32>, level: i32, uv: vec2<f32>, wrap: Wrap, kernel: u32) -> vec4<f32> {
     let size = vec2<f32>(textureDimensions(t, level));
@@ -356,7 +366,7 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     // code beside the loop's, so it is kept to one tap (`reconstruct` reads four texels
     // through a wrap `switch` that runs all its cases).
     if shape.magnified {
-        return textureSampleLevel(t, s, uv, 0.0);
+        return sampled_bilinear(t, s, uv, wrap);
     }
     let level = i32(floor(lod));
     let c = ewa_level(t, s, level, uv, ewa_weight_covariance(vec2<f32>(shape.major2, shape.minor2), e1, level, level_side(t, level)), wrap);

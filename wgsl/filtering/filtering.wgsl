@@ -95,6 +95,7 @@ fn sampled_bilinear(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, wrap: Wrap) -
     let size = vec2<f32>(textureDimensions(t, 0));
     let p = vec2<f32>(reduce_coordinate(uv.x * size.x, size.x, wrap.mode.x),
                       reduce_coordinate(uv.y * size.y, size.y, wrap.mode.y));
+    if COUNT_TAPS { filter_taps += 1.0; }
     return textureSampleLevel(t, s, p / size, 0.0);
 }
 

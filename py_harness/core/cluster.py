@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
 from .paths import REPO_ROOT, SCENES_DIR
-from .renderer import Renderer, RenderError
+from .renderer import Renderer, RenderError, RenderResult
 
 # how many times a task is tried again when its worker dies under it (kill -9, out of memory)
 WORKER_RETRIES = 3
@@ -616,3 +616,44 @@ def repo_path(path: Path) -> str:
 def info_task(ctx) -> dict:
     """The worker's renderer's ``info`` (adapter, vocabulary)."""
     return ctx.renderer.info()
+
+
+def render_task(ctx, *, scene: Mapping, base_dir: str, linear: bool = True, stats: bool = True) -> RenderResult:
+    """``Renderer.render`` as a task: the image (sRGB, and linear light if asked) and the stats,
+    without its files (they stay on the worker); ``base_dir`` as :func:`repo_path` names it."""
+    res = ctx.renderer.render(ctx.local(scene), base_dir=REPO_ROOT / base_dir, linear=linear, stats=stats)
+    return RenderResult(None, None, None, res.srgb, res.linear, res.stats, res.png_mode, res.wall_s)
+
+
+class TaskRenderer:
+    """A renderer for code written against :class:`~.renderer.Renderer` (a page of the report built
+    in the driver of a cluster): each render is one task of ``executor``, run on a worker's warm
+    renderer and waited for; its files are placed under ``out`` (the run's output folder, which the
+    render's ``workdir`` must be in). :func:`~.timing.render_timed` and :meth:`render` are what it
+    offers, with ``info`` (the workers') and ``binary`` (this machine's, for the commands that run
+    here)."""
+
+    def __init__(self, executor: Executor, out: Path):
+        self.executor = executor
+        self.out = Path(out)
+
+    def info(self) -> dict:
+        return self.executor.info()
+
+    @property
+    def binary(self) -> Path:
+        from .renderer import find_binary
+
+        return find_binary(build=False)
+
+    def run(self, task: Task) -> Any:
+        """One task's value (its files placed under ``out``); a failed task raises :class:`TaskFailed`."""
+        value, = run_placed(self.executor, [task], self.out, desc=task.label or task.fn)
+        return value
+
+    def render(self, scene: Mapping, *, base_dir: Path | str | None = None, linear: bool = True, stats: bool = True,
+               **_unused) -> RenderResult:
+        """:meth:`Renderer.render` of a scene dict on a worker: its images and stats (no files)."""
+        return self.run(Task("py_harness.core.cluster:render_task",
+                             {"scene": scene, "base_dir": repo_path(Path(base_dir or SCENES_DIR)), "linear": linear,
+                              "stats": stats}, label="render"))

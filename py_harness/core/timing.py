@@ -10,6 +10,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .cluster import TaskRenderer
 from .paths import REPO_ROOT
 from .renderer import EXIT_INTERNAL, InProcessBackend, Renderer, RenderError, ServeBackend
 
@@ -31,7 +32,14 @@ def render_timed(renderer: Renderer, scene: Mapping, *, base_dir: Path, workdir:
                  frames: int = 1, keep_png: bool = True, image: bool = True) -> Timed:
     """Render ``scene`` through the service with ``frames`` frames; the linear image (unless
     ``image`` is false: a timing-only request), the stats and the median frame times. Raises
-    :class:`~.renderer.RenderError` on a failed render."""
+    :class:`~.renderer.RenderError` on a failed render. A :class:`~.cluster.TaskRenderer` renders it
+    as one task of its cluster (``workdir`` inside its output folder)."""
+    if isinstance(renderer, TaskRenderer):
+        t = renderer.run(timed_task(scene, base_dir=base_dir, workdir=Path(workdir).resolve().relative_to(renderer.out.resolve()).as_posix(),
+                                    name=name, frames=frames, keep_png=keep_png, image=image))
+        if isinstance(t, RenderError):
+            raise t
+        return t
     workdir.mkdir(parents=True, exist_ok=True)
     # a fresh folder per render (in the Renderer's temporary folder): a scene file is never
     # rewritten in place while the service might read it

@@ -131,59 +131,94 @@ def measure(lin: np.ndarray, lit: np.ndarray, light=LIGHT, kind="directional") -
     }
 
 
-def _timed(renderer: Renderer, sc: dict, frames: int):
-    t = render_timed(renderer, sc, base_dir=REPO_ROOT, workdir=renderer._fresh_dir("projection"), name="shadow",
-                     frames=frames, keep_png=False)
+def _timed(renderer: Renderer, sc: dict, frames: int, workdir: Path):
+    t = render_timed(renderer, sc, base_dir=REPO_ROOT, workdir=workdir, name="shadow", frames=frames, keep_png=False)
     passes = {p["name"]: p.get("median_gpu_ms", p.get("gpu_time_ms")) for p in t.stats["passes"]}
     return t.linear, t.median_gpu_ms, passes.get("shadow_depth"), t.stats
 
 
 FILTERS = [("nearest", "nearest", 1), ("hardware_2x2", "hardware_2x2", 1), ("pcf 3×3", "pcf", 3), ("pcf 5×5", "pcf", 5)]
 RESOLUTIONS = [64, 128, 256, 512, 1024, 2048, 4096]
+FAMILIES = ("resolution×filter", "bias", "slope bias", "grazing", "point light", "near/far")  # the chart's, in its order
 
 
-def run(out: Path, quick: bool = False, renderer: Renderer | None = None) -> dict:
-    from tqdm import tqdm
-
-    out.mkdir(parents=True, exist_ok=True)
-    frames = 2 if quick else 5
-    rows: list[dict] = []
+def jobs(quick: bool) -> list[tuple[str, dict, dict]]:
+    """The chart's measurements in its order: (family, the scene's settings, the row's labels)."""
     res_list = [64, 256, 1024] if quick else RESOLUTIONS
-    jobs = [("resolution×filter", dict(res=r, filt=f, pcf=k, constant=0.004), {"resolution": r, "filter": label}) for r in res_list for label, f, k in FILTERS]
+    out = [("resolution×filter", dict(res=r, filt=f, pcf=k, constant=0.004), {"resolution": r, "filter": label}) for r in res_list for label, f, k in FILTERS]
     biases = [0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1] if not quick else [0.0, 1e-3, 0.03, 0.1]
-    jobs += [("bias", dict(constant=b, slope=0.0, res=1024), {"constant_bias": b}) for b in biases]
+    out += [("bias", dict(constant=b, slope=0.0, res=1024), {"constant_bias": b}) for b in biases]
     slopes = [0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0] if not quick else [0.0, 1.0, 100.0]
-    jobs += [("slope bias", dict(constant=0.0, slope=b, res=1024), {"slope_bias": b}) for b in slopes]
+    out += [("slope bias", dict(constant=0.0, slope=b, res=1024), {"slope_bias": b}) for b in slopes]
     angles = [60, 40, 25, 15, 8, 4] if not quick else [60, 15, 4]
     for a in angles:
         el = np.radians(a)
-        light = (-np.cos(el) * 0.9, -np.sin(el), -np.cos(el) * 0.44)
-        jobs.append(("grazing", dict(light=light, res=1024, constant=5e-4, slope=0.0), {"elevation_deg": a}))
+        light = [float(-np.cos(el) * 0.9), float(-np.sin(el)), float(-np.cos(el) * 0.44)]
+        out.append(("grazing", dict(light=light, res=1024, constant=5e-4, slope=0.0), {"elevation_deg": a}))
     # A point light's cube: six depth passes per frame (their time together in shadow_gpu_ms).
     point_res = [64, 256, 1024] if quick else [64, 128, 256, 512, 1024, 2048]
-    jobs += [("point light", dict(kind="point", res=r, filt=f, pcf=k), {"resolution": r, "filter": label}) for r in point_res for label, f, k in FILTERS[:3]]
+    out += [("point light", dict(kind="point", res=r, filt=f, pcf=k), {"resolution": r, "filter": label}) for r in point_res for label, f, k in FILTERS[:3]]
     nears = [3.0, 1.0, 0.1, 0.01, 1e-3, 1e-4] if not quick else [1.0, 1e-3]
-    jobs += [("near/far", dict(kind="spot", near=n, far=20.0, res=1024, constant=2e-4, slope=1.0), {"far_over_near": 20.0 / n}) for n in nears]
-    with shared_or_own(renderer) as r:
-        # A cold process's first frames include the driver's lazy work: not timed.
-        _timed(r, shadow_scene(), 2)
-        for family, kw, label in tqdm(jobs, desc="chart projection", unit="render"):
-            light = kw.get("light", LIGHT)
-            kind = kw.get("kind", "directional")
-            sc = point_shadow_scene(**{k: v for k, v in kw.items() if k != "kind"}) if kind == "point" else shadow_scene(**kw)
-            lin, main_ms, shadow_ms, stats = _timed(r, sc, frames)
-            lit, *_ = _timed(r, unshadowed(sc), 1)
-            m = measure(lin, lit[..., 0], light, kind)
-            shadow_bytes = sum(x["bytes"] for x in stats["resources"] if x["label"] == "shadow maps")
-            rows.append({"family": family, **label, "acne": m["acne"], "leak": m["leak"], "error": m["error"],
-                         "main_gpu_ms": main_ms, "shadow_gpu_ms": shadow_ms, "shadow_map_bytes": shadow_bytes})
-    remedies = reverse_projection_sheet(out, renderer)
+    out += [("near/far", dict(kind="spot", near=n, far=20.0, res=1024, constant=2e-4, slope=1.0), {"far_over_near": 20.0 / n}) for n in nears]
+    return out
+
+
+_WARM: set[int] = set()  # the renderers (by id) whose first frames, the driver's lazy work, were not timed
+
+
+def job_task(ctx, *, family: str, kw: dict, label: dict, frames: int) -> dict:
+    """One measurement of the chart as a task: the shadowed render (timed), the unshadowed one (the
+    exact lit intensity) and the errors; its row."""
+    r = ctx.renderer
+    work = ctx.out / ".work"
+    if id(r) not in _WARM:  # a cold renderer's first frames include the driver's lazy work: not timed
+        _timed(r, shadow_scene(), 2, work)
+        _WARM.add(id(r))
+    light = tuple(kw.get("light", LIGHT))
+    kind = kw.get("kind", "directional")
+    args = {k: (tuple(v) if k == "light" else v) for k, v in kw.items() if k != "kind"}
+    sc = point_shadow_scene(**args) if kind == "point" else shadow_scene(**args)
+    lin, main_ms, shadow_ms, stats = _timed(r, sc, frames, work)
+    lit, *_ = _timed(r, unshadowed(sc), 1, work)
+    m = measure(lin, lit[..., 0], light, kind)
+    shadow_bytes = sum(x["bytes"] for x in stats["resources"] if x["label"] == "shadow maps")
+    return {"family": family, **label, "acne": m["acne"], "leak": m["leak"], "error": m["error"],
+            "main_gpu_ms": main_ms, "shadow_gpu_ms": shadow_ms, "shadow_map_bytes": shadow_bytes}
+
+
+def run(out: Path, quick: bool = False, renderer: Renderer | None = None, executor=None, families=None) -> dict:
+    """The chart; each measurement (and the reverse-projection sheet) one task: on ``executor``'s
+    workers if given, else in this process through ``renderer`` (the report's) or a fresh one.
+    ``families``: only these families of measurements (their tables, without the figure)."""
+    from ..core import cluster
+
+    out.mkdir(parents=True, exist_ok=True)
+    frames = 2 if quick else 5
+    todo = jobs(quick)
+    unknown = set(families or ()) - set(FAMILIES)
+    if unknown:
+        raise ValueError(f"no such family of the projection chart: {', '.join(sorted(unknown))} (families: {', '.join(FAMILIES)})")
+    tasks = [cluster.Task("py_harness.families.projection:job_task", {"family": f, "kw": kw, "label": label, "frames": frames},
+                          label=f"projection {f} {label}") for f, kw, label in todo if not families or f in families]
+    tasks.append(cluster.Task("py_harness.families.projection:reverse_projection_task", {}, label="projection reverse projection"))
+    ex = executor or cluster.LocalExecutor(renderer)
+    try:
+        *rows, remedies = cluster.run_placed(ex, tasks, out, desc="chart projection", store=executor is not None)
+    finally:
+        if executor is None:
+            ex.close()
     write_results(out, "projection", {"rows": rows, "reverse_projection": remedies}, rows)
-    plot(rows, out)
+    if not families:  # the figure has a panel for every family
+        plot(rows, out)
     return {"rows": rows, "reverse_projection": remedies}
 
 
 REMEDIES = ["none", "cull", "clip_plane", "attenuation", "q_test"]
+
+
+def reverse_projection_task(ctx) -> dict:
+    """:func:`reverse_projection_sheet` as a task, into its folder."""
+    return reverse_projection_sheet(ctx.out, ctx.renderer)
 
 
 def reverse_projection_sheet(out: Path, renderer: Renderer | None = None) -> dict:

@@ -48,6 +48,10 @@ def add_arguments(cp: argparse.ArgumentParser) -> argparse.ArgumentParser:
     cp.add_argument("--coverage", choices=["pixel", "center"], default=None,
                     help="filtering: box-filter geometry edges in the NumPy ground truth too (pixel, default) or not (center)")
     cp.add_argument("--sweep", action="append", dest="sweep_names", help="filtering-sweeps: only this sweep (repeatable)")
+    cp.add_argument("--part", action="append", dest="parts",
+                    help="multipass: only this part of the chart (repeatable; a wrong name lists them): its tables, no figure")
+    cp.add_argument("--family", action="append", dest="families",
+                    help="projection: only this family of measurements (repeatable; a wrong name lists them): its tables, no figure")
     cp.add_argument("--photos", default=None, help="compression: comma-separated scikit-image photos (default: the six)")
     cp.add_argument("--min-time", type=float, default=0.3, help="compression: seconds to time each encoder on each photo")
     cp.add_argument("--levels", default=None, help="compression: comma-separated quicktex levels (default 0,5,10,18)")
@@ -62,33 +66,10 @@ def run_chart(what: str, out: Path, *, quick: bool = False) -> int:
     return run(args)
 
 
-def chart_task(ctx, *, argv: list[str]) -> int:
-    """``chart ARGV`` as one task of the cluster, into the task's folder: its exit code."""
-    args = add_arguments(argparse.ArgumentParser()).parse_args(argv + ["--out", str(ctx.out)])
-    return run(args)
-
-
 def run(args, executor=None) -> int:
     """The ``chart`` command: the family ``args.what``'s chart with ``args``'s flags. With
-    ``executor`` (``--workers``/``--ray``) the filtering and antialiasing charts run one task
-    per render (and ground-truth tile), the filtering sweeps one task per sweep; the other charts
-    run there as one task."""
-    if executor is not None and args.what not in ("filtering", "antialiasing", "filtering-sweeps"):
-        from ..core import cluster
-
-        out = (args.out or REPO_ROOT / "out" / "charts" / args.what).resolve()
-        argv = [args.what] + (["--quick"] if args.quick else []) + (["--sweeps"] if args.sweeps else [])
-        for flag, vals in (("--frames", [args.frames] if args.frames is not None else []),
-                           ("--sweep", args.sweep_names or []), ("--method", args.methods or []),
-                           ("--photos", [args.photos] if args.photos else []),
-                           ("--min-time", [args.min_time]), ("--levels", [args.levels] if args.levels else [])):
-            for v in vals:
-                argv += [flag, str(v)]
-        if args.no_gpu:
-            argv.append("--no-gpu")
-        rc, = cluster.run_placed(executor, [cluster.Task("py_harness.families.registry:chart_task", {"argv": argv},
-                                                         label=f"chart {args.what}")], out, desc=f"chart {args.what}")
-        return rc
+    ``executor`` (``--workers``/``--ray``) each chart's renders and measurements are tasks there
+    (the filtering sweeps: one task per sweep)."""
     if args.what == "compression":
         from .compression import chart as cc
 
@@ -97,7 +78,7 @@ def run(args, executor=None) -> int:
         out = (args.out or REPO_ROOT / "out" / "charts").resolve()
         # The quick chart checks fast on the crop set; hq against rgbcx 18 takes half a minute.
         pairs = [p for p in cc.CROP_PAIRS if p[0] == "fast"] if args.quick else cc.CROP_PAIRS
-        summaries, crops = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu, crop_pairs=pairs)
+        summaries, crops = cc.run(out, names, args.min_time, levels, gpu=not args.no_gpu, crop_pairs=pairs, executor=executor)
         cc.print_summary(summaries, crops, out)
         return 0
     if args.what == "antialiasing":
@@ -113,18 +94,29 @@ def run(args, executor=None) -> int:
     if args.what == "multipass":
         from .multipass import chart as cm
 
+        if set(args.parts or ()) - set(cm.PARTS):
+            print(f"--part: no such part of the multipass chart: {', '.join(sorted(set(args.parts) - set(cm.PARTS)))} "
+                  f"(parts: {', '.join(cm.PARTS)})", file=sys.stderr)
+            return 2
+
         out = (args.out or REPO_ROOT / "out" / "charts" / "multipass").resolve()
-        summary = cm.run(out, quick=args.quick, frames=args.frames)
+        summary = cm.run(out, quick=args.quick, frames=args.frames, executor=executor, parts=args.parts)
         print(cm.summary_text(summary))
-        print(f"\nwrote {out}/multipass.png, multipass_images.png, multipass.csv, multipass.json, light_maps.png, light_maps_images.png, light_maps.csv, light_maps.json")
+        print(f"\nwrote {out}: {', '.join(sorted(p.name for p in out.iterdir() if not p.name.startswith('.')))}")
         return 0
     if args.what == "projection":
         from . import projection
 
+        if set(args.families or ()) - set(projection.FAMILIES):
+            print(f"--family: no such family of the projection chart: "
+                  f"{', '.join(sorted(set(args.families) - set(projection.FAMILIES)))} (families: {', '.join(projection.FAMILIES)})",
+                  file=sys.stderr)
+            return 2
+
         out = (args.out or REPO_ROOT / "out" / "charts" / "projection").resolve()
-        summary = projection.run(out, quick=args.quick)
+        summary = projection.run(out, quick=args.quick, executor=executor, families=args.families)
         print(projection.summary_text(summary))
-        print(f"\nwrote {out}/projection.png, projection.csv, projection.json")
+        print(f"\nwrote {out}: {', '.join(sorted(p.name for p in out.iterdir() if not p.name.startswith('.')))}")
         return 0
     rc = 0
     if args.what == "filtering":

@@ -17,6 +17,7 @@ import numpy as np
 from PIL import Image
 
 from ..core import sheets
+from ..core.cluster import TaskRenderer
 from ..core.paths import SCENES_DIR
 from ..core.renderer import Renderer
 from ..core.scenes import list_scenes, scene_id
@@ -78,12 +79,13 @@ def scene_files(entry: str) -> list[Path]:
 @dataclass
 class Context:
     """What the pages of one report share. ``renderer``: the one every render goes through, in
-    one process; None for the pages built in the driver of a cluster, whose renders are tasks of
-    ``executor`` (``--workers``/``--ray``)."""
+    one process; for the pages built in the driver of a cluster, a
+    :class:`~..core.cluster.TaskRenderer` (each render a task of ``executor``,
+    ``--workers``/``--ray``: their charts hand it their tasks in batches)."""
 
     out: Path
     quick: bool
-    renderer: Renderer | None
+    renderer: Renderer | TaskRenderer | None
     info: dict
     vocab: dict
     executor: object | None = None
@@ -151,6 +153,16 @@ class Page:
     @property
     def quick(self) -> bool:
         return self.ctx.quick
+
+    def run_tasks(self, tasks: Sequence) -> list:
+        """The values of ``tasks`` (:class:`~..core.cluster.Task`), their files placed under the run's
+        folder: on the run's cluster (``ctx.executor``) or here, on the page's renderer."""
+        from ..core import cluster
+
+        if self.ctx.executor is not None:
+            return cluster.run_placed(self.ctx.executor, list(tasks), self.ctx.out, desc=self.spec.slug)
+        with cluster.LocalExecutor(self.renderer) as ex:
+            return cluster.run_placed(ex, list(tasks), self.ctx.out, desc=self.spec.slug, store=False)
 
     def rel(self, p: Path) -> str:
         """A link to ``p`` from the page's HTML file (which sits beside the page's folder)."""

@@ -475,19 +475,27 @@ def build_on_cluster(executor, out: Path, todo: Sequence[PageSpec], quick: bool,
     by = {s.slug: s for s in todo}
     groups = page_groups(todo)
     split = [g for g in groups if any(by[x].splits for x in g)]
-    # the slowest first (by the seconds of the last report in this folder, if there is one), so
-    # that the last task to finish is a short one
+    # the slowest first, so that the last task to finish is a short one: by the seconds of the last
+    # report in this folder where there is one, else the pages that measure something (a chart,
+    # a sweep) before those that only render their scenes, then by their number of scenes
     last: dict = {}
     with contextlib.suppress(OSError, ValueError):
         last = json.loads((out / "report.json").read_text(encoding="utf-8")).get("pages", {})
-    order = sorted((g for g in groups if g not in split), key=lambda g: -sum(last.get(x, {}).get("seconds", 0) for x in g))
+
+    def expected(g: list[str]) -> tuple:
+        return (sum(last.get(x, {}).get("seconds", 0) for x in g),
+                sum(by[x].measure is not None or by[x].chart is not None for x in g),
+                sum(len(scene_files(e)) for x in g for e in by[x].scenes))
+
+    order = sorted((g for g in groups if g not in split), key=expected, reverse=True)
     tasks = [cluster.Task("py_harness.report.site:pages_task", {"slugs": g, "quick": quick, "nav": nav},
                           label=f"report pages {', '.join(g)}") for g in order]
     info = executor.info()
     done: dict = {}
 
     def split_group(g: list[str]) -> None:
-        ctx = Context(out, quick, None, info, info.get("vocabulary", {}), executor=executor)
+        # the page's own renders (beside its charts' tasks) are tasks too, one at a time
+        ctx = Context(out, quick, cluster.TaskRenderer(executor, out), info, info.get("vocabulary", {}), executor=executor)
         for slug in g:
             done[slug] = build_page(by[slug], ctx, nav)
 

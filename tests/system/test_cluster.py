@@ -153,27 +153,42 @@ def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_swee
     assert len(workers) == 2, f"both workers should have run tasks: {workers}"
 
 
-def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path):
+@pytest.mark.parametrize("argv", [
+    ["antialiasing", "--quick", "--scene", "thin_lines", "--method", "none", "--method", "fxaa"],
+    # a part of each chart that splits into measurements (tasks of a few renders each)
+    ["multipass", "--quick", "--part", "impostor", "--part", "blend"],
+    ["projection", "--quick", "--family", "bias"],
+    ["compression", "--quick", "--photos", "coffee", "--levels", "0", "--min-time", "0", "--no-gpu"],
+], ids=lambda argv: argv[0])
+def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
     from py_harness.families import registry
 
-    argv = ["antialiasing", "--quick", "--scene", "thin_lines", "--scene", "fence", "--method", "none",
-            "--method", "fxaa"]
     parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
     out = tmp_path / "out"  # one folder for both runs: the summary names it
+    before = executor.counts["ran"]
     assert registry.run(parse(argv + ["--out", str(out)])) == 0
     out.rename(tmp_path / "plain")
     assert registry.run(parse(argv + ["--out", str(out)]), executor=executor) == 0
+    assert executor.counts["ran"] - before > 2, "the chart should have been split into tasks"
     assert differences(tmp_path / "plain", out) == []
 
 
 def measure_small_antialiasing(page):
-    """A page's measure that splits its chart into tasks: the antialiasing chart on one scene."""
+    """A page's measure that splits its chart into tasks (the antialiasing chart on one scene)
+    and renders through the page's renderer (on a cluster each render a task of its own)."""
+    from py_harness.core.paths import SCENES_DIR
+    from py_harness.core.timing import render_timed
     from py_harness.families import antialiasing
+    from py_harness.families.blending import stack_scene
 
     opts = antialiasing.Options.make(page.dir / "chart", True, scenes=["thin_lines"], methods=["none", "fxaa"])
     summary = antialiasing.run(opts, renderer=page.renderer, executor=page.ctx.executor)
     page.table(["method", "FLIP"], [[m["label"], m["flip"]] for m in summary["scenes"][0]["methods"]])
     page.add_headline("fxaa", summary["scenes"][0]["methods"][1]["flip"], "FLIP", 1.0, "ms")
+    t = render_timed(page.renderer, stack_scene(4, 0.1), base_dir=SCENES_DIR, workdir=page.dir / "own", name="stack")
+    res = page.renderer.render(stack_scene(2, 0.5), stats=False)
+    page.gallery([(t.png, f"a stack of layers, pixel {t.linear[4, 4, :3].tolist()}, "
+                          f"two layers {res.linear[4, 4, :3].tolist()} {res.srgb[4, 4].tolist()}")])
 
 
 def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path, monkeypatch):

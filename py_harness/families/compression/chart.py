@@ -27,6 +27,7 @@ share of crops won and the worst margin go into ``compression.json`` (``crop_set
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -41,10 +42,8 @@ from typing import Callable
 
 import numpy as np
 from PIL import Image
-from tqdm import tqdm
 
 from ...core.charts import pyplot
-from ...core.renderer import find_binary
 from . import bc1
 
 PHOTOS = ["astronaut", "coffee", "chelsea", "rocket", "brick", "grass"]
@@ -352,74 +351,90 @@ def draw_error_maps(original: np.ndarray, decodes: dict[str, np.ndarray], path: 
 # --------------------------------------------------------------------------- the run
 
 
+def encoder_names(levels: list[int] = QUICKTEX_LEVELS) -> list[str]:
+    """The chart's encoders in its order."""
+    return ["footprint fast", "footprint hq", "etcpak", ISPC] + [f"rgbcx {l} (quicktex)" for l in levels]
+
+
+def encoder_task(ctx, *, encoder: str, photo: str, min_time: float, gpu: bool, keep_decode: bool) -> tuple[Row, np.ndarray | None]:
+    """One encoder on one photo as a task: its row (quality, speeds) and, with ``keep_decode``, its
+    decoded photo (for the error maps). The footprint encoders and ISPC run as programs beside the
+    renderer's binary (the worker's); etcpak's all-cores figure encodes strips in a pool of
+    processes made for this task."""
+    binary = ctx.renderer.binary
+    img = load_photos([photo])[photo]
+    workers = os.cpu_count() or 1
+    h, w = img.shape[:2]
+    with tempfile.TemporaryDirectory(prefix="footprint-chart-") as tmp_name:
+        tmp = Path(tmp_name)
+        if encoder.startswith("footprint"):
+            mode = encoder.split()[1]
+            png = tmp / f"{photo}.png"
+            Image.fromarray(img, "RGBA").save(png)
+            r, = bc1.bench(binary, [png], mode, min_time=min_time, dds_dir=tmp)["images"]
+            t = bc1.read_dds(Path(r["dds"]))
+            dec = bc1.decode(t.levels[0], t.width, t.height)
+            psnr = bc1.psnr_rgb(img, dec)
+            assert abs(psnr - r["psnr_db"]) < 1e-6, (encoder, photo, psnr, r["psnr_db"])
+            one, allc = r["one_thread"], r["all_threads"]
+            row = Row(encoder, photo, t.width, t.height, psnr, gpu_psnr(binary, t.levels[0], t.width, t.height, img, tmp) if gpu else None,
+                      one.get("cpu_best_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
+                      allc["best_mpix_per_s"], allc["mpix_per_s"], "threads", allc["threads"])
+        elif encoder == ISPC:
+            blocks, pw, ph, walls = measure_ispc(binary, img, min_time, tmp)
+            dec = bc1.decode(blocks, pw, ph)[:h, :w]
+            mpix = w * h / 1e6
+            one_best, one_median = mpix / walls[0], mpix / statistics.median(walls)
+            # One thread of wall time stands for CPU time too; no threads, so no all-cores run.
+            row = Row(encoder, photo, w, h, bc1.psnr_rgb(img, dec), gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
+                      one_best, one_best, one_median, one_best, one_median, "one thread (no threads)", 1)
+        else:
+            name, level = ("etcpak", 0) if encoder == "etcpak" else ("quicktex", int(encoder.split()[1]))
+            with ProcessPoolExecutor(workers) if name == "etcpak" else contextlib.nullcontext() as pool:
+                blocks, pw, ph, walls, cpus, all_walls, how = measure_peer(name, level, img, min_time, pool, workers)
+            dec = bc1.decode(blocks, pw, ph)[:h, :w]
+            mpix = w * h / 1e6
+            row = Row(encoder, photo, w, h, bc1.psnr_rgb(img, dec), gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
+                      mpix / cpus[0], mpix / walls[0], mpix / statistics.median(walls),
+                      mpix / all_walls[0], mpix / statistics.median(all_walls), how, workers)
+    return row, (dec if keep_decode else None)
+
+
+def crops_task(ctx, *, mode: str, level: int) -> CropComparison:
+    """One (footprint mode, rgbcx level) pair on every crop of the crop set, as a task."""
+    got, = compare_on_crops(ctx.renderer.binary, [(mode, level)])
+    return got
+
+
 def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: list[int] = QUICKTEX_LEVELS,
-        gpu: bool = True, maps_photo: str | None = "astronaut",
-        crop_pairs: list[tuple[str, int]] = CROP_PAIRS) -> tuple[list[Summary], list[CropComparison]]:
+        gpu: bool = True, maps_photo: str | None = "astronaut", crop_pairs: list[tuple[str, int]] = CROP_PAIRS,
+        executor=None, renderer=None) -> tuple[list[Summary], list[CropComparison]]:
+    """The chart; each encoder on each photo, and each pair on the crop set, one task: on
+    ``executor``'s workers if given, else in this process (``renderer``: whose binary runs the
+    programs). The crop pairs go first: each is longer than any encoder on one photo."""
+    from ...core import cluster
+
     out.mkdir(parents=True, exist_ok=True)
-    binary = find_binary()
-    photos = load_photos(names)
-    if maps_photo not in photos:
+    if maps_photo not in names:
         maps_photo = names[0]
     workers = os.cpu_count() or 1
     load_before = os.getloadavg()
-    rows: list[Row] = []
-    decodes_for_maps: dict[str, np.ndarray] = {}
-    encoders = ["footprint fast", "footprint hq", "etcpak", ISPC] + [f"rgbcx {l} (quicktex)" for l in levels]
-    with tempfile.TemporaryDirectory(prefix="footprint-chart-") as tmp_name, ProcessPoolExecutor(workers) as pool:
-        tmp = Path(tmp_name)
-        pngs = []
-        for n, img in photos.items():
-            pngs.append(tmp / f"{n}.png")
-            Image.fromarray(img, "RGBA").save(pngs[-1])
-        bar = tqdm(total=len(encoders) * len(photos), desc="compression chart", unit="run")
-        for enc in encoders:
-            if enc.startswith("footprint"):
-                mode = enc.split()[1]
-                dds_dir = tmp / mode
-                dds_dir.mkdir()
-                report = bc1.bench(binary, pngs, mode, min_time=min_time, dds_dir=dds_dir)
-                for (n, img), r in zip(photos.items(), report["images"]):
-                    t = bc1.read_dds(Path(r["dds"]))
-                    dec = bc1.decode(t.levels[0], t.width, t.height)
-                    psnr = bc1.psnr_rgb(img, dec)
-                    assert abs(psnr - r["psnr_db"]) < 1e-6, (enc, n, psnr, r["psnr_db"])
-                    one, allc = r["one_thread"], r["all_threads"]
-                    rows.append(Row(enc, n, t.width, t.height, psnr,
-                                    gpu_psnr(binary, t.levels[0], t.width, t.height, img, tmp) if gpu else None,
-                                    one.get("cpu_best_mpix_per_s", one["best_mpix_per_s"]), one["best_mpix_per_s"], one["mpix_per_s"],
-                                    allc["best_mpix_per_s"], allc["mpix_per_s"], "threads", allc["threads"]))
-                    if n == maps_photo:
-                        decodes_for_maps[enc] = dec
-                    bar.update()
-            elif enc == ISPC:
-                for n, img in photos.items():
-                    blocks, pw, ph, walls = measure_ispc(binary, img, min_time, tmp)
-                    h, w = img.shape[:2]
-                    dec = bc1.decode(blocks, pw, ph)[:h, :w]
-                    mpix = w * h / 1e6
-                    one_best, one_median = mpix / walls[0], mpix / statistics.median(walls)
-                    # One thread of wall time stands for CPU time too; no threads, so no all-cores run.
-                    rows.append(Row(enc, n, w, h, bc1.psnr_rgb(img, dec),
-                                    gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
-                                    one_best, one_best, one_median, one_best, one_median, "one thread (no threads)", 1))
-                    if n == maps_photo:
-                        decodes_for_maps[enc] = dec
-                    bar.update()
-            else:
-                name, level = ("etcpak", 0) if enc == "etcpak" else ("quicktex", int(enc.split()[1]))
-                for n, img in photos.items():
-                    blocks, pw, ph, walls, cpus, all_walls, how = measure_peer(name, level, img, min_time, pool, workers)
-                    h, w = img.shape[:2]
-                    dec = bc1.decode(blocks, pw, ph)[:h, :w]
-                    mpix = w * h / 1e6
-                    rows.append(Row(enc, n, w, h, bc1.psnr_rgb(img, dec),
-                                    gpu_psnr(binary, blocks, pw, ph, img, tmp) if gpu else None,
-                                    mpix / cpus[0], mpix / walls[0], mpix / statistics.median(walls),
-                                    mpix / all_walls[0], mpix / statistics.median(all_walls), how, workers))
-                    if n == maps_photo:
-                        decodes_for_maps[enc] = dec
-                    bar.update()
-        bar.close()
+    encoders = encoder_names(levels)
+    runs = [(enc, n) for enc in encoders for n in names]
+    tasks = [cluster.Task("py_harness.families.compression.chart:crops_task", {"mode": mode, "level": level},
+                          label=f"compression crop set {mode} vs rgbcx {level}") for mode, level in crop_pairs]
+    tasks += [cluster.Task("py_harness.families.compression.chart:encoder_task",
+                           {"encoder": enc, "photo": n, "min_time": min_time, "gpu": gpu, "keep_decode": n == maps_photo},
+                           label=f"compression {enc} {n}") for enc, n in runs]
+    ex = executor or cluster.LocalExecutor(renderer)
+    try:
+        values = cluster.run_placed(ex, tasks, out, desc="compression chart", store=executor is not None)
+    finally:
+        if executor is None:
+            ex.close()
+    crops, got = values[:len(crop_pairs)], values[len(crop_pairs):]
+    rows: list[Row] = [row for row, _ in got]
+    decodes_for_maps = {enc: dec for (enc, _), (_, dec) in zip(runs, got) if dec is not None}
 
     summaries = []
     for enc in encoders:
@@ -443,14 +458,13 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
         for r in rows:
             wr.writerow(asdict(r))
     machine = {"cpus": workers, "load_average_before": load_before, "load_average_after": os.getloadavg()}
-    crops = compare_on_crops(binary, crop_pairs) if crop_pairs else []
     (out / "compression.json").write_text(json.dumps(
         {"photos": names, "machine": machine, "summary": [asdict(s) for s in summaries], "runs": [asdict(r) for r in rows],
          "crop_set": {"photos": COLOUR_PHOTOS, "size": CROP, "comparisons": [asdict(c) for c in crops]}}, indent=2))
     draw_chart(summaries, out / "compression.png",
                f"BC1 encoders on {len(names)} photos ({', '.join(names)}): quality against speed, {workers} cores")
-    if maps_photo in photos and decodes_for_maps:
-        draw_error_maps(photos[maps_photo], decodes_for_maps, out / "compression_error_maps.png")
+    if decodes_for_maps:
+        draw_error_maps(load_photos([maps_photo])[maps_photo], decodes_for_maps, out / "compression_error_maps.png")
     return summaries, crops
 
 

@@ -143,3 +143,8 @@ def run(encoders: list[str] = ENCODERS) -> dict:
             out[sweep] = {"x": list(xs), "curves": curves, "label": label,
                           "fails": {e: [v > FAIL_RMSE for v in c] for e, c in curves.items()}}
     return out
+
+
+def sweep_task(ctx) -> dict:
+    """:func:`run` as a task of the cluster."""
+    return run()

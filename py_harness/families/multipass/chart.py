@@ -34,7 +34,6 @@ import statistics
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ...core import metrics
 from ...core.charts import figure_note, pyplot
@@ -66,146 +65,196 @@ def _measure(renderer: Renderer, scene: dict, work: Path, name: str, frames: int
     return runs[0].linear, _pass_ms([r.stats for r in runs]), runs[0].stats
 
 
-def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: Renderer | None = None) -> dict:
-    out.mkdir(parents=True, exist_ok=True)
-    work = out / ".work"
-    frames = frames or (2 if quick else 5)
-    repeats = 1 if quick else 3
-    sizes = [(64, 48), (128, 96)] if quick else [(96, 72), (192, 144), (384, 288)]
-    elevations = [1.2, 0.3] if quick else [2.5, 1.2, 0.6, 0.3, 0.12]
-    subdivisions = [1, 4] if quick else [1, 2, 4, 16]
+def settings(quick: bool, frames: int | None = None) -> dict:
+    """The chart's sweeps and repeats (``--quick``: fewer points, smaller images)."""
+    return {"frames": frames or (2 if quick else 5), "repeats": 1 if quick else 3,
+            "sizes": [(64, 48), (128, 96)] if quick else [(96, 72), (192, 144), (384, 288)],
+            "elevations": [1.2, 0.3] if quick else [2.5, 1.2, 0.6, 0.3, 0.12],
+            "subdivisions": [1, 4] if quick else [1, 2, 4, 16],
+            "cube_sizes": [16, 64] if quick else [16, 32, 64, 128, 256],
+            "angles": [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90],
+            "sphere_pixels": [64, 32] if quick else [256, 128, 64, 32, 16]}
+
+
+# The chart's parts, in its order: each is one task (``part_task``) per point of its sweep, which
+# renders on the worker's renderer and returns its rows and its images for the sheet.
+PARTS = ("mirror", "light map", "tessellation", "environment", "environment mips", "cube seams", "impostor", "blend",
+         "light maps")
+
+
+def plan(quick: bool, frames: int | None = None, parts=None) -> list[tuple[str, object]]:
+    """The chart's tasks as (part, point), in the chart's order; ``parts``: only these (:data:`PARTS`)."""
+    s = settings(quick, frames)
+    points = {"mirror": [("size", v) for v in s["sizes"]] + [("elevation", v) for v in s["elevations"]],
+              "light map": list(s["sizes"]), "tessellation": [None], "environment": list(s["cube_sizes"]),
+              "environment mips": list(s["sphere_pixels"]), "cube seams": [None], "impostor": list(s["angles"]),
+              "blend": [None], "light maps": [None]}
+    unknown = set(parts or ()) - set(PARTS)
+    if unknown:
+        raise ValueError(f"no such part of the multipass chart: {', '.join(sorted(unknown))} (parts: {', '.join(PARTS)})")
+    return [(part, p) for part in PARTS if not parts or part in parts for p in points[part]]
+
+
+def part_task(ctx, *, part: str, point, quick: bool, frames: int | None = None) -> tuple[list[dict], list]:
+    """One point of one part of the chart, on the worker's renderer: (its rows, its images)."""
+    s = settings(quick, frames)
+    frames, repeats, sizes = s["frames"], s["repeats"], s["sizes"]
+    renderer = ctx.renderer
+    work = ctx.out / ".work"
     rows: list[dict] = []
     images: list[tuple[str, np.ndarray]] = []
-    own = renderer is None  # the report passes its one service; the command makes its own
-    renderer = renderer or Renderer()
-    vocab = renderer.info()["vocabulary"]
-    cube_sizes = [16, 64] if quick else [16, 32, 64, 128, 256]
-    angles = [0, 40] if quick else [0, 5, 10, 20, 40, 60, 90]
-    sphere_pixels = [64, 32] if quick else [256, 128, 64, 32, 16]
-    total = (2 * (len(sizes) + len(elevations)) + 2 * len(sizes) + len(subdivisions) + 1 + 2 * len(cube_sizes)
-             + (2 * len(cm.METHODS) + 2) * len(sphere_pixels) + 1 + 2 * len(angles) + light_maps.count(quick))
+    if part == "mirror":
+        kind, v = point
+        v = tuple(v) if kind == "size" else v
+        imgs = {}
+        for method in ("stencil", "render_to_texture"):
+            w, h = v if kind == "size" else sizes[0]
+            sc = mp.mirror_scene(method, w, h)
+            if kind == "elevation":
+                sc["camera"]["eye"][1] = v
+            lin, ms, st = _measure(renderer, sc, work, f"mirror_{method}", frames, repeats)
+            imgs[method] = lin
+            rows.append({"family": "mirror", "method": method, "sweep": kind, "value": v if kind == "elevation" else f"{v[0]}x{v[1]}",
+                         "pixels": sc["output"]["width"] * sc["output"]["height"], "gpu_ms": sum(ms.values()), "passes": json.dumps(ms),
+                         "target_bytes": _target_bytes(st), "total_bytes": st["total_bytes"], "shader_variants": len(st["shader_variants"])})
+        flip = metrics.flip(metrics.linear_to_srgb8(imgs["stencil"]), metrics.linear_to_srgb8(imgs["render_to_texture"]))[1]
+        rows[-1]["flip_vs_other"] = rows[-2]["flip_vs_other"] = flip
+        if kind == "size" and v == tuple(sizes[0]):
+            images += [("mirror: stencil", metrics.linear_to_srgb8(imgs["stencil"])), ("mirror: render to texture", metrics.linear_to_srgb8(imgs["render_to_texture"]))]
+    elif part == "light map":  # multitexture against multipass
+        w, h = point
+        multi, passes = mp.light_map_scenes(w, h)
+        got = {}
+        for method, sc in (("multitexture", multi), ("multipass", passes)):
+            lin, ms, st = _measure(renderer, sc, work, method, frames, repeats)
+            got[method] = lin
+            rows.append({"family": "light map", "method": method, "sweep": "size", "value": f"{w}x{h}", "pixels": w * h,
+                         "gpu_ms": sum(ms.values()), "passes": json.dumps(ms), "target_bytes": _target_bytes(st), "total_bytes": st["total_bytes"]})
+        a, b = metrics.linear_to_srgb8(got["multitexture"]), metrics.linear_to_srgb8(got["multipass"])
+        rows[-1]["max_levels"] = rows[-2]["max_levels"] = int(np.max(np.abs(a.astype(int) - b.astype(int))))
+        rows[-1]["flip_vs_other"] = rows[-2]["flip_vs_other"] = metrics.flip(a, b)[1]
+        if (w, h) == tuple(sizes[0]):
+            images += [("light map: multitexture", a), ("light map: multipass", b)]
+    elif part == "tessellation":  # the emulation's failure region: the second pass's surface tessellated otherwise
+        multi, _ = mp.light_map_scenes(*sizes[0])
+        ref = metrics.linear_to_srgb8(render_timed(renderer, multi, base_dir=work, workdir=work, name="ref", frames=1, keep_png=False).linear)
+        for n in s["subdivisions"]:
+            _, passes = mp.light_map_scenes(*sizes[0])
+            passes["objects"][1]["mesh"] = {"plane": {"size": [2.0, 2.0], "subdivisions": n}}
+            lin = render_timed(renderer, passes, base_dir=work, workdir=work, name="tess", frames=1, keep_png=False).linear
+            img = metrics.linear_to_srgb8(lin)
+            rows.append({"family": "light map", "method": "multipass", "sweep": "second pass subdivisions", "value": n,
+                         "max_levels": int(np.max(np.abs(img.astype(int) - ref.astype(int)))), "flip_vs_other": metrics.flip(ref, img)[1],
+                         "wrong_pixels": float(np.mean(np.any(np.abs(img.astype(int) - ref.astype(int)) > 1, axis=-1)))})
+            if n == s["subdivisions"][-1]:
+                images.append((f"multipass, 2nd pass {n}x{n} quads", img))
+    elif part == "environment":  # six passes a frame against six images, by cube size
+        n = point
+        expected, mask = mp.expected_environment(64, 64)
+        for source in ("dynamic", "static"):
+            lin, ms, st = _measure(renderer, mp.environment_scene(source, size=n), work, f"env_{source}", frames, repeats)
+            err = np.abs(lin[..., :3] - expected)[mask]
+            rows.append({"family": "environment", "method": source, "sweep": "cube size", "value": n, "gpu_ms": sum(ms.values()),
+                         "passes": json.dumps(ms), "total_bytes": st["total_bytes"], "wrong_pixels": float(np.mean(err.max(-1) > 0.1)),
+                         "max_error": float(err.max())})
+            if n == s["cube_sizes"][-1] and source == "dynamic":
+                images.append(("environment map (dynamic)", metrics.linear_to_srgb8(lin)))
+    elif part == "environment mips":  # the mirror sphere minified until level 0 aliases
+        px = point
+        work.mkdir(parents=True, exist_ok=True)
+        faces = cm.write_checker_faces(work)
+        truth, mask = cm.ground_truth(px, k=8 if quick else 16)
+        for method, sc in [*((m, cm.sphere_scene(m, px)) for m in cm.METHODS),
+                           *((f"dynamic {m}", cm.dynamic_sphere_scene(m, px)) for m in ("level 0", "trilinear")),
+                           *((f"reflection map {m}", cm.reflection_map_scene(m, px, faces)) for m in cm.METHODS)]:
+            lin, ms, st = _measure(renderer, sc, work, "env_mips", frames, repeats)
+            rows.append({"family": "environment mips", "method": method, "sweep": "sphere pixels", "value": px,
+                         "texels_per_pixel": cm.texels_per_pixel(px), "rmse": cm.rmse(lin, truth, mask), "gpu_ms": sum(ms.values()),
+                         "mipgen_wall_ms": sum(m.get("wall_ms", 0.0) for m in st.get("mip_generation", [])), "total_bytes": st["total_bytes"]})
+            if px == s["sphere_pixels"][-2]:
+                images.append((f"cube {method}, {px}² px", metrics.linear_to_srgb8(lin)))
+    elif part == "cube seams":
+        seam = render_timed(renderer, cm.seam_scene(), base_dir=work, workdir=work, name="seam", frames=1, keep_png=False).linear
+        rows.append({"family": "cube seams", "method": "level 0", "sweep": "face edges", "value": 4, **cm.seam_mixing(seam, 256)})
+        images.append(("cube seams: 4² single-colour faces", metrics.linear_to_srgb8(seam)))
+    elif part == "impostor":  # captured at angle 0, seen from further and further round
+        a = point
+        real, ms_real, _ = _measure(renderer, mp.impostor_scene(a, impostor=False), work, "real", frames, repeats)
+        imp, ms_imp, st = _measure(renderer, mp.impostor_scene(a), work, "impostor", frames, repeats)
+        rows.append({"family": "impostor", "method": "impostor", "sweep": "angle", "value": a, "flip_vs_other": metrics.flip(metrics.linear_to_srgb8(real), metrics.linear_to_srgb8(imp))[1],
+                     "gpu_ms": sum(ms_imp.values()), "passes": json.dumps(ms_imp), "real_gpu_ms": sum(ms_real.values()), "total_bytes": st["total_bytes"]})
+        if a == s["angles"][-1]:
+            images += [(f"real object at {a}°", metrics.linear_to_srgb8(real)), (f"impostor at {a}°", metrics.linear_to_srgb8(imp))]
+    elif part == "blend":
+        vocab = renderer.info()["vocabulary"]
+        cases = mp.blend_cases(vocab["blend_operation"], vocab["blend_factor"])
+        sc, centres = mp.blend_scene(cases)
+        lin = render_timed(renderer, sc, base_dir=work, workdir=work, name="blend", frames=1, keep_png=False).linear
+        for op in vocab["blend_operation"]:
+            errs = [float(np.max(np.abs(lin[y, x] - mp.expected_blend(c, a)))) for (c, a), (y, x) in zip(cases, centres) if c["operation"] == op]
+            rows.append({"family": "blend", "method": op, "sweep": "equations", "value": len(errs), "max_error": max(errs)})
+    elif part == "light maps":  # tiled × light map against one premultiplied texture
+        lm_rows, lm_images, lm_settings = light_maps.run(renderer, work, quick=quick, frames=frames)
+        return lm_rows, [lm_images, lm_settings]
+    else:
+        raise ValueError(f"no such part of the multipass chart: {part}")
+    return rows, images
+
+
+def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: Renderer | None = None, executor=None,
+        parts=None) -> dict:
+    """The chart; each point of each part one task (:func:`part_task`): on ``executor``'s workers if
+    given, else in this process through ``renderer`` (the report's) or a fresh one. ``parts``: only
+    these (:data:`PARTS`): their tables and sheets, without the figure of every part (the light-map
+    comparison's files only with ``light maps``)."""
+    from ...core import cluster
+
+    out.mkdir(parents=True, exist_ok=True)
+    frames = settings(quick, frames)["frames"]
+    repeats = settings(quick)["repeats"]
+    todo = plan(quick, frames, parts)
+    tasks = [cluster.Task("py_harness.families.multipass.chart:part_task",
+                          {"part": part, "point": point, "quick": quick, "frames": frames},
+                          label=f"multipass {part}" + ("" if point is None else f" {point}")) for part, point in todo]
+    ex = executor or cluster.LocalExecutor(renderer)
+    rows: list[dict] = []
+    images: list = []
+    lm = None
     try:
-        with tqdm(total=total, desc="chart multipass", unit="render") as bar:
-            # Mirrors.
-            for kind, values in (("size", sizes), ("elevation", elevations)):
-                for v in values:
-                    imgs = {}
-                    for method in ("stencil", "render_to_texture"):
-                        w, h = v if kind == "size" else sizes[0]
-                        sc = mp.mirror_scene(method, w, h)
-                        if kind == "elevation":
-                            sc["camera"]["eye"][1] = v
-                        lin, ms, st = _measure(renderer, sc, work, f"mirror_{method}", frames, repeats)
-                        imgs[method] = lin
-                        rows.append({"family": "mirror", "method": method, "sweep": kind, "value": v if kind == "elevation" else f"{v[0]}x{v[1]}",
-                                     "pixels": sc["output"]["width"] * sc["output"]["height"], "gpu_ms": sum(ms.values()), "passes": json.dumps(ms),
-                                     "target_bytes": _target_bytes(st), "total_bytes": st["total_bytes"], "shader_variants": len(st["shader_variants"])})
-                        bar.update()
-                    flip = metrics.flip(metrics.linear_to_srgb8(imgs["stencil"]), metrics.linear_to_srgb8(imgs["render_to_texture"]))[1]
-                    rows[-1]["flip_vs_other"] = rows[-2]["flip_vs_other"] = flip
-                    if kind == "size" and v == sizes[0]:
-                        images += [("mirror: stencil", metrics.linear_to_srgb8(imgs["stencil"])), ("mirror: render to texture", metrics.linear_to_srgb8(imgs["render_to_texture"]))]
-            # Multitexture against multipass.
-            for w, h in sizes:
-                multi, passes = mp.light_map_scenes(w, h)
-                got = {}
-                for method, sc in (("multitexture", multi), ("multipass", passes)):
-                    lin, ms, st = _measure(renderer, sc, work, method, frames, repeats)
-                    got[method] = lin
-                    rows.append({"family": "light map", "method": method, "sweep": "size", "value": f"{w}x{h}", "pixels": w * h,
-                                 "gpu_ms": sum(ms.values()), "passes": json.dumps(ms), "target_bytes": _target_bytes(st), "total_bytes": st["total_bytes"]})
-                    bar.update()
-                a, b = metrics.linear_to_srgb8(got["multitexture"]), metrics.linear_to_srgb8(got["multipass"])
-                rows[-1]["max_levels"] = rows[-2]["max_levels"] = int(np.max(np.abs(a.astype(int) - b.astype(int))))
-                rows[-1]["flip_vs_other"] = rows[-2]["flip_vs_other"] = metrics.flip(a, b)[1]
-                if (w, h) == sizes[0]:
-                    images += [("light map: multitexture", a), ("light map: multipass", b)]
-            # The emulation's failure region: the second pass's surface tessellated otherwise.
-            multi, _ = mp.light_map_scenes(*sizes[0])
-            ref = metrics.linear_to_srgb8(render_timed(renderer, multi, base_dir=work, workdir=work, name="ref", frames=1, keep_png=False).linear)
-            for n in subdivisions:
-                _, passes = mp.light_map_scenes(*sizes[0])
-                passes["objects"][1]["mesh"] = {"plane": {"size": [2.0, 2.0], "subdivisions": n}}
-                lin = render_timed(renderer, passes, base_dir=work, workdir=work, name="tess", frames=1, keep_png=False).linear
-                img = metrics.linear_to_srgb8(lin)
-                rows.append({"family": "light map", "method": "multipass", "sweep": "second pass subdivisions", "value": n,
-                             "max_levels": int(np.max(np.abs(img.astype(int) - ref.astype(int)))), "flip_vs_other": metrics.flip(ref, img)[1],
-                             "wrong_pixels": float(np.mean(np.any(np.abs(img.astype(int) - ref.astype(int)) > 1, axis=-1)))})
-                if n == subdivisions[-1]:
-                    images.append((f"multipass, 2nd pass {n}x{n} quads", img))
-                bar.update()
-            # Environment maps: six passes a frame against six images, by cube size.
-            expected, mask = mp.expected_environment(64, 64)
-            for n in cube_sizes:
-                for source in ("dynamic", "static"):
-                    lin, ms, st = _measure(renderer, mp.environment_scene(source, size=n), work, f"env_{source}", frames, repeats)
-                    err = np.abs(lin[..., :3] - expected)[mask]
-                    rows.append({"family": "environment", "method": source, "sweep": "cube size", "value": n, "gpu_ms": sum(ms.values()),
-                                 "passes": json.dumps(ms), "total_bytes": st["total_bytes"], "wrong_pixels": float(np.mean(err.max(-1) > 0.1)),
-                                 "max_error": float(err.max())})
-                    if n == cube_sizes[-1] and source == "dynamic":
-                        images.append(("environment map (dynamic)", metrics.linear_to_srgb8(lin)))
-                    bar.update()
-            # Cube mips: the mirror sphere minified until level 0 aliases.
-            work.mkdir(parents=True, exist_ok=True)
-            faces = cm.write_checker_faces(work)
-            for px in sphere_pixels:
-                truth, mask = cm.ground_truth(px, k=8 if quick else 16)
-                for method, sc in [*((m, cm.sphere_scene(m, px)) for m in cm.METHODS),
-                                   *((f"dynamic {m}", cm.dynamic_sphere_scene(m, px)) for m in ("level 0", "trilinear")),
-                                   *((f"reflection map {m}", cm.reflection_map_scene(m, px, faces)) for m in cm.METHODS)]:
-                    lin, ms, st = _measure(renderer, sc, work, "env_mips", frames, repeats)
-                    rows.append({"family": "environment mips", "method": method, "sweep": "sphere pixels", "value": px,
-                                 "texels_per_pixel": cm.texels_per_pixel(px), "rmse": cm.rmse(lin, truth, mask), "gpu_ms": sum(ms.values()),
-                                 "mipgen_wall_ms": sum(m.get("wall_ms", 0.0) for m in st.get("mip_generation", [])), "total_bytes": st["total_bytes"]})
-                    if px == sphere_pixels[-2]:
-                        images.append((f"cube {method}, {px}² px", metrics.linear_to_srgb8(lin)))
-                    bar.update()
-            seam = render_timed(renderer, cm.seam_scene(), base_dir=work, workdir=work, name="seam", frames=1, keep_png=False).linear
-            rows.append({"family": "cube seams", "method": "level 0", "sweep": "face edges", "value": 4, **cm.seam_mixing(seam, 256)})
-            images.append(("cube seams: 4² single-colour faces", metrics.linear_to_srgb8(seam)))
-            bar.update()
-            # Impostors: captured at angle 0, seen from further and further round.
-            for a in angles:
-                real, ms_real, _ = _measure(renderer, mp.impostor_scene(a, impostor=False), work, "real", frames, repeats)
-                bar.update()
-                imp, ms_imp, st = _measure(renderer, mp.impostor_scene(a), work, "impostor", frames, repeats)
-                bar.update()
-                rows.append({"family": "impostor", "method": "impostor", "sweep": "angle", "value": a, "flip_vs_other": metrics.flip(metrics.linear_to_srgb8(real), metrics.linear_to_srgb8(imp))[1],
-                             "gpu_ms": sum(ms_imp.values()), "passes": json.dumps(ms_imp), "real_gpu_ms": sum(ms_real.values()), "total_bytes": st["total_bytes"]})
-                if a == angles[-1]:
-                    images += [(f"real object at {a}°", metrics.linear_to_srgb8(real)), (f"impostor at {a}°", metrics.linear_to_srgb8(imp))]
-            # Blending.
-            cases = mp.blend_cases(vocab["blend_operation"], vocab["blend_factor"])
-            sc, centres = mp.blend_scene(cases)
-            lin = render_timed(renderer, sc, base_dir=work, workdir=work, name="blend", frames=1, keep_png=False).linear
-            for op in vocab["blend_operation"]:
-                errs = [float(np.max(np.abs(lin[y, x] - mp.expected_blend(c, a)))) for (c, a), (y, x) in zip(cases, centres) if c["operation"] == op]
-                rows.append({"family": "blend", "method": op, "sweep": "equations", "value": len(errs), "max_error": max(errs)})
-            bar.update()
-            # Tiled × light map against one premultiplied texture.
-            lm_rows, lm_images, lm_settings = light_maps.run(renderer, work, quick=quick, frames=frames, bar=bar)
-            rows += lm_rows
+        name = renderer_name(ex)
+        for (part, _), (got_rows, got_images) in zip(todo, cluster.run_placed(ex, tasks, out, desc="chart multipass",
+                                                                            store=executor is not None)):
+            if part == "light maps":
+                lm = (got_rows, *got_images)
+                rows += got_rows
+            else:
+                rows += got_rows
+                images += got_images
     finally:
-        if own:
-            renderer.close()
-    summary = {"renderer": renderer_name(renderer), "frames": frames, "repeats": repeats, "rows": rows}
-    _write(out, rows, summary, images)
-    lm_summary = {"renderer": summary["renderer"], "frames": frames, **lm_settings, "rows": lm_rows}
-    write_results(out, "light_maps", lm_summary, lm_rows)
-    light_maps.plot(out, lm_rows, f"reference: the tiled texture × a {lm_settings['reference_light_map']}² light map, drawn 4× larger and box-filtered; "
-                         f"{summary['renderer']}; {frames} frames per point; texture bytes from the stats.")
-    h = min(i.shape[0] for _, i in lm_images)
-    side_by_side(lm_images, out / "light_maps_images.png", crop=(h // 3, lm_images[0][1].shape[1] // 2, min(64, h // 2)), magnify=3, cols=3)
+        if executor is None:
+            ex.close()
+    summary = {"renderer": name, "frames": frames, "repeats": repeats, "rows": rows}
+    _write(out, rows, summary, images, figure=not parts)
+    if lm is not None:
+        lm_rows, lm_images, lm_settings = lm
+        lm_summary = {"renderer": summary["renderer"], "frames": frames, **lm_settings, "rows": lm_rows}
+        write_results(out, "light_maps", lm_summary, lm_rows)
+        light_maps.plot(out, lm_rows, f"reference: the tiled texture × a {lm_settings['reference_light_map']}² light map, drawn 4× larger and box-filtered; "
+                                      f"{summary['renderer']}; {frames} frames per point; texture bytes from the stats.")
+        h = min(i.shape[0] for _, i in lm_images)
+        side_by_side(lm_images, out / "light_maps_images.png", crop=(h // 3, lm_images[0][1].shape[1] // 2, min(64, h // 2)), magnify=3, cols=3)
     return summary
 
 
-def _write(out: Path, rows: list[dict], summary: dict, images) -> None:
+def _write(out: Path, rows: list[dict], summary: dict, images, *, figure: bool = True) -> None:
+    """The tables, the sheet of images and (``figure``: a run of every part) the figure."""
     first = ["family", "method", "sweep", "value"]
     write_results(out, "multipass", summary, rows, first + sorted({k for r in rows for k in r} - set(first)))
     if images:
         h = min(i.shape[0] for _, i in images)
         side_by_side(images, out / "multipass_images.png", crop=(h // 4, 0, min(48, h // 2)), magnify=3, cols=4)
+    if not figure:
+        return
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(17, 9), dpi=100)
     colours = {"stencil": "#1f77b4", "render_to_texture": "#ff7f0e", "multitexture": "#2ca02c", "multipass": "#d62728"}

@@ -90,4 +90,4 @@ SPEC = PageSpec(
         Every equation is rendered on known colours and compared with a NumPy evaluation; the error is the f16
         target's rounding.""",
     scenes=("blending",), chart="multipass",
-    measure=measure_blending, baseline="opaque (no blending)")
+    measure=measure_blending, baseline="opaque (no blending)", splits=True)

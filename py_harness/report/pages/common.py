@@ -240,7 +240,8 @@ def analytic_sweep(page: Page, *, key: str, values, scene_of, measure, threshold
 def multipass_chart(page: Page) -> tuple[list[dict], Path]:
     """``chart multipass`` through the report's service, run once for the three pages that show
     it (multitexturing, multipass, blending): (its rows, its folder)."""
-    summary, out = page.shared_run("multipass", lambda d: mp_chart.run(d, quick=page.quick, renderer=page.renderer))
+    summary, out = page.shared_run("multipass", lambda d: mp_chart.run(d, quick=page.quick, renderer=page.renderer,
+                                                                       executor=page.ctx.executor))
     return summary["rows"], out
 
 

@@ -3,6 +3,7 @@ quicktex."""
 
 from __future__ import annotations
 
+from ...core.cluster import Task
 from ...core.results import write_csv
 from ...families.compression import chart as cc
 from ...families.compression import sweep as cs
@@ -16,7 +17,8 @@ def measure_compression(page: Page) -> None:
     names = ["astronaut", "coffee"] if page.quick else cc.PHOTOS
     levels = [0, 10] if page.quick else cc.QUICKTEX_LEVELS
     pairs = [p for p in cc.CROP_PAIRS if p[0] == "fast"] if page.quick else cc.CROP_PAIRS
-    summaries, crops = cc.run(out, names, 0.05 if page.quick else 0.3, levels, gpu=True, crop_pairs=pairs)
+    summaries, crops = cc.run(out, names, 0.05 if page.quick else 0.3, levels, gpu=True, crop_pairs=pairs,
+                              executor=page.ctx.executor, renderer=page.renderer)
     page.heading("BC1 encoders: quality against speed")
     page.figure(out / "compression.png", "PSNR of the specification's decode against encode speed (one thread; "
                                          "hollow: all cores), Pareto front dashed")
@@ -36,7 +38,7 @@ def measure_compression(page: Page) -> None:
         page.add_headline(s.encoder, s.mean_psnr_spec_db, f"PSNR dB vs the photo (higher is better), mean of {len(names)}",
                           1.0 / s.median_one_thread_cpu_mpix_s, "s/MPix, one thread")
     page.heading("failure sweep: blocks that leave the one line of colours BC1 can store")
-    sweep = cs.run()
+    sweep, = page.run_tasks([Task("py_harness.families.compression.sweep:sweep_task", {}, label="compression sweep")])
     folder = page.dir / "sweep"
     folder.mkdir(parents=True, exist_ok=True)
     for name, (xs, _, label) in cs.SWEEPS.items():
@@ -60,4 +62,4 @@ SPEC = PageSpec(
         The chart sets footprint's two encoders against etcpak and quicktex (a port of rgbcx) on real photos;
         the error maps show blocks whose texels do not lie near one line in colour space. The rendered scene samples
         the same photo uncompressed and through both encoders, and the GPU decodes the blocks itself.""",
-    scenes=("compression",), measure=measure_compression, baseline="etcpak")
+    scenes=("compression",), measure=measure_compression, baseline="etcpak", splits=True)

@@ -131,4 +131,4 @@ SPEC = PageSpec(
         map has one (the analytic cube lookup of a sphere in a coloured box), the impostor is measured against the
         real object.""",
     scenes=("multipass/mirror_*.json", "multipass/environment_*.json", "multipass/impostor.json"),
-    chart="multipass", measure=measure_multipass)
+    chart="multipass", measure=measure_multipass, splits=True)

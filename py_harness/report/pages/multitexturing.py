@@ -179,4 +179,4 @@ SPEC = PageSpec(
         N paths per texel, and, read between texels, blur where the atlas is too coarse. Both are measured below,
         the second against the exact light of a point light.""",
     scenes=("multitexturing",), chart="multipass",
-    measure=measure_multitexturing, baseline="multitexture (1 pass)")
+    measure=measure_multitexturing, baseline="multitexture (1 pass)", splits=True)

@@ -55,7 +55,7 @@ def measure_projection(page: Page) -> None:
     × filter, and the sweeps with their failure regions marked), and the reverse-projection
     remedies, timed."""
     out = page.dir / "chart"
-    summary = projection.run(out, quick=page.quick, renderer=page.renderer)
+    summary = projection.run(out, quick=page.quick, renderer=page.renderer, executor=page.ctx.executor)
     rows = summary["rows"]
     page.heading("shadow maps against the exact hard shadow")
     page.figure(out / "projection.png", "chart projection: error against time by resolution × filter, and the sweeps")
@@ -124,4 +124,4 @@ SPEC = PageSpec(
         depth maps, one per cube face.""",
     scenes=("projection/doom3_projector.json", "projection/reverse_projection*.json",
             "projection/shadow_*.json", "projection/point_light_room.json"), chart="projection",
-    measure=measure_projection)
+    measure=measure_projection, splits=True)

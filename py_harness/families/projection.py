@@ -176,8 +176,8 @@ def job_task(ctx, *, family: str, kw: dict, label: dict, frames: int) -> dict:
         _WARM.add(id(r))
     light = tuple(kw.get("light", LIGHT))
     kind = kw.get("kind", "directional")
-    args = {k: (tuple(v) if k == "light" else v) for k, v in kw.items() if k != "kind"}
-    sc = point_shadow_scene(**args) if kind == "point" else shadow_scene(**args)
+    args = {k: (tuple(v) if k == "light" else v) for k, v in kw.items()}
+    sc = point_shadow_scene(**{k: v for k, v in args.items() if k != "kind"}) if kind == "point" else shadow_scene(**args)
     lin, main_ms, shadow_ms, stats = _timed(r, sc, frames, work)
     lit, *_ = _timed(r, unshadowed(sc), 1, work)
     m = measure(lin, lit[..., 0], light, kind)

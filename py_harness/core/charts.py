@@ -3,6 +3,8 @@ curves with the failure regions marked."""
 
 from __future__ import annotations
 
+import functools
+import threading
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -23,8 +25,24 @@ def figure_note(fig, note: str | None, width: int = 165) -> float:
     return min(0.3, 0.012 + 0.022 * lines)
 
 
+_FIGURES = threading.RLock()
+
+
+def draws(fn):
+    """A function that draws with matplotlib, one such call at a time in a process: matplotlib is
+    not thread-safe (pyplot's state and its text parser are shared), and the report on a cluster
+    builds pages in threads of the driver (two figures drawn at once failed in its tick labels)."""
+
+    @functools.wraps(fn)
+    def drawing(*args, **kwargs):
+        with _FIGURES:
+            return fn(*args, **kwargs)
+
+    return drawing
+
+
 def pyplot():
-    """matplotlib's pyplot on the Agg (file-only) backend."""
+    """matplotlib's pyplot on the Agg (file-only) backend (a function that uses it is :func:`draws`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -72,6 +90,7 @@ def _label_points(ax, fig, items, *, xlog: bool) -> None:
                     arrowprops=dict(arrowstyle="-", lw=0.4, color="#888") if dy < -8 else None)
 
 
+@draws
 def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: str = "time_ms",
                   time_label: str = "time per frame (ms, log scale)", err_key: str = "flip",
                   note: str | None = None, families: Mapping[str, str] | None = None) -> list[str]:
@@ -106,6 +125,7 @@ def error_vs_time(rows: Sequence[Mapping], path: Path, *, title: str, time_key: 
     return [rows[i]["label"] for i in front]
 
 
+@draws
 def error_curves(x: Sequence[float], curves: Mapping[str, Sequence[float]], path: Path, *, title: str,
                  xlabel: str, ylabel: str, threshold: float | None = None, fail: Mapping[str, Sequence[bool]] | None = None,
                  xlog: bool = False, ylog: bool = False, note: str | None = None, families: Mapping[str, str] | None = None) -> None:

@@ -41,6 +41,10 @@ from .renderer import Renderer, RenderError, RenderResult
 
 # how many times a task is tried again when its worker dies under it (kill -9, out of memory)
 WORKER_RETRIES = 3
+# short tasks go to a worker in bundles of about this many seconds (at most MAX_BUNDLE tasks)
+BUNDLE_S = 0.05
+MAX_BUNDLE = 32
+QUEUED_PER_ACTOR = 2  # calls given to an actor at once, of all maps (one runs, one waits)
 
 
 @dataclass(frozen=True)
@@ -434,11 +438,19 @@ class RayExecutor(Executor):
         # QUEUED tasks of all maps, at most ``depth`` of this one's; a free place goes to the map
         # of the lowest ``priority`` that wants it (the report's long page tasks before the short
         # renders, which then fill the rest).
+        #
+        # Short tasks go to an actor in bundles (one call, several tasks run one after the
+        # other): Ray's cost per call, most of it the driver's, would otherwise be a large share
+        # of a task of a few milliseconds, and the driver shares the cores with the workers. A
+        # bundle is as many tasks as make about BUNDLE_S seconds by this map's mean task time so
+        # far (one task until one is back); a bundle whose worker died is run again one task a
+        # call, so that a task that kills its worker fails alone.
         ray = self.ray
-        inflight: dict[Any, tuple[int, int]] = {}  # ref -> (sequence number, actor index)
+        inflight: dict[Any, tuple[list[int], int]] = {}  # ref -> (the bundle's sequence numbers, actor index)
         done: dict[int, tuple[Task, Outcome]] = {}
         tasks: dict[int, Task] = {}
-        queue: collections.deque = collections.deque()  # (seq, task) waiting for a free actor
+        queue: collections.deque = collections.deque()  # (seq, task, may bundle) waiting for a free actor
+        mean_s: float | None = None  # this map's mean task time so far
         me = object()
         own = [0] * len(self.actors)
         with self._lock:
@@ -449,7 +461,8 @@ class RayExecutor(Executor):
         exhausted = False
         try:
             while True:
-                while not exhausted and seq - nxt < self.window:
+                bundle = 1 if not mean_s else max(1, min(MAX_BUNDLE, int(BUNDLE_S / mean_s)))
+                while not exhausted and seq - nxt < self.window * bundle:
                     try:
                         task, got = next(items)
                     except StopIteration:
@@ -459,7 +472,7 @@ class RayExecutor(Executor):
                     if got is not None:
                         done[seq] = (task, got)
                     else:
-                        queue.append((seq, task))
+                        queue.append((seq, task, True))
                     seq += 1
                 with self._lock:
                     while queue:
@@ -467,9 +480,20 @@ class RayExecutor(Executor):
                         if not free:
                             break
                         i = min(free, key=lambda j: self._load[j])
-                        s, task = queue.popleft()
-                        ref = self.actors[i].run.remote(task, self._blob_refs(task, blobs), blobs.names)
-                        inflight[ref] = (s, i)
+                        # a bundle leaves the queue's rest to the other places, so that the last
+                        # tasks of a map are not all on one worker
+                        n = max(1, min(bundle, len(queue) // (QUEUED_PER_ACTOR * len(self.actors)) or 1))
+                        group = [queue.popleft()]
+                        while len(group) < n and queue and queue[0][2] and group[0][2]:
+                            group.append(queue.popleft())
+                        refs = {}
+                        for _, task, _ in group:
+                            refs.update(self._blob_refs(task, blobs))
+                        if len(group) == 1:
+                            ref = self.actors[i].run.remote(group[0][1], refs, blobs.names)
+                        else:
+                            ref = self.actors[i].run_many.remote([t for _, t, _ in group], refs, blobs.names)
+                        inflight[ref] = ([s for s, _, _ in group], i)
                         self._load[i] += 1
                         own[i] += 1
                 while nxt in done:
@@ -486,21 +510,28 @@ class RayExecutor(Executor):
                 # by another map does not end this wait)
                 ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.05 if queue else None)
                 for ref in ready:
-                    s, i = inflight.pop(ref)
+                    seqs, i = inflight.pop(ref)
                     self._release(i, own)
                     try:
                         got = ray.get(ref)
                     except (ray.exceptions.RayActorError, ray.exceptions.WorkerCrashedError) as e:
-                        got = Outcome(tasks[s], error=f"worker died {WORKER_RETRIES + 1} times running this task: "
-                                                      f"{type(e).__name__}", traceback="worker died")
-                    done[s] = (tasks[s], got)
+                        if len(seqs) > 1:  # again, one task a call
+                            queue.extendleft((s, tasks[s], False) for s in reversed(seqs))
+                            continue
+                        got = Outcome(tasks[seqs[0]], error=f"worker died {WORKER_RETRIES + 1} times running this task: "
+                                                            f"{type(e).__name__}", traceback="worker died")
+                    for s, o in zip(seqs, got if len(seqs) > 1 else [got]):
+                        o.task = tasks[s]  # the worker does not send the task back
+                        if o.ok:
+                            mean_s = o.seconds if mean_s is None else 0.9 * mean_s + 0.1 * o.seconds
+                        done[s] = (tasks[s], o)
         finally:  # also when the map is closed early (its consumer stopped): its tasks no longer count
             for _, i in inflight.values():
                 self._release(i, own)
             with self._lock:
                 del self._maps[me]
 
-    QUEUED = 2  # tasks given to an actor at once, of all maps (one runs, one waits)
+    QUEUED = QUEUED_PER_ACTOR
 
     def _may_take(self, me, i: int) -> bool:
         """Whether map ``me`` may give actor ``i`` a task now (under the lock)."""
@@ -551,8 +582,14 @@ class _Worker:
     def run(self, task: Task, refs: Mapping[str, list], names: Mapping[str, str]) -> Outcome:
         import ray
 
-        return execute(task, self.renderer, self._scratch / "blobs", lambda d: ray.get(refs[d][0]), names, self.name,
-                       self._scratch / "out")
+        got = execute(task, self.renderer, self._scratch / "blobs", lambda d: ray.get(refs[d][0]), names, self.name,
+                      self._scratch / "out")
+        got.task = None  # the driver has it
+        return got
+
+    def run_many(self, tasks: list[Task], refs: Mapping[str, list], names: Mapping[str, str]) -> list[Outcome]:
+        """A bundle of tasks, one after the other (:meth:`RayExecutor._run`)."""
+        return [self.run(t, refs, names) for t in tasks]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..core.charts import pyplot
+from ..core.charts import draws, pyplot
 from ..core.paths import REPO_ROOT, SCENES_DIR
 from ..core.renderer import Renderer, ServeBackend
 from ..core.scenes import list_scenes, load_scene, scene_id, variant
@@ -202,6 +202,7 @@ def run(out: Path, *, frames: int = 30, quick: bool = False) -> dict:
     return result
 
 
+@draws
 def _chart(result: dict, path: Path) -> None:
     plt = pyplot()
 

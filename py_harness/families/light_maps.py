@@ -25,7 +25,7 @@ import numpy as np
 from PIL import Image
 
 from ..core import metrics
-from ..core.charts import figure_note, pyplot
+from ..core.charts import draws, figure_note, pyplot
 from ..core.paths import SCENES_DIR
 from ..core.timing import render_timed
 from ..oracles.analytic import Camera, intersect_plane
@@ -193,6 +193,7 @@ def count(quick: bool) -> int:
     return (2 + 1 + 2 + 1) if quick else (5 + 1 + 4 + 1)
 
 
+@draws
 def plot(out: Path, rows: list[dict], note: str) -> None:
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), dpi=100)

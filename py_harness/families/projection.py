@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.charts import pyplot
+from ..core.charts import draws, pyplot
 from ..core.paths import REPO_ROOT
 from ..core.renderer import Renderer, shared_or_own
 from ..core.results import write_results
@@ -251,6 +251,7 @@ def reverse_projection_sheet(out: Path, renderer: Renderer | None = None) -> dic
     return light
 
 
+@draws
 def plot(rows: list[dict], out: Path) -> None:
     plt = pyplot()
 

@@ -33,7 +33,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..core import metrics
-from ..core.charts import pyplot
+from ..core.charts import draws, pyplot
 from ..core.cluster import BLOB_PREFIX, Blobs, Executor, LocalExecutor, Outcome, Task, blob_ref
 from ..core.renderer import RenderError
 from ..core.scenes import fit, load_scene, split_pointer, variant
@@ -389,6 +389,7 @@ def _ticks(ax, axis: str, labels: list[str], fontsize: int) -> None:
         ax.set_yticks(at, short, fontsize=fontsize)
 
 
+@draws
 def plot(spec: Spec, sums: Mapping[tuple, list], path: Path) -> None:
     """Mean FLIP over the first two parameters (a heat map per method), or over the only one."""
     plt = pyplot()

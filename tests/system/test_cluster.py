@@ -158,17 +158,26 @@ def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_swee
     # a part of each chart that splits into measurements (tasks of a few renders each)
     ["multipass", "--quick", "--part", "impostor", "--part", "blend"],
     ["projection", "--quick", "--family", "bias"],
-    ["compression", "--quick", "--photos", "coffee", "--levels", "0", "--min-time", "0", "--no-gpu"],
-], ids=lambda argv: argv[0])
+    # one photo and no crop set (half a minute of the quick chart): its encoders
+    "compression",
+], ids=lambda argv: argv if isinstance(argv, str) else argv[0])
 def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
     from py_harness.families import registry
+    from py_harness.families.compression import chart as compression
 
     parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
+    if argv == "compression":
+        def chart(out, ex=None):
+            compression.run(out, ["coffee"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
+            return 0
+    else:
+        def chart(out, ex=None):
+            return registry.run(parse(argv + ["--out", str(out)]), executor=ex)
     out = tmp_path / "out"  # one folder for both runs: the summary names it
     before = executor.counts["ran"]
-    assert registry.run(parse(argv + ["--out", str(out)])) == 0
+    assert chart(out) == 0
     out.rename(tmp_path / "plain")
-    assert registry.run(parse(argv + ["--out", str(out)]), executor=executor) == 0
+    assert chart(out, executor) == 0
     assert executor.counts["ran"] - before > 2, "the chart should have been split into tasks"
     assert differences(tmp_path / "plain", out) == []
 

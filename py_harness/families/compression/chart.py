@@ -43,7 +43,7 @@ from typing import Callable
 import numpy as np
 from PIL import Image
 
-from ...core.charts import pyplot
+from ...core.charts import draws, pyplot
 from . import bc1
 
 PHOTOS = ["astronaut", "coffee", "chelsea", "rocket", "brick", "grass"]
@@ -291,6 +291,7 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return sorted(front, key=lambda i: points[i][0])
 
 
+@draws
 def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 6.2), dpi=120)
@@ -326,6 +327,7 @@ def draw_chart(summaries: list[Summary], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+@draws
 def draw_error_maps(original: np.ndarray, decodes: dict[str, np.ndarray], path: Path, crop=(slice(40, 168), slice(176, 304))) -> None:
     """The photo's crop and, per encoder, |decoded − original| (RGB mean) × 8 with its PSNR."""
     plt = pyplot()

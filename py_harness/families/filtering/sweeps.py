@@ -667,6 +667,7 @@ def _family(label: str) -> str:
         return "shader"
 
 
+@charts.draws
 def _categorical_ticks(path: Path, res: SweepResult, fail) -> None:
     sw = res.sweep
     plt = charts.pyplot()

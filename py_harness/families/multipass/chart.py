@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ...core import metrics
-from ...core.charts import figure_note, pyplot
+from ...core.charts import draws, figure_note, pyplot
 from ...core.renderer import Renderer, renderer_name
 from ...core.results import write_results
 from ...core.sheets import side_by_side
@@ -246,6 +246,7 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     return summary
 
 
+@draws
 def _write(out: Path, rows: list[dict], summary: dict, images, *, figure: bool = True) -> None:
     """The tables, the sheet of images and (``figure``: a run of every part) the figure."""
     first = ["family", "method", "sweep", "value"]

@@ -493,6 +493,7 @@ class RayExecutor(Executor):
                             ref = self.actors[i].run.remote(group[0][1], refs, blobs.names)
                         else:
                             ref = self.actors[i].run_many.remote([t for _, t, _ in group], refs, blobs.names)
+                        self.counts["calls"] += 1
                         inflight[ref] = ([s for s, _, _ in group], i)
                         self._load[i] += 1
                         own[i] += 1

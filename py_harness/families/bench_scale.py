@@ -6,8 +6,10 @@ baseline), on 1 and on 2 workers of one local cluster, alternately (each worker 
 lavapipe's threads split between the workers as ``--workers`` does), and on Ray's simulated multi-node cluster
 (``ray.cluster_utils.Cluster``: two nodes of one CPU each on this machine). Ray's overhead per
 task is measured with empty tasks (a round trip through an actor) against the same in this
-process. From those, the model of docs/scale.md: the full report and a 10⁵-variant sweep on 8
-and 64 machines. Everything goes to ``scale.json``."""
+process. Each run of the batch also says where the CPU went, per task: the driver's, the
+workers' and the whole machine's (from /proc: what the cores did, whoever was busy), which a
+shared machine disturbs less than the wall times. From those, the model of docs/scale.md: the full
+report and a 10⁵-variant sweep on 8 and 64 machines. Everything goes to ``scale.json``."""
 
 from __future__ import annotations
 
@@ -76,6 +78,38 @@ def _one_by_one(ex: Executor, tasks: list[Task]) -> float:
 REPEATS = 3  # each measurement's median; the runs compared alternate, so that they see the same load
 
 
+def _cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a process has used, from /proc (0 where there is none)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _busy_s() -> float:
+    """CPU seconds the whole machine has been busy (every process, this one's neighbours too)."""
+    try:
+        with open("/proc/stat") as fh:
+            v = [int(x) for x in fh.readline().split()[1:]]
+    except OSError:
+        return 0.0
+    return (sum(v) - v[3] - v[4]) / os.sysconf("SC_CLK_TCK")
+
+
+def _where_cpu_goes(run, pids: Sequence[int], tasks: int) -> tuple[float, dict]:
+    """``run()``'s seconds and its CPU per task in ms: the driver (this process), the workers,
+    and the machine as a whole (the rest: Ray's daemons, and anything else running)."""
+    before = (_cpu_s(os.getpid()), [_cpu_s(p) for p in pids], _busy_s())
+    secs = run()
+    driver = _cpu_s(os.getpid()) - before[0]
+    workers = sum(_cpu_s(p) for p in pids) - sum(before[1])
+    busy = _busy_s() - before[2]
+    return secs, {"driver_ms_per_task": 1000 * driver / tasks, "workers_ms_per_task": 1000 * workers / tasks,
+                  "machine_ms_per_task": 1000 * busy / tasks, "machine_busy_cores": busy / secs if secs else 0.0}
+
+
 def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalExecutor) -> tuple[dict, dict, dict]:
     """One local cluster with room for a 1-worker and a 2-worker executor (three CPU slots, one
     per actor; only one executor works at a time): the batch on 1 worker, on 2 and in this
@@ -93,20 +127,28 @@ def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalE
             ex1.pids()
             ex2.pids()  # the actors are up
             one["actors_start_s"] = two["actors_start_s"] = time.perf_counter() - t0
+            pids = {"one": ex1.pids(), "two": ex2.pids(), "local": []}
             got: dict[str, list[float]] = {}
+            cpu: dict[str, list[dict]] = {}
             for _ in range(REPEATS):
                 for name, ex_, fn, batch_ in (("one", ex1, _time, tasks), ("two", ex2, _time, tasks),
                                               ("local", local, _time, tasks),
                                               ("empty_one_by_one", ex1, _one_by_one, empty),
                                               ("local_empty_one_by_one", local, _one_by_one, empty),
                                               ("empty", ex1, _time, empty), ("local_empty", local, _time, empty)):
-                    got.setdefault(name, []).append(fn(ex_, batch_))
+                    if name in pids:
+                        secs, c = _where_cpu_goes(lambda: fn(ex_, batch_), pids[name], len(batch_))
+                        cpu.setdefault(name, []).append(c)
+                    else:
+                        secs = fn(ex_, batch_)
+                    got.setdefault(name, []).append(secs)
     finally:
         ray.shutdown()
     med = {k: float(np.median(v)) for k, v in got.items()}
-    one.update(seconds=med["one"], seconds_runs=got["one"], tasks_per_s=len(tasks) / med["one"])
-    two.update(seconds=med["two"], seconds_runs=got["two"], tasks_per_s=len(tasks) / med["two"])
-    extra = {"local_seconds": med["local"], "local_seconds_runs": got["local"],
+    cpu_med = {k: {m: float(np.median([c[m] for c in v])) for m in v[0]} for k, v in cpu.items()}
+    one.update(seconds=med["one"], seconds_runs=got["one"], tasks_per_s=len(tasks) / med["one"], cpu=cpu_med["one"])
+    two.update(seconds=med["two"], seconds_runs=got["two"], tasks_per_s=len(tasks) / med["two"], cpu=cpu_med["two"])
+    extra = {"local_seconds": med["local"], "local_seconds_runs": got["local"], "local_cpu": cpu_med["local"],
              "speedup_2_vs_1_pairs": [a / b for a, b in zip(got["one"], got["two"])],
              **{f"{k}_seconds": v for k, v in med.items() if "empty" in k}}
     return one, two, extra
@@ -129,7 +171,8 @@ def run(out: Path, *, tasks: int = 200, side: int = 64, quick: bool = False, rep
     with LocalExecutor() as local:
         one, two, ext = _alternating(cores, todo, empty, local)
     runs = [{"workers": 0, "what": "this process, no Ray", "seconds": ext["local_seconds"],
-             "seconds_runs": ext["local_seconds_runs"], "tasks_per_s": n / ext["local_seconds"]}, one, two]
+             "seconds_runs": ext["local_seconds_runs"], "tasks_per_s": n / ext["local_seconds"], "cpu": ext["local_cpu"]},
+            one, two]
     # Ray's own multi-node test cluster: a head and a second node, one CPU each, on this machine
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
     cluster.add_node(num_cpus=1)
@@ -219,6 +262,10 @@ def summary(r: dict) -> str:
         extra = f", LP_NUM_THREADS={x['LP_NUM_THREADS']}" if "LP_NUM_THREADS" in x else ""
         lines.append(f"  {x['what']}, {x['workers']} worker(s){extra}: {x['seconds']:.2f} s, "
                      f"{x['tasks_per_s']:.1f} tasks/s")
+        if "cpu" in x:
+            c = x["cpu"]
+            lines.append(f"    CPU per task: driver {c['driver_ms_per_task']:.2f} ms, workers {c['workers_ms_per_task']:.2f} ms, "
+                         f"the machine {c['machine_ms_per_task']:.2f} ms ({c['machine_busy_cores']:.2f} cores busy)")
     lines.append(f"2 workers against 1: {r['speedup_2_vs_1']:.2f}× (medians); alternating pairs: "
                  + ", ".join(f"{v:.2f}×" for v in r["speedup_2_vs_1_pairs"]))
     lines.append(f"Ray's overhead per task (1 worker against this process): {r['overhead_ms_per_task']:.2f} ms "

@@ -213,7 +213,7 @@ def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp
     split = PageSpec("split", "A page that splits", "-", "Its chart's renders are tasks.",
                      scenes=("filtering/gravel_plane.json",), chart="antialiasing", measure=measure_small_antialiasing,
                      splits=True)
-    specs = [next(s for s in PAGES if s.slug == "shading"), split]
+    specs = [next(s for s in PAGES if s.slug == "texture-spaces"), split]
     out = tmp_path / "out"  # one folder for both runs: the charts' summaries name it
     plain = site.build(out, quick=True, specs=specs, renderer=renderer)
     out.rename(tmp_path / "plain")
@@ -357,6 +357,18 @@ def test_the_filtering_chart_split_into_renders_and_tiles_is_the_plain_chart(exe
     summary = chart.run(opts(out), executor=executor)
     assert [s["ground_truth"]["kind"] for s in summary["scenes"]] == ["renderer_reference", "numpy"]
     assert differences(tmp_path / "plain", out) == []
+
+
+def test_short_tasks_go_in_bundles_and_come_back_in_order(executor):
+    # 400 tasks of no time: after the first (one a call, until a task's time is known) they go
+    # in bundles, so far fewer calls than tasks; each outcome is its own task's, in order
+    from py_harness.core.cluster import Task
+
+    tasks = [Task("support.cluster_tasks:nap", {"i": i, "seconds": 0.0}) for i in range(400)]
+    calls = executor.counts["calls"]
+    got = list(executor.map(tasks))
+    assert [o.value for o in got] == list(range(400)) and [o.task for o in got] == tasks
+    assert executor.counts["calls"] - calls < 40, f"{executor.counts['calls'] - calls} calls for 400 tasks"
 
 
 def test_maps_run_at_once_all_complete_in_order(executor):

@@ -153,12 +153,14 @@ def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_swee
     assert len(workers) == 2, f"both workers should have run tasks: {workers}"
 
 
+# the antialiasing chart split into renders is the report test's split page (one scene, two
+# methods), the filtering chart has a test of its own below; here a part of each chart that
+# splits into measurements (tasks of a few renders each)
 @pytest.mark.parametrize("argv", [
-    ["antialiasing", "--quick", "--scene", "thin_lines", "--method", "none", "--method", "fxaa"],
-    # a part of each chart that splits into measurements (tasks of a few renders each)
-    ["multipass", "--quick", "--part", "impostor", "--part", "blend"],
+    ["multipass", "--quick", "--part", "tessellation", "--part", "cube seams", "--part", "blend"],
     ["projection", "--quick", "--family", "bias"],
-    # one photo and no crop set (half a minute of the quick chart): its encoders
+    # scikit-image's small checkerboard (200²) as the one photo, no crop set (half a minute of
+    # the quick chart): every encoder on it
     "compression",
 ], ids=lambda argv: argv if isinstance(argv, str) else argv[0])
 def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
@@ -168,7 +170,7 @@ def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
     parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
     if argv == "compression":
         def chart(out, ex=None):
-            compression.run(out, ["coffee"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
+            compression.run(out, ["checkerboard"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
             return 0
     else:
         def chart(out, ex=None):

@@ -137,3 +137,32 @@ def test_render_error_carries_the_problems(renderer):
         renderer.render(sc)
     assert ei.value.returncode == 2
     assert [p.pointer for p in ei.value.problems] == ["/output/width"]
+
+
+def test_figures_are_drawn_one_at_a_time_across_threads():
+    # the report on a cluster builds pages in threads of the driver, and matplotlib is not
+    # thread-safe (two figures drawn at once failed in its tick labels' parser)
+    import threading
+    import time
+
+    from py_harness.core import charts
+
+    inside, most = 0, 0
+    lock = threading.Lock()
+
+    @charts.draws
+    def draw():
+        nonlocal inside, most
+        with lock:
+            inside += 1
+            most = max(most, inside)
+        time.sleep(0.01)
+        with lock:
+            inside -= 1
+
+    threads = [threading.Thread(target=lambda: [draw() for _ in range(5)]) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert most == 1

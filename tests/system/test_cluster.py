@@ -153,27 +153,53 @@ def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_swee
     assert len(workers) == 2, f"both workers should have run tasks: {workers}"
 
 
-def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path):
+# the antialiasing chart split into renders is the report test's split page (one scene, two
+# methods), the filtering chart has a test of its own below; here a part of each chart that
+# splits into measurements (tasks of a few renders each)
+@pytest.mark.parametrize("argv", [
+    ["multipass", "--quick", "--part", "tessellation", "--part", "cube seams", "--part", "blend"],
+    ["projection", "--quick", "--family", "bias"],
+    # scikit-image's small checkerboard (200²) as the one photo, no crop set (half a minute of
+    # the quick chart): every encoder on it
+    "compression",
+], ids=lambda argv: argv if isinstance(argv, str) else argv[0])
+def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
     from py_harness.families import registry
+    from py_harness.families.compression import chart as compression
 
-    argv = ["antialiasing", "--quick", "--scene", "thin_lines", "--scene", "fence", "--method", "none",
-            "--method", "fxaa"]
     parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
+    if argv == "compression":
+        def chart(out, ex=None):
+            compression.run(out, ["checkerboard"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
+            return 0
+    else:
+        def chart(out, ex=None):
+            return registry.run(parse(argv + ["--out", str(out)]), executor=ex)
     out = tmp_path / "out"  # one folder for both runs: the summary names it
-    assert registry.run(parse(argv + ["--out", str(out)])) == 0
+    before = executor.counts["ran"]
+    assert chart(out) == 0
     out.rename(tmp_path / "plain")
-    assert registry.run(parse(argv + ["--out", str(out)]), executor=executor) == 0
+    assert chart(out, executor) == 0
+    assert executor.counts["ran"] - before > 2, "the chart should have been split into tasks"
     assert differences(tmp_path / "plain", out) == []
 
 
 def measure_small_antialiasing(page):
-    """A page's measure that splits its chart into tasks: the antialiasing chart on one scene."""
+    """A page's measure that splits its chart into tasks (the antialiasing chart on one scene)
+    and renders through the page's renderer (on a cluster each render a task of its own)."""
+    from py_harness.core.paths import SCENES_DIR
+    from py_harness.core.timing import render_timed
     from py_harness.families import antialiasing
+    from py_harness.families.blending import stack_scene
 
     opts = antialiasing.Options.make(page.dir / "chart", True, scenes=["thin_lines"], methods=["none", "fxaa"])
     summary = antialiasing.run(opts, renderer=page.renderer, executor=page.ctx.executor)
     page.table(["method", "FLIP"], [[m["label"], m["flip"]] for m in summary["scenes"][0]["methods"]])
     page.add_headline("fxaa", summary["scenes"][0]["methods"][1]["flip"], "FLIP", 1.0, "ms")
+    t = render_timed(page.renderer, stack_scene(4, 0.1), base_dir=SCENES_DIR, workdir=page.dir / "own", name="stack")
+    res = page.renderer.render(stack_scene(2, 0.5), stats=False)
+    page.gallery([(t.png, f"a stack of layers, pixel {t.linear[4, 4, :3].tolist()}, "
+                          f"two layers {res.linear[4, 4, :3].tolist()} {res.srgb[4, 4].tolist()}")])
 
 
 def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp_path, monkeypatch):
@@ -189,7 +215,7 @@ def test_report_pages_on_two_workers_are_the_plain_pages(executor, renderer, tmp
     split = PageSpec("split", "A page that splits", "-", "Its chart's renders are tasks.",
                      scenes=("filtering/gravel_plane.json",), chart="antialiasing", measure=measure_small_antialiasing,
                      splits=True)
-    specs = [next(s for s in PAGES if s.slug == "shading"), split]
+    specs = [next(s for s in PAGES if s.slug == "texture-spaces"), split]
     out = tmp_path / "out"  # one folder for both runs: the charts' summaries name it
     plain = site.build(out, quick=True, specs=specs, renderer=renderer)
     out.rename(tmp_path / "plain")
@@ -333,6 +359,18 @@ def test_the_filtering_chart_split_into_renders_and_tiles_is_the_plain_chart(exe
     summary = chart.run(opts(out), executor=executor)
     assert [s["ground_truth"]["kind"] for s in summary["scenes"]] == ["renderer_reference", "numpy"]
     assert differences(tmp_path / "plain", out) == []
+
+
+def test_short_tasks_go_in_bundles_and_come_back_in_order(executor):
+    # 400 tasks of no time: after the first (one a call, until a task's time is known) they go
+    # in bundles, so far fewer calls than tasks; each outcome is its own task's, in order
+    from py_harness.core.cluster import Task
+
+    tasks = [Task("support.cluster_tasks:nap", {"i": i, "seconds": 0.0}) for i in range(400)]
+    calls = executor.counts["calls"]
+    got = list(executor.map(tasks))
+    assert [o.value for o in got] == list(range(400)) and [o.task for o in got] == tasks
+    assert executor.counts["calls"] - calls < 40, f"{executor.counts['calls'] - calls} calls for 400 tasks"
 
 
 def test_maps_run_at_once_all_complete_in_order(executor):

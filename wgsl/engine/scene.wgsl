@@ -64,6 +64,9 @@ struct Material {
     sampling: vec4<u32>,
     // The border colour of clamp_to_border.
     border: vec4<f32>,
+    // The factors of the stage pipeline's surface maps (multipass.wgsl's stage_surface):
+    // x metallic, y roughness, z occlusion strength.
+    surface: vec4<f32>,
 }
 
 // One per object: objects sharing a mesh and a material are instances of one draw.
@@ -108,10 +111,27 @@ struct Lit {
     specular: vec3<f32>,
 }
 
+// The light model's colours at a point: the material's, or (multipass.wgsl's stage_surface)
+// as a fragment's maps change them.
+struct Surface {
+    ambient: vec3<f32>,
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+    shininess: f32,
+}
+
+fn material_surface() -> Surface {
+    return Surface(material.ambient.rgb, material.diffuse.rgb, material.specular.rgb, material.specular.w);
+}
+
 fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
+    return phong_light_model_of(p, n_in, material_surface());
+}
+
+fn phong_light_model_of(p: vec3<f32>, n_in: vec3<f32>, surface: Surface) -> Lit {
     let n = normalize(n_in);
     let v = normalize(frame.eye.xyz - p);
-    var diffuse = material.ambient.rgb * frame.ambient_light.rgb;
+    var diffuse = surface.ambient * frame.ambient_light.rgb;
     var specular = vec3<f32>(0.0);
     for (var i = 0u; i < frame.light_count.x; i++) {
         let light = frame.lights[i];
@@ -135,10 +155,10 @@ fn phong_light_model(p: vec3<f32>, n_in: vec3<f32>) -> Lit {
         let n_dot_l = dot(n, l);
         if n_dot_l > 0.0 {
             let radiance = light.color.rgb * strength;
-            diffuse += material.diffuse.rgb * radiance * n_dot_l;
+            diffuse += surface.diffuse * radiance * n_dot_l;
             let r = reflect(-l, n);
             // max(..., 1e-9) keeps pow() defined for shininess 0 (pow(0, 0) is undefined).
-            specular += material.specular.rgb * radiance * pow(max(dot(r, v), 1e-9), material.specular.w);
+            specular += surface.specular * radiance * pow(max(dot(r, v), 1e-9), surface.shininess);
         }
     }
     return Lit(diffuse, specular);

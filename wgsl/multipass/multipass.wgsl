@@ -70,6 +70,45 @@ fn source(code: u32, t: array<vec4<f32>, 4>, previous: vec4<f32>, lit: Lit, cons
     return select(r, t[0], code == SOURCE_TEXTURE0);
 }
 
+// The slot i's texel, by selects (as `source`).
+fn slot_texel(t: array<vec4<f32>, 4>, i: u32) -> vec4<f32> {
+    var r = select(t[3], t[2], i == 2u);
+    r = select(r, t[1], i == 1u);
+    return select(r, t[0], i == 0u);
+}
+
+// The light model's colours at this fragment: the material's, changed by its surface maps
+// (`stages.count.z`, `.w`: the metallic-roughness and occlusion maps' slot + 1; their factors
+// in `material.surface`), which map glTF's per-texel metalness, roughness and occlusion onto
+// the Phong model as the importer maps its factors (docs/gltf.md).
+fn stage_surface(t: array<vec4<f32>, 4>) -> Surface {
+    var s = material_surface();
+    if stages.count.w > 0u {
+        // glTF's occlusion on indirect light: mix(1, o, strength), o in the red channel.
+        let o = slot_texel(t, stages.count.w - 1u).r;
+        s.ambient *= 1.0 + material.surface.z * (o - 1.0);
+    }
+    if stages.count.z > 0u {
+        // blue: metalness, green: roughness (glTF 2.0 §3.9.2), each × its factor.
+        let mr = slot_texel(t, stages.count.z - 1u);
+        let m = clamp(material.surface.x * mr.b, 0.0, 1.0);
+        let r = clamp(material.surface.y * mr.g, 0.0, 1.0);
+        s.ambient *= 1.0 - m;
+        s.diffuse *= 1.0 - m;
+        s.specular = mix(s.specular, material.base_color.rgb, m);
+        s.shininess = shininess_of_roughness(r);
+    }
+    return s;
+}
+
+// The Phong exponent of a roughness (gltf_file::shininess_of_roughness): GGX with α = r² has
+// the highlight peak of Blinn-Phong with exponent 2/α² − 2, a Phong lobe that of a Blinn lobe
+// with 4 times its exponent.
+fn shininess_of_roughness(r: f32) -> f32 {
+    let a2 = max((r * r) * (r * r), 1e-6);
+    return clamp((2.0 / a2 - 2.0) / 4.0, 1.0, 2048.0);
+}
+
 @fragment
 fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
     bake_fragment(in);
@@ -85,7 +124,7 @@ fn fs_stages(in: VertexOut) -> @location(0) vec4<f32> {
     if SHADING != 0u {
         lit = Lit(in.diffuse_light, in.specular_light);
         if SHADING == 3u {
-            lit = phong_light_model(in.world, in.normal);
+            lit = phong_light_model_of(in.world, in.normal, stage_surface(t));
         }
         lit = add_projectors(in, lit);
     }

@@ -87,7 +87,7 @@ pub fn fuzz_gltf(data: &[u8], base_dir: &std::path::Path) {
         Ok(g) => g,
         Err(problems) => return judge(&problems),
     };
-    match gltf_file::import_data(&gltf, "fuzz.glb", "", None) {
+    match gltf_file::import_data(&gltf, "fuzz.glb", "") {
         Ok(imported) => drop(footprint_scene::check::check(&imported.scene)),
         Err(problems) => judge(&problems),
     }

@@ -39,6 +39,9 @@ pub struct MaterialUniform {
     lod: [f32; 4],
     sampling: [u32; 4],
     border: [f32; 4],
+    /// The per-fragment surface maps' factors (`Stages`' count.z and .w name their slots):
+    /// x metallic, y roughness, z occlusion strength.
+    surface: [f32; 4],
 }
 
 /// A material's texture slots and combiner stages (`Stages` in wgsl/multipass/multipass.wgsl).
@@ -66,7 +69,14 @@ pub fn stage_uniform(scene: &Scene, m: &Material) -> StageUniform {
         u.ops[i] = [code_of::<Combiner>(&serde_name(&st.combine)), arg(0), arg(1), arg(2)];
         u.constants[i] = st.constant;
     }
-    u.count = [m.stages.len() as u32, m.textures.len() as u32, 0, 0];
+    // z, w: the metallic-roughness and the occlusion map's slot + 1 (0: none).
+    let slot = |s: Option<u32>| s.map_or(0, |s| s + 1);
+    u.count = [
+        m.stages.len() as u32,
+        m.textures.len() as u32,
+        slot(m.metallic_roughness.as_ref().map(|x| x.slot)),
+        slot(m.occlusion.as_ref().map(|x| x.slot)),
+    ];
     u
 }
 
@@ -159,6 +169,12 @@ pub fn material_uniform(m: &Material, sampler: Option<&Sampler>) -> MaterialUnif
             Some(BorderColor::OpaqueWhite) => [1.0; 4],
             _ => [0.0; 4],
         },
+        surface: [
+            m.metallic_roughness.as_ref().map_or(0.0, |x| x.metallic),
+            m.metallic_roughness.as_ref().map_or(0.0, |x| x.roughness),
+            m.occlusion.as_ref().map_or(0.0, |x| x.strength),
+            0.0,
+        ],
     }
 }
 

@@ -73,6 +73,7 @@ fn check_multipass_material(s: &Scene, name: &str, m: &Material) -> Vec<(String,
     let mut p = Vec::new();
     check_texture_slots(s, name, m, &mut p);
     check_stages(s, m, &mut p);
+    check_surface_maps(m, &mut p);
     check_environment(s, m, &mut p);
     check_mirror(m, &mut p);
     p
@@ -109,6 +110,29 @@ fn check_texture_slots(s: &Scene, name: &str, m: &Material, p: &mut Vec<(String,
             p.push((format!("{at}/uv_set"), format!("UV set 0 is the mesh's and 1 the bake atlas's; there is no {}", tu.uv_set)));
         }
         p.extend(check_bake_use(s, name, tu).into_iter().map(|(q, m)| (format!("{at}{q}"), m)));
+    }
+}
+
+/// The metallic-roughness and occlusion maps: slots of the material's `textures`, read by the
+/// per-fragment light model of the stage pipeline (Phong shading), factors in 0..=1.
+fn check_surface_maps(m: &Material, p: &mut Vec<(String, String)>) {
+    let maps = [
+        ("metallic_roughness", m.metallic_roughness.as_ref().map(|x| (x.slot, vec![("metallic", x.metallic), ("roughness", x.roughness)]))),
+        ("occlusion", m.occlusion.as_ref().map(|x| (x.slot, vec![("strength", x.strength)]))),
+    ];
+    for (field, map) in maps {
+        let Some((slot, factors)) = map else { continue };
+        if slot as usize >= m.textures.len() {
+            p.push((format!("/{field}/slot"), format!("the material has {} textures", m.textures.len())));
+        }
+        if m.shading != Shading::Phong {
+            p.push((format!("/{field}"), format!("a map is read per fragment: it needs phong shading, not {}", serde_name(&m.shading))));
+        }
+        for (name, v) in factors {
+            if !(0.0..=1.0).contains(&v) {
+                p.push((format!("/{field}/{name}"), format!("{v} is outside 0..=1")));
+            }
+        }
     }
 }
 

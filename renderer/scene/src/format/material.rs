@@ -79,6 +79,19 @@ pub struct Material {
     /// one's is the fragment colour (RGB and alpha combined alike).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub stages: Vec<Stage>,
+    /// glTF's metallic-roughness map in the light model, per fragment (Phong shading, with
+    /// `textures` and `stages`): the slot's blue channel × `metallic` is the metalness m, its
+    /// green × `roughness` the roughness r; the material's ambient and diffuse colours (a
+    /// dielectric's) are scaled by 1 − m, its specular colour goes to `base_color` (a metal's
+    /// reflectance) as mix(specular, base_color, m), and the shininess is
+    /// (2/r⁴ − 2)/4 clamped to 1..2048 (docs/gltf.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metallic_roughness: Option<MetallicRoughnessMap>,
+    /// glTF's occlusion map in the light model, per fragment (Phong shading, with `textures`
+    /// and `stages`): the ambient colour is scaled by 1 + strength·(o − 1), o the slot's red
+    /// channel (indirect light only, as glTF's occlusion is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub occlusion: Option<OcclusionMap>,
     /// This object is a planar mirror (a plane or quad mesh): the scene reflected in its
     /// plane shows through it, `base_color` alpha being the surface's own share:
     /// C = α·surface + (1 − α)·reflection.
@@ -86,6 +99,35 @@ pub struct Material {
     /// A shiny surface reflecting its surroundings from a cube map:
     /// C = (1 − reflectivity)·surface + reflectivity·environment(reflect(−V, N)).
     pub environment: Option<Environment>,
+}
+
+/// A texture slot read as glTF's metallic-roughness map (see `Material::metallic_roughness`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MetallicRoughnessMap {
+    /// The slot of `textures` (0 to 3).
+    pub slot: u32,
+    /// glTF's `metallicFactor`, which multiplies the slot's blue channel.
+    #[serde(default = "default_one")]
+    pub metallic: f32,
+    /// glTF's `roughnessFactor`, which multiplies the slot's green channel.
+    #[serde(default = "default_one")]
+    pub roughness: f32,
+}
+
+/// A texture slot read as glTF's occlusion map (see `Material::occlusion`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OcclusionMap {
+    /// The slot of `textures` (0 to 3).
+    pub slot: u32,
+    /// glTF's `strength`: 0 leaves the ambient light alone, 1 applies the map fully.
+    #[serde(default = "default_one")]
+    pub strength: f32,
+}
+
+fn default_one() -> f32 {
+    1.0
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize, JsonSchema)]

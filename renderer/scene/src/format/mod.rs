@@ -21,8 +21,8 @@ pub use camera::{Camera, Projection};
 pub use import::GltfImport;
 pub use light::{Light, Projector, ProjectorFormulation, ReverseProjection, ShadowFilter, ShadowMap};
 pub use material::{
-    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Cull, Environment, EnvironmentSource, Material, Mirror,
-    MirrorMethod, Shading, Source, Stage,
+    Blend, BlendComponent, BlendFactor, BlendOperation, Combiner, CompareFunction, Cull, Environment, EnvironmentSource, Material,
+    MetallicRoughnessMap, Mirror, MirrorMethod, OcclusionMap, Shading, Source, Stage,
 };
 pub use object::{Impostor, Mesh, Object, Scale, Transform};
 pub use output::{Antialiasing, Output, OutputView, SmaaPreset, SsaaGrid};

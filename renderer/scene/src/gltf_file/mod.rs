@@ -82,11 +82,13 @@ pub fn shininess_of_roughness(roughness: f32) -> f32 {
 
 /// The metallic-roughness material as footprint's Phong one: diffuse (and ambient) =
 /// base colour × (1 − metallic), specular = mix(0.04, base colour, metallic), shininess from
-/// roughness; KHR_materials_unlit gives unlit shading with the base colour.
-fn material_of(m: &::gltf::Material, texture_use: Option<TextureUse>) -> Material {
+/// roughness; KHR_materials_unlit gives unlit shading with the base colour. With a
+/// metallic-roughness map (`per_texel`), the colours are the dielectric's (metallic 0) and
+/// the map moves them per fragment (`Material::metallic_roughness`).
+fn material_of(m: &::gltf::Material, texture_use: Option<TextureUse>, per_texel: bool) -> Material {
     let pbr = m.pbr_metallic_roughness();
     let bc = pbr.base_color_factor();
-    let metal = pbr.metallic_factor().clamp(0.0, 1.0);
+    let metal = if per_texel { 0.0 } else { pbr.metallic_factor().clamp(0.0, 1.0) };
     let rgb = [bc[0], bc[1], bc[2]];
     let mut out: Material = serde_json::from_str("{}").expect("every material field has a default");
     out.base_color = bc;
@@ -184,16 +186,14 @@ fn bounds(doc: &::gltf::Document, objects: &[(usize, usize, Mat4)]) -> Option<(V
 
 /// Read a glTF file as a scene. `file` is how the scene names it (relative to `base_dir`,
 /// where its own relative URIs resolve too); names of the scene's parts start with `prefix`.
-/// The materials are made for the ambient light `ambient_override` (a scene placing the
-/// file), else for the file's own (`DEFAULT_AMBIENT` without lights, none with).
-pub fn import(base_dir: &Path, file: &str, prefix: &str, ambient_override: Option<[f32; 3]>) -> Result<Imported, Vec<Problem>> {
+pub fn import(base_dir: &Path, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
     // The scene needs the document only; the buffers are read with the meshes, once.
     let data = GltfData::open_document(&base_dir.join(file))?;
-    import_data(&data, file, prefix, ambient_override)
+    import_data(&data, file, prefix)
 }
 
 /// `import` of a file already read (the fuzz target reads any bytes so).
-pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: Option<[f32; 3]>) -> Result<Imported, Vec<Problem>> {
+pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported, Vec<Problem>> {
     let doc = &data.document;
     let mut ignored = Vec::new();
     for ext in doc.extensions_used() {
@@ -326,8 +326,6 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: 
     } else {
         scene.ambient_light = [0.0; 3];
     }
-    // The materials, once the ambient light is known (the occlusion map scales its term).
-    let ambient_light = ambient_override.unwrap_or(scene.ambient_light);
     for (index, mirrored, m) in materials_needed {
         let at = index.map_or("/materials".to_owned(), |i| format!("/materials/{i}"));
         let sets = uv_sets_of(&m);
@@ -351,30 +349,36 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: 
             }
             tu
         });
-        if pbr.metallic_roughness_texture().is_some() {
-            ignored.push(format!("{at}/pbrMetallicRoughness/metallicRoughnessTexture: not drawn (the factors are)"));
-        }
         if m.normal_texture().is_some() {
-            ignored.push(format!("{at}/normalTexture: not drawn"));
+            ignored.push(format!("{at}/normalTexture: not drawn (the light model has no per-texel normal)"));
         }
-        let mut material = material_of(&m, base);
+        let unlit = m.unlit();
+        let metallic_roughness = match pbr.metallic_roughness_texture() {
+            Some(_) if unlit => {
+                ignored.push(format!(
+                    "{at}/pbrMetallicRoughness/metallicRoughnessTexture: not drawn (KHR_materials_unlit draws the base colour only)"
+                ));
+                None
+            }
+            Some(info) => {
+                let tex = info.texture();
+                let mut tu = texture_use(tex.source().index(), false, tex.sampler(), effective_tex_coord(&info));
+                if let Some(t) = info.texture_transform() {
+                    tu.transform = uv_transform_of(&t);
+                }
+                Some(tu)
+            }
+            None => None,
+        };
+        let mut material = material_of(&m, base, metallic_roughness.is_some());
         // The cull mode: a single-sided material drops its back faces (front ones where the
         // object's transform mirrors it, its front faces then being clockwise).
         if !m.double_sided() {
             material.cull = if mirrored { Cull::Front } else { Cull::Back };
         }
-        let unlit = material.shading == Shading::Unlit;
-        let packed = m
-            .occlusion_texture()
-            .zip(pbr.metallic_roughness_texture())
-            .is_some_and(|(o, mr)| o.texture().source().index() == mr.texture().source().index());
         let occlusion = match m.occlusion_texture() {
             Some(_) if unlit => {
                 ignored.push(format!("{at}/occlusionTexture: not drawn (KHR_materials_unlit draws the base colour only)"));
-                None
-            }
-            Some(_) if packed => {
-                ignored.push(format!("{at}/occlusionTexture: not drawn (its red channel is packed with metallicRoughnessTexture, and the combiners read every channel)"));
                 None
             }
             Some(o) => {
@@ -402,11 +406,10 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: 
         if unlit && emissive_factor != [0.0; 3] && m.emissive_texture().is_none() {
             ignored.push(format!("{at}/emissiveFactor: not drawn (KHR_materials_unlit draws the base colour only)"));
         }
-        if !unlit && (occlusion.is_some() || emissive.is_some() || emissive_factor != [0.0; 3]) {
-            let ambient = std::array::from_fn(|c| material.ambient[c] * ambient_light[c]);
-            let (textures, stages) = stages_of(material.base_color_texture.take(), occlusion, ambient, emissive, emissive_factor);
-            material.textures = textures;
-            material.stages = stages;
+        let mr_factors = (pbr.metallic_factor().clamp(0.0, 1.0), pbr.roughness_factor().clamp(0.0, 1.0));
+        if !unlit && (metallic_roughness.is_some() || occlusion.is_some() || emissive.is_some() || emissive_factor != [0.0; 3]) {
+            let maps = SurfaceMaps { metallic_roughness: metallic_roughness.map(|tu| (tu, mr_factors)), occlusion, emissive, emissive_factor };
+            stages_of(&mut material, maps);
         }
         scene.materials.insert(material_name(prefix, index, sets.primary, mirrored), material);
     }
@@ -436,7 +439,7 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str, ambient_override: 
 }
 
 /// The UV sets of a material's mesh: UV set 0 is the TEXCOORD that the base colour texture
-/// reads (else the occlusion's, else the emissive's, else 0), UV set 1 the other one a texture
+/// reads (else the metallic-roughness map's, the occlusion's, the emissive's, else 0), UV set 1 the other one a texture
 /// reads, if any (it reaches the shader as the bake atlas's coordinates do).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct UvSets {
@@ -452,60 +455,65 @@ fn effective_tex_coord(info: &::gltf::texture::Info) -> u32 {
 fn uv_sets_of(m: &::gltf::Material) -> UvSets {
     let unlit = m.unlit();
     let base = m.pbr_metallic_roughness().base_color_texture().map(|i| effective_tex_coord(&i));
+    let metallic_roughness = m.pbr_metallic_roughness().metallic_roughness_texture().filter(|_| !unlit).map(|i| effective_tex_coord(&i));
     let occlusion = m.occlusion_texture().filter(|_| !unlit).map(|o| o.tex_coord());
     let emissive = m.emissive_texture().filter(|_| !unlit).map(|i| effective_tex_coord(&i));
-    let used = [base, occlusion, emissive];
+    let used = [base, metallic_roughness, occlusion, emissive];
     let primary = used.iter().flatten().next().copied().unwrap_or(0);
     UvSets { primary, second: used.iter().flatten().copied().find(|&t| t != primary) }
 }
 
-/// The combiner stages of a lit material with an occlusion map or emission, in footprint's
-/// light model: C = T·(P − s·A·(1 − o)) + S + E·Te, where P is the lit ambient + diffuse
-/// (`primary`, with A = ambient × ambient light its ambient term), o the occlusion map (grey;
-/// every channel), s its strength, T the base colour texture, S the specular light, E the
-/// emissive factor and Te the emissive texture. The occlusion scales the ambient term only,
-/// as glTF's occlusion does indirect light. Two stages make P − s·A + s·A·o (no stage
-/// subtracts: `add_signed` with ½ − s·A does), one multiplies by T and adds S, one adds the
-/// emission; alpha stays the base colour's × T's. Each stage is clamped to [0, 1] (the
-/// combiners' rule), as the final colour is in the one-texture path.
-fn stages_of(
-    base: Option<TextureUse>,
+/// What a lit material draws beyond the base colour: its metallic-roughness map (with the
+/// metallic and roughness factors), occlusion map (with its strength) and emission.
+struct SurfaceMaps {
+    metallic_roughness: Option<(TextureUse, (f32, f32))>,
     occlusion: Option<(TextureUse, f32)>,
-    ambient: [f32; 3],
     emissive: Option<TextureUse>,
     emissive_factor: [f32; 3],
-) -> (Vec<TextureUse>, Vec<Stage>) {
-    let mut textures = Vec::new();
-    let mut slot = |tu: TextureUse| {
-        textures.push(tu);
-        [Source::Texture0, Source::Texture1, Source::Texture2][textures.len() - 1]
+}
+
+/// A lit material with surface maps or emission as texture slots and combiner stages, in
+/// footprint's light model: C = T·P + S + E·Te, where P (`primary`: ambient + diffuse) and S
+/// (`specular`) are lit per fragment with the metallic-roughness and occlusion maps
+/// (`Material::metallic_roughness` and `occlusion`, read by the stage pipeline's light model),
+/// T is the base colour texture, E the emissive factor and Te the emissive texture. A texture
+/// read twice the same way (an occlusion map packed into the metallic-roughness image, on the
+/// same coordinates) takes one slot. Each stage is clamped to [0, 1] (the combiners' rule), as
+/// the final colour is in the one-texture path.
+fn stages_of(material: &mut Material, maps: SurfaceMaps) {
+    let mut textures: Vec<TextureUse> = Vec::new();
+    let mut slot = |tu: TextureUse| -> u32 {
+        let same = |a: &TextureUse| serde_json::to_value(a).ok() == serde_json::to_value(&tu).ok();
+        let i = textures.iter().position(same).unwrap_or_else(|| {
+            textures.push(tu);
+            textures.len() - 1
+        });
+        i as u32
     };
+    let source = |i: u32| [Source::Texture0, Source::Texture1, Source::Texture2, Source::Texture3][i as usize];
     let stage = |combine: Combiner, args: Vec<Source>, constant: [f32; 4]| Stage { combine, args, constant };
-    let mut stages = Vec::new();
-    if let Some((tu, strength)) = occlusion {
-        let k = ambient.map(|a| strength * a);
-        let t = slot(tu);
-        stages.push(stage(Combiner::AddSigned, vec![Source::Primary, Source::Constant], [0.5 - k[0], 0.5 - k[1], 0.5 - k[2], 0.5]));
-        stages.push(stage(Combiner::ModulateAdd, vec![t, Source::Constant, Source::Previous], [k[0], k[1], k[2], 0.0]));
+    let base = material.base_color_texture.take().map(&mut slot);
+    if let Some((tu, (metallic, roughness))) = maps.metallic_roughness {
+        material.metallic_roughness = Some(MetallicRoughnessMap { slot: slot(tu), metallic, roughness });
     }
-    let first = if stages.is_empty() { Source::Primary } else { Source::Previous };
-    match base {
-        Some(tu) => {
-            let t = slot(tu);
-            stages.push(stage(Combiner::ModulateAdd, vec![first, t, Source::Specular], [1.0; 4]));
-        }
-        None => stages.push(stage(Combiner::Add, vec![first, Source::Specular], [1.0; 4])),
+    if let Some((tu, strength)) = maps.occlusion {
+        material.occlusion = Some(OcclusionMap { slot: slot(tu), strength });
     }
-    let e = [emissive_factor[0], emissive_factor[1], emissive_factor[2], 0.0];
-    match emissive {
+    let mut stages = vec![match base {
+        Some(t) => stage(Combiner::ModulateAdd, vec![Source::Primary, source(t), Source::Specular], [1.0; 4]),
+        None => stage(Combiner::Add, vec![Source::Primary, Source::Specular], [1.0; 4]),
+    }];
+    let e = [maps.emissive_factor[0], maps.emissive_factor[1], maps.emissive_factor[2], 0.0];
+    match maps.emissive {
         Some(tu) => {
-            let t = slot(tu);
+            let t = source(slot(tu));
             stages.push(stage(Combiner::ModulateAdd, vec![t, Source::Constant, Source::Previous], e));
         }
-        None if emissive_factor != [0.0; 3] => stages.push(stage(Combiner::Add, vec![Source::Previous, Source::Constant], e)),
+        None if maps.emissive_factor != [0.0; 3] => stages.push(stage(Combiner::Add, vec![Source::Previous, Source::Constant], e)),
         None => {}
     }
-    (textures, stages)
+    material.textures = textures;
+    material.stages = stages;
 }
 
 fn texture_name(prefix: &str, image: usize, srgb: bool) -> String {
@@ -538,7 +546,7 @@ pub fn expand_imports(name: &str, scene: &mut Scene, base_dir: &Path) -> Result<
     let mut problems = Vec::new();
     for (i, imp) in std::mem::take(&mut scene.imports).into_iter().enumerate() {
         let at = format!("/imports/{i}");
-        let imported = match import(base_dir, &imp.file, &format!("import{i}:"), Some(scene.ambient_light)) {
+        let imported = match import(base_dir, &imp.file, &format!("import{i}:")) {
             Ok(x) => x,
             Err(ps) => {
                 problems.extend(ps.into_iter().map(|p| Problem::new(format!("{at}/file"), format!("{}: {}", imp.file, describe(&p)))));
@@ -637,7 +645,7 @@ pub fn scene_of_file(path: &Path) -> Result<Scene, Failure> {
     let name = path.display().to_string();
     let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
     let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    import(&base_dir, &file, "", None).map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
+    import(&base_dir, &file, "").map(|i| i.scene).map_err(|problems| Failure::BadInput { file: name, problems })
 }
 
 #[cfg(test)]
@@ -659,7 +667,7 @@ mod tests {
         let root = ::gltf::json::Root::from_slice(doc.to_string().as_bytes()).unwrap();
         let document = ::gltf::Document::from_json(root).unwrap();
         let m = document.materials().next().unwrap();
-        material_of(&m, None)
+        material_of(&m, None, false)
     }
 
     #[test]

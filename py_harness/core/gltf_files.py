@@ -193,24 +193,33 @@ def material_quad(
     mirror_x: bool = False,
     light: bool = True,
     base_factor=(0.9, 0.8, 0.7),
+    metallic_roughness: np.ndarray | None = None,
+    metallic: float = 0.0,
+    roughness: float = 1.0,
+    packed_occlusion: bool = False,
 ) -> Path:
-    """The quad, lit (metallic 0, roughness 1), with a base colour texture on TEXCOORD_0 (or
-    none), an occlusion map on TEXCOORD_`occlusion_tex_coord` (TEXCOORD_1 runs over the quad
-    at half the span of TEXCOORD_0, offset, so the two sets differ), emission, every texture
-    through one NEAREST/REPEAT sampler; seen square by an orthographic camera at z = 4
+    """The quad, lit (metallic `metallic`, roughness `roughness`), with a base colour texture
+    on TEXCOORD_0 (or none), a metallic-roughness map on TEXCOORD_0, an occlusion map on
+    TEXCOORD_`occlusion_tex_coord` (TEXCOORD_1 runs over the quad at half the span of
+    TEXCOORD_0, offset, so the two sets differ; `packed_occlusion`: the metallic-roughness
+    image's red channel), emission, every texture through one NEAREST/REPEAT sampler; seen
+    square by an orthographic camera at z = 4
     (`facing` −1: the quad turned to show its back; `mirror_x`: its node scaled by −1 in x,
     a negative determinant), lit by a KHR_lights_punctual directional light along −z (or, with
     `light` False, by footprint's default light)."""
     b = Builder()
     smp = b.sampler(magFilter=NEAREST, minFilter=NEAREST, wrapS=REPEAT, wrapT=REPEAT)
     fields = {"doubleSided": double_sided, "emissiveFactor": [float(c) for c in emissive_factor]}
-    if occlusion is not None:
-        fields["occlusionTexture"] = g.OcclusionTextureInfo(index=b.texture(b.image(occlusion), smp), texCoord=occlusion_tex_coord,
-                                                            strength=strength)
+    mr = b.texture(b.image(metallic_roughness), smp) if metallic_roughness is not None else None
+    if occlusion is not None or packed_occlusion:
+        index = mr if packed_occlusion else b.texture(b.image(occlusion), smp)
+        fields["occlusionTexture"] = g.OcclusionTextureInfo(index=index, texCoord=occlusion_tex_coord, strength=strength)
     if emissive is not None:
         fields["emissiveTexture"] = g.TextureInfo(index=b.texture(b.image(emissive), smp))
     mat = b.material(b.texture(b.image(base), smp) if base is not None else None, unlit=False,
-                     base_color=[*map(float, base_factor), 1.0], **fields)
+                     base_color=[*map(float, base_factor), 1.0], metallic=metallic, roughness=roughness, **fields)
+    if mr is not None:
+        b.gltf.materials[mat].pbrMetallicRoughness.metallicRoughnessTexture = g.TextureInfo(index=mr)
     mesh = b.mesh(QUAD_CORNERS, uv0=quad_uvs(), uv1=SECOND_UVS, normals=QUAD_NORMALS, indices=QUAD_INDICES, material=mat)
     node = {"mesh": mesh}
     if facing < 0:

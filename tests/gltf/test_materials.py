@@ -1,7 +1,8 @@
 """glTF materials beyond the base colour, drawn in footprint's light model (docs/gltf.md,
-"Occlusion, emission and sides"): the occlusion map (on UV set 1 where its texCoord says so,
-with its strength) scales the ambient term, the emission is added, a single-sided material
-culls its back faces. Files written by pygltflib (py_harness.core.gltf_files.material_quad): a
+"Metallic-roughness, occlusion, emission and sides"): the metallic-roughness map moves the
+Phong colours and exponent per texel, the occlusion map (on UV set 1 where its texCoord says
+so, with its strength; or packed into the metallic-roughness image's red channel) scales the
+ambient term, the emission is added, a single-sided material culls its back faces. Files written by pygltflib (py_harness.core.gltf_files.material_quad): a
 lit quad filling an orthographic view, every texture read NEAREST, so a NumPy model of the
 specification's formulas gives each pixel; the renders' linear output is compared (the f16
 target's rounding is the tolerance)."""
@@ -92,6 +93,59 @@ def test_emission_is_added(renderer, tmp_path):
     assert err.max() < TOLERANCE, f"emissive factor: largest difference from the model {err.max():.5f}"
 
 
+def shininess_of_roughness(r: np.ndarray) -> np.ndarray:
+    """docs/gltf.md: GGX α = r², Blinn exponent 2/α² − 2, a Phong lobe a quarter of it."""
+    return np.clip((2.0 / np.maximum(r**4, 1e-6) - 2.0) / 4.0, 1.0, 2048.0)
+
+
+def orm_texture(n: int, seed: int) -> np.ndarray:
+    """An n×n packed occlusion (red), roughness (green) and metalness (blue) image: each
+    channel an independent permutation of levels over the whole range."""
+    rng = np.random.default_rng(seed)
+    levels = [rng.permutation(np.linspace(lo, 255, n * n).round().astype(np.uint8)).reshape(n, n) for lo in (40, 0, 0)]
+    return np.dstack([*levels, np.full((n, n), 255, np.uint8)])
+
+
+# the metallic-roughness case: a darker base (the metal's specular colour), factors below 1
+MR_BASE_FACTOR = (0.5, 0.4, 0.3)
+METALLIC, ROUGHNESS = 0.8, 0.9
+
+
+@pytest.mark.parametrize("occlusion", [None, 0, 1])
+def test_the_metallic_roughness_map_moves_the_light_model_per_texel(renderer, tmp_path, occlusion):
+    """docs/gltf.md's mapping of the factors, per texel: m = metallicFactor × blue, r =
+    roughnessFactor × green; ambient and diffuse = base × (1 − m), specular = mix(0.04, base, m),
+    shininess (2/r⁴ − 2)/4; under footprint's default light (a headlight along −z, N·L = 1,
+    ambient 0.2) and the orthographic camera at z = 4 (R·V = 4/|(x, y, 4)|). With
+    `occlusion` 0 or 1, the same image's red channel is the occlusion map on that TEXCOORD,
+    scaling the ambient term by 1 + s·(o − 1) (s = 0.7). A map read with its channels swapped,
+    a metalness left off the ambient term or the roughness left on the factor's exponent fails."""
+    orm = orm_texture(4, seed=11)
+    glb = G.material_quad(tmp_path / "mr.glb", BASE, None, light=False, base_factor=MR_BASE_FACTOR, metallic_roughness=orm,
+                          metallic=METALLIC, roughness=ROUGHNESS, packed_occlusion=occlusion is not None,
+                          occlusion_tex_coord=occlusion or 0, strength=0.7)
+    got, stats = render(renderer.binary, glb, tmp_path, "mr")
+    assert not stats.get("gltf_ignored"), stats.get("gltf_ignored")
+    t, t_ok = texel_model(BASE, G.quad_uvs(), srgb=True)
+    mr, mr_ok = texel_model(orm, G.quad_uvs(), srgb=False)
+    m, r = METALLIC * mr[..., 2:3], ROUGHNESS * mr[..., 1:2]
+    base = np.array(MR_BASE_FACTOR)
+    ambient = AMBIENT * base * (1.0 - m)
+    decided = t_ok & mr_ok
+    if occlusion is not None:
+        o, o_ok = texel_model(orm, G.SECOND_UVS if occlusion == 1 else G.quad_uvs(), srgb=False)
+        ambient = ambient * (1.0 + 0.7 * (o[..., 0:1] - 1.0))
+        decided &= o_ok
+    c = (np.arange(SIZE) + 0.5) / SIZE
+    x, y = np.meshgrid(2 * c - 1, 1 - 2 * c)
+    r_dot_v = (4.0 / np.sqrt(x**2 + y**2 + 16.0))[..., None]
+    specular = (0.04 + (base - 0.04) * m) * r_dot_v ** shininess_of_roughness(r)
+    want = np.clip(t * (ambient + base * (1.0 - m)) + specular, 0.0, 1.0)
+    assert decided.mean() > 0.9 and np.ptp(specular[decided]) > 0.1
+    err = np.abs(got[..., :3] - want)[decided]
+    assert err.max() < TOLERANCE, f"largest difference from the model {err.max():.5f}"
+
+
 def test_single_sided_materials_cull_their_back_faces(renderer, tmp_path):
     """glTF's default is single-sided: the quad turned away from the camera is not drawn, unless
     doubleSided; a node mirrored by a negative scale turns its front faces clockwise, and is
@@ -110,16 +164,17 @@ def test_single_sided_materials_cull_their_back_faces(renderer, tmp_path):
     assert np.array_equal(mirrored, image("mirrored2", double_sided=True, mirror_x=True))
 
 
-def test_a_hand_written_scene_with_the_same_stages_renders_the_same_bytes(renderer, tmp_path):
+def test_a_hand_written_scene_with_the_same_maps_and_stages_renders_the_same_bytes(renderer, tmp_path):
     """The import's material, written by hand in footprint JSON: the glTF mesh placed with its
-    TEXCOORD_1 as `second_uv_set`, the occlusion, base colour and emission as texture slots and
-    combiner stages (docs/gltf.md's formula with A = 0.2 × diffuse, strength 0.5)."""
+    TEXCOORD_1 as `second_uv_set`; the base colour, metallic-roughness map, occlusion map
+    (strength 0.5, on UV set 1) and emission as texture slots, the maps read by the light model
+    (`metallic_roughness`, `occlusion`), the base colour and emission by combiner stages."""
     occlusion, emissive = grey(4, seed=7), G.palette_texture(2, 2, seed=5)
     glb = G.material_quad(tmp_path / "m.glb", BASE, occlusion, strength=0.5, emissive=emissive, emissive_factor=(0.3, 0.2, 0.1),
-                          light=False, double_sided=False, base_factor=BASE_FACTOR)
-    k = [0.5 * AMBIENT * c for c in BASE_FACTOR]
+                          light=False, double_sided=False, base_factor=BASE_FACTOR, metallic_roughness=orm_texture(4, seed=3),
+                          metallic=0.6, roughness=0.5)
     phong = {"shading": "phong", "base_color": [*BASE_FACTOR, 1.0], "ambient": list(BASE_FACTOR), "diffuse": list(BASE_FACTOR),
-             "specular": [0.04] * 3, "shininess": 1.0, "cull": "back"}
+             "specular": [0.04] * 3, "shininess": 7.5, "cull": "back"}
     slot = {"sampler": "nearest"}
     scene = {
         "output": {"width": SIZE, "height": SIZE},
@@ -127,18 +182,20 @@ def test_a_hand_written_scene_with_the_same_stages_renders_the_same_bytes(render
                    "far": 100.0},
         "ambient_light": [AMBIENT] * 3,
         "lights": [{"type": "directional", "direction": [0, 0, -1]}],
-        # (pygltflib's order: the occlusion map, the emission, the base colour)
-        "textures": {"occlusion": {"gltf_image": {"file": "m.glb", "image": 0}, "srgb": False},
-                     "emission": {"gltf_image": {"file": "m.glb", "image": 1}},
-                     "base": {"gltf_image": {"file": "m.glb", "image": 2}}},
+        # (pygltflib's order: the metallic-roughness map, the occlusion map, the emission, the base colour)
+        "textures": {"orm": {"gltf_image": {"file": "m.glb", "image": 0}, "srgb": False},
+                     "occlusion": {"gltf_image": {"file": "m.glb", "image": 1}, "srgb": False},
+                     "emission": {"gltf_image": {"file": "m.glb", "image": 2}},
+                     "base": {"gltf_image": {"file": "m.glb", "image": 3}}},
         "samplers": {"nearest": {"mag_filter": "nearest", "min_filter": "nearest", "mipmap_filter": "nearest",
                                  "address_mode_u": "repeat", "address_mode_v": "repeat", "lod_max_clamp": 0.25}},
         "materials": {"m": phong | {
-            "textures": [slot | {"texture": "occlusion", "uv_set": 1}, slot | {"texture": "base"}, slot | {"texture": "emission"}],
-            "stages": [{"combine": "add_signed", "args": ["primary", "constant"], "constant": [0.5 - c for c in k] + [0.5]},
-                       {"combine": "modulate_add", "args": ["texture0", "constant", "previous"], "constant": k + [0.0]},
-                       {"combine": "modulate_add", "args": ["previous", "texture1", "specular"]},
-                       {"combine": "modulate_add", "args": ["texture2", "constant", "previous"], "constant": [0.3, 0.2, 0.1, 0.0]}]}},
+            "textures": [slot | {"texture": "base"}, slot | {"texture": "orm"}, slot | {"texture": "occlusion", "uv_set": 1},
+                         slot | {"texture": "emission"}],
+            "metallic_roughness": {"slot": 1, "metallic": 0.6, "roughness": 0.5},
+            "occlusion": {"slot": 2, "strength": 0.5},
+            "stages": [{"combine": "modulate_add", "args": ["primary", "texture0", "specular"]},
+                       {"combine": "modulate_add", "args": ["texture3", "constant", "previous"], "constant": [0.3, 0.2, 0.1, 0.0]}]}},
         "objects": [{"mesh": {"gltf": {"file": "m.glb", "mesh": 0, "primitive": 0, "uv_set": 0, "second_uv_set": 1}},
                      "material": "m"}],
     }

@@ -351,8 +351,50 @@ def lit_hierarchy(path: Path) -> Path:
     return b.save(path)
 
 
+def surface_maps(path: Path) -> Path:
+    """Three lit quads under footprint's default light (no KHR_lights_punctual: the headlight and
+    ambient 0.2, which the occlusion maps darken), each turned towards a perspective camera: a
+    checker base colour on TEXCOORD_0 (REPEAT, twice over) with a vignette occlusion map on
+    TEXCOORD_1 (once over); a dull base with an emissive stripe texture × emissiveFactor; an
+    ORM image (occlusion in red, roughness in green, metalness in blue) as the
+    metallic-roughness map and, packed, the occlusion map, under a base colour texture."""
+    b = Builder()
+    n = 32
+    y, x = (np.mgrid[0:n, 0:n] + 0.5) / n
+    vignette = np.clip(1.2 - 1.6 * np.hypot(x - 0.5, y - 0.5), 0.0, 1.0)
+    grey = lambda v: np.dstack([*(np.round(255 * v).astype(np.uint8),) * 3, np.full((n, n), 255, np.uint8)])  # noqa: E731
+    stripes = np.where(((x * 6).astype(int) % 2 == 0)[..., None], np.array([255, 230, 120, 255], np.uint8),
+                       np.array([20, 10, 0, 255], np.uint8)).astype(np.uint8)
+    blobs = np.clip(0.35 + 0.65 * np.abs(np.sin(3 * np.pi * x) * np.sin(3 * np.pi * y)) ** 0.5, 0.0, 1.0)
+    metal = ((x * 4).astype(int) + (y * 4).astype(int)) % 2
+    orm = np.dstack([np.round(255 * blobs), np.round(255 * (0.15 + 0.8 * x)), 255 * metal, np.full((n, n), 255)]).astype(np.uint8)
+    smp = b.sampler(magFilter=LINEAR, minFilter=LINEAR_MIPMAP_LINEAR)
+    checker_tex = b.texture(b.image(checker(64, 64, 8, a=(220, 200, 170), b=(70, 90, 140))), smp)
+    materials = [
+        b.material(checker_tex, unlit=False, roughness=0.6,
+                   occlusionTexture=g.OcclusionTextureInfo(index=b.texture(b.image(grey(vignette)), smp), texCoord=1)),
+        b.material(unlit=False, base_color=[0.25, 0.25, 0.3, 1.0], roughness=0.8, emissiveFactor=[1.0, 0.7, 0.4],
+                   emissiveTexture=g.TextureInfo(index=b.texture(b.image(stripes), smp))),
+    ]
+    orm_tex = b.texture(b.image(orm), smp)
+    mr = b.material(b.texture(b.image(palette_texture(4, 4, seed=8)), b.sampler(magFilter=NEAREST, minFilter=LINEAR_MIPMAP_LINEAR)),
+                    unlit=False, base_color=[0.95, 0.85, 0.7, 1.0], metallic=1.0, roughness=1.0,
+                    occlusionTexture=g.OcclusionTextureInfo(index=orm_tex, strength=0.8))
+    b.gltf.materials[mr].pbrMetallicRoughness.metallicRoughnessTexture = g.TextureInfo(index=orm_tex)
+    materials.append(mr)
+    roots = []
+    for k, mat in enumerate(materials):
+        mesh = b.mesh(QUAD_CORNERS * 0.9, uv0=quad_uvs((2.0, 2.0) if k == 0 else (1.0, 1.0)), uv1=quad_uvs(), normals=QUAD_NORMALS,
+                      indices=QUAD_INDICES, material=mat)
+        half = np.radians(25.0 * (1 - k)) / 2  # the outer quads turned 25° towards the middle
+        roots.append(b.node(mesh=mesh, translation=[2.0 * k - 2.0, 0.0, 0.0], rotation=[0.0, float(np.sin(half)), 0.0, float(np.cos(half))]))
+    roots.append(b.node(camera=b.camera_perspective(0.6, aspect=2.0), translation=[0.0, 0.0, 5.5]))
+    b.scene(roots)
+    return b.save(path)
+
+
 COMMITTED_SCENES = {"sampler_gallery.glb": sampler_gallery, "texture_transform.gltf": texture_transform_quad,
-                    "lit_hierarchy.glb": lit_hierarchy}
+                    "lit_hierarchy.glb": lit_hierarchy, "surface_maps.glb": surface_maps}
 
 
 if __name__ == "__main__":

@@ -350,6 +350,11 @@ def _measured() -> dict[str, tuple[float, int]]:
     m["sampler_gallery.glb"] = (0.00436, 3)
     m["texture_transform.gltf"] = (0.00249, 6)
     m["lit_hierarchy.glb"] = (0.38318, 187)
+    # lit by the default light, so by three.js's AmbientLight 0.2 and DirectionalLight 1: its
+    # Lambert term is albedo/π where footprint's Phong diffuse is the albedo (three.js is
+    # darker), and its metals reflect no environment either; occlusion (on TEXCOORD_1, and
+    # packed in the metallic-roughness image) and emission are drawn by both
+    m["surface_maps.glb"] = (0.33990, 235)
     return m
 
 

@@ -98,6 +98,10 @@ def test_multitexture_and_multipass_emulation_agree_within_1_255(renderer):
     (lambda s: s["materials"]["lit_floor"].update(base_color_texture=s["materials"]["lit_floor"]["textures"][0]), "/materials/lit_floor/textures"),
     (lambda s: s["materials"]["lit_floor"].update(textures=s["materials"]["lit_floor"]["textures"] * 3), "/materials/lit_floor/textures"),
     (lambda s: s["materials"]["lit_floor"].update(blend={"color": {"operation": "divide"}}), "/materials/lit_floor/blend/color/operation"),
+    # the surface maps: a slot of the material's textures, read per fragment (phong), factors in 0..=1
+    (lambda s: s["materials"]["lit_floor"].update(metallic_roughness={"slot": 2}), "/materials/lit_floor/metallic_roughness/slot"),
+    (lambda s: s["materials"]["lit_floor"].update(occlusion={"slot": 0, "strength": 1.5}), "/materials/lit_floor/occlusion/strength"),
+    (lambda s: s["materials"]["lit_floor"].update(shading="gouraud", occlusion={"slot": 0}), "/materials/lit_floor/occlusion"),
 ])
 def test_bad_multitexture_and_blend_input_names_its_pointer(renderer, change, pointer):
     multi, _ = mp.light_map_scenes()

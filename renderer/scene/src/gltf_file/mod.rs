@@ -408,7 +408,8 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
         }
         let mr_factors = (pbr.metallic_factor().clamp(0.0, 1.0), pbr.roughness_factor().clamp(0.0, 1.0));
         if !unlit && (metallic_roughness.is_some() || occlusion.is_some() || emissive.is_some() || emissive_factor != [0.0; 3]) {
-            let maps = SurfaceMaps { metallic_roughness: metallic_roughness.map(|tu| (tu, mr_factors)), occlusion, emissive, emissive_factor };
+            let maps =
+                SurfaceMaps { metallic_roughness: metallic_roughness.map(|tu| (tu, mr_factors)), occlusion, emissive, emissive_factor };
             stages_of(&mut material, maps);
         }
         scene.materials.insert(material_name(prefix, index, sets.primary, mirrored), material);
@@ -686,6 +687,53 @@ mod tests {
         assert_eq!(metal.specular, [0.5, 0.25, 1.0]);
         let unlit = material(serde_json::json!({"extensions": {"KHR_materials_unlit": {}}}));
         assert_eq!(unlit.shading, Shading::Unlit);
+    }
+
+    fn texture_use(texture: &str, uv_set: u32) -> TextureUse {
+        let mut tu: TextureUse = serde_json::from_value(serde_json::json!({"texture": texture, "sampler": "s"})).unwrap();
+        tu.uv_set = uv_set;
+        tu
+    }
+
+    #[test]
+    fn an_occlusion_map_packed_into_the_metallic_roughness_image_shares_its_slot() {
+        let stages = |occlusion_uv_set: u32| {
+            let mut m = material(serde_json::json!({}));
+            m.base_color_texture = Some(texture_use("base", 0));
+            let maps = SurfaceMaps {
+                metallic_roughness: Some((texture_use("orm", 0), (0.5, 0.25))),
+                occlusion: Some((texture_use("orm", occlusion_uv_set), 0.75)),
+                emissive: None,
+                emissive_factor: [0.0; 3],
+            };
+            stages_of(&mut m, maps);
+            m
+        };
+        let packed = stages(0);
+        let names: Vec<&str> = packed.textures.iter().map(|t| t.texture.as_str()).collect();
+        assert_eq!(names, ["base", "orm"]);
+        assert_eq!(packed.metallic_roughness, Some(MetallicRoughnessMap { slot: 1, metallic: 0.5, roughness: 0.25 }));
+        assert_eq!(packed.occlusion, Some(OcclusionMap { slot: 1, strength: 0.75 }));
+        assert!(packed.base_color_texture.is_none());
+        // the base colour texture modulates the lit ambient + diffuse, the specular is added
+        assert_eq!(packed.stages.len(), 1);
+        assert_eq!(packed.stages[0].args, [Source::Primary, Source::Texture0, Source::Specular]);
+        // read on another UV set, the same image takes a slot of its own
+        let apart = stages(1);
+        assert_eq!(apart.textures.len(), 3);
+        assert_eq!(apart.occlusion.map(|o| o.slot), Some(2));
+    }
+
+    #[test]
+    fn a_metallic_roughness_map_keeps_the_dielectric_colours() {
+        let doc = serde_json::json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.25, 1.0, 1.0], "metallicFactor": 0.7}});
+        let doc = serde_json::json!({"asset": {"version": "2.0"}, "materials": [doc]});
+        let root = ::gltf::json::Root::from_slice(doc.to_string().as_bytes()).unwrap();
+        let document = ::gltf::Document::from_json(root).unwrap();
+        let m = material_of(&document.materials().next().unwrap(), None, true);
+        // metallic 0 here; the map's blue × 0.7 moves them per fragment
+        assert_eq!((m.diffuse, m.ambient, m.specular), ([0.5, 0.25, 1.0], [0.5, 0.25, 1.0], [0.04; 3]));
+        assert_eq!(m.base_color, [0.5, 0.25, 1.0, 1.0]);
     }
 
     #[test]

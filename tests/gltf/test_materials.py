@@ -10,7 +10,6 @@ target's rounding is the tolerance)."""
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -18,6 +17,7 @@ from PIL import Image
 
 from py_harness.core import gltf_files as G
 from py_harness.core.metrics import srgb8_to_linear
+from py_harness.core.renderer import ServeBackend
 from tests.gltf.test_import import SIZE, expected_texels, pixel_uvs
 
 # footprint's light for a file without lights (gltf_file::DEFAULT_AMBIENT): ambient 0.2
@@ -29,12 +29,21 @@ BASE_FACTOR = (0.6, 0.5, 0.4)
 TOLERANCE = 2.0e-3
 
 
-def render(binary, glb, tmp_path, name: str) -> tuple[np.ndarray, dict]:
+@pytest.fixture(scope="module")
+def service(renderer):
+    """One `footprint serve` for the module's renders (one device start instead of one a file),
+    answering as `footprint render FILE --width --height` does."""
+    s = ServeBackend(renderer.binary)
+    yield s
+    s.close()
+
+
+def render(service, glb, tmp_path, name: str) -> tuple[np.ndarray, dict]:
     """The file's linear output (H×W×4 float32) and its stats."""
     out, linear, stats = (tmp_path / f"{name}{ext}" for ext in (".png", ".npy", ".json"))
-    r = subprocess.run([str(binary), "render", str(glb), "-o", str(out), "--linear", str(linear), "--stats", str(stats),
-                        "--width", str(SIZE), "--height", str(SIZE)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
+    answer = service.request({"scene": str(glb), "output": str(out), "linear": str(linear), "stats": str(stats),
+                              "width": SIZE, "height": SIZE})
+    assert answer.get("ok"), answer
     return np.load(linear), json.loads(stats.read_text())
 
 
@@ -55,7 +64,7 @@ BASE = G.palette_texture(8, 4)
 
 
 @pytest.mark.parametrize("tex_coord,strength", [(1, 0.5), (0, 1.0)])
-def test_the_occlusion_map_scales_the_ambient_term(renderer, tmp_path, tex_coord, strength):
+def test_the_occlusion_map_scales_the_ambient_term(service, tmp_path, tex_coord, strength):
     """glTF: occlusion applies to indirect light, lerp(1, o, strength). footprint: the ambient
     term A = ambient × ambient light, so the render without the map minus the render with it is
     T · strength · A · (1 − o), o read on TEXCOORD_`tex_coord` (TEXCOORD_1 differs from
@@ -64,8 +73,8 @@ def test_the_occlusion_map_scales_the_ambient_term(renderer, tmp_path, tex_coord
     with_map = G.material_quad(tmp_path / "ao.glb", BASE, occlusion, occlusion_tex_coord=tex_coord, strength=strength, light=False,
                                base_factor=BASE_FACTOR)
     without = G.material_quad(tmp_path / "plain.glb", BASE, None, light=False, base_factor=BASE_FACTOR)
-    got_with, stats = render(renderer.binary, with_map, tmp_path, "ao")
-    got_without, _ = render(renderer.binary, without, tmp_path, "plain")
+    got_with, stats = render(service, with_map, tmp_path, "ao")
+    got_without, _ = render(service, without, tmp_path, "plain")
     assert not any("occlusion" in line for line in stats.get("gltf_ignored", []))
     t, t_ok = texel_model(BASE, G.quad_uvs(), srgb=True)
     o, o_ok = texel_model(occlusion, G.SECOND_UVS if tex_coord == 1 else G.quad_uvs(), srgb=False)
@@ -76,7 +85,7 @@ def test_the_occlusion_map_scales_the_ambient_term(renderer, tmp_path, tex_coord
     assert err.max() < TOLERANCE, f"largest difference from the model {err.max():.5f}"
 
 
-def test_emission_is_added(renderer, tmp_path):
+def test_emission_is_added(service, tmp_path):
     """The render with emissiveTexture × emissiveFactor minus the render without is E · Te (the
     texture sRGB-decoded); with the factor alone, E everywhere."""
     emissive = G.palette_texture(2, 2, seed=5)
@@ -84,7 +93,7 @@ def test_emission_is_added(renderer, tmp_path):
     textured = G.material_quad(tmp_path / "e.glb", BASE, None, emissive=emissive, emissive_factor=factor, base_factor=BASE_FACTOR)
     constant = G.material_quad(tmp_path / "f.glb", BASE, None, emissive_factor=factor, base_factor=BASE_FACTOR)
     plain = G.material_quad(tmp_path / "p.glb", BASE, None, base_factor=BASE_FACTOR)
-    got = {name: render(renderer.binary, path, tmp_path, name)[0][..., :3]
+    got = {name: render(service, path, tmp_path, name)[0][..., :3]
            for name, path in (("e", textured), ("f", constant), ("p", plain))}
     te, decided = texel_model(emissive, G.quad_uvs(), srgb=True)
     err = np.abs(got["e"] - got["p"] - factor * te)[decided]
@@ -112,7 +121,7 @@ METALLIC, ROUGHNESS = 0.8, 0.9
 
 
 @pytest.mark.parametrize("occlusion", [None, 0, 1])
-def test_the_metallic_roughness_map_moves_the_light_model_per_texel(renderer, tmp_path, occlusion):
+def test_the_metallic_roughness_map_moves_the_light_model_per_texel(service, tmp_path, occlusion):
     """docs/gltf.md's mapping of the factors, per texel: m = metallicFactor × blue, r =
     roughnessFactor × green; ambient and diffuse = base × (1 − m), specular = mix(0.04, base, m),
     shininess (2/r⁴ − 2)/4; under footprint's default light (a headlight along −z, N·L = 1,
@@ -124,7 +133,7 @@ def test_the_metallic_roughness_map_moves_the_light_model_per_texel(renderer, tm
     glb = G.material_quad(tmp_path / "mr.glb", BASE, None, light=False, base_factor=MR_BASE_FACTOR, metallic_roughness=orm,
                           metallic=METALLIC, roughness=ROUGHNESS, packed_occlusion=occlusion is not None,
                           occlusion_tex_coord=occlusion or 0, strength=0.7)
-    got, stats = render(renderer.binary, glb, tmp_path, "mr")
+    got, stats = render(service, glb, tmp_path, "mr")
     assert not stats.get("gltf_ignored"), stats.get("gltf_ignored")
     t, t_ok = texel_model(BASE, G.quad_uvs(), srgb=True)
     mr, mr_ok = texel_model(orm, G.quad_uvs(), srgb=False)
@@ -146,14 +155,14 @@ def test_the_metallic_roughness_map_moves_the_light_model_per_texel(renderer, tm
     assert err.max() < TOLERANCE, f"largest difference from the model {err.max():.5f}"
 
 
-def test_single_sided_materials_cull_their_back_faces(renderer, tmp_path):
+def test_single_sided_materials_cull_their_back_faces(service, tmp_path):
     """glTF's default is single-sided: the quad turned away from the camera is not drawn, unless
     doubleSided; a node mirrored by a negative scale turns its front faces clockwise, and is
     still drawn from the front."""
     def image(name, **kw):
         # footprint's default light: the back face, lit from behind, still shows its ambient term
         glb = G.material_quad(tmp_path / f"{name}.glb", BASE, None, light=False, **kw)
-        return render(renderer.binary, glb, tmp_path, name)[0][..., :3]
+        return render(service, glb, tmp_path, name)[0][..., :3]
 
     front = image("front", double_sided=False)
     assert front.min() > 0.01  # the quad fills the view
@@ -164,7 +173,7 @@ def test_single_sided_materials_cull_their_back_faces(renderer, tmp_path):
     assert np.array_equal(mirrored, image("mirrored2", double_sided=True, mirror_x=True))
 
 
-def test_a_hand_written_scene_with_the_same_maps_and_stages_renders_the_same_bytes(renderer, tmp_path):
+def test_a_hand_written_scene_with_the_same_maps_and_stages_renders_the_same_bytes(service, tmp_path):
     """The import's material, written by hand in footprint JSON: the glTF mesh placed with its
     TEXCOORD_1 as `second_uv_set`; the base colour, metallic-roughness map, occlusion map
     (strength 0.5, on UV set 1) and emission as texture slots, the maps read by the light model
@@ -201,14 +210,14 @@ def test_a_hand_written_scene_with_the_same_maps_and_stages_renders_the_same_byt
     }
     twin = tmp_path / "twin.json"
     twin.write_text(json.dumps(scene))
-    imported, _ = render(renderer.binary, glb, tmp_path, "imported")
-    by_hand, _ = render(renderer.binary, twin, tmp_path, "by_hand")
+    imported, _ = render(service, glb, tmp_path, "imported")
+    by_hand, _ = render(service, twin, tmp_path, "by_hand")
     assert imported.tobytes() == by_hand.tobytes()
     png = [np.asarray(Image.open(tmp_path / f"{n}.png")) for n in ("imported", "by_hand")]
     assert png[0].tobytes() == png[1].tobytes() and png[0].std() > 5
 
 
-def test_unlit_materials_list_occlusion_and_emission_as_not_drawn(renderer, tmp_path):
+def test_unlit_materials_list_occlusion_and_emission_as_not_drawn(service, tmp_path):
     """KHR_materials_unlit draws the base colour only: the maps are listed, not drawn."""
     b = G.Builder()
     smp = b.sampler(magFilter=G.NEAREST, minFilter=G.NEAREST)
@@ -218,7 +227,7 @@ def test_unlit_materials_list_occlusion_and_emission_as_not_drawn(renderer, tmp_
     mat = b.material(b.texture(b.image(BASE), smp), unlit=True, occlusionTexture=occ, emissiveFactor=[0.5, 0.5, 0.5])
     b.scene([b.node(mesh=b.mesh(G.QUAD_CORNERS, uv0=G.quad_uvs(), uv1=G.SECOND_UVS, normals=G.QUAD_NORMALS,
                                 indices=G.QUAD_INDICES, material=mat))])
-    _, stats = render(renderer.binary, b.save(tmp_path / "u.glb"), tmp_path, "u")
+    _, stats = render(service, b.save(tmp_path / "u.glb"), tmp_path, "u")
     ignored = stats["gltf_ignored"]
     assert any("/materials/0/occlusionTexture" in line for line in ignored), ignored
     assert any("/materials/0/emissiveFactor" in line for line in ignored), ignored

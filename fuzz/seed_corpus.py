@@ -143,7 +143,8 @@ GLTF_CORPUS = HERE / "corpus" / "gltf"
 
 def write_gltf_corpus() -> None:
     """The glTF importer's seeds: files pygltflib writes (each sampler, wrap mode, texture
-    transform, both UV sets, a node hierarchy, both camera kinds, .gltf and .glb), and every
+    transform, both UV sets, a node hierarchy, both camera kinds, .gltf and .glb, the material
+    maps), and every
     damaged file of tests/gltf/test_bad_gltf.py."""
     import tempfile
 
@@ -169,6 +170,9 @@ def write_gltf_corpus() -> None:
                                     double_sided=False, mirror_x=True))
         good.append(G.material_quad(tmp / "m.gltf", None, grey, occlusion_tex_coord=0, emissive_factor=(0.1, 0.1, 0.1),
                                     facing=-1.0, light=False))
+        # a metallic-roughness map with the occlusion packed into it, read on the other UV set
+        good.append(G.material_quad(tmp / "orm.glb", texels, None, metallic_roughness=texels, metallic=0.5, roughness=0.7,
+                                    packed_occlusion=True, occlusion_tex_coord=1, light=False))
         for path in good:
             seed_gltf(path.read_bytes())
         for edit, _ in bad.JSON_CASES.values():

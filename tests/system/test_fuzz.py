@@ -895,7 +895,8 @@ def glb_bytes(doc: dict, blob: bytes) -> bytes:
 def gltf_documents(draw):
     """A valid glTF document drawn with pygltflib (py_harness.core.gltf_files.Builder): a quad
     with or without normals and a second UV set; an unlit or lit material with a base
-    colour texture (a drawn sampler, or none), an occlusion map on either UV set, emission,
+    colour texture (a drawn sampler, or none), an occlusion map on either UV set, a
+    metallic-roughness map (on either UV set, its own image or the occlusion's), emission,
     either side; a node hierarchy with TRS; an orthographic, a perspective or no camera; a
     light or none. Returns (document, binary buffer)."""
     import pygltflib as g
@@ -919,6 +920,11 @@ def gltf_documents(draw):
         fields["emissiveFactor"] = draw(colour3)
     base = b.texture(tex(draw(st.integers(1, 5)), 1), smp) if draw(st.booleans()) else None
     mat = b.material(base, tex_coord=draw(st.integers(0, 1)), unlit=not lit, metallic=draw(unit), roughness=draw(unit), **fields)
+    if draw(st.booleans()):
+        # a metallic-roughness map of its own, or the occlusion map's image (packed)
+        packed = "occlusionTexture" in fields and draw(st.booleans())
+        index = fields["occlusionTexture"].index if packed else b.texture(tex(draw(st.integers(1, 4)), 4), smp)
+        b.gltf.materials[mat].pbrMetallicRoughness.metallicRoughnessTexture = g.TextureInfo(index=index, texCoord=draw(st.integers(0, 1)))
     mesh = b.mesh(G.QUAD_CORNERS, uv0=G.quad_uvs((draw(finite), draw(finite))),
                   uv1=G.SECOND_UVS if draw(st.booleans()) else None,
                   normals=G.QUAD_NORMALS if draw(st.booleans()) else None,
@@ -949,7 +955,8 @@ def gltf_documents(draw):
 # retyped value may be valid (an optional field).
 GLTF_INDEX_FIELDS = ["/meshes/0/primitives/0/attributes/POSITION", "/meshes/0/primitives/0/material", "/nodes/0/children/0",
                      "/nodes/1/mesh", "/accessors/0/bufferView", "/bufferViews/0/buffer", "/scene", "/textures/0/source",
-                     "/materials/0/occlusionTexture/index", "/materials/0/emissiveTexture/index"]
+                     "/materials/0/occlusionTexture/index", "/materials/0/emissiveTexture/index",
+                     "/materials/0/pbrMetallicRoughness/metallicRoughnessTexture/index"]
 
 
 @st.composite

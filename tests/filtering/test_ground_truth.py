@@ -137,28 +137,14 @@ def test_procedural_texels_match_the_renderer(renderer):
         assert np.abs(res.srgb[..., :3].astype(int) - metrics.linear_to_srgb8(ours[..., :3] / 255.0).astype(int)).max() <= 1, proc
 
 
-def test_convergence_and_resolution_of_gaps(photo):
-    """Doubling k shrinks the change (FLIP between successive estimates); resolves() compares
-    the last change with the smallest gap between reported FLIP values, counting identical
-    images once."""
+def test_convergence_shrinks_as_k_doubles(photo):
+    """Doubling k shrinks the change (FLIP between successive estimates). What resolves() makes
+    of the last change is tested in test_ground_truth_units.py."""
     _, path = photo
     sc = tilted(texel_exact_scene(W, H, {"file": str(path)}), "repeat")
     conv = gt.convergence(sc, base_dir=".", ks=(2, 4, 8))
     f = [s["flip"] for s in conv["steps"]]
     assert f[1] < f[0], f
-    r = gt.resolves(0.001, {"a": 0.010, "b": 0.012, "c": 0.0125, "d": 0.012}, identical=[["b", "d"]])
-    assert r["smallest_gap"] == pytest.approx(0.0005) and r["converged"] is False
-    assert r["gaps_not_resolved"] == [["b/d", "c", pytest.approx(0.0005)]]
-    assert gt.resolves(0.0001, {"a": 0.01, "b": 0.02})["converged"] is True
-    # b/d and c are closer than the resolution: reported as tied, and the gap the report
-    # then makes (a to the tie, 0.002) is resolved
-    assert r["ties"] == [["b", "d", "c"]]
-    assert r["smallest_reported_gap"] == pytest.approx(0.002) and r["reported_gaps_converged"] is True
-    # ties chain: each member within the resolution of the next
-    chain = gt.resolves(0.001, {"a": 0.0100, "b": 0.0108, "c": 0.0116, "e": 0.0200})
-    assert chain["ties"] == [["a", "b", "c"]] and chain["smallest_reported_gap"] == pytest.approx(0.0084)
-    # a resolution coarser than every gap ties everything: no gap is reported at all
-    assert gt.resolves(0.1, {"a": 0.01, "b": 0.02})["reported_gaps_converged"] is None
 
 
 def test_unsupported_scenes_say_why():

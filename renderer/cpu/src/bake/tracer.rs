@@ -200,3 +200,53 @@ pub(super) fn albedo_of(prepared: &Prepared, material: &str) -> Albedo {
 pub(super) fn receives_light(m: &footprint_scene::Material) -> bool {
     m.shading != Shading::Unlit || footprint_scene::uses::reads_bake(m)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cosine_direction_inverts_its_distribution() {
+        // cos θ = √(1 − u1) about n, and the azimuth 2π·u2 in n's frame: the inverse of the
+        // cosine-weighted distribution's CDF, component by component.
+        for n in [Vec3::Z, Vec3::new(0.3, -0.5, 0.81).normalize(), -Vec3::X] {
+            let (t, b) = n.any_orthonormal_pair();
+            for (u1, u2) in [(0.0, 0.3), (0.25, 0.125), (0.64, 0.7), (0.9, 0.95), (1.0, 0.4)] {
+                let d = cosine_direction(n, u1, u2);
+                let (r, phi) = ((u1 as f32).sqrt(), 2.0 * PI * u2);
+                let at = format!("n {n}, u {u1} {u2}: {d}");
+                assert!((d.length() - 1.0).abs() < 1e-6, "{at}");
+                assert!((d.dot(n) - (1.0 - u1).sqrt()).abs() < 1e-6, "{at}");
+                assert!((d.dot(t) - r * phi.cos()).abs() < 1e-6, "{at}");
+                assert!((d.dot(b) - r * phi.sin()).abs() < 1e-6, "{at}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_i_th_of_count_directions_lies_in_the_i_th_stratum() {
+        // sin² θ = u1 = (i + ξ) / count: direction i of count has sin² θ in [i, i + 1) / count.
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let mut rng = Rng::stream(5, 1);
+        for count in [1u32, 4, 9] {
+            for i in 0..count {
+                for _ in 0..16 {
+                    let d = sample_direction(&mut rng, n, i, count);
+                    let sin2 = 1.0 - d.dot(n).powi(2);
+                    assert!((d.length() - 1.0).abs() < 1e-5, "{d}");
+                    let (lo, hi) = (i as f32 / count as f32, (i + 1) as f32 / count as f32);
+                    assert!(sin2 >= lo - 1e-5 && sin2 <= hi + 1e-5, "{i} of {count}: sin² θ {sin2}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lit_materials_and_those_that_read_the_bake_receive_light() {
+        let m = |j: &str| serde_json::from_str::<footprint_scene::Material>(j).unwrap();
+        assert!(receives_light(&m(r#"{"diffuse": [0.5, 0.5, 0.5]}"#)), "phong, the default shading");
+        assert!(!receives_light(&m(r#"{"shading": "unlit"}"#)));
+        assert!(!receives_light(&m(r#"{"shading": "unlit", "textures": [{"texture": "t", "sampler": "s"}]}"#)));
+        assert!(receives_light(&m(r#"{"shading": "unlit", "textures": [{"texture": "light", "sampler": "atlas", "uv_set": 1}]}"#)));
+    }
+}

@@ -541,3 +541,37 @@ fn eight_blocks_a_lane_each_make_the_bytes_of_one_block_at_a_time() {
     }
     PORTABLE.with(|p| p.set(false));
 }
+
+#[test]
+fn quantisation_rounds_to_the_nearest_byte_then_level() {
+    let levels_of = |v: u32| [nearest5(v) as u8, nearest6(v) as u8, nearest5(v) as u8];
+    for v in 0..=255u32 {
+        assert_eq!(quantise([v as f32; 3]), levels_of(v), "{v}");
+        if v < 255 {
+            assert_eq!(quantise([v as f32 + 0.5; 3]), levels_of(v + 1), "{v}.5 rounds up");
+        }
+    }
+    assert_eq!(quantise([-7.0, 300.0, 255.4]), [0, 63, 31], "clamped to 0..=255");
+}
+
+#[test]
+fn the_better_fit_has_the_lower_error_and_a_tie_keeps_the_first() {
+    // Ties keep the fit found first: which one is part of the encoders' bytes.
+    let fit = |c0: u16, err: f32| Fit { c0, c1: 0, indices: 0, err };
+    assert_eq!(better(fit(1, 2.0), fit(2, 1.0)).c0, 2);
+    assert_eq!(better(fit(1, 1.0), fit(2, 2.0)).c0, 1);
+    assert_eq!(better(fit(1, 1.0), fit(2, 1.0)).c0, 1);
+}
+
+#[test]
+fn evaluation_takes_entry_3_in_four_colour_mode_only() {
+    let flat = |v: f32| Texels { c: [[v; 16]; 3], w: [1.0; 16], wc: [[v; 16]; 3], n: 16.0, mean: [v; 3] };
+    // 4-colour mode (c0 > c1): white and black make entry 3 (a + 2b)/3 = 85, which texels of
+    // 85 take at no error.
+    let f = evaluate(&flat(85.0), 0xFFFF, 0x0000);
+    assert_eq!((f.indices, f.err), (u32::MAX, 0.0));
+    // 3-colour mode (equal endpoints): entry 3 is transparent black, which no texel takes;
+    // black texels take entry 0 (white; the entries tie and ties go to the lower index).
+    let f = evaluate(&flat(0.0), 0xFFFF, 0xFFFF);
+    assert_eq!((f.indices, f.err), (0, 16.0 * 3.0 * 255.0 * 255.0));
+}

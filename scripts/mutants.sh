@@ -27,10 +27,14 @@ RUST_MODULES=(
     "renderer/scene/src/check/textures.rs footprint-scene check:: check_textures|gpu_size_problem|check_baked_texture"
 )
 # The Python functions mutmut examines (mutant-name globs over [tool.mutmut]'s files): every
-# metric and the baseline rule, and the ground truth's sampling, integration and image loop.
+# metric and conversion (not flip_magma, the error map coloured for artifacts, nor
+# flip_threads), the baseline rule, and the ground truth's sampling, integration and image loop.
+M=py_harness.core.metrics
 GT=py_harness.oracles.ground_truth
 FULL_PY_MUTANTS=(
-    "py_harness.core.metrics.*" "py_harness.core.baselines.*"
+    "$M.x_srgb_to_linear__*" "$M.x_linear_to_srgb__*" "$M.x_srgb8_to_linear__*" "$M.x_linear_to_srgb8__*"
+    "$M.x_as_srgb_float__*" "$M.x_flip__*" "$M.x_mse__*" "$M.x_psnr__*" "$M.x_ssim__*" "$M.x_all_metrics__*"
+    "$M.x_disagreement__*" "$M.x_finite_report__*" "py_harness.core.baselines.*"
     "$GT.x__hat_integral__*" "$GT.x_box_weights__*" "$GT.x_resolves__*" "$GT.x_uv_transform__*"
     "$GT.x__strata__*" "$GT.x__jitter__*" "$GT.x__unorm8__*" "$GT.x_decode_texels__*" "$GT.x_render__*"
     "$GT.x__hits__*" "$GT.xǁTextureSamplerǁ*"

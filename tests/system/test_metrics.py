@@ -76,6 +76,9 @@ def test_alpha_is_kept_linear_in_the_8_bit_conversions():
     assert s8[0, 0, 3] == 128 and s8[0, 0, 0] == 188
     back = metrics.srgb8_to_linear(s8)
     assert back[0, 0, 3] == pytest.approx(128 / 255) and back[0, 0, 0] == pytest.approx(0.5, abs=3e-3)
+    # a grey image (H×W) four texels wide has no alpha: every texel is decoded
+    grey = metrics.srgb8_to_linear(np.full((2, 4), 128, np.uint8))
+    np.testing.assert_allclose(grey, metrics.srgb_to_linear(128 / 255))
 
 
 def test_flip_rises_with_the_error_and_ssim_falls(rng):

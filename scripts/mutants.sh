@@ -83,7 +83,10 @@ rust() {  # file package test-filter functions: those functions' mutants against
 
 python_mutants() {  # mutant name globs... (run in the current folder, under its pyproject.toml)
     rm -rf mutants
-    "$PY" -m mutmut run --max-children 2 "$@" >/dev/null || true
+    # One OpenMP thread: mutmut forks each mutant's test run from a process that has already
+    # run FLIP (flip_evaluator is OpenMP), and a fork of a process with OpenMP threads hangs
+    # in the child until mutmut's timeout, which would count every FLIP mutant as killed.
+    OMP_NUM_THREADS=1 "$PY" -m mutmut run --max-children 2 "$@" >/dev/null || true
     local res killed survived
     res=$("$PY" -m mutmut results --all true 2>/dev/null || true)
     killed=$(grep -cE ': (killed|timeout)$' <<<"$res" || true)

@@ -106,9 +106,42 @@ def test_all_metrics_has_each_metric():
     assert m["ssim"] == pytest.approx(metrics.ssim(a, b)) and m["ssim"] < 1
 
 
+def test_every_metric_reads_linear_images_through_the_srgb_curve(rng):
+    """``linear=True`` is passed through to each metric: a linear image is scored as its sRGB
+    encoding (and differently from the same floats read as sRGB)."""
+    ref, tst = rng.random((12, 10, 3)) ** 2, rng.random((12, 10, 3)) ** 2
+    enc_ref, enc_tst = metrics.linear_to_srgb(ref), metrics.linear_to_srgb(tst)
+    for name, f in (("flip", lambda a, b, **k: metrics.flip(a, b, **k)[1]), ("mse", metrics.mse),
+                    ("psnr", metrics.psnr), ("ssim", metrics.ssim)):
+        got = f(ref, tst, linear=True)
+        assert got == pytest.approx(f(enc_ref, enc_tst), rel=1e-5), name
+        assert got != pytest.approx(f(ref, tst), rel=1e-3), name
+    every = metrics.all_metrics(ref, tst, linear=True)
+    assert every == pytest.approx(metrics.all_metrics(enc_ref, enc_tst), rel=1e-5)
+    assert every["max_abs"] == pytest.approx(np.abs(enc_ref - enc_tst).max(), rel=1e-5)
+
+
+@pytest.mark.parametrize("shape,win", [((6, 9), 5), ((4, 10), 3), ((10, 5), 5), ((20, 30), 7)])
+def test_ssim_takes_the_largest_odd_window_up_to_7_that_fits(rng, shape, win):
+    from skimage.metrics import structural_similarity
+
+    a, b = rng.random(shape + (3,)), rng.random(shape + (3,))
+    want = structural_similarity(metrics.as_srgb_float(a).astype(np.float64), metrics.as_srgb_float(b).astype(np.float64),
+                                 channel_axis=-1, data_range=1.0, win_size=win)
+    assert metrics.ssim(a, b) == pytest.approx(want, rel=1e-9)
+
+
+def test_as_srgb_float_is_float32_rgb_in_0_1_and_flip_names_a_shape_mismatch():
+    assert metrics.as_srgb_float(np.zeros((2, 2, 4), np.uint8)).dtype == np.float32
+    np.testing.assert_array_equal(metrics.as_srgb_float(np.array([[[-0.5, 0.5, 1.5]]])), [[[0.0, 0.5, 1.0]]])
+    with pytest.raises(ValueError, match="shape mismatch"):
+        metrics.flip(np.zeros((4, 4, 3)), np.zeros((4, 5, 3)))
+
+
 @pytest.mark.parametrize("flip,psnr,bad", [
     (0.0, 30.0, True), (5e-5, 44.9, True), (2e-4, 30.0, False), (0.0, 45.0, False), (0.0, math.inf, False),
-    (1e-3, math.inf, True), (math.nan, 20.0, False), (0.0, math.nan, False), (None, 10.0, False)])
+    (1e-3, math.inf, True), (math.nan, 20.0, False), (0.0, math.nan, False), (None, 10.0, False),
+    (0.01, None, False), (metrics.AGREE_FLIP_MIN, 30.0, False)])
 def test_disagreement_of_flip_and_psnr(flip, psnr, bad):
     assert bool(metrics.disagreement(flip, psnr)) == bad
 

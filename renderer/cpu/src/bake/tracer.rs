@@ -213,7 +213,7 @@ mod tests {
             let (t, b) = n.any_orthonormal_pair();
             for (u1, u2) in [(0.0, 0.3), (0.25, 0.125), (0.64, 0.7), (0.9, 0.95), (1.0, 0.4)] {
                 let d = cosine_direction(n, u1, u2);
-                let (r, phi) = ((u1 as f32).sqrt(), 2.0 * PI * u2);
+                let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
                 let at = format!("n {n}, u {u1} {u2}: {d}");
                 assert!((d.length() - 1.0).abs() < 1e-6, "{at}");
                 assert!((d.dot(n) - (1.0 - u1).sqrt()).abs() < 1e-6, "{at}");

@@ -964,6 +964,10 @@ def gltf_cases(draw):
     doc, blob = draw(gltf_documents())
     glb = draw(st.booleans())
     what, related, must_fail = [], [], False
+    # Where the first position lies in the buffer, read before any break (an embedded image's
+    # view may come before it)
+    accessor = doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]
+    first_position = doc["bufferViews"][accessor["bufferView"]].get("byteOffset", 0) + accessor.get("byteOffset", 0)
     rnd = random.Random(draw(st.integers(0, 2**32 - 1)))
     for _ in range(draw(st.integers(0, 2))):
         kind = draw(st.sampled_from(["index", "delete", "retype", "cycle", "required", "nan_positions", "buffer_short"]))
@@ -986,7 +990,7 @@ def gltf_cases(draw):
             doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
             must_fail, related = True, related + ["/extensionsRequired/0"]
         elif kind == "nan_positions":
-            blob = struct.pack("<f", float("nan")) + blob[4:]  # POSITION is the first view
+            blob = blob[:first_position] + struct.pack("<f", float("nan")) + blob[first_position + 4:]
             must_fail, related = True, related + [""]
         elif kind == "buffer_short":
             blob = blob[: len(blob) // 2]

@@ -197,12 +197,14 @@ def material_quad(
     metallic: float = 0.0,
     roughness: float = 1.0,
     packed_occlusion: bool = False,
+    occlusion_transform: dict | None = None,
 ) -> Path:
     """The quad, lit (metallic `metallic`, roughness `roughness`), with a base colour texture
     on TEXCOORD_0 (or none), a metallic-roughness map on TEXCOORD_0, an occlusion map on
     TEXCOORD_`occlusion_tex_coord` (TEXCOORD_1 runs over the quad at half the span of
     TEXCOORD_0, offset, so the two sets differ; `packed_occlusion`: the metallic-roughness
-    image's red channel), emission, every texture through one NEAREST/REPEAT sampler; seen
+    image's red channel; `occlusion_transform`: its KHR_texture_transform), emission, every
+    texture through one NEAREST/REPEAT sampler; seen
     square by an orthographic camera at z = 4
     (`facing` −1: the quad turned to show its back; `mirror_x`: its node scaled by −1 in x,
     a negative determinant), lit by a KHR_lights_punctual directional light along −z (or, with
@@ -214,6 +216,9 @@ def material_quad(
     if occlusion is not None or packed_occlusion:
         index = mr if packed_occlusion else b.texture(b.image(occlusion), smp)
         fields["occlusionTexture"] = g.OcclusionTextureInfo(index=index, texCoord=occlusion_tex_coord, strength=strength)
+        if occlusion_transform is not None:
+            b.extension("KHR_texture_transform")
+            fields["occlusionTexture"].extensions = {"KHR_texture_transform": occlusion_transform}
     if emissive is not None:
         fields["emissiveTexture"] = g.TextureInfo(index=b.texture(b.image(emissive), smp))
     mat = b.material(b.texture(b.image(base), smp) if base is not None else None, unlit=False,

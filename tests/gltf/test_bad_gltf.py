@@ -81,6 +81,12 @@ def negative_index(d: dict) -> None:
     d["meshes"][0]["primitives"][0]["material"] = -1
 
 
+def bad_occlusion_transform(doc):
+    # the occlusion texture's KHR_texture_transform is read by footprint, not the gltf crate
+    doc["materials"][0]["occlusionTexture"] = {"index": 0, "extensions": {"KHR_texture_transform": {"scale": "wide"}}}
+    doc.setdefault("extensionsUsed", []).append("KHR_texture_transform")
+
+
 JSON_CASES = {
     "accessor_out_of_range": (lambda d: set_accessor_count(d, 1000), r"/accessors/0\b"),
     "index_out_of_range": (index_out_of_range, r"/accessors/\d+: index 1 is 99"),
@@ -94,6 +100,7 @@ JSON_CASES = {
     "position_accessor_past_the_end": (position_accessor_99, r"/meshes/0/primitives/0/attributes/POSITION: accessor 99 does not exist"),
     # a value of the wrong type keeps its pointer (also found by test_fuzz_gltf)
     "negative_index": (negative_index, r"/meshes/0/primitives/0/material: not glTF JSON"),
+    "bad_occlusion_transform": (bad_occlusion_transform, r"/materials/0/occlusionTexture/extensions/KHR_texture_transform: "),
 }
 
 

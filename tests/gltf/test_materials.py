@@ -63,21 +63,31 @@ def texel_model(texels: np.ndarray, corner_uvs: np.ndarray, srgb: bool) -> tuple
 BASE = G.palette_texture(8, 4)
 
 
-@pytest.mark.parametrize("tex_coord,strength", [(1, 0.5), (0, 1.0)])
-def test_the_occlusion_map_scales_the_ambient_term(service, tmp_path, tex_coord, strength):
+# KHR_texture_transform on the occlusion texture: scaled and offset, its texCoord overriding
+# the texture info's 0 with 1
+SHIFTED = {"offset": [0.25, 0.5], "scale": [2.0, 2.0], "texCoord": 1}
+
+
+@pytest.mark.parametrize("tex_coord,strength,transform", [(1, 0.5, None), (0, 1.0, None), (0, 0.5, SHIFTED)])
+def test_the_occlusion_map_scales_the_ambient_term(service, tmp_path, tex_coord, strength, transform):
     """glTF: occlusion applies to indirect light, lerp(1, o, strength). footprint: the ambient
     term A = ambient × ambient light, so the render without the map minus the render with it is
     T · strength · A · (1 − o), o read on TEXCOORD_`tex_coord` (TEXCOORD_1 differs from
-    TEXCOORD_0: a map read on the wrong set, or over the whole light, fails)."""
+    TEXCOORD_0: a map read on the wrong set, or over the whole light, fails), through its
+    KHR_texture_transform where it has one (uv' = offset + scale · uv, no rotation)."""
     occlusion = grey(4, seed=7)
     with_map = G.material_quad(tmp_path / "ao.glb", BASE, occlusion, occlusion_tex_coord=tex_coord, strength=strength, light=False,
-                               base_factor=BASE_FACTOR)
+                               base_factor=BASE_FACTOR, occlusion_transform=transform)
     without = G.material_quad(tmp_path / "plain.glb", BASE, None, light=False, base_factor=BASE_FACTOR)
     got_with, stats = render(service, with_map, tmp_path, "ao")
     got_without, _ = render(service, without, tmp_path, "plain")
     assert not any("occlusion" in line for line in stats.get("gltf_ignored", []))
     t, t_ok = texel_model(BASE, G.quad_uvs(), srgb=True)
-    o, o_ok = texel_model(occlusion, G.SECOND_UVS if tex_coord == 1 else G.quad_uvs(), srgb=False)
+    if transform is None:
+        o, o_ok = texel_model(occlusion, G.SECOND_UVS if tex_coord == 1 else G.quad_uvs(), srgb=False)
+    else:
+        corners = np.asarray(transform["offset"]) + np.asarray(transform["scale"]) * np.asarray(G.SECOND_UVS)
+        o, o_ok = texel_model(occlusion, corners, srgb=False)
     want = t * strength * AMBIENT * np.array(BASE_FACTOR) * (1.0 - o)
     decided = t_ok & o_ok
     assert decided.mean() > 0.9 and want[decided].max() > 0.02

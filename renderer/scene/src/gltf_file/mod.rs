@@ -72,6 +72,22 @@ pub fn uv_transform_of(t: &::gltf::texture::TextureTransform) -> UvTransform {
     UvTransform { offset: t.offset(), rotation: -t.rotation(), scale: t.scale() }
 }
 
+/// An occlusion texture's KHR_texture_transform, read from its extension data: the `gltf`
+/// crate 1.4.1 reads the extension on textureInfo (base colour, metallic-roughness, emissive)
+/// but not on occlusionTextureInfo. As [`uv_transform_of`], with its texCoord override.
+fn occlusion_transform(o: &::gltf::material::OcclusionTexture, at: &str) -> Result<Option<(UvTransform, Option<u32>)>, Problem> {
+    let Some(value) = o.extension_value("KHR_texture_transform") else { return Ok(None) };
+    let t: ::gltf::json::extensions::texture::TextureTransform = serde_json::from_value(value.clone())
+        .map_err(|e| Problem::new(format!("{at}/occlusionTexture/extensions/KHR_texture_transform"), e.to_string()))?;
+    Ok(Some((UvTransform { offset: t.offset.0, rotation: -t.rotation.0, scale: t.scale.0 }, t.tex_coord)))
+}
+
+/// An occlusion texture's TEXCOORD, its KHR_texture_transform's override first (a malformed
+/// extension is reported where the texture is imported).
+fn occlusion_tex_coord(o: &::gltf::material::OcclusionTexture) -> u32 {
+    occlusion_transform(o, "").ok().flatten().and_then(|(_, t)| t).unwrap_or(o.tex_coord())
+}
+
 /// Phong exponent for a glTF roughness: GGX with α = roughness² has the peak of Blinn-Phong
 /// with exponent 2/α² − 2, and a Phong (R·V) lobe matches a Blinn lobe of 4 times its
 /// exponent; clamped to 1..=2048.
@@ -377,13 +393,21 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
             material.cull = if mirrored { Cull::Front } else { Cull::Back };
         }
         let occlusion = match m.occlusion_texture() {
-            Some(_) if unlit => {
+            Some(o) if unlit => {
+                // not drawn, but its extension refused when malformed, as the gltf crate's
+                // validation refuses those of the textures it reads
+                occlusion_transform(&o, &at).map_err(|p| vec![p])?;
                 ignored.push(format!("{at}/occlusionTexture: not drawn (KHR_materials_unlit draws the base colour only)"));
                 None
             }
             Some(o) => {
                 let tex = o.texture();
-                Some((texture_use(tex.source().index(), false, tex.sampler(), o.tex_coord()), o.strength().clamp(0.0, 1.0)))
+                let transform = occlusion_transform(&o, &at).map_err(|p| vec![p])?;
+                let mut tu = texture_use(tex.source().index(), false, tex.sampler(), occlusion_tex_coord(&o));
+                if let Some((t, _)) = transform {
+                    tu.transform = t;
+                }
+                Some((tu, o.strength().clamp(0.0, 1.0)))
             }
             None => None,
         };
@@ -457,7 +481,7 @@ fn uv_sets_of(m: &::gltf::Material) -> UvSets {
     let unlit = m.unlit();
     let base = m.pbr_metallic_roughness().base_color_texture().map(|i| effective_tex_coord(&i));
     let metallic_roughness = m.pbr_metallic_roughness().metallic_roughness_texture().filter(|_| !unlit).map(|i| effective_tex_coord(&i));
-    let occlusion = m.occlusion_texture().filter(|_| !unlit).map(|o| o.tex_coord());
+    let occlusion = m.occlusion_texture().filter(|_| !unlit).map(|o| occlusion_tex_coord(&o));
     let emissive = m.emissive_texture().filter(|_| !unlit).map(|i| effective_tex_coord(&i));
     let used = [base, metallic_roughness, occlusion, emissive];
     let primary = used.iter().flatten().next().copied().unwrap_or(0);
@@ -747,6 +771,33 @@ mod tests {
         let blend = material(serde_json::json!({"alphaMode": "BLEND", "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 0.3]}}));
         assert!(blend.blend.is_some());
         assert_eq!(blend.base_color[3], 0.3);
+    }
+
+    #[test]
+    fn an_occlusion_textures_transform_and_its_tex_coord_override_are_read() {
+        let occlusion = |ext: serde_json::Value| {
+            let doc = serde_json::json!({
+                "asset": {"version": "2.0"}, "images": [{"uri": "ao.png"}], "textures": [{"source": 0}],
+                "materials": [{"occlusionTexture": {"index": 0, "texCoord": 0, "extensions": ext}}],
+            });
+            let root = ::gltf::json::Root::from_slice(doc.to_string().as_bytes()).unwrap();
+            ::gltf::Document::from_json(root).unwrap()
+        };
+        let doc = occlusion(
+            serde_json::json!({"KHR_texture_transform": {"offset": [0.25, 0.5], "rotation": 0.3, "scale": [2.0, 3.0], "texCoord": 1}}),
+        );
+        let o = doc.materials().next().unwrap().occlusion_texture().unwrap();
+        let (t, tex_coord) = occlusion_transform(&o, "/materials/0").unwrap().unwrap();
+        assert_eq!((t.offset, t.rotation, t.scale, tex_coord), ([0.25, 0.5], -0.3, [2.0, 3.0], Some(1)));
+        assert_eq!(occlusion_tex_coord(&o), 1);
+        let plain = occlusion(serde_json::json!({}));
+        let o = plain.materials().next().unwrap().occlusion_texture().unwrap();
+        assert!(occlusion_transform(&o, "/materials/0").unwrap().is_none());
+        assert_eq!(occlusion_tex_coord(&o), 0);
+        let bad = occlusion(serde_json::json!({"KHR_texture_transform": {"scale": "wide"}}));
+        let o = bad.materials().next().unwrap().occlusion_texture().unwrap();
+        let p = occlusion_transform(&o, "/materials/0").unwrap_err();
+        assert_eq!(p.pointer, "/materials/0/occlusionTexture/extensions/KHR_texture_transform");
     }
 
     #[test]

@@ -345,7 +345,9 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
     for (index, mirrored, m) in materials_needed {
         let at = index.map_or("/materials".to_owned(), |i| format!("/materials/{i}"));
         let sets = uv_sets_of(&m);
-        let mut texture_use = |image: usize, srgb: bool, sampler: ::gltf::texture::Sampler, tex_coord: u32| {
+        // A texture use of `texture` on `tex_coord`, through its KHR_texture_transform if any.
+        let mut texture_use = |texture: ::gltf::Texture, srgb: bool, tex_coord: u32, transform: Option<UvTransform>| {
+            let (image, sampler) = (texture.source().index(), texture.sampler());
             used_images.insert((image, srgb));
             scene.samplers.entry(sampler_name(sampler.index())).or_insert_with(|| sampler_of(&sampler));
             let mut tu: TextureUse = serde_json::from_value(serde_json::json!({
@@ -354,17 +356,15 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
             }))
             .expect("a texture use");
             tu.uv_set = u32::from(tex_coord != sets.primary);
-            tu
-        };
-        let pbr = m.pbr_metallic_roughness();
-        let base = pbr.base_color_texture().map(|info| {
-            let tex = info.texture();
-            let mut tu = texture_use(tex.source().index(), true, tex.sampler(), effective_tex_coord(&info));
-            if let Some(t) = info.texture_transform() {
-                tu.transform = uv_transform_of(&t);
+            if let Some(t) = transform {
+                tu.transform = t;
             }
             tu
-        });
+        };
+        let info_transform = |info: &::gltf::texture::Info| info.texture_transform().map(|t| uv_transform_of(&t));
+        let pbr = m.pbr_metallic_roughness();
+        let base =
+            pbr.base_color_texture().map(|info| texture_use(info.texture(), true, effective_tex_coord(&info), info_transform(&info)));
         if m.normal_texture().is_some() {
             ignored.push(format!("{at}/normalTexture: not drawn (the light model has no per-texel normal)"));
         }
@@ -376,14 +376,7 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
                 ));
                 None
             }
-            Some(info) => {
-                let tex = info.texture();
-                let mut tu = texture_use(tex.source().index(), false, tex.sampler(), effective_tex_coord(&info));
-                if let Some(t) = info.texture_transform() {
-                    tu.transform = uv_transform_of(&t);
-                }
-                Some(tu)
-            }
+            Some(info) => Some(texture_use(info.texture(), false, effective_tex_coord(&info), info_transform(&info))),
             None => None,
         };
         let mut material = material_of(&m, base, metallic_roughness.is_some());
@@ -401,13 +394,9 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
                 None
             }
             Some(o) => {
-                let tex = o.texture();
                 let transform = occlusion_transform(&o, &at).map_err(|p| vec![p])?;
-                let mut tu = texture_use(tex.source().index(), false, tex.sampler(), occlusion_tex_coord(&o));
-                if let Some((t, _)) = transform {
-                    tu.transform = t;
-                }
-                Some((tu, o.strength().clamp(0.0, 1.0)))
+                let tex_coord = transform.as_ref().and_then(|(_, t)| *t).unwrap_or(o.tex_coord());
+                Some((texture_use(o.texture(), false, tex_coord, transform.map(|(t, _)| t)), o.strength().clamp(0.0, 1.0)))
             }
             None => None,
         };
@@ -417,14 +406,7 @@ pub fn import_data(data: &GltfData, file: &str, prefix: &str) -> Result<Imported
                 ignored.push(format!("{at}/emissiveTexture: not drawn (KHR_materials_unlit draws the base colour only)"));
                 None
             }
-            Some(info) => {
-                let tex = info.texture();
-                let mut tu = texture_use(tex.source().index(), true, tex.sampler(), effective_tex_coord(&info));
-                if let Some(t) = info.texture_transform() {
-                    tu.transform = uv_transform_of(&t);
-                }
-                Some(tu)
-            }
+            Some(info) => Some(texture_use(info.texture(), true, effective_tex_coord(&info), info_transform(&info))),
             None => None,
         };
         if unlit && emissive_factor != [0.0; 3] && m.emissive_texture().is_none() {

@@ -70,6 +70,7 @@ def test_the_binding_alone_resolves_its_crates_as_the_setup_build_does():
     features = ["--features", ",".join(maturin["features"])] if maturin.get("features") else []
     program = resolved_features(*setup.group(1).split())
     binding = resolved_features("-p", "footprint-python", *features)
-    assert "footprint-gpu v0.1.0" in binding and "num-traits v0.2.19" in binding, sorted(binding)
+    # the parse found the tree: the binding's crates and a dependency deep under them
+    assert {"footprint-gpu", "num-traits"} <= {p.split()[0] for p in binding}, sorted(binding)
     differ = {p: (program.get(p), f) for p, f in binding.items() if program.get(p) != f}
     assert not differ, differ

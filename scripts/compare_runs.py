@@ -7,8 +7,8 @@ What "the same" means (the check that a ``--workers N`` run equals a plain one):
 - CSV: the same header and rows, cell for cell, except timing columns (:data:`TIMING`);
 - JSON: the same structure and values, except values under timing keys;
 - HTML: the same text once numbers given in ms, s or × (times and time ratios), numbers in table
-  cells (the tables show the CSV/JSON compared above), the date, Pareto fronts and the mip
-  generation pass (see :data:`_HTML_RUN`) are masked;
+  cells (the tables show the CSV/JSON compared above), the date, Pareto fronts, the method named
+  the fastest and the mip generation pass (see :data:`_HTML_RUN`) are masked;
 - matplotlib figures (PNG with ``Software: Matplotlib``): present in both; a figure may plot
   times, so its pixels are not compared (the numbers behind it are, in its CSV/JSON).
 """
@@ -78,11 +78,13 @@ def _is_figure(data: bytes) -> bool:
 
 
 # what a page says that depends on times or on the warm renderer's history: the date and the
-# run's seconds, a Pareto front (of error against time), and the mip generation pass, which runs
-# the first time a renderer meets a texture (the same between a full report and `--page X`)
+# run's seconds, what is chosen by time (a Pareto front of error against time, the fastest
+# method), and the mip generation pass, which runs the first time a renderer meets a texture
+# (the same between a full report and `--page X`)
 _HTML_RUN = [(re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC"), "#date"),
              (re.compile(r"(<td>report_seconds</td><td>)\d+"), r"\1#"),
              (re.compile(r"Pareto front:? [^'<]*"), "Pareto front: #"),
+             (re.compile(r"[^;.<>]* is the fastest here"), "# is the fastest here"),
              (re.compile(r"mipgen \(compute\), "), "")]
 
 

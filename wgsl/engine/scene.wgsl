@@ -84,12 +84,25 @@ struct Instance {
 // The RIP map's atlas, bound only for the ripmap method.
 @group(1) @binding(2) var rip_atlas: texture_2d<f32>;
 // The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area: each
-// entry S is split as S = hi · 2^16 + lo (lo < 2^16), per channel.
+// entry S is split as S = hi · 2^16 + lo (lo < 2^16), per channel, and its four lo parts are
+// packed two to a word (six words read per entry, not eight: on lavapipe a storage read is a
+// scalar load per word and lane, and the reads are most of this filter's time).
+struct SatEntry {
+    lo: vec2<u32>,
+    hi: vec4<u32>,
+}
+@group(1) @binding(3) var<storage, read> sat: array<SatEntry>;
+
+// A table entry (or a difference of entries) with its lo parts unpacked.
 struct Split {
     lo: vec4<u32>,
     hi: vec4<u32>,
 }
-@group(1) @binding(3) var<storage, read> sat: array<Split>;
+
+fn sat_entry(i: u32) -> Split {
+    let e = sat[i];
+    return Split(vec4<u32>(e.lo.x & 0xffffu, e.lo.x >> 16u, e.lo.y & 0xffffu, e.lo.y >> 16u), e.hi);
+}
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -300,7 +313,7 @@ fn fs_ripmap(in: VertexOut) -> @location(0) vec4<f32> {
     let uv = tame_uv(texcoord(in), material.sampling.xy);
     let fp = pixel_footprint(uv);
     let l = material.lod;
-    return shade_filtered(in, ripmap(base_texture, rip_atlas, uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
+    return shade_filtered(in, ripmap(base_texture, base_sampler, rip_atlas, uv, fp, l.x, l.y, l.z, material_wrap(), RECONSTRUCTION));
 }
 
 @fragment
@@ -327,127 +340,165 @@ fn sub_split(a: Split, b: Split) -> Split {
     return Split(a.lo - b.lo, a.hi - b.hi);
 }
 
+// sign · s + periods · last, part by part in the same wrapping arithmetic (sign is 1, or
+// 0xffffffff for -1; periods is 0..4), so it stays exact wherever the differences it enters are.
+fn extend_split(s: Split, last: Split, sign: u32, periods: u32) -> Split {
+    return Split(s.lo * sign + last.lo * periods, s.hi * sign + last.hi * periods);
+}
+
 // A difference of split sums as floats: hi's part is about the difference / 2^16, so it is
 // exact as a float for any footprint under 2^40, and the sum rounds once.
 fn split_to_f32(v: Split) -> vec4<f32> {
     return vec4<f32>(bitcast<vec4<i32>>(v.hi)) * 65536.0 + vec4<f32>(bitcast<vec4<i32>>(v.lo));
 }
 
-// One table row's entries at cols.y, .z, .w less its entry at cols.x. (Named values, not an
-// array: lavapipe keeps a dynamically indexed array in memory.)
-struct RowStrips {
-    s1: Split,
-    s2: Split,
-    s3: Split,
-}
-
-fn sat_row(row: u32, cols: vec4<u32>) -> RowStrips {
-    let s0 = sat[row + cols.x];
-    if COUNT_TAPS { filter_taps += 4.0; }
-    return RowStrips(sub_split(sat[row + cols.y], s0), sub_split(sat[row + cols.z], s0), sub_split(sat[row + cols.w], s0));
-}
-
-// A row of lattice points' T (see sat_rect) blended at x0 (columns 0, 1) and at x1 (2, 3),
-// as the difference of the two.
-fn sat_span(row: RowStrips, first: RowStrips, wx: vec4<f32>) -> vec4<f32> {
-    let t1 = split_to_f32(sub_split(row.s1, first.s1));
-    let t2 = split_to_f32(sub_split(row.s2, first.s2));
-    let t3 = split_to_f32(sub_split(row.s3, first.s3));
-    return wx.z * t2 + wx.w * t3 - wx.y * t1;
-}
-
-// ∫∫ of the texture (nearest reconstruction) over [x0, x1] × [y0, y1], 0 ≤ x0 ≤ x1 ≤ W and
-// 0 ≤ y0 ≤ y1 ≤ H in texel units. S is bilinear between lattice points, so the integral is
-// S(x1, y1) − S(x0, y1) − S(x1, y0) + S(x0, y0) with each S blended from the two lattice
-// lines on each side (columns i0, i0 + 1 at x0 and i1, i1 + 1 at x1; rows likewise): 16
-// entries, read once each. The entries reach 2^38 and the result can be a few texels (× 65535),
-// so S is not blended as floats: T(r, c) = S(r, c) − S(r, c0) − S(r0, c) + S(r0, c0), the sum
-// over the lattice rectangle from the first lattice point, is exact in integers and as large
-// as the footprint, so it becomes a float without cancellation; and T stands in for S, since
-// what it drops depends on the row alone or the column alone, which the four-corner
-// difference cancels. That is 21 differences and 9 conversions, where differencing the 16
-// rectangles between lattice lines took 32 and 16.
-fn sat_rect(x0: f32, x1: f32, y0: f32, y1: f32) -> vec4<f32> {
-    let size = textureDimensions(base_texture, 0);
-    let stride = size.x + 1u;
-    let lo = vec2<f32>(x0, y0);
-    let hi = vec2<f32>(x1, y1);
-    let flo = lo - floor(lo);
-    let fhi = hi - floor(hi);
-    // Lattice columns (i0, i0 + 1, i1, i1 + 1) and rows likewise, clamped to the table.
-    let step = vec4<u32>(0u, 1u, 0u, 1u);
-    let cols = min(vec4<u32>(u32(floor(x0)), u32(floor(x0)), u32(floor(x1)), u32(floor(x1))) + step, vec4<u32>(size.x));
-    let rows = min(vec4<u32>(u32(floor(y0)), u32(floor(y0)), u32(floor(y1)), u32(floor(y1))) + step, vec4<u32>(size.y));
-    // The weights of the lattice lines at each end of each axis (T is 0 on the first line).
-    let wx = vec4<f32>(1.0 - flo.x, flo.x, 1.0 - fhi.x, fhi.x);
-    let wy = vec4<f32>(1.0 - flo.y, flo.y, 1.0 - fhi.y, fhi.y);
-    let r0 = sat_row(rows.x * stride, cols);
-    let r1 = sat_row(rows.y * stride, cols);
-    let r2 = sat_row(rows.z * stride, cols);
-    let r3 = sat_row(rows.w * stride, cols);
-    let sum = wy.z * sat_span(r2, r0, wx) + wy.w * sat_span(r3, r0, wx) - wy.y * sat_span(r1, r0, wx);
-    return sum / 65535.0;
-}
-
-// An interval [lo, hi] of texture space (texels, any size) as up to three weighted pieces
-// inside [0, n] with the address mode applied, plus the length that falls on the border.
-struct Pieces {
-    a: vec3<f32>,
-    b: vec3<f32>,
-    weight: vec3<f32>,
+// One axis of the footprint's rectangle on the table's lattice. The texture as its address
+// mode repeats it has a summed-area function of its own, S'(x), and over two periods it is the
+// table's: S'(x) = sign · S(line) + periods · S(n), for a lattice line of the table, a sign
+// (-1 where mirror_repeat reads the texture backward) and a count (0..4) of the table's last
+// line S(n), one whole texture. So a wrapped interval is one interval of S': the four lattice
+// lines around its two ends (i0, i0 + 1, i1, i1 + 1), each mapped into the table, instead of
+// up to three pieces per axis: nine rectangles, which a whole SIMD group ran where one of its
+// lanes wrapped. Whole periods beyond the two are counted apart.
+struct Lattice {
+    line: vec4<u32>,
+    sign: vec4<u32>,
+    periods: vec4<u32>,
+    // The lines' weights (1 - f0, f0, 1 - f1, f1): the interval is the end's blend less the
+    // start's. clamp_to_edge moves the lengths beyond the edge texels onto their lines.
+    weight: vec4<f32>,
+    // Whole periods inside the interval past its remainder, in S(n)s (a period of
+    // mirror_repeat holds two textures), and the length that falls on the border colour.
+    whole: f32,
     border: f32,
 }
 
-// `width` is passed apart from the bounds: at huge coordinates hi − lo would round to 0.
-fn split_interval(lo_in: f32, width: f32, n: f32, mode: u32) -> Pieces {
-    let hi_in = lo_in + width;
-    var p = Pieces(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0.0);
-    switch mode {
-        case ADDRESS_REPEAT: {
-            // Into the first period; a tiny negative lo can round to exactly n, which is 0 again.
-            var lo = lo_in - n * floor(lo_in / n);
-            lo = select(lo, 0.0, lo >= n || lo < 0.0);
-            let hi = lo + width;
-            let tiles = floor(hi / n);
-            if tiles < 1.0 {
-                p.a.x = lo; p.b.x = hi; p.weight.x = 1.0;
-            } else {
-                p.a.x = lo; p.b.x = n; p.weight.x = 1.0;
-                p.a.y = 0.0; p.b.y = n; p.weight.y = tiles - 1.0;
-                p.a.z = 0.0; p.b.z = hi - tiles * n; p.weight.z = 1.0;
-            }
-        }
-        case ADDRESS_MIRROR_REPEAT: {
-            // Unfold into periods of 2n; the second half of a period reads the texture backward.
-            var lo = lo_in - 2.0 * n * floor(lo_in / (2.0 * n));
-            lo = select(lo, 0.0, lo >= 2.0 * n || lo < 0.0);
-            let hi = lo + width;
-            let first_end = min(hi, (floor(lo / n) + 1.0) * n);
-            let last_start = max(first_end, floor(hi / n) * n);
-            // First piece [lo, first_end], within one half-period.
-            if lo < n { p.a.x = lo; p.b.x = first_end; } else { p.a.x = 2.0 * n - first_end; p.b.x = 2.0 * n - lo; }
-            p.weight.x = 1.0;
-            // Whole half-periods in between each cover the texture once.
-            p.a.y = 0.0; p.b.y = n; p.weight.y = max(0.0, (last_start - first_end) / n);
-            // Last piece [last_start, hi].
-            let k = floor(last_start / n);
-            let r0 = last_start - k * n;
-            let r1 = hi - k * n;
-            if (k % 2.0) == 0.0 { p.a.z = r0; p.b.z = r1; } else { p.a.z = n - r1; p.b.z = n - r0; }
-            p.weight.z = select(0.0, 1.0, hi > last_start);
-        }
-        case ADDRESS_CLAMP_TO_EDGE: {
-            // Inside, then the edge texels stretched over what lies outside.
-            p.a.x = clamp(lo_in, 0.0, n); p.b.x = clamp(hi_in, 0.0, n); p.weight.x = 1.0;
-            p.a.y = 0.0; p.b.y = 1.0; p.weight.y = max(0.0, min(hi_in, 0.0) - lo_in);
-            p.a.z = n - 1.0; p.b.z = n; p.weight.z = max(0.0, hi_in - max(lo_in, n));
-        }
-        default: {
-            p.a.x = clamp(lo_in, 0.0, n); p.b.x = clamp(hi_in, 0.0, n); p.weight.x = 1.0;
-            p.border = width - (p.b.x - p.a.x);
+// `width` is passed apart from the start: at huge coordinates hi − lo would round to 0.
+fn sat_axis(lo_in: f32, width: f32, n: f32, mode: u32) -> Lattice {
+    let mirror = mode == ADDRESS_MIRROR_REPEAT;
+    let periodic = mode == ADDRESS_REPEAT || mirror;
+    let period = select(n, 2.0 * n, mirror);
+    // Periodic: the start into the first period (a tiny negative one can round to exactly a
+    // period, which is 0 again), whole periods apart, the remainder after the start.
+    var lo = lo_in - period * floor(lo_in / period);
+    lo = select(lo, 0.0, lo >= period || lo < 0.0);
+    let whole = floor(width / period);
+    let remainder = clamp(width - whole * period, 0.0, period);
+    // The clamp modes: the part inside the texture, and what lies beyond each end.
+    let inside = vec2<f32>(clamp(lo_in, 0.0, n), clamp(lo_in + width, 0.0, n));
+    let beyond = vec2<f32>(max(0.0, min(lo_in + width, 0.0) - lo_in), max(0.0, lo_in + width - max(lo_in, n)));
+    let ends = select(inside, vec2<f32>(lo, lo + remainder), periodic);
+    // A clamped end on the texture's last line sits on (n - 1, n), so the edge texel's lines are there.
+    let cell = select(min(floor(ends), vec2<f32>(n - 1.0)), floor(ends), periodic);
+    let f = ends - cell;
+    let c = vec4<f32>(cell.x, cell.x + 1.0, cell.y, cell.y + 1.0);
+    var out = Lattice(vec4<u32>(c), vec4<u32>(1u), vec4<u32>(0u), vec4<f32>(1.0 - f.x, f.x, 1.0 - f.y, f.y),
+                      select(0.0, whole * select(1.0, 2.0, mirror), periodic), 0.0);
+    if mode == ADDRESS_REPEAT {
+        // c = q n + line: S'(c) = S(line) + q S(n).
+        let q = floor(c / n);
+        out.line = vec4<u32>(c - q * n);
+        out.periods = vec4<u32>(q);
+    } else if mirror {
+        // c = 2n k + d: S(d) + 2k S(n) forward (d ≤ n); 2 S(n) - S(2n - d) + 2k S(n) backward.
+        let k = floor(c / (2.0 * n));
+        let d = c - 2.0 * n * k;
+        let back = d > vec4<f32>(n);
+        out.line = vec4<u32>(select(d, 2.0 * n - d, back));
+        out.sign = select(vec4<u32>(1u), vec4<u32>(0xffffffffu), back);
+        out.periods = vec4<u32>(2.0 * k) + select(vec4<u32>(0u), vec4<u32>(2u), back);
+    } else if mode == ADDRESS_CLAMP_TO_EDGE {
+        // The edge texels stretched over what lies beyond: their columns' strips, weighted by it.
+        out.weight += vec4<f32>(beyond.x, -beyond.x, -beyond.y, beyond.y);
+    } else {
+        out.border = width - (inside.y - inside.x);
+    }
+    return out;
+}
+
+// One table row's extended entries S' at the lattice columns 1..3 less the one at column 0,
+// and its last entry S(row, n) (for the whole periods along x).
+struct RowSums {
+    d1: Split,
+    d2: Split,
+    d3: Split,
+    last: Split,
+}
+
+fn sat_row(row: u32, x: Lattice, n: u32) -> RowSums {
+    // The last column only where the columns wrap or whole periods are counted (a storage
+    // read that a lane skips costs it little on lavapipe; the reads are most of this filter's time).
+    var last = Split(vec4<u32>(0u), vec4<u32>(0u));
+    if any(x.periods != vec4<u32>(0u)) || x.whole > 0.0 {
+        last = sat_entry(row + n);
+        if COUNT_TAPS { filter_taps += 1.0; }
+    }
+    let e0 = extend_split(sat_entry(row + x.line.x), last, x.sign.x, x.periods.x);
+    if COUNT_TAPS { filter_taps += 4.0; }
+    return RowSums(sub_split(extend_split(sat_entry(row + x.line.y), last, x.sign.y, x.periods.y), e0),
+                   sub_split(extend_split(sat_entry(row + x.line.z), last, x.sign.z, x.periods.z), e0),
+                   sub_split(extend_split(sat_entry(row + x.line.w), last, x.sign.w, x.periods.w), e0), last);
+}
+
+// A lattice row of S' from its table row and the table's last row (as extend_split per entry).
+fn extend_row(r: RowSums, last: RowSums, sign: u32, periods: u32) -> RowSums {
+    return RowSums(extend_split(r.d1, last.d1, sign, periods), extend_split(r.d2, last.d2, sign, periods),
+                   extend_split(r.d3, last.d3, sign, periods), extend_split(r.last, last.last, sign, periods));
+}
+
+// A row of lattice points' T (see summed_area_sum) blended at x0 (columns 0, 1) and at x1
+// (2, 3), as the difference of the two.
+fn sat_span(row: RowSums, first: RowSums, wx: vec4<f32>) -> vec4<f32> {
+    let t1 = split_to_f32(sub_split(row.d1, first.d1));
+    let t2 = split_to_f32(sub_split(row.d2, first.d2));
+    let t3 = split_to_f32(sub_split(row.d3, first.d3));
+    return wx.z * t2 + wx.w * t3 - wx.y * t1;
+}
+
+// ∫∫ of the texture as its address modes repeat it (nearest reconstruction) over the
+// rectangle of two lattice axes, × 65535. S' is bilinear between lattice points, so the
+// integral is S'(x1, y1) − S'(x0, y1) − S'(x1, y0) + S'(x0, y0) with each S' blended from the two
+// lattice lines on each side: 16 lattice points, each from the table entries of its row and
+// column and, where an axis wraps, of the table's last row or column and its corner (up to 25
+// entries, read once each). The entries reach 2^38 and the result can be a few texels
+// (× 65535), so S' is not blended as floats: T(r, c) = S'(r, c) − S'(r, c0) − S'(r0, c) +
+// S'(r0, c0), the sum over the lattice rectangle from the first lattice point, is exact in
+// integers (under 2^47: the rectangle spans at most two periods each way) and as large as the
+// footprint, so it becomes a float without cancellation; and T stands in for S', since what it
+// drops depends on the row alone or the column alone, which the four-corner difference
+// cancels. Whole periods add their strips and corner, each a positive sum (no cancellation),
+// in floats. The rows are a loop, not straight-line code: lavapipe skips a loop that no lane
+// of a SIMD group enters (a magnified group's), where it runs both sides of every branch.
+fn summed_area_sum(px: Lattice, py: Lattice) -> vec4<f32> {
+    let size = textureDimensions(base_texture, 0);
+    let stride = size.x + 1u;
+    let wx = px.weight;
+    let wy = py.weight;
+    let zero = Split(vec4<u32>(0u), vec4<u32>(0u));
+    var h = RowSums(zero, zero, zero, zero);
+    var first = h;
+    var rect = vec4<f32>(0.0);
+    var strip_x = vec4<f32>(0.0);
+    // Row 0 of the loop is the table's last row, read only where the rows wrap or whole periods
+    // are counted; rows 1..4 are the lattice rows, the first of them the one T is taken from.
+    let top = select(1u, 0u, any(py.periods != vec4<u32>(0u)) || py.whole > 0.0);
+    for (var j = top; j < 5u; j++) {
+        let k = max(j, 1u) - 1u;
+        let line = select(py.line[k], size.y, j == 0u);
+        let r = extend_row(sat_row(line * stride, px, size.x), h, select(py.sign[k], 1u, j == 0u), select(py.periods[k], 0u, j == 0u));
+        let w = select(wy[k], -wy[k], k == 1u);
+        if j == 0u {
+            h = r;
+        } else if j == 1u {
+            first = r;
+        } else {
+            rect += w * sat_span(r, first, wx);
+            strip_x += w * split_to_f32(sub_split(r.last, first.last));
         }
     }
-    return p;
+    let strip_y = wx.z * split_to_f32(h.d2) + wx.w * split_to_f32(h.d3) - wx.y * split_to_f32(h.d1);
+    let whole = px.whole * strip_x + py.whole * strip_y + px.whole * py.whole * split_to_f32(h.last);
+    return rect / 65535.0 + whole / 65535.0;
 }
 
 // The mean over the footprint's bounding rectangle (biased, and its size clamped to the LOD
@@ -472,24 +523,9 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
     }
     extent = max(extent, vec2<f32>(1.0));
     let centre = uv * size;
-    let px = split_interval(centre.x - 0.5 * extent.x, extent.x, size.x, wrap.mode.x);
-    let py = split_interval(centre.y - 0.5 * extent.y, extent.y, size.y, wrap.mode.y);
-    // Most footprints are one piece on each axis: the loops stop there (a fixed 3 × 3 would run
-    // all nine rectangles, masked, on lavapipe's SIMD lanes).
-    let nx = select(1, 3, px.weight.y > 0.0 || px.weight.z > 0.0);
-    let ny = select(1, 3, py.weight.y > 0.0 || py.weight.z > 0.0);
-    var sum = vec4<f32>(0.0);
-    for (var i = 0; i < nx; i++) {
-        if px.weight[i] == 0.0 || px.b[i] <= px.a[i] {
-            continue;
-        }
-        for (var j = 0; j < ny; j++) {
-            if py.weight[j] == 0.0 || py.b[j] <= py.a[j] {
-                continue;
-            }
-            sum += px.weight[i] * py.weight[j] * sat_rect(px.a[i], px.b[i], py.a[j], py.b[j]);
-        }
-    }
+    let px = sat_axis(centre.x - 0.5 * extent.x, extent.x, size.x, wrap.mode.x);
+    let py = sat_axis(centre.y - 0.5 * extent.y, extent.y, size.y, wrap.mode.y);
+    let sum = summed_area_sum(px, py);
     let area = extent.x * extent.y;
     let covered = (extent.x - px.border) * (extent.y - py.border);
     return (sum + (area - covered) * wrap.border) / area;

@@ -423,8 +423,11 @@ fn rip_bilinear(atlas: texture_2d<f32>, base: vec2<u32>, level: vec2<u32>, uv: v
     let i = floor(p);
     let f = p - i;
     let ij = vec2<i32>(i);
-    let x = vec2<i32>(wrap_index(ij.x, size.x, wrap.mode.x), wrap_index(ij.x + 1, size.x, wrap.mode.x));
-    let y = vec2<i32>(wrap_index(ij.y, size.y, wrap.mode.y), wrap_index(ij.y + 1, size.y, wrap.mode.y));
+    // The address mode as straight-line arithmetic (wrap_index's `switch` runs all its cases).
+    let wx = axis_wrap(size.x, wrap.mode.x);
+    let wy = axis_wrap(size.y, wrap.mode.y);
+    let x = vec2<i32>(wrap_axis(ij.x, wx), wrap_axis(ij.x + 1, wx));
+    let y = vec2<i32>(wrap_axis(ij.y, wy), wrap_axis(ij.y + 1, wy));
     let top = mix(rip_texel(atlas, origin, x.x, y.x, wrap), rip_texel(atlas, origin, x.y, y.x, wrap), f.x);
     let bottom = mix(rip_texel(atlas, origin, x.x, y.y, wrap), rip_texel(atlas, origin, x.y, y.y, wrap), f.x);
     return mix(top, bottom, f.y);
@@ -440,7 +443,7 @@ fn rip_texel(atlas: texture_2d<f32>, origin: vec2<i32>, x: i32, y: i32, wrap: Wr
 }
 
 // The level per axis from the footprint's extent along that axis (its bounding box), each
-// biased and clamped; the four nearest rip levels are blended (trilinear in each axis).
+// biased and clamped; the (up to) four nearest rip levels are blended (trilinear in each axis).
 // The RIP map's level along u and along v (the lod view shows them).
 fn ripmap_lod(base: vec2<u32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f32) -> vec2<f32> {
     let extent = max(abs(fp.a), abs(fp.b));
@@ -449,20 +452,35 @@ fn ripmap_lod(base: vec2<u32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: 
     return select(vec2<f32>(0.0), clamp(lod, vec2<f32>(0.0), levels), lod == lod);
 }
 
-fn ripmap(t: texture_2d<f32>, atlas: texture_2d<f32>, uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32,
-          lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
+fn ripmap(t: texture_2d<f32>, s: sampler, atlas: texture_2d<f32>, uv: vec2<f32>, fp: Footprint, bias: f32,
+          lod_min: f32, lod_max: f32, wrap: Wrap, kernel: u32) -> vec4<f32> {
     let base = textureDimensions(t, 0);
     let levels = vec2<f32>(vec2<u32>(32u) - countLeadingZeros(base)) - 1.0;
     let lod = ripmap_lod(base, fp, bias, lod_min, lod_max);
-    if all(lod <= vec2<f32>(0.0)) && kernel != RECON_BILINEAR {
+    if all(lod <= vec2<f32>(0.0)) {
+        // Rip level (0, 0) is level 0: the bilinear kernel is one tap of the sampler (the
+        // scene's wrap modes and border), at the coordinate brought into one period.
+        if kernel == RECON_BILINEAR {
+            return sampled_bilinear(t, s, uv, wrap);
+        }
         return reconstruct(t, 0, uv, wrap, kernel);
     }
     let l0 = vec2<u32>(floor(lod));
     let l1 = min(l0 + 1u, vec2<u32>(levels));
     let f = lod - floor(lod);
-    let c00 = rip_bilinear(atlas, base, l0, uv, wrap);
-    let c10 = rip_bilinear(atlas, base, vec2<u32>(l1.x, l0.y), uv, wrap);
-    let c01 = rip_bilinear(atlas, base, vec2<u32>(l0.x, l1.y), uv, wrap);
-    let c11 = rip_bilinear(atlas, base, l1, uv, wrap);
-    return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
+    // The rip levels with a weight (four, or two or one where a level of detail lies on a
+    // level), one per trip of a loop: on lavapipe a SIMD group runs a loop as long as its
+    // longest lane and skips one that no lane enters (a magnified group, which returned above),
+    // where straight-line code — the four levels as four calls — runs whole in every fragment,
+    // magnified or not (measured in docs/filtering.md).
+    let nx = select(1u, 2u, f.x > 0.0);
+    let count = select(1u, 2u, f.y > 0.0) * nx;
+    var out = vec4<f32>(0.0);
+    for (var k = 0u; k < count; k++) {
+        let i = select(0u, k & 1u, nx == 2u);
+        let j = select(k, k >> 1u, nx == 2u);
+        let w = select(1.0 - f.x, f.x, i == 1u) * select(1.0 - f.y, f.y, j == 1u);
+        out += w * rip_bilinear(atlas, base, vec2<u32>(select(l0.x, l1.x, i == 1u), select(l0.y, l1.y, j == 1u)), uv, wrap);
+    }
+    return out;
 }

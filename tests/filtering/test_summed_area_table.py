@@ -5,9 +5,10 @@ footprints wider than a whole texture.
 
 The renderer's target is half float, so the comparison is in its units (ulps of the expected
 value): the lookup is exact in integers up to the final blend, so its image is the true box
-mean rounded once. Measured against two broken lookups: differencing the lattice rows as
+mean rounded once. Measured against three broken lookups: differencing the lattice rows as
 floats instead of in integers missed by 2.7–8.4 ulps (the dark band's sums lost to the bright
-entries' rounding), and mirror_repeat's backward half read forward by 10^4 ulps and more.
+entries' rounding), mirror_repeat's backward half read forward by 670 ulps and more, and the
+whole periods dropped by 1 380–1 720 ulps on the small texture.
 """
 
 from __future__ import annotations
@@ -75,14 +76,15 @@ def box_means(tex: np.ndarray, mode: str, lo: np.ndarray, hi: np.ndarray) -> np.
 
 
 # (address mode, texture size, dark band): a 509 × 383 texture with its seam at the centre
-# of the view, and a 5 × 3 one, whose footprints span more than a whole texture each way.
+# of the view, and a 2 × 1 one, each of whose footprints spans whole periods (repeat: 1 × 2,
+# mirror_repeat: 0 × 1) besides the rest.
 CASES = [
     ("repeat", (509, 383), 40),
     ("mirror_repeat", (509, 383), 40),
     ("clamp_to_edge", (509, 383), 40),
     ("clamp_to_border", (509, 383), 40),
-    ("repeat", (5, 3), 3),
-    ("mirror_repeat", (5, 3), 3),
+    ("repeat", (2, 1), 1),
+    ("mirror_repeat", (2, 1), 1),
 ]
 
 
@@ -113,6 +115,6 @@ def test_summed_area_equals_the_double_precision_box_mean(renderer, tmp_path, mo
     # One ulp of half float at the expected value (2^-24 below its normals).
     ulp = np.spacing(np.abs(hi).astype(np.float16)).astype(np.float64)
     err = np.maximum(np.maximum(got - hi, lo - got), 0) / ulp
-    # Measured (lavapipe): at most 0.97 ulps in every case, the same before the periodic lookup:
+    # Measured (lavapipe): at most 0.81–0.97 ulps, 0.92–0.97 before the periodic lookup:
     # the half-float target's conversion, not the lookup (the broken lookups: see the top).
     assert err.max() <= 1.25, f"{mode} {size}: {err.max():.3f} ulps at {np.unravel_index(err.argmax(), err.shape)}"

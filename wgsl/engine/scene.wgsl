@@ -84,25 +84,14 @@ struct Instance {
 // The RIP map's atlas, bound only for the ripmap method.
 @group(1) @binding(2) var rip_atlas: texture_2d<f32>;
 // The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area: each
-// entry S is split as S = hi · 2^16 + lo (lo < 2^16), per channel, and its four lo parts are
-// packed two to a word (six words read per entry, not eight: on lavapipe a storage read is a
-// scalar load per word and lane, and the reads are most of this filter's time).
+// entry's sum S per channel twice, as S mod 2^32 (`exact`) and as ⌊S / 2^12⌋ (`coarse`). A
+// lookup reads one of the two, four words an entry (on lavapipe a storage read is a scalar
+// load per word and lane, and the reads are most of this filter's time).
 struct SatEntry {
-    lo: vec2<u32>,
-    hi: vec4<u32>,
+    exact: vec4<u32>,
+    coarse: vec4<u32>,
 }
 @group(1) @binding(3) var<storage, read> sat: array<SatEntry>;
-
-// A table entry (or a difference of entries) with its lo parts unpacked.
-struct Split {
-    lo: vec4<u32>,
-    hi: vec4<u32>,
-}
-
-fn sat_entry(i: u32) -> Split {
-    let e = sat[i];
-    return Split(vec4<u32>(e.lo.x & 0xffffu, e.lo.x >> 16u, e.lo.y & 0xffffu, e.lo.y >> 16u), e.hi);
-}
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -331,25 +320,34 @@ fn fs_reference(in: VertexOut) -> @location(0) vec4<f32> {
 
 // ---- The summed-area-table filter (it reads the `sat` binding, so it lives here).
 
-// Differences of split sums need no carry: the parts are differenced apart, in wrapping
-// 32-bit arithmetic, and read back as signed. That is exact while the difference is under
-// 2^47 (hi's part under 2^31), and the whole table is under 2^38. (A carried 64-bit
-// difference — an unsigned compare and a select per channel — and its unsigned-to-float
-// conversion were two thirds of this filter's time on lavapipe.)
-fn sub_split(a: Split, b: Split) -> Split {
-    return Split(a.lo - b.lo, a.hi - b.hi);
+// The sums are differenced in wrapping 32-bit integers, which is exact modulo 2^32: a sum
+// over a rectangle under 2^32 (a footprint of under 65 536 texels, × 65535) comes out exact
+// from the `exact` words, however large the entries it was differenced from; a larger
+// footprint's from the `coarse` words, each ⌊S / 2^12⌋, so off by a few 2^12 in a sum of
+// more than 2^32 (relatively under 10^-5). (A carried 64-bit difference — an unsigned compare
+// and a select per channel — and its unsigned-to-float conversion were two thirds of this
+// filter's time on lavapipe, and the two halves of a 64-bit sum cost twice the reads.)
+fn sat_entry(i: u32, coarse: bool) -> vec4<u32> {
+    // A lane reads only its own words: a storage read it skips costs it little on lavapipe.
+    var v: vec4<u32>;
+    if coarse {
+        v = sat[i].coarse;
+    } else {
+        v = sat[i].exact;
+    }
+    return v;
 }
 
-// sign · s + periods · last, part by part in the same wrapping arithmetic (sign is 1, or
-// 0xffffffff for -1; periods is 0..4), so it stays exact wherever the differences it enters are.
-fn extend_split(s: Split, last: Split, sign: u32, periods: u32) -> Split {
-    return Split(s.lo * sign + last.lo * periods, s.hi * sign + last.hi * periods);
+// sign · s + periods · last in the same wrapping arithmetic (sign is 1, or 0xffffffff for -1;
+// periods is 0..4), so it stays exact wherever the differences it enters are.
+fn extend_sum(s: vec4<u32>, last: vec4<u32>, sign: u32, periods: u32) -> vec4<u32> {
+    return s * sign + last * periods;
 }
 
-// A difference of split sums as floats: hi's part is about the difference / 2^16, so it is
-// exact as a float for any footprint under 2^40, and the sum rounds once.
-fn split_to_f32(v: Split) -> vec4<f32> {
-    return vec4<f32>(bitcast<vec4<i32>>(v.hi)) * 65536.0 + vec4<f32>(bitcast<vec4<i32>>(v.lo));
+// A difference of sums as floats: an exact one is a non-negative sum under 2^32; a coarse one
+// may round below 0, and is under 2^31 (the table is under 2^43), in units of 2^12.
+fn sum_to_f32(v: vec4<u32>, coarse: bool) -> vec4<f32> {
+    return select(vec4<f32>(v), vec4<f32>(bitcast<vec4<i32>>(v)) * 4096.0, coarse);
 }
 
 // One axis of the footprint's rectangle on the table's lattice. The texture as its address
@@ -419,39 +417,38 @@ fn sat_axis(lo_in: f32, width: f32, n: f32, mode: u32) -> Lattice {
 // One table row's extended entries S' at the lattice columns 1..3 less the one at column 0,
 // and its last entry S(row, n) (for the whole periods along x).
 struct RowSums {
-    d1: Split,
-    d2: Split,
-    d3: Split,
-    last: Split,
+    d1: vec4<u32>,
+    d2: vec4<u32>,
+    d3: vec4<u32>,
+    last: vec4<u32>,
 }
 
-fn sat_row(row: u32, x: Lattice, n: u32) -> RowSums {
-    // The last column only where the columns wrap or whole periods are counted (a storage
-    // read that a lane skips costs it little on lavapipe; the reads are most of this filter's time).
-    var last = Split(vec4<u32>(0u), vec4<u32>(0u));
+fn sat_row(row: u32, x: Lattice, n: u32, coarse: bool) -> RowSums {
+    // The last column only where the columns wrap or whole periods are counted.
+    var last = vec4<u32>(0u);
     if any(x.periods != vec4<u32>(0u)) || x.whole > 0.0 {
-        last = sat_entry(row + n);
+        last = sat_entry(row + n, coarse);
         if COUNT_TAPS { filter_taps += 1.0; }
     }
-    let e0 = extend_split(sat_entry(row + x.line.x), last, x.sign.x, x.periods.x);
+    let e0 = extend_sum(sat_entry(row + x.line.x, coarse), last, x.sign.x, x.periods.x);
     if COUNT_TAPS { filter_taps += 4.0; }
-    return RowSums(sub_split(extend_split(sat_entry(row + x.line.y), last, x.sign.y, x.periods.y), e0),
-                   sub_split(extend_split(sat_entry(row + x.line.z), last, x.sign.z, x.periods.z), e0),
-                   sub_split(extend_split(sat_entry(row + x.line.w), last, x.sign.w, x.periods.w), e0), last);
+    return RowSums(extend_sum(sat_entry(row + x.line.y, coarse), last, x.sign.y, x.periods.y) - e0,
+                   extend_sum(sat_entry(row + x.line.z, coarse), last, x.sign.z, x.periods.z) - e0,
+                   extend_sum(sat_entry(row + x.line.w, coarse), last, x.sign.w, x.periods.w) - e0, last);
 }
 
-// A lattice row of S' from its table row and the table's last row (as extend_split per entry).
+// A lattice row of S' from its table row and the table's last row (as extend_sum per entry).
 fn extend_row(r: RowSums, last: RowSums, sign: u32, periods: u32) -> RowSums {
-    return RowSums(extend_split(r.d1, last.d1, sign, periods), extend_split(r.d2, last.d2, sign, periods),
-                   extend_split(r.d3, last.d3, sign, periods), extend_split(r.last, last.last, sign, periods));
+    return RowSums(extend_sum(r.d1, last.d1, sign, periods), extend_sum(r.d2, last.d2, sign, periods),
+                   extend_sum(r.d3, last.d3, sign, periods), extend_sum(r.last, last.last, sign, periods));
 }
 
 // A row of lattice points' T (see summed_area_sum) blended at x0 (columns 0, 1) and at x1
 // (2, 3), as the difference of the two.
-fn sat_span(row: RowSums, first: RowSums, wx: vec4<f32>) -> vec4<f32> {
-    let t1 = split_to_f32(sub_split(row.d1, first.d1));
-    let t2 = split_to_f32(sub_split(row.d2, first.d2));
-    let t3 = split_to_f32(sub_split(row.d3, first.d3));
+fn sat_span(row: RowSums, first: RowSums, wx: vec4<f32>, coarse: bool) -> vec4<f32> {
+    let t1 = sum_to_f32(row.d1 - first.d1, coarse);
+    let t2 = sum_to_f32(row.d2 - first.d2, coarse);
+    let t3 = sum_to_f32(row.d3 - first.d3, coarse);
     return wx.z * t2 + wx.w * t3 - wx.y * t1;
 }
 
@@ -469,13 +466,12 @@ fn sat_span(row: RowSums, first: RowSums, wx: vec4<f32>) -> vec4<f32> {
 // cancels. Whole periods add their strips and corner, each a positive sum (no cancellation),
 // in floats. The rows are a loop, not straight-line code: lavapipe skips a loop that no lane
 // of a SIMD group enters (a magnified group's), where it runs both sides of every branch.
-fn summed_area_sum(px: Lattice, py: Lattice) -> vec4<f32> {
+fn summed_area_sum(px: Lattice, py: Lattice, coarse: bool) -> vec4<f32> {
     let size = textureDimensions(base_texture, 0);
     let stride = size.x + 1u;
     let wx = px.weight;
     let wy = py.weight;
-    let zero = Split(vec4<u32>(0u), vec4<u32>(0u));
-    var h = RowSums(zero, zero, zero, zero);
+    var h = RowSums(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
     var first = h;
     var rect = vec4<f32>(0.0);
     var strip_x = vec4<f32>(0.0);
@@ -485,19 +481,21 @@ fn summed_area_sum(px: Lattice, py: Lattice) -> vec4<f32> {
     for (var j = top; j < 5u; j++) {
         let k = max(j, 1u) - 1u;
         let line = select(py.line[k], size.y, j == 0u);
-        let r = extend_row(sat_row(line * stride, px, size.x), h, select(py.sign[k], 1u, j == 0u), select(py.periods[k], 0u, j == 0u));
+        let r = extend_row(sat_row(line * stride, px, size.x, coarse), h, select(py.sign[k], 1u, j == 0u), select(py.periods[k], 0u, j == 0u));
         let w = select(wy[k], -wy[k], k == 1u);
         if j == 0u {
             h = r;
         } else if j == 1u {
             first = r;
         } else {
-            rect += w * sat_span(r, first, wx);
-            strip_x += w * split_to_f32(sub_split(r.last, first.last));
+            rect += w * sat_span(r, first, wx, coarse);
+            strip_x += w * sum_to_f32(r.last - first.last, coarse);
         }
     }
-    let strip_y = wx.z * split_to_f32(h.d2) + wx.w * split_to_f32(h.d3) - wx.y * split_to_f32(h.d1);
-    let whole = px.whole * strip_x + py.whole * strip_y + px.whole * py.whole * split_to_f32(h.last);
+    // Whole periods along x: the table's last column over the rectangle's rows; along y: its
+    // last row over the rectangle's columns; both: the whole table (each under the footprint).
+    let strip_y = wx.z * sum_to_f32(h.d2, coarse) + wx.w * sum_to_f32(h.d3, coarse) - wx.y * sum_to_f32(h.d1, coarse);
+    let whole = px.whole * strip_x + py.whole * strip_y + px.whole * py.whole * sum_to_f32(h.last, coarse);
     return rect / 65535.0 + whole / 65535.0;
 }
 
@@ -525,7 +523,9 @@ fn summed_area(uv: vec2<f32>, fp: Footprint, bias: f32, lod_min: f32, lod_max: f
     let centre = uv * size;
     let px = sat_axis(centre.x - 0.5 * extent.x, extent.x, size.x, wrap.mode.x);
     let py = sat_axis(centre.y - 0.5 * extent.y, extent.y, size.y, wrap.mode.y);
-    let sum = summed_area_sum(px, py);
+    // The exact words while the lattice rectangle's sum stays under 2^32 (under 65 536 texels).
+    let coarse = (extent.x + 2.0) * (extent.y + 2.0) >= 65535.0;
+    let sum = summed_area_sum(px, py, coarse);
     let area = extent.x * extent.y;
     let covered = (extent.x - px.border) * (extent.y - py.border);
     return (sum + (area - covered) * wrap.border) / area;

@@ -5,7 +5,7 @@
 // u32 per channel): a 2047² texture sums to ~2.7e11, far past f32's 24-bit mantissa, and a
 // filter subtracts such sums from each other. Entry (x, y) is at index y · (W + 1) + x.
 // Two passes: prefix sums along each row, then down each column, which stores each final sum
-// split at bit 16 (scene.wgsl's `SatEntry`: the filter differences the two parts with no carry).
+// as scene.wgsl's `SatEntry` reads it: modulo 2^32 and ⌊S / 2^12⌋, a word each per channel.
 
 struct Sum64 {
     lo: vec4<u32>,
@@ -41,15 +41,14 @@ fn rows(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
-// A 64-bit sum as its bits 0..15 (lo) and 16..47 (hi); S < 2^48 for any texture the table's
-// binding can hold. The four channels' lo parts are packed two to a word in lo.xy (scene.wgsl's
-// `SatEntry` reads those two words and hi).
-fn split(a: Sum64) -> Sum64 {
-    let lo = a.lo & vec4<u32>(0xffffu);
-    return Sum64(vec4<u32>(lo.x | (lo.y << 16u), lo.z | (lo.w << 16u), 0u, 0u), (a.lo >> vec4<u32>(16u)) | (a.hi << vec4<u32>(16u)));
+// A 64-bit sum as the table stores it: S mod 2^32 (exact) and ⌊S / 2^12⌋ (coarse, exact in
+// 32 bits while S < 2^44: any table a binding of 2^32 bytes can hold is under 2^43).
+fn stored(a: Sum64) -> Sum64 {
+    return Sum64(a.lo, (a.lo >> vec4<u32>(12u)) | (a.hi << vec4<u32>(20u)));
 }
 
-// One invocation per table column x: accumulate the row sums downward, storing them split.
+// One invocation per table column x: accumulate the row sums downward, storing them as the
+// lookup reads them.
 @compute @workgroup_size(64)
 fn columns(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = textureDimensions(source, 0);
@@ -63,6 +62,6 @@ fn columns(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var y = 1u; y <= size.y; y++) {
         let row = table[y * stride + x];
         acc = add64(acc, row.lo, row.hi);
-        table[y * stride + x] = split(acc);
+        table[y * stride + x] = stored(acc);
     }
 }

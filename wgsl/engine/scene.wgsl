@@ -85,8 +85,8 @@ struct Instance {
 @group(1) @binding(2) var rip_atlas: texture_2d<f32>;
 // The summed-area table of level 0 (built by summed_area.wgsl), only for summed_area: each
 // entry's sum S per channel twice, as S mod 2^32 (`exact`) and as ⌊S / 2^12⌋ (`coarse`). A
-// lookup reads one of the two, four words an entry (on lavapipe a storage read is a scalar
-// load per word and lane, and the reads are most of this filter's time).
+// lookup reads one of the two, four words an entry (on lavapipe the table's reads are most of
+// this filter's time, and each word fewer an entry measured faster: docs/filtering.md).
 struct SatEntry {
     exact: vec4<u32>,
     coarse: vec4<u32>,

@@ -459,9 +459,10 @@ fn sat_span(row: RowSums, first: RowSums, wx: vec4<f32>, coarse: bool) -> vec4<f
 // column and, where an axis wraps, of the table's last row or column and its corner (up to 25
 // entries, read once each). The entries reach 2^38 and the result can be a few texels
 // (× 65535), so S' is not blended as floats: T(r, c) = S'(r, c) − S'(r, c0) − S'(r0, c) +
-// S'(r0, c0), the sum over the lattice rectangle from the first lattice point, is exact in
-// integers (under 2^47: the rectangle spans at most two periods each way) and as large as the
-// footprint, so it becomes a float without cancellation; and T stands in for S', since what it
+// S'(r0, c0), the sum over the lattice rectangle from the first lattice point, is exact in the
+// wrapping integers (from the exact words while the rectangle holds under 65 536 texels; it
+// spans at most two periods each way) and as large as the footprint, so it becomes a float
+// without cancellation; and T stands in for S', since what it
 // drops depends on the row alone or the column alone, which the four-corner difference
 // cancels. Whole periods add their strips and corner, each a positive sum (no cancellation),
 // in floats. The rows are a loop, not straight-line code: lavapipe skips a loop that no lane

@@ -164,6 +164,38 @@ def test_a_repeat_and_a_camera_variant_take_the_prepared_scene(fp, renderer, tmp
     assert fp.scenes_prepared == made + 3
 
 
+def cubes(n: int, width: int, height: int) -> dict:
+    """``n`` lit cubes in a row, seen from the front: other meshes, instances and size than the
+    foundation scene's."""
+    objects = [{"mesh": {"cube": {"size": [0.5, 0.5, 0.5]}}, "material": "m", "transform": {"translation": [k - (n - 1) / 2, 0, 0]}}
+               for k in range(n)]
+    return {"output": {"width": width, "height": height}, "camera": {"eye": [0.5, 1, 4], "target": [0, 0, 0]},
+            "materials": {"m": {"shading": "gouraud"}}, "lights": [{"type": "directional", "direction": [-0.3, -0.4, -1]}],
+            "objects": objects}
+
+
+def test_the_buffers_a_render_fills_are_kept_and_carry_nothing_to_the_next():
+    """A Renderer keeps the buffers a render fills (meshes, instances, uniforms, timestamps) for
+    the next render of the same shapes, and the stats say so. Renders of other scenes, sizes,
+    geometry and cameras in between leave nothing behind: each image is a fresh renderer's."""
+    gravel = json.loads(GRAVEL.read_text())
+    moved = {**gravel, "camera": {**gravel["camera"], "eye": [0.3, 0.8, 2]}}
+    scenes = {"gravel": gravel, "three cubes": cubes(3, 96, 64), "moved": moved, "five cubes": cubes(5, 64, 48)}
+    fresh = {name: footprint.Renderer().render(scene, base_dir=GRAVEL.parent).srgb for name, scene in scenes.items()}
+    mine = footprint.Renderer()
+    pooled = ["vertices", "indices", "instances", "frame uniforms", "material uniforms", "timestamps", "timestamp readback"]
+    for k, name in enumerate(["gravel", "three cubes", "moved", "five cubes", "three cubes", "gravel"]):
+        res = mine.render(scenes[name], base_dir=GRAVEL.parent, stats=True)
+        assert np.array_equal(res.srgb, fresh[name]), f"render {k}: {name}"
+        reused = {r["label"]: r["reused"] for r in res.stats["resources"]}
+        # The first render makes them all; another mesh gets its own vertices; the foundation
+        # scene again, after the others, finds every one of its buffers kept.
+        if k in (0, 5):
+            assert [reused[label] for label in pooled] == [k == 5] * len(pooled), (k, name, reused)
+        if k == 1:
+            assert not reused["vertices"] and reused["frame uniforms"], reused
+
+
 def test_bad_input_is_a_scene_error_with_pointers(fp):
     with pytest.raises(footprint.SceneError) as e:
         fp.render({"camera": {"eye": [0, 0, 1], "target": [0, 0, 1]}, "output": {"width": 0}})

@@ -159,9 +159,11 @@ impl Engine {
         }
         let outcome = py.detach(|| {
             self.guarded(|state| {
+                // Reading the scene file is part of `parse`, as in the program.
+                let mut phases = Phases::default();
                 let text = match (path, text) {
                     (Some(path), None) => {
-                        let (name, text, folder) = read_scene_file(&path)?;
+                        let (name, text, folder) = phases.time("parse", || read_scene_file(&path))?;
                         (name, text, base_dir.unwrap_or(folder))
                     }
                     (None, Some(text)) => (name, text, base_dir.unwrap_or_else(|| PathBuf::from("."))),
@@ -181,7 +183,7 @@ impl Engine {
                         }
                     }
                 };
-                let frame = render_frame(state, text, &call, frames, linear, stats, &mut after_frame)?;
+                let frame = render_frame(state, phases, text, &call, frames, linear, stats, &mut after_frame)?;
                 Ok(match frame {
                     Some(frame) => Outcome::Drawn(frame),
                     None => {
@@ -227,8 +229,10 @@ fn read_scene_file(path: &std::path::Path) -> Result<(String, String, PathBuf), 
 /// array textures put in place of the placeholders `textures::substitute` made; `None` when
 /// `after_frame` stopped it. A scene prepared by an earlier call (the same, or differing only
 /// in its camera) is taken as it was prepared (`PreparedScenes`).
+#[allow(clippy::too_many_arguments)]
 fn render_frame(
     state: &mut State,
+    mut phases: Phases,
     (name, text, base_dir): (String, String, PathBuf),
     call: &HashMap<String, ArrayTexture>,
     frames: u32,
@@ -236,8 +240,7 @@ fn render_frame(
     want_stats: bool,
     after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
 ) -> Result<Option<Frame>, Failure> {
-    let mut phases = Phases::default();
-    let (text, placed) = textures::substitute(&name, text, call, &state.registered)?;
+    let (text, placed) = phases.time("parse", || textures::substitute(&name, text, call, &state.registered))?;
     let arrays: String = placed.iter().map(|(texture, array)| format!("{texture}={}:srgb={};", array.key, array.srgb)).collect();
     let images = &mut state.session.images;
     let prepared = state.scenes.get_or_make((&name, &text, &base_dir, &arrays), &mut phases, |phases| {

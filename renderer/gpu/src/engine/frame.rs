@@ -7,7 +7,7 @@ use crate::device::DEPTH_FORMAT;
 use crate::device::{adapter_json, Gpu};
 use crate::engine::Rendered;
 use crate::techniques::antialiasing::Post;
-use crate::util::{buffer_record, buffer_with, map_read, map_read_with, texture_record};
+use crate::util::{buffer_record, buffer_with, read_mapping, texture_record, Mapping};
 use bytemuck::Zeroable;
 use footprint_cpu::graph::{DepthFormat, Graph, PipelineKey, TargetFormat, View};
 use footprint_cpu::mesh::Vertex;
@@ -37,9 +37,13 @@ impl Engine {
         // Supersampling draws each sample with the samplers' LOD bias lowered (aa::sample_scene).
         let sample_scene = crate::techniques::antialiasing::sample_scene(&p.scene);
         let scene = sample_scene.as_ref().unwrap_or(&p.scene);
-        let plan = Plan::of(scene);
-        self.check_device(file, p, &plan)?;
-        let r = Request::new(p, scene, plan, frames);
+        // `setup`: what the request draws (its plan and graph), then its targets, bind groups,
+        // views and query sets: the work of a repeat render beside its upload and frames.
+        let r = phases.time("setup", || {
+            let plan = Plan::of(scene);
+            self.check_device(file, p, &plan).map(|()| Request::new(p, scene, plan, frames))
+        })?;
+        self.buffers.start_request();
         let mut ledger = Ledger::default();
         let compiled_before = self.counters.pipelines_compiled;
 
@@ -57,8 +61,11 @@ impl Engine {
             self.save_pipeline_cache();
         }
 
-        let extra_textures = self.ensure_frame_targets(&r, &mut ledger);
-        let groups = self.bind_groups(&r, &keys, &geometry, &extra_textures, &mut ledger);
+        let (extra_textures, groups) = phases.time("setup", || {
+            let extra_textures = self.ensure_frame_targets(&r, &mut ledger);
+            let groups = self.bind_groups(&r, &keys, &geometry, &extra_textures, &mut ledger);
+            (extra_textures, groups)
+        });
         let (group2, depth_compiled) = self.projection_frame(&r, &geometry, phases, &mut ledger)?;
         self.counters.pipelines_compiled += depth_compiled;
         let depth_passes = group2.as_ref().is_some_and(|g| g.has_depth_passes());
@@ -68,12 +75,14 @@ impl Engine {
         // query set holds at most QUERY_SET_MAX_QUERIES).
         let timed_passes = r.graph.passes.len() as u32 + r.posts.len() as u32;
         let timed = r.frames.min(wgpu::QUERY_SET_MAX_QUERIES / (2 * timed_passes));
+        let (shadow_queries, queries) = phases.time("setup", || {
+            let shadow = (self.gpu.timestamps && depth_passes).then(|| self.timestamps("shadow ", 2 * r.frames, &mut ledger));
+            (shadow, self.gpu.timestamps.then(|| self.timestamps("", 2 * timed * timed_passes, &mut ledger)))
+        });
         let device = &self.gpu.device;
-        let shadow_queries = (self.gpu.timestamps && depth_passes).then(|| Timestamps::new(device, "shadow ", 2 * r.frames, &mut ledger));
-        let queries = self.gpu.timestamps.then(|| Timestamps::new(device, "", 2 * timed * timed_passes, &mut ledger));
 
         let aa_targets = self.techniques.antialiasing.targets.get(&(r.width, r.height, r.antialiasing));
-        let views = self.views(&r, &extra_textures);
+        let views = phases.time("setup", || self.views(&r, &extra_textures));
         let resources = FrameResources {
             geometry: &geometry,
             groups: &groups,
@@ -87,8 +96,8 @@ impl Engine {
             first_timed: r.frames - timed,
             align: device.limits().min_uniform_buffer_offset_alignment as u64,
         };
-        let frame_wall_ms = match phases.time("render", || self.draw_frames(&r, &resources, after_frame))? {
-            Ok(ms) => ms,
+        let drawn = match phases.time("render", || self.draw_frames(&r, &resources, after_frame))? {
+            Ok(drawn) => drawn,
             Err(drawn) => {
                 // Stopped by the front end: its frames were drawn, nothing is read back.
                 self.counters.frames += drawn as u64;
@@ -96,25 +105,51 @@ impl Engine {
                 return Ok(None);
             }
         };
-        let half = phases.time("readback", || self.read_image(&r))?;
+        let half = phases.time("readback", || self.read_image(&r, drawn.image))?;
         let timings = Timings {
-            frame_wall_ms,
+            frame_wall_ms: drawn.frame_wall_ms,
+            record_ms: drawn.record_ms,
+            submit_ms: drawn.submit_ms,
             // Per timed frame, each timed pass's milliseconds.
             pass_ms: queries
                 .as_ref()
-                .map(|q| q.read_ms(&self.gpu))
+                .zip(drawn.queries)
+                .map(|(q, m)| q.read_ms(&self.gpu, m))
                 .transpose()?
                 .map(|ms| ms.chunks_exact(timed_passes as usize).map(<[f64]>::to_vec).collect()),
-            shadow_ms: shadow_queries.as_ref().map(|q| q.read_ms(&self.gpu)).transpose()?,
+            shadow_ms: shadow_queries.as_ref().zip(drawn.shadow).map(|(q, m)| q.read_ms(&self.gpu, m)).transpose()?,
         };
         self.gpu.take_errors()?;
         self.counters.frames += r.frames as u64;
 
+        let stats = phases.time("stats", || {
+            // Alpha to coverage's offset, with whether this request measured it; the depth
+            // passes' pipelines compiled.
+            let coverage = alpha_to_coverage.then_some(coverage_measured);
+            self.request_stats(&r, keys, group2.as_ref(), &ledger, &timings, compiled, coverage, depth_passes.then_some(depth_compiled))
+        });
+        Ok(Some(Rendered { width: r.width, height: r.height, half, stats }))
+    }
+
+    /// The stats of a request drawn: its passes (those that built cached resources for it
+    /// first), its resources and times, and what only some requests have.
+    #[allow(clippy::too_many_arguments)]
+    fn request_stats(
+        &self,
+        r: &Request,
+        keys: TextureKeys,
+        group2: Option<&crate::techniques::projection::Frame>,
+        ledger: &Ledger,
+        timings: &Timings,
+        compiled: u64,
+        coverage: Option<bool>,
+        depth_compiled: Option<u64>,
+    ) -> serde_json::Value {
         // Passes that built cached resources for this frame (GPU mip chains, then summed-area
         // tables and RIP-map atlases), then the frame's own.
         let mut passes = keys.mip_passes;
         passes.extend(keys.table_passes);
-        passes.extend(pass_records(&r, group2.as_ref(), &timings));
+        passes.extend(pass_records(r, group2, timings));
         if let Some(t) = r.graph.targets.iter().find(|t| t.name == "environment cube" && t.mip_levels > 1) {
             // Untimed (it shares the frame's encoder; the face passes around it are timed).
             let at = passes.iter().position(|p| p["name"] == ENVIRONMENT_LAST_FACE).map_or(passes.len(), |i| i + 1);
@@ -124,13 +159,13 @@ impl Engine {
                        "levels": t.mip_levels, "dispatches": t.mip_levels - 1, "reads": ["environment cube"]}),
             );
         }
-        let mut stats = self.stats(&r, passes, &ledger, &timings, compiled);
+        let mut stats = self.stats(r, passes, ledger, timings, compiled);
         // The chains made for this frame (GPU or CPU), with their wall times.
         stats["mip_generation"] = json!(keys.mip_made);
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(r.antialiasing);
-            if alpha_to_coverage {
-                stats["alpha_to_coverage"] = json!({"coverage_offset": self.techniques.antialiasing.coverage_offsets[&r.samples], "measured_now": coverage_measured});
+            if let Some(measured_now) = coverage {
+                stats["alpha_to_coverage"] = json!({"coverage_offset": self.techniques.antialiasing.coverage_offsets[&r.samples], "measured_now": measured_now});
             }
             // With post-process passes, each pass's median over the timed frames too.
             if let (Some(f), false) = (&timings.pass_ms, r.posts.is_empty()) {
@@ -142,11 +177,11 @@ impl Engine {
                     .into();
             }
         }
-        if depth_passes {
+        if let Some(n) = depth_compiled {
             // The depth passes' pipelines (one per slope-scaled bias), beside the main pass's.
-            stats["depth_pipelines_compiled"] = json!(depth_compiled);
+            stats["depth_pipelines_compiled"] = json!(n);
         }
-        Ok(Some(Rendered { width: r.width, height: r.height, half, stats }))
+        stats
     }
 
     /// Textures (with their mip chains, rip-maps and summed-area tables) and samplers: from
@@ -233,9 +268,10 @@ impl Engine {
         Ok(keys)
     }
 
-    /// This request's meshes, instances and uniforms, made for it every time (they are the
-    /// scene's, and cheap next to textures).
-    fn upload_geometry(&self, r: &Request, ledger: &mut Ledger) -> Geometry {
+    /// This request's meshes, instances and uniforms, in buffers from the engine's pool (kept
+    /// from an earlier request of the same sizes, rewritten where their contents differ) or
+    /// made now.
+    fn upload_geometry(&mut self, r: &Request, ledger: &mut Ledger) -> Geometry {
         let (p, scene) = (r.p, r.scene);
         // All batches share one vertex and one index buffer; instances are in batch order.
         let mut vertices: Vec<Vertex> = Vec::new();
@@ -261,17 +297,8 @@ impl Engine {
         let bake_attributes: Option<Vec<[f32; 3]>> = p.batches.iter().any(|b| b.bake_attributes.is_some()).then(|| {
             p.batches.iter().flat_map(|b| b.bake_attributes.clone().unwrap_or_else(|| vec![[0.0; 3]; b.mesh.vertices.len()])).collect()
         });
-        let gpu = &self.gpu;
-        let mut buffer = |label: &str, contents: &[u8], usage| {
-            ledger.add(buffer_record(label, contents.len() as u64), false);
-            buffer_with(gpu, label, contents, usage)
-        };
-        let vertex_buffer = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
-        let index_buffer = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
-        let bake_buffer = bake_attributes.map(|a| buffer("bake attributes", bytemuck::cast_slice(&a), wgpu::BufferUsages::VERTEX));
         // A scene without objects still binds one (unused) instance.
         let instances = if instances.is_empty() { vec![InstanceData::zeroed()] } else { instances };
-        let instance_buffer = buffer("instances", bytemuck::cast_slice(&instances), wgpu::BufferUsages::STORAGE);
         // Supersampling: one frame-uniform slot per sample, its camera shifted to the sample.
         let frame = frame_uniform(scene);
         let frame_bytes = if r.positions.is_empty() {
@@ -287,7 +314,6 @@ impl Engine {
             }
             bytes
         };
-        let frame_buffer = buffer("frame uniforms", &frame_bytes, wgpu::BufferUsages::UNIFORM);
         // One material slot per batch at the device's dynamic-offset alignment.
         let material_stride = self.uniform_slot(std::mem::size_of::<MaterialUniform>());
         let mut material_bytes = vec![0u8; (material_stride * p.batches.len().max(1) as u64) as usize];
@@ -299,6 +325,17 @@ impl Engine {
             material_bytes[i * material_stride as usize..][..std::mem::size_of::<MaterialUniform>()]
                 .copy_from_slice(bytemuck::bytes_of(&u));
         }
+        let (gpu, pool) = (&self.gpu, &mut self.buffers);
+        let mut buffer = |label: &str, contents: &[u8], usage| {
+            let (buffer, reused) = pool.with_contents(gpu, label, contents, usage);
+            ledger.add(buffer_record(label, contents.len() as u64), reused);
+            buffer
+        };
+        let vertex_buffer = (!vertices.is_empty()).then(|| buffer("vertices", bytemuck::cast_slice(&vertices), wgpu::BufferUsages::VERTEX));
+        let index_buffer = (!indices.is_empty()).then(|| buffer("indices", bytemuck::cast_slice(&indices), wgpu::BufferUsages::INDEX));
+        let bake_buffer = bake_attributes.map(|a| buffer("bake attributes", bytemuck::cast_slice(&a), wgpu::BufferUsages::VERTEX));
+        let instance_buffer = buffer("instances", bytemuck::cast_slice(&instances), wgpu::BufferUsages::STORAGE);
+        let frame_buffer = buffer("frame uniforms", &frame_bytes, wgpu::BufferUsages::UNIFORM);
         let material_buffer = buffer("material uniforms", &material_bytes, wgpu::BufferUsages::UNIFORM);
         Geometry { vertex_buffer, index_buffer, bake_buffer, draws, frame_buffer, material_buffer, instance_buffer, material_stride }
     }
@@ -724,61 +761,78 @@ impl Engine {
                     .collect()
             })
             .collect();
-        Views {
-            target: targets.colour.create_view(&Default::default()),
-            depth: targets.depth.as_ref().map(|(d, _)| d.create_view(&Default::default())),
-            extra,
-        }
+        Views { target: targets.colour_view.clone(), depth: targets.depth.as_ref().map(|(_, v, _)| v.clone()), extra }
     }
 
-    /// The request's `frames` frames, each encoded, submitted and waited for (their wall
-    /// times returned), `after_frame` called after each; the last frame's submission also
-    /// copies the colour target and the timestamps for reading back, so that the request waits
-    /// for the GPU once a frame. `Err(n)`: `after_frame` stopped the request after frame `n`.
+    /// The request's `frames` frames, each encoded, submitted and waited for, `after_frame`
+    /// called after each; the last frame's submission also copies the colour target and the
+    /// timestamps for reading back, and their buffers' mappings are asked for before its wait,
+    /// so that the request waits for the GPU once a frame and not again to read back.
+    /// `Err(n)`: `after_frame` stopped the request after frame `n`.
     fn draw_frames(
         &self,
         r: &Request,
         resources: &FrameResources,
         after_frame: &mut dyn FnMut(u32) -> ControlFlow<()>,
-    ) -> Result<Result<Vec<f64>, u32>, Failure> {
+    ) -> Result<Result<Drawn, u32>, Failure> {
         let device = &self.gpu.device;
         let mut frame_wall_ms = Vec::with_capacity(r.frames as usize);
+        let (mut record_ms, mut submit_ms) = (Vec::with_capacity(r.frames as usize), Vec::with_capacity(r.frames as usize));
+        let mut mappings = None;
         for f in 0..r.frames {
             let last = f + 1 == r.frames;
             let t = Instant::now();
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
             self.encode_frame(r, resources, f, &mut encoder);
             let smaa = r.posts.iter().position(|&p| p == Post::Smaa).zip(resources.aa_targets);
-            match smaa {
-                None if last => {
+            if last && smaa.is_none() {
+                self.encode_readback(r, resources, &mut encoder);
+            }
+            let commands = encoder.finish();
+            record_ms.push(t.elapsed().as_secs_f64() * 1000.0);
+            self.gpu.queue.submit([commands]);
+            if let Some((i, aa)) = smaa {
+                // SMAA resolves in the crate's own submission, after the main pass's; the copy
+                // for reading back follows it in one more.
+                let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
+                let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
+                aa.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
+                if last {
+                    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
                     self.encode_readback(r, resources, &mut encoder);
                     self.gpu.queue.submit([encoder.finish()]);
                 }
-                None => {
-                    self.gpu.queue.submit([encoder.finish()]);
-                }
-                Some((i, t)) => {
-                    self.gpu.queue.submit([encoder.finish()]);
-                    // SMAA resolves in the crate's own submission, after the main pass's; the
-                    // copy for reading back follows it in one more.
-                    let slot = (f >= resources.first_timed).then(|| 2 * resources.timed_passes * (f - resources.first_timed));
-                    let at = slot.map(|s| s + 2 * (r.graph.passes.len() + i) as u32);
-                    t.resolve_smaa(&self.gpu, &resources.views.target, resources.queries.zip(at).map(|(q, at)| (&q.set, at)));
-                    if last {
-                        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
-                        self.encode_readback(r, resources, &mut encoder);
-                        self.gpu.queue.submit([encoder.finish()]);
-                    }
-                }
+            }
+            submit_ms.push(t.elapsed().as_secs_f64() * 1000.0 - record_ms[f as usize]);
+            if last {
+                mappings = Some(self.request_readback(r, resources));
             }
             device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Failure::Device(format!("waiting for the GPU: {e}")))?;
             frame_wall_ms.push(t.elapsed().as_secs_f64() * 1000.0);
             if after_frame(f + 1).is_break() {
+                if mappings.is_some() {
+                    // Nothing is read back: the buffers are left unmapped for the next request.
+                    self.readback_buffers(r, resources).for_each(wgpu::Buffer::unmap);
+                }
                 return Ok(Err(f + 1));
             }
         }
         self.gpu.take_errors()?;
-        Ok(Ok(frame_wall_ms))
+        let (image, queries, shadow) = mappings.expect("asked for with the last frame");
+        Ok(Ok(Drawn { frame_wall_ms, record_ms, submit_ms, image, queries, shadow }))
+    }
+
+    /// The mappings of the readback buffers (the image, the timestamps, the shadow passes'
+    /// timestamps), asked for after the submission that fills them.
+    fn request_readback(&self, r: &Request, resources: &FrameResources) -> (Mapping, Option<Mapping>, Option<Mapping>) {
+        let image = Mapping::request(&self.targets[&(r.width, r.height)].readback);
+        (image, resources.queries.map(|q| Mapping::request(&q.readback)), resources.shadow_queries.map(|q| Mapping::request(&q.readback)))
+    }
+
+    /// The buffers `request_readback` maps.
+    fn readback_buffers<'a>(&'a self, r: &Request, resources: &FrameResources<'a>) -> impl Iterator<Item = &'a wgpu::Buffer> {
+        let image = &self.targets[&(r.width, r.height)].readback;
+        std::iter::once(image).chain([resources.queries, resources.shadow_queries].into_iter().flatten().map(|q| &q.readback))
     }
 
     /// The copy of the colour target into the readback buffer, and the timestamps' resolve.
@@ -929,9 +983,9 @@ impl Engine {
 
     /// The last frame's image, its rgba16float texels copied once from the mapped readback
     /// buffer with the rows' padding left out.
-    fn read_image(&self, r: &Request) -> Result<Vec<u16>, Failure> {
+    fn read_image(&self, r: &Request, mapping: Mapping) -> Result<Vec<u16>, Failure> {
         let targets = &self.targets[&(r.width, r.height)];
-        map_read_with(&self.gpu, &targets.readback, |bytes| {
+        read_mapping(&self.gpu, &targets.readback, mapping, |bytes| {
             let mut texels = Vec::with_capacity((r.width * r.height * 4) as usize);
             for row in bytes.chunks_exact(targets.bytes_per_row as usize) {
                 texels.extend(row[..(r.width * 8) as usize].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])));
@@ -952,6 +1006,8 @@ impl Engine {
                 "wall_ms": timings.frame_wall_ms,
                 "gpu_ms": gpu_ms,
                 "median_wall_ms": median(&timings.frame_wall_ms),
+                "record_ms": timings.record_ms,
+                "submit_ms": timings.submit_ms,
                 "median_gpu_ms": gpu_ms.as_deref().map(median),
             },
             "resources": ledger.0,
@@ -1102,33 +1158,39 @@ struct Timestamps {
     count: u32,
 }
 
-impl Timestamps {
-    /// `count` timestamps, in the ledger as `{prefix}timestamps` with its two buffers.
-    fn new(device: &wgpu::Device, prefix: &str, count: u32, ledger: &mut Ledger) -> Timestamps {
+impl Engine {
+    /// `count` timestamps, in the ledger as `{prefix}timestamps` with its two buffers: the
+    /// query set and the buffers of an earlier request with as many, or made now. (Every
+    /// query a frame resolves is written by its passes first; wgpu resets each before its pass
+    /// writes it.)
+    fn timestamps(&mut self, prefix: &str, count: u32, ledger: &mut Ledger) -> Timestamps {
         let bytes = 8 * count as u64;
         let (set, resolve, readback) =
             (format!("{prefix}timestamps"), format!("{prefix}timestamp resolve"), format!("{prefix}timestamp readback"));
-        ledger.add(json!({"kind": "query_set", "label": set, "bytes": 0}), false);
-        ledger.add(buffer_record(&resolve, bytes), false);
-        ledger.add(buffer_record(&readback, bytes), false);
-        Timestamps {
-            set: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some(&set), ty: wgpu::QueryType::Timestamp, count }),
-            resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(&resolve),
-                size: bytes,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            }),
-            readback: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(&readback),
-                size: bytes,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            }),
-            count,
+        // A few counts only: a request's count follows its frames and passes.
+        if self.query_sets.len() >= 8 {
+            self.query_sets.clear();
         }
+        let key = (set.clone(), count);
+        let set_reused = self.query_sets.contains_key(&key);
+        let device = &self.gpu.device;
+        let query_set = self
+            .query_sets
+            .entry(key)
+            .or_insert_with(|| device.create_query_set(&wgpu::QuerySetDescriptor { label: Some(&set), ty: wgpu::QueryType::Timestamp, count }))
+            .clone();
+        ledger.add(json!({"kind": "query_set", "label": set, "bytes": 0}), set_reused);
+        let (resolve_buffer, reused) =
+            self.buffers.blank(&self.gpu, &resolve, bytes, wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC);
+        ledger.add(buffer_record(&resolve, bytes), reused);
+        let (readback_buffer, reused) =
+            self.buffers.blank(&self.gpu, &readback, bytes, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
+        ledger.add(buffer_record(&readback, bytes), reused);
+        Timestamps { set: query_set, resolve: resolve_buffer, readback: readback_buffer, count }
     }
+}
 
+impl Timestamps {
     /// Copies the timestamps into the readback buffer (after the passes that write them).
     fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.resolve_query_set(&self.set, 0..self.count, &self.resolve, 0);
@@ -1136,8 +1198,8 @@ impl Timestamps {
     }
 
     /// Each (start, end) pair's milliseconds, in query order.
-    fn read_ms(&self, gpu: &Gpu) -> Result<Vec<f64>, Failure> {
-        let bytes = map_read(gpu, &self.readback)?;
+    fn read_ms(&self, gpu: &Gpu, mapping: Mapping) -> Result<Vec<f64>, Failure> {
+        let bytes = read_mapping(gpu, &self.readback, mapping, <[u8]>::to_vec)?;
         let t: &[u64] = bytemuck::cast_slice(&bytes);
         let period = gpu.queue.get_timestamp_period() as f64;
         Ok(t.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period / 1e6).collect())
@@ -1204,10 +1266,26 @@ struct FrameResources<'a> {
     align: u64,
 }
 
+/// A request's frames as drawn: their times, and the readback buffers' mappings (done by the
+/// last frame's wait).
+struct Drawn {
+    frame_wall_ms: Vec<f64>,
+    record_ms: Vec<f64>,
+    submit_ms: Vec<f64>,
+    image: Mapping,
+    queries: Option<Mapping>,
+    shadow: Option<Mapping>,
+}
+
 /// What a request measured: each frame's wall time and, with timestamps, each timed frame's
 /// passes and each frame's shadow depth passes.
 struct Timings {
     frame_wall_ms: Vec<f64>,
+    /// Each frame's wall time split: recording its commands, then in `queue.submit` (its
+    /// submissions'; lavapipe runs a submission on the calling thread), the rest waiting for
+    /// the GPU.
+    record_ms: Vec<f64>,
+    submit_ms: Vec<f64>,
     pass_ms: Option<Vec<Vec<f64>>>,
     shadow_ms: Option<Vec<f64>>,
 }

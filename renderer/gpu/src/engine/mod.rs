@@ -3,8 +3,9 @@
 //! An `Engine` owns the device and caches what is expensive to make and the same from scene
 //! to scene: the shader module and layouts, pipelines per shader variant (backed by wgpu's
 //! pipeline cache, persisted on disk where the adapter supports it), samplers per
-//! description, textures per source file and mip choice, and render targets per size. Each
-//! frame's stats say which resources it made and which it reused.
+//! description, textures per source file and mip choice, render targets per size, and the
+//! buffers and timestamp query sets a request fills (`util::BufferPool`). Each frame's stats
+//! say which resources it made and which it reused.
 //!
 //! What one request makes and draws with, phase by phase, is `frame.rs` (engine/frame.rs);
 //! the main pass's WGSL is assembled in shader.rs from the techniques' parts, the scene's fixed-function enums
@@ -15,7 +16,7 @@ use crate::device::{Gpu, DEPTH_FORMAT, TARGET_FORMAT};
 use crate::techniques::multipass::cube_mips;
 use crate::techniques::{filtering, Techniques};
 use crate::to_wgpu::{address, blend_component, border, compare, depth_format, filter, mip_filter, stencil_state};
-use crate::util::{buffer_record, texture_record, CachedTexture};
+use crate::util::{buffer_record, texture_record, BufferPool, CachedTexture};
 use footprint_cpu::graph::{Graph, PipelineKey, StencilUse, TargetFormat};
 use footprint_cpu::image;
 use footprint_cpu::mesh::Vertex;
@@ -143,7 +144,8 @@ impl Ledger {
 /// target is made when a frame first draws into it (an MSAA frame has its own).
 struct Targets {
     colour: wgpu::Texture,
-    depth: Option<(wgpu::Texture, serde_json::Value)>,
+    colour_view: wgpu::TextureView,
+    depth: Option<(wgpu::Texture, wgpu::TextureView, serde_json::Value)>,
     readback: wgpu::Buffer,
     bytes_per_row: u32,
     /// The colour target's and the readback buffer's.
@@ -199,6 +201,10 @@ pub struct Engine {
     samplers: HashMap<String, wgpu::Sampler>,
     textures: HashMap<String, CachedTexture>,
     targets: HashMap<(u32, u32), Targets>,
+    /// The buffers requests fill (meshes, instances, uniforms, timestamps' resolve and readback).
+    buffers: BufferPool,
+    /// Timestamp query sets by label and count (at most a few: `frame::Timestamps::new`).
+    query_sets: HashMap<(String, u32), wgpu::QuerySet>,
     counters: Counters,
     /// Shader modules with texgen, projection or bake parts, by those parts; made on first use.
     modules: HashMap<(TexgenVariant, ProjectionVariant, bool), wgpu::ShaderModule>,
@@ -266,6 +272,8 @@ impl Engine {
             samplers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashMap::new(),
+            buffers: BufferPool::default(),
+            query_sets: HashMap::new(),
             counters: Counters::default(),
             modules: HashMap::new(),
             extra_layouts: HashMap::new(),
@@ -568,11 +576,13 @@ impl Engine {
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
                 view_formats: &[],
             };
-            t.depth = Some((self.gpu.device.create_texture(&desc), texture_record("depth target", "render target", &desc)));
+            let texture = self.gpu.device.create_texture(&desc);
+            let view = texture.create_view(&Default::default());
+            t.depth = Some((texture, view, texture_record("depth target", "render target", &desc)));
         }
         let mut out = vec![(t.records[0].clone(), reused)];
         if depth {
-            out.push((t.depth.as_ref().expect("made above").1.clone(), depth_reused));
+            out.push((t.depth.as_ref().expect("made above").2.clone(), depth_reused));
         }
         out.push((t.records[1].clone(), reused));
         out
@@ -646,8 +656,10 @@ impl Engine {
         };
         let bytes_per_row = (width * 8).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback_bytes = bytes_per_row as u64 * height as u64;
+        let colour = device.create_texture(&colour_desc);
         let targets = Targets {
-            colour: device.create_texture(&colour_desc),
+            colour_view: colour.create_view(&Default::default()),
+            colour,
             depth: None,
             readback: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback"),

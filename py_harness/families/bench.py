@@ -73,30 +73,48 @@ def _warm(service: ServeBackend, scene, frames: int, png: Path | None = None) ->
 
 def _in_process(repeats: int, variants: int) -> dict:
     """The binding's repeat render of the plane (sRGB array out, no file), median of
-    ``repeats``, with each render's own frame GPU time + readback; then ``variants`` variants of
-    the plane, each its own scene (the camera moves), one render each."""
+    ``repeats``, with each render's own frame GPU time + readback and where the rest of its
+    wall time went; then ``variants`` variants of the plane, each its own scene (the camera
+    moves), one render each (the variants are built before the clock starts: the sweep times
+    the binding, not the harness's copying of dicts)."""
     import footprint
 
     fp = footprint.Renderer()
     fp.render(PLANE)  # the device, pipelines and texture, made once
-    walls, own = [], []
+    walls, own, parts = [], [], []
     for _ in range(repeats):
         t = time.perf_counter()
         st = fp.render(PLANE, stats=True).stats
         walls.append((time.perf_counter() - t) * 1000)
         own.append(st["frames"]["median_gpu_ms"] + st["phases_ms"]["readback"])
+        parts.append(_where_the_time_went(walls[-1], st))
     base = load_scene(PLANE)
     base["textures"]["gravel"]["file"] = str((PLANE.parent / base["textures"]["gravel"]["file"]).resolve())
+    scenes = [variant(base, {"/camera/eye": [0.4 * (k / variants - 0.5), 0.6, 2]}) for k in range(variants)]
     frames_ms = 0.0
     t = time.perf_counter()
-    for k in range(variants):
-        sc = variant(base, {"/camera/eye": [0.4 * (k / variants - 0.5), 0.6, 2]})
+    for sc in scenes:
         st = fp.render(sc, stats=True).stats
         frames_ms += st["frames"]["median_gpu_ms"] + st["phases_ms"]["readback"]
     sweep_ms = (time.perf_counter() - t) * 1000
     return {"repeat_ms": statistics.median(walls), "repeat_runs_ms": walls,
-            "frame_gpu_plus_readback_ms": statistics.median(own), "sweep_variants": variants,
-            "sweep_wall_ms": sweep_ms, "sweep_frames_ms": frames_ms}
+            "frame_gpu_plus_readback_ms": statistics.median(own),
+            "repeat_parts_ms": {k: statistics.median(p[k] for p in parts) for k in parts[0]},
+            "sweep_variants": variants, "sweep_wall_ms": sweep_ms, "sweep_frames_ms": frames_ms}
+
+
+def _where_the_time_went(wall_ms: float, st: dict) -> dict:
+    """One render's wall time in parts: the engine's phases (`render` split into recording the
+    frame's commands, `queue.submit`, the frame's GPU time from its timestamps and the rest of
+    the wait), and what the call spent outside the phases (the binding's conversions, the
+    stats dict, the GIL)."""
+    ph, fr = st["phases_ms"], st["frames"]
+    gpu = fr["gpu_ms"][-1]
+    parts = {k: v for k, v in ph.items() if k != "render"}
+    parts.update({"record": fr["record_ms"][-1], "submit": fr["submit_ms"][-1], "frame_gpu": gpu,
+                  "frame_wait_beyond_gpu": fr["wall_ms"][-1] - fr["record_ms"][-1] - fr["submit_ms"][-1] - gpu,
+                  "render_beyond_frame": ph["render"] - sum(fr["wall_ms"]), "outside_phases": wall_ms - sum(ph.values())})
+    return parts
 
 
 def _objects_scene(n: int) -> dict:
@@ -255,6 +273,7 @@ def summary(result: dict) -> str:
         f"{r['in_process_repeat_vs_frame_gpu_plus_readback']:.2f}x its frame's GPU time + readback (target <= 1.3x); "
         f"the service's second render is {r['service_second_render_vs_in_process_repeat']:.1f}x it; "
         f"the cold one-shot {r['cold_one_shot_vs_in_process_repeat']:.0f}x (target >= 30x)",
+        "  where its time went (medians, ms): " + ", ".join(f"{k} {v:.3f}" for k, v in result["in_process"]["repeat_parts_ms"].items()),
         f"sweep of {result['in_process']['sweep_variants']} variants through the binding: "
         f"{result['in_process']['sweep_wall_ms'] / 1000:.1f} s, {r['sweep_throughput_vs_frames']:.0%} of the frames' "
         f"own throughput (target >= 80%)",

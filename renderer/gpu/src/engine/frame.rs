@@ -165,7 +165,8 @@ impl Engine {
         if !matches!(r.antialiasing, Antialiasing::None {}) {
             stats["antialiasing"] = json!(r.antialiasing);
             if let Some(measured_now) = coverage {
-                stats["alpha_to_coverage"] = json!({"coverage_offset": self.techniques.antialiasing.coverage_offsets[&r.samples], "measured_now": measured_now});
+                stats["alpha_to_coverage"] =
+                    json!({"coverage_offset": self.techniques.antialiasing.coverage_offsets[&r.samples], "measured_now": measured_now});
             }
             // With post-process passes, each pass's median over the timed frames too.
             if let (Some(f), false) = (&timings.pass_ms, r.posts.is_empty()) {
@@ -1177,7 +1178,9 @@ impl Engine {
         let query_set = self
             .query_sets
             .entry(key)
-            .or_insert_with(|| device.create_query_set(&wgpu::QuerySetDescriptor { label: Some(&set), ty: wgpu::QueryType::Timestamp, count }))
+            .or_insert_with(|| {
+                device.create_query_set(&wgpu::QuerySetDescriptor { label: Some(&set), ty: wgpu::QueryType::Timestamp, count })
+            })
             .clone();
         ledger.add(json!({"kind": "query_set", "label": set, "bytes": 0}), set_reused);
         let (resolve_buffer, reused) =

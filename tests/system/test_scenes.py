@@ -14,7 +14,7 @@ from py_harness.core.scenes import list_scenes, load_scene, scene_id
 
 SCENES = list_scenes()
 IDS = [scene_id(p) for p in SCENES]
-PHASES = ["parse", "device", "upload", "pipelines", "render", "readback", "encode"]
+PHASES = ["parse", "device", "setup", "upload", "pipelines", "render", "readback", "stats", "encode"]
 
 
 def check_stats(stats: dict) -> None:

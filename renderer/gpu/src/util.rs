@@ -48,8 +48,8 @@ pub fn buffer_with(gpu: &Gpu, label: &str, contents: &[u8], usage: wgpu::BufferU
 /// is found by its label, size and usage, and one request takes each kept buffer at most once.
 /// The pool remembers what the queue last wrote into each: an unchanged upload writes nothing,
 /// a changed one writes the whole buffer, so nothing of an earlier request is read. Kept
-/// buffers that a request did not take are dropped when the pool holds over `MAX_KEPT`, so a
-/// sweep over sizes does not pile them up.
+/// buffers that a request did not take are dropped when the pool holds over `MAX_KEPT` of
+/// them or over `MAX_KEPT_BYTES`, so a sweep over sizes does not pile them up.
 #[derive(Default)]
 pub struct BufferPool {
     kept: Vec<PooledBuffer>,
@@ -66,13 +66,15 @@ struct PooledBuffer {
 }
 
 impl BufferPool {
-    /// Buffers kept beyond those the last request took.
+    /// Buffers, and their bytes (on the GPU, and their contents kept to compare), kept beyond
+    /// those the last request took.
     pub const MAX_KEPT: usize = 32;
+    pub const MAX_KEPT_BYTES: u64 = 64 << 20;
 
-    /// A new request: every kept buffer is free for it; over `MAX_KEPT`, those the last
-    /// request did not take are dropped first.
+    /// A new request: every kept buffer is free for it; over `MAX_KEPT` or `MAX_KEPT_BYTES`,
+    /// those the last request did not take are dropped first.
     pub fn start_request(&mut self) {
-        if self.kept.len() > Self::MAX_KEPT {
+        if self.kept.len() > Self::MAX_KEPT || self.bytes() > Self::MAX_KEPT_BYTES {
             self.kept.retain(|b| b.taken);
         }
         for b in &mut self.kept {
@@ -87,6 +89,11 @@ impl BufferPool {
 
     pub fn is_empty(&self) -> bool {
         self.kept.is_empty()
+    }
+
+    /// The bytes of the buffers kept now.
+    pub fn bytes(&self) -> u64 {
+        self.kept.iter().map(|b| b.buffer.size()).sum()
     }
 
     /// A buffer holding `contents` (as `buffer_with` makes it), and whether it was kept from
@@ -271,5 +278,12 @@ mod tests {
         }
         let (blank, reused) = pool.blank(gpu, "readback", 4, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
         assert!(!reused && blank.size() == 4);
+        // So do large buffers: at most MAX_KEPT_BYTES beyond the request in progress.
+        let large = BufferPool::MAX_KEPT_BYTES * 3 / 8;
+        for n in 1..=4 {
+            pool.start_request();
+            pool.blank(gpu, "large", large + 4 * n, wgpu::BufferUsages::COPY_DST);
+            assert!(pool.bytes() <= BufferPool::MAX_KEPT_BYTES + large + 4 * n, "{} bytes kept after {n}", pool.bytes());
+        }
     }
 }

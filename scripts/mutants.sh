@@ -2,10 +2,13 @@
 # Mutation testing with the field's tools (docs/mutation-testing.md):
 #   cargo-mutants (crates.io, version pinned below) over the CPU side: the BC1 codec, the mip
 #   weights and CPU mips, the scene checks, the bake's sampling;
-#   mutmut (requirements-dev.txt) over the metrics, the baseline rule and the NumPy ground truth
-#   ([tool.mutmut] in pyproject.toml: those files against their fast unit tests).
+#   mutmut (requirements-dev.txt) over the metrics, the baseline rule and the oracles: the NumPy
+#   ground truth, the closed forms, the environment map, the bare-driver baseline's maths and
+#   the three.js peer's Python side ([tool.mutmut] in pyproject.toml: those files against their
+#   fast unit tests).
 #
 #   bash scripts/mutants.sh full    every mutant of the chosen functions (an hour on 2 idle cores)
+#   bash scripts/mutants.sh python  the Python side of `full` only (mutmut; no Rust build)
 #   bash scripts/mutants.sh ci      the fixed CI-sized subset (mutmut over the baseline rule),
 #                                   failing under its kill-rate floor; `dev.sh test` runs it
 #
@@ -28,9 +31,12 @@ RUST_MODULES=(
 )
 # The Python functions mutmut examines (mutant-name globs over [tool.mutmut]'s files): every
 # metric and conversion (not flip_magma, the error map coloured for artifacts, nor
-# flip_threads), the baseline rule, and the ground truth's sampling, integration and image loop.
+# flip_threads), the baseline rule, the ground truth's sampling, integration and image loop,
+# and every function of the other oracles but the bare-driver baseline's frame loop (`run`:
+# wgpu-native on a Vulkan adapter, which the bench family runs).
 M=py_harness.core.metrics
 GT=py_harness.oracles.ground_truth
+O=py_harness.oracles
 FULL_PY_MUTANTS=(
     "$M.x_srgb_to_linear__*" "$M.x_linear_to_srgb__*" "$M.x_srgb8_to_linear__*" "$M.x_linear_to_srgb8__*"
     "$M.x_as_srgb_float__*" "$M.x_flip__*" "$M.x_mse__*" "$M.x_psnr__*" "$M.x_ssim__*" "$M.x_all_metrics__*"
@@ -38,6 +44,8 @@ FULL_PY_MUTANTS=(
     "$GT.x__hat_integral__*" "$GT.x_box_weights__*" "$GT.x_resolves__*" "$GT.x_uv_transform__*"
     "$GT.x__strata__*" "$GT.x__jitter__*" "$GT.x__unorm8__*" "$GT.x_decode_texels__*" "$GT.x_render__*"
     "$GT.x__hits__*" "$GT.xǁTextureSamplerǁ*"
+    "$O.analytic.*" "$O.environment.*" "$O.bare_plane.x_view_proj__*" "$O.bare_plane.x_mip_levels__*"
+    "$O.bare_plane.x_main__*" "$O.threejs.*"
 )
 # The CI subset: the baseline rule that every sweep's and chart's per-method baseline goes
 # through (py_harness/core/baselines.py: compare), against tests/system/test_metrics.py. It runs
@@ -126,6 +134,11 @@ case "${1:-}" in
         python_mutants "${FULL_PY_MUTANTS[@]}"
         echo "kill rates: cargo-mutants $(rate "$RUST_CAUGHT" "$RUST_MISSED")%, mutmut ${PY_RATE}%"
         ;;
+    python)
+        need_mutmut
+        python_mutants "${FULL_PY_MUTANTS[@]}"
+        echo "kill rate: mutmut ${PY_RATE}%"
+        ;;
     ci)
         need_mutmut
         PY=$(realpath -s "$PY")  # the venv's own path (its python is a link out of it)
@@ -138,7 +151,7 @@ case "${1:-}" in
         fi
         ;;
     *)
-        echo "usage: bash scripts/mutants.sh full|ci" >&2
+        echo "usage: bash scripts/mutants.sh full|python|ci" >&2
         exit 2
         ;;
 esac

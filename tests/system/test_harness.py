@@ -15,7 +15,6 @@ from py_harness.core.scenes import (
     set_pointer,
     variant,
 )
-from py_harness.oracles import analytic
 
 
 def test_pointers_and_variants():
@@ -88,20 +87,6 @@ def test_problem_lines_parse():
     ps = parse_problems(lines)
     assert [p.pointer for p in ps] == ["/objects/2/material/texture", ""]
     assert ps[0].file == "scenes/x.json"
-
-
-def test_camera_rays_hit_what_project_maps_back():
-    cam = analytic.Camera(eye=np.array([0.3, 1.5, 2.0]), target=np.array([0, 0, -0.5]), up=np.array([0, 1, 0]),
-                          fov_y_deg=50)
-    o, d = cam.rays(40, 30)
-    p, t = analytic.intersect_plane(o, d, [0, 0, 0], [0, 1, 0])
-    px, _ = cam.project(p[np.isfinite(t)], 40, 30)
-    ys, xs = np.mgrid[0:30, 0:40] + 0.5
-    np.testing.assert_allclose(px, np.stack([xs, ys], -1)[np.isfinite(t)], atol=1e-9)
-    cam.projection = "orthographic"
-    o, d = cam.rays(40, 30)
-    px, _ = cam.project(o + 3 * d, 40, 30)
-    np.testing.assert_allclose(px.reshape(30, 40, 2), np.stack([xs, ys], -1), atol=1e-9)
 
 
 # --------------------------------------------------------------------------- with the renderer

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import base64
 import json
+import os
 import re
+import shutil
 import socket
+import subprocess
 import urllib.error
 import urllib.request
 from types import SimpleNamespace
@@ -59,7 +62,7 @@ def test_translate_path_serves_its_prefixes_and_nothing_outside_them(tmp_path):
     assert tp("/content/7/../b/x") == missing  # out of its root
     assert tp("/a/../c/x") == missing
     assert tp("/content/8/x") == missing and tp("/content") == missing and tp("/") == missing
-    assert tp("/etc/passwd") == missing
+    assert tp("/etc/passwd") == missing and tp("/Xa/x.js") == missing
 
 
 class FakeBrowser:
@@ -142,13 +145,17 @@ def _closed(server) -> bool:
 
 
 def test_the_peer_starts_one_offline_browser_on_its_own_page(fake_browser):
+    with threejs.ThreeJS() as default:
+        assert FakeBrowser.instances[-1].args["timeout"] == 60.0
+        with threejs.ThreeJS(timeout=7.5) as peer:  # two at once, each on a port of its own
+            assert peer.origin != default.origin
     with threejs.ThreeJS(timeout=7.5) as peer:
         b = FakeBrowser.instances[-1]
         assert b.args["timeout"] == 7.5 and b.args["webgl"] is True
         assert b.args["extra_flags"] == ("--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
                                          "--force-device-scale-factor=1")
         assert re.fullmatch(r"http://127\.0\.0\.1:\d+", peer.origin)
-        assert peer.origin.endswith(f":{fake_browser[0].server_address[1]}")
+        assert peer.origin.endswith(f":{fake_browser[-1].server_address[1]}")
         assert b.calls[0] == ("Page.navigate", {"url": f"{peer.origin}/page/render.html"})
         assert "window.peerReady" in b.calls[1][1] and "30000" in b.calls[1][1]
         assert peer.info == {"three": "170"}
@@ -160,7 +167,7 @@ def test_the_peer_starts_one_offline_browser_on_its_own_page(fake_browser):
         assert page == (threejs.PAGE_DIR / "render.html").read_bytes()
         with pytest.raises(urllib.error.HTTPError, match="404"):
             urllib.request.urlopen(f"{peer.origin}/three/../package-lock.json", timeout=5)
-    assert b.closed and _closed(fake_browser[0])  # __exit__ closes both
+    assert b.closed and all(_closed(s) for s in fake_browser)  # __exit__ closes both
 
 
 def test_render_asks_the_page_for_the_file_and_flips_its_rows(fake_browser, tmp_path):
@@ -194,6 +201,22 @@ def test_render_asks_the_page_for_the_file_and_flips_its_rows(fake_browser, tmp_
         assert b.fetched[-1][0] == "/content/5/r.glb"
     finally:
         peer.close()
+
+
+def test_the_wait_for_the_page_resolves_once_the_page_is_ready(fake_browser):
+    """The peer's wait for ``window.peerReady``, run by Node against a page that gets ready
+    after 50 ms."""
+    node = shutil.which("node")
+    if not node:
+        if os.environ.get("CI"):  # CI installs node (scripts/dev.sh setup)
+            pytest.fail("no node")
+        pytest.skip("no node")
+    threejs.ThreeJS().close()
+    wait = next(e for m, e in FakeBrowser.instances[-1].calls if m == "evaluate" and "peerReady" in e)
+    script = ("globalThis.window = {}; setTimeout(() => { window.peerReady = true; }, 50);\n"
+              f"Promise.resolve({wait}).then((v) => console.log(JSON.stringify(v)), (e) => console.log('failed: ' + e));")
+    out = subprocess.run([node, "-e", script], capture_output=True, text=True, timeout=20)
+    assert (out.stdout.strip(), out.stderr) == ("true", "")
 
 
 def test_foreign_requests_are_those_off_the_peers_own_server():

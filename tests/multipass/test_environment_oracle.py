@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from py_harness.oracles import environment as env
 
@@ -72,6 +73,8 @@ def test_checker_faces_colour_each_face_by_square():
     got = look(face, u, v)
     np.testing.assert_array_equal(got, [[2, 0, 0], [0, 2, 1], [0, 2, 1], [2, 0, 0], [5, 0, 0], [5, 0, 0], [0, 3, 1]])
     assert got.dtype == np.float64
+    ints = env.checker_faces([((1, 0, 0), (0, 1, 0))] * 6, 2)(np.array([0]), np.array([0.1]), np.array([0.1]))
+    assert ints.dtype == np.float64  # integer colours are linear RGB floats too
     np.testing.assert_array_equal(env.checker_faces(colours, 1)(np.array([4]), np.array([0.9]), np.array([0.9])),
                                   [[4, 0, 0]])  # one square: colour a everywhere
 
@@ -92,6 +95,7 @@ def _trace(px: float, py: float, width: int, height: int, eye_z: float, fov_y_de
     return True, d - 2 * (d @ n) * n, -(d @ n)
 
 
+@pytest.mark.filterwarnings("error")  # the rays that miss the sphere raise no warning
 def test_mirror_sphere_means_the_reflected_lookups_of_each_pixels_rays():
     w, h, eye_z, fov, radius = 6, 4, 2.0, 40.0, 0.6
 

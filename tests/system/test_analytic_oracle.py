@@ -35,7 +35,7 @@ def test_camera_from_scene_reads_every_field_and_the_documented_defaults():
     np.testing.assert_array_equal(c.target, [0, 0, -1])
     np.testing.assert_array_equal(c.up, [0, 1, 0])
     assert (c.projection, c.fov_y_deg, c.ortho_height, c.near, c.far) == ("perspective", 60.0, 2.0, 0.1, 100.0)
-    assert c.eye.dtype == np.float64 and c.up.dtype == np.float64
+    assert c.eye.dtype == c.target.dtype == c.up.dtype == np.float64  # integer lists become floats
     c = an.Camera.from_scene({"camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "up": [1, 0, 0],
                                          "projection": "orthographic", "fov_y_deg": 35, "ortho_height": 3,
                                          "near": 0.5, "far": 7}})
@@ -120,6 +120,7 @@ def test_project_gives_pixels_and_view_depth_of_known_points():
 # --------------------------------------------------------------------------- geometry
 
 
+@pytest.mark.filterwarnings("error")  # parallel rays are NaN silently
 def test_intersect_plane_hits_in_front_only():
     o = np.array([[0.0, 2, 0], [0, 2, 0], [0, 2, 0], [0, 0, 0]])
     d = np.array([[0.0, -1, 0], [0, 1, 0], [1, 0, 0], [0.6, -0.8, 0]])
@@ -134,8 +135,13 @@ def test_intersect_plane_hits_in_front_only():
     assert np.isnan(t).all()  # t = 0: the origin on the plane is no hit
     _, t = an.intersect_plane(np.array([[0.0, 1, 0]]), np.array([[1.0, -1e-11, 0]]), [0, 0, 0], [0, 1, 0])
     np.testing.assert_allclose(t, [1e11])  # nearly parallel but not within 1e-12
+    p, t = an.intersect_plane(np.array([[0.0, 0.25, 0]]), np.array([[0.0, -1, 0]]), [0, 0, 0], [0, 1, 0])
+    np.testing.assert_allclose(t, [0.25])  # a hit nearer than one unit
+    _, t = an.intersect_plane(np.zeros((1, 3)), np.array([[0.0, 1, 0]]), [0, 0, 0], [0, 1, 0])
+    assert np.isnan(t).all()  # parallel in the plane itself: 0 / 0
 
 
+@pytest.mark.filterwarnings("error")  # misses are NaN silently
 def test_intersect_sphere_nearest_hit_in_front():
     o = np.array([[0.0, 0, 5], [0, 0, 5], [0, 1, 5], [0, 2, 5], [0, 0, 0], [0, 0, -5]])
     d = np.array([[0.0, 0, -1], [0, 0, 1], [0, 0, -1], [0, 0, -1], [0, 0, -1], [0, 0, -1]])
@@ -153,6 +159,17 @@ def test_intersect_sphere_nearest_hit_in_front():
     assert np.isnan(t).all()
     _, t = an.intersect_sphere(np.array([[0.0, 0, 5]]), d, [0, 0, 0], 4.0)
     np.testing.assert_allclose(t, [4 - math.sqrt(7)])
+    # a hit nearer than one unit; an origin on the sphere going in is no hit (t = 0)
+    _, t = an.intersect_sphere(np.array([[0.0, 0, 1.5], [0, 0, 1]]), np.array([[0.0, 0, -1], [0, 0, -1]]), [0, 0, 0], 1.0)
+    np.testing.assert_allclose(t, [0.5, np.nan])
+    # an image of rays (H×W×3) gives an image of hits
+    o = np.broadcast_to([0.0, 0, 5], (2, 3, 3))
+    d = an.normalize(np.stack([*np.meshgrid(np.linspace(-0.3, 0.3, 3), np.linspace(-0.1, 0.1, 2)), -np.ones((2, 3))], -1))
+    p, t = an.intersect_sphere(o, d, [0, 0, 0], 1.0)
+    p1, t1 = an.intersect_sphere(o.reshape(-1, 3), d.reshape(-1, 3), [0, 0, 0], 1.0)
+    assert t.shape == (2, 3) and np.isfinite(t).sum() == 2  # the middle column hits, the sides miss
+    np.testing.assert_array_equal(t.ravel(), t1)
+    np.testing.assert_allclose(np.linalg.norm(p[np.isfinite(t)], axis=-1), 1.0)
 
 
 def test_barycentric_recovers_the_weights_of_a_combination():
@@ -183,6 +200,13 @@ def test_locate_in_triangles_first_triangle_wins_and_misses_are_marked():
     np.testing.assert_array_equal(idx, [0])
     idx, _ = an.locate_in_triangles(np.array([[-1e-8, 0.5, 0]]), verts, an.quad_triangles(), eps=1e-7)
     np.testing.assert_array_equal(idx, [1])
+    idx, bary = an.locate_in_triangles(np.array([[0.5, 0.0, 0]]), verts, an.quad_triangles(), eps=0.0)
+    np.testing.assert_array_equal(idx, [0])  # exactly on an outer edge is inside
+    np.testing.assert_array_equal(bary, [[0.5, 0.5, 0.0]])
+    # an image of points (H×W×3): an image of indices and barycentrics
+    idx, bary = an.locate_in_triangles(p[:4].reshape(2, 2, 3), verts, an.quad_triangles())
+    assert idx.shape == (2, 2) and bary.shape == (2, 2, 3)
+    np.testing.assert_array_equal(idx, [[0, 1], [0, -1]])
 
 
 def test_plane_grid_vertices_uvs_and_both_diagonals():
@@ -303,6 +327,74 @@ def test_light_terms_spot_cone_and_exponent():
     np.testing.assert_allclose(ad[0], 0.0)
 
 
+def _phong(p, n, eye, lights, mat, ambient_light):
+    """The scene format's Phong model at one point, in plain Python (defaults as documented)."""
+    def unit(v):
+        length = math.sqrt(sum(x * x for x in v))
+        return [x / length for x in v]
+
+    def dot(a, b):
+        return sum(x * y for x, y in zip(a, b))
+
+    n, v = unit(n), unit([e - q for e, q in zip(eye, p)])
+    amb, dif = mat.get("ambient", [0.1] * 3), mat.get("diffuse", [0.8] * 3)
+    spc, shin = mat.get("specular", [0.0] * 3), mat.get("shininess", 32.0)
+    ad = [a * al for a, al in zip(amb, ambient_light)]
+    sp = [0.0, 0.0, 0.0]
+    for light in lights:
+        colour = [c * light.get("intensity", 1.0) for c in light.get("color", [1, 1, 1])]
+        if light["type"] == "directional":
+            to_light, factor = [-x for x in unit(light["direction"])], 1.0
+        else:
+            to = [a - b for a, b in zip(light["position"], p)]
+            dist = math.sqrt(dot(to, to))
+            to_light = [x / dist for x in to]
+            c, lin, q = light.get("attenuation", [1.0, 0.0, 0.0])
+            factor = 1.0 / (c + lin * dist + q * dist * dist)
+            if light["type"] == "spot":
+                cos_a = -dot(to_light, unit(light["direction"]))
+                inside = cos_a >= math.cos(math.radians(light.get("cutoff_deg", 30.0)))
+                factor *= max(cos_a, 0.0) ** light.get("exponent", 0.0) if inside else 0.0
+        ndl = dot(n, to_light)
+        r = [2 * ndl * a - b for a, b in zip(n, to_light)]
+        rdv = max(dot(r, v), 0.0)
+        ad = [a + d * c * factor * max(ndl, 0.0) for a, d, c in zip(ad, dif, colour)]
+        sp = [s + k * c * factor * rdv**shin for s, k, c in zip(sp, spc, colour)]
+    return ad, sp
+
+
+def test_light_terms_on_an_image_of_points_match_the_model_point_by_point():
+    rng = np.random.default_rng(7)
+    P = rng.uniform(-1, 1, size=(3, 4, 3)) * [1, 0.2, 1]
+    N = an.normalize(rng.normal(size=(3, 4, 3)) * 0.3 + [0, 1, 0])
+    eye = [0.4, 2.0, 1.5]
+    lights = [{"type": "directional", "direction": [0.3, -1, 0.2], "color": [1.0, 0.9, 0.8]},
+              {"type": "point", "position": [-0.5, 1.2, 0.3], "attenuation": [1.0, 0.3, 0.2], "intensity": 1.5},
+              {"type": "spot", "position": [0.2, 1.5, -0.4], "direction": [0.1, -1, 0.3], "cutoff_deg": 35.0,
+               "exponent": 3.0, "color": [0.5, 1.0, 0.7]}]
+    mat = {"ambient": [0.05, 0.1, 0.15], "diffuse": [0.7, 0.6, 0.5], "specular": [0.3, 0.4, 0.5], "shininess": 8}
+    ad, sp, ndl = an.light_terms(P, N, eye, lights, mat, ambient_light=(0.9, 1.0, 1.1))
+    assert ad.shape == sp.shape == (3, 4, 3) and ndl.shape == (3, 4)
+    for i in range(3):
+        for j in range(4):
+            a, s = _phong(P[i, j].tolist(), N[i, j].tolist(), eye, lights, mat, (0.9, 1.0, 1.1))
+            np.testing.assert_allclose(ad[i, j], a, rtol=1e-12)
+            np.testing.assert_allclose(sp[i, j], s, rtol=1e-12, atol=1e-300)
+    assert (sp > 0).any() and (ad > 0.2).any()  # the lights reach some points
+    # each light alone: the minimum of N·L is the smaller of the two
+    one = [an.light_terms(P, N, eye, [lt], mat)[2] for lt in lights[:2]]
+    np.testing.assert_array_equal(an.light_terms(P, N, eye, lights[:2], mat)[2], np.minimum(*one))
+
+
+def test_light_terms_spot_defaults_inside_the_cone():
+    # the default cone is 30° and the default exponent 0: inside it the spot does not fall off
+    P = np.array([[math.tan(math.radians(20)), 0.0, 0.0], [math.tan(math.radians(30.5)), 0.0, 0.0]])
+    N = np.tile([0.0, 1, 0], (2, 1))
+    mat = {"ambient": [0, 0, 0], "diffuse": [1, 1, 1], "specular": [0, 0, 0]}
+    ad, _, _ = an.light_terms(P, N, [0, 5, 0], [{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0]}], mat)
+    np.testing.assert_allclose(ad[:, 0], [math.cos(math.radians(20)), 0.0], rtol=1e-12)  # N·L only, no cos^e
+
+
 # --------------------------------------------------------------------------- texture sampling
 
 
@@ -377,6 +469,20 @@ def test_samplers_default_to_clamp_to_edge_and_a_transparent_black_border():
     got = an.sample_nearest(tex.astype(np.float32), uv[1:2], "clamp_to_border", "clamp_to_border")
     assert got.dtype == np.float32
     np.testing.assert_array_equal(got, tex[:1, 0])
+    got = an.sample_nearest(tex.astype(np.float32), uv, "clamp_to_border", "clamp_to_border", "opaque_white")
+    assert got.dtype == np.float32  # where the border shows too
+    np.testing.assert_array_equal(got, [[1, 1, 1, 1], tex[0, 0], [1, 1, 1, 1]])
+    # bilinear's default border is transparent black as well: half a texel off the edge, half of it
+    np.testing.assert_allclose(an.sample_bilinear(tex, np.array([[0.0, 0.25]]), "clamp_to_border", "repeat"),
+                               [tex[0, 0] / 2])
+    # an image of coordinates (H×W×2) into a three-channel texture: an H×W×3 image, border included
+    uvs = np.stack(np.meshgrid(np.linspace(-0.4, 1.4, 5), np.linspace(-0.4, 1.4, 6)), -1)
+    for sample in (an.sample_nearest, an.sample_bilinear):
+        img = sample(rgb, uvs, "clamp_to_border", "clamp_to_border", "opaque_white")
+        assert img.shape == (6, 5, 3)
+        np.testing.assert_array_equal(img.reshape(-1, 3), sample(rgb, uvs.reshape(-1, 2), "clamp_to_border",
+                                                                 "clamp_to_border", "opaque_white"))
+        np.testing.assert_array_equal(img[0, 0], [1, 1, 1])
 
 
 def test_bilinear_keeps_the_sub_texel_position_far_from_the_origin():
@@ -386,11 +492,16 @@ def test_bilinear_keeps_the_sub_texel_position_far_from_the_origin():
     got = an.sample_bilinear(tex, uv, "repeat", "repeat")
     # at u = n + 0.5 the texel coordinate is 2n + 0.5: halfway between texel 0 and 1; +0.125 in u is +0.25
     np.testing.assert_allclose(got[:, 0], [0.5, 0.75], atol=1e-6)
+    # float32 coordinates are widened before the arithmetic, not after
+    uv32 = np.random.default_rng(8).uniform(0, 1, size=(50, 2)).astype(np.float32)
+    tex = np.random.default_rng(9).random((7, 5, 2))
+    np.testing.assert_array_equal(an.sample_bilinear(tex, uv32), an.sample_bilinear(tex, uv32.astype(np.float64)))
 
 
 # --------------------------------------------------------------------------- ray–triangle
 
 
+@pytest.mark.filterwarnings("error")  # parallel rays are NaN silently
 def test_intersect_triangle_against_the_plane_hit_and_barycentrics():
     rng = np.random.default_rng(3)
     a, b, c = np.array([0.0, 0, -3]), np.array([2.0, 0.5, -4]), np.array([-0.5, 2, -3.5])
@@ -414,6 +525,7 @@ def test_intersect_triangle_against_the_plane_hit_and_barycentrics():
     np.testing.assert_allclose(tb[inside], tp[inside], atol=1e-9)
 
 
+@pytest.mark.filterwarnings("error")
 def test_intersect_triangle_misses_behind_and_parallel_and_the_edges():
     a, b, c = [0, 0, 0], [1, 0, 0], [0, 1, 0]
     o = np.array([[0.25, 0.25, 1], [0.25, 0.25, -1], [0.25, 0.25, 1], [0.5, 0.5, 1], [0.0, 0.0, 1], [0.6, 0.6, 1]])
@@ -437,6 +549,9 @@ def test_read_obj_corner_forms_negative_indices_and_fans(tmp_path):
     np.testing.assert_array_equal(verts, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
     np.testing.assert_array_equal(tris, [[0, 1, 2], [0, 2, 3], [0, 1, 2], [0, 2, 3], [0, 1, 2]])
     assert verts.dtype == np.float64 and tris.dtype.kind == "i"
+    (tmp_path / "points.obj").write_text("v 0 0 0\n", encoding="utf-8")
+    verts, tris = an.read_obj(tmp_path / "points.obj")
+    assert tris.shape == (0,) and tris.dtype.kind == "i"  # no faces: still integer indices
 
 
 # --------------------------------------------------------------------------- orthographic z-buffer
@@ -446,7 +561,7 @@ def test_orthographic_surface_points_match_the_cameras_rays():
     # a tilted quad seen from above the scene by an orthographic camera, 12×8 pixels
     verts = np.array([[-1.0, -0.3, -1.2], [1.3, 0.2, -0.9], [1.1, 0.4, 1.0], [-0.8, 0.0, 1.1]])
     tris = np.array(an.quad_triangles())
-    eye, target, up = [0.2, 3.0, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, -1.0]
+    eye, target, up = [0.2, 3.0, 0.5], [0.3, 0.0, -0.2], [0.0, 0.0, -1.0]  # the origin off the view's axis
     point, mask = an.orthographic_surface_points(verts, tris, eye, target, up, 3.0, 12, 8)
     cam = an.Camera(eye=np.array(eye), target=np.array(target), up=np.array(up), projection="orthographic",
                     ortho_height=3.0)
@@ -469,7 +584,8 @@ def test_orthographic_surface_points_keep_the_nearest_and_skip_what_is_off_scree
     quad = np.array(an.quad_triangles())
     eye, target, up = [0, 5, 0], [0, 0, 0], [0, 0, -1]
     for order in ([quad, quad + 4], [quad + 4, quad]):
-        tris = np.concatenate(order + [quad + 8, [[12, 13, 14]]])  # + a square off screen and a degenerate one
+        # a square off screen and a degenerate triangle, before the squares and after them
+        tris = np.concatenate([quad + 8, [[12, 13, 14]]] + order + [quad + 8, [[12, 13, 14]]])
         point, mask = an.orthographic_surface_points(verts, tris, eye, target, up, 2.0, 4, 4)
         assert mask.all()
         np.testing.assert_allclose(point[..., 1], 1.0)  # the upper square, nearer the eye
@@ -482,3 +598,36 @@ def test_orthographic_surface_points_keep_the_nearest_and_skip_what_is_off_scree
     tiny = np.array([[0.05, 0, 0.05], [0.2, 0, 0.05], [0.05, 0, 0.2]])
     _, mask = an.orthographic_surface_points(tiny, np.array([[0, 1, 2]]), eye, target, up, 2.0, 4, 4)
     assert not mask.any()
+    # a triangle of under a pixel's area (det 0.6 px²) around one pixel centre covers it
+    small = np.array([[0.15, 0, 0.15], [0.45, 0, 0.2], [0.2, 0, 0.45]])  # pixel (2, 2)'s centre is (0.25, 0.25)
+    _, mask = an.orthographic_surface_points(small, np.array([[0, 1, 2]]), eye, target, up, 2.0, 4, 4)
+    np.testing.assert_array_equal(np.argwhere(mask), [[2, 2]])
+    # pixel centres on each edge of a triangle are inside it (one column wide at its tip);
+    # in pixels its corners are (0.5, 0.5), (2.5, 0.5), (0.5, 2.5): the weights are halves, exact
+    corner = np.array([[-0.75, 0, -0.75], [0.25, 0, -0.75], [-0.75, 0, 0.25]])
+    for tri in ([0, 1, 2], [1, 2, 0], [2, 0, 1]):
+        _, mask = an.orthographic_surface_points(corner, np.array([tri]), eye, target, up, 2.0, 4, 4)
+        want = np.array([[1, 1, 1, 0], [1, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]], bool)
+        np.testing.assert_array_equal(mask, want)
+    # a square larger than the view on every side covers all of it
+    _, mask = an.orthographic_surface_points(sq * 3, quad, eye, target, up, 2.0, 4, 4)
+    assert mask.all()
+
+
+def test_orthographic_surface_points_are_the_nearest_of_crossing_triangles():
+    # random triangles through each other: the point under each pixel is the nearest ray hit
+    rng = np.random.default_rng(10)
+    verts = rng.uniform(-1, 1, size=(15, 3))
+    tris = np.arange(15).reshape(5, 3)
+    eye, target, up = [0.3, 0.4, 4.0], [0.1, -0.2, 0.0], [0.0, 1.0, 0.0]
+    point, mask = an.orthographic_surface_points(verts, tris, eye, target, up, 2.5, 10, 9)
+    cam = an.Camera(eye=np.array(eye), target=np.array(target), up=np.array(up), projection="orthographic",
+                    ortho_height=2.5)
+    o, d = cam.rays(10, 9)
+    o = o - 10 * d  # behind every triangle: the z-buffer keeps points behind the eye too
+    t = np.stack([an.intersect_triangle(o, d, *verts[tri])[0] for tri in tris])
+    near = np.nanmin(np.where(np.isfinite(t), t, np.inf), axis=0)
+    want = np.isfinite(near)
+    np.testing.assert_array_equal(mask, want)
+    assert 10 < want.sum() < 80 and (np.isfinite(t).sum(0) > 1).sum() > 5  # overlaps to resolve
+    np.testing.assert_allclose(point[want], (o + near[..., None] * d)[want], atol=1e-9)

@@ -11,6 +11,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from py_harness.oracles import analytic
@@ -103,3 +104,6 @@ def test_main_prints_the_runs_json_and_reads_the_frame_count(monkeypatch, capsys
     assert calls == [3, 20]
     out = capsys.readouterr().out.splitlines()
     assert [json.loads(line) for line in out] == [{"frames": 3, "median_frame_ms": 1.5}, {"frames": 20, "median_frame_ms": 1.5}]
+    with pytest.raises(SystemExit):
+        bp.main(["--help"])
+    assert "The bare-driver baseline" in capsys.readouterr().out  # the module's description

@@ -137,7 +137,7 @@ def test_intersect_plane_hits_in_front_only():
     np.testing.assert_allclose(t, [1e11])  # nearly parallel but not within 1e-12
     p, t = an.intersect_plane(np.array([[0.0, 0.25, 0]]), np.array([[0.0, -1, 0]]), [0, 0, 0], [0, 1, 0])
     np.testing.assert_allclose(t, [0.25])  # a hit nearer than one unit
-    _, t = an.intersect_plane(np.zeros((1, 3)), np.array([[0.0, 1, 0]]), [0, 0, 0], [0, 1, 0])
+    _, t = an.intersect_plane(np.zeros((1, 3)), np.array([[1.0, 0, 0]]), [0, 0, 0], [0, 1, 0])
     assert np.isnan(t).all()  # parallel in the plane itself: 0 / 0
 
 
@@ -580,11 +580,12 @@ def test_orthographic_surface_points_match_the_cameras_rays():
 def test_orthographic_surface_points_keep_the_nearest_and_skip_what_is_off_screen():
     # two squares at different heights over the same pixels, the far one listed last and first
     sq = np.array([[-1.0, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]])
-    verts = np.concatenate([sq, sq + [0, 1, 0], sq + [10, 0, 0], [[0, 0, 0], [0.5, 0, 0], [1, 0, 0]]])
+    # + a square off screen and a degenerate triangle (a diagonal of the view, zero area)
+    verts = np.concatenate([sq, sq + [0, 1, 0], sq + [10, 0, 0], [[-1, 0, -1], [0, 0, 0], [1, 0, 1]]])
     quad = np.array(an.quad_triangles())
     eye, target, up = [0, 5, 0], [0, 0, 0], [0, 0, -1]
     for order in ([quad, quad + 4], [quad + 4, quad]):
-        # a square off screen and a degenerate triangle, before the squares and after them
+        # the square off screen and the degenerate triangle before the squares and after them
         tris = np.concatenate([quad + 8, [[12, 13, 14]]] + order + [quad + 8, [[12, 13, 14]]])
         point, mask = an.orthographic_surface_points(verts, tris, eye, target, up, 2.0, 4, 4)
         assert mask.all()

@@ -132,6 +132,9 @@ def fake_browser(monkeypatch, versions):
             super().__init__(*a, **k)
             servers.append(self)
 
+        def serve_forever(self, poll_interval=0.01):  # close() waits out one poll: 10 ms, not 0.5 s
+            super().serve_forever(poll_interval)
+
     monkeypatch.setattr(threejs.http.server, "ThreadingHTTPServer", Server)
     return servers
 

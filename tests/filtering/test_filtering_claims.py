@@ -19,6 +19,7 @@ SCALE = 1 / 3
 GT_K = 8  # orders every pair asserted here as 16² does (measured), at a quarter of the time
 LABELS = ["trilinear", "aniso-16", "fa-16", "ewa", "summed_area", "ripmap"]
 MAGNIFIED = {"magnified_photo"}  # every other filtering scene minifies
+EWA_FLIP_BOUND = 1.05  # EWA's FLIP as a multiple of footprint assembly ×16's, at most
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +65,16 @@ def test_footprint_assembly_beats_hardware_anisotropic_on_every_scene(measured):
 def test_ewa_beats_hardware_anisotropic_on_every_minified_scene(measured):
     lost = _losses(measured, "ewa", "aniso-16", [s for s in measured if s not in MAGNIFIED])
     assert not lost, lost
+
+
+def test_ewa_is_within_5_percent_of_footprint_assembly_on_every_minified_scene(measured):
+    """EWA's FLIP ≤ 1.05× footprint assembly ×16's where the scene minifies. Measured at this
+    scale: 0.76–1.004× with the pixel-box weight (the grazing checker the closest), so the bound
+    has a 4.6% margin; the Gaussian weight it replaced measured 1.09× on the checker here (and
+    1.34× at full scale), and fails it."""
+    over = [f"{s}: ewa FLIP {r['ewa'][0]:.4f} > {EWA_FLIP_BOUND} × fa-16's {r['fa-16'][0]:.4f}"
+            for s, r in measured.items() if s not in MAGNIFIED and r["ewa"][0] > EWA_FLIP_BOUND * r["fa-16"][0]]
+    assert not over, over
 
 
 @pytest.mark.parametrize("label", ["summed_area", "ripmap"])

@@ -183,126 +183,146 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
     return sum / n;
 }
 
-// EWA (Heckbert's elliptical weighted average, with pbrt-v4's anisotropy clamp). The pixel is a
-// box, so the ground truth's filter over level 0 is that box mapped into texture space (M = a aᵀ
-// + b bᵀ in texels², the footprint's axes) convolved with the bilinear tent (1/6 per axis); EWA
-// weighs texels with a Gaussian standing for it (Heckbert's resampling filter: prefilter and
-// reconstruction variances add). The Gaussian's variance along an axis of width w is
-// EWA_BOX_VARIANCE · w², the one whose frequency response falls to half where the box's does
-// (matching the box's variance, w²/12, makes a Gaussian that keeps more of the band past the
-// box's cut-off and less below it; measured in docs/filtering.md). A texel of level l is already
-// the mean of 2^l × 2^l level-0 texels (variance (4^l - 1) / 12), so the weights at level l
-// carry the rest, floored at the tent's 1/6 texel² so a narrow axis still interpolates.
+// EWA: Heckbert's resampling filter — the pixel's prefilter mapped into texture space by the
+// footprint's local affine map J = [a b] (the images of the pixel's x and y steps, in level-0
+// texels), convolved with the texture's reconstruction, and summed over the texels of one mip
+// level — with pbrt-v4's anisotropy clamp and the level chosen by the minor axis. Heckbert's EWA
+// takes a Gaussian for the prefilter (an ellipse in texture space); here the prefilter is the
+// pixel's own box, the ground truth's filter, evaluated where it is separable: at a texel d
+// (relative to the sample, in level texels) its pixel coordinates are p = J⁻¹ d, and its weight
+// is f_x(p.x) f_y(p.y), each factor the unit box convolved with a tent along that pixel axis.
+// No Gaussian's width reaches the box's accuracy: measured in docs/filtering.md
+// (#ewa-against-the-box), the best Gaussian stays at 1.33× footprint assembly's FLIP on the
+// grazing checker, the box weight 0.95×.
+//
+// The tent stands for what the texels add to the box. The ground truth reconstructs level 0
+// with the bilinear tent (variance 1/6 texel² per axis); a texel of level l is already the mean
+// of 2^l × 2^l level-0 texels (variance (4^l − 1)/12); the tent carries the rest, floored at
+// 1/12 level texel² so that the discrete sum still interpolates (a level texel's own box). Where
+// the level's box is wider than the bilinear tent (level ≥ 1), the box narrows so that box,
+// tent and level together keep the variance of the pixel box convolved with the bilinear tent.
+// Each axis's variance is taken along its pixel axis (the tent's projection onto it): the
+// weight stays separable in pixel coordinates, which is what makes it the box.
 
-// The covariance of the Gaussian weights at `level`, in that level's texels², as (xx, xy, yy):
-// the target's eigenvalues `lambda` (of M, clamped) moved along its unit major axis `e1`.
-// An ellipse wider than the level (at the top levels, where the LOD clamps hold the level
-// below the footprint's) is cut to the level's size: past one period the weights only repeat
-// the same texels, and one lane's thousand taps would hold up its whole SIMD group.
-fn ewa_weight_covariance(lambda: vec2<f32>, e1: vec2<f32>, level: i32, side: f32) -> vec3<f32> {
-    let scale = exp2(-2.0 * f32(level));
-    // The truncated weights have EWA_VARIANCE_FRACTION of their Gaussian's variance.
-    var mu = max((lambda * EWA_BOX_VARIANCE + 1.0 / 6.0) * scale - (1.0 - scale) / 12.0, vec2<f32>(1.0 / 6.0)) / EWA_VARIANCE_FRACTION;
-    mu = min(mu, vec2<f32>(max(side * side / EWA_RADIUS2, 1.0 / (6.0 * EWA_VARIANCE_FRACTION))));
-    // μ1 e1 e1ᵀ + μ2 e2 e2ᵀ with e2 ⟂ e1.
-    let d = mu.x - mu.y;
-    return vec3<f32>(mu.y + d * e1.x * e1.x, d * e1.x * e1.y, mu.y + d * e1.y * e1.y);
+// The narrowest box, in pixels²: reached only where a clamp holds the level above the footprint's
+// (lod_min_clamp, a positive bias), whose texels then outweigh the box; the tent filters alone.
+const EWA_MIN_BOX_WIDTH2: f32 = 0.0625;
+
+// The pixel box's weight at one level: texel offsets to scaled pixel coordinates, in which a
+// tent has half-width 1, and the box's half-widths in those units.
+struct PixelBox {
+    // Scaled pixel coordinates per level texel along x (column 0) and y (column 1).
+    to_pixel: mat2x2<f32>,
+    half_width: vec2<f32>,
+    // The texels it reaches, around the sample, along x and y.
+    extent: vec2<f32>,
 }
 
-// One axis's address mode as straight-line arithmetic, for loops that wrap an index per tap:
-// a `switch` on a uniform runs every case under a mask on lavapipe, and `%` lane by lane.
-struct AxisWrap {
-    n: i32,
-    // The mode's period in texels (2n for mirror_repeat; none for the clamps) and its inverse.
-    period: f32,
-    inv_period: f32,
-    mirror: bool,
-    border: bool,
+// One factor per pixel axis of the box convolved with the unit tent, at scaled coordinate q:
+// the tent's CDF at the box's two edges (times 2; the scale cancels in the normalisation).
+fn pixel_box_weight(q: vec2<f32>, half_width: vec2<f32>) -> f32 {
+    let hi = clamp(q + half_width, vec2<f32>(-1.0), vec2<f32>(1.0));
+    let lo = clamp(q - half_width, vec2<f32>(-1.0), vec2<f32>(1.0));
+    let f = hi * (2.0 - abs(hi)) - lo * (2.0 - abs(lo));
+    return f.x * f.y;
 }
 
-fn axis_wrap(n: i32, mode: u32) -> AxisWrap {
-    let periodic = mode == ADDRESS_REPEAT || mode == ADDRESS_MIRROR_REPEAT;
-    let period = f32(select(n, 2 * n, mode == ADDRESS_MIRROR_REPEAT));
-    return AxisWrap(n, select(0.0, period, periodic), select(0.0, 1.0 / period, periodic),
-                    mode == ADDRESS_MIRROR_REPEAT, mode == ADDRESS_CLAMP_TO_BORDER);
+// The box of a footprint J (columns a, b in level-0 texels, already clamped) at `level`.
+fn pixel_box(t: texture_2d<f32>, level: i32, jac: mat2x2<f32>) -> PixelBox {
+    let scale = exp2(-f32(level));
+    let scale2 = scale * scale;
+    // A footprint wider than the level (at the top levels, where the LOD clamps hold the level
+    // below the footprint's) is cut to the level's size: past one period the weights only
+    // repeat the same texels, and one lane's thousand taps would hold up its whole SIMD group.
+    let side = level_side(t, level);
+    let j = jac * scale;
+    let box_reach = 0.5 * (abs(j[0]) + abs(j[1]));
+    let jl = j * min(1.0, 0.5 * side / max(max(box_reach.x, box_reach.y), 1e-30));
+    let inv = mat2x2<f32>(vec2<f32>(jl[1].y, -jl[0].y), vec2<f32>(-jl[1].x, jl[0].x)) * (1.0 / determinant(jl));
+    // Pixels² per level texel² along each pixel axis (the rows of J⁻¹).
+    let r2 = vec2<f32>(inv[0].x * inv[0].x + inv[1].x * inv[1].x, inv[0].y * inv[0].y + inv[1].y * inv[1].y);
+    // The tent's variance in level texels², and its half-width in pixels (variance h²/6).
+    let tent = max(scale2 / 6.0 - (1.0 - scale2) / 12.0, 1.0 / 12.0);
+    let h2 = 6.0 * tent * r2;
+    let inv_h = inverseSqrt(h2);
+    // Box width² (pixels²) so that width²/12 + h²/6 + the level's box = 1/12 + the bilinear tent.
+    let width2 = max(1.0 + (3.0 * scale2 - 1.0) * r2 - 2.0 * h2, vec2<f32>(EWA_MIN_BOX_WIDTH2));
+    // The box's half-width in the tent's half-widths; how far the weight reaches, in pixels.
+    let half_width = 0.5 * sqrt(width2 * inv_h * inv_h);
+    let reach = (half_width + 1.0) * (h2 * inv_h);
+    let to_pixel = mat2x2<f32>(inv[0] * inv_h, inv[1] * inv_h);
+    return PixelBox(to_pixel, half_width, reach.x * abs(jl[0]) + reach.y * abs(jl[1]));
 }
 
-// wrap_index's result through AxisWrap (the same for |i| < 2^22): the index, or -1 on the border.
-fn wrap_axis(i: i32, w: AxisWrap) -> i32 {
-    let x = f32(i);
-    var p = i32(x - w.period * floor(x * w.inv_period));
-    p = select(p, 2 * w.n - 1 - p, w.mirror && p >= w.n);
-    let inside = clamp(p, 0, w.n - 1);
-    return select(inside, -1, w.border && inside != p);
-}
-
-// One level's Gaussian-weighted sum over the texels inside dᵀ Σ⁻¹ d < EWA_RADIUS², line by
-// line along the ellipse's longer extent (so the per-line work — its span solved from the
-// quadratic, its wrap — is shared by the most taps); across a line the quadratic form steps by
-// finite differences, as in Heckbert's loop. Returns (Σ w·texel, Σ w).
+// One level's box-weighted sum over the texels the box reaches, two lines at a time along its
+// longer extent (so the per-line work — where a line enters and leaves the box's
+// parallelogram — is shared by the most taps); along a line the scaled pixel coordinates step
+// by one column of J⁻¹. A 2 × 2 block of texels is one bilinear tap of the sampler, placed at
+// the block's weighted centre (the sampler applies the address mode and the border colour): it
+// keeps the block's weight and its centroid, and drops only the part of the weights that is not
+// a product of one weight per axis (measured: FLIP within 0.0002 of one tap per texel pair). On
+// lavapipe a loop's body runs at least once per trip of the loop around it, empty or not, so
+// halving the lines halves that floor too (measured in docs/filtering.md).
+// Returns (Σ w·texel, Σ w).
 struct Weighted {
     sum: vec4<f32>,
     weight: f32,
 }
 
-// EWA's weight at q = dᵀ Σ⁻¹ d / EWA_RADIUS² in [0, 1), from the table.
-fn ewa_weight(q: f32) -> f32 {
-    return EWA_WEIGHTS[min(u32(max(q, 0.0) * f32(EWA_WEIGHT_COUNT)), EWA_WEIGHT_COUNT - 1u)];
+// The texels (first, last) of one line that the support |q| < reach can hold.
+fn line_span(q0: vec2<f32>, reach: vec2<f32>, inv_step: vec2<f32>, extent: f32, centre: f32) -> vec2<i32> {
+    let ta = (-reach - q0) * inv_step;
+    let tb = (reach - q0) * inv_step;
+    let d_lo = max(max(min(ta.x, tb.x), min(ta.y, tb.y)), -extent - 1.0);
+    let d_hi = min(min(max(ta.x, tb.x), max(ta.y, tb.y)), extent + 1.0);
+    return vec2<i32>(i32(ceil(centre + d_lo)), i32(floor(centre + d_hi)));
 }
 
-fn ewa_level(t: texture_2d<f32>, s: sampler, level: i32, uv: vec2<f32>, cov_in: vec3<f32>, wrap: Wrap) -> Weighted {
+fn ewa_level(t: texture_2d<f32>, s: sampler, level: i32, uv: vec2<f32>, pb: PixelBox, wrap: Wrap) -> Weighted {
     let size_xy = vec2<i32>(textureDimensions(t, level));
     let sizef = vec2<f32>(size_xy);
     let centre_xy = vec2<f32>(reduce_coordinate(uv.x * sizef.x, sizef.x, wrap.mode.x),
                               reduce_coordinate(uv.y * sizef.y, sizef.y, wrap.mode.y)) - 0.5;
     // Inner axis i, outer axis o: the inner one is the longer, x unless y is.
-    let swap = cov_in.z > cov_in.x;
-    let cov = select(cov_in, cov_in.zyx, swap);
+    let swap = pb.extent.y > pb.extent.x;
     let centre = select(centre_xy, centre_xy.yx, swap);
-    let size = select(size_xy, size_xy.yx, swap);
-    let modes = select(wrap.mode, wrap.mode.yx, swap);
-    let sizef_io = vec2<f32>(size);
-    // Q(d) = A di² + B di do + C do², the inverse covariance scaled so the cut is Q < 1.
-    let det = cov.x * cov.z - cov.y * cov.y;
-    let k = 1.0 / (det * EWA_RADIUS2);
-    let qa = cov.z * k;
-    let qb = -2.0 * cov.y * k;
-    let qc = cov.x * k;
-    let extent = sqrt(cov.z * EWA_RADIUS2);
-    let o_lo = i32(ceil(centre.y - extent));
-    let o_hi = i32(floor(centre.y + extent));
+    let sizef_io = select(sizef, sizef.yx, swap);
+    let extent = select(pb.extent, pb.extent.yx, swap);
+    let step_i = select(pb.to_pixel[0], pb.to_pixel[1], swap);
+    let step_o = select(pb.to_pixel[1], pb.to_pixel[0], swap);
+    // Where a line enters and leaves the support |q| < half_width + 1, per pixel axis: a step
+    // that does not move an axis gets a tiny one of its sign, so that axis bounds nothing (or
+    // everything, off the support).
+    let reach = pb.half_width + 1.0;
+    let tiny = vec2<f32>(1e-20);
+    let inv_step = 1.0 / select(step_i, select(tiny, -tiny, step_i < vec2<f32>(0.0)), abs(step_i) < tiny);
+    let o_lo = i32(ceil(centre.y - extent.y));
+    let o_hi = i32(floor(centre.y + extent.y));
     var out = Weighted(vec4<f32>(0.0), 0.0);
-    for (var o = o_lo; o <= o_hi; o++) {
-        let d_o = f32(o) - centre.y;
-        // A di² + (B do) di + (C do² - 1) < 0 between the roots.
-        let half_b = 0.5 * qb * d_o;
-        let disc = half_b * half_b - qa * (qc * d_o * d_o - 1.0);
-        if disc <= 0.0 {
-            continue;
-        }
-        let root = sqrt(disc);
-        let i_lo = i32(ceil(centre.x + (-half_b - root) / qa));
-        let i_hi = i32(floor(centre.x + (-half_b + root) / qa));
-        // Two neighbours on a line are one linear tap of the sampler, placed between them by
-        // their weights (the sampler applies the address mode and the border colour).
-        let outer_coord = (f32(o) + 0.5) / sizef_io.y;
-        var di = f32(i_lo) - centre.x;
-        var q = (qa * di + qb * d_o) * di + qc * d_o * d_o;
-        var dq = qa * (2.0 * di + 1.0) + qb * d_o;
-        let ddq = 2.0 * qa;
+    for (var o = o_lo; o <= o_hi; o += 2) {
+        let q0 = step_o * (f32(o) - centre.y);
+        let span0 = line_span(q0, reach, inv_step, extent.x, centre.x);
+        let span1 = line_span(q0 + step_o, reach, inv_step, extent.x, centre.x);
+        let empty0 = span0.y < span0.x;
+        let empty1 = span1.y < span1.x;
+        let i_lo = select(select(min(span0.x, span1.x), span0.x, empty1), span1.x, empty0);
+        let i_hi = select(select(max(span0.y, span1.y), span0.y, empty1), span1.y, empty0);
+        let outer_coord = f32(o) + 0.5;
+        var q = q0 + step_i * (f32(i_lo) - centre.x);
         for (var i = i_lo; i <= i_hi; i += 2) {
-            let w0 = ewa_weight(q);
-            q += dq;
-            dq += ddq;
-            let w1 = select(0.0, ewa_weight(q), i < i_hi);
-            q += dq;
-            dq += ddq;
-            let pair = w0 + w1;
-            let inner_coord = (f32(i) + w1 / pair + 0.5) / sizef_io.x;
-            let coord = select(vec2<f32>(inner_coord, outer_coord), vec2<f32>(outer_coord, inner_coord), swap);
-            out.sum += pair * textureSampleLevel(t, s, coord, f32(level));
+            let w00 = pixel_box_weight(q, pb.half_width);
+            let w01 = pixel_box_weight(q + step_o, pb.half_width);
+            q += step_i;
+            let w10 = pixel_box_weight(q, pb.half_width);
+            let w11 = pixel_box_weight(q + step_o, pb.half_width);
+            q += step_i;
+            let quad = w00 + w01 + w10 + w11;
+            let f = vec2<f32>(w10 + w11, w01 + w11) / max(quad, 1e-30);
+            let io = (vec2<f32>(f32(i), outer_coord) + f + vec2<f32>(0.5, 0.0)) / sizef_io;
+            let coord = select(io, io.yx, swap);
+            out.sum += quad * textureSampleLevel(t, s, coord, f32(level));
             if COUNT_TAPS { filter_taps += 1.0; }
-            out.weight += pair;
+            out.weight += quad;
         }
     }
     return out;
@@ -314,14 +334,13 @@ fn level_side(t: texture_2d<f32>, level: i32) -> f32 {
     return f32(max(size.x, size.y));
 }
 
-// EWA: the target covariance's major axis is clamped to max_aniso times its minor by
-// lengthening the minor (pbrt-v4), and the level is the one where the minor axis spans a few
-// texels. One level, not pbrt-v4's blend of two: the weights at a level already carry the
-// target's covariance net of the level's box, so the coarser level adds only its coarser
-// approximation, and on lavapipe it costs its whole loop in every fragment (measured: without it
-// FLIP and PSNR are the same or better on every filtering scene, in 60–75% of the time). A
-// footprint under a texel both ways is magnified: the reconstruction kernel, which is what the
-// box of the ground truth tends to.
+// EWA's shape: M = J Jᵀ's axes, the minor one lengthened to the major over max_aniso (pbrt-v4),
+// and the level, the coarsest where the minor axis still spans a few texels. One level, not
+// pbrt-v4's blend of two: the weights at a level already carry the target's variance net of
+// the level's box, so the coarser level adds only its coarser approximation, and on lavapipe it
+// costs its whole loop in every fragment (measured: without it FLIP and PSNR are the same or
+// better on every filtering scene, in 60–75% of the time). A footprint under a texel both ways
+// is magnified: the reconstruction kernel, which is what the box of the ground truth tends to.
 struct EwaShape {
     major2: f32,
     minor2: f32,
@@ -345,9 +364,9 @@ fn ewa_shape(t: texture_2d<f32>, fp: Footprint, max_aniso: f32, bias: f32, lod_m
     e1 = select(vec2<f32>(1.0, 0.0), e1 / e1_len, e1_len > 0.0);
     let aniso = max(max_aniso, 1.0);
     let minor2 = max(mean - spread, major2 / (aniso * aniso));
-    // The weights' minor variance at level l stays at or above the floor while
-    // 4^l ≤ minor² / 3 + 1; the level is the coarsest such level (a level finer reads four
-    // times the texels: measured in docs/filtering.md, it bought little accuracy).
+    // The level is the coarsest where 4^l ≤ minor² / 3 + 1, so the minor axis spans at least
+    // √3 of its texels (a level finer reads four times the texels: measured in
+    // docs/filtering.md, it bought little accuracy; half a level coarser lost it).
     let lod = clamp_to_levels(clamp(0.5 * log2(minor2 / 3.0 + 1.0) + bias, lod_min, lod_max), t);
     // (The slack keeps a one-texel footprint whose length rounds past 1 on the exact path.)
     let magnified = !(major2 == major2) || major2 <= 1.001;
@@ -370,7 +389,17 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
         return sampled_bilinear(t, s, uv, wrap);
     }
     let level = i32(floor(lod));
-    let c = ewa_level(t, s, level, uv, ewa_weight_covariance(vec2<f32>(shape.major2, shape.minor2), e1, level, level_side(t, level)), wrap);
+    // The clamp as a change of J: its minor singular value raised to the clamped minor axis,
+    // J + (√minor2 − |Jᵀe2|) e2 v2ᵀ with v2 the unit pixel direction J maps onto e2 (across Jᵀe1
+    // where J has rank 1: the small term, which turns v2 by under 1e-6 / |Jᵀe2| of Jᵀe1's
+    // length elsewhere), so that J Jᵀ is the clamped M.
+    var jac = mat2x2<f32>(fp.a, fp.b);
+    let e2 = vec2<f32>(-e1.y, e1.x);
+    let across = e2 * jac;
+    let along = e1 * jac;
+    let v2 = normalize(across + 1e-6 * vec2<f32>(-along.y, along.x));
+    jac += (sqrt(shape.minor2) - length(across)) * mat2x2<f32>(e2 * v2.x, e2 * v2.y);
+    let c = ewa_level(t, s, level, uv, pixel_box(t, level, jac), wrap);
     return c.sum / max(c.weight, 1e-30);
 }
 

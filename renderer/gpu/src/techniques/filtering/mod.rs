@@ -17,64 +17,13 @@ use std::time::Instant;
 /// The shader filters, a library of functions prepended to the main pass's shader.
 pub const FILTERING_WGSL: &str = include_str!("../../../../../wgsl/filtering/filtering.wgsl");
 
-/// EWA's cut: texels with dᵀ Σ⁻¹ d < EWA_RADIUS2 are weighed, Σ the weights' covariance (2σ).
-pub const EWA_RADIUS2: f32 = 4.0;
-/// Entries of EWA's Gaussian weight table (pbrt-v4 uses 128).
-pub const EWA_WEIGHT_COUNT: usize = 128;
-
-/// The variance, per unit width², of the Gaussian EWA stands in for a box of width w with: the
-/// one whose frequency response exp(-2π²σ²f²) falls to ½ where the box's sinc(w f) does, at
-/// w f = x with sin(πx)/(πx) = ½ (x ≈ 0.6034), so σ² = ln 2 / (2π² x²) ≈ 0.0964 — where the
-/// box's own variance, 1/12, gives a Gaussian measured 1.1–1.2× the FLIP (docs/filtering.md).
-pub fn ewa_box_variance() -> f32 {
-    let pi = std::f64::consts::PI;
-    // Bisection on sinc(x) = ½ over (0, 1), where sinc falls from 1 to 0.
-    let (mut lo, mut hi) = (0.1f64, 1.0f64);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if (pi * mid).sin() / (pi * mid) > 0.5 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let x = 0.5 * (lo + hi);
-    (std::f64::consts::LN_2 / (2.0 * pi * pi * x * x)) as f32
-}
-
-/// EWA's weight table, indexed by q = dᵀ Σ⁻¹ d / EWA_RADIUS2 in [0, 1): the Gaussian
-/// exp(-q R² / 2) shifted to reach 0 at the cut (R² = 4 makes it pbrt-v4's exp(-2 q) - exp(-2)).
-/// A table read costs a load per tap where `exp` costs a polynomial (measured on docs/filtering.md).
-pub fn ewa_weights() -> Vec<f32> {
-    let edge = (-0.5 * EWA_RADIUS2).exp();
-    (0..EWA_WEIGHT_COUNT).map(|i| (-0.5 * EWA_RADIUS2 * i as f32 / EWA_WEIGHT_COUNT as f32).exp() - edge).collect()
-}
-
-/// The variance of EWA's truncated, shifted weights along any axis, as a fraction of the
-/// untruncated Gaussian's σ²: for w(r) = exp(-r²/2) - c on r < R (c = exp(-R²/2)), half of
-/// E[r²] = (2 (1 - c (1 + R²/2)) - c R⁴/4) / (1 - c - c R²/2). At R = 2 it is 0.545: without
-/// it the filter is 26% narrower in σ than the footprint it stands for.
-pub fn ewa_variance_fraction() -> f32 {
-    let r2 = EWA_RADIUS2;
-    let c = (-0.5 * r2).exp();
-    0.5 * (2.0 * (1.0 - c * (1.0 + 0.5 * r2)) - c * r2 * r2 / 4.0) / (1.0 - c - 0.5 * c * r2)
-}
-
 /// Whether this build's shader filters output their tap counts instead of colours (the
 /// `tap-count` feature: a measuring build, see docs/filtering.md; never a scene's choice).
 pub const COUNT_TAPS: bool = cfg!(feature = "tap-count");
 
-/// The filtering library as the main shader includes it: EWA's constants, then filtering.wgsl.
+/// The filtering library as the main shader includes it: the tap counter's switch, then filtering.wgsl.
 pub fn shader_library() -> String {
-    let weights: Vec<String> = ewa_weights().iter().map(|w| format!("{w:?}")).collect();
-    format!(
-        "const COUNT_TAPS: bool = {COUNT_TAPS};\nconst EWA_RADIUS2: f32 = {EWA_RADIUS2:?};\nconst EWA_EDGE_WEIGHT: f32 = {:?};\nconst EWA_VARIANCE_FRACTION: f32 = {:?};\nconst EWA_BOX_VARIANCE: f32 = {:?};\nconst EWA_WEIGHT_COUNT: u32 = {EWA_WEIGHT_COUNT}u;\n\
-         var<private> EWA_WEIGHTS: array<f32, {EWA_WEIGHT_COUNT}> = array<f32, {EWA_WEIGHT_COUNT}>({});\n{FILTERING_WGSL}",
-        (-0.5 * EWA_RADIUS2).exp(),
-        ewa_variance_fraction(),
-        ewa_box_variance(),
-        weights.join(", ")
-    )
+    format!("const COUNT_TAPS: bool = {COUNT_TAPS};\n{FILTERING_WGSL}")
 }
 /// The compute shader that builds summed-area tables.
 pub const SUMMED_AREA_WGSL: &str = include_str!("../../../../../wgsl/filtering/summed_area.wgsl");
@@ -275,58 +224,5 @@ impl Filtering {
         }
         self.sats.insert(key.clone(), (buffer, record));
         Ok((key, false, started.elapsed().as_secs_f64() * 1000.0))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ewa_variance_fraction_is_the_truncated_weights_variance() {
-        // Numerically: the variance along x of w(r) = exp(-r²/2) - c over the disc r < R.
-        let r = EWA_RADIUS2.sqrt() as f64;
-        let c = (-0.5 * r * r).exp();
-        let (mut m0, mut m2) = (0.0f64, 0.0f64);
-        let n = 800;
-        for i in 0..n {
-            for j in 0..n {
-                let x = -r + 2.0 * r * (i as f64 + 0.5) / n as f64;
-                let y = -r + 2.0 * r * (j as f64 + 0.5) / n as f64;
-                let d2 = x * x + y * y;
-                if d2 < r * r {
-                    let w = (-0.5 * d2).exp() - c;
-                    m0 += w;
-                    m2 += w * x * x;
-                }
-            }
-        }
-        let numeric = m2 / m0;
-        assert!((numeric - ewa_variance_fraction() as f64).abs() < 1e-3, "{numeric} vs {}", ewa_variance_fraction());
-    }
-
-    #[test]
-    fn ewa_box_variance_halves_the_response_where_the_box_does() {
-        let v = ewa_box_variance() as f64;
-        let pi = std::f64::consts::PI;
-        // Where the Gaussian of that variance is at half amplitude, the box's sinc is too.
-        let f = (std::f64::consts::LN_2 / (2.0 * pi * pi * v)).sqrt();
-        let sinc = (pi * f).sin() / (pi * f);
-        assert!((sinc - 0.5).abs() < 1e-5, "sinc {sinc} at {f}");
-        // Wider than the box's own variance, narrower than 1/8.
-        assert!(v > 1.0 / 12.0 && v < 0.125, "{v}");
-        assert!(shader_library().contains(&format!("const EWA_BOX_VARIANCE: f32 = {:?};", ewa_box_variance())));
-    }
-
-    #[test]
-    fn ewa_weights_fall_from_one_minus_the_edge_to_near_zero() {
-        let w = ewa_weights();
-        assert_eq!(w.len(), EWA_WEIGHT_COUNT);
-        let edge = (-0.5 * EWA_RADIUS2).exp();
-        assert!((w[0] - (1.0 - edge)).abs() < 1e-6);
-        assert!(w.windows(2).all(|p| p[1] < p[0]) && w[EWA_WEIGHT_COUNT - 1] > 0.0 && w[EWA_WEIGHT_COUNT - 1] < 0.01);
-        // The shader reads the table and its constants from the library's head.
-        let lib = shader_library();
-        assert!(lib.contains(&format!("array<f32, {EWA_WEIGHT_COUNT}>")) && lib.contains("const COUNT_TAPS: bool = false;"));
     }
 }

@@ -288,6 +288,6 @@ def test_the_hardware_anisotropic_filter_fails_on_1d_stripes_where_the_shader_me
     rows = texture_types.grazing_sweep(renderer, (30, 8))
     err = {(r["elevation_deg"], r["method"]): round(r["error"], 4) for r in rows}
     # Measured (lavapipe), mean |error| over the plane: 30°: trilinear 0.0560, anisotropic
-    # 0.0629, footprint assembly 0.0254, EWA 0.0172; 8°: 0.0356, 0.0539, 0.0219, 0.0158.
+    # 0.0629, footprint assembly 0.0254, EWA 0.0088; 8°: 0.0356, 0.0539, 0.0219, 0.0078.
     assert texture_types.failure_points(rows, "elevation_deg", texture_types.line_failures(rows)) == {
         "anisotropic_16": [8, 30], "footprint_assembly": [], "ewa": []}, err

@@ -208,6 +208,13 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
 // (lod_min_clamp, a positive bias), whose texels then outweigh the box; the tent filters alone.
 const EWA_MIN_BOX_WIDTH2: f32 = 0.0625;
 
+// Where the anisotropy clamp binds, the minor axis it lengthens spans at least this many level
+// texels. The box weight is separable along the pixel's axes, so the reconstruction tent is
+// spread along them by J⁻¹; a clamped footprint whose minor axis is under a texel (a 1D texture,
+// a grazing line) has a J⁻¹ large enough to spread the tent along the major axis too (the 1D
+// stripes' error 0.088 at 30°, against trilinear's 0.056). Two texels: 0.0088 (one: 0.029).
+const EWA_CLAMPED_MINOR: f32 = 2.0;
+
 // The pixel box's weight at one level: texel offsets to scaled pixel coordinates, in which a
 // tent has half-width 1, and the box's half-widths in those units.
 struct PixelBox {
@@ -389,7 +396,8 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
         return sampled_bilinear(t, s, uv, wrap);
     }
     let level = i32(floor(lod));
-    // The clamp as a change of J: its minor singular value raised to the clamped minor axis,
+    // The clamp as a change of J: its minor singular value raised to the clamped minor axis (and,
+    // where the clamp binds, to EWA_CLAMPED_MINOR level texels),
     // J + (√minor2 − |Jᵀe2|) e2 v2ᵀ with v2 the unit pixel direction J maps onto e2 (across Jᵀe1
     // where J has rank 1: the small term, which turns v2 by under 1e-6 / |Jᵀe2| of Jᵀe1's
     // length elsewhere), so that J Jᵀ is the clamped M.
@@ -398,7 +406,10 @@ fn ewa(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footprint, max_aniso: 
     let across = e2 * jac;
     let along = e1 * jac;
     let v2 = normalize(across + 1e-6 * vec2<f32>(-along.y, along.x));
-    jac += (sqrt(shape.minor2) - length(across)) * mat2x2<f32>(e2 * v2.x, e2 * v2.y);
+    let minor = length(across);
+    let clamped = sqrt(shape.minor2);
+    let minor_target = select(minor, max(clamped, EWA_CLAMPED_MINOR * exp2(f32(level))), clamped > minor * 1.001);
+    jac += (minor_target - minor) * mat2x2<f32>(e2 * v2.x, e2 * v2.y);
     let c = ewa_level(t, s, level, uv, pixel_box(t, level, jac), wrap);
     return c.sum / max(c.weight, 1e-30);
 }

@@ -177,13 +177,14 @@ def test_the_reference_has_converged(ground_truth):
 # (method, sampler overrides, minimum PSNR, maximum FLIP): measured PSNR / FLIP on the
 # foundation plane against the 32² reference, bound with ~1 dB and ~20% margin.
 # hardware trilinear 30.04 / 0.0369 (first measured as 30.0 / 0.038); footprint assembly ×16
-# 48.0 / 0.0051; EWA ×16 46.9 / 0.0061 (47.1 / 0.0061 reading one level finer; 0.0074 with the box's own variance and two levels,
-# 39.9 / 0.0086 before its weights were matched to the footprint's covariance); summed area
+# 48.0 / 0.0051; EWA ×16 55.1 / 0.0027 with the pixel-box weight (the Gaussian it replaced:
+# 46.9 / 0.0061, 47.1 / 0.0061 reading one level finer; 0.0074 with the box's own variance and
+# two levels, 39.9 / 0.0086 before its weights were matched to the footprint's covariance); summed area
 # 40.0 / 0.0097; RIP map 34.2 / 0.0177.
 METHODS = [
     ("hardware", {}, 29.0, 0.045),
     ("footprint_assembly", {"max_anisotropy": 16}, 46.5, 0.0065),
-    ("ewa", {"max_anisotropy": 16}, 46.0, 0.0072),
+    ("ewa", {"max_anisotropy": 16}, 54.0, 0.0033),
     ("summed_area", {}, 38.5, 0.012),
     ("ripmap", {}, 33.0, 0.022),
 ]

@@ -193,7 +193,7 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
 // is f_x(p.x) f_y(p.y), each factor the unit box convolved with a tent along that pixel axis.
 // No Gaussian's width reaches the box's accuracy: measured in docs/filtering.md
 // (#ewa-against-the-box), the best Gaussian stays at 1.33× footprint assembly's FLIP on the
-// grazing checker, the box weight 0.95×.
+// grazing checker, the box weight 0.97×.
 //
 // The tent stands for what the texels add to the box. The ground truth reconstructs level 0
 // with the bilinear tent (variance 1/6 texel² per axis); a texel of level l is already the mean

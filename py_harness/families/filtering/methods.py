@@ -71,7 +71,7 @@ METHODS: list[Method] = [
     *[Method(f"fa-{n}", "footprint_assembly", {**_TRILINEAR, "max_anisotropy": n}, "shader",
              taps=f"min(Pmax/Pmin, {n}) trilinear probes") for n in (2, 4, 8, 16)],
     Method("ewa", "ewa", {**_TRILINEAR, "max_anisotropy": 16}, "shader",
-           taps="the texels of the 2σ ellipse at one level, two per linear probe"),
+           taps="the texels of the pixel box's parallelogram at one level, four per bilinear probe"),
     Method("summed_area", "summed_area", dict(_TRILINEAR), "shader",
            taps="16 table entries per rectangle, 1 to 9 rectangles (wrapped tiles)"),
     Method("ripmap", "ripmap", {**_TRILINEAR, "max_anisotropy": 16}, "shader", taps="16 atlas texels"),

@@ -183,6 +183,33 @@ fn footprint_assembly(t: texture_2d<f32>, s: sampler, uv: vec2<f32>, fp: Footpri
     return sum / n;
 }
 
+// One axis's address mode as straight-line arithmetic, for loops that wrap an index per tap:
+// a `switch` on a uniform runs every case under a mask on lavapipe, and `%` lane by lane.
+struct AxisWrap {
+    n: i32,
+    // The mode's period in texels (2n for mirror_repeat; none for the clamps) and its inverse.
+    period: f32,
+    inv_period: f32,
+    mirror: bool,
+    border: bool,
+}
+
+fn axis_wrap(n: i32, mode: u32) -> AxisWrap {
+    let periodic = mode == ADDRESS_REPEAT || mode == ADDRESS_MIRROR_REPEAT;
+    let period = f32(select(n, 2 * n, mode == ADDRESS_MIRROR_REPEAT));
+    return AxisWrap(n, select(0.0, period, periodic), select(0.0, 1.0 / period, periodic),
+                    mode == ADDRESS_MIRROR_REPEAT, mode == ADDRESS_CLAMP_TO_BORDER);
+}
+
+// wrap_index's result through AxisWrap (the same for |i| < 2^22): the index, or -1 on the border.
+fn wrap_axis(i: i32, w: AxisWrap) -> i32 {
+    let x = f32(i);
+    var p = i32(x - w.period * floor(x * w.inv_period));
+    p = select(p, 2 * w.n - 1 - p, w.mirror && p >= w.n);
+    let inside = clamp(p, 0, w.n - 1);
+    return select(inside, -1, w.border && inside != p);
+}
+
 // EWA: Heckbert's resampling filter — the pixel's prefilter mapped into texture space by the
 // footprint's local affine map J = [a b] (the images of the pixel's x and y steps, in level-0
 // texels), convolved with the texture's reconstruction, and summed over the texels of one mip

@@ -163,6 +163,9 @@ def test_the_peer_starts_one_offline_browser_on_its_own_page(fake_browser):
         assert "window.peerReady" in b.calls[1][1] and "30000" in b.calls[1][1]
         assert peer.info == {"three": "170"}
         assert peer.requests == ["u0"]  # only the requests, from the page's load
+        # a peer that is never closed must not keep the interpreter alive at exit: its server's
+        # thread serves forever, and the interpreter waits for every thread that is not a daemon
+        assert peer._thread.daemon and peer._thread.is_alive()
         # the server serves three.js and the page, and 404 for anything else
         three = urllib.request.urlopen(f"{peer.origin}/three/build/three.module.js", timeout=5).read()
         assert three == b"export const REVISION = '1';"

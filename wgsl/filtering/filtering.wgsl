@@ -129,13 +129,6 @@ struct Footprint {
     b: vec2<f32>,
 }
 
-// The level of detail of an isotropic filter (the lecture's D = log2(max(d1, d2))), biased
-// and clamped as a sampler does; lod ≤ 0 means magnification.
-fn isotropic_lod(fp: Footprint, bias: f32, lod_min: f32, lod_max: f32) -> f32 {
-    let d = max(length(fp.a), length(fp.b));
-    return clamp(log2(max(d, 1e-20)) + bias, lod_min, lod_max);
-}
-
 // Clamp a level of detail to the levels the texture has (and handle NaN from bad derivatives).
 fn clamp_to_levels(lod: f32, t: texture_2d<f32>) -> f32 {
     let top = f32(textureNumLevels(t) - 1u);

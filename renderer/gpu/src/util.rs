@@ -152,13 +152,9 @@ fn write_padded(gpu: &Gpu, buffer: &wgpu::Buffer, contents: &[u8]) {
     }
 }
 
+/// The buffer's bytes, mapped after the GPU's work is done.
 pub fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, Failure> {
-    map_read_with(gpu, buffer, <[u8]>::to_vec)
-}
-
-/// `read` of the buffer's bytes, mapped after the GPU's work is done (no copy of them first).
-pub fn map_read_with<T>(gpu: &Gpu, buffer: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) -> Result<T, Failure> {
-    read_mapping(gpu, buffer, Mapping::request(buffer), read)
+    read_mapping(gpu, buffer, Mapping::request(buffer), <[u8]>::to_vec)
 }
 
 /// A buffer's mapping for reading, asked for once the submission that writes it is made:

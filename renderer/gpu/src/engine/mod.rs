@@ -203,7 +203,7 @@ pub struct Engine {
     targets: HashMap<(u32, u32), Targets>,
     /// The buffers requests fill (meshes, instances, uniforms, timestamps' resolve and readback).
     buffers: BufferPool,
-    /// Timestamp query sets by label and count (at most a few: `frame::Timestamps::new`).
+    /// Timestamp query sets by label and count (at most a few: `Engine::timestamps` in frame.rs).
     query_sets: HashMap<(String, u32), wgpu::QuerySet>,
     counters: Counters,
     /// Shader modules with texgen, projection or bake parts, by those parts; made on first use.

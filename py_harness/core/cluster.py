@@ -366,6 +366,12 @@ class LocalExecutor(Executor):
         shutil.rmtree(self._scratch, ignore_errors=True)
 
 
+def given_or_local(executor: Executor | None, renderer: Renderer | None = None):
+    """A context for ``with``: ``executor`` left open after the block (its owner closes it), or a
+    LocalExecutor on ``renderer`` closed after it (as ``renderer.shared_or_own`` is for renderers)."""
+    return contextlib.nullcontext(executor) if executor is not None else LocalExecutor(renderer)
+
+
 def worker_env(workers: int, cores: int | None = None) -> dict[str, str]:
     """The environment of a local cluster's workers: lavapipe's rasterizer threads split between
     them (``LP_NUM_THREADS``, unless set), so that two workers do not fight over the cores."""

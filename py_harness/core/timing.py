@@ -10,7 +10,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .cluster import TaskRenderer
+from .cluster import Task, TaskRenderer, repo_path
 from .paths import REPO_ROOT
 from .renderer import EXIT_INTERNAL, InProcessBackend, Renderer, RenderError, ServeBackend
 
@@ -97,8 +97,6 @@ def render_task(ctx, *, scene: Mapping, base_dir: str, workdir: str, name: str, 
 def timed_task(scene: Mapping, *, base_dir: Path, workdir: str, name: str, frames: int = 1, keep_png: bool = True,
                image: bool = True, label: str = ""):
     """The task of one :func:`render_timed` (its value a :class:`Timed` or the :class:`RenderError`)."""
-    from .cluster import Task, repo_path
-
     return Task("py_harness.core.timing:render_task",
                 {"scene": scene, "base_dir": repo_path(base_dir), "workdir": workdir, "name": name, "frames": frames,
                  "keep_png": keep_png, "image": image}, label=label or f"render {workdir}/{name}")

@@ -237,8 +237,7 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
     this process as soon as its renders are done."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    ex = executor or cluster.LocalExecutor(renderer)
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         info = ex.info()
         todo = methods(info)
         if opts.methods:
@@ -251,9 +250,6 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
         results = [score_scene(f, todo, [next(done)[0] for _ in ts], opts, ex) for f, (_, ts) in zip(files, plans)]
         sweeps = [finish_sweep(n, swept, [next(done)[0] for _ in ts], opts.out) for n, ts in zip(SWEEPS, sweep_plans)]
         done.close()
-    finally:
-        if executor is None:
-            ex.close()
     summary = {
         **summary_head("antialiasing", opts, info),
         "msaa_sample_counts": info.get("render_target", {}).get("msaa_sample_counts"),

@@ -124,10 +124,8 @@ def _alternating(cores: int, tasks: list[Task], empty: list[Task], local: LocalE
         t0 = time.perf_counter()
         with RayExecutor(workers=1, init=False, actor_env=worker_env(1, cores)) as ex1, \
                 RayExecutor(workers=2, init=False, actor_env=worker_env(2, cores)) as ex2:
-            ex1.pids()
-            ex2.pids()  # the actors are up
+            pids = {"one": ex1.pids(), "two": ex2.pids(), "local": []}  # once they answer, the actors are up
             one["actors_start_s"] = two["actors_start_s"] = time.perf_counter() - t0
-            pids = {"one": ex1.pids(), "two": ex2.pids(), "local": []}
             got: dict[str, list[float]] = {}
             cpu: dict[str, list[dict]] = {}
             for _ in range(REPEATS):

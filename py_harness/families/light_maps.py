@@ -127,7 +127,7 @@ def seam_mask(scene: dict, width: int, height: int) -> np.ndarray:
     return (on_floor & (pf[..., 2] < -1.85)) | (on_wall & (pw[..., 1] < 0.15))
 
 
-def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[list[dict], list, dict]:
+def run(renderer, work: Path, *, quick: bool, frames: int) -> tuple[list[dict], list, dict]:
     """Rows (one per render), images for the sheet and the reference's settings."""
     work.mkdir(parents=True, exist_ok=True)
     scene = base_scene()
@@ -139,10 +139,7 @@ def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[li
     reference_size = 512 if quick else 1024
 
     def render(sc, name):
-        t = render_timed(renderer, sc, base_dir=work, workdir=work, name=name, frames=frames, keep_png=False)
-        if bar is not None:
-            bar.update()
-        return t
+        return render_timed(renderer, sc, base_dir=work, workdir=work, name=name, frames=frames, keep_png=False)
 
     # The reference: the tiled texture × a large light map, supersampled 4×4 by the renderer
     # (ordered grid, resolved in linear light), so that both methods' texture filtering (mip
@@ -187,10 +184,6 @@ def run(renderer, work: Path, *, quick: bool, frames: int, bar=None) -> tuple[li
         if r in (full_sizes[0], full_sizes[-1]):
             images.append((f"premultiplied {r}^2", img))
     return rows, images, {"reference_light_map": reference_size, "size": [w, h]}
-
-
-def count(quick: bool) -> int:
-    return (2 + 1 + 2 + 1) if quick else (5 + 1 + 4 + 1)
 
 
 @draws

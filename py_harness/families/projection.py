@@ -13,6 +13,7 @@ all ground pixels (edges included, so resolution and filtering show).
 from __future__ import annotations
 
 import json
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -163,7 +164,9 @@ def jobs(quick: bool) -> list[tuple[str, dict, dict]]:
     return out
 
 
-_WARM: set[int] = set()  # the renderers (by id) whose first frames, the driver's lazy work, were not timed
+# the renderers whose first frames, the driver's lazy work, were not timed (weakly held: a renderer
+# made later at a freed one's address is cold)
+_WARM: weakref.WeakSet = weakref.WeakSet()
 
 
 def job_task(ctx, *, family: str, kw: dict, label: dict, frames: int) -> dict:
@@ -171,9 +174,9 @@ def job_task(ctx, *, family: str, kw: dict, label: dict, frames: int) -> dict:
     exact lit intensity) and the errors; its row."""
     r = ctx.renderer
     work = ctx.out / ".work"
-    if id(r) not in _WARM:  # a cold renderer's first frames include the driver's lazy work: not timed
+    if r not in _WARM:  # a cold renderer's first frames include the driver's lazy work: not timed
         _timed(r, shadow_scene(), 2, work)
-        _WARM.add(id(r))
+        _WARM.add(r)
     light = tuple(kw.get("light", LIGHT))
     kind = kw.get("kind", "directional")
     args = {k: (tuple(v) if k == "light" else v) for k, v in kw.items()}
@@ -201,12 +204,8 @@ def run(out: Path, quick: bool = False, renderer: Renderer | None = None, execut
     tasks = [cluster.Task("py_harness.families.projection:job_task", {"family": f, "kw": kw, "label": label, "frames": frames},
                           label=f"projection {f} {label}") for f, kw, label in todo if not families or f in families]
     tasks.append(cluster.Task("py_harness.families.projection:reverse_projection_task", {}, label="projection reverse projection"))
-    ex = executor or cluster.LocalExecutor(renderer)
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         *rows, remedies = cluster.run_placed(ex, tasks, out, desc="chart projection", store=executor is not None)
-    finally:
-        if executor is None:
-            ex.close()
     write_results(out, "projection", {"rows": rows, "reverse_projection": remedies}, rows)
     if not families:  # the figure has a panel for every family
         plot(rows, out)

@@ -428,12 +428,8 @@ def run(out: Path, names: list[str] = PHOTOS, min_time: float = 0.3, levels: lis
     tasks += [cluster.Task("py_harness.families.compression.chart:encoder_task",
                            {"encoder": enc, "photo": n, "min_time": min_time, "gpu": gpu, "keep_decode": n == maps_photo},
                            label=f"compression {enc} {n}") for enc, n in runs]
-    ex = executor or cluster.LocalExecutor(renderer)
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         values = cluster.run_placed(ex, tasks, out, desc="compression chart", store=executor is not None)
-    finally:
-        if executor is None:
-            ex.close()
     crops, got = values[:len(crop_pairs)], values[len(crop_pairs):]
     rows: list[Row] = [row for row, _ in got]
     decodes_for_maps = {enc: dec for (enc, _), (_, dec) in zip(runs, got) if dec is not None}

@@ -364,8 +364,7 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
     scene is scored in this process as soon as its tasks are done."""
     opts.out.mkdir(parents=True, exist_ok=True)
     files = scene_files(opts.scenes)
-    ex = executor or cluster.LocalExecutor(renderer)
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         vocab = methods.vocabulary(ex)
         todo, skipped = methods.available(vocab, list(methods.METHODS) + methods.reconstruction_methods(vocab))
         if opts.methods:
@@ -376,9 +375,6 @@ def run(opts: Options, renderer: Renderer | None = None, executor: cluster.Execu
                                    store=executor is not None, depth=2)
         results = [score_scene(p, [next(done) for _ in p.tasks], opts, ex) for p in plans]
         done.close()
-    finally:
-        if executor is None:
-            ex.close()
     # reference agreement: the renderer's reference method against the NumPy ground truth
     for res in results:
         ref = next((m for m in res["methods"] if m["family"] == "reference"), None)

@@ -719,8 +719,7 @@ def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
     M = methods
     out.mkdir(parents=True, exist_ok=True)
     wanted = list(method_labels or [])
-    ex = executor or cluster.LocalExecutor(renderer)
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         vocab = M.vocabulary(ex)
         todo, skipped = M.available(vocab)
         if wanted:
@@ -729,9 +728,6 @@ def run(out: Path, *, quick: bool = False, names: Sequence[str] | None = None,
                               {"name": n, "quick": quick, "labels": [m.label for m in todo]}, label=f"filtering sweep {n}")
                  for n in (names or SWEEPS)]
         results = cluster.run_placed(ex, tasks, out, desc="filtering sweeps", store=executor is not None)
-    finally:
-        if executor is None:
-            ex.close()
     sweeps = [r["json"] for r in results]
     summary = {
         "command": "python -m py_harness chart filtering-sweeps" + (" --quick" if quick else ""),

@@ -216,23 +216,18 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     tasks = [cluster.Task("py_harness.families.multipass.chart:part_task",
                           {"part": part, "point": point, "quick": quick, "frames": frames},
                           label=f"multipass {part}" + ("" if point is None else f" {point}")) for part, point in todo]
-    ex = executor or cluster.LocalExecutor(renderer)
     rows: list[dict] = []
     images: list = []
     lm = None
-    try:
+    with cluster.given_or_local(executor, renderer) as ex:
         name = renderer_name(ex)
         for (part, _), (got_rows, got_images) in zip(todo, cluster.run_placed(ex, tasks, out, desc="chart multipass",
                                                                             store=executor is not None)):
+            rows += got_rows
             if part == "light maps":
                 lm = (got_rows, *got_images)
-                rows += got_rows
             else:
-                rows += got_rows
                 images += got_images
-    finally:
-        if executor is None:
-            ex.close()
     summary = {"renderer": name, "frames": frames, "repeats": repeats, "rows": rows}
     _write(out, rows, summary, images, figure=not parts)
     if lm is not None:
@@ -246,7 +241,6 @@ def run(out: Path, *, quick: bool = False, frames: int | None = None, renderer: 
     return summary
 
 
-@draws
 def _write(out: Path, rows: list[dict], summary: dict, images, *, figure: bool = True) -> None:
     """The tables, the sheet of images and (``figure``: a run of every part) the figure."""
     first = ["family", "method", "sweep", "value"]
@@ -254,8 +248,13 @@ def _write(out: Path, rows: list[dict], summary: dict, images, *, figure: bool =
     if images:
         h = min(i.shape[0] for _, i in images)
         side_by_side(images, out / "multipass_images.png", crop=(h // 4, 0, min(48, h // 2)), magnify=3, cols=4)
-    if not figure:
-        return
+    if figure:
+        _plot(out, rows, summary)
+
+
+@draws
+def _plot(out: Path, rows: list[dict], summary: dict) -> None:
+    """multipass.png: the six panels, one matplotlib figure at a time (``draws``)."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(17, 9), dpi=100)
     colours = {"stencil": "#1f77b4", "render_to_texture": "#ff7f0e", "multitexture": "#2ca02c", "multipass": "#d62728"}

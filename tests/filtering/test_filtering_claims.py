@@ -67,7 +67,7 @@ def test_ewa_beats_hardware_anisotropic_on_every_minified_scene(measured):
     assert not lost, lost
 
 
-def test_ewa_is_within_5_percent_of_footprint_assembly_on_every_minified_scene(measured):
+def test_ewa_is_at_most_5_percent_worse_than_footprint_assembly_on_every_minified_scene(measured):
     """EWA's FLIP ≤ 1.05× footprint assembly ×16's where the scene minifies. Measured at this
     scale: 0.76–1.004× with the pixel-box weight (the grazing checker the closest), so the bound
     has a 4.6% margin; the Gaussian weight it replaced measured 1.09× on the checker here (and

@@ -116,8 +116,9 @@ def plan_texture(h: int, w: int) -> np.ndarray:
                                                                    ("clamp_to_border", "mirror_repeat")])
 @pytest.mark.parametrize("border", ["opaque_white", (0.1, 0.7, 0.3, 0.5)])
 def test_sampler_is_the_definition(mode_u, mode_v, border):
-    """Bilinear and nearest lookups of a 5×4 texture (width a power of two and not) far outside
-    and across its seams, in every address mode, each channel kind and border colour."""
+    """Bilinear and nearest lookups of a texture 3 texels high and 4 or 5 wide (a power of two
+    and not) far outside and across its seams, in every address mode, each channel kind and
+    border colour."""
     tex = plan_texture(3, 4 if mode_u == "repeat" else 5)
     smp = gt.TextureSampler(tex, mode_u, mode_v, border)
     rng = np.random.default_rng(3)
@@ -134,8 +135,9 @@ def test_sampler_is_the_definition(mode_u, mode_v, border):
 
 
 def test_sampler_stores_each_distinct_channel_once_and_expands_sums():
-    """A grey opaque texture is one stored channel; the sums of stored channels over n samples
-    expand to the RGBA sums (a constant channel is its value × n)."""
+    """Each distinct channel is stored once (a channel that copies another is not stored again, a
+    constant one is a constant); the sums of stored channels over n samples expand to the RGBA
+    sums (a constant channel is its value × n)."""
     tex = plan_texture(3, 5)
     smp = gt.TextureSampler(tex, "repeat", "repeat")
     assert smp.texels.shape == (15, 2)  # red (green copies it), alpha; blue is constant

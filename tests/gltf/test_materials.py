@@ -17,7 +17,6 @@ from PIL import Image
 
 from py_harness.core import gltf_files as G
 from py_harness.core.metrics import srgb8_to_linear
-from py_harness.core.renderer import ServeBackend
 from tests.gltf.test_import import SIZE, expected_texels, pixel_uvs
 
 # footprint's light for a file without lights (gltf_file::DEFAULT_AMBIENT): ambient 0.2
@@ -30,12 +29,10 @@ TOLERANCE = 2.0e-3
 
 
 @pytest.fixture(scope="module")
-def service(renderer):
-    """One `footprint serve` for the module's renders (one device start instead of one a file),
-    answering as `footprint render FILE --width --height` does."""
-    s = ServeBackend(renderer.binary)
-    yield s
-    s.close()
+def service(service_renderer):
+    """The session's `footprint serve` for the module's renders (one device start instead of one
+    a file), answering as `footprint render FILE --width --height` does."""
+    return service_renderer.backend
 
 
 def render(service, glb, tmp_path, name: str) -> tuple[np.ndarray, dict]:

@@ -112,7 +112,7 @@ def test_mirror_sphere_means_the_reflected_lookups_of_each_pixels_rays():
                 assert inside[y, x] == all(hit for hit, _, _ in rays)
                 hit, _, c = _trace(x + 0.5, y + 0.5, w, h, eye_z, fov, radius)
                 if hit:
-                    assert cos[y, x] == np.float64(c) or abs(cos[y, x] - c) < 1e-12
+                    assert abs(cos[y, x] - c) < 1e-12
                 if inside[y, x]:
                     want = np.mean([face_uv(*r) for _, r, _ in rays], axis=0)
                     np.testing.assert_allclose(rgb[y, x], want, atol=1e-12)

@@ -320,7 +320,6 @@ def test_light_terms_spot_cone_and_exponent():
     ad, _, _ = an.light_terms(P, N, [0, 5, 0], [{"type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0]}], mat)
     # defaults: a 30° cone, exponent 0 (no falloff inside); P1 at 45° is outside
     np.testing.assert_allclose(ad[:, 0], [1.0, 0.0, 0.0], atol=1e-12)
-    ad, _, _ = an.light_terms(P, N, [0, 5, 0], [{**spot, "cutoff_deg": 120.0}], mat)
     # a cone over 90°: behind the spot (cos < 0) is inside the cone, max(cos, 0)^e is 0 there
     P = np.array([[0.0, 2.0, 0.0]])
     ad, _, _ = an.light_terms(P, np.array([[0.0, -1, 0]]), [0, 5, 0], [{**spot, "cutoff_deg": 120.0}], mat)

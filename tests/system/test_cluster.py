@@ -153,33 +153,39 @@ def test_sweep_on_two_workers_is_the_plain_sweep(executor, grid_spec, plain_swee
     assert len(workers) == 2, f"both workers should have run tasks: {workers}"
 
 
+def _registry_chart(*argv):
+    """`python -m py_harness chart ARGV --out OUT` run in this process, which must exit 0."""
+    def chart(out, ex=None):
+        from py_harness.families import registry
+
+        assert registry.run(registry.add_arguments(argparse.ArgumentParser()).parse_args([*argv, "--out", str(out)]),
+                            executor=ex) == 0
+    return chart
+
+
+def _compression_chart(out, ex=None):
+    """scikit-image's small checkerboard (200²) as the one photo, no crop set (half a minute of
+    the quick chart): every encoder on it."""
+    from py_harness.families.compression import chart as compression
+
+    compression.run(out, ["checkerboard"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
+
+
 # the antialiasing chart split into renders is the report test's split page (one scene, two
 # methods), the filtering chart has a test of its own below; here a part of each chart that
 # splits into measurements (tasks of a few renders each)
-@pytest.mark.parametrize("argv", [
-    ["multipass", "--quick", "--part", "tessellation", "--part", "cube seams", "--part", "blend"],
-    ["projection", "--quick", "--family", "bias"],
-    # scikit-image's small checkerboard (200²) as the one photo, no crop set (half a minute of
-    # the quick chart): every encoder on it
-    "compression",
-], ids=lambda argv: argv if isinstance(argv, str) else argv[0])
-def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, argv):
-    from py_harness.families import registry
-    from py_harness.families.compression import chart as compression
-
-    parse = registry.add_arguments(argparse.ArgumentParser()).parse_args
-    if argv == "compression":
-        def chart(out, ex=None):
-            compression.run(out, ["checkerboard"], 0.0, [0], gpu=False, crop_pairs=[], executor=ex)
-            return 0
-    else:
-        def chart(out, ex=None):
-            return registry.run(parse(argv + ["--out", str(out)]), executor=ex)
+@pytest.mark.parametrize("chart", [
+    pytest.param(_registry_chart("multipass", "--quick", "--part", "tessellation", "--part", "cube seams", "--part", "blend"),
+                 id="multipass"),
+    pytest.param(_registry_chart("projection", "--quick", "--family", "bias"), id="projection"),
+    pytest.param(_compression_chart, id="compression"),
+])
+def test_chart_on_two_workers_is_the_plain_chart(executor, tmp_path, chart):
     out = tmp_path / "out"  # one folder for both runs: the summary names it
     before = executor.counts["ran"]
-    assert chart(out) == 0
+    chart(out)
     out.rename(tmp_path / "plain")
-    assert chart(out, executor) == 0
+    chart(out, executor)
     assert executor.counts["ran"] - before > 2, "the chart should have been split into tasks"
     assert differences(tmp_path / "plain", out) == []
 

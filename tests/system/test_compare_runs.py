@@ -17,10 +17,11 @@ PAGE = ("<p class='note'>measured: flat {flat} ms, phong {phong} ms per frame at
         "<p class='note'>built in {seconds} s</p>")
 
 
-def _pages(tmp_path: Path, a: dict, b: dict) -> list[str]:
-    for name, fields in (("a", a), ("b", b)):
+def _pages(tmp_path: Path, a: str, b: str) -> list[str]:
+    """The differences between two runs whose only file is a shading page of these texts."""
+    for name, text in (("a", a), ("b", b)):
         (tmp_path / name).mkdir()
-        (tmp_path / name / "shading.html").write_text(PAGE.format(**fields), encoding="utf-8")
+        (tmp_path / name / "shading.html").write_text(text, encoding="utf-8")
     return differences(tmp_path / "a", tmp_path / "b")
 
 
@@ -31,7 +32,7 @@ def test_what_the_run_times_choose_is_masked(tmp_path):
     # two runs of the full report measured the same page with other times: another method was the
     # fastest and on the Pareto front, and the page took another second
     other = {"flat": "5.991", "phong": "6.676", "fastest": "gouraud", "front": "gouraud, phong", "seconds": "5"}
-    assert _pages(tmp_path, RUN, other) == []
+    assert _pages(tmp_path, PAGE.format(**RUN), PAGE.format(**other)) == []
 
 
 @pytest.mark.parametrize("edit", [
@@ -40,8 +41,5 @@ def test_what_the_run_times_choose_is_masked(tmp_path):
     lambda p: p.replace("is the fastest here", "is the slowest here"),
 ])
 def test_a_page_that_says_something_else_differs(tmp_path, edit):
-    a = PAGE.format(**RUN)
-    for name, text in (("a", a), ("b", edit(a))):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "shading.html").write_text(text, encoding="utf-8")
-    assert differences(tmp_path / "a", tmp_path / "b") == ["shading.html: the pages differ beyond their times"]
+    page = PAGE.format(**RUN)
+    assert _pages(tmp_path, page, edit(page)) == ["shading.html: the pages differ beyond their times"]
